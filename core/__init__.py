@@ -1,0 +1,1 @@
+"""blastfsi core: interfaces, scene model, registry, integrator, outputs, CLI (no physics)."""

@@ -1,0 +1,99 @@
+"""Blocks of unknowns that the time integrator advances, and what a system returns for them.
+
+A :class:`Block` holds the derivatives of one set of nodal unknowns, ``q[0]`` (value), ``q[1]``
+(first time derivative) and, for second-order blocks, ``q[2]``. Every array has shape
+``(n_nodes, n_components)``: a fluid's Y = (p, u1, u2, T) at control points is an order-1 block of
+shape (n_ctrl, 4); a solid's displacement is an order-2 block of shape (n_points, d).
+
+The generalized-α integrator solves for the increment Δ of the highest derivative ``q[order]``
+from ``LHS Δ = −R`` with a lumped LHS assembled from the partial derivatives that the system
+supplies in a :class:`Tangent`; see ``core/integrator.py``.
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+
+@attrs.define(eq=False)
+class Block:
+    """One set of unknowns.
+
+    Attributes
+    ----------
+    name : unique name in the system (``"fluid"``, ``"body:bar"``).
+    order : 1 (value, rate) or 2 (value, rate, acceleration).
+    q : list of ``order + 1`` arrays (n_nodes, n_components): the state at the current step.
+    qa : α-level copies of ``q`` filled by the integrator before each evaluation:
+        ``qa[i]`` for ``i < order`` is at ``t_n + α_f Δt``; ``qa[order]`` is at ``t_n + α_m Δt``.
+    residual : (n_nodes, n_components) array the system fills at each evaluation.
+    fixed : (n_nodes, n_components) bool array; True where the increment of ``q[order]`` is held
+        at zero (strongly imposed Dirichlet data such as a slip wall's normal velocity).
+    components : component names, for messages and output.
+    """
+
+    name: str
+    order: int
+    q: list
+    components: tuple = ()
+    fixed: np.ndarray | None = None
+    qa: list = attrs.field(init=False)
+    residual: np.ndarray = attrs.field(init=False)
+
+    def __attrs_post_init__(self):
+        if self.order not in (1, 2):
+            raise ValueError(f"block {self.name!r}: order must be 1 or 2 (got {self.order})")
+        if len(self.q) != self.order + 1:
+            raise ValueError(f"block {self.name!r}: needs {self.order + 1} arrays (got {len(self.q)})")
+        shape = self.q[0].shape
+        for arr in self.q:
+            if arr.shape != shape or arr.ndim != 2:
+                raise ValueError(f"block {self.name!r}: every array must have one 2-D shape {shape}")
+        if self.fixed is None:
+            self.fixed = np.zeros(shape, dtype=bool)
+        self.qa = [np.array(a, dtype=float, copy=True) for a in self.q]
+        self.residual = np.zeros(shape)
+
+    @classmethod
+    def zeros(cls, name: str, order: int, n_nodes: int, n_components: int, components=()):
+        """A block with every derivative zero."""
+        q = [np.zeros((n_nodes, n_components)) for _ in range(order + 1)]
+        return cls(name=name, order=order, q=q, components=tuple(components))
+
+    @property
+    def shape(self) -> tuple:
+        return self.q[0].shape
+
+
+@attrs.define(eq=False)
+class Tangent:
+    """Partial derivatives of a block's residual, lumped: ``by_order[i] = ∂R/∂q[i]``.
+
+    Each entry is ``None`` (zero), an array (n_nodes, n_components) meaning a diagonal, or an
+    array (n_nodes, n_components, n_components) meaning one dense block per node. ``by_order``
+    has ``order + 1`` entries; ``by_order[order]`` (the lumped mass) is required.
+
+    The integrator forms ``LHS = α_m ∂R/∂q[order] + α_f γ Δt ∂R/∂q[order−1]
+    (+ α_f β Δt² ∂R/∂q[0] for order 2)``. With the mass alone the scheme is explicit; with the
+    full linear tangent it is implicit generalized-α.
+    """
+
+    by_order: list
+
+    @classmethod
+    def mass_only(cls, order: int, mass: np.ndarray) -> "Tangent":
+        entries = [None] * (order + 1)
+        entries[order] = mass
+        return cls(by_order=entries)
+
+
+@attrs.frozen
+class DtLimit:
+    """A stable-time-step estimate and the mechanism that sets it (``"fluid CFL"``, ...)."""
+
+    dt: float
+    reason: str
+
+    def __lt__(self, other: "DtLimit") -> bool:
+        return self.dt < other.dt

@@ -1,0 +1,185 @@
+"""Build frozen attrs configuration objects from plain mappings (TOML tables), checked whole.
+
+Every plugin describes its parameters as a frozen attrs class; :func:`from_mapping` turns a
+mapping into it, answering unknown keys with "did you mean" and the allowed keys, wrong types and
+out-of-range values with the dotted key path and the value. Supported field types: ``float``,
+``int``, ``bool``, ``str``, ``typing.Literal[...]``, ``tuple[float, ...]`` and fixed tuples,
+``X | None``, nested attrs classes, ``tuple[AttrsClass, ...]`` (arrays of tables), ``dict``
+(passed through) and callables (Python API only).
+
+Field metadata understood here: ``units`` and ``doc`` (shown by ``blastfsi plugins -v``).
+"""
+
+from __future__ import annotations
+
+import collections.abc
+import math
+import types
+import typing
+
+import attrs
+
+from .errors import SceneError, did_you_mean
+
+_NONE = type(None)
+
+
+def positive(instance, attribute, value):
+    """attrs validator: value > 0 (and finite)."""
+    if value is None:
+        return
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{attribute.name} must be a positive finite number")
+
+
+def non_negative(instance, attribute, value):
+    """attrs validator: value >= 0 (and finite)."""
+    if value is None:
+        return
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{attribute.name} must be a non-negative finite number")
+
+
+def in_range(lo, hi):
+    """attrs validator factory: lo <= value <= hi."""
+
+    def check(instance, attribute, value):
+        if value is None:
+            return
+        if not (isinstance(value, (int, float)) and lo <= value <= hi):
+            raise ValueError(f"{attribute.name} must lie in [{lo}, {hi}]")
+
+    return check
+
+
+def field_doc(cls) -> list[tuple[str, str, object, str]]:
+    """(name, type, default, doc [units]) for each field of a config class."""
+    rows = []
+    for f in attrs.fields(cls):
+        default = f.default if f.default is not attrs.NOTHING else "(required)"
+        if isinstance(default, attrs.Factory):  # type: ignore[arg-type]
+            default = default.factory()
+        doc = f.metadata.get("doc", "")
+        if "units" in f.metadata:
+            doc += f" [{f.metadata['units']}]"
+        rows.append((f.name, _type_name(f.type), default, doc))
+    return rows
+
+
+def _type_name(tp) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def from_mapping(cls, data, path: str = ""):
+    """Build the attrs class ``cls`` from ``data`` (a mapping), validating every key."""
+    if attrs.has(type(data)) and isinstance(data, cls):
+        return data
+    if not isinstance(data, collections.abc.Mapping):
+        raise SceneError(path, f"expected a table of {cls.__name__} settings", value=data)
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in attrs.fields(cls) if f.init}
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        key = unknown[0]
+        raise SceneError(_join(path, key), "unknown key", hint=did_you_mean(key, fields))
+    kwargs = {}
+    for name, f in fields.items():
+        if name in data:
+            kwargs[name] = convert(hints.get(name, f.type), data[name], _join(path, name))
+        elif f.default is attrs.NOTHING:
+            raise SceneError(_join(path, name), "required key is missing",
+                             hint=f"add {name} = ... to the table")
+    try:
+        return cls(**kwargs)
+    except (ValueError, TypeError) as err:
+        raise SceneError(path or cls.__name__, str(err)) from None
+
+
+def _join(path: str, key) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else str(key)
+
+
+def convert(tp, value, path: str):
+    """Convert ``value`` to the annotated type ``tp`` or raise SceneError at ``path``."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if tp is typing.Any or tp is object:
+        return value
+    if origin in (typing.Union, types.UnionType):
+        if value is None and _NONE in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is _NONE:
+                continue
+            try:
+                return convert(arg, value, path)
+            except SceneError as err:
+                errors.append(err)
+        raise errors[0]
+    if origin is typing.Literal:
+        if value not in args:
+            raise SceneError(path, "not an allowed choice", value=value,
+                             hint=did_you_mean(value, args))
+        return value
+    if origin is collections.abc.Callable or tp is collections.abc.Callable:
+        if not callable(value):
+            raise SceneError(path, "expected a callable (Python API only)", value=value)
+        return value
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise SceneError(path, "expected an array", value=value)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(convert(args[0], v, _join(path, i)) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise SceneError(path, f"expected an array of {len(args)} entries", value=value)
+        return tuple(convert(a, v, _join(path, i)) for i, (a, v) in enumerate(zip(args, value)))
+    if origin is dict or tp is dict:
+        if not isinstance(value, collections.abc.Mapping):
+            raise SceneError(path, "expected a table", value=value)
+        return dict(value)
+    if isinstance(tp, type) and attrs.has(tp):
+        return from_mapping(tp, value, path)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise SceneError(path, "expected true or false", value=value)
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SceneError(path, "expected an integer", value=value)
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(path, "expected a number", value=value)
+        if not math.isfinite(value):
+            raise SceneError(path, "expected a finite number", value=value)
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise SceneError(path, "expected a string", value=value)
+        return value
+    if isinstance(tp, type) and isinstance(value, tp):
+        return value
+    raise SceneError(path, f"cannot convert to {_type_name(tp)}", value=value)
+
+
+def to_mapping(obj) -> dict:
+    """The inverse of :func:`from_mapping` for writing resolved scenes (callables become names)."""
+    out = {}
+    for f in attrs.fields(type(obj)):
+        out[f.name] = _plain(getattr(obj, f.name))
+    return out
+
+
+def _plain(value):
+    if attrs.has(type(value)):
+        return to_mapping(value)
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if callable(value):
+        return f"<python: {getattr(value, '__qualname__', repr(value))}>"
+    return value

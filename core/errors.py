@@ -1,0 +1,77 @@
+"""Typed errors. Each says what is wrong, the offending value, what is allowed and how to fix it.
+
+The CLI turns every :class:`BlastFSIError` into a one-line message without a traceback.
+"""
+
+from __future__ import annotations
+
+import difflib
+
+
+class BlastFSIError(Exception):
+    """Base class of every error the project raises on purpose."""
+
+
+class SceneError(BlastFSIError, ValueError):
+    """A scene (file, overrides or Python-built) is malformed or inconsistent.
+
+    ``path`` is the dotted key path (``"coupling.beta"``), ``value`` the offending value.
+    """
+
+    def __init__(self, path: str, message: str, value: object = None, hint: str | None = None):
+        self.path = path
+        self.value = value
+        self.hint = hint
+        text = f"{path}: {message}" if path else message
+        if value is not None:
+            text += f" (got {value!r})"
+        if hint:
+            text += f"; {hint}"
+        super().__init__(text)
+
+
+class PluginError(BlastFSIError):
+    """A plugin is missing, misnamed, half-written or registered twice."""
+
+
+class InterfaceError(PluginError, TypeError):
+    """A plugin class does not implement its interface (raised when it is built)."""
+
+
+class InstabilityError(BlastFSIError, FloatingPointError):
+    """A run went unstable: a non-finite or non-physical value appeared.
+
+    Carries the step, the time, where (a human-readable location) and the stable time step
+    estimate at the failure, so the message says what to change.
+    """
+
+    def __init__(self, what: str, *, step: int, time: float, where: str = "",
+                 stable_dt: float | None = None, dt: float | None = None, hint: str = ""):
+        self.what, self.step, self.time, self.where = what, step, time, where
+        self.stable_dt, self.dt = stable_dt, dt
+        parts = [f"unstable at step {step}, t = {time:.6g} s: {what}"]
+        if where:
+            parts.append(f"at {where}")
+        if dt is not None:
+            parts.append(f"dt = {dt:.3g} s")
+        if stable_dt is not None:
+            parts.append(f"stable dt estimate = {stable_dt:.3g} s")
+        if hint:
+            parts.append(hint)
+        super().__init__("; ".join(parts))
+
+
+class TimeStepError(BlastFSIError, ValueError):
+    """A requested time step violates a stability limit that the method cannot survive."""
+
+
+class CheckpointError(BlastFSIError, OSError):
+    """A checkpoint cannot be written, read, or does not match the scene."""
+
+
+def did_you_mean(word: str, allowed) -> str:
+    """Return a "did you mean 'x'? allowed: a, b, c" hint for an unknown name."""
+    allowed = sorted(str(a) for a in allowed)
+    close = difflib.get_close_matches(str(word), allowed, n=1, cutoff=0.6)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    return hint + "allowed: " + (", ".join(allowed) if allowed else "(none)")

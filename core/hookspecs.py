@@ -1,0 +1,87 @@
+"""The plugin API of blastfsi: hook specifications.
+
+This file is the reference for plugin authors (see also ``docs/plugins.md``). A plugin is a
+module with functions decorated by :data:`hookimpl`, registered through the entry-point group
+``blastfsi`` in its distribution's metadata::
+
+    [project.entry-points.blastfsi]
+    my_solid = "my_package.plugin"
+
+Each hook returns a list of :class:`~blastfsi.core.registry.Component` entries: a name (what a
+scene writes in ``type = "..."``), a frozen attrs config class (the scene table's keys) and a
+``build`` callable. Hooks are for discovery and construction only; nothing here is called inside
+the time loop. Importing a plugin module must be cheap: import kernels inside ``build``, so a
+scene pays only for what it uses.
+
+``build`` signatures by kind:
+
+=============  ==========================================================  =====================
+kind           build(...)                                                  returns
+=============  ==========================================================  =====================
+background     ``build(config, time_config)``                              BackgroundSolver
+solid          ``build(config, material, damage, time_config)``            ForegroundSolid
+coupling       ``build(config, time_config)``                              CouplingOperator
+material       ``build(config)``                                           Material
+damage         ``build(config)``                                           DamageModel
+gas            ``build(config)``                                           a gas model
+=============  ==========================================================  =====================
+"""
+
+from __future__ import annotations
+
+import pluggy
+
+PROJECT = "blastfsi"
+
+hookspec = pluggy.HookspecMarker(PROJECT)
+hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+@hookspec
+def blastfsi_background_solvers():
+    """Background field solvers (kind ``background``), e.g. the IGA compressible-flow solver.
+
+    The built object implements :class:`~blastfsi.core.interfaces.BackgroundSolver`.
+    """
+
+
+@hookspec
+def blastfsi_solids():
+    """Foreground solids (kind ``solid``): point-cloud bodies such as PD or RKPM.
+
+    The built object implements :class:`~blastfsi.core.interfaces.ForegroundSolid`. ``build``
+    receives the already built material and damage model (``None`` without damage).
+    """
+
+
+@hookspec
+def blastfsi_couplings():
+    """Coupling operators (kind ``coupling``): strong, penalty, damaged penalty, ...
+
+    The built object implements :class:`~blastfsi.core.interfaces.CouplingOperator`.
+    """
+
+
+@hookspec
+def blastfsi_materials():
+    """Constitutive laws (kind ``material``), shared by every solid.
+
+    The built object implements :class:`~blastfsi.core.interfaces.Material`.
+    """
+
+
+@hookspec
+def blastfsi_damage_models():
+    """Damage models (kind ``damage``): ductile plastic-strain ramp, brittle principal stress, ...
+
+    The built object implements :class:`~blastfsi.core.interfaces.DamageModel`.
+    """
+
+
+@hookspec
+def blastfsi_gas_models():
+    """Equations of state for a background fluid (kind ``gas``): ideal gas, stiffened gas, ...
+
+    The contract of the built object is defined by the fluid plugin that uses it
+    (``blastfsi.plugins.iga_fluid.gas.GasModel``).
+    """

@@ -1,0 +1,279 @@
+"""The contracts between the pieces of a simulation.
+
+Units are SI throughout. ``d`` is the spatial dimension (2 for the shipped examples; arrays carry
+it so that 3D is an extension of kernels). In 2D, "per point" extensive quantities (mass, force,
+volume) are per unit thickness: kg/m, N/m, m²/m.
+
+Who talks to whom (see ``docs/architecture.md``):
+
+* A :class:`CouplingOperator` combines one optional :class:`BackgroundSolver` and any number of
+  :class:`ForegroundSolid` objects into a :class:`System`: the blocks of unknowns the
+  :class:`TimeIntegrator` advances and the residual that joins them.
+* Solids call a :class:`Material` and an optional :class:`DamageModel`; neither knows which solid
+  calls it.
+* No solver knows how it is coupled; a coupling reaches solvers only through these methods.
+
+A class that misses an abstract method fails when it is built, with an :class:`InterfaceError`
+that names the missing methods (see ``core/registry.py``).
+"""
+
+from __future__ import annotations
+
+import abc
+
+import numpy as np
+
+from .blocks import Block, DtLimit, Tangent
+
+
+class Checkpointable(abc.ABC):
+    """State that a checkpoint must hold for a bit-identical restart."""
+
+    @abc.abstractmethod
+    def state_dict(self) -> dict:
+        """Every array and scalar needed to resume, as ``{name: np.ndarray | float | int}``.
+
+        Block arrays are included by the owner; values must be copies or views that the caller
+        may write to HDF5 immediately.
+        """
+
+    @abc.abstractmethod
+    def load_state_dict(self, state: dict) -> None:
+        """Restore from :meth:`state_dict` output, in place (block arrays keep their identity)."""
+
+
+class System(Checkpointable):
+    """The discrete problem the integrator advances: blocks and their joint residual."""
+
+    blocks: list[Block]
+
+    @abc.abstractmethod
+    def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
+        """Fill ``block.residual`` of every block from the α-level states ``block.qa``.
+
+        ``t`` is the α_f-level time ``t_n + α_f Δt``. Returns each block's lumped
+        :class:`Tangent`, keyed by block name. Residual convention: ``LHS Δ = −R``.
+        """
+
+    def after_pass(self, t: float, dt: float) -> None:
+        """Called after each corrector pass's update (a strong coupling updates slaved points)."""
+
+    @abc.abstractmethod
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """Commit history variables (stress, plastic strain, damage) after the last pass."""
+
+    @abc.abstractmethod
+    def stable_dt(self) -> list[DtLimit]:
+        """Stability limits at the current state; the integrator's driver takes the minimum."""
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        """Raise :class:`~blastfsi.core.errors.InstabilityError` at the first bad value."""
+
+    def integrals(self) -> dict[str, float]:
+        """Scalars for the time series (budgets, probes): ``{name: value}``."""
+        return {}
+
+
+class BackgroundSolver(Checkpointable):
+    """A field solver on a fixed background grid (the IGA fluid).
+
+    The unknowns are one order-1 :class:`Block` (``self.block``) of shape (n_ctrl, n_fields),
+    e.g. Y = (p [Pa], u_1, u_2 [m/s], T [K]) at the control points.
+    """
+
+    dim: int
+    block: Block
+    #: indices of the velocity components inside ``block`` columns (length d)
+    velocity_components: tuple[int, ...]
+    #: residual rows of the momentum equations (length d), where couplings add forces
+    momentum_rows: tuple[int, ...]
+
+    @abc.abstractmethod
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper corners (d,) of the background domain [m]."""
+
+    @abc.abstractmethod
+    def residual_into(self, t: float, dt: float) -> Tangent:
+        """Fill ``self.block.residual`` from ``self.block.qa`` over the whole domain.
+
+        Returns the lumped tangent: ``by_order[1]`` of shape (n_ctrl, n_fields, n_fields).
+        Rows with ``block.fixed`` set must have zero residual.
+        """
+
+    @abc.abstractmethod
+    def basis_at(self, points: np.ndarray, gradients: bool = False):
+        """Background basis at points (m, d) [m].
+
+        Returns ``(indices, values, grads, inside)``: ``indices`` (m, n_local) int64 control-point
+        indices, ``values`` (m, n_local) basis values N_A(x_P), ``grads`` (m, n_local, d) [1/m]
+        or ``None`` unless asked, ``inside`` (m,) bool. Rows of points outside the domain are zero.
+        """
+
+    @abc.abstractmethod
+    def point_residual_into(self, points: np.ndarray, weights: np.ndarray,
+                            out_residual: np.ndarray, out_mass: np.ndarray) -> None:
+        """Add the Galerkin fluid residual integrated by quadrature on weighted points.
+
+        ``points`` (m, d) [m], ``weights`` (m,) [m^d]; adds to ``out_residual``
+        (n_ctrl, n_fields) and to the lumped ``out_mass`` (n_ctrl, n_fields, n_fields), at the
+        α-level state. A strong coupling subtracts the fictitious fluid over the solid this way.
+        """
+
+    @abc.abstractmethod
+    def stable_dt(self) -> DtLimit:
+        """CFL limit at the current state [s]."""
+
+    @abc.abstractmethod
+    def check(self, step: int, t: float, dt: float) -> None:
+        """Raise InstabilityError at the first non-finite or negative p, T or ρ."""
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """Nothing by default: the fluid carries no history beyond its block."""
+
+    @abc.abstractmethod
+    def integrals(self) -> dict[str, float]:
+        """Totals over the domain: ``mass`` [kg/m], ``momentum_x``.. [kg/s], ``energy`` [J/m]."""
+
+    @abc.abstractmethod
+    def density_at(self, points: np.ndarray) -> np.ndarray:
+        """Gas density (m,) [kg/m³] at points (m, d), from the α-level state."""
+
+    @abc.abstractmethod
+    def probe(self, name: str, points: np.ndarray) -> np.ndarray:
+        """Field ``name`` (``"p"``, ``"rho"``, ``"speed"`` ...) at points (m, d) from ``block.q``."""
+
+    @abc.abstractmethod
+    def field_mesh(self, refinement: int = 2):
+        """A ``meshio.Mesh`` with point data (p, rho, u, T, speed, mach) on a refined grid."""
+
+
+class ForegroundSolid(Checkpointable):
+    """A body discretised as a point cloud (PD, RKPM).
+
+    The unknowns are the displacements, an order-2 :class:`Block` (``self.block``) of shape
+    (n_points, d): ``q[0]`` displacement [m], ``q[1]`` velocity [m/s], ``q[2]`` acceleration.
+    """
+
+    dim: int
+    block: Block
+    #: reference positions (n, d) [m]
+    reference_positions: np.ndarray
+    #: reference volumes (n,) [m^d]
+    volumes: np.ndarray
+    #: lumped masses (n,) [kg] (per unit thickness in 2D)
+    masses: np.ndarray
+    #: nominal point spacing h [m], used by penalty couplings
+    spacing: float
+    #: Young's modulus E [Pa] of the material, used by penalty couplings
+    youngs_modulus: float
+    #: True when a damage model is attached
+    has_damage: bool
+
+    @abc.abstractmethod
+    def internal_force_into(self, t: float, dt: float, out: np.ndarray) -> None:
+        """Write the internal plus external force per point (n, d) [N] into ``out``.
+
+        Uses ``block.qa[0]`` (displacement at α_f) and ``block.qa[1]`` (velocity at α_f), and the
+        history at ``t_n`` (incremental materials advance over ``dt`` from it). Trial history is
+        kept until :meth:`accept_step` commits it.
+        """
+
+    @abc.abstractmethod
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """Commit trial history and damage; recompute what damage growth invalidates."""
+
+    @abc.abstractmethod
+    def stable_dt(self) -> DtLimit:
+        """Stable time step of the solid alone [s]."""
+
+    @abc.abstractmethod
+    def damage(self) -> np.ndarray:
+        """Point damage (n,) in [0, 1] (zeros without a damage model)."""
+
+    @abc.abstractmethod
+    def point_data(self) -> dict[str, np.ndarray]:
+        """Arrays per point for output (displacement, velocity, damage, plastic strain, ...)."""
+
+    def positions(self, level: bool = False) -> np.ndarray:
+        """Current positions (n, d): reference plus ``q[0]`` (``qa[0]`` when ``level``)."""
+        disp = self.block.qa[0] if level else self.block.q[0]
+        return self.reference_positions + disp
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        """Raise InstabilityError at a non-finite state or a negative Jacobian."""
+
+
+class CouplingOperator(abc.ABC):
+    """Builds the coupled :class:`System` from a background solver and solids (paper Eq. 20/21)."""
+
+    #: True if the coupling needs ``solid.has_damage`` (the damaged penalty)
+    requires_damage: bool = False
+
+    @abc.abstractmethod
+    def build_system(self, background: BackgroundSolver | None,
+                     solids: list[ForegroundSolid]) -> System:
+        """Return the system whose blocks the integrator advances."""
+
+
+class Material(abc.ABC):
+    """A constitutive law evaluated at material points (PD bonds, RKPM nodes).
+
+    History is double-buffered: ``old`` at ``t_n`` and ``new`` (trial); the caller copies new
+    into old when a step is accepted. Stresses are 3×3 Cauchy stresses [Pa] (plane strain keeps
+    σ_33). Velocity gradients are d×d [1/s].
+    """
+
+    density: float
+    youngs_modulus: float
+    poisson_ratio: float
+
+    @abc.abstractmethod
+    def history_layout(self) -> dict[str, tuple]:
+        """Per-point history arrays, ``{name: trailing shape}``, e.g. ``{"eqps": ()}``."""
+
+    @abc.abstractmethod
+    def initial_history(self, n: int) -> dict[str, np.ndarray]:
+        """Fresh history for ``n`` material points."""
+
+    @abc.abstractmethod
+    def update_stress_into(self, vel_grad: np.ndarray, dt: float, old: dict, new: dict,
+                           cauchy_out: np.ndarray) -> None:
+        """Advance the stress over ``dt`` with velocity gradient (n, d, d); write (n, 3, 3)."""
+
+    def wave_speed(self) -> float:
+        """Plane-strain P-wave speed sqrt((λ + 2μ)/ρ) [m/s]."""
+        e, nu = self.youngs_modulus, self.poisson_ratio
+        lam_2mu = e * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+        return float(np.sqrt(lam_2mu / self.density))
+
+
+class DamageModel(abc.ABC):
+    """Irreversible damage in [0, 1] at material points, from their stress and history."""
+
+    @abc.abstractmethod
+    def update_damage_into(self, cauchy: np.ndarray, history: dict, damage_old: np.ndarray,
+                           damage_new: np.ndarray) -> None:
+        """Write max(damage_old, d̃(state)) into ``damage_new`` (n,)."""
+
+
+class TimeIntegrator(abc.ABC):
+    """Advances a :class:`System` by one step."""
+
+    @abc.abstractmethod
+    def step(self, system: System, t: float, dt: float) -> None:
+        """Advance every block of ``system`` from ``t`` to ``t + dt`` in place."""
+
+
+class Output(abc.ABC):
+    """Something a run writes at a cadence (probes, fields, checkpoints)."""
+
+    @abc.abstractmethod
+    def due(self, step: int, t: float) -> bool:
+        """True if this output should be written now."""
+
+    @abc.abstractmethod
+    def write(self, simulation, step: int, t: float) -> None:
+        """Write from the simulation's current state."""
+
+    def close(self) -> None:
+        """Flush and close files (also called when a run fails)."""

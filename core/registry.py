@@ -1,0 +1,177 @@
+"""Plugin discovery and construction through pluggy.
+
+Built-in plugins register through the entry-point group ``blastfsi`` exactly like third-party
+ones (see ``pyproject.toml``). :func:`get_registry` loads them once per process.
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+from collections.abc import Callable
+from importlib import metadata
+
+import attrs
+import pluggy
+
+from . import hookspecs
+from .errors import InterfaceError, PluginError, SceneError, did_you_mean
+
+log = logging.getLogger(__name__)
+
+#: hook name for each component kind
+KIND_HOOKS = {
+    "background": "blastfsi_background_solvers",
+    "solid": "blastfsi_solids",
+    "coupling": "blastfsi_couplings",
+    "material": "blastfsi_materials",
+    "damage": "blastfsi_damage_models",
+    "gas": "blastfsi_gas_models",
+}
+
+
+@attrs.frozen
+class Component:
+    """One buildable thing a plugin offers.
+
+    ``name`` is what a scene writes in ``type = "..."``; ``config`` a frozen attrs class of its
+    parameters; ``build`` the constructor (signature per kind in ``core/hookspecs.py``);
+    ``interface`` the ABC the built object must implement (checked at build time).
+    """
+
+    kind: str
+    name: str
+    config: type
+    build: Callable
+    summary: str = ""
+    interface: type | None = None
+
+
+@attrs.frozen
+class PluginInfo:
+    name: str
+    module: str
+    distribution: str
+    version: str
+
+
+class Registry:
+    """The components offered by every registered plugin, by kind and name."""
+
+    def __init__(self):
+        self.pm = pluggy.PluginManager(hookspecs.PROJECT)
+        self.pm.add_hookspecs(hookspecs)
+        self.plugins: list[PluginInfo] = []
+        self._components: dict[str, dict[str, Component]] | None = None
+        self._owner: dict[tuple[str, str], PluginInfo] = {}
+
+    def register(self, module, name: str | None = None, distribution: str = "(local)",
+                 version: str = "") -> None:
+        """Register a plugin module or object (used for entry points and for tests)."""
+        name = name or getattr(module, "__name__", repr(module))
+        try:
+            self.pm.register(module, name=name)
+        except ValueError as err:
+            raise PluginError(f"plugin {name!r} cannot be registered: {err}") from None
+        except pluggy.PluginValidationError as err:
+            raise PluginError(f"plugin {name!r} is invalid: {err}") from None
+        info = PluginInfo(name, getattr(module, "__name__", name), distribution, version)
+        self.plugins.append(info)
+        self._components = None
+
+    def load_entry_points(self) -> None:
+        for ep in metadata.entry_points(group=hookspecs.PROJECT):
+            if self.pm.has_plugin(ep.name):
+                continue
+            try:
+                module = ep.load()
+            except Exception as err:  # a broken third-party plugin must not hide the others
+                log.warning("plugin %s (%s) failed to load: %s", ep.name, ep.value, err)
+                continue
+            dist = ep.dist.name if ep.dist else "(unknown)"
+            version = ep.dist.version if ep.dist else ""
+            self.register(module, name=ep.name, distribution=dist, version=version)
+
+    def _collect(self) -> dict[str, dict[str, Component]]:
+        if self._components is not None:
+            return self._components
+        table: dict[str, dict[str, Component]] = {k: {} for k in KIND_HOOKS}
+        for kind, hook_name in KIND_HOOKS.items():
+            hook = getattr(self.pm.hook, hook_name)
+            for impl in hook.get_hookimpls():
+                owner = next((p for p in self.plugins if p.name == self.pm.get_name(impl.plugin)),
+                             None)
+                for comp in impl.function() or []:
+                    if not isinstance(comp, Component) or comp.kind != kind:
+                        raise PluginError(
+                            f"plugin {impl.plugin_name!r}: {hook_name} must return Component "
+                            f"entries of kind {kind!r} (got {comp!r})")
+                    if comp.name in table[kind]:
+                        other = self._owner.get((kind, comp.name))
+                        raise PluginError(
+                            f"{kind} {comp.name!r} is registered twice (by "
+                            f"{impl.plugin_name!r} and {other.name if other else '?'!r}); "
+                            "rename one of them")
+                    table[kind][comp.name] = comp
+                    if owner:
+                        self._owner[(kind, comp.name)] = owner
+        self._components = table
+        return table
+
+    def names(self, kind: str) -> list[str]:
+        return sorted(self._collect()[kind])
+
+    def components(self, kind: str) -> list[Component]:
+        return [self._collect()[kind][n] for n in self.names(kind)]
+
+    def owner(self, kind: str, name: str) -> PluginInfo | None:
+        self._collect()
+        return self._owner.get((kind, name))
+
+    def get(self, kind: str, name: str, path: str = "") -> Component:
+        """The component ``name`` of ``kind``; unknown names answer with the registered ones."""
+        if kind not in KIND_HOOKS:
+            raise PluginError(f"unknown component kind {kind!r}; {did_you_mean(kind, KIND_HOOKS)}")
+        table = self._collect()[kind]
+        if name not in table:
+            raise SceneError(path or kind, f"unknown {kind} type", value=name,
+                             hint=did_you_mean(name, table))
+        return table[name]
+
+    def build(self, kind: str, name: str, config, *args, path: str = ""):
+        """Build a component and check that the result implements its interface."""
+        comp = self.get(kind, name, path)
+        obj = comp.build(config, *args)
+        if comp.interface is not None:
+            check_implements(obj, comp.interface, f"{kind} {name!r}")
+        return obj
+
+
+def check_implements(obj, interface: type, what: str) -> None:
+    """Raise InterfaceError naming the abstract methods that ``obj``'s class leaves out."""
+    if isinstance(obj, interface):
+        missing = sorted(getattr(type(obj), "__abstractmethods__", ()))
+        if not missing:
+            return
+    else:
+        missing = sorted(name for name, member in inspect.getmembers(interface)
+                         if getattr(member, "__isabstractmethod__", False)
+                         and not hasattr(obj, name))
+        if not missing:
+            raise InterfaceError(f"{what}: built object {type(obj).__name__} is not a "
+                                 f"{interface.__name__}; subclass it")
+    raise InterfaceError(f"{what}: {type(obj).__name__} does not implement "
+                         f"{', '.join(missing)} of {interface.__name__}; add these methods")
+
+
+_REGISTRY: Registry | None = None
+
+
+def get_registry(reload: bool = False) -> Registry:
+    """The process-wide registry with every entry-point plugin loaded."""
+    global _REGISTRY
+    if _REGISTRY is None or reload:
+        reg = Registry()
+        reg.load_entry_points()
+        _REGISTRY = reg
+    return _REGISTRY

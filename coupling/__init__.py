@@ -1,0 +1,1 @@
+"""Coupling operators between a background solver and foreground solids."""

@@ -1,0 +1,1 @@
+"""Built-in blastfsi plugins: solvers, solids, materials."""
