@@ -1,0 +1,173 @@
+"""Explicit generalized-α predictor–multicorrector over blocks of unknowns, with a lumped LHS.
+
+Parameters (Jansen–Whiting–Hulbert, first-order form; formulation-notes §b.1)::
+
+    α_m = ½ (3 − ρ∞)/(1 + ρ∞),   α_f = 1/(1 + ρ∞),   γ = ½ + α_m − α_f,   β = ¼ (1 + α_m − α_f)²
+
+One set of parameters serves every block, first and second order alike, as in the paper's codes:
+a strongly coupled solid's velocity *is* the fluid's, so the two must share α.
+
+Step (for a block of order k with derivatives q[0..k]; Δ is the increment of q[k]):
+
+* predictor: q[k] ← ((γ − 1)/γ) q[k]_n, q[k−1] ← q[k−1]_n, and for k = 2
+  q[0] ← q[0]_n + Δt q[1]_n + ½Δt² ((1 − 2β) q[2]_n + 2β q[2]⁰) (a Newmark-consistent start);
+* each pass: α-levels ``qa[i] = q[i]_n + α_f (q[i] − q[i]_n)`` for i < k and α_m for i = k;
+  the system fills R; the integrator solves ``LHS Δ = −R`` per node with
+  ``LHS = α_m ∂R/∂q[k] + α_f γ Δt ∂R/∂q[k−1] (+ α_f β Δt² ∂R/∂q[0])``, the rows in
+  ``block.fixed`` replaced by identity; then ``q[k] += Δ``, ``q[k−1] += γΔt Δ``,
+  ``q[k−2] += βΔt² Δ``.
+
+With only the mass in the Tangent the scheme is explicit; at least three passes are needed for
+undamped oscillation (``docs/verification/integrator.md``). With the full linear tangent one pass is
+the implicit generalized-α method.
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from .blocks import Block, Tangent
+from .interfaces import System, TimeIntegrator
+from .linalg import solve_blocks_into
+
+
+@attrs.frozen
+class AlphaParameters:
+    rho_inf: float
+    alpha_m: float
+    alpha_f: float
+    gamma: float
+    beta: float
+
+    @classmethod
+    def from_rho_inf(cls, rho_inf: float) -> "AlphaParameters":
+        if not 0.0 <= rho_inf <= 1.0:
+            raise ValueError(f"rho_inf must lie in [0, 1] (got {rho_inf})")
+        alpha_m = 0.5 * (3.0 - rho_inf) / (1.0 + rho_inf)
+        alpha_f = 1.0 / (1.0 + rho_inf)
+        gamma = 0.5 + alpha_m - alpha_f
+        beta = 0.25 * (1.0 + alpha_m - alpha_f) ** 2
+        return cls(rho_inf, alpha_m, alpha_f, gamma, beta)
+
+
+class GeneralizedAlpha(TimeIntegrator):
+    """The paper's explicit generalized-α predictor–multicorrector.
+
+    ``rho_inf`` in [0, 1] is the spectral radius at infinity; ``passes`` ≥ 1 corrector passes.
+    Work arrays are allocated once per block and reused.
+    """
+
+    def __init__(self, rho_inf: float = 0.5, passes: int = 3):
+        if int(passes) != passes or passes < 1:
+            raise ValueError(f"passes must be a whole number >= 1 (got {passes})")
+        self.params = AlphaParameters.from_rho_inf(rho_inf)
+        self.passes = int(passes)
+        self._old: dict[str, list[np.ndarray]] = {}
+        self._delta: dict[str, np.ndarray] = {}
+        self._lhs_work: dict[str, dict] = {}
+
+    def _work(self, block: Block):
+        old = self._old.get(block.name)
+        if old is None or old[0].shape != block.shape:
+            old = [np.empty(block.shape) for _ in block.q]
+            self._old[block.name] = old
+            self._delta[block.name] = np.empty(block.shape)
+        return old, self._delta[block.name]
+
+    def step(self, system: System, t: float, dt: float) -> None:
+        p = self.params
+        blocks = system.blocks
+        for block in blocks:
+            old, _ = self._work(block)
+            for src, dst in zip(block.q, old):
+                np.copyto(dst, src)
+            _predict(block, old, dt, p)
+        t_alpha = t + p.alpha_f * dt
+        for _ in range(self.passes):
+            for block in blocks:
+                _set_levels(block, self._old[block.name], p)
+            tangents = system.evaluate(t_alpha, dt)
+            for block in blocks:
+                delta = self._delta[block.name]
+                work = self._lhs_work.setdefault(block.name, {})
+                solve_lumped_into(block, tangents[block.name], dt, p, delta, work)
+                _update(block, delta, dt, p)
+            system.after_pass(t_alpha, dt)
+        system.accept_step(t + dt, dt)
+
+
+def _predict(block: Block, old, dt: float, p: AlphaParameters) -> None:
+    k = block.order
+    block.q[k][...] = ((p.gamma - 1.0) / p.gamma) * old[k]
+    block.q[k - 1][...] = old[k - 1]
+    if k == 2:
+        block.q[0][...] = old[0] + dt * old[1] + 0.5 * dt * dt * (
+            (1.0 - 2.0 * p.beta) * old[2] + 2.0 * p.beta * block.q[2])
+
+
+def _set_levels(block: Block, old, p: AlphaParameters) -> None:
+    k = block.order
+    for i in range(k + 1):
+        a = p.alpha_m if i == k else p.alpha_f
+        np.subtract(block.q[i], old[i], out=block.qa[i])
+        block.qa[i] *= a
+        block.qa[i] += old[i]
+
+
+def _update(block: Block, delta: np.ndarray, dt: float, p: AlphaParameters) -> None:
+    k = block.order
+    block.q[k] += delta
+    block.q[k - 1] += (p.gamma * dt) * delta
+    if k == 2:
+        block.q[0] += (p.beta * dt * dt) * delta
+
+
+def lhs_coefficients(order: int, dt: float, p: AlphaParameters) -> list[float]:
+    """Coefficient of ∂R/∂q[i] in the LHS, for i = 0..order."""
+    if order == 1:
+        return [p.alpha_f * p.gamma * dt, p.alpha_m]
+    return [p.alpha_f * p.beta * dt * dt, p.alpha_f * p.gamma * dt, p.alpha_m]
+
+
+def solve_lumped_into(block: Block, tangent: Tangent, dt: float, p: AlphaParameters,
+                      out: np.ndarray, work: dict | None = None) -> None:
+    """Solve ``LHS Δ = −R`` node by node; fixed DOFs get Δ = 0.
+
+    Diagonal tangents are solved by division; dense per-node blocks by
+    :func:`~blastfsi.core.linalg.solve_blocks_into`. ``work`` caches the dense LHS buffer.
+    """
+    if tangent.by_order[block.order] is None:
+        raise ValueError(f"block {block.name!r}: the tangent has no mass (∂R/∂q[{block.order}])")
+    coeffs = lhs_coefficients(block.order, dt, p)
+    parts = [(c, m) for c, m in zip(coeffs, tangent.by_order) if m is not None]
+    if all(m.ndim == 2 for _, m in parts):
+        c0, m0 = parts[0]
+        np.multiply(m0, c0, out=out)
+        for c, m in parts[1:]:
+            out += c * m
+        np.divide(block.residual, out, out=out)
+        np.negative(out, out=out)
+        out[block.fixed] = 0.0
+        return
+    n, k = block.shape
+    lhs = work.get("lhs") if work is not None else None
+    if lhs is None or lhs.shape != (n, k, k):
+        lhs = np.empty((n, k, k))
+        if work is not None:
+            work["lhs"] = lhs
+    diag = np.arange(k)
+    first = True
+    for c, m in parts:
+        if m.ndim == 3 and first:
+            np.multiply(m, c, out=lhs)
+        elif m.ndim == 3:
+            lhs += c * m
+        else:
+            if first:
+                lhs[...] = 0.0
+            lhs[:, diag, diag] += c * m
+        first = False
+    rhs = work.setdefault("rhs", np.empty((n, k))) if work is not None else np.empty((n, k))
+    np.negative(block.residual, out=rhs)
+    solve_blocks_into(lhs, rhs, block.fixed, out)

@@ -1,0 +1,112 @@
+"""Systems without coupling: a fluid alone, or solids alone (each body on its own).
+
+Couplings build their own :class:`~blastfsi.core.interfaces.System`; this one serves scenes that
+hold only one kind of participant, and is the base the couplings' systems share: it owns the
+list of participants, their checkpoint state, stability limits, checks and integrals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .blocks import DtLimit, Tangent
+from .interfaces import BackgroundSolver, ForegroundSolid, System
+
+
+class ParticipantSystem(System):
+    """Shared plumbing: checkpoint state, stability limits, checks and integrals of participants."""
+
+    def __init__(self, background: BackgroundSolver | None, solids: list[ForegroundSolid],
+                 solid_names: list[str] | None = None):
+        self.background = background
+        self.solids = list(solids)
+        self.solid_names = solid_names or [f"body{i}" for i in range(len(self.solids))]
+        self.blocks = []
+        self._forces = [np.zeros((s.block.shape)) for s in self.solids]
+
+    def participants(self):
+        if self.background is not None:
+            yield "background", self.background
+        yield from zip(self.solid_names, self.solids)
+
+    def state_dict(self) -> dict:
+        state = {}
+        for name, part in self.participants():
+            for key, value in part.state_dict().items():
+                state[f"{name}/{key}"] = value
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        for name, part in self.participants():
+            prefix = f"{name}/"
+            part.load_state_dict({k[len(prefix):]: v for k, v in state.items()
+                                  if k.startswith(prefix)})
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        for _, part in self.participants():
+            part.accept_step(t_new, dt)
+
+    def stable_dt(self) -> list[DtLimit]:
+        return [part.stable_dt() for _, part in self.participants()]
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        for _, part in self.participants():
+            part.check(step, t, dt)
+
+    def integrals(self) -> dict[str, float]:
+        out: dict[str, float] = {}
+        if self.background is not None:
+            for key, value in self.background.integrals().items():
+                out[f"fluid_{key}"] = float(value)
+        for name, solid in zip(self.solid_names, self.solids):
+            out.update(solid_integrals(name, solid))
+        return out
+
+
+def solid_integrals(name: str, solid: ForegroundSolid) -> dict[str, float]:
+    """Mass, momentum and kinetic energy of a solid from its block (per unit thickness in 2D)."""
+    m = solid.masses
+    v = solid.block.q[1]
+    out = {f"{name}_mass": float(m.sum())}
+    for i in range(v.shape[1]):
+        out[f"{name}_momentum_{'xyz'[i]}"] = float(m @ v[:, i])
+    out[f"{name}_kinetic_energy"] = float(0.5 * np.sum(m[:, None] * v * v))
+    com = (m[:, None] * solid.positions()).sum(axis=0) / m.sum()
+    for i in range(v.shape[1]):
+        out[f"{name}_com_{'xyz'[i]}"] = float(com[i])
+    return out
+
+
+class UncoupledSystem(ParticipantSystem):
+    """A fluid alone, or solids that each advance on their own (no coupling).
+
+    Fluid residual: the background solver's. Solid residual: ``R = M a − F(d, v)`` with the
+    lumped mass as the tangent.
+    """
+
+    def __init__(self, background: BackgroundSolver | None = None,
+                 solids: list[ForegroundSolid] | None = None, solid_names=None):
+        super().__init__(background, solids or [], solid_names)
+        if background is None and not self.solids:
+            raise ValueError("an uncoupled system needs a background solver or at least one solid")
+        if background is not None and self.solids:
+            raise ValueError("a fluid together with solids needs a coupling operator")
+        if background is not None:
+            self.blocks.append(background.block)
+        self._solid_mass = []
+        for solid in self.solids:
+            self.blocks.append(solid.block)
+            self._solid_mass.append(np.repeat(solid.masses[:, None], solid.dim, axis=1))
+
+    def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
+        tangents = {}
+        if self.background is not None:
+            tangents[self.background.block.name] = self.background.residual_into(t, dt)
+        for solid, mass, force in zip(self.solids, self._solid_mass, self._forces):
+            solid.internal_force_into(t, dt, force)
+            block = solid.block
+            np.multiply(mass, block.qa[2], out=block.residual)
+            block.residual -= force
+            block.residual[block.fixed] = 0.0
+            tangents[block.name] = Tangent.mass_only(2, mass)
+        return tangents
