@@ -1,0 +1,295 @@
+"""numba kernels of the hypoelastic / J2 materials and the damage laws.
+
+Pure functions over flat arrays and scalars (never ``self`` or attrs objects); every kernel has a
+plain-numpy twin in :mod:`.reference` and a test that they agree.
+
+Data layout (``n`` material points: PD bonds or RKPM nodes):
+
+* ``vel_grad`` (n, d, d), d = 2 (plane strain) or 3; embedded into 3×3 with zero third row and
+  column in 2D, so D_33 = 0 and σ_33 is kept.
+* history arrays: ``stress`` (n, 3, 3) unrotated Cauchy stress σ̂ [Pa], ``stretch`` (n, 3, 3) left
+  stretch V, ``rotation`` (n, 3, 3) rotation R, ``eqps`` (n,) equivalent plastic strain ε̄p.
+* ``work`` (8, 3, 3) scratch owned by the caller (allocated once, reused every call).
+
+Kinematics (Flanagan–Taylor / Green–Naghdi, formulation-notes §d.1), per point:
+D = sym L, W = skew L, z_i = ε_ikj (D V)_jk, w_i = −½ ε_ijk W_jk, ω = w + (tr V I − V)⁻¹ z,
+Ω = [ω]×, Q = exp(Δt Ω) = I + (sin θ/|ω|) Ω + ((1 − cos θ)/|ω|²) Ω² with θ = Δt|ω| (the PLUS
+sign: the public codes flip it and lose orthogonality), R⁺ = Q R, V⁺ = V + Δt (L V − V Ω),
+d = R⁺ᵀ D R⁺, σ = R⁺ σ̂⁺ R⁺ᵀ.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# slots of the (8, 3, 3) scratch array
+_L, _D, _OM, _Q, _DH, _S, _T1, _T2 = range(8)
+
+
+@njit(cache=True)
+def _embed(vel_grad, k, d, out):
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.0
+    for i in range(d):
+        for j in range(d):
+            out[i, j] = vel_grad[k, i, j]
+
+
+@njit(cache=True)
+def _matmul(a, b, out):
+    for i in range(3):
+        for j in range(3):
+            s = 0.0
+            for m in range(3):
+                s += a[i, m] * b[m, j]
+            out[i, j] = s
+
+
+@njit(cache=True)
+def _rotation_step(L, dt, v_old, r_old, v_new, r_new, work):
+    """One Flanagan–Taylor step at one point; writes V⁺, R⁺ and d = R⁺ᵀ D R⁺ into work[_DH]."""
+    D = work[_D]
+    om = work[_OM]
+    Q = work[_Q]
+    t1 = work[_T1]
+    t2 = work[_T2]
+    for i in range(3):
+        for j in range(3):
+            D[i, j] = 0.5 * (L[i, j] + L[j, i])
+    # w = axial vector of W = skew L
+    w1 = 0.5 * (L[2, 1] - L[1, 2])
+    w2 = 0.5 * (L[0, 2] - L[2, 0])
+    w3 = 0.5 * (L[1, 0] - L[0, 1])
+    # z_i = eps_ikj (D V)_jk
+    _matmul(D, v_old, t1)
+    z1 = t1[2, 1] - t1[1, 2]
+    z2 = t1[0, 2] - t1[2, 0]
+    z3 = t1[1, 0] - t1[0, 1]
+    # M = tr V I - V; solve M y = z by the adjugate (M is SPD-like for V near I)
+    tr = v_old[0, 0] + v_old[1, 1] + v_old[2, 2]
+    m00 = tr - v_old[0, 0]
+    m01 = -v_old[0, 1]
+    m02 = -v_old[0, 2]
+    m10 = -v_old[1, 0]
+    m11 = tr - v_old[1, 1]
+    m12 = -v_old[1, 2]
+    m20 = -v_old[2, 0]
+    m21 = -v_old[2, 1]
+    m22 = tr - v_old[2, 2]
+    c00 = m11 * m22 - m12 * m21
+    c01 = m02 * m21 - m01 * m22
+    c02 = m01 * m12 - m02 * m11
+    c10 = m12 * m20 - m10 * m22
+    c11 = m00 * m22 - m02 * m20
+    c12 = m02 * m10 - m00 * m12
+    c20 = m10 * m21 - m11 * m20
+    c21 = m01 * m20 - m00 * m21
+    c22 = m00 * m11 - m01 * m10
+    det = m00 * c00 + m01 * c10 + m02 * c20
+    o1 = w1 + (c00 * z1 + c01 * z2 + c02 * z3) / det
+    o2 = w2 + (c10 * z1 + c11 * z2 + c12 * z3) / det
+    o3 = w3 + (c20 * z1 + c21 * z2 + c22 * z3) / det
+    om[0, 0] = 0.0
+    om[0, 1] = -o3
+    om[0, 2] = o2
+    om[1, 0] = o3
+    om[1, 1] = 0.0
+    om[1, 2] = -o1
+    om[2, 0] = -o2
+    om[2, 1] = o1
+    om[2, 2] = 0.0
+    nrm = math.sqrt(o1 * o1 + o2 * o2 + o3 * o3)
+    theta = dt * nrm
+    if theta < 1e-8:
+        # series: sin θ/|ω| = Δt(1 − θ²/6), (1 − cos θ)/|ω|² = Δt²(½ − θ²/24); θ² < 1e-16
+        s1 = dt
+        s2 = 0.5 * dt * dt
+    else:
+        s1 = math.sin(theta) / nrm
+        sh = math.sin(0.5 * theta)
+        s2 = 2.0 * sh * sh / (nrm * nrm)  # 1 − cos θ = 2 sin²(θ/2), no cancellation
+    _matmul(om, om, t1)
+    for i in range(3):
+        for j in range(3):
+            Q[i, j] = s1 * om[i, j] + s2 * t1[i, j]
+        Q[i, i] += 1.0
+    _matmul(Q, r_old, r_new)
+    # V⁺ = V + Δt (L V − V Ω)
+    _matmul(L, v_old, t1)
+    _matmul(v_old, om, t2)
+    for i in range(3):
+        for j in range(3):
+            v_new[i, j] = v_old[i, j] + dt * (t1[i, j] - t2[i, j])
+    # d = R⁺ᵀ D R⁺
+    dh = work[_DH]
+    _matmul(D, r_new, t1)
+    for i in range(3):
+        for j in range(3):
+            s = 0.0
+            for m in range(3):
+                s += r_new[m, i] * t1[m, j]
+            dh[i, j] = s
+
+
+@njit(cache=True)
+def _rotate_out(r, s_hat, out, k, t1):
+    """out[k] = R σ̂ Rᵀ."""
+    _matmul(r, s_hat, t1)
+    for i in range(3):
+        for j in range(3):
+            s = 0.0
+            for m in range(3):
+                s += t1[i, m] * r[j, m]
+            out[k, i, j] = s
+
+
+@njit(cache=True)
+def _elastic_trial(s_old, dh, dt, lam, mu, s_new):
+    tr = dh[0, 0] + dh[1, 1] + dh[2, 2]
+    for i in range(3):
+        for j in range(3):
+            s_new[i, j] = s_old[i, j] + dt * 2.0 * mu * dh[i, j]
+        s_new[i, i] += dt * lam * tr
+
+
+@njit(cache=True)
+def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                            stress_new, stretch_new, rotation_new, cauchy_out, work):
+    """Hypoelastic linear elasticity (Lamé λ, μ [Pa]) in the unrotated frame, n points."""
+    n = vel_grad.shape[0]
+    d = vel_grad.shape[1]
+    L = work[_L]
+    for k in range(n):
+        _embed(vel_grad, k, d, L)
+        _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k], rotation_new[k],
+                       work)
+        _elastic_trial(stress_old[k], work[_DH], dt, lam, mu, stress_new[k])
+        _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
+
+
+@njit(cache=True)
+def yield_stress(eqps, sy0, hard, ssat, rate):
+    """σ_y(ε̄p) = σ_y0 + (σ_sat − σ_y0)(1 − e^{−δ ε̄p}) + H ε̄p (linear: σ_sat = σ_y0)."""
+    return sy0 + (ssat - sy0) * (1.0 - math.exp(-rate * eqps)) + hard * eqps
+
+
+@njit(cache=True)
+def _yield_slope(eqps, sy0, hard, ssat, rate):
+    return (ssat - sy0) * rate * math.exp(-rate * eqps) + hard
+
+
+@njit(cache=True)
+def radial_return(s, eqps_old, lam, mu, sy0, hard, ssat, rate, tol, max_iter):
+    """Return-map the trial unrotated stress ``s`` (3×3, in place); the new ε̄p."""
+    p = (s[0, 0] + s[1, 1] + s[2, 2]) / 3.0
+    j2 = 0.0
+    for i in range(3):
+        for j in range(3):
+            dev = s[i, j] - (p if i == j else 0.0)
+            j2 += dev * dev
+    q = math.sqrt(1.5 * j2)
+    f = q - yield_stress(eqps_old, sy0, hard, ssat, rate)
+    if f <= 0.0:
+        return eqps_old
+    g3 = 3.0 * mu
+    dgam = 0.0
+    for _ in range(max_iter):
+        res = q - g3 * dgam - yield_stress(eqps_old + dgam, sy0, hard, ssat, rate)
+        if abs(res) <= tol * sy0:
+            break
+        dgam += res / (g3 + _yield_slope(eqps_old + dgam, sy0, hard, ssat, rate))
+    scale = 1.0 - g3 * dgam / q
+    for i in range(3):
+        for j in range(3):
+            if i == j:
+                s[i, j] = p + scale * (s[i, j] - p)
+            else:
+                s[i, j] = scale * s[i, j]
+    return eqps_old + dgam
+
+
+@njit(cache=True)
+def j2_update_into(vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
+                   stress_old, stretch_old, rotation_old, eqps_old,
+                   stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work):
+    """Hypoelastic J2 plasticity with radial return (formulation-notes §d.2), n points."""
+    n = vel_grad.shape[0]
+    d = vel_grad.shape[1]
+    L = work[_L]
+    for k in range(n):
+        _embed(vel_grad, k, d, L)
+        _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k], rotation_new[k],
+                       work)
+        _elastic_trial(stress_old[k], work[_DH], dt, lam, mu, stress_new[k])
+        eqps_new[k] = radial_return(stress_new[k], eqps_old[k], lam, mu, sy0, hard, ssat, rate,
+                                    tol, max_iter)
+        _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
+
+
+@njit(cache=True)
+def ramp(r, r_th, r_cr):
+    """0 for r ≤ r_th, 1 for r ≥ r_cr, linear in between."""
+    if r <= r_th:
+        return 0.0
+    if r >= r_cr:
+        return 1.0
+    return (r - r_th) / (r_cr - r_th)
+
+
+@njit(cache=True)
+def ductile_damage_into(eqps, eps_th, eps_cr, damage_old, damage_new):
+    """d⁺ = max(d, ramp(ε̄p; ε_th, ε_cr)) (formulation-notes §d.3)."""
+    for k in range(eqps.shape[0]):
+        damage_new[k] = max(damage_old[k], ramp(eqps[k], eps_th, eps_cr))
+
+
+@njit(cache=True)
+def principal_extremes(s):
+    """(largest, smallest) eigenvalue of the symmetric 3×3 ``s``.
+
+    Plane states (σ13 = σ23 = 0) use the in-plane closed form against σ33; general states the
+    trigonometric (Smith 1961) closed form.
+    """
+    if s[0, 2] == 0.0 and s[1, 2] == 0.0 and s[2, 0] == 0.0 and s[2, 1] == 0.0:
+        c = 0.5 * (s[0, 0] + s[1, 1])
+        r = math.sqrt(0.25 * (s[0, 0] - s[1, 1]) ** 2 + 0.5 * (s[0, 1] ** 2 + s[1, 0] ** 2))
+        return max(c + r, s[2, 2]), min(c - r, s[2, 2])
+    a01 = 0.5 * (s[0, 1] + s[1, 0])
+    a02 = 0.5 * (s[0, 2] + s[2, 0])
+    a12 = 0.5 * (s[1, 2] + s[2, 1])
+    m = (s[0, 0] + s[1, 1] + s[2, 2]) / 3.0
+    b00 = s[0, 0] - m
+    b11 = s[1, 1] - m
+    b22 = s[2, 2] - m
+    p2 = (b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0
+    if p2 == 0.0:
+        return m, m
+    p = math.sqrt(p2)
+    detb = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+            + a02 * (a01 * a12 - b11 * a02))
+    r = 0.5 * detb / (p * p2)
+    r = min(1.0, max(-1.0, r))
+    phi = math.acos(r) / 3.0
+    e1 = m + 2.0 * p * math.cos(phi)
+    e3 = m + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    return e1, e3
+
+
+@njit(cache=True)
+def brittle_damage_into(cauchy, sigma_t, r_th, r_cr, use_compression, sigma_c, damage_old,
+                        damage_new):
+    """d⁺ = max(d, ramp(σ_max/σ_t), ramp(−σ_min/σ_c)) (formulation-notes §d.4).
+
+    ``sigma_c`` is the compressive strength as a positive magnitude; the compressive ramp is
+    applied only when ``use_compression``.
+    """
+    for k in range(cauchy.shape[0]):
+        smax, smin = principal_extremes(cauchy[k])
+        dk = ramp(smax / sigma_t, r_th, r_cr)
+        if use_compression:
+            dk = max(dk, ramp(-smin / sigma_c, r_th, r_cr))
+        damage_new[k] = max(damage_old[k], dk)
