@@ -1,0 +1,48 @@
+"""Checkpoint/restart gives the bit-identical state of an uninterrupted run."""
+
+import numpy as np
+import pytest
+
+from blastfsi.core.errors import CheckpointError
+from blastfsi.core.odes import FirstOrderODE, SecondOrderODE
+from blastfsi.core.outputs import read_checkpoint, read_series
+from blastfsi.core.scene import OutputConfig, TimeConfig
+from blastfsi.core.simulation import Simulation
+
+SYSTEMS = {
+    "first_order": lambda: FirstOrderODE([[0.0, -3.0], [3.0, -0.1]], [1.0, 0.5]),
+    "second_order": lambda: SecondOrderODE([1.0, 2.0], [0.1, 0.0], [4.0, 9.0], [1.0, -1.0],
+                                           [0.0, 0.3]),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(SYSTEMS))
+def test_restart_is_bit_identical(tmp_path, kind):
+    time = TimeConfig(end=1.0, dt=0.01)
+    straight = Simulation.for_system(SYSTEMS[kind](), time, write=False).run()
+
+    out = OutputConfig(checkpoint_every=37, fields=False)
+    first = Simulation.for_system(SYSTEMS[kind](), TimeConfig(end=1.0, dt=0.01, max_steps=60),
+                                  out, run_dir=tmp_path / "run")
+    first.run()
+    resumed = Simulation.for_system(SYSTEMS[kind](), time, out, run_dir=tmp_path / "run")
+    resumed.restore()  # newest checkpoint: step 60 (written at the max_steps stop)
+    assert resumed.step_index == 60
+    resumed.run()
+    for a, b in zip(straight.system.blocks[0].q, resumed.system.blocks[0].q):
+        assert np.array_equal(a, b)  # bit-identical, not merely close
+    series = read_series(tmp_path / "run")
+    assert np.array_equal(series["step"], np.arange(101))  # no row lost or duplicated
+
+
+def test_checkpoint_is_atomic_and_checked(tmp_path):
+    sim = Simulation.for_system(SYSTEMS["first_order"](), TimeConfig(end=0.1, dt=0.01),
+                                OutputConfig(fields=False), run_dir=tmp_path)
+    path = sim.checkpoint()
+    assert not list(path.parent.glob("*.tmp"))
+    state, step, t, _ = read_checkpoint(path)
+    assert step == 0 and t == 0.0 and np.array_equal(state["q0"], [[1.0, 0.5]])
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(b"not hdf5")
+    with pytest.raises(CheckpointError, match="bad.h5"):
+        read_checkpoint(bad)
