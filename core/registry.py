@@ -36,7 +36,9 @@ class Component:
 
     ``name`` is what a scene writes in ``type = "..."``; ``config`` a frozen attrs class of its
     parameters; ``build`` the constructor (signature per kind in ``core/hookspecs.py``);
-    ``interface`` the ABC the built object must implement (checked at build time).
+    ``interface`` the ABC the built object must implement (checked at build time);
+    ``example`` returns a small valid config, which the conformance suite
+    (``blastfsi.core.testing``) builds for every registered component.
     """
 
     kind: str
@@ -45,6 +47,7 @@ class Component:
     build: Callable
     summary: str = ""
     interface: type | None = None
+    example: Callable | None = None
 
 
 @attrs.frozen
@@ -141,7 +144,14 @@ class Registry:
     def build(self, kind: str, name: str, config, *args, path: str = ""):
         """Build a component and check that the result implements its interface."""
         comp = self.get(kind, name, path)
-        obj = comp.build(config, *args)
+        try:
+            obj = comp.build(config, *args)
+        except TypeError as err:
+            if "abstract" not in str(err):
+                raise
+            raise InterfaceError(f"{kind} {name!r}: {err}; implement the missing methods of "
+                                 f"{comp.interface.__name__ if comp.interface else 'its interface'}"
+                                 ) from None
         if comp.interface is not None:
             check_implements(obj, comp.interface, f"{kind} {name!r}")
         return obj

@@ -1,0 +1,156 @@
+"""The ``blastfsi`` command line: run, check, plugins, plot.
+
+The CLI owns the terminal: library code logs; here errors of the project's own types become one
+line on stderr and exit status 2 (bad input) or 3 (a run that went unstable), never a traceback.
+Imports are deferred so that ``blastfsi --help`` starts fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import shutil
+import sys
+from pathlib import Path
+
+EXIT_INPUT, EXIT_UNSTABLE = 2, 3
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="blastfsi", description="Immersed FSI under air blast: "
+                                "IGA compressible flow, peridynamic/RKPM solids, swappable couplings.")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a scene file", description="Run a scene to its end time, "
+                         "writing the run directory (series, fields, checkpoints, log).")
+    run.add_argument("scene", help="scene file (TOML)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a scene value, e.g. --set coupling.beta=3 (repeatable)")
+    run.add_argument("-o", "--out", help="run directory (default: output.directory or runs/NAME)")
+    run.add_argument("--restart", action="store_true",
+                     help="resume from the newest checkpoint in the run directory")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--plot", action="store_true", help="write figures at the end")
+
+    chk = sub.add_parser("check", help="validate a scene without running it",
+                         description="Build and validate a scene; print a summary.")
+    chk.add_argument("scene")
+    chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    chk.add_argument("--build", action="store_true",
+                     help="also build every part (solver, solids, coupling) and report sizes")
+
+    plg = sub.add_parser("plugins", help="list registered plugins and their components",
+                         description="List every plugin with its package and version.")
+    plg.add_argument("--keys", action="store_true", help="also list each component's config keys")
+
+    plot = sub.add_parser("plot", help="plot a run directory's time series",
+                          description="Write PNG figures of a run's time series into RUN_DIR/figures.")
+    plot.add_argument("run_dir")
+    return p
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
+                        format="%(levelname)s %(name)s: %(message)s")
+    from .errors import BlastFSIError, InstabilityError
+
+    try:
+        return {"run": _run, "check": _check, "plugins": _plugins, "plot": _plot}[args.command](args)
+    except InstabilityError as err:
+        print(f"blastfsi: {err}", file=sys.stderr)
+        return EXIT_UNSTABLE
+    except BlastFSIError as err:
+        print(f"blastfsi: {err}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("blastfsi: interrupted; outputs written so far are kept", file=sys.stderr)
+        return 130
+
+
+def _run(args) -> int:
+    from .scene import Scene
+    from .simulation import Simulation
+
+    scene = Scene.from_toml(args.scene, args.set)
+    sim = Simulation(scene, run_dir=args.out)
+    if args.restart:
+        sim.restore()
+    else:
+        shutil.copyfile(args.scene, sim.run_dir / "scene.toml")
+    sim.run(progress=not args.no_progress and sys.stderr.isatty())
+    print(f"finished {scene.name}: {sim.step_index} steps to t = {sim.t:.6g} s in "
+          f"{sim.wall_time:.1f} s; outputs in {sim.run_dir}")
+    if args.plot or scene.output.figures:
+        from .plotting import plot_run
+
+        for path in plot_run(sim.run_dir):
+            print(f"  figure {path}")
+    return 0
+
+
+def _check(args) -> int:
+    from .scene import Scene
+
+    scene = Scene.from_toml(args.scene, args.set)
+    print(f"scene {scene.name!r} is valid")
+    if scene.background is not None:
+        print(f"  background: {scene.background.type}")
+    for body in scene.bodies:
+        damage = f", damage {body.damage.type}" if body.damage else ""
+        print(f"  body {body.name!r}: solid {body.solid.type}, material {body.material.type}{damage}")
+    if scene.coupling is not None:
+        print(f"  coupling: {scene.coupling.type}")
+    t = scene.time
+    dt = f"dt = {t.dt:g} s" if t.dt else f"automatic dt (safety {t.safety:g})"
+    print(f"  time: end {t.end:g} s, {dt}, rho_inf {t.rho_inf:g}, {t.passes} passes")
+    if args.build:
+        from .simulation import build_parts
+
+        background, solids, system = build_parts(scene)
+        for block in system.blocks:
+            print(f"  block {block.name!r}: order {block.order}, shape {block.shape}")
+        limits = system.stable_dt()
+        if limits:
+            lim = min(limits)
+            print(f"  stable dt {lim.dt:.3g} s ({lim.reason})")
+    return 0
+
+
+def _plugins(args) -> int:
+    from .config import field_doc
+    from .registry import KIND_HOOKS, get_registry
+
+    reg = get_registry()
+    print("plugins:")
+    for info in reg.plugins:
+        print(f"  {info.name:<14} {info.distribution} {info.version}  ({info.module})")
+    for kind in KIND_HOOKS:
+        comps = reg.components(kind)
+        if not comps:
+            continue
+        print(f"{kind}:")
+        for comp in comps:
+            owner = reg.owner(kind, comp.name)
+            print(f"  {comp.name:<18} {comp.summary}  [{owner.distribution if owner else '?'}]")
+            if args.keys:
+                for name, tp, default, doc in field_doc(comp.config):
+                    print(f"      {name} ({tp}) = {default!r}  {doc}")
+    return 0
+
+
+def _plot(args) -> int:
+    from .errors import SceneError
+    from .plotting import plot_run
+
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "series.csv").exists():
+        raise SceneError("run_dir", "not a run directory (no series.csv)", value=str(run_dir))
+    for path in plot_run(run_dir):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
