@@ -1,0 +1,195 @@
+"""Scene validation: every malformed input ends in SceneError naming the key path."""
+
+import string
+
+import attrs
+import hypothesis.strategies as st
+import pytest
+from hypothesis import given, settings
+
+from blastfsi.core.blocks import DtLimit
+from blastfsi.core.errors import BlastFSIError, SceneError
+from blastfsi.core.hookspecs import hookimpl
+from blastfsi.core.registry import Component, Registry
+from blastfsi.core.scene import Scene, apply_override, parse_override
+
+
+@attrs.frozen
+class BoxConfig:
+    lower: tuple[float, float] = (0.0, 0.0)
+    upper: tuple[float, float] = (1.0, 1.0)
+    cells: int = attrs.field(default=4)
+
+    def bounds(self):
+        return self.lower, self.upper
+
+    @cells.validator
+    def _cells(self, attribute, value):
+        if value < 1:
+            raise ValueError("cells must be >= 1")
+
+
+@attrs.frozen
+class MatConfig:
+    density: float = 1.0
+
+
+@attrs.frozen
+class CouplingConfig:
+    beta: float = 1.0
+    requires_damage: bool = False
+
+
+class FakePlugin:
+    """Components that only carry configs: scene validation never builds anything."""
+
+    @hookimpl
+    def blastfsi_background_solvers(self):
+        return [Component("background", "box", BoxConfig, None)]
+
+    @hookimpl
+    def blastfsi_solids(self):
+        return [Component("solid", "blob", BoxConfig, None)]
+
+    @hookimpl
+    def blastfsi_materials(self):
+        return [Component("material", "mat", MatConfig, None)]
+
+    @hookimpl
+    def blastfsi_couplings(self):
+        return [Component("coupling", "glue", CouplingConfig, None)]
+
+
+@pytest.fixture(scope="module")
+def reg():
+    r = Registry()
+    r.register(FakePlugin(), name="fake")
+    return r
+
+
+def scene_dict():
+    return {"name": "t",
+            "background": {"type": "box", "upper": [2.0, 2.0]},
+            "bodies": [{"name": "b", "solid": {"type": "blob", "lower": [0.5, 0.5]},
+                        "material": {"type": "mat"}}],
+            "coupling": {"type": "glue", "beta": 2.0},
+            "time": {"end": 1.0}}
+
+
+def test_valid_scene_and_overrides(reg):
+    s = Scene.from_dict(scene_dict(), ["coupling.beta=3", "bodies.b.solid.cells=7",
+                                       "bodies[0].material.density=2.5", "time.passes=4"], reg)
+    assert s.coupling.config.beta == 3.0
+    assert s.bodies[0].solid.config.cells == 7
+    assert s.bodies[0].material.config.density == 2.5
+    assert s.time.passes == 4
+
+
+@pytest.mark.parametrize("override, path, words", [
+    ("coupling.betta=3", "coupling.betta", "did you mean 'beta'"),
+    ("time.end=-1", "time", "positive"),
+    ("time.passes=0", "time", "passes"),
+    ("bodies.b.solid.cells=0", "bodies[0].solid", "cells must be >= 1"),
+    ("bodies.b.solid.cells=2.5", "bodies[0].solid.cells", "integer"),
+    ("coupling.type='glu'", "coupling.type", "did you mean 'glue'"),
+    ("bodies.b.solid.upper=[3.0, 1.0]", "bodies[0].solid", "outside the background"),
+    ("bodies.c.name='x'", "bodies.c", "no entry with this name"),
+    ("tiem.end=1", "tiem", "did you mean 'time'"),
+    ("time.dt=2.0", "time.dt", "exceeds the end time"),
+])
+def test_errors_name_key_and_value(reg, override, path, words):
+    with pytest.raises(SceneError) as info:
+        Scene.from_dict(scene_dict(), [override], reg)
+    assert info.value.path == path, str(info.value)
+    assert words in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_incompatible_parts(reg):
+    d = scene_dict()
+    del d["coupling"]
+    with pytest.raises(SceneError, match="needs a coupling"):
+        Scene.from_dict(d, (), reg)
+    d = scene_dict()
+    d["coupling"]["requires_damage"] = True
+    with pytest.raises(SceneError, match="no damage model"):
+        Scene.from_dict(d, (), reg)
+    with pytest.raises(SceneError, match="empty"):
+        Scene.from_dict({"time": {"end": 1.0}}, (), reg)
+
+
+def test_toml_file_errors(tmp_path, reg):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("time = {end = ")
+    with pytest.raises(SceneError, match="not valid TOML"):
+        Scene.from_toml(bad, registry=reg)
+    with pytest.raises(SceneError, match="cannot read"):
+        Scene.from_toml(tmp_path / "missing.toml", registry=reg)
+
+
+def test_override_parsing():
+    assert parse_override("a.b[2].c=1e-3") == (["a", "b", "2", "c"], 1e-3)
+    assert parse_override("coupling.type=penalty") == (["coupling", "type"], "penalty")
+    d = {}
+    apply_override(d, "x.y=[1, 2]")
+    assert d == {"x": {"y": [1, 2]}}
+    with pytest.raises(SceneError, match="dotted.key=value"):
+        parse_override("nothing")
+
+
+# -- fuzz: arbitrary malformed scenes --------------------------------------------------------
+
+KEYS = ["name", "background", "bodies", "coupling", "time", "output", "type", "beta", "upper",
+        "lower", "cells", "end", "dt", "passes", "rho_inf", "solid", "material", "density", "x"]
+leaves = st.one_of(st.none(), st.booleans(), st.integers(-5, 5),
+                   st.floats(allow_nan=True, allow_infinity=True), st.text(string.printable,
+                                                                          max_size=5),
+                   st.sampled_from(["box", "blob", "mat", "glue"]))
+values = st.recursive(leaves, lambda kids: st.one_of(
+    st.lists(kids, max_size=3), st.dictionaries(st.sampled_from(KEYS), kids, max_size=4)),
+    max_leaves=12)
+
+
+def mutate(base, data):
+    """Replace or insert a random value at a random path of a valid scene."""
+    node = base
+    path = data.draw(st.lists(st.sampled_from(KEYS + [0, 1]), min_size=1, max_size=4))
+    for key in path[:-1]:
+        nxt = node[key] if (isinstance(node, dict) and key in node) or (
+            isinstance(node, list) and isinstance(key, int) and key < len(node)) else None
+        if not isinstance(nxt, dict | list):
+            break
+        node = nxt
+    value = data.draw(values)
+    if isinstance(node, dict):
+        node[path[-1] if isinstance(path[-1], str) else "x"] = value
+    elif isinstance(node, list) and node:
+        node[0] = value
+    return base
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=st.data())
+def test_fuzz_malformed_scenes_raise_own_error(reg, data):
+    d = mutate(scene_dict(), data)
+    try:
+        Scene.from_dict(d, (), reg)
+    except SceneError as err:
+        assert err.path is not None and str(err)
+    except BlastFSIError as err:  # pragma: no cover - must be SceneError for scene input
+        pytest.fail(f"unexpected {type(err).__name__}: {err}")
+
+
+@settings(max_examples=100, deadline=None)
+@given(text=st.text(max_size=60))
+def test_fuzz_random_toml_text(tmp_path_factory, reg, text):
+    path = tmp_path_factory.mktemp("fz") / "s.toml"
+    path.write_text(text, encoding="utf-8")
+    try:
+        Scene.from_toml(path, registry=reg)
+    except SceneError:
+        pass
+
+
+def test_dt_limit_ordering():
+    assert min([DtLimit(2.0, "a"), DtLimit(1.0, "b")]).reason == "b"
