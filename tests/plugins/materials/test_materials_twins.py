@@ -1,0 +1,97 @@
+"""The numba kernels agree with their plain-numpy twins (reference.py) on small random inputs.
+
+The twins are written independently (einsum with the Levi-Civita symbol, scipy's expm for the
+rotation increment, eigvalsh for principal stresses), so agreement checks the kernels' index
+algebra, the Rodrigues formula and the closed-form eigenvalues.
+"""
+
+import numpy as np
+import pytest
+
+from blastfsi.plugins.materials import kernels, reference
+
+# agreement to round-off: stresses of O(1e8..1e9) Pa agree to 1e-12 relative
+RTOL = 1e-12
+
+
+def _rel(a, b):
+    return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_hypoelastic_kernel_matches_numpy(elastic, d, mhelp):
+    rng = np.random.default_rng(1)
+    n = 16
+    s, v, r, _ = mhelp.random_state(rng, n, d)
+    # velocity gradients with Δt|L| up to 0.05: large enough that spin and stretch terms matter
+    L = rng.uniform(-1.0, 1.0, size=(n, d, d)) * 5e4
+    dt = 1e-6
+    out = [np.empty((n, 3, 3)) for _ in range(4)]
+    kernels.hypoelastic_update_into(L, dt, elastic.lam, elastic.mu, s, v, r,
+                                    out[0], out[1], out[2], out[3], np.zeros((8, 3, 3)))
+    ref = reference.hypoelastic_update_np(L, dt, elastic.lam, elastic.mu, s, v, r)
+    for got, want in zip(out, ref):
+        assert _rel(got, want) < RTOL
+
+
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("which", ["j2_linear", "j2_saturation"])
+def test_j2_kernel_matches_numpy(which, d, request, mhelp):
+    m = request.getfixturevalue(which)
+    rng = np.random.default_rng(2)
+    n = 32
+    s, v, r, e = mhelp.random_state(rng, n, d, scale=250e6)
+    s *= rng.uniform(0.0, 1.0, size=(n, 1, 1))  # a spread of states, inside and outside yield
+    # Δt|L| up to 1e-3: stress increments of O(100 MPa), comparable to the distance to yield
+    L = rng.uniform(-1.0, 1.0, size=(n, d, d)) * 1e3
+    dt = 1e-6
+    out = [np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty(n),
+           np.empty((n, 3, 3))]
+    kernels.j2_update_into(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate, 1e-13, 50,
+                           s, v, r, e, *out, np.zeros((8, 3, 3)))
+    ref = reference.j2_update_np(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
+                                 s, v, r, e)
+    eqps_new = out[3]
+    # the random states must exercise both branches, or the test proves nothing about the return
+    plastic = eqps_new > e
+    assert 0 < plastic.sum() < n
+    for got, want in zip(out, ref):
+        assert _rel(got, want) < RTOL
+
+
+def test_principal_extremes_match_eigvalsh():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        a = rng.normal(size=(3, 3)) * 1e8
+        a = 0.5 * (a + a.T)
+        if rng.random() < 0.5:  # plane-strain states take the in-plane branch
+            a[0, 2] = a[2, 0] = a[1, 2] = a[2, 1] = 0.0
+        hi, lo = kernels.principal_extremes(a)
+        eig = np.linalg.eigvalsh(a)
+        scale = np.max(np.abs(eig))
+        assert abs(hi - eig[-1]) < 1e-12 * scale
+        assert abs(lo - eig[0]) < 1e-12 * scale
+    # isotropic state: all three eigenvalues equal (the trigonometric form divides by p)
+    hi, lo = kernels.principal_extremes(np.diag([5.0, 5.0, 5.0]) + 1e-30 * np.ones((3, 3)))
+    assert hi == pytest.approx(5.0) and lo == pytest.approx(5.0)
+
+
+def test_damage_kernels_match_numpy():
+    rng = np.random.default_rng(4)
+    n = 400
+    eqps = rng.uniform(0.0, 0.4, n)
+    d_old = rng.uniform(0.0, 1.0, n) * (rng.random(n) < 0.3)
+    d_new = np.empty(n)
+    kernels.ductile_damage_into(eqps, 0.2, 0.25, d_old, d_new)
+    assert np.array_equal(d_new, reference.ductile_damage_np(eqps, 0.2, 0.25, d_old)) or \
+        np.max(np.abs(d_new - reference.ductile_damage_np(eqps, 0.2, 0.25, d_old))) < 1e-14
+
+    s = rng.normal(size=(n, 3, 3)) * 60e6
+    s = 0.5 * (s + s.transpose(0, 2, 1))
+    # ~100 MPa strength against stresses of O(100 MPa): every branch of the ramp is visited
+    for sigma_c in (None, 150e6):
+        kernels.brittle_damage_into(s, 100e6, 0.9, 1.0, sigma_c is not None,
+                                    sigma_c or 1.0, d_old, d_new)
+        want = reference.brittle_damage_np(s, 100e6, 0.9, 1.0, sigma_c, d_old)
+        assert np.max(np.abs(d_new - want)) < 1e-9
+        assert ((d_new > d_old) & (d_new < 1)).any()
