@@ -27,6 +27,7 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
+from . import debug
 from .blocks import Block, Tangent
 from .interfaces import System, TimeIntegrator
 from .linalg import solve_blocks_into
@@ -66,6 +67,7 @@ class GeneralizedAlpha(TimeIntegrator):
         self._old: dict[str, list[np.ndarray]] = {}
         self._delta: dict[str, np.ndarray] = {}
         self._lhs_work: dict[str, dict] = {}
+        self._debug = debug.enabled()
 
     def _work(self, block: Block):
         old = self._old.get(block.name)
@@ -88,6 +90,9 @@ class GeneralizedAlpha(TimeIntegrator):
             for block in blocks:
                 _set_levels(block, self._old[block.name], p)
             tangents = system.evaluate(t_alpha, dt)
+            if self._debug:
+                for block in blocks:
+                    debug.check_block_outputs(block, tangents[block.name])
             for block in blocks:
                 delta = self._delta[block.name]
                 work = self._lhs_work.setdefault(block.name, {})
