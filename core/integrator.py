@@ -80,6 +80,7 @@ class GeneralizedAlpha(TimeIntegrator):
     def step(self, system: System, t: float, dt: float) -> None:
         p = self.params
         blocks = system.blocks
+        system.begin_step(t, dt)
         for block in blocks:
             old, _ = self._work(block)
             for src, dst in zip(block.q, old):

@@ -47,6 +47,9 @@ class System(Checkpointable):
 
     blocks: list[Block]
 
+    def begin_step(self, t: float, dt: float) -> None:
+        """Called once before the predictor (a strong coupling predicts its slaved points here)."""
+
     @abc.abstractmethod
     def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
         """Fill ``block.residual`` of every block from the α-level states ``block.qa``.
@@ -87,6 +90,9 @@ class BackgroundSolver(Checkpointable):
     velocity_components: tuple[int, ...]
     #: residual rows of the momentum equations (length d), where couplings add forces
     momentum_rows: tuple[int, ...]
+    #: (n_ctrl, d) control-point locations (Greville abscissae for B-splines) [m]: a linear
+    #: field sampled there and interpolated with the basis is reproduced exactly
+    control_points: np.ndarray
 
     @abc.abstractmethod
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
