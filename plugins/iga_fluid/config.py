@@ -1,0 +1,193 @@
+"""Configuration of the IGA compressible-flow background solver (the ``[background]`` table).
+
+Example (TOML)::
+
+    [background]
+    type = "iga_fluid"
+    lower = [0.0, 0.0]
+    upper = [0.2, 0.2]
+    elements = [40, 40]
+    degree = 2
+    gas = { type = "ideal", gamma = 1.4, R = 287.05 }
+    ambient = { p = 101325.0, T = 288.15 }
+    boundaries = { left = "slip", right = "slip", bottom = "slip", top = "slip" }
+    [[background.regions]]
+    shape = "disc"
+    center = [0.05, 0.1]
+    radius = 0.01
+    p = 5e8
+    T = 3000.0
+"""
+
+from __future__ import annotations
+
+import collections.abc
+from typing import Literal
+
+import attrs
+import numpy as np
+
+from blastfsi.core.config import in_range, non_negative, positive
+
+BoundaryKind = Literal["slip", "outflow", "inflow"]
+
+
+@attrs.frozen
+class GasState:
+    """A uniform gas state in primitive variables."""
+
+    p: float = attrs.field(validator=positive, metadata={"doc": "pressure", "units": "Pa"})
+    T: float = attrs.field(validator=positive, metadata={"doc": "temperature", "units": "K"})
+    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
+                                         metadata={"doc": "velocity", "units": "m/s"})
+
+
+@attrs.frozen
+class Region:
+    """A region of the initial state, painted over the ambient state in list order.
+
+    ``shape``: ``"disc"`` (``center``, ``radius``), ``"rectangle"`` (``lower``, ``upper``),
+    ``"polygon"`` (``vertices``, even–odd rule) with the state (``p``, ``u``, ``T``), or
+    ``"function"``: ``function(x) -> (p, u, T)`` for points x (m, 2), returning p (m,), u (m, 2),
+    T (m,) (or broadcastable scalars); a function region covers the whole domain (Python only).
+    """
+
+    shape: Literal["disc", "rectangle", "polygon", "function"] = attrs.field(
+        metadata={"doc": "region kind"})
+    p: float | None = attrs.field(default=None, validator=positive,
+                                  metadata={"doc": "pressure", "units": "Pa"})
+    T: float | None = attrs.field(default=None, validator=positive,
+                                  metadata={"doc": "temperature", "units": "K"})
+    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
+                                         metadata={"doc": "velocity", "units": "m/s"})
+    center: tuple[float, float] | None = attrs.field(default=None,
+                                                     metadata={"doc": "disc centre", "units": "m"})
+    radius: float | None = attrs.field(default=None, validator=positive,
+                                       metadata={"doc": "disc radius", "units": "m"})
+    lower: tuple[float, float] | None = attrs.field(default=None,
+                                                    metadata={"doc": "rectangle lower corner",
+                                                              "units": "m"})
+    upper: tuple[float, float] | None = attrs.field(default=None,
+                                                    metadata={"doc": "rectangle upper corner",
+                                                              "units": "m"})
+    vertices: tuple[tuple[float, float], ...] | None = attrs.field(
+        default=None, metadata={"doc": "polygon vertices (x, y)", "units": "m"})
+    function: collections.abc.Callable | None = attrs.field(
+        default=None, eq=False, metadata={"doc": "f(x) -> (p, u, T) (Python API only)"})
+
+    def __attrs_post_init__(self):
+        need = {"disc": ("center", "radius"), "rectangle": ("lower", "upper"),
+                "polygon": ("vertices",), "function": ("function",)}[self.shape]
+        missing = [k for k in need if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"a {self.shape} region needs {', '.join(missing)}")
+        if self.shape != "function" and (self.p is None or self.T is None):
+            raise ValueError(f"a {self.shape} region needs its state p and T")
+        if self.shape == "rectangle" and not all(h > l for l, h in zip(self.lower, self.upper)):
+            raise ValueError(f"rectangle upper {self.upper} must exceed lower {self.lower}")
+        if self.shape == "polygon" and len(self.vertices) < 3:
+            raise ValueError(f"a polygon needs at least 3 vertices (got {len(self.vertices)})")
+
+
+@attrs.frozen
+class Boundaries:
+    """Boundary kind per side: ``slip`` wall (normal velocity held at zero strongly),
+    ``outflow`` (natural: nothing imposed) or ``inflow`` (p, u, T held at ``inflow``)."""
+
+    left: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = lower[0]"})
+    right: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = upper[0]"})
+    bottom: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = lower[1]"})
+    top: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = upper[1]"})
+
+    def sides(self) -> dict[str, str]:
+        return {"left": self.left, "right": self.right, "bottom": self.bottom, "top": self.top}
+
+
+@attrs.frozen
+class Stabilization:
+    """SUPG and discontinuity-capturing options (formulation-notes §a.4–a.5)."""
+
+    tau: Literal["direct", "scalar", "none"] = attrs.field(
+        default="direct", metadata={"doc": "SUPG τ: direct matrix (Denman–Beavers), scalar, none"})
+    tau_iterations: int = attrs.field(default=10, validator=positive,
+                                      metadata={"doc": "Denman–Beavers iterations (at most)"})
+    dc: Literal["yzb", "residual", "none"] = attrs.field(
+        default="yzb", metadata={"doc": "discontinuity capturing: YZβ, residual-based, none"})
+    yzb_scale: float = attrs.field(default=1.0, validator=non_negative,
+                                   metadata={"doc": "multiplier of the YZβ viscosity"})
+    c_dc: float = attrs.field(default=2.5, validator=non_negative,
+                              metadata={"doc": "C_DC of the residual-based DC"})
+    k_cap: bool = attrs.field(default=True,
+                              metadata={"doc": "cap ν by sqrt(uᵀG⁻¹u + c² tr G⁻¹)"})
+
+
+def _default_gas():
+    return {"type": "ideal"}
+
+
+@attrs.frozen
+class IGAFluidConfig:
+    """The IGA compressible-flow solver on a rectangle (open uniform knot vectors)."""
+
+    lower: tuple[float, float] = attrs.field(default=(0.0, 0.0),
+                                             metadata={"doc": "domain lower corner", "units": "m"})
+    upper: tuple[float, float] = attrs.field(default=(1.0, 1.0),
+                                             metadata={"doc": "domain upper corner", "units": "m"})
+    elements: tuple[int, int] = attrs.field(default=(20, 20),
+                                            metadata={"doc": "knot spans (nx, ny)"})
+    degree: int = attrs.field(default=2, validator=in_range(1, 4),
+                              metadata={"doc": "spline degree p (1..4), C^{p-1}"})
+    weights: tuple[float, ...] | None = attrs.field(
+        default=None, eq=False,
+        metadata={"doc": "NURBS weights per control point, A = ix + (nx+p) iy (None: B-splines)"})
+    quadrature: int | None = attrs.field(default=None, validator=positive,
+                                         metadata={"doc": "Gauss points per direction (p+1)"})
+    gas: dict = attrs.field(factory=_default_gas, eq=False,
+                            metadata={"doc": "gas model table: type = 'ideal', ..."})
+    ambient: GasState = attrs.field(factory=lambda: GasState(p=101325.0, T=288.15),
+                                    metadata={"doc": "ambient state under the regions"})
+    regions: tuple[Region, ...] = attrs.field(default=(),
+                                              metadata={"doc": "initial regions, in order"})
+    boundaries: Boundaries = attrs.field(factory=Boundaries,
+                                         metadata={"doc": "boundary kind per side"})
+    inflow: GasState | None = attrs.field(default=None,
+                                          metadata={"doc": "state held on inflow sides"})
+    stabilization: Stabilization = attrs.field(factory=Stabilization,
+                                               metadata={"doc": "SUPG and DC options"})
+    cfl: float = attrs.field(default=0.5, validator=positive,
+                             metadata={"doc": "CFL number of stable_dt"})
+    mu: float = attrs.field(default=0.0, validator=non_negative,
+                            metadata={"doc": "dynamic viscosity", "units": "Pa s"})
+    kappa: float = attrs.field(default=0.0, validator=non_negative,
+                               metadata={"doc": "thermal conductivity", "units": "W/(m K)"})
+    ic_quadrature: int = attrs.field(default=6, validator=in_range(1, 16),
+                                     metadata={"doc": "Gauss points per direction for the "
+                                                      "initial projection"})
+
+    def __attrs_post_init__(self):
+        nx, ny = self.elements
+        if not (isinstance(nx, int) and isinstance(ny, int) and nx >= 1 and ny >= 1):
+            raise ValueError(f"elements must be two whole numbers >= 1 (got {self.elements})")
+        if not all(h > l for l, h in zip(self.lower, self.upper)):
+            raise ValueError(f"upper {self.upper} must exceed lower {self.lower} in x and y")
+        if self.weights is not None:
+            n_ctrl = (nx + self.degree) * (ny + self.degree)
+            w = np.asarray(self.weights, float)
+            if w.shape != (n_ctrl,):
+                raise ValueError(f"weights must hold one value per control point, "
+                                 f"(nx+p)(ny+p) = {n_ctrl} (got {w.size})")
+            if not np.all(np.isfinite(w) & (w > 0)):
+                raise ValueError("weights must be positive and finite")
+        if "inflow" in self.boundaries.sides().values() and self.inflow is None:
+            raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
+        if not isinstance(self.gas, collections.abc.Mapping) or not isinstance(
+                self.gas.get("type", "ideal"), str):
+            raise ValueError("gas must be a table with a type name (e.g. type = 'ideal')")
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper corners (2,) of the domain [m]."""
+        return np.asarray(self.lower, float), np.asarray(self.upper, float)
+
+    @property
+    def n_quadrature(self) -> int:
+        return self.quadrature or (self.degree + 1)

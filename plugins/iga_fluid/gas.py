@@ -1,0 +1,109 @@
+"""Gas models (equations of state) for the IGA fluid, as plugins of kind ``gas``.
+
+The solver never knows which gas it runs: everything it needs at a point is the thermodynamic
+table of :meth:`GasModel.thermo_into` — density ρ(p, T), specific internal energy e(p, T), their
+partial derivatives ρ_p, ρ_T, e_p, e_T, and the sound speed c — from which the residual kernel
+builds A0 = ∂U/∂Y and A_i = ∂F_i/∂Y for any equation of state (see
+:func:`.kernels.euler_matrices_into`). A stiffened gas or JWL is a new :class:`GasModel`
+subclass registered through the ``blastfsi_gas_models`` hook; the solver does not change.
+
+This module is cheap to import (numpy, attrs only); compiled kernels are imported on first use.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import attrs
+import numpy as np
+
+from blastfsi.core.config import positive
+
+
+class GasModel(abc.ABC):
+    """An equation of state in the primitive variables (p [Pa], T [K])."""
+
+    #: registry name (``"ideal"``)
+    name: str = ""
+
+    @abc.abstractmethod
+    def thermo_into(self, p: np.ndarray, T: np.ndarray, out: np.ndarray) -> None:
+        """Fill ``out`` (n, 7) with ρ [kg/m³], e [J/kg], ∂ρ/∂p, ∂ρ/∂T, ∂e/∂p, ∂e/∂T, c [m/s].
+
+        Column order as :data:`.kernels.RHO` … :data:`.kernels.C_SOUND`. ``p``, ``T`` are (n,).
+        Called on every residual evaluation at every quadrature point: must not allocate.
+        """
+
+    @abc.abstractmethod
+    def density(self, p, T):
+        """ρ(p, T) [kg/m³] (array or scalar)."""
+
+    @abc.abstractmethod
+    def internal_energy(self, p, T):
+        """Specific internal energy e(p, T) [J/kg]."""
+
+    @abc.abstractmethod
+    def sound_speed(self, p, T):
+        """c(p, T) [m/s]."""
+
+    @abc.abstractmethod
+    def pT_from_rho_e(self, rho, e):
+        """Inverse map: (p, T) from density [kg/m³] and specific internal energy [J/kg]."""
+
+    def describe(self) -> str:
+        return self.name
+
+
+@attrs.frozen
+class IdealGasConfig:
+    """Calorically perfect ideal gas p = ρ R T, e = c_v T."""
+
+    gamma: float = attrs.field(default=1.4, validator=positive,
+                               metadata={"doc": "ratio of specific heats c_p/c_v (> 1)"})
+    R: float = attrs.field(default=287.05, validator=positive,
+                           metadata={"doc": "specific gas constant", "units": "J/(kg K)"})
+
+    def __attrs_post_init__(self):
+        if not self.gamma > 1.0:
+            raise ValueError(f"gamma must be > 1 for an ideal gas (got {self.gamma})")
+
+
+class IdealGas(GasModel):
+    """Ideal gas: ρ = p/(RT), e = c_v T with c_v = R/(γ − 1), c = sqrt(γ R T)."""
+
+    name = "ideal"
+
+    def __init__(self, config: IdealGasConfig | None = None):
+        self.config = config or IdealGasConfig()
+        self.gamma = float(self.config.gamma)
+        self.R = float(self.config.R)
+        self.cv = self.R / (self.gamma - 1.0)
+        self.cp = self.cv + self.R
+        self._kernel = None
+
+    def thermo_into(self, p, T, out):
+        if self._kernel is None:
+            from .kernels import ideal_gas_thermo_into
+            self._kernel = ideal_gas_thermo_into
+        self._kernel(p, T, self.R, self.cv, self.gamma, out)
+
+    def density(self, p, T):
+        return np.asarray(p) / (self.R * np.asarray(T))
+
+    def internal_energy(self, p, T):
+        return self.cv * np.asarray(T) + 0.0 * np.asarray(p)
+
+    def sound_speed(self, p, T):
+        return np.sqrt(self.gamma * self.R * np.asarray(T))
+
+    def pT_from_rho_e(self, rho, e):
+        T = np.asarray(e) / self.cv
+        return np.asarray(rho) * self.R * T, T
+
+    def describe(self) -> str:
+        return f"ideal gas, gamma = {self.gamma:g}, R = {self.R:g} J/(kg K)"
+
+
+def build_ideal_gas(config: IdealGasConfig) -> IdealGas:
+    return IdealGas(config)
+

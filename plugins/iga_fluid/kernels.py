@@ -1,0 +1,745 @@
+"""numba kernels of the IGA compressible-flow solver: pure functions over flat arrays and scalars.
+
+Every kernel here has a plain-numpy twin of the same name in :mod:`.reference` and a test that
+they agree (``tests/plugins/iga_fluid/test_twins.py``).
+
+Data layout (written down once, used everywhere):
+
+* Control points are numbered ``A = ix + nbx * iy`` (x fastest); ``nbx = nx + p`` in x.
+* Element ``e = ex + nx * ey``; its local basis functions ``a = ax + (p + 1) * ay`` are the
+  control points ``(ex + ax) + nbx * (ey + ay)`` (open knot vectors: element ``ex`` is the knot
+  span ``ex + p``).
+* State ``Y`` (n_ctrl, 4) = (p [Pa], u1, u2 [m/s], T [K]).
+* Thermodynamic table per point (n, 7): columns ``RHO, E_INT, RHO_P, RHO_T, E_P, E_T, C``
+  (density, specific internal energy and their partial derivatives with respect to p and T,
+  sound speed), filled by the gas model (``gas.GasModel.thermo_into``).
+* Basis tables per *table id* ``t`` (elements with identical basis share one id):
+  ``tab_N (nt, nq, nloc)`` values, ``tab_dN (nt, nq, nloc, 2)`` physical gradients [1/m],
+  ``tab_w (nt, nq)`` quadrature weight × Jacobian [m²], ``tab_G (nt, 2)`` diagonal of the
+  parent-element metric G = (∂ξ/∂x)ᵀ(∂ξ/∂x) with ξ ∈ [−1, 1]² [1/m²].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# thermodynamic table columns
+RHO, E_INT, RHO_P, RHO_T, E_P, E_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
+N_THERMO = 7
+
+# option codes passed to the residual kernel
+TAU_NONE, TAU_DIRECT, TAU_SCALAR = 0, 1, 2
+DC_NONE, DC_YZB, DC_RESIDUAL = 0, 1, 2
+
+
+# ----------------------------------------------------------------------------------------------
+# B-spline basis
+# ----------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def find_span(knots, p, n_basis, x):
+    """Knot span index s with knots[s] <= x < knots[s+1], p <= s <= n_basis - 1 (binary search).
+
+    x at (or beyond) the last knot returns the last non-empty span ``n_basis - 1``.
+    """
+    if x >= knots[n_basis]:
+        return n_basis - 1
+    if x <= knots[p]:
+        return p
+    lo = p
+    hi = n_basis
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if x < knots[mid]:
+            hi = mid
+        else:
+            lo = mid
+    return lo
+
+
+@njit(cache=True)
+def basis_d1_into(knots, p, span, x, out_n, out_dn, work):
+    """Values and first derivatives of the p + 1 B-splines non-zero on ``span`` at ``x``.
+
+    ``out_n[a]``, ``out_dn[a]`` belong to basis function ``span - p + a``. ``work`` is a scratch
+    array of shape (p + 1, p + 3): rows hold the non-zero values of degree 0..p (triangular Cox–de
+    Boor recursion); columns p+1 and p+2 hold the "left" and "right" knot distances.
+    """
+    # left[j] = x - knots[span + 1 - j], right[j] = knots[span + j] - x, j = 1..p
+    for j in range(1, p + 1):
+        work[j, p + 1] = x - knots[span + 1 - j]
+        work[j, p + 2] = knots[span + j] - x
+    work[0, 0] = 1.0
+    for k in range(1, p + 1):
+        saved = 0.0
+        for r in range(k):
+            temp = work[k - 1, r] / (work[r + 1, p + 2] + work[k - r, p + 1])
+            work[k, r] = saved + work[r + 1, p + 2] * temp
+            saved = work[k - r, p + 1] * temp
+        work[k, k] = saved
+    for a in range(p + 1):
+        out_n[a] = work[p, a]
+        i = span - p + a
+        d = 0.0
+        if a >= 1:
+            d += work[p - 1, a - 1] / (knots[i + p] - knots[i])
+        if a <= p - 1:
+            d -= work[p - 1, a] / (knots[i + p + 1] - knots[i + 1])
+        out_dn[a] = p * d
+
+
+@njit(cache=True)
+def basis_2d_at_points_into(knots_x, knots_y, p, nbx, nby, weights, rational, points,
+                            want_grad, out_idx, out_val, out_grad, out_inside):
+    """Tensor-product (optionally rational) basis at points (m, 2) [m], local order a = ax+(p+1)ay.
+
+    Fills ``out_idx`` (m, nloc) control-point indices, ``out_val`` (m, nloc), ``out_grad``
+    (m, nloc, 2) [1/m] when ``want_grad`` and ``out_inside`` (m,). Points outside the closed
+    rectangle of the knot vectors get zero rows and ``inside = False``. Knot coordinates are
+    physical coordinates (the geometry map is the identity on the rectangle).
+    """
+    m = points.shape[0]
+    n1 = p + 1
+    work = np.empty((p + 1, p + 3))
+    nx_ = np.empty(n1)
+    dnx = np.empty(n1)
+    ny_ = np.empty(n1)
+    dny = np.empty(n1)
+    x0 = knots_x[0]
+    x1 = knots_x[knots_x.shape[0] - 1]
+    y0 = knots_y[0]
+    y1 = knots_y[knots_y.shape[0] - 1]
+    for k in range(m):
+        x = points[k, 0]
+        y = points[k, 1]
+        if not (x >= x0 and x <= x1 and y >= y0 and y <= y1):
+            out_inside[k] = False
+            for a in range(n1 * n1):
+                out_idx[k, a] = 0
+                out_val[k, a] = 0.0
+                if want_grad:
+                    out_grad[k, a, 0] = 0.0
+                    out_grad[k, a, 1] = 0.0
+            continue
+        out_inside[k] = True
+        sx = find_span(knots_x, p, nbx, x)
+        sy = find_span(knots_y, p, nby, y)
+        basis_d1_into(knots_x, p, sx, x, nx_, dnx, work)
+        basis_d1_into(knots_y, p, sy, y, ny_, dny, work)
+        wsum = 0.0
+        wdx = 0.0
+        wdy = 0.0
+        for ay in range(n1):
+            for ax in range(n1):
+                a = ax + n1 * ay
+                c = (sx - p + ax) + nbx * (sy - p + ay)
+                out_idx[k, a] = c
+                w = weights[c] if rational else 1.0
+                v = nx_[ax] * ny_[ay] * w
+                out_val[k, a] = v
+                wsum += v
+                if want_grad:
+                    gx = dnx[ax] * ny_[ay] * w
+                    gy = nx_[ax] * dny[ay] * w
+                    out_grad[k, a, 0] = gx
+                    out_grad[k, a, 1] = gy
+                    wdx += gx
+                    wdy += gy
+        if rational:
+            inv = 1.0 / wsum
+            for a in range(n1 * n1):
+                r = out_val[k, a] * inv
+                out_val[k, a] = r
+                if want_grad:
+                    out_grad[k, a, 0] = (out_grad[k, a, 0] - r * wdx) * inv
+                    out_grad[k, a, 1] = (out_grad[k, a, 1] - r * wdy) * inv
+
+
+@njit(cache=True)
+def interpolate_points_into(field, idx, val, out):
+    """Field (n_ctrl, k) at points: out[m, :] = Σ_a val[m, a] field[idx[m, a], :]."""
+    m, nloc = idx.shape
+    k = field.shape[1]
+    for i in range(m):
+        for j in range(k):
+            s = 0.0
+            for a in range(nloc):
+                s += val[i, a] * field[idx[i, a], j]
+            out[i, j] = s
+
+
+@njit(cache=True)
+def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
+    """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q."""
+    nel, nloc = elem_ctrl.shape
+    nq = tab_N.shape[1]
+    k = field.shape[1]
+    for e in range(nel):
+        t = elem_tab[e]
+        for q in range(nq):
+            row = e * nq + q
+            for j in range(k):
+                out[row, j] = 0.0
+            for a in range(nloc):
+                nv = tab_N[t, q, a]
+                c = elem_ctrl[e, a]
+                for j in range(k):
+                    out[row, j] += nv * field[c, j]
+
+
+# ----------------------------------------------------------------------------------------------
+# gas
+# ----------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
+    """Ideal-gas thermodynamic table (n, 7) from pressure p (n,) [Pa] and temperature T (n,) [K]."""
+    for i in range(p.shape[0]):
+        rho = p[i] / (gas_r * T[i])
+        out[i, RHO] = rho
+        out[i, E_INT] = cv * T[i]
+        out[i, RHO_P] = 1.0 / (gas_r * T[i])
+        out[i, RHO_T] = -rho / T[i]
+        out[i, E_P] = 0.0
+        out[i, E_T] = cv
+        out[i, C_SOUND] = math.sqrt(gamma * gas_r * T[i]) if T[i] > 0.0 else 0.0
+
+
+# ----------------------------------------------------------------------------------------------
+# small dense linear algebra (4×4, on preallocated scratch)
+# ----------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def euler_matrices_into(y, th, a0, a1, a2):
+    """A0 = ∂U/∂Y and A_i = ∂F_i/∂Y (4×4) at one point, for any gas given by its table row ``th``.
+
+    U = (ρ, ρu1, ρu2, ρE), E = e + |u|²/2, F_i = u_i U + p (0, δ_i1, δ_i2, u_i). With ∂ρ/∂Y =
+    (ρ_p, 0, 0, ρ_T) and ∂E/∂Y = (e_p, u1, u2, e_T) this reduces, for an ideal gas, to the
+    matrices of formulation-notes §a.2.
+    """
+    p = y[0]
+    u1 = y[1]
+    u2 = y[2]
+    rho = th[RHO]
+    rp = th[RHO_P]
+    rt = th[RHO_T]
+    etot = th[E_INT] + 0.5 * (u1 * u1 + u2 * u2)
+    # A0
+    a0[0, 0] = rp
+    a0[0, 1] = 0.0
+    a0[0, 2] = 0.0
+    a0[0, 3] = rt
+    a0[1, 0] = rp * u1
+    a0[1, 1] = rho
+    a0[1, 2] = 0.0
+    a0[1, 3] = rt * u1
+    a0[2, 0] = rp * u2
+    a0[2, 1] = 0.0
+    a0[2, 2] = rho
+    a0[2, 3] = rt * u2
+    a0[3, 0] = rp * etot + rho * th[E_P]
+    a0[3, 1] = rho * u1
+    a0[3, 2] = rho * u2
+    a0[3, 3] = rt * etot + rho * th[E_T]
+    # A_i = u_i A0 + U ⊗ e_{1+i} + (0, δ_i1, δ_i2, u_i) ⊗ e_0 + p e_3 ⊗ e_{1+i}
+    u_cons0 = rho
+    u_cons1 = rho * u1
+    u_cons2 = rho * u2
+    u_cons3 = rho * etot
+    for r in range(4):
+        for c in range(4):
+            a1[r, c] = u1 * a0[r, c]
+            a2[r, c] = u2 * a0[r, c]
+    a1[0, 1] += u_cons0
+    a1[1, 1] += u_cons1
+    a1[2, 1] += u_cons2
+    a1[3, 1] += u_cons3 + p
+    a1[1, 0] += 1.0
+    a1[3, 0] += u1
+    a2[0, 2] += u_cons0
+    a2[1, 2] += u_cons1
+    a2[2, 2] += u_cons2
+    a2[3, 2] += u_cons3 + p
+    a2[2, 0] += 1.0
+    a2[3, 0] += u2
+
+
+@njit(cache=True)
+def inv4_into(a, out, work):
+    """Inverse of a 4×4 matrix by Gauss–Jordan elimination with partial pivoting.
+
+    ``work`` is (4, 8) scratch. Returns False if a pivot is exactly zero (singular).
+    """
+    for r in range(4):
+        for c in range(4):
+            work[r, c] = a[r, c]
+            work[r, 4 + c] = 1.0 if r == c else 0.0
+    for col in range(4):
+        piv = col
+        best = abs(work[col, col])
+        for r in range(col + 1, 4):
+            v = abs(work[r, col])
+            if v > best:
+                best = v
+                piv = r
+        if best == 0.0:
+            return False
+        if piv != col:
+            for c in range(8):
+                tmp = work[col, c]
+                work[col, c] = work[piv, c]
+                work[piv, c] = tmp
+        inv = 1.0 / work[col, col]
+        for c in range(8):
+            work[col, c] *= inv
+        for r in range(4):
+            if r != col:
+                f = work[r, col]
+                if f != 0.0:
+                    for c in range(8):
+                        work[r, c] -= f * work[col, c]
+    for r in range(4):
+        for c in range(4):
+            out[r, c] = work[r, 4 + c]
+    return True
+
+
+@njit(cache=True)
+def matmul4_into(a, b, out):
+    """out = a @ b for 4×4 matrices (out must not alias a or b)."""
+    for r in range(4):
+        for c in range(4):
+            s = 0.0
+            for k in range(4):
+                s += a[r, k] * b[k, c]
+            out[r, c] = s
+
+
+@njit(cache=True)
+def inv_sqrt_db_into(m, iters, out, yk, zk, yinv, zinv, work):
+    """M^(−1/2) of a 4×4 matrix with real positive eigenvalues by Denman–Beavers iteration.
+
+    Scaled by σ = tr(M)/4: Y₀ = M/σ, Z₀ = I; Y ← ½(Y + Z⁻¹), Z ← ½(Z + Y⁻¹) with the old
+    inverses; M^(−1/2) = Z/√σ. Stops after ``iters`` iterations or when Z changes by less than
+    1e-14 of its size.
+    """
+    sigma = 0.25 * (m[0, 0] + m[1, 1] + m[2, 2] + m[3, 3])
+    for r in range(4):
+        for c in range(4):
+            yk[r, c] = m[r, c] / sigma
+            zk[r, c] = 1.0 if r == c else 0.0
+    for _ in range(iters):
+        inv4_into(yk, yinv, work)
+        inv4_into(zk, zinv, work)
+        change = 0.0
+        size = 0.0
+        for r in range(4):
+            for c in range(4):
+                yk[r, c] = 0.5 * (yk[r, c] + zinv[r, c])
+                znew = 0.5 * (zk[r, c] + yinv[r, c])
+                change = max(change, abs(znew - zk[r, c]))
+                size = max(size, abs(znew))
+                zk[r, c] = znew
+        if change <= 1e-14 * size:
+            break
+    s = 1.0 / math.sqrt(sigma)
+    for r in range(4):
+        for c in range(4):
+            out[r, c] = zk[r, c] * s
+
+
+@njit(cache=True)
+def viscous_matrices_into(u1, u2, mu, kappa, kmat):
+    """K_ij (2, 2, 4, 4) with K_ij Y_,j = F_i^diff (formulation-notes §a.2; λ = −2μ/3)."""
+    lam = -2.0 * mu / 3.0
+    chi = lam + 2.0 * mu
+    for i in range(2):
+        for j in range(2):
+            for r in range(4):
+                for c in range(4):
+                    kmat[i, j, r, c] = 0.0
+    # K11
+    kmat[0, 0, 1, 1] = chi
+    kmat[0, 0, 2, 2] = mu
+    kmat[0, 0, 3, 1] = chi * u1
+    kmat[0, 0, 3, 2] = mu * u2
+    kmat[0, 0, 3, 3] = kappa
+    # K12
+    kmat[0, 1, 1, 2] = lam
+    kmat[0, 1, 2, 1] = mu
+    kmat[0, 1, 3, 1] = mu * u2
+    kmat[0, 1, 3, 2] = lam * u1
+    # K21
+    kmat[1, 0, 1, 2] = mu
+    kmat[1, 0, 2, 1] = lam
+    kmat[1, 0, 3, 1] = lam * u2
+    kmat[1, 0, 3, 2] = mu * u1
+    # K22
+    kmat[1, 1, 1, 1] = mu
+    kmat[1, 1, 2, 2] = chi
+    kmat[1, 1, 3, 1] = mu * u1
+    kmat[1, 1, 3, 2] = chi * u2
+    kmat[1, 1, 3, 3] = kappa
+
+
+# ----------------------------------------------------------------------------------------------
+# the residual (hot loop)
+# ----------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G,
+                        thermo_q, yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
+                        use_cap, out_r, out_m, out_nu):
+    """Galerkin + SUPG + DC residual (n_ctrl, 4) and the lumped ∫N_A A0 (n_ctrl, 4, 4).
+
+    ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``thermo_q`` the gas table at the
+    quadrature points (nel*nq, 7) of ``ystate``. ``yref`` (4,) = (ρ, ρc, ρc, ρE) of the reference
+    state (YZβ scaling). ``tau_kind``: 0 none, 1 direct matrix τ (Denman–Beavers), 2 scalar τ.
+    ``dc_kind``: 0 none, 1 YZβ (β = 1, 2 average; ``dc_const`` multiplies ν), 2 residual-based
+    with C_DC = ``dc_const``. ``use_cap`` caps ν by k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹).
+    ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations).
+
+    Residual convention R = ∫N_A (A0 Ẏ + A_i Y_,i) + ∫N_A,i K_ij Y_,j + SUPG + DC (LHS Δ = −R).
+    """
+    nel, nloc = elem_ctrl.shape
+    nq = tab_N.shape[1]
+    viscous = mu != 0.0 or kappa != 0.0
+    out_r[:, :] = 0.0
+    out_m[:, :, :] = 0.0
+    y = np.empty(4)
+    yd = np.empty(4)
+    gy = np.empty((4, 2))
+    a0 = np.empty((4, 4))
+    a1 = np.empty((4, 4))
+    a2 = np.empty((4, 4))
+    a0inv = np.empty((4, 4))
+    au1 = np.empty((4, 4))
+    au2 = np.empty((4, 4))
+    mt = np.empty((4, 4))
+    tmp = np.empty((4, 4))
+    tau_u = np.empty((4, 4))
+    yk = np.empty((4, 4))
+    zk = np.empty((4, 4))
+    yinv = np.empty((4, 4))
+    zinv = np.empty((4, 4))
+    work = np.empty((4, 8))
+    kmat = np.empty((2, 2, 4, 4))
+    ku = np.empty((4, 4))
+    res = np.empty(4)
+    v = np.empty(4)
+    tv = np.empty(4)
+    s1 = np.empty(4)
+    s2 = np.empty(4)
+    gu = np.empty((4, 2))
+    nu = np.empty(4)
+    fd = np.empty((2, 4))
+    re = np.empty((nloc, 4))
+    me = np.empty((nloc, 4, 4))
+    four_over_dt2 = 4.0 / (dt * dt)
+    for e in range(nel):
+        t = elem_tab[e]
+        g0 = tab_G[t, 0]
+        g1 = tab_G[t, 1]
+        re[:, :] = 0.0
+        me[:, :, :] = 0.0
+        for q in range(nq):
+            for j in range(4):
+                y[j] = 0.0
+                yd[j] = 0.0
+                gy[j, 0] = 0.0
+                gy[j, 1] = 0.0
+            for a in range(nloc):
+                c = elem_ctrl[e, a]
+                nv = tab_N[t, q, a]
+                dx = tab_dN[t, q, a, 0]
+                dy = tab_dN[t, q, a, 1]
+                for j in range(4):
+                    yc = ystate[c, j]
+                    y[j] += nv * yc
+                    yd[j] += nv * ydot[c, j]
+                    gy[j, 0] += dx * yc
+                    gy[j, 1] += dy * yc
+            row = e * nq + q
+            th = thermo_q[row]
+            euler_matrices_into(y, th, a0, a1, a2)
+            for r in range(4):
+                s = 0.0
+                for k in range(4):
+                    s += a0[r, k] * yd[k] + a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
+                res[r] = s
+            wq = tab_w[t, q]
+            # Galerkin (quasi-linear) and the lumped mass
+            for a in range(nloc):
+                wn = wq * tab_N[t, q, a]
+                for r in range(4):
+                    re[a, r] += wn * res[r]
+                    for k in range(4):
+                        me[a, r, k] += wn * a0[r, k]
+            u1 = y[1]
+            u2 = y[2]
+            csnd = th[C_SOUND]
+            if viscous:
+                lam = -2.0 * mu / 3.0
+                div = gy[1, 0] + gy[2, 1]
+                t11 = 2.0 * mu * gy[1, 0] + lam * div
+                t22 = 2.0 * mu * gy[2, 1] + lam * div
+                t12 = mu * (gy[1, 1] + gy[2, 0])
+                fd[0, 0] = 0.0
+                fd[0, 1] = t11
+                fd[0, 2] = t12
+                fd[0, 3] = t11 * u1 + t12 * u2 + kappa * gy[3, 0]
+                fd[1, 0] = 0.0
+                fd[1, 1] = t12
+                fd[1, 2] = t22
+                fd[1, 3] = t12 * u1 + t22 * u2 + kappa * gy[3, 1]
+                for a in range(nloc):
+                    wdx = wq * tab_dN[t, q, a, 0]
+                    wdy = wq * tab_dN[t, q, a, 1]
+                    for r in range(4):
+                        re[a, r] += wdx * fd[0, r] + wdy * fd[1, r]
+            # SUPG: Σ_k N_A,k A_k τ_Y Res, τ_Y = A0⁻¹ τ_U
+            if tau_kind != TAU_NONE:
+                inv4_into(a0, a0inv, work)
+                if tau_kind == TAU_DIRECT:
+                    matmul4_into(a1, a0inv, au1)
+                    matmul4_into(a2, a0inv, au2)
+                    matmul4_into(au1, au1, mt)
+                    for r in range(4):
+                        for k in range(4):
+                            mt[r, k] *= g0
+                    matmul4_into(au2, au2, tmp)
+                    for r in range(4):
+                        for k in range(4):
+                            mt[r, k] += g1 * tmp[r, k]
+                        mt[r, r] += four_over_dt2
+                    if viscous:
+                        viscous_matrices_into(u1, u2, mu, kappa, kmat)
+                        for i in range(2):
+                            gi = g0 if i == 0 else g1
+                            for kk in range(2):
+                                gk = g0 if kk == 0 else g1
+                                matmul4_into(kmat[i, kk], a0inv, ku)
+                                matmul4_into(ku, ku, tmp)
+                                f = 3.0 * gi * gk
+                                for r in range(4):
+                                    for k in range(4):
+                                        mt[r, k] += f * tmp[r, k]
+                    inv_sqrt_db_into(mt, tau_iters, tau_u, yk, zk, yinv, zinv, work)
+                    for r in range(4):
+                        s = 0.0
+                        for k in range(4):
+                            s += tau_u[r, k] * res[k]
+                        tv[r] = s
+                else:
+                    ugu = g0 * u1 * u1 + g1 * u2 * u2
+                    gmax = max(g0, g1)
+                    sp = math.sqrt(ugu) + csnd * math.sqrt(gmax)
+                    tau_s = 1.0 / math.sqrt(four_over_dt2 + sp * sp)
+                    for r in range(4):
+                        tv[r] = tau_s * res[r]
+                for r in range(4):
+                    s = 0.0
+                    for k in range(4):
+                        s += a0inv[r, k] * tv[k]
+                    v[r] = s
+                for r in range(4):
+                    s = 0.0
+                    z = 0.0
+                    for k in range(4):
+                        s += a1[r, k] * v[k]
+                        z += a2[r, k] * v[k]
+                    s1[r] = s
+                    s2[r] = z
+                for a in range(nloc):
+                    wdx = wq * tab_dN[t, q, a, 0]
+                    wdy = wq * tab_dN[t, q, a, 1]
+                    for r in range(4):
+                        re[a, r] += wdx * s1[r] + wdy * s2[r]
+            # discontinuity capturing on ∇U = A0 ∇Y
+            numax = 0.0
+            if dc_kind != DC_NONE:
+                for r in range(4):
+                    s = 0.0
+                    z = 0.0
+                    for k in range(4):
+                        s += a0[r, k] * gy[k, 0]
+                        z += a0[r, k] * gy[k, 1]
+                    gu[r, 0] = s
+                    gu[r, 1] = z
+                kcap = math.sqrt(u1 * u1 / g0 + u2 * u2 / g1 + csnd * csnd * (1.0 / g0 + 1.0 / g1))
+                he = 2.0 / math.sqrt(max(g0, g1))
+                for r in range(4):
+                    nu[r] = 0.0
+                if dc_kind == DC_YZB:
+                    grad_sq = 0.0
+                    z_sq = 0.0
+                    u_sq = 0.0
+                    rho = th[RHO]
+                    etot = th[E_INT] + 0.5 * (u1 * u1 + u2 * u2)
+                    ucons0 = rho
+                    ucons1 = rho * u1
+                    ucons2 = rho * u2
+                    ucons3 = rho * etot
+                    for r in range(4):
+                        sr = 1.0 / yref[r]
+                        grad_sq += (gu[r, 0] * sr) ** 2 + (gu[r, 1] * sr) ** 2
+                        z_sq += (res[r] * sr) ** 2
+                    u_sq = ((ucons0 / yref[0]) ** 2 + (ucons1 / yref[1]) ** 2
+                            + (ucons2 / yref[2]) ** 2 + (ucons3 / yref[3]) ** 2)
+                    grho = math.sqrt(gu[0, 0] ** 2 + gu[0, 1] ** 2)
+                    # ν = 0 where the density gradient is at round-off level (j undefined)
+                    if grho * he > 1e-12 * yref[0] and grad_sq > 0.0:
+                        jx = gu[0, 0] / grho
+                        jy = gu[0, 1] / grho
+                        hs = 0.0
+                        for a in range(nloc):
+                            hs += abs(jx * tab_dN[t, q, a, 0] + jy * tab_dN[t, q, a, 1])
+                        hshoc = 2.0 / hs
+                        zn = math.sqrt(z_sq)
+                        nu1 = zn / math.sqrt(grad_sq) * (0.5 * hshoc)
+                        nu2 = zn / math.sqrt(u_sq) * (0.5 * hshoc) ** 2
+                        nuv = dc_const * 0.5 * (nu1 + nu2)
+                        if use_cap and nuv > kcap:
+                            nuv = kcap
+                        for r in range(4):
+                            nu[r] = nuv
+                else:
+                    # per equation group: continuity (0), momentum (1, 2), energy (3)
+                    for grp in range(3):
+                        r0 = 0 if grp == 0 else (1 if grp == 1 else 3)
+                        r1 = 0 if grp == 0 else (2 if grp == 1 else 3)
+                        rn = 0.0
+                        gn = 0.0
+                        for r in range(r0, r1 + 1):
+                            rn += res[r] * res[r]
+                            gn += g0 * gu[r, 0] * gu[r, 0] + g1 * gu[r, 1] * gu[r, 1]
+                        rn = math.sqrt(rn)
+                        gn = math.sqrt(gn)
+                        # relative jump per element below round-off: no DC
+                        if gn * he * he > 1e-12 * yref[r0] * 2.0:
+                            nuv = dc_const * rn / gn
+                            if use_cap and nuv > kcap:
+                                nuv = kcap
+                            for r in range(r0, r1 + 1):
+                                nu[r] = nuv
+                for r in range(4):
+                    numax = max(numax, nu[r])
+                if numax > 0.0:
+                    for a in range(nloc):
+                        wdx = wq * tab_dN[t, q, a, 0]
+                        wdy = wq * tab_dN[t, q, a, 1]
+                        for r in range(4):
+                            re[a, r] += nu[r] * (wdx * gu[r, 0] + wdy * gu[r, 1])
+            out_nu[row] = numax
+        for a in range(nloc):
+            c = elem_ctrl[e, a]
+            for r in range(4):
+                out_r[c, r] += re[a, r]
+                for k in range(4):
+                    out_m[c, r, k] += me[a, r, k]
+
+
+@njit(cache=True)
+def point_residual_into(ystate, ydot, idx, val, grad, weights, thermo_p, mu, kappa, free,
+                        out_r, out_m):
+    """Add the Galerkin residual and lumped ∫N_A A0 integrated on weighted points.
+
+    ``idx, val, grad`` from :func:`basis_2d_at_points_into`; ``weights`` (m,) [m²];
+    ``thermo_p`` (m, 7) at the interpolated Y; ``free`` (n_ctrl, 4) is 1.0 on free rows and 0.0 on
+    fixed rows (fixed rows receive nothing).
+    """
+    m, nloc = idx.shape
+    viscous = mu != 0.0 or kappa != 0.0
+    y = np.empty(4)
+    yd = np.empty(4)
+    gy = np.empty((4, 2))
+    a0 = np.empty((4, 4))
+    a1 = np.empty((4, 4))
+    a2 = np.empty((4, 4))
+    res = np.empty(4)
+    fd = np.empty((2, 4))
+    for i in range(m):
+        for j in range(4):
+            y[j] = 0.0
+            yd[j] = 0.0
+            gy[j, 0] = 0.0
+            gy[j, 1] = 0.0
+        for a in range(nloc):
+            c = idx[i, a]
+            nv = val[i, a]
+            for j in range(4):
+                y[j] += nv * ystate[c, j]
+                yd[j] += nv * ydot[c, j]
+                gy[j, 0] += grad[i, a, 0] * ystate[c, j]
+                gy[j, 1] += grad[i, a, 1] * ystate[c, j]
+        euler_matrices_into(y, thermo_p[i], a0, a1, a2)
+        for r in range(4):
+            s = 0.0
+            for k in range(4):
+                s += a0[r, k] * yd[k] + a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
+            res[r] = s
+        if viscous:
+            lam = -2.0 * mu / 3.0
+            div = gy[1, 0] + gy[2, 1]
+            t11 = 2.0 * mu * gy[1, 0] + lam * div
+            t22 = 2.0 * mu * gy[2, 1] + lam * div
+            t12 = mu * (gy[1, 1] + gy[2, 0])
+            fd[0, 0] = 0.0
+            fd[0, 1] = t11
+            fd[0, 2] = t12
+            fd[0, 3] = t11 * y[1] + t12 * y[2] + kappa * gy[3, 0]
+            fd[1, 0] = 0.0
+            fd[1, 1] = t12
+            fd[1, 2] = t22
+            fd[1, 3] = t12 * y[1] + t22 * y[2] + kappa * gy[3, 1]
+        w = weights[i]
+        for a in range(nloc):
+            c = idx[i, a]
+            wn = w * val[i, a]
+            for r in range(4):
+                add = wn * res[r]
+                if viscous:
+                    add += w * (grad[i, a, 0] * fd[0, r] + grad[i, a, 1] * fd[1, r])
+                out_r[c, r] += free[c, r] * add
+                for k in range(4):
+                    out_m[c, r, k] += wn * a0[r, k]
+
+
+# ----------------------------------------------------------------------------------------------
+# checks and limits
+# ----------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def max_wave_speed(ystate, thermo):
+    """max over points of |u| + c (m/s); NaN if any entry is not finite."""
+    best = 0.0
+    for i in range(ystate.shape[0]):
+        s = math.sqrt(ystate[i, 1] ** 2 + ystate[i, 2] ** 2) + thermo[i, C_SOUND]
+        if not math.isfinite(s):
+            return math.nan
+        if s > best:
+            best = s
+    return best
+
+
+@njit(cache=True)
+def first_bad_point(ystate, thermo):
+    """(index, code) of the first control point with a bad state, or (−1, 0).
+
+    Codes: 1 non-finite value, 2 p <= 0, 3 T <= 0, 4 ρ <= 0 or non-finite.
+    """
+    for i in range(ystate.shape[0]):
+        for j in range(4):
+            if not math.isfinite(ystate[i, j]):
+                return i, 1
+        if ystate[i, 0] <= 0.0:
+            return i, 2
+        if ystate[i, 3] <= 0.0:
+            return i, 3
+        rho = thermo[i, RHO]
+        if not (rho > 0.0) or not math.isfinite(rho):
+            return i, 4
+    return -1, 0

@@ -1,0 +1,287 @@
+"""The IGA compressible-flow background solver: orchestration around :mod:`.kernels`.
+
+:class:`IGAFluid` owns the spline space, the block Y = (p, u1, u2, T) at the control points,
+the basis tables and every work array (allocated once in the constructor; a residual evaluation
+allocates nothing).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from blastfsi.core.blocks import Block, DtLimit, Tangent
+from blastfsi.core.config import from_mapping
+from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
+from blastfsi.core.interfaces import BackgroundSolver
+
+from . import kernels as K
+from .config import IGAFluidConfig
+from .gas import GasModel
+from .initial import project_initial_state
+from .spline import SplineSpace
+
+log = logging.getLogger(__name__)
+
+COMPONENTS = ("p", "u1", "u2", "T")
+PROBE_FIELDS = ("p", "u1", "u2", "T", "rho", "speed", "mach", "e", "u")
+_TAU = {"none": K.TAU_NONE, "direct": K.TAU_DIRECT, "scalar": K.TAU_SCALAR}
+_DC = {"none": K.DC_NONE, "yzb": K.DC_YZB, "residual": K.DC_RESIDUAL}
+_BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature",
+        4: "non-positive or non-finite density"}
+
+
+def build_gas(gas_table, path: str = "background.gas") -> GasModel:
+    """Build the gas model named by ``gas_table['type']`` through the registry."""
+    if isinstance(gas_table, GasModel):
+        return gas_table
+    from blastfsi.core.registry import get_registry
+
+    table = dict(gas_table)
+    name = table.pop("type", "ideal")
+    reg = get_registry()
+    comp = reg.get("gas", name, f"{path}.type")
+    cfg = from_mapping(comp.config, table, path)
+    return reg.build("gas", name, cfg, path=path)
+
+
+class IGAFluid(BackgroundSolver):
+    """Compressible Euler / Navier–Stokes in (p, u, T) on a C^{p−1} B-spline (NURBS) space.
+
+    Residual: Galerkin (quasi-linear form, consistent inertia) + SUPG + DC; see
+    :func:`.kernels.fluid_residual_into`. ``gas`` may override ``config.gas`` with a built
+    :class:`~.gas.GasModel`.
+    """
+
+    dim = 2
+    velocity_components = (1, 2)
+    momentum_rows = (1, 2)
+
+    def __init__(self, config: IGAFluidConfig, gas: GasModel | None = None):
+        if not isinstance(config, IGAFluidConfig):
+            raise SceneError("background", "expected an IGAFluidConfig",
+                             value=type(config).__name__)
+        self.config = config
+        self.gas = gas if gas is not None else build_gas(config.gas)
+        self.space = SplineSpace(config.lower, config.upper, config.elements, config.degree,
+                                 config.weights)
+        sp = self.space
+        self.n_ctrl = sp.n_ctrl
+        nq1 = config.n_quadrature
+        self.elem_ctrl = sp.element_ctrl()
+        (self.elem_tab, self.tab_N, self.tab_dN, self.tab_w, self.tab_G) = sp.tables(nq1)
+        self.nel = sp.nx * sp.ny
+        self.nq = nq1 * nq1
+        self.qp_weights = self.tab_w[self.elem_tab].ravel()          # (nel * nq,)
+        # state
+        y0 = project_initial_state(sp, self.gas, config)
+        fixed = self._boundary_fixed(y0)
+        self.block = Block(name="fluid", order=1, q=[y0, np.zeros_like(y0)],
+                           components=COMPONENTS, fixed=fixed)
+        self._free = (~fixed).astype(float)
+        # options
+        st = config.stabilization
+        self._tau_kind = _TAU[st.tau]
+        self._dc_kind = _DC[st.dc]
+        self._dc_const = st.yzb_scale if st.dc == "yzb" else st.c_dc
+        amb = config.ambient
+        rho = float(self.gas.density(amb.p, amb.T))
+        c = float(self.gas.sound_speed(amb.p, amb.T))
+        etot = float(self.gas.internal_energy(amb.p, amb.T)) + 0.5 * float(np.dot(amb.u, amb.u))
+        self.yref = np.array([rho, rho * c, rho * c, rho * etot])
+        self.h_min = float(sp.h.min())
+        # work arrays (allocated once)
+        nqp = self.nel * self.nq
+        self._yq = np.empty((nqp, 4))
+        self._thermo_q = np.empty((nqp, K.N_THERMO))
+        self._thermo_c = np.empty((self.n_ctrl, K.N_THERMO))
+        self._mass = np.zeros((self.n_ctrl, 4, 4))
+        self.nu_q = np.zeros(nqp)
+        self._tangent = Tangent(by_order=[None, self._mass])
+        log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
+                 sp.nx, sp.ny, sp.p, self.n_ctrl, self.gas.describe(), st.tau, st.dc)
+
+    # -- set-up ---------------------------------------------------------------------------------
+
+    def _boundary_fixed(self, y: np.ndarray) -> np.ndarray:
+        """Fixed mask (n_ctrl, 4) from the boundary kinds; sets the imposed values in ``y``."""
+        sp = self.space
+        ix = np.arange(self.n_ctrl) % sp.nbx
+        iy = np.arange(self.n_ctrl) // sp.nbx
+        on = {"left": ix == 0, "right": ix == sp.nbx - 1, "bottom": iy == 0,
+              "top": iy == sp.nby - 1}
+        normal = {"left": 1, "right": 1, "bottom": 2, "top": 2}
+        fixed = np.zeros((self.n_ctrl, 4), dtype=bool)
+        sides = self.config.boundaries.sides()
+        for side, kind in sides.items():
+            if kind == "slip":
+                fixed[on[side], normal[side]] = True
+                y[on[side], normal[side]] = 0.0
+        for side, kind in sides.items():        # inflow wins at shared corners
+            if kind == "inflow":
+                s = self.config.inflow
+                fixed[on[side], :] = True
+                y[on[side]] = [s.p, s.u[0], s.u[1], s.T]
+        return fixed
+
+    # -- the BackgroundSolver contract ----------------------------------------------------------
+
+    def bounds(self):
+        return self.config.bounds()
+
+    def residual_into(self, t: float, dt: float) -> Tangent:
+        y = self.block.qa[0]
+        yd = self.block.qa[1]
+        K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
+        self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
+        st = self.config.stabilization
+        K.fluid_residual_into(y, yd, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_dN,
+                              self.tab_w, self.tab_G, self._thermo_q, self.yref,
+                              self.config.mu, self.config.kappa, float(dt), self._tau_kind,
+                              st.tau_iterations, self._dc_kind, self._dc_const, st.k_cap,
+                              self.block.residual, self._mass, self.nu_q)
+        self.block.residual *= self._free
+        return self._tangent
+
+    def basis_at(self, points, gradients: bool = False):
+        return self.space.basis_at(points, gradients)
+
+    def point_residual_into(self, points, weights, out_residual, out_mass) -> None:
+        pts = np.asarray(points, float).reshape(-1, 2)
+        idx, val, grad, inside = self.space.basis_at(pts, gradients=True)
+        w = np.where(inside, np.asarray(weights, float), 0.0)
+        y = self.block.qa[0]
+        yp = np.empty((pts.shape[0], 4))
+        K.interpolate_points_into(y, idx, val, yp)
+        # points outside carry zero weight; give them a harmless state for the gas model
+        yp[~inside] = y[0]
+        th = np.empty((pts.shape[0], K.N_THERMO))
+        self.gas.thermo_into(yp[:, 0], yp[:, 3], th)
+        K.point_residual_into(y, self.block.qa[1], idx, val, grad, w, th, self.config.mu,
+                              self.config.kappa, self._free, out_residual, out_mass)
+
+    def stable_dt(self) -> DtLimit:
+        y = self.block.q[0]
+        self.gas.thermo_into(y[:, 0], y[:, 3], self._thermo_c)
+        s = K.max_wave_speed(y, self._thermo_c)
+        if not math.isfinite(s):
+            return DtLimit(math.nan, "fluid CFL (non-finite state)")
+        if s <= 0.0:
+            return DtLimit(math.inf, "fluid CFL (no waves)")
+        return DtLimit(self.config.cfl * self.h_min / s, "fluid CFL")
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        y = self.block.q[0]
+        with np.errstate(all="ignore"):
+            self.gas.thermo_into(y[:, 0], y[:, 3], self._thermo_c)
+        i, code = K.first_bad_point(y, self._thermo_c)
+        if i < 0:
+            return
+        x = self.space.control_points[i]
+        lim = self.stable_dt()
+        vals = ", ".join(f"{n} = {v:.6g}" for n, v in zip(COMPONENTS, y[i]))
+        raise InstabilityError(
+            f"fluid {_BAD[code]} ({vals}, rho = {self._thermo_c[i, K.RHO]:.6g})", step=step,
+            time=t, where=f"control point {i} near (x, y) = ({x[0]:.6g}, {x[1]:.6g}) m",
+            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt,
+            hint="reduce the time step (time.safety or time.dt), refine the grid, or raise "
+                 "the discontinuity capturing (stabilization.yzb_scale)")
+
+    def integrals(self) -> dict[str, float]:
+        y = self.block.q[0]
+        K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
+        self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
+        rho = self._thermo_q[:, K.RHO]
+        u1 = self._yq[:, 1]
+        u2 = self._yq[:, 2]
+        w = self.qp_weights
+        etot = self._thermo_q[:, K.E_INT] + 0.5 * (u1 * u1 + u2 * u2)
+        return {"mass": float(np.dot(w, rho)), "momentum_x": float(np.dot(w, rho * u1)),
+                "momentum_y": float(np.dot(w, rho * u2)), "energy": float(np.dot(w, rho * etot))}
+
+    # -- evaluation and output ------------------------------------------------------------------
+
+    def state_at(self, points, level: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(Y (m, 4), thermodynamic table (m, 7)) at points; ``level`` uses the α-level state."""
+        pts = np.asarray(points, float).reshape(-1, 2)
+        idx, val, _, inside = self.space.basis_at(pts)
+        if not inside.all():
+            k = int(np.nonzero(~inside)[0][0])
+            lo, hi = self.bounds()
+            raise SceneError("points", "point outside the background domain",
+                             value=pts[k].tolist(), hint=f"the domain is {lo.tolist()}–"
+                                                         f"{hi.tolist()}")
+        y = self.block.qa[0] if level else self.block.q[0]
+        yp = np.empty((pts.shape[0], 4))
+        K.interpolate_points_into(y, idx, val, yp)
+        th = np.empty((pts.shape[0], K.N_THERMO))
+        self.gas.thermo_into(yp[:, 0], yp[:, 3], th)
+        return yp, th
+
+    def density_at(self, points) -> np.ndarray:
+        _, th = self.state_at(points, level=True)
+        return th[:, K.RHO].copy()
+
+    @staticmethod
+    def _field(name: str, y: np.ndarray, th: np.ndarray) -> np.ndarray:
+        if name in ("p", "u1", "u2", "T"):
+            return y[:, COMPONENTS.index(name)].copy()
+        if name == "rho":
+            return th[:, K.RHO].copy()
+        if name == "e":
+            return th[:, K.E_INT].copy()
+        if name == "u":
+            return y[:, 1:3].copy()
+        speed = np.hypot(y[:, 1], y[:, 2])
+        if name == "speed":
+            return speed
+        if name == "mach":
+            return speed / th[:, K.C_SOUND]
+        raise SceneError("probe", "unknown fluid field", value=name,
+                         hint=did_you_mean(name, PROBE_FIELDS))
+
+    def probe(self, name: str, points) -> np.ndarray:
+        if name not in PROBE_FIELDS:
+            raise SceneError("probe", "unknown fluid field", value=name,
+                             hint=did_you_mean(name, PROBE_FIELDS))
+        y, th = self.state_at(points)
+        return self._field(name, y, th)
+
+    def field_mesh(self, refinement: int = 2):
+        """meshio.Mesh of quads, ``refinement`` sub-cells per element edge, with point data
+        p, rho, u (m, 2), T, speed, mach."""
+        import meshio
+
+        r = max(int(refinement), 1)
+        sp = self.space
+        xs = np.linspace(sp.lower[0], sp.upper[0], sp.nx * r + 1)
+        ys = np.linspace(sp.lower[1], sp.upper[1], sp.ny * r + 1)
+        gx, gy = np.meshgrid(xs, ys, indexing="xy")
+        pts = np.stack([gx.ravel(), gy.ravel()], axis=1)
+        y, th = self.state_at(pts)
+        n = xs.size
+        i, j = np.meshgrid(np.arange(xs.size - 1), np.arange(ys.size - 1), indexing="xy")
+        a = (i + n * j).ravel()
+        cells = np.stack([a, a + 1, a + 1 + n, a + n], axis=1)
+        data = {name: self._field(name, y, th) for name in ("p", "rho", "u", "T", "speed",
+                                                            "mach")}
+        return meshio.Mesh(pts, [("quad", cells)], point_data=data)
+
+    # -- checkpoint -----------------------------------------------------------------------------
+
+    def state_dict(self) -> dict:
+        return {"Y": self.block.q[0].copy(), "Ydot": self.block.q[1].copy()}
+
+    def load_state_dict(self, state: dict) -> None:
+        for key, arr in (("Y", self.block.q[0]), ("Ydot", self.block.q[1])):
+            if key not in state:
+                raise SceneError("checkpoint", f"fluid state lacks {key!r}",
+                                 hint="the checkpoint was written by another scene")
+            value = np.asarray(state[key])
+            if value.shape != arr.shape:
+                raise SceneError("checkpoint", f"fluid {key} has shape {value.shape}, "
+                                               f"expected {arr.shape}",
+                                 hint="restart with the grid and degree that wrote it")
+            np.copyto(arr, value)

@@ -1,0 +1,385 @@
+"""Plain-numpy twins of :mod:`.kernels` (same names, same arguments, same results).
+
+They are written independently of the numba code, vectorised over points where that is natural,
+and used by the tests on small inputs: the B-spline values come from the full Cox–de Boor
+recursion over every basis function (not the triangular table), the inverse square root of the
+SUPG matrix from an eigendecomposition (not Denman–Beavers), 4×4 inverses from
+``numpy.linalg.inv``, and assembly from ``numpy.add.at``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import (C_SOUND, DC_NONE, DC_YZB, E_INT, E_P, E_T, RHO, RHO_P, RHO_T, TAU_DIRECT,
+                      TAU_NONE)
+
+
+# ----------------------------------------------------------------------------------------------
+# B-spline basis
+# ----------------------------------------------------------------------------------------------
+
+def find_span(knots, p, n_basis, x):
+    """Twin of :func:`.kernels.find_span` (``numpy.searchsorted``)."""
+    if x >= knots[n_basis]:
+        return n_basis - 1
+    s = int(np.searchsorted(knots, x, side="right")) - 1
+    return min(max(s, p), n_basis - 1)
+
+
+def all_basis(knots, p, x):
+    """Every B-spline of degree p and its derivative at points x (m,): (m, n_basis) each.
+
+    Full Cox–de Boor recursion N_{i,k} = ω_{i,k} N_{i,k−1} + (1 − ω_{i+1,k}) N_{i+1,k−1}
+    with 0/0 = 0; the right end x = knots[-1] belongs to the last non-empty span.
+    """
+    knots = np.asarray(knots, float)
+    x = np.atleast_1d(np.asarray(x, float))
+    n_basis = len(knots) - p - 1
+    nk = len(knots) - 1
+    nval = np.zeros((x.size, nk))
+    for i in range(nk):
+        if knots[i] < knots[i + 1]:
+            nval[:, i] = (knots[i] <= x) & (x < knots[i + 1])
+    last = np.max(np.nonzero(knots[:-1] < knots[1:])[0])
+    nval[x >= knots[-1], :] = 0.0
+    nval[x >= knots[-1], last] = 1.0
+
+    def ratio(num, den):
+        out = np.zeros_like(num)
+        np.divide(num, den, out=out, where=den != 0)
+        return out
+
+    lower = nval
+    for k in range(1, p + 1):
+        nfun = nk - k
+        cur = np.zeros((x.size, nfun))
+        for i in range(nfun):
+            left = ratio(x - knots[i], np.full_like(x, knots[i + k] - knots[i])) * lower[:, i]
+            right = ratio(knots[i + k + 1] - x, np.full_like(x, knots[i + k + 1] - knots[i + 1])) \
+                * lower[:, i + 1]
+            cur[:, i] = left + right
+        if k == p:
+            deriv = np.zeros((x.size, nfun))
+            for i in range(nfun):
+                d1 = knots[i + k] - knots[i]
+                d2 = knots[i + k + 1] - knots[i + 1]
+                if d1 > 0:
+                    deriv[:, i] += k / d1 * lower[:, i]
+                if d2 > 0:
+                    deriv[:, i] -= k / d2 * lower[:, i + 1]
+        lower = cur
+    if p == 0:
+        deriv = np.zeros_like(lower)
+    return lower[:, :n_basis], deriv[:, :n_basis]
+
+
+def basis_d1_into(knots, p, span, x, out_n, out_dn, work=None):
+    """Twin of :func:`.kernels.basis_d1_into` (from :func:`all_basis`)."""
+    vals, ders = all_basis(knots, p, np.array([x]))
+    out_n[:] = vals[0, span - p:span + 1]
+    out_dn[:] = ders[0, span - p:span + 1]
+
+
+def basis_2d_at_points_into(knots_x, knots_y, p, nbx, nby, weights, rational, points, want_grad,
+                            out_idx, out_val, out_grad, out_inside):
+    """Twin of :func:`.kernels.basis_2d_at_points_into`."""
+    pts = np.asarray(points, float)
+    inside = ((pts[:, 0] >= knots_x[0]) & (pts[:, 0] <= knots_x[-1])
+              & (pts[:, 1] >= knots_y[0]) & (pts[:, 1] <= knots_y[-1]))
+    out_inside[:] = inside
+    out_idx[:] = 0
+    out_val[:] = 0.0
+    if want_grad:
+        out_grad[:] = 0.0
+    n1 = p + 1
+    for k in np.nonzero(inside)[0]:
+        x, y = pts[k]
+        sx = find_span(knots_x, p, nbx, x)
+        sy = find_span(knots_y, p, nby, y)
+        vx, dx = all_basis(knots_x, p, np.array([x]))
+        vy, dy = all_basis(knots_y, p, np.array([y]))
+        ix = np.arange(sx - p, sx + 1)
+        iy = np.arange(sy - p, sy + 1)
+        idx = (ix[None, :] + nbx * iy[:, None]).ravel()
+        val = (vx[0, ix][None, :] * vy[0, iy][:, None]).ravel()
+        gx = (dx[0, ix][None, :] * vy[0, iy][:, None]).ravel()
+        gy = (vx[0, ix][None, :] * dy[0, iy][:, None]).ravel()
+        if rational:
+            w = np.asarray(weights)[idx]
+            wsum = np.sum(val * w)
+            r = val * w / wsum
+            rgx = (gx * w - r * np.sum(gx * w)) / wsum
+            rgy = (gy * w - r * np.sum(gy * w)) / wsum
+            val, gx, gy = r, rgx, rgy
+        out_idx[k, :n1 * n1] = idx
+        out_val[k] = val
+        if want_grad:
+            out_grad[k, :, 0] = gx
+            out_grad[k, :, 1] = gy
+
+
+def interpolate_points_into(field, idx, val, out):
+    """Twin of :func:`.kernels.interpolate_points_into`."""
+    out[:] = np.einsum("ma,mak->mk", val, field[idx])
+
+
+def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
+    """Twin of :func:`.kernels.interpolate_qp_into`."""
+    vals = np.einsum("eqa,eak->eqk", tab_N[elem_tab], field[elem_ctrl])
+    out[:] = vals.reshape(-1, field.shape[1])
+
+
+# ----------------------------------------------------------------------------------------------
+# gas
+# ----------------------------------------------------------------------------------------------
+
+def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
+    """Twin of :func:`.kernels.ideal_gas_thermo_into`."""
+    rho = p / (gas_r * T)
+    out[:, RHO] = rho
+    out[:, E_INT] = cv * T
+    out[:, RHO_P] = 1.0 / (gas_r * T)
+    out[:, RHO_T] = -rho / T
+    out[:, E_P] = 0.0
+    out[:, E_T] = cv
+    out[:, C_SOUND] = np.sqrt(np.maximum(gamma * gas_r * T, 0.0))
+
+
+# ----------------------------------------------------------------------------------------------
+# matrices
+# ----------------------------------------------------------------------------------------------
+
+def euler_matrices(y, th):
+    """A0, A1, A2 stacked over points: y (m, 4), th (m, 7) -> three (m, 4, 4) arrays."""
+    y = np.atleast_2d(y)
+    th = np.atleast_2d(th)
+    p, u1, u2 = y[:, 0], y[:, 1], y[:, 2]
+    rho, rp, rt = th[:, RHO], th[:, RHO_P], th[:, RHO_T]
+    etot = th[:, E_INT] + 0.5 * (u1 ** 2 + u2 ** 2)
+    m = y.shape[0]
+    drho = np.stack([rp, 0 * rp, 0 * rp, rt], axis=1)              # ∂ρ/∂Y
+    de = np.stack([th[:, E_P], u1, u2, th[:, E_T]], axis=1)         # ∂E/∂Y
+    a0 = np.zeros((m, 4, 4))
+    a0[:, 0] = drho
+    a0[:, 1] = u1[:, None] * drho
+    a0[:, 1, 1] += rho
+    a0[:, 2] = u2[:, None] * drho
+    a0[:, 2, 2] += rho
+    a0[:, 3] = etot[:, None] * drho + rho[:, None] * de
+    ucons = np.stack([rho, rho * u1, rho * u2, rho * etot], axis=1)
+    out = [a0]
+    for i, ui in enumerate((u1, u2)):
+        ai = ui[:, None, None] * a0
+        ai[:, :, 1 + i] += ucons                                   # ∂u_i/∂Y = e_{1+i}
+        ai[:, 1 + i, 0] += 1.0                                     # pressure in momentum
+        ai[:, 3, 0] += ui                                          # ∂(p u_i)/∂p
+        ai[:, 3, 1 + i] += p                                       # ∂(p u_i)/∂u_i
+        out.append(ai)
+    return tuple(out)
+
+
+def euler_matrices_into(y, th, a0, a1, a2):
+    """Twin of :func:`.kernels.euler_matrices_into` (one point)."""
+    m0, m1, m2 = euler_matrices(np.asarray(y)[None], np.asarray(th)[None])
+    a0[:], a1[:], a2[:] = m0[0], m1[0], m2[0]
+
+
+def inv4_into(a, out, work=None):
+    """Twin of :func:`.kernels.inv4_into`."""
+    out[:] = np.linalg.inv(a)
+    return True
+
+
+def matmul4_into(a, b, out):
+    """Twin of :func:`.kernels.matmul4_into`."""
+    out[:] = a @ b
+
+
+def inv_sqrt(m):
+    """M^(−1/2) for stacked (…, 4, 4) matrices with real positive eigenvalues (eigendecomposition)."""
+    lam, vec = np.linalg.eig(m)
+    lam = lam.real
+    vec = vec.real
+    scaled = vec * (lam ** -0.5)[..., None, :]
+    return np.real(scaled @ np.linalg.inv(vec))
+
+
+def inv_sqrt_db_into(m, iters, out, *work):
+    """Twin of :func:`.kernels.inv_sqrt_db_into` (eigendecomposition, not an iteration)."""
+    out[:] = inv_sqrt(m)
+
+
+def viscous_matrices(u1, u2, mu, kappa):
+    """K_ij (m, 2, 2, 4, 4) such that Σ_j K_ij Y_,j is the viscous/heat flux F_i^diff."""
+    u1 = np.atleast_1d(u1)
+    u2 = np.atleast_1d(u2)
+    lam = -2.0 * mu / 3.0
+    chi = lam + 2.0 * mu
+    k = np.zeros((u1.size, 2, 2, 4, 4))
+    k[:, 0, 0, 1, 1] = chi
+    k[:, 0, 0, 2, 2] = mu
+    k[:, 0, 0, 3, 1] = chi * u1
+    k[:, 0, 0, 3, 2] = mu * u2
+    k[:, 0, 0, 3, 3] = kappa
+    k[:, 0, 1, 1, 2] = lam
+    k[:, 0, 1, 2, 1] = mu
+    k[:, 0, 1, 3, 1] = mu * u2
+    k[:, 0, 1, 3, 2] = lam * u1
+    k[:, 1, 0, 1, 2] = mu
+    k[:, 1, 0, 2, 1] = lam
+    k[:, 1, 0, 3, 1] = lam * u2
+    k[:, 1, 0, 3, 2] = mu * u1
+    k[:, 1, 1, 1, 1] = mu
+    k[:, 1, 1, 2, 2] = chi
+    k[:, 1, 1, 3, 1] = mu * u1
+    k[:, 1, 1, 3, 2] = chi * u2
+    k[:, 1, 1, 3, 3] = kappa
+    return k
+
+
+def viscous_matrices_into(u1, u2, mu, kappa, kmat):
+    """Twin of :func:`.kernels.viscous_matrices_into`."""
+    kmat[:] = viscous_matrices(u1, u2, mu, kappa)[0]
+
+
+# ----------------------------------------------------------------------------------------------
+# residual
+# ----------------------------------------------------------------------------------------------
+
+def _galerkin_parts(y, yd, gy, th, mu, kappa):
+    a0, a1, a2 = euler_matrices(y, th)
+    res = (np.einsum("mrk,mk->mr", a0, yd) + np.einsum("mrk,mk->mr", a1, gy[:, :, 0])
+           + np.einsum("mrk,mk->mr", a2, gy[:, :, 1]))
+    fd = np.zeros((y.shape[0], 2, 4))
+    if mu != 0.0 or kappa != 0.0:
+        kmat = viscous_matrices(y[:, 1], y[:, 2], mu, kappa)
+        fd = np.einsum("mijrk,mkj->mir", kmat, gy)
+    return a0, a1, a2, res, fd
+
+
+def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
+                        yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, use_cap,
+                        out_r, out_m, out_nu):
+    """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
+    nel, nloc = elem_ctrl.shape
+    nq = tab_N.shape[1]
+    nv = tab_N[elem_tab].reshape(nel * nq, nloc)
+    dn = tab_dN[elem_tab].reshape(nel * nq, nloc, 2)
+    w = tab_w[elem_tab].reshape(nel * nq)
+    g = np.repeat(tab_G[elem_tab], nq, axis=0)
+    ctrl = np.repeat(elem_ctrl, nq, axis=0)                     # (P, nloc)
+    yl = ystate[ctrl]
+    y = np.einsum("ma,mak->mk", nv, yl)
+    yd = np.einsum("ma,mak->mk", nv, ydot[ctrl])
+    gy = np.einsum("mai,mak->mki", dn, yl)                      # (P, 4, 2)
+    a0, a1, a2, res, fd = _galerkin_parts(y, yd, gy, thermo_q, mu, kappa)
+    contrib = (w[:, None, None] * nv[:, :, None]) * res[:, None, :]
+    contrib += w[:, None, None] * np.einsum("mai,mir->mar", dn, fd)
+    mass = (w[:, None, None, None] * nv[:, :, None, None]) * a0[:, None, :, :]
+    u1, u2, c = y[:, 1], y[:, 2], thermo_q[:, C_SOUND]
+    if tau_kind != TAU_NONE:
+        a0inv = np.linalg.inv(a0)
+        if tau_kind == TAU_DIRECT:
+            au1 = a1 @ a0inv
+            au2 = a2 @ a0inv
+            mt = g[:, 0, None, None] * (au1 @ au1) + g[:, 1, None, None] * (au2 @ au2)
+            mt += (4.0 / dt ** 2) * np.eye(4)
+            if mu != 0.0 or kappa != 0.0:
+                kmat = viscous_matrices(u1, u2, mu, kappa)
+                for i in range(2):
+                    for k in range(2):
+                        ku = kmat[:, i, k] @ a0inv
+                        mt += 3.0 * (g[:, i] * g[:, k])[:, None, None] * (ku @ ku)
+            tv = np.einsum("mrk,mk->mr", inv_sqrt(mt), res)
+        else:
+            sp = np.sqrt(g[:, 0] * u1 ** 2 + g[:, 1] * u2 ** 2) + c * np.sqrt(g.max(axis=1))
+            tau_s = 1.0 / np.sqrt(4.0 / dt ** 2 + sp ** 2)
+            tv = tau_s[:, None] * res
+        v = np.einsum("mrk,mk->mr", a0inv, tv)
+        s1 = np.einsum("mrk,mk->mr", a1, v)
+        s2 = np.einsum("mrk,mk->mr", a2, v)
+        contrib += w[:, None, None] * (dn[:, :, 0, None] * s1[:, None, :]
+                                       + dn[:, :, 1, None] * s2[:, None, :])
+    nu = np.zeros((nel * nq, 4))
+    if dc_kind != DC_NONE:
+        gu = np.einsum("mrk,mki->mri", a0, gy)                  # ∇U (P, 4, 2)
+        kcap = np.sqrt(u1 ** 2 / g[:, 0] + u2 ** 2 / g[:, 1] + c ** 2 * (1 / g[:, 0] + 1 / g[:, 1]))
+        he = 2.0 / np.sqrt(g.max(axis=1))
+        if dc_kind == DC_YZB:
+            yr = np.asarray(yref)
+            grad_sq = np.sum((gu / yr[None, :, None]) ** 2, axis=(1, 2))
+            zn = np.linalg.norm(res / yr, axis=1)
+            rho = thermo_q[:, RHO]
+            etot = thermo_q[:, E_INT] + 0.5 * (u1 ** 2 + u2 ** 2)
+            ucons = np.stack([rho, rho * u1, rho * u2, rho * etot], axis=1)
+            un = np.linalg.norm(ucons / yr, axis=1)
+            grho = np.linalg.norm(gu[:, 0, :], axis=1)
+            ok = (grho * he > 1e-12 * yr[0]) & (grad_sq > 0)
+            j = gu[:, 0, :] / np.where(ok, grho, 1.0)[:, None]
+            hs = np.sum(np.abs(np.einsum("mai,mi->ma", dn, j)), axis=1)
+            hshoc = 2.0 / np.where(ok, hs, 1.0)
+            nu1 = zn / np.sqrt(np.where(ok, grad_sq, 1.0)) * (0.5 * hshoc)
+            nu2 = zn / un * (0.5 * hshoc) ** 2
+            nuv = dc_const * 0.5 * (nu1 + nu2)
+            if use_cap:
+                nuv = np.minimum(nuv, kcap)
+            nu[:] = np.where(ok, nuv, 0.0)[:, None]
+        else:
+            for rows in ((0,), (1, 2), (3,)):
+                rows = list(rows)
+                rn = np.linalg.norm(res[:, rows], axis=1)
+                gn = np.sqrt(np.sum(g[:, None, :] * gu[:, rows, :] ** 2, axis=(1, 2)))
+                ok = gn * he ** 2 > 1e-12 * yref[rows[0]] * 2.0
+                nuv = dc_const * rn / np.where(ok, gn, 1.0)
+                if use_cap:
+                    nuv = np.minimum(nuv, kcap)
+                nu[:, rows] = np.where(ok, nuv, 0.0)[:, None]
+        contrib += w[:, None, None] * nu[:, None, :] * np.einsum("mai,mri->mar", dn, gu)
+    out_nu[:] = nu.max(axis=1)
+    out_r[:] = 0.0
+    out_m[:] = 0.0
+    np.add.at(out_r, ctrl.ravel(), contrib.reshape(-1, 4))
+    np.add.at(out_m, ctrl.ravel(), mass.reshape(-1, 4, 4))
+
+
+def point_residual_into(ystate, ydot, idx, val, grad, weights, thermo_p, mu, kappa, free,
+                        out_r, out_m):
+    """Twin of :func:`.kernels.point_residual_into`."""
+    y = np.einsum("ma,mak->mk", val, ystate[idx])
+    yd = np.einsum("ma,mak->mk", val, ydot[idx])
+    gy = np.einsum("mai,mak->mki", grad, ystate[idx])
+    a0, _, _, res, fd = _galerkin_parts(y, yd, gy, thermo_p, mu, kappa)
+    w = np.asarray(weights)
+    contrib = (w[:, None, None] * val[:, :, None]) * res[:, None, :]
+    contrib += w[:, None, None] * np.einsum("mai,mir->mar", grad, fd)
+    contrib *= free[idx]
+    np.add.at(out_r, idx.ravel(), contrib.reshape(-1, 4))
+    mass = (w[:, None, None, None] * val[:, :, None, None]) * a0[:, None]
+    np.add.at(out_m, idx.ravel(), mass.reshape(-1, 4, 4))
+
+
+# ----------------------------------------------------------------------------------------------
+# checks and limits
+# ----------------------------------------------------------------------------------------------
+
+def max_wave_speed(ystate, thermo):
+    """Twin of :func:`.kernels.max_wave_speed`."""
+    s = np.hypot(ystate[:, 1], ystate[:, 2]) + thermo[:, C_SOUND]
+    if not np.all(np.isfinite(s)):
+        return float("nan")
+    return float(s.max(initial=0.0))
+
+
+def first_bad_point(ystate, thermo):
+    """Twin of :func:`.kernels.first_bad_point`."""
+    codes = np.zeros(ystate.shape[0], dtype=int)
+    rho = thermo[:, RHO]
+    codes[~(rho > 0) | ~np.isfinite(rho)] = 4
+    codes[ystate[:, 3] <= 0] = 3
+    codes[ystate[:, 0] <= 0] = 2
+    codes[~np.all(np.isfinite(ystate), axis=1)] = 1
+    bad = np.nonzero(codes)[0]
+    if bad.size == 0:
+        return -1, 0
+    return int(bad[0]), int(codes[bad[0]])
