@@ -1,0 +1,214 @@
+"""Scene parameters of the PD solid (frozen attrs; built from TOML by ``core.config.from_mapping``).
+
+Example (TOML)::
+
+    [bodies.bar]
+    solid = "pd"
+    [bodies.bar.solid_config]
+    horizon_factor = 2.5
+    support = "rectangular"
+    [bodies.bar.solid_config.geometry]
+    shape = "rectangle"
+    lower = [0.09, 0.085]
+    upper = [0.15, 0.115]
+    spacing = 0.002
+"""
+
+from __future__ import annotations
+
+import collections.abc
+import math
+from typing import Literal
+
+import attrs
+import numpy as np
+
+from blastfsi.core.config import in_range, non_negative, positive
+
+_SHAPE_KEYS = {
+    "rectangle": ("lower", "upper"),
+    "hollow_square": ("center", "outer", "inner"),
+    "annulus": ("center", "r_inner", "r_outer"),
+    "mesh": ("path",),
+}
+
+
+def _doc(text, units=None):
+    md = {"doc": text}
+    if units:
+        md["units"] = units
+    return md
+
+
+@attrs.frozen
+class GeometryConfig:
+    """The body's shape and node spacing (see :mod:`.geometry`)."""
+
+    shape: Literal["rectangle", "hollow_square", "annulus", "mesh"] = attrs.field(
+        metadata=_doc("rectangle | hollow_square | annulus | mesh"))
+    spacing: float | None = attrs.field(
+        default=None, validator=positive,
+        metadata=_doc("node spacing h (required except for a mesh, where it defaults to "
+                      "sqrt(mean cell area))", "m"))
+    lower: tuple[float, float] | None = attrs.field(
+        default=None, metadata=_doc("rectangle: lower-left corner", "m"))
+    upper: tuple[float, float] | None = attrs.field(
+        default=None, metadata=_doc("rectangle: upper-right corner", "m"))
+    center: tuple[float, float] | None = attrs.field(
+        default=None, metadata=_doc("hollow_square, annulus: centre", "m"))
+    outer: float | None = attrs.field(default=None, validator=positive,
+                                      metadata=_doc("hollow_square: outer side", "m"))
+    inner: float | None = attrs.field(default=None, validator=positive,
+                                      metadata=_doc("hollow_square: side of the hole", "m"))
+    r_inner: float | None = attrs.field(default=None, validator=non_negative,
+                                        metadata=_doc("annulus: inner radius", "m"))
+    r_outer: float | None = attrs.field(default=None, validator=positive,
+                                        metadata=_doc("annulus: outer radius", "m"))
+    path: str | None = attrs.field(default=None,
+                                   metadata=_doc("mesh: a file meshio reads (2D cells)"))
+
+    def __attrs_post_init__(self):
+        needed = _SHAPE_KEYS[self.shape]
+        missing = [k for k in needed if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"shape {self.shape!r} needs {', '.join(missing)} "
+                             f"(it uses {', '.join(needed)})")
+        if self.shape != "mesh" and self.spacing is None:
+            raise ValueError(f"shape {self.shape!r} needs spacing = h [m]")
+        others = [k for keys in _SHAPE_KEYS.values() for k in keys
+                  if k not in needed and getattr(self, k) is not None]
+        if others:
+            raise ValueError(f"shape {self.shape!r} does not use {', '.join(sorted(set(others)))}"
+                             f"; remove them (it uses {', '.join(needed)})")
+        if self.shape == "rectangle" and not all(u > lo for lo, u in zip(self.lower, self.upper)):
+            raise ValueError(f"rectangle needs upper > lower in each direction "
+                             f"(got lower={self.lower}, upper={self.upper})")
+        if self.shape == "hollow_square" and not self.inner < self.outer:
+            raise ValueError(f"hollow_square needs inner < outer (got {self.inner}, {self.outer})")
+        if self.shape == "annulus" and not self.r_inner < self.r_outer:
+            raise ValueError(f"annulus needs r_inner < r_outer (got {self.r_inner}, "
+                             f"{self.r_outer})")
+
+    def build(self, path: str = "geometry"):
+        """The :class:`~.geometry.PointCloud` of this shape."""
+        from . import geometry
+
+        if self.shape == "rectangle":
+            return geometry.rectangle(self.lower, self.upper, self.spacing, path)
+        if self.shape == "hollow_square":
+            return geometry.hollow_square(self.center, self.outer, self.inner, self.spacing, path)
+        if self.shape == "annulus":
+            return geometry.annulus(self.center, self.r_inner, self.r_outer, self.spacing, path)
+        return geometry.from_mesh(self.path, self.spacing, path)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box (lower, upper) of the shape [m] (of the mesh's cells for a mesh)."""
+        if self.shape == "rectangle":
+            return np.array(self.lower, float), np.array(self.upper, float)
+        if self.shape == "hollow_square":
+            c = np.array(self.center, float)
+            return c - self.outer / 2, c + self.outer / 2
+        if self.shape == "annulus":
+            c = np.array(self.center, float)
+            return c - self.r_outer, c + self.r_outer
+        import meshio
+
+        pts = np.asarray(meshio.read(self.path).points, float)[:, :2]
+        return pts.min(axis=0), pts.max(axis=0)
+
+
+@attrs.frozen
+class VelocityBox:
+    """Points inside the closed box [lower, upper] move with a fixed velocity (components given)."""
+
+    lower: tuple[float, float] = attrs.field(metadata=_doc("lower corner", "m"))
+    upper: tuple[float, float] = attrs.field(metadata=_doc("upper corner", "m"))
+    velocity: tuple[float, float] = attrs.field(metadata=_doc("prescribed velocity", "m/s"))
+    components: tuple[int, ...] = attrs.field(
+        default=(0, 1), metadata=_doc("which components are prescribed (0 = x, 1 = y)"))
+
+    def __attrs_post_init__(self):
+        if not self.components or any(c not in (0, 1) for c in self.components):
+            raise ValueError(f"components must be a non-empty subset of (0, 1) "
+                             f"(got {self.components})")
+        if not all(u >= lo for lo, u in zip(self.lower, self.upper)):
+            raise ValueError(f"box needs upper >= lower (got lower={self.lower}, "
+                             f"upper={self.upper})")
+
+
+@attrs.frozen
+class Segment:
+    """A pre-crack: every bond whose reference segment crosses start–end starts broken."""
+
+    start: tuple[float, float] = attrs.field(metadata=_doc("first end", "m"))
+    end: tuple[float, float] = attrs.field(metadata=_doc("second end", "m"))
+
+
+def _velocity_ok(instance, attribute, value):
+    if callable(value):
+        return
+    if not (isinstance(value, tuple) and len(value) == 2
+            and all(isinstance(v, float | int) and math.isfinite(v) for v in value)):
+        raise ValueError(f"{attribute.name} must be two finite numbers or a Python callable "
+                         f"X (n, 2) -> v (n, 2)")
+
+
+@attrs.frozen
+class PDSolidConfig:
+    """Parameters of a peridynamic body (paper §2.2, formulation-notes §c)."""
+
+    geometry: GeometryConfig = attrs.field(metadata=_doc("shape and spacing of the body"))
+    name: str = attrs.field(default="pd", metadata=_doc("block name suffix (body:<name>)"))
+    horizon_factor: float = attrs.field(default=2.5, validator=in_range(1.0, 10.0),
+                                        metadata=_doc("horizon δ = m·h"))
+    support: Literal["rectangular", "circular"] = attrs.field(
+        default="rectangular",
+        metadata=_doc("family shape: |ξ_k| ≤ δ per direction (paper) or |ξ| ≤ δ"))
+    rk_order: Literal[1, 2] = attrs.field(
+        default=2, metadata=_doc("consistency order of the RK gradient (1 linear, 2 quadratic)"))
+    update: Literal["semi_lagrangian", "total_lagrangian"] = attrs.field(
+        default="semi_lagrangian",
+        metadata=_doc("semi-Lagrangian (current-configuration weights, default) or total-"
+                      "Lagrangian (reference weights, F from displacements)"))
+    model: Literal["correspondence", "bond_based"] = attrs.field(
+        default="correspondence",
+        metadata=_doc("RK-PD correspondence with bond-associative stabilisation, or the "
+                      "bond-based PMB model (cheap; Poisson ratio fixed at 1/4)"))
+    critical_stretch: float | None = attrs.field(
+        default=None, validator=positive,
+        metadata=_doc("bond_based: critical stretch s0 (bonds break when s > s0); none = no "
+                      "breaking"))
+    dt_safety: float = attrs.field(
+        default=0.4, validator=in_range(1e-6, 10.0),
+        metadata=_doc("stable time step = dt_safety · h / c_p"))
+    moment_rtol: float = attrs.field(
+        default=1e-6, validator=in_range(0.0, 1.0),
+        metadata=_doc("eigenvalues of the moment matrix below moment_rtol·δ^d are dropped "
+                      "(truncated SVD)"))
+    free_point_fraction: float = attrs.field(
+        default=0.95, validator=in_range(0.0, 1.0),
+        metadata=_doc("a point with more than this fraction of its bonds broken is free: its "
+                      "remaining bonds break too"))
+    initial_velocity: tuple[float, float] | collections.abc.Callable = attrs.field(
+        default=(0.0, 0.0), validator=_velocity_ok,
+        metadata=_doc("uniform initial velocity, or (Python) a callable X (n,2) -> (n,2)", "m/s"))
+    prescribed_velocity: tuple[VelocityBox, ...] = attrs.field(
+        default=(), metadata=_doc("boxes of points with a fixed velocity"))
+    body_force: tuple[float, float] = attrs.field(
+        default=(0.0, 0.0), metadata=_doc("body force per unit reference volume", "N/m^3"))
+    precracks: tuple[Segment, ...] = attrs.field(
+        default=(), metadata=_doc("segments whose crossing bonds start broken (notches)"))
+
+    def __attrs_post_init__(self):
+        if self.critical_stretch is not None and self.model != "bond_based":
+            raise ValueError("critical_stretch applies to model = 'bond_based' only; remove it "
+                             "or attach a damage model to the correspondence solid")
+
+    @property
+    def delta(self) -> float:
+        """The horizon δ [m] (from the geometry's spacing; a mesh without spacing: None)."""
+        return None if self.geometry.spacing is None else self.horizon_factor * self.geometry.spacing
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box (lower, upper) of the body in the reference configuration [m]."""
+        return self.geometry.bounds()

@@ -1,0 +1,104 @@
+"""Peridynamic families as CSR bond lists, found with scipy's cKDTree.
+
+Data layout (every kernel in :mod:`.kernels` reads these arrays):
+
+* ``pairs`` (n_pairs, 2) int32 — each unordered bond once, ``pairs[p] = (i, j)`` with i < j.
+  Bond history (stress, plastic strain, damage) lives per pair: the bond-level kinematics of
+  formulation-notes §c.3 are symmetric in (i, j), so ij and ji share one material point.
+* ``offsets`` (n + 1,) int64, ``neighbors`` (n_dir,) int32 — directed bonds of point i are
+  ``neighbors[offsets[i]:offsets[i+1]]`` (sorted), n_dir = 2 n_pairs.
+* ``pair_of`` (n_dir,) int32 — the pair of each directed bond.
+* ``reverse`` (n_dir,) int64 — the directed bond j→i of each i→j.
+
+Support: ``rectangular`` keeps |ξ_k| ≤ δ in every direction k (the paper's), ``circular`` keeps
+|ξ| ≤ δ.
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+from scipy.spatial import cKDTree
+
+#: a bond at exactly |ξ| = δ (or |ξ_k| = δ) belongs to the family; allow for rounding
+_EDGE_RTOL = 1e-12
+
+
+@attrs.frozen(eq=False)
+class Families:
+    offsets: np.ndarray
+    neighbors: np.ndarray
+    pair_of: np.ndarray
+    reverse: np.ndarray
+    pairs: np.ndarray
+    delta: float
+    support: str
+
+    @property
+    def n_points(self) -> int:
+        return len(self.offsets) - 1
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self.pairs)
+
+    @property
+    def n_directed(self) -> int:
+        return len(self.neighbors)
+
+    def counts(self) -> np.ndarray:
+        """Family sizes (n,)."""
+        return np.diff(self.offsets)
+
+    def owners(self) -> np.ndarray:
+        """The point i of each directed bond i→j (n_dir,)."""
+        return np.repeat(np.arange(self.n_points, dtype=np.int32), self.counts())
+
+
+def build_families(positions: np.ndarray, delta: float, support: str = "rectangular") -> Families:
+    """Bond lists of every point within the horizon ``delta`` (see the module docstring)."""
+    positions = np.ascontiguousarray(positions, dtype=float)
+    n = len(positions)
+    if support not in ("rectangular", "circular"):
+        raise ValueError(f"support must be 'rectangular' or 'circular' (got {support!r})")
+    norm = np.inf if support == "rectangular" else 2.0
+    tree = cKDTree(positions)
+    pairs = tree.query_pairs(delta * (1.0 + _EDGE_RTOL), p=norm, output_type="ndarray")
+    pairs = np.sort(pairs.astype(np.int64), axis=1)
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    n_pairs = len(pairs)
+    src = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    pid = np.concatenate([np.arange(n_pairs), np.arange(n_pairs)])
+    order = np.lexsort((dst, src))
+    src, dst, pid = src[order], dst[order], pid[order]
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(src, minlength=n), out=offsets[1:])
+    # reverse bond: position of (dst, src) in the sorted directed list
+    key = src * n + dst
+    rkey = dst * n + src
+    reverse = np.searchsorted(key, rkey).astype(np.int64)
+    return Families(offsets=offsets, neighbors=dst.astype(np.int32),
+                    pair_of=pid.astype(np.int32), reverse=reverse,
+                    pairs=pairs.astype(np.int32), delta=float(delta), support=support)
+
+
+def bonds_crossing(positions: np.ndarray, pairs: np.ndarray, start, end) -> np.ndarray:
+    """Mask (n_pairs,) of bonds whose reference segment properly crosses the segment start–end.
+
+    Used to cut pre-cracks (notches) into a body: those bonds start fully damaged.
+    """
+    a = np.asarray(start, dtype=float)
+    b = np.asarray(end, dtype=float)
+    p = positions[pairs[:, 0]]
+    q = positions[pairs[:, 1]]
+
+    def orient(u, v, w):
+        return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - \
+               (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+
+    o1 = orient(p, q, a)
+    o2 = orient(p, q, b)
+    o3 = orient(a[None, :], b[None, :], p)
+    o4 = orient(a[None, :], b[None, :], q)
+    return (o1 * o2 < 0) & (o3 * o4 < 0)

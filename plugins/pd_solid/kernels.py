@@ -1,0 +1,423 @@
+"""numba kernels of the PD solid: pure functions over CSR bond arrays (2D).
+
+Array layout (see :mod:`.families`): points i = 0..n−1 with positions ``x`` (n, 2) and volumes
+``vol`` (n,); directed bonds b = offsets[i]..offsets[i+1]−1 of point i with neighbour
+``nbr[b]``, unordered pair ``pair_of[b]`` and reverse bond ``rev[b]``; pairs p with
+``pairs[p] = (i, j)``, i < j. Per-bond fields are indexed by b (directed) or p (pair) as named.
+
+Every kernel has a plain-numpy twin of the same name in :mod:`.reference`; the tests check that
+they agree. Functions whose names end in ``_into`` write their last argument(s) and allocate
+nothing proportional to the problem size.
+
+Equations: formulation-notes §c.1 (kernel), §c.2 (moment matrix, gradient weights), §c.3
+(bond-associative kinematics), §c.4 (force state); the bond-based PMB force is Silling's
+prototype microelastic brittle model with micromodulus c.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+#: number of work chunks in kernels that need per-thread scratch (allocated once per chunk)
+_CHUNKS = 64
+#: Jacobi sweeps for the symmetric eigenproblem of the moment matrix
+_JACOBI_SWEEPS = 40
+
+
+@njit(cache=True, inline="always")
+def cubic_spline(z):
+    """Cubic B-spline φ(z), φ(0) = 1, support |z| ≤ 1 (notes §c.1)."""
+    z = abs(z)
+    if z <= 0.5:
+        return 1.0 - 6.0 * z * z + 6.0 * z * z * z
+    if z <= 1.0:
+        w = 1.0 - z
+        return 2.0 * w * w * w
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _kernel(y0, y1, delta, rect):
+    if rect:
+        return cubic_spline(y0 / delta) * cubic_spline(y1 / delta)
+    return cubic_spline(math.sqrt(y0 * y0 + y1 * y1) / delta)
+
+
+@njit(cache=True, parallel=True)
+def kernel_weights_into(x, offsets, nbr, pair_of, damage, delta, rect, omega0_out, omega_out):
+    """ω⁰_b = φ(y_b) and ω_b = (1 − d_p) φ(y_b) for every directed bond, y_b = x_j − x_i.
+
+    ``rect`` True: φ(|y₁|/δ)φ(|y₂|/δ) (rectangular support); False: φ(|y|/δ).
+    """
+    n = x.shape[0]
+    for i in prange(n):
+        for b in range(offsets[i], offsets[i + 1]):
+            j = nbr[b]
+            w = _kernel(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, rect)
+            omega0_out[b] = w
+            omega_out[b] = (1.0 - damage[pair_of[b]]) * w
+
+
+@njit(cache=True, parallel=True)
+def shape_mass_into(omega, vol, offsets, nbr, out):
+    """m_i = Σ_j ω_ij V_j (notes §c.4)."""
+    n = offsets.shape[0] - 1
+    for i in prange(n):
+        s = 0.0
+        for b in range(offsets[i], offsets[i + 1]):
+            s += omega[b] * vol[nbr[b]]
+        out[i] = s
+
+
+@njit(cache=True)
+def _basis(y0, y1, delta, k, q):
+    """Scaled monomials Q(ξ) without a constant: [ξ1, ξ2, ξ1², ξ1ξ2, ξ2²]/δ^deg (k = 2 or 5)."""
+    a = y0 / delta
+    c = y1 / delta
+    q[0] = a
+    q[1] = c
+    if k == 5:
+        q[2] = a * a
+        q[3] = a * c
+        q[4] = c * c
+
+
+@njit(cache=True)
+def sym_eig_into(a, v, k):
+    """Cyclic Jacobi eigen-decomposition of the symmetric k×k matrix ``a`` in place.
+
+    On return the diagonal of ``a`` holds the eigenvalues and the columns of ``v`` the
+    eigenvectors (a_in = v diag(λ) vᵀ).
+    """
+    for r in range(k):
+        for s in range(k):
+            v[r, s] = 1.0 if r == s else 0.0
+    scale = 0.0
+    for r in range(k):
+        for s in range(k):
+            scale += a[r, s] * a[r, s]
+    if scale == 0.0:
+        return
+    for _ in range(_JACOBI_SWEEPS):
+        off = 0.0
+        for r in range(k):
+            for s in range(r + 1, k):
+                off += a[r, s] * a[r, s]
+        if off <= 1e-32 * scale:
+            return
+        for p in range(k):
+            for q in range(p + 1, k):
+                apq = a[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (a[q, q] - a[p, p]) / (2.0 * apq)
+                t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                if theta < 0.0:
+                    t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for r in range(k):
+                    arp = a[r, p]
+                    arq = a[r, q]
+                    a[r, p] = c * arp - s * arq
+                    a[r, q] = s * arp + c * arq
+                for r in range(k):
+                    apr = a[p, r]
+                    aqr = a[q, r]
+                    a[p, r] = c * apr - s * aqr
+                    a[q, r] = s * apr + c * aqr
+                for r in range(k):
+                    vrp = v[r, p]
+                    vrq = v[r, q]
+                    v[r, p] = c * vrp - s * vrq
+                    v[r, q] = s * vrp + c * vrq
+
+
+@njit(cache=True, parallel=True)
+def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi_out, rank_out):
+    """RK gradient weights φ_b (n_dir, 2) with linear (order 1) or quadratic (order 2) consistency.
+
+    M_i = Σ_j ω_ij Q(ξ_ij) Q(ξ_ij)ᵀ V_j;  φ_ij = (ω_ij/δ) [M_i⁺ Q(ξ_ij)]_{1:2}  (notes §c.2),
+    M_i⁺ the pseudo-inverse that drops eigenvalues ≤ ``tol`` (truncated SVD: M is symmetric
+    positive semi-definite, so its singular values are its eigenvalues). ``rank_out[i]`` is the
+    number of eigenvalues kept (k = 2 or 5 for a sound family).
+    """
+    n = x.shape[0]
+    k = 2 if order == 1 else 5
+    nchunk = min(n, _CHUNKS)
+    for ch in prange(nchunk):
+        m = np.empty((k, k))
+        v = np.empty((k, k))
+        pinv = np.empty((2, k))
+        q = np.empty(k)
+        lo = ch * n // nchunk
+        hi = (ch + 1) * n // nchunk
+        for i in range(lo, hi):
+            for r in range(k):
+                for s in range(k):
+                    m[r, s] = 0.0
+            for b in range(offsets[i], offsets[i + 1]):
+                j = nbr[b]
+                _basis(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, k, q)
+                w = omega[b] * vol[j]
+                for r in range(k):
+                    for s in range(k):
+                        m[r, s] += w * q[r] * q[s]
+            sym_eig_into(m, v, k)
+            rank = 0
+            for r in range(2):
+                for s in range(k):
+                    pinv[r, s] = 0.0
+            for e in range(k):
+                lam = m[e, e]
+                if lam > tol:
+                    rank += 1
+                    for r in range(2):
+                        for s in range(k):
+                            pinv[r, s] += v[r, e] * v[s, e] / lam
+            rank_out[i] = rank
+            for b in range(offsets[i], offsets[i + 1]):
+                j = nbr[b]
+                _basis(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, k, q)
+                w = omega[b] / delta
+                for r in range(2):
+                    acc = 0.0
+                    for s in range(k):
+                        acc += pinv[r, s] * q[s]
+                    phi_out[b, r] = w * acc
+
+
+@njit(cache=True, parallel=True)
+def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
+    """G_i = Σ_j (u_j − u_i) ⊗ φ_ij V_j (n, 2, 2): F_i from positions, Ḟ_i or L_i from velocities."""
+    n = offsets.shape[0] - 1
+    for i in prange(n):
+        g00 = 0.0
+        g01 = 0.0
+        g10 = 0.0
+        g11 = 0.0
+        for b in range(offsets[i], offsets[i + 1]):
+            j = nbr[b]
+            w = vol[j]
+            d0 = (values[j, 0] - values[i, 0]) * w
+            d1 = (values[j, 1] - values[i, 1]) * w
+            g00 += d0 * phi[b, 0]
+            g01 += d0 * phi[b, 1]
+            g10 += d1 * phi[b, 0]
+            g11 += d1 * phi[b, 1]
+        out[i, 0, 0] = g00
+        out[i, 0, 1] = g01
+        out[i, 1, 0] = g10
+        out[i, 1, 1] = g11
+
+
+@njit(cache=True, parallel=True)
+def bond_gradient_into(values, x, pairs, g_node, out):
+    """Bond-associative gradient per pair (notes §c.3).
+
+    Ḡ = ½(G_i + G_j);  G_p = Ḡ + (u_j − u_i − Ḡ ξ) ⊗ ξ/|ξ|²,  ξ = x_j − x_i, so G_p ξ = u_j − u_i.
+    """
+    npair = pairs.shape[0]
+    for p in prange(npair):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        y0 = x[j, 0] - x[i, 0]
+        y1 = x[j, 1] - x[i, 1]
+        inv = 1.0 / (y0 * y0 + y1 * y1)
+        a00 = 0.5 * (g_node[i, 0, 0] + g_node[j, 0, 0])
+        a01 = 0.5 * (g_node[i, 0, 1] + g_node[j, 0, 1])
+        a10 = 0.5 * (g_node[i, 1, 0] + g_node[j, 1, 0])
+        a11 = 0.5 * (g_node[i, 1, 1] + g_node[j, 1, 1])
+        r0 = values[j, 0] - values[i, 0] - (a00 * y0 + a01 * y1)
+        r1 = values[j, 1] - values[i, 1] - (a10 * y0 + a11 * y1)
+        out[p, 0, 0] = a00 + r0 * y0 * inv
+        out[p, 0, 1] = a01 + r0 * y1 * inv
+        out[p, 1, 0] = a10 + r1 * y0 * inv
+        out[p, 1, 1] = a11 + r1 * y1 * inv
+
+
+@njit(cache=True, parallel=True)
+def tl_velocity_gradient_into(f, fdot, l_out, j_out):
+    """L = Ḟ F⁻¹ and J = det F per pair (2×2, plane strain F₃₃ = 1)."""
+    npair = f.shape[0]
+    for p in prange(npair):
+        det = f[p, 0, 0] * f[p, 1, 1] - f[p, 0, 1] * f[p, 1, 0]
+        j_out[p] = det
+        inv = 1.0 / det
+        i00 = f[p, 1, 1] * inv
+        i01 = -f[p, 0, 1] * inv
+        i10 = -f[p, 1, 0] * inv
+        i11 = f[p, 0, 0] * inv
+        for r in range(2):
+            l_out[p, r, 0] = fdot[p, r, 0] * i00 + fdot[p, r, 1] * i10
+            l_out[p, r, 1] = fdot[p, r, 0] * i01 + fdot[p, r, 1] * i11
+
+
+@njit(cache=True, parallel=True)
+def cauchy_in_plane_into(cauchy, out):
+    """The in-plane 2×2 block of the 3×3 Cauchy stress per pair."""
+    npair = cauchy.shape[0]
+    for p in prange(npair):
+        out[p, 0, 0] = cauchy[p, 0, 0]
+        out[p, 0, 1] = cauchy[p, 0, 1]
+        out[p, 1, 0] = cauchy[p, 1, 0]
+        out[p, 1, 1] = cauchy[p, 1, 1]
+
+
+@njit(cache=True, parallel=True)
+def piola_into(cauchy, f, jac, out):
+    """First Piola–Kirchhoff stress P = J σ F⁻ᵀ per pair (in-plane block; plane strain)."""
+    npair = f.shape[0]
+    for p in prange(npair):
+        det = jac[p]
+        inv = 1.0 / det
+        # F^-T
+        t00 = f[p, 1, 1] * inv
+        t01 = -f[p, 1, 0] * inv
+        t10 = -f[p, 0, 1] * inv
+        t11 = f[p, 0, 0] * inv
+        s00 = cauchy[p, 0, 0]
+        s01 = cauchy[p, 0, 1]
+        s10 = cauchy[p, 1, 0]
+        s11 = cauchy[p, 1, 1]
+        out[p, 0, 0] = det * (s00 * t00 + s01 * t10)
+        out[p, 0, 1] = det * (s00 * t01 + s01 * t11)
+        out[p, 1, 0] = det * (s10 * t00 + s11 * t10)
+        out[p, 1, 1] = det * (s10 * t01 + s11 * t11)
+
+
+@njit(cache=True, parallel=True)
+def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work, out):
+    """Bond-associative correspondence force per point (n, 2) [N] (notes §c.4).
+
+    ``stress`` (n_pairs, 2, 2) is P (total Lagrangian: x, vol, φ, m of the reference) or σ
+    (semi-Lagrangian: current x, current volumes, current φ, undamaged m):
+
+        N_i = Σ_k ω_ik (1/(2m_i) + 1/(2m_k)) S_ik (I − ξ̂⊗ξ̂) V_k
+        T_i⟨ξ_ij⟩ = (ω_ij/m_i) S_ij ξ_ij/|ξ_ij|² + N_i φ_ij
+        f_i = V_i Σ_j (T_i⟨ξ_ij⟩ − T_j⟨ξ_ji⟩) V_j
+
+    ``n_work`` (n, 2, 2) receives N_i. Points with m_i = 0 (no bonds) get zero force.
+    """
+    n = offsets.shape[0] - 1
+    for i in prange(n):
+        n00 = 0.0
+        n01 = 0.0
+        n10 = 0.0
+        n11 = 0.0
+        mi = m[i]
+        if mi > 0.0:
+            for b in range(offsets[i], offsets[i + 1]):
+                j = nbr[b]
+                p = pair_of[b]
+                y0 = x[j, 0] - x[i, 0]
+                y1 = x[j, 1] - x[i, 1]
+                inv = 1.0 / (y0 * y0 + y1 * y1)
+                mj = m[j]
+                inv_mj = 1.0 / mj if mj > 0.0 else 0.0
+                c = omega[b] * (0.5 / mi + 0.5 * inv_mj) * vol[j]
+                s00 = stress[p, 0, 0]
+                s01 = stress[p, 0, 1]
+                s10 = stress[p, 1, 0]
+                s11 = stress[p, 1, 1]
+                # S (I - y y^T/|y|^2) = S - (S y) y^T/|y|^2
+                sy0 = (s00 * y0 + s01 * y1) * inv
+                sy1 = (s10 * y0 + s11 * y1) * inv
+                n00 += c * (s00 - sy0 * y0)
+                n01 += c * (s01 - sy0 * y1)
+                n10 += c * (s10 - sy1 * y0)
+                n11 += c * (s11 - sy1 * y1)
+        n_work[i, 0, 0] = n00
+        n_work[i, 0, 1] = n01
+        n_work[i, 1, 0] = n10
+        n_work[i, 1, 1] = n11
+    for i in prange(n):
+        f0 = 0.0
+        f1 = 0.0
+        mi = m[i]
+        if mi > 0.0:
+            for b in range(offsets[i], offsets[i + 1]):
+                j = nbr[b]
+                p = pair_of[b]
+                r = rev[b]
+                y0 = x[j, 0] - x[i, 0]
+                y1 = x[j, 1] - x[i, 1]
+                inv = 1.0 / (y0 * y0 + y1 * y1)
+                mj = m[j]
+                inv_mj = 1.0 / mj if mj > 0.0 else 0.0
+                c = omega[b] * (1.0 / mi + inv_mj) * inv
+                t0 = c * (stress[p, 0, 0] * y0 + stress[p, 0, 1] * y1)
+                t1 = c * (stress[p, 1, 0] * y0 + stress[p, 1, 1] * y1)
+                t0 += n_work[i, 0, 0] * phi[b, 0] + n_work[i, 0, 1] * phi[b, 1]
+                t1 += n_work[i, 1, 0] * phi[b, 0] + n_work[i, 1, 1] * phi[b, 1]
+                t0 -= n_work[j, 0, 0] * phi[r, 0] + n_work[j, 0, 1] * phi[r, 1]
+                t1 -= n_work[j, 1, 0] * phi[r, 0] + n_work[j, 1, 1] * phi[r, 1]
+                f0 += t0 * vol[j]
+                f1 += t1 * vol[j]
+        out[i, 0] = vol[i] * f0
+        out[i, 1] = vol[i] * f1
+
+
+@njit(cache=True, parallel=True)
+def pmb_force_into(x, offsets, nbr, coef, length, vol, out):
+    """Bond-based PMB force per point (n, 2) [N]: f_i = V_i Σ_j coef_b s_b ŷ_b.
+
+    ``coef[b] = c (1 − d_p) V_j`` and ``length[b] = |ξ_b|`` per directed bond; the stretch is
+    s = |y|/|ξ| − 1.
+    """
+    n = offsets.shape[0] - 1
+    for i in prange(n):
+        f0 = 0.0
+        f1 = 0.0
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        for b in range(offsets[i], offsets[i + 1]):
+            j = nbr[b]
+            y0 = x[j, 0] - xi0
+            y1 = x[j, 1] - xi1
+            r = math.sqrt(y0 * y0 + y1 * y1)
+            # coef * s / r, with s = r/L - 1
+            w = coef[b] * (1.0 / length[b] - 1.0 / r)
+            f0 += w * y0
+            f1 += w * y1
+        out[i, 0] = vol[i] * f0
+        out[i, 1] = vol[i] * f1
+
+
+@njit(cache=True, parallel=True)
+def pair_stretch_into(x, pairs, length, out):
+    """Bond stretch s_p = |y_p|/|ξ_p| − 1 per pair."""
+    npair = pairs.shape[0]
+    for p in prange(npair):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        y0 = x[j, 0] - x[i, 0]
+        y1 = x[j, 1] - x[i, 1]
+        out[p] = math.sqrt(y0 * y0 + y1 * y1) / length[p] - 1.0
+
+
+@njit(cache=True, parallel=True)
+def point_average_into(omega0, vol, offsets, nbr, pair_of, values, m0, out):
+    """Kernel-weighted point average of a per-pair scalar: Σ_j ω⁰_ij v_p V_j / m⁰_i."""
+    n = offsets.shape[0] - 1
+    for i in prange(n):
+        s = 0.0
+        for b in range(offsets[i], offsets[i + 1]):
+            s += omega0[b] * values[pair_of[b]] * vol[nbr[b]]
+        out[i] = s / m0[i] if m0[i] > 0.0 else 0.0
+
+
+@njit(cache=True, parallel=True)
+def broken_fraction_into(offsets, pair_of, damage, threshold, out):
+    """Fraction of each point's bonds with damage ≥ threshold (1 for a point without bonds)."""
+    n = offsets.shape[0] - 1
+    for i in prange(n):
+        cnt = offsets[i + 1] - offsets[i]
+        broken = 0
+        for b in range(offsets[i], offsets[i + 1]):
+            if damage[pair_of[b]] >= threshold:
+                broken += 1
+        out[i] = broken / cnt if cnt > 0 else 1.0

@@ -1,0 +1,504 @@
+"""The peridynamic solid: orchestration of the kernels behind the ForegroundSolid interface.
+
+Three force models share one object (chosen by ``config.model`` / ``config.update``):
+
+* correspondence, semi-Lagrangian (default): kernel weights, RK gradient weights, volumes and
+  bond vectors of the current configuration; L_i = Σ (v_j − v_i) ⊗ φ̂_ij v_j, bond-associative
+  L_ij (notes §c.3), hypoelastic material per bond, force from σ_ij (notes §c.4), undamaged m;
+  J_{n+1} = J_n (1 + Δt tr L_i) per point;
+* correspondence, total-Lagrangian: reference weights (recomputed when damage grows), F_i and Ḟ_i
+  from displacements and velocities, bond F_ij, L_ij = Ḟ_ij F_ij⁻¹, P_ij = J σ F⁻ᵀ;
+* bond-based PMB: pairwise central force c s ŷ, micromodulus c matched to the plane-strain bulk
+  modulus for ν = 1/4, bonds break irreversibly when s > s0.
+
+History is per pair (unordered bond), double-buffered: ``internal_force_into`` writes trial
+history from the committed one; ``accept_step`` commits it, advances damage (irreversible), marks
+free points (more than ``free_point_fraction`` of the bonds broken: their remaining bonds break
+too, which keeps the forces pairwise) and recomputes what damage invalidates.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from blastfsi.core.blocks import Block, DtLimit
+from blastfsi.core.errors import InstabilityError, SceneError
+from blastfsi.core.interfaces import ForegroundSolid
+
+from . import kernels as K
+from .families import bonds_crossing, build_families
+from .geometry import PointCloud, in_box
+
+log = logging.getLogger(__name__)
+
+#: a bond with damage at or above this counts as broken
+BROKEN = 1.0 - 1e-12
+#: point damage from which a point counts as lost in the normalised mass loss (paper Eq. 24)
+MASS_LOSS_DAMAGE = 0.99
+#: Poisson ratio implied by the bond-based model in plane strain
+PMB_POISSON = 0.25
+
+
+class PDSolid(ForegroundSolid):
+    """A 2D peridynamic body (see the module docstring)."""
+
+    dim = 2
+
+    def __init__(self, config, material, damage=None, time_config=None,
+                 cloud: PointCloud | None = None):
+        self.config = config
+        self.material = material
+        self.damage_model = damage
+        self.time_config = time_config
+        cloud = cloud if cloud is not None else config.geometry.build("geometry")
+        if cloud.dim != 2:
+            raise SceneError("geometry", "the PD solid is two-dimensional", value=cloud.dim)
+        self.cloud = cloud
+        self.reference_positions = np.ascontiguousarray(cloud.positions, dtype=float)
+        self.volumes = np.ascontiguousarray(cloud.volumes, dtype=float)
+        self.spacing = float(cloud.spacing)
+        self.delta = float(config.horizon_factor * self.spacing)
+        self.density = float(material.density)
+        self.masses = self.density * self.volumes
+        self.youngs_modulus = float(material.youngs_modulus)
+        self.bond_based = config.model == "bond_based"
+        self.total_lagrangian = config.update == "total_lagrangian"
+        if self.bond_based and damage is not None:
+            raise SceneError("damage", "the bond-based model breaks bonds by critical stretch "
+                             "and takes no damage model", value=type(damage).__name__,
+                             hint="set solid critical_stretch = s0 and remove the damage table, "
+                                  "or use model = 'correspondence'")
+        if damage is not None:
+            needed = getattr(damage, "requires_history", ())
+            missing = [k for k in needed if k not in material.history_layout()]
+            if missing:
+                raise SceneError("damage", f"damage model needs material history {missing}",
+                                 value=sorted(material.history_layout()),
+                                 hint="use a plastic material (type = 'j2') or a stress-based "
+                                      "damage model")
+        self.has_damage = damage is not None or (self.bond_based and
+                                                 config.critical_stretch is not None)
+        n = len(self.volumes)
+        self.n = n
+        self.fam = build_families(self.reference_positions, self.delta, config.support)
+        fam = self.fam
+        self._offsets = fam.offsets
+        self._nbr = fam.neighbors
+        self._pair_of = fam.pair_of
+        self._rev = fam.reverse
+        self._pairs = fam.pairs
+        self._rect = config.support == "rectangular"
+        npair, ndir = fam.n_pairs, fam.n_directed
+        counts = fam.counts()
+        if np.any(counts == 0):
+            i = int(np.argmin(counts))
+            raise SceneError("geometry", f"point {i} at {self.reference_positions[i]} has no "
+                             f"neighbour within the horizon δ = {self.delta:g} m",
+                             value=config.horizon_factor,
+                             hint="increase horizon_factor or check the spacing")
+
+        self.block = Block.zeros(f"body:{config.name}", 2, n, 2, components=("ux", "uy"))
+        self._init_velocity()
+
+        # per-pair damage (committed and trial) and free points
+        self._damage = np.zeros(npair)
+        self._damage_trial = np.zeros(npair)
+        for seg in config.precracks:
+            cut = bonds_crossing(self.reference_positions, self._pairs, seg.start, seg.end)
+            self._damage[cut] = 1.0
+        self.free = np.zeros(n, dtype=bool)
+        self._broken_frac = np.zeros(n)
+
+        # reference weights (output, total Lagrangian, degenerate-family check)
+        self._k = 2 if config.rk_order == 1 else 5
+        self._tol = float(config.moment_rtol) * self.delta ** 2
+        self._omega0_ref = np.empty(ndir)
+        self._omega_ref = np.empty(ndir)
+        self._m0_ref = np.empty(n)
+        self._phi_ref = np.empty((ndir, 2))
+        self._rank = np.empty(n, dtype=np.int64)
+        self._pair_dir = np.empty(npair, dtype=np.int64)
+        own = fam.owners()
+        first = own < self._nbr
+        self._pair_dir[self._pair_of[first]] = np.nonzero(first)[0]
+        self._x = np.empty((n, 2))
+        self._force_work = np.empty((n, 2))
+        self._have_trial = False
+        self._last_dt = 0.0
+        self.stress_work = 0.0
+        self._stress_work_trial = 0.0
+        self._apply_free_points()
+        self._reference_weights(check=not self.bond_based)
+
+        if self.bond_based:
+            self._init_pmb()
+        else:
+            self._init_correspondence()
+
+    # ------------------------------------------------------------------ construction helpers
+    def _init_velocity(self):
+        cfg = self.config
+        v0 = cfg.initial_velocity
+        vel = self.block.q[1]
+        if callable(v0):
+            val = np.asarray(v0(self.reference_positions.copy()), dtype=float)
+            if val.shape != vel.shape or not np.all(np.isfinite(val)):
+                raise SceneError("initial_velocity", f"the callable must return finite values "
+                                 f"of shape {vel.shape}", value=getattr(val, "shape", val))
+            vel[...] = val
+        else:
+            vel[...] = np.asarray(v0, dtype=float)[None, :]
+        for k, box in enumerate(cfg.prescribed_velocity):
+            mask = in_box(self.reference_positions, box.lower, box.upper)
+            if not mask.any():
+                raise SceneError(f"prescribed_velocity[{k}]", "the box contains no point",
+                                 value=(box.lower, box.upper),
+                                 hint="enlarge it to cover the nodes (cell centroids)")
+            for c in box.components:
+                vel[mask, c] = box.velocity[c]
+                self.block.fixed[mask, c] = True
+        self.block.qa[1][...] = vel
+        self._body = np.asarray(cfg.body_force, dtype=float)
+
+    def _reference_weights(self, check: bool):
+        K.kernel_weights_into(self.reference_positions, self._offsets, self._nbr, self._pair_of,
+                              self._damage, self.delta, self._rect, self._omega0_ref,
+                              self._omega_ref)
+        K.shape_mass_into(self._omega0_ref, self.volumes, self._offsets, self._nbr, self._m0_ref)
+        if self.bond_based:
+            return
+        K.rk_gradient_weights_into(self.reference_positions, self.volumes, self._offsets,
+                                   self._nbr, self._omega_ref, self.delta, self.config.rk_order,
+                                   self._tol, self._phi_ref, self._rank)
+        if check:
+            bad = np.nonzero(self._rank < self._k)[0]
+            if len(bad):
+                i = int(bad[0])
+                raise SceneError(
+                    "geometry", f"{len(bad)} point(s) have a degenerate family; point {i} at "
+                    f"{self.reference_positions[i]} has {self.fam.counts()[i]} neighbours and "
+                    f"moment-matrix rank {self._rank[i]} < {self._k} "
+                    f"(rk_order = {self.config.rk_order}, horizon_factor = "
+                    f"{self.config.horizon_factor})",
+                    value=int(self._rank[i]),
+                    hint="increase horizon_factor, use rk_order = 1, or make the body at least "
+                         "a few spacings thick")
+
+    def _init_correspondence(self):
+        n, npair, ndir = self.n, self.fam.n_pairs, self.fam.n_directed
+        mat = self.material
+        self._hist_old = mat.initial_history(npair)
+        self._hist_new = {k: v.copy() for k, v in self._hist_old.items()}
+        self._cauchy = np.zeros((npair, 3, 3))
+        self._stress = np.zeros((npair, 2, 2))       # σ (SL) or P (TL), in-plane
+        self._stress_old = np.zeros((npair, 2, 2))
+        self._grad_pair = np.zeros((npair, 2, 2))    # L (SL) or Ḟ (TL)
+        self._lvel = np.zeros((npair, 2, 2))         # L per pair
+        self._n_work = np.zeros((n, 2, 2))
+        self._g_node = np.zeros((n, 2, 2))
+        self._jac = np.ones(n)
+        self._jac_trial = np.ones(n)
+        self._vol_cur = self.volumes.copy()
+        if self.total_lagrangian:
+            self._f_node = np.zeros((n, 2, 2))
+            self._f_pair = np.zeros((npair, 2, 2))
+            self._j_pair = np.ones(npair)
+        else:
+            self._omega0 = np.empty(ndir)
+            self._omega = np.empty(ndir)
+            self._m = np.empty(n)
+            self._phi = np.empty((ndir, 2))
+            self._rank_cur = np.empty(n, dtype=np.int64)
+
+    def _init_pmb(self):
+        ndir = self.fam.n_directed
+        X = self.reference_positions
+        own = self.fam.owners()
+        self._len_dir = np.linalg.norm(X[self._nbr] - X[own], axis=1)
+        self._len_pair = self._len_dir[self._pair_dir].copy()
+        nu = float(getattr(self.material, "poisson_ratio", PMB_POISSON))
+        if abs(nu - PMB_POISSON) > 1e-9:
+            log.warning("bond-based PD has Poisson ratio %.2f in plane strain; the material's "
+                        "%.3g is ignored (E is matched through the bulk modulus)",
+                        PMB_POISSON, nu)
+        # plane-strain 2D bulk modulus λ + μ for ν = 1/4, matched under isotropic expansion:
+        # W = ¼ c Σ_j |ξ| V_j e² (per point, full family) = 2 (λ + μ) e²
+        lam_mu = self.youngs_modulus / (2.0 * (1.0 + PMB_POISSON) * (1.0 - 2.0 * PMB_POISSON))
+        sum_len = np.bincount(own, weights=self._len_dir * self.volumes[self._nbr],
+                              minlength=self.n)
+        self.micromodulus = 8.0 * lam_mu / float(sum_len.max())
+        self._coef = np.empty(ndir)
+        self._stretch = np.zeros(self.fam.n_pairs)
+        self._update_pmb_coef()
+        self._jac = np.ones(self.n)
+
+    def _update_pmb_coef(self):
+        np.multiply(self.micromodulus * (1.0 - self._damage[self._pair_of]),
+                    self.volumes[self._nbr], out=self._coef)
+
+    def _apply_free_points(self) -> bool:
+        """Mark free points; break their remaining bonds. True if anything changed."""
+        K.broken_fraction_into(self._offsets, self._pair_of, self._damage, BROKEN,
+                               self._broken_frac)
+        free = self._broken_frac > self.config.free_point_fraction
+        new = free & ~self.free
+        if not new.any():
+            return False
+        self.free |= free
+        own_free = np.repeat(new, np.diff(self._offsets))
+        self._damage[self._pair_of[own_free]] = 1.0
+        return True
+
+    # ------------------------------------------------------------------ the interface
+    def internal_force_into(self, t: float, dt: float, out: np.ndarray) -> None:
+        qa = self.block.qa
+        if self.bond_based:
+            np.add(self.reference_positions, qa[0], out=self._x)
+            K.pmb_force_into(self._x, self._offsets, self._nbr, self._coef, self._len_dir,
+                             self.volumes, out)
+        elif self.total_lagrangian:
+            self._force_tl(qa, dt, out)
+        else:
+            self._force_sl(qa, dt, out)
+        if self._body[0] != 0.0 or self._body[1] != 0.0:
+            out += self._body[None, :] * self.volumes[:, None]
+        self._have_trial = True
+        self._last_dt = dt
+
+    def _force_sl(self, qa, dt, out):
+        x = self._x
+        np.add(self.reference_positions, qa[0], out=x)
+        vol = self._vol_cur
+        np.multiply(self._jac, self.volumes, out=vol)
+        K.kernel_weights_into(x, self._offsets, self._nbr, self._pair_of, self._damage,
+                              self.delta, self._rect, self._omega0, self._omega)
+        K.shape_mass_into(self._omega0, vol, self._offsets, self._nbr, self._m)
+        K.rk_gradient_weights_into(x, vol, self._offsets, self._nbr, self._omega, self.delta,
+                                   self.config.rk_order, self._tol, self._phi, self._rank_cur)
+        K.nodal_gradient_into(qa[1], vol, self._offsets, self._nbr, self._phi, self._g_node)
+        K.bond_gradient_into(qa[1], x, self._pairs, self._g_node, self._lvel)
+        self.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
+                                         self._cauchy)
+        K.cauchy_in_plane_into(self._cauchy, self._stress)
+        K.bond_force_into(self._stress, x, vol, self._offsets, self._nbr, self._pair_of,
+                          self._rev, self._omega, self._m, self._phi, self._n_work, out)
+        g = self._g_node
+        np.add(g[:, 0, 0], g[:, 1, 1], out=self._jac_trial)
+        self._jac_trial *= dt
+        self._jac_trial += 1.0
+        self._jac_trial *= self._jac
+
+    def _force_tl(self, qa, dt, out):
+        y = self._x
+        X = self.reference_positions
+        np.add(X, qa[0], out=y)
+        K.nodal_gradient_into(y, self.volumes, self._offsets, self._nbr, self._phi_ref,
+                              self._f_node)
+        K.nodal_gradient_into(qa[1], self.volumes, self._offsets, self._nbr, self._phi_ref,
+                              self._g_node)
+        K.bond_gradient_into(y, X, self._pairs, self._f_node, self._f_pair)
+        K.bond_gradient_into(qa[1], X, self._pairs, self._g_node, self._grad_pair)
+        K.tl_velocity_gradient_into(self._f_pair, self._grad_pair, self._lvel, self._j_pair)
+        self.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
+                                         self._cauchy)
+        K.piola_into(self._cauchy, self._f_pair, self._j_pair, self._stress)
+        K.bond_force_into(self._stress, X, self.volumes, self._offsets, self._nbr,
+                          self._pair_of, self._rev, self._omega_ref, self._m0_ref,
+                          self._phi_ref, self._n_work, out)
+        f = self._f_node
+        np.multiply(f[:, 0, 0], f[:, 1, 1], out=self._jac_trial)
+        self._jac_trial -= f[:, 0, 1] * f[:, 1, 0]
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        if not self._have_trial:
+            return
+        self._have_trial = False
+        if self.bond_based:
+            self._accept_pmb()
+            return
+        self._accumulate_stress_work(dt)
+        for key, new in self._hist_new.items():
+            np.copyto(self._hist_old[key], new)
+        np.copyto(self._stress_old, self._stress)
+        np.copyto(self._jac, self._jac_trial)
+        if self.damage_model is not None:
+            self.damage_model.update_damage_into(self._cauchy, self._hist_new, self._damage,
+                                                 self._damage_trial)
+            np.maximum(self._damage_trial, self._damage, out=self._damage_trial)
+            if np.any(self._damage_trial > self._damage):
+                np.copyto(self._damage, self._damage_trial)
+                self._damage_grew()
+
+    def _damage_grew(self):
+        while self._apply_free_points():
+            pass
+        if self.bond_based:
+            self._update_pmb_coef()
+        elif self.total_lagrangian:
+            self._reference_weights(check=False)
+        else:  # semi-Lagrangian weights are rebuilt at every evaluation; refresh output weights
+            K.kernel_weights_into(self.reference_positions, self._offsets, self._nbr,
+                                  self._pair_of, self._damage, self.delta, self._rect,
+                                  self._omega0_ref, self._omega_ref)
+
+    def _accept_pmb(self):
+        K.pair_stretch_into(self._x, self._pairs, self._len_pair, self._stretch)
+        s0 = self.config.critical_stretch
+        if s0 is None:
+            return
+        snap = self._stretch > s0
+        if np.any(snap & (self._damage < 1.0)):
+            self._damage[snap] = 1.0
+            self._damage_grew()
+
+    def _accumulate_stress_work(self, dt):
+        """Stress power integrated over the step: Σ_p C_p ½(S_n + S_{n+1}) : G_p Δt."""
+        p = self._pair_dir
+        i, j = self._pairs[:, 0], self._pairs[:, 1]
+        if self.total_lagrangian:
+            vol, m, omega, grad = self.volumes, self._m0_ref, self._omega_ref, self._grad_pair
+        else:
+            vol, m, omega, grad = self._vol_cur, self._m, self._omega, self._lvel
+        safe = np.where(m > 0, m, np.inf)
+        c = vol[i] * vol[j] * omega[p] * (1.0 / safe[i] + 1.0 / safe[j])
+        s_mid = 0.5 * (self._stress_old + self._stress)
+        self.stress_work += float(dt * np.einsum("p,pab,pab->", c, s_mid, grad))
+
+    def stable_dt(self) -> DtLimit:
+        c = self.wave_speed()
+        return DtLimit(self.config.dt_safety * self.spacing / c,
+                       f"pd solid {self.config.name!r}: {self.config.dt_safety:g}·h/c_p "
+                       f"(h = {self.spacing:.3g} m, c_p = {c:.4g} m/s)")
+
+    def wave_speed(self) -> float:
+        """Plane-strain P-wave speed [m/s] (ν = 1/4 for the bond-based model)."""
+        if self.bond_based:
+            nu = PMB_POISSON
+            lam_2mu = self.youngs_modulus * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+            return math.sqrt(lam_2mu / self.density)
+        return float(self.material.wave_speed())
+
+    def damage(self) -> np.ndarray:
+        out = np.zeros(self.n)
+        if self.has_damage or self.config.precracks:
+            K.point_average_into(self._omega0_ref, self.volumes, self._offsets, self._nbr,
+                                 self._pair_of, self._damage, self._m0_ref, out)
+            out[self.free] = 1.0
+        return out
+
+    @property
+    def bond_damage(self) -> np.ndarray:
+        """Damage per pair (n_pairs,) (read-only view)."""
+        view = self._damage.view()
+        view.flags.writeable = False
+        return view
+
+    def mass_loss(self) -> float:
+        """Normalised solid mass loss (paper Eq. 24): mass of points with d ≥ 0.99 / total."""
+        lost = self.damage() >= MASS_LOSS_DAMAGE
+        return float(self.masses[lost].sum() / self.masses.sum())
+
+    def strain_energy(self) -> float:
+        """Stored energy [J/m]: PMB potential, or the accumulated stress work (correspondence)."""
+        if self.bond_based:
+            x = self.reference_positions + self.block.q[0]
+            s = np.empty(self.fam.n_pairs)
+            K.pair_stretch_into(x, self._pairs, self._len_pair, s)
+            i, j = self._pairs[:, 0], self._pairs[:, 1]
+            return float(0.5 * self.micromodulus * np.sum(
+                (1 - self._damage) * s * s * self._len_pair * self.volumes[i] * self.volumes[j]))
+        return self.stress_work
+
+    def point_stress(self) -> np.ndarray:
+        """Point Cauchy stress (n, 3, 3): kernel-weighted average of the committed bond stress."""
+        out = np.zeros((self.n, 3, 3))
+        if self.bond_based:
+            return out
+        tmp = np.empty(self.n)
+        stress = self._hist_old.get("stress")
+        rot = self._hist_old.get("rotation")
+        if stress is None:
+            return out
+        # committed rotated Cauchy stress σ = R σ̂ Rᵀ
+        sig = stress if rot is None else np.einsum("pab,pbc,pdc->pad", rot, stress, rot)
+        for a in range(3):
+            for b in range(3):
+                K.point_average_into(self._omega0_ref, self.volumes, self._offsets, self._nbr,
+                                     self._pair_of, np.ascontiguousarray(sig[:, a, b]),
+                                     self._m0_ref, tmp)
+                out[:, a, b] = tmp
+        return out
+
+    def point_data(self) -> dict[str, np.ndarray]:
+        data = {"displacement": self.block.q[0].copy(), "velocity": self.block.q[1].copy(),
+                "damage": self.damage(), "free": self.free.astype(np.int8),
+                "jacobian": self._jac.copy()}
+        if not self.bond_based:
+            s = self.point_stress()
+            data.update(stress_xx=s[:, 0, 0], stress_yy=s[:, 1, 1], stress_xy=s[:, 0, 1],
+                        stress_zz=s[:, 2, 2])
+            if "eqps" in self._hist_old:
+                tmp = np.empty(self.n)
+                K.point_average_into(self._omega0_ref, self.volumes, self._offsets, self._nbr,
+                                     self._pair_of, self._hist_old["eqps"], self._m0_ref, tmp)
+                data["plastic_strain"] = tmp
+        return data
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        for name, arr in (("displacement", self.block.q[0]), ("velocity", self.block.q[1])):
+            bad = ~np.isfinite(arr).all(axis=1)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise InstabilityError(
+                    f"non-finite {name} in PD body {self.config.name!r}", step=step, time=t,
+                    where=f"point {i} at X = {self.reference_positions[i]}",
+                    stable_dt=self.stable_dt().dt, dt=dt,
+                    hint="reduce the time step to the stable estimate or below")
+        jac = self._jac if self.bond_based or not self.total_lagrangian else self._jac_trial
+        bad = ~(jac > 0)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InstabilityError(
+                f"non-positive Jacobian J = {jac[i]:.3g} in PD body {self.config.name!r}",
+                step=step, time=t, where=f"point {i} at X = {self.reference_positions[i]}",
+                stable_dt=self.stable_dt().dt, dt=dt,
+                hint="the body inverted: reduce the time step or the loading, or add damage")
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_dict(self) -> dict:
+        state = {f"q{i}": q.copy() for i, q in enumerate(self.block.q)}
+        state["bond_damage"] = self._damage.copy()
+        state["free"] = self.free.copy()
+        state["jacobian"] = self._jac.copy()
+        state["stress_work"] = float(self.stress_work)
+        if not self.bond_based:
+            for key, arr in self._hist_old.items():
+                state[f"history/{key}"] = arr.copy()
+            state["stress_old"] = self._stress_old.copy()
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        for i, q in enumerate(self.block.q):
+            q[...] = state[f"q{i}"]
+            self.block.qa[i][...] = state[f"q{i}"]
+        self._damage[...] = state["bond_damage"]
+        self.free[...] = state["free"]
+        self._jac[...] = state["jacobian"]
+        self.stress_work = float(state["stress_work"])
+        if not self.bond_based:
+            for key, arr in self._hist_old.items():
+                arr[...] = state[f"history/{key}"]
+                self._hist_new[key][...] = arr
+            self._stress_old[...] = state["stress_old"]
+        self._have_trial = False
+        if self.bond_based:
+            self._update_pmb_coef()
+        else:
+            K.kernel_weights_into(self.reference_positions, self._offsets, self._nbr,
+                                  self._pair_of, self._damage, self.delta, self._rect,
+                                  self._omega0_ref, self._omega_ref)
+            if self.total_lagrangian:
+                self._reference_weights(check=False)

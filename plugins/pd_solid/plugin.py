@@ -1,0 +1,22 @@
+"""Hook implementation of the PD solid (cheap to import: the kernels load inside ``build``)."""
+
+from __future__ import annotations
+
+from blastfsi.core.hookspecs import hookimpl
+from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.registry import Component
+
+from .config import PDSolidConfig
+
+
+def _build_pd(config, material, damage, time_config):
+    from .model import PDSolid
+
+    return PDSolid(config, material, damage, time_config)
+
+
+@hookimpl
+def blastfsi_solids():
+    return [Component("solid", "pd", PDSolidConfig, _build_pd,
+                      "RK-PD correspondence (bond-associative, semi-/total-Lagrangian) or "
+                      "bond-based PMB on a point cloud", ForegroundSolid)]

@@ -1,0 +1,159 @@
+"""Every numba kernel of the PD solid agrees with its plain-numpy twin on small random inputs."""
+
+import numpy as np
+import pytest
+
+from blastfsi.plugins.pd_solid import kernels as K
+from blastfsi.plugins.pd_solid import reference as R
+from blastfsi.plugins.pd_solid.families import build_families
+
+# twins differ only by rounding: 1e-12 relative is ~1e4 ulp of headroom for sums of ~25 terms
+RTOL = 1e-12
+
+
+def _setup(seed, support="rectangular", n_side=7):
+    rng = np.random.default_rng(seed)
+    h = 0.01  # 1 cm spacing, arbitrary
+    g = (np.arange(n_side) + 0.5) * h
+    X = np.array([(a, b) for a in g for b in g]) + rng.uniform(-0.3, 0.3, (n_side ** 2, 2)) * h
+    vol = h * h * rng.uniform(0.8, 1.2, len(X))
+    fam = build_families(X, 2.5 * h, support)
+    dmg = rng.uniform(0, 1, fam.n_pairs) * (rng.random(fam.n_pairs) < 0.2)
+    return rng, X, vol, fam, dmg
+
+
+def _close(a, b):
+    scale = max(np.abs(b).max(), 1e-300)
+    assert np.abs(a - b).max() <= RTOL * scale
+
+
+@pytest.mark.parametrize("support", ["rectangular", "circular"])
+def test_kernel_weights_and_mass(support):
+    rng, X, vol, fam, dmg = _setup(1, support)
+    nd = fam.n_directed
+    outs = [np.empty(nd) for _ in range(4)]
+    args = (X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, support == "rectangular")
+    K.kernel_weights_into(*args, outs[0], outs[1])
+    R.kernel_weights_into(*args, outs[2], outs[3])
+    _close(outs[0], outs[2])
+    _close(outs[1], outs[3])
+    m1, m2 = np.empty(len(X)), np.empty(len(X))
+    K.shape_mass_into(outs[1], vol, fam.offsets, fam.neighbors, m1)
+    R.shape_mass_into(outs[1], vol, fam.offsets, fam.neighbors, m2)
+    _close(m1, m2)
+
+
+def test_cubic_spline_values():
+    # φ(0) = 1, φ(1/2) = 1 − 6/4 + 6/8 = 1/4 = 2(1/2)³, φ(1) = 0 (notes §c.1)
+    for z, want in [(0.0, 1.0), (0.5, 0.25), (1.0, 0.0), (1.5, 0.0), (-0.5, 0.25)]:
+        assert K.cubic_spline(z) == pytest.approx(want, abs=1e-15)
+        assert float(R.cubic_spline(z)) == pytest.approx(want, abs=1e-15)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_rk_weights(order):
+    rng, X, vol, fam, dmg = _setup(2)
+    nd, n = fam.n_directed, len(X)
+    om0, om = np.empty(nd), np.empty(nd)
+    K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                          om0, om)
+    tol = 1e-6 * fam.delta ** 2
+    p1, p2 = np.empty((nd, 2)), np.empty((nd, 2))
+    r1, r2 = np.empty(n, np.int64), np.empty(n, np.int64)
+    K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order, tol,
+                               p1, r1)
+    R.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order, tol,
+                               p2, r2)
+    assert np.array_equal(r1, r2)
+    # Jacobi vs LAPACK SVD: agree to the conditioning of M (~1e4 here) times rounding
+    assert np.abs(p1 - p2).max() <= 1e-9 * np.abs(p2).max()
+
+
+def test_sym_eig_matches_numpy():
+    rng = np.random.default_rng(3)
+    for k in (2, 5):
+        a = rng.normal(size=(k, k))
+        a = a @ a.T
+        w = a.copy()
+        v = np.empty((k, k))
+        K.sym_eig_into(w, v, k)
+        np.testing.assert_allclose(np.sort(np.diag(w)), np.linalg.eigvalsh(a), rtol=1e-12,
+                                   atol=1e-12 * np.abs(a).max())
+        np.testing.assert_allclose(v @ np.diag(np.diag(w)) @ v.T, a, atol=1e-12 * np.abs(a).max())
+
+
+def test_gradients_kinematics_and_force():
+    rng, X, vol, fam, dmg = _setup(4)
+    nd, n, npair = fam.n_directed, len(X), fam.n_pairs
+    om0, om = np.empty(nd), np.empty(nd)
+    K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                          om0, om)
+    phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
+    K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
+                               1e-6 * fam.delta ** 2, phi, rank)
+    vals = rng.normal(size=(n, 2))
+    g1, g2 = np.empty((n, 2, 2)), np.empty((n, 2, 2))
+    K.nodal_gradient_into(vals, vol, fam.offsets, fam.neighbors, phi, g1)
+    R.nodal_gradient_into(vals, vol, fam.offsets, fam.neighbors, phi, g2)
+    _close(g1, g2)
+    b1, b2 = np.empty((npair, 2, 2)), np.empty((npair, 2, 2))
+    K.bond_gradient_into(vals, X, fam.pairs, g1, b1)
+    R.bond_gradient_into(vals, X, fam.pairs, g1, b2)
+    _close(b1, b2)
+    f = np.eye(2)[None] + 0.1 * rng.normal(size=(npair, 2, 2))
+    fd = rng.normal(size=(npair, 2, 2))
+    l1, l2, j1, j2 = (np.empty((npair, 2, 2)), np.empty((npair, 2, 2)), np.empty(npair),
+                      np.empty(npair))
+    K.tl_velocity_gradient_into(f, fd, l1, j1)
+    R.tl_velocity_gradient_into(f, fd, l2, j2)
+    _close(l1, l2)
+    _close(j1, j2)
+    sig = rng.normal(size=(npair, 3, 3))
+    sig = sig + np.transpose(sig, (0, 2, 1))
+    p1, p2 = np.empty((npair, 2, 2)), np.empty((npair, 2, 2))
+    K.piola_into(sig, f, j1, p1)
+    R.piola_into(sig, f, j1, p2)
+    _close(p1, p2)
+    K.cauchy_in_plane_into(sig, p1)
+    R.cauchy_in_plane_into(sig, p2)
+    assert np.array_equal(p1, p2)
+    m = np.empty(n)
+    K.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
+    m[0] = 0.0  # a point without bonds gets no force in both
+    nw1, nw2, f1, f2 = (np.empty((n, 2, 2)), np.empty((n, 2, 2)), np.empty((n, 2)),
+                        np.empty((n, 2)))
+    args = (p1, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om, m, phi)
+    K.bond_force_into(*args, nw1, f1)
+    R.bond_force_into(*args, nw2, f2)
+    _close(f1, f2)
+    _close(nw1, nw2)
+
+
+def test_pmb_and_bond_scalars():
+    rng, X, vol, fam, dmg = _setup(5)
+    nd, n, npair = fam.n_directed, len(X), fam.n_pairs
+    own = fam.owners()
+    length = np.linalg.norm(X[fam.neighbors] - X[own], axis=1)
+    coef = 1e12 * (1 - dmg[fam.pair_of]) * vol[fam.neighbors]
+    x = X + 1e-3 * rng.normal(size=X.shape) * 0.01
+    f1, f2 = np.empty((n, 2)), np.empty((n, 2))
+    K.pmb_force_into(x, fam.offsets, fam.neighbors, coef, length, vol, f1)
+    R.pmb_force_into(x, fam.offsets, fam.neighbors, coef, length, vol, f2)
+    _close(f1, f2)
+    lp = np.linalg.norm(X[fam.pairs[:, 1]] - X[fam.pairs[:, 0]], axis=1)
+    s1, s2 = np.empty(npair), np.empty(npair)
+    K.pair_stretch_into(x, fam.pairs, lp, s1)
+    R.pair_stretch_into(x, fam.pairs, lp, s2)
+    _close(s1, s2)
+    om0, om = np.empty(nd), np.empty(nd)
+    K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                          om0, om)
+    m0 = np.empty(n)
+    K.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m0)
+    a1, a2 = np.empty(n), np.empty(n)
+    K.point_average_into(om0, vol, fam.offsets, fam.neighbors, fam.pair_of, dmg, m0, a1)
+    R.point_average_into(om0, vol, fam.offsets, fam.neighbors, fam.pair_of, dmg, m0, a2)
+    _close(a1, a2)
+    K.broken_fraction_into(fam.offsets, fam.pair_of, dmg, 0.5, a1)
+    R.broken_fraction_into(fam.offsets, fam.pair_of, dmg, 0.5, a2)
+    _close(a1, a2)
