@@ -170,6 +170,11 @@ class PDSolidConfig:
         default="semi_lagrangian",
         metadata=_doc("semi-Lagrangian (current-configuration weights, default) or total-"
                       "Lagrangian (reference weights, F from displacements)"))
+    kernel_frame: Literal["current", "reference"] = attrs.field(
+        default="current",
+        metadata=_doc("semi_lagrangian: evaluate the kernel ω on current bonds (notes §c.5) or "
+                      "on reference bonds (families never lose bonds to stretch, objective for "
+                      "rectangular support)"))
     model: Literal["correspondence", "bond_based"] = attrs.field(
         default="correspondence",
         metadata=_doc("RK-PD correspondence with bond-associative stabilisation, or the "

@@ -207,8 +207,10 @@ class PDSolid(ForegroundSolid):
             self._f_pair = np.zeros((npair, 2, 2))
             self._j_pair = np.ones(npair)
         else:
-            self._omega0 = np.empty(ndir)
-            self._omega = np.empty(ndir)
+            self._current_kernel = self.config.kernel_frame == "current"
+            # reference-frame kernel: share the reference weights (kept damaged by accept_step)
+            self._omega0 = np.empty(ndir) if self._current_kernel else self._omega0_ref
+            self._omega = np.empty(ndir) if self._current_kernel else self._omega_ref
             self._m = np.empty(n)
             self._phi = np.empty((ndir, 2))
             self._rank_cur = np.empty(n, dtype=np.int64)
@@ -273,8 +275,9 @@ class PDSolid(ForegroundSolid):
         np.add(self.reference_positions, qa[0], out=x)
         vol = self._vol_cur
         np.multiply(self._jac, self.volumes, out=vol)
-        K.kernel_weights_into(x, self._offsets, self._nbr, self._pair_of, self._damage,
-                              self.delta, self._rect, self._omega0, self._omega)
+        if self._current_kernel:
+            K.kernel_weights_into(x, self._offsets, self._nbr, self._pair_of, self._damage,
+                                  self.delta, self._rect, self._omega0, self._omega)
         K.shape_mass_into(self._omega0, vol, self._offsets, self._nbr, self._m)
         K.rk_gradient_weights_into(x, vol, self._offsets, self._nbr, self._omega, self.delta,
                                    self.config.rk_order, self._tol, self._phi, self._rank_cur)

@@ -100,8 +100,9 @@ def kinetic(solid):
     return 0.5 * float(np.sum(solid.masses[:, None] * v * v))
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def pdh():
+    """Stateless helpers (session scope: safe under hypothesis)."""
     return types.SimpleNamespace(
         STEEL=STEEL, SmallStrainElastic=SmallStrainElastic, solid_config=solid_config,
         rectangle_solid=rectangle_solid, jittered_cloud=jittered_cloud, run=run,

@@ -1,0 +1,174 @@
+"""Internal forces: balance of linear and angular momentum, energy consistency of the force state
+(TL force = −∂Ψ/∂y by finite differences), rigid rotation, and the core conformance suite."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from blastfsi.core.testing import SolidConformance
+from blastfsi.plugins.pd_solid import kernels as K
+from blastfsi.plugins.pd_solid import reference as R
+from blastfsi.plugins.pd_solid.families import build_families
+
+H = 1e-3                     # 1 mm spacing
+LOWER, UPPER = (0.0, 0.0), (0.012, 0.008)
+VARIANTS = {
+    "sl": {},
+    "sl_reference_kernel": {"kernel_frame": "reference"},
+    "sl_circular_linear": {"support": "circular", "rk_order": 1},
+    "tl": {"update": "total_lagrangian"},
+    "pmb": {"model": "bond_based"},
+}
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), variant=st.sampled_from(sorted(VARIANTS)),
+       amp=st.floats(1e-4, 0.05))
+def test_forces_balance_momentum_and_moment(pdh, seed, variant, amp):
+    """Σ f = 0 and Σ x × f = 0 for random displacements, velocities and bond stresses."""
+    rng = np.random.default_rng(seed)
+    cloud = pdh.jittered_cloud(LOWER, UPPER, H, 0.3, seed)
+    s = pdh.rectangle_solid(LOWER, UPPER, H, cloud=cloud, **VARIANTS[variant])
+    if not s.bond_based:   # an arbitrary symmetric history stress, up to 1 GPa
+        sig = rng.normal(scale=1e9, size=(s.fam.n_pairs, 3, 3))
+        s._hist_old["stress"][...] = 0.5 * (sig + np.transpose(sig, (0, 2, 1)))
+    disp = amp * H * rng.normal(size=s.block.shape)
+    s.block.qa[0][...] = disp
+    s.block.qa[1][...] = disp / 1e-6
+    f = np.zeros_like(disp)
+    s.internal_force_into(0.0, 1e-7, f)
+    x = s.reference_positions + disp
+    scale = np.abs(f).sum()
+    assert scale > 0
+    # exact identities in exact arithmetic; 1e-12 of Σ|f| leaves room for summation rounding
+    assert np.abs(f.sum(axis=0)).max() <= 1e-12 * scale
+    moment = np.sum(x[:, 0] * f[:, 1] - x[:, 1] * f[:, 0])
+    assert abs(moment) <= 1e-12 * scale * np.abs(x).max()
+
+
+def _neo_hooke(F, lam, mu):
+    """2D plane-strain neo-Hookean W(F) and P = ∂W/∂F (textbook form, not from the code)."""
+    J = np.linalg.det(F)
+    lnJ = np.log(J)
+    W = 0.5 * mu * (np.einsum("pab,pab->p", F, F) - 2.0) - mu * lnJ + 0.5 * lam * lnJ ** 2
+    Finv_T = np.transpose(np.linalg.inv(F), (0, 2, 1))
+    P = mu * F + (lam * lnJ - mu)[:, None, None] * Finv_T
+    return W, P
+
+
+def test_total_lagrangian_force_is_minus_energy_gradient():
+    """Notes §c.4 [DERIVED]: f = −∂Ψ/∂y, Ψ = Σ_i V_i Σ_j (ω_ij/m_i) W(F_ij) V_j.
+
+    Ψ is evaluated with the numpy twins, its gradient by central differences; the force comes from
+    the numba kernel. A wrong ½(1/m_i + 1/m_k) factor or a missing projector fails this.
+    """
+    rng = np.random.default_rng(7)
+    n1 = 6
+    g = (np.arange(n1) + 0.5) * H
+    X = np.array([(a, b) for a in g for b in g]) + rng.uniform(-0.3, 0.3, (n1 * n1, 2)) * H
+    vol = H * H * rng.uniform(0.9, 1.1, len(X))
+    fam = build_families(X, 2.5 * H, "rectangular")
+    nd, n, npair = fam.n_directed, len(X), fam.n_pairs
+    dmg = np.where(rng.random(npair) < 0.1, 0.5, 0.0)   # some damaged bonds
+    om0, om = np.empty(nd), np.empty(nd)
+    R.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                          om0, om)
+    m = np.empty(n)
+    R.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
+    phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
+    R.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
+                               1e-6 * fam.delta ** 2, phi, rank)
+    lam, mu = 1.0e9, 0.5e9  # Pa, arbitrary
+    own = fam.owners()
+    first = own < fam.neighbors
+    pdir = np.empty(npair, np.int64)
+    pdir[fam.pair_of[first]] = np.nonzero(first)[0]
+    i, j = fam.pairs[:, 0], fam.pairs[:, 1]
+    cp = vol[i] * vol[j] * om[pdir] * (1 / m[i] + 1 / m[j])
+
+    def bond_F(y):
+        fn = np.empty((n, 2, 2))
+        R.nodal_gradient_into(y, vol, fam.offsets, fam.neighbors, phi, fn)
+        fp = np.empty((npair, 2, 2))
+        R.bond_gradient_into(y, X, fam.pairs, fn, fp)
+        return fp
+
+    def energy(y):
+        W, _ = _neo_hooke(bond_F(y), lam, mu)
+        return float(np.sum(cp * W))
+
+    y = X @ np.array([[1.05, 0.02], [-0.03, 0.97]]).T + 2e-3 * H * rng.normal(size=X.shape)
+    _, P = _neo_hooke(bond_F(y), lam, mu)
+    f = np.empty((n, 2))
+    K.bond_force_into(P, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om, m,
+                      phi, np.empty((n, 2, 2)), f)
+    eps = 1e-7 * H
+    for k in rng.choice(n, 8, replace=False):
+        for c in range(2):
+            yp, ym = y.copy(), y.copy()
+            yp[k, c] += eps
+            ym[k, c] -= eps
+            fd = -(energy(yp) - energy(ym)) / (2 * eps)
+            # central differences: truncation O(eps²) plus rounding ~1e-16·Ψ/eps
+            assert f[k, c] == pytest.approx(fd, rel=1e-5, abs=1e-6 * np.abs(f).max())
+
+
+@pytest.mark.parametrize("variant", ["sl", "tl"])
+def test_rigid_rotation_leaves_no_stress(pdh, variant):
+    """A body rotated rigidly by 90° in 1000 steps (exact rigid kinematics imposed at the α-level)
+    keeps every bond stress below 1e-8·E."""
+    from blastfsi.core.integrator import AlphaParameters
+    from blastfsi.plugins.materials.config import ElasticConfig
+    from blastfsi.plugins.materials.model import HypoelasticMaterial
+
+    mat = HypoelasticMaterial(ElasticConfig(**pdh.STEEL))
+    s = pdh.rectangle_solid(LOWER, UPPER, H, material=mat, **VARIANTS[variant])
+    X = s.reference_positions
+    c = X.mean(axis=0)
+    steps, dt = 1000, 1e-7
+    omega = (np.pi / 2) / (steps * dt)
+    af = AlphaParameters.from_rho_inf(0.5).alpha_f
+    f = np.zeros_like(X)
+    for k in range(steps):
+        th = omega * dt * (k + af)
+        Rm = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+        x = c + (X - c) @ Rm.T
+        s.block.qa[0][...] = x - X
+        s.block.qa[1][...] = omega * np.column_stack([-(x[:, 1] - c[1]), x[:, 0] - c[0]])
+        s.internal_force_into(k * dt, dt, f)
+        s.accept_step((k + 1) * dt, dt)
+    E = pdh.STEEL["youngs_modulus"]
+    assert np.abs(s._cauchy).max() <= 1e-8 * E
+    assert np.abs(s._hist_old["stress"]).max() <= 1e-8 * E
+    assert np.abs(f).max() <= 1e-8 * E * H
+
+
+def _conformance_solid(**kw):
+    import sys
+    import types
+
+    from blastfsi.core.config import from_mapping
+    from blastfsi.plugins.materials.config import ElasticConfig
+    from blastfsi.plugins.materials.model import HypoelasticMaterial
+    from blastfsi.plugins.pd_solid.config import PDSolidConfig
+    from blastfsi.plugins.pd_solid.model import PDSolid
+
+    cfg = from_mapping(PDSolidConfig, {"geometry": {"shape": "rectangle", "lower": [0, 0],
+                                                    "upper": [0.01, 0.006], "spacing": H}, **kw})
+    return PDSolid(cfg, HypoelasticMaterial(ElasticConfig(7800.0, 200e9, 0.3)), None, None)
+
+
+class TestConformanceSemiLagrangian(SolidConformance):
+    def make(self):
+        return _conformance_solid()
+
+
+class TestConformanceTotalLagrangian(SolidConformance):
+    def make(self):
+        return _conformance_solid(update="total_lagrangian")
+
+
+class TestConformanceBondBased(SolidConformance):
+    def make(self):
+        return _conformance_solid(model="bond_based", critical_stretch=0.01)
