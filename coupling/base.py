@@ -1,0 +1,88 @@
+"""What every coupled system shares: one transfer per body, force bookkeeping, budgets."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from blastfsi.core.errors import SceneError
+from blastfsi.core.integrator import AlphaParameters
+from blastfsi.core.interfaces import BackgroundSolver, CouplingOperator, ForegroundSolid
+from blastfsi.core.system import ParticipantSystem
+
+from .transfer import PointTransfer
+
+
+class CoupledSystem(ParticipantSystem):
+    """A background and bodies joined by a coupling.
+
+    Keeps for each body: its transfer Π, the force the fluid exerts on it at the last evaluation
+    (``fsi_force``, (n, d) [N]), and the exchanged impulse and work accumulated over accepted
+    steps (checkpointed, so a restart continues the budget).
+    """
+
+    def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
+                 rho_inf: float):
+        super().__init__(background, solids, [s.block.name for s in solids])
+        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
+        self.vel = list(background.velocity_components)
+        self.mom = list(background.momentum_rows)
+        self.transfers = [PointTransfer(background, name, s.block.shape[0])
+                          for name, s in zip(self.solid_names, solids)]
+        self.fsi_force = [np.zeros(s.block.shape) for s in solids]
+        self.impulse = [np.zeros(s.dim) for s in solids]
+        self.work = np.zeros(len(solids))
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        for i, solid in enumerate(self.solids):
+            total = self.fsi_force[i].sum(axis=0)
+            self.impulse[i] += dt * total
+            self.work[i] += dt * float(np.sum(self.fsi_force[i] * solid.block.q[1]))
+        super().accept_step(t_new, dt)
+
+    def state_dict(self) -> dict:
+        state = super().state_dict()
+        for i, name in enumerate(self.solid_names):
+            state[f"coupling/{name}/impulse"] = self.impulse[i].copy()
+            state[f"coupling/{name}/force"] = self.fsi_force[i].copy()
+        state["coupling/work"] = self.work.copy()
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        for i, name in enumerate(self.solid_names):
+            self.impulse[i][...] = state[f"coupling/{name}/impulse"]
+            self.fsi_force[i][...] = state[f"coupling/{name}/force"]
+        self.work[...] = state["coupling/work"]
+
+    def integrals(self) -> dict[str, float]:
+        out = super().integrals()
+        for i, name in enumerate(self.solid_names):
+            force = self.fsi_force[i].sum(axis=0)
+            for k in range(len(force)):
+                axis = "xyz"[k]
+                out[f"{name}_fsi_force_{axis}"] = float(force[k])
+                out[f"{name}_fsi_impulse_{axis}"] = float(self.impulse[i][k])
+            out[f"{name}_fsi_work"] = float(self.work[i])
+            out[f"{name}_points_outside"] = float(self.transfers[i].n_outside)
+        return out
+
+
+class CouplingBase(CouplingOperator):
+    """Checks shared by the built-in couplings, then builds the system."""
+
+    system_class: type
+
+    def __init__(self, config, time_config):
+        self.config = config
+        self.rho_inf = time_config.rho_inf if time_config is not None else 0.5
+
+    def build_system(self, background, solids):
+        if background is None or not solids:
+            raise SceneError("coupling", "a coupling joins a background and at least one body")
+        if self.requires_damage:
+            for s in solids:
+                if not s.has_damage:
+                    raise SceneError("coupling", f"{type(self).__name__} weights by damage, but "
+                                     f"body {s.block.name!r} has no damage model",
+                                     hint="add a damage model to the body or use 'penalty'")
+        return self.system_class(self.config, background, solids, self.rho_inf)

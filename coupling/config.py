@@ -1,0 +1,46 @@
+"""Configs of the built-in couplings (scene table ``[coupling]``)."""
+
+from __future__ import annotations
+
+import attrs
+
+from blastfsi.core.config import in_range, positive
+
+
+@attrs.frozen
+class StrongConfig:
+    """Strong (kinematic) coupling, paper Eq. 20: the solid's velocity is Π v of the background."""
+
+    subtract_fluid: bool = attrs.field(default=True, metadata={
+        "doc": "subtract the fictitious fluid's Galerkin terms over the solid (Eq. 20); false "
+               "omits it, as some codes do"})
+    requires_damage = False
+
+
+@attrs.frozen
+class PenaltyConfig:
+    """Volumetric penalty coupling, paper Eq. 21–23: C_pen = β E Δt / h² (× (1 − d))."""
+
+    beta: float = attrs.field(default=1.0, validator=positive,
+                              metadata={"doc": "dimensionless penalty constant β"})
+    implicit_drag: bool = attrs.field(default=True, metadata={
+        "doc": "carry the drag's velocity derivative α_f γ Δt C_pen into both lumped LHS (keeps "
+               "the fictitious fluid stable); false is the plain explicit treatment"})
+    spacing: float | None = attrs.field(default=None, validator=positive, metadata={
+        "units": "m", "doc": "h in C_pen; default: each solid's point spacing"})
+    damage_weighted: bool = attrs.field(default=False, metadata={
+        "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
+    damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
+        "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
+
+    @property
+    def requires_damage(self) -> bool:
+        return self.damage_weighted
+
+
+@attrs.frozen
+class DamagedPenaltyConfig(PenaltyConfig):
+    """The damage-weighted penalty, C_pen = β (1 − d) E Δt / h²."""
+
+    damage_weighted: bool = attrs.field(default=True, metadata={
+        "doc": "multiply C_pen by (1 − min(d, damage_cap))"})

@@ -1,0 +1,99 @@
+"""Strong (kinematic) coupling, paper Eq. 18–20.
+
+The solid has no unknowns of its own: its velocity is the background's, v_P = Σ_A N_A(x_P) v_A.
+At each pass, at the α levels::
+
+    r_P      = m_P a_P − F_P^int                         solid residual per point [N]
+    R_A^mom += Σ_P N_A(x_P) r_P                          distributed with Πᵀ
+    M̃_A^vel += Σ_P N_A(x_P) m_P                         solid mass on the velocity diagonals
+    R_A, M̃_A −= Galerkin fluid terms by quadrature on the points (weights V_P): the fictitious
+                fluid under the solid is removed (Eq. 20); ``subtract_fluid = false`` omits it
+
+After each pass the slaved kinematics follow the background: v_P ← Π v_A, Δa_P = Δv_P/(γΔt),
+a_P += Δa_P, d_P += βΔt² Δa_P (formulation-notes §e.2); the step starts with the same
+Newmark predictor as an order-2 block. A point outside the domain keeps its velocity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from blastfsi.core.blocks import Tangent
+
+from .base import CouplingBase, CoupledSystem
+from .config import StrongConfig
+
+
+class StrongSystem(CoupledSystem):
+    def __init__(self, config: StrongConfig, background, solids, rho_inf: float):
+        super().__init__(background, solids, rho_inf)
+        self.config = config
+        self.blocks = [background.block]
+        n_ctrl, n_fields = background.block.shape
+        self._mass = np.zeros((n_ctrl, n_fields, n_fields))
+        self._old = [[np.zeros(s.block.shape) for _ in range(3)] for s in solids]
+        self._internal = [np.zeros(s.block.shape) for s in solids]
+        self._dt = None
+
+    def begin_step(self, t: float, dt: float) -> None:
+        p = self.alpha
+        for solid, old in zip(self.solids, self._old):
+            q = solid.block.q
+            for src, dst in zip(q, old):
+                np.copyto(dst, src)
+            q[2][...] = ((p.gamma - 1.0) / p.gamma) * old[2]
+            q[1][...] = old[1]
+            q[0][...] = old[0] + dt * old[1] + 0.5 * dt * dt * (
+                (1.0 - 2.0 * p.beta) * old[2] + 2.0 * p.beta * q[2])
+
+    def _set_levels(self, solid, old) -> None:
+        p = self.alpha
+        b = solid.block
+        for i, a in enumerate((p.alpha_f, p.alpha_f, p.alpha_m)):
+            np.subtract(b.q[i], old[i], out=b.qa[i])
+            b.qa[i] *= a
+            b.qa[i] += old[i]
+
+    def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
+        fluid = self.background
+        tan_f = fluid.residual_into(t, dt)
+        if tan_f.by_order[0] is not None:
+            raise NotImplementedError("a background tangent with ∂R/∂Y is not combined yet")
+        res = fluid.block.residual
+        mass = self._mass
+        np.copyto(mass, tan_f.by_order[1])
+        for i, (solid, tr, old) in enumerate(zip(self.solids, self.transfers, self._old)):
+            self._set_levels(solid, old)
+            x = solid.positions(level=True)
+            tr.update(x, t)
+            solid.internal_force_into(t, dt, self._internal[i])
+            r = self.fsi_force[i]
+            np.multiply(solid.masses[:, None], solid.block.qa[2], out=r)
+            r -= self._internal[i]
+            res[:, self.mom] += tr.distribute(r)
+            solid_mass = tr.distribute(solid.masses[:, None])[:, 0]
+            for m, v in zip(self.mom, self.vel):
+                mass[:, m, v] += solid_mass
+            if self.config.subtract_fluid:
+                fluid.point_residual_into(x, -solid.volumes, res, mass)
+        res[fluid.block.fixed] = 0.0
+        self._dt = dt
+        return {fluid.block.name: Tangent(by_order=[None, mass])}
+
+    def after_pass(self, t: float, dt: float) -> None:
+        p = self.alpha
+        vel_f = self.background.block.q[0][:, self.vel]
+        for solid, tr in zip(self.solids, self.transfers):
+            q = solid.block.q
+            new_v = tr.interpolate(vel_f)
+            new_v[~tr.inside] = q[1][~tr.inside]
+            delta_a = (new_v - q[1]) / (p.gamma * dt)
+            q[2] += delta_a
+            q[1][...] = new_v
+            q[0] += (p.beta * dt * dt) * delta_a
+
+
+class StrongCoupling(CouplingBase):
+    """The strong nodal-interpolation constraint (``strong``)."""
+
+    system_class = StrongSystem

@@ -1,0 +1,119 @@
+"""Consistency of every coupling over random fluid states and random solid positions.
+
+Each check isolates the coupling's contribution ΔR to the fluid residual by subtracting the
+fluid-only residual of the same state; outflow sides keep every row free (slip walls zero the
+normal-velocity rows, by design), so sums are exact.
+"""
+
+import hypothesis.strategies as st
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+from blastfsi.core.simulation import Simulation
+
+from .scenes import plate_scene
+
+OUTFLOW = {"boundaries": {"left": "outflow", "right": "outflow", "bottom": "outflow",
+                          "top": "outflow"}}
+COUPLINGS = [{"type": "strong", "subtract_fluid": False}, {"type": "penalty"},
+             {"type": "penalty", "beta": 7.5, "implicit_drag": False}]
+
+
+@st.composite
+def states(draw):
+    # The plate anywhere in the 40 mm box, from touching an edge to straddling element lines.
+    x0 = draw(st.floats(0.0, 0.03))
+    y0 = draw(st.floats(0.0, 0.034))
+    seed = draw(st.integers(0, 2**32 - 1))
+    uniform = draw(st.booleans())
+    return x0, y0, seed, uniform
+
+
+def evaluate(coupling, state, deform=True):
+    x0, y0, seed, uniform = state
+    sim = Simulation(plate_scene(coupling, lower=(x0, y0), upper=(x0 + 0.01, y0 + 0.006),
+                                 fluid_extra=OUTFLOW), write=False)
+    rng = np.random.default_rng(seed)
+    fluid, solid, system = sim.background, sim.solids["plate"], sim.system
+    dt = 5e-8
+    y = fluid.block.qa[0]
+    n = y.shape[0]
+    vary = 0.0 if uniform else 0.1  # a uniform flow is uniform in p and T too
+    y[:, 0] = 101325.0 * (1 + vary * rng.random(n))
+    y[:, 3] = 288.15 * (1 + vary * rng.random(n))
+    vel = rng.normal(scale=30.0, size=2) if uniform else rng.normal(scale=30.0, size=(n, 2))
+    y[:, 1:3] = vel
+    fluid.block.qa[1][...] = 0.0
+    h = solid.spacing
+    inside = solid.reference_positions
+    disp = 0.2 * h * rng.uniform(-1, 1, size=inside.shape) * deform
+    disp = np.clip(inside + disp, 0.0, 0.04) - inside  # keep every point in the domain
+    for arr in (solid.block.q[0], solid.block.qa[0]):
+        arr[...] = disp
+    vs = np.broadcast_to(vel, inside.shape).copy() if uniform else rng.normal(scale=30.0,
+                                                                              size=inside.shape)
+    for arr in (solid.block.q[1], solid.block.qa[1]):
+        arr[...] = vs
+    solid.block.qa[2][...] = 0.0
+    fluid.residual_into(0.0, dt)
+    alone = fluid.block.residual.copy()
+    if coupling["type"] == "strong":
+        # The slaved state is taken as given: step-start values = current, so levels = current.
+        for old, q in zip(system._old[0], solid.block.q):
+            old[...] = q
+    system.evaluate(0.0, dt)
+    delta = fluid.block.residual - alone
+    return sim, delta, vs, uniform
+
+
+@settings(max_examples=12, deadline=None)
+@given(states())
+@pytest.mark.parametrize("coupling", COUPLINGS, ids=lambda c: "-".join(map(str, c.values())))
+def test_exchanged_momentum_is_conserved(coupling, state):
+    sim, delta, vs, _ = evaluate(coupling, state)
+    force = sim.system.fsi_force[0]  # penalty: force on the solid; strong: r = m a − F
+    mom = list(sim.background.momentum_rows)
+    # Round-off scale: the forces, and for the penalty C V |v| (v^f − v^s cancels digits).
+    scale = np.abs(force).sum()
+    if hasattr(sim.system, "_cv"):
+        scale += np.sum(sim.system._cv * np.abs(vs).sum(axis=1)) * 4
+    # Penalty: fluid gets +Πᵀf in its residual, the solid −f: the sums cancel. Strong: the
+    # solid residual r is distributed, Σ_A (Πᵀ r)_A = Σ_P r_P (partition of unity).
+    np.testing.assert_allclose(delta[:, mom].sum(axis=0), force.sum(axis=0), atol=1e-12 * scale)
+    others = [k for k in range(delta.shape[1]) if k not in mom]
+    assert np.all(delta[:, others] == 0.0)  # nothing but momentum is exchanged
+
+
+@settings(max_examples=12, deadline=None)
+@given(states())
+@pytest.mark.parametrize("coupling", COUPLINGS[1:], ids=["penalty", "penalty-explicit"])
+def test_penalty_power_is_never_positive_and_uniform_motion_feels_nothing(coupling, state):
+    sim, delta, vs, uniform = evaluate(coupling, state)
+    fluid = sim.background
+    force = sim.system.fsi_force[0]
+    v_fluid = fluid.block.qa[0][:, list(fluid.velocity_components)]
+    mom = list(fluid.momentum_rows)
+    power = np.sum(force * vs) - np.sum(delta[:, mom] * v_fluid)
+    cv = sim.system._cv[0]
+    tr = sim.system.transfers[0]
+    slip = tr.interpolate(v_fluid) - vs
+    expected = -np.sum(cv[:, None] * slip**2)  # −Σ C V |v^f − v^s|² (independent formula)
+    scale = np.sum(cv[:, None] * (np.abs(vs) + np.abs(tr.interpolate(v_fluid))) ** 2)
+    assert power <= 1e-12 * scale
+    assert power == pytest.approx(expected, rel=1e-9, abs=1e-12 * scale)
+    if uniform:
+        assert np.abs(force).max() <= 1e-11 * cv.max() * np.abs(vs).max()
+
+
+@settings(max_examples=12, deadline=None)
+@given(states())
+def test_strong_uniform_motion_exchanges_nothing(state):
+    x0, y0, seed, _ = state
+    sim, delta, vs, _ = evaluate({"type": "strong", "subtract_fluid": True},
+                                 (x0, y0, seed, True), deform=False)
+    # Undeformed, unaccelerated solid in a uniform flow: r = m a − F = 0, and the fictitious
+    # fluid's Galerkin terms of a uniform state vanish, so the fluid residual is unchanged.
+    assert np.abs(sim.system.fsi_force[0]).max() == 0.0
+    scale = 101325.0 * 0.04  # pressure × domain size: the residual's momentum scale [N/m]
+    assert np.abs(delta).max() <= 1e-12 * scale
