@@ -1,8 +1,8 @@
 """Gas models (equations of state) for the IGA fluid, as plugins of kind ``gas``.
 
 The solver never knows which gas it runs: everything it needs at a point is the thermodynamic
-table of :meth:`GasModel.thermo_into` — density ρ(p, T), specific internal energy e(p, T), their
-partial derivatives ρ_p, ρ_T, e_p, e_T, and the sound speed c — from which the residual kernel
+table of :meth:`GasModel.thermo_into` — density ρ(p, T), specific internal energy e(p, T), the
+partial derivatives ρ_p, ρ_T, (ρe)_p, (ρe)_T, and the sound speed c — from which the residual kernel
 builds A0 = ∂U/∂Y and A_i = ∂F_i/∂Y for any equation of state (see
 :func:`.kernels.euler_matrices_into`). A stiffened gas or JWL is a new :class:`GasModel`
 subclass registered through the ``blastfsi_gas_models`` hook; the solver does not change.
@@ -28,7 +28,7 @@ class GasModel(abc.ABC):
 
     @abc.abstractmethod
     def thermo_into(self, p: np.ndarray, T: np.ndarray, out: np.ndarray) -> None:
-        """Fill ``out`` (n, 7) with ρ [kg/m³], e [J/kg], ∂ρ/∂p, ∂ρ/∂T, ∂e/∂p, ∂e/∂T, c [m/s].
+        """Fill ``out`` (n, 7) with ρ [kg/m³], e [J/kg], ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, c [m/s].
 
         Column order as :data:`.kernels.RHO` … :data:`.kernels.C_SOUND`. ``p``, ``T`` are (n,).
         Called on every residual evaluation at every quadrature point: must not allocate.

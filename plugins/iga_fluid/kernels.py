@@ -10,9 +10,10 @@ Data layout (written down once, used everywhere):
   control points ``(ex + ax) + nbx * (ey + ay)`` (open knot vectors: element ``ex`` is the knot
   span ``ex + p``).
 * State ``Y`` (n_ctrl, 4) = (p [Pa], u1, u2 [m/s], T [K]).
-* Thermodynamic table per point (n, 7): columns ``RHO, E_INT, RHO_P, RHO_T, E_P, E_T, C``
-  (density, specific internal energy and their partial derivatives with respect to p and T,
-  sound speed), filled by the gas model (``gas.GasModel.thermo_into``).
+* Thermodynamic table per point (n, 7): columns ``RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C``
+  (density ρ, specific internal energy e, ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, sound speed),
+  filled by the gas model (``gas.GasModel.thermo_into``). The internal-energy density's
+  derivatives are given directly because they do not cancel (ideal gas: ρe = p/(γ − 1)).
 * Basis tables per *table id* ``t`` (elements with identical basis share one id):
   ``tab_N (nt, nq, nloc)`` values, ``tab_dN (nt, nq, nloc, 2)`` physical gradients [1/m],
   ``tab_w (nt, nq)`` quadrature weight × Jacobian [m²], ``tab_G (nt, 2)`` diagonal of the
@@ -27,7 +28,7 @@ import numpy as np
 from numba import njit
 
 # thermodynamic table columns
-RHO, E_INT, RHO_P, RHO_T, E_P, E_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
+RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
 N_THERMO = 7
 
 # option codes passed to the residual kernel
@@ -203,8 +204,8 @@ def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
         out[i, E_INT] = cv * T[i]
         out[i, RHO_P] = 1.0 / (gas_r * T[i])
         out[i, RHO_T] = -rho / T[i]
-        out[i, E_P] = 0.0
-        out[i, E_T] = cv
+        out[i, RHOE_P] = cv / gas_r          # ρe = p c_v / R = p / (γ − 1)
+        out[i, RHOE_T] = 0.0
         out[i, C_SOUND] = math.sqrt(gamma * gas_r * T[i]) if T[i] > 0.0 else 0.0
 
 
@@ -216,9 +217,9 @@ def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
 def euler_matrices_into(y, th, a0, a1, a2):
     """A0 = ∂U/∂Y and A_i = ∂F_i/∂Y (4×4) at one point, for any gas given by its table row ``th``.
 
-    U = (ρ, ρu1, ρu2, ρE), E = e + |u|²/2, F_i = u_i U + p (0, δ_i1, δ_i2, u_i). With ∂ρ/∂Y =
-    (ρ_p, 0, 0, ρ_T) and ∂E/∂Y = (e_p, u1, u2, e_T) this reduces, for an ideal gas, to the
-    matrices of formulation-notes §a.2.
+    U = (ρ, ρu1, ρu2, ρE), ρE = ρe + ρk with k = |u|²/2, F_i = u_i U + p (0, δ_i1, δ_i2, u_i).
+    With ∂ρ/∂Y = (ρ_p, 0, 0, ρ_T), ∂(ρE)/∂Y = ((ρe)_p + kρ_p, ρu1, ρu2, (ρe)_T + kρ_T); for an
+    ideal gas these are the matrices of formulation-notes §a.2.
     """
     p = y[0]
     u1 = y[1]
@@ -240,10 +241,11 @@ def euler_matrices_into(y, th, a0, a1, a2):
     a0[2, 1] = 0.0
     a0[2, 2] = rho
     a0[2, 3] = rt * u2
-    a0[3, 0] = rp * etot + rho * th[E_P]
+    kin = 0.5 * (u1 * u1 + u2 * u2)
+    a0[3, 0] = th[RHOE_P] + kin * rp
     a0[3, 1] = rho * u1
     a0[3, 2] = rho * u2
-    a0[3, 3] = rt * etot + rho * th[E_T]
+    a0[3, 3] = th[RHOE_T] + kin * rt
     # A_i = u_i A0 + U ⊗ e_{1+i} + (0, δ_i1, δ_i2, u_i) ⊗ e_0 + p e_3 ⊗ e_{1+i}
     u_cons0 = rho
     u_cons1 = rho * u1

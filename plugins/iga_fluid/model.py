@@ -69,6 +69,9 @@ class IGAFluid(BackgroundSolver):
                                  config.weights)
         sp = self.space
         self.n_ctrl = sp.n_ctrl
+        #: Greville abscissae (n_ctrl, 2) [m]; linear fields are reproduced exactly for
+        #: B-splines (not for NURBS with non-uniform weights)
+        self.control_points = sp.control_points
         nq1 = config.n_quadrature
         self.elem_ctrl = sp.element_ctrl()
         (self.elem_tab, self.tab_N, self.tab_dN, self.tab_w, self.tab_G) = sp.tables(nq1)

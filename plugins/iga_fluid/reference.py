@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import (C_SOUND, DC_NONE, DC_YZB, E_INT, E_P, E_T, RHO, RHO_P, RHO_T, TAU_DIRECT,
+from .kernels import (C_SOUND, DC_NONE, DC_YZB, E_INT, RHOE_P, RHOE_T, RHO, RHO_P, RHO_T, TAU_DIRECT,
                       TAU_NONE)
 
 
@@ -141,8 +141,8 @@ def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
     out[:, E_INT] = cv * T
     out[:, RHO_P] = 1.0 / (gas_r * T)
     out[:, RHO_T] = -rho / T
-    out[:, E_P] = 0.0
-    out[:, E_T] = cv
+    out[:, RHOE_P] = cv / gas_r
+    out[:, RHOE_T] = 0.0
     out[:, C_SOUND] = np.sqrt(np.maximum(gamma * gas_r * T, 0.0))
 
 
@@ -158,15 +158,18 @@ def euler_matrices(y, th):
     rho, rp, rt = th[:, RHO], th[:, RHO_P], th[:, RHO_T]
     etot = th[:, E_INT] + 0.5 * (u1 ** 2 + u2 ** 2)
     m = y.shape[0]
-    drho = np.stack([rp, 0 * rp, 0 * rp, rt], axis=1)              # ∂ρ/∂Y
-    de = np.stack([th[:, E_P], u1, u2, th[:, E_T]], axis=1)         # ∂E/∂Y
+    kin = 0.5 * (u1 ** 2 + u2 ** 2)
+    drho = np.stack([rp, 0 * rp, 0 * rp, rt], axis=1)                    # ∂ρ/∂Y
+    drhoe = np.stack([th[:, RHOE_P], 0 * rp, 0 * rp, th[:, RHOE_T]], axis=1)  # ∂(ρe)/∂Y
     a0 = np.zeros((m, 4, 4))
     a0[:, 0] = drho
     a0[:, 1] = u1[:, None] * drho
     a0[:, 1, 1] += rho
     a0[:, 2] = u2[:, None] * drho
     a0[:, 2, 2] += rho
-    a0[:, 3] = etot[:, None] * drho + rho[:, None] * de
+    a0[:, 3] = drhoe + kin[:, None] * drho
+    a0[:, 3, 1] += rho * u1
+    a0[:, 3, 2] += rho * u2
     ucons = np.stack([rho, rho * u1, rho * u2, rho * etot], axis=1)
     out = [a0]
     for i, ui in enumerate((u1, u2)):

@@ -1,0 +1,217 @@
+"""Every numba kernel of the IGA fluid agrees with its plain-numpy twin (reference.py)."""
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.linalg
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from blastfsi.plugins.iga_fluid import kernels as K
+from blastfsi.plugins.iga_fluid import reference as R
+from blastfsi.plugins.iga_fluid.config import GasState, IGAFluidConfig, Stabilization
+from blastfsi.plugins.iga_fluid.gas import IdealGas
+from blastfsi.plugins.iga_fluid.model import IGAFluid
+
+GAS = IdealGas()
+
+
+def _knots(rng, p, n_el):
+    inner = np.sort(rng.uniform(0.0, 1.0, n_el - 1))
+    return np.concatenate([np.zeros(p + 1), inner, np.ones(p + 1)])
+
+
+@settings(max_examples=40, deadline=None)
+@given(p=st.integers(1, 4), seed=st.integers(0, 10_000))
+def test_span_and_1d_basis(p, seed):
+    rng = np.random.default_rng(seed)
+    knots = _knots(rng, p, 6)
+    n_basis = len(knots) - p - 1
+    work = np.empty((p + 1, p + 3))
+    for x in np.concatenate([rng.random(10), [0.0, 1.0]]):
+        s = K.find_span(knots, p, n_basis, x)
+        assert s == R.find_span(knots, p, n_basis, x)
+        n1, d1, n2, d2 = (np.empty(p + 1) for _ in range(4))
+        K.basis_d1_into(knots, p, s, x, n1, d1, work)
+        R.basis_d1_into(knots, p, s, x, n2, d2)
+        np.testing.assert_allclose(n1, n2, rtol=0, atol=1e-14)    # values O(1): round-off
+        np.testing.assert_allclose(d1, d2, rtol=0, atol=1e-12 * max(np.abs(d2).max(), 1))
+
+
+@pytest.mark.parametrize("rational", [False, True])
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_2d_basis_at_points(p, rational):
+    rng = np.random.default_rng(p)
+    kx = np.concatenate([np.zeros(p), np.linspace(0, 2, 5), np.full(p, 2.0)])
+    ky = np.concatenate([np.zeros(p), np.linspace(0, 1, 4), np.ones(p)])
+    nbx, nby = 4 + p, 3 + p
+    w = rng.uniform(0.5, 2, nbx * nby)
+    pts = np.column_stack([rng.uniform(-0.1, 2.1, 25), rng.uniform(-0.1, 1.1, 25)])
+    nloc = (p + 1) ** 2
+    outs = []
+    for mod in (K, R):
+        o = (np.empty((25, nloc), np.int64), np.empty((25, nloc)), np.empty((25, nloc, 2)),
+             np.empty(25, bool))
+        mod.basis_2d_at_points_into(kx, ky, p, nbx, nby, w, rational, pts, True, *o)
+        outs.append(o)
+    assert np.array_equal(outs[0][0], outs[1][0]) and np.array_equal(outs[0][3], outs[1][3])
+    np.testing.assert_allclose(outs[0][1], outs[1][1], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(outs[0][2], outs[1][2], rtol=0, atol=1e-12)
+
+
+def _fluid(tau="direct", dc="yzb", mu=0.0, kappa=0.0, weights=False, seed=0, p=2):
+    nx, ny = 4, 3
+    w = (tuple(np.random.default_rng(seed).uniform(0.7, 1.4, (nx + p) * (ny + p)))
+         if weights else None)
+    cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(0.4, 0.3), elements=(nx, ny), degree=p,
+                         weights=w, ambient=GasState(p=1e5, T=300.0, u=(50.0, -20.0)),
+                         stabilization=Stabilization(tau=tau, dc=dc), mu=mu, kappa=kappa)
+    f = IGAFluid(cfg)
+    rng = np.random.default_rng(seed + 1)
+    y = f.block.q[0]
+    y[:, 0] *= rng.uniform(0.7, 1.5, len(y))          # ±50 % pressure: large gradients
+    y[:, 1:3] += rng.uniform(-80, 80, (len(y), 2))
+    y[:, 3] *= rng.uniform(0.8, 1.3, len(y))
+    f.block.qa[0][:] = y
+    f.block.qa[1][:] = rng.normal(size=y.shape) * np.array([1e7, 1e4, 1e4, 3e4])
+    return f
+
+
+def _residual(f, mod, dt=1e-6):
+    y, yd = f.block.qa
+    yq = np.empty((f.nel * f.nq, 4))
+    mod.interpolate_qp_into(y, f.elem_ctrl, f.elem_tab, f.tab_N, yq)
+    th = np.empty((f.nel * f.nq, K.N_THERMO))
+    mod.ideal_gas_thermo_into(yq[:, 0].copy(), yq[:, 3].copy(), GAS.R, GAS.cv, GAS.gamma, th)
+    r = np.empty((f.n_ctrl, 4))
+    m = np.empty((f.n_ctrl, 4, 4))
+    nu = np.empty(f.nel * f.nq)
+    st_ = f.config.stabilization
+    mod.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w, f.tab_G,
+                            th, f.yref, f.config.mu, f.config.kappa, dt, f._tau_kind,
+                            st_.tau_iterations, f._dc_kind, f._dc_const, st_.k_cap, r, m, nu)
+    return r, m, nu, yq
+
+
+CASES = [("none", "none", 0.0, 0.0, False), ("direct", "none", 0.0, 0.0, False),
+         ("scalar", "none", 0.0, 0.0, False), ("none", "yzb", 0.0, 0.0, False),
+         ("none", "residual", 0.0, 0.0, False), ("direct", "yzb", 0.0, 0.0, True),
+         ("direct", "yzb", 1.8e-5, 0.025, False), ("scalar", "residual", 1.8e-5, 0.025, True)]
+
+
+@pytest.mark.parametrize("tau, dc, mu, kappa, weights", CASES)
+def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights):
+    # μ, κ of air at 300 K; with dt = 1e-6 s the CFL is ≈ 0.05 on these 0.1 m elements
+    f = _fluid(tau, dc, mu, kappa, weights)
+    r1, m1, nu1, yq1 = _residual(f, K)
+    r2, m2, nu2, yq2 = _residual(f, R)
+    np.testing.assert_allclose(yq1, yq2, rtol=1e-14)
+    # columns carry different units: compare each against its own size; 1e-9 covers the
+    # Denman–Beavers (kernel) vs eigendecomposition (twin) inverse square roots
+    scale = np.abs(r2).max(axis=0)
+    assert np.all(np.abs(r1 - r2) <= 1e-9 * scale), np.abs(r1 - r2).max(axis=0) / scale
+    np.testing.assert_allclose(m1, m2, rtol=1e-13, atol=1e-14 * np.abs(m2).max())
+    np.testing.assert_allclose(nu1, nu2, rtol=1e-9, atol=0)
+    if dc != "none":
+        assert nu1.max() > 0                     # the DC branch was exercised
+
+
+def test_point_residual_matches_numpy():
+    f = _fluid(mu=1.8e-5, kappa=0.025)
+    rng = np.random.default_rng(5)
+    pts = np.column_stack([rng.uniform(0, 0.4, 30), rng.uniform(0, 0.3, 30)])
+    w = rng.uniform(1e-4, 2e-4, 30)
+    idx, val, grad, _ = f.basis_at(pts, gradients=True)
+    yp = np.empty((30, 4))
+    K.interpolate_points_into(f.block.qa[0], idx, val, yp)
+    yp2 = np.empty((30, 4))
+    R.interpolate_points_into(f.block.qa[0], idx, val, yp2)
+    np.testing.assert_allclose(yp, yp2, rtol=1e-14)
+    th = np.empty((30, K.N_THERMO))
+    GAS.thermo_into(yp[:, 0].copy(), yp[:, 3].copy(), th)
+    free = rng.integers(0, 2, (f.n_ctrl, 4)).astype(float)
+    outs = []
+    for mod in (K, R):
+        r = np.ones((f.n_ctrl, 4))
+        m = np.ones((f.n_ctrl, 4, 4))
+        mod.point_residual_into(f.block.qa[0], f.block.qa[1], idx, val, grad, w, th,
+                                f.config.mu, f.config.kappa, free, r, m)
+        outs.append((r, m))
+    scale = np.abs(outs[1][0]).max(axis=0)
+    assert np.all(np.abs(outs[0][0] - outs[1][0]) <= 1e-12 * scale)
+    np.testing.assert_allclose(outs[0][1], outs[1][1], rtol=1e-13)
+    assert np.all(outs[0][0][free == 0] == 1.0)           # fixed rows untouched
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(1e3, 1e9), st.floats(-1e3, 1e3), st.floats(-1e3, 1e3), st.floats(100, 5e3),
+       st.floats(1e-9, 1e-4), st.floats(1e-4, 1e-1))
+def test_matrix_kernels(p, u1, u2, T, dt, h):
+    """Euler/viscous matrices, 4×4 inverse and the Denman–Beavers M^(−1/2) on SUPG matrices."""
+    y = np.array([p, u1, u2, T])
+    th1, th2 = np.empty((1, 7)), np.empty((1, 7))
+    K.ideal_gas_thermo_into(y[:1], y[3:], GAS.R, GAS.cv, GAS.gamma, th1)
+    R.ideal_gas_thermo_into(y[:1], y[3:], GAS.R, GAS.cv, GAS.gamma, th2)
+    np.testing.assert_allclose(th1, th2, rtol=1e-15)
+    ms1 = [np.empty((4, 4)) for _ in range(3)]
+    ms2 = [np.empty((4, 4)) for _ in range(3)]
+    K.euler_matrices_into(y, th1[0], *ms1)
+    R.euler_matrices_into(y, th1[0], *ms2)
+    for a, b in zip(ms1, ms2):
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-14 * np.abs(b).max())
+    a0inv = np.empty((4, 4))
+    assert K.inv4_into(ms1[0], a0inv, np.empty((4, 8)))
+    # rows of A0⁻¹ carry different units: compare each row with LAPACK's at its own size
+    lap = np.linalg.inv(ms1[0])
+    assert np.all(np.abs(a0inv - lap) <= 1e-12 * np.abs(lap).max(axis=1, keepdims=True))
+    g = 4.0 / h ** 2                                       # G of a square span of size h
+    au1, au2 = ms1[1] @ a0inv, ms1[2] @ a0inv
+    mt = g * (au1 @ au1 + au2 @ au2) + 4.0 / dt ** 2 * np.eye(4)
+    out = np.empty((4, 4))
+    work = [np.empty((4, 4)) for _ in range(4)] + [np.empty((4, 8))]
+    K.inv_sqrt_db_into(mt, 30, out, *work)
+    ref = np.real(scipy.linalg.fractional_matrix_power(mt, -0.5))   # independent of both
+    twin = np.empty((4, 4))
+    R.inv_sqrt_db_into(mt, 30, twin)
+    np.testing.assert_allclose(out, ref, rtol=0, atol=1e-8 * np.abs(ref).max())
+    np.testing.assert_allclose(twin, ref, rtol=0, atol=1e-8 * np.abs(ref).max())
+    k1, k2 = np.empty((2, 2, 4, 4)), np.empty((2, 2, 4, 4))
+    K.viscous_matrices_into(u1, u2, 1.8e-5, 0.025, k1)
+    R.viscous_matrices_into(u1, u2, 1.8e-5, 0.025, k2)
+    np.testing.assert_array_equal(k1, k2)
+
+
+def test_viscous_matrices_give_the_viscous_flux():
+    """Σ_j K_ij Y_,j equals F_i^diff written from τ_ij = μ(u_i,j + u_j,i) − (2μ/3) div u δ_ij."""
+    rng = np.random.default_rng(1)
+    mu, kappa = 1.8e-5, 0.025                              # air at 300 K
+    u = rng.normal(size=2)
+    gy = rng.normal(size=(4, 2))                           # ∂Y_k/∂x_j
+    gu = gy[1:3]
+    div = np.trace(gu)
+    tau = mu * (gu + gu.T) - 2 * mu / 3 * div * np.eye(2)
+    k = R.viscous_matrices(u[0], u[1], mu, kappa)[0]
+    for i in range(2):
+        flux = sum(k[i, j] @ gy[:, j] for j in range(2))
+        ref = np.array([0.0, tau[i, 0], tau[i, 1], tau[i] @ u + kappa * gy[3, i]])
+        np.testing.assert_allclose(flux, ref, rtol=1e-13, atol=1e-20)
+
+
+def test_limits_and_checks():
+    rng = np.random.default_rng(2)
+    y = np.column_stack([rng.uniform(1e4, 1e6, 20), rng.normal(size=(20, 2)) * 100,
+                         rng.uniform(200, 900, 20)])
+    th = np.empty((20, 7))
+    GAS.thermo_into(y[:, 0].copy(), y[:, 3].copy(), th)
+    assert K.max_wave_speed(y, th) == pytest.approx(R.max_wave_speed(y, th), rel=1e-15)
+    assert K.first_bad_point(y, th) == R.first_bad_point(y, th) == (-1, 0)
+    bad_values = [(0, np.nan), (0, -1.0), (3, np.nan), (3, -1.0), (1, np.inf)]  # u < 0 is fine
+    for i, (j, v) in itertools.product([3, 11], bad_values):
+        bad = y.copy()
+        bad[i, j] = v
+        GAS.thermo_into(bad[:, 0].copy(), bad[:, 3].copy(), th)
+        assert K.first_bad_point(bad, th) == R.first_bad_point(bad, th)
+        assert K.first_bad_point(bad, th)[0] == i
+    y[5, 2] = np.inf
+    assert np.isnan(K.max_wave_speed(y, th)) and np.isnan(R.max_wave_speed(y, th))
