@@ -1,0 +1,97 @@
+"""Scene parameters of the RKPM solid (frozen attrs; built by ``core.config.from_mapping``).
+
+Example (TOML)::
+
+    [bodies.solid]
+    type = "rkpm"
+    basis = "linear"
+    integration = "scni_subcells"
+    [bodies.solid.geometry]
+    shape = "rectangle"
+    lower = [0.0, 0.0]
+    upper = [0.1, 0.01]
+    spacing = 0.001
+"""
+
+from __future__ import annotations
+
+import collections.abc
+import math
+from typing import Literal
+
+import attrs
+
+from blastfsi.core.config import in_range, positive
+from blastfsi.plugins.pd_solid.config import GeometryConfig, VelocityBox
+
+#: support factor used when none is given, by basis (quadratic needs more nodes per support:
+#: at 2.5h a point near an edge sees only two rows of nodes with non-negligible weight and the
+#: moment matrix has condition ~1e17; at 3h it is ~1e4, docs/verification/rkpm.md)
+DEFAULT_SUPPORT = {"linear": 2.5, "quadratic": 3.0}
+
+
+def _velocity_ok(instance, attribute, value):
+    if callable(value):
+        return
+    ok = isinstance(value, tuple) and len(value) == 2 and all(
+        isinstance(v, (int, float)) and math.isfinite(v) for v in value)
+    if not ok:
+        raise ValueError(f"{attribute.name} must be two finite numbers or a Python callable "
+                         f"X (n, 2) -> v (n, 2) (got {value!r})")
+
+
+def _doc(text, units=None):
+    md = {"doc": text}
+    if units:
+        md["units"] = units
+    return md
+
+
+@attrs.frozen
+class RKPMSolidConfig:
+    """A reproducing-kernel particle body (issue #7)."""
+
+    geometry: GeometryConfig = attrs.field(metadata=_doc("shape and spacing (rectangle or "
+                                                         "hollow_square: grid cells)"))
+    name: str = attrs.field(default="rkpm", metadata=_doc("block name suffix (body:<name>)"))
+    basis: Literal["linear", "quadratic"] = attrs.field(
+        default="linear", metadata=_doc("RK basis: linear (3 terms) or quadratic (6 terms)"))
+    support_factor: float | None = attrs.field(
+        default=None, validator=in_range(1.0, 10.0),
+        metadata=_doc("kernel support a = support_factor · h; default 2.5 (linear) or 3.0 "
+                      "(quadratic)"))
+    support: Literal["rectangular", "circular"] = attrs.field(
+        default="rectangular",
+        metadata=_doc("kernel φ(|z1|)φ(|z2|) on a box, or φ(|z|) on a disc"))
+    integration: Literal["scni", "scni_subcells"] = attrs.field(
+        default="scni_subcells",
+        metadata=_doc("stabilised conforming nodal integration on each node's cell, or on the "
+                      "cell's four quadrants (removes the low-energy modes of nodal "
+                      "integration; four material points per node)"))
+    edge_points: int = attrs.field(
+        default=2, validator=in_range(1, 8),
+        metadata=_doc("Gauss points per smoothing-cell edge"))
+    dt_safety: float = attrs.field(
+        default=0.5, validator=in_range(1e-6, 10.0),
+        metadata=_doc("stable time step = dt_safety · h / c_p"))
+    jitter: float = attrs.field(
+        default=0.0, validator=in_range(0.0, 0.4),
+        metadata=_doc("random node displacement inside its cell, as a fraction of h (studies "
+                      "and tests of irregular clouds)"))
+    seed: int = attrs.field(default=0, metadata=_doc("random seed of the jitter"))
+    initial_velocity: tuple[float, float] | collections.abc.Callable = attrs.field(
+        default=(0.0, 0.0), validator=_velocity_ok,
+        metadata=_doc("uniform initial velocity, or (Python) a callable X (n,2) -> (n,2)", "m/s"))
+    prescribed_velocity: tuple[VelocityBox, ...] = attrs.field(
+        default=(), metadata=_doc("boxes of nodes whose RK coefficients move with a fixed "
+                                  "velocity (exact for a uniform velocity over the support)"))
+    body_force: tuple[float, float] = attrs.field(
+        default=(0.0, 0.0), metadata=_doc("body force per unit reference volume", "N/m^3"))
+
+    @property
+    def support_length_factor(self) -> float:
+        return self.support_factor if self.support_factor is not None else DEFAULT_SUPPORT[self.basis]
+
+    def bounds(self):
+        """Bounding box (lower, upper) of the body in the reference configuration [m]."""
+        return self.geometry.bounds()

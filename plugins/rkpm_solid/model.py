@@ -1,0 +1,362 @@
+"""The RKPM solid: construction (cloud, cells, shape functions, smoothed gradients) and the
+time-loop methods of :class:`~blastfsi.core.interfaces.ForegroundSolid`.
+
+Discretisation (docs/verification/rkpm.md):
+
+* unknowns: RK coefficients d_I (the block's ``q[0]``; u(x) = Σ_I Ψ_I(x) d_I, not nodal values);
+* kinematics, total Lagrangian at each smoothing cell c: F_c = I + Σ_I d_I ⊗ b̃_I(c),
+  Ḟ_c from the velocities, L_c = Ḟ_c F_c⁻¹ to the material (history per cell);
+* internal force f_I = −Σ_c A_c (1 − d_c) P_c b̃_I(c), P = J σ F⁻ᵀ (damage as stress degradation);
+* lumped mass m_I = ρ Σ_{c owned by I} A_c.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+import scipy.sparse
+import scipy.spatial
+
+from blastfsi.core.blocks import Block, DtLimit
+from blastfsi.core.errors import InstabilityError, SceneError
+from blastfsi.core.interfaces import ForegroundSolid
+
+from . import cells as cellmod
+from . import kernels as K
+from .shape import BASIS_SIZE, shape_values, smoothed_gradients
+
+log = logging.getLogger(__name__)
+
+ORDER = {"linear": 1, "quadratic": 2}
+
+
+def grid_geometry(geometry, path="geometry"):
+    """(PointCloud, Cells) of a rectangle or hollow square: nodes at grid-cell centroids."""
+    cloud = geometry.build(path)
+    if geometry.shape == "rectangle":
+        size = np.subtract(geometry.upper, geometry.lower)
+        n = np.rint(size / geometry.spacing)
+        hx, hy = size / n
+    elif geometry.shape == "hollow_square":
+        hx = hy = geometry.outer / round(geometry.outer / geometry.spacing)
+    else:
+        raise SceneError(f"{path}.shape", "the RKPM solid builds its smoothing cells from grid "
+                         "clouds only", value=geometry.shape,
+                         hint="use shape = 'rectangle' or 'hollow_square', or pass cloud and "
+                              "cells from Python")
+    return cloud, cellmod.grid_cells(cloud.positions, hx, hy)
+
+
+class RKPMSolid(ForegroundSolid):
+    """A 2D RKPM body with stabilised conforming nodal integration."""
+
+    dim = 2
+
+    def __init__(self, config, material, damage=None, time_config=None, cloud=None, cells=None):
+        self.config = config
+        self.material = material
+        self.damage_model = damage
+        self.time_config = time_config
+        if (cloud is None) != (cells is None):
+            raise ValueError("pass both cloud and cells, or neither")
+        if cloud is None:
+            cloud, cells = grid_geometry(config.geometry)
+        if damage is not None:
+            needed = getattr(damage, "requires_history", ())
+            missing = [k for k in needed if k not in material.history_layout()]
+            if missing:
+                raise SceneError("damage", f"damage model needs material history {missing}",
+                                 value=sorted(material.history_layout()),
+                                 hint="use a plastic material (type = 'j2') or a stress-based "
+                                      "damage model (type = 'brittle')")
+        self.cloud = cloud
+        self.spacing = float(cloud.spacing)
+        h = self.spacing
+        nodes = np.array(cloud.positions, dtype=float)
+        if config.jitter > 0:
+            rng = np.random.default_rng(config.seed)
+            nodes += rng.uniform(-config.jitter, config.jitter, size=nodes.shape) * h
+        self.reference_positions = np.ascontiguousarray(nodes)
+        n = len(nodes)
+        self.n = n
+        self.order = ORDER[config.basis]
+        self.support_length = float(config.support_length_factor * h)
+        self.rect = config.support == "rectangular"
+        self.node_cells = cells
+        icells = cellmod.subdivide(cells) if config.integration == "scni_subcells" else cells
+        self.cells = icells
+        self.area = np.ascontiguousarray(icells.areas())
+        if np.any(self.area <= 0):
+            raise SceneError("geometry", "smoothing cells must be counter-clockwise polygons "
+                             "with positive area", value=float(self.area.min()))
+        self.owner = np.ascontiguousarray(icells.owner, dtype=np.int64)
+        self.volumes = np.bincount(self.owner, self.area, minlength=n)
+        if np.any(self.volumes <= 0):
+            i = int(np.argmin(self.volumes))
+            raise SceneError("geometry", f"node {i} owns no smoothing cell", value=i)
+        self.density = float(material.density)
+        self.masses = self.density * self.volumes
+        self.youngs_modulus = float(material.youngs_modulus)
+        self.has_damage = damage is not None
+
+        tree = scipy.spatial.cKDTree(self.reference_positions)
+        self.quadrature = cellmod.edge_quadrature(icells, config.edge_points, tol=1e-6 * h)
+        (self._g_off, self._g_nbr, self._grad), self._qshape = smoothed_gradients(
+            self.quadrature, icells.n, self.area, self.reference_positions,
+            self.support_length, self.rect, self.order, "solid", tree)
+        # Ψ_I at the nodes: physical displacement for output, u(x_J) = Σ_I Ψ_I(x_J) d_I
+        self._n_off, self._n_nbr, self._n_val = shape_values(
+            self.reference_positions, self.reference_positions, self.support_length, self.rect,
+            self.order, "solid", tree)
+        self._tree = tree
+
+        nc = icells.n
+        self.n_cells = nc
+        self._hist_old = material.initial_history(nc)
+        self._hist_new = material.initial_history(nc)
+        self._F = np.zeros((nc, 2, 2))
+        self._F[:, 0, 0] = self._F[:, 1, 1] = 1.0
+        self._L = np.zeros((nc, 2, 2))
+        self._J = np.ones(nc)
+        self._cauchy = np.zeros((nc, 3, 3))
+        self._piola = np.zeros((nc, 2, 2))
+        self._piola_old = np.zeros((nc, 2, 2))
+        self._F_old = self._F.copy()
+        self._F_end = self._F.copy()
+        self._J_end = np.ones(nc)
+        self._L_end = np.zeros((nc, 2, 2))
+        self._L_inc = np.zeros((nc, 2, 2))
+        self._dF = np.zeros((nc, 2, 2))
+        self._P_sum = np.zeros((nc, 2, 2))
+        self._piola_end = np.zeros((nc, 2, 2))
+        self._damage = np.zeros(nc)
+        self._damage_trial = np.zeros(nc)
+        self._scale = np.ones(nc)
+        self._have_trial = False
+        self.stress_work = 0.0
+
+        self.block = Block.zeros(f"body:{config.name}", 2, n, 2, components=("ux", "uy"))
+        self._init_velocity()
+        self._body = np.asarray(config.body_force, dtype=float)[None, :] * self.volumes[:, None]
+        self._has_body = bool(np.any(self._body != 0))
+        log.debug("rkpm body %r: %d nodes, %d smoothing cells, support %.3g m, %d gradient "
+                  "entries", config.name, n, nc, self.support_length, len(self._g_nbr))
+
+    # ------------------------------------------------------------------ construction helpers
+    def _init_velocity(self):
+        from blastfsi.plugins.pd_solid.geometry import in_box
+
+        cfg = self.config
+        v0 = cfg.initial_velocity
+        vel = self.block.q[1]
+        if callable(v0):
+            val = np.asarray(v0(self.reference_positions.copy()), dtype=float)
+            if val.shape != vel.shape or not np.all(np.isfinite(val)):
+                raise SceneError("initial_velocity", f"the callable must return finite values "
+                                 f"of shape {vel.shape}", value=getattr(val, "shape", val))
+            vel[...] = val
+        else:
+            vel[...] = np.asarray(v0, dtype=float)[None, :]
+        for k, box in enumerate(cfg.prescribed_velocity):
+            mask = in_box(self.reference_positions, box.lower, box.upper)
+            if not mask.any():
+                raise SceneError(f"prescribed_velocity[{k}]", "the box contains no node",
+                                 value=(box.lower, box.upper),
+                                 hint="enlarge it to cover the nodes (cell centroids)")
+            for c in box.components:
+                vel[mask, c] = box.velocity[c]
+                self.block.fixed[mask, c] = True
+        self.block.qa[1][...] = vel
+
+    # ------------------------------------------------------------------ time loop
+    def internal_force_into(self, t: float, dt: float, out: np.ndarray) -> None:
+        qa = self.block.qa
+        K.kinematics_into(self._g_off, self._g_nbr, self._grad, qa[0], qa[1], self._F, self._L,
+                          self._J)
+        # the stress at the α-level configuration: advance the material from t_n by the
+        # displacement increment (not by v_α Δt, which would give the end-of-step stress and
+        # make the scheme dissipative, docs/verification/rkpm.md §3)
+        K.incremental_gradient_into(self._F, self._F_old, dt, self._L_inc)
+        self.material.update_stress_into(self._L_inc, dt, self._hist_old, self._hist_new,
+                                         self._cauchy)
+        K.piola_into(self._F, self._J, self._cauchy, self._scale, self._piola)
+        K.force_into(self._g_off, self._g_nbr, self._grad, self.area, self._piola, out)
+        if self._has_body:
+            out += self._body
+        self._have_trial = True
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        if not self._have_trial:
+            return
+        self._have_trial = False
+        # commit the material at the end-of-step configuration F_{n+1}
+        K.kinematics_into(self._g_off, self._g_nbr, self._grad, self.block.q[0], self.block.q[1],
+                          self._F_end, self._L_end, self._J_end)
+        K.incremental_gradient_into(self._F_end, self._F_old, dt, self._L_inc)
+        self.material.update_stress_into(self._L_inc, dt, self._hist_old, self._hist_new,
+                                         self._cauchy)
+        K.piola_into(self._F_end, self._J_end, self._cauchy, self._scale, self._piola_end)
+        # stress work over the step, trapezoidal in P : dF
+        np.subtract(self._F_end, self._F_old, out=self._dF)
+        self._P_sum[...] = self._piola_old
+        self._P_sum += self._piola_end
+        self.stress_work += float(0.5 * np.einsum("c,cij,cij->", self.area, self._P_sum,
+                                                  self._dF))
+        np.copyto(self._F_old, self._F_end)
+        for key, new in self._hist_new.items():
+            np.copyto(self._hist_old[key], new)
+        if self.damage_model is not None:
+            self.damage_model.update_damage_into(self._cauchy, self._hist_new, self._damage,
+                                                 self._damage_trial)
+            np.maximum(self._damage_trial, self._damage, out=self._damage_trial)
+            if np.any(self._damage_trial > self._damage):
+                np.copyto(self._damage, self._damage_trial)
+                np.subtract(1.0, self._damage, out=self._scale)
+                # the committed Piola stress carries the new degradation
+                K.piola_into(self._F_end, self._J_end, self._cauchy, self._scale,
+                             self._piola_end)
+        np.copyto(self._piola_old, self._piola_end)
+
+    def stable_dt(self) -> DtLimit:
+        c = float(self.material.wave_speed())
+        return DtLimit(self.config.dt_safety * self.spacing / c,
+                       f"rkpm solid {self.config.name!r}: {self.config.dt_safety:g}·h/c_p "
+                       f"(h = {self.spacing:.3g} m, c_p = {c:.4g} m/s)")
+
+    def damage(self) -> np.ndarray:
+        return self._per_node(self._damage)
+
+    def _per_node(self, values):
+        """Area-weighted mean over each node's smoothing cells."""
+        return np.bincount(self.owner, self.area * values, minlength=self.n) / self.volumes
+
+    def mass_loss(self) -> float:
+        """Normalised mass loss (paper Eq. 24): mass of nodes with d ≥ 0.99 over the total."""
+        lost = self.damage() >= 0.99
+        return float(self.masses[lost].sum() / self.masses.sum())
+
+    def strain_energy(self) -> float:
+        """Accumulated stress work Σ_c A_c ∫ P : dF [J/m] (trapezoidal per step)."""
+        return self.stress_work
+
+    def kinetic_energy(self) -> float:
+        """½ Σ m_I |v_I|² [J/m] with the lumped mass and the coefficient velocities."""
+        return float(0.5 * np.sum(self.masses[:, None] * self.block.q[1] ** 2))
+
+    def interpolate(self, coefficients: np.ndarray) -> np.ndarray:
+        """Field values at the nodes, Σ_I Ψ_I(x_J) c_I (n, k), from RK coefficients (n, k)."""
+        coefficients = np.ascontiguousarray(coefficients, dtype=float)
+        out = np.empty_like(coefficients)
+        K.interpolate_into(self._n_off, self._n_nbr, self._n_val, coefficients, out)
+        return out
+
+    def shape_matrix(self, points: np.ndarray) -> scipy.sparse.csr_matrix:
+        """Sparse (m, n) matrix of Ψ_I(x_p) at reference points (m, 2)."""
+        off, nbr, val = shape_values(np.asarray(points, float), self.reference_positions,
+                                     self.support_length, self.rect, self.order, "points",
+                                     self._tree)
+        return scipy.sparse.csr_matrix((val, nbr, off), shape=(len(points), self.n))
+
+    def point_data(self) -> dict[str, np.ndarray]:
+        s = self._hist_old["stress"]
+        r = self._hist_old["rotation"]
+        sig = np.einsum("cab,cbd,ced->cae", r, s, r)
+        data = {"displacement": self.interpolate(self.block.q[0]),
+                "velocity": self.interpolate(self.block.q[1]),
+                "coefficient_displacement": self.block.q[0].copy(),
+                "damage": self.damage(),
+                "stress_xx": self._per_node(sig[:, 0, 0]),
+                "stress_yy": self._per_node(sig[:, 1, 1]),
+                "stress_xy": self._per_node(sig[:, 0, 1]),
+                "stress_zz": self._per_node(sig[:, 2, 2]),
+                "jacobian": self._per_node(self._J_end)}
+        if "eqps" in self._hist_old:
+            data["plastic_strain"] = self._per_node(self._hist_old["eqps"])
+        return data
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        for name, arr in (("displacement", self.block.q[0]), ("velocity", self.block.q[1])):
+            bad = ~np.isfinite(arr).all(axis=1)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise InstabilityError(
+                    f"non-finite {name} in RKPM body {self.config.name!r}", step=step, time=t,
+                    where=f"node {i} at X = {self.reference_positions[i]}",
+                    stable_dt=self.stable_dt().dt, dt=dt,
+                    hint="reduce the time step to the stable estimate or below")
+        bad = ~(self._J_end > 0)
+        if bad.any():
+            c = int(np.argmax(bad))
+            i = int(self.owner[c])
+            raise InstabilityError(
+                f"non-positive Jacobian J = {self._J_end[c]:.3g} in RKPM body "
+                f"{self.config.name!r}", step=step, time=t,
+                where=f"smoothing cell {c} of node {i} at X = {self.reference_positions[i]}",
+                stable_dt=self.stable_dt().dt, dt=dt,
+                hint="the body inverted: reduce the time step or the loading, or add damage")
+
+    # ------------------------------------------------------------------ linear analysis
+    def linear_stiffness(self) -> scipy.sparse.csr_matrix:
+        """Small-strain plane-strain stiffness K (2n, 2n), dofs interleaved (2I + component),
+        from the same smoothed gradients: K = Σ_c A_c B_cᵀ C B_c (undamaged)."""
+        e, nu = self.youngs_modulus, self.material.poisson_ratio
+        lam = e * nu / ((1 + nu) * (1 - 2 * nu))
+        mu = e / (2 * (1 + nu))
+        rows = np.repeat(np.arange(self.n_cells), np.diff(self._g_off))
+        bx = scipy.sparse.csr_matrix((self._grad[:, 0], (rows, self._g_nbr)),
+                                     shape=(self.n_cells, self.n))
+        by = scipy.sparse.csr_matrix((self._grad[:, 1], (rows, self._g_nbr)),
+                                     shape=(self.n_cells, self.n))
+        a = scipy.sparse.diags(self.area)
+        kxx = (lam + 2 * mu) * bx.T @ a @ bx + mu * by.T @ a @ by
+        kyy = (lam + 2 * mu) * by.T @ a @ by + mu * bx.T @ a @ bx
+        kxy = lam * bx.T @ a @ by + mu * by.T @ a @ bx
+        k = scipy.sparse.bmat([[kxx, kxy], [kxy.T, kyy]]).tocsr()
+        perm = np.arange(2 * self.n).reshape(2, self.n).T.ravel()  # interleave x, y
+        return k[perm][:, perm].tocsr()
+
+    def boundary_force(self, traction) -> np.ndarray:
+        """Nodal forces (n, 2) [N/m] of a traction ``traction(points (m,2), normals (m,2))``
+        → (m, 2) [Pa] on the body's boundary, on the SCNI edge quadrature points."""
+        quad = self.quadrature
+        b = quad.boundary
+        pts, w, nrm = quad.boundary_points()
+        t = np.asarray(traction(pts, nrm), dtype=float)
+        q_off, q_nbr, q_val = self._qshape
+        rows_all = np.repeat(np.arange(len(quad.points)), np.diff(q_off))
+        keep = b[rows_all]
+        # map quadrature point index → boundary index
+        bidx = -np.ones(len(quad.points), dtype=np.int64)
+        bidx[np.nonzero(b)[0]] = np.arange(b.sum())
+        r = bidx[rows_all[keep]]
+        out = np.zeros((self.n, 2))
+        for c in range(2):
+            np.add.at(out[:, c], q_nbr[keep], q_val[keep] * w[r] * t[r, c])
+        return out
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_dict(self) -> dict:
+        state = {f"q{i}": q.copy() for i, q in enumerate(self.block.q)}
+        state["cell_damage"] = self._damage.copy()
+        state["stress_work"] = float(self.stress_work)
+        state["F_old"] = self._F_old.copy()
+        state["piola_old"] = self._piola_old.copy()
+        for key, arr in self._hist_old.items():
+            state[f"history/{key}"] = arr.copy()
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        for i, q in enumerate(self.block.q):
+            q[...] = state[f"q{i}"]
+            self.block.qa[i][...] = state[f"q{i}"]
+        self._damage[...] = state["cell_damage"]
+        np.subtract(1.0, self._damage, out=self._scale)
+        self.stress_work = float(state["stress_work"])
+        self._F_old[...] = state["F_old"]
+        self._piola_old[...] = state["piola_old"]
+        for key, arr in self._hist_old.items():
+            arr[...] = state[f"history/{key}"]
+            self._hist_new[key][...] = arr
+        self._have_trial = False
