@@ -1,0 +1,179 @@
+"""blastfsi's IGA fluid against PyClaw (classic Clawpack) in the same run: L¹ error vs wall time.
+
+Problems: Sod (t = 0.2; ours on a strip of 2 elements with slip walls, PyClaw 1D) and Toro's
+cylindrical explosion (t = 0.25, quarter [0, 1]² with walls on the axes, both codes), errors
+against the exact Riemann solution and the 6000-cell radial reference
+(``plugins/iga_fluid/exact.py``). Writes ``docs/benchmarks/fluid_vs_pyclaw.md``.
+
+Measured: L¹ density error, wall time of the time loop only (numba compiled beforehand by a
+warm-up run; PyClaw's Fortran is compiled at install), throughput — ours in control-point
+updates per second per corrector pass, PyClaw in cell updates per second (one stage per
+step) — the error ratio at equal wall time (our error over PyClaw's, PyClaw's error
+interpolated log-log at our wall time), and a cProfile of one of our runs.
+
+Run: ``python benchmarks/fluid_vs_pyclaw.py`` (about 4 minutes on 2 cores); ``--quick`` for
+a smoke run; ``--no-write`` to print only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pathlib
+import platform
+import pstats
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import fluid_problems as fp  # noqa: E402
+import fluid_pyclaw_runs as pc  # noqa: E402
+
+DOC = pathlib.Path(__file__).resolve().parents[1] / "docs" / "benchmarks" / "fluid_vs_pyclaw.md"
+
+
+def _ours(problem: str, n: int) -> dict:
+    cpu0 = time.process_time()
+    run = fp.sod(n) if problem == "sod" else fp.explosion(n)
+    cpu = time.process_time() - cpu0
+    return {"code": "blastfsi IGA p=2 (SUPG+YZβ, 3 passes)", "problem": problem, "n": n,
+            "dofs": run.n_ctrl, "l1_rho": run.errors["l1_rho"], "wall_s": run.wall_s,
+            "steps": run.steps, "updates_per_s": run.updates_per_pass_per_s,
+            "symmetry_l1": run.errors.get("symmetry_l1"), "cpu_incl_eval_s": cpu}
+
+
+def _equal_time_ratio(ours: list[dict], theirs: list[dict]) -> list[tuple]:
+    """(n, our error, PyClaw error at our wall time, ratio) by log-log interpolation; None
+    where our wall time is outside PyClaw's measured range."""
+    tw = np.log([r["wall_s"] for r in theirs])
+    te = np.log([r["l1_rho"] for r in theirs])
+    order = np.argsort(tw)
+    tw, te = tw[order], te[order]
+    out = []
+    for r in ours:
+        lw = np.log(r["wall_s"])
+        if lw < tw[0] or lw > tw[-1]:
+            out.append((r["n"], r["l1_rho"], None, None))
+            continue
+        e = float(np.exp(np.interp(lw, tw, te)))
+        out.append((r["n"], r["l1_rho"], e, r["l1_rho"] / e))
+    return out
+
+
+def _profile(problem: str, n: int, top: int = 12) -> str:
+    prof = cProfile.Profile()
+    prof.enable()
+    fp.sod(n) if problem == "sod" else fp.explosion(n)
+    prof.disable()
+    s = io.StringIO()
+    pstats.Stats(prof, stream=s).strip_dirs().sort_stats("tottime").print_stats(top)
+    lines = [ln for ln in s.getvalue().splitlines() if ln.strip()]
+    start = next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("ncalls"))
+    return "\n".join(lines[start:start + top + 1])
+
+
+def _table(rows: list[dict]) -> str:
+    head = ("| code | problem | resolution | unknown points | steps | L¹(ρ) | wall [s] | "
+            "throughput [updates/s] | symmetry L¹ |\n|---|---|---|---|---|---|---|---|---|")
+    body = []
+    for r in rows:
+        sym = "" if r.get("symmetry_l1") is None else f"{r['symmetry_l1']:.2e}"
+        res = f"{r['n']}" if r["problem"] == "sod" else f"{r['n']}²"
+        body.append(f"| {r['code']} | {r['problem']} | {res} | {r['dofs']} | {r['steps']} | "
+                    f"{r['l1_rho']:.3e} | {r['wall_s']:.3g} | {r['updates_per_s']:.3g} | {sym} |")
+    return head + "\n" + "\n".join(body)
+
+
+def _ratio_table(problem: str, ratios: list[tuple]) -> str:
+    head = (f"| {problem}: our resolution | our L¹ | PyClaw L¹ at our wall time | ratio |\n"
+            "|---|---|---|---|")
+    body = []
+    for n, ours, theirs, ratio in ratios:
+        if theirs is None:
+            body.append(f"| {n} | {ours:.3e} | outside PyClaw's measured wall-time range | |")
+        else:
+            body.append(f"| {n} | {ours:.3e} | {theirs:.3e} | {ratio:.2f} |")
+    return head + "\n" + "\n".join(body)
+
+
+def main(argv=None) -> str:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="small resolutions only")
+    ap.add_argument("--no-write", action="store_true", help="print, do not write the doc")
+    args = ap.parse_args(argv)
+    if args.quick:
+        res = {"sod": ((25, 50), (50, 100)), "explosion": ((10, 20), (25, 50))}
+    else:
+        res = {"sod": ((50, 100, 200, 400), (50, 100, 200, 400, 800, 1600)),
+               "explosion": ((25, 50, 100), (25, 50, 100, 200, 400))}
+    t_start = time.perf_counter()
+    # warm-up: compile numba kernels and build the cached radial reference outside timings
+    w0 = time.perf_counter()
+    fp.sod(10)
+    fp.explosion(4)
+    warm = time.perf_counter() - w0
+    rows, ratios = [], {}
+    for problem in ("sod", "explosion"):
+        ours_n, theirs_n = res[problem]
+        ours = [_ours(problem, n) for n in ours_n]
+        runner = pc.sod if problem == "sod" else pc.explosion
+        theirs = [runner(n) for n in theirs_n]
+        rows += ours + theirs
+        ratios[problem] = _equal_time_ratio(ours, theirs)
+    prof_problem, prof_n = ("explosion", 20) if args.quick else ("explosion", 50)
+    profile = _profile(prof_problem, prof_n)
+    total = time.perf_counter() - t_start
+    cmd = "python benchmarks/fluid_vs_pyclaw.py" + (" --quick" if args.quick else "")
+    machine = (f"2-core CI-class x86-64 machine, Python {platform.python_version()}, "
+               f"numpy {np.__version__}")
+    try:
+        import clawpack
+        claw_version = clawpack.__version__
+    except Exception:  # pragma: no cover
+        claw_version = "?"
+    text = f"""# blastfsi IGA fluid vs PyClaw
+
+Command: `{cmd}` (total {total:.0f} s, numba warm-up {warm:.1f} s excluded from the timings).
+Machine: {machine}; PyClaw {claw_version} (classic, Fortran kernels, built with gfortran 12).
+The 2 cores are shared with other engineers' jobs: wall times carry ±30 % noise; both codes are
+single-threaded and ran in the same process, interleaved by problem.
+
+Set-up. Sod: t = 0.2, jump at x = 0.5 on [0, 1]; ours on a strip of 2 elements across (slip
+walls), p = 2, CFL 0.5, generalized-α ρ∞ = 0.5 with 3 corrector passes, SUPG (direct τ) +
+YZβ DC (defaults); PyClaw 1D, Roe with entropy fix, MC limiter, CFL 0.9. Explosion: quarter
+[0, 1]², walls on x = 0 and y = 0, outflow elsewhere, t = 0.25; PyClaw 2D Roe (4-wave,
+transverse corrections), MC, CFL 0.45 (unsplit). L¹ of density: ours on 1000+ centre-line
+points (Sod) or 4 × 4 Gauss points per element (explosion); PyClaw on its cell centres (Sod:
+against exact cell averages). Resolution: elements per unit length (ours), cells (PyClaw).
+"Unknown points": control points (ours, (n + 2)·(n_y + 2)) or cells. Throughput: ours in
+control-point updates per second per corrector pass (n_ctrl · steps · 3 / wall), PyClaw in cell
+updates per second (n_cells · steps / wall).
+
+## Error and cost
+
+{_table(rows)}
+
+## Error ratio at equal wall time (ours / PyClaw; < 1 means ours is more accurate for the time)
+
+{_ratio_table("Sod", ratios["sod"])}
+
+{_ratio_table("explosion", ratios["explosion"])}
+
+## Where our time goes (cProfile, {prof_problem} {prof_n}², sorted by own time)
+
+```
+{profile}
+```
+"""
+    if not args.no_write:
+        DOC.parent.mkdir(parents=True, exist_ok=True)
+        DOC.write_text(text)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
