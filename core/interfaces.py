@@ -76,6 +76,10 @@ class System(Checkpointable):
         """Scalars for the time series (budgets, probes): ``{name: value}``."""
         return {}
 
+    def explain_instability(self, err, dt: float):
+        """Return ``err``, or a more telling InstabilityError naming the limit that was broken."""
+        return err
+
 
 class BackgroundSolver(Checkpointable):
     """A field solver on a fixed background grid (the IGA fluid).

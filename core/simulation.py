@@ -150,11 +150,14 @@ class Simulation:
         if not (dt > 0 and np.isfinite(dt)):
             raise InstabilityError("the time step collapsed", step=self.step_index, time=self.t,
                                    dt=dt, stable_dt=self.dt_limit.dt if self.dt_limit else None)
-        self.integrator.step(self.system, self.t, dt)
-        self.step_index += 1
-        self.t += dt
-        if self.step_index % self.time_config.check_every == 0:
-            self.system.check(self.step_index, self.t, dt)
+        try:
+            self.integrator.step(self.system, self.t, dt)
+            self.step_index += 1
+            self.t += dt
+            if self.step_index % self.time_config.check_every == 0:
+                self.system.check(self.step_index, self.t, dt)
+        except InstabilityError as err:
+            raise self.system.explain_instability(err, dt) from None
         return dt
 
     def done(self) -> bool:

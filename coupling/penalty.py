@@ -28,6 +28,10 @@ from .config import PenaltyConfig
 
 #: corrector contraction bound of the explicit drag with v^f at the α_f level (notes §f)
 EXPLICIT_DRAG_LIMIT = 1.9
+#: bound on β (c_E Δt/h)² = Δt C_pen/ρ_s with the semi-implicit drag: the fluid and solid blocks
+#: are solved separately in each pass, and past ≈ 2.5–3.5 (measured for β = 100 and 1000,
+#: docs/verification/coupling.md) the passes no longer converge; 2 keeps a margin
+SEMI_IMPLICIT_DRAG_LIMIT = 2.0
 
 
 class PenaltySystem(CoupledSystem):
@@ -43,6 +47,8 @@ class PenaltySystem(CoupledSystem):
         self._cv = [np.zeros(s.block.shape[0]) for s in solids]
         self._spacing = [config.spacing or s.spacing for s in solids]
         self.last_dt = None
+        self._drag_limit: DtLimit | None = None
+        self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
 
     def penalty_coefficient(self, i: int, dt: float) -> np.ndarray:
         """C_P (n,) [kg m⁻³ s⁻¹] of body i for the step Δt."""
@@ -91,37 +97,47 @@ class PenaltySystem(CoupledSystem):
         self.last_dt = dt
         return tangents
 
-    def explicit_drag_limit(self) -> DtLimit | None:
-        """Δt ≲ h √(1.9 ρ_f / (β E)) for the explicit drag; None with the implicit treatment."""
+    def drag_limit(self) -> DtLimit | None:
+        """The penalty's own step limit: explicit drag on the fictitious fluid,
+        Δt ≲ h √(1.9 ρ_f / (β E)); semi-implicit drag, β (c_E Δt/h)² ≤ 2 on the solid."""
         if self.config.implicit_drag:
-            return None
+            limits = []
+            for i, solid in enumerate(self.solids):
+                rho_s = solid.masses.sum() / solid.volumes.sum()
+                c_e = np.sqrt(solid.youngs_modulus / rho_s)
+                dt = self._spacing[i] / c_e * np.sqrt(SEMI_IMPLICIT_DRAG_LIMIT / self.config.beta)
+                limits.append(DtLimit(dt, f"penalty drag stiffness on body "
+                                          f"{self.solid_names[i]!r} (beta (c_E dt/h)^2 <= 2)"))
+            return min(limits)
         limits = []
         for i, solid in enumerate(self.solids):
-            rho_f = self.background.density_at(solid.positions())
-            rho_min = float(np.min(rho_f)) if rho_f.size else np.inf
+            x = solid.positions()
+            inside = np.all((x >= self._lower) & (x <= self._upper), axis=1)
+            if not inside.any():
+                continue
+            rho_min = float(np.min(self.background.density_at(x[inside])))
             dt = self._spacing[i] * np.sqrt(EXPLICIT_DRAG_LIMIT * rho_min /
                                             (self.config.beta * solid.youngs_modulus))
             limits.append(DtLimit(dt, f"explicit penalty drag on the fictitious fluid "
                                       f"(body {self.solid_names[i]!r})"))
-        return min(limits)
+        return min(limits) if limits else None
 
     def stable_dt(self) -> list[DtLimit]:
         limits = super().stable_dt()
-        drag = self.explicit_drag_limit()
+        # Kept from the last good state: after a blow-up the density is no longer meaningful.
+        drag = self.drag_limit()
+        if drag is not None:
+            self._drag_limit = drag
         return limits + ([drag] if drag is not None else [])
 
-    def check(self, step: int, t: float, dt: float) -> None:
-        try:
-            super().check(step, t, dt)
-        except InstabilityError as err:
-            drag = self.explicit_drag_limit()
-            if drag is not None and dt > drag.dt:
-                raise InstabilityError(
-                    err.what, step=err.step, time=err.time, where=err.where, dt=dt,
-                    stable_dt=drag.dt,
-                    hint=f"the {drag.reason} needs dt <= {drag.dt:.3g} s; lower time.dt or set "
-                         "coupling.implicit_drag = true") from None
-            raise
+    def explain_instability(self, err, dt: float):
+        drag = self._drag_limit
+        if drag is None or dt <= drag.dt:
+            return err
+        return InstabilityError(
+            err.what, step=err.step, time=err.time, where=err.where, dt=dt, stable_dt=drag.dt,
+            hint=f"the {drag.reason} needs dt <= {drag.dt:.3g} s; lower time.dt"
+                 + ("" if self.config.implicit_drag else " or set coupling.implicit_drag = true"))
 
 
 class PenaltyCoupling(CouplingBase):

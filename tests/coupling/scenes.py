@@ -8,12 +8,12 @@ SLIP = {"left": "slip", "right": "slip", "bottom": "slip", "top": "slip"}
 
 def plate_scene(coupling: dict, *, dt=5e-8, end=1e-6, elements=(8, 8), velocity=(0.0, 0.0),
                 spacing=1e-3, lower=(0.015, 0.015), upper=(0.025, 0.025), damage=None,
-                fluid_extra=None):
+                material=None, fluid_extra=None):
     body = {"name": "plate",
             "solid": {"type": "pd", "geometry": {"shape": "rectangle", "lower": list(lower),
                                                  "upper": list(upper), "spacing": spacing},
                       "initial_velocity": list(velocity)},
-            "material": dict(STEEL)}
+            "material": dict(material or STEEL)}
     if damage is not None:
         body["damage"] = damage
     background = {"type": "iga_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],

@@ -1,0 +1,99 @@
+"""Stability at the extremes: the penalty's stiff drag, β over six decades, gas at rest."""
+
+import numpy as np
+import pytest
+
+from blastfsi.core.errors import InstabilityError
+from blastfsi.core.simulation import Simulation
+
+from .scenes import plate_scene
+
+COUPLINGS = [{"type": "strong"}, {"type": "strong", "subtract_fluid": False},
+             {"type": "penalty"}, {"type": "damaged_penalty"}]
+DUCTILE = {"type": "ductile", "eps_th": 0.18, "eps_cr": 0.2}  # SCENES.md §2 values
+J2_STEEL = {"type": "j2", "density": 7850.0, "youngs_modulus": 200e9, "poisson_ratio": 0.3,
+            "yield_stress": 400e6, "hardening_modulus": 1e9}  # SCENES.md §2 values
+
+
+@pytest.mark.parametrize("dt", [5e-8, 1e-8])
+def test_explicit_drag_diverges_semi_implicit_does_not(dt):
+    # METHOD.md "Stability trap": steel (E = 200 GPa) in air, h = 1 mm, β = 1, 3 passes: the
+    # explicit drag diverges at Δt = 50 ns and 10 ns (Δt C_pen/ρ_f = 417 and 17, limit ≈ 1.9).
+    moving = dict(velocity=(5.0, 0.0), dt=dt, end=40 * dt)
+    with pytest.raises(InstabilityError) as info:
+        Simulation(plate_scene({"type": "penalty", "implicit_drag": False}, **moving),
+                   write=False).run()
+    # The error names the limit: h √(1.9 ρ_f/(β E)) = 1e-3 √(1.9·1.225/2e11) = 3.41e-9 s.
+    assert info.value.stable_dt == pytest.approx(1e-3 * np.sqrt(1.9 * RHO_AIR / 2e11), rel=1e-6)
+    assert "implicit_drag" in str(info.value) and "needs dt <=" in str(info.value)
+
+    sim = Simulation(plate_scene({"type": "penalty"}, **moving), write=False).run()
+    v = sim.solids["plate"].block.q[1]
+    air = sim.background.block.q[0][:, 1:3]
+    # Bounded: the explicit run reaches ~380 m/s in one step; here the plate keeps its 5 m/s
+    # launch speed (to 1%) and the air stays within the overshoot of a C¹ quadratic spline
+    # fitted to the velocity jump at the plate's edge (measured 5%; bound 20%).
+    assert np.abs(v).max() < 5.05 and np.abs(air).max() < 6.0
+
+
+C_E = np.sqrt(200e9 / 7850)  # bar-wave speed of the steel-like plate [m/s]
+RHO_AIR = 101325.0 / (287.05 * 288.15)  # ambient density p0/(R T0) of SCENES.md, 1.225 kg/m³
+
+
+SLOW = pytest.mark.slow
+
+
+@pytest.mark.parametrize("beta", [1e-3, pytest.param(1e-1, marks=SLOW), 1.0,
+                                  pytest.param(1e1, marks=SLOW), pytest.param(1e2, marks=SLOW),
+                                  1e3])
+@pytest.mark.parametrize("implicit", [True, False])
+def test_beta_sweep_runs_stably_or_stops_naming_the_limit(beta, implicit):
+    # Limits (coupling/penalty.py): explicit h √(1.9 ρ_f/(β E)) with ρ_f = 1.225 kg/m³;
+    # semi-implicit (h/c_E) √(2/β). A fixed dt of 20 ns is inside or outside depending on β.
+    dt = 2e-8
+    if implicit:
+        limit = 1e-3 / C_E * np.sqrt(2.0 / beta)
+    else:
+        limit = 1e-3 * np.sqrt(1.9 * RHO_AIR / (beta * 200e9))
+    scene = plate_scene({"type": "penalty", "beta": beta, "implicit_drag": implicit},
+                        velocity=(5.0, 0.0), dt=dt, end=1e-6)
+    sim = Simulation(scene, write=False)
+    assert min(sim.system.stable_dt()).dt <= limit * (1 + 1e-12)
+    if dt <= limit:
+        sim.run()
+        v = sim.solids["plate"].block.q[1]
+        assert np.all(np.isfinite(v)) and np.abs(v).max() < 5.05  # never faster than launched
+        return
+    try:
+        sim.run()
+    except InstabilityError as err:
+        assert err.stable_dt == pytest.approx(limit, rel=0.01)
+        assert f"needs dt <= {limit:.3g} s" in str(err)
+    else:
+        # Past the limit the run may still survive 50 steps; the automatic step would not
+        # have taken it (asserted above). Record that it stayed bounded.
+        assert np.abs(sim.solids["plate"].block.q[1]).max() < 5.05
+
+
+def test_automatic_step_respects_the_penalty_limit():
+    scene = plate_scene({"type": "penalty", "beta": 1e3}, velocity=(5.0, 0.0), dt=2e-8,
+                        end=1e-6)
+    import attrs
+
+    scene = attrs.evolve(scene, time=attrs.evolve(scene.time, dt=None, safety=0.9))
+    sim = Simulation(scene, write=False).run()
+    assert "penalty drag stiffness" in sim.dt_limit.reason
+    assert np.abs(sim.solids["plate"].block.q[1]).max() < 5.05
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS, ids=lambda c: "-".join(map(str, c.values())))
+def test_quiescent_gas_with_solid_at_rest_stays_at_rest(coupling):
+    damaged = coupling["type"] == "damaged_penalty"
+    sim = Simulation(plate_scene(coupling, dt=5e-8, end=50 * 5e-8,
+                                 damage=DUCTILE if damaged else None,
+                                 material=J2_STEEL if damaged else None), write=False).run()
+    c = np.sqrt(1.4 * 287.05 * 288.15)  # ambient sound speed, 340.3 m/s
+    air = sim.background.block.q[0][:, 1:3]
+    solid = sim.solids["plate"].block.q[1]
+    assert np.abs(air).max() < 1e-8 * c
+    assert np.abs(solid).max() < 1e-8 * c
