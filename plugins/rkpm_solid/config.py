@@ -68,12 +68,19 @@ class RKPMSolidConfig:
         metadata=_doc("stabilised conforming nodal integration on each node's cell, or on the "
                       "cell's four quadrants (removes the low-energy modes of nodal "
                       "integration; four material points per node)"))
+    unknowns: Literal["nodal", "coefficients"] = attrs.field(
+        default="nodal",
+        metadata=_doc("block unknowns: physical nodal displacements (transformation method, "
+                      "exact nodal boundary conditions, no spurious low modes with the lumped "
+                      "mass) or the RK coefficients (cheaper, larger stable step)"))
     edge_points: int = attrs.field(
         default=2, validator=in_range(1, 8),
         metadata=_doc("Gauss points per smoothing-cell edge"))
     dt_safety: float = attrs.field(
         default=0.5, validator=in_range(1e-6, 10.0),
-        metadata=_doc("stable time step = dt_safety · h / c_p"))
+        metadata=_doc("stable time step = dt_safety · 2/ω_max (ω_max by power iteration); the "
+                      "3-pass explicit generalized-α on an order-2 block is stable for "
+                      "ω·Δt < 1.17 at ρ∞ = 0.5 (measured), i.e. dt_safety < 0.58"))
     jitter: float = attrs.field(
         default=0.0, validator=in_range(0.0, 0.4),
         metadata=_doc("random node displacement inside its cell, as a fraction of h (studies "

@@ -108,18 +108,14 @@ def rk_values_into(points, nodes, offsets, nbr, a, rect, k, out, cond_out):
 
 
 @njit(cache=True)
-def kinematics_into(offsets, nbr, grad, disp, vel, F, vel_grad, jac):
-    """Per cell: F = I + Σ u_I ⊗ b̃_I, Ḟ = Σ v_I ⊗ b̃_I, L = Ḟ F⁻¹, J = det F (2D)."""
+def kinematics_into(offsets, nbr, grad, disp, F, jac):
+    """Per cell: F = I + Σ_I d_I ⊗ b̃_I(c) and J = det F (2D)."""
     nc = offsets.shape[0] - 1
     for c in range(nc):
         f00 = 1.0
         f01 = 0.0
         f10 = 0.0
         f11 = 1.0
-        d00 = 0.0
-        d01 = 0.0
-        d10 = 0.0
-        d11 = 0.0
         for e in range(offsets[c], offsets[c + 1]):
             node = nbr[e]
             b0 = grad[e, 0]
@@ -128,25 +124,11 @@ def kinematics_into(offsets, nbr, grad, disp, vel, F, vel_grad, jac):
             f01 += disp[node, 0] * b1
             f10 += disp[node, 1] * b0
             f11 += disp[node, 1] * b1
-            d00 += vel[node, 0] * b0
-            d01 += vel[node, 0] * b1
-            d10 += vel[node, 1] * b0
-            d11 += vel[node, 1] * b1
-        det = f00 * f11 - f01 * f10
-        jac[c] = det
+        jac[c] = f00 * f11 - f01 * f10
         F[c, 0, 0] = f00
         F[c, 0, 1] = f01
         F[c, 1, 0] = f10
         F[c, 1, 1] = f11
-        # F⁻¹ = [[f11, −f01], [−f10, f00]] / det
-        i00 = f11 / det
-        i01 = -f01 / det
-        i10 = -f10 / det
-        i11 = f00 / det
-        vel_grad[c, 0, 0] = d00 * i00 + d01 * i10
-        vel_grad[c, 0, 1] = d00 * i01 + d01 * i11
-        vel_grad[c, 1, 0] = d10 * i00 + d11 * i10
-        vel_grad[c, 1, 1] = d10 * i01 + d11 * i11
 
 
 @njit(cache=True)

@@ -3,11 +3,15 @@ time-loop methods of :class:`~blastfsi.core.interfaces.ForegroundSolid`.
 
 Discretisation (docs/verification/rkpm.md):
 
-* unknowns: RK coefficients d_I (the block's ``q[0]``; u(x) = Σ_I Ψ_I(x) d_I, not nodal values);
+* unknowns (``unknowns``): the physical nodal displacements u_J = u(x_J) (default, the
+  transformation method: d = Λ⁻¹ u with Λ_JI = Ψ_I(x_J), forces Λ⁻ᵀ f), or the RK coefficients
+  d_I themselves (u(x) = Σ_I Ψ_I(x) d_I; with the lumped mass this shows spurious low-frequency
+  coefficient modes at supports ≥ 2h, docs/verification/rkpm.md §4);
 * kinematics, total Lagrangian at each smoothing cell c: F_c = I + Σ_I d_I ⊗ b̃_I(c),
   Ḟ_c from the velocities, L_c = Ḟ_c F_c⁻¹ to the material (history per cell);
 * internal force f_I = −Σ_c A_c (1 − d_c) P_c b̃_I(c), P = J σ F⁻ᵀ (damage as stress degradation);
-* lumped mass m_I = ρ Σ_{c owned by I} A_c.
+* lumped mass m_I = ρ Σ_{c owned by I} A_c;
+* stable step: dt_safety · 2/ω_max, ω_max from power iteration on M⁻¹K at construction.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import math
 
 import numpy as np
 import scipy.sparse
+import scipy.sparse.linalg
 import scipy.spatial
 
 from blastfsi.core.blocks import Block, DtLimit
@@ -111,6 +116,11 @@ class RKPMSolid(ForegroundSolid):
             self.reference_positions, self.reference_positions, self.support_length, self.rect,
             self.order, "solid", tree)
         self._tree = tree
+        self.nodal = config.unknowns == "nodal"
+        if self.nodal:
+            lam = scipy.sparse.csr_matrix((self._n_val, self._n_nbr, self._n_off),
+                                          shape=(n, n))
+            self._lu = scipy.sparse.linalg.splu(lam.tocsc())
 
         nc = icells.n
         self.n_cells = nc
@@ -118,7 +128,7 @@ class RKPMSolid(ForegroundSolid):
         self._hist_new = material.initial_history(nc)
         self._F = np.zeros((nc, 2, 2))
         self._F[:, 0, 0] = self._F[:, 1, 1] = 1.0
-        self._L = np.zeros((nc, 2, 2))
+        self._fd = np.zeros((n, 2))
         self._J = np.ones(nc)
         self._cauchy = np.zeros((nc, 3, 3))
         self._piola = np.zeros((nc, 2, 2))
@@ -126,7 +136,6 @@ class RKPMSolid(ForegroundSolid):
         self._F_old = self._F.copy()
         self._F_end = self._F.copy()
         self._J_end = np.ones(nc)
-        self._L_end = np.zeros((nc, 2, 2))
         self._L_inc = np.zeros((nc, 2, 2))
         self._dF = np.zeros((nc, 2, 2))
         self._P_sum = np.zeros((nc, 2, 2))
@@ -141,6 +150,7 @@ class RKPMSolid(ForegroundSolid):
         self._init_velocity()
         self._body = np.asarray(config.body_force, dtype=float)[None, :] * self.volumes[:, None]
         self._has_body = bool(np.any(self._body != 0))
+        self.omega_max = self._estimate_omega_max()
         log.debug("rkpm body %r: %d nodes, %d smoothing cells, support %.3g m, %d gradient "
                   "entries", config.name, n, nc, self.support_length, len(self._g_nbr))
 
@@ -172,9 +182,8 @@ class RKPMSolid(ForegroundSolid):
 
     # ------------------------------------------------------------------ time loop
     def internal_force_into(self, t: float, dt: float, out: np.ndarray) -> None:
-        qa = self.block.qa
-        K.kinematics_into(self._g_off, self._g_nbr, self._grad, qa[0], qa[1], self._F, self._L,
-                          self._J)
+        d = self.coefficients(self.block.qa[0])
+        K.kinematics_into(self._g_off, self._g_nbr, self._grad, d, self._F, self._J)
         # the stress at the α-level configuration: advance the material from t_n by the
         # displacement increment (not by v_α Δt, which would give the end-of-step stress and
         # make the scheme dissipative, docs/verification/rkpm.md §3)
@@ -182,7 +191,11 @@ class RKPMSolid(ForegroundSolid):
         self.material.update_stress_into(self._L_inc, dt, self._hist_old, self._hist_new,
                                          self._cauchy)
         K.piola_into(self._F, self._J, self._cauchy, self._scale, self._piola)
-        K.force_into(self._g_off, self._g_nbr, self._grad, self.area, self._piola, out)
+        if self.nodal:
+            K.force_into(self._g_off, self._g_nbr, self._grad, self.area, self._piola, self._fd)
+            out[...] = self._lu.solve(self._fd, trans="T")
+        else:
+            K.force_into(self._g_off, self._g_nbr, self._grad, self.area, self._piola, out)
         if self._has_body:
             out += self._body
         self._have_trial = True
@@ -192,8 +205,8 @@ class RKPMSolid(ForegroundSolid):
             return
         self._have_trial = False
         # commit the material at the end-of-step configuration F_{n+1}
-        K.kinematics_into(self._g_off, self._g_nbr, self._grad, self.block.q[0], self.block.q[1],
-                          self._F_end, self._L_end, self._J_end)
+        K.kinematics_into(self._g_off, self._g_nbr, self._grad,
+                          self.coefficients(self.block.q[0]), self._F_end, self._J_end)
         K.incremental_gradient_into(self._F_end, self._F_old, dt, self._L_inc)
         self.material.update_stress_into(self._L_inc, dt, self._hist_old, self._hist_new,
                                          self._cauchy)
@@ -220,10 +233,39 @@ class RKPMSolid(ForegroundSolid):
         np.copyto(self._piola_old, self._piola_end)
 
     def stable_dt(self) -> DtLimit:
-        c = float(self.material.wave_speed())
-        return DtLimit(self.config.dt_safety * self.spacing / c,
-                       f"rkpm solid {self.config.name!r}: {self.config.dt_safety:g}·h/c_p "
-                       f"(h = {self.spacing:.3g} m, c_p = {c:.4g} m/s)")
+        dt = self.config.dt_safety * 2.0 / self.omega_max
+        return DtLimit(dt, f"rkpm solid {self.config.name!r}: {self.config.dt_safety:g}·2/ω_max "
+                           f"(ω_max = {self.omega_max:.4g} rad/s from power iteration, "
+                           f"h/c_p = {self.spacing / self.material.wave_speed():.3g} s)")
+
+    def _estimate_omega_max(self, iters: int = 60, margin: float = 1.02) -> float:
+        """sqrt of the largest eigenvalue of M⁻¹K (undamaged small-strain stiffness in the
+        unknowns' space), by power iteration; ``margin`` covers its convergence from below."""
+        k = self.linear_stiffness()
+        minv = 1.0 / np.repeat(self.masses, 2)
+        rng = np.random.default_rng(12345)
+        x = rng.standard_normal(2 * self.n)
+        lam = 0.0
+        for _ in range(iters):
+            if self.nodal:
+                y = self._lu.solve(x.reshape(-1, 2)).ravel()
+                y = self._lu.solve((k @ y).reshape(-1, 2), trans="T").ravel()
+            else:
+                y = k @ x
+            y *= minv
+            lam_new = float(np.linalg.norm(y) / np.linalg.norm(x))
+            x = y / np.linalg.norm(y)
+            if abs(lam_new - lam) <= 1e-4 * lam_new:
+                lam = lam_new
+                break
+            lam = lam_new
+        return margin * math.sqrt(lam)
+
+    def coefficients(self, nodal_values: np.ndarray) -> np.ndarray:
+        """RK coefficients (n, k) of a field given by the block's unknowns (n, k)."""
+        if self.nodal:
+            return self._lu.solve(np.ascontiguousarray(nodal_values, dtype=float))
+        return nodal_values
 
     def damage(self) -> np.ndarray:
         return self._per_node(self._damage)
@@ -245,6 +287,10 @@ class RKPMSolid(ForegroundSolid):
         """½ Σ m_I |v_I|² [J/m] with the lumped mass and the coefficient velocities."""
         return float(0.5 * np.sum(self.masses[:, None] * self.block.q[1] ** 2))
 
+    def nodal_values(self, unknowns: np.ndarray) -> np.ndarray:
+        """Physical values at the nodes (n, k) of a field given by the block's unknowns."""
+        return unknowns.copy() if self.nodal else self.interpolate(unknowns)
+
     def interpolate(self, coefficients: np.ndarray) -> np.ndarray:
         """Field values at the nodes, Σ_I Ψ_I(x_J) c_I (n, k), from RK coefficients (n, k)."""
         coefficients = np.ascontiguousarray(coefficients, dtype=float)
@@ -263,9 +309,8 @@ class RKPMSolid(ForegroundSolid):
         s = self._hist_old["stress"]
         r = self._hist_old["rotation"]
         sig = np.einsum("cab,cbd,ced->cae", r, s, r)
-        data = {"displacement": self.interpolate(self.block.q[0]),
-                "velocity": self.interpolate(self.block.q[1]),
-                "coefficient_displacement": self.block.q[0].copy(),
+        data = {"displacement": self.nodal_values(self.block.q[0]),
+                "velocity": self.nodal_values(self.block.q[1]),
                 "damage": self.damage(),
                 "stress_xx": self._per_node(sig[:, 0, 0]),
                 "stress_yy": self._per_node(sig[:, 1, 1]),
@@ -299,8 +344,9 @@ class RKPMSolid(ForegroundSolid):
 
     # ------------------------------------------------------------------ linear analysis
     def linear_stiffness(self) -> scipy.sparse.csr_matrix:
-        """Small-strain plane-strain stiffness K (2n, 2n), dofs interleaved (2I + component),
-        from the same smoothed gradients: K = Σ_c A_c B_cᵀ C B_c (undamaged)."""
+        """Small-strain plane-strain stiffness K (2n, 2n) in RK-coefficient space, dofs
+        interleaved (2I + component), from the same smoothed gradients: K = Σ_c A_c B_cᵀ C B_c
+        (undamaged). With nodal unknowns the stiffness is Λ⁻ᵀ K Λ⁻¹ (see :meth:`to_unknowns`)."""
         e, nu = self.youngs_modulus, self.material.poisson_ratio
         lam = e * nu / ((1 + nu) * (1 - 2 * nu))
         mu = e / (2 * (1 + nu))
@@ -317,9 +363,16 @@ class RKPMSolid(ForegroundSolid):
         perm = np.arange(2 * self.n).reshape(2, self.n).T.ravel()  # interleave x, y
         return k[perm][:, perm].tocsr()
 
+    def to_unknowns(self, coefficient_force: np.ndarray) -> np.ndarray:
+        """A force (n, k) conjugate to the RK coefficients, expressed for the block's unknowns."""
+        if self.nodal:
+            return self._lu.solve(np.ascontiguousarray(coefficient_force, float), trans="T")
+        return coefficient_force
+
     def boundary_force(self, traction) -> np.ndarray:
-        """Nodal forces (n, 2) [N/m] of a traction ``traction(points (m,2), normals (m,2))``
-        → (m, 2) [Pa] on the body's boundary, on the SCNI edge quadrature points."""
+        """Forces (n, 2) [N/m] conjugate to the RK coefficients of a traction
+        ``traction(points (m,2), normals (m,2)) → (m, 2)`` [Pa] on the body's boundary, on the
+        SCNI edge quadrature points (:meth:`to_unknowns` maps them to the block's unknowns)."""
         quad = self.quadrature
         b = quad.boundary
         pts, w, nrm = quad.boundary_points()

@@ -47,14 +47,12 @@ def gradient_matrices(offsets, nbr, grad, n_nodes):
     return bx, by
 
 
-def kinematics_np(offsets, nbr, grad, disp, vel):
-    """(F, L, J) per cell."""
+def kinematics_np(offsets, nbr, grad, disp):
+    """(F, J) per cell."""
     bx, by = gradient_matrices(offsets, nbr, grad, disp.shape[0])
     gu = np.stack([np.stack([bx @ disp[:, i], by @ disp[:, i]], -1) for i in range(2)], 1)
-    gv = np.stack([np.stack([bx @ vel[:, i], by @ vel[:, i]], -1) for i in range(2)], 1)
     F = np.eye(2) + gu
-    L = gv @ np.linalg.inv(F)
-    return F, L, np.linalg.det(F)
+    return F, np.linalg.det(F)
 
 
 def force_np(offsets, nbr, grad, area, F, cauchy, scale):

@@ -38,7 +38,7 @@ def neighbours(points: np.ndarray, nodes: np.ndarray, a: float, rect: bool,
     return np.cumsum(offsets), np.ascontiguousarray(nbr)
 
 
-def shape_values(points, nodes, a, rect, order, path="solid", tree=None, cond_limit=1e10):
+def shape_values(points, nodes, a, rect, order, path="solid", tree=None, cond_limit=1e7):
     """(offsets, nbr, values) of Ψ_I(x_p); SceneError if a moment matrix is singular."""
     k = BASIS_SIZE[order]
     points = np.ascontiguousarray(points, dtype=float)
