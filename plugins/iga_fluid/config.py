@@ -29,7 +29,7 @@ import numpy as np
 
 from blastfsi.core.config import in_range, non_negative, positive
 
-BoundaryKind = Literal["slip", "outflow", "inflow"]
+BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
 
 
 @attrs.frozen
@@ -91,8 +91,16 @@ class Region:
 
 @attrs.frozen
 class Boundaries:
-    """Boundary kind per side: ``slip`` wall (normal velocity held at zero strongly),
-    ``outflow`` (natural: nothing imposed) or ``inflow`` (p, u, T held at ``inflow``)."""
+    """Boundary kind per side.
+
+    * ``slip``: wall, normal velocity held at zero strongly (``block.fixed``);
+    * ``outflow``: natural, nothing imposed (zero-gradient extrapolation of the flux). Well
+      posed where the flow leaves; where gas enters through it, the inflow side has no data and
+      small perturbations grow unless discontinuity capturing damps them — use ``farfield``;
+    * ``farfield``: weak characteristic condition, incoming waves carry the ``farfield`` state
+      (default: the ambient state), outgoing waves leave (non-reflecting to first order);
+    * ``inflow``: p, u, T held at ``inflow`` strongly (supersonic inflow).
+    """
 
     left: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = lower[0]"})
     right: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = upper[0]"})
@@ -152,6 +160,12 @@ class IGAFluidConfig:
                                          metadata={"doc": "boundary kind per side"})
     inflow: GasState | None = attrs.field(default=None,
                                           metadata={"doc": "state held on inflow sides"})
+    farfield: GasState | None = attrs.field(default=None,
+                                            metadata={"doc": "exterior state of farfield sides "
+                                                             "(None: the ambient state)"})
+    farfield_epsilon: float = attrs.field(default=0.1, validator=positive,
+                                          metadata={"doc": "ε/c of the smooth |B| in the "
+                                                           "farfield flux"})
     stabilization: Stabilization = attrs.field(factory=Stabilization,
                                                metadata={"doc": "SUPG and DC options"})
     cfl: float = attrs.field(default=0.5, validator=positive,

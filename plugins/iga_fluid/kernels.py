@@ -710,6 +710,80 @@ def point_residual_into(ystate, ydot, idx, val, grad, weights, thermo_p, mu, kap
                     out_m[c, r, k] += wn * a0[r, k]
 
 
+@njit(cache=True)
+def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_frac, iters,
+                       free, out_r):
+    """Add the weak characteristic (far-field) boundary term ∫_Γ N_A A0 B⁻ (Y_ext − Y) dΓ.
+
+    B = A0⁻¹ (n1 A1 + n2 A2) is the normal quasi-linear matrix (eigenvalues u_n, u_n, u_n ± c);
+    B⁻ = ½(B − |B|_ε) its negative (incoming) part, |B|_ε = (B² + ε² I)^(1/2) with ε =
+    ``eps_frac`` c (a smooth absolute value; zero-speed waves are pulled to Y_ext at rate ~ε/h).
+    This is F*·n − F(U)·n for the upwind flux F* = A⁺U + A⁻U_ext, linearised (ΔU = A0 ΔY):
+    outgoing waves leave untouched, incoming ones carry the exterior state. ``idx, val`` (m,
+    nloc) basis at the boundary points, ``normals`` (m, 2) outward, ``weights`` (m,) [m],
+    ``thermo_b`` (m, 7) at the interpolated boundary state, ``yext`` (4,).
+    """
+    m, nloc = idx.shape
+    y = np.empty(4)
+    a0 = np.empty((4, 4))
+    a1 = np.empty((4, 4))
+    a2 = np.empty((4, 4))
+    a0inv = np.empty((4, 4))
+    an = np.empty((4, 4))
+    b = np.empty((4, 4))
+    b2 = np.empty((4, 4))
+    isq = np.empty((4, 4))
+    babs = np.empty((4, 4))
+    yk = np.empty((4, 4))
+    zk = np.empty((4, 4))
+    yinv = np.empty((4, 4))
+    zinv = np.empty((4, 4))
+    work = np.empty((4, 8))
+    dy = np.empty(4)
+    v = np.empty(4)
+    flux = np.empty(4)
+    for i in range(m):
+        for j in range(4):
+            y[j] = 0.0
+        for a in range(nloc):
+            c = idx[i, a]
+            for j in range(4):
+                y[j] += val[i, a] * ystate[c, j]
+        th = thermo_b[i]
+        euler_matrices_into(y, th, a0, a1, a2)
+        inv4_into(a0, a0inv, work)
+        n1 = normals[i, 0]
+        n2 = normals[i, 1]
+        for r in range(4):
+            for k in range(4):
+                an[r, k] = n1 * a1[r, k] + n2 * a2[r, k]
+        matmul4_into(a0inv, an, b)
+        matmul4_into(b, b, b2)
+        eps = eps_frac * th[C_SOUND]
+        for r in range(4):
+            b2[r, r] += eps * eps
+        inv_sqrt_db_into(b2, iters, isq, yk, zk, yinv, zinv, work)
+        matmul4_into(b2, isq, babs)                 # (B² + ε²)^(1/2)
+        for j in range(4):
+            dy[j] = yext[j] - y[j]
+        for r in range(4):
+            s = 0.0
+            for k in range(4):
+                s += 0.5 * (b[r, k] - babs[r, k]) * dy[k]
+            v[r] = s
+        for r in range(4):
+            s = 0.0
+            for k in range(4):
+                s += a0[r, k] * v[k]
+            flux[r] = s
+        w = weights[i]
+        for a in range(nloc):
+            c = idx[i, a]
+            wn = w * val[i, a]
+            for r in range(4):
+                out_r[c, r] += free[c, r] * wn * flux[r]
+
+
 # ----------------------------------------------------------------------------------------------
 # checks and limits
 # ----------------------------------------------------------------------------------------------

@@ -103,6 +103,7 @@ class IGAFluid(BackgroundSolver):
         self._mass = np.zeros((self.n_ctrl, 4, 4))
         self.nu_q = np.zeros(nqp)
         self._tangent = Tangent(by_order=[None, self._mass])
+        self._setup_farfield()
         log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
                  sp.nx, sp.ny, sp.p, self.n_ctrl, self.gas.describe(), st.tau, st.dc)
 
@@ -129,6 +130,39 @@ class IGAFluid(BackgroundSolver):
                 y[on[side]] = [s.p, s.u[0], s.u[1], s.T]
         return fixed
 
+    def _setup_farfield(self) -> None:
+        """Gauss points (p + 1 per span) on the farfield sides, their basis and normals."""
+        sp = self.space
+        xi, wg = np.polynomial.legendre.leggauss(self.config.degree + 1)
+        pts, nrm, wts = [], [], []
+        lo, hi = sp.lower, sp.upper
+        for side, kind in self.config.boundaries.sides().items():
+            if kind != "farfield":
+                continue
+            axis = 1 if side in ("left", "right") else 0        # coordinate along the side
+            n_el = sp.ny if axis == 1 else sp.nx
+            h = sp.h[axis]
+            along = (lo[axis] + (np.arange(n_el)[:, None] + 0.5 + 0.5 * xi[None, :]) * h).ravel()
+            fixed_coord = {"left": lo[0], "right": hi[0], "bottom": lo[1], "top": hi[1]}[side]
+            p = np.empty((along.size, 2))
+            p[:, axis] = along
+            p[:, 1 - axis] = fixed_coord
+            normal = {"left": (-1.0, 0.0), "right": (1.0, 0.0), "bottom": (0.0, -1.0),
+                      "top": (0.0, 1.0)}[side]
+            pts.append(p)
+            nrm.append(np.tile(normal, (along.size, 1)))
+            wts.append(np.tile(0.5 * h * wg, n_el))
+        self._ff = None
+        if pts:
+            p = np.concatenate(pts)
+            idx, val, _, _ = sp.basis_at(p)
+            s = self.config.farfield or self.config.ambient
+            self._ff = {"idx": idx, "val": val, "normals": np.concatenate(nrm),
+                        "weights": np.concatenate(wts), "yext": np.array([s.p, s.u[0], s.u[1],
+                                                                          s.T], float),
+                        "y": np.empty((p.shape[0], 4)),
+                        "thermo": np.empty((p.shape[0], K.N_THERMO))}
+
     # -- the BackgroundSolver contract ----------------------------------------------------------
 
     def bounds(self):
@@ -145,6 +179,13 @@ class IGAFluid(BackgroundSolver):
                               self.config.mu, self.config.kappa, float(dt), self._tau_kind,
                               st.tau_iterations, self._dc_kind, self._dc_const, st.k_cap,
                               self.block.residual, self._mass, self.nu_q)
+        if self._ff is not None:
+            ff = self._ff
+            K.interpolate_points_into(y, ff["idx"], ff["val"], ff["y"])
+            self.gas.thermo_into(ff["y"][:, 0], ff["y"][:, 3], ff["thermo"])
+            K.farfield_flux_into(y, ff["idx"], ff["val"], ff["normals"], ff["weights"],
+                                 ff["thermo"], ff["yext"], self.config.farfield_epsilon,
+                                 max(st.tau_iterations, 20), self._free, self.block.residual)
         self.block.residual *= self._free
         return self._tangent
 

@@ -3,7 +3,7 @@
 They are written independently of the numba code, vectorised over points where that is natural,
 and used by the tests on small inputs: the B-spline values come from the full Cox–de Boor
 recursion over every basis function (not the triangular table), the inverse square root of the
-SUPG matrix from an eigendecomposition (not Denman–Beavers), 4×4 inverses from
+SUPG matrix by the Schur method of ``scipy.linalg.sqrtm`` (not Denman–Beavers), 4×4 inverses from
 ``numpy.linalg.inv``, and assembly from ``numpy.add.at``.
 """
 
@@ -200,16 +200,23 @@ def matmul4_into(a, b, out):
 
 
 def inv_sqrt(m):
-    """M^(−1/2) for stacked (…, 4, 4) matrices with real positive eigenvalues (eigendecomposition)."""
-    lam, vec = np.linalg.eig(m)
-    lam = lam.real
-    vec = vec.real
-    scaled = vec * (lam ** -0.5)[..., None, :]
-    return np.real(scaled @ np.linalg.inv(vec))
+    """M^(−1/2) for stacked (…, 4, 4) matrices with real positive eigenvalues.
+
+    Inverse of the principal square root by the Schur method (``scipy.linalg.sqrtm``), which
+    stays accurate when eigenvalues coincide (an eigendecomposition does not).
+    """
+    import scipy.linalg
+
+    m = np.asarray(m, float)
+    flat = m.reshape(-1, 4, 4)
+    out = np.empty_like(flat)
+    for i, mi in enumerate(flat):
+        out[i] = np.linalg.inv(np.real(scipy.linalg.sqrtm(mi)))
+    return out.reshape(m.shape)
 
 
 def inv_sqrt_db_into(m, iters, out, *work):
-    """Twin of :func:`.kernels.inv_sqrt_db_into` (eigendecomposition, not an iteration)."""
+    """Twin of :func:`.kernels.inv_sqrt_db_into` (Schur square root, not an iteration)."""
     out[:] = inv_sqrt(m)
 
 
@@ -360,6 +367,22 @@ def point_residual_into(ystate, ydot, idx, val, grad, weights, thermo_p, mu, kap
     np.add.at(out_r, idx.ravel(), contrib.reshape(-1, 4))
     mass = (w[:, None, None, None] * val[:, :, None, None]) * a0[:, None]
     np.add.at(out_m, idx.ravel(), mass.reshape(-1, 4, 4))
+
+
+def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_frac, iters,
+                       free, out_r):
+    """Twin of :func:`.kernels.farfield_flux_into` (|B|_ε by the Schur square root)."""
+    y = np.einsum("ma,mak->mk", val, ystate[idx])
+    a0, a1, a2 = euler_matrices(y, thermo_b)
+    an = normals[:, 0, None, None] * a1 + normals[:, 1, None, None] * a2
+    b = np.linalg.solve(a0, an)
+    eps = eps_frac * thermo_b[:, C_SOUND]
+    b2 = b @ b + (eps ** 2)[:, None, None] * np.eye(4)
+    babs = b2 @ inv_sqrt(b2)
+    v = np.einsum("mrk,mk->mr", 0.5 * (b - babs), np.asarray(yext)[None, :] - y)
+    flux = np.einsum("mrk,mk->mr", a0, v)
+    contrib = (weights[:, None, None] * val[:, :, None]) * flux[:, None, :] * free[idx]
+    np.add.at(out_r, idx.ravel(), contrib.reshape(-1, 4))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -108,7 +108,7 @@ def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights):
     r2, m2, nu2, yq2 = _residual(f, R)
     np.testing.assert_allclose(yq1, yq2, rtol=1e-14)
     # columns carry different units: compare each against its own size; 1e-9 covers the
-    # Denman–Beavers (kernel) vs eigendecomposition (twin) inverse square roots
+    # Denman–Beavers (kernel) vs Schur square root (twin) inverse square roots
     scale = np.abs(r2).max(axis=0)
     assert np.all(np.abs(r1 - r2) <= 1e-9 * scale), np.abs(r1 - r2).max(axis=0) / scale
     np.testing.assert_allclose(m1, m2, rtol=1e-13, atol=1e-14 * np.abs(m2).max())
@@ -215,3 +215,46 @@ def test_limits_and_checks():
         assert K.first_bad_point(bad, th)[0] == i
     y[5, 2] = np.inf
     assert np.isnan(K.max_wave_speed(y, th)) and np.isnan(R.max_wave_speed(y, th))
+
+
+def test_farfield_flux_matches_numpy():
+    f = _fluid()
+    rng = np.random.default_rng(9)
+    m = 12
+    pts = np.column_stack([np.zeros(m), rng.uniform(0, 0.3, m)])      # the left side
+    idx, val, _, _ = f.basis_at(pts)
+    y = np.empty((m, 4))
+    K.interpolate_points_into(f.block.qa[0], idx, val, y)
+    th = np.empty((m, K.N_THERMO))
+    GAS.thermo_into(y[:, 0].copy(), y[:, 3].copy(), th)
+    normals = np.tile([-1.0, 0.0], (m, 1))
+    w = rng.uniform(0.01, 0.02, m)
+    yext = np.array([1e5, 10.0, 0.0, 300.0])
+    free = np.ones((f.n_ctrl, 4))
+    out = [np.zeros((f.n_ctrl, 4)) for _ in range(2)]
+    K.farfield_flux_into(f.block.qa[0], idx, val, normals, w, th, yext, 0.1, 40, free, out[0])
+    R.farfield_flux_into(f.block.qa[0], idx, val, normals, w, th, yext, 0.1, 40, free, out[1])
+    scale = np.abs(out[1]).max(axis=0)
+    assert np.all(scale > 0)
+    # Denman–Beavers (kernel) against the Schur square root (twin)
+    assert np.all(np.abs(out[0] - out[1]) <= 1e-9 * scale)
+
+
+def test_farfield_flux_is_the_upwind_flux_difference_for_a_small_jump():
+    """For Y_ext = Y + δ, the term is A⁻ ΔU with A⁻ the negative part of ∂F_n/∂U: compare with
+    the conservative Jacobian's eigendecomposition (ε → 0 limit, supersonic-free state)."""
+    y = np.array([1e5, 80.0, 30.0, 300.0])
+    th = np.empty((1, K.N_THERMO))
+    GAS.thermo_into(y[:1], y[3:], th)
+    a0, a1, a2 = R.euler_matrices(y[None], th)
+    n = np.array([-0.6, 0.8])
+    an_u = (n[0] * a1[0] + n[1] * a2[0]) @ np.linalg.inv(a0[0])       # ∂F_n/∂U
+    lam, vec = np.linalg.eig(an_u)
+    a_minus = np.real(vec @ np.diag(np.minimum(lam.real, 0)) @ np.linalg.inv(vec))
+    dy = np.array([50.0, 0.1, -0.2, 0.05])                             # a small exterior jump
+    ref = a_minus @ (a0[0] @ dy)
+    out = np.zeros((1, 4))
+    K.farfield_flux_into(y[None].copy(), np.zeros((1, 1), np.int64), np.ones((1, 1)),
+                         n[None], np.ones(1), th, y + dy, 1e-6, 60, np.ones((1, 4)), out)
+    # ε = 1e-6 c smooths |λ| by ~ε²/|λ|: relative 1e-9 of the largest entry
+    np.testing.assert_allclose(out[0], ref, rtol=0, atol=1e-9 * np.abs(ref).max())
