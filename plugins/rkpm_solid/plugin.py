@@ -15,8 +15,13 @@ def _build_rkpm(config, material, damage, time_config):
     return RKPMSolid(config, material, damage, time_config)
 
 
+def _example():
+    return {"geometry": {"shape": "rectangle", "lower": [0.0, 0.0], "upper": [0.01, 0.006],
+                         "spacing": 0.001}, "jitter": 0.2}
+
+
 @hookimpl
 def blastfsi_solids():
     return [Component("solid", "rkpm", RKPMSolidConfig, _build_rkpm,
                       "reproducing-kernel particle method with stabilised conforming nodal "
-                      "integration on a point cloud", ForegroundSolid)]
+                      "integration on a point cloud", ForegroundSolid, example=_example)]
