@@ -6,8 +6,14 @@ At each pass, at the α levels::
     r_P      = m_P a_P − F_P^int                         solid residual per point [N]
     R_A^mom += Σ_P N_A(x_P) r_P                          distributed with Πᵀ
     M̃_A^vel += Σ_P N_A(x_P) m_P                         solid mass on the velocity diagonals
-    R_A, M̃_A −= Galerkin fluid terms by quadrature on the points (weights V_P): the fictitious
-                fluid under the solid is removed (Eq. 20); ``subtract_fluid = false`` omits it
+    R_A, M̃_A −= the fictitious fluid's Galerkin momentum terms by quadrature on the points
+                (weights V_P), so the solid replaces the fluid's momentum there (Eq. 20);
+                ``subtract_fluid = false`` omits it
+
+Only the momentum rows are subtracted: removing the continuity and energy rows too would leave
+control points covered by the solid with (nearly) no equation for p and T — a singular lumped
+mass that blows up at once (measured: negative T inside a slab within ~100 steps). The fictitious
+fluid's mass and energy balances are kept, so p and T stay defined under the solid.
 
 After each pass the slaved kinematics follow the background: v_P ← Π v_A, Δa_P = Δv_P/(γΔt),
 a_P += Δa_P, d_P += βΔt² Δa_P (formulation-notes §e.2); the step starts with the same
@@ -33,6 +39,8 @@ class StrongSystem(CoupledSystem):
         self._mass = np.zeros((n_ctrl, n_fields, n_fields))
         self._old = [[np.zeros(s.block.shape) for _ in range(3)] for s in solids]
         self._internal = [np.zeros(s.block.shape) for s in solids]
+        self._sub_res = np.zeros((n_ctrl, n_fields))
+        self._sub_mass = np.zeros((n_ctrl, n_fields, n_fields))
         self._dt = None
 
     def begin_step(self, t: float, dt: float) -> None:
@@ -75,7 +83,11 @@ class StrongSystem(CoupledSystem):
             for m, v in zip(self.mom, self.vel):
                 mass[:, m, v] += solid_mass
             if self.config.subtract_fluid:
-                fluid.point_residual_into(x, -solid.volumes, res, mass)
+                self._sub_res[...] = 0.0
+                self._sub_mass[...] = 0.0
+                fluid.point_residual_into(x, solid.volumes, self._sub_res, self._sub_mass)
+                res[:, self.mom] -= self._sub_res[:, self.mom]
+                mass[:, self.mom, :] -= self._sub_mass[:, self.mom, :]
         res[fluid.block.fixed] = 0.0
         self._dt = dt
         return {fluid.block.name: Tangent(by_order=[None, mass])}
