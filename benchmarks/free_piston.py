@@ -117,7 +117,7 @@ Python {platform.python_version()}. Set-up and reference: the module docstring o
 The reference slab speed at the end is {u_end:.3f} m/s. The error is the largest difference of the
 slab's centre-of-mass velocity from the reference over the run.
 
-| coupling | fluid h [mm] | steps | slab speed at end [m/s] | max error [m/s] | relative | rate | wall [s] |
+| coupling | fluid h [mm] | steps | end speed [m/s] | max error [m/s] | rel. | rate | wall [s] |
 |---|---|---|---|---|---|---|---|
 """ + "\n".join(rows) + "\n"
     OUT.write_text(text)

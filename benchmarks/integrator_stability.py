@@ -11,8 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from blastfsi.core.integrator import GeneralizedAlpha
-from blastfsi.core.odes import (FirstOrderODE, SecondOrderODE, amplification_matrix,
-                                spectral_radius)
+from blastfsi.core.odes import FirstOrderODE, SecondOrderODE, amplification_matrix, spectral_radius
 
 ROT = np.array([[0.0, -1.0], [1.0, 0.0]])
 OUT = Path(__file__).resolve().parents[1] / "docs" / "verification" / "integrator.md"
@@ -52,7 +51,7 @@ def amplification_table():
     rows = []
     for rho in (0.0, 0.5, 1.0):
         first = [spectral_radius(amplification_matrix(
-            lambda: FirstOrderODE(a, y0, True), GeneralizedAlpha(rho, 1), 1e14))
+            lambda a=a, y0=y0: FirstOrderODE(a, y0, True), GeneralizedAlpha(rho, 1), 1e14))
             for a, y0 in (([[-1.0]], [1.0]), (ROT, [1.0, 0.0]))]
         second = spectral_radius(amplification_matrix(
             lambda: SecondOrderODE(1.0, 0.0, 1.0, 1.0, 0.0, True), GeneralizedAlpha(rho, 1), 1e7))
@@ -105,9 +104,9 @@ One and two passes amplify the undamped mode at every ω·dt tested (radius > 1)
 the least that is stable, up to ω·dt ≈ 1.7 (formulation-notes §b.3 gives |λΔt| < 1.70). More passes
 are not uniformly better: the corrector iteration converges to the implicit scheme with the
 contraction factor ≈ (α_f γ/α_m) ω·dt = 0.53 ω·dt, and the partially converged iterates of 5 passes
-grow slightly (1.0002 at ω·dt = 0.5). Three passes (the default) or four are the stable choices. (METHOD.md gives 1.0066 at 0.1 with one pass, 1.0149 at 0.5 with two,
-0.989 at 0.5 and 0.867 at 1.0 with three; the test `test_explicit_spectral_radius_matches_method_table`
-checks these to 6e-4).
+grow slightly (1.0002 at ω·dt = 0.5). Three passes (the default) or four are the stable
+choices. METHOD.md gives 1.0066 at 0.1 with one pass, 1.0149 at 0.5 with two, 0.989 at 0.5 and
+0.867 at 1.0 with three; `test_explicit_spectral_radius_matches_method_table` checks these to 6e-4.
 """
     OUT.write_text(text)
     print(text)

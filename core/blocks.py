@@ -45,11 +45,13 @@ class Block:
         if self.order not in (1, 2):
             raise ValueError(f"block {self.name!r}: order must be 1 or 2 (got {self.order})")
         if len(self.q) != self.order + 1:
-            raise ValueError(f"block {self.name!r}: needs {self.order + 1} arrays (got {len(self.q)})")
+            raise ValueError(f"block {self.name!r}: needs {self.order + 1} arrays "
+                             f"(got {len(self.q)})")
         shape = self.q[0].shape
         for arr in self.q:
             if arr.shape != shape or arr.ndim != 2:
-                raise ValueError(f"block {self.name!r}: every array must have one 2-D shape {shape}")
+                raise ValueError(f"block {self.name!r}: every array must have one 2-D shape "
+                                 f"{shape}")
         if self.fixed is None:
             self.fixed = np.zeros(shape, dtype=bool)
         self.qa = [np.array(a, dtype=float, copy=True) for a in self.q]
@@ -82,7 +84,7 @@ class Tangent:
     by_order: list
 
     @classmethod
-    def mass_only(cls, order: int, mass: np.ndarray) -> "Tangent":
+    def mass_only(cls, order: int, mass: np.ndarray) -> Tangent:
         entries = [None] * (order + 1)
         entries[order] = mass
         return cls(by_order=entries)
@@ -95,5 +97,5 @@ class DtLimit:
     dt: float
     reason: str
 
-    def __lt__(self, other: "DtLimit") -> bool:
+    def __lt__(self, other: DtLimit) -> bool:
         return self.dt < other.dt

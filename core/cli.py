@@ -17,8 +17,9 @@ EXIT_INPUT, EXIT_UNSTABLE = 2, 3
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="blastfsi", description="Immersed FSI under air blast: "
-                                "IGA compressible flow, peridynamic/RKPM solids, swappable couplings.")
+    p = argparse.ArgumentParser(
+        prog="blastfsi", description="Immersed FSI under air blast: IGA compressible flow, "
+        "peridynamic/RKPM solids, swappable couplings.")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -45,7 +46,8 @@ def _parser() -> argparse.ArgumentParser:
     plg.add_argument("--keys", action="store_true", help="also list each component's config keys")
 
     plot = sub.add_parser("plot", help="plot a run directory's time series",
-                          description="Write PNG figures of a run's time series into RUN_DIR/figures.")
+                          description="Write PNG figures of a run's time series into "
+                          "RUN_DIR/figures.")
     plot.add_argument("run_dir")
     return p
 
@@ -57,7 +59,8 @@ def main(argv=None) -> int:
     from .errors import BlastFSIError, InstabilityError
 
     try:
-        return {"run": _run, "check": _check, "plugins": _plugins, "plot": _plot}[args.command](args)
+        command = {"run": _run, "check": _check, "plugins": _plugins, "plot": _plot}
+        return command[args.command](args)
     except InstabilityError as err:
         print(f"blastfsi: {err}", file=sys.stderr)
         return EXIT_UNSTABLE
@@ -99,7 +102,8 @@ def _check(args) -> int:
         print(f"  background: {scene.background.type}")
     for body in scene.bodies:
         damage = f", damage {body.damage.type}" if body.damage else ""
-        print(f"  body {body.name!r}: solid {body.solid.type}, material {body.material.type}{damage}")
+        print(f"  body {body.name!r}: solid {body.solid.type}, "
+              f"material {body.material.type}{damage}")
     if scene.coupling is not None:
         print(f"  coupling: {scene.coupling.type}")
     t = scene.time

@@ -42,7 +42,7 @@ class AlphaParameters:
     beta: float
 
     @classmethod
-    def from_rho_inf(cls, rho_inf: float) -> "AlphaParameters":
+    def from_rho_inf(cls, rho_inf: float) -> AlphaParameters:
         if not 0.0 <= rho_inf <= 1.0:
             raise ValueError(f"rho_inf must lie in [0, 1] (got {rho_inf})")
         alpha_m = 0.5 * (3.0 - rho_inf) / (1.0 + rho_inf)

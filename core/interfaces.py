@@ -150,7 +150,7 @@ class BackgroundSolver(Checkpointable):
 
     @abc.abstractmethod
     def probe(self, name: str, points: np.ndarray) -> np.ndarray:
-        """Field ``name`` (``"p"``, ``"rho"``, ``"speed"`` ...) at points (m, d) from ``block.q``."""
+        """Field ``name`` (``"p"``, ``"rho"``, ``"speed"``, ...) at points (m, d), from ``q``."""
 
     @abc.abstractmethod
     def field_mesh(self, refinement: int = 2):
@@ -285,5 +285,5 @@ class Output(abc.ABC):
     def write(self, simulation, step: int, t: float) -> None:
         """Write from the simulation's current state."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook, a no-op by default
         """Flush and close files (also called when a run fails)."""

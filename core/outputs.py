@@ -118,7 +118,8 @@ class FieldWriter:
         if background is not None:
             mesh = background.field_mesh()
             if self._xdmf is None:
-                self._xdmf = meshio.xdmf.TimeSeriesWriter(str(self.directory / f"background{self.suffix}.xdmf"))
+                path = self.directory / f"background{self.suffix}.xdmf"
+                self._xdmf = meshio.xdmf.TimeSeriesWriter(str(path))
                 self._xdmf.__enter__()
             if not self._mesh_written:
                 self._xdmf.write_points_cells(mesh.points, mesh.cells)

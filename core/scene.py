@@ -48,7 +48,7 @@ class ComponentSpec:
     config: object
 
     @classmethod
-    def resolve(cls, kind: str, data, path: str, registry: Registry) -> "ComponentSpec":
+    def resolve(cls, kind: str, data, path: str, registry: Registry) -> ComponentSpec:
         """Build from a TOML table ``{type = "...", ...}`` or pass a ComponentSpec through."""
         if isinstance(data, ComponentSpec):
             comp = registry.get(kind, data.type, f"{path}.type")
@@ -145,7 +145,7 @@ class Scene:
     # -- construction -------------------------------------------------------------------------
 
     @classmethod
-    def from_toml(cls, path, overrides=(), registry: Registry | None = None) -> "Scene":
+    def from_toml(cls, path, overrides=(), registry: Registry | None = None) -> Scene:
         """Read a scene file; ``overrides`` are ``"dotted.key=value"`` strings (TOML values)."""
         path = Path(path)
         try:
@@ -160,7 +160,7 @@ class Scene:
         return cls.from_dict(data, overrides, registry)
 
     @classmethod
-    def from_dict(cls, data: dict, overrides=(), registry: Registry | None = None) -> "Scene":
+    def from_dict(cls, data: dict, overrides=(), registry: Registry | None = None) -> Scene:
         """Build from a mapping of the TOML layout, after applying ``overrides``."""
         registry = registry or get_registry()
         if not isinstance(data, dict):
@@ -212,7 +212,8 @@ class Scene:
                 if body.damage is None:
                     raise SceneError(f"bodies[{i}].damage",
                                      f"coupling {self.coupling.type!r} weights by damage, but body "
-                                     f"{body.name!r} has no damage model", hint="add [bodies.damage]")
+                                     f"{body.name!r} has no damage model",
+                                     hint="add [bodies.damage]")
         if self.background is not None and hasattr(self.background.config, "bounds"):
             lo, hi = (np.asarray(v, float) for v in self.background.config.bounds())
             for i, body in enumerate(self.bodies):

@@ -21,8 +21,14 @@ from .config import to_mapping
 from .errors import BlastFSIError, InstabilityError, SceneError
 from .integrator import GeneralizedAlpha
 from .interfaces import ForegroundSolid, System
-from .outputs import (FieldWriter, SeriesWriter, latest_checkpoint, read_checkpoint,
-                      write_checkpoint, write_json)
+from .outputs import (
+    FieldWriter,
+    SeriesWriter,
+    latest_checkpoint,
+    read_checkpoint,
+    write_checkpoint,
+    write_json,
+)
 from .registry import Registry, get_registry
 from .scene import OutputConfig, Scene, TimeConfig
 from .system import UncoupledSystem
@@ -77,11 +83,12 @@ class Simulation:
         self.scene = scene
 
     @classmethod
-    def for_system(cls, system: System, time: TimeConfig, output: OutputConfig = OutputConfig(),
-                   name: str = "system", run_dir=None, write: bool = True) -> "Simulation":
+    def for_system(cls, system: System, time: TimeConfig, output: OutputConfig | None = None,
+                   name: str = "system", run_dir=None, write: bool = True) -> Simulation:
         """Drive an already built :class:`System` (ODE verification, custom compositions)."""
         sim = cls.__new__(cls)
-        sim._setup(system, time, output, name, run_dir, write, None, {}, {"name": name})
+        sim._setup(system, time, output or OutputConfig(), name, run_dir, write, None, {},
+                   {"name": name})
         sim.scene = None
         return sim
 
@@ -177,7 +184,7 @@ class Simulation:
 
     # -- the loop -----------------------------------------------------------------------------
 
-    def run(self, progress: bool = False) -> "Simulation":
+    def run(self, progress: bool = False) -> Simulation:
         """Run to the end time; every output written before a failure is kept."""
         out = self.output_config
         handler = self._open_outputs()

@@ -22,7 +22,7 @@ class ParticipantSystem(System):
         self.solids = list(solids)
         self.solid_names = solid_names or [f"body{i}" for i in range(len(self.solids))]
         self.blocks = []
-        self._forces = [np.zeros((s.block.shape)) for s in self.solids]
+        self._forces = [np.zeros(s.block.shape) for s in self.solids]
 
     def participants(self):
         if self.background is not None:

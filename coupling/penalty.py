@@ -23,7 +23,7 @@ import numpy as np
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.errors import InstabilityError
 
-from .base import CouplingBase, CoupledSystem
+from .base import CoupledSystem, CouplingBase
 from .config import PenaltyConfig
 
 #: corrector contraction bound of the explicit drag with v^f at the α_f level (notes §f)

@@ -26,7 +26,7 @@ import numpy as np
 
 from blastfsi.core.blocks import Tangent
 
-from .base import CouplingBase, CoupledSystem
+from .base import CoupledSystem, CouplingBase
 from .config import StrongConfig
 
 

@@ -5,8 +5,7 @@ import pytest
 
 from blastfsi.core.integrator import AlphaParameters, GeneralizedAlpha
 from blastfsi.core.linalg import solve_blocks_into, solve_blocks_np
-from blastfsi.core.odes import (FirstOrderODE, SecondOrderODE, amplification_matrix,
-                                spectral_radius)
+from blastfsi.core.odes import FirstOrderODE, SecondOrderODE, amplification_matrix, spectral_radius
 
 ROTATION = np.array([[0.0, -1.0], [1.0, 0.0]])  # ẏ = i y written for (Re y, Im y)
 
@@ -37,7 +36,8 @@ def test_second_order_accuracy_linear_decay(full_tangent, passes):
     dts = np.array([0.1, 0.05, 0.025, 0.0125])
     errors = []
     for dt in dts:
-        s = run(FirstOrderODE([[-1.0]], [1.0], full_tangent), GeneralizedAlpha(0.5, passes), dt, 1.0)
+        s = run(FirstOrderODE([[-1.0]], [1.0], full_tangent), GeneralizedAlpha(0.5, passes), dt,
+                1.0)
         errors.append(abs(s.block.q[0][0, 0] - np.exp(-1.0)))
     rate = observed_order(errors, dts)
     assert rate == pytest.approx(2.0, abs=0.1), f"observed order {rate:.3f}, errors {errors}"
@@ -62,8 +62,8 @@ def test_second_order_accuracy_oscillator_second_order_block(full_tangent, passe
     dts = np.array([0.1, 0.05, 0.025, 0.0125])
     errors = []
     for dt in dts:
-        s = run(SecondOrderODE(1.0, 0.0, 1.0, 1.0, 0.0, full_tangent), GeneralizedAlpha(0.5, passes),
-                dt, 1.0)
+        s = run(SecondOrderODE(1.0, 0.0, 1.0, 1.0, 0.0, full_tangent),
+                GeneralizedAlpha(0.5, passes), dt, 1.0)
         errors.append(abs(s.block.q[0][0, 0] - np.cos(1.0)))
     rate = observed_order(errors, dts)
     assert rate == pytest.approx(2.0, abs=0.1), f"observed order {rate:.3f}, errors {errors}"

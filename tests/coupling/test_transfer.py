@@ -64,7 +64,8 @@ def test_constant_and_linear_fields_reproduced(setup):
     a, b = rng.normal(size=2), rng.normal(size=(2, 2))
     # Sampled at the Greville abscissae, a linear field has exact B-spline coefficients.
     field = a + f.control_points @ b
-    np.testing.assert_allclose(tr.interpolate(field), a + pts @ b, atol=1e-13 * (1 + np.abs(b).sum()))
+    np.testing.assert_allclose(tr.interpolate(field), a + pts @ b,
+                               atol=1e-13 * (1 + np.abs(b).sum()))
     np.testing.assert_allclose(tr.interpolate(np.ones((f.block.shape[0], 1))), 1.0, atol=1e-14)
 
 
