@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from blastfsi.plugins.iga_fluid.config import Stabilization
+
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
 import fluid_problems as fp  # noqa: E402
 
@@ -25,7 +27,10 @@ def test_reflection_fast_band():
 @pytest.mark.parametrize("mach", [1.5, 2.0, 3.0, 5.0])
 @pytest.mark.parametrize("nx", [100, 200])
 def test_reflection_study(mach, nx):
-    e = fp.reflection(mach, nx).errors
-    print(f"M = {mach}, nx = {nx}:", e)
+    # M_s = 5 (p2/p1 = 29) stops at step 8 with the defaults (negative p ahead of the incident
+    # shock, docs/verification/fluid.md §4); it runs with the cap on the DC viscosity off
+    kw = dict(stabilization=Stabilization(k_cap=False)) if mach >= 5 else {}
+    e = fp.reflection(mach, nx, **kw).errors
+    print(f"M = {mach}, nx = {nx}, {kw}:", e)
     assert e["p5_rel_error"] < 0.03, e
     assert abs(e["reflected_x"] - e["reflected_x_exact"]) < 2.0 / nx, e

@@ -33,7 +33,11 @@ def test_sod_four_resolutions():
     errs = np.array([r.errors["l1_rho"] for r in runs])
     rates = np.log2(errs[:-1] / errs[1:])
     print("Sod L1(rho):", dict(zip(nxs, errs)), "rates", rates)
+    for nx, r in zip(nxs, runs):
+        print(f"Sod nx = {nx}: n_ctrl {r.n_ctrl}, steps {r.steps}, wall {r.wall_s:.2f} s, "
+              f"shock x {r.errors['shock_x']:.4f} (exact {r.errors['shock_x_exact']:.4f}, "
+              f"{r.errors['shock_offset_elements']:+.2f} elements), min p {r.errors['min_p']:.4g}")
     assert np.all(rates > 0.6), rates
-    assert errs[-1] < 2.5e-3, errs  # measured (docs/verification/fluid.md §3.1)
+    assert errs[-1] < 2.5e-3, errs  # measured 1.95e-3 (docs/verification/fluid.md §3.1)
     for r in runs:
         assert abs(r.errors["shock_offset_elements"]) <= 2.0, r.errors
