@@ -121,9 +121,11 @@ def test_solution_satisfies_the_integral_conservation_law(rl, ul, pl, rr, ur, pr
     integral = _conserved(rho, u, p).sum(axis=1) * (2 * half / n)
     initial = half * (_conserved(rl, ul, pl) + _conserved(rr, ur, pr))
     expected = initial - (_flux(rr, ur, pr) - _flux(rl, ul, pl))
-    scale = np.abs(initial) + np.abs(_flux(rr, ur, pr)) + np.abs(_flux(rl, ul, pl))
-    # midpoint rule on jumps: error ≤ (number of jumps) × cell width × jump ≈ 3·(2L/n)·scale
-    assert np.all(np.abs(integral - expected) <= 2e-4 * scale + 1e-12), (integral, expected)
+    # midpoint rule: each of the ≤ 3 discontinuities costs at most one sample width times its
+    # jump (≤ 2 max|U|); the fans' smooth part is O(dx²): bound 8·dx·max|U| per component
+    dx = 2 * half / n
+    bound = 8.0 * dx * np.max(np.abs(_conserved(rho, u, p)), axis=1)
+    assert np.all(np.abs(integral - expected) <= bound + 1e-12), (integral, expected, bound)
 
 
 @settings(max_examples=60, deadline=None)
