@@ -2,8 +2,8 @@
 
 Unknowns Y = (p, u1, u2, T) at the control points of a C^{p−1} tensor-product B-spline (or
 NURBS) space on a rectangle; residual = Galerkin + SUPG (direct matrix τ by Denman–Beavers, or
-scalar τ) + discontinuity capturing (YZβ, or residual-based), capped by k_cap; slip, outflow
-and inflow sides; any gas model of kind ``gas`` (ideal gas built in).
+scalar τ) + discontinuity capturing (YZβ, or residual-based; optional cap); slip, outflow,
+farfield and inflow sides; any gas model of kind ``gas`` (ideal gas built in).
 
 A fluid-only run from Python::
 

@@ -125,8 +125,15 @@ class Stabilization:
                                    metadata={"doc": "multiplier of the YZβ viscosity"})
     c_dc: float = attrs.field(default=2.5, validator=non_negative,
                               metadata={"doc": "C_DC of the residual-based DC"})
-    k_cap: bool = attrs.field(default=True,
-                              metadata={"doc": "cap ν by sqrt(uᵀG⁻¹u + c² tr G⁻¹)"})
+    k_cap: bool = attrs.field(default=False, metadata={
+        "doc": "cap the DC viscosity ν (off by default: every cap tried loses positivity at "
+               "the first step of a 5000:1 blast; docs/verification/fluid.md §2)"})
+    cap: Literal["k_cap", "explicit"] = attrs.field(
+        default="k_cap",
+        metadata={"doc": "which cap: the explicit-diffusion bound cap_factor/(Δt(1/hx²+1/hy²))"
+                         " or cap_factor·sqrt(uᵀG⁻¹u + c² tr G⁻¹) (notes §a.5)"})
+    cap_factor: float = attrs.field(default=1.0, validator=positive,
+                                    metadata={"doc": "multiplier of the cap"})
 
 
 def _default_gas():

@@ -34,6 +34,7 @@ N_THERMO = 7
 # option codes passed to the residual kernel
 TAU_NONE, TAU_DIRECT, TAU_SCALAR = 0, 1, 2
 DC_NONE, DC_YZB, DC_RESIDUAL = 0, 1, 2
+CAP_NONE, CAP_KCAP, CAP_EXPLICIT = 0, 1, 2
 
 
 # ----------------------------------------------------------------------------------------------
@@ -394,14 +395,16 @@ def viscous_matrices_into(u1, u2, mu, kappa, kmat):
 @njit(cache=True)
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G,
                         thermo_q, yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
-                        use_cap, out_r, out_m, out_nu):
+                        cap_kind, cap_factor, out_r, out_m, out_nu):
     """Galerkin + SUPG + DC residual (n_ctrl, 4) and the lumped ∫N_A A0 (n_ctrl, 4, 4).
 
     ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``thermo_q`` the gas table at the
     quadrature points (nel*nq, 7) of ``ystate``. ``yref`` (4,) = (ρ, ρc, ρc, ρE) of the reference
     state (YZβ scaling). ``tau_kind``: 0 none, 1 direct matrix τ (Denman–Beavers), 2 scalar τ.
     ``dc_kind``: 0 none, 1 YZβ (β = 1, 2 average; ``dc_const`` multiplies ν), 2 residual-based
-    with C_DC = ``dc_const``. ``use_cap`` caps ν by k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹).
+    with C_DC = ``dc_const``. ``cap_kind``: 0 no cap; 1 ν ≤ ``cap_factor`` k_cap with
+    k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹) (formulation-notes §a.5 ii); 2 the explicit-diffusion bound
+    ν ≤ ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
     ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations).
 
     Residual convention R = ∫N_A (A0 Ẏ + A_i Y_,i) + ∫N_A,i K_ij Y_,j + SUPG + DC (LHS Δ = −R).
@@ -571,7 +574,13 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                         z += a0[r, k] * gy[k, 1]
                     gu[r, 0] = s
                     gu[r, 1] = z
-                kcap = math.sqrt(u1 * u1 / g0 + u2 * u2 / g1 + csnd * csnd * (1.0 / g0 + 1.0 / g1))
+                if cap_kind == CAP_KCAP:
+                    kcap = cap_factor * math.sqrt(u1 * u1 / g0 + u2 * u2 / g1
+                                                  + csnd * csnd * (1.0 / g0 + 1.0 / g1))
+                elif cap_kind == CAP_EXPLICIT:
+                    kcap = 4.0 * cap_factor / (dt * (g0 + g1))
+                else:
+                    kcap = math.inf
                 he = 2.0 / math.sqrt(max(g0, g1))
                 for r in range(4):
                     nu[r] = 0.0
@@ -604,7 +613,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                         nu1 = zn / math.sqrt(grad_sq) * (0.5 * hshoc)
                         nu2 = zn / math.sqrt(u_sq) * (0.5 * hshoc) ** 2
                         nuv = dc_const * 0.5 * (nu1 + nu2)
-                        if use_cap and nuv > kcap:
+                        if nuv > kcap:
                             nuv = kcap
                         for r in range(4):
                             nu[r] = nuv
@@ -623,7 +632,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                         # relative jump per element below round-off: no DC
                         if gn * he * he > 1e-12 * yref[r0] * 2.0:
                             nuv = dc_const * rn / gn
-                            if use_cap and nuv > kcap:
+                            if nuv > kcap:
                                 nuv = kcap
                             for r in range(r0, r1 + 1):
                                 nu[r] = nuv

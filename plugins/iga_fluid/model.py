@@ -29,6 +29,7 @@ COMPONENTS = ("p", "u1", "u2", "T")
 PROBE_FIELDS = ("p", "u1", "u2", "T", "rho", "speed", "mach", "e", "u")
 _TAU = {"none": K.TAU_NONE, "direct": K.TAU_DIRECT, "scalar": K.TAU_SCALAR}
 _DC = {"none": K.DC_NONE, "yzb": K.DC_YZB, "residual": K.DC_RESIDUAL}
+_CAP = {"none": K.CAP_NONE, "k_cap": K.CAP_KCAP, "explicit": K.CAP_EXPLICIT}
 _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature",
         4: "non-positive or non-finite density"}
 
@@ -58,6 +59,7 @@ class IGAFluid(BackgroundSolver):
     dim = 2
     velocity_components = (1, 2)
     momentum_rows = (1, 2)
+    pressure_component = 0
 
     def __init__(self, config: IGAFluidConfig, gas: GasModel | None = None):
         if not isinstance(config, IGAFluidConfig):
@@ -177,7 +179,8 @@ class IGAFluid(BackgroundSolver):
         K.fluid_residual_into(y, yd, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_dN,
                               self.tab_w, self.tab_G, self._thermo_q, self.yref,
                               self.config.mu, self.config.kappa, float(dt), self._tau_kind,
-                              st.tau_iterations, self._dc_kind, self._dc_const, st.k_cap,
+                              st.tau_iterations, self._dc_kind, self._dc_const,
+                              _CAP[st.cap] if st.k_cap else K.CAP_NONE, st.cap_factor,
                               self.block.residual, self._mass, self.nu_q)
         if self._ff is not None:
             ff = self._ff

@@ -203,7 +203,9 @@ def inv_sqrt(m):
     """M^(−1/2) for stacked (…, 4, 4) matrices with real positive eigenvalues.
 
     Inverse of the principal square root by the Schur method (``scipy.linalg.sqrtm``), which
-    stays accurate when eigenvalues coincide (an eigendecomposition does not).
+    stays accurate when eigenvalues coincide (an eigendecomposition does not), after a
+    diagonal balancing B = T⁻¹ M T (``scipy.linalg.matrix_balance``): rows and columns of the
+    SUPG matrix carry different units, and unbalanced it loses ~7 digits.
     """
     import scipy.linalg
 
@@ -211,7 +213,8 @@ def inv_sqrt(m):
     flat = m.reshape(-1, 4, 4)
     out = np.empty_like(flat)
     for i, mi in enumerate(flat):
-        out[i] = np.linalg.inv(np.real(scipy.linalg.sqrtm(mi)))
+        bal, tr = scipy.linalg.matrix_balance(mi, permute=False)
+        out[i] = tr @ np.linalg.inv(np.real(scipy.linalg.sqrtm(bal))) @ np.linalg.inv(tr)
     return out.reshape(m.shape)
 
 
@@ -269,7 +272,8 @@ def _galerkin_parts(y, yd, gy, th, mu, kappa):
 
 
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
-                        yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, use_cap,
+                        yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
+                        cap_factor,
                         out_r, out_m, out_nu):
     """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
     nel, nloc = elem_ctrl.shape
@@ -314,7 +318,13 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     nu = np.zeros((nel * nq, 4))
     if dc_kind != DC_NONE:
         gu = np.einsum("mrk,mki->mri", a0, gy)                  # ∇U (P, 4, 2)
-        kcap = np.sqrt(u1 ** 2 / g[:, 0] + u2 ** 2 / g[:, 1] + c ** 2 * (1 / g[:, 0] + 1 / g[:, 1]))
+        if cap_kind == 1:
+            kcap = cap_factor * np.sqrt(u1 ** 2 / g[:, 0] + u2 ** 2 / g[:, 1]
+                                        + c ** 2 * (1 / g[:, 0] + 1 / g[:, 1]))
+        elif cap_kind == 2:
+            kcap = 4.0 * cap_factor / (dt * (g[:, 0] + g[:, 1]))
+        else:
+            kcap = np.full(u1.shape, np.inf)
         he = 2.0 / np.sqrt(g.max(axis=1))
         if dc_kind == DC_YZB:
             yr = np.asarray(yref)
@@ -332,8 +342,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
             nu1 = zn / np.sqrt(np.where(ok, grad_sq, 1.0)) * (0.5 * hshoc)
             nu2 = zn / un * (0.5 * hshoc) ** 2
             nuv = dc_const * 0.5 * (nu1 + nu2)
-            if use_cap:
-                nuv = np.minimum(nuv, kcap)
+            nuv = np.minimum(nuv, kcap)
             nu[:] = np.where(ok, nuv, 0.0)[:, None]
         else:
             for rows in ((0,), (1, 2), (3,)):
@@ -342,8 +351,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                 gn = np.sqrt(np.sum(g[:, None, :] * gu[:, rows, :] ** 2, axis=(1, 2)))
                 ok = gn * he ** 2 > 1e-12 * yref[rows[0]] * 2.0
                 nuv = dc_const * rn / np.where(ok, gn, 1.0)
-                if use_cap:
-                    nuv = np.minimum(nuv, kcap)
+                nuv = np.minimum(nuv, kcap)
                 nu[:, rows] = np.where(ok, nuv, 0.0)[:, None]
         contrib += w[:, None, None] * nu[:, None, :] * np.einsum("mai,mri->mar", dn, gu)
     out_nu[:] = nu.max(axis=1)

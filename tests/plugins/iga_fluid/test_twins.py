@@ -60,13 +60,16 @@ def test_2d_basis_at_points(p, rational):
     np.testing.assert_allclose(outs[0][2], outs[1][2], rtol=0, atol=1e-12)
 
 
-def _fluid(tau="direct", dc="yzb", mu=0.0, kappa=0.0, weights=False, seed=0, p=2):
+def _fluid(tau="direct", dc="yzb", mu=0.0, kappa=0.0, weights=False, seed=0, p=2, cap=None):
     nx, ny = 4, 3
     w = (tuple(np.random.default_rng(seed).uniform(0.7, 1.4, (nx + p) * (ny + p)))
          if weights else None)
     cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(0.4, 0.3), elements=(nx, ny), degree=p,
                          weights=w, ambient=GasState(p=1e5, T=300.0, u=(50.0, -20.0)),
-                         stabilization=Stabilization(tau=tau, dc=dc), mu=mu, kappa=kappa)
+                         stabilization=Stabilization(tau=tau, dc=dc, k_cap=cap is not None,
+                                                     cap=cap or "k_cap",
+                                                     cap_factor=1e-4 if cap == "explicit" else 0.3),
+                         mu=mu, kappa=kappa)
     f = IGAFluid(cfg)
     rng = np.random.default_rng(seed + 1)
     y = f.block.q[0]
@@ -90,20 +93,27 @@ def _residual(f, mod, dt=1e-6):
     st_ = f.config.stabilization
     mod.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w, f.tab_G,
                             th, f.yref, f.config.mu, f.config.kappa, dt, f._tau_kind,
-                            st_.tau_iterations, f._dc_kind, f._dc_const, st_.k_cap, r, m, nu)
+                            st_.tau_iterations, f._dc_kind, f._dc_const,
+                            {"k_cap": 1, "explicit": 2}[st_.cap] if st_.k_cap else 0,
+                            st_.cap_factor, r, m, nu)
     return r, m, nu, yq
 
 
-CASES = [("none", "none", 0.0, 0.0, False), ("direct", "none", 0.0, 0.0, False),
-         ("scalar", "none", 0.0, 0.0, False), ("none", "yzb", 0.0, 0.0, False),
-         ("none", "residual", 0.0, 0.0, False), ("direct", "yzb", 0.0, 0.0, True),
-         ("direct", "yzb", 1.8e-5, 0.025, False), ("scalar", "residual", 1.8e-5, 0.025, True)]
+CASES = [("none", "none", 0.0, 0.0, False, None), ("direct", "none", 0.0, 0.0, False, None),
+         ("scalar", "none", 0.0, 0.0, False, None), ("none", "yzb", 0.0, 0.0, False, None),
+         ("none", "residual", 0.0, 0.0, False, None), ("direct", "yzb", 0.0, 0.0, True, None),
+         ("direct", "yzb", 0.0, 0.0, False, "k_cap"), ("none", "residual", 0.0, 0.0, False,
+                                                       "explicit"),
+         ("direct", "yzb", 1.8e-5, 0.025, False, None),
+         ("scalar", "residual", 1.8e-5, 0.025, True, "k_cap")]
 
 
-@pytest.mark.parametrize("tau, dc, mu, kappa, weights", CASES)
-def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights):
-    # μ, κ of air at 300 K; with dt = 1e-6 s the CFL is ≈ 0.05 on these 0.1 m elements
-    f = _fluid(tau, dc, mu, kappa, weights)
+@pytest.mark.parametrize("tau, dc, mu, kappa, weights, cap", CASES)
+def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights, cap):
+    # μ, κ of air at 300 K; with dt = 1e-6 s the CFL is ≈ 0.05 on these 0.1 m elements;
+    # cap factors 0.3 (k_cap) and 1e-4 (explicit bound, 0.01 m²/1e-6 s = 1e4 m²/s) make the
+    # caps bind somewhere (checked below)
+    f = _fluid(tau, dc, mu, kappa, weights, cap=cap)
     r1, m1, nu1, yq1 = _residual(f, K)
     r2, m2, nu2, yq2 = _residual(f, R)
     np.testing.assert_allclose(yq1, yq2, rtol=1e-14)
@@ -115,6 +125,9 @@ def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights):
     np.testing.assert_allclose(nu1, nu2, rtol=1e-9, atol=0)
     if dc != "none":
         assert nu1.max() > 0                     # the DC branch was exercised
+    if cap is not None:
+        uncapped = _residual(_fluid(tau, dc, mu, kappa, weights), K)[2]
+        assert np.any(nu1 < uncapped)            # the cap binds somewhere
 
 
 def test_point_residual_matches_numpy():
@@ -171,11 +184,13 @@ def test_matrix_kernels(p, u1, u2, T, dt, h):
     out = np.empty((4, 4))
     work = [np.empty((4, 4)) for _ in range(4)] + [np.empty((4, 8))]
     K.inv_sqrt_db_into(mt, 30, out, *work)
-    ref = np.real(scipy.linalg.fractional_matrix_power(mt, -0.5))   # independent of both
+    # independent of both: fractional power of the balanced matrix (units differ per row)
+    bal, tr = scipy.linalg.matrix_balance(mt, permute=False)
+    ref = tr @ np.real(scipy.linalg.fractional_matrix_power(bal, -0.5)) @ np.linalg.inv(tr)
     twin = np.empty((4, 4))
     R.inv_sqrt_db_into(mt, 30, twin)
-    np.testing.assert_allclose(out, ref, rtol=0, atol=1e-8 * np.abs(ref).max())
-    np.testing.assert_allclose(twin, ref, rtol=0, atol=1e-8 * np.abs(ref).max())
+    np.testing.assert_allclose(out, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+    np.testing.assert_allclose(twin, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
     k1, k2 = np.empty((2, 2, 4, 4)), np.empty((2, 2, 4, 4))
     K.viscous_matrices_into(u1, u2, 1.8e-5, 0.025, k1)
     R.viscous_matrices_into(u1, u2, 1.8e-5, 0.025, k2)
