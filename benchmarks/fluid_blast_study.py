@@ -16,6 +16,8 @@ import pathlib
 import sys
 import time
 
+import attrs
+
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import fluid_problems as fp  # noqa: E402
 
@@ -23,14 +25,16 @@ from blastfsi.core.errors import InstabilityError  # noqa: E402
 from blastfsi.plugins.iga_fluid.config import Stabilization as S  # noqa: E402
 
 SETTINGS = {
-    "defaults (direct τ, YZβ ×1, k_cap on, CFL 0.5)": {},
-    "YZβ ×4": dict(stabilization=S(yzb_scale=4.0)),
-    "residual DC (C_DC 2.5)": dict(stabilization=S(dc="residual")),
+    "direct τ, YZβ ×1, k_cap on, CFL 0.5": dict(stabilization=S(k_cap=True)),
+    "YZβ ×4, k_cap on": dict(stabilization=S(yzb_scale=4.0, k_cap=True)),
+    "residual DC (C_DC 2.5), k_cap on": dict(stabilization=S(dc="residual", k_cap=True)),
     "k_cap off": dict(stabilization=S(k_cap=False)),
     "k_cap off, τ none": dict(stabilization=S(k_cap=False, tau="none")),
     "k_cap off, CFL 0.25": dict(stabilization=S(k_cap=False), cfl=0.25),
     "k_cap off, CFL 0.1": dict(stabilization=S(k_cap=False), cfl=0.1),
 }
+if "cap" in {f.name for f in attrs.fields(S)}:  # the solver's explicit-diffusion cap option
+    SETTINGS["explicit-diffusion cap on"] = dict(stabilization=S(k_cap=True, cap="explicit"))
 ROBUST = "k_cap off, CFL 0.25"
 
 
@@ -57,7 +61,7 @@ def main(argv=None):
         for n in ns:
             cells = [cell(r, n, kw) for r in ratios]
             print(f"| {label} | {n}² | " + " | ".join(cells) + " |", flush=True)
-    print(f"\n(total {time.perf_counter() - t0:.0f} s)")
+    print(f"\n(total {time.perf_counter() - t0:.0f} s; solver defaults now: {S()})")
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ def _ours(problem: str, n: int) -> dict:
     cpu0 = time.process_time()
     run = fp.sod(n) if problem == "sod" else fp.explosion(n)
     cpu = time.process_time() - cpu0
-    return {"code": "blastfsi IGA p=2 (SUPG+YZβ, 3 passes)", "problem": problem, "n": n,
+    return {"code": "blastfsi IGA p=2 (defaults, 3 passes)", "problem": problem, "n": n,
             "dofs": run.n_ctrl, "l1_rho": run.errors["l1_rho"], "wall_s": run.wall_s,
             "steps": run.steps, "updates_per_s": run.updates_per_pass_per_s,
             "symmetry_l1": run.errors.get("symmetry_l1"), "cpu_incl_eval_s": cpu}
@@ -107,7 +107,7 @@ def main(argv=None) -> str:
     if args.quick:
         res = {"sod": ((25, 50), (50, 100)), "explosion": ((10, 20), (25, 50))}
     else:
-        res = {"sod": ((50, 100, 200, 400), (50, 100, 200, 400, 800, 1600)),
+        res = {"sod": ((50, 100, 200, 400), (100, 400, 1600, 3200, 6400, 12800)),
                "explosion": ((25, 50, 100), (25, 50, 100, 200, 400))}
     t_start = time.perf_counter()
     # warm-up: compile numba kernels and build the cached radial reference outside timings
@@ -126,6 +126,10 @@ def main(argv=None) -> str:
     prof_problem, prof_n = ("explosion", 20) if args.quick else ("explosion", 50)
     profile = _profile(prof_problem, prof_n)
     total = time.perf_counter() - t_start
+    from blastfsi.plugins.iga_fluid.config import Stabilization
+    import subprocess
+    rev = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
+                         text=True, cwd=DOC.parents[2]).stdout.strip()
     cmd = "python benchmarks/fluid_vs_pyclaw.py" + (" --quick" if args.quick else "")
     machine = (f"2-core CI-class x86-64 machine, Python {platform.python_version()}, "
                f"numpy {np.__version__}")
@@ -137,13 +141,14 @@ def main(argv=None) -> str:
     text = f"""# blastfsi IGA fluid vs PyClaw
 
 Command: `{cmd}` (total {total:.0f} s, numba warm-up {warm:.1f} s excluded from the timings).
+Tree: `{rev}`; our stabilization (the solver's defaults at the time): `{Stabilization()}`.
 Machine: {machine}; PyClaw {claw_version} (classic, Fortran kernels, built with gfortran 12).
 The 2 cores are shared with other engineers' jobs: wall times carry ±30 % noise; both codes are
 single-threaded and ran in the same process, interleaved by problem.
 
 Set-up. Sod: t = 0.2, jump at x = 0.5 on [0, 1]; ours on a strip of 2 elements across (slip
-walls), p = 2, CFL 0.5, generalized-α ρ∞ = 0.5 with 3 corrector passes, SUPG (direct τ) +
-YZβ DC (defaults); PyClaw 1D, Roe with entropy fix, MC limiter, CFL 0.9. Explosion: quarter
+walls), p = 2, CFL 0.5, generalized-α ρ∞ = 0.5 with 3 corrector passes, the solver's default
+stabilization (above); PyClaw 1D, Roe with entropy fix, MC limiter, CFL 0.9. Explosion: quarter
 [0, 1]², walls on x = 0 and y = 0, outflow elsewhere, t = 0.25; PyClaw 2D Roe (4-wave,
 transverse corrections), MC, CFL 0.45 (unsplit). L¹ of density: ours on 1000+ centre-line
 points (Sod) or 4 × 4 Gauss points per element (explosion); PyClaw on its cell centres (Sod:
