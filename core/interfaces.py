@@ -94,6 +94,8 @@ class BackgroundSolver(Checkpointable):
     velocity_components: tuple[int, ...]
     #: residual rows of the momentum equations (length d), where couplings add forces
     momentum_rows: tuple[int, ...]
+    #: column of ``block`` holding the pressure [Pa] (a strong coupling needs the fluid traction)
+    pressure_component: int
     #: (n_ctrl, d) control-point locations (Greville abscissae for B-splines) [m]: a linear
     #: field sampled there and interpolated with the basis is reproduced exactly
     control_points: np.ndarray
@@ -122,11 +124,13 @@ class BackgroundSolver(Checkpointable):
     @abc.abstractmethod
     def point_residual_into(self, points: np.ndarray, weights: np.ndarray,
                             out_residual: np.ndarray, out_mass: np.ndarray) -> None:
-        """Add the Galerkin fluid residual integrated by quadrature on weighted points.
+        """Add the Galerkin fluid residual, in the quasi-linear (strong) form of
+        ``residual_into``, integrated by quadrature on weighted points.
 
         ``points`` (m, d) [m], ``weights`` (m,) [m^d]; adds to ``out_residual``
         (n_ctrl, n_fields) and to the lumped ``out_mass`` (n_ctrl, n_fields, n_fields), at the
-        α-level state. A strong coupling subtracts the fictitious fluid over the solid this way.
+        α-level state. A strong coupling subtracts the fictitious fluid over the solid this way
+        (and restores the weak form of the pressure term itself, see ``coupling/strong.py``).
         """
 
     @abc.abstractmethod

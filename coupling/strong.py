@@ -10,6 +10,18 @@ At each pass, at the α levels::
                 (weights V_P), so the solid replaces the fluid's momentum there (Eq. 20);
                 ``subtract_fluid = false`` omits it
 
+The pressure term must come out in weak form. The fluid residual is quasi-linear, ∫_Ω N_A ∂_i p,
+which over the whole domain equals −∫_Ω ∂_iN_A p + ∮_∂Ω N_A p n_i. Removing ∫_Ω_s N_A ∂_i p leaves
+∫_Ω_f N_A ∂_i p, which holds an extra traction ∮_Γs N_A p n on the solid's boundary that cancels
+the very pressure load that drives the solid (measured: a free piston reached 40% of its
+closed-form speed, and less under refinement). The weak form over the fluid,
+−∫_Ω_f ∂_iN_A p + ∮_∂Ω N_A p n_i, is restored by adding Σ_P V_P ∂_i(N_A (p − p_ref))(x_P).
+p_ref is the body's initial ambient pressure (the mean over its points at the first evaluation,
+checkpointed): the solid's stress-free state is taken in equilibrium with the air around it, so a
+body at rest in still air stays at rest instead of being squeezed by 1 atm it was never
+pre-stressed for. The penalty coupling needs no such choice: it loads the solid only through
+velocity differences.
+
 Only the momentum rows are subtracted: removing the continuity and energy rows too would leave
 control points covered by the solid with (nearly) no equation for p and T — a singular lumped
 mass that blows up at once (measured: negative T inside a slab within ~100 steps). The fictitious
@@ -41,6 +53,7 @@ class StrongSystem(CoupledSystem):
         self._internal = [np.zeros(s.block.shape) for s in solids]
         self._sub_res = np.zeros((n_ctrl, n_fields))
         self._sub_mass = np.zeros((n_ctrl, n_fields, n_fields))
+        self.reference_pressure = np.full(len(solids), np.nan)
         self._dt = None
 
     def begin_step(self, t: float, dt: float) -> None:
@@ -88,9 +101,26 @@ class StrongSystem(CoupledSystem):
                 fluid.point_residual_into(x, solid.volumes, self._sub_res, self._sub_mass)
                 res[:, self.mom] -= self._sub_res[:, self.mom]
                 mass[:, self.mom, :] -= self._sub_mass[:, self.mom, :]
+                self._add_weak_pressure(i, x, solid.volumes, res)
         res[fluid.block.fixed] = 0.0
         self._dt = dt
         return {fluid.block.name: Tangent(by_order=[None, mass])}
+
+    def _add_weak_pressure(self, body: int, points, volumes, res) -> None:
+        """Add Σ_P V_P ∂_i(N_A (p − p_ref))(x_P) to the momentum rows (module docstring)."""
+        fluid = self.background
+        idx, val, grad, inside = fluid.basis_at(points, gradients=True)
+        p_ctrl = fluid.block.qa[0][:, fluid.pressure_component]
+        p = np.einsum("pa,pa->p", val, p_ctrl[idx])
+        if np.isnan(self.reference_pressure[body]):
+            self.reference_pressure[body] = float(np.mean(p[inside])) if inside.any() else 0.0
+        p -= self.reference_pressure[body]
+        grad_p = np.einsum("pad,pa->pd", grad, p_ctrl[idx])
+        w = np.where(inside, volumes, 0.0)
+        n_ctrl = res.shape[0]
+        for i, row in enumerate(self.mom):
+            term = w[:, None] * (val * grad_p[:, i:i + 1] + grad[:, :, i] * p[:, None])
+            res[:, row] += np.bincount(idx.ravel(), weights=term.ravel(), minlength=n_ctrl)
 
     def after_pass(self, t: float, dt: float) -> None:
         p = self.alpha
@@ -103,6 +133,15 @@ class StrongSystem(CoupledSystem):
             q[2] += delta_a
             q[1][...] = new_v
             q[0] += (p.beta * dt * dt) * delta_a
+
+
+    def state_dict(self) -> dict:
+        return super().state_dict() | {"coupling/reference_pressure":
+                                       self.reference_pressure.copy()}
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        self.reference_pressure[...] = state["coupling/reference_pressure"]
 
 
 class StrongCoupling(CouplingBase):
