@@ -325,28 +325,37 @@ def matmul4_into(a, b, out):
 def inv_sqrt_db_into(m, iters, out, yk, zk, yinv, zinv, work):
     """M^(−1/2) of a 4×4 matrix with real positive eigenvalues by Denman–Beavers iteration.
 
-    Scaled by σ = tr(M)/4: Y₀ = M/σ, Z₀ = I; Y ← ½(Y + Z⁻¹), Z ← ½(Z + Y⁻¹) with the old
-    inverses; M^(−1/2) = Z/√σ. Stops after ``iters`` iterations or when Z changes by less than
-    1e-14 of its size.
+    Product form (one inverse per iteration), scaled by σ = tr(M)/4: P₀ = M/σ, Z₀ = I;
+    Z ← ½ Z (I + P⁻¹), P ← ½ (I + (P + P⁻¹)/2); P → I and Z → (M/σ)^(−1/2), so
+    M^(−1/2) = Z/√σ. This is the coupled iteration Y ← ½(Y + Z⁻¹), Z ← ½(Z + Y⁻¹) of
+    formulation-notes §a.4 with P = Y Z. Stops after ``iters`` iterations or when P is within
+    1e-13 of I. ``yk, zk, yinv, zinv`` (4, 4) and ``work`` (4, 8) are scratch.
     """
     sigma = 0.25 * (m[0, 0] + m[1, 1] + m[2, 2] + m[3, 3])
+    pk = yk
     for r in range(4):
         for c in range(4):
-            yk[r, c] = m[r, c] / sigma
+            pk[r, c] = m[r, c] / sigma
             zk[r, c] = 1.0 if r == c else 0.0
     for _ in range(iters):
-        inv4_into(yk, yinv, work)
-        inv4_into(zk, zinv, work)
-        change = 0.0
-        size = 0.0
+        inv4_into(pk, yinv, work)
+        # Z ← ½ Z (I + P⁻¹)
         for r in range(4):
             for c in range(4):
-                yk[r, c] = 0.5 * (yk[r, c] + zinv[r, c])
-                znew = 0.5 * (zk[r, c] + yinv[r, c])
-                change = max(change, abs(znew - zk[r, c]))
-                size = max(size, abs(znew))
-                zk[r, c] = znew
-        if change <= 1e-14 * size:
+                s = zk[r, c]
+                for k in range(4):
+                    s += zk[r, k] * yinv[k, c]
+                zinv[r, c] = 0.5 * s
+        dev = 0.0
+        for r in range(4):
+            for c in range(4):
+                zk[r, c] = zinv[r, c]
+                pnew = 0.25 * (pk[r, c] + yinv[r, c])
+                if r == c:
+                    pnew += 0.5
+                pk[r, c] = pnew
+                dev = max(dev, abs(pnew - (1.0 if r == c else 0.0)))
+        if dev <= 1e-13:
             break
     s = 1.0 / math.sqrt(sigma)
     for r in range(4):

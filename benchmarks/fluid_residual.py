@@ -1,0 +1,80 @@
+"""Throughput of the IGA fluid's hot loop: control-point updates per second per corrector pass.
+
+    python benchmarks/fluid_residual.py [--elements 80] [--repeat 20]
+
+A pass is one residual evaluation (``IGAFluid.residual_into``) plus the integrator's node-wise
+4×4 solve and update; the table reports both the residual alone and a full generalized-α step
+(3 passes) divided by 3. The scene is the chamber blast (a 500 MPa disc in a slip box), run
+for 20 steps first so that SUPG and DC work on real gradients. Prints a markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import numpy as np
+
+from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.system import UncoupledSystem
+from blastfsi.plugins.iga_fluid.config import (Boundaries, GasState, IGAFluidConfig, Region,
+                                               Stabilization)
+from blastfsi.plugins.iga_fluid.model import IGAFluid
+
+
+def scene(n: int, degree: int, tau: str, dc: str) -> IGAFluidConfig:
+    return IGAFluidConfig(
+        lower=(0.0, 0.0), upper=(0.2, 0.2), elements=(n, n), degree=degree,
+        ambient=GasState(p=101325.0, T=288.15),
+        regions=(Region(shape="disc", center=(0.05, 0.1), radius=0.01, p=5e8, T=3000.0),),
+        boundaries=Boundaries("slip", "slip", "slip", "slip"),
+        stabilization=Stabilization(tau=tau, dc=dc))
+
+
+def measure(n: int, degree: int, tau: str, dc: str, repeat: int) -> dict:
+    f = IGAFluid(scene(n, degree, tau, dc))
+    system = UncoupledSystem(background=f)
+    integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
+    t = 0.0
+    for _ in range(20):                                  # warm-up (compilation) + real gradients
+        dt = f.stable_dt().dt
+        integ.step(system, t, dt)
+        t += dt
+    dt = f.stable_dt().dt
+    best_r = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        f.residual_into(t, dt)
+        best_r = min(best_r, time.perf_counter() - t0)
+    best_s = np.inf
+    for _ in range(max(repeat // 3, 3)):
+        t0 = time.perf_counter()
+        integ.step(system, t, dt)
+        best_s = min(best_s, time.perf_counter() - t0)
+        t += dt
+    return {"n_ctrl": f.n_ctrl, "residual_s": best_r, "pass_s": best_s / 3.0}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--elements", type=int, default=80)
+    ap.add_argument("--repeat", type=int, default=20)
+    args = ap.parse_args()
+    n = args.elements
+    print(f"machine: {platform.processor() or platform.machine()}, Python "
+          f"{platform.python_version()}, numba threads: 1 (serial kernel)")
+    print()
+    print("| grid | p | τ | DC | control points | residual [ms] | pass [ms] "
+          "| updates/s per pass (residual only) | updates/s per pass (full pass) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for degree, tau, dc in [(2, "direct", "yzb"), (2, "scalar", "yzb"), (2, "none", "none"),
+                            (1, "direct", "yzb"), (3, "direct", "yzb")]:
+        r = measure(n, degree, tau, dc, args.repeat)
+        print(f"| {n}×{n} | {degree} | {tau} | {dc} | {r['n_ctrl']} | "
+              f"{1e3 * r['residual_s']:.1f} | {1e3 * r['pass_s']:.1f} | "
+              f"{r['n_ctrl'] / r['residual_s']:.3g} | {r['n_ctrl'] / r['pass_s']:.3g} |")
+
+
+if __name__ == "__main__":
+    main()
