@@ -141,7 +141,16 @@ class Simulation:
 
     def choose_dt(self) -> float:
         limits = self.system.stable_dt()
+        previous = self.dt_limit
         self.dt_limit = min(limits) if limits else None
+        if self.dt_limit is not None and (previous is None
+                                          or previous.reason != self.dt_limit.reason):
+            log.info("step %d: the stable time step is set by %s (%.3g s)", self.step_index,
+                     self.dt_limit.reason, self.dt_limit.dt)
+        if (self.time_config.dt is not None and self.dt_limit is not None
+                and self.time_config.dt > self.dt_limit.dt and previous is None):
+            log.warning("the fixed dt %.3g s exceeds the stable estimate %.3g s (%s)",
+                        self.time_config.dt, self.dt_limit.dt, self.dt_limit.reason)
         if self.time_config.dt is not None:
             dt = self.time_config.dt
         else:
