@@ -24,10 +24,10 @@ def neighbours(points: np.ndarray, nodes: np.ndarray, a: float, rect: bool,
     """CSR lists (offsets (m+1,), nbr (nnz,)) of nodes with φ_a(x_p − x_I) > 0."""
     tree = tree or scipy.spatial.cKDTree(nodes)
     radius = a * np.sqrt(2.0) if rect else a
-    lists = tree.query_ball_point(points, radius * (1 + 1e-12))
-    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
-    nbr = np.fromiter((i for x in lists for i in x), dtype=np.int64, count=int(counts.sum()))
-    rows = np.repeat(np.arange(len(points)), counts)
+    ptree = scipy.spatial.cKDTree(points)
+    pairs = ptree.sparse_distance_matrix(tree, radius * (1 + 1e-12), output_type="ndarray")
+    rows = pairs["i"].astype(np.int64)
+    nbr = pairs["j"].astype(np.int64)
     z = (points[rows] - nodes[nbr]) / a
     keep = (np.abs(z).max(axis=1) < 1.0) if rect else (np.linalg.norm(z, axis=1) < 1.0)
     rows, nbr = rows[keep], nbr[keep]
