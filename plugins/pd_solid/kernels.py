@@ -143,7 +143,10 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
     M_i = Σ_j ω_ij Q(ξ_ij) Q(ξ_ij)ᵀ V_j;  φ_ij = (ω_ij/δ) [M_i⁺ Q(ξ_ij)]_{1:2}  (notes §c.2),
     M_i⁺ the pseudo-inverse that drops eigenvalues ≤ ``tol`` (truncated SVD: M is symmetric
     positive semi-definite, so its singular values are its eigenvalues). ``rank_out[i]`` is the
-    number of eigenvalues kept (k = 2 or 5 for a sound family).
+    number of eigenvalues of M_i above ``tol`` (k = 2 or 5 for a sound family). Where the rank
+    is below k, the weights fall back to the linear basis (the leading 2×2 block of M_i, itself
+    truncated): dropping an eigenvector of the full M would mix quadratic and linear parts and
+    lose linear consistency (and with it the balance of moments).
     """
     n = x.shape[0]
     k = 2 if order == 1 else 5
@@ -153,6 +156,8 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
         v = np.empty((k, k))
         pinv = np.empty((2, k))
         q = np.empty(k)
+        m2 = np.empty((2, 2))
+        v2 = np.empty((2, 2))
         lo = ch * n // nchunk
         hi = (ch + 1) * n // nchunk
         for i in range(lo, hi):
@@ -166,18 +171,37 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
                 for r in range(k):
                     for s in range(k):
                         m[r, s] += w * q[r] * q[s]
+            l00 = m[0, 0]
+            l01 = m[0, 1]
+            l11 = m[1, 1]
             sym_eig_into(m, v, k)
             rank = 0
             for r in range(2):
                 for s in range(k):
                     pinv[r, s] = 0.0
             for e in range(k):
-                lam = m[e, e]
-                if lam > tol:
+                if m[e, e] > tol:
                     rank += 1
+            if rank == k:
+                for e in range(k):
+                    lam = m[e, e]
                     for r in range(2):
                         for s in range(k):
                             pinv[r, s] += v[r, e] * v[s, e] / lam
+            else:
+                # rank-deficient family: fall back to the linear basis (the top-left 2×2 block
+                # of M), truncated in turn; keeps linear consistency where it can be had
+                m2[0, 0] = l00
+                m2[0, 1] = l01
+                m2[1, 0] = l01
+                m2[1, 1] = l11
+                sym_eig_into(m2, v2, 2)
+                for e in range(2):
+                    lam = m2[e, e]
+                    if lam > tol:
+                        for r in range(2):
+                            for s in range(2):
+                                pinv[r, s] += v2[r, e] * v2[s, e] / lam
             rank_out[i] = rank
             for b in range(offsets[i], offsets[i + 1]):
                 j = nbr[b]
@@ -257,19 +281,68 @@ def tl_velocity_gradient_into(f, fdot, l_out, j_out):
 
 
 @njit(cache=True, parallel=True)
-def cauchy_in_plane_into(cauchy, out):
-    """The in-plane 2×2 block of the 3×3 Cauchy stress per pair."""
-    npair = cauchy.shape[0]
+def midpoint_rate_into(g, c, dt, out):
+    """Velocity gradient of the step from an increment gradient (Hughes–Winget midpoint).
+
+    ``g`` (n_pairs, 2, 2) is G = ∂Δd/∂x_α, the gradient of the step's displacement increment in
+    the configuration where the weights live (x_α = x_n + α_f Δd). With c = α_f − ½ the midpoint
+    configuration is x_mid = x_α − c Δd, and L = (1/Δt) ∂Δd/∂x_mid = (1/Δt) G (I − c G)⁻¹.
+    A rigid rotation gives a skew L exactly (the Cayley transform), and for small strains the
+    stress increment is C : sym(Δε) of the true increment, so no energy is made or lost.
+    """
+    npair = g.shape[0]
+    inv_dt = 1.0 / dt
     for p in prange(npair):
-        out[p, 0, 0] = cauchy[p, 0, 0]
-        out[p, 0, 1] = cauchy[p, 0, 1]
-        out[p, 1, 0] = cauchy[p, 1, 0]
-        out[p, 1, 1] = cauchy[p, 1, 1]
+        a00 = 1.0 - c * g[p, 0, 0]
+        a01 = -c * g[p, 0, 1]
+        a10 = -c * g[p, 1, 0]
+        a11 = 1.0 - c * g[p, 1, 1]
+        det = a00 * a11 - a01 * a10
+        i00 = a11 / det
+        i01 = -a01 / det
+        i10 = -a10 / det
+        i11 = a00 / det
+        for r in range(2):
+            g0 = g[p, r, 0]
+            g1 = g[p, r, 1]
+            out[p, r, 0] = (g0 * i00 + g1 * i10) * inv_dt
+            out[p, r, 1] = (g0 * i01 + g1 * i11) * inv_dt
+
+
+@njit(cache=True, parallel=True)
+def jacobian_ratio_into(g, alpha, out):
+    """J_{n+1}/J_n = det(I + (1 − α) G) / det(I − α G) per point, G = ∂Δd/∂x_α (n, 2, 2)."""
+    n = g.shape[0]
+    for i in prange(n):
+        b = 1.0 - alpha
+        num = (1.0 + b * g[i, 0, 0]) * (1.0 + b * g[i, 1, 1]) - b * b * g[i, 0, 1] * g[i, 1, 0]
+        den = ((1.0 - alpha * g[i, 0, 0]) * (1.0 - alpha * g[i, 1, 1])
+               - alpha * alpha * g[i, 0, 1] * g[i, 1, 0])
+        out[i] = num / den
+
+
+@njit(cache=True, parallel=True)
+def level_stress_into(cauchy_old, cauchy_new, alpha, out):
+    """In-plane Cauchy stress at the α-level, σ_n + α (σ_{n+1} − σ_n), per pair (n_pairs, 2, 2).
+
+    The material advances σ over the whole step; the force is wanted at t_n + α_f Δt, where the
+    displacement is d_n + α_f (d_{n+1} − d_n). Using σ_{n+1} there instead acts like a backward
+    step on the stiffness and damps every mode at first order in ωΔt.
+    """
+    npair = cauchy_new.shape[0]
+    for p in prange(npair):
+        for a in range(2):
+            for b in range(2):
+                o = cauchy_old[p, a, b]
+                out[p, a, b] = o + alpha * (cauchy_new[p, a, b] - o)
 
 
 @njit(cache=True, parallel=True)
 def piola_into(cauchy, f, jac, out):
-    """First Piola–Kirchhoff stress P = J σ F⁻ᵀ per pair (in-plane block; plane strain)."""
+    """First Piola–Kirchhoff stress P = J σ F⁻ᵀ per pair (in-plane block; plane strain).
+
+    ``cauchy`` may be (n_pairs, 3, 3) or its in-plane block (n_pairs, 2, 2).
+    """
     npair = f.shape[0]
     for p in prange(npair):
         det = jac[p]

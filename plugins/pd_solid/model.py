@@ -38,6 +38,8 @@ log = logging.getLogger(__name__)
 BROKEN = 1.0 - 1e-12
 #: point damage from which a point counts as lost in the normalised mass loss (paper Eq. 24)
 MASS_LOSS_DAMAGE = 0.99
+#: ρ∞ assumed when no time configuration is given (the project's default)
+DEFAULT_RHO_INF = 0.5
 #: Poisson ratio implied by the bond-based model in plane strain
 PMB_POISSON = 0.25
 
@@ -53,6 +55,9 @@ class PDSolid(ForegroundSolid):
         self.material = material
         self.damage_model = damage
         self.time_config = time_config
+        rho_inf = float(getattr(time_config, "rho_inf", DEFAULT_RHO_INF))
+        #: level of the force in the step, t_n + α_f Δt (generalized-α, α_f = 1/(1 + ρ∞))
+        self.alpha_f = 1.0 / (1.0 + rho_inf)
         cloud = cloud if cloud is not None else config.geometry.build("geometry")
         if cloud.dim != 2:
             raise SceneError("geometry", "the PD solid is two-dimensional", value=cloud.dim)
@@ -125,6 +130,8 @@ class PDSolid(ForegroundSolid):
         first = own < self._nbr
         self._pair_dir[self._pair_of[first]] = np.nonzero(first)[0]
         self._x = np.empty((n, 2))
+        self._d_n = np.zeros((n, 2))     # committed displacement d_n
+        self._dinc = np.zeros((n, 2))
         self._force_work = np.empty((n, 2))
         self._have_trial = False
         self._last_dt = 0.0
@@ -174,18 +181,26 @@ class PDSolid(ForegroundSolid):
                                    self._nbr, self._omega_ref, self.delta, self.config.rk_order,
                                    self._tol, self._phi_ref, self._rank)
         if check:
-            bad = np.nonzero(self._rank < self._k)[0]
+            counts = self.fam.counts()
+            bad = np.nonzero(self._rank < 2)[0]
             if len(bad):
                 i = int(bad[0])
                 raise SceneError(
-                    "geometry", f"{len(bad)} point(s) have a degenerate family; point {i} at "
-                    f"{self.reference_positions[i]} has {self.fam.counts()[i]} neighbours and "
-                    f"moment-matrix rank {self._rank[i]} < {self._k} "
-                    f"(rk_order = {self.config.rk_order}, horizon_factor = "
-                    f"{self.config.horizon_factor})",
+                    "geometry", f"{len(bad)} point(s) have a degenerate family (no 2D gradient "
+                    f"can be formed); point {i} at {self.reference_positions[i]} has "
+                    f"{counts[i]} neighbours and moment-matrix rank {self._rank[i]} < 2 "
+                    f"(horizon_factor = {self.config.horizon_factor})",
                     value=int(self._rank[i]),
-                    hint="increase horizon_factor, use rk_order = 1, or make the body at least "
-                         "a few spacings thick")
+                    hint="increase horizon_factor, or make the body at least a few spacings "
+                         "thick (a single row of points has collinear bonds)")
+            weak = np.nonzero(self._rank < self._k)[0]
+            if len(weak):
+                i = int(weak[0])
+                log.warning("%d point(s) have a rank-deficient moment matrix for rk_order = %d "
+                            "(e.g. point %d at %s: %d neighbours, rank %d < %d); the truncated "
+                            "inverse keeps linear but not quadratic consistency there",
+                            len(weak), self.config.rk_order, i, self.reference_positions[i],
+                            counts[i], self._rank[i], self._k)
 
     def _init_correspondence(self):
         n, npair, ndir = self.n, self.fam.n_pairs, self.fam.n_directed
@@ -193,8 +208,8 @@ class PDSolid(ForegroundSolid):
         self._hist_old = mat.initial_history(npair)
         self._hist_new = {k: v.copy() for k, v in self._hist_old.items()}
         self._cauchy = np.zeros((npair, 3, 3))
+        self._cauchy_old = np.zeros((npair, 3, 3))
         self._stress = np.zeros((npair, 2, 2))       # σ (SL) or P (TL), in-plane
-        self._stress_old = np.zeros((npair, 2, 2))
         self._grad_pair = np.zeros((npair, 2, 2))    # L (SL) or Ḟ (TL)
         self._lvel = np.zeros((npair, 2, 2))         # L per pair
         self._n_work = np.zeros((n, 2, 2))
@@ -206,6 +221,8 @@ class PDSolid(ForegroundSolid):
             self._f_node = np.zeros((n, 2, 2))
             self._f_pair = np.zeros((npair, 2, 2))
             self._j_pair = np.ones(npair)
+            self._sig_level = np.zeros((npair, 2, 2))
+            self._df_pair = np.zeros((npair, 2, 2))
         else:
             self._current_kernel = self.config.kernel_frame == "current"
             # reference-frame kernel: share the reference weights (kept damaged by accept_step)
@@ -281,18 +298,10 @@ class PDSolid(ForegroundSolid):
         K.shape_mass_into(self._omega0, vol, self._offsets, self._nbr, self._m)
         K.rk_gradient_weights_into(x, vol, self._offsets, self._nbr, self._omega, self.delta,
                                    self.config.rk_order, self._tol, self._phi, self._rank_cur)
-        K.nodal_gradient_into(qa[1], vol, self._offsets, self._nbr, self._phi, self._g_node)
-        K.bond_gradient_into(qa[1], x, self._pairs, self._g_node, self._lvel)
-        self.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
-                                         self._cauchy)
-        K.cauchy_in_plane_into(self._cauchy, self._stress)
+        self._stress_update(self._increment(qa), dt)
+        K.level_stress_into(self._cauchy_old, self._cauchy, self.alpha_f, self._stress)
         K.bond_force_into(self._stress, x, vol, self._offsets, self._nbr, self._pair_of,
                           self._rev, self._omega, self._m, self._phi, self._n_work, out)
-        g = self._g_node
-        np.add(g[:, 0, 0], g[:, 1, 1], out=self._jac_trial)
-        self._jac_trial *= dt
-        self._jac_trial += 1.0
-        self._jac_trial *= self._jac
 
     def _force_tl(self, qa, dt, out):
         y = self._x
@@ -300,32 +309,70 @@ class PDSolid(ForegroundSolid):
         np.add(X, qa[0], out=y)
         K.nodal_gradient_into(y, self.volumes, self._offsets, self._nbr, self._phi_ref,
                               self._f_node)
-        K.nodal_gradient_into(qa[1], self.volumes, self._offsets, self._nbr, self._phi_ref,
-                              self._g_node)
         K.bond_gradient_into(y, X, self._pairs, self._f_node, self._f_pair)
-        K.bond_gradient_into(qa[1], X, self._pairs, self._g_node, self._grad_pair)
-        K.tl_velocity_gradient_into(self._f_pair, self._grad_pair, self._lvel, self._j_pair)
-        self.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
-                                         self._cauchy)
-        K.piola_into(self._cauchy, self._f_pair, self._j_pair, self._stress)
+        self._stress_update(self._increment(qa), dt)
+        K.level_stress_into(self._cauchy_old, self._cauchy, self.alpha_f, self._sig_level)
+        K.piola_into(self._sig_level, self._f_pair, self._j_pair, self._stress)
         K.bond_force_into(self._stress, X, self.volumes, self._offsets, self._nbr,
                           self._pair_of, self._rev, self._omega_ref, self._m0_ref,
                           self._phi_ref, self._n_work, out)
-        f = self._f_node
-        np.multiply(f[:, 0, 0], f[:, 1, 1], out=self._jac_trial)
-        self._jac_trial -= f[:, 0, 1] * f[:, 1, 0]
+
+    def _stress_update(self, dinc, dt):
+        """Trial stress σ_{n+1} from the step's displacement increment Δd (n, 2).
+
+        G = ∂Δd/∂x_α from the weights of the last evaluation (SL: current φ̂ and volumes at x_α;
+        TL: G = ΔF F_α⁻¹), the midpoint rate L = G (I − (α_f − ½) G)⁻¹/Δt, then the material.
+        Also the trial J_{n+1}.
+        """
+        if self.total_lagrangian:
+            K.nodal_gradient_into(dinc, self.volumes, self._offsets, self._nbr, self._phi_ref,
+                                  self._g_node)
+            K.bond_gradient_into(dinc, self.reference_positions, self._pairs, self._g_node,
+                                 self._df_pair)
+            K.tl_velocity_gradient_into(self._f_pair, self._df_pair, self._grad_pair,
+                                        self._j_pair)
+        else:
+            K.nodal_gradient_into(dinc, self._vol_cur, self._offsets, self._nbr, self._phi,
+                                  self._g_node)
+            K.bond_gradient_into(dinc, self._x, self._pairs, self._g_node, self._grad_pair)
+        K.midpoint_rate_into(self._grad_pair, self.alpha_f - 0.5, dt, self._lvel)
+        self.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
+                                         self._cauchy)
+        if self.total_lagrangian:
+            f = self._f_node
+            np.multiply(f[:, 0, 0], f[:, 1, 1], out=self._jac_trial)
+            self._jac_trial -= f[:, 0, 1] * f[:, 1, 0]
+        else:
+            # G_node = ∂Δd/∂x_α per point: J_{n+1}/J_n = det(I + (1−α)G)/det(I − αG)
+            K.jacobian_ratio_into(self._g_node, self.alpha_f, self._jac_trial)
+            self._jac_trial *= self._jac
+
+    def _increment(self, qa) -> np.ndarray:
+        """The step's displacement increment Δd = (d_α − d_n)/α_f (n, 2)."""
+        buf = self._dinc
+        np.subtract(qa[0], self._d_n, out=buf)
+        buf *= 1.0 / self.alpha_f
+        return buf
 
     def accept_step(self, t_new: float, dt: float) -> None:
         if not self._have_trial:
+            np.copyto(self._d_n, self.block.q[0])
             return
         self._have_trial = False
         if self.bond_based:
+            np.copyto(self._d_n, self.block.q[0])
             self._accept_pmb()
             return
+        # the committed stress follows the final displacement d_{n+1}, not the last pass's
+        # iterate: committing the latter makes the 3-pass scheme weakly unstable (|λ| = 1.007 at
+        # ωΔt = 0.9, docs/verification/pd_solid.md)
+        np.subtract(self.block.q[0], self._d_n, out=self._dinc)
+        self._stress_update(self._dinc, dt)
+        np.copyto(self._d_n, self.block.q[0])
         self._accumulate_stress_work(dt)
         for key, new in self._hist_new.items():
             np.copyto(self._hist_old[key], new)
-        np.copyto(self._stress_old, self._stress)
+        np.copyto(self._cauchy_old, self._cauchy)
         np.copyto(self._jac, self._jac_trial)
         if self.damage_model is not None:
             self.damage_model.update_damage_into(self._cauchy, self._hist_new, self._damage,
@@ -358,17 +405,23 @@ class PDSolid(ForegroundSolid):
             self._damage_grew()
 
     def _accumulate_stress_work(self, dt):
-        """Stress power integrated over the step: Σ_p C_p ½(S_n + S_{n+1}) : G_p Δt."""
+        """Stress power over the step: Σ_p C_p J_p ½(σ_n + σ_{n+1}) : L_p Δt.
+
+        C_p = V_i V_j ω_p (1/m_i + 1/m_j) are the pair weights of the force (current volumes and
+        weights in SL; reference ones and J_p = det F_p in TL), L_p the step's rate.
+        """
         p = self._pair_dir
         i, j = self._pairs[:, 0], self._pairs[:, 1]
         if self.total_lagrangian:
-            vol, m, omega, grad = self.volumes, self._m0_ref, self._omega_ref, self._grad_pair
+            vol, m, omega = self.volumes, self._m0_ref, self._omega_ref
         else:
-            vol, m, omega, grad = self._vol_cur, self._m, self._omega, self._lvel
+            vol, m, omega = self._vol_cur, self._m, self._omega
         safe = np.where(m > 0, m, np.inf)
         c = vol[i] * vol[j] * omega[p] * (1.0 / safe[i] + 1.0 / safe[j])
-        s_mid = 0.5 * (self._stress_old + self._stress)
-        self.stress_work += float(dt * np.einsum("p,pab,pab->", c, s_mid, grad))
+        if self.total_lagrangian:
+            c = c * self._j_pair
+        s_mid = 0.5 * (self._cauchy_old[:, :2, :2] + self._cauchy[:, :2, :2])
+        self.stress_work += float(dt * np.einsum("p,pab,pab->", c, s_mid, self._lvel))
 
     def stable_dt(self) -> DtLimit:
         c = self.wave_speed()
@@ -421,10 +474,13 @@ class PDSolid(ForegroundSolid):
         if self.bond_based:
             return out
         tmp = np.empty(self.n)
-        stress = self._hist_old.get("stress")
-        rot = self._hist_old.get("rotation")
-        if stress is None:
-            return out
+        for a in range(3):
+            for b in range(3):
+                K.point_average_into(self._omega0_ref, self.volumes, self._offsets, self._nbr,
+                                     self._pair_of, np.ascontiguousarray(self._cauchy_old[:, a, b]),
+                                     self._m0_ref, tmp)
+                out[:, a, b] = tmp
+        return out
         # committed rotated Cauchy stress σ = R σ̂ Rᵀ
         sig = stress if rot is None else np.einsum("pab,pbc,pdc->pad", rot, stress, rot)
         for a in range(3):
@@ -480,7 +536,7 @@ class PDSolid(ForegroundSolid):
         if not self.bond_based:
             for key, arr in self._hist_old.items():
                 state[f"history/{key}"] = arr.copy()
-            state["stress_old"] = self._stress_old.copy()
+            state["cauchy_old"] = self._cauchy_old.copy()
         return state
 
     def load_state_dict(self, state: dict) -> None:
@@ -495,8 +551,9 @@ class PDSolid(ForegroundSolid):
             for key, arr in self._hist_old.items():
                 arr[...] = state[f"history/{key}"]
                 self._hist_new[key][...] = arr
-            self._stress_old[...] = state["stress_old"]
+            self._cauchy_old[...] = state["cauchy_old"]
         self._have_trial = False
+        np.copyto(self._d_n, self.block.q[0])
         if self.bond_based:
             self._update_pmb_coef()
         else:

@@ -51,6 +51,10 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
         u, s, vt = np.linalg.svd(m)
         keep = s > tol
         rank_out[i] = int(keep.sum())
+        if keep.sum() < k:   # linear fallback on the leading 2×2 block
+            q, m = q[:, :2], m[:2, :2]
+            u, s, vt = np.linalg.svd(m)
+            keep = s > tol
         pinv = (vt[keep].T / s[keep]) @ u[:, keep].T
         phi_out[sl] = (omega[sl] / delta)[:, None] * (q @ pinv.T)[:, :2]
 
@@ -76,8 +80,18 @@ def tl_velocity_gradient_into(f, fdot, l_out, j_out):
     l_out[...] = fdot @ np.linalg.inv(f)
 
 
-def cauchy_in_plane_into(cauchy, out):
-    out[...] = cauchy[:, :2, :2]
+def midpoint_rate_into(g, c, dt, out):
+    a = np.eye(2)[None] - c * g
+    out[...] = g @ np.linalg.inv(a) / dt
+
+
+def jacobian_ratio_into(g, alpha, out):
+    eye = np.eye(2)[None]
+    out[:] = np.linalg.det(eye + (1 - alpha) * g) / np.linalg.det(eye - alpha * g)
+
+
+def level_stress_into(cauchy_old, cauchy_new, alpha, out):
+    out[...] = (1 - alpha) * cauchy_old[:, :2, :2] + alpha * cauchy_new[:, :2, :2]
 
 
 def piola_into(cauchy, f, jac, out):

@@ -60,12 +60,13 @@ def solid_config(geometry, **kw):
     return from_mapping(PDSolidConfig, {"geometry": geometry, **kw}, "solid")
 
 
-def rectangle_solid(lower, upper, h, material=None, damage=None, cloud=None, **kw):
+def rectangle_solid(lower, upper, h, material=None, damage=None, cloud=None, rho_inf=0.5, **kw):
     from blastfsi.plugins.pd_solid.model import PDSolid
 
     cfg = solid_config({"shape": "rectangle", "lower": list(lower), "upper": list(upper),
                         "spacing": h}, **kw)
-    return PDSolid(cfg, material or SmallStrainElastic(), damage, None, cloud=cloud)
+    time = types.SimpleNamespace(rho_inf=rho_inf)   # the part of TimeConfig the solid reads
+    return PDSolid(cfg, material or SmallStrainElastic(), damage, time, cloud=cloud)
 
 
 def jittered_cloud(lower, upper, h, jitter, seed):
@@ -83,6 +84,7 @@ def run(solid, steps, dt, rho_inf=0.5, passes=3, callback=None):
     from blastfsi.core.integrator import GeneralizedAlpha
     from blastfsi.core.system import UncoupledSystem
 
+    assert abs(solid.alpha_f - 1.0 / (1.0 + rho_inf)) < 1e-15, "build the solid with this rho_inf"
     system = UncoupledSystem(solids=[solid])
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
     t = 0.0
@@ -98,6 +100,18 @@ def run(solid, steps, dt, rho_inf=0.5, passes=3, callback=None):
 def kinetic(solid):
     v = solid.block.q[1]
     return 0.5 * float(np.sum(solid.masses[:, None] * v * v))
+
+
+@pytest.fixture(autouse=True)
+def _one_numba_thread():
+    """Run these small problems on one numba thread: on the shared 2-core CI machine the
+    thread barriers of ~15 parallel kernels per evaluation cost more than they save (4× here)."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
 
 
 @pytest.fixture(scope="session")

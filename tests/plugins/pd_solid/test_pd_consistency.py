@@ -27,8 +27,7 @@ def _weights(cloud, order, support="rectangular"):
     phi, rank = np.empty((nd, 2)), np.empty(len(X), np.int64)
     K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order,
                                1e-6 * fam.delta ** 2, phi, rank)
-    assert rank.min() == (5 if order == 2 else 2)
-    return fam, phi
+    return fam, phi, rank
 
 
 def _grad(values, cloud, fam, phi):
@@ -47,7 +46,7 @@ def _interior(X, margin):
        support=st.sampled_from(["rectangular", "circular"]))
 def test_quadratic_fields_exact_in_the_interior(pdh, seed, jitter, c, support):
     cloud = pdh.jittered_cloud(LOWER, UPPER, H, jitter, seed)
-    fam, phi = _weights(cloud, 2, support)
+    fam, phi, rank = _weights(cloud, 2, support)
     X = cloud.positions / H   # polynomial in units of h so every term matters
     a, b = np.array(c[:6]), np.array(c[6:])
 
@@ -65,6 +64,9 @@ def test_quadratic_fields_exact_in_the_interior(pdh, seed, jitter, c, support):
     exact = np.stack([dp(a), dp(b)], axis=1)
     inner = _interior(cloud.positions, fam.delta + 0.3 * H)
     assert inner.sum() > 10
+    # a corner family of a jittered cloud can be rank-deficient for the quadratic basis (the
+    # truncated inverse then drops a direction); the interior never is
+    assert rank[inner].min() == 5
     scale = max(np.abs(exact).max(), 1.0 / H)
     err = np.abs(g - exact)[inner].max() / scale
     assert err <= TOL, f"quadratic gradient error {err:.2e} in the interior"
@@ -75,7 +77,8 @@ def test_quadratic_fields_exact_in_the_interior(pdh, seed, jitter, c, support):
        c=st.lists(coef, min_size=6, max_size=6), order=st.sampled_from([1, 2]))
 def test_linear_fields_exact_everywhere(pdh, seed, jitter, c, order):
     cloud = pdh.jittered_cloud(LOWER, UPPER, H, jitter, seed)
-    fam, phi = _weights(cloud, order)
+    fam, phi, rank = _weights(cloud, order)
+    assert rank.min() == (5 if order == 2 else 2)
     X = cloud.positions
     A = np.array(c[:4]).reshape(2, 2)
     vals = X @ A.T + np.array(c[4:])
@@ -105,21 +108,21 @@ def test_affine_maps_give_exact_bond_kinematics(pdh, seed, jitter, a, variant):
     frame = "reference" if variant == "sl_reference" else "current"
     s = pdh.rectangle_solid(LOWER, UPPER, H, cloud=cloud, update=update, kernel_frame=frame)
     X = s.reference_positions
+    # from d_n = 0 the step's increment is Δd = d_α/α_f; y_α = A X + c
     disp = X @ (A - np.eye(2)).T + np.array([0.3 * H, -0.2 * H])
-    B = np.array([[0.3, -1.2], [0.7, 0.1]]) * 1e2  # 1/s, arbitrary
-    vel = (X + disp) @ B.T + np.array([1.0, 2.0])
     s.block.qa[0][...] = disp
-    s.block.qa[1][...] = vel
     out = np.zeros_like(disp)
     s.internal_force_into(0.0, 1e-8, out)
+    # exact: ∂Δd/∂x_α = (A − I) A⁻¹ / α_f for every point and bond
+    G = (A - np.eye(2)) @ np.linalg.inv(A) / s.alpha_f
     if update == "total_lagrangian":
         for arr in (s._f_node, s._f_pair):
             err = np.abs(arr - A[None]).max()
             assert err <= TOL, f"F error {err:.2e}"
-        # L = Ḟ F⁻¹ with Ḟ = B A: L = B
-        err = np.abs(s._lvel - B[None]).max() / np.abs(B).max()
+        arrays = (s._grad_pair,)
     else:
         assert s._rank_cur.min() == 5
-        err = max(np.abs(s._g_node - B[None]).max(), np.abs(s._lvel - B[None]).max())
-        err /= np.abs(B).max()
-    assert err <= TOL, f"velocity gradient error {err:.2e}"
+        arrays = (s._g_node, s._grad_pair)
+    for arr in arrays:
+        err = np.abs(arr - G[None]).max() / max(np.abs(G).max(), 1e-3)
+        assert err <= TOL, f"increment gradient error {err:.2e}"

@@ -116,8 +116,11 @@ def test_total_lagrangian_force_is_minus_energy_gradient():
 
 @pytest.mark.parametrize("variant", ["sl", "tl"])
 def test_rigid_rotation_leaves_no_stress(pdh, variant):
-    """A body rotated rigidly by 90° in 1000 steps (exact rigid kinematics imposed at the α-level)
-    keeps every bond stress below 1e-8·E."""
+    """A body rotated rigidly by 90° in 1000 steps keeps every bond stress below 1e-8·E.
+
+    The end-of-step states are exact rotations; the α-level state is the integrator's linear
+    interpolation between them. The step's rate is taken on the midpoint configuration
+    (Hughes–Winget), where a rigid rotation's increment gradient is exactly skew."""
     from blastfsi.core.integrator import AlphaParameters
     from blastfsi.plugins.materials.config import ElasticConfig
     from blastfsi.plugins.materials.model import HypoelasticMaterial
@@ -130,13 +133,17 @@ def test_rigid_rotation_leaves_no_stress(pdh, variant):
     omega = (np.pi / 2) / (steps * dt)
     af = AlphaParameters.from_rho_inf(0.5).alpha_f
     f = np.zeros_like(X)
-    for k in range(steps):
-        th = omega * dt * (k + af)
+    def rotated(th):
         Rm = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-        x = c + (X - c) @ Rm.T
-        s.block.qa[0][...] = x - X
-        s.block.qa[1][...] = omega * np.column_stack([-(x[:, 1] - c[1]), x[:, 0] - c[0]])
+        return c + (X - c) @ Rm.T - X
+
+    for k in range(steps):
+        d0, d1 = rotated(omega * dt * k), rotated(omega * dt * (k + 1))
+        # the integrator's α-level: d_α = d_n + α_f (d_{n+1} − d_n) (a chord, not a rotation)
+        s.block.qa[0][...] = d0 + af * (d1 - d0)
+        s.block.qa[1][...] = (d1 - d0) / dt
         s.internal_force_into(k * dt, dt, f)
+        s.block.q[0][...] = d1    # the end-of-step state the solid commits
         s.accept_step((k + 1) * dt, dt)
     E = pdh.STEEL["youngs_modulus"]
     assert np.abs(s._cauchy).max() <= 1e-8 * E
