@@ -37,21 +37,27 @@ log = logging.getLogger(__name__)
 ORDER = {"linear": 1, "quadratic": 2}
 
 
-def grid_geometry(geometry, path="geometry"):
-    """(PointCloud, Cells) of a rectangle or hollow square: nodes at grid-cell centroids."""
+def body_geometry(geometry, path="geometry"):
+    """(PointCloud, Cells) of a PD-generator geometry: nodes and their smoothing cells."""
     cloud = geometry.build(path)
     if geometry.shape == "rectangle":
         size = np.subtract(geometry.upper, geometry.lower)
         n = np.rint(size / geometry.spacing)
         hx, hy = size / n
+        cells = cellmod.grid_cells(cloud.positions, hx, hy)
     elif geometry.shape == "hollow_square":
         hx = hy = geometry.outer / round(geometry.outer / geometry.spacing)
+        cells = cellmod.grid_cells(cloud.positions, hx, hy)
+    elif geometry.shape == "annulus":
+        cells = cellmod.annulus_cells(geometry.center, geometry.r_inner, geometry.r_outer,
+                                      geometry.spacing)
     else:
-        raise SceneError(f"{path}.shape", "the RKPM solid builds its smoothing cells from grid "
-                         "clouds only", value=geometry.shape,
-                         hint="use shape = 'rectangle' or 'hollow_square', or pass cloud and "
-                              "cells from Python")
-    return cloud, cellmod.grid_cells(cloud.positions, hx, hy)
+        cells = cellmod.mesh_cells(geometry.path)
+    if cells.n != cloud.n:
+        raise SceneError(path, f"{cells.n} smoothing cells for {cloud.n} nodes",
+                         value=geometry.shape, hint="report this: the cell and node "
+                         "generators disagree")
+    return cloud, cells
 
 
 class RKPMSolid(ForegroundSolid):
@@ -67,7 +73,7 @@ class RKPMSolid(ForegroundSolid):
         if (cloud is None) != (cells is None):
             raise ValueError("pass both cloud and cells, or neither")
         if cloud is None:
-            cloud, cells = grid_geometry(config.geometry)
+            cloud, cells = body_geometry(config.geometry)
         if damage is not None:
             needed = getattr(damage, "requires_history", ())
             missing = [k for k in needed if k not in material.history_layout()]

@@ -30,14 +30,6 @@ def test_registered():
     assert "rkpm" in get_registry().names("solid")
 
 
-def test_unsupported_geometry_is_a_scene_error(steel):
-    cfg = from_mapping(RKPMSolidConfig, {"geometry": {"shape": "annulus", "center": [0, 0],
-                                                      "r_inner": 0.1, "r_outer": 0.2,
-                                                      "spacing": 0.02}})
-    with pytest.raises(SceneError, match="grid clouds"):
-        get_registry().build("solid", "rkpm", cfg, steel, None, None)
-
-
 def test_bad_tables():
     with pytest.raises(SceneError, match="did you mean 'support_factor'"):
         from_mapping(RKPMSolidConfig, {"geometry": GEOM, "suport_factor": 2.0}, "bodies[0].solid")
