@@ -51,8 +51,9 @@ def _doc(text, units=None):
 class RKPMSolidConfig:
     """A reproducing-kernel particle body (issue #7)."""
 
-    geometry: GeometryConfig = attrs.field(metadata=_doc("shape and spacing (rectangle or "
-                                                         "hollow_square: grid cells)"))
+    geometry: GeometryConfig = attrs.field(metadata=_doc("shape and spacing (any PD-generator "
+                                                         "shape; its cells are the smoothing "
+                                                         "cells)"))
     name: str = attrs.field(default="rkpm", metadata=_doc("block name suffix (body:<name>)"))
     basis: Literal["linear", "quadratic"] = attrs.field(
         default="linear", metadata=_doc("RK basis: linear (3 terms) or quadratic (6 terms)"))
