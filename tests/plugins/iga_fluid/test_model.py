@@ -39,10 +39,10 @@ FREE_STREAM = [
     # (name, ambient velocity, boundaries, stabilization, NURBS weights, tolerance)
     ("flow-outflow", (120.0, -40.0), Boundaries(), Stabilization(), False, 1e-10),
     ("flow-farfield", (120.0, -40.0), Boundaries("farfield", "farfield", "farfield", "farfield"),
-     Stabilization(), True, 1e-12),
+     Stabilization(), True, 1e-13),
     ("flow-farfield-no-dc", (120.0, -40.0),
      Boundaries("farfield", "farfield", "farfield", "farfield"), Stabilization(dc="none"),
-     False, 1e-12),
+     False, 1e-14),
     ("rest-slip-box", (0.0, 0.0), SLIP, Stabilization(), True, 1e-13),
 ]
 
@@ -63,7 +63,8 @@ def test_free_stream_stays_uniform_for_1000_steps(name, u, bnd, stab, nurbs, tol
     drift = np.abs(f.block.q[0] - y0).max(axis=0) / scale
     # tolerances: round-off accumulated over 1000 steps x 3 passes. "outflow" lets gas in
     # through a side with no data; its perturbations grow until YZβ (which switches on at
-    # 1e-12 relative jumps) damps them, so it saturates at ~1e-11 (measured 1.4e-11).
+    # 1e-12 relative jumps) damps them, so it saturates at ~1e-11 (measured 5e-12; without DC
+    # it grows ~1.4 % per step, docs/verification/fluid.md §2). farfield: measured 3e-16.
     assert drift.max() <= tol, drift
 
 
