@@ -33,6 +33,7 @@ import fluid_problems as fp  # noqa: E402
 import fluid_pyclaw_runs as pc  # noqa: E402
 
 DOC = pathlib.Path(__file__).resolve().parents[1] / "docs" / "benchmarks" / "fluid_vs_pyclaw.md"
+MARKER = "<!-- reading: kept when the script rewrites the tables above -->"
 
 
 def _ours(problem: str, n: int) -> dict:
@@ -175,6 +176,10 @@ updates per second (n_cells · steps / wall).
 """
     if not args.no_write:
         DOC.parent.mkdir(parents=True, exist_ok=True)
+        # keep the hand-written reading of the numbers (everything from the marker on)
+        if DOC.exists() and MARKER in DOC.read_text():
+            old = DOC.read_text()
+            text = text + "\n" + old[old.index(MARKER):]
         DOC.write_text(text)
     print(text)
     return text

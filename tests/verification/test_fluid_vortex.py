@@ -60,3 +60,14 @@ def test_vortex_rate_with_the_solver_default_start():
     errs, rates = _rates(ns)
     print("vortex L2(rho), solver default start:", dict(zip(ns, errs)), "rates", rates)
     assert 1.5 < rates[-1] < 2.5, (errs, rates)
+
+
+@pytest.mark.slow
+def test_vortex_rate_with_consistent_projection_only():
+    """Consistent projection, Ẏ(0) = 0: separates the two parts of the start-up error."""
+    ns = (10, 20, 40)
+    vx = fp.vortex_problem((1.0, 0.0))
+    errs, rates = _rates(ns, initial_y=lambda pts: vx.primitive(pts, 0.0))
+    print("vortex L2(rho), consistent projection, zero rate:", dict(zip(ns, errs)), "rates",
+          rates)
+    assert rates[-1] > 2.5, (errs, rates)  # measured 2.73
