@@ -78,10 +78,10 @@ class RKPMSolidConfig:
         default=2, validator=in_range(1, 8),
         metadata=_doc("Gauss points per smoothing-cell edge"))
     dt_safety: float = attrs.field(
-        default=0.5, validator=in_range(1e-6, 10.0),
-        metadata=_doc("stable time step = dt_safety · 2/ω_max (ω_max by power iteration); the "
-                      "3-pass explicit generalized-α on an order-2 block is stable for "
-                      "ω·Δt < 1.17 at ρ∞ = 0.5 (measured), i.e. dt_safety < 0.58"))
+        default=0.85, validator=in_range(1e-6, 1.0),
+        metadata=_doc("stable time step = dt_safety · (ω·Δt)_lim / ω_max: ω_max by power "
+                      "iteration, (ω·Δt)_lim the measured limit of the integrator for the "
+                      "scene's ρ∞ and passes (1.17 at ρ∞ = 0.5 with 3 passes)"))
     jitter: float = attrs.field(
         default=0.0, validator=in_range(0.0, 0.4),
         metadata=_doc("random node displacement inside its cell, as a fraction of h (studies "

@@ -11,7 +11,8 @@ Discretisation (docs/verification/rkpm.md):
   Ḟ_c from the velocities, L_c = Ḟ_c F_c⁻¹ to the material (history per cell);
 * internal force f_I = −Σ_c A_c (1 − d_c) P_c b̃_I(c), P = J σ F⁻ᵀ (damage as stress degradation);
 * lumped mass m_I = ρ Σ_{c owned by I} A_c;
-* stable step: dt_safety · 2/ω_max, ω_max from power iteration on M⁻¹K at construction.
+* stable step: dt_safety · (ω·Δt)_lim/ω_max, ω_max from power iteration on M⁻¹K at
+  construction, (ω·Δt)_lim measured for the scene's ρ∞ and passes (:mod:`.stability`).
 """
 
 from __future__ import annotations
@@ -157,6 +158,12 @@ class RKPMSolid(ForegroundSolid):
         self._body = np.asarray(config.body_force, dtype=float)[None, :] * self.volumes[:, None]
         self._has_body = bool(np.any(self._body != 0))
         self.omega_max = self._estimate_omega_max()
+        from .stability import explicit_limit
+
+        self.rho_inf = float(getattr(time_config, "rho_inf", 0.5))
+        self.passes = int(getattr(time_config, "passes", 3))
+        #: ω·Δt limit of the explicit generalized-α for these ρ∞ and passes (measured)
+        self.omega_dt_limit = explicit_limit(self.rho_inf, self.passes)
         log.debug("rkpm body %r: %d nodes, %d smoothing cells, support %.3g m, %d gradient "
                   "entries", config.name, n, nc, self.support_length, len(self._g_nbr))
 
@@ -239,10 +246,12 @@ class RKPMSolid(ForegroundSolid):
         np.copyto(self._piola_old, self._piola_end)
 
     def stable_dt(self) -> DtLimit:
-        dt = self.config.dt_safety * 2.0 / self.omega_max
-        return DtLimit(dt, f"rkpm solid {self.config.name!r}: {self.config.dt_safety:g}·2/ω_max "
-                           f"(ω_max = {self.omega_max:.4g} rad/s from power iteration, "
-                           f"h/c_p = {self.spacing / self.material.wave_speed():.3g} s)")
+        dt = self.config.dt_safety * self.omega_dt_limit / self.omega_max
+        return DtLimit(dt, f"rkpm solid {self.config.name!r}: {self.config.dt_safety:g}·"
+                           f"{self.omega_dt_limit:.3g}/ω_max (ω_max = {self.omega_max:.4g} rad/s "
+                           f"by power iteration; ω·Δt limit of generalized-α at ρ∞ = "
+                           f"{self.rho_inf:g}, {self.passes} passes; h/c_p = "
+                           f"{self.spacing / self.material.wave_speed():.3g} s)")
 
     def _estimate_omega_max(self, iters: int = 60, margin: float = 1.02) -> float:
         """sqrt of the largest eigenvalue of M⁻¹K (undamaged small-strain stiffness in the

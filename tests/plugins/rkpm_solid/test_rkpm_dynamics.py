@@ -72,14 +72,16 @@ def test_noise_does_not_grow(make_solid):
 
 
 def test_time_step_edge(make_solid):
-    """At the estimate the run is stable; at 1.4× the measured limit (ω·Δt = 1.17) the
-    solid's check stops it with an InstabilityError naming the stable step."""
+    """At the estimate the run is stable (the other tests); at 1.4× the measured limit
+    (ω·Δt = 1.17 for ρ∞ = 0.5, 3 passes) the solid's check stops it with an InstabilityError
+    naming the stable step."""
     from blastfsi.core.errors import InstabilityError
 
     s = make_solid(upper=(0.5, 0.3), h=0.05, seed=8)
     rng = np.random.default_rng(10)
     s.block.q[1][...] = rng.normal(size=s.block.shape)
-    dt_bad = 1.4 * 1.17 / s.omega_max
+    assert s.omega_dt_limit == pytest.approx(1.17, abs=0.01)
+    dt_bad = 1.4 * s.omega_dt_limit / s.omega_max
     system = UncoupledSystem(solids=[s])
     integ = GeneralizedAlpha(0.5, 3)
     with pytest.raises(InstabilityError, match="stable dt estimate"):
