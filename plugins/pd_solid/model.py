@@ -182,7 +182,9 @@ class PDSolid(ForegroundSolid):
                                    self._tol, self._phi_ref, self._rank)
         if check:
             counts = self.fam.counts()
-            bad = np.nonzero(self._rank < 2)[0]
+            # judge the families themselves: points with pre-cut bonds are the user's choice
+            intact = self._broken_frac == 0.0
+            bad = np.nonzero((self._rank < 2) & intact)[0]
             if len(bad):
                 i = int(bad[0])
                 raise SceneError(
@@ -193,7 +195,7 @@ class PDSolid(ForegroundSolid):
                     value=int(self._rank[i]),
                     hint="increase horizon_factor, or make the body at least a few spacings "
                          "thick (a single row of points has collinear bonds)")
-            weak = np.nonzero(self._rank < self._k)[0]
+            weak = np.nonzero((self._rank < self._k) & intact)[0]
             if len(weak):
                 i = int(weak[0])
                 log.warning("%d point(s) have a rank-deficient moment matrix for rk_order = %d "
@@ -345,6 +347,8 @@ class PDSolid(ForegroundSolid):
         else:
             # G_node = ∂Δd/∂x_α per point: J_{n+1}/J_n = det(I + (1−α)G)/det(I − αG)
             K.jacobian_ratio_into(self._g_node, self.alpha_f, self._jac_trial)
+            # a point whose (damaged) family no longer spans the plane has no gradient: keep J
+            self._jac_trial[self._rank_cur < 2] = 1.0
             self._jac_trial *= self._jac
 
     def _increment(self, qa) -> np.ndarray:
@@ -517,7 +521,9 @@ class PDSolid(ForegroundSolid):
                     stable_dt=self.stable_dt().dt, dt=dt,
                     hint="reduce the time step to the stable estimate or below")
         jac = self._jac if self.bond_based or not self.total_lagrangian else self._jac_trial
-        bad = ~(jac > 0)
+        rank = self._rank if self.bond_based or self.total_lagrangian else self._rank_cur
+        # free points and points whose family no longer spans the plane carry no deformation
+        bad = ~(jac > 0) & ~self.free & (self.bond_based or rank >= 2)
         if bad.any():
             i = int(np.argmax(bad))
             raise InstabilityError(
