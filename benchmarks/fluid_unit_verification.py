@@ -128,22 +128,26 @@ def cap_table():
 
 
 def mass_table():
-    print("| CFL | mass drift at t = 0.1 ms | energy drift |")
-    print("|---|---|---|")
-    for cfl in (0.5, 0.25, 0.1, 0.05):
+    print("| inertia | passes | CFL | mass drift at t = 0.1 ms | energy drift |")
+    print("|---|---|---|---|---|")
+    for inertia, passes, cfl in [("quasi_linear", 3, 0.5), ("quasi_linear", 3, 0.25),
+                                 ("quasi_linear", 3, 0.1), ("quasi_linear", 8, 0.5),
+                                 ("conservative", 3, 0.5), ("conservative", 3, 0.25),
+                                 ("conservative", 3, 0.1), ("conservative", 8, 0.5)]:
         f = IGAFluid(IGAFluidConfig(upper=(0.2, 0.2), elements=(8, 8), boundaries=SLIP, cfl=cfl,
+                                    inertia=inertia,
                                     regions=(Region(shape="disc", center=(0.1, 0.1),
                                                     radius=0.03, p=1e7, T=2000.0),)))
         m0 = f.integrals()
         system = UncoupledSystem(background=f)
-        integ = GeneralizedAlpha()
+        integ = GeneralizedAlpha(passes=passes)
         t = 0.0
         while t < 1e-4 * (1 - 1e-12):
             dt = min(f.stable_dt().dt, 1e-4 - t)
             integ.step(system, t, dt)
             t += dt
         m1 = f.integrals()
-        print(f"| {cfl} | {m1['mass'] / m0['mass'] - 1:.2e} | "
+        print(f"| {inertia} | {passes} | {cfl} | {m1['mass'] / m0['mass'] - 1:.2e} | "
               f"{m1['energy'] / m0['energy'] - 1:.2e} |")
 
 

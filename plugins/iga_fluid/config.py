@@ -175,6 +175,10 @@ class IGAFluidConfig:
                                                            "farfield flux"})
     stabilization: Stabilization = attrs.field(factory=Stabilization,
                                                metadata={"doc": "SUPG and DC options"})
+    inertia: Literal["conservative", "quasi_linear"] = attrs.field(
+        default="conservative",
+        metadata={"doc": "inertia term: the generalized-α rate of U at α_m (conserves ∫U for "
+                         "a converged step) or the paper's quasi-linear A0(Y) Ẏ"})
     cfl: float = attrs.field(default=0.5, validator=positive,
                              metadata={"doc": "CFL number of stable_dt"})
     mu: float = attrs.field(default=0.0, validator=non_negative,

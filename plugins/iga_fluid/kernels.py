@@ -404,7 +404,7 @@ def viscous_matrices_into(u1, u2, mu, kappa, kmat):
 @njit(cache=True)
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G,
                         thermo_q, yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
-                        cap_kind, cap_factor, out_r, out_m, out_nu):
+                        cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
     """Galerkin + SUPG + DC residual (n_ctrl, 4) and the lumped ∫N_A A0 (n_ctrl, 4, 4).
 
     ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``thermo_q`` the gas table at the
@@ -415,6 +415,8 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹) (formulation-notes §a.5 ii); 2 the explicit-diffusion bound
     ν ≤ ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
     ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations).
+    With ``use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
+    conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
 
     Residual convention R = ∫N_A (A0 Ẏ + A_i Y_,i) + ∫N_A,i K_ij Y_,j + SUPG + DC (LHS Δ = −R).
     """
@@ -480,9 +482,11 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
             th = thermo_q[row]
             euler_matrices_into(y, th, a0, a1, a2)
             for r in range(4):
-                s = 0.0
+                s = inertia_q[row, r] if use_inertia else 0.0
                 for k in range(4):
-                    s += a0[r, k] * yd[k] + a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
+                    if not use_inertia:
+                        s += a0[r, k] * yd[k]
+                    s += a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
                 res[r] = s
             wq = tab_w[t, q]
             # Galerkin (quasi-linear) and the lumped mass
@@ -800,6 +804,29 @@ def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_f
             wn = w * val[i, a]
             for r in range(4):
                 out_r[c, r] += free[c, r] * wn * flux[r]
+
+
+@njit(cache=True)
+def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u, out_rate):
+    """Conservative rate of U at quadrature points from the generalized-α relation on U.
+
+    U = (ρ, ρu1, ρu2, ρE) of ``yq`` (m, 4) with table ``thermo`` goes to ``out_u``; with
+    U_{n+1} − U_n = Δt((1 − γ) U̇_n + γ U̇_{n+1}): U̇_{n+1} = (U − U_n − Δt(1 − γ)U̇_n)/(γΔt),
+    and ``out_rate`` = U̇_n + ``alpha`` (U̇_{n+1} − U̇_n) (α_m for the residual, 1 to commit).
+    The sum over control points of the mass rows is then exactly ∫U̇ at α_m, so a converged
+    step conserves ∫U (quasi-linear A0 Ẏ does not: ρ(p, T) is not linear in Y).
+    """
+    for i in range(yq.shape[0]):
+        rho = thermo[i, RHO]
+        u1 = yq[i, 1]
+        u2 = yq[i, 2]
+        out_u[i, 0] = rho
+        out_u[i, 1] = rho * u1
+        out_u[i, 2] = rho * u2
+        out_u[i, 3] = rho * (thermo[i, E_INT] + 0.5 * (u1 * u1 + u2 * u2))
+        for k in range(4):
+            new = (out_u[i, k] - u_old[i, k] - dt * (1.0 - gamma) * udot_old[i, k]) / (gamma * dt)
+            out_rate[i, k] = udot_old[i, k] + alpha * (new - udot_old[i, k])
 
 
 # ----------------------------------------------------------------------------------------------

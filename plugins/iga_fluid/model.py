@@ -53,7 +53,9 @@ class IGAFluid(BackgroundSolver):
 
     Residual: Galerkin (quasi-linear form, consistent inertia) + SUPG + DC; see
     :func:`.kernels.fluid_residual_into`. ``gas`` may override ``config.gas`` with a built
-    :class:`~.gas.GasModel`.
+    :class:`~.gas.GasModel`. ``rho_inf`` must be the generalized-α ρ∞ of the integrator that
+    advances the block (``time.rho_inf``; the registry's build passes it): the conservative
+    inertia (``config.inertia``) uses its γ and α_m.
     """
 
     dim = 2
@@ -61,7 +63,8 @@ class IGAFluid(BackgroundSolver):
     momentum_rows = (1, 2)
     pressure_component = 0
 
-    def __init__(self, config: IGAFluidConfig, gas: GasModel | None = None):
+    def __init__(self, config: IGAFluidConfig, gas: GasModel | None = None,
+                 rho_inf: float = 0.5):
         if not isinstance(config, IGAFluidConfig):
             raise SceneError("background", "expected an IGAFluidConfig",
                              value=type(config).__name__)
@@ -106,6 +109,19 @@ class IGAFluid(BackgroundSolver):
         self.nu_q = np.zeros(nqp)
         self._tangent = Tangent(by_order=[None, self._mass])
         self._setup_farfield()
+        # conservative inertia: U and U̇ at the quadrature points at t_n (history of the step)
+        from blastfsi.core.integrator import AlphaParameters
+
+        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
+        self._conservative = config.inertia == "conservative"
+        self._u_n = np.zeros((nqp, 4))
+        self._udot_n = np.zeros((nqp, 4))
+        self._u_k = np.empty((nqp, 4))
+        self._inertia = np.zeros((nqp, 4) if self._conservative else (1, 4))
+        self._yk = np.empty((nqp, 4))
+        self._thermo_k = np.empty((nqp, K.N_THERMO))
+        if self._conservative:
+            self._state_u_into(self.block.q[0], self._u_n)
         log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
                  sp.nx, sp.ny, sp.p, self.n_ctrl, self.gas.describe(), st.tau, st.dc)
 
@@ -165,6 +181,13 @@ class IGAFluid(BackgroundSolver):
                         "y": np.empty((p.shape[0], 4)),
                         "thermo": np.empty((p.shape[0], K.N_THERMO))}
 
+    def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
+        """U at the quadrature points of the control-point state ``y``."""
+        K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yk)
+        self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
+        K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n, 1.0,
+                                 self.alpha.gamma, 0.0, out_u, self._inertia)
+
     # -- the BackgroundSolver contract ----------------------------------------------------------
 
     def bounds(self):
@@ -176,11 +199,19 @@ class IGAFluid(BackgroundSolver):
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
         self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
         st = self.config.stabilization
+        if self._conservative:
+            K.interpolate_qp_into(self.block.q[0], self.elem_ctrl, self.elem_tab, self.tab_N,
+                                  self._yk)
+            self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
+            K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n,
+                                     float(dt), self.alpha.gamma, self.alpha.alpha_m, self._u_k,
+                                     self._inertia)
         K.fluid_residual_into(y, yd, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_dN,
                               self.tab_w, self.tab_G, self._thermo_q, self.yref,
                               self.config.mu, self.config.kappa, float(dt), self._tau_kind,
                               st.tau_iterations, self._dc_kind, self._dc_const,
                               _CAP[st.cap] if st.k_cap else K.CAP_NONE, st.cap_factor,
+                              self._inertia, self._conservative,
                               self.block.residual, self._mass, self.nu_q)
         if self._ff is not None:
             ff = self._ff
@@ -192,10 +223,23 @@ class IGAFluid(BackgroundSolver):
         self.block.residual *= self._free
         return self._tangent
 
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """Commit U and U̇ at the quadrature points for the conservative inertia."""
+        if not self._conservative:
+            return
+        K.interpolate_qp_into(self.block.q[0], self.elem_ctrl, self.elem_tab, self.tab_N,
+                              self._yk)
+        self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
+        K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n, float(dt),
+                                 self.alpha.gamma, 1.0, self._u_k, self._inertia)
+        np.copyto(self._u_n, self._u_k)
+        np.copyto(self._udot_n, self._inertia)
+
     def basis_at(self, points, gradients: bool = False):
         return self.space.basis_at(points, gradients)
 
     def point_residual_into(self, points, weights, out_residual, out_mass) -> None:
+        """Galerkin terms at weighted points (inertia A0(Y)Ẏ, inviscid and viscous fluxes)."""
         pts = np.asarray(points, float).reshape(-1, 2)
         idx, val, grad, inside = self.space.basis_at(pts, gradients=True)
         w = np.where(inside, np.asarray(weights, float), 0.0)
@@ -319,10 +363,17 @@ class IGAFluid(BackgroundSolver):
     # -- checkpoint -----------------------------------------------------------------------------
 
     def state_dict(self) -> dict:
-        return {"Y": self.block.q[0].copy(), "Ydot": self.block.q[1].copy()}
+        state = {"Y": self.block.q[0].copy(), "Ydot": self.block.q[1].copy()}
+        if self._conservative:
+            state["U_qp"] = self._u_n.copy()
+            state["Udot_qp"] = self._udot_n.copy()
+        return state
 
     def load_state_dict(self, state: dict) -> None:
-        for key, arr in (("Y", self.block.q[0]), ("Ydot", self.block.q[1])):
+        pairs = [("Y", self.block.q[0]), ("Ydot", self.block.q[1])]
+        if self._conservative:
+            pairs += [("U_qp", self._u_n), ("Udot_qp", self._udot_n)]
+        for key, arr in pairs:
             if key not in state:
                 raise SceneError("checkpoint", f"fluid state lacks {key!r}",
                                  hint="the checkpoint was written by another scene")

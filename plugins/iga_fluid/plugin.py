@@ -12,7 +12,8 @@ from .gas import GasModel, IdealGasConfig
 
 def _build_fluid(config, time_config=None):
     from .model import IGAFluid
-    return IGAFluid(config)
+    rho_inf = getattr(time_config, "rho_inf", 0.5) if time_config is not None else 0.5
+    return IGAFluid(config, rho_inf=rho_inf)
 
 
 def _build_ideal_gas(config):

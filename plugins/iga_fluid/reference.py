@@ -273,8 +273,7 @@ def _galerkin_parts(y, yd, gy, th, mu, kappa):
 
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
                         yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
-                        cap_factor,
-                        out_r, out_m, out_nu):
+                        cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
     """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
     nel, nloc = elem_ctrl.shape
     nq = tab_N.shape[1]
@@ -288,6 +287,8 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     yd = np.einsum("ma,mak->mk", nv, ydot[ctrl])
     gy = np.einsum("mai,mak->mki", dn, yl)                      # (P, 4, 2)
     a0, a1, a2, res, fd = _galerkin_parts(y, yd, gy, thermo_q, mu, kappa)
+    if use_inertia:
+        res = res - np.einsum("mrk,mk->mr", a0, yd) + inertia_q
     contrib = (w[:, None, None] * nv[:, :, None]) * res[:, None, :]
     contrib += w[:, None, None] * np.einsum("mai,mir->mar", dn, fd)
     mass = (w[:, None, None, None] * nv[:, :, None, None]) * a0[:, None, :, :]
@@ -391,6 +392,16 @@ def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_f
     flux = np.einsum("mrk,mk->mr", a0, v)
     contrib = (weights[:, None, None] * val[:, :, None]) * flux[:, None, :] * free[idx]
     np.add.at(out_r, idx.ravel(), contrib.reshape(-1, 4))
+
+
+def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u, out_rate):
+    """Twin of :func:`.kernels.conservative_rate_into`."""
+    rho = thermo[:, RHO]
+    u = yq[:, 1:3]
+    out_u[:] = np.column_stack([rho, rho * u[:, 0], rho * u[:, 1],
+                                rho * (thermo[:, E_INT] + 0.5 * np.sum(u * u, axis=1))])
+    new = (out_u - u_old - dt * (1 - gamma) * udot_old) / (gamma * dt)
+    out_rate[:] = udot_old + alpha * (new - udot_old)
 
 
 # ----------------------------------------------------------------------------------------------

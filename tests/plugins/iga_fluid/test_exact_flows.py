@@ -143,7 +143,7 @@ def test_radial_reference_converges_under_its_own_refinement():
         diffs.append(float(np.mean(np.abs(restricted - coarse.rho))))
     rate = math.log2(diffs[0] / diffs[1])
     assert 0.6 < rate < 1.3, (diffs, rate)
-    assert diffs[1] < 5e-4, diffs  # measured 3.8e-4 (docs/verification/fluid.md)
+    assert diffs[1] < 5e-4, diffs  # measured 3.39e-4 (docs/verification/fluid.md §1)
 
 
 def test_cylindrical_explosion_is_weaker_than_the_planar_one():
@@ -154,7 +154,10 @@ def test_cylindrical_explosion_is_weaker_than_the_planar_one():
     shock_r = run.r[np.argmax(np.abs(np.diff(run.p))) + 1]
     planar = RiemannSolution.solve(GasState(1, 0, 1), GasState(0.125, 0, 0.1), GAMMA)
     planar_shock = 0.4 + 0.25 * planar.wave_speeds()["right_outer"]
-    assert 0.7 < shock_r < planar_shock - 0.01, (shock_r, planar_shock)
+    # a shock outruns sound in the gas ahead: r > 0.4 + 0.25·c_R, c_R = sqrt(1.4·0.1/0.125)
+    acoustic = 0.4 + 0.25 * math.sqrt(1.4 * 0.1 / 0.125)
+    # the 0.01 margin is 7 cells of this run (Δr = 1.5/1500): the measured gap is 0.024
+    assert acoustic < shock_r < planar_shock - 0.01, (acoustic, shock_r, planar_shock)
     inner = run.r < 0.09
     np.testing.assert_allclose(run.rho[inner], 1.0, rtol=1e-10)
 

@@ -95,13 +95,13 @@ def test_centred_blast_in_a_box_is_symmetric():
                                                                             * m["energy"])
 
 
-def _mass_drift(cfl, t_end=1e-4, pressure=1e7):
+def _mass_drift(cfl=0.5, passes=3, inertia="conservative", t_end=1e-4, pressure=1e7):
     f = IGAFluid(IGAFluidConfig(
-        upper=(0.2, 0.2), elements=(8, 8), boundaries=SLIP, cfl=cfl,
+        upper=(0.2, 0.2), elements=(8, 8), boundaries=SLIP, cfl=cfl, inertia=inertia,
         regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.03, p=pressure, T=2000.0),)))
     m0 = f.integrals()["mass"]
     system = UncoupledSystem(background=f)
-    integ = GeneralizedAlpha()
+    integ = GeneralizedAlpha(passes=passes)
     t = 0.0
     while t < t_end * (1 - 1e-12):
         dt = min(f.stable_dt().dt, t_end - t)
@@ -110,16 +110,18 @@ def _mass_drift(cfl, t_end=1e-4, pressure=1e7):
     return f.integrals()["mass"] / m0 - 1.0
 
 
-def test_mass_drift_in_a_closed_box_is_a_time_discretisation_error():
-    """In (p, u, T) the inertia ∫N A0(Y) Ẏ is not an exact time difference of ∫ρ(Y): mass in a
-    closed box drifts by a time-discretisation error that shrinks with Δt (measured 1.75e-2 at
-    CFL 0.5, 6.1e-3 at 0.25 for this 100:1 blast; -2.4e-5 for a 2:1 one). Space (quadrature,
-    SUPG, DC, slip walls) conserves: Σ_A ∇N_A = 0 and u·n = 0 on the walls."""
-    d50 = _mass_drift(0.5)
-    d25 = _mass_drift(0.25)
-    assert abs(d50) < 3e-2
-    assert abs(d25) < abs(d50) / 2.0                   # at least first order in Δt
-    assert abs(_mass_drift(0.5, pressure=2e5)) < 1e-4  # weak blast: small drift
+def test_mass_drift_in_a_closed_box():
+    """Space conserves (Σ_A ∇N_A = 0 for SUPG and DC, u·n = 0 on the walls). In time, the
+    quasi-linear inertia ∫N A0(Y) Ẏ is not a time difference of ∫ρ(Y) (measured drift 1.8e-2
+    at CFL 0.5 for this 100:1 blast); the conservative inertia (generalized-α rate of U) is,
+    up to the unconverged corrector: measured 2.6e-3 with 3 passes, 1.0e-3 with 8."""
+    quasi = _mass_drift(inertia="quasi_linear")
+    cons3 = _mass_drift()
+    cons8 = _mass_drift(passes=8)
+    assert abs(cons3) < abs(quasi) / 4
+    assert abs(cons8) < abs(cons3) / 2                 # the rest is the corrector
+    assert abs(cons3) < 5e-3
+    assert abs(_mass_drift(pressure=2e5)) < 2e-5       # weak blast: measured -7.4e-6
 
 
 def test_slip_walls_hold_normal_velocity_and_zero_rows():
@@ -138,7 +140,7 @@ def test_slip_walls_hold_normal_velocity_and_zero_rows():
 
 def test_point_residual_at_quadrature_points_equals_galerkin_residual():
     f = _blast(n=(5, 4), stabilization=Stabilization(tau="none", dc="none"), mu=1.8e-5,
-               kappa=0.025)
+               kappa=0.025, inertia="quasi_linear")     # point residual: A0 Ẏ inertia
     rng = np.random.default_rng(1)
     f.block.qa[0][:] = f.block.q[0] * (1 + 0.05 * rng.random(f.block.shape))
     f.block.qa[0][f.block.fixed] = 0.0

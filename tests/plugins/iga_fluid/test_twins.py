@@ -81,7 +81,7 @@ def _fluid(tau="direct", dc="yzb", mu=0.0, kappa=0.0, weights=False, seed=0, p=2
     return f
 
 
-def _residual(f, mod, dt=1e-6):
+def _residual(f, mod, dt=1e-6, use_inertia=False):
     y, yd = f.block.qa
     yq = np.empty((f.nel * f.nq, 4))
     mod.interpolate_qp_into(y, f.elem_ctrl, f.elem_tab, f.tab_N, yq)
@@ -90,12 +90,15 @@ def _residual(f, mod, dt=1e-6):
     r = np.empty((f.n_ctrl, 4))
     m = np.empty((f.n_ctrl, 4, 4))
     nu = np.empty(f.nel * f.nq)
+    # a random conservative rate (scaled like U/1 ms) for the inertia option
+    inertia = np.random.default_rng(3).normal(size=(f.nel * f.nq, 4)) * [1e3, 1e5, 1e5, 1e8]
     st_ = f.config.stabilization
+    use_inertia = bool(use_inertia)
     mod.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w, f.tab_G,
                             th, f.yref, f.config.mu, f.config.kappa, dt, f._tau_kind,
                             st_.tau_iterations, f._dc_kind, f._dc_const,
                             {"k_cap": 1, "explicit": 2}[st_.cap] if st_.k_cap else 0,
-                            st_.cap_factor, r, m, nu)
+                            st_.cap_factor, inertia, use_inertia, r, m, nu)
     return r, m, nu, yq
 
 
@@ -108,14 +111,15 @@ CASES = [("none", "none", 0.0, 0.0, False, None), ("direct", "none", 0.0, 0.0, F
          ("scalar", "residual", 1.8e-5, 0.025, True, "k_cap")]
 
 
+@pytest.mark.parametrize("inertia", [False, True])
 @pytest.mark.parametrize("tau, dc, mu, kappa, weights, cap", CASES)
-def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights, cap):
+def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights, cap, inertia):
     # μ, κ of air at 300 K; with dt = 1e-6 s the CFL is ≈ 0.05 on these 0.1 m elements;
     # cap factors 0.3 (k_cap) and 1e-4 (explicit bound, 0.01 m²/1e-6 s = 1e4 m²/s) make the
     # caps bind somewhere (checked below)
     f = _fluid(tau, dc, mu, kappa, weights, cap=cap)
-    r1, m1, nu1, yq1 = _residual(f, K)
-    r2, m2, nu2, yq2 = _residual(f, R)
+    r1, m1, nu1, yq1 = _residual(f, K, use_inertia=inertia)
+    r2, m2, nu2, yq2 = _residual(f, R, use_inertia=inertia)
     np.testing.assert_allclose(yq1, yq2, rtol=1e-14)
     # columns carry different units: compare each against its own size; 1e-9 covers the
     # Denman–Beavers (kernel) vs Schur square root (twin) inverse square roots
@@ -126,7 +130,7 @@ def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights, cap):
     if dc != "none":
         assert nu1.max() > 0                     # the DC branch was exercised
     if cap is not None:
-        uncapped = _residual(_fluid(tau, dc, mu, kappa, weights), K)[2]
+        uncapped = _residual(_fluid(tau, dc, mu, kappa, weights), K, use_inertia=inertia)[2]
         assert np.any(nu1 < uncapped)            # the cap binds somewhere
 
 
@@ -273,3 +277,26 @@ def test_farfield_flux_is_the_upwind_flux_difference_for_a_small_jump():
                          n[None], np.ones(1), th, y + dy, 1e-6, 60, np.ones((1, 4)), out)
     # ε = 1e-6 c smooths |λ| by ~ε²/|λ|: relative 1e-9 of the largest entry
     np.testing.assert_allclose(out[0], ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+def test_conservative_rate_matches_numpy_and_generalized_alpha():
+    rng = np.random.default_rng(11)
+    m = 20
+    yq = np.column_stack([rng.uniform(1e4, 1e6, m), rng.normal(size=(m, 2)) * 100,
+                          rng.uniform(200, 900, m)])
+    th = np.empty((m, K.N_THERMO))
+    GAS.thermo_into(yq[:, 0].copy(), yq[:, 3].copy(), th)
+    u_old = rng.normal(size=(m, 4))
+    ud_old = rng.normal(size=(m, 4))
+    outs = []
+    for mod in (K, R):
+        u, rate = np.empty((m, 4)), np.empty((m, 4))
+        mod.conservative_rate_into(yq, th, u_old, ud_old, 1e-6, 2 / 3, 5 / 6, u, rate)
+        outs.append((u, rate))
+    np.testing.assert_allclose(outs[0][0], outs[1][0], rtol=1e-15)
+    np.testing.assert_allclose(outs[0][1], outs[1][1], rtol=1e-12)
+    # the committed rate satisfies U − U_n = Δt((1 − γ)U̇_n + γU̇) (γ = 2/3 for ρ∞ = 0.5)
+    u, rate = np.empty((m, 4)), np.empty((m, 4))
+    K.conservative_rate_into(yq, th, u_old, ud_old, 1e-6, 2 / 3, 1.0, u, rate)
+    np.testing.assert_allclose(u - u_old, 1e-6 * (ud_old / 3 + 2 / 3 * rate), rtol=1e-9,
+                               atol=1e-12 * np.abs(u).max())
