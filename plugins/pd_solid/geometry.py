@@ -17,10 +17,14 @@ from __future__ import annotations
 
 import math
 
+import logging
+
 import attrs
 import numpy as np
 
 from blastfsi.core.errors import SceneError
+
+log = logging.getLogger(__name__)
 
 #: relative tolerance when a length must be a whole number of spacings
 _FIT_RTOL = 1e-6
@@ -53,16 +57,18 @@ class PointCloud:
 
 
 def _cells(length: float, h: float, path: str, what: str) -> int:
+    """Number of cells of about size h along ``length``; the cell size becomes length/n."""
     if not (h > 0 and math.isfinite(h)):
         raise SceneError(f"{path}.spacing", "must be a positive finite number", value=h)
     if not (length > 0 and math.isfinite(length)):
         raise SceneError(path, f"{what} must be positive", value=length)
     n = int(round(length / h))
-    if n < 1 or abs(n * h - length) > _FIT_RTOL * length:
-        lo = max(n, 1)
-        raise SceneError(f"{path}.spacing", f"{what} {length:g} m is not a whole number of "
-                         f"spacings", value=h,
-                         hint=f"use spacing = {length / lo:.6g} or {length / (lo + 1):.6g}")
+    if n < 1:
+        raise SceneError(f"{path}.spacing", f"{what} {length:g} m is shorter than half a "
+                         "spacing", value=h, hint=f"use spacing <= {length:.6g}")
+    if abs(n * h - length) > _FIT_RTOL * length:
+        log.info("%s: %s %.6g m is not a whole number of spacings %.6g m; using %d cells of "
+                 "%.6g m", path, what, length, h, n, length / n)
     return n
 
 
@@ -84,17 +90,21 @@ def rectangle(lower, upper, h: float, path: str = "geometry") -> PointCloud:
     ny = _cells(size[1], h, path, "height (upper[1] - lower[1])")
     hx, hy = size[0] / nx, size[1] / ny
     pos = _grid(lower, nx, ny, hx, hy)
-    return PointCloud(pos, np.full(len(pos), hx * hy), float(h))
+    return PointCloud(pos, np.full(len(pos), hx * hy), float(max(hx, hy)))
 
 
 def hollow_square(center, outer: float, inner: float, h: float,
                   path: str = "geometry") -> PointCloud:
-    """A square of side ``outer`` minus a centred square hole of side ``inner``, on one grid."""
+    """A square of side ``outer`` minus a centred square hole of side ``inner``, on one grid.
+
+    The cells of an n × n grid over the outer square (n = round(outer/h)) whose centroids lie
+    outside the hole are kept; the volumes sum to the exact area when the hole's edges fall on
+    cell boundaries ((outer − inner)/2 a whole number of cells), otherwise to within one layer.
+    """
     center = np.asarray(center, dtype=float)
     if not (0 < inner < outer):
         raise SceneError(f"{path}.inner", "the hole must be smaller than the square "
                          "(0 < inner < outer)", value=(inner, outer))
-    _cells((outer - inner) / 2.0, h, path, "wall thickness (outer - inner)/2")
     n = _cells(outer, h, path, "outer side")
     lower = center - outer / 2.0
     hs = outer / n
@@ -102,7 +112,7 @@ def hollow_square(center, outer: float, inner: float, h: float,
     rel = np.abs(pos - center)
     keep = np.maximum(rel[:, 0], rel[:, 1]) > inner / 2.0
     pos = pos[keep]
-    return PointCloud(pos, np.full(len(pos), hs * hs), float(h))
+    return PointCloud(pos, np.full(len(pos), hs * hs), float(hs))
 
 
 def annulus(center, r_inner: float, r_outer: float, h: float,
@@ -126,7 +136,7 @@ def annulus(center, r_inner: float, r_outer: float, h: float,
         pts.append(np.column_stack([center[0] + r * np.cos(theta),
                                     center[1] + r * np.sin(theta)]))
         vols.append(np.full(nt, 2.0 * math.pi * r * hr / nt))
-    return PointCloud(np.concatenate(pts), np.concatenate(vols), float(h))
+    return PointCloud(np.concatenate(pts), np.concatenate(vols), float(hr))
 
 
 def _polygon_area_centroid(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

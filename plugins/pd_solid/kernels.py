@@ -142,10 +142,10 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
 
     M_i = Σ_j ω_ij Q(ξ_ij) Q(ξ_ij)ᵀ V_j;  φ_ij = (ω_ij/δ) [M_i⁺ Q(ξ_ij)]_{1:2}  (notes §c.2),
     M_i⁺ the pseudo-inverse that drops eigenvalues ≤ ``tol`` (truncated SVD: M is symmetric
-    positive semi-definite, so its singular values are its eigenvalues). ``rank_out[i]`` is the
-    number of eigenvalues of M_i above ``tol`` (k = 2 or 5 for a sound family). Where the rank
-    is below k, the weights fall back to the linear basis (the leading 2×2 block of M_i, itself
-    truncated): dropping an eigenvector of the full M would mix quadratic and linear parts and
+    positive semi-definite, so its singular values are its eigenvalues). ``rank_out[i]`` is k
+    for a sound family; where M_i has fewer than k eigenvalues above ``tol``, the weights fall back to the linear basis (the leading 2×2 block of M_i, itself
+    truncated) and ``rank_out[i]`` is the rank kept there (0, 1 or 2; below 2 no gradient can be
+    formed): dropping an eigenvector of the full M would mix quadratic and linear parts and
     lose linear consistency (and with it the balance of moments).
     """
     n = x.shape[0]
@@ -196,9 +196,11 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
                 m2[1, 0] = l01
                 m2[1, 1] = l11
                 sym_eig_into(m2, v2, 2)
+                rank = 0
                 for e in range(2):
                     lam = m2[e, e]
                     if lam > tol:
+                        rank += 1
                         for r in range(2):
                             for s in range(2):
                                 pinv[r, s] += v2[r, e] * v2[s, e] / lam

@@ -50,11 +50,11 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
         m = (q * w[:, None]).T @ q
         u, s, vt = np.linalg.svd(m)
         keep = s > tol
-        rank_out[i] = int(keep.sum())
         if keep.sum() < k:   # linear fallback on the leading 2×2 block
             q, m = q[:, :2], m[:2, :2]
             u, s, vt = np.linalg.svd(m)
             keep = s > tol
+        rank_out[i] = int(keep.sum())
         pinv = (vt[keep].T / s[keep]) @ u[:, keep].T
         phi_out[sl] = (omega[sl] / delta)[:, None] * (q @ pinv.T)[:, :2]
 

@@ -1,0 +1,153 @@
+"""Point clouds, families, configuration and registry of the PD solid, and its error messages."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.distance import cdist
+
+from blastfsi.core.config import from_mapping
+from blastfsi.core.errors import SceneError
+from blastfsi.plugins.pd_solid import geometry
+from blastfsi.plugins.pd_solid.config import PDSolidConfig
+from blastfsi.plugins.pd_solid.families import build_families
+
+
+def test_rectangle_and_hollow_square_volumes_are_exact():
+    c = geometry.rectangle((0.09, 0.085), (0.15, 0.115), 0.002)   # the chamber bar, coarse
+    assert c.n == 30 * 15                                           # SCENES.md: 30 × 15 nodes
+    assert c.volumes.sum() == pytest.approx(0.06 * 0.03, rel=1e-12)
+    hs = geometry.hollow_square((0.12, 0.12), 0.1, 0.05, 0.001)     # the ductile block, fine
+    assert hs.volumes.sum() == pytest.approx(0.1 ** 2 - 0.05 ** 2, rel=1e-12)
+    rel = np.abs(hs.positions - 0.12)
+    assert np.all(np.maximum(rel[:, 0], rel[:, 1]) > 0.025)
+    # medium level h = 1.5 mm: 100/1.5 is not whole, so 67 cells of 1.4925 mm; the hole edge
+    # cuts cells, the area is right to within one layer of cells around the hole
+    hm = geometry.hollow_square((0.12, 0.12), 0.1, 0.05, 0.0015)
+    assert hm.spacing == pytest.approx(0.1 / 67, rel=1e-12)
+    assert abs(hm.volumes.sum() - (0.1 ** 2 - 0.05 ** 2)) <= 4 * 0.05 * hm.spacing
+
+
+def test_annulus_rings_and_area():
+    a = geometry.annulus((0.09, 0.09), 0.02, 0.035, 0.001)          # the brittle cylinder, fine
+    r = np.linalg.norm(a.positions - 0.09, axis=1)
+    radii = np.unique(np.round(r, 12))
+    np.testing.assert_allclose(radii, 0.02 + (np.arange(15) + 0.5) * 0.001, rtol=1e-12)
+    assert a.volumes.sum() == pytest.approx(math.pi * (0.035 ** 2 - 0.02 ** 2), rel=1e-12)
+    # uniform θ spacing on each ring, close to h
+    ring = np.isclose(r, radii[0])
+    theta = np.sort(np.arctan2(*(a.positions[ring] - 0.09).T[::-1]))
+    gaps = np.diff(theta)
+    assert np.ptp(gaps) < 1e-9 and abs(gaps[0] * radii[0] / 0.001 - 1) < 0.05
+
+
+def test_mesh_cells_become_points(tmp_path):
+    import meshio
+
+    # 2 × 1 quads and 2 triangles of a unit square strip: areas 0.5, 0.5 (quads) + 0.25 × 2
+    pts = np.array([[0, 0], [1, 0], [2, 0], [0, 1], [1, 1], [2, 1], [3, 0.5]], float) * 0.01
+    cells = [("quad", np.array([[0, 1, 4, 3], [1, 2, 5, 4]])),
+             ("triangle", np.array([[2, 6, 5], [2, 5, 6]]))]   # second one clockwise
+    path = tmp_path / "body.vtu"
+    meshio.write(str(path), meshio.Mesh(np.column_stack([pts, np.zeros(7)]), cells))
+    c = geometry.from_mesh(path)
+    assert c.n == 4
+    np.testing.assert_allclose(c.volumes, [1e-4, 1e-4, 0.5e-4, 0.5e-4], rtol=1e-12)
+    np.testing.assert_allclose(c.positions[0], [0.005, 0.005], rtol=1e-12)
+    np.testing.assert_allclose(c.positions[2], [(0.02 + 0.03 + 0.02) / 3, 0.005], rtol=1e-12)
+    with pytest.raises(SceneError, match="cannot read the mesh"):
+        geometry.from_mesh(tmp_path / "missing.msh")
+
+
+@pytest.mark.parametrize("support", ["rectangular", "circular"])
+def test_families_match_brute_force(support):
+    rng = np.random.default_rng(0)
+    X = rng.random((60, 2)) * 0.01
+    delta = 0.0025
+    fam = build_families(X, delta, support)
+    d = cdist(X, X, "chebyshev" if support == "rectangular" else "euclidean")
+    want = (d <= delta) & ~np.eye(60, dtype=bool)
+    got = np.zeros_like(want)
+    got[fam.owners(), fam.neighbors] = True
+    assert np.array_equal(got, want)
+    # pair bookkeeping: reverse of reverse is identity, pairs shared by both directions
+    assert np.array_equal(fam.reverse[fam.reverse], np.arange(fam.n_directed))
+    assert np.array_equal(fam.pair_of[fam.reverse], fam.pair_of)
+    # δ = 2.5h on a grid: 24 neighbours (box), 20 (disc) — notes §c.1
+    g = geometry.rectangle((0, 0), (0.02, 0.02), 0.001)
+    f2 = build_families(g.positions, 0.0025, support)
+    assert f2.counts().max() == (24 if support == "rectangular" else 20)
+
+
+def _cfg(geom, **kw):
+    return from_mapping(PDSolidConfig, {"geometry": geom, **kw}, "bodies[0].solid")
+
+
+RECT = {"shape": "rectangle", "lower": [0, 0], "upper": [0.01, 0.005], "spacing": 0.001}
+
+
+def test_config_bounds_and_registry_build():
+    from blastfsi.core.interfaces import ForegroundSolid
+    from blastfsi.core.registry import get_registry
+    from blastfsi.plugins.materials.config import ElasticConfig
+    from blastfsi.plugins.materials.model import HypoelasticMaterial
+
+    cfg = _cfg(RECT, horizon_factor=3.0, support="circular")
+    lo, hi = cfg.bounds()
+    np.testing.assert_allclose(lo, [0, 0])
+    np.testing.assert_allclose(hi, [0.01, 0.005])
+    ann = _cfg({"shape": "annulus", "center": [0.09, 0.09], "r_inner": 0.02, "r_outer": 0.035,
+                "spacing": 0.001})
+    np.testing.assert_allclose(ann.bounds()[0], [0.055, 0.055])
+    solid = get_registry().build("solid", "pd", cfg,
+                                 HypoelasticMaterial(ElasticConfig(7800.0, 200e9, 0.3)), None,
+                                 None)
+    assert isinstance(solid, ForegroundSolid) and solid.delta == pytest.approx(0.003)
+
+
+@pytest.mark.parametrize("mapping, match", [
+    ({"geometry": RECT, "horizn_factor": 2.5}, "did you mean 'horizon_factor'"),
+    ({"geometry": {"shape": "annulus", "center": [0, 0], "spacing": 0.001}}, "r_inner"),
+    ({"geometry": {**RECT, "r_inner": 0.1}}, "does not use r_inner"),
+    ({"geometry": RECT, "support": "square"}, "allowed: circular, rectangular"),
+    ({"geometry": RECT, "rk_order": 3}, "not an allowed choice"),
+    ({"geometry": RECT, "critical_stretch": 0.01}, "applies to model = 'bond_based' only"),
+    ({"geometry": RECT, "initial_velocity": [1.0]}, "expected an array of 2 entries"),
+])
+def test_config_errors_name_the_key(mapping, match):
+    with pytest.raises(SceneError, match=match):
+        from_mapping(PDSolidConfig, mapping, "bodies[0].solid")
+
+
+def test_build_errors(pdh):
+    # 10.5 mm at h = 1 mm: round to 10 cells of 1.05 mm (the spacing reported is the cell size)
+    assert pdh.rectangle_solid((0, 0), (0.0105, 0.005), 0.001).spacing == pytest.approx(1.05e-3)
+    with pytest.raises(SceneError, match="shorter than half a spacing"):
+        geometry.rectangle((0, 0), (0.0004, 0.005), 0.001)
+    with pytest.raises(SceneError, match="degenerate family"):
+        pdh.rectangle_solid((0, 0), (0.01, 0.001), 0.001)      # one row: collinear bonds
+    with pytest.raises(SceneError, match="box contains no point"):
+        pdh.rectangle_solid((0, 0), (0.01, 0.005), 0.001, prescribed_velocity=[
+            {"lower": [1, 1], "upper": [2, 2], "velocity": [0, 0]}])
+    from blastfsi.plugins.materials.config import BrittleConfig
+    from blastfsi.plugins.materials.model import BrittleDamage
+
+    with pytest.raises(SceneError, match="takes no damage model"):
+        pdh.rectangle_solid((0, 0), (0.01, 0.005), 0.001, model="bond_based",
+                            damage=BrittleDamage(BrittleConfig(sigma_cr=1e8)))
+
+
+def test_instability_error_names_the_point(pdh):
+    from blastfsi.core.errors import InstabilityError
+
+    s = pdh.rectangle_solid((0, 0), (0.01, 0.005), 0.001)
+    s.block.q[1][7, 1] = np.nan
+    with pytest.raises(InstabilityError, match=r"non-finite velocity.*point 7"):
+        s.check(3, 1e-6, 1e-8)
+
+
+def test_point_data_fields(pdh):
+    s = pdh.rectangle_solid((0, 0), (0.01, 0.005), 0.001)
+    data = s.point_data()
+    for key in ("displacement", "velocity", "damage", "jacobian", "stress_xx", "free"):
+        assert len(data[key]) == s.n
