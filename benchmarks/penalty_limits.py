@@ -29,7 +29,8 @@ E, RHO_S, H = 200e9, 7850.0, 1e-3
 CASES = [(False, 1.0, 2e-9), (False, 1.0, 5e-9), (False, 1.0, 1e-8), (False, 1.0, 5e-8),
          (True, 1.0, 5e-8), (True, 10.0, 5e-8), (True, 100.0, 2.8e-8), (True, 100.0, 3.5e-8),
          (True, 100.0, 4.2e-8), (True, 100.0, 5e-8), (True, 1000.0, 1e-8),
-         (True, 1000.0, 1.2e-8), (True, 1000.0, 2e-8)]
+         (True, 1000.0, 1.2e-8), (True, 1000.0, 2e-8), (True, 1000.0, 5e-8),
+         (True, 1e4, 5e-8), (True, 1e5, 5e-8)]
 
 
 def classify(implicit, beta, dt):

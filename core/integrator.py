@@ -94,11 +94,13 @@ class GeneralizedAlpha(TimeIntegrator):
             if self._debug:
                 for block in blocks:
                     debug.check_block_outputs(block, tangents[block.name])
+            if not system.solve_increments(tangents, dt, p, self._delta):
+                for block in blocks:
+                    work = self._lhs_work.setdefault(block.name, {})
+                    solve_lumped_into(block, tangents[block.name], dt, p,
+                                      self._delta[block.name], work)
             for block in blocks:
-                delta = self._delta[block.name]
-                work = self._lhs_work.setdefault(block.name, {})
-                solve_lumped_into(block, tangents[block.name], dt, p, delta, work)
-                _update(block, delta, dt, p)
+                _update(block, self._delta[block.name], dt, p)
             system.after_pass(t_alpha, dt)
         system.accept_step(t + dt, dt)
 

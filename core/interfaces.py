@@ -58,6 +58,16 @@ class System(Checkpointable):
         :class:`Tangent`, keyed by block name. Residual convention: ``LHS Δ = −R``.
         """
 
+    def solve_increments(self, tangents: dict, dt: float, params, deltas: dict) -> bool:
+        """Optionally solve ``LHS Δ = −R`` for all blocks jointly; return True if done.
+
+        ``deltas`` maps block names to preallocated (n, k) arrays to fill; ``params`` are the
+        integrator's :class:`~blastfsi.core.integrator.AlphaParameters`. The default (False)
+        lets the integrator solve each block on its own with its lumped tangent. A coupling
+        whose blocks are joined by a stiff term solves them together here (the penalty does).
+        """
+        return False
+
     def after_pass(self, t: float, dt: float) -> None:
         """Called after each corrector pass's update (a strong coupling updates slaved points)."""
 

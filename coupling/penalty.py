@@ -11,8 +11,18 @@ background velocity and v^s_P the solid's, both at the α_f level::
 The fluid is integrated over the whole domain (Eq. 21), including the fictitious fluid under the
 solid. The drag f is stiff on the fictitious fluid (ρ_f ≪ ρ_s): explicitly it is stable only for
 Δt ≲ h √(1.9 ρ_f / (β E)) (formulation-notes §f). With ``implicit_drag`` (the default) its velocity
-derivative enters both lumped left-hand sides — Σ_P N_A C_P V_P on the fluid velocity rows and
-C_P V_P on the solid's — which removes that limit. The quadrature weight is the reference volume
+derivative k_P = α_f γ Δt C_P V_P is carried into the lumped left-hand sides and the two sides are
+solved together in each pass, by condensing the solid's velocity increment out of the drag
+(``solve_increments``)::
+
+    solid:  (s + k) Δv^s = −R_s + k Π Δv^f,             s = α_m m_P
+    fluid:  (M̃ + Πᵀ k s/(s+k)) Δv^f = −R_f − Πᵀ (k/(s+k)) R_s     (lumped by row sums)
+
+Row-sum lumping keeps sums, so after every pass the momentum residuals of fluid and solid sum to
+zero: the momentum that the drag exchanges is conserved to round-off at every step, whatever the
+number of passes. Solving the blocks one by one (the plain semi-implicit treatment) leaks the
+cross terms −Σ k (Δv^s + Π Δv^f) of the last pass: measured 10 % of the exchanged momentum over
+200 steps of a blast-loaded plate with 3 passes, 2 % with 6. The quadrature weight is the reference volume
 V_P; the force acts on the momentum rows only, as in the paper (Ỹ has no p, T slots).
 """
 
@@ -22,16 +32,13 @@ import numpy as np
 
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.errors import InstabilityError
+from blastfsi.core.integrator import solve_lumped_into
 
 from .base import CoupledSystem, CouplingBase
 from .config import PenaltyConfig
 
 #: corrector contraction bound of the explicit drag with v^f at the α_f level (notes §f)
 EXPLICIT_DRAG_LIMIT = 1.9
-#: bound on β (c_E Δt/h)² = Δt C_pen/ρ_s with the semi-implicit drag: the fluid and solid blocks
-#: are solved separately in each pass, and past ≈ 2.5–3.5 (measured for β = 100 and 1000,
-#: docs/verification/coupling.md) the passes no longer converge; 2 keeps a margin
-SEMI_IMPLICIT_DRAG_LIMIT = 2.0
 
 
 class PenaltySystem(CoupledSystem):
@@ -48,6 +55,7 @@ class PenaltySystem(CoupledSystem):
         self._spacing = [config.spacing or s.spacing for s in solids]
         self.last_dt = None
         self._drag_limit: DtLimit | None = None
+        self._work: dict = {}
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
 
     def penalty_coefficient(self, i: int, dt: float) -> np.ndarray:
@@ -97,18 +105,44 @@ class PenaltySystem(CoupledSystem):
         self.last_dt = dt
         return tangents
 
+    def solve_increments(self, tangents, dt, params, deltas) -> bool:
+        """Solve fluid and solids together, condensing the drag (see the module docstring)."""
+        if not self.config.implicit_drag:
+            return False
+        c = params.alpha_f * params.gamma * dt
+        fluid = self.background.block
+        res_f = fluid.residual
+        drag = self._fluid_drag  # the array the fluid's tangent holds: rebuilt condensed
+        drag[...] = 0.0
+        split = []
+        for i, (solid, tr) in enumerate(zip(self.solids, self.transfers)):
+            k = c * np.broadcast_to(self._cv[i][:, None], solid.block.shape)
+            s = params.alpha_m * self._solid_mass[i]
+            fixed = solid.block.fixed
+            share = np.where(fixed, 0.0, k / (s + k))
+            kept = np.where(fixed, k, k * s / (s + k))
+            res_f[:, self.mom] += tr.distribute(share * solid.block.residual)
+            for j, v in enumerate(self.vel):
+                drag[:, v] += tr.distribute(kept[:, j:j + 1])[:, 0] / c
+            split.append((k, s, fixed))
+        res_f[fluid.fixed] = 0.0
+        solve_lumped_into(fluid, tangents[fluid.name], dt, params, deltas[fluid.name],
+                          self._work)
+        dvf = deltas[fluid.name][:, self.vel]
+        for (k, s, fixed), solid, tr in zip(split, self.solids, self.transfers):
+            out = deltas[solid.block.name]
+            np.multiply(k, tr.interpolate(dvf), out=out)
+            out -= solid.block.residual
+            out /= s + k
+            out[fixed] = 0.0
+        return True
+
     def drag_limit(self) -> DtLimit | None:
-        """The penalty's own step limit: explicit drag on the fictitious fluid,
-        Δt ≲ h √(1.9 ρ_f / (β E)); semi-implicit drag, β (c_E Δt/h)² ≤ 2 on the solid."""
+        """The explicit drag's step limit on the fictitious fluid, Δt ≲ h √(1.9 ρ_f / (β E));
+        None with the implicit drag, whose condensed solve has no limit of its own (measured
+        stable to β (c_E Δt/h)² = 6.4e3, docs/verification/penalty_limits.md)."""
         if self.config.implicit_drag:
-            limits = []
-            for i, solid in enumerate(self.solids):
-                rho_s = solid.masses.sum() / solid.volumes.sum()
-                c_e = np.sqrt(solid.youngs_modulus / rho_s)
-                dt = self._spacing[i] / c_e * np.sqrt(SEMI_IMPLICIT_DRAG_LIMIT / self.config.beta)
-                limits.append(DtLimit(dt, f"penalty drag stiffness on body "
-                                          f"{self.solid_names[i]!r} (beta (c_E dt/h)^2 <= 2)"))
-            return min(limits)
+            return None
         limits = []
         for i, solid in enumerate(self.solids):
             x = solid.positions()
@@ -136,8 +170,8 @@ class PenaltySystem(CoupledSystem):
             return err
         return InstabilityError(
             err.what, step=err.step, time=err.time, where=err.where, dt=dt, stable_dt=drag.dt,
-            hint=f"the {drag.reason} needs dt <= {drag.dt:.3g} s; lower time.dt"
-                 + ("" if self.config.implicit_drag else " or set coupling.implicit_drag = true"))
+            hint=f"the {drag.reason} needs dt <= {drag.dt:.3g} s; lower time.dt or set "
+                 "coupling.implicit_drag = true")
 
 
 class PenaltyCoupling(CouplingBase):

@@ -23,8 +23,8 @@ def test_explicit_drag_diverges_semi_implicit_does_not(dt):
     with pytest.raises(InstabilityError) as info:
         Simulation(plate_scene({"type": "penalty", "implicit_drag": False}, **moving),
                    write=False).run()
-    # The error names the limit: h √(1.9 ρ_f/(β E)) = 1e-3 √(1.9·1.225/2e11) = 3.41e-9 s.
-    # (with the density of the last good state, which the growing mode has already moved ~1%)
+    # The error names the limit: h √(1.9 ρ_f/(β E)) = 1e-3 √(1.9·1.225/2e11) = 3.41e-9 s
+    # (with the density of the last good state, which the growing mode has already moved ~1%).
     assert info.value.stable_dt == pytest.approx(1e-3 * np.sqrt(1.9 * RHO_AIR / 2e11), rel=0.01)
     assert "implicit_drag" in str(info.value) and "needs dt <=" in str(info.value)
 
@@ -37,54 +37,42 @@ def test_explicit_drag_diverges_semi_implicit_does_not(dt):
     assert np.abs(v).max() < 5.05 and np.abs(air).max() < 6.0
 
 
-C_E = np.sqrt(200e9 / 7850)  # bar-wave speed of the steel-like plate [m/s]
 RHO_AIR = 101325.0 / (287.05 * 288.15)  # ambient density p0/(R T0) of SCENES.md, 1.225 kg/m³
-
-
 SLOW = pytest.mark.slow
+BETAS = [1e-3, pytest.param(1e-1, marks=SLOW), 1.0, pytest.param(1e1, marks=SLOW),
+         pytest.param(1e2, marks=SLOW), 1e3]
 
 
-@pytest.mark.parametrize("beta", [1e-3, pytest.param(1e-1, marks=SLOW), 1.0,
-                                  pytest.param(1e1, marks=SLOW), pytest.param(1e2, marks=SLOW),
-                                  1e3])
-@pytest.mark.parametrize("implicit", [True, False])
-def test_beta_sweep_runs_stably_or_stops_naming_the_limit(beta, implicit):
-    # Limits (coupling/penalty.py): explicit h √(1.9 ρ_f/(β E)) with ρ_f = 1.225 kg/m³;
-    # semi-implicit (h/c_E) √(2/β). A fixed dt of 20 ns is inside or outside depending on β.
+@pytest.mark.parametrize("beta", BETAS)
+def test_beta_sweep_semi_implicit_runs_stably(beta):
+    # The condensed semi-implicit drag has no step limit of its own: at Δt = 50 ns (the solid's
+    # own limit is 68 ns) β = 1e-3…1e3 spans Δt C_pen/ρ_s = β (c_E Δt/h)² = 6e-5…64.
+    sim = Simulation(plate_scene({"type": "penalty", "beta": beta}, velocity=(5.0, 0.0),
+                                 dt=5e-8, end=1e-6), write=False)
+    assert all("penalty" not in lim.reason for lim in sim.system.stable_dt())
+    sim.run()
+    v = sim.solids["plate"].block.q[1]
+    assert np.all(np.isfinite(v)) and np.abs(v).max() < 5.05  # never faster than launched
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_beta_sweep_explicit_runs_or_stops_naming_the_limit(beta):
+    # Explicit limit (coupling/penalty.py, notes §f): h √(1.9 ρ_f/(β E)), ρ_f = 1.225 kg/m³.
     dt = 2e-8
-    if implicit:
-        limit = 1e-3 / C_E * np.sqrt(2.0 / beta)
-    else:
-        limit = 1e-3 * np.sqrt(1.9 * RHO_AIR / (beta * 200e9))
-    scene = plate_scene({"type": "penalty", "beta": beta, "implicit_drag": implicit},
+    limit = 1e-3 * np.sqrt(1.9 * RHO_AIR / (beta * 200e9))
+    scene = plate_scene({"type": "penalty", "beta": beta, "implicit_drag": False},
                         velocity=(5.0, 0.0), dt=dt, end=1e-6)
     sim = Simulation(scene, write=False)
-    assert min(sim.system.stable_dt()).dt <= limit * (1 + 1e-12)
+    drag = [lim for lim in sim.system.stable_dt() if "explicit penalty drag" in lim.reason]
+    assert drag[0].dt == pytest.approx(limit, rel=1e-6)
     if dt <= limit:
         sim.run()
-        v = sim.solids["plate"].block.q[1]
-        assert np.all(np.isfinite(v)) and np.abs(v).max() < 5.05  # never faster than launched
-        return
-    try:
-        sim.run()
-    except InstabilityError as err:
-        assert err.stable_dt == pytest.approx(limit, rel=0.01)
-        assert f"needs dt <= {limit:.3g} s" in str(err)
-    else:
-        # Past the limit the run may still survive 50 steps; the automatic step would not
-        # have taken it (asserted above). Record that it stayed bounded.
         assert np.abs(sim.solids["plate"].block.q[1]).max() < 5.05
-
-
-def test_automatic_step_respects_the_penalty_limit():
-    scene = plate_scene({"type": "penalty", "beta": 1e3}, velocity=(5.0, 0.0), dt=2e-8,
-                        end=1e-6)
-    import attrs
-
-    scene = attrs.evolve(scene, time=attrs.evolve(scene.time, dt=None, safety=0.9))
-    sim = Simulation(scene, write=False).run()
-    assert "penalty drag stiffness" in sim.dt_limit.reason
-    assert np.abs(sim.solids["plate"].block.q[1]).max() < 5.05
+        return
+    with pytest.raises(InstabilityError) as err:
+        sim.run()
+    assert err.value.stable_dt == pytest.approx(limit, rel=0.01)
+    assert f"needs dt <= {err.value.stable_dt:.3g} s" in str(err.value)
 
 
 @pytest.mark.parametrize("coupling", COUPLINGS, ids=lambda c: "-".join(map(str, c.values())))
