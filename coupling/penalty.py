@@ -22,8 +22,10 @@ Row-sum lumping keeps sums, so after every pass the momentum residuals of fluid 
 zero: the momentum that the drag exchanges is conserved to round-off at every step, whatever the
 number of passes. Solving the blocks one by one (the plain semi-implicit treatment) leaks the
 cross terms −Σ k (Δv^s + Π Δv^f) of the last pass: measured 10 % of the exchanged momentum over
-200 steps of a blast-loaded plate with 3 passes, 2 % with 6. The quadrature weight is the reference volume
-V_P; the force acts on the momentum rows only, as in the paper (Ỹ has no p, T slots).
+200 steps of a blast-loaded plate with 3 passes, 2 % with 6.
+
+The quadrature weight is the reference volume V_P; the force acts on the momentum rows only, as
+in the paper (Ỹ has no p, T slots).
 """
 
 from __future__ import annotations
