@@ -18,6 +18,7 @@ import time
 import attrs
 import numpy as np
 
+from blastfsi.core.errors import SceneError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.config import (Boundaries, GasState, IGAFluidConfig, Region,
@@ -100,6 +101,21 @@ def consistent_rate_into(fluid, dt: float, iterations: int = 40) -> float:
     return norm / r0 if r0 else 0.0
 
 
+def _takes_rho_inf() -> bool:
+    """Whether IGAFluid accepts the integrator's ρ∞ (its conservative inertia needs it)."""
+    import inspect
+
+    from blastfsi.plugins.iga_fluid.model import IGAFluid
+    return "rho_inf" in inspect.signature(IGAFluid.__init__).parameters
+
+
+def _with_inertia(kw: dict, inertia: str) -> dict:
+    """Add ``inertia`` to config keywords when the solver has that option."""
+    if "inertia" in {f.name for f in attrs.fields(IGAFluidConfig)}:
+        return {**kw, "inertia": inertia}
+    return kw
+
+
 def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float = 0.5,
         safety: float = 1.0, dt: float | None = None, record_integrals: bool = False,
         max_steps: int = 1_000_000, initial_y=None, consistent_rate: bool = False) -> FluidRun:
@@ -110,7 +126,13 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
     """
     from blastfsi.plugins.iga_fluid.model import IGAFluid
 
-    fluid = IGAFluid(config)
+    if (initial_y is not None or consistent_rate) and \
+            getattr(config, "inertia", "quasi_linear") == "conservative":
+        raise SceneError("background.inertia", "a consistent start overwrites Y and Ẏ after "
+                         "construction, which the conservative inertia's quadrature-point "
+                         "history (U, U̇ at t_n) does not follow", "conservative",
+                         "use inertia = 'quasi_linear' for these studies (vortex() does)")
+    fluid = IGAFluid(config, rho_inf=rho_inf) if _takes_rho_inf() else IGAFluid(config)
     if initial_y is not None:
         consistent_projection_into(fluid, initial_y)
     if consistent_rate:
@@ -198,10 +220,15 @@ def vortex(n: int, *, degree: int = 2, t_end: float = 1.0, half_width: float = 5
         s = vx.state(points, 0.0)
         return s["p"], s["u"], s["T"]
 
+    extra = {}
+    if consistent or "initial_y" in run_kw or run_kw.get("consistent_rate"):
+        # the study overwrites Y (and Ẏ) after construction: quasi-linear inertia only
+        extra = _with_inertia({}, "quasi_linear")
     cfg = IGAFluidConfig(
         lower=(-half_width, -half_width), upper=(half_width, half_width), elements=(n, n),
         degree=degree, gas=GAS, ambient=amb, regions=(Region(shape="function", function=initial),),
-        boundaries=boundaries or Boundaries(), stabilization=stabilization or Stabilization())
+        boundaries=boundaries or Boundaries(), stabilization=stabilization or Stabilization(),
+        **extra)
     if consistent:
         run_kw.setdefault("initial_y", lambda pts: vx.primitive(pts, 0.0))
         run_kw.setdefault("consistent_rate", True)

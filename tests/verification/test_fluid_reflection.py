@@ -18,7 +18,8 @@ def test_reflection_fast_band():
     run = fp.reflection(2.0, 100)  # M_s = 2: p5/p1 = 15 exactly (p2/p1 = 4.5, p5/p2 = 10/3)
     e = run.errors
     assert e["p5_exact"] == pytest.approx(15.0, rel=1e-12)
-    assert e["p5_rel_error"] < 0.03, e  # acceptance; measured 8e-4
+    assert e["p5_rel_error"] < 0.03, e  # acceptance (issue #3)
+    assert e["p5_rel_error"] < 5e-3, e  # regression guard: measured 8.5e-4 (fluid.md §3.5)
     # reflected shock within two elements (h = 0.01) of its exact position 0.75
     assert abs(e["reflected_x"] - e["reflected_x_exact"]) < 0.02, e
 

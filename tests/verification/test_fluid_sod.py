@@ -16,8 +16,8 @@ def test_sod_fast_band():
     """50 and 100 elements (p = 2, CFL 0.5, 3 passes, default SUPG + YZβ)."""
     runs = [fp.sod(nx) for nx in (50, 100)]
     e = [r.errors for r in runs]
-    # measured 1.29e-2 and 6.70e-3 (docs/verification/fluid.md §3.1); PyClaw Roe+MC gives
-    # 3.0e-3 at 100 cells, a first-order Godunov scheme ~1.3e-2 at 100 cells (Toro ch. 6)
+    # measured 1.29e-2 and 6.74e-3 (docs/verification/fluid.md §3.1); PyClaw Roe+MC gives
+    # 3.0e-3 at 100 cells (docs/benchmarks/fluid_vs_pyclaw.md); 8e-3 leaves 20 % for changes
     assert e[1]["l1_rho"] < 8e-3, e
     rate = math.log2(e[0]["l1_rho"] / e[1]["l1_rho"])
     assert 0.6 < rate < 1.5, rate  # a shock and a contact: between 2/3 and 1 for L¹
