@@ -18,8 +18,8 @@ A fluid-only run from Python::
         ambient=GasState(p=101325.0, T=288.15),
         regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.01, p=5e6, T=3000.0),),
         boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip"))
-    fluid = IGAFluid(config)                 # or get_registry().build("background",
-                                             #     "iga_fluid", config, None)
+    fluid = IGAFluid(config, rho_inf=0.5)    # ρ∞ of the integrator below (the registry's
+                                             # build takes it from the scene's [time])
     system = UncoupledSystem(background=fluid)
     integrator = GeneralizedAlpha(rho_inf=0.5, passes=3)
     t = 0.0
@@ -31,6 +31,11 @@ A fluid-only run from Python::
     p_centre = fluid.probe("p", [[0.1, 0.1]])
     totals = fluid.integrals()               # mass, momentum_x, momentum_y, energy
     mesh = fluid.field_mesh(refinement=2)    # meshio.Mesh: p, rho, u, T, speed, mach
+
+Defaults worth knowing: ``inertia = "conservative"`` (generalized-α rate of U at the quadrature
+points, so a converged step conserves ∫U; ``"quasi_linear"`` is the paper's A0(Y)Ẏ), the DC
+viscosity uncapped (``stabilization.k_cap = False``), ``outflow`` sides natural (use
+``farfield`` where gas may enter). Measurements: ``docs/verification/fluid.md`` §2.
 
 Initial state: the ambient state, painted over by ``regions`` in order (disc, rectangle,
 polygon, or a callable f(x) -> (p, u, T)), then projected onto the spline space by a lumped L²

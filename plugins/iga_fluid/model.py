@@ -120,6 +120,8 @@ class IGAFluid(BackgroundSolver):
         self._inertia = np.zeros((nqp, 4) if self._conservative else (1, 4))
         self._yk = np.empty((nqp, 4))
         self._thermo_k = np.empty((nqp, K.N_THERMO))
+        self._y_n = self.block.q[0].copy()       # Y at t_n (to check the integrator's α_f)
+        self._alpha_checked = False
         if self._conservative:
             self._state_u_into(self.block.q[0], self._u_n)
         log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
@@ -200,6 +202,8 @@ class IGAFluid(BackgroundSolver):
         self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
         st = self.config.stabilization
         if self._conservative:
+            if not self._alpha_checked:
+                self._check_alpha()
             K.interpolate_qp_into(self.block.q[0], self.elem_ctrl, self.elem_tab, self.tab_N,
                                   self._yk)
             self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
@@ -223,8 +227,29 @@ class IGAFluid(BackgroundSolver):
         self.block.residual *= self._free
         return self._tangent
 
+    def _check_alpha(self) -> None:
+        """Infer α_f from qa[0] = Y_n + α_f (Y − Y_n) once per step; it must match ``rho_inf``."""
+        y, ya = self.block.q[0], self.block.qa[0]
+        diff = np.abs(y - self._y_n)
+        k = int(np.argmax(diff))
+        i, j = divmod(k, 4)
+        change = diff[i, j]
+        if change <= 1e-9 * max(abs(self._y_n[i, j]), 1e-300):
+            return                               # predictor pass: Y = Y_n, nothing to infer
+        alpha_f = (ya[i, j] - self._y_n[i, j]) / (y[i, j] - self._y_n[i, j])
+        self._alpha_checked = True
+        if abs(alpha_f - self.alpha.alpha_f) > 1e-6:
+            rho = 1.0 / alpha_f - 1.0
+            raise SceneError("time.rho_inf", "the fluid's conservative inertia was built for "
+                             f"rho_inf = {self.alpha.rho_inf:g} but the integrator uses "
+                             f"rho_inf ≈ {rho:.3g}",
+                             hint="build IGAFluid(config, rho_inf=...) with the integrator's "
+                                  "value (the registry build does this from [time])")
+
     def accept_step(self, t_new: float, dt: float) -> None:
         """Commit U and U̇ at the quadrature points for the conservative inertia."""
+        np.copyto(self._y_n, self.block.q[0])
+        self._alpha_checked = False
         if not self._conservative:
             return
         K.interpolate_qp_into(self.block.q[0], self.elem_ctrl, self.elem_tab, self.tab_N,
@@ -383,3 +408,5 @@ class IGAFluid(BackgroundSolver):
                                                f"expected {arr.shape}",
                                  hint="restart with the grid and degree that wrote it")
             np.copyto(arr, value)
+        np.copyto(self._y_n, self.block.q[0])
+        self._alpha_checked = False

@@ -348,3 +348,38 @@ def test_built_through_the_registry_with_gas_parameters():
     assert isinstance(f, IGAFluid) and f.gas.gamma == 1.3
     lo, hi = cfg.bounds()
     np.testing.assert_array_equal(lo, [0, 0]) and np.testing.assert_array_equal(hi, [1, 1])
+
+
+def test_integrator_rho_inf_must_match_the_conservative_inertia():
+    f = _blast(n=(5, 5))                                # built for ρ∞ = 0.5
+    system = UncoupledSystem(background=f)
+    with pytest.raises(SceneError, match="rho_inf"):
+        GeneralizedAlpha(rho_inf=0.2, passes=3).step(system, 0.0, f.stable_dt().dt)
+    g = IGAFluid(f.config, rho_inf=0.2)
+    GeneralizedAlpha(rho_inf=0.2, passes=3).step(UncoupledSystem(background=g), 0.0,
+                                                 g.stable_dt().dt)
+    reg = get_registry()
+    from blastfsi.core.scene import TimeConfig
+    h = reg.build("background", "iga_fluid", f.config, TimeConfig(end=1e-6, rho_inf=0.2))
+    assert h.alpha.rho_inf == 0.2
+
+
+def test_supersonic_inflow_holds_its_state_and_free_stream():
+    """Mach 2 stream: inflow on the left (all of Y held), farfield elsewhere; a pressure bump in
+    the domain is swept out while the inflow control points never move."""
+    c = math.sqrt(1.4 * 287.05 * 300.0)
+    state = GasState(p=1e5, T=300.0, u=(2 * c, 0.0))
+    cfg = IGAFluidConfig(upper=(0.6, 0.3), elements=(12, 6), ambient=state, inflow=state,
+                         boundaries=Boundaries("inflow", "farfield", "farfield", "farfield"),
+                         regions=(Region(shape="disc", center=(0.3, 0.15), radius=0.05, p=1.5e5,
+                                         T=300.0, u=(2 * c, 0.0)),))
+    f = IGAFluid(cfg)
+    left = f.space.control_points[:, 0] == 0.0
+    assert np.all(f.block.fixed[left]) and not np.any(f.block.fixed[~left])
+    y_in = f.block.q[0][left].copy()
+    np.testing.assert_array_equal(y_in, np.tile([1e5, 2 * c, 0.0, 300.0], (left.sum(), 1)))
+    t = run(f, 150)
+    assert t > 0.6 / (2 * c - c)                        # slowest wave (u − c) has left
+    np.testing.assert_array_equal(f.block.q[0][left], y_in)
+    # the bump has left through the farfield side: back to the stream to 1 %
+    assert np.abs(f.block.q[0][:, 0] / 1e5 - 1).max() < 1e-2
