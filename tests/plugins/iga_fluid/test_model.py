@@ -383,3 +383,17 @@ def test_supersonic_inflow_holds_its_state_and_free_stream():
     np.testing.assert_array_equal(f.block.q[0][left], y_in)
     # the bump has left through the farfield side: back to the stream to 1 %
     assert np.abs(f.block.q[0][:, 0] / 1e5 - 1).max() < 1e-2
+
+
+def test_package_docstring_example_runs():
+    """The fluid-only example in plugins/iga_fluid/__init__.py (3 steps instead of 100)."""
+    import textwrap
+
+    import blastfsi.plugins.iga_fluid as pkg
+
+    code = textwrap.dedent(pkg.__doc__.split("::", 1)[1].split("Defaults worth")[0])
+    assert "range(100)" in code
+    env = {}
+    exec(code.replace("range(100)", "range(3)"), env)
+    assert env["p_centre"][0] > 101325.0 and env["totals"]["mass"] > 0
+    assert isinstance(env["mesh"], meshio.Mesh)
