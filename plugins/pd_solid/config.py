@@ -184,7 +184,7 @@ class PDSolidConfig:
         metadata=_doc("bond_based: critical stretch s0 (bonds break when s > s0); none = no "
                       "breaking"))
     dt_safety: float = attrs.field(
-        default=0.4, validator=in_range(1e-6, 10.0),
+        default=0.35, validator=in_range(1e-6, 10.0),
         metadata=_doc("stable time step = dt_safety · h / c_p"))
     moment_rtol: float = attrs.field(
         default=1e-6, validator=in_range(0.0, 1.0),
