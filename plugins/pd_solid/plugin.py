@@ -15,8 +15,14 @@ def _build_pd(config, material, damage, time_config):
     return PDSolid(config, material, damage, time_config)
 
 
+def _example():
+    """A 10 × 6 mm plate at 1 mm spacing (60 nodes): what the conformance suite builds."""
+    return {"geometry": {"shape": "rectangle", "lower": [0.0, 0.0], "upper": [0.01, 0.006],
+                         "spacing": 0.001}}
+
+
 @hookimpl
 def blastfsi_solids():
     return [Component("solid", "pd", PDSolidConfig, _build_pd,
                       "RK-PD correspondence (bond-associative, semi-/total-Lagrangian) or "
-                      "bond-based PMB on a point cloud", ForegroundSolid)]
+                      "bond-based PMB on a point cloud", ForegroundSolid, example=_example)]
