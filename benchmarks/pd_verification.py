@@ -141,12 +141,70 @@ def omega_max(s, iters=150):
     return np.sqrt(lam)
 
 
+def exactness(samples=20):
+    """Worst errors over random jittered clouds: quadratic gradients (interior), linear gradients
+    (everywhere), force sum and moment for random states and stresses."""
+    from blastfsi.plugins.pd_solid import geometry
+    from blastfsi.plugins.pd_solid import kernels as K
+    from blastfsi.plugins.pd_solid.families import build_families
+
+    h = 0.01
+    q_err = l_err = f_err = m_err = 0.0
+    for seed in range(samples):
+        rng = np.random.default_rng(seed)
+        c = geometry.rectangle((0, 0), (0.14, 0.12), h)
+        X = c.positions + rng.uniform(-0.3, 0.3, c.positions.shape) * h
+        fam = build_families(X, 2.5 * h, "rectangular")
+        nd = fam.n_directed
+        om0, om = np.empty(nd), np.empty(nd)
+        K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, np.zeros(fam.n_pairs),
+                              fam.delta, True, om0, om)
+        phi, rank = np.empty((nd, 2)), np.empty(len(X), np.int64)
+        K.rk_gradient_weights_into(X, c.volumes, fam.offsets, fam.neighbors, om, fam.delta, 2,
+                                   1e-6 * fam.delta ** 2, phi, rank)
+        a = rng.uniform(-10, 10, 6)
+        x, y = X[:, 0] / h, X[:, 1] / h
+        p = a[0] + a[1] * x + a[2] * y + a[3] * x * x + a[4] * x * y + a[5] * y * y
+        dp = np.column_stack([a[1] + 2 * a[3] * x + a[4] * y, a[2] + a[4] * x + 2 * a[5] * y]) / h
+        g = np.empty((len(X), 2, 2))
+        K.nodal_gradient_into(np.column_stack([p, x]), c.volumes, fam.offsets, fam.neighbors,
+                              phi, g)
+        inner = np.all((X > fam.delta + 0.3 * h) & (X < np.array([0.14, 0.12]) - fam.delta
+                                                    - 0.3 * h), axis=1)
+        q_err = max(q_err, np.abs(g[inner, 0] - dp[inner]).max() / np.abs(dp).max())
+        l_err = max(l_err, np.abs(g[:, 1] - [1 / h, 0]).max() * h)
+        cloud = geometry.PointCloud(X, c.volumes, h)
+        cfg = from_mapping(PDSolidConfig, {"geometry": {"shape": "rectangle", "lower": [0, 0],
+                                                        "upper": [0.14, 0.12], "spacing": h}})
+        s = PDSolid(cfg, HypoelasticMaterial(STEEL), None, None, cloud=cloud)
+        sig = rng.normal(scale=1e9, size=(s.fam.n_pairs, 3, 3))
+        s._hist_old["stress"][...] = sig + np.transpose(sig, (0, 2, 1))
+        s._cauchy_old[...] = s._hist_old["stress"]
+        d = 0.02 * h * rng.normal(size=s.block.shape)
+        s.block.qa[0][...] = d
+        f = np.zeros_like(d)
+        s.internal_force_into(0.0, 1e-7, f)
+        xx = X + d
+        tot = np.abs(f).sum()
+        f_err = max(f_err, np.abs(f.sum(0)).max() / tot)
+        m_err = max(m_err, abs(np.sum(xx[:, 0] * f[:, 1] - xx[:, 1] * f[:, 0])) /
+                    (tot * np.abs(xx).max()))
+    return q_err, l_err, f_err, m_err
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--only", choices=["amp", "wave", "energy", "dt"])
+    ap.add_argument("--only", choices=["amp", "wave", "energy", "dt", "exact"])
     args = ap.parse_args(argv)
     numba.set_num_threads(1)
-    todo = [args.only] if args.only else ["amp", "dt", "energy", "wave"]
+    todo = [args.only] if args.only else ["exact", "amp", "dt", "energy", "wave"]
+    if "exact" in todo:
+        q, lin, fs, mo = exactness()
+        print("| quantity (20 jittered clouds, jitter ≤ 0.3h) | worst |\n|---|---|")
+        print(f"| quadratic gradient, interior, relative | {q:.1e} |")
+        print(f"| linear gradient, all points, relative | {lin:.1e} |")
+        print(f"| |Σ f| / Σ|f| (random d, random bond stress) | {fs:.1e} |")
+        print(f"| |Σ x × f| / (Σ|f| max|x|) | {mo:.1e} |")
     if "amp" in todo:
         print("| ω·Δt | final-iterate commit | last-pass commit |\n|---|---|---|")
         for wdt in (0.3, 0.5, 0.7, 0.9, 1.0, 1.1, 1.15, 1.2, 1.5):
