@@ -1,0 +1,206 @@
+r"""A rigid body on a point cloud, advanced by blastfsi's nodal generalized-α integrator.
+
+The body is a cloud of points (the PD generators) carrying masses m_i = ρ V_i; it moves with
+three degrees of freedom, the displacement c of its centre of mass and the rotation θ. The
+integrator only knows the order-2 Block of nodal displacements ``q[0]``, velocities ``q[1]`` and
+accelerations ``q[2]`` (n, 2), which it updates node by node with the same scalar coefficients
+at every node (``core/integrator.py``). Notation as in :mod:`.kinematics`: arms r_i about the
+centre, M = Σ m_i, I = Σ m_i |r_i|², J r = (−r_y, r_x), P the mass-weighted projection onto the
+rigid modes, ``P u = (U, Ω)`` with U = Σ m u / M, Ω = Σ m r × u / I.
+
+Rigid nodal state (what the block holds at every step end)::
+
+    d_i = c + R(θ) r0_i − r0_i,    v_i = V + ω J r_i,    a_i = A + α J r_i − ω² r_i
+
+with r_i = R(θ) r0_i. Pairwise distances are |R(θ)(r0_i − r0_j)| = |r0_i − r0_j|: exact to
+round-off, because r_i is recomputed from θ every step, never accumulated.
+
+Where the rigid-body equations come from
+----------------------------------------
+The nodal residual is ``R_i = m_i a_i − F_i − f_i``: F_i is what :meth:`internal_force_into`
+writes, f_i what the coupling adds after it (the fluid's drag), unknown to the solid.
+
+1. *The force a rigid body feels.* For an applied nodal force f the rigid body responds to its
+   projection F_rigid,i = m_i (F/M + (T/I) J r_i), with F = Σ f_i and T = Σ r_i × f_i: the
+   M-orthogonal projection of the nodal acceleration M⁻¹f onto the rigid modes (the modes are
+   M-orthogonal because Σ m_i r_i = 0, with M-norms M, M, I). The remainder f − F_rigid is
+   M-orthogonal to every rigid mode: it is balanced by the body's internal constraint forces and
+   does no work on a rigid motion. Newton–Euler, M A = F and I α = T, is exactly P(M⁻¹ f).
+
+2. *What this solid adds itself.* :meth:`internal_force_into` writes
+   F_i = m_i g − m_i ω² r_i^n: the body force (its own projection, uniform per unit mass) and
+   the centripetal constraint force that holds a spinning body together, with ω = Ω(q_a[1]) and
+   r^n the arms of the configuration committed at t_n. The centripetal part has zero net force
+   and zero moment (Σ m r = 0, r × r = 0), so it changes neither momentum; it keeps the nodes
+   on the circle within a step.
+
+3. *The coupling's force, projected at the end of the step.* Within a step the coupling's f
+   moves each node by its own f_i / m_i, slightly off the rigid motion. :meth:`accept_step`
+   then replaces the nodal state by its projection at the step's fixed arms r^n::
+
+       c_{n+1} = Σ m d / M,   θ_{n+1} = θ_n + Σ m r^n × (d − d_n) / I,
+       (V, ω)_{n+1} = P v,    (A, α)_{n+1} = P a
+
+   and writes the rigid state above. P at fixed arms is linear and the integrator's predictor
+   and corrector updates are linear with node-independent coefficients, so P commutes with all
+   of them. Each explicit solve Δ_i = −R_i / (α_m m_i) projects to
+   ΔA = −Σ R_i / (α_m M), Δα = −Σ r^n × R_i / (α_m I): the lumped solve of the rigid residual
+   (M A − Σ(F + f), I α − Σ r^n × (F + f)), which is R = M a − F_rigid projected. P of the
+   step-start data is the rigid data (P a_n = (A_n, α_n) since r^n × ω²r^n = 0;
+   Σ m r^n × Δt v_n / I = Δt ω_n), so the projected step *is* the integrator's step on the
+   three Newton–Euler unknowns, with the same α_m, α_f, β, γ. The penalty coupling's joint
+   solve (``coupling/penalty.py``) is also node-wise linear, so the same holds there; P keeps
+   Σ m v, so the momentum the coupling conserves stays conserved.
+
+Consequences, each checked in ``tests/``: a free spin turns by exactly ω Δt per step; a
+uniform body force gives c = ½ g t² exactly (generalized-α is exact for constant
+acceleration); pairwise distances are constant to round-off; momentum and angular momentum
+are untouched by the projection. The projection discards the non-rigid kinetic energy
+Σ ½ m |v − Pv|² of the step (O(Δt²) per step): a perfectly inelastic constraint.
+
+Accuracy note: the torque uses the step-start arms r^n, not the α-level arms. That is exact
+for central or absent loads (free spin, body force); for an off-centre load on a spinning body
+it errs by O(ω Δt) in T, which makes ω first-order accurate in Δt for that case.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from blastfsi.core.blocks import Block, DtLimit
+from blastfsi.core.errors import InstabilityError, SceneError
+from blastfsi.core.interfaces import ForegroundSolid
+
+from . import kinematics as kin
+from .config import RigidConfig
+
+log = logging.getLogger(__name__)
+
+
+class RigidBody(ForegroundSolid):
+    """The ``rigid`` solid: a point cloud moving as one rigid body (see the module docstring).
+
+    ``material`` supplies the density ρ [kg/m³] (masses m_i = ρ V_i) and the Young's modulus E
+    [Pa] that penalty couplings scale C = β E Δt / h² with; its stress update is never called.
+    A damage model is refused: a rigid body cannot break.
+    """
+
+    dim = 2
+    has_damage = False
+
+    def __init__(self, config: RigidConfig, material, damage=None, time_config=None):
+        if damage is not None:
+            raise SceneError("bodies.damage", "a rigid body cannot carry a damage model",
+                             value=type(damage).__name__, hint="remove [bodies.damage]")
+        self.config = config
+        cloud = config.geometry.build("solid.geometry")
+        self.reference_positions = np.array(cloud.positions, dtype=float)
+        self.volumes = np.array(cloud.volumes, dtype=float)
+        self.masses = float(material.density) * self.volumes
+        self.spacing = float(cloud.spacing)
+        self.youngs_modulus = float(material.youngs_modulus)
+        n = len(self.masses)
+        if n < 2:
+            raise SceneError("solid.geometry", "a rigid body needs at least two points", value=n,
+                             hint="lower geometry.spacing")
+        self.total_mass, self.centre0, self.inertia, self.arms0 = kin.mass_properties(
+            self.reference_positions, self.masses)
+        self.gravity = np.asarray(config.body_force, dtype=float)
+        self.theta = 0.0
+        self.arms = self.arms0.copy()        # r^n = R(θ_n) r0, the committed arms
+        self._d_old = np.zeros((n, 2))       # d_n, for the rotation increment
+        self._radius = float(np.sqrt(np.einsum("ij,ij->i", self.arms0, self.arms0).max()))
+        v0 = np.asarray(config.initial_velocity, dtype=float)
+        w0 = float(config.initial_angular_velocity)
+        q = [np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))]
+        kin.rigid_field_into(v0, w0, self.arms, q[1])
+        kin.rigid_field_into(self.gravity, 0.0, self.arms, q[2], radial=-w0 * w0)
+        self.block = Block(name=config.name, order=2, q=q, components=("x", "y"))
+        log.debug("rigid body %s: %d points, M = %.6g kg/m, I = %.6g kg m, centre %s",
+                  config.name, n, self.total_mass, self.inertia, self.centre0)
+
+    # -- the rigid unknowns -------------------------------------------------------------------
+
+    def rigid_state(self) -> dict:
+        """Centre displacement c (2,) [m], θ [rad], V (2,) [m/s], ω [rad/s], A, α of ``q``."""
+        q0, q1, q2 = self.block.q
+        c = (self.masses[:, None] * q0).sum(axis=0) / self.total_mass
+        v, w = kin.project(self.masses, self.arms, q1, self.total_mass, self.inertia)
+        a, alpha = kin.project(self.masses, self.arms, q2, self.total_mass, self.inertia)
+        return {"c": c, "theta": self.theta, "V": v, "omega": w, "A": a, "alpha": alpha}
+
+    # -- ForegroundSolid ----------------------------------------------------------------------
+
+    def internal_force_into(self, t: float, dt: float, out: np.ndarray) -> None:
+        """F_i = m_i g − m_i ω² r_i^n [N/m] (body force + centripetal constraint force)."""
+        _, w = kin.project(self.masses, self.arms, self.block.qa[1], self.total_mass,
+                           self.inertia)
+        kin.rigid_field_into(self.gravity, 0.0, self.arms, out, radial=-w * w)
+        out *= self.masses[:, None]
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """Project the nodal state onto the rigid motion (module docstring, item 3)."""
+        q0, q1, q2 = self.block.q
+        m, total, inertia = self.masses, self.total_mass, self.inertia
+        c = (m[:, None] * q0).sum(axis=0) / total
+        np.subtract(q0, self._d_old, out=self._d_old)          # d − d_n (work array)
+        # minus its mean, so that round-off in Σ m r = 0 cannot turn a translation into a turn
+        self._d_old -= (m[:, None] * self._d_old).sum(axis=0) / total
+        self.theta += float(np.sum(m * kin.cross(self.arms, self._d_old)) / inertia)
+        v, w = kin.project(m, self.arms, q1, total, inertia)
+        a, alpha = kin.project(m, self.arms, q2, total, inertia)
+        self._write_rigid(c, v, w, a, alpha)
+
+    def _write_rigid(self, c, v, w, a, alpha) -> None:
+        q0, q1, q2 = self.block.q
+        kin.rotate_into(self.arms0, self.theta, self.arms)
+        np.subtract(self.arms, self.arms0, out=q0)
+        q0 += c
+        kin.rigid_field_into(v, w, self.arms, q1)
+        kin.rigid_field_into(a, alpha, self.arms, q2, radial=-w * w)
+        np.copyto(self._d_old, q0)
+
+    def stable_dt(self) -> DtLimit:
+        """A rigid body has no wave: limit the turn and the travel per step, cap at dt_max."""
+        cfg = self.config
+        st = self.rigid_state()
+        w = abs(st["omega"])
+        speed = float(np.linalg.norm(st["V"])) + w * self._radius
+        limits = [DtLimit(cfg.dt_max, "rigid body: dt_max")]
+        if w > 0:
+            limits.append(DtLimit(cfg.max_step_rotation / w,
+                                  f"rigid body: rotation per step <= {cfg.max_step_rotation} rad"))
+        if speed > 0:
+            limits.append(DtLimit(cfg.max_step_travel * self.spacing / speed,
+                                  f"rigid body: travel per step <= {cfg.max_step_travel} h"))
+        return min(limits)
+
+    def damage(self) -> np.ndarray:
+        return np.zeros(len(self.masses))
+
+    def point_data(self) -> dict[str, np.ndarray]:
+        return {"displacement": self.block.q[0], "velocity": self.block.q[1],
+                "acceleration": self.block.q[2],
+                "rotation": np.full(len(self.masses), self.theta)}
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        for i, arr in enumerate(self.block.q):
+            if not np.all(np.isfinite(arr)):
+                bad = int(np.argwhere(~np.isfinite(arr))[0, 0])
+                raise InstabilityError(f"non-finite {('displacement', 'velocity', 'accel')[i]} "
+                                       f"of rigid body {self.block.name!r}", step=step, time=t,
+                                       where=f"point {bad}", dt=dt,
+                                       hint="lower time.dt (see the stable-dt log)")
+
+    def state_dict(self) -> dict:
+        return {"q0": self.block.q[0].copy(), "q1": self.block.q[1].copy(),
+                "q2": self.block.q[2].copy(), "theta": float(self.theta)}
+
+    def load_state_dict(self, state: dict) -> None:
+        for i, arr in enumerate(self.block.q):
+            arr[...] = state[f"q{i}"]
+        self.theta = float(state["theta"])
+        kin.rotate_into(self.arms0, self.theta, self.arms)
+        np.copyto(self._d_old, self.block.q[0])
