@@ -32,9 +32,9 @@ from blastfsi.plugins.pd_solid.config import PDSolidConfig
 from blastfsi.plugins.pd_solid.model import PDSolid
 
 STEEL = dict(density=7850.0, youngs_modulus=200e9, poisson_ratio=0.3)
-#: bytes the PMB kernel must move per directed bond when x_j hits cache: neighbour index
-#: (int32, 4) + coefficient (8) + reference length (8); 36 if x_j (16) comes from memory too
-PMB_BYTES_MIN, PMB_BYTES_MAX = 20, 36
+#: bytes the PMB kernel must move per directed bond when x_j, V_j hit cache: neighbour index
+#: (int32, 4) + intact flag (uint8, 1) + 1/|ξ| (8); 37 if x_j (16) and V_j (8) come from memory
+PMB_BYTES_MIN, PMB_BYTES_MAX = 13, 37
 
 
 @njit(parallel=True, cache=True)

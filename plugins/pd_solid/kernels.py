@@ -437,11 +437,11 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
 
 
 @njit(cache=True, parallel=True)
-def pmb_force_into(x, offsets, nbr, coef, length, vol, out):
-    """Bond-based PMB force per point (n, 2) [N]: f_i = V_i Σ_j coef_b s_b ŷ_b.
+def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
+    """Bond-based PMB force per point (n, 2) [N]: f_i = V_i Σ_j c μ_b s_b ŷ_b V_j.
 
-    ``coef[b] = c (1 − d_p) V_j`` and ``length[b] = |ξ_b|`` per directed bond; the stretch is
-    s = |y|/|ξ| − 1.
+    μ_b = ``intact[b]`` (uint8, 1 intact, 0 broken), ``inv_length[b]`` = 1/|ξ_b|, stretch
+    s = |y|/|ξ| − 1: 13 bytes per bond stream from memory (x_j and V_j are mostly cached).
     """
     n = offsets.shape[0] - 1
     for i in prange(n):
@@ -450,16 +450,18 @@ def pmb_force_into(x, offsets, nbr, coef, length, vol, out):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         for b in range(offsets[i], offsets[i + 1]):
+            if intact[b] == 0:
+                continue
             j = nbr[b]
             y0 = x[j, 0] - xi0
             y1 = x[j, 1] - xi1
             r = math.sqrt(y0 * y0 + y1 * y1)
-            # coef * s / r, with s = r/L - 1
-            w = coef[b] * (1.0 / length[b] - 1.0 / r)
+            # c s / r V_j, with s = r/L - 1
+            w = vol[j] * (inv_length[b] - 1.0 / r)
             f0 += w * y0
             f1 += w * y1
-        out[i, 0] = vol[i] * f0
-        out[i, 1] = vol[i] * f1
+        out[i, 0] = c * vol[i] * f0
+        out[i, 1] = c * vol[i] * f1
 
 
 @njit(cache=True, parallel=True)

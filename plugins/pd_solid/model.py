@@ -238,8 +238,9 @@ class PDSolid(ForegroundSolid):
         ndir = self.fam.n_directed
         X = self.reference_positions
         own = self.fam.owners()
-        self._len_dir = np.linalg.norm(X[self._nbr] - X[own], axis=1)
-        self._len_pair = self._len_dir[self._pair_dir].copy()
+        len_dir = np.linalg.norm(X[self._nbr] - X[own], axis=1)
+        self._inv_len = 1.0 / len_dir
+        self._len_pair = len_dir[self._pair_dir].copy()
         nu = float(getattr(self.material, "poisson_ratio", PMB_POISSON))
         if abs(nu - PMB_POISSON) > 1e-9:
             log.warning("bond-based PD has Poisson ratio %.2f in plane strain; the material's "
@@ -248,17 +249,17 @@ class PDSolid(ForegroundSolid):
         # plane-strain 2D bulk modulus λ + μ for ν = 1/4, matched under isotropic expansion:
         # W = ¼ c Σ_j |ξ| V_j e² (per point, full family) = 2 (λ + μ) e²
         lam_mu = self.youngs_modulus / (2.0 * (1.0 + PMB_POISSON) * (1.0 - 2.0 * PMB_POISSON))
-        sum_len = np.bincount(own, weights=self._len_dir * self.volumes[self._nbr],
+        sum_len = np.bincount(own, weights=len_dir * self.volumes[self._nbr],
                               minlength=self.n)
         self.micromodulus = 8.0 * lam_mu / float(sum_len.max())
-        self._coef = np.empty(ndir)
+        self._intact = np.empty(ndir, dtype=np.uint8)
         self._stretch = np.zeros(self.fam.n_pairs)
         self._update_pmb_coef()
         self._jac = np.ones(self.n)
 
     def _update_pmb_coef(self):
-        np.multiply(self.micromodulus * (1.0 - self._damage[self._pair_of]),
-                    self.volumes[self._nbr], out=self._coef)
+        """Intact flags per directed bond (PMB bonds are whole or broken)."""
+        np.less(self._damage[self._pair_of], BROKEN, out=self._intact, casting="unsafe")
 
     def _apply_free_points(self) -> bool:
         """Mark free points; break their remaining bonds. True if anything changed."""
@@ -278,8 +279,8 @@ class PDSolid(ForegroundSolid):
         qa = self.block.qa
         if self.bond_based:
             np.add(self.reference_positions, qa[0], out=self._x)
-            K.pmb_force_into(self._x, self._offsets, self._nbr, self._coef, self._len_dir,
-                             self.volumes, out)
+            K.pmb_force_into(self._x, self._offsets, self._nbr, self._intact, self._inv_len,
+                             self.micromodulus, self.volumes, out)
         elif self.total_lagrangian:
             self._force_tl(qa, dt, out)
         else:

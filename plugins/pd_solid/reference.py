@@ -122,12 +122,12 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
     out[...] = f
 
 
-def pmb_force_into(x, offsets, nbr, coef, length, vol, out):
+def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
     own = _owners(offsets)
     y = x[nbr] - x[own]
     r = np.linalg.norm(y, axis=1)
-    s = r / length - 1.0
-    t = (coef * s / r)[:, None] * y
+    s = r * inv_length - 1.0
+    t = (c * intact * vol[nbr] * s / r)[:, None] * y
     f = np.zeros_like(out)
     np.add.at(f, own, t)
     out[...] = vol[:, None] * f

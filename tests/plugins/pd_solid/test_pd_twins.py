@@ -141,12 +141,12 @@ def test_pmb_and_bond_scalars():
     rng, X, vol, fam, dmg = _setup(5)
     nd, n, npair = fam.n_directed, len(X), fam.n_pairs
     own = fam.owners()
-    length = np.linalg.norm(X[fam.neighbors] - X[own], axis=1)
-    coef = 1e12 * (1 - dmg[fam.pair_of]) * vol[fam.neighbors]
+    intact = (dmg[fam.pair_of] < 0.5).astype(np.uint8)
     x = X + 1e-3 * rng.normal(size=X.shape) * 0.01
     f1, f2 = np.empty((n, 2)), np.empty((n, 2))
-    K.pmb_force_into(x, fam.offsets, fam.neighbors, coef, length, vol, f1)
-    R.pmb_force_into(x, fam.offsets, fam.neighbors, coef, length, vol, f2)
+    inv_len = 1.0 / np.linalg.norm(X[fam.neighbors] - X[own], axis=1)
+    K.pmb_force_into(x, fam.offsets, fam.neighbors, intact, inv_len, 1e12, vol, f1)
+    R.pmb_force_into(x, fam.offsets, fam.neighbors, intact, inv_len, 1e12, vol, f2)
     _close(f1, f2)
     lp = np.linalg.norm(X[fam.pairs[:, 1]] - X[fam.pairs[:, 0]], axis=1)
     s1, s2 = np.empty(npair), np.empty(npair)
