@@ -156,6 +156,7 @@ class RigidBody(ForegroundSolid):
     def _write_rigid(self, c, v, w, a, alpha) -> None:
         q0, q1, q2 = self.block.q
         kin.rotate_into(self.arms0, self.theta, self.arms)
+        kin.recentre_into(self.masses, self.total_mass, self.arms)
         np.subtract(self.arms, self.arms0, out=q0)
         q0 += c
         kin.rigid_field_into(v, w, self.arms, q1)
@@ -203,4 +204,5 @@ class RigidBody(ForegroundSolid):
             arr[...] = state[f"q{i}"]
         self.theta = float(state["theta"])
         kin.rotate_into(self.arms0, self.theta, self.arms)
+        kin.recentre_into(self.masses, self.total_mass, self.arms)
         np.copyto(self._d_old, self.block.q[0])

@@ -1,0 +1,197 @@
+"""The worked plugin of docs/plugins.md, installed as a user would and run in scenes.
+
+``examples/plugins/blastfsi_rigid`` is copied to a temporary directory, installed with pip into a
+private target directory, found through its entry point, checked with blastfsi's solid
+conformance suite and run: a rigid plate at rest in still air, a rigid plate launched through a
+closed box of air under the penalty coupling, and free rigid bodies (spin, gravity) against
+closed forms. Its stiffened gas runs the IGA fluid.
+"""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blastfsi.core import testing
+from blastfsi.core.config import from_mapping
+from blastfsi.core.registry import get_registry
+from blastfsi.core.scene import Scene, TimeConfig
+from blastfsi.core.simulation import Simulation
+
+PACKAGE = Path(__file__).resolve().parents[1] / "examples" / "plugins" / "blastfsi_rigid"
+# steel and the small air box of tests/coupling/scenes.py
+STEEL = {"type": "elastic", "density": 7850.0, "youngs_modulus": 200e9, "poisson_ratio": 0.3}
+SLIP = {"left": "slip", "right": "slip", "bottom": "slip", "top": "slip"}
+PLATE = {"shape": "rectangle", "lower": [0.015, 0.015], "upper": [0.025, 0.025],
+         "spacing": 1e-3}
+
+
+@pytest.fixture(scope="module")
+def reg(tmp_path_factory):
+    src = tmp_path_factory.mktemp("src") / "blastfsi_rigid"
+    shutil.copytree(PACKAGE, src, ignore=shutil.ignore_patterns(
+        "__pycache__", "build", "*.egg-info", ".pytest_cache", ".hypothesis"))
+    site = tmp_path_factory.mktemp("site")
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                    "--target", str(site), str(src)], check=True)
+    sys.path.insert(0, str(site))
+    yield get_registry(reload=True)
+    sys.path.remove(str(site))
+    for name in [m for m in sys.modules if m.split(".")[0] == "blastfsi_rigid"]:
+        sys.modules.pop(name)
+    get_registry(reload=True)
+
+
+def pair_distances(x):
+    diff = x[:, None, :] - x[None, :, :]
+    return np.sqrt((diff ** 2).sum(axis=-1))
+
+
+def max_stretch(x, ref):
+    d, d0 = pair_distances(x), pair_distances(ref)
+    off = d0 > 0
+    return float((np.abs(d - d0)[off] / d0[off]).max())
+
+
+def test_entry_point_registers_both_components(reg):
+    assert "rigid" in reg.names("solid") and "stiffened" in reg.names("gas")
+    owner = reg.owner("solid", "rigid")
+    assert (owner.distribution, owner.version) == ("blastfsi-rigid", "0.1.0")  # its pyproject
+
+
+@pytest.mark.parametrize("check", [n for n in dir(testing.SolidConformance)
+                                   if n.startswith("test_")])
+def test_rigid_passes_the_solid_conformance_suite(reg, check):
+    comp = reg.get("solid", "rigid")
+    material = reg.build("material", "elastic", from_mapping(
+        reg.get("material", "elastic").config, {k: v for k, v in STEEL.items() if k != "type"}))
+    suite = testing.SolidConformance()
+    suite.make = lambda: reg.build("solid", "rigid", from_mapping(comp.config, comp.example()),
+                                   material, None, TimeConfig(end=1e-6))
+    getattr(suite, check)()
+
+
+def _coupled(reg, velocity, dt, end):
+    return Scene.from_dict({
+        "name": "rigid_plate",
+        "background": {"type": "iga_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
+                       "elements": [8, 8], "boundaries": dict(SLIP)},
+        "bodies": [{"name": "plate", "material": dict(STEEL),
+                    "solid": {"type": "rigid", "geometry": dict(PLATE),
+                              "initial_velocity": list(velocity)}}],
+        "coupling": {"type": "penalty"}, "time": {"end": end, "dt": dt}}, registry=reg)
+
+
+def _steps(sim, n, dt, each=None):
+    for _ in range(n):
+        sim.integrator.step(sim.system, sim.t, dt)
+        sim.t += dt
+        if each is not None:
+            each()
+
+
+def test_rigid_plate_in_still_air_stays_at_rest(reg):
+    dt = 1e-6                                  # fluid CFL limit is 7.3e-6 s on this grid
+    sim = Simulation(_coupled(reg, (0.0, 0.0), dt, 50 * dt), write=False, registry=reg)
+    body = sim.solids["plate"]
+    x0 = body.positions().copy()
+    _steps(sim, 50, dt)
+    s = body.rigid_state()
+    # quiescent air has a zero residual up to round-off (p ~ 1e5 Pa × 1e-16): nothing moves
+    assert np.abs(s["V"]).max() < 1e-9 and abs(s["omega"]) < 1e-9
+    assert np.abs(body.positions() - x0).max() < 1e-13
+
+
+def test_rigid_plate_launched_in_a_closed_box_slows_down_and_stays_rigid(reg):
+    v0, dt, n = 20.0, 1e-6, 100                # m/s; 100 µs, before the box's air stops it
+    sim = Simulation(_coupled(reg, (v0, 0.0), dt, n * dt), write=False, registry=reg)
+    body = sim.solids["plate"]
+    x0 = body.positions().copy()
+    speeds, stretch = [], []
+
+    def record():
+        speeds.append(body.rigid_state()["V"][0])
+        stretch.append(max_stretch(body.positions(), x0))
+
+    _steps(sim, n, dt, record)
+    speeds = np.array(speeds)
+    # The first 3 steps carry the generalized-α start transient (a(0) = 0 while the drag on
+    # the fictitious fluid at rest under the plate is largest: measured +3.9e-3 m/s rebound at
+    # step 1); from then on the plate slows down at every step.
+    assert np.all(np.diff(speeds[3:]) < 0), np.diff(speeds)[:10]
+    assert speeds[-1] < v0
+    assert max(stretch) < 1e-12                # rigid: every pairwise distance kept
+    s = body.rigid_state()
+    assert abs(s["omega"]) < 1e-9 and abs(s["V"][1]) < 1e-9   # symmetric about y: no turn
+    # Drag against the acoustic piston estimate: each face of width L pushes (pulls) air at
+    # ρ c v, so M dv/dt ≈ −2 ρ c v L. Measured mean deceleration over 10–40 µs (before the
+    # box's walls matter): 0.9 × the estimate on this coarse 8 × 8 grid; bound ±50 %.
+    gas = sim.background.gas
+    rho, c = float(gas.density(101325.0, 288.15)), float(gas.sound_speed(101325.0, 288.15))
+    estimate = 2.0 * rho * c * v0 * 0.01 / body.total_mass          # L = 10 mm plate
+    decel = (speeds[9] - speeds[39]) / (30 * dt)
+    assert 0.5 * estimate < decel < 1.5 * estimate, (decel, estimate)
+
+
+def _alone(reg, solid, dt, steps):
+    scene = Scene.from_dict({"name": "free", "time": {"end": dt * steps, "dt": dt},
+                             "bodies": [{"name": "b", "solid": solid,
+                                         "material": dict(STEEL)}]}, registry=reg)
+    return Simulation(scene, write=False, registry=reg)
+
+
+def test_free_spin_turns_by_omega_t_in_a_scene(reg):
+    w, dt, steps = 25.0, 2e-4, 400             # rad/s; ω Δt = 5e-3 rad, 2 rad in all
+    sim = _alone(reg, {"type": "rigid", "geometry": dict(PLATE),
+                       "initial_angular_velocity": w}, dt, steps)
+    body = sim.solids["b"]
+    x0 = body.positions().copy()
+    sim.run()
+    s = body.rigid_state()
+    t = sim.t
+    assert t == pytest.approx(dt * steps, rel=1e-12)
+    # no torque: θ_{n+1} = θ_n + ω Δt exactly; only round-off of 400 sums remains
+    assert s["theta"] == pytest.approx(w * t, rel=1e-12)
+    assert s["omega"] == pytest.approx(w, rel=1e-12)
+    # the centre does not move: round-off only (measured 6e-16 m after 400 steps; bound 1e-14 m,
+    # 1e-12 of the 10 mm plate)
+    assert np.abs(s["c"]).max() < 1e-14
+    assert max_stretch(body.positions(), x0) < 1e-12
+
+
+def test_free_fall_under_a_body_force_in_a_scene(reg):
+    g, dt, steps = -9.81, 1e-3, 100             # m/s², s
+    sim = _alone(reg, {"type": "rigid", "body_force": [0.0, g], "initial_velocity": [2.0, 0.0],
+                       "geometry": {"shape": "annulus", "center": [0.0, 0.0], "r_inner": 0.0,
+                                    "r_outer": 0.004, "spacing": 0.001}}, dt, steps)
+    body = sim.solids["b"]
+    x0 = body.positions().copy()
+    sim.run()
+    s = body.rigid_state()
+    t = sim.t
+    # generalized-α is exact for constant acceleration: c = v0 t + ½ g t², V = v0 + g t
+    np.testing.assert_allclose(s["c"], [2.0 * t, 0.5 * g * t * t], rtol=1e-12)
+    np.testing.assert_allclose(s["V"], [2.0, g * t], rtol=1e-12)
+    assert abs(s["theta"]) < 1e-13 and max_stretch(body.positions(), x0) < 1e-12
+
+
+def test_stiffened_gas_runs_the_iga_fluid(reg):
+    # water at rest in a closed box stays at rest (the gas enters the fluid through the registry)
+    water = {"type": "stiffened", "gamma": 4.4, "p_inf": 6e8, "cv": 588.0}
+    scene = Scene.from_dict({"name": "water", "time": {"end": 1e-6 * 10, "dt": 1e-6},
+                             "background": {"type": "iga_fluid", "lower": [0.0, 0.0],
+                                            "upper": [0.04, 0.04], "elements": [6, 6],
+                                            "boundaries": dict(SLIP), "gas": water,
+                                            "ambient": {"p": 1e5, "T": 300.0}}},
+                            registry=reg)
+    sim = Simulation(scene, write=False, registry=reg).run()
+    assert sim.background.gas.describe().startswith("stiffened gas")
+    y = sim.background.block.q[0]
+    assert np.abs(y[:, 1:3]).max() < 1e-9                      # m/s
+    np.testing.assert_allclose(y[:, 0], 1e5, rtol=1e-9)        # Pa
+    # its CFL uses the water sound speed, ~1625 m/s: dt_CFL ~ h/c, 4.7 times air's at 300 K
+    lim = sim.background.stable_dt().dt
+    assert 0.5e-6 < lim < 1e-5, lim
