@@ -9,7 +9,6 @@ import sys
 
 import typing
 
-import attrs
 import numpy as np
 import pytest
 
@@ -31,10 +30,10 @@ def test_closed_box_fast_band():
 
 
 def _inertias():
-    fields = {f.name: f for f in attrs.fields(IGAFluidConfig)}
-    if "inertia" not in fields:
+    hints = typing.get_type_hints(IGAFluidConfig)  # resolves the string annotations
+    if "inertia" not in hints:
         return [None]
-    return list(typing.get_args(fields["inertia"].type)) or [None]
+    return list(typing.get_args(hints["inertia"])) or [None]
 
 
 @pytest.mark.slow
