@@ -312,10 +312,16 @@ def midpoint_rate_into(g, c, dt, out):
 
 
 @njit(cache=True, parallel=True)
-def jacobian_ratio_into(g, alpha, out):
-    """J_{n+1}/J_n = det(I + (1 − α) G) / det(I − α G) per point, G = ∂Δd/∂x_α (n, 2, 2)."""
+def jacobian_ratio_into(g, alpha, rank, out):
+    """J_{n+1}/J_n = det(I + (1 − α) G) / det(I − α G) per point, G = ∂Δd/∂x_α (n, 2, 2).
+
+    Points with ``rank`` < 2 (a family that no longer spans the plane) get 1.
+    """
     n = g.shape[0]
     for i in prange(n):
+        if rank[i] < 2:
+            out[i] = 1.0
+            continue
         b = 1.0 - alpha
         num = (1.0 + b * g[i, 0, 0]) * (1.0 + b * g[i, 1, 1]) - b * b * g[i, 0, 1] * g[i, 1, 0]
         den = ((1.0 - alpha * g[i, 0, 0]) * (1.0 - alpha * g[i, 1, 1])
@@ -462,6 +468,32 @@ def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
             f1 += w * y1
         out[i, 0] = c * vol[i] * f0
         out[i, 1] = c * vol[i] * f1
+
+
+@njit(cache=True, parallel=True)
+def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, jac):
+    """Σ_p C_p J_p ½(σ_n + σ_{n+1}) : L_p, C_p = V_i V_j ω_p (1/m_i + 1/m_j) [W/m].
+
+    ``omega`` per directed bond (``pair_dir[p]`` is the bond i→j of pair p), ``jac`` per pair
+    (ones for the semi-Lagrangian form).
+    """
+    npair = pairs.shape[0]
+    total = 0.0
+    for p in prange(npair):
+        i = pairs[p, 0]
+        j = pairs[p, 1]
+        inv = 0.0
+        if m[i] > 0.0:
+            inv += 1.0 / m[i]
+        if m[j] > 0.0:
+            inv += 1.0 / m[j]
+        c = vol[i] * vol[j] * omega[pair_dir[p]] * inv * jac[p]
+        acc = 0.0
+        for a in range(2):
+            for b in range(2):
+                acc += 0.5 * (cauchy_old[p, a, b] + cauchy_new[p, a, b]) * rate[p, a, b]
+        total += c * acc
+    return total
 
 
 @njit(cache=True, parallel=True)

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from blastfsi.core import debug
 from blastfsi.core.blocks import Block, DtLimit
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
@@ -211,6 +212,7 @@ class PDSolid(ForegroundSolid):
         self._hist_new = {k: v.copy() for k, v in self._hist_old.items()}
         self._cauchy = np.zeros((npair, 3, 3))
         self._cauchy_old = np.zeros((npair, 3, 3))
+        self._ones_pair = np.ones(npair)
         self._stress = np.zeros((npair, 2, 2))       # σ (SL) or P (TL), in-plane
         self._grad_pair = np.zeros((npair, 2, 2))    # L (SL) or Ḟ (TL)
         self._lvel = np.zeros((npair, 2, 2))         # L per pair
@@ -289,6 +291,22 @@ class PDSolid(ForegroundSolid):
             out += self._body[None, :] * self.volumes[:, None]
         self._have_trial = True
         self._last_dt = dt
+        if debug.enabled():
+            self._debug_check(out)
+
+    def _debug_check(self, out):
+        """BLASTFSI_DEBUG=1: shapes and finiteness of the kernels' outputs, named."""
+        arrays = {"force": out}
+        if not self.bond_based:
+            arrays.update(cauchy=self._cauchy, stress=self._stress, rate=self._lvel)
+            arrays["weights"] = self._phi_ref if self.total_lagrangian else self._phi
+        for name, arr in arrays.items():
+            if not np.all(np.isfinite(arr)):
+                bad = int(np.argwhere(~np.isfinite(arr.reshape(len(arr), -1)).all(1))[0, 0])
+                raise AssertionError(f"PD body {self.config.name!r}: non-finite {name} at "
+                                     f"index {bad} (kernel output)")
+        if out.shape != self.block.shape:
+            raise AssertionError(f"force shape {out.shape}, expected {self.block.shape}")
 
     def _force_sl(self, qa, dt, out):
         x = self._x
@@ -347,9 +365,8 @@ class PDSolid(ForegroundSolid):
             self._jac_trial -= f[:, 0, 1] * f[:, 1, 0]
         else:
             # G_node = ∂Δd/∂x_α per point: J_{n+1}/J_n = det(I + (1−α)G)/det(I − αG)
-            K.jacobian_ratio_into(self._g_node, self.alpha_f, self._jac_trial)
-            # a point whose (damaged) family no longer spans the plane has no gradient: keep J
-            self._jac_trial[self._rank_cur < 2] = 1.0
+            # a point whose (damaged) family no longer spans the plane has no gradient: keeps J
+            K.jacobian_ratio_into(self._g_node, self.alpha_f, self._rank_cur, self._jac_trial)
             self._jac_trial *= self._jac
 
     def _increment(self, qa) -> np.ndarray:
@@ -415,18 +432,12 @@ class PDSolid(ForegroundSolid):
         C_p = V_i V_j ω_p (1/m_i + 1/m_j) are the pair weights of the force (current volumes and
         weights in SL; reference ones and J_p = det F_p in TL), L_p the step's rate.
         """
-        p = self._pair_dir
-        i, j = self._pairs[:, 0], self._pairs[:, 1]
         if self.total_lagrangian:
-            vol, m, omega = self.volumes, self._m0_ref, self._omega_ref
+            vol, m, omega, jac = self.volumes, self._m0_ref, self._omega_ref, self._j_pair
         else:
-            vol, m, omega = self._vol_cur, self._m, self._omega
-        safe = np.where(m > 0, m, np.inf)
-        c = vol[i] * vol[j] * omega[p] * (1.0 / safe[i] + 1.0 / safe[j])
-        if self.total_lagrangian:
-            c = c * self._j_pair
-        s_mid = 0.5 * (self._cauchy_old[:, :2, :2] + self._cauchy[:, :2, :2])
-        self.stress_work += float(dt * np.einsum("p,pab,pab->", c, s_mid, self._lvel))
+            vol, m, omega, jac = self._vol_cur, self._m, self._omega, self._ones_pair
+        self.stress_work += dt * K.stress_power(self._cauchy_old, self._cauchy, self._lvel,
+                                                self._pairs, self._pair_dir, omega, m, vol, jac)
 
     def stable_dt(self) -> DtLimit:
         c = self.wave_speed()

@@ -85,9 +85,18 @@ def midpoint_rate_into(g, c, dt, out):
     out[...] = g @ np.linalg.inv(a) / dt
 
 
-def jacobian_ratio_into(g, alpha, out):
+def jacobian_ratio_into(g, alpha, rank, out):
     eye = np.eye(2)[None]
     out[:] = np.linalg.det(eye + (1 - alpha) * g) / np.linalg.det(eye - alpha * g)
+    out[rank < 2] = 1.0
+
+
+def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, jac):
+    i, j = pairs[:, 0], pairs[:, 1]
+    inv_m = np.where(m > 0, 1.0 / np.where(m > 0, m, 1.0), 0.0)
+    c = vol[i] * vol[j] * omega[pair_dir] * (inv_m[i] + inv_m[j]) * jac
+    s_mid = 0.5 * (cauchy_old[:, :2, :2] + cauchy_new[:, :2, :2])
+    return float(np.sum(c * np.einsum("pab,pab->p", s_mid, rate)))
 
 
 def level_stress_into(cauchy_old, cauchy_new, alpha, out):

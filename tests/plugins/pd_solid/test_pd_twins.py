@@ -118,8 +118,9 @@ def test_gradients_kinematics_and_force():
     R.midpoint_rate_into(0.1 * fd, 1.0 / 6.0, 1e-7, l2)
     _close(l1, l2)
     r1, r2 = np.empty(n), np.empty(n)
-    K.jacobian_ratio_into(0.1 * g1 / np.abs(g1).max(), 2.0 / 3.0, r1)
-    R.jacobian_ratio_into(0.1 * g1 / np.abs(g1).max(), 2.0 / 3.0, r2)
+    rk = np.where(rng.random(n) < 0.1, 1, 5)
+    K.jacobian_ratio_into(0.1 * g1 / np.abs(g1).max(), 2.0 / 3.0, rk, r1)
+    R.jacobian_ratio_into(0.1 * g1 / np.abs(g1).max(), 2.0 / 3.0, rk, r2)
     _close(r1, r2)
     sig_old = rng.normal(size=(npair, 3, 3))
     K.level_stress_into(sig_old, sig, 2.0 / 3.0, p1)
@@ -135,6 +136,14 @@ def test_gradients_kinematics_and_force():
     R.bond_force_into(*args, nw2, f2)
     _close(f1, f2)
     _close(nw1, nw2)
+    first = fam.owners() < fam.neighbors
+    pdir = np.empty(npair, np.int64)
+    pdir[fam.pair_of[first]] = np.nonzero(first)[0]
+    lr = rng.normal(size=(npair, 2, 2))
+    jac_p = rng.uniform(0.9, 1.1, npair)
+    args = (rng.normal(size=(npair, 3, 3)), sig, lr, fam.pairs, pdir, om, np.abs(m) + 1e-9,
+            vol, jac_p)
+    assert K.stress_power(*args) == pytest.approx(R.stress_power(*args), rel=1e-12)
 
 
 def test_pmb_and_bond_scalars():
