@@ -118,13 +118,12 @@ class FieldWriter:
         if background is not None:
             mesh = background.field_mesh()
             if self._xdmf is None:
-                path = self.directory / f"background{self.suffix}.xdmf"
-                self._xdmf = meshio.xdmf.TimeSeriesWriter(str(path))
-                self._xdmf.__enter__()
+                self._xdmf = _open_xdmf(self.directory / f"background{self.suffix}.xdmf")
             if not self._mesh_written:
                 self._xdmf.write_points_cells(mesh.points, mesh.cells)
                 self._mesh_written = True
             self._xdmf.write_data(t, point_data=mesh.point_data)
+            _flush_xdmf(self._xdmf)
         for name, solid in bodies.items():
             pts = solid.positions()
             pts3 = np.column_stack([pts, np.zeros((len(pts), 3 - pts.shape[1]))])
@@ -138,6 +137,30 @@ class FieldWriter:
         if self._xdmf is not None:
             self._xdmf.__exit__(None, None, None)
             self._xdmf = None
+
+
+def _open_xdmf(path: Path):
+    """A meshio XDMF time-series writer whose HDF5 file sits beside the XDMF file.
+
+    meshio's ``__enter__`` opens ``<stem>.h5`` in the working directory; the XDMF text refers to
+    it by that relative name, which readers resolve beside the XDMF file. So the name stays
+    relative and the file is opened where readers will look.
+    """
+    import h5py
+    import meshio
+
+    writer = meshio.xdmf.TimeSeriesWriter(str(path))
+    writer.h5_filename = path.stem + ".h5"
+    writer.h5_file = h5py.File(path.with_suffix(".h5"), "w")
+    return writer
+
+
+def _flush_xdmf(writer) -> None:
+    """Write the XDMF index and flush the HDF5 data now, so a killed run keeps its snapshots."""
+    from meshio.xdmf.time_series import write_xml
+
+    write_xml(writer.filename, writer.xdmf_file)
+    writer.h5_file.flush()
 
 
 def write_checkpoint(path: Path, state: dict, step: int, t: float, scene_json: str) -> Path:

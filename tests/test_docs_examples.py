@@ -4,6 +4,7 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "docs" / "examples"
 
@@ -35,4 +36,12 @@ def test_fluid_blast(tmp_path):
     # error (the residual rows sum to ∫ρ̇ exactly; ρ(Y) is nonlinear): measured 1.5e-4 over the
     # 21 CFL-0.5 steps of this coarse grid, bound 1e-3.
     assert abs(series["fluid_mass"][-1] / series["fluid_mass"][0] - 1) < 1e-3
-    assert (tmp_path / "run" / "fields" / "background.xdmf").exists()
+    # The field series reads back (ParaView's reader follows the same XDMF → HDF5 reference).
+    import meshio
+
+    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "run" / "fields" / "background.xdmf")) as r:
+        points, _ = r.read_points_cells()
+        assert r.num_steps == 3  # t = 0, fields_at = 6e-4 and the end time
+        t, point_data, _ = r.read_data(r.num_steps - 1)
+    assert t == pytest.approx(1.2e-3) and len(point_data["p"]) == len(points)
+    assert min(point_data["p"]) > 0
