@@ -95,9 +95,10 @@ def test_linear_fields_exact_everywhere(pdh, seed, jitter, c, order):
 def test_affine_maps_give_exact_bond_kinematics(pdh, seed, jitter, a, variant):
     """y = A X + c: F_i = F_ij = A (TL); v = B x + c: L_i = L_ij = B (SL), in the deformed cloud.
 
-    With the kernel on current bonds (the default), a stretch that pushes bonds past δ can make a
-    boundary family degenerate, so that variant is drawn with |A − I| ≤ 0.1 (entries); the
-    reference-frame kernel and TL take |A − I| ≤ 0.4.
+    With the kernel on current bonds (the default), a stretch that pushes bonds past δ can leave
+    a corner family too small for the quadratic basis (it falls back to the linear one, still
+    exact here); that variant is drawn with |A − I| ≤ 0.1 (entries), the reference-frame kernel
+    and TL with |A − I| ≤ 0.4.
     """
     cloud = pdh.jittered_cloud(LOWER, UPPER, H, jitter, seed)
     scale = 0.25 if variant == "sl_current" else 1.0
@@ -121,7 +122,9 @@ def test_affine_maps_give_exact_bond_kinematics(pdh, seed, jitter, a, variant):
             assert err <= TOL, f"F error {err:.2e}"
         arrays = (s._grad_pair,)
     else:
-        assert s._rank_cur.min() == 5
+        # a corner family can lose bonds past δ under the current-bond kernel; the linear
+        # fallback still gives exact gradients of affine fields
+        assert s._rank_cur.min() >= 2
         arrays = (s._g_node, s._grad_pair)
     for arr in arrays:
         err = np.abs(arr - G[None]).max() / max(np.abs(G).max(), 1e-3)
