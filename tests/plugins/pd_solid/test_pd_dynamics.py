@@ -50,12 +50,14 @@ def test_wave_speed_within_two_percent_and_converging(pdh):
     assert abs(e_fine) <= 0.5 * abs(e_coarse), (e_coarse, e_fine)
 
 
-@pytest.mark.parametrize("update", ["semi_lagrangian", "total_lagrangian"])
-def test_free_vibration_conserves_energy(pdh, update):
+@pytest.mark.parametrize("kw", [{"update": "semi_lagrangian"}, {"update": "total_lagrangian"},
+                                {"model": "bond_based"}], ids=["sl", "tl", "pmb"])
+def test_free_vibration_conserves_energy(pdh, kw):
     """First longitudinal mode of a free plate, 2000 steps at the default stable step:
-    kinetic energy + stored energy (the accumulated stress work) constant to 0.5 %."""
+    kinetic energy + stored energy (the accumulated stress work; the pair potential for PMB)
+    constant to 0.5 %."""
     L, W = 0.02, 0.006
-    s = pdh.rectangle_solid((0, 0), (L, W), H, update=update,
+    s = pdh.rectangle_solid((0, 0), (L, W), H, **kw,
                             initial_velocity=lambda X: np.column_stack(
                                 [np.cos(np.pi * X[:, 0] / L), np.zeros(len(X))]))
     e0 = pdh.kinetic(s)
