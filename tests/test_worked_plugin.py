@@ -7,9 +7,12 @@ closed box of air under the penalty coupling, and free rigid bodies (spin, gravi
 closed forms. Its stiffened gas runs the IGA fluid.
 """
 
+import re
 import shutil
 import subprocess
 import sys
+import textwrap
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +32,9 @@ PLATE = {"shape": "rectangle", "lower": [0.015, 0.015], "upper": [0.025, 0.025],
          "spacing": 1e-3}
 
 
+INSTALLED = {}
+
+
 @pytest.fixture(scope="module")
 def reg(tmp_path_factory):
     src = tmp_path_factory.mktemp("src") / "blastfsi_rigid"
@@ -38,11 +44,25 @@ def reg(tmp_path_factory):
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
                     "--target", str(site), str(src)], check=True)
     sys.path.insert(0, str(site))
+    INSTALLED.update(site=site, src=src)
     yield get_registry(reload=True)
     sys.path.remove(str(site))
     for name in [m for m in sys.modules if m.split(".")[0] == "blastfsi_rigid"]:
         sys.modules.pop(name)
     get_registry(reload=True)
+
+
+def test_the_plugins_own_tests_pass_against_the_installed_package(reg):
+    """The package's tests (SolidConformance subclasses, closed forms, the gas's A0), run the
+    way its author runs them, but importing the pip-installed copy."""
+    import os
+
+    env = dict(os.environ, PYTHONPATH=str(INSTALLED["site"]))
+    out = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          str(INSTALLED["src"] / "tests")], cwd=INSTALLED["src"], env=env,
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
+    assert " passed" in out.stdout and "failed" not in out.stdout
 
 
 def pair_distances(x):
@@ -195,3 +215,30 @@ def test_stiffened_gas_runs_the_iga_fluid(reg):
     # its CFL uses the water sound speed, ~1625 m/s: dt_CFL ~ h/c, 4.7 times air's at 300 K
     lim = sim.background.stable_dt().dt
     assert 0.5e-6 < lim < 1e-5, lim
+
+
+GUIDE = Path(__file__).resolve().parents[1] / "docs" / "plugins.md"
+FENCE = re.compile(r"^([ \t]*)```(\w+)([^\n]*)\n(.*?)^[ \t]*```", re.M | re.S)
+
+
+def test_plugins_guide_snippets_run(reg):
+    """docs/plugins.md: python blocks run in order in one namespace; excerpt blocks are lines
+    of the named file; toml blocks parse."""
+    text = GUIDE.read_text(encoding="utf-8")
+    namespace = {"__name__": "plugins_guide"}
+    ran = excerpts = 0
+    for _indent, lang, info, body in FENCE.findall(text):
+        body = textwrap.dedent(body)
+        if lang == "toml":
+            tomllib.loads(body)
+        elif lang == "python" and "excerpt=" in info:
+            path = Path(__file__).resolve().parents[1] / info.split("excerpt=")[1].strip()
+            lines = {line.strip() for line in path.read_text(encoding="utf-8").splitlines()}
+            missing = [ln for ln in body.splitlines() if ln.strip() and ln.strip() not in lines]
+            assert not missing, f"{path.name}: guide excerpt lines not in the file: {missing}"
+            excerpts += 1
+        elif lang == "python":
+            exec(compile(body, f"docs/plugins.md block {ran}", "exec"), namespace)
+            ran += 1
+    assert ran >= 8 and excerpts >= 4, (ran, excerpts)   # the guide's own count of blocks
+    get_registry(reload=True)

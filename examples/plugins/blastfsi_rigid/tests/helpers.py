@@ -1,14 +1,14 @@
 """Small builders shared by the tests (no blastfsi registry needed)."""
 
 import numpy as np
+from blastfsi_rigid.config import RigidConfig
+from blastfsi_rigid.model import RigidBody
 
 from blastfsi.core.config import from_mapping
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.materials.config import ElasticConfig
 from blastfsi.plugins.materials.model import HypoelasticMaterial
-from blastfsi_rigid.config import RigidConfig
-from blastfsi_rigid.model import RigidBody
 
 # steel-like, /work/shared/SCENES.md style values; only rho and E are read by the rigid body
 STEEL = HypoelasticMaterial(ElasticConfig(density=7850.0, youngs_modulus=200e9,

@@ -2,13 +2,13 @@
 
 import numpy as np
 import pytest
+from blastfsi_rigid.config import StiffenedGasConfig
+from blastfsi_rigid.gas import StiffenedGas
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid.gas import IdealGas, IdealGasConfig
-from blastfsi_rigid.config import StiffenedGasConfig
-from blastfsi_rigid.gas import StiffenedGas
 
 WATER = StiffenedGas(StiffenedGasConfig(gamma=4.4, p_inf=6e8, cv=588.0))  # config defaults
 

@@ -2,17 +2,15 @@
 
 import numpy as np
 import pytest
+from blastfsi_rigid import kinematics as kin
+from helpers import DISC, PLATE, STEEL, alone, pair_distances, rigid, run
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from blastfsi.core.blocks import Tangent
 from blastfsi.core.errors import SceneError
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.core.testing import SolidConformance
-from blastfsi_rigid import kinematics as kin
-
-from helpers import DISC, PLATE, STEEL, alone, pair_distances, rigid, run
 
 
 class TestRigidConformance(SolidConformance):
@@ -45,13 +43,13 @@ fields = st.lists(st.floats(-1e3, 1e3), min_size=48, max_size=48)
 @given(fields, st.floats(-10.0, 10.0), st.floats(-5.0, 5.0), st.floats(-5.0, 5.0))
 def test_projection_is_identity_on_rigid_fields_and_keeps_momenta(values, w, vx, vy):
     body = rigid(PLATE)                     # 24 points → 48 values
-    m, r, M, I = body.masses, body.arms, body.total_mass, body.inertia
+    m, r, M, inertia = body.masses, body.arms, body.total_mass, body.inertia
     rigid_v = kin.rigid_field_into(np.array([vx, vy]), w, r, np.empty((24, 2)))
-    mean, ang = kin.project(m, r, rigid_v, M, I)
+    mean, ang = kin.project(m, r, rigid_v, M, inertia)
     np.testing.assert_allclose(mean, [vx, vy], atol=1e-12 * (abs(w) * 0.004 + 5))
     assert ang == pytest.approx(w, abs=1e-12 * (abs(w) + 1e3 * (abs(vx) + abs(vy))))
     u = np.array(values).reshape(24, 2)
-    pu = kin.rigid_field_into(*kin.project(m, r, u, M, I), r, np.empty((24, 2)))
+    pu = kin.rigid_field_into(*kin.project(m, r, u, M, inertia), r, np.empty((24, 2)))
     scale = np.abs(m[:, None] * u).sum() + 1e-300
     # linear and angular momentum of u are those of its projection (definition of P)
     np.testing.assert_allclose((m[:, None] * pu).sum(0), (m[:, None] * u).sum(0),
@@ -59,7 +57,7 @@ def test_projection_is_identity_on_rigid_fields_and_keeps_momenta(values, w, vx,
     assert np.sum(m * kin.cross(r, pu)) == pytest.approx(np.sum(m * kin.cross(r, u)),
                                                          abs=1e-12 * scale * 0.004)
     # P is a projection: P(P u) = P u
-    ppu = kin.rigid_field_into(*kin.project(m, r, pu, M, I), r, np.empty((24, 2)))
+    ppu = kin.rigid_field_into(*kin.project(m, r, pu, M, inertia), r, np.empty((24, 2)))
     np.testing.assert_allclose(ppu, pu, atol=1e-12 * np.abs(pu).max() + 1e-300)
 
 
@@ -156,11 +154,12 @@ def test_off_centre_load_follows_newton_euler():
 
 
 def test_damage_model_is_refused():
-    from blastfsi.plugins.materials.config import DuctileConfig
-    from blastfsi.plugins.materials.model import DuctileDamage
-    from blastfsi.core.config import from_mapping
     from blastfsi_rigid.config import RigidConfig
     from blastfsi_rigid.model import RigidBody
+
+    from blastfsi.core.config import from_mapping
+    from blastfsi.plugins.materials.config import DuctileConfig
+    from blastfsi.plugins.materials.model import DuctileDamage
 
     cfg = from_mapping(RigidConfig, {"geometry": PLATE})
     with pytest.raises(SceneError, match="cannot carry a damage model"):
@@ -168,8 +167,9 @@ def test_damage_model_is_refused():
 
 
 def test_unknown_key_answers_did_you_mean():
-    from blastfsi.core.config import from_mapping
     from blastfsi_rigid.config import RigidConfig
+
+    from blastfsi.core.config import from_mapping
 
     with pytest.raises(SceneError, match="initial_angular_velocity"):
         from_mapping(RigidConfig, {"geometry": PLATE, "initial_angular_velocty": 1.0}, "solid")
