@@ -105,11 +105,60 @@ def time_force(s: PDSolid, repeats: int) -> float:
     return float(np.median(times))
 
 
+def profile(side: int, threads: int) -> str:
+    """Time of each stage of one semi-Lagrangian J2 evaluation [ms] (median of 3)."""
+    from blastfsi.plugins.pd_solid import kernels as K
+
+    numba.set_num_threads(threads)
+    s = make_solid(side, "correspondence")
+    out = np.zeros(s.block.shape)
+    s.internal_force_into(0.0, 1e-8, out)
+    x, vol = s._x, s._vol_cur
+
+    def t(f, *a):
+        f(*a)
+        ts = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            f(*a)
+            ts.append(time.perf_counter() - t0)
+        return 1e3 * float(np.median(ts))
+
+    def grads():
+        K.nodal_gradient_into(s._dinc, vol, s._offsets, s._nbr, s._phi, s._g_node)
+        K.bond_gradient_into(s._dinc, x, s._pairs, s._g_node, s._grad_pair)
+        K.midpoint_rate_into(s._grad_pair, s.alpha_f - 0.5, 1e-8, s._lvel)
+
+    rows = {
+        "kernel weights": t(K.kernel_weights_into, x, s._offsets, s._nbr, s._pair_of, s._damage,
+                            s.delta, s._rect, s._omega0, s._omega),
+        "RK weights (5×5 Jacobi per point)": t(K.rk_gradient_weights_into, x, vol, s._offsets,
+                                               s._nbr, s._omega, s.delta, 2, s._tol, s._phi,
+                                               s._rank_cur),
+        "increment gradients + midpoint rate": t(grads),
+        "material (plugins/materials j2)": t(s.material.update_stress_into, s._lvel, 1e-8,
+                                             s._hist_old, s._hist_new, s._cauchy),
+        "bond force": t(K.bond_force_into, s._stress, x, vol, s._offsets, s._nbr, s._pair_of,
+                        s._rev, s._omega, s._m, s._phi, s._n_work, out),
+        "whole internal_force_into": t(s.internal_force_into, 0.0, 1e-8, out),
+    }
+    lines = [f"Stages at {s.n} nodes, {threads} thread(s) "
+             f"(`python benchmarks/pd_throughput.py --profile {side}`):", "",
+             "| stage | time [ms] |", "|---|---|"]
+    lines += [f"| {k} | {v:.1f} |" for k, v in rows.items()]
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="write docs/benchmarks/pd_solid.md")
     ap.add_argument("--quick", action="store_true", help="small sizes only")
+    ap.add_argument("--profile", type=int, metavar="SIDE",
+                    help="time each stage of the correspondence evaluation on SIDE² nodes")
     args = ap.parse_args(argv)
+    if args.profile:
+        print(profile(args.profile, 1))
+        return 0
     sides = [32, 100] if args.quick else [100, 316]
     slope_sides = [25, 50, 100] if args.quick else [50, 100, 200, 316]
     threads = [t for t in (1, 2) if t <= numba.config.NUMBA_NUM_THREADS]
