@@ -173,3 +173,45 @@ def test_unknown_key_answers_did_you_mean():
 
     with pytest.raises(SceneError, match="initial_angular_velocity"):
         from_mapping(RigidConfig, {"geometry": PLATE, "initial_angular_velocty": 1.0}, "solid")
+
+
+def test_restart_is_bit_identical():
+    force = (5.0, 20.0)                         # N/m at a corner: translation and spin-up
+    straight = rigid(PLATE, initial_angular_velocity=10.0)
+    run(PointLoad(straight, 0, force), 1e-4, 20)
+    first = rigid(PLATE, initial_angular_velocity=10.0)
+    run(PointLoad(first, 0, force), 1e-4, 10)
+    state = {k: np.array(v, copy=True) for k, v in first.state_dict().items()}
+    resumed = rigid(PLATE)
+    system = PointLoad(resumed, 0, force)       # (its consistent start is overwritten below)
+    resumed.load_state_dict(state)
+    run(system, 1e-4, 10)
+    for key, value in straight.state_dict().items():
+        assert np.array_equal(np.asarray(value), np.asarray(resumed.state_dict()[key])), key
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1), st.floats(-50.0, 50.0))
+def test_accept_step_makes_any_nodal_state_rigid_and_keeps_momenta(seed, w):
+    body = rigid(DISC, initial_angular_velocity=w)
+    rng = np.random.default_rng(seed)
+    q0, q1, q2 = body.block.q
+    for arr, scale in ((q0, 1e-5), (q1, 1.0), (q2, 1e3)):   # m, m/s, m/s²: non-rigid noise
+        arr += scale * rng.normal(size=arr.shape)
+    m = body.masses
+    p_before = (m[:, None] * q1).sum(axis=0)
+    l_before = np.sum(m * kin.cross(body.arms, q1))
+    body.accept_step(1e-4, 1e-4)
+    s = body.rigid_state()
+    # exact rigid state: positions are the rotated reference about the moved centre
+    r = body.positions() - (body.centre0 + s["c"])
+    ct, st_ = np.cos(s["theta"]), np.sin(s["theta"])
+    np.testing.assert_allclose(r, body.arms0 @ np.array([[ct, st_], [-st_, ct]]),
+                               atol=1e-15)
+    np.testing.assert_allclose(q1, kin.rigid_field_into(s["V"], s["omega"], body.arms,
+                                                        np.empty_like(q1)), atol=1e-12)
+    # the projection keeps linear momentum and angular momentum about the centre
+    np.testing.assert_allclose((m[:, None] * q1).sum(axis=0), p_before,
+                               atol=1e-13 * np.abs(m[:, None] * q1).sum())
+    l_after = body.inertia * s["omega"]
+    assert l_after == pytest.approx(l_before, abs=1e-12 * abs(l_before) + 1e-18)
