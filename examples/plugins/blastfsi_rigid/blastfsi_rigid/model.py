@@ -45,12 +45,14 @@ writes, f_i what the coupling adds after it (the fluid's drag), unknown to the s
    and corrector updates are linear with node-independent coefficients, so P commutes with all
    of them. Each explicit solve Δ_i = −R_i / (α_m m_i) projects to
    ΔA = −Σ R_i / (α_m M), Δα = −Σ r^n × R_i / (α_m I): the lumped solve of the rigid residual
-   (M A − Σ(F + f), I α − Σ r^n × (F + f)), which is R = M a − F_rigid projected. P of the
-   step-start data is the rigid data (P a_n = (A_n, α_n) since r^n × ω²r^n = 0;
-   Σ m r^n × Δt v_n / I = Δt ω_n), so the projected step *is* the integrator's step on the
-   three Newton–Euler unknowns, with the same α_m, α_f, β, γ. The penalty coupling's joint
-   solve (``coupling/penalty.py``) is also node-wise linear, so the same holds there; P keeps
-   Σ m v, so the momentum the coupling conserves stays conserved.
+   (M A − Σ(F + f), I α − Σ r^n × (F + f)). That is the nodal residual R = M a − F_rigid of
+   item 1 seen through P, because P(M⁻¹(F + f)) = P(M⁻¹ F_rigid). P of the step-start data is
+   the rigid data (P a_n = (A_n, α_n) since r^n × ω²r^n = 0; Σ m r^n × Δt v_n / I = Δt ω_n), so
+   the projected step *is* the integrator's step on the three Newton–Euler unknowns, with the
+   same α_m, α_f, β, γ. The penalty coupling's joint solve (``coupling/penalty.py``,
+   Δ_i = (k Π Δv^f − R_i)/(α_m m_i + k)) is node-wise linear too, so the rigid unknowns receive
+   the projection of its increments; P keeps Σ m v, so the momentum that coupling conserves
+   stays conserved.
 
 Consequences, each checked in ``tests/``: a free spin turns by exactly ω Δt per step; a
 uniform body force gives c = ½ g t² exactly (generalized-α is exact for constant
