@@ -156,6 +156,25 @@ def test_rigid_plate_launched_in_a_closed_box_slows_down_and_stays_rigid(reg):
     assert 0.5 * estimate < decel < 1.5 * estimate, (decel, estimate)
 
 
+def test_coupled_rigid_plate_restarts_bit_identically(reg, tmp_path):
+    dt = 1e-6
+    straight = Simulation(_coupled(reg, (20.0, 0.0), dt, 20 * dt), write=False, registry=reg)
+    _steps(straight, 20, dt)
+    first = Simulation(_coupled(reg, (20.0, 0.0), dt, 20 * dt), run_dir=tmp_path / "a",
+                       registry=reg)
+    _steps(first, 10, dt)
+    path = first.checkpoint(tmp_path / "ckpt.h5")             # HDF5, every participant's state
+    resumed = Simulation(_coupled(reg, (20.0, 0.0), dt, 20 * dt), run_dir=tmp_path / "b",
+                         registry=reg)
+    resumed.restore(path)
+    _steps(resumed, 10, dt)
+    expected = straight.state_dict()
+    got = resumed.state_dict()
+    assert set(got) == set(expected) and "plate/theta" in got
+    for key, value in expected.items():
+        assert np.array_equal(np.asarray(got[key]), np.asarray(value)), key
+
+
 def _alone(reg, solid, dt, steps):
     scene = Scene.from_dict({"name": "free", "time": {"end": dt * steps, "dt": dt},
                              "bodies": [{"name": "b", "solid": solid,
