@@ -231,9 +231,15 @@ def test_stiffened_gas_runs_the_iga_fluid(reg):
     y = sim.background.block.q[0]
     assert np.abs(y[:, 1:3]).max() < 1e-9                      # m/s
     np.testing.assert_allclose(y[:, 0], 1e5, rtol=1e-9)        # Pa
-    # its CFL uses the water sound speed, ~1625 m/s: dt_CFL ~ h/c, 4.7 times air's at 300 K
-    lim = sim.background.stable_dt().dt
-    assert 0.5e-6 < lim < 1e-5, lim
+    # the CFL limit is cfl·h/(|u| + c) and u = 0, so it must scale with 1/c of the gas: water's
+    # c = sqrt(γ (p + p∞)/ρ) (stiffened-gas definition) against air's sqrt(γ R T) at 300 K
+    air = Simulation(Scene.from_dict({**scene.source, "background": {
+        **scene.source["background"], "gas": {"type": "ideal"}}}, registry=reg), write=False,
+        registry=reg)
+    rho_w = (1e5 + 6e8) / (3.4 * 588.0 * 300.0)
+    c_water, c_air = np.sqrt(4.4 * (1e5 + 6e8) / rho_w), np.sqrt(1.4 * 287.05 * 300.0)
+    ratio = sim.background.stable_dt().dt / air.background.stable_dt().dt
+    assert ratio == pytest.approx(c_air / c_water, rel=1e-12)
 
 
 GUIDE = Path(__file__).resolve().parents[1] / "docs" / "plugins.md"
