@@ -272,7 +272,14 @@ class Material(abc.ABC):
 
 
 class DamageModel(abc.ABC):
-    """Irreversible damage in [0, 1] at material points, from their stress and history."""
+    """Irreversible damage in [0, 1] at material points, from their stress and history.
+
+    ``requires_history`` names the material history entries the model reads (e.g.
+    ``("eqps",)`` for plastic-strain damage); solids check it against the material's
+    ``history_layout()`` when they are built.
+    """
+
+    requires_history: tuple[str, ...] = ()
 
     @abc.abstractmethod
     def update_damage_into(self, cauchy: np.ndarray, history: dict, damage_old: np.ndarray,

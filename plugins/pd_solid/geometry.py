@@ -15,9 +15,8 @@ Every generator returns a :class:`PointCloud` whose volumes sum to the exact are
 
 from __future__ import annotations
 
-import math
-
 import logging
+import math
 
 import attrs
 import numpy as np
@@ -200,3 +199,33 @@ def in_box(points: np.ndarray, lower, upper) -> np.ndarray:
     lower = np.asarray(lower, dtype=float)
     upper = np.asarray(upper, dtype=float)
     return np.all((points >= lower) & (points <= upper), axis=1)
+
+
+def apply_velocities_into(block, reference_positions: np.ndarray, initial_velocity,
+                          prescribed_velocity) -> None:
+    """Set a solid block's initial velocity and fix its prescribed components (in place).
+
+    ``initial_velocity`` is a vector (d,) or a callable f(X (n, d)) -> (n, d);
+    ``prescribed_velocity`` a sequence of boxes with ``lower``, ``upper``, ``velocity`` and
+    ``components``: the points inside get that velocity on those components and
+    ``block.fixed`` set there. Shared by the PD and RKPM solids.
+    """
+    vel = block.q[1]
+    if callable(initial_velocity):
+        val = np.asarray(initial_velocity(reference_positions.copy()), dtype=float)
+        if val.shape != vel.shape or not np.all(np.isfinite(val)):
+            raise SceneError("initial_velocity", f"the callable must return finite values "
+                             f"of shape {vel.shape}", value=getattr(val, "shape", val))
+        vel[...] = val
+    else:
+        vel[...] = np.asarray(initial_velocity, dtype=float)[None, :]
+    for k, box in enumerate(prescribed_velocity):
+        mask = in_box(reference_positions, box.lower, box.upper)
+        if not mask.any():
+            raise SceneError(f"prescribed_velocity[{k}]", "the box contains no point",
+                             value=(box.lower, box.upper),
+                             hint="enlarge it to cover the nodes (cell centroids)")
+        for c in box.components:
+            vel[mask, c] = box.velocity[c]
+            block.fixed[mask, c] = True
+    block.qa[1][...] = vel

@@ -28,10 +28,11 @@ from blastfsi.core import debug
 from blastfsi.core.blocks import Block, DtLimit
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.plugins.materials.compat import check_damage_history
 
 from . import kernels as K
 from .families import bonds_crossing, build_families
-from .geometry import PointCloud, in_box
+from .geometry import PointCloud, apply_velocities_into
 
 log = logging.getLogger(__name__)
 
@@ -77,14 +78,7 @@ class PDSolid(ForegroundSolid):
                              "and takes no damage model", value=type(damage).__name__,
                              hint="set solid critical_stretch = s0 and remove the damage table, "
                                   "or use model = 'correspondence'")
-        if damage is not None:
-            needed = getattr(damage, "requires_history", ())
-            missing = [k for k in needed if k not in material.history_layout()]
-            if missing:
-                raise SceneError("damage", f"damage model needs material history {missing}",
-                                 value=sorted(material.history_layout()),
-                                 hint="use a plastic material (type = 'j2') or a stress-based "
-                                      "damage model")
+        check_damage_history(material, damage)
         self.has_damage = damage is not None or (self.bond_based and
                                                  config.critical_stretch is not None)
         n = len(self.volumes)
@@ -149,26 +143,8 @@ class PDSolid(ForegroundSolid):
     # ------------------------------------------------------------------ construction helpers
     def _init_velocity(self):
         cfg = self.config
-        v0 = cfg.initial_velocity
-        vel = self.block.q[1]
-        if callable(v0):
-            val = np.asarray(v0(self.reference_positions.copy()), dtype=float)
-            if val.shape != vel.shape or not np.all(np.isfinite(val)):
-                raise SceneError("initial_velocity", f"the callable must return finite values "
-                                 f"of shape {vel.shape}", value=getattr(val, "shape", val))
-            vel[...] = val
-        else:
-            vel[...] = np.asarray(v0, dtype=float)[None, :]
-        for k, box in enumerate(cfg.prescribed_velocity):
-            mask = in_box(self.reference_positions, box.lower, box.upper)
-            if not mask.any():
-                raise SceneError(f"prescribed_velocity[{k}]", "the box contains no point",
-                                 value=(box.lower, box.upper),
-                                 hint="enlarge it to cover the nodes (cell centroids)")
-            for c in box.components:
-                vel[mask, c] = box.velocity[c]
-                self.block.fixed[mask, c] = True
-        self.block.qa[1][...] = vel
+        apply_velocities_into(self.block, self.reference_positions, cfg.initial_velocity,
+                              cfg.prescribed_velocity)
         self._body = np.asarray(cfg.body_force, dtype=float)
 
     def _reference_weights(self, check: bool):
@@ -494,15 +470,6 @@ class PDSolid(ForegroundSolid):
             for b in range(3):
                 K.point_average_into(self._omega0_ref, self.volumes, self._offsets, self._nbr,
                                      self._pair_of, np.ascontiguousarray(self._cauchy_old[:, a, b]),
-                                     self._m0_ref, tmp)
-                out[:, a, b] = tmp
-        return out
-        # committed rotated Cauchy stress σ = R σ̂ Rᵀ
-        sig = stress if rot is None else np.einsum("pab,pbc,pdc->pad", rot, stress, rot)
-        for a in range(3):
-            for b in range(3):
-                K.point_average_into(self._omega0_ref, self.volumes, self._offsets, self._nbr,
-                                     self._pair_of, np.ascontiguousarray(sig[:, a, b]),
                                      self._m0_ref, tmp)
                 out[:, a, b] = tmp
         return out

@@ -28,10 +28,12 @@ import scipy.spatial
 from blastfsi.core.blocks import Block, DtLimit
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.plugins.materials.compat import check_damage_history
+from blastfsi.plugins.pd_solid.geometry import apply_velocities_into
 
 from . import cells as cellmod
 from . import kernels as K
-from .shape import BASIS_SIZE, shape_values, smoothed_gradients
+from .shape import shape_values, smoothed_gradients
 
 log = logging.getLogger(__name__)
 
@@ -75,14 +77,7 @@ class RKPMSolid(ForegroundSolid):
             raise ValueError("pass both cloud and cells, or neither")
         if cloud is None:
             cloud, cells = body_geometry(config.geometry)
-        if damage is not None:
-            needed = getattr(damage, "requires_history", ())
-            missing = [k for k in needed if k not in material.history_layout()]
-            if missing:
-                raise SceneError("damage", f"damage model needs material history {missing}",
-                                 value=sorted(material.history_layout()),
-                                 hint="use a plastic material (type = 'j2') or a stress-based "
-                                      "damage model (type = 'brittle')")
+        check_damage_history(material, damage)
         self.cloud = cloud
         self.spacing = float(cloud.spacing)
         h = self.spacing
@@ -169,29 +164,9 @@ class RKPMSolid(ForegroundSolid):
 
     # ------------------------------------------------------------------ construction helpers
     def _init_velocity(self):
-        from blastfsi.plugins.pd_solid.geometry import in_box
-
         cfg = self.config
-        v0 = cfg.initial_velocity
-        vel = self.block.q[1]
-        if callable(v0):
-            val = np.asarray(v0(self.reference_positions.copy()), dtype=float)
-            if val.shape != vel.shape or not np.all(np.isfinite(val)):
-                raise SceneError("initial_velocity", f"the callable must return finite values "
-                                 f"of shape {vel.shape}", value=getattr(val, "shape", val))
-            vel[...] = val
-        else:
-            vel[...] = np.asarray(v0, dtype=float)[None, :]
-        for k, box in enumerate(cfg.prescribed_velocity):
-            mask = in_box(self.reference_positions, box.lower, box.upper)
-            if not mask.any():
-                raise SceneError(f"prescribed_velocity[{k}]", "the box contains no node",
-                                 value=(box.lower, box.upper),
-                                 hint="enlarge it to cover the nodes (cell centroids)")
-            for c in box.components:
-                vel[mask, c] = box.velocity[c]
-                self.block.fixed[mask, c] = True
-        self.block.qa[1][...] = vel
+        apply_velocities_into(self.block, self.reference_positions, cfg.initial_velocity,
+                              cfg.prescribed_velocity)
 
     # ------------------------------------------------------------------ time loop
     def internal_force_into(self, t: float, dt: float, out: np.ndarray) -> None:
