@@ -94,7 +94,7 @@ def test_rigid_passes_the_solid_conformance_suite(reg, check):
     getattr(suite, check)()
 
 
-def _coupled(reg, velocity, dt, end):
+def _coupled(reg, velocity, dt, end, coupling="penalty"):
     return Scene.from_dict({
         "name": "rigid_plate",
         "background": {"type": "iga_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
@@ -102,7 +102,7 @@ def _coupled(reg, velocity, dt, end):
         "bodies": [{"name": "plate", "material": dict(STEEL),
                     "solid": {"type": "rigid", "geometry": dict(PLATE),
                               "initial_velocity": list(velocity)}}],
-        "coupling": {"type": "penalty"}, "time": {"end": end, "dt": dt}}, registry=reg)
+        "coupling": {"type": coupling}, "time": {"end": end, "dt": dt}}, registry=reg)
 
 
 def _steps(sim, n, dt, each=None):
@@ -125,9 +125,15 @@ def test_rigid_plate_in_still_air_stays_at_rest(reg):
     assert np.abs(body.positions() - x0).max() < 1e-13
 
 
-def test_rigid_plate_launched_in_a_closed_box_slows_down_and_stays_rigid(reg):
+# The penalty's first 3 steps carry the generalized-α start transient (a(0) = 0 while the drag
+# on the fictitious fluid at rest under the plate is largest: measured +3.9e-3 m/s rebound at
+# step 1); the strong coupling slaves the plate to the fluid and has none.
+@pytest.mark.parametrize("coupling, transient", [("penalty", 3), ("strong", 0)])
+def test_rigid_plate_launched_in_a_closed_box_slows_down_and_stays_rigid(reg, coupling,
+                                                                          transient):
     v0, dt, n = 20.0, 1e-6, 100                # m/s; 100 µs, before the box's air stops it
-    sim = Simulation(_coupled(reg, (v0, 0.0), dt, n * dt), write=False, registry=reg)
+    sim = Simulation(_coupled(reg, (v0, 0.0), dt, n * dt, coupling), write=False,
+                     registry=reg)
     body = sim.solids["plate"]
     x0 = body.positions().copy()
     speeds, stretch = [], []
@@ -138,17 +144,16 @@ def test_rigid_plate_launched_in_a_closed_box_slows_down_and_stays_rigid(reg):
 
     _steps(sim, n, dt, record)
     speeds = np.array(speeds)
-    # The first 3 steps carry the generalized-α start transient (a(0) = 0 while the drag on
-    # the fictitious fluid at rest under the plate is largest: measured +3.9e-3 m/s rebound at
-    # step 1); from then on the plate slows down at every step.
-    assert np.all(np.diff(speeds[3:]) < 0), np.diff(speeds)[:10]
+    # after the start transient the plate slows down at every step
+    assert np.all(np.diff(speeds[transient:]) < 0), np.diff(speeds)[:10]
     assert speeds[-1] < v0
     assert max(stretch) < 1e-12                # rigid: every pairwise distance kept
     s = body.rigid_state()
     assert abs(s["omega"]) < 1e-9 and abs(s["V"][1]) < 1e-9   # symmetric about y: no turn
     # Drag against the acoustic piston estimate: each face of width L pushes (pulls) air at
     # ρ c v, so M dv/dt ≈ −2 ρ c v L. Measured mean deceleration over 10–40 µs (before the
-    # box's walls matter): 0.9 × the estimate on this coarse 8 × 8 grid; bound ±50 %.
+    # box's walls matter): 0.92 × the estimate (penalty), 1.22 (strong) on this coarse 8 × 8
+    # grid; bound ±50 %.
     gas = sim.background.gas
     rho, c = float(gas.density(101325.0, 288.15)), float(gas.sound_speed(101325.0, 288.15))
     estimate = 2.0 * rho * c * v0 * 0.01 / body.total_mass          # L = 10 mm plate

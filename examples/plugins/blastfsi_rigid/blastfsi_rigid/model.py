@@ -52,7 +52,10 @@ writes, f_i what the coupling adds after it (the fluid's drag), unknown to the s
    same α_m, α_f, β, γ. The penalty coupling's joint solve (``coupling/penalty.py``,
    Δ_i = (k Π Δv^f − R_i)/(α_m m_i + k)) is node-wise linear too, so the rigid unknowns receive
    the projection of its increments; P keeps Σ m v, so the momentum that coupling conserves
-   stays conserved.
+   stays conserved. The strong coupling instead overwrites the solid's velocities with the
+   fluid's (``after_pass``); the projection then gives the body the linear and angular momentum
+   of that slaved field. That works (tested: a launched plate slows at every step and stays
+   rigid), but the Newton–Euler argument above is not what it rests on.
 
 Consequences, each checked in ``tests/``: a free spin turns by exactly ω Δt per step; a
 uniform body force gives c = ½ g t² exactly (generalized-α is exact for constant
