@@ -8,17 +8,34 @@ Prints every 200 steps: stable-dt estimate, the two paper probes and the mass/en
 import sys
 import time
 
-import numpy as np
 sys.path.insert(0, __import__('os').path.dirname(__file__))
 from fluid_residual import scene
-from blastfsi.plugins.iga_fluid.model import IGAFluid
-from blastfsi.core.system import UncoupledSystem
+
 from blastfsi.core.integrator import GeneralizedAlpha
-n=int(sys.argv[1]); dt=float(sys.argv[2]); tend=float(sys.argv[3])
-f=IGAFluid(scene(n,2,"direct","yzb")); s=UncoupledSystem(background=f); integ=GeneralizedAlpha()
-t=0; k=0; t0=time.time(); m0=f.integrals()
-while t<tend*(1-1e-12):
-    h=min(dt,tend-t); integ.step(s,t,h); t+=h; k+=1; f.check(k,t,h)
-    if k%200==0:
-        m=f.integrals(); print("t=%.3g stable dt=%.3g p_charge=%.3g p_wall=%.3g mass drift %.2e energy %.2e"%(t, f.stable_dt().dt, f.probe("p",[[0.05,0.1]])[0], f.probe("p",[[0.2,0.1]])[0], m["mass"]/m0["mass"]-1, m["energy"]/m0["energy"]-1), flush=True)
+from blastfsi.core.system import UncoupledSystem
+from blastfsi.plugins.iga_fluid.model import IGAFluid
+
+n = int(sys.argv[1])
+dt = float(sys.argv[2])
+tend = float(sys.argv[3])
+f = IGAFluid(scene(n, 2, "direct", "yzb"))
+s = UncoupledSystem(background=f)
+integ = GeneralizedAlpha()
+t = 0
+k = 0
+t0 = time.time()
+m0 = f.integrals()
+while t < tend * (1 - 1e-12):
+    h = min(dt, tend - t)
+    integ.step(s, t, h)
+    t += h
+    k += 1
+    f.check(k, t, h)
+    if k % 200 == 0:
+        m = f.integrals()
+        print(f"t={t:.3g} stable dt={f.stable_dt().dt:.3g} "
+              f"p_charge={f.probe('p', [[0.05, 0.1]])[0]:.3g} "
+              f"p_wall={f.probe('p', [[0.2, 0.1]])[0]:.3g} "
+              f"mass drift {m['mass'] / m0['mass'] - 1:.2e} "
+              f"energy {m['energy'] / m0['energy'] - 1:.2e}", flush=True)
 print("done", k, "steps wall", time.time()-t0)

@@ -18,8 +18,13 @@ import numpy as np
 
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
-from blastfsi.plugins.iga_fluid.config import (Boundaries, GasState, IGAFluidConfig, Region,
-                                               Stabilization)
+from blastfsi.plugins.iga_fluid.config import (
+    Boundaries,
+    GasState,
+    IGAFluidConfig,
+    Region,
+    Stabilization,
+)
 from blastfsi.plugins.iga_fluid.model import IGAFluid
 
 

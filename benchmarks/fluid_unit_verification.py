@@ -17,11 +17,15 @@ from blastfsi.core.errors import InstabilityError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid import kernels as K
-from blastfsi.plugins.iga_fluid.config import (Boundaries, GasState, IGAFluidConfig, Region,
-                                               Stabilization)
+from blastfsi.plugins.iga_fluid.config import (
+    Boundaries,
+    GasState,
+    IGAFluidConfig,
+    Region,
+    Stabilization,
+)
 from blastfsi.plugins.iga_fluid.model import IGAFluid
-from blastfsi.plugins.iga_fluid.spline import (SplineSpace, l2_error, l2_project,
-                                               open_uniform_knots)
+from blastfsi.plugins.iga_fluid.spline import SplineSpace, l2_error, l2_project, open_uniform_knots
 
 SLIP = Boundaries("slip", "slip", "slip", "slip")
 FAR = Boundaries("farfield", "farfield", "farfield", "farfield")

@@ -41,7 +41,7 @@ def uniaxial(m, sy, n_steps, deps):
         if 2 * g * e <= sy(0.0):
             q = 2 * g * e
         else:
-            ep = scipy.optimize.brentq(lambda x: sy(x) - (2 * g * e - 3 * g * x), 0, e,
+            ep = scipy.optimize.brentq(lambda x, e=e: sy(x) - (2 * g * e - 3 * g * x), 0, e,
                                        xtol=1e-16, rtol=1e-15)
             q = sy(ep)
         a11 = kb * e + 2 * q / 3

@@ -12,7 +12,6 @@ iteration.
 from __future__ import annotations
 
 import argparse
-import time
 import types
 
 import numba
@@ -226,7 +225,6 @@ def main(argv=None):
               "|---|---|---|---|---|")
         for update in ("semi_lagrangian", "total_lagrangian"):
             for rho, fac in ((0.5, 1.0), (0.5, 0.5), (1.0, 1.0)):
-                t = time.time()
                 try:
                     mx, fin = energy_drift(update, rho_inf=rho, dt_factor=fac)
                     print(f"| {update} | {rho} | {fac} | {mx:.2e} | {fin:+.2e} |")

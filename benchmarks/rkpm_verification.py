@@ -175,12 +175,15 @@ def main():
     print("| integration | linear basis | quadratic basis |")
     print("|---|---|---|")
     for integ in ("scni", "scni_subcells"):
-        print(f"| {integ} | {patch_error(integ, 'linear'):.1e} | {patch_error(integ, 'quadratic'):.1e} |")
+        print(f"| {integ} | {patch_error(integ, 'linear'):.1e} "
+              f"| {patch_error(integ, 'quadratic'):.1e} |")
 
     print("\n### Free 1 m × 0.6 m plate, h = 0.1 m: zero modes and lowest elastic ω [krad/s]\n")
     ref = q4_frequencies(0.05)
-    print(f"Q4 reference (h = 0.05 m, 2×2 Gauss, lumped): {', '.join(f'{w / 1e3:.2f}' for w in ref)}\n")
-    print("| unknowns | integration | support | zero modes | ω₄..ω₆ | ω_max [krad/s] | 2/ω_max ÷ (h/c_p) |")
+    print("Q4 reference (h = 0.05 m, 2×2 Gauss, lumped): "
+          f"{', '.join(f'{w / 1e3:.2f}' for w in ref)}\n")
+    print("| unknowns | integration | support | zero modes | ω₄..ω₆ | ω_max [krad/s] "
+          "| 2/ω_max ÷ (h/c_p) |")
     print("|---|---|---|---|---|---|---|")
     for unk in ("nodal", "coefficients"):
         for integ in ("scni", "scni_subcells"):

@@ -83,7 +83,7 @@ class Region:
             raise ValueError(f"a {self.shape} region needs {', '.join(missing)}")
         if self.shape != "function" and (self.p is None or self.T is None):
             raise ValueError(f"a {self.shape} region needs its state p and T")
-        if self.shape == "rectangle" and not all(h > l for l, h in zip(self.lower, self.upper)):
+        if self.shape == "rectangle" and not all(hi > lo for lo, hi in zip(self.lower, self.upper)):
             raise ValueError(f"rectangle upper {self.upper} must exceed lower {self.lower}")
         if self.shape == "polygon" and len(self.vertices) < 3:
             raise ValueError(f"a polygon needs at least 3 vertices (got {len(self.vertices)})")
@@ -193,7 +193,7 @@ class IGAFluidConfig:
         nx, ny = self.elements
         if not (isinstance(nx, int) and isinstance(ny, int) and nx >= 1 and ny >= 1):
             raise ValueError(f"elements must be two whole numbers >= 1 (got {self.elements})")
-        if not all(h > l for l, h in zip(self.lower, self.upper)):
+        if not all(hi > lo for lo, hi in zip(self.lower, self.upper)):
             raise ValueError(f"upper {self.upper} must exceed lower {self.lower} in x and y")
         if self.weights is not None:
             n_ctrl = (nx + self.degree) * (ny + self.degree)

@@ -11,9 +11,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import (C_SOUND, DC_NONE, DC_YZB, E_INT, RHOE_P, RHOE_T, RHO, RHO_P, RHO_T, TAU_DIRECT,
-                      TAU_NONE)
-
+from .kernels import (
+    C_SOUND,
+    DC_NONE,
+    DC_YZB,
+    E_INT,
+    RHO,
+    RHO_P,
+    RHO_T,
+    RHOE_P,
+    RHOE_T,
+    TAU_DIRECT,
+    TAU_NONE,
+)
 
 # ----------------------------------------------------------------------------------------------
 # B-spline basis

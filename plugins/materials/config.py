@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import attrs
 
 from blastfsi.core.config import non_negative, positive

@@ -41,8 +41,10 @@ def _debug() -> bool:
 
 def _check_call(vel_grad, old, new, cauchy_out, layout):
     n = vel_grad.shape[0]
-    if vel_grad.ndim != 3 or vel_grad.shape[1] != vel_grad.shape[2] or vel_grad.shape[1] not in (2, 3):
-        raise ValueError(f"vel_grad must have shape (n, d, d) with d in (2, 3); got {vel_grad.shape}")
+    if (vel_grad.ndim != 3 or vel_grad.shape[1] != vel_grad.shape[2]
+            or vel_grad.shape[1] not in (2, 3)):
+        raise ValueError(
+            f"vel_grad must have shape (n, d, d) with d in (2, 3); got {vel_grad.shape}")
     if cauchy_out.shape != (n, 3, 3):
         raise ValueError(f"cauchy_out must have shape ({n}, 3, 3); got {cauchy_out.shape}")
     for buf, which in ((old, "old"), (new, "new")):

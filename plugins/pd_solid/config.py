@@ -212,7 +212,9 @@ class PDSolidConfig:
     @property
     def delta(self) -> float:
         """The horizon δ [m] (from the geometry's spacing; a mesh without spacing: None)."""
-        return None if self.geometry.spacing is None else self.horizon_factor * self.geometry.spacing
+        if self.geometry.spacing is None:
+            return None
+        return self.horizon_factor * self.geometry.spacing
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (lower, upper) of the body in the reference configuration [m]."""

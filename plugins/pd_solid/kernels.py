@@ -143,8 +143,9 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
     M_i = Σ_j ω_ij Q(ξ_ij) Q(ξ_ij)ᵀ V_j;  φ_ij = (ω_ij/δ) [M_i⁺ Q(ξ_ij)]_{1:2}  (notes §c.2),
     M_i⁺ the pseudo-inverse that drops eigenvalues ≤ ``tol`` (truncated SVD: M is symmetric
     positive semi-definite, so its singular values are its eigenvalues). ``rank_out[i]`` is k
-    for a sound family; where M_i has fewer than k eigenvalues above ``tol``, the weights fall back to the linear basis (the leading 2×2 block of M_i, itself
-    truncated) and ``rank_out[i]`` is the rank kept there (0, 1 or 2; below 2 no gradient can be
+    for a sound family; where M_i has fewer than k eigenvalues above ``tol``, the weights fall
+    back to the linear basis (the leading 2×2 block of M_i, itself truncated) and
+    ``rank_out[i]`` is the rank kept there (0, 1 or 2; below 2 no gradient can be
     formed): dropping an eigenvector of the full M would mix quadratic and linear parts and
     lose linear consistency (and with it the balance of moments).
     """
@@ -218,7 +219,8 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
 
 @njit(cache=True, parallel=True)
 def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
-    """G_i = Σ_j (u_j − u_i) ⊗ φ_ij V_j (n, 2, 2): F_i from positions, Ḟ_i or L_i from velocities."""
+    """G_i = Σ_j (u_j − u_i) ⊗ φ_ij V_j (n, 2, 2): F_i from positions, Ḟ_i or L_i from
+    velocities."""
     n = offsets.shape[0] - 1
     for i in prange(n):
         g00 = 0.0

@@ -21,7 +21,7 @@ from typing import Literal
 
 import attrs
 
-from blastfsi.core.config import in_range, positive
+from blastfsi.core.config import in_range
 from blastfsi.plugins.pd_solid.config import GeometryConfig, VelocityBox
 
 #: support factor used when none is given, by basis (quadratic needs more nodes per support:
@@ -98,7 +98,9 @@ class RKPMSolidConfig:
 
     @property
     def support_length_factor(self) -> float:
-        return self.support_factor if self.support_factor is not None else DEFAULT_SUPPORT[self.basis]
+        if self.support_factor is not None:
+            return self.support_factor
+        return DEFAULT_SUPPORT[self.basis]
 
     def bounds(self):
         """Bounding box (lower, upper) of the body in the reference configuration [m]."""

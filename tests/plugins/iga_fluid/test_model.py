@@ -1,4 +1,5 @@
-"""IGAFluid as a whole: free stream, symmetry, conservation, boundaries, checks, outputs, restart."""
+"""IGAFluid as a whole: free stream, symmetry, conservation, boundaries, checks, outputs,
+restart."""
 
 import math
 
@@ -13,8 +14,13 @@ from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.registry import get_registry
 from blastfsi.core.system import UncoupledSystem
-from blastfsi.plugins.iga_fluid.config import (Boundaries, GasState, IGAFluidConfig, Region,
-                                               Stabilization)
+from blastfsi.plugins.iga_fluid.config import (
+    Boundaries,
+    GasState,
+    IGAFluidConfig,
+    Region,
+    Stabilization,
+)
 from blastfsi.plugins.iga_fluid.gas import IdealGas
 from blastfsi.plugins.iga_fluid.initial import conservative
 from blastfsi.plugins.iga_fluid.model import IGAFluid

@@ -7,8 +7,13 @@ from hypothesis import strategies as st
 from scipy.interpolate import BSpline
 
 from blastfsi.plugins.iga_fluid import kernels as K
-from blastfsi.plugins.iga_fluid.spline import (SplineSpace, greville, l2_error, l2_project,
-                                               open_uniform_knots)
+from blastfsi.plugins.iga_fluid.spline import (
+    SplineSpace,
+    greville,
+    l2_error,
+    l2_project,
+    open_uniform_knots,
+)
 
 
 def _random_open_knots(rng, p, n_el, a=-0.3, b=1.7):
@@ -149,7 +154,7 @@ def test_l2_projection_converges_at_rate_p_plus_1(p, capsys):
         errors.append(l2_error(sp, l2_project(sp, f), f))
     rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     with capsys.disabled():
-        print(f"\nL2 projection p={p}: errors {['%.3e' % e for e in errors]}, "
+        print(f"\nL2 projection p={p}: errors {[f'{e:.3e}' for e in errors]}, "
               f"rates {np.round(rates, 3).tolist()}")
     # the optimal rate is p + 1; allow 0.25 below it (pre-asymptotic coarse grids)
     assert rates[-1] >= p + 1 - 0.25, (errors, rates)

@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from blastfsi.plugins.materials.config import J2Config
+from blastfsi.plugins.materials.config import ElasticConfig, J2Config
 from blastfsi.plugins.materials.model import HypoelasticMaterial, J2Material
-from blastfsi.plugins.materials.config import ElasticConfig
 
 # steel-like parameters (round numbers, not a calibration): E = 200 GPa, ν = 0.3, ρ = 7800 kg/m³
 STEEL = dict(density=7800.0, youngs_modulus=200e9, poisson_ratio=0.3)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from blastfsi.core.errors import SceneError
 from blastfsi.core.config import from_mapping
+from blastfsi.core.errors import SceneError
 from blastfsi.plugins.materials.config import BrittleConfig, DuctileConfig
 from blastfsi.plugins.materials.model import BrittleDamage, DuctileDamage, check_compatible
 

@@ -81,7 +81,7 @@ def test_saturation_hardening_follows_analytic_curve(j2_saturation):
         if 2 * g * e <= 300e6:
             a_ep[i], q = 0.0, 2 * g * e
         else:
-            a_ep[i] = scipy.optimize.brentq(lambda x: sy(x) - (2 * g * e - 3 * g * x),
+            a_ep[i] = scipy.optimize.brentq(lambda x, e=e: sy(x) - (2 * g * e - 3 * g * x),
                                             0.0, 2 * e / 3, xtol=1e-16, rtol=1e-15)
             q = sy(a_ep[i])
         a11[i] = m.bulk_modulus * e + 2 * q / 3

@@ -12,8 +12,6 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from blastfsi.plugins.materials import kernels
-
 # exact 90° rotation about e3 (cos 90° = 0, sin 90° = 1)
 R90 = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 # a pre-stress with every plane-strain component non-zero [Pa] (arbitrary round values)

@@ -2,7 +2,8 @@
 the yield surface and is radial."""
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from blastfsi.plugins.materials.config import ElasticConfig, J2Config

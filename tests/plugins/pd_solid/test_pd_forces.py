@@ -152,8 +152,6 @@ def test_rigid_rotation_leaves_no_stress(pdh, variant):
 
 
 def _conformance_solid(**kw):
-    import sys
-    import types
 
     from blastfsi.core.config import from_mapping
     from blastfsi.plugins.materials.config import ElasticConfig

@@ -46,7 +46,8 @@ def test_exact_solution_is_an_elasticity_solution():
     sxx = (lam + 2 * mu) * exx + lam * eyy
     syy = lam * exx + (lam + 2 * mu) * eyy
     sxy = mu * gxy
-    for got, want in ((sxx, -P * (LB - X_) * Y_ / I_SEC), (syy, 0), (sxy, P / (2 * I_SEC) * (D**2 / 4 - Y_**2))):
+    for got, want in ((sxx, -P * (LB - X_) * Y_ / I_SEC), (syy, 0),
+                      (sxy, P / (2 * I_SEC) * (D**2 / 4 - Y_**2))):
         diff = sympy.lambdify((X_, Y_), sympy.expand(got - want))
         pts = np.array([[0.0, -6.0], [13.0, 2.5], [48.0, 6.0], [30.0, -1.0]])
         assert np.max(np.abs([diff(px, py) for px, py in pts])) < 1e-9 * P / D

@@ -61,8 +61,10 @@ def test_integration_constraint(make_solid, integration):
     lhs = np.zeros((s.n, 2))
     for a in range(2):
         np.add.at(lhs[:, a], nbr, s.area[rows] * grad[:, a])
-    rhs = np.column_stack([s.boundary_force(lambda p, n: np.column_stack([n[:, 0], 0 * n[:, 0]]))[:, 0],
-                           s.boundary_force(lambda p, n: np.column_stack([0 * n[:, 0], n[:, 1]]))[:, 1]])
+    rhs = np.column_stack([
+        s.boundary_force(lambda p, n: np.column_stack([n[:, 0], 0 * n[:, 0]]))[:, 0],
+        s.boundary_force(lambda p, n: np.column_stack([0 * n[:, 0], n[:, 1]]))[:, 1],
+    ])
     assert np.max(np.abs(lhs - rhs)) < 1e-13
 
 
@@ -111,7 +113,7 @@ def test_internal_force_of_linear_field_matches_traction(make_solid, linfield, i
         s.internal_force_into(0.0, 1e-6, out)
         eps = 0.5 * (G + G.T)
         sig = m.lam * np.trace(eps) * np.eye(2) + 2 * m.mu * eps
-        f = s.to_unknowns(s.boundary_force(lambda p, n: n @ sig.T))
+        f = s.to_unknowns(s.boundary_force(lambda p, n, sig=sig: n @ sig.T))
         res.append(np.max(np.abs(out + f)) / np.max(np.abs(f)))
     # |G| ≈ 2.5e-3: measured relative residuals 2.7e-3 and 2.7e-4
     assert res[0] < 2 * 2.5e-3

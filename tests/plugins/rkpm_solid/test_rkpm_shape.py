@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from blastfsi.core.errors import SceneError
 from blastfsi.plugins.pd_solid.geometry import rectangle
@@ -107,7 +108,7 @@ def test_kinematics_and_force_kernels_match_numpy():
         nbr[off[c]:off[c + 1]] = rng.permutation(n)[:len(seg)]
     grad = rng.normal(size=(off[-1], 2))
     disp = 0.01 * rng.normal(size=(n, 2))
-    vel = rng.normal(size=(n, 2))
+    rng.normal(size=(n, 2))  # unused draw, kept so the later random inputs stay the same
     F, J = np.empty((nc, 2, 2)), np.empty(nc)
     kernels.kinematics_into(off, nbr, grad, disp, F, J)
     Fr, Jr = reference.kinematics_np(off, nbr, grad, disp)
