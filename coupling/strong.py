@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from blastfsi.core.blocks import Tangent
+from blastfsi.core.blocks import DtLimit, Tangent
 
 from .base import CoupledSystem, CouplingBase
 from .config import StrongConfig
@@ -122,6 +122,25 @@ class StrongSystem(CoupledSystem):
             term = w[:, None] * (val * grad_p[:, i:i + 1] + grad[:, :, i] * p[:, None])
             res[:, row] += np.bincount(idx.ravel(), weights=term.ravel(), minlength=n_ctrl)
 
+    def stable_dt(self) -> list[DtLimit]:
+        """The fluid's limit, and each solid's own limit rescaled to the background spacing.
+
+        A slaved solid moves in the background basis, so its fastest mode lives on the
+        background's scale h_bg, not its own point spacing: the solid's c·h/c_p estimate is
+        scaled by h_bg/h (never below 1). h_bg is the median spacing of the control points
+        along the finer axis (the knot-span size for uniform B-splines; the Greville points
+        next to an open end sit closer). This is why the
+        paper can run strong coupling at 8× the penalty's step.
+        """
+        limits = [self.background.stable_dt()]
+        h_bg = _axis_spacing(self.background.control_points)
+        for name, solid in zip(self.solid_names, self.solids):
+            own = solid.stable_dt()
+            scale = max(1.0, h_bg / solid.spacing)
+            limits.append(DtLimit(own.dt * scale, f"body {name!r} slaved to the background "
+                                  f"(h = {h_bg:.3g} m): {own.reason}"))
+        return limits
+
     def after_pass(self, t: float, dt: float) -> None:
         p = self.alpha
         vel_f = self.background.block.q[0][:, self.vel]
@@ -142,6 +161,16 @@ class StrongSystem(CoupledSystem):
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         self.reference_pressure[...] = state["coupling/reference_pressure"]
+
+
+def _axis_spacing(points: np.ndarray) -> float:
+    """Median gap between distinct control-point coordinates, on the finer axis [m]."""
+    gaps = []
+    for k in range(points.shape[1]):
+        coords = np.unique(np.round(points[:, k], 12))
+        if coords.size > 1:
+            gaps.append(np.median(np.diff(coords)))
+    return float(min(gaps)) if gaps else np.inf
 
 
 class StrongCoupling(CouplingBase):
