@@ -17,7 +17,7 @@ from blastfsi.plugins.iga_fluid.config import Stabilization
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
 import fluid_problems as fp  # noqa: E402
 
-#: the settings that carry every ratio up to 1e5 at every resolution tried (§3.4)
+#: settings that carried every ratio up to 1e5 at every resolution with either inertia (§3.4)
 ROBUST = dict(stabilization=Stabilization(k_cap=False), cfl=0.25)
 
 
@@ -41,10 +41,13 @@ def test_blast_with_defaults_runs_or_stops_with_a_clear_error():
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("settings", ["robust", "defaults"])
 @pytest.mark.parametrize("ratio", [1e3, 1e4, 1e5])
 @pytest.mark.parametrize("n", [20, 40, 80])
-def test_blast_robustness(ratio, n):
-    run = fp.blast(ratio, n, **ROBUST)
-    print(f"blast ratio {ratio:g}, n = {n}: steps {run.steps}, {run.errors}")
+def test_blast_robustness(settings, ratio, n):
+    """``robust``: k_cap off, CFL 0.25 (needed with the quasi-linear inertia); ``defaults``:
+    the solver's defaults, which carry every cell since its conservative inertia (8222b3f)."""
+    run = fp.blast(ratio, n, **(ROBUST if settings == "robust" else {}))
+    print(f"blast {settings} ratio {ratio:g}, n = {n}: steps {run.steps}, {run.errors}")
     assert run.t == pytest.approx(run.errors["t_end"], rel=1e-12)
     assert run.errors["min_p"] > 0.0 and run.errors["min_T"] > 0.0, run.errors
