@@ -28,8 +28,8 @@ def test_reflection_fast_band():
 @pytest.mark.parametrize("mach", [1.5, 2.0, 3.0, 5.0])
 @pytest.mark.parametrize("nx", [100, 200])
 def test_reflection_study(mach, nx):
-    # M_s = 5 (p2/p1 = 29) stops at step 8 with the defaults (negative p ahead of the incident
-    # shock, docs/verification/fluid.md §4); it runs with the cap on the DC viscosity off
+    # M_s = 5 (p2/p1 = 29) stopped at step 8 with k_cap on (negative p ahead of the incident
+    # shock, docs/verification/fluid.md §4 F1); k_cap off (now the solver's default) explicitly
     kw = dict(stabilization=Stabilization(k_cap=False)) if mach >= 5 else {}
     e = fp.reflection(mach, nx, **kw).errors
     print(f"M = {mach}, nx = {nx}, {kw}:", e)
