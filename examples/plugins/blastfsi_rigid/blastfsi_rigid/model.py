@@ -57,15 +57,24 @@ writes, f_i what the coupling adds after it (the fluid's drag), unknown to the s
    of that slaved field. That works (tested: a launched plate slows at every step and stays
    rigid), but the Newton–Euler argument above is not what it rests on.
 
-Consequences, each checked in ``tests/``: a free spin turns by exactly ω Δt per step; a
-uniform body force gives c = ½ g t² exactly (generalized-α is exact for constant
-acceleration); pairwise distances are constant to round-off; momentum and angular momentum
-are untouched by the projection. The projection discards the non-rigid kinetic energy
-Σ ½ m |v − Pv|² of the step (O(Δt²) per step): a perfectly inelastic constraint.
+4. *The torque at the right time.* Item 3 takes the moment of the step's forces with the
+   step-start arms r^n; generalized-α wants them at the α_f level, r^α = R(θ_n + α_f Δθ) r0.
+   For an off-centre load on a spinning body the difference, O(ω Δt) in T, makes the rotation
+   first-order accurate. :meth:`accept_step` therefore recovers the force the step balanced
+   besides the solid's own, f_eff,i = m_i (a_n + α_m (a − a_n))_i − F_i (exact for the lumped
+   explicit solve after the last pass; the penalty's implicit drag is included as balanced),
+   and corrects the rigid accelerations by δα = Σ (r^α − r^n) × f_eff / (α_m I), with
+   ω += γ Δt δα and θ += β Δt² δα (Newmark's dependence of ω, θ on α_{n+1}). α_m, γ, β come
+   from the scene's ``time.rho_inf`` (``time_config`` at build; 0.5 without one), so the body
+   assumes blastfsi's generalized-α integrator with that ρ∞. Measured on a corner-loaded plate
+   against scipy: θ error 6.0e-4 → 5.2e-6 at Δt = 1e-4 s, rate 1.16 → 1.82.
 
-Accuracy note: the torque uses the step-start arms r^n, not the α-level arms. That is exact
-for central or absent loads (free spin, body force); for an off-centre load on a spinning body
-it errs by O(ω Δt) in T, which makes ω first-order accurate in Δt for that case.
+Consequences, each checked in ``tests/``: a free spin turns by exactly ω Δt per step (f_eff
+is zero there, so item 4 does nothing); a uniform body force gives c = ½ g t² exactly
+(generalized-α is exact for a constant acceleration); pairwise distances are constant to
+round-off; the projection keeps linear momentum, and angular momentum up to item 4's torque
+correction. The projection discards the non-rigid kinetic energy Σ ½ m |v − Pv|² of the step
+(O(Δt²) per step): a perfectly inelastic constraint.
 """
 
 from __future__ import annotations
@@ -76,6 +85,7 @@ import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit
 from blastfsi.core.errors import InstabilityError, SceneError
+from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import ForegroundSolid
 
 from . import kinematics as kin
@@ -116,6 +126,12 @@ class RigidBody(ForegroundSolid):
         self.theta = 0.0
         self.arms = self.arms0.copy()        # r^n = R(θ_n) r0, the committed arms
         self._d_old = np.zeros((n, 2))       # d_n, for the rotation increment
+        self._a_old = np.zeros((n, 2))       # a_n, for the force the step balanced
+        self._force = np.zeros((n, 2))       # F of the last evaluation
+        self._arms_alpha = np.zeros((n, 2))  # α_f-level arms, for the torque
+        self._work = np.zeros((n, 2))
+        rho_inf = getattr(time_config, "rho_inf", 0.5) if time_config is not None else 0.5
+        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
         self._radius = float(np.sqrt(np.einsum("ij,ij->i", self.arms0, self.arms0).max()))
         v0 = np.asarray(config.initial_velocity, dtype=float)
         w0 = float(config.initial_angular_velocity)
@@ -123,6 +139,7 @@ class RigidBody(ForegroundSolid):
         kin.rigid_field_into(v0, w0, self.arms, q[1])
         kin.rigid_field_into(self.gravity, 0.0, self.arms, q[2], radial=-w0 * w0)
         self.block = Block(name=config.name, order=2, q=q, components=("x", "y"))
+        np.copyto(self._a_old, q[2])
         log.debug("rigid body %s: %d points, M = %.6g kg/m, I = %.6g kg m, centre %s",
                   config.name, n, self.total_mass, self.inertia, self.centre0)
 
@@ -144,18 +161,37 @@ class RigidBody(ForegroundSolid):
                            self.inertia)
         kin.rigid_field_into(self.gravity, 0.0, self.arms, out, radial=-w * w)
         out *= self.masses[:, None]
+        np.copyto(self._force, out)
 
     def accept_step(self, t_new: float, dt: float) -> None:
-        """Project the nodal state onto the rigid motion (module docstring, item 3)."""
+        """Project the nodal state onto the rigid motion (module docstring, items 3 and 4)."""
         q0, q1, q2 = self.block.q
-        m, total, inertia = self.masses, self.total_mass, self.inertia
+        m, total, inertia, p = self.masses, self.total_mass, self.inertia, self.alpha
+        work = self._work
         c = (m[:, None] * q0).sum(axis=0) / total
-        np.subtract(q0, self._d_old, out=self._d_old)          # d − d_n (work array)
+        np.subtract(q0, self._d_old, out=work)                  # d − d_n
         # minus its mean, so that round-off in Σ m r = 0 cannot turn a translation into a turn
-        self._d_old -= (m[:, None] * self._d_old).sum(axis=0) / total
-        self.theta += float(np.sum(m * kin.cross(self.arms, self._d_old)) / inertia)
+        work -= (m[:, None] * work).sum(axis=0) / total
+        theta_n = self.theta
+        self.theta += float(np.sum(m * kin.cross(self.arms, work)) / inertia)
         v, w = kin.project(m, self.arms, q1, total, inertia)
         a, alpha = kin.project(m, self.arms, q2, total, inertia)
+        # Item 4: the torque at the α_f-level arms. f_eff = m (a_n + α_m (a − a_n)) − F is the
+        # force the step balanced besides the solid's own F (the coupling's drag). The local
+        # names: ``work`` holds f_eff, ``arms_alpha`` r^α − r^n.
+        np.subtract(q2, self._a_old, out=work)
+        work *= p.alpha_m
+        work += self._a_old
+        work *= m[:, None]
+        work -= self._force
+        arms_alpha = kin.rotate_into(self.arms0, theta_n + p.alpha_f * (self.theta - theta_n),
+                                     self._arms_alpha)
+        kin.recentre_into(m, total, arms_alpha)
+        arms_alpha -= self.arms                                 # r^α − r^n
+        d_alpha = float(np.sum(kin.cross(arms_alpha, work)) / (p.alpha_m * inertia))
+        alpha += d_alpha
+        w += p.gamma * dt * d_alpha
+        self.theta += p.beta * dt * dt * d_alpha
         self._write_rigid(c, v, w, a, alpha)
 
     def _write_rigid(self, c, v, w, a, alpha) -> None:
@@ -167,6 +203,7 @@ class RigidBody(ForegroundSolid):
         kin.rigid_field_into(v, w, self.arms, q1)
         kin.rigid_field_into(a, alpha, self.arms, q2, radial=-w * w)
         np.copyto(self._d_old, q0)
+        np.copyto(self._a_old, q2)
 
     def stable_dt(self) -> DtLimit:
         """A rigid body has no wave: limit the turn and the travel per step, cap at dt_max."""
@@ -211,3 +248,4 @@ class RigidBody(ForegroundSolid):
         kin.rotate_into(self.arms0, self.theta, self.arms)
         kin.recentre_into(self.masses, self.total_mass, self.arms)
         np.copyto(self._d_old, self.block.q[0])
+        np.copyto(self._a_old, self.block.q[2])

@@ -64,7 +64,7 @@ def test_projection_is_identity_on_rigid_fields_and_keeps_momenta(values, w, vx,
 @pytest.mark.parametrize("rho_inf, passes", [(0.5, 3), (0.0, 3), (1.0, 4)])
 def test_free_spin_turns_by_omega_t(rho_inf, passes):
     w, vel = 40.0, (3.0, -2.0)                 # rad/s, m/s: a tumbling, drifting plate
-    body = rigid(PLATE, initial_velocity=list(vel), initial_angular_velocity=w)
+    body = rigid(PLATE, rho_inf, initial_velocity=list(vel), initial_angular_velocity=w)
     x0 = body.positions().copy()
     dist0 = pair_distances(x0)
     dt, steps = 1e-4, 500                      # ω Δt = 4e-3 rad; 2 rad in all
@@ -148,9 +148,9 @@ def test_off_centre_load_follows_newton_euler():
         off = dist0 > 0
         assert (np.abs(pair_distances(body.positions()) - dist0)[off] / dist0[off]).max() < 1e-12
     rate = np.log2(errors[0] / errors[1])
-    print("theta errors", errors, "rate", rate)
-    # the step-start moment arm makes this case first order (model docstring)
-    assert errors[1] < 1e-2 and rate > 0.9, (errors, rate)
+    # measured: 5.2e-6 and 1.5e-6 (rate 1.82) with the α-level torque arm (model docstring,
+    # item 4); 6.0e-4 and 2.7e-4 (rate 1.16) with the step-start arm alone
+    assert errors[1] < 5e-6 and rate > 1.6, (errors, rate)
 
 
 def test_damage_model_is_refused():
@@ -201,7 +201,9 @@ def test_accept_step_makes_any_nodal_state_rigid_and_keeps_momenta(seed, w):
     m = body.masses
     p_before = (m[:, None] * q1).sum(axis=0)
     l_before = np.sum(m * kin.cross(body.arms, q1))
-    body.accept_step(1e-4, 1e-4)
+    # dt = 0: the torque-arm correction (item 4 of the model docstring) then moves neither ω
+    # nor θ, and what is left is the projection alone, which must keep both momenta
+    body.accept_step(1e-4, 0.0)
     s = body.rigid_state()
     # exact rigid state: positions are the rotated reference about the moved centre
     r = body.positions() - (body.centre0 + s["c"])
