@@ -23,7 +23,7 @@ from blastfsi.plugins.iga_fluid.config import Stabilization as S  # noqa: E402
 
 def main(n: int = 40) -> None:
     fp.explosion(4)  # compile
-    print(f"| τ | DC | wall [s] | throughput [updates/s/pass] | L¹(ρ) | symmetry L¹ |")
+    print("| τ | DC | wall [s] | throughput [updates/s/pass] | L¹(ρ) | symmetry L¹ |")
     print("|---|---|---|---|---|---|")
     for tau in ("direct", "scalar", "none"):
         for dc in ("yzb", "none"):

@@ -21,11 +21,21 @@ import numpy as np
 from blastfsi.core.errors import SceneError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
-from blastfsi.plugins.iga_fluid.config import (Boundaries, GasState, IGAFluidConfig, Region,
-                                               Stabilization)
-from blastfsi.plugins.iga_fluid.exact import (GasState as ExactState, IsentropicVortex,
-                                              RiemannSolution, normal_shock_state,
-                                              reflected_shock, toro_cylindrical_explosion)
+from blastfsi.plugins.iga_fluid.config import (
+    Boundaries,
+    GasState,
+    IGAFluidConfig,
+    Region,
+    Stabilization,
+)
+from blastfsi.plugins.iga_fluid.exact import GasState as ExactState
+from blastfsi.plugins.iga_fluid.exact import (
+    IsentropicVortex,
+    RiemannSolution,
+    normal_shock_state,
+    reflected_shock,
+    toro_cylindrical_explosion,
+)
 
 GAMMA = 1.4
 GAS = {"type": "ideal", "gamma": GAMMA, "R": 1.0}  # dimensionless: T = p/ρ

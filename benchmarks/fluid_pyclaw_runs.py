@@ -15,8 +15,7 @@ import time
 
 import numpy as np
 
-from blastfsi.plugins.iga_fluid.exact import (GasState, RiemannSolution,
-                                              toro_cylindrical_explosion)
+from blastfsi.plugins.iga_fluid.exact import GasState, RiemannSolution, toro_cylindrical_explosion
 
 GAMMA = 1.4
 SOD_LEFT, SOD_RIGHT = GasState(1.0, 0.0, 1.0), GasState(0.125, 0.0, 0.1)  # Toro test 1 (Sod)

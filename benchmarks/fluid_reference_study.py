@@ -19,9 +19,15 @@ import time
 
 import numpy as np
 
-from blastfsi.plugins.iga_fluid.exact import (GasState, RiemannSolution, reflected_shock,
-                                              riemann_star, solve_radial, step_initial_state,
-                                              toro_cylindrical_explosion)
+from blastfsi.plugins.iga_fluid.exact import (
+    GasState,
+    RiemannSolution,
+    reflected_shock,
+    riemann_star,
+    solve_radial,
+    step_initial_state,
+    toro_cylindrical_explosion,
+)
 
 SOD = GasState(1.0, 0.0, 1.0), GasState(0.125, 0.0, 0.1)
 
@@ -71,8 +77,8 @@ def toro_table() -> str:
     table_42 = [(0.30313, 0.92745), (0.00189, 0.0), (460.894, 19.5975), (46.0950, -6.19633),
                 (1691.64, 8.68975)]
     rows = []
-    for i, ((l, r), (p_ref, u_ref)) in enumerate(zip(tests, table_42)):
-        s = riemann_star(GasState(*l), GasState(*r), 1.4)
+    for i, ((lt, rt), (p_ref, u_ref)) in enumerate(zip(tests, table_42)):
+        s = riemann_star(GasState(*lt), GasState(*rt), 1.4)
         rows.append(f"| {i + 1} | {s.p:.6g} | {p_ref} | {s.u:.6g} | {u_ref} | "
                     f"{s.rho_left:.6g} | {s.rho_right:.6g} | {s.iterations} |")
     head = ("| Toro test | p* (ours) | p* (Table 4.2) | u* (ours) | u* (Table 4.2) | ρ*L | ρ*R | "

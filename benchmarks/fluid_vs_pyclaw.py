@@ -127,8 +127,9 @@ def main(argv=None) -> str:
     prof_problem, prof_n = ("explosion", 20) if args.quick else ("explosion", 50)
     profile = _profile(prof_problem, prof_n)
     total = time.perf_counter() - t_start
-    from blastfsi.plugins.iga_fluid.config import Stabilization
     import subprocess
+
+    from blastfsi.plugins.iga_fluid.config import Stabilization
     rev = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
                          text=True, cwd=DOC.parents[2]).stdout.strip()
     cmd = "python benchmarks/fluid_vs_pyclaw.py" + (" --quick" if args.quick else "")

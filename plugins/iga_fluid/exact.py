@@ -1,4 +1,4 @@
-"""Exact and reference solutions of the compressible Euler equations, for verifying the fluid solver.
+"""Exact and reference solutions of the compressible Euler equations, to verify the fluid solver.
 
 Nothing here depends on the IGA solver: these are the independent answers its studies are
 measured against. Pure Python/numpy (the reference solvers are vectorised over cells, not
@@ -50,8 +50,9 @@ __all__ = [
 
 def _check_gamma(gamma: float, where: str) -> float:
     if not (isinstance(gamma, (int, float)) and math.isfinite(gamma) and gamma > 1.0):
-        raise SceneError(f"{where}.gamma", "the ratio of specific heats must be a finite number > 1",
-                         gamma, "use 1.4 for air")
+        raise SceneError(f"{where}.gamma",
+                         "the ratio of specific heats must be a finite number > 1", gamma,
+                         "use 1.4 for air")
     return float(gamma)
 
 
@@ -69,7 +70,7 @@ class GasState:
     u: float
     p: float
 
-    def checked(self, where: str) -> "GasState":
+    def checked(self, where: str) -> GasState:
         _check_positive(self.rho, f"{where}.rho", "density")
         _check_positive(self.p, f"{where}.p", "pressure")
         if not math.isfinite(self.u):
@@ -117,7 +118,8 @@ def _initial_guess(left: GasState, right: GasState, cl: float, cr: float, gamma:
         return (num / (cl / left.p**z + cr / right.p**z)) ** (1.0 / z)
     # two-shock approximation evaluated at the PVRS pressure
     def g(s):
-        return math.sqrt(2.0 / ((gamma + 1.0) * s.rho) / (p_pv + (gamma - 1.0) / (gamma + 1.0) * s.p))
+        b_k = (gamma - 1.0) / (gamma + 1.0) * s.p
+        return math.sqrt(2.0 / ((gamma + 1.0) * s.rho) / (p_pv + b_k))
 
     gl, gr = g(left), g(right)
     return max((gl * left.p + gr * right.p - du) / (gl + gr), 1e-12 * p_min)
@@ -162,7 +164,7 @@ def riemann_star(left: GasState, right: GasState, gamma: float = 1.4, *, tol: fl
             f"{du:.6g} ≥ 2(c_L + c_R)/(γ − 1) = {du_crit:.6g}", (left, right),
             "the exact solver handles only non-vacuum data; reduce the velocity jump")
     p = _initial_guess(left, right, cl, cr, gamma)
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (``it`` is reported after the loop)
         fl, dfl = _pressure_function(p, left, cl, gamma)
         fr, dfr = _pressure_function(p, right, cr, gamma)
         p_new = p - (fl + fr + du) / (dfl + dfr)
@@ -205,8 +207,9 @@ class RiemannSolution:
     star: StarState
 
     @classmethod
-    def solve(cls, left: GasState, right: GasState, gamma: float = 1.4) -> "RiemannSolution":
-        return cls(left=left, right=right, gamma=float(gamma), star=riemann_star(left, right, gamma))
+    def solve(cls, left: GasState, right: GasState, gamma: float = 1.4) -> RiemannSolution:
+        star = riemann_star(left, right, gamma)
+        return cls(left=left, right=right, gamma=float(gamma), star=star)
 
     # wave speeds ------------------------------------------------------------------------
     def _side_speeds(self, side: str) -> tuple[float, float]:
@@ -310,7 +313,7 @@ class IsentropicVortex:
         t_min = 1.0 - (self.gamma - 1) * self.strength**2 / (8 * self.gamma * math.pi**2) * math.e
         if t_min <= 0.0:
             raise SceneError("vortex.strength", "the vortex core temperature would be ≤ 0",
-                             self.strength, f"β must satisfy (γ−1)β²e/(8γπ²) < 1")
+                             self.strength, "β must satisfy (γ−1)β²e/(8γπ²) < 1")
 
     def offsets(self, points, t: float) -> tuple[np.ndarray, np.ndarray]:
         pts = np.asarray(points, dtype=float)
@@ -531,7 +534,8 @@ def solve_radial(n_cells: int, r_max: float, t_end: float, initial, *, gamma: fl
                           t=t, gamma=gamma, geometry=geometry, steps=steps)
 
 
-#: Toro's cylindrical explosion (Toro 3rd ed. §17.1.1): inside r < 0.4 ρ = 1, p = 1; outside
+#: Toro's cylindrical explosion (Toro, 3rd ed., ch. 17, the 2D explosion test): inside
+#: r < 0.4 ρ = 1, p = 1; outside
 #: ρ = 0.125, p = 0.1; at rest; γ = 1.4; compared at t = 0.25.
 TORO_EXPLOSION = {"r0": 0.4, "inner": GasState(1.0, 0.0, 1.0), "outer": GasState(0.125, 0.0, 0.1),
                   "gamma": 1.4, "t_end": 0.25}

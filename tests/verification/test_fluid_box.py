@@ -6,7 +6,6 @@ corrector (3 passes with the lumped mass): the bounds pin the measured drift."""
 
 import pathlib
 import sys
-
 import typing
 
 import numpy as np

@@ -71,3 +71,18 @@ def test_vortex_rate_with_consistent_projection_only():
     print("vortex L2(rho), consistent projection, zero rate:", dict(zip(ns, errs)), "rates",
           rates)
     assert rates[-1] > 2.5, (errs, rates)  # measured 2.73
+
+
+def test_consistent_start_with_conservative_inertia_is_refused():
+    """The driver's consistent start cannot refresh the conservative inertia's history; it
+    says so instead of measuring a wrong start (a 4 × 4-element run, no stepping)."""
+    import attrs
+
+    from blastfsi.core.errors import SceneError
+    from blastfsi.plugins.iga_fluid.config import IGAFluidConfig
+
+    if "inertia" not in {f.name for f in attrs.fields(IGAFluidConfig)}:
+        pytest.skip("the solver has no inertia option")
+    cfg = IGAFluidConfig(elements=(4, 4), gas=fp.GAS, inertia="conservative")
+    with pytest.raises(SceneError, match="quasi_linear"):
+        fp.run(cfg, 1.0, consistent_rate=True)

@@ -9,10 +9,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from blastfsi.core.errors import SceneError
-from blastfsi.plugins.iga_fluid.exact import (GasState, IsentropicVortex, RiemannSolution,
-                                              normal_shock_state, reflected_shock,
-                                              solve_radial, step_initial_state,
-                                              toro_cylindrical_explosion)
+from blastfsi.plugins.iga_fluid.exact import (
+    GasState,
+    IsentropicVortex,
+    RiemannSolution,
+    normal_shock_state,
+    reflected_shock,
+    solve_radial,
+    step_initial_state,
+    toro_cylindrical_explosion,
+)
 
 GAMMA = 1.4  # air
 
@@ -123,7 +129,7 @@ def test_radial_solver_conserves_mass_and_energy():
     explosion; the shock is near r = 0.8 < r_max = 1.5)."""
     run = toro_cylindrical_explosion(750)
     vol = run.volumes()
-    r0 = 0.4  # inner radius (Toro §17.1.1); exact initial integrals of the two states
+    r0 = 0.4  # inner radius (Toro, 3rd ed., ch. 17); exact initial integrals of the two states
     mass0 = 1.0 * r0**2 / 2 + 0.125 * (1.5**2 - r0**2) / 2
     energy0 = (1.0 / 0.4) * r0**2 / 2 + (0.1 / 0.4) * (1.5**2 - r0**2) / 2
     mass = np.sum(run.rho * vol)
@@ -148,7 +154,7 @@ def test_radial_reference_converges_under_its_own_refinement():
 
 def test_cylindrical_explosion_is_weaker_than_the_planar_one():
     """The shock of the cylindrical explosion runs behind the planar Sod shock (area growth
-    weakens it; Toro §17.1.1), and the gas near the centre is untouched while the rarefaction
+    weakens it; Toro 3rd ed. ch. 17), and the gas near the centre is untouched while the rarefaction
     head (speed c = sqrt(1.4)) has not reached it: 0.4 − 0.25·sqrt(1.4) = 0.104 > 0."""
     run = toro_cylindrical_explosion(1500)
     shock_r = run.r[np.argmax(np.abs(np.diff(run.p))) + 1]

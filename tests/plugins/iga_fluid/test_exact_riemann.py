@@ -10,8 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from blastfsi.core.errors import SceneError
-from blastfsi.plugins.iga_fluid.exact import (GasState, RiemannSolution, VacuumError,
-                                              riemann_star)
+from blastfsi.plugins.iga_fluid.exact import GasState, RiemannSolution, VacuumError, riemann_star
 
 GAMMA = 1.4  # Toro's tests are for γ = 1.4 (Toro 3rd ed., §4.3.3)
 
