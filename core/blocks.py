@@ -90,6 +90,21 @@ class Tangent:
         return cls(by_order=entries)
 
 
+def check_finite(block: Block, body: str, positions: np.ndarray, step: int, t: float,
+                 dt: float, stable_dt: float) -> None:
+    """Raise InstabilityError at the first point whose value or rate is not finite."""
+    from .errors import InstabilityError
+
+    for name, arr in (("displacement", block.q[0]), ("velocity", block.q[1])):
+        bad = ~np.isfinite(arr).all(axis=1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InstabilityError(
+                f"non-finite {name} in {body}", step=step, time=t,
+                where=f"point {i} at X = {positions[i]}", stable_dt=stable_dt, dt=dt,
+                hint="reduce the time step to the stable estimate or below")
+
+
 @attrs.frozen
 class DtLimit:
     """A stable-time-step estimate and the mechanism that sets it (``"fluid CFL"``, ...)."""

@@ -24,6 +24,14 @@ from .errors import SceneError, did_you_mean
 _NONE = type(None)
 
 
+def meta(doc: str, units: str | None = None) -> dict:
+    """Field metadata: ``attrs.field(metadata=meta("spacing h", "m"))``."""
+    md = {"doc": doc}
+    if units:
+        md["units"] = units
+    return md
+
+
 def positive(instance, attribute, value):
     """attrs validator: value > 0 (and finite)."""
     if value is None:

@@ -23,7 +23,7 @@ from typing import Literal
 import attrs
 import numpy as np
 
-from blastfsi.core.config import in_range, non_negative, positive
+from blastfsi.core.config import in_range, meta, non_negative, positive
 
 _SHAPE_KEYS = {
     "rectangle": ("lower", "upper"),
@@ -33,39 +33,33 @@ _SHAPE_KEYS = {
 }
 
 
-def _doc(text, units=None):
-    md = {"doc": text}
-    if units:
-        md["units"] = units
-    return md
-
 
 @attrs.frozen
 class GeometryConfig:
     """The body's shape and node spacing (see :mod:`.geometry`)."""
 
     shape: Literal["rectangle", "hollow_square", "annulus", "mesh"] = attrs.field(
-        metadata=_doc("rectangle | hollow_square | annulus | mesh"))
+        metadata=meta("rectangle | hollow_square | annulus | mesh"))
     spacing: float | None = attrs.field(
         default=None, validator=positive,
-        metadata=_doc("node spacing h (required except for a mesh, where it defaults to "
+        metadata=meta("node spacing h (required except for a mesh, where it defaults to "
                       "sqrt(mean cell area))", "m"))
     lower: tuple[float, float] | None = attrs.field(
-        default=None, metadata=_doc("rectangle: lower-left corner", "m"))
+        default=None, metadata=meta("rectangle: lower-left corner", "m"))
     upper: tuple[float, float] | None = attrs.field(
-        default=None, metadata=_doc("rectangle: upper-right corner", "m"))
+        default=None, metadata=meta("rectangle: upper-right corner", "m"))
     center: tuple[float, float] | None = attrs.field(
-        default=None, metadata=_doc("hollow_square, annulus: centre", "m"))
+        default=None, metadata=meta("hollow_square, annulus: centre", "m"))
     outer: float | None = attrs.field(default=None, validator=positive,
-                                      metadata=_doc("hollow_square: outer side", "m"))
+                                      metadata=meta("hollow_square: outer side", "m"))
     inner: float | None = attrs.field(default=None, validator=positive,
-                                      metadata=_doc("hollow_square: side of the hole", "m"))
+                                      metadata=meta("hollow_square: side of the hole", "m"))
     r_inner: float | None = attrs.field(default=None, validator=non_negative,
-                                        metadata=_doc("annulus: inner radius", "m"))
+                                        metadata=meta("annulus: inner radius", "m"))
     r_outer: float | None = attrs.field(default=None, validator=positive,
-                                        metadata=_doc("annulus: outer radius", "m"))
+                                        metadata=meta("annulus: outer radius", "m"))
     path: str | None = attrs.field(default=None,
-                                   metadata=_doc("mesh: a file meshio reads (2D cells)"))
+                                   metadata=meta("mesh: a file meshio reads (2D cells)"))
 
     def __attrs_post_init__(self):
         needed = _SHAPE_KEYS[self.shape]
@@ -121,11 +115,11 @@ class GeometryConfig:
 class VelocityBox:
     """Points inside the closed box [lower, upper] move with a fixed velocity (components given)."""
 
-    lower: tuple[float, float] = attrs.field(metadata=_doc("lower corner", "m"))
-    upper: tuple[float, float] = attrs.field(metadata=_doc("upper corner", "m"))
-    velocity: tuple[float, float] = attrs.field(metadata=_doc("prescribed velocity", "m/s"))
+    lower: tuple[float, float] = attrs.field(metadata=meta("lower corner", "m"))
+    upper: tuple[float, float] = attrs.field(metadata=meta("upper corner", "m"))
+    velocity: tuple[float, float] = attrs.field(metadata=meta("prescribed velocity", "m/s"))
     components: tuple[int, ...] = attrs.field(
-        default=(0, 1), metadata=_doc("which components are prescribed (0 = x, 1 = y)"))
+        default=(0, 1), metadata=meta("which components are prescribed (0 = x, 1 = y)"))
 
     def __attrs_post_init__(self):
         if not self.components or any(c not in (0, 1) for c in self.components):
@@ -140,8 +134,8 @@ class VelocityBox:
 class Segment:
     """A pre-crack: every bond whose reference segment crosses start–end starts broken."""
 
-    start: tuple[float, float] = attrs.field(metadata=_doc("first end", "m"))
-    end: tuple[float, float] = attrs.field(metadata=_doc("second end", "m"))
+    start: tuple[float, float] = attrs.field(metadata=meta("first end", "m"))
+    end: tuple[float, float] = attrs.field(metadata=meta("second end", "m"))
 
 
 def _velocity_ok(instance, attribute, value):
@@ -157,52 +151,52 @@ def _velocity_ok(instance, attribute, value):
 class PDSolidConfig:
     """Parameters of a peridynamic body (paper §2.2, formulation-notes §c)."""
 
-    geometry: GeometryConfig = attrs.field(metadata=_doc("shape and spacing of the body"))
-    name: str = attrs.field(default="pd", metadata=_doc("block name suffix (body:<name>)"))
+    geometry: GeometryConfig = attrs.field(metadata=meta("shape and spacing of the body"))
+    name: str = attrs.field(default="pd", metadata=meta("block name suffix (body:<name>)"))
     horizon_factor: float = attrs.field(default=2.5, validator=in_range(1.0, 10.0),
-                                        metadata=_doc("horizon δ = m·h"))
+                                        metadata=meta("horizon δ = m·h"))
     support: Literal["rectangular", "circular"] = attrs.field(
         default="rectangular",
-        metadata=_doc("family shape: |ξ_k| ≤ δ per direction (paper) or |ξ| ≤ δ"))
+        metadata=meta("family shape: |ξ_k| ≤ δ per direction (paper) or |ξ| ≤ δ"))
     rk_order: Literal[1, 2] = attrs.field(
-        default=2, metadata=_doc("consistency order of the RK gradient (1 linear, 2 quadratic)"))
+        default=2, metadata=meta("consistency order of the RK gradient (1 linear, 2 quadratic)"))
     update: Literal["semi_lagrangian", "total_lagrangian"] = attrs.field(
         default="semi_lagrangian",
-        metadata=_doc("semi-Lagrangian (current-configuration weights, default) or total-"
+        metadata=meta("semi-Lagrangian (current-configuration weights, default) or total-"
                       "Lagrangian (reference weights, F from displacements)"))
     kernel_frame: Literal["current", "reference"] = attrs.field(
         default="current",
-        metadata=_doc("semi_lagrangian: evaluate the kernel ω on current bonds (notes §c.5) or "
+        metadata=meta("semi_lagrangian: evaluate the kernel ω on current bonds (notes §c.5) or "
                       "on reference bonds (families never lose bonds to stretch, objective for "
                       "rectangular support)"))
     model: Literal["correspondence", "bond_based"] = attrs.field(
         default="correspondence",
-        metadata=_doc("RK-PD correspondence with bond-associative stabilisation, or the "
+        metadata=meta("RK-PD correspondence with bond-associative stabilisation, or the "
                       "bond-based PMB model (cheap; Poisson ratio fixed at 1/4)"))
     critical_stretch: float | None = attrs.field(
         default=None, validator=positive,
-        metadata=_doc("bond_based: critical stretch s0 (bonds break when s > s0); none = no "
+        metadata=meta("bond_based: critical stretch s0 (bonds break when s > s0); none = no "
                       "breaking"))
     dt_safety: float = attrs.field(
         default=0.35, validator=in_range(1e-6, 10.0),
-        metadata=_doc("stable time step = dt_safety · h / c_p"))
+        metadata=meta("stable time step = dt_safety · h / c_p"))
     moment_rtol: float = attrs.field(
         default=1e-6, validator=in_range(0.0, 1.0),
-        metadata=_doc("eigenvalues of the moment matrix below moment_rtol·δ^d are dropped "
+        metadata=meta("eigenvalues of the moment matrix below moment_rtol·δ^d are dropped "
                       "(truncated SVD)"))
     free_point_fraction: float = attrs.field(
         default=0.95, validator=in_range(0.0, 1.0),
-        metadata=_doc("a point with more than this fraction of its bonds broken is free: its "
+        metadata=meta("a point with more than this fraction of its bonds broken is free: its "
                       "remaining bonds break too"))
     initial_velocity: tuple[float, float] | collections.abc.Callable = attrs.field(
         default=(0.0, 0.0), validator=_velocity_ok,
-        metadata=_doc("uniform initial velocity, or (Python) a callable X (n,2) -> (n,2)", "m/s"))
+        metadata=meta("uniform initial velocity, or (Python) a callable X (n,2) -> (n,2)", "m/s"))
     prescribed_velocity: tuple[VelocityBox, ...] = attrs.field(
-        default=(), metadata=_doc("boxes of points with a fixed velocity"))
+        default=(), metadata=meta("boxes of points with a fixed velocity"))
     body_force: tuple[float, float] = attrs.field(
-        default=(0.0, 0.0), metadata=_doc("body force per unit reference volume", "N/m^3"))
+        default=(0.0, 0.0), metadata=meta("body force per unit reference volume", "N/m^3"))
     precracks: tuple[Segment, ...] = attrs.field(
-        default=(), metadata=_doc("segments whose crossing bonds start broken (notches)"))
+        default=(), metadata=meta("segments whose crossing bonds start broken (notches)"))
 
     def __attrs_post_init__(self):
         if self.critical_stretch is not None and self.model != "bond_based":

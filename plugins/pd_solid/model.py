@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from blastfsi.core import debug
-from blastfsi.core.blocks import Block, DtLimit
+from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
 from blastfsi.plugins.materials.compat import check_damage_history
@@ -490,15 +490,8 @@ class PDSolid(ForegroundSolid):
         return data
 
     def check(self, step: int, t: float, dt: float) -> None:
-        for name, arr in (("displacement", self.block.q[0]), ("velocity", self.block.q[1])):
-            bad = ~np.isfinite(arr).all(axis=1)
-            if bad.any():
-                i = int(np.argmax(bad))
-                raise InstabilityError(
-                    f"non-finite {name} in PD body {self.config.name!r}", step=step, time=t,
-                    where=f"point {i} at X = {self.reference_positions[i]}",
-                    stable_dt=self.stable_dt().dt, dt=dt,
-                    hint="reduce the time step to the stable estimate or below")
+        check_finite(self.block, f"PD body {self.config.name!r}", self.reference_positions,
+                     step, t, dt, self.stable_dt().dt)
         jac = self._jac if self.bond_based or not self.total_lagrangian else self._jac_trial
         rank = self._rank if self.bond_based or self.total_lagrangian else self._rank_cur
         # free points and points whose family no longer spans the plane carry no deformation

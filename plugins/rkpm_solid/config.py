@@ -21,7 +21,7 @@ from typing import Literal
 
 import attrs
 
-from blastfsi.core.config import in_range
+from blastfsi.core.config import in_range, meta
 from blastfsi.plugins.pd_solid.config import GeometryConfig, VelocityBox
 
 #: support factor used when none is given, by basis (quadratic needs more nodes per support:
@@ -40,61 +40,55 @@ def _velocity_ok(instance, attribute, value):
                          f"X (n, 2) -> v (n, 2) (got {value!r})")
 
 
-def _doc(text, units=None):
-    md = {"doc": text}
-    if units:
-        md["units"] = units
-    return md
-
 
 @attrs.frozen
 class RKPMSolidConfig:
     """A reproducing-kernel particle body (issue #7)."""
 
-    geometry: GeometryConfig = attrs.field(metadata=_doc("shape and spacing (any PD-generator "
+    geometry: GeometryConfig = attrs.field(metadata=meta("shape and spacing (any PD-generator "
                                                          "shape; its cells are the smoothing "
                                                          "cells)"))
-    name: str = attrs.field(default="rkpm", metadata=_doc("block name suffix (body:<name>)"))
+    name: str = attrs.field(default="rkpm", metadata=meta("block name suffix (body:<name>)"))
     basis: Literal["linear", "quadratic"] = attrs.field(
-        default="linear", metadata=_doc("RK basis: linear (3 terms) or quadratic (6 terms)"))
+        default="linear", metadata=meta("RK basis: linear (3 terms) or quadratic (6 terms)"))
     support_factor: float | None = attrs.field(
         default=None, validator=in_range(1.0, 10.0),
-        metadata=_doc("kernel support a = support_factor · h; default 2.5 (linear) or 3.0 "
+        metadata=meta("kernel support a = support_factor · h; default 2.5 (linear) or 3.0 "
                       "(quadratic)"))
     support: Literal["rectangular", "circular"] = attrs.field(
         default="rectangular",
-        metadata=_doc("kernel φ(|z1|)φ(|z2|) on a box, or φ(|z|) on a disc"))
+        metadata=meta("kernel φ(|z1|)φ(|z2|) on a box, or φ(|z|) on a disc"))
     integration: Literal["scni", "scni_subcells"] = attrs.field(
         default="scni_subcells",
-        metadata=_doc("stabilised conforming nodal integration on each node's cell, or on the "
+        metadata=meta("stabilised conforming nodal integration on each node's cell, or on the "
                       "cell's four quadrants (removes the low-energy modes of nodal "
                       "integration; four material points per node)"))
     unknowns: Literal["nodal", "coefficients"] = attrs.field(
         default="nodal",
-        metadata=_doc("block unknowns: physical nodal displacements (transformation method, "
+        metadata=meta("block unknowns: physical nodal displacements (transformation method, "
                       "exact nodal boundary conditions, no spurious low modes with the lumped "
                       "mass) or the RK coefficients (cheaper, larger stable step)"))
     edge_points: int = attrs.field(
         default=2, validator=in_range(1, 8),
-        metadata=_doc("Gauss points per smoothing-cell edge"))
+        metadata=meta("Gauss points per smoothing-cell edge"))
     dt_safety: float = attrs.field(
         default=0.85, validator=in_range(1e-6, 1.0),
-        metadata=_doc("stable time step = dt_safety · (ω·Δt)_lim / ω_max: ω_max by power "
+        metadata=meta("stable time step = dt_safety · (ω·Δt)_lim / ω_max: ω_max by power "
                       "iteration, (ω·Δt)_lim the measured limit of the integrator for the "
                       "scene's ρ∞ and passes (1.17 at ρ∞ = 0.5 with 3 passes)"))
     jitter: float = attrs.field(
         default=0.0, validator=in_range(0.0, 0.4),
-        metadata=_doc("random node displacement inside its cell, as a fraction of h (studies "
+        metadata=meta("random node displacement inside its cell, as a fraction of h (studies "
                       "and tests of irregular clouds)"))
-    seed: int = attrs.field(default=0, metadata=_doc("random seed of the jitter"))
+    seed: int = attrs.field(default=0, metadata=meta("random seed of the jitter"))
     initial_velocity: tuple[float, float] | collections.abc.Callable = attrs.field(
         default=(0.0, 0.0), validator=_velocity_ok,
-        metadata=_doc("uniform initial velocity, or (Python) a callable X (n,2) -> (n,2)", "m/s"))
+        metadata=meta("uniform initial velocity, or (Python) a callable X (n,2) -> (n,2)", "m/s"))
     prescribed_velocity: tuple[VelocityBox, ...] = attrs.field(
-        default=(), metadata=_doc("boxes of nodes whose RK coefficients move with a fixed "
+        default=(), metadata=meta("boxes of nodes whose RK coefficients move with a fixed "
                                   "velocity (exact for a uniform velocity over the support)"))
     body_force: tuple[float, float] = attrs.field(
-        default=(0.0, 0.0), metadata=_doc("body force per unit reference volume", "N/m^3"))
+        default=(0.0, 0.0), metadata=meta("body force per unit reference volume", "N/m^3"))
 
     @property
     def support_length_factor(self) -> float:

@@ -25,7 +25,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 import scipy.spatial
 
-from blastfsi.core.blocks import Block, DtLimit
+from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
 from blastfsi.plugins.materials.compat import check_damage_history
@@ -312,15 +312,8 @@ class RKPMSolid(ForegroundSolid):
         return data
 
     def check(self, step: int, t: float, dt: float) -> None:
-        for name, arr in (("displacement", self.block.q[0]), ("velocity", self.block.q[1])):
-            bad = ~np.isfinite(arr).all(axis=1)
-            if bad.any():
-                i = int(np.argmax(bad))
-                raise InstabilityError(
-                    f"non-finite {name} in RKPM body {self.config.name!r}", step=step, time=t,
-                    where=f"node {i} at X = {self.reference_positions[i]}",
-                    stable_dt=self.stable_dt().dt, dt=dt,
-                    hint="reduce the time step to the stable estimate or below")
+        check_finite(self.block, f"RKPM body {self.config.name!r}", self.reference_positions,
+                     step, t, dt, self.stable_dt().dt)
         bad = ~(self._J_end > 0)
         if bad.any():
             c = int(np.argmax(bad))
