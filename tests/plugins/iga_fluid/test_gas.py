@@ -9,7 +9,7 @@ from blastfsi.core.registry import get_registry
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid.gas import GasModel, IdealGas, IdealGasConfig
 
-GAS = IdealGas(IdealGasConfig(gamma=1.4, R=287.05))     # air, /work/shared/SCENES.md
+GAS = IdealGas(IdealGasConfig(gamma=1.4, R=287.05))     # air, SCENES.md (shared)
 
 
 def U_of_Y(gas, y):

@@ -11,7 +11,7 @@ from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.materials.config import ElasticConfig
 from blastfsi.plugins.materials.model import HypoelasticMaterial
 
-# steel-like, /work/shared/SCENES.md style values; only rho and E are read by the rigid body
+# steel-like, SCENES.md (shared) style values; only rho and E are read by the rigid body
 STEEL = HypoelasticMaterial(ElasticConfig(density=7850.0, youngs_modulus=200e9,
                                           poisson_ratio=0.3))
 
