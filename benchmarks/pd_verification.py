@@ -20,6 +20,7 @@ import numpy as np
 from blastfsi.core.config import from_mapping
 from blastfsi.core.integrator import AlphaParameters, GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
+from blastfsi.core.testing import omega_max
 from blastfsi.plugins.materials.config import ElasticConfig
 from blastfsi.plugins.materials.model import HypoelasticMaterial
 from blastfsi.plugins.pd_solid.config import PDSolidConfig
@@ -118,26 +119,6 @@ def energy_drift(update, steps=2000, rho_inf=0.5, dt_factor=1.0):
     run(s, steps, dt_factor * s.stable_dt().dt, rho_inf,
         cb=lambda k, t: dev.append((kinetic(s) + s.strain_energy()) / e0 - 1))
     return float(np.max(np.abs(dev))), float(dev[-1])
-
-
-def omega_max(s, iters=150):
-    rng = np.random.default_rng(0)
-    w = rng.normal(size=s.block.shape)
-    w /= np.linalg.norm(w)
-    out = np.zeros_like(w)
-    eps = 1e-6 * s.spacing
-    lam = 0.0
-    for _ in range(iters):
-        s.block.qa[0][...] = eps * w
-        s.internal_force_into(0.0, 1e-8, out)
-        fp = out.copy()
-        s.block.qa[0][...] = -eps * w
-        s.internal_force_into(0.0, 1e-8, out)
-        aw = -(fp - out) / (2 * eps) / s.masses[:, None]
-        lam = float(np.vdot(w, aw))
-        w = aw / np.linalg.norm(aw)
-    s.block.qa[0][...] = 0.0
-    return np.sqrt(lam)
 
 
 def exactness(samples=20):

@@ -223,3 +223,28 @@ class BackgroundConformance:
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
             assert np.array_equal(np.asarray(value), np.asarray(state[key])), key
+
+
+def omega_max(solid: ForegroundSolid, iters: int = 150, seed: int = 0) -> float:
+    """Largest natural frequency ω_max [rad/s] of a solid at rest, d = 0.
+
+    Power iteration on M⁻¹ ∂(−f)/∂d with central finite-difference Jacobian–vector products of
+    the solid's own force; independent of any stable-dt formula, so tests check those against it.
+    """
+    rng = np.random.default_rng(seed)
+    w = rng.normal(size=solid.block.shape)
+    w /= np.linalg.norm(w)
+    out = np.zeros_like(w)
+    eps = 1e-6 * solid.spacing
+    lam = 0.0
+    for _ in range(iters):
+        solid.block.qa[0][...] = eps * w
+        solid.internal_force_into(0.0, 1e-8, out)
+        fp = out.copy()
+        solid.block.qa[0][...] = -eps * w
+        solid.internal_force_into(0.0, 1e-8, out)
+        aw = -(fp - out) / (2 * eps) / solid.masses[:, None]
+        lam = float(np.vdot(w, aw))
+        w = aw / np.linalg.norm(aw)
+    solid.block.qa[0][...] = 0.0
+    return float(np.sqrt(lam))

@@ -4,6 +4,8 @@ checkerboard mode, the stable time step, J2 through the solid, body force, resta
 import numpy as np
 import pytest
 
+from blastfsi.core.testing import omega_max
+
 H = 1e-3  # 1 mm spacing
 
 
@@ -94,33 +96,11 @@ def test_checkerboard_mode_does_not_grow(pdh):
     assert amp.max() < 0.02 * 1e-2 * 1000 * s.stable_dt().dt
 
 
-def _omega_max(solid, iters=150, seed=0):
-    """ω_max² = largest eigenvalue of M⁻¹ ∂(−f)/∂d by power iteration, with finite-difference
-    Jacobian–vector products of the solid's force (central differences, d_n = 0)."""
-    rng = np.random.default_rng(seed)
-    w = rng.normal(size=solid.block.shape)
-    w /= np.linalg.norm(w)
-    out = np.zeros_like(w)
-    eps = 1e-6 * solid.spacing
-    lam = 0.0
-    for _ in range(iters):
-        solid.block.qa[0][...] = eps * w
-        solid.internal_force_into(0.0, 1e-8, out)
-        fp = out.copy()
-        solid.block.qa[0][...] = -eps * w
-        solid.internal_force_into(0.0, 1e-8, out)
-        aw = -(fp - out) / (2 * eps) / solid.masses[:, None]
-        lam = float(np.vdot(w, aw))
-        w = aw / np.linalg.norm(aw)
-    solid.block.qa[0][...] = 0.0
-    return np.sqrt(lam)
-
-
 @pytest.mark.parametrize("kw", [{}, {"update": "total_lagrangian"}, {"model": "bond_based"},
                                 {"support": "circular"}])
 def test_stable_dt_against_power_iteration(pdh, kw):
     s = pdh.rectangle_solid((0, 0), (0.012, 0.008), H, **kw)
-    w = _omega_max(s)
+    w = omega_max(s)
     r = s.stable_dt().dt * w
     # 1.15: stability limit of ω·Δt for the 3-pass explicit generalized-α (ρ∞ = 0.5) on
     # ÿ = −ω²y, from the amplification matrix (docs/verification/pd_solid.md); 0.3: not wasteful
@@ -139,7 +119,7 @@ def test_time_step_past_the_limit_is_caught(pdh):
         return s
 
     s = make()
-    w = _omega_max(s)
+    w = omega_max(s)
     with pytest.raises(InstabilityError, match="unstable at step"):
         pdh.run(s, 3000, 1.8 / w)
     s = make()
