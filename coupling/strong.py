@@ -86,7 +86,7 @@ class StrongSystem(CoupledSystem):
         for i, (solid, tr, old) in enumerate(zip(self.solids, self.transfers, self._old)):
             self._set_levels(solid, old)
             x = solid.positions(level=True)
-            tr.update(x, t)
+            tr.update(x, t, gradients=self.config.subtract_fluid)
             solid.internal_force_into(t, dt, self._internal[i])
             r = self.fsi_force[i]
             np.multiply(solid.masses[:, None], solid.block.qa[2], out=r)
@@ -101,15 +101,15 @@ class StrongSystem(CoupledSystem):
                 fluid.point_residual_into(x, solid.volumes, self._sub_res, self._sub_mass)
                 res[:, self.mom] -= self._sub_res[:, self.mom]
                 mass[:, self.mom, :] -= self._sub_mass[:, self.mom, :]
-                self._add_weak_pressure(i, x, solid.volumes, res)
+                self._add_weak_pressure(i, tr, solid.volumes, res)
         res[fluid.block.fixed] = 0.0
         self._dt = dt
         return {fluid.block.name: Tangent(by_order=[None, mass])}
 
-    def _add_weak_pressure(self, body: int, points, volumes, res) -> None:
+    def _add_weak_pressure(self, body: int, tr, volumes, res) -> None:
         """Add Σ_P V_P ∂_i(N_A (p − p_ref))(x_P) to the momentum rows (module docstring)."""
         fluid = self.background
-        idx, val, grad, inside = fluid.basis_at(points, gradients=True)
+        idx, val, grad, inside = tr.idx, tr.val, tr.grad, tr.inside
         p_ctrl = fluid.block.qa[0][:, fluid.pressure_component]
         p = np.einsum("pa,pa->p", val, p_ctrl[idx])
         if np.isnan(self.reference_pressure[body]):

@@ -34,9 +34,13 @@ class PointTransfer:
         self.inside = np.ones(n_points, dtype=bool)
         self._reported = np.zeros(n_points, dtype=bool)
 
-    def update(self, points: np.ndarray, t: float) -> None:
-        """Rebuild Π at ``points`` (n_points, d) [m]; ``t`` is only for the report."""
-        idx, val, _, inside = self.background.basis_at(points)
+    def update(self, points: np.ndarray, t: float, gradients: bool = False) -> None:
+        """Rebuild Π at ``points`` (n_points, d) [m]; ``t`` is only for the report.
+
+        The padded basis arrays stay available as ``idx``, ``val`` (and ``grad`` when asked).
+        """
+        idx, val, grad, inside = self.background.basis_at(points, gradients=gradients)
+        self.idx, self.val, self.grad = idx, val, grad
         m, nloc = idx.shape
         indptr = np.arange(0, m * nloc + 1, nloc)
         self.matrix = sp.csr_matrix((val.ravel(), idx.ravel(), indptr), shape=(m, self.n_ctrl))
