@@ -178,7 +178,7 @@ class SolidConformance:
         other = self.make()
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
-            assert np.array_equal(np.asarray(value), np.asarray(state[key])), key
+            assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
 
 
 class BackgroundConformance:
@@ -222,7 +222,7 @@ class BackgroundConformance:
         other = self.make()
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
-            assert np.array_equal(np.asarray(value), np.asarray(state[key])), key
+            assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
 
 
 def omega_max(solid: ForegroundSolid, iters: int = 150, seed: int = 0) -> float:
@@ -248,3 +248,59 @@ def omega_max(solid: ForegroundSolid, iters: int = 150, seed: int = 0) -> float:
         w = aw / np.linalg.norm(aw)
     solid.block.qa[0][...] = 0.0
     return float(np.sqrt(lam))
+
+
+class CouplingConformance:
+    """Contract of :class:`~blastfsi.core.interfaces.CouplingOperator`.
+
+    Subclasses give ``make()`` (the coupling), ``make_background()`` (a small background whose
+    initial state is uniform and at rest) and ``make_solid()`` (a small solid at rest inside it).
+    """
+
+    def make(self):
+        raise NotImplementedError("define make() returning the coupling under test")
+
+    def make_background(self) -> BackgroundSolver:
+        raise NotImplementedError("define make_background() (uniform gas at rest)")
+
+    def make_solid(self) -> ForegroundSolid:
+        raise NotImplementedError("define make_solid() (a body at rest inside the background)")
+
+    def _system(self):
+        background, solid = self.make_background(), self.make_solid()
+        return self.make().build_system(background, [solid]), background, solid
+
+    def test_builds_a_system_with_the_background_block(self):
+        from .interfaces import CouplingOperator, System
+
+        coupling = self.make()
+        check_implements(coupling, CouplingOperator, type(coupling).__name__)
+        system, background, _ = self._system()
+        check_implements(system, System, type(system).__name__)
+        assert background.block in system.blocks
+        limits = system.stable_dt()
+        assert limits and all(lim.dt > 0 for lim in limits)
+
+    def test_rest_state_has_zero_residual(self):
+        system, background, solid = self._system()
+        for block in system.blocks:
+            for src, dst in zip(block.q, block.qa):
+                dst[...] = src
+        system.begin_step(0.0, 1e-8)
+        system.evaluate(0.0, 1e-8)
+        background.residual_into(0.0, 1e-8)
+        fluid_alone = background.block.residual.copy()
+        system.evaluate(0.0, 1e-8)
+        scale = np.abs(fluid_alone).max() + 1.0
+        assert np.abs(background.block.residual - fluid_alone).max() <= 1e-10 * scale
+        for block in system.blocks:
+            if block is not background.block:
+                assert np.abs(block.residual).max() <= 1e-10 * solid.youngs_modulus * solid.spacing
+
+    def test_state_roundtrip(self):
+        system, _, _ = self._system()
+        state = {k: np.array(v, copy=True) for k, v in system.state_dict().items()}
+        other, _, _ = self._system()
+        other.load_state_dict(state)
+        for key, value in other.state_dict().items():
+            assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key

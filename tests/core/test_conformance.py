@@ -3,6 +3,7 @@
 A plugin installed by entry point is covered here without a test of its own.
 """
 
+import attrs
 import pytest
 
 from blastfsi.core import testing
@@ -60,4 +61,31 @@ def test_solids(comp, check):
 def test_backgrounds(comp, check):
     suite = testing.BackgroundConformance()
     suite.make = lambda: REG.build("background", comp.name, _config(comp), TIME)
+    getattr(suite, check)()
+
+
+@pytest.mark.parametrize("comp, check", _suite_params(testing.CouplingConformance, "coupling"))
+def test_couplings(comp, check):
+    backgrounds = _examples("background")
+    solids = _examples("solid")
+    if not backgrounds or not solids:
+        pytest.skip("needs a registered background and solid with example configs")
+    bg, so = backgrounds[0].values[0], next(p.values[0] for p in solids
+                                            if p.values[0].name == "pd")
+    suite = testing.CouplingConformance()
+    suite.make = lambda: REG.build("coupling", comp.name, _config(comp), TIME)
+    cfg = _config(bg)
+    if hasattr(cfg, "regions"):  # the suite wants uniform gas at rest: drop the example's charge
+        cfg = attrs.evolve(cfg, regions=())
+    suite.make_background = lambda: REG.build("background", bg.name, cfg, TIME)
+    damage = None
+    if comp.name == "damaged_penalty":
+        damage = REG.build("damage", "brittle", _config(REG.get("damage", "brittle")))
+
+    def make_solid():
+        solid = REG.build("solid", so.name, _config(so), _elastic(), damage, TIME)
+        solid.block.name = "body"
+        return solid
+
+    suite.make_solid = make_solid
     getattr(suite, check)()
