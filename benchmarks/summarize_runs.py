@@ -33,7 +33,7 @@ def main(args):
           "at the same times | x-impulse on the bar [N s/m] | status |")
     print("|---|---|---|---|---|")
     for item in args:
-        label, path = item.split("=", 1)
+        label, path = item.rsplit("=", 1)
         print(row(label, Path(path)))
 
 
