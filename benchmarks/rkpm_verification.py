@@ -13,6 +13,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
+from rkpm_references import q4_frequencies, rkpm_spectrum
 
 from blastfsi.core.config import from_mapping
 from blastfsi.core.integrator import GeneralizedAlpha
@@ -30,43 +31,6 @@ def solid(lower, upper, h, material=STEEL, **opts):
     table = {"geometry": {"shape": "rectangle", "lower": list(lower), "upper": list(upper),
                           "spacing": h}, **opts}
     return RKPMSolid(from_mapping(RKPMSolidConfig, table), material)
-
-
-def spectrum(s):
-    K = s.linear_stiffness().toarray()
-    if s.nodal:
-        li = np.linalg.inv(np.kron(s.shape_matrix(s.reference_positions).toarray(), np.eye(2)))
-        K = li.T @ K @ li
-    M = np.repeat(s.masses, 2)
-    w2 = scipy.linalg.eigvalsh(K / np.sqrt(np.outer(M, M)))
-    return np.sign(w2) * np.sqrt(np.abs(w2))
-
-
-def q4_frequencies(h, lx=1.0, ly=0.6, count=3):
-    nx, ny = int(round(lx / h)), int(round(ly / h))
-    nn = (nx + 1) * (ny + 1)
-    lam, mu = STEEL.lam, STEEL.mu
-    C = np.array([[lam + 2 * mu, lam, 0], [lam, lam + 2 * mu, 0], [0, 0, mu]])
-    g = np.array([-1, 1]) / np.sqrt(3)
-    ke = np.zeros((8, 8))
-    for a in g:
-        for b in g:
-            dN = 0.25 * np.array([[-(1 - b), 1 - b, 1 + b, -(1 + b)],
-                                  [-(1 - a), -(1 + a), 1 + a, 1 - a]]) * 2 / h
-            B = np.zeros((3, 8))
-            B[0, 0::2], B[1, 1::2], B[2, 0::2], B[2, 1::2] = dN[0], dN[1], dN[1], dN[0]
-            ke += B.T @ C @ B * (h * h / 4)
-    K = np.zeros((2 * nn, 2 * nn))
-    M = np.zeros(2 * nn)
-    for i in range(nx):
-        for j in range(ny):
-            nodes = [i * (ny + 1) + j, (i + 1) * (ny + 1) + j, (i + 1) * (ny + 1) + j + 1,
-                     i * (ny + 1) + j + 1]
-            dofs = np.array([[2 * n, 2 * n + 1] for n in nodes]).ravel()
-            K[np.ix_(dofs, dofs)] += ke
-            M[dofs] += STEEL.density * h * h / 4
-    w2 = scipy.linalg.eigvalsh(K / np.sqrt(np.outer(M, M)))
-    return np.sqrt(np.abs(w2[3:3 + count]))
 
 
 def patch_error(integration, basis):
@@ -179,7 +143,7 @@ def main():
               f"| {patch_error(integ, 'quadratic'):.1e} |")
 
     print("\n### Free 1 m × 0.6 m plate, h = 0.1 m: zero modes and lowest elastic ω [krad/s]\n")
-    ref = q4_frequencies(0.05)
+    ref = q4_frequencies(STEEL, 0.05, 3)
     print("Q4 reference (h = 0.05 m, 2×2 Gauss, lumped): "
           f"{', '.join(f'{w / 1e3:.2f}' for w in ref)}\n")
     print("| unknowns | integration | support | zero modes | ω₄..ω₆ | ω_max [krad/s] "
@@ -190,7 +154,7 @@ def main():
             for sup in (2.0, 2.5):
                 s = solid((0, 0), (1.0, 0.6), 0.1, unknowns=unk, integration=integ,
                           support_factor=sup)
-                w = spectrum(s)
+                w = rkpm_spectrum(s)
                 zero = int((np.abs(w) < 1e-6 * w[-1]).sum())
                 print(f"| {unk} | {integ} | {sup}h | {zero} | "
                       f"{', '.join(f'{x / 1e3:.2f}' for x in w[3:6])} | {w[-1] / 1e3:.0f} | "
