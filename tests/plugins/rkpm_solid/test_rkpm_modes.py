@@ -1,5 +1,6 @@
 """Spectrum of the free plate: only the three rigid modes have zero energy, and the lowest
-elastic frequencies match an independent bilinear finite-element model (benchmarks/rkpm_references.py)."""
+elastic frequencies match an independent bilinear finite-element model
+(benchmarks/rkpm_references.py)."""
 
 import pathlib
 import sys
