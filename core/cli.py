@@ -26,8 +26,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scene file", description="Run a scene to its end time, "
                          "writing the run directory (series, fields, checkpoints, log).")
     run.add_argument("scene", help="scene file (TOML)")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a scene value, e.g. --set coupling.beta=3 (repeatable)")
+    _scene_options(run)
     run.add_argument("-o", "--out", help="run directory (default: output.directory or runs/NAME)")
     run.add_argument("--restart", action="store_true",
                      help="resume from the newest checkpoint in the run directory")
@@ -37,7 +36,7 @@ def _parser() -> argparse.ArgumentParser:
     chk = sub.add_parser("check", help="validate a scene without running it",
                          description="Build and validate a scene; print a summary.")
     chk.add_argument("scene")
-    chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    _scene_options(chk)
     chk.add_argument("--build", action="store_true",
                      help="also build every part (solver, solids, coupling) and report sizes")
 
@@ -45,11 +44,21 @@ def _parser() -> argparse.ArgumentParser:
                          description="List every plugin with its package and version.")
     plg.add_argument("--keys", action="store_true", help="also list each component's config keys")
 
-    plot = sub.add_parser("plot", help="plot a run directory's time series",
-                          description="Write PNG figures of a run's time series into "
-                          "RUN_DIR/figures.")
-    plot.add_argument("run_dir")
+    plot = sub.add_parser("plot", help="plot one run, or compare several",
+                          description="Write PNG figures: of one run into RUN_DIR/figures, or "
+                          "of several runs (one curve per run) into --out.")
+    plot.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    plot.add_argument("-o", "--out", help="figure directory (default: RUN_DIR/figures for one "
+                      "run, ./figures for several)")
     return p
+
+
+def _scene_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--variant", action="append", default=[], metavar="NAME",
+                        help="apply the scene file's [variants.NAME] overrides (repeatable, "
+                        "in order; before --set)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scene value, e.g. --set coupling.beta=3 (repeatable)")
 
 
 def main(argv=None) -> int:
@@ -76,7 +85,7 @@ def _run(args) -> int:
     from .scene import Scene
     from .simulation import Simulation
 
-    scene = Scene.from_toml(args.scene, args.set)
+    scene = Scene.from_toml(args.scene, args.set, variants=args.variant)
     sim = Simulation(scene, run_dir=args.out)
     if args.restart:
         sim.restore()
@@ -96,8 +105,10 @@ def _run(args) -> int:
 def _check(args) -> int:
     from .scene import Scene
 
-    scene = Scene.from_toml(args.scene, args.set)
+    scene = Scene.from_toml(args.scene, args.set, variants=args.variant)
     print(f"scene {scene.name!r} is valid")
+    if scene.variants:
+        print(f"  variants: {', '.join(scene.variants)}")
     if scene.background is not None:
         print(f"  background: {scene.background.type}")
     for body in scene.bodies:
@@ -146,12 +157,17 @@ def _plugins(args) -> int:
 
 def _plot(args) -> int:
     from .errors import SceneError
-    from .plotting import plot_run
+    from .plotting import plot_runs
 
-    run_dir = Path(args.run_dir)
-    if not (run_dir / "series.csv").exists():
-        raise SceneError("run_dir", "not a run directory (no series.csv)", value=str(run_dir))
-    for path in plot_run(run_dir):
+    run_dirs = [Path(d) for d in args.run_dirs]
+    for run_dir in run_dirs:
+        if not (run_dir / "series.csv").exists():
+            raise SceneError("run_dir", "not a run directory (no series.csv)", value=str(run_dir))
+    if args.out:
+        out = Path(args.out)
+    else:
+        out = run_dirs[0] / "figures" if len(run_dirs) == 1 else Path("figures")
+    for path in plot_runs(run_dirs, out):
         print(path)
     return 0
 

@@ -34,7 +34,9 @@ import numpy as np
 
 from .config import convert, from_mapping, in_range, non_negative, positive
 from .errors import SceneError, did_you_mean
+from .keypaths import descend
 from .registry import Registry, get_registry
+from .variants import apply_variants, split_variants
 
 KINDS_BY_KEY = {"background": "background", "solid": "solid", "material": "material",
                 "damage": "damage", "coupling": "coupling"}
@@ -138,6 +140,8 @@ class Scene:
     coupling: ComponentSpec | None = None
     output: OutputConfig = OutputConfig()
     source: dict | None = attrs.field(default=None, eq=False, repr=False)
+    variants: tuple[str, ...] = attrs.field(default=(), eq=False, repr=False,
+                                            metadata={"doc": "variant names the file defines"})
 
     def __attrs_post_init__(self):
         self.validate()
@@ -145,8 +149,10 @@ class Scene:
     # -- construction -------------------------------------------------------------------------
 
     @classmethod
-    def from_toml(cls, path, overrides=(), registry: Registry | None = None) -> Scene:
-        """Read a scene file; ``overrides`` are ``"dotted.key=value"`` strings (TOML values)."""
+    def from_toml(cls, path, overrides=(), registry: Registry | None = None,
+                  variants=()) -> Scene:
+        """Read a scene file; apply its named ``variants`` (:mod:`.variants`) in order, then
+        ``overrides``, ``"dotted.key=value"`` strings (TOML values)."""
         path = Path(path)
         try:
             text = path.read_text(encoding="utf-8")
@@ -157,15 +163,20 @@ class Scene:
         except tomllib.TOMLDecodeError as err:
             raise SceneError("", f"{path.name} is not valid TOML: {err}") from None
         data.setdefault("name", path.stem)
-        return cls.from_dict(data, overrides, registry)
+        return cls.from_dict(data, overrides, registry, variants)
 
     @classmethod
-    def from_dict(cls, data: dict, overrides=(), registry: Registry | None = None) -> Scene:
-        """Build from a mapping of the TOML layout, after applying ``overrides``."""
+    def from_dict(cls, data: dict, overrides=(), registry: Registry | None = None,
+                  variants=()) -> Scene:
+        """Build from a mapping of the TOML layout, after applying ``variants`` (names of its
+        ``variants`` tables) and then ``overrides``."""
         registry = registry or get_registry()
         if not isinstance(data, dict):
             raise SceneError("", "a scene must be a table", value=data)
-        data = copy.deepcopy(data)
+        data, table = split_variants(copy.deepcopy(data))
+        apply_variants(data, table, variants)
+        if variants:
+            data["name"] = "-".join([str(data.get("name", "scene")), *variants])
         for item in overrides:
             apply_override(data, item)
         allowed = {"name", "background", "bodies", "coupling", "time", "output"}
@@ -179,6 +190,7 @@ class Scene:
             "time": from_mapping(TimeConfig, data["time"], "time"),
             "output": from_mapping(OutputConfig, data.get("output", {}), "output"),
             "source": data,
+            "variants": tuple(table),
         }
         if data.get("background") is not None:
             kwargs["background"] = ComponentSpec.resolve("background", data["background"],
@@ -274,32 +286,7 @@ def parse_override(item: str) -> tuple[list[str], object]:
 def apply_override(data: dict, item: str) -> None:
     """Set one ``--set`` override in a raw scene mapping (bodies by index or by name)."""
     parts, value = parse_override(item)
-    node = data
-    for i, part in enumerate(parts[:-1]):
-        where = ".".join(parts[: i + 1])
-        if isinstance(node, list):
-            node = _list_item(node, part, where)
-        else:
-            nxt = node.get(part)
-            if nxt is None:
-                nxt = node[part] = {}
-            if not isinstance(nxt, dict | list):
-                raise SceneError(where, "cannot set a key inside a value", value=nxt)
-            node = nxt
-    last = parts[-1]
+    node = descend(data, parts[:-1])
     if isinstance(node, list):
         raise SceneError(".".join(parts), "cannot replace an array entry; set one of its keys")
-    node[last] = value
-
-
-def _list_item(items: list, part: str, where: str):
-    if part.isdigit():
-        idx = int(part)
-        if idx >= len(items):
-            raise SceneError(where, f"index out of range (there are {len(items)})", value=idx)
-        return items[idx]
-    for item in items:
-        if isinstance(item, dict) and item.get("name") == part:
-            return item
-    names = [i.get("name") for i in items if isinstance(i, dict)]
-    raise SceneError(where, "no entry with this name", value=part, hint=did_you_mean(part, names))
+    node[parts[-1]] = value
