@@ -156,6 +156,115 @@ def _elastic_trial(s_old, dh, dt, lam, mu, s_new):
 
 
 @njit(cache=True)
+def _is_plane(m, k):
+    """m[k] (3×3) has the plane-strain form: no in-plane/out-of-plane coupling entries."""
+    return m[k, 0, 2] == 0.0 and m[k, 1, 2] == 0.0 and m[k, 2, 0] == 0.0 and m[k, 2, 1] == 0.0
+
+
+@njit(cache=True)
+def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                 stress_new, stretch_new, rotation_new):
+    """The steps of ``_rotation_step`` + ``_elastic_trial`` for a plane-strain point.
+
+    With L₃ⱼ = Lⱼ₃ = 0 and a planar history (V₃₃ = R₃₃ = 1, no 3-coupling entries) the general
+    3×3 algebra only ever adds exact zeros to these products, so this keeps its operation order
+    and gives the same numbers with a quarter of the work; the planar form is preserved.
+    """
+    l00 = vel_grad[k, 0, 0]
+    l01 = vel_grad[k, 0, 1]
+    l10 = vel_grad[k, 1, 0]
+    l11 = vel_grad[k, 1, 1]
+    v = stretch_old[k]
+    r = rotation_old[k]
+    d01 = 0.5 * (l01 + l10)
+    w3 = 0.5 * (l10 - l01)
+    z3 = (d01 * v[0, 0] + l11 * v[1, 0]) - (l00 * v[0, 1] + d01 * v[1, 1])
+    tr = v[0, 0] + v[1, 1] + v[2, 2]
+    m00 = tr - v[0, 0]
+    m01 = -v[0, 1]
+    m10 = -v[1, 0]
+    m11 = tr - v[1, 1]
+    m22 = tr - v[2, 2]
+    det = m00 * (m11 * m22) + m01 * (-(m10 * m22))
+    o3 = w3 + (m00 * m11 - m01 * m10) * z3 / det
+    nrm = math.sqrt(o3 * o3)
+    theta = dt * nrm
+    if theta < 1e-8:
+        s1 = dt
+        s2 = 0.5 * dt * dt
+    else:
+        s1 = math.sin(theta) / nrm
+        sh = math.sin(0.5 * theta)
+        s2 = 2.0 * sh * sh / (nrm * nrm)
+    q00 = s2 * (-o3 * o3) + 1.0
+    q01 = s1 * (-o3)
+    q10 = s1 * o3
+    q11 = s2 * (o3 * (-o3)) + 1.0
+    rn = rotation_new[k]
+    rn[0, 0] = q00 * r[0, 0] + q01 * r[1, 0]
+    rn[0, 1] = q00 * r[0, 1] + q01 * r[1, 1]
+    rn[1, 0] = q10 * r[0, 0] + q11 * r[1, 0]
+    rn[1, 1] = q10 * r[0, 1] + q11 * r[1, 1]
+    vn = stretch_new[k]
+    vn[0, 0] = v[0, 0] + dt * ((l00 * v[0, 0] + l01 * v[1, 0]) - v[0, 1] * o3)
+    vn[0, 1] = v[0, 1] + dt * ((l00 * v[0, 1] + l01 * v[1, 1]) - v[0, 0] * (-o3))
+    vn[1, 0] = v[1, 0] + dt * ((l10 * v[0, 0] + l11 * v[1, 0]) - v[1, 1] * o3)
+    vn[1, 1] = v[1, 1] + dt * ((l10 * v[0, 1] + l11 * v[1, 1]) - v[1, 0] * (-o3))
+    for m in (rn, vn):
+        m[0, 2] = 0.0
+        m[1, 2] = 0.0
+        m[2, 0] = 0.0
+        m[2, 1] = 0.0
+        m[2, 2] = 1.0
+    # d = R⁺ᵀ D R⁺ (in plane; d₃₃ = 0)
+    t00 = l00 * rn[0, 0] + d01 * rn[1, 0]
+    t01 = l00 * rn[0, 1] + d01 * rn[1, 1]
+    t10 = d01 * rn[0, 0] + l11 * rn[1, 0]
+    t11 = d01 * rn[0, 1] + l11 * rn[1, 1]
+    h00 = rn[0, 0] * t00 + rn[1, 0] * t10
+    h01 = rn[0, 0] * t01 + rn[1, 0] * t11
+    h10 = rn[0, 1] * t00 + rn[1, 1] * t10
+    h11 = rn[0, 1] * t01 + rn[1, 1] * t11
+    trd = h00 + h11
+    so = stress_old[k]
+    sn = stress_new[k]
+    sn[0, 0] = so[0, 0] + dt * 2.0 * mu * h00 + dt * lam * trd
+    sn[0, 1] = so[0, 1] + dt * 2.0 * mu * h01
+    sn[1, 0] = so[1, 0] + dt * 2.0 * mu * h10
+    sn[1, 1] = so[1, 1] + dt * 2.0 * mu * h11 + dt * lam * trd
+    sn[2, 2] = so[2, 2] + dt * lam * trd
+    sn[0, 2] = 0.0
+    sn[1, 2] = 0.0
+    sn[2, 0] = 0.0
+    sn[2, 1] = 0.0
+
+
+@njit(cache=True)
+def _plane_rotate_out(r, s_hat, out, k):
+    """out[k] = R σ̂ Rᵀ for a planar R and σ̂ (same operation order as ``_rotate_out``)."""
+    t00 = r[0, 0] * s_hat[0, 0] + r[0, 1] * s_hat[1, 0]
+    t01 = r[0, 0] * s_hat[0, 1] + r[0, 1] * s_hat[1, 1]
+    t10 = r[1, 0] * s_hat[0, 0] + r[1, 1] * s_hat[1, 0]
+    t11 = r[1, 0] * s_hat[0, 1] + r[1, 1] * s_hat[1, 1]
+    out[k, 0, 0] = t00 * r[0, 0] + t01 * r[0, 1]
+    out[k, 0, 1] = t00 * r[1, 0] + t01 * r[1, 1]
+    out[k, 1, 0] = t10 * r[0, 0] + t11 * r[0, 1]
+    out[k, 1, 1] = t10 * r[1, 0] + t11 * r[1, 1]
+    out[k, 2, 2] = s_hat[2, 2]
+    out[k, 0, 2] = 0.0
+    out[k, 1, 2] = 0.0
+    out[k, 2, 0] = 0.0
+    out[k, 2, 1] = 0.0
+
+
+@njit(cache=True)
+def _plane_history(k, stress_old, stretch_old, rotation_old):
+    return (_is_plane(stress_old, k) and _is_plane(stretch_old, k)
+            and _is_plane(rotation_old, k) and stretch_old[k, 2, 2] == 1.0
+            and rotation_old[k, 2, 2] == 1.0)
+
+
+@njit(cache=True)
 def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
                             stress_new, stretch_new, rotation_new, cauchy_out, work):
     """Hypoelastic linear elasticity (Lamé λ, μ [Pa]) in the unrotated frame, n points."""
@@ -163,6 +272,11 @@ def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rota
     d = vel_grad.shape[1]
     L = work[_L]
     for k in range(n):
+        if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
+            _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                         stress_new, stretch_new, rotation_new)
+            _plane_rotate_out(rotation_new[k], stress_new[k], cauchy_out, k)
+            continue
         _embed(vel_grad, k, d, L)
         _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k], rotation_new[k],
                        work)
@@ -220,6 +334,13 @@ def j2_update_into(vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
     d = vel_grad.shape[1]
     L = work[_L]
     for k in range(n):
+        if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
+            _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                         stress_new, stretch_new, rotation_new)
+            eqps_new[k] = radial_return(stress_new[k], eqps_old[k], lam, mu, sy0, hard, ssat,
+                                        rate, tol, max_iter)
+            _plane_rotate_out(rotation_new[k], stress_new[k], cauchy_out, k)
+            continue
         _embed(vel_grad, k, d, L)
         _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k], rotation_new[k],
                        work)

@@ -95,3 +95,39 @@ def test_damage_kernels_match_numpy():
         want = reference.brittle_damage_np(s, 100e6, 0.9, 1.0, sigma_c, d_old)
         assert np.max(np.abs(d_new - want)) < 1e-9
         assert ((d_new > d_old) & (d_new < 1)).any()
+
+
+@pytest.mark.parametrize("which", ["elastic", "j2_linear"])
+def test_plane_strain_fast_path_equals_the_general_3x3_path(which, request, mhelp):
+    """2D inputs with a planar history take ``_plane_point``; the same state embedded as 3×3
+    (d = 3) takes the general algebra. The fast path keeps the general operation order, so the
+    two agree bit for bit, over several steps (the planar form must be preserved)."""
+    m = request.getfixturevalue(which)
+    rng = np.random.default_rng(5)
+    n = 64
+    s, v, r, e = mhelp.random_state(rng, n, 2, scale=250e6)
+    v[:, 2, 2] = r[:, 2, 2] = 1.0                 # exactly planar, as the solids start (V = R = I)
+    r[:, :2, 2] = r[:, 2, :2] = 0.0
+    L2 = rng.uniform(-1.0, 1.0, size=(n, 2, 2)) * 1e3
+    L3 = np.zeros((n, 3, 3))
+    L3[:, :2, :2] = L2
+    states = {2: (s, v, r, e), 3: (s, v, r, e)}
+    for _ in range(3):
+        outs = {}
+        for d, L in ((2, L2), (3, L3)):
+            s0, v0, r0, e0 = states[d]
+            assert all(kernels._plane_history(k, s0, v0, r0) for k in range(n))
+            out = [np.empty((n, 3, 3)) for _ in range(3)] + [np.empty(n), np.empty((n, 3, 3))]
+            if which == "elastic":
+                kernels.hypoelastic_update_into(L, 1e-6, m.lam, m.mu, s0, v0, r0, out[0],
+                                                out[1], out[2], out[4], np.zeros((8, 3, 3)))
+                out[3] = e0
+            else:
+                kernels.j2_update_into(L, 1e-6, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
+                                       1e-13, 50, s0, v0, r0, e0, *out, np.zeros((8, 3, 3)))
+            outs[d] = out
+            states[d] = tuple(out[:4])
+        for got, want in zip(outs[2], outs[3]):
+            assert np.array_equal(got, want)
+    if which == "j2_linear":
+        assert (states[2][3] > e).any()           # the return map was exercised
