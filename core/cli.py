@@ -1,4 +1,4 @@
-"""The ``blastfsi`` command line: run, check, plugins, plot.
+"""The ``blastfsi`` command line: run, check, plugins, plot, study.
 
 The CLI owns the terminal: library code logs; here errors of the project's own types become one
 line on stderr and exit status 2 (bad input) or 3 (a run that went unstable), never a traceback.
@@ -13,7 +13,7 @@ import shutil
 import sys
 from pathlib import Path
 
-EXIT_INPUT, EXIT_UNSTABLE = 2, 3
+EXIT_RUNS_FAILED, EXIT_INPUT, EXIT_UNSTABLE = 1, 2, 3
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -50,6 +50,16 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     plot.add_argument("-o", "--out", help="figure directory (default: RUN_DIR/figures for one "
                       "run, ./figures for several)")
+
+    study = sub.add_parser("study", help="run a matrix of scene variations (docs/study.md)",
+                           description="Run every point of a study file's matrix, each in its own "
+                           "run directory, skipping finished ones; keep DIR/summary.csv and .h5.")
+    study.add_argument("study", help="study file (TOML)")
+    study.add_argument("--workers", type=int, help="local worker processes (default: the cores)")
+    study.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on the Dask cluster at ADDRESS instead (needs blastfsi[dask])")
+    study.add_argument("--dry-run", action="store_true", help="list the runs; run nothing")
+    study.add_argument("-o", "--out", metavar="DIR", help="study directory (default: runs/NAME)")
     return p
 
 
@@ -68,7 +78,8 @@ def main(argv=None) -> int:
     from .errors import BlastFSIError, InstabilityError
 
     try:
-        command = {"run": _run, "check": _check, "plugins": _plugins, "plot": _plot}
+        command = {"run": _run, "check": _check, "plugins": _plugins, "plot": _plot,
+                   "study": _study}
         return command[args.command](args)
     except InstabilityError as err:
         print(f"blastfsi: {err}", file=sys.stderr)
@@ -170,6 +181,28 @@ def _plot(args) -> int:
     for path in plot_runs(run_dirs, out):
         print(path)
     return 0
+
+
+def _study(args) -> int:
+    from .study import load_study, plan, run_study
+    from .study.driver import result_line
+
+    study = load_study(args.study)
+    out = Path(args.out or Path("runs") / study.name)
+    if args.dry_run:
+        print(f"study {study.name!r}: {len(study.points)} runs of {study.scene_path} in {out}")
+        for item in plan(study, out):
+            task = item.task
+            options = [*(f"--variant {v}" for v in task.variants),
+                       *(f"--set '{o}'" for o in task.overrides)]
+            print(f"  {task.slug}  [{item.state}]  {' '.join(options)}")
+        return 0
+    summary = run_study(study, out, workers=args.workers, scheduler=args.scheduler,
+                        on_result=lambda record, k, n: print(result_line(record, k, n),
+                                                             flush=True))
+    failed = summary.failed()
+    print(f"{len(study.points)} runs, {len(failed)} failed; summary in {out / 'summary.csv'}")
+    return EXIT_RUNS_FAILED if failed else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

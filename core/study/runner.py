@@ -1,0 +1,181 @@
+"""One study run in its own directory, safe to repeat: after a crash, a kill or a redone task.
+
+The run directory is a ``blastfsi run`` directory (scene copy, resolved.json, series, fields,
+checkpoints) plus ``done.json``, written last by temporary file and rename: a directory with it is
+finished and never run again. Without it the run resumes from its newest checkpoint when its
+``resolved.json`` matches the scene, else it starts over in a clean directory. A lock file
+beside the directory keeps two processes (a task Dask redid while the first still ran) apart.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import logging
+import os
+import shutil
+import socket
+import sys
+import time
+from pathlib import Path
+
+import attrs
+
+from ..errors import CheckpointError, InstabilityError, PluginError, SceneError, TimeStepError
+from ..outputs import latest_checkpoint, read_series, write_json
+from ..scene import Scene
+from ..simulation import Simulation, resolved_scene
+from .memory import peak_rss_mib, reset_peak_rss
+from .qoi import Qoi
+
+log = logging.getLogger(__name__)
+
+DONE, RUNNING = "done.json", "running.json"
+BAD_INPUT = (SceneError, PluginError, TimeStepError)
+
+
+@attrs.frozen
+class RunTask:
+    """Everything a worker process needs for one run (plain data, so it pickles)."""
+
+    slug: str
+    run_dir: str
+    scene_path: str
+    variants: tuple[str, ...]
+    overrides: tuple[str, ...]
+    qois: dict[str, Qoi]
+
+    def scene(self) -> Scene:
+        return Scene.from_toml(self.scene_path, self.overrides, variants=self.variants)
+
+
+def single_thread_numba() -> None:
+    """One numba thread per run: set before numba is imported, or lowered if it already is."""
+    if "numba" in sys.modules:
+        import numba
+
+        numba.set_num_threads(1)
+    else:
+        os.environ["NUMBA_NUM_THREADS"] = "1"
+
+
+def run_task(task: RunTask) -> dict:
+    """Run (or resume, or skip if finished) one task; returns its result record, never raises
+    for a run that fails: the failure is the record's status and message."""
+    single_thread_numba()
+    run_dir = Path(task.run_dir)
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    with _exclusive(run_dir.parent / f".{run_dir.name}.lock"):
+        try:
+            scene = task.scene()
+        except BAD_INPUT as err:
+            return failed(task, "bad_input", str(err))
+        return finished_result(task, scene) or _attempt(task, scene, run_dir)
+
+
+def finished_result(task: RunTask, scene: Scene) -> dict | None:
+    """The record of a finished run of this scene, QoIs taken afresh from its series; None if
+    the directory holds no finished run, or one of a different scene (recomputed then)."""
+    run_dir = Path(task.run_dir)
+    record = _read_json(run_dir / DONE)
+    if record is None:
+        return None
+    if _read_json(run_dir / "resolved.json") != _resolved(scene):
+        log.warning("%s: its scene changed since it finished; running it again", task.slug)
+        return None
+    try:
+        qois = _evaluate(task, scene, read_series(run_dir))
+    except SceneError as err:
+        return {**record, "status": "bad_input", "message": str(err), "qois": {}}
+    return {**record, "qois": qois, "skipped": True}
+
+
+def failed(task: RunTask, status: str, message: str, measured: dict | None = None) -> dict:
+    """The record of a run that did not finish (``measured``: its wall time and peak memory)."""
+    return {"run": task.slug, "status": status, "message": message.splitlines()[0],
+            "qois": {}, **(measured or {}), "pid": os.getpid(), "host": socket.gethostname()}
+
+
+def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
+    reset_peak_rss()
+    start = time.perf_counter()
+    try:
+        sim = _prepare(task, scene, run_dir)
+        resumed_from = sim.step_index
+        write_json(run_dir / RUNNING, {"pid": os.getpid(), "host": socket.gethostname()})
+        columns = list(sim.series_row())
+        for name, qoi in task.qois.items():
+            qoi.check(name, columns, scene.time.end)
+        sim.run()
+        qois = _evaluate(task, scene, read_series(run_dir))
+    except InstabilityError as err:
+        return failed(task, "unstable", str(err), _measured(start))
+    except BAD_INPUT as err:
+        return failed(task, "bad_input", str(err), _measured(start))
+    except Exception as err:  # a bug in one run must not end the study: record it, go on
+        log.exception("%s: run failed", task.slug)
+        return failed(task, "error", f"{type(err).__name__}: {err}", _measured(start))
+    finally:
+        (run_dir / RUNNING).unlink(missing_ok=True)
+    import numba
+
+    record = {"run": task.slug, "status": "done", "message": "", "qois": qois,
+              **_measured(start), "steps": sim.step_index, "t_end": sim.t,
+              "resumed_from_step": resumed_from,
+              "variants": list(task.variants), "overrides": list(task.overrides),
+              "pid": os.getpid(), "host": socket.gethostname(),
+              "numba_threads": numba.get_num_threads()}
+    write_json(run_dir / DONE, record)
+    return record
+
+
+def _measured(start: float) -> dict:
+    return {"wall_time_s": time.perf_counter() - start, "peak_rss_mib": peak_rss_mib()}
+
+
+def _prepare(task: RunTask, scene: Scene, run_dir: Path) -> Simulation:
+    """A simulation resumed from the newest checkpoint of this scene, or a fresh one in a clean
+    directory (a partial run's rows and fields must not mix with the new ones)."""
+    if latest_checkpoint(run_dir) is not None and \
+            _read_json(run_dir / "resolved.json") == _resolved(scene):
+        sim = Simulation(scene, run_dir=run_dir)
+        try:
+            sim.restore()
+            (run_dir / "failure.txt").unlink(missing_ok=True)
+            return sim
+        except CheckpointError as err:
+            log.warning("%s: cannot resume (%s); starting over", task.slug, err)
+    shutil.rmtree(run_dir, ignore_errors=True)
+    sim = Simulation(scene, run_dir=run_dir)
+    shutil.copyfile(task.scene_path, run_dir / "scene.toml")
+    return sim
+
+
+def _evaluate(task: RunTask, scene: Scene, series) -> dict[str, float]:
+    for name, qoi in task.qois.items():
+        qoi.check(name, list(series), scene.time.end)
+    return {name: qoi.evaluate(series) for name, qoi in task.qois.items()}
+
+
+def _resolved(scene: Scene):
+    """The scene as its run directory's resolved.json holds it (JSON types)."""
+    return json.loads(json.dumps(resolved_scene(scene), default=str))
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+@contextlib.contextmanager
+def _exclusive(lock_path: Path):
+    """Hold an exclusive lock on ``lock_path`` (released by the OS if the process dies)."""
+    with open(lock_path, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
