@@ -1,30 +1,85 @@
-"""Figures of a run's time series (matplotlib, Agg backend, PNG files)."""
+"""Figures of runs (matplotlib, Agg backend, PNG files), after the paper's.
+
+``plot_runs(run_dirs, out_dir)`` writes, for one run or for several (one curve or one panel per
+run, labelled by its directory name):
+
+* one PNG per time-series column the runs share (``<column>.png``);
+* ``histories.png``: the pressure probes, each body's centre-of-mass x-displacement and the
+  x-component of the force the fluid exerts on it (paper Figs 4–5);
+* ``mass_loss.png``: normalised solid mass loss (paper Eq. 24, Figs 8, 10) from each run's
+  ``fracture.csv`` (``benchmarks/fracture_stats.py``), where every run has one;
+* ``fragment_sizes.png``: fragment mass fractions, largest first, from ``fragments.csv``;
+* ``snapshots.png``: air speed on the background with damage (or plastic strain) on the solid
+  points in the current configuration at each field snapshot (Figs 2, 6, 9);
+* ``final_shape.png``: each body's points at the last snapshot over its reference outline
+  (Fig 3).
+
+``fracture_zoom(run_dir, out, start, end)`` draws a window around one crack and counts the fully
+damaged points across it (Fig 7; :func:`points_across` defines the count).
+"""
 
 from __future__ import annotations
 
+import csv
+import json
 from pathlib import Path
 
+import numpy as np
 
-def plot_run(run_dir) -> list[Path]:
-    """One PNG per time-series column (against time) in ``RUN_DIR/figures``; returns the paths."""
-    return plot_runs([run_dir], Path(run_dir) / "figures")
+#: damage from which a point counts as fully damaged: the PD solid's threshold of the normalised
+#: mass loss (paper Eq. 24, ``plugins/pd_solid/model.py`` MASS_LOSS_DAMAGE)
+FULL_DAMAGE = 0.99
+#: solid point fields shown on the snapshots, first one present with a non-zero value
+SOLID_FIELDS = ("damage", "plastic_strain")
 
 
-def plot_runs(run_dirs, out_dir) -> list[Path]:
-    """One PNG per time-series column in ``out_dir``, one curve per run (labelled by its
-    directory name) over the columns the runs share; returns the paths."""
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path)
+    _pyplot().close(fig)
+    return path
+
+
+def plot_run(run_dir) -> list[Path]:
+    """The figures of one run in ``RUN_DIR/figures``; returns the paths."""
+    return plot_runs([run_dir], Path(run_dir) / "figures")
+
+
+def plot_runs(run_dirs, out_dir) -> list[Path]:
+    """Every figure of the module docstring that the runs' outputs allow; returns the paths."""
     from .outputs import read_series
 
-    runs = {Path(d).name: read_series(Path(d)) for d in run_dirs}
+    dirs = [Path(d) for d in run_dirs]
+    runs = {d.name: read_series(d) for d in dirs}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = []
+    paths = column_figures(runs, out)
+    paths.append(history_figure(dirs, out / "histories.png"))
+    if all((d / "fracture.csv").exists() for d in dirs):
+        paths.append(mass_loss_figure(dirs, out / "mass_loss.png"))
+    if all((d / "fragments.csv").exists() for d in dirs):
+        paths.append(fragment_size_figure(dirs, out / "fragment_sizes.png"))
+    if all((d / "fields" / "background.xdmf").exists() for d in dirs):
+        paths.append(snapshot_figure(dirs, out / "snapshots.png"))
+    if all(_body_files(d) for d in dirs):
+        paths.append(final_shape_figure(dirs, out / "final_shape.png"))
+    return paths
+
+
+def column_figures(runs: dict[str, dict], out: Path) -> list[Path]:
+    """One PNG per time-series column the runs share, one curve per run."""
+    plt = _pyplot()
     columns = [c for c in next(iter(runs.values())) if all(c in s for s in runs.values())]
+    paths = []
     for name in columns:
         if name in ("step", "time"):
             continue
@@ -36,9 +91,260 @@ def plot_runs(run_dirs, out_dir) -> list[Path]:
         ax.set_xlabel("time [ms]")
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = out / f"{name}.png"
-        fig.savefig(path)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_save(fig, out / f"{name}.png"))
     return paths
+
+
+# -- time histories (Figs 4–5, 8, 10) ---------------------------------------------------------
+
+def _resolved(run_dir: Path) -> dict:
+    return json.loads((run_dir / "resolved.json").read_text())
+
+
+def history_curves(run_dir) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The paper's time histories of a run: {label: (t [s], value)}.
+
+    ``p [MPa] at <probe>`` for each pressure probe, ``<body> COM x-displacement [mm]`` (the
+    series' centre of mass minus its first value) and ``<body> fluid force x [kN/m]`` (the
+    integrated penalty or constraint force on the body) for each body.
+    """
+    from .outputs import read_series
+
+    run_dir = Path(run_dir)
+    series = read_series(run_dir)
+    resolved = _resolved(run_dir)
+    t = series["time"]
+    curves = {}
+    for probe in resolved["output"]["probes"]:
+        if probe["field"] == "p":
+            curves[f"p [MPa] at {probe['name']}"] = (t, series[probe["name"]] / 1e6)
+    for body in (b["name"] for b in resolved["bodies"]):
+        if f"{body}_com_x" in series:
+            com = series[f"{body}_com_x"]
+            curves[f"{body} COM x-displacement [mm]"] = (t, (com - com[0]) * 1e3)
+        if f"{body}_fsi_force_x" in series:
+            curves[f"{body} fluid force x [kN/m]"] = (t, series[f"{body}_fsi_force_x"] / 1e3)
+    return curves
+
+
+def history_figure(run_dirs, path: Path) -> Path:
+    """One panel per history of :func:`history_curves`, one curve per run."""
+    plt = _pyplot()
+    per_run = {Path(d).name: history_curves(d) for d in run_dirs}
+    labels = [k for k in next(iter(per_run.values()))
+              if all(k in c for c in per_run.values())]
+    fig, axes = plt.subplots(len(labels), 1, figsize=(6, 2.4 * max(len(labels), 1)), dpi=110,
+                             squeeze=False)
+    for ax, label in zip(axes[:, 0], labels):
+        for run, curves in per_run.items():
+            t, v = curves[label]
+            ax.plot(t * 1e3, v, label=run)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [ms]")
+    if len(per_run) > 1:
+        axes[0, 0].legend(fontsize=7)
+    return _save(fig, path)
+
+
+def _read_csv(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def mass_loss_history(run_dir) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{body: (t [s], normalised mass loss)} from the run's ``fracture.csv``."""
+    rows = _read_csv(Path(run_dir) / "fracture.csv")
+    out = {}
+    for body in dict.fromkeys(r["body"] for r in rows):
+        mine = [r for r in rows if r["body"] == body]
+        out[body] = (np.array([float(r["time"]) for r in mine]),
+                     np.array([float(r["mass_loss"]) for r in mine]))
+    return out
+
+
+def mass_loss_figure(run_dirs, path: Path) -> Path:
+    """Normalised solid mass loss against time, one curve per run and body."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
+    for d in run_dirs:
+        for body, (t, loss) in mass_loss_history(d).items():
+            ax.plot(t * 1e6, loss, marker=".", label=f"{Path(d).name} {body}")
+    ax.set_xlabel("time [µs]")
+    ax.set_ylabel("normalised mass loss")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def fragment_size_figure(run_dirs, path: Path) -> Path:
+    """Fragment mass fractions, largest first (log scale), one curve per run and body."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
+    for d in run_dirs:
+        rows = [r for r in _read_csv(Path(d) / "fragments.csv") if int(r["points"]) > 1]
+        for body in dict.fromkeys(r["body"] for r in rows):
+            frac = sorted((float(r["mass_fraction"]) for r in rows if r["body"] == body),
+                          reverse=True)
+            ax.semilogy(np.arange(1, len(frac) + 1), frac, marker=".",
+                        label=f"{Path(d).name} {body} ({len(frac)})")
+    ax.set_xlabel("fragment rank (≥ 2 points)")
+    ax.set_ylabel("mass fraction")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+# -- fields (Figs 2, 3, 6, 7, 9) --------------------------------------------------------------
+
+def _body_files(run_dir: Path) -> dict[str, list[Path]]:
+    """{body: its VTU snapshots in step order}; the k-th of each matches the k-th background
+    time (both are written by one ``FieldWriter.write`` call)."""
+    fields = run_dir / "fields"
+    out = {}
+    for body in (b["name"] for b in _resolved(run_dir)["bodies"]):
+        files = sorted(fields.glob(f"{body}_*.vtu"))
+        if files:
+            out[body] = files
+    return out
+
+
+def read_background(run_dir) -> tuple[np.ndarray, list[tuple[float, dict]]]:
+    """(points (m, 2), [(t, point data)] per snapshot) of the background fields."""
+    import meshio
+
+    reader = meshio.xdmf.TimeSeriesReader(str(Path(run_dir) / "fields" / "background.xdmf"))
+    points, _ = reader.read_points_cells()
+    steps = []
+    for k in range(reader.num_steps):
+        t, data, _ = reader.read_data(k)
+        # the end of a run can be written twice (a due snapshot, then the final one)
+        if not steps or float(t) > steps[-1][0]:
+            steps.append((float(t), data))
+    return np.asarray(points)[:, :2], steps
+
+
+def read_body(path: Path) -> tuple[np.ndarray, dict]:
+    """(current positions (n, 2), point data) of one body snapshot."""
+    import meshio
+
+    mesh = meshio.read(str(path))
+    return np.asarray(mesh.points)[:, :2], mesh.point_data
+
+
+def _solid_field(data: dict) -> str | None:
+    for name in SOLID_FIELDS:
+        if name in data and np.any(data[name] > 0):
+            return name
+    return None
+
+
+def _colours(data: dict) -> dict:
+    """Scatter colours of solid points: the field of :func:`_solid_field`, else plain grey."""
+    name = _solid_field(data)
+    if name is None:
+        return {"c": "0.3"}
+    return {"c": data[name], "cmap": "inferno_r", "vmin": 0.0,
+            "vmax": 1.0 if name == "damage" else None}
+
+
+def snapshot_figure(run_dirs, path: Path) -> Path:
+    """Rows: runs; columns: snapshots after t = 0. Air speed [m/s] on the background, the solid
+    points in their current positions coloured by damage (or plastic strain)."""
+    plt = _pyplot()
+    dirs = [Path(d) for d in run_dirs]
+    data = [(read_background(d), _body_files(d)) for d in dirs]
+    ncol = max(len(steps) - 1 for (_, steps), _ in data)
+    fig, axes = plt.subplots(len(dirs), ncol, figsize=(2.6 * ncol, 2.6 * len(dirs)), dpi=110,
+                             squeeze=False)
+    for row, (d, ((points, steps), bodies)) in enumerate(zip(dirs, data)):
+        for col, (t, fields) in enumerate(steps[1:]):
+            ax = axes[row, col]
+            ax.tripcolor(points[:, 0], points[:, 1], fields["speed"], cmap="Blues",
+                         shading="gouraud")
+            for files in bodies.values():
+                pos, pdata = read_body(files[col + 1])
+                ax.scatter(pos[:, 0], pos[:, 1], s=1.5, linewidths=0, **_colours(pdata))
+            ax.set_title(f"{d.name}\nt = {t * 1e6:.0f} µs", fontsize=7)
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+        for col in range(len(steps) - 1, ncol):
+            axes[row, col].axis("off")
+    return _save(fig, path)
+
+
+def final_shape(run_dir, body: str) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(reference positions, current positions, point data) of ``body`` at its last snapshot."""
+    pos, data = read_body(_body_files(Path(run_dir))[body][-1])
+    return pos - np.asarray(data["displacement"])[:, :2], pos, data
+
+
+def final_shape_figure(run_dirs, path: Path) -> Path:
+    """Each run's bodies at the last snapshot (coloured by damage or plastic strain) over their
+    reference points (grey)."""
+    plt = _pyplot()
+    dirs = [Path(d) for d in run_dirs]
+    fig, axes = plt.subplots(1, len(dirs), figsize=(3.6 * len(dirs), 3.4), dpi=110,
+                             squeeze=False)
+    for ax, d in zip(axes[0], dirs):
+        for body in _body_files(d):
+            ref, cur, data = final_shape(d, body)
+            ax.scatter(ref[:, 0], ref[:, 1], s=1.0, c="0.85", linewidths=0)
+            sc = ax.scatter(cur[:, 0], cur[:, 1], s=1.5, linewidths=0, **_colours(data))
+            if _solid_field(data):
+                fig.colorbar(sc, ax=ax, shrink=0.7, label=_solid_field(data))
+        ax.set_title(d.name, fontsize=8)
+        ax.set_aspect("equal")
+    return _save(fig, path)
+
+
+def points_across(reference: np.ndarray, damage: np.ndarray, start, end, spacing: float,
+                  full: float = FULL_DAMAGE) -> np.ndarray:
+    """Indices of the fully damaged points across a crack, along a transect.
+
+    The transect is the segment start–end in the reference configuration, drawn across the
+    crack. A point is counted when its reference position projects onto the segment, lies within
+    ``spacing``/2 of it (a strip one point wide), and its damage is at least ``full``. The count
+    is the damage-band width in points (paper Fig. 7).
+    """
+    a, b = np.asarray(start, float), np.asarray(end, float)
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    axis /= length
+    rel = np.asarray(reference, float) - a
+    along = rel @ axis
+    off = np.abs(rel @ np.array([-axis[1], axis[0]]))
+    hit = (along >= 0) & (along <= length) & (off <= 0.5 * spacing) & (damage >= full)
+    return np.nonzero(hit)[0]
+
+
+def fracture_zoom(run_dir, path: Path, start, end, body: str | None = None,
+                  margin: float = 4.0) -> int:
+    """Fig 7: the points of ``body`` at the last snapshot near the transect start–end (reference
+    coordinates), coloured by damage in the current configuration, the counted points ringed;
+    writes ``path`` and returns the count of :func:`points_across`."""
+    plt = _pyplot()
+    run_dir = Path(run_dir)
+    resolved = _resolved(run_dir)
+    spec = next(b for b in resolved["bodies"] if body in (None, b["name"]))
+    ref, cur, data = final_shape(run_dir, spec["name"])
+    spacing = float(spec["solid"]["config"]["geometry"]["spacing"])
+    damage = np.asarray(data["damage"])
+    hits = points_across(ref, damage, start, end, spacing)
+    a, b = np.asarray(start, float), np.asarray(end, float)
+    lo = np.minimum(a, b) - margin * spacing
+    hi = np.maximum(a, b) + margin * spacing
+    near = np.all((ref >= lo) & (ref <= hi), axis=1)
+    fig, ax = plt.subplots(figsize=(4.2, 4.0), dpi=120)
+    sc = ax.scatter(cur[near, 0] * 1e3, cur[near, 1] * 1e3, c=damage[near], cmap="inferno_r",
+                    vmin=0.0, vmax=1.0, s=18, linewidths=0)
+    ax.scatter(cur[hits, 0] * 1e3, cur[hits, 1] * 1e3, s=60, facecolors="none",
+               edgecolors="tab:blue", linewidths=0.8)
+    fig.colorbar(sc, ax=ax, shrink=0.8, label="damage")
+    ax.set_title(f"{run_dir.name}: {len(hits)} fully damaged points across", fontsize=8)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_aspect("equal")
+    _save(fig, Path(path))
+    return len(hits)

@@ -43,3 +43,32 @@ def solid_fragments(solid, intact_below: float = 1.0) -> Fragments:
     """Fragments of a :class:`~.model.PDSolid` at its current state."""
     return find_fragments(solid.fam.pairs, solid.bond_damage, solid.masses, solid.block.q[1],
                           intact_below)
+
+
+#: fewest points a connected component needs to count as a fragment; smaller ones are debris
+#: (a point whose bonds are all broken is a component of one: it counts in the mass loss instead)
+MIN_FRAGMENT_POINTS = 2
+
+
+def fragment_summary(frags: Fragments, min_points: int = MIN_FRAGMENT_POINTS) -> dict[str, float]:
+    """Count and size distribution of the fragments with at least ``min_points`` points.
+
+    Keys: ``fragments`` (count), ``debris_points`` (points in smaller components),
+    ``largest_mass_fraction``, ``median_mass_fraction`` and ``mean_points`` of the fragments
+    (mass fractions of the whole body), ``mean_speed`` (mass-weighted mean of the fragments'
+    centre-of-mass speeds [m/s]) and ``max_speed`` [m/s]. Without fragments the size entries are
+    NaN.
+    """
+    big = frags.sizes >= min_points
+    total = frags.masses.sum()
+    out = {"fragments": float(big.sum()), "debris_points": float(frags.sizes[~big].sum())}
+    if not big.any():
+        return out | dict.fromkeys(("largest_mass_fraction", "median_mass_fraction",
+                                    "mean_points", "mean_speed", "max_speed"), np.nan)
+    mass = frags.masses[big]
+    speed = np.linalg.norm(frags.velocities[big], axis=1)
+    return out | {"largest_mass_fraction": float(mass.max() / total),
+                  "median_mass_fraction": float(np.median(mass) / total),
+                  "mean_points": float(frags.sizes[big].mean()),
+                  "mean_speed": float(np.sum(mass * speed) / mass.sum()),
+                  "max_speed": float(speed.max())}

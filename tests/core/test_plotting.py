@@ -1,0 +1,174 @@
+"""The paper's figures (core/plotting.py) on a tiny coupled run made here, and the fracture
+statistics of benchmarks/fracture_stats.py on its checkpoints: each writes a non-empty PNG and
+the numbers it returns are checked against the run's own data."""
+
+import csv
+import pathlib
+import shutil
+import sys
+
+import meshio
+import numpy as np
+import pytest
+
+from blastfsi.core import plotting
+from blastfsi.core.outputs import read_series
+from blastfsi.core.scene import Scene
+from blastfsi.core.simulation import Simulation
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
+import fracture_stats  # noqa: E402
+
+H = 5e-3                                 # bar spacing: 12 × 6 points on the 60 × 30 mm bar
+BAR = ((0.09, 0.085), (0.15, 0.115))     # SCENES.md §1 bar, lower and upper corners [m]
+AMBIENT_P = 101325.0                     # SCENES.md ambient pressure [Pa]
+
+
+def _tiny_scene(damage: bool) -> Scene:
+    """The chamber of SCENES.md §1 on an 8 × 8 grid with a 72-point bar, 6 penalty steps."""
+    body = {"name": "bar",
+            "solid": {"type": "pd", "geometry": {"shape": "rectangle", "lower": list(BAR[0]),
+                                                 "upper": list(BAR[1]), "spacing": H}},
+            "material": {"type": "j2", "density": 2700.0, "youngs_modulus": 70e9,
+                         "poisson_ratio": 0.3, "yield_stress": 150e6,
+                         "hardening_modulus": 500e6}}
+    if damage:
+        body["damage"] = {"type": "ductile", "eps_th": 0.18, "eps_cr": 0.2}
+    return Scene.from_dict({
+        "name": "tiny",
+        "background": {"type": "iga_fluid", "upper": [0.2, 0.2], "elements": [8, 8],
+                       "ambient": {"p": AMBIENT_P, "T": 288.15},
+                       "regions": [{"shape": "disc", "center": [0.05, 0.1], "radius": 0.02,
+                                    "p": 5e8, "T": 3000.0}],
+                       "boundaries": {"left": "slip", "right": "slip", "bottom": "slip",
+                                      "top": "slip"}},
+        "bodies": [body],
+        "coupling": {"type": "penalty", "beta": 1.0},
+        "time": {"end": 6 * 1.25e-7, "dt": 1.25e-7},
+        "output": {"series_every": 1, "fields_at": [3 * 1.25e-7], "checkpoint_every": 3,
+                   "probes": [{"name": "p_wall", "field": "p", "point": [0.2, 0.1]}]},
+    })
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    path = tmp_path_factory.mktemp("runs") / "tiny"
+    Simulation(_tiny_scene(damage=True), run_dir=path).run()
+    return path
+
+
+def _png(path):
+    assert path.exists() and path.suffix == ".png" and path.stat().st_size > 1000
+    return path
+
+
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_plot_runs_writes_every_figure_the_outputs_allow(run_dir, tmp_path):
+    paths = plotting.plot_runs([run_dir], tmp_path / "one")
+    names = {p.name for p in paths}
+    assert {"histories.png", "snapshots.png", "final_shape.png", "p_wall.png"} <= names
+    assert "mass_loss.png" not in names          # no fracture.csv yet
+    for p in paths:
+        _png(p)
+    other = tmp_path / "tiny_copy"
+    shutil.copytree(run_dir, other)
+    both = plotting.plot_runs([run_dir, other], tmp_path / "two")
+    assert {p.name for p in both} == names
+    assert plotting.plot_run(run_dir)[0].parent == run_dir / "figures"
+
+
+def test_history_curves_match_the_bodys_field_output(run_dir):
+    curves = plotting.history_curves(run_dir)
+    assert set(curves) == {"p [MPa] at p_wall", "bar COM x-displacement [mm]",
+                           "bar fluid force x [kN/m]"}
+    t, p = curves["p [MPa] at p_wall"]
+    # at t = 0 the right wall is in the ambient gas, 30 mm from the charge
+    assert t[0] == 0.0 and p[0] == pytest.approx(AMBIENT_P / 1e6, rel=1e-9)
+    # the bar's points have equal masses: its COM displacement is the mean point displacement
+    # of the last VTU snapshot, written by the solid, not by the series
+    last = sorted((run_dir / "fields").glob("bar_*.vtu"))[-1]
+    ux = meshio.read(last).point_data["displacement"][:, 0]
+    t, dx = curves["bar COM x-displacement [mm]"]
+    assert dx[0] == 0.0 and dx[-1] == pytest.approx(ux.mean() * 1e3, rel=1e-9)
+    t, f = curves["bar fluid force x [kN/m]"]
+    assert f[-1] == pytest.approx(read_series(run_dir)["bar_fsi_force_x"][-1] / 1e3, rel=1e-15)
+    assert f[-1] > 0                              # the blast pushes the bar towards +x
+
+
+def test_final_shape_recovers_the_reference_grid(run_dir):
+    ref, cur, data = plotting.final_shape(run_dir, "bar")
+    # cell centroids of the 12 × 6 grid of 5 mm cells over the bar (SCENES.md §1)
+    xs = BAR[0][0] + H * (np.arange(12) + 0.5)
+    ys = BAR[0][1] + H * (np.arange(6) + 0.5)
+    grid = np.array([(x, y) for x in xs for y in ys])
+    np.testing.assert_allclose(np.sort(ref, axis=0), np.sort(grid, axis=0), atol=1e-12)
+    assert np.any(cur != ref)
+    _png(plotting.final_shape_figure([run_dir], run_dir / "shape.png"))
+
+
+def test_snapshots_start_from_gas_at_rest(run_dir):
+    points, steps = plotting.read_background(run_dir)
+    # snapshots at t = 0, at step 3 (fields_at) and at the end (step 6), dt = 125 ns
+    np.testing.assert_allclose([t for t, _ in steps], [0.0, 3 * 1.25e-7, 6 * 1.25e-7],
+                               rtol=1e-12)
+    assert np.max(np.abs(steps[0][1]["speed"])) == 0.0      # the initial gas is at rest
+    assert np.max(steps[-1][1]["speed"]) > 0.0
+    assert points.shape[1] == 2
+
+
+def test_points_across_counts_a_band_of_known_width():
+    # a 20 × 10 grid of spacing 1; columns 7, 8, 9 fully damaged, column 10 at 0.98 (not full)
+    h = 1.0
+    xy = np.array([(i + 0.5, j + 0.5) for i in range(20) for j in range(10)])
+    col = np.floor(xy[:, 0]).astype(int)
+    damage = np.where((col >= 7) & (col <= 9), 1.0, 0.0) + np.where(col == 10, 0.98, 0.0)
+    across = plotting.points_across(xy, damage, (0.0, 4.5), (20.0, 4.5), h)
+    assert sorted(col[across]) == [7, 8, 9] and np.all(xy[across, 1] == 4.5)
+    # a transect that stops inside the band (past x = 8.5) counts only what it crosses
+    assert len(plotting.points_across(xy, damage, (0.0, 4.5), (8.7, 4.5), h)) == 2
+    # one row up, shifted by less than h/2: the same row of points
+    assert len(plotting.points_across(xy, damage, (0.0, 4.9), (20.0, 4.9), h)) == 3
+
+
+def test_fracture_zoom_counts_a_band_written_into_the_snapshot(run_dir, tmp_path):
+    copy = tmp_path / "banded"
+    shutil.copytree(run_dir, copy)
+    last = sorted((copy / "fields").glob("bar_*.vtu"))[-1]
+    mesh = meshio.read(last)
+    ref = mesh.points[:, :2] - mesh.point_data["displacement"][:, :2]
+    # the 4th and 5th columns of bar points (x = 107.5, 112.5 mm) made fully damaged
+    band = np.abs(ref[:, 0] - 0.110) < H
+    mesh.point_data["damage"] = np.where(band, 1.0, 0.0)
+    meshio.write(last, mesh)
+    count = plotting.fracture_zoom(copy, tmp_path / "zoom.png", (0.09, 0.1025), (0.15, 0.1025))
+    assert count == 2
+    _png(tmp_path / "zoom.png")
+
+
+def test_fracture_stats_on_checkpoints_and_their_figures(run_dir, tmp_path):
+    copy = tmp_path / "stats"
+    shutil.copytree(run_dir, copy)
+    paths = fracture_stats.write_fracture_stats(copy)
+    assert [p.name for p in paths] == ["fracture.csv", "fragments.csv"]
+    history = _read_csv(copy / "fracture.csv")
+    # checkpoints at steps 3 and 6 (checkpoint_every = 3): the bar is intact, one fragment
+    assert [int(r["step"]) for r in history] == [3, 6]
+    assert all(float(r["mass_loss"]) == 0.0 and float(r["fragments"]) == 1.0 for r in history)
+    fragments = _read_csv(copy / "fragments.csv")
+    assert len(fragments) == 1 and int(fragments[0]["points"]) == 72
+    # its velocity is the bar's momentum over its mass at the last series row (step 6)
+    series = read_series(copy)
+    vx = series["bar_momentum_x"][-1] / series["bar_mass"][-1]
+    assert float(fragments[0]["vx"]) == pytest.approx(vx, rel=1e-9)
+    t, loss = plotting.mass_loss_history(copy)["bar"]
+    np.testing.assert_allclose(t, [3 * 1.25e-7, 6 * 1.25e-7], rtol=1e-12)
+    names = {p.name for p in plotting.plot_runs([copy], tmp_path / "figs")}
+    assert {"mass_loss.png", "fragment_sizes.png"} <= names
+
+
+def test_scene_from_run_is_the_scene_that_ran(run_dir):
+    assert fracture_stats.scene_from_run(run_dir) == _tiny_scene(damage=True)
