@@ -11,7 +11,7 @@ from pathlib import Path
 import attrs
 
 from ..errors import SceneError
-from .executors import dask_results, local_results
+from .executors import dask_results, local_results, require_dask
 from .runner import BAD_INPUT, RunTask, failed, finished_result
 from .spec import Study
 from .summary import Summary
@@ -61,9 +61,11 @@ def run_study(study: Study, directory, workers: int | None = None, scheduler: st
     (finished ones found on disk first, with ``record["skipped"]``).
     """
     directory = Path(directory)
-    workers = workers or len(os.sched_getaffinity(0))
+    workers = len(os.sched_getaffinity(0)) if workers is None else workers
     if workers < 1:
         raise SceneError("--workers", "must be at least 1", value=workers)
+    if scheduler:
+        require_dask()  # before anything is written
     directory.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(study.path, directory / "study.toml")
     summary = Summary(study, directory)

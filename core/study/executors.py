@@ -47,6 +47,16 @@ def local_results(tasks: list[RunTask], workers: int):
                      "this run was unfinished (out of memory?); rerun the study to resume it")
 
 
+def require_dask():
+    """The ``distributed`` module, or a SceneError that says how to install it."""
+    try:
+        import distributed
+    except ImportError:
+        raise SceneError("--scheduler", "needs Dask, an optional extra of blastfsi",
+                         hint="pip install 'blastfsi[dask]'") from None
+    return distributed
+
+
 def dask_results(tasks: list[RunTask], address: str):
     """Run the tasks on the Dask cluster whose scheduler is at ``address``.
 
@@ -54,13 +64,9 @@ def dask_results(tasks: list[RunTask], address: str):
     it in place, so it is neither lost nor duplicated. Workers need this package and the study
     directory at the same path (a shared file system).
     """
+    distributed = require_dask()
     try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise SceneError("--scheduler", "needs Dask, an optional extra", value=address,
-                         hint="pip install 'blastfsi[dask]'") from None
-    try:
-        client = Client(address, timeout="20s")
+        client = distributed.Client(address, timeout="20s")
     except (OSError, TimeoutError) as err:
         raise SceneError("--scheduler", f"cannot reach the Dask scheduler: {err}", value=address,
                          hint="start `dask scheduler`, give its tcp://host:port") from None
@@ -68,7 +74,7 @@ def dask_results(tasks: list[RunTask], address: str):
         token = uuid.uuid4().hex[:8]  # keys unique to this invocation on a shared cluster
         futures = {client.submit(run_task, task, key=f"blastfsi-{task.slug}-{token}"): task
                    for task in tasks}
-        for future in as_completed(futures):
+        for future in distributed.as_completed(futures):
             try:
                 yield future.result()
             except Exception as err:  # a task Dask gave up on (KilledWorker, lost data)
