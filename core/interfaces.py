@@ -20,7 +20,9 @@ that names the missing methods (see ``core/registry.py``).
 from __future__ import annotations
 
 import abc
+import math
 
+import attrs
 import numpy as np
 
 from .blocks import Block, DtLimit, Tangent
@@ -91,6 +93,25 @@ class System(Checkpointable):
         return err
 
 
+#: the conserved totals of a budget, in the order of ``BoundaryRates`` arrays
+BUDGET_QUANTITIES = ("mass", "momentum_x", "momentum_y", "energy")
+
+
+@attrs.frozen
+class BoundaryRates:
+    """What a background's boundary adds to its totals per unit time, at one evaluation.
+
+    ``sides`` maps each side name to an array (4,) over :data:`BUDGET_QUANTITIES` [kg/s, N, N, W
+    per unit thickness in 2D]: the force and power the boundary exerts *on the fluid* (a wall's
+    load is its negative). ``defect`` (4,) is the part of the residual's sum that the discrete
+    form does not carry to the boundary (zero for a form that conserves exactly), so that a
+    converged step has ∫U̇ = Σ sides − defect.
+    """
+
+    sides: dict[str, np.ndarray]
+    defect: np.ndarray
+
+
 class BackgroundSolver(Checkpointable):
     """A field solver on a fixed background grid (the IGA fluid).
 
@@ -119,8 +140,23 @@ class BackgroundSolver(Checkpointable):
         """Fill ``self.block.residual`` from ``self.block.qa`` over the whole domain.
 
         Returns the lumped tangent: ``by_order[1]`` of shape (n_ctrl, n_fields, n_fields).
-        Rows with ``block.fixed`` set must have zero residual.
+        Rows with ``block.fixed`` set must have zero residual (zeroed by :meth:`constrain`).
         """
+
+    def constrain(self, residual: np.ndarray) -> None:
+        """Zero the rows of ``residual`` (n_ctrl, n_fields) that ``block.fixed`` constrains.
+
+        A coupling that adds to the block's residual calls this instead of zeroing the rows
+        itself: a solver that reports :meth:`boundary_rates` first adds the rows to its
+        boundary's reaction (the constraint carries what the coupling put there).
+        """
+        residual[self.block.fixed] = 0.0
+
+    def boundary_rates(self) -> BoundaryRates | None:
+        """The boundary's :class:`BoundaryRates` at the last residual evaluation (after every
+        :meth:`constrain` of that pass); None (the default) where the solver does not report
+        them, and then the system's budget leaves its boundary columns out."""
+        return None
 
     @abc.abstractmethod
     def basis_at(self, points: np.ndarray, gradients: bool = False):
@@ -156,7 +192,9 @@ class BackgroundSolver(Checkpointable):
 
     @abc.abstractmethod
     def integrals(self) -> dict[str, float]:
-        """Totals over the domain: ``mass`` [kg/m], ``momentum_x``.. [kg/s], ``energy`` [J/m]."""
+        """Totals over the domain: ``mass`` [kg/m], ``momentum_x``.. [kg/s], ``energy`` [J/m]
+        (the keys of :data:`BUDGET_QUANTITIES`), optionally ``momentum_magnitude`` ∫ρ|u| [kg/s],
+        the scale of the system's momentum budget."""
 
     @abc.abstractmethod
     def density_at(self, points: np.ndarray) -> np.ndarray:
@@ -217,6 +255,13 @@ class ForegroundSolid(Checkpointable):
     @abc.abstractmethod
     def point_data(self) -> dict[str, np.ndarray]:
         """Arrays per point for output (displacement, velocity, damage, plastic strain, ...)."""
+
+    def strain_energy(self) -> float:
+        """Energy the body holds or has dissipated beyond the kinetic [J/m]: elastic strain
+        energy plus plastic and damage dissipation (the stress work accumulated since the start
+        for incremental materials). NaN by default, which leaves the body's energy out of the
+        system's budget (its ``energy`` columns read NaN)."""
+        return math.nan
 
     def positions(self, level: bool = False) -> np.ndarray:
         """Current positions (n, d): reference plus ``q[0]`` (``qa[0]`` when ``level``)."""

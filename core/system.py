@@ -10,19 +10,55 @@ from __future__ import annotations
 import numpy as np
 
 from .blocks import DtLimit, Tangent
-from .interfaces import BackgroundSolver, ForegroundSolid, System
+from .budget import Budget
+from .interfaces import BUDGET_QUANTITIES, BackgroundSolver, ForegroundSolid, System
 
 
 class ParticipantSystem(System):
-    """Shared plumbing: checkpoint state, stability limits, checks and integrals of participants."""
+    """Shared plumbing: checkpoint state, stability limits, checks, integrals and the budget.
+
+    With a background that reports :meth:`~BackgroundSolver.boundary_rates`, the system keeps a
+    :class:`~blastfsi.core.budget.Budget` of (mass, momentum, energy) over fluid and bodies; its
+    impulses need the integrator's generalized-α parameters: ``rho_inf`` (default: the
+    background's ``alpha``, which the IGA fluid is built with from ``time.rho_inf``, else 0.5).
+    """
 
     def __init__(self, background: BackgroundSolver | None, solids: list[ForegroundSolid],
-                 solid_names: list[str] | None = None):
+                 solid_names: list[str] | None = None, rho_inf: float | None = None):
+        from .integrator import AlphaParameters
+
         self.background = background
         self.solids = list(solids)
         self.solid_names = solid_names or [f"body{i}" for i in range(len(self.solids))]
         self.blocks = []
         self._forces = [np.zeros(s.block.shape) for s in self.solids]
+        if rho_inf is None:
+            rho_inf = getattr(getattr(background, "alpha", None), "rho_inf", 0.5)
+        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
+        self.budget = Budget(self.alpha) if background is not None else None
+
+    def begin_step(self, t: float, dt: float) -> None:
+        if self.budget is not None and not self.budget.started:
+            self.budget.start(self.budget_totals())
+
+    def budget_totals(self) -> np.ndarray:
+        """(mass, momentum x, momentum y, energy) of fluid and bodies together (4,); a body's
+        energy is kinetic plus :meth:`~ForegroundSolid.strain_energy`."""
+        fluid = self.background.integrals()
+        totals = np.array([fluid[q] for q in BUDGET_QUANTITIES], float)
+        for solid in self.solids:
+            m, v = solid.masses, solid.block.q[1]
+            totals[0] += m.sum()
+            totals[1:3] += m @ v[:, :2]
+            totals[3] += 0.5 * np.sum(m[:, None] * v * v) + solid.strain_energy()
+        return totals
+
+    def _momentum_scale(self) -> float:
+        """Σ|ρu| dV of the fluid plus Σ m|v| of the bodies [kg m/s per unit thickness]."""
+        scale = self.background.integrals().get("momentum_magnitude", np.nan)
+        for solid in self.solids:
+            scale += float(solid.masses @ np.linalg.norm(solid.block.q[1], axis=1))
+        return scale
 
     def participants(self):
         if self.background is not None:
@@ -34,6 +70,8 @@ class ParticipantSystem(System):
         for name, part in self.participants():
             for key, value in part.state_dict().items():
                 state[f"{name}/{key}"] = value
+        if self.budget is not None:
+            state.update(self.budget.state_dict())
         return state
 
     def load_state_dict(self, state: dict) -> None:
@@ -41,10 +79,15 @@ class ParticipantSystem(System):
             prefix = f"{name}/"
             part.load_state_dict({k[len(prefix):]: v for k, v in state.items()
                                   if k.startswith(prefix)})
+        if self.budget is not None:
+            self.budget.load_state_dict(state)
 
     def accept_step(self, t_new: float, dt: float) -> None:
         for _, part in self.participants():
             part.accept_step(t_new, dt)
+        rates = self.background.boundary_rates() if self.background is not None else None
+        if rates is not None:
+            self.budget.accept(self.budget_totals(), rates, dt)
 
     def stable_dt(self) -> list[DtLimit]:
         return [part.stable_dt() for _, part in self.participants()]
@@ -60,6 +103,9 @@ class ParticipantSystem(System):
                 out[f"fluid_{key}"] = float(value)
         for name, solid in zip(self.solid_names, self.solids):
             out.update(solid_integrals(name, solid))
+        if self.budget is not None and self.budget.sides:
+            out.update(self.budget.columns())
+            out["budget_momentum_scale"] = self._momentum_scale()
         return out
 
 
@@ -85,8 +131,9 @@ class UncoupledSystem(ParticipantSystem):
     """
 
     def __init__(self, background: BackgroundSolver | None = None,
-                 solids: list[ForegroundSolid] | None = None, solid_names=None):
-        super().__init__(background, solids or [], solid_names)
+                 solids: list[ForegroundSolid] | None = None, solid_names=None,
+                 rho_inf: float | None = None):
+        super().__init__(background, solids or [], solid_names, rho_inf)
         if background is None and not self.solids:
             raise ValueError("an uncoupled system needs a background solver or at least one solid")
         if background is not None and self.solids:

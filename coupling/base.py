@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from blastfsi.core.errors import SceneError
-from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import BackgroundSolver, CouplingOperator, ForegroundSolid
 from blastfsi.core.system import ParticipantSystem
 
@@ -22,8 +21,7 @@ class CoupledSystem(ParticipantSystem):
 
     def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
                  rho_inf: float):
-        super().__init__(background, solids, [s.block.name for s in solids])
-        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
+        super().__init__(background, solids, [s.block.name for s in solids], rho_inf)
         self.vel = list(background.velocity_components)
         self.mom = list(background.momentum_rows)
         self.transfers = [PointTransfer(background, name, s.block.shape[0])

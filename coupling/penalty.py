@@ -99,7 +99,7 @@ class PenaltySystem(CoupledSystem):
             self._solid_drag[i][...] = cv[:, None]
             drag = self._solid_drag[i] if self.config.implicit_drag else None
             tangents[block.name] = Tangent(by_order=[None, drag, self._solid_mass[i]])
-        res_f[fluid.block.fixed] = 0.0
+        fluid.constrain(res_f)
         drag_f = self._fluid_drag if self.config.implicit_drag else None
         if tan_f.by_order[0] is not None:
             raise NotImplementedError("a background tangent with ∂R/∂Y is not combined yet")
@@ -127,7 +127,7 @@ class PenaltySystem(CoupledSystem):
             for j, v in enumerate(self.vel):
                 drag[:, v] += tr.distribute(kept[:, j:j + 1])[:, 0] / c
             split.append((k, s, fixed))
-        res_f[fluid.fixed] = 0.0
+        self.background.constrain(res_f)
         solve_lumped_into(fluid, tangents[fluid.name], dt, params, deltas[fluid.name],
                           self._work)
         dvf = deltas[fluid.name][:, self.vel]

@@ -57,6 +57,7 @@ class StrongSystem(CoupledSystem):
         self._dt = None
 
     def begin_step(self, t: float, dt: float) -> None:
+        super().begin_step(t, dt)
         p = self.alpha
         for solid, old in zip(self.solids, self._old):
             q = solid.block.q
@@ -102,7 +103,7 @@ class StrongSystem(CoupledSystem):
                 res[:, self.mom] -= self._sub_res[:, self.mom]
                 mass[:, self.mom, :] -= self._sub_mass[:, self.mom, :]
                 self._add_weak_pressure(i, tr, solid.volumes, res)
-        res[fluid.block.fixed] = 0.0
+        fluid.constrain(res)
         self._dt = dt
         return {fluid.block.name: Tangent(by_order=[None, mass])}
 
@@ -153,6 +154,20 @@ class StrongSystem(CoupledSystem):
             q[1][...] = new_v
             q[0] += (p.beta * dt * dt) * delta_a
 
+
+    def budget_totals(self) -> np.ndarray:
+        """Fluid and bodies, less the fictitious fluid's momentum Σ_P V_P ρu(x_P) under each
+        body: its momentum rows are replaced by the body's (the mass and energy rows are kept,
+        so the fictitious fluid stays in those totals)."""
+        totals = super().budget_totals()
+        lower, upper = self.background.bounds()
+        for solid in self.solids:
+            x = solid.positions()
+            inside = np.all((x >= lower) & (x <= upper), axis=1)
+            rho = self.background.probe("rho", x[inside])
+            u = self.background.probe("u", x[inside])
+            totals[1:3] -= (solid.volumes[inside] * rho) @ u
+        return totals
 
     def state_dict(self) -> dict:
         return super().state_dict() | {"coupling/reference_pressure":

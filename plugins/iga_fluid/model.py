@@ -15,9 +15,10 @@ import numpy as np
 from blastfsi.core.blocks import Block, DtLimit, Tangent
 from blastfsi.core.config import from_mapping
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
-from blastfsi.core.interfaces import BackgroundSolver
+from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
 
 from . import kernels as K
+from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import IGAFluidConfig
 from .gas import GasModel
 from .initial import project_initial_state
@@ -85,10 +86,13 @@ class IGAFluid(BackgroundSolver):
         self.qp_weights = self.tab_w[self.elem_tab].ravel()          # (nel * nq,)
         # state
         y0 = project_initial_state(sp, self.gas, config)
-        fixed = self._boundary_fixed(y0)
+        fixed_side = self._boundary_fixed(y0)
+        fixed = fixed_side >= 0
         self.block = Block(name="fluid", order=1, q=[y0, np.zeros_like(y0)],
                            components=COMPONENTS, fixed=fixed)
         self._free = (~fixed).astype(float)
+        self._sides = SideBudget(sp, fixed_side, self.gas)
+        self._inertia_sum = np.zeros(4)
         # options
         st = config.stabilization
         self._tau_kind = _TAU[st.tau]
@@ -130,48 +134,40 @@ class IGAFluid(BackgroundSolver):
     # -- set-up ---------------------------------------------------------------------------------
 
     def _boundary_fixed(self, y: np.ndarray) -> np.ndarray:
-        """Fixed mask (n_ctrl, 4) from the boundary kinds; sets the imposed values in ``y``."""
+        """Side (index into ``SIDES``) fixing each row (n_ctrl, 4), −1 where free; sets the
+        imposed values in ``y``."""
         sp = self.space
         ix = np.arange(self.n_ctrl) % sp.nbx
         iy = np.arange(self.n_ctrl) // sp.nbx
         on = {"left": ix == 0, "right": ix == sp.nbx - 1, "bottom": iy == 0,
               "top": iy == sp.nby - 1}
-        normal = {"left": 1, "right": 1, "bottom": 2, "top": 2}
-        fixed = np.zeros((self.n_ctrl, 4), dtype=bool)
+        fixed_side = np.full((self.n_ctrl, 4), -1, dtype=np.int64)
         sides = self.config.boundaries.sides()
         for side, kind in sides.items():
             if kind == "slip":
-                fixed[on[side], normal[side]] = True
-                y[on[side], normal[side]] = 0.0
+                fixed_side[on[side], NORMAL_COLUMN[side]] = SIDES.index(side)
+                y[on[side], NORMAL_COLUMN[side]] = 0.0
         for side, kind in sides.items():        # inflow wins at shared corners
             if kind == "inflow":
                 s = self.config.inflow
-                fixed[on[side], :] = True
+                fixed_side[on[side], :] = SIDES.index(side)
                 y[on[side]] = [s.p, s.u[0], s.u[1], s.T]
-        return fixed
+        return fixed_side
 
     def _setup_farfield(self) -> None:
         """Gauss points (p + 1 per span) on the farfield sides, their basis and normals."""
         sp = self.space
-        xi, wg = np.polynomial.legendre.leggauss(self.config.degree + 1)
-        pts, nrm, wts = [], [], []
-        lo, hi = sp.lower, sp.upper
+        pts, nrm, wts, segments = [], [], [], []
+        start = 0
         for side, kind in self.config.boundaries.sides().items():
             if kind != "farfield":
                 continue
-            axis = 1 if side in ("left", "right") else 0        # coordinate along the side
-            n_el = sp.ny if axis == 1 else sp.nx
-            h = sp.h[axis]
-            along = (lo[axis] + (np.arange(n_el)[:, None] + 0.5 + 0.5 * xi[None, :]) * h).ravel()
-            fixed_coord = {"left": lo[0], "right": hi[0], "bottom": lo[1], "top": hi[1]}[side]
-            p = np.empty((along.size, 2))
-            p[:, axis] = along
-            p[:, 1 - axis] = fixed_coord
-            normal = {"left": (-1.0, 0.0), "right": (1.0, 0.0), "bottom": (0.0, -1.0),
-                      "top": (0.0, 1.0)}[side]
+            p, n, w = side_quadrature(sp, side, self.config.degree + 1)
             pts.append(p)
-            nrm.append(np.tile(normal, (along.size, 1)))
-            wts.append(np.tile(0.5 * h * wg, n_el))
+            nrm.append(n)
+            wts.append(w)
+            segments.append((SIDES.index(side), slice(start, start + w.size)))
+            start += w.size
         self._ff = None
         if pts:
             p = np.concatenate(pts)
@@ -181,7 +177,7 @@ class IGAFluid(BackgroundSolver):
                         "weights": np.concatenate(wts), "yext": np.array([s.p, s.u[0], s.u[1],
                                                                           s.T], float),
                         "y": np.empty((p.shape[0], 4)),
-                        "thermo": np.empty((p.shape[0], K.N_THERMO))}
+                        "thermo": np.empty((p.shape[0], K.N_THERMO)), "segments": segments}
 
     def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
         """U at the quadrature points of the control-point state ``y``."""
@@ -217,15 +213,37 @@ class IGAFluid(BackgroundSolver):
                               _CAP[st.cap] if st.k_cap else K.CAP_NONE, st.cap_factor,
                               self._inertia, self._conservative,
                               self.block.residual, self._mass, self.nu_q)
+        res = self.block.residual
+        sides = self._sides
+        sides.begin(y)
+        if self._conservative:
+            np.dot(self.qp_weights, self._inertia, out=self._inertia_sum)
+        else:
+            np.einsum("akl,al->k", self._mass, yd, out=self._inertia_sum)
+        sides.finish(res.sum(axis=0), self._inertia_sum)
         if self._ff is not None:
             ff = self._ff
             K.interpolate_points_into(y, ff["idx"], ff["val"], ff["y"])
             self.gas.thermo_into(ff["y"][:, 0], ff["y"][:, 3], ff["thermo"])
-            K.farfield_flux_into(y, ff["idx"], ff["val"], ff["normals"], ff["weights"],
-                                 ff["thermo"], ff["yext"], self.config.farfield_epsilon,
-                                 max(st.tau_iterations, 20), self._free, self.block.residual)
-        self.block.residual *= self._free
+            for s, seg in ff["segments"]:      # one side at a time: its term goes to its budget
+                before = res.sum(axis=0)
+                K.farfield_flux_into(y, ff["idx"][seg], ff["val"][seg], ff["normals"][seg],
+                                     ff["weights"][seg], ff["thermo"][seg], ff["yext"],
+                                     self.config.farfield_epsilon, max(st.tau_iterations, 20),
+                                     self._free, res)
+                sides.farfield[s] = res.sum(axis=0) - before
+        self.constrain(res)
         return self._tangent
+
+    def constrain(self, residual: np.ndarray) -> None:
+        """Add the fixed rows of ``residual`` to their sides' reactions, then zero them."""
+        self._sides.add_reaction(residual)
+        residual *= self._free
+
+    def boundary_rates(self) -> BoundaryRates:
+        """Per side and the quadrature defect, at the last residual evaluation
+        (:mod:`.budget`)."""
+        return BoundaryRates(sides=self._sides.rates(), defect=self._sides.defect.copy())
 
     def _check_alpha(self) -> None:
         """Infer α_f from qa[0] = Y_n + α_f (Y − Y_n) once per step; it must match ``rho_inf``."""
@@ -315,7 +333,8 @@ class IGAFluid(BackgroundSolver):
         w = self.qp_weights
         etot = self._thermo_q[:, K.E_INT] + 0.5 * (u1 * u1 + u2 * u2)
         return {"mass": float(np.dot(w, rho)), "momentum_x": float(np.dot(w, rho * u1)),
-                "momentum_y": float(np.dot(w, rho * u2)), "energy": float(np.dot(w, rho * etot))}
+                "momentum_y": float(np.dot(w, rho * u2)), "energy": float(np.dot(w, rho * etot)),
+                "momentum_magnitude": float(np.dot(w, rho * np.hypot(u1, u2)))}
 
     # -- evaluation and output ------------------------------------------------------------------
 

@@ -1,0 +1,97 @@
+"""The per-step budget of mass, momentum and energy of a system, for the time series.
+
+Every participant advances with the same generalized-α weights, so each total P (fluid ∫U at the
+quadrature points, a solid's Σ m v) obeys P_{n+1} − P_n = Δt((1 − γ)Ṗ_n + γ Ṗ_{n+1}), and its
+residual fixes the α_m-level rate Ṗ_αm = (1 − α_m)Ṗ_n + α_m Ṗ_{n+1} from the forces of the pass.
+A force that a residual evaluation reports (the boundary's, the fluid's quadrature defect) is
+therefore turned into an impulse with the same recursion (:class:`AlphaImpulse`), and what
+remains after the boundary's impulse is the imbalance: the defect plus what the unconverged
+corrector leaves (the last pass's update is linearised and lumped: it cancels the summed
+residual only to first order in its increment). Columns: ``docs/verification/coupling.md`` §5.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .interfaces import BUDGET_QUANTITIES, BoundaryRates
+
+
+class AlphaImpulse:
+    """Impulse (n,) of a source given at the α_m level, integrated with the integrator's weights.
+
+    ``rate`` is the source's rate at t_n (zero at the start, like the fluid's committed U̇ and a
+    solid at rest); ``step`` the last step's impulse, ``total`` the sum over the run.
+    """
+
+    def __init__(self, params, n: int):
+        self.params = params
+        self.rate = np.zeros(n)
+        self.step = np.zeros(n)
+        self.total = np.zeros(n)
+
+    def add(self, source: np.ndarray, dt: float) -> None:
+        p = self.params
+        new = (source - (1.0 - p.alpha_m) * self.rate) / p.alpha_m
+        self.step[...] = dt * ((1.0 - p.gamma) * self.rate + p.gamma * new)
+        self.total += self.step
+        self.rate[...] = new
+
+
+class Budget:
+    """Totals, boundary impulse, quadrature defect and imbalance of (mass, momentum, energy)."""
+
+    def __init__(self, params):
+        n = len(BUDGET_QUANTITIES)
+        self.boundary = AlphaImpulse(params, n)
+        self.defect = AlphaImpulse(params, n)
+        self.initial = np.full(n, np.nan)
+        self.totals = np.full(n, np.nan)
+        self.step_change = np.zeros(n)
+        self.sides: dict[str, np.ndarray] = {}
+
+    @property
+    def started(self) -> bool:
+        return not np.isnan(self.initial[0])
+
+    def start(self, totals: np.ndarray) -> None:
+        self.initial[...] = totals
+        self.totals[...] = totals
+
+    def accept(self, totals: np.ndarray, rates: BoundaryRates, dt: float) -> None:
+        """Book one accepted step: the new totals and the boundary rates of its last pass."""
+        self.sides = rates.sides
+        self.boundary.add(sum(rates.sides.values()), dt)
+        self.defect.add(rates.defect, dt)
+        np.subtract(totals, self.totals, out=self.step_change)
+        self.totals[...] = totals
+
+    def columns(self) -> dict[str, float]:
+        out = {}
+        step_imbalance = self.step_change - self.boundary.step
+        for k, q in enumerate(BUDGET_QUANTITIES):
+            out[f"budget_{q}_total"] = float(self.totals[k])
+            out[f"budget_{q}_boundary"] = float(self.boundary.total[k])
+            out[f"budget_{q}_defect"] = float(self.defect.total[k])
+            out[f"budget_{q}_imbalance"] = float(self.totals[k] - self.initial[k]
+                                                 - self.boundary.total[k])
+            out[f"budget_{q}_step_imbalance"] = float(step_imbalance[k])
+            out[f"budget_{q}_step_corrector"] = float(step_imbalance[k] + self.defect.step[k])
+        for side, rate in self.sides.items():
+            out[f"fluid_{side}_force_x"] = float(rate[1])
+            out[f"fluid_{side}_force_y"] = float(rate[2])
+        return out
+
+    def state_dict(self) -> dict:
+        return {"budget/initial": self.initial.copy(), "budget/totals": self.totals.copy(),
+                "budget/boundary_rate": self.boundary.rate.copy(),
+                "budget/boundary_total": self.boundary.total.copy(),
+                "budget/defect_rate": self.defect.rate.copy(),
+                "budget/defect_total": self.defect.total.copy()}
+
+    def load_state_dict(self, state: dict) -> None:
+        for key, arr in (("initial", self.initial), ("totals", self.totals),
+                         ("boundary_rate", self.boundary.rate),
+                         ("boundary_total", self.boundary.total),
+                         ("defect_rate", self.defect.rate), ("defect_total", self.defect.total)):
+            arr[...] = state[f"budget/{key}"]

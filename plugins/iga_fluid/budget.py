@@ -1,0 +1,117 @@
+"""What the sides of the box exchange with the fluid: the budget terms of one residual evaluation.
+
+The residual is in quasi-linear form, R_A = ∫N_A (U̇ + A_i Y_,i) + Σ ∫∂N_A(...) (Galerkin,
+viscous, SUPG, DC), so with Σ_A N_A = 1 and Σ_A ∂N_A = 0 its sum over all rows (fixed rows
+included, before they are zeroed) is::
+
+    Σ_A R_A = ∫U̇ + Q,        Q = Σ_q w_q (A_i Y_,i)(x_q)   (the divergence ∂_i F_i by quadrature)
+
+Nothing in that form names the boundary: the flux F·n through each side is carried by Q, which
+would equal Σ_sides ∮ F(Y)·n if the quadrature were exact. It is not (F is rational in Y), and the
+difference ε = Q − Σ_s ∮_s F·n is the quasi-linear form's non-conservation, reported on its own
+(``defect``). What side s adds to the fluid's totals per unit time is then::
+
+    B_s = Σ_{rows fixed by s} R_A − ∮_s F(Y)·n ds − (farfield term of s)
+
+the reaction of its strongly constrained rows (the residual those rows carry before they are
+zeroed: the nodal force the constraint applies) less the flux the quasi-linear form lets out.
+For a slip wall u·n = 0 on the side itself (open knot vectors: only the side's own control
+points are non-zero there), so ∮F·n = (0, ∮p n, 0) exactly with p + 1 Gauss points per span, and
+a gas at rest at pressure p gives B = p L n_inward on each side. A converged step then satisfies
+∫U̇ = Σ_s B_s − ε exactly (``docs/verification/coupling.md``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import kernels as K
+
+SIDES = ("left", "right", "bottom", "top")
+OUTWARD = {"left": (-1.0, 0.0), "right": (1.0, 0.0), "bottom": (0.0, -1.0), "top": (0.0, 1.0)}
+#: the velocity column a slip wall on each side fixes (its normal component)
+NORMAL_COLUMN = {"left": 1, "right": 1, "bottom": 2, "top": 2}
+
+
+def side_quadrature(space, side: str, n_gauss: int):
+    """Gauss points on one side: ``(points (m, 2), outward normals (m, 2), weights (m,))`` [m]."""
+    xi, wg = np.polynomial.legendre.leggauss(n_gauss)
+    axis = 1 if side in ("left", "right") else 0        # the coordinate along the side
+    n_el = space.ny if axis == 1 else space.nx
+    h = space.h[axis]
+    along = (space.lower[axis] + (np.arange(n_el)[:, None] + 0.5 + 0.5 * xi[None, :]) * h).ravel()
+    across = {"left": space.lower[0], "right": space.upper[0], "bottom": space.lower[1],
+              "top": space.upper[1]}[side]
+    points = np.empty((along.size, 2))
+    points[:, axis] = along
+    points[:, 1 - axis] = across
+    normals = np.tile(OUTWARD[side], (along.size, 1))
+    return points, normals, np.tile(0.5 * h * wg, n_el)
+
+
+def normal_flux(y: np.ndarray, thermo: np.ndarray, normals: np.ndarray, weights: np.ndarray,
+                out: np.ndarray) -> None:
+    """∮ F(Y)·n by quadrature into ``out`` (4,): (ρu_n, ρu u_n + p n, (ρE + p) u_n).
+
+    ``y`` (m, 4) and ``thermo`` (m, 7) at the quadrature points of a side.
+    """
+    rho = thermo[:, K.RHO]
+    un = y[:, 1] * normals[:, 0] + y[:, 2] * normals[:, 1]
+    wu = weights * un
+    out[0] = wu @ rho
+    out[1] = wu @ (rho * y[:, 1]) + weights @ (y[:, 0] * normals[:, 0])
+    out[2] = wu @ (rho * y[:, 2]) + weights @ (y[:, 0] * normals[:, 1])
+    e_tot = thermo[:, K.E_INT] + 0.5 * (y[:, 1] ** 2 + y[:, 2] ** 2)
+    out[3] = wu @ (rho * e_tot + y[:, 0])
+
+
+class SideBudget:
+    """The budget terms of the four sides at one residual evaluation (arrays allocated once).
+
+    ``fixed_side`` (n_ctrl, 4) int: the side (index into ``SIDES``) whose constraint fixes each
+    row, −1 on free rows. Per evaluation: :meth:`begin`, :meth:`add_reaction` for each array of
+    rows that is about to be zeroed, :meth:`finish` with the interior sum and the inertia.
+    """
+
+    def __init__(self, space, fixed_side: np.ndarray, gas):
+        self.gas = gas
+        flat = np.flatnonzero(fixed_side.ravel() >= 0)
+        self._flat = flat
+        self._key = fixed_side.ravel()[flat] * 4 + flat % 4          # side * 4 + column
+        self._rows = np.empty(flat.size)
+        self.reaction = np.zeros((len(SIDES), 4))
+        self.flux = np.zeros((len(SIDES), 4))
+        self.farfield = np.zeros((len(SIDES), 4))
+        self.defect = np.zeros(4)
+        self._quad = []
+        for side in SIDES:
+            pts, nrm, w = side_quadrature(space, side, space.p + 1)
+            idx, val, _, _ = space.basis_at(pts)
+            self._quad.append((idx, val, nrm, w, np.empty((w.size, 4)),
+                               np.empty((w.size, K.N_THERMO))))
+
+    def begin(self, y: np.ndarray) -> None:
+        """Reset the reactions and integrate ∮F·n of every side for the α-level state ``y``."""
+        self.reaction[...] = 0.0
+        self.farfield[...] = 0.0
+        for s, (idx, val, nrm, w, ys, th) in enumerate(self._quad):
+            K.interpolate_points_into(y, idx, val, ys)
+            self.gas.thermo_into(ys[:, 0], ys[:, 3], th)
+            normal_flux(ys, th, nrm, w, self.flux[s])
+
+    def add_reaction(self, residual: np.ndarray) -> None:
+        """Add the fixed rows of ``residual`` (n_ctrl, 4) to their sides' reactions."""
+        np.take(residual.ravel(), self._flat, out=self._rows)
+        self.reaction.ravel()[...] += np.bincount(self._key, weights=self._rows,
+                                                  minlength=self.reaction.size)
+
+    def finish(self, residual_sum: np.ndarray, inertia: np.ndarray) -> None:
+        """ε = Q − Σ_s ∮_s F·n, with Q = Σ_A R_A − ∫U̇ from the interior residual's sum."""
+        np.subtract(residual_sum, inertia, out=self.defect)
+        self.defect -= self.flux.sum(axis=0)
+
+    def rates(self) -> dict[str, np.ndarray]:
+        """B_s (4,) per side: what side s adds to (mass, momentum x, momentum y, energy) per
+        unit time [kg/s, N, N, W per unit thickness]."""
+        return {side: self.reaction[s] - self.flux[s] - self.farfield[s]
+                for s, side in enumerate(SIDES)}
