@@ -25,7 +25,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from .tau_kernels import a0_solve_into, euler_tau_apply_into
 
 # thermodynamic table columns
 RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
@@ -35,6 +37,11 @@ N_THERMO = 7
 TAU_NONE, TAU_DIRECT, TAU_SCALAR = 0, 1, 2
 DC_NONE, DC_YZB, DC_RESIDUAL = 0, 1, 2
 CAP_NONE, CAP_KCAP, CAP_EXPLICIT = 0, 1, 2
+
+# the residual's stripes of one colour go in this many chunks, each with its own scratch, which
+# prange shares out over the threads (a constant: numba cannot cache a kernel that asks for the
+# thread count; 8 covers the 2-core CI machines and small workstations)
+RESIDUAL_CHUNKS = 8
 
 
 # ----------------------------------------------------------------------------------------------
@@ -173,13 +180,15 @@ def interpolate_points_into(field, idx, val, out):
             out[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
-    """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q."""
+    """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q.
+
+    Elements in parallel (each writes only its own rows)."""
     nel, nloc = elem_ctrl.shape
     nq = tab_N.shape[1]
     k = field.shape[1]
-    for e in range(nel):
+    for e in prange(nel):
         t = elem_tab[e]
         for q in range(nq):
             row = e * nq + q
@@ -196,10 +205,10 @@ def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
 # gas
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
     """Ideal-gas thermodynamic table (n, 7) from pressure p (n,) [Pa] and temperature T (n,) [K]."""
-    for i in range(p.shape[0]):
+    for i in prange(p.shape[0]):
         rho = p[i] / (gas_r * T[i])
         out[i, RHO] = rho
         out[i, E_INT] = cv * T[i]
@@ -401,7 +410,7 @@ def viscous_matrices_into(u1, u2, mu, kappa, kmat):
 # the residual (hot loop)
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G,
                         thermo_q, yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
                         cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
@@ -409,7 +418,8 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
 
     ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``thermo_q`` the gas table at the
     quadrature points (nel*nq, 7) of ``ystate``. ``yref`` (4,) = (ρ, ρc, ρc, ρE) of the reference
-    state (YZβ scaling). ``tau_kind``: 0 none, 1 direct matrix τ (Denman–Beavers), 2 scalar τ.
+    state (YZβ scaling). ``tau_kind``: 0 none, 1 direct matrix τ (closed form, :mod:`.tau_kernels`;
+    Denman–Beavers with ``tau_iters`` when viscous), 2 scalar τ.
     ``dc_kind``: 0 none, 1 YZβ (β = 1, 2 average; ``dc_const`` multiplies ν), 2 residual-based
     with C_DC = ``dc_const``. ``cap_kind``: 0 no cap; 1 ν ≤ ``cap_factor`` k_cap with
     k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹) (formulation-notes §a.5 ii); 2 the explicit-diffusion bound
@@ -418,13 +428,40 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     With ``use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
     conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
 
+    Parallel without races: elements go in stripes (element columns, or rows if there are
+    more rows) and stripes p + 1 apart share no control point; one colour (stripe index mod
+    p + 1) at a time, its stripes split over the threads. The order of the additions into
+    each control point does not depend on the number of threads.
+
     Residual convention R = ∫N_A (A0 Ẏ + A_i Y_,i) + ∫N_A,i K_ij Y_,j + SUPG + DC (LHS Δ = −R).
     """
     nel, nloc = elem_ctrl.shape
-    nq = tab_N.shape[1]
-    viscous = mu != 0.0 or kappa != 0.0
+    p1 = int(round(math.sqrt(nloc)))
+    nx = elem_ctrl[0, p1] - elem_ctrl[0, 0] - p1 + 1           # nbx − p
+    ny = nel // nx
+    by_column = nx >= ny
+    n_stripes = nx if by_column else ny
     out_r[:, :] = 0.0
     out_m[:, :, :] = 0.0
+    n_chunks = min(RESIDUAL_CHUNKS, (n_stripes + p1 - 1) // p1)
+    for colour in range(p1):
+        for chunk in prange(n_chunks):
+            _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystate, ydot,
+                                   elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
+                                   yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
+                                   cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m,
+                                   out_nu)
+
+
+@njit(cache=True)
+def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystate, ydot,
+                           elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q, yref, mu,
+                           kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
+                           cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+    """Add the elements of the stripes colour + p1 (chunk + n_chunks j), j = 0, 1, … (serial)."""
+    nloc = elem_ctrl.shape[1]
+    nq = tab_N.shape[1]
+    viscous = mu != 0.0 or kappa != 0.0
     y = np.empty(4)
     yd = np.empty(4)
     gy = np.empty((4, 2))
@@ -452,76 +489,82 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     gu = np.empty((4, 2))
     nu = np.empty(4)
     fd = np.empty((2, 4))
+    zr = np.empty(4)
+    s3 = np.empty((3, 3))
+    t3 = np.empty(6)
     re = np.empty((nloc, 4))
     me = np.empty((nloc, 4, 4))
     four_over_dt2 = 4.0 / (dt * dt)
-    for e in range(nel):
-        t = elem_tab[e]
-        g0 = tab_G[t, 0]
-        g1 = tab_G[t, 1]
-        re[:, :] = 0.0
-        me[:, :, :] = 0.0
-        for q in range(nq):
-            for j in range(4):
-                y[j] = 0.0
-                yd[j] = 0.0
-                gy[j, 0] = 0.0
-                gy[j, 1] = 0.0
-            for a in range(nloc):
-                c = elem_ctrl[e, a]
-                nv = tab_N[t, q, a]
-                dx = tab_dN[t, q, a, 0]
-                dy = tab_dN[t, q, a, 1]
+    n_stripes = nx if by_column else ny
+    stripe_len = ny if by_column else nx
+    for stripe in range(colour + p1 * chunk, n_stripes, p1 * n_chunks):
+        for pos in range(stripe_len):
+            e = stripe + nx * pos if by_column else pos + nx * stripe
+            t = elem_tab[e]
+            g0 = tab_G[t, 0]
+            g1 = tab_G[t, 1]
+            re[:, :] = 0.0
+            me[:, :, :] = 0.0
+            for q in range(nq):
                 for j in range(4):
-                    yc = ystate[c, j]
-                    y[j] += nv * yc
-                    yd[j] += nv * ydot[c, j]
-                    gy[j, 0] += dx * yc
-                    gy[j, 1] += dy * yc
-            row = e * nq + q
-            th = thermo_q[row]
-            euler_matrices_into(y, th, a0, a1, a2)
-            for r in range(4):
-                s = inertia_q[row, r] if use_inertia else 0.0
-                for k in range(4):
-                    if not use_inertia:
-                        s += a0[r, k] * yd[k]
-                    s += a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
-                res[r] = s
-            wq = tab_w[t, q]
-            # Galerkin (quasi-linear) and the lumped mass
-            for a in range(nloc):
-                wn = wq * tab_N[t, q, a]
-                for r in range(4):
-                    re[a, r] += wn * res[r]
-                    for k in range(4):
-                        me[a, r, k] += wn * a0[r, k]
-            u1 = y[1]
-            u2 = y[2]
-            csnd = th[C_SOUND]
-            if viscous:
-                lam = -2.0 * mu / 3.0
-                div = gy[1, 0] + gy[2, 1]
-                t11 = 2.0 * mu * gy[1, 0] + lam * div
-                t22 = 2.0 * mu * gy[2, 1] + lam * div
-                t12 = mu * (gy[1, 1] + gy[2, 0])
-                fd[0, 0] = 0.0
-                fd[0, 1] = t11
-                fd[0, 2] = t12
-                fd[0, 3] = t11 * u1 + t12 * u2 + kappa * gy[3, 0]
-                fd[1, 0] = 0.0
-                fd[1, 1] = t12
-                fd[1, 2] = t22
-                fd[1, 3] = t12 * u1 + t22 * u2 + kappa * gy[3, 1]
+                    y[j] = 0.0
+                    yd[j] = 0.0
+                    gy[j, 0] = 0.0
+                    gy[j, 1] = 0.0
                 for a in range(nloc):
-                    wdx = wq * tab_dN[t, q, a, 0]
-                    wdy = wq * tab_dN[t, q, a, 1]
+                    c = elem_ctrl[e, a]
+                    nv = tab_N[t, q, a]
+                    dx = tab_dN[t, q, a, 0]
+                    dy = tab_dN[t, q, a, 1]
+                    for j in range(4):
+                        yc = ystate[c, j]
+                        y[j] += nv * yc
+                        yd[j] += nv * ydot[c, j]
+                        gy[j, 0] += dx * yc
+                        gy[j, 1] += dy * yc
+                row = e * nq + q
+                th = thermo_q[row]
+                euler_matrices_into(y, th, a0, a1, a2)
+                for r in range(4):
+                    s = inertia_q[row, r] if use_inertia else 0.0
+                    for k in range(4):
+                        if not use_inertia:
+                            s += a0[r, k] * yd[k]
+                        s += a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
+                    res[r] = s
+                wq = tab_w[t, q]
+                # Galerkin (quasi-linear) and the lumped mass
+                for a in range(nloc):
+                    wn = wq * tab_N[t, q, a]
                     for r in range(4):
-                        re[a, r] += wdx * fd[0, r] + wdy * fd[1, r]
-            # SUPG: Σ_k N_A,k A_k τ_Y Res, τ_Y = A0⁻¹ τ_U
-            if tau_kind != TAU_NONE:
-                inv4_into(a0, a0inv, work)
-                if tau_kind == TAU_DIRECT:
+                        re[a, r] += wn * res[r]
+                        for k in range(4):
+                            me[a, r, k] += wn * a0[r, k]
+                u1 = y[1]
+                u2 = y[2]
+                csnd = th[C_SOUND]
+                if viscous:
+                    lam = -2.0 * mu / 3.0
+                    div = gy[1, 0] + gy[2, 1]
+                    t11 = 2.0 * mu * gy[1, 0] + lam * div
+                    t22 = 2.0 * mu * gy[2, 1] + lam * div
+                    t12 = mu * (gy[1, 1] + gy[2, 0])
+                    fd[0, 0] = 0.0
+                    fd[0, 1] = t11
+                    fd[0, 2] = t12
+                    fd[0, 3] = t11 * u1 + t12 * u2 + kappa * gy[3, 0]
+                    fd[1, 0] = 0.0
+                    fd[1, 1] = t12
+                    fd[1, 2] = t22
+                    fd[1, 3] = t12 * u1 + t22 * u2 + kappa * gy[3, 1]
+                    for a in range(nloc):
+                        wdx = wq * tab_dN[t, q, a, 0]
+                        wdy = wq * tab_dN[t, q, a, 1]
+                        for r in range(4):
+                            re[a, r] += wdx * fd[0, r] + wdy * fd[1, r]
+                # SUPG: Σ_k N_A,k A_k τ_Y Res, τ_Y = A0⁻¹ τ_U
+                if tau_kind == TAU_DIRECT and viscous:
+                    inv4_into(a0, a0inv, work)
                     matmul4_into(a1, a0inv, au1)
                     matmul4_into(a2, a0inv, au2)
                     matmul4_into(au1, au1, mt)
@@ -533,137 +576,142 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                         for k in range(4):
                             mt[r, k] += g1 * tmp[r, k]
                         mt[r, r] += four_over_dt2
-                    if viscous:
-                        viscous_matrices_into(u1, u2, mu, kappa, kmat)
-                        for i in range(2):
-                            gi = g0 if i == 0 else g1
-                            for kk in range(2):
-                                gk = g0 if kk == 0 else g1
-                                matmul4_into(kmat[i, kk], a0inv, ku)
-                                matmul4_into(ku, ku, tmp)
-                                f = 3.0 * gi * gk
-                                for r in range(4):
-                                    for k in range(4):
-                                        mt[r, k] += f * tmp[r, k]
+                    viscous_matrices_into(u1, u2, mu, kappa, kmat)
+                    for i in range(2):
+                        gi = g0 if i == 0 else g1
+                        for kk in range(2):
+                            gk = g0 if kk == 0 else g1
+                            matmul4_into(kmat[i, kk], a0inv, ku)
+                            matmul4_into(ku, ku, tmp)
+                            f = 3.0 * gi * gk
+                            for r in range(4):
+                                for k in range(4):
+                                    mt[r, k] += f * tmp[r, k]
                     inv_sqrt_db_into(mt, tau_iters, tau_u, yk, zk, yinv, zinv, work)
                     for r in range(4):
                         s = 0.0
                         for k in range(4):
                             s += tau_u[r, k] * res[k]
                         tv[r] = s
-                else:
-                    ugu = g0 * u1 * u1 + g1 * u2 * u2
-                    gmax = max(g0, g1)
-                    sp = math.sqrt(ugu) + csnd * math.sqrt(gmax)
-                    tau_s = 1.0 / math.sqrt(four_over_dt2 + sp * sp)
                     for r in range(4):
-                        tv[r] = tau_s * res[r]
-                for r in range(4):
-                    s = 0.0
-                    for k in range(4):
-                        s += a0inv[r, k] * tv[k]
-                    v[r] = s
-                for r in range(4):
-                    s = 0.0
-                    z = 0.0
-                    for k in range(4):
-                        s += a1[r, k] * v[k]
-                        z += a2[r, k] * v[k]
-                    s1[r] = s
-                    s2[r] = z
-                for a in range(nloc):
-                    wdx = wq * tab_dN[t, q, a, 0]
-                    wdy = wq * tab_dN[t, q, a, 1]
-                    for r in range(4):
-                        re[a, r] += wdx * s1[r] + wdy * s2[r]
-            # discontinuity capturing on ∇U = A0 ∇Y
-            numax = 0.0
-            if dc_kind != DC_NONE:
-                for r in range(4):
-                    s = 0.0
-                    z = 0.0
-                    for k in range(4):
-                        s += a0[r, k] * gy[k, 0]
-                        z += a0[r, k] * gy[k, 1]
-                    gu[r, 0] = s
-                    gu[r, 1] = z
-                if cap_kind == CAP_KCAP:
-                    kcap = cap_factor * math.sqrt(u1 * u1 / g0 + u2 * u2 / g1
-                                                  + csnd * csnd * (1.0 / g0 + 1.0 / g1))
-                elif cap_kind == CAP_EXPLICIT:
-                    kcap = 4.0 * cap_factor / (dt * (g0 + g1))
-                else:
-                    kcap = math.inf
-                he = 2.0 / math.sqrt(max(g0, g1))
-                for r in range(4):
-                    nu[r] = 0.0
-                if dc_kind == DC_YZB:
-                    grad_sq = 0.0
-                    z_sq = 0.0
-                    u_sq = 0.0
-                    rho = th[RHO]
-                    etot = th[E_INT] + 0.5 * (u1 * u1 + u2 * u2)
-                    ucons0 = rho
-                    ucons1 = rho * u1
-                    ucons2 = rho * u2
-                    ucons3 = rho * etot
-                    for r in range(4):
-                        sr = 1.0 / yref[r]
-                        grad_sq += (gu[r, 0] * sr) ** 2 + (gu[r, 1] * sr) ** 2
-                        z_sq += (res[r] * sr) ** 2
-                    u_sq = ((ucons0 / yref[0]) ** 2 + (ucons1 / yref[1]) ** 2
-                            + (ucons2 / yref[2]) ** 2 + (ucons3 / yref[3]) ** 2)
-                    grho = math.sqrt(gu[0, 0] ** 2 + gu[0, 1] ** 2)
-                    # ν = 0 where the density gradient is at round-off level (j undefined)
-                    if grho * he > 1e-12 * yref[0] and grad_sq > 0.0:
-                        jx = gu[0, 0] / grho
-                        jy = gu[0, 1] / grho
-                        hs = 0.0
-                        for a in range(nloc):
-                            hs += abs(jx * tab_dN[t, q, a, 0] + jy * tab_dN[t, q, a, 1])
-                        hshoc = 2.0 / hs
-                        zn = math.sqrt(z_sq)
-                        nu1 = zn / math.sqrt(grad_sq) * (0.5 * hshoc)
-                        nu2 = zn / math.sqrt(u_sq) * (0.5 * hshoc) ** 2
-                        nuv = dc_const * 0.5 * (nu1 + nu2)
-                        if nuv > kcap:
-                            nuv = kcap
+                        s = 0.0
+                        for k in range(4):
+                            s += a0inv[r, k] * tv[k]
+                        v[r] = s
+                elif tau_kind != TAU_NONE:
+                    # Euler: τ_Y Res = M_Y^(−1/2) A0⁻¹ Res in closed form (.tau_kernels)
+                    a0_solve_into(y, th, res, zr)
+                    if tau_kind == TAU_DIRECT:
+                        euler_tau_apply_into(y, th, g0, g1, four_over_dt2, zr, s3, t3, v)
+                    else:
+                        ugu = g0 * u1 * u1 + g1 * u2 * u2
+                        gmax = max(g0, g1)
+                        sp = math.sqrt(ugu) + csnd * math.sqrt(gmax)
+                        tau_s = 1.0 / math.sqrt(four_over_dt2 + sp * sp)
                         for r in range(4):
-                            nu[r] = nuv
-                else:
-                    # per equation group: continuity (0), momentum (1, 2), energy (3)
-                    for grp in range(3):
-                        r0 = 0 if grp == 0 else (1 if grp == 1 else 3)
-                        r1 = 0 if grp == 0 else (2 if grp == 1 else 3)
-                        rn = 0.0
-                        gn = 0.0
-                        for r in range(r0, r1 + 1):
-                            rn += res[r] * res[r]
-                            gn += g0 * gu[r, 0] * gu[r, 0] + g1 * gu[r, 1] * gu[r, 1]
-                        rn = math.sqrt(rn)
-                        gn = math.sqrt(gn)
-                        # relative jump per element below round-off: no DC
-                        if gn * he * he > 1e-12 * yref[r0] * 2.0:
-                            nuv = dc_const * rn / gn
-                            if nuv > kcap:
-                                nuv = kcap
-                            for r in range(r0, r1 + 1):
-                                nu[r] = nuv
-                for r in range(4):
-                    numax = max(numax, nu[r])
-                if numax > 0.0:
+                            v[r] = tau_s * zr[r]
+                if tau_kind != TAU_NONE:
+                    for r in range(4):
+                        s = 0.0
+                        z = 0.0
+                        for k in range(4):
+                            s += a1[r, k] * v[k]
+                            z += a2[r, k] * v[k]
+                        s1[r] = s
+                        s2[r] = z
                     for a in range(nloc):
                         wdx = wq * tab_dN[t, q, a, 0]
                         wdy = wq * tab_dN[t, q, a, 1]
                         for r in range(4):
-                            re[a, r] += nu[r] * (wdx * gu[r, 0] + wdy * gu[r, 1])
-            out_nu[row] = numax
-        for a in range(nloc):
-            c = elem_ctrl[e, a]
-            for r in range(4):
-                out_r[c, r] += re[a, r]
-                for k in range(4):
-                    out_m[c, r, k] += me[a, r, k]
+                            re[a, r] += wdx * s1[r] + wdy * s2[r]
+                # discontinuity capturing on ∇U = A0 ∇Y
+                numax = 0.0
+                if dc_kind != DC_NONE:
+                    for r in range(4):
+                        s = 0.0
+                        z = 0.0
+                        for k in range(4):
+                            s += a0[r, k] * gy[k, 0]
+                            z += a0[r, k] * gy[k, 1]
+                        gu[r, 0] = s
+                        gu[r, 1] = z
+                    if cap_kind == CAP_KCAP:
+                        kcap = cap_factor * math.sqrt(u1 * u1 / g0 + u2 * u2 / g1
+                                                      + csnd * csnd * (1.0 / g0 + 1.0 / g1))
+                    elif cap_kind == CAP_EXPLICIT:
+                        kcap = 4.0 * cap_factor / (dt * (g0 + g1))
+                    else:
+                        kcap = math.inf
+                    he = 2.0 / math.sqrt(max(g0, g1))
+                    for r in range(4):
+                        nu[r] = 0.0
+                    if dc_kind == DC_YZB:
+                        grad_sq = 0.0
+                        z_sq = 0.0
+                        u_sq = 0.0
+                        rho = th[RHO]
+                        etot = th[E_INT] + 0.5 * (u1 * u1 + u2 * u2)
+                        ucons0 = rho
+                        ucons1 = rho * u1
+                        ucons2 = rho * u2
+                        ucons3 = rho * etot
+                        for r in range(4):
+                            sr = 1.0 / yref[r]
+                            grad_sq += (gu[r, 0] * sr) ** 2 + (gu[r, 1] * sr) ** 2
+                            z_sq += (res[r] * sr) ** 2
+                        u_sq = ((ucons0 / yref[0]) ** 2 + (ucons1 / yref[1]) ** 2
+                                + (ucons2 / yref[2]) ** 2 + (ucons3 / yref[3]) ** 2)
+                        grho = math.sqrt(gu[0, 0] ** 2 + gu[0, 1] ** 2)
+                        # ν = 0 where the density gradient is at round-off level (j undefined)
+                        if grho * he > 1e-12 * yref[0] and grad_sq > 0.0:
+                            jx = gu[0, 0] / grho
+                            jy = gu[0, 1] / grho
+                            hs = 0.0
+                            for a in range(nloc):
+                                hs += abs(jx * tab_dN[t, q, a, 0] + jy * tab_dN[t, q, a, 1])
+                            hshoc = 2.0 / hs
+                            zn = math.sqrt(z_sq)
+                            nu1 = zn / math.sqrt(grad_sq) * (0.5 * hshoc)
+                            nu2 = zn / math.sqrt(u_sq) * (0.5 * hshoc) ** 2
+                            nuv = dc_const * 0.5 * (nu1 + nu2)
+                            if nuv > kcap:
+                                nuv = kcap
+                            for r in range(4):
+                                nu[r] = nuv
+                    else:
+                        # per equation group: continuity (0), momentum (1, 2), energy (3)
+                        for grp in range(3):
+                            r0 = 0 if grp == 0 else (1 if grp == 1 else 3)
+                            r1 = 0 if grp == 0 else (2 if grp == 1 else 3)
+                            rn = 0.0
+                            gn = 0.0
+                            for r in range(r0, r1 + 1):
+                                rn += res[r] * res[r]
+                                gn += g0 * gu[r, 0] * gu[r, 0] + g1 * gu[r, 1] * gu[r, 1]
+                            rn = math.sqrt(rn)
+                            gn = math.sqrt(gn)
+                            # relative jump per element below round-off: no DC
+                            if gn * he * he > 1e-12 * yref[r0] * 2.0:
+                                nuv = dc_const * rn / gn
+                                if nuv > kcap:
+                                    nuv = kcap
+                                for r in range(r0, r1 + 1):
+                                    nu[r] = nuv
+                    for r in range(4):
+                        numax = max(numax, nu[r])
+                    if numax > 0.0:
+                        for a in range(nloc):
+                            wdx = wq * tab_dN[t, q, a, 0]
+                            wdy = wq * tab_dN[t, q, a, 1]
+                            for r in range(4):
+                                re[a, r] += nu[r] * (wdx * gu[r, 0] + wdy * gu[r, 1])
+                out_nu[row] = numax
+            for a in range(nloc):
+                c = elem_ctrl[e, a]
+                for r in range(4):
+                    out_r[c, r] += re[a, r]
+                    for k in range(4):
+                        out_m[c, r, k] += me[a, r, k]
 
 
 @njit(cache=True)
@@ -806,7 +854,7 @@ def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_f
                 out_r[c, r] += free[c, r] * wn * flux[r]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u, out_rate):
     """Conservative rate of U at quadrature points from the generalized-α relation on U.
 
@@ -816,7 +864,7 @@ def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u,
     The sum over control points of the mass rows is then exactly ∫U̇ at α_m, so a converged
     step conserves ∫U (quasi-linear A0 Ẏ does not: ρ(p, T) is not linear in Y).
     """
-    for i in range(yq.shape[0]):
+    for i in prange(yq.shape[0]):
         rho = thermo[i, RHO]
         u1 = yq[i, 1]
         u2 = yq[i, 2]

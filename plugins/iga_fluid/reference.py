@@ -233,6 +233,28 @@ def inv_sqrt_db_into(m, iters, out, *work):
     out[:] = inv_sqrt(m)
 
 
+def a0_solve_into(y, th, r, out):
+    """Twin of :func:`.tau_kernels.a0_solve_into` (a dense solve with the full A0)."""
+    a0 = euler_matrices(np.asarray(y)[None], np.asarray(th)[None])[0][0]
+    out[:] = np.linalg.solve(a0, r)
+
+
+def sym3_inv_sqrt_apply_into(s, t, out):
+    """Twin of :func:`.tau_kernels.sym3_inv_sqrt_apply_into` (symmetric eigendecomposition)."""
+    sym = np.triu(s) + np.triu(s, 1).T
+    lam, vec = np.linalg.eigh(sym)
+    out[:] = vec @ ((vec.T @ t) / np.sqrt(lam))
+
+
+def euler_tau_apply_into(y, th, g0, g1, four_over_dt2, z, s3, t3, out):
+    """Twin of :func:`.tau_kernels.euler_tau_apply_into`: M_Y from B_i = A0⁻¹A_i, Schur root."""
+    a0, a1, a2 = (m[0] for m in euler_matrices(np.asarray(y)[None], np.asarray(th)[None]))
+    b1 = np.linalg.solve(a0, a1)
+    b2 = np.linalg.solve(a0, a2)
+    m = g0 * b1 @ b1 + g1 * b2 @ b2 + four_over_dt2 * np.eye(4)
+    out[:] = inv_sqrt(m) @ z
+
+
 def viscous_matrices(u1, u2, mu, kappa):
     """K_ij (m, 2, 2, 4, 4) such that Σ_j K_ij Y_,j is the viscous/heat flux F_i^diff."""
     u1 = np.atleast_1d(u1)

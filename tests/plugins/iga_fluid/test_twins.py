@@ -4,7 +4,6 @@ import itertools
 
 import numpy as np
 import pytest
-import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -161,6 +160,16 @@ def test_point_residual_matches_numpy():
     assert np.all(outs[0][0][free == 0] == 1.0)           # fixed rows untouched
 
 
+def _inv_sqrt_mp(m, digits=50):
+    """M^(−1/2) = V Λ^(−1/2) V⁻¹ in ``digits``-digit arithmetic (mpmath), rounded to float."""
+    import mpmath as mp
+
+    with mp.workdps(digits):
+        lam, vec = mp.eig(mp.matrix(m.tolist()))
+        x = vec * mp.diag([1 / mp.sqrt(v) for v in lam]) * mp.inverse(vec)
+        return np.array([[float(mp.re(x[i, j])) for j in range(4)] for i in range(4)])
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.floats(1e3, 1e9), st.floats(-1e3, 1e3), st.floats(-1e3, 1e3), st.floats(100, 5e3),
        st.floats(1e-9, 1e-4), st.floats(1e-4, 1e-1))
@@ -188,9 +197,10 @@ def test_matrix_kernels(p, u1, u2, T, dt, h):
     out = np.empty((4, 4))
     work = [np.empty((4, 4)) for _ in range(4)] + [np.empty((4, 8))]
     K.inv_sqrt_db_into(mt, 30, out, *work)
-    # independent of both: fractional power of the balanced matrix (units differ per row)
-    bal, tr = scipy.linalg.matrix_balance(mt, permute=False)
-    ref = tr @ np.real(scipy.linalg.fractional_matrix_power(bal, -0.5)) @ np.linalg.inv(tr)
+    # independent of both: a 50-digit eigendecomposition (M is similar to an SPD matrix, so
+    # diagonalisable). scipy's fractional_matrix_power of the balanced matrix, used before,
+    # is itself off by 4e-11 on ill-balanced cases (h = 1e-4, Δt = 6.5e-5 found by hypothesis)
+    ref = _inv_sqrt_mp(mt)
     twin = np.empty((4, 4))
     R.inv_sqrt_db_into(mt, 30, twin)
     np.testing.assert_allclose(out, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
