@@ -5,10 +5,11 @@
 Needs each run's ``fracture.csv`` and ``fragments.csv`` (``benchmarks/fracture_stats.py``).
 Prints one Markdown row per run: final mass loss (paper Eq. 24), fragment count (≥ 2 points),
 debris points, largest and median fragment mass fractions, mass-weighted mean fragment speed,
-and, for the ductile block, the damage-band width at its four corner cracks: the fully damaged
-points (``core.plotting.points_across``) on the row of points nearest to 37.5 mm from the
-block's centre (mid-way along the 45° corner cracks), between 25 and 50 mm from the centre, in
-each quadrant. The upper-right corner's zoom is written to ``RUN_DIR/figures/zoom.png`` (Fig 7).
+and, for the ductile block, the damage-band width at its four corner cracks: in each quadrant,
+the fully damaged points (``core.plotting.points_across``) on each row of points between 30 and
+45 mm from the block's centre (the middle of the 45° corner cracks), counted between 25 and 50 mm
+from the centre, averaged over those rows. The upper-right corner's zoom, on the row nearest to
+37.5 mm, is written to ``RUN_DIR/figures/zoom.png`` (Fig 7).
 """
 
 from __future__ import annotations
@@ -22,8 +23,9 @@ import numpy as np
 
 from blastfsi.core.plotting import final_shape, fracture_zoom, points_across
 
-#: the ductile block's corner transects, as offsets from its centre [m] (docs/examples.md)
-ROW_OFFSET, INNER, OUTER = 0.0375, 0.025, 0.05
+#: the ductile block's corner transects, as offsets from its centre [m] (docs/examples.md):
+#: rows from ROWS[0] to ROWS[1], each counted from INNER to OUTER; the zoom on the row at ZOOM_ROW
+ROWS, INNER, OUTER, ZOOM_ROW = (0.030, 0.045), 0.025, 0.05, 0.0375
 
 
 def _last_rows(path: Path) -> list[dict]:
@@ -33,24 +35,25 @@ def _last_rows(path: Path) -> list[dict]:
     return [r for r in rows if r["step"] == last]
 
 
-def corner_bands(run_dir: Path, body: dict) -> list[int]:
-    """Fully damaged points across the crack of each corner (upper right, upper left, lower
-    left, lower right) of a ``hollow_square`` body; writes the upper-right zoom figure."""
+def corner_bands(run_dir: Path, body: dict) -> list[float]:
+    """Mean fully damaged points per row across the crack of each corner (upper right, upper
+    left, lower left, lower right) of a ``hollow_square`` body; writes the upper-right zoom."""
     geometry = body["solid"]["config"]["geometry"]
     c = np.asarray(geometry["center"], float)
     ref, _, data = final_shape(run_dir, body["name"])
-    rows = np.unique(np.round(ref[:, 1] - c[1], 9))
-    dy = float(rows[np.argmin(np.abs(rows - ROW_OFFSET))])
-    counts = []
+    damage, h = np.asarray(data["damage"]), float(geometry["spacing"])
+    offsets = np.unique(np.round(np.abs(ref[:, 1] - c[1]), 9))
+    rows = offsets[(offsets >= ROWS[0]) & (offsets <= ROWS[1])]
+    bands = []
     for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
-        start = c + (sx * INNER, sy * dy)
-        end = c + (sx * OUTER, sy * dy)
-        counts.append(len(points_across(ref, np.asarray(data["damage"]), start, end,
-                                        float(geometry["spacing"]))))
+        counts = [len(points_across(ref, damage, c + (sx * INNER, sy * dy),
+                                    c + (sx * OUTER, sy * dy), h)) for dy in rows]
+        bands.append(float(np.mean(counts)))
+    dy = float(offsets[np.argmin(np.abs(offsets - ZOOM_ROW))])
     (run_dir / "figures").mkdir(exist_ok=True)
     fracture_zoom(run_dir, run_dir / "figures" / "zoom.png", c + (INNER, dy), c + (OUTER, dy),
                   body["name"], margin=6.0)
-    return counts
+    return bands
 
 
 def row(label: str, run_dir: Path) -> str:
@@ -60,7 +63,7 @@ def row(label: str, run_dir: Path) -> str:
         body = next(b for b in resolved["bodies"] if b["name"] == r["body"])
         bands = ""
         if body["solid"]["config"]["geometry"]["shape"] == "hollow_square":
-            bands = " / ".join(str(n) for n in corner_bands(run_dir, body))
+            bands = " / ".join(f"{n:.2f}" for n in corner_bands(run_dir, body))
         cells.append(f"| {label} | {float(r['time']) * 1e6:.0f} | "
                      f"{float(r['mass_loss']):.4f} | {int(float(r['fragments']))} | "
                      f"{int(float(r['debris_points']))} | "
@@ -73,7 +76,7 @@ def row(label: str, run_dir: Path) -> str:
 def main(args):
     print("| run | t [µs] | mass loss | fragments (≥ 2 points) | debris points | largest "
           "fragment (mass fraction) | median fragment | mean fragment speed [m/s] | "
-          "band width at the 4 corners [points] |")
+          "band width at the 4 corners [points per row] |")
     print("|---|---|---|---|---|---|---|---|---|")
     for item in args:
         label, path = item.rsplit("=", 1)
