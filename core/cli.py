@@ -55,7 +55,8 @@ def _parser() -> argparse.ArgumentParser:
                            description="Run every point of a study file's matrix, each in its own "
                            "run directory, skipping finished ones; keep DIR/summary.csv and .h5.")
     study.add_argument("study", help="study file (TOML)")
-    study.add_argument("--workers", type=int, help="local worker processes (default: the cores)")
+    study.add_argument("--workers", type=int, metavar="N",
+                       help="local worker processes (default: the cores)")
     study.add_argument("--scheduler", metavar="ADDRESS",
                        help="run on the Dask cluster at ADDRESS instead (needs blastfsi[dask])")
     study.add_argument("--dry-run", action="store_true", help="list the runs; run nothing")

@@ -74,11 +74,13 @@ def parallel_study(tmp_path_factory):
 
 
 @pytest.fixture
-def restore_numba_threads():
-    """run_task in this process lowers numba's thread count; give it back afterwards."""
+def one_numba_thread():
+    """In-process runs with one numba thread, as in a study worker (run_task sets it too);
+    this process's thread count is given back afterwards."""
     import numba
 
     before = numba.get_num_threads()
+    numba.set_num_threads(1)
     yield
     numba.set_num_threads(before)
 
@@ -169,7 +171,7 @@ def crash_at(monkeypatch, step):
 
 
 def test_interrupted_runs_resume_from_a_checkpoint_or_start_clean(tmp_path, monkeypatch,
-                                                                   restore_numba_threads):
+                                                                   one_numba_thread):
     study = load_study(write_study(tmp_path, '[set]\n"output.checkpoint_every" = 20\n'))
     (task,) = tasks(study, tmp_path / "out")
     reference = Simulation(Scene.from_toml(tmp_path / "tiny.toml"), run_dir=tmp_path / "ref")
@@ -200,7 +202,7 @@ def test_interrupted_runs_resume_from_a_checkpoint_or_start_clean(tmp_path, monk
     assert np.array_equal(read_series(task.run_dir)["step"], expected["step"])
 
 
-def test_a_run_started_twice_at_once_runs_once(tmp_path, restore_numba_threads):
+def test_a_run_started_twice_at_once_runs_once(tmp_path, one_numba_thread):
     study = load_study(write_study(tmp_path, ""))
     (task,) = tasks(study, tmp_path / "out")
     records = []
