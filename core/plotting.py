@@ -266,6 +266,9 @@ def snapshot_figure(run_dirs, path: Path) -> Path:
                 pos, pdata = read_body(files[col + 1])
                 ax.scatter(pos[:, 0], pos[:, 1], s=1.5, linewidths=0, **_colours(pdata))
             ax.set_title(f"{d.name}\nt = {t * 1e6:.0f} µs", fontsize=7)
+            # the background's extent: points that left the domain are not shown
+            ax.set_xlim(points[:, 0].min(), points[:, 0].max())
+            ax.set_ylim(points[:, 1].min(), points[:, 1].max())
             ax.set_aspect("equal")
             ax.set_xticks([])
             ax.set_yticks([])
