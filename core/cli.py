@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import shlex
 import shutil
 import sys
 from pathlib import Path
@@ -194,8 +195,8 @@ def _study(args) -> int:
         print(f"study {study.name!r}: {len(study.points)} runs of {study.scene_path} in {out}")
         for item in plan(study, out):
             task = item.task
-            options = [*(f"--variant {v}" for v in task.variants),
-                       *(f"--set '{o}'" for o in task.overrides)]
+            options = [*(f"--variant {shlex.quote(v)}" for v in task.variants),
+                       *(f"--set {shlex.quote(o)}" for o in task.overrides)]
             print(f"  {task.slug}  [{item.state}]  {' '.join(options)}")
         return 0
     summary = run_study(study, out, workers=args.workers, scheduler=args.scheduler,

@@ -2,9 +2,13 @@
 failure recording, restart of an interrupted run, and a run done twice at once."""
 
 import csv
+import json
 import os
+import signal
+import subprocess
 import sys
 import threading
+import time
 
 import h5py
 import numpy as np
@@ -56,6 +60,52 @@ stat = "at"
 time = {T_AT!r}
 """)
     return path
+
+
+def start(command, log_path, env=None):
+    """``python -m COMMAND...`` in the background, its output to ``log_path``."""
+    with open(log_path, "w") as log:
+        return subprocess.Popen([sys.executable, "-m", *command], stdout=log,
+                                stderr=subprocess.STDOUT, env=env)
+
+
+def wait_for(condition, what, timeout=60.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def a_run_past_its_first_checkpoint(out):
+    """(slug, worker pid) of a run that is stepping and has written a checkpoint, if any."""
+    for marker in out.glob("*/running.json"):
+        try:
+            pid = json.loads(marker.read_text())["pid"]
+        except (OSError, ValueError):
+            continue  # finished (removed) or being written just now
+        if any((marker.parent / "checkpoints").glob("ckpt_*.h5")):
+            return marker.parent.name, pid
+    return None
+
+
+def assert_each_run_finished_once(out, killed_slug, killed_pid, steps=1000):
+    """One summary row and one complete series per run; the killed one finished elsewhere."""
+    rows = read_summary(out)
+    assert sorted(r["run"] for r in rows) == sorted(p.name for p in out.iterdir() if p.is_dir())
+    assert {r["status"] for r in rows} == {"done"}
+    for row in rows:
+        done = json.loads((out / row["run"] / "done.json").read_text())
+        every = int(row.get("output.series_every", 1))
+        # every series row once, in order, from step 0 to the end
+        assert np.array_equal(read_series(out / row["run"])["step"],
+                              np.arange(0, steps + 1, every)), row["run"]
+        assert done["steps"] == steps
+        if row["run"] == killed_slug:  # redone by another worker process, from a checkpoint
+            assert done["pid"] != killed_pid and done["resumed_from_step"] > 0
+    return rows
 
 
 def read_summary(directory):
@@ -137,7 +187,7 @@ def test_dry_run_lists_every_run_and_its_state(parallel_study, capsys):
     assert main(["study", str(study.path), "--dry-run", "-o", str(out)]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 1 + 4 and all("[done]" in line for line in lines[1:])
-    assert "--set 'time.dt=1e-07' --set 'background.elements=[6, 6]'" in lines[1]
+    assert "--set time.dt=1e-07 --set 'background.elements=[6, 6]'" in lines[1]
 
 
 def test_failures_are_recorded_and_the_study_goes_on(tmp_path, capsys):
@@ -226,3 +276,17 @@ def test_a_missing_dask_or_bad_worker_count_is_one_clear_line(tmp_path, capsys, 
     assert main(["study", str(path), "--workers", "0", "-o", str(tmp_path / "out")]) == 2
     assert "--workers: must be at least 1 (got 0)" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()  # nothing written before the input was checked
+
+
+def test_a_local_worker_killed_mid_run_breaks_no_run(tmp_path):
+    # 3 runs of 1000 steps (end 1e-4 s, dt 1e-7 s) with checkpoints every 200 steps on 2
+    # workers; killing one breaks the process pool, and the unfinished runs go to a new one
+    path = write_study(tmp_path, '[set]\n"time.end" = 1e-4\n"output.checkpoint_every" = 200\n'
+                       '[matrix.set]\n"background.elements" = [[6, 6], [7, 7], [8, 8]]\n')
+    out = tmp_path / "out"
+    study = start(["blastfsi.core.cli", "study", str(path), "--workers", "2", "-o", str(out)],
+                  tmp_path / "study.log")
+    slug, pid = wait_for(lambda: a_run_past_its_first_checkpoint(out), "a run in progress", 120)
+    os.kill(pid, signal.SIGKILL)
+    assert study.wait(timeout=150) == 0, (tmp_path / "study.log").read_text()
+    assert len(assert_each_run_finished_once(out, slug, pid)) == 3
