@@ -93,7 +93,7 @@ def finished_result(task: RunTask, scene: Scene) -> dict | None:
 
 def failed(task: RunTask, status: str, message: str, measured: dict | None = None) -> dict:
     """The record of a run that did not finish (``measured``: its wall time and peak memory)."""
-    return {"run": task.slug, "status": status, "message": message.splitlines()[0],
+    return {"run": task.slug, "status": status, "message": (message.splitlines() or [""])[0],
             "qois": {}, **(measured or {}), "pid": os.getpid(), "host": socket.gethostname()}
 
 
@@ -104,9 +104,7 @@ def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
         sim = _prepare(task, scene, run_dir)
         resumed_from = sim.step_index
         write_json(run_dir / RUNNING, {"pid": os.getpid(), "host": socket.gethostname()})
-        columns = list(sim.series_row())
-        for name, qoi in task.qois.items():
-            qoi.check(name, columns, scene.time.end)
+        _check_qois(task, scene, list(sim.series_row()))  # before a step is taken
         sim.run()
         qois = _evaluate(task, scene, read_series(run_dir))
     except InstabilityError as err:
@@ -152,9 +150,13 @@ def _prepare(task: RunTask, scene: Scene, run_dir: Path) -> Simulation:
     return sim
 
 
-def _evaluate(task: RunTask, scene: Scene, series) -> dict[str, float]:
+def _check_qois(task: RunTask, scene: Scene, columns: list[str]) -> None:
     for name, qoi in task.qois.items():
-        qoi.check(name, list(series), scene.time.end)
+        qoi.check(name, columns, scene.time.end)
+
+
+def _evaluate(task: RunTask, scene: Scene, series) -> dict[str, float]:
+    _check_qois(task, scene, list(series))
     return {name: qoi.evaluate(series) for name, qoi in task.qois.items()}
 
 

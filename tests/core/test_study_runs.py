@@ -290,3 +290,40 @@ def test_a_local_worker_killed_mid_run_breaks_no_run(tmp_path):
     os.kill(pid, signal.SIGKILL)
     assert study.wait(timeout=150) == 0, (tmp_path / "study.log").read_text()
     assert len(assert_each_run_finished_once(out, slug, pid)) == 3
+
+
+def test_qois_are_checked_before_a_step_and_retaken_from_finished_runs(tmp_path,
+                                                                      one_numba_thread):
+    path = write_study(tmp_path, "")
+    text = path.read_text()
+    (task,) = tasks(load_study(path), tmp_path / "out")
+    first = run_task(task)
+    assert first["status"] == "done"
+    # a QoI added to the study file later is read from the stored series; nothing is rerun
+    path.write_text(text + '[qoi.p_min]\ncolumn = "p_centre"\nstat = "min"\n')
+    records = []
+    run_study(load_study(path), tmp_path / "out", workers=1,
+              on_result=lambda r, k, n: records.append(r))
+    assert records[0].get("skipped") and records[0]["wall_time_s"] == first["wall_time_s"]
+    assert records[0]["qois"]["p_min"] == read_series(task.run_dir)["p_centre"].min()
+
+    # a misspelt column: bad input for the finished run, and for a new run before its first step
+    path.write_text(text + '[qoi.typo]\ncolumn = "p_centr"\n')
+    for out in ("out", "fresh"):
+        (task,) = tasks(load_study(path), tmp_path / out)
+        record = run_task(task)
+        assert record["status"] == "bad_input", out
+        assert "qoi.typo.column" in record["message"] and "did you mean 'p_centre'" in \
+            record["message"]
+    assert not (tmp_path / "fresh" / task.slug / "series.csv").exists()  # no step was taken
+    assert (tmp_path / "out" / task.slug / "done.json").exists()  # the finished run is kept
+
+
+def test_a_finished_run_whose_scene_changed_runs_again_from_scratch(tmp_path, one_numba_thread):
+    (task,) = tasks(load_study(write_study(tmp_path, "")), tmp_path / "out")
+    assert run_task(task)["steps"] == 200  # 2e-5 / 1e-7
+    edited = write_study(tmp_path, '[set]\n"time.end" = 1.5e-5\n')  # same run name, new scene
+    (task,) = tasks(load_study(edited), tmp_path / "out")
+    record = run_task(task)
+    assert not record.get("skipped") and record["steps"] == 150  # 1.5e-5 / 1e-7
+    assert np.array_equal(read_series(task.run_dir)["step"], np.arange(151))
