@@ -78,7 +78,6 @@ def test_plot_runs_writes_every_figure_the_outputs_allow(run_dir, tmp_path):
     shutil.copytree(run_dir, other)
     both = plotting.plot_runs([run_dir, other], tmp_path / "two")
     assert {p.name for p in both} == names
-    assert plotting.plot_run(run_dir)[0].parent == run_dir / "figures"
 
 
 def test_history_curves_match_the_bodys_field_output(run_dir):
@@ -166,8 +165,9 @@ def test_fracture_stats_on_checkpoints_and_their_figures(run_dir, tmp_path):
     assert float(fragments[0]["vx"]) == pytest.approx(vx, rel=1e-9)
     t, loss = plotting.mass_loss_history(copy)["bar"]
     np.testing.assert_allclose(t, [3 * 1.25e-7, 6 * 1.25e-7], rtol=1e-12)
-    names = {p.name for p in plotting.plot_runs([copy], tmp_path / "figs")}
-    assert {"mass_loss.png", "fragment_sizes.png"} <= names
+    figures = plotting.plot_run(copy)           # one run: into its own figures/
+    assert {p.parent for p in figures} == {copy / "figures"}
+    assert {"mass_loss.png", "fragment_sizes.png"} <= {_png(p).name for p in figures}
 
 
 def test_scene_from_run_is_the_scene_that_ran(run_dir):
