@@ -61,21 +61,24 @@ def run_study(study: Study, directory, workers: int | None = None, scheduler: st
     (finished ones found on disk first, with ``record["skipped"]``).
     """
     directory = Path(directory)
-    workers = len(os.sched_getaffinity(0)) if workers is None else workers
+    workers = usable_cores() if workers is None else workers
     if workers < 1:
         raise SceneError("--workers", "must be at least 1", value=workers)
     if scheduler:
         require_dask()  # before anything is written
     directory.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(study.path, directory / "study.toml")
+    copy = directory / "study.toml"
+    if not copy.exists() or not copy.samefile(study.path):
+        shutil.copyfile(study.path, copy)
     summary = Summary(study, directory)
     todo, count = [], 0
 
-    def report(record):
+    def report(record, write=True):
         nonlocal count
         count += 1
         summary.record(record)
-        summary.write()
+        if write:
+            summary.write()
         if on_result is not None:
             on_result(record, count, len(study.points))
 
@@ -84,7 +87,7 @@ def run_study(study: Study, directory, workers: int | None = None, scheduler: st
         if record is None:
             todo.append(task)
         else:
-            report(record)
+            report(record, write=False)
     summary.write()
     if todo:
         results = (dask_results(todo, scheduler) if scheduler
@@ -94,6 +97,13 @@ def run_study(study: Study, directory, workers: int | None = None, scheduler: st
     log.info("study %s: %d runs, %d failed", study.name, len(study.points),
              len(summary.failed()))
     return summary
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity mask where the OS has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 def result_line(record: dict, finished: int, total: int) -> str:
