@@ -279,9 +279,9 @@ def test_a_missing_dask_or_bad_worker_count_is_one_clear_line(tmp_path, capsys, 
 
 
 def test_a_local_worker_killed_mid_run_breaks_no_run(tmp_path):
-    # 3 runs of 1000 steps (end 1e-4 s, dt 1e-7 s) with checkpoints every 200 steps on 2
+    # 3 runs of 600 steps (end 6e-5 s, dt 1e-7 s) with checkpoints every 100 steps on 2
     # workers; killing one breaks the process pool, and the unfinished runs go to a new one
-    path = write_study(tmp_path, '[set]\n"time.end" = 1e-4\n"output.checkpoint_every" = 200\n'
+    path = write_study(tmp_path, '[set]\n"time.end" = 6e-5\n"output.checkpoint_every" = 100\n'
                        '[matrix.set]\n"background.elements" = [[6, 6], [7, 7], [8, 8]]\n')
     out = tmp_path / "out"
     study = start(["blastfsi.core.cli", "study", str(path), "--workers", "2", "-o", str(out)],
@@ -289,7 +289,7 @@ def test_a_local_worker_killed_mid_run_breaks_no_run(tmp_path):
     slug, pid = wait_for(lambda: a_run_past_its_first_checkpoint(out), "a run in progress", 120)
     os.kill(pid, signal.SIGKILL)
     assert study.wait(timeout=150) == 0, (tmp_path / "study.log").read_text()
-    assert len(assert_each_run_finished_once(out, slug, pid)) == 3
+    assert len(assert_each_run_finished_once(out, slug, pid, steps=600)) == 3
 
 
 def test_qois_are_checked_before_a_step_and_retaken_from_finished_runs(tmp_path,
