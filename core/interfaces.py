@@ -152,10 +152,13 @@ class BackgroundSolver(Checkpointable):
         """
         residual[self.block.fixed] = 0.0
 
-    def boundary_rates(self) -> BoundaryRates | None:
-        """The boundary's :class:`BoundaryRates` at the last residual evaluation (after every
-        :meth:`constrain` of that pass); None (the default) where the solver does not report
-        them, and then the system's budget leaves its boundary columns out."""
+    def boundary_rates(self, mass: np.ndarray | None = None) -> BoundaryRates | None:
+        """The boundary's :class:`BoundaryRates` for the step just taken: the last pass's
+        evaluation (after every :meth:`constrain` of that pass) with the fixed rows' share of
+        that pass's update added. ``mass`` is the lumped ∂R/∂Ẏ (n_ctrl, n_fields, n_fields)
+        the update was solved with when a coupling changed it (default: the solver's own
+        tangent). Called after ``accept_step``. None (the default) where the solver does not
+        report them, and then the system's budget leaves its boundary columns out."""
         return None
 
     @abc.abstractmethod

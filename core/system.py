@@ -53,6 +53,11 @@ class ParticipantSystem(System):
             totals[3] += 0.5 * np.sum(m[:, None] * v * v) + solid.strain_energy()
         return totals
 
+    def lhs_mass(self) -> np.ndarray | None:
+        """The background's lumped ∂R/∂Ẏ of the last pass where the system changed it (None:
+        the background's own)."""
+        return None
+
     def _momentum_scale(self) -> float:
         """Σ|ρu| dV of the fluid plus Σ m|v| of the bodies [kg m/s per unit thickness]."""
         scale = self.background.integrals().get("momentum_magnitude", np.nan)
@@ -85,7 +90,8 @@ class ParticipantSystem(System):
     def accept_step(self, t_new: float, dt: float) -> None:
         for _, part in self.participants():
             part.accept_step(t_new, dt)
-        rates = self.background.boundary_rates() if self.background is not None else None
+        rates = (self.background.boundary_rates(self.lhs_mass())
+                 if self.background is not None else None)
         if rates is not None:
             self.budget.accept(self.budget_totals(), rates, dt)
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .interfaces import BackgroundSolver, DamageModel, ForegroundSolid, Material
+from .interfaces import BUDGET_QUANTITIES, BackgroundSolver, DamageModel, ForegroundSolid, Material
 from .registry import check_implements
 
 
@@ -170,6 +170,12 @@ class SolidConformance:
         assert scale > 0
         assert np.abs(force.sum(axis=0)).max() <= 1e-10 * scale
 
+    def test_rest_state_stores_no_energy(self):
+        s = self.make()
+        energy = s.strain_energy()      # NaN (the default) leaves the body out of the budget
+        assert isinstance(energy, float)
+        assert np.isnan(energy) or abs(energy) <= 1e-12 * s.youngs_modulus * s.volumes.sum()
+
     def test_state_roundtrip(self):
         s = self.make()
         rng = np.random.default_rng(3)
@@ -223,6 +229,24 @@ class BackgroundConformance:
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
             assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
+
+    def test_constrain_zeroes_the_fixed_rows(self):
+        s = self.make()
+        residual = np.ones(s.block.shape)
+        s.constrain(residual)
+        assert np.all(residual[s.block.fixed] == 0.0) and np.all(residual[~s.block.fixed] == 1.0)
+
+    def test_boundary_rates_after_an_evaluation(self):
+        s = self.make()
+        for i in range(len(s.block.q)):
+            s.block.qa[i][...] = s.block.q[i]
+        s.residual_into(0.0, 1e-9)
+        rates = s.boundary_rates()
+        if rates is None:               # optional: the system's budget then has no boundary
+            return
+        assert rates.defect.shape == (len(BUDGET_QUANTITIES),)
+        for side, rate in rates.sides.items():
+            assert rate.shape == (len(BUDGET_QUANTITIES),) and np.all(np.isfinite(rate)), side
 
 
 def omega_max(solid: ForegroundSolid, iters: int = 150, seed: int = 0) -> float:

@@ -155,6 +155,9 @@ class StrongSystem(CoupledSystem):
             q[0] += (p.beta * dt * dt) * delta_a
 
 
+    def lhs_mass(self) -> np.ndarray:
+        return self._mass
+
     def budget_totals(self) -> np.ndarray:
         """Fluid and bodies, less the fictitious fluid's momentum Σ_P V_P ρu(x_P) under each
         body: its momentum rows are replaced by the body's (the mass and energy rows are kept,

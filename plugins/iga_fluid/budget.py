@@ -19,6 +19,13 @@ For a slip wall u·n = 0 on the side itself (open knot vectors: only the side's 
 points are non-zero there), so ∮F·n = (0, ∮p n, 0) exactly with p + 1 Gauss points per span, and
 a gas at rest at pressure p gives B = p L n_inward on each side. A converged step then satisfies
 ∫U̇ = Σ_s B_s − ε exactly (``docs/verification/coupling.md``).
+
+The reaction belongs to the state the step ends in, not to the last evaluation: the last pass's
+update Δ (of Ẏ, with Y += γΔt Δ) changes the inertia of the fixed rows too, through the lumped
+mass's couplings between a node's fixed and free components. The update's own linearisation,
+α_m M̃ Δ, is added to the fixed rows (:meth:`SideBudget.rates`); with it the summed change of
+∫U̇ that the update makes is booked in full (row-sum lumping keeps sums), and only what the
+update's linearisation misses is left to the imbalance.
 """
 
 from __future__ import annotations
@@ -83,6 +90,10 @@ class SideBudget:
         self.flux = np.zeros((len(SIDES), 4))
         self.farfield = np.zeros((len(SIDES), 4))
         self.defect = np.zeros(4)
+        self._node = flat // 4
+        self._col = flat % 4
+        self._y_eval = np.zeros(fixed_side.shape)
+        self._dt = np.nan
         self._quad = []
         for side in SIDES:
             pts, nrm, w = side_quadrature(space, side, space.p + 1)
@@ -90,8 +101,11 @@ class SideBudget:
             self._quad.append((idx, val, nrm, w, np.empty((w.size, 4)),
                                np.empty((w.size, K.N_THERMO))))
 
-    def begin(self, y: np.ndarray) -> None:
-        """Reset the reactions and integrate ∮F·n of every side for the α-level state ``y``."""
+    def begin(self, y: np.ndarray, y_iterate: np.ndarray, dt: float) -> None:
+        """Reset the reactions and integrate ∮F·n of every side for the α-level state ``y``;
+        ``y_iterate`` is the pass's Y (the update's starting point)."""
+        np.copyto(self._y_eval, y_iterate)
+        self._dt = dt
         self.reaction[...] = 0.0
         self.farfield[...] = 0.0
         for s, (idx, val, nrm, w, ys, th) in enumerate(self._quad):
@@ -110,8 +124,15 @@ class SideBudget:
         np.subtract(residual_sum, inertia, out=self.defect)
         self.defect -= self.flux.sum(axis=0)
 
-    def rates(self) -> dict[str, np.ndarray]:
+    def rates(self, y_end: np.ndarray, mass: np.ndarray, params) -> dict[str, np.ndarray]:
         """B_s (4,) per side: what side s adds to (mass, momentum x, momentum y, energy) per
-        unit time [kg/s, N, N, W per unit thickness]."""
-        return {side: self.reaction[s] - self.flux[s] - self.farfield[s]
+        unit time [kg/s, N, N, W per unit thickness], the fixed rows completed with the last
+        update α_m M̃ Δ, Δ = (``y_end`` − Y of the pass)/(γΔt); ``mass`` (n_ctrl, 4, 4) is the
+        lumped ∂R/∂Ẏ that update was solved with."""
+        delta = (y_end[self._node] - self._y_eval[self._node]) / (params.gamma * self._dt)
+        update = params.alpha_m * np.einsum("ik,ik->i", mass[self._node, self._col], delta)
+        completed = self.reaction.ravel() + np.bincount(self._key, weights=update,
+                                                        minlength=self.reaction.size)
+        completed = completed.reshape(self.reaction.shape)
+        return {side: completed[s] - self.flux[s] - self.farfield[s]
                 for s, side in enumerate(SIDES)}

@@ -215,7 +215,7 @@ class IGAFluid(BackgroundSolver):
                               self.block.residual, self._mass, self.nu_q)
         res = self.block.residual
         sides = self._sides
-        sides.begin(y)
+        sides.begin(y, self.block.q[0], dt)
         if self._conservative:
             np.dot(self.qp_weights, self._inertia, out=self._inertia_sum)
         else:
@@ -240,10 +240,12 @@ class IGAFluid(BackgroundSolver):
         self._sides.add_reaction(residual)
         residual *= self._free
 
-    def boundary_rates(self) -> BoundaryRates:
-        """Per side and the quadrature defect, at the last residual evaluation
-        (:mod:`.budget`)."""
-        return BoundaryRates(sides=self._sides.rates(), defect=self._sides.defect.copy())
+    def boundary_rates(self, mass: np.ndarray | None = None) -> BoundaryRates:
+        """Per side and the quadrature defect of the last pass, its reactions completed with
+        that pass's update (:mod:`.budget`)."""
+        lhs = self._mass if mass is None else mass
+        return BoundaryRates(sides=self._sides.rates(self.block.q[0], lhs, self.alpha),
+                             defect=self._sides.defect.copy())
 
     def _check_alpha(self) -> None:
         """Infer α_f from qa[0] = Y_n + α_f (Y − Y_n) once per step; it must match ``rho_inf``."""
