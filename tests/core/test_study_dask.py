@@ -3,10 +3,14 @@ every run must still finish exactly once (Dask redoes the task; the run resumes 
 
 import os
 import signal
+import subprocess
+import sys
 
+import pytest
 from distributed import Client
 
 from .test_study_runs import (
+    TINY_SCENE,
     a_run_past_its_first_checkpoint,
     assert_each_run_finished_once,
     start,
@@ -14,10 +18,21 @@ from .test_study_runs import (
     write_study,
 )
 
-DEADLINE = 150.0  # s: the whole study, generous for a loaded 2-core machine (~20 s when idle)
+# s: for a run to start, and for the study; ~30 s on a loaded 2-core machine, far more with a
+# cold numba cache, which the warm-up below fills first so that workers only load it
+DEADLINE = 240.0
 
 
-def test_a_worker_killed_mid_study_loses_and_duplicates_no_run(tmp_path):
+@pytest.fixture
+def warm_numba_cache(tmp_path):
+    """Compile (or load) the kernels of a run once, in one process, not in each worker at once."""
+    (tmp_path / "warm.toml").write_text(TINY_SCENE)
+    subprocess.run([sys.executable, "-m", "blastfsi.core.cli", "run", str(tmp_path / "warm.toml"),
+                    "--set", "time.max_steps=2", "-o", str(tmp_path / "warm")], check=True,
+                   capture_output=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+
+
+def test_a_worker_killed_mid_study_loses_and_duplicates_no_run(tmp_path, warm_numba_cache):
     # 4 runs of 1000 steps (end 1e-4 s, dt 1e-7 s), checkpoints every 200 steps
     path = write_study(tmp_path, '[set]\n"time.end" = 1e-4\n"output.checkpoint_every" = 200\n'
                        '[matrix.set]\n"background.elements" = [[6, 6], [7, 7]]\n'
