@@ -51,6 +51,7 @@ class FluidRun:
     t: float
     wall_s: float
     passes: int
+    cpu_s: float = float("nan")         # process CPU time of the time loop (all threads)
     errors: dict = attrs.field(factory=dict)
     history: list = attrs.field(factory=list)
 
@@ -153,6 +154,7 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
     t, steps = 0.0, 0
     history = [(0.0, fluid.integrals())] if record_integrals else []
     t0 = time.perf_counter()
+    c0 = time.process_time()
     while t < t_end * (1 - 1e-12) and steps < max_steps:
         h = dt if dt is not None else safety * fluid.stable_dt().dt
         h = min(h, t_end - t)
@@ -163,7 +165,9 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
         if record_integrals:
             history.append((t, fluid.integrals()))
     wall = time.perf_counter() - t0
-    return FluidRun(fluid=fluid, steps=steps, t=t, wall_s=wall, passes=passes, history=history)
+    cpu = time.process_time() - c0
+    return FluidRun(fluid=fluid, steps=steps, t=t, wall_s=wall, passes=passes, history=history,
+                    cpu_s=cpu)
 
 
 # -------------------------------------------------------------------------------- Sod strip

@@ -74,15 +74,17 @@ def sod(n: int, riemann_solver: str = "roe") -> dict:
     _set_state(state, rho, [np.zeros(n)], p)
     claw = _controller(pyclaw, solver, state, domain, SOD_T)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     claw.run()
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     rho_num = claw.solution.state.q[0, :]
     ref, _, _ = RiemannSolution.solve(SOD_LEFT, SOD_RIGHT, GAMMA).cell_averages(edges, SOD_T,
                                                                                  SOD_X0)
     steps = int(solver.status["numsteps"])
     return {"code": f"PyClaw classic {riemann_solver.upper()}+MC", "problem": "sod", "n": n,
             "dofs": n, "l1_rho": float(np.mean(np.abs(rho_num - ref))), "wall_s": wall,
-            "steps": steps, "updates_per_s": n * steps / wall}
+            "cpu_s": cpu, "steps": steps, "updates_per_s": n * steps / wall}
 
 
 def explosion(n: int, riemann_solver: str = "roe", reference_cells: int = 4000) -> dict:
@@ -123,8 +125,10 @@ def explosion(n: int, riemann_solver: str = "roe", reference_cells: int = 4000) 
     _set_state(state, rho, [np.zeros_like(rho), np.zeros_like(rho)], p, extra_mom=True)
     claw = _controller(pyclaw, solver, state, domain, 0.25)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     claw.run()
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     rho_num = claw.solution.state.q[0, ...]
     ref = toro_cylindrical_explosion(reference_cells)
     pts = np.stack([xc.ravel(), yc.ravel()], axis=1)
@@ -139,4 +143,4 @@ def explosion(n: int, riemann_solver: str = "roe", reference_cells: int = 4000) 
     return {"code": f"PyClaw classic {riemann_solver.upper()}+MC", "problem": "explosion",
             "n": n, "dofs": n * n, "l1_rho": float(np.mean(np.abs(rho_num - rho_ref))),
             "symmetry_l1": float(np.mean(np.abs(diag[keep] - axis_at[keep]))), "wall_s": wall,
-            "steps": steps, "updates_per_s": n * n * steps / wall}
+            "cpu_s": cpu, "steps": steps, "updates_per_s": n * n * steps / wall}

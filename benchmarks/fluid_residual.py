@@ -1,19 +1,26 @@
 """Throughput of the IGA fluid's hot loop: control-point updates per second per corrector pass.
 
-    python benchmarks/fluid_residual.py [--elements 80] [--repeat 20]
+    python benchmarks/fluid_residual.py [--elements 80] [--repeat 20] [--threads 1 2]
 
 A pass is one residual evaluation (``IGAFluid.residual_into``) plus the integrator's node-wise
 4×4 solve and update; the table reports both the residual alone and a full generalized-α step
 (3 passes) divided by 3. The scene is the chamber blast (a 500 MPa disc in a slip box), run
-for 20 steps first so that SUPG and DC work on real gradients. Prints a markdown table.
+for 20 steps first so that SUPG and DC work on real gradients. Each option is timed on every
+thread count of ``--threads`` (numba threads of the residual kernel). Prints a markdown table.
 """
 
 from __future__ import annotations
+
+import os
+
+# one BLAS thread before numpy loads (threaded OpenBLAS on small vectors: docs/benchmarks/fluid.md)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import platform
 import time
 
+import numba
 import numpy as np
 
 from blastfsi.core.integrator import GeneralizedAlpha
@@ -65,20 +72,25 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--elements", type=int, default=80)
     ap.add_argument("--repeat", type=int, default=20)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args()
     n = args.elements
     print(f"machine: {platform.processor() or platform.machine()}, Python "
-          f"{platform.python_version()}, numba threads: 1 (serial kernel)")
+          f"{platform.python_version()}, numba {numba.__version__}, load average "
+          f"{os.getloadavg()[0]:.1f} at start")
     print()
-    print("| grid | p | τ | DC | control points | residual [ms] | pass [ms] "
+    print("| grid | p | τ | DC | threads | control points | residual [ms] | pass [ms] "
           "| updates/s per pass (residual only) | updates/s per pass (full pass) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for degree, tau, dc in [(2, "direct", "yzb"), (2, "scalar", "yzb"), (2, "none", "none"),
                             (1, "direct", "yzb"), (3, "direct", "yzb")]:
-        r = measure(n, degree, tau, dc, args.repeat)
-        print(f"| {n}×{n} | {degree} | {tau} | {dc} | {r['n_ctrl']} | "
-              f"{1e3 * r['residual_s']:.1f} | {1e3 * r['pass_s']:.1f} | "
-              f"{r['n_ctrl'] / r['residual_s']:.3g} | {r['n_ctrl'] / r['pass_s']:.3g} |")
+        for threads in args.threads:
+            numba.set_num_threads(threads)
+            r = measure(n, degree, tau, dc, args.repeat)
+            print(f"| {n}×{n} | {degree} | {tau} | {dc} | {threads} | {r['n_ctrl']} | "
+                  f"{1e3 * r['residual_s']:.1f} | {1e3 * r['pass_s']:.1f} | "
+                  f"{r['n_ctrl'] / r['residual_s']:.3g} | {r['n_ctrl'] / r['pass_s']:.3g} |",
+                  flush=True)
 
 
 if __name__ == "__main__":

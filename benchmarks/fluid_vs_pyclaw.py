@@ -11,15 +11,28 @@ updates per second per corrector pass, PyClaw in cell updates per second (one st
 step) — the error ratio at equal wall time (our error over PyClaw's, PyClaw's error
 interpolated log-log at our wall time), and a cProfile of one of our runs.
 
-Run: ``python benchmarks/fluid_vs_pyclaw.py`` (about 4 minutes on 2 cores); ``--quick`` for
+Ours runs with the solver's defaults on 1 and on 2 numba threads, and with the scalar τ (the
+speed option) on 2 threads; PyClaw is serial. The runs of one problem go in round-robin order
+(ours, PyClaw, ours, …) so that both codes see the same background load; the load average
+before and after is written down.
+
+Run: ``python benchmarks/fluid_vs_pyclaw.py`` (about 5 minutes on 2 cores); ``--quick`` for
 a smoke run; ``--no-write`` to print only.
 """
 
 from __future__ import annotations
 
+import os
+
+# numpy's threaded OpenBLAS turns the solver's per-step np.dot integrals (1e4 entries) into
+# ~90 ms on a loaded 2-core machine instead of ~1 ms (measured; docs/benchmarks/fluid.md):
+# one BLAS thread, set before numpy loads, for both codes
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import cProfile
 import io
+import itertools
 import pathlib
 import platform
 import pstats
@@ -36,26 +49,36 @@ DOC = pathlib.Path(__file__).resolve().parents[1] / "docs" / "benchmarks" / "flu
 MARKER = "<!-- reading: kept when the script rewrites the tables above -->"
 
 
-def _ours(problem: str, n: int) -> dict:
-    cpu0 = time.process_time()
-    run = fp.sod(n) if problem == "sod" else fp.explosion(n)
-    cpu = time.process_time() - cpu0
-    return {"code": "blastfsi IGA p=2 (defaults, 3 passes)", "problem": problem, "n": n,
+# our variants: label, stabilization keywords, numba threads
+VARIANTS = (("defaults", {}, 1), ("defaults", {}, 2), ("scalar τ", {"tau": "scalar"}, 2))
+
+
+def _ours(problem: str, n: int, variant: tuple) -> dict:
+    import numba
+
+    from blastfsi.plugins.iga_fluid.config import Stabilization
+
+    label, stab, threads = variant
+    numba.set_num_threads(threads)
+    kw = {"stabilization": Stabilization(**stab)} if stab else {}
+    run = fp.sod(n, **kw) if problem == "sod" else fp.explosion(n, **kw)
+    return {"code": f"blastfsi IGA p=2 ({label}, 3 passes, {threads} thr.)", "problem": problem,
+            "n": n,
             "dofs": run.n_ctrl, "l1_rho": run.errors["l1_rho"], "wall_s": run.wall_s,
             "steps": run.steps, "updates_per_s": run.updates_per_pass_per_s,
-            "symmetry_l1": run.errors.get("symmetry_l1"), "cpu_incl_eval_s": cpu}
+            "symmetry_l1": run.errors.get("symmetry_l1"), "cpu_s": run.cpu_s}
 
 
-def _equal_time_ratio(ours: list[dict], theirs: list[dict]) -> list[tuple]:
-    """(n, our error, PyClaw error at our wall time, ratio) by log-log interpolation; None
-    where our wall time is outside PyClaw's measured range."""
-    tw = np.log([r["wall_s"] for r in theirs])
+def _equal_time_ratio(ours: list[dict], theirs: list[dict], key: str = "wall_s") -> list[tuple]:
+    """(n, our error, PyClaw error at our time, ratio) by log-log interpolation; None where our
+    time is outside PyClaw's measured range. ``key``: "wall_s" or "cpu_s"."""
+    tw = np.log([r[key] for r in theirs])
     te = np.log([r["l1_rho"] for r in theirs])
     order = np.argsort(tw)
     tw, te = tw[order], te[order]
     out = []
     for r in ours:
-        lw = np.log(r["wall_s"])
+        lw = np.log(r[key])
         if lw < tw[0] or lw > tw[-1]:
             out.append((r["n"], r["l1_rho"], None, None))
             continue
@@ -65,6 +88,9 @@ def _equal_time_ratio(ours: list[dict], theirs: list[dict]) -> list[tuple]:
 
 
 def _profile(problem: str, n: int, top: int = 12) -> str:
+    import numba
+
+    numba.set_num_threads(1)
     prof = cProfile.Profile()
     prof.enable()
     fp.sod(n) if problem == "sod" else fp.explosion(n)
@@ -77,27 +103,43 @@ def _profile(problem: str, n: int, top: int = 12) -> str:
 
 
 def _table(rows: list[dict]) -> str:
-    head = ("| code | problem | resolution | unknown points | steps | L¹(ρ) | wall [s] | "
-            "throughput [updates/s] | symmetry L¹ |\n|---|---|---|---|---|---|---|---|---|")
+    head = ("| code | problem | resolution | unknown points | steps | L¹(ρ) | wall [s] | CPU [s] | "
+            "throughput [updates/s] | symmetry L¹ |\n|---|---|---|---|---|---|---|---|---|---|")
     body = []
     for r in rows:
         sym = "" if r.get("symmetry_l1") is None else f"{r['symmetry_l1']:.2e}"
         res = f"{r['n']}" if r["problem"] == "sod" else f"{r['n']}²"
         body.append(f"| {r['code']} | {r['problem']} | {res} | {r['dofs']} | {r['steps']} | "
-                    f"{r['l1_rho']:.3e} | {r['wall_s']:.3g} | {r['updates_per_s']:.3g} | {sym} |")
+                    f"{r['l1_rho']:.3e} | {r['wall_s']:.3g} | {r['cpu_s']:.3g} | "
+                    f"{r['updates_per_s']:.3g} | {sym} |")
     return head + "\n" + "\n".join(body)
 
 
-def _ratio_table(problem: str, ratios: list[tuple]) -> str:
-    head = (f"| {problem}: our resolution | our L¹ | PyClaw L¹ at our wall time | ratio |\n"
-            "|---|---|---|---|")
+def _ratio_table(problem: str, ratios: dict, clock: str = "wall") -> str:
+    head = (f"| {problem}: our variant | our resolution | our L¹ | PyClaw L¹ at our {clock} time "
+            "| ratio |\n|---|---|---|---|---|")
     body = []
-    for n, ours, theirs, ratio in ratios:
-        if theirs is None:
-            body.append(f"| {n} | {ours:.3e} | outside PyClaw's measured wall-time range | |")
-        else:
-            body.append(f"| {n} | {ours:.3e} | {theirs:.3e} | {ratio:.2f} |")
+    for code, rows in ratios.items():
+        for n, ours, theirs, ratio in rows:
+            if theirs is None:
+                body.append(f"| {code} | {n} | {ours:.3e} | outside PyClaw's measured "
+                            f"{clock}-time range | |")
+            else:
+                body.append(f"| {code} | {n} | {ours:.3e} | {theirs:.3e} | {ratio:.2f} |")
     return head + "\n" + "\n".join(body)
+
+
+def _interleaved(problem: str, ours_n, theirs_n) -> tuple[list[dict], list[dict]]:
+    """Run our variants and PyClaw's resolutions in round-robin order (same load for both)."""
+    runner = pc.sod if problem == "sod" else pc.explosion
+    ours_jobs = [(n, v) for n in ours_n for v in VARIANTS]
+    ours, theirs = [], []
+    for job, n_theirs in itertools.zip_longest(ours_jobs, theirs_n):
+        if job is not None:
+            ours.append(_ours(problem, *job))
+        if n_theirs is not None:
+            theirs.append(runner(n_theirs))
+    return ours, theirs
 
 
 def main(argv=None) -> str:
@@ -117,13 +159,16 @@ def main(argv=None) -> str:
     fp.explosion(4)
     warm = time.perf_counter() - w0
     rows, ratios = [], {}
+    load0 = os.getloadavg()
     for problem in ("sod", "explosion"):
         ours_n, theirs_n = res[problem]
-        ours = [_ours(problem, n) for n in ours_n]
-        runner = pc.sod if problem == "sod" else pc.explosion
-        theirs = [runner(n) for n in theirs_n]
+        ours, theirs = _interleaved(problem, ours_n, theirs_n)
         rows += ours + theirs
-        ratios[problem] = _equal_time_ratio(ours, theirs)
+        codes = dict.fromkeys(r["code"] for r in ours)
+        for key in ("wall_s", "cpu_s"):
+            ratios[problem, key] = {c: _equal_time_ratio([r for r in ours if r["code"] == c],
+                                                         theirs, key) for c in codes}
+    load1 = os.getloadavg()
     prof_problem, prof_n = ("explosion", 20) if args.quick else ("explosion", 50)
     profile = _profile(prof_problem, prof_n)
     total = time.perf_counter() - t_start
@@ -145,8 +190,11 @@ def main(argv=None) -> str:
 Command: `{cmd}` (total {total:.0f} s, numba warm-up {warm:.1f} s excluded from the timings).
 Tree: `{rev}`; our stabilization (the solver's defaults at the time): `{Stabilization()}`.
 Machine: {machine}; PyClaw {claw_version} (classic, Fortran kernels, built with gfortran 12).
-The 2 cores are shared with other engineers' jobs: wall times carry ±30 % noise; both codes are
-single-threaded and ran in the same process, interleaved by problem.
+Load: the 2 cores are shared with other engineers' jobs (niced simulations); load average
+(1, 5, 15 min) {load0[0]:.1f}, {load0[1]:.1f}, {load0[2]:.1f} before and {load1[0]:.1f}, \
+{load1[1]:.1f}, {load1[2]:.1f} after: wall times carry ±30 % noise. Both codes ran in the same
+process, interleaved run by run; PyClaw is serial, ours ran on 1 and on 2 numba threads
+(labelled "thr.").
 
 Set-up. Sod: t = 0.2, jump at x = 0.5 on [0, 1]; ours on a strip of 2 elements across (slip
 walls), p = 2, CFL 0.5, generalized-α ρ∞ = 0.5 with 3 corrector passes, the solver's default
@@ -165,11 +213,17 @@ updates per second (n_cells · steps / wall).
 
 ## Error ratio at equal wall time (ours / PyClaw; < 1 means ours is more accurate for the time)
 
-{_ratio_table("Sod", ratios["sod"])}
+{_ratio_table("Sod", ratios["sod", "wall_s"])}
 
-{_ratio_table("explosion", ratios["explosion"])}
+{_ratio_table("explosion", ratios["explosion", "wall_s"])}
 
-## Where our time goes (cProfile, {prof_problem} {prof_n}², sorted by own time)
+## Error ratio at equal CPU time (all threads' CPU seconds; less sensitive to the load)
+
+{_ratio_table("Sod", ratios["sod", "cpu_s"], "CPU")}
+
+{_ratio_table("explosion", ratios["explosion", "cpu_s"], "CPU")}
+
+## Where our time goes (cProfile, {prof_problem} {prof_n}², defaults, 1 thread, sorted by own time)
 
 ```
 {profile}

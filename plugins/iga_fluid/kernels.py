@@ -23,9 +23,16 @@ Data layout (written down once, used everywhere):
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from numba import njit, prange
+
+# The residual kernel is parallel (numba's OpenMP layer by default). OpenMP threads that spin
+# between parallel regions made a pass 12–20× slower on a loaded 2-core machine (measured,
+# docs/benchmarks/fluid.md); sleeping threads cost nothing measurable. The user's own setting
+# wins; it must be set before numba starts its threads (first parallel call), i.e. here.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from .tau_kernels import a0_solve_into, euler_tau_apply_into
 
@@ -180,15 +187,13 @@ def interpolate_points_into(field, idx, val, out):
             out[i, j] = s
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
-    """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q.
-
-    Elements in parallel (each writes only its own rows)."""
+    """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q."""
     nel, nloc = elem_ctrl.shape
     nq = tab_N.shape[1]
     k = field.shape[1]
-    for e in prange(nel):
+    for e in range(nel):
         t = elem_tab[e]
         for q in range(nq):
             row = e * nq + q
@@ -205,10 +210,10 @@ def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
 # gas
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
     """Ideal-gas thermodynamic table (n, 7) from pressure p (n,) [Pa] and temperature T (n,) [K]."""
-    for i in prange(p.shape[0]):
+    for i in range(p.shape[0]):
         rho = p[i] / (gas_r * T[i])
         out[i, RHO] = rho
         out[i, E_INT] = cv * T[i]
@@ -406,6 +411,25 @@ def viscous_matrices_into(u1, u2, mu, kappa, kmat):
     kmat[1, 1, 3, 3] = kappa
 
 
+@njit(cache=True)
+def viscous_flux_into(gy, u1, u2, mu, kappa, fd):
+    """F_i^diff (2, 4) from ∇Y (4, 2) at velocity (u1, u2): Stokes stress (λ = −2μ/3), its work,
+    heat conduction κ∇T; equal to Σ_j K_ij Y_,j of :func:`viscous_matrices_into`."""
+    lam = -2.0 * mu / 3.0
+    div = gy[1, 0] + gy[2, 1]
+    t11 = 2.0 * mu * gy[1, 0] + lam * div
+    t22 = 2.0 * mu * gy[2, 1] + lam * div
+    t12 = mu * (gy[1, 1] + gy[2, 0])
+    fd[0, 0] = 0.0
+    fd[0, 1] = t11
+    fd[0, 2] = t12
+    fd[0, 3] = t11 * u1 + t12 * u2 + kappa * gy[3, 0]
+    fd[1, 0] = 0.0
+    fd[1, 1] = t12
+    fd[1, 2] = t22
+    fd[1, 3] = t12 * u1 + t22 * u2 + kappa * gy[3, 1]
+
+
 # ----------------------------------------------------------------------------------------------
 # the residual (hot loop)
 # ----------------------------------------------------------------------------------------------
@@ -544,19 +568,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                 u2 = y[2]
                 csnd = th[C_SOUND]
                 if viscous:
-                    lam = -2.0 * mu / 3.0
-                    div = gy[1, 0] + gy[2, 1]
-                    t11 = 2.0 * mu * gy[1, 0] + lam * div
-                    t22 = 2.0 * mu * gy[2, 1] + lam * div
-                    t12 = mu * (gy[1, 1] + gy[2, 0])
-                    fd[0, 0] = 0.0
-                    fd[0, 1] = t11
-                    fd[0, 2] = t12
-                    fd[0, 3] = t11 * u1 + t12 * u2 + kappa * gy[3, 0]
-                    fd[1, 0] = 0.0
-                    fd[1, 1] = t12
-                    fd[1, 2] = t22
-                    fd[1, 3] = t12 * u1 + t22 * u2 + kappa * gy[3, 1]
+                    viscous_flux_into(gy, u1, u2, mu, kappa, fd)
                     for a in range(nloc):
                         wdx = wq * tab_dN[t, q, a, 0]
                         wdy = wq * tab_dN[t, q, a, 1]
@@ -754,19 +766,7 @@ def point_residual_into(ystate, ydot, idx, val, grad, weights, thermo_p, mu, kap
                 s += a0[r, k] * yd[k] + a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
             res[r] = s
         if viscous:
-            lam = -2.0 * mu / 3.0
-            div = gy[1, 0] + gy[2, 1]
-            t11 = 2.0 * mu * gy[1, 0] + lam * div
-            t22 = 2.0 * mu * gy[2, 1] + lam * div
-            t12 = mu * (gy[1, 1] + gy[2, 0])
-            fd[0, 0] = 0.0
-            fd[0, 1] = t11
-            fd[0, 2] = t12
-            fd[0, 3] = t11 * y[1] + t12 * y[2] + kappa * gy[3, 0]
-            fd[1, 0] = 0.0
-            fd[1, 1] = t12
-            fd[1, 2] = t22
-            fd[1, 3] = t12 * y[1] + t22 * y[2] + kappa * gy[3, 1]
+            viscous_flux_into(gy, y[1], y[2], mu, kappa, fd)
         w = weights[i]
         for a in range(nloc):
             c = idx[i, a]
@@ -854,7 +854,7 @@ def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_f
                 out_r[c, r] += free[c, r] * wn * flux[r]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u, out_rate):
     """Conservative rate of U at quadrature points from the generalized-α relation on U.
 
@@ -864,7 +864,7 @@ def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u,
     The sum over control points of the mass rows is then exactly ∫U̇ at α_m, so a converged
     step conserves ∫U (quasi-linear A0 Ẏ does not: ρ(p, T) is not linear in Y).
     """
-    for i in prange(yq.shape[0]):
+    for i in range(yq.shape[0]):
         rho = thermo[i, RHO]
         u1 = yq[i, 1]
         u2 = yq[i, 2]

@@ -292,6 +292,12 @@ def viscous_matrices_into(u1, u2, mu, kappa, kmat):
 # residual
 # ----------------------------------------------------------------------------------------------
 
+def viscous_flux_into(gy, u1, u2, mu, kappa, fd):
+    """Twin of :func:`.kernels.viscous_flux_into`: Σ_j K_ij Y_,j with the matrices K_ij."""
+    kmat = viscous_matrices(u1, u2, mu, kappa)[0]
+    fd[:] = np.einsum("ijrk,kj->ir", kmat, gy)
+
+
 def _galerkin_parts(y, yd, gy, th, mu, kappa):
     a0, a1, a2 = euler_matrices(y, th)
     res = (np.einsum("mrk,mk->mr", a0, yd) + np.einsum("mrk,mk->mr", a1, gy[:, :, 0])

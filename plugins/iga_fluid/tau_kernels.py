@@ -30,6 +30,15 @@ _RHO, _E_INT, _RHO_P, _RHO_T, _RHOE_P, _RHOE_T = 0, 1, 2, 3, 4, 5
 
 
 @njit(cache=True)
+def _density_energy_solve(th, r0, r3):
+    """(x0, x3) with ρ_p x0 + ρ_T x3 = r0 and (ρe)_p x0 + (ρe)_T x3 = r3 (the p, T block of A0
+    once the velocity rows are eliminated)."""
+    det = th[_RHO_P] * th[_RHOE_T] - th[_RHO_T] * th[_RHOE_P]
+    return ((r0 * th[_RHOE_T] - th[_RHO_T] * r3) / det,
+            (th[_RHO_P] * r3 - th[_RHOE_P] * r0) / det)
+
+
+@njit(cache=True)
 def a0_solve_into(y, th, r, out):
     """out = A0⁻¹ r for A0 = ∂U/∂Y at state ``y`` (4,) with gas table row ``th``.
 
@@ -39,18 +48,12 @@ def a0_solve_into(y, th, r, out):
     u1 = y[1]
     u2 = y[2]
     rho = th[_RHO]
-    rp = th[_RHO_P]
-    rt = th[_RHO_T]
-    ep = th[_RHOE_P]
-    et = th[_RHOE_T]
     x1 = (r[1] - u1 * r[0]) / rho
     x2 = (r[2] - u2 * r[0]) / rho
     r3 = r[3] - 0.5 * (u1 * u1 + u2 * u2) * r[0] - rho * (u1 * x1 + u2 * x2)
-    det = rp * et - rt * ep
-    out[0] = (r[0] * et - rt * r3) / det
+    out[0], out[3] = _density_energy_solve(th, r[0], r3)
     out[1] = x1
     out[2] = x2
-    out[3] = (rp * r3 - ep * r[0]) / det
 
 
 @njit(cache=True)
@@ -118,15 +121,8 @@ def euler_tau_apply_into(y, th, g0, g1, four_over_dt2, z, s3, t3, out):
     u1 = y[1]
     u2 = y[2]
     rho = th[_RHO]
-    rp = th[_RHO_P]
-    rt = th[_RHO_T]
-    ep = th[_RHOE_P]
-    et = th[_RHOE_T]
-    det = rp * et - rt * ep
     # a = A0⁻¹(U + p e_3) = (ρc², 0, 0, β): row 0 and the reduced row 3 of a0_solve_into
-    enth = rho * th[_E_INT] + y[0]
-    rc2 = (rho * et - rt * enth) / det
-    beta = (rp * enth - ep * rho) / det
+    rc2, beta = _density_energy_solve(th, rho, rho * th[_E_INT] + y[0])
     kappa = beta / rc2
     c2 = rc2 / rho
     c = math.sqrt(c2)

@@ -225,6 +225,10 @@ def test_viscous_matrices_give_the_viscous_flux():
         flux = sum(k[i, j] @ gy[:, j] for j in range(2))
         ref = np.array([0.0, tau[i, 0], tau[i, 1], tau[i] @ u + kappa * gy[3, i]])
         np.testing.assert_allclose(flux, ref, rtol=1e-13, atol=1e-20)
+        for mod in (K, R):                                 # the flux kernel and its twin
+            fd = np.empty((2, 4))
+            mod.viscous_flux_into(gy, u[0], u[1], mu, kappa, fd)
+            np.testing.assert_allclose(fd[i], ref, rtol=1e-13, atol=1e-20)
 
 
 def test_limits_and_checks():

@@ -1,0 +1,137 @@
+"""Where a corrector pass of the IGA fluid spends its time: each kernel timed in isolation.
+
+    python benchmarks/fluid_kernel_profile.py [--elements 40] [--baseline OLD_KERNELS.py]
+
+State: Toro's cylindrical explosion (benchmarks/fluid_problems.py) run to t = 0.1, so that SUPG
+and DC work on a real shock. The arguments of the last residual call are captured and each
+kernel is called again on them: the residual with every τ × DC option, and the other kernels
+of a pass (interpolation to the quadrature points, gas table, conservative rate). Times are the
+best of ``--repeat`` calls, as CPU time on 1 thread (robust to the other jobs on a shared
+machine) and as wall time on 1 and 2 threads. ``--baseline`` times the residual of another
+kernels.py (e.g. ``git show REV:plugins/iga_fluid/kernels.py > old.py``) on the same state.
+Prints markdown tables.
+"""
+
+from __future__ import annotations
+
+import os
+
+# numpy's threaded OpenBLAS turns the solver's per-step np.dot integrals (1e4 entries) into
+# ~90 ms on a loaded 2-core machine instead of ~1 ms (measured; docs/benchmarks/fluid.md):
+# one BLAS thread, set before numpy loads, for both codes
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse
+import importlib.util
+import inspect
+import pathlib
+import platform
+import sys
+import time
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import fluid_problems as fp  # noqa: E402
+
+from blastfsi.plugins.iga_fluid import kernels as K  # noqa: E402
+
+OPTIONS = (("direct", K.TAU_DIRECT, "yzb", K.DC_YZB), ("direct", K.TAU_DIRECT, "none", K.DC_NONE),
+           ("scalar", K.TAU_SCALAR, "yzb", K.DC_YZB), ("scalar", K.TAU_SCALAR, "none", K.DC_NONE),
+           ("none", K.TAU_NONE, "yzb", K.DC_YZB), ("none", K.TAU_NONE, "none", K.DC_NONE))
+
+
+def captured_state(n: int, t_end: float = 0.1):
+    """(fluid, keyword arguments of its last residual kernel call) after running to t_end."""
+    names = list(inspect.signature(K.fluid_residual_into.py_func).parameters)
+    seen = {}
+    kernel = K.fluid_residual_into
+
+    def record(*args):
+        seen.update(zip(names, args))
+        return kernel(*args)
+
+    K.fluid_residual_into = record
+    try:
+        run = fp.run(fp.explosion_config(n), t_end)
+    finally:
+        K.fluid_residual_into = kernel
+    return run.fluid, {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in seen.items()}
+
+
+def best_time(call, repeat: int, clock) -> float:
+    call()                                               # compile / warm caches
+    best = np.inf
+    for _ in range(repeat):
+        t0 = clock()
+        call()
+        best = min(best, clock() - t0)
+    return best
+
+
+def timings(call, repeat: int) -> tuple[float, float, float]:
+    """(CPU 1 thread, wall 1 thread, wall 2 threads) in seconds."""
+    out = []
+    for threads, clock in ((1, time.process_time), (1, time.perf_counter),
+                           (2, time.perf_counter)):
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        out.append(best_time(call, repeat, clock))
+    return tuple(out)
+
+
+def load_module(path: str):
+    spec = importlib.util.spec_from_file_location("baseline_kernels", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod                 # numba's cache refers to kernels by module name
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--elements", type=int, default=40)
+    ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--baseline", help="another kernels.py whose residual to time too")
+    args = ap.parse_args()
+    fluid, kw = captured_state(args.elements)
+    nqp = fluid.nel * fluid.nq
+    print(f"{args.elements}² explosion at t = 0.1: {fluid.n_ctrl} control points, {nqp} "
+          f"quadrature points; machine {platform.machine()}, Python "
+          f"{platform.python_version()}, numba {numba.__version__} "
+          f"({numba.threading_layer() if hasattr(numba, 'threading_layer') else '?'} layer); "
+          f"load average {os.getloadavg()[0]:.1f} at start")
+    print()
+    print("| kernel | τ | DC | CPU 1 thr. [ms] | wall 1 thr. [ms] | wall 2 thr. [ms] | "
+          "CPU ns per quadrature point |")
+    print("|---|---|---|---|---|---|---|")
+    modules = [("fluid_residual_into", K)]
+    if args.baseline:
+        modules.append((f"fluid_residual_into ({pathlib.Path(args.baseline).name})",
+                        load_module(args.baseline)))
+    for label, mod in modules:
+        for tau_name, tau, dc_name, dc in OPTIONS:
+            call_kw = {**kw, "tau_kind": tau, "dc_kind": dc}
+            t = timings(lambda m=mod, c=call_kw: m.fluid_residual_into(**c), args.repeat)
+            print(f"| {label} | {tau_name} | {dc_name} | {1e3 * t[0]:.2f} | {1e3 * t[1]:.2f} | "
+                  f"{1e3 * t[2]:.2f} | {1e9 * t[0] / nqp:.0f} |", flush=True)
+    yq = np.empty((nqp, 4))
+    th = np.empty((nqp, K.N_THERMO))
+    u, rate = np.empty((nqp, 4)), np.empty((nqp, 4))
+    gas = fluid.gas
+    y = kw["ystate"]
+    others = (("interpolate_qp_into", lambda: K.interpolate_qp_into(
+                  y, fluid.elem_ctrl, fluid.elem_tab, fluid.tab_N, yq)),
+              ("ideal_gas_thermo_into", lambda: gas.thermo_into(yq[:, 0], yq[:, 3], th)),
+              ("conservative_rate_into", lambda: K.conservative_rate_into(
+                  yq, th, fluid._u_n, fluid._udot_n, kw["dt"], 0.6, 0.7, u, rate)))
+    K.interpolate_qp_into(y, fluid.elem_ctrl, fluid.elem_tab, fluid.tab_N, yq)
+    for label, call in others:
+        t = timings(call, args.repeat)
+        print(f"| {label} | | | {1e3 * t[0]:.3f} | {1e3 * t[1]:.3f} | {1e3 * t[2]:.3f} | "
+              f"{1e9 * t[0] / nqp:.0f} |", flush=True)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+
+
+if __name__ == "__main__":
+    main()
