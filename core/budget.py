@@ -90,6 +90,10 @@ class Budget:
                 "budget/defect_total": self.defect.total.copy()}
 
     def load_state_dict(self, state: dict) -> None:
+        """Restore; a checkpoint written before budgets existed starts the budget afresh."""
+        if "budget/initial" not in state:
+            self.initial[...] = np.nan
+            return
         for key, arr in (("initial", self.initial), ("totals", self.totals),
                          ("boundary_rate", self.boundary.rate),
                          ("boundary_total", self.boundary.total),

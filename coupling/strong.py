@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from blastfsi.core.blocks import DtLimit, Tangent
+from blastfsi.core.budget import AlphaImpulse
 
 from .base import CoupledSystem, CouplingBase
 from .config import StrongConfig
@@ -55,6 +56,11 @@ class StrongSystem(CoupledSystem):
         self._sub_mass = np.zeros((n_ctrl, n_fields, n_fields))
         self.reference_pressure = np.full(len(solids), np.nan)
         self._dt = None
+        # the fictitious fluid's momentum the subtraction removes, for the budget
+        self.fictitious = AlphaImpulse(self.alpha, len(self.mom))
+        self._fict_rate = np.zeros(len(self.mom))
+        self._fict_mass = np.zeros((n_ctrl, len(self.mom), n_fields))
+        self._y_eval = np.zeros((n_ctrl, n_fields))
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
@@ -84,6 +90,9 @@ class StrongSystem(CoupledSystem):
         res = fluid.block.residual
         mass = self._mass
         np.copyto(mass, tan_f.by_order[1])
+        np.copyto(self._y_eval, fluid.block.q[0])
+        self._fict_rate[...] = 0.0
+        self._fict_mass[...] = 0.0
         for i, (solid, tr, old) in enumerate(zip(self.solids, self.transfers, self._old)):
             self._set_levels(solid, old)
             x = solid.positions(level=True)
@@ -100,9 +109,14 @@ class StrongSystem(CoupledSystem):
                 self._sub_res[...] = 0.0
                 self._sub_mass[...] = 0.0
                 fluid.point_residual_into(x, solid.volumes, self._sub_res, self._sub_mass)
+                # fixed rows get no subtraction (point_residual_into skips them): nor their mass
+                self._sub_mass[fluid.block.fixed] = 0.0
+                before = res[:, self.mom].sum(axis=0)
                 res[:, self.mom] -= self._sub_res[:, self.mom]
                 mass[:, self.mom, :] -= self._sub_mass[:, self.mom, :]
                 self._add_weak_pressure(i, tr, solid.volumes, res)
+                self._fict_rate += before - res[:, self.mom].sum(axis=0)
+                self._fict_mass += self._sub_mass[:, self.mom, :]
         fluid.constrain(res)
         self._dt = dt
         return {fluid.block.name: Tangent(by_order=[None, mass])}
@@ -158,27 +172,36 @@ class StrongSystem(CoupledSystem):
     def lhs_mass(self) -> np.ndarray:
         return self._mass
 
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """Book the fictitious fluid's removed momentum (the last pass's, completed with that
+        pass's update α_m M̃_sub Δ as for the walls' reaction), then commit."""
+        p = self.alpha
+        delta = (self.background.block.q[0] - self._y_eval) / (p.gamma * dt)
+        rate = self._fict_rate + p.alpha_m * np.einsum("ark,ak->r", self._fict_mass, delta)
+        self.fictitious.add(rate, dt)
+        super().accept_step(t_new, dt)
+
     def budget_totals(self) -> np.ndarray:
-        """Fluid and bodies, less the fictitious fluid's momentum Σ_P V_P ρu(x_P) under each
-        body: its momentum rows are replaced by the body's (the mass and energy rows are kept,
-        so the fictitious fluid stays in those totals)."""
+        """Fluid and bodies, less the impulse of what the subtraction removes from the momentum
+        rows (the fictitious fluid's inertia and momentum flux under the bodies, net of the
+        weak pressure term): the momentum the strong scheme conserves. The mass and energy rows
+        keep the fictitious fluid, so it stays in those totals."""
         totals = super().budget_totals()
-        lower, upper = self.background.bounds()
-        for solid in self.solids:
-            x = solid.positions()
-            inside = np.all((x >= lower) & (x <= upper), axis=1)
-            rho = self.background.probe("rho", x[inside])
-            u = self.background.probe("u", x[inside])
-            totals[1:3] -= (solid.volumes[inside] * rho) @ u
+        totals[1:3] -= self.fictitious.total
         return totals
 
     def state_dict(self) -> dict:
-        return super().state_dict() | {"coupling/reference_pressure":
-                                       self.reference_pressure.copy()}
+        return super().state_dict() | {
+            "coupling/reference_pressure": self.reference_pressure.copy(),
+            "coupling/fictitious_rate": self.fictitious.rate.copy(),
+            "coupling/fictitious_total": self.fictitious.total.copy()}
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         self.reference_pressure[...] = state["coupling/reference_pressure"]
+        # a checkpoint from before the budget existed restarts it (Budget.load_state_dict)
+        self.fictitious.rate[...] = state.get("coupling/fictitious_rate", 0.0)
+        self.fictitious.total[...] = state.get("coupling/fictitious_total", 0.0)
 
 
 def _axis_spacing(points: np.ndarray) -> float:

@@ -59,7 +59,7 @@ def test_total_momentum_changes_only_by_the_boundary_impulse(coupled):
     assert abs(boundary) > 1e-3 * h["budget_momentum_scale"][-1]  # the walls' impulse matters
     per_step = np.abs(h["budget_momentum_x_step_imbalance"]) / h["budget_momentum_scale"]
     # Issue #5: within 1e-6 relative per step. Measured (3 passes, docs/verification/coupling.md
-    # §5): largest 3.0e-7 (penalty) and 4.0e-7 (strong), at the first step; 6.6e-8 after it.
+    # §5): largest 3.0e-7 (penalty) and 4.1e-7 (strong), at the first step; 6.6e-8 after it.
     assert per_step.max() <= 1e-6, f"{name}: largest per-step imbalance {per_step.max():.2e}"
     # over the run: measured 2.0e-6 (penalty) and 1.8e-6 (strong) against a boundary impulse
     # of 9.5e-3 kg m/s per m; without the walls the budget would miss all of it

@@ -1,0 +1,80 @@
+"""Per-step momentum budget of a blast in a closed box, fluid alone or with a free plate.
+
+The scene of ``tests/coupling/test_momentum_budget.py`` (a 20-bar, 1000 K charge in an 80 × 40 mm
+box with slip walls, 32 × 16 quadratic elements; the plate 6 × 10 mm of steel-like PD, h = 1 mm),
+run for ``--steps`` steps of ``--dt``. Prints one markdown row per run: the largest per-step
+x-momentum imbalance (change of the total less the boundary impulse) relative to the gross
+momentum Σ|ρu| dV + Σ m|v| over the first 10 steps and over the rest, the corrector remainder
+and quadrature defect it splits into, the largest left-wall force and the wall time.
+
+Run: ``python benchmarks/momentum_budget.py --passes 3 4 6 10 [--coupling penalty] [--dt 2e-8]
+[--steps 600] [--quadrature 4]`` (docs/verification/coupling.md §5).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import attrs
+import numpy as np
+
+from blastfsi.core.simulation import Simulation
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.coupling.scenes import plate_scene  # noqa: E402
+
+CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],
+          "regions": [{"shape": "disc", "center": [0.012, 0.02], "radius": 0.004, "p": 2e6,
+                       "T": 1000.0}]}
+
+
+def scene(passes: int, dt: float, steps: int, coupling: str | None, quadrature: int | None):
+    fluid = dict(CHARGE, **({"quadrature": quadrature} if quadrature else {}))
+    s = plate_scene({"type": coupling or "penalty"}, dt=dt, end=steps * dt, lower=(0.02, 0.015),
+                    upper=(0.026, 0.025), fluid_extra=fluid)
+    s = attrs.evolve(s, time=attrs.evolve(s.time, passes=passes))
+    return s if coupling else attrs.evolve(s, bodies=(), coupling=None)
+
+
+def run(passes, dt, steps, coupling=None, quadrature=None) -> dict:
+    sim = Simulation(scene(passes, dt, steps, coupling, quadrature), write=False)
+    rows = []
+    start = time.perf_counter()
+    while not sim.done():
+        sim.advance()
+        rows.append(sim.system.integrals())
+    wall = time.perf_counter() - start
+    scale = np.array([r["budget_momentum_scale"] for r in rows])
+    imb = np.abs([r["budget_momentum_x_step_imbalance"] for r in rows]) / scale
+    corr = np.abs([r["budget_momentum_x_step_corrector"] for r in rows]) / scale
+    defect = np.abs([r["budget_momentum_x_step_corrector"] - r["budget_momentum_x_step_imbalance"]
+                     for r in rows]) / scale
+    return {"imb_start": imb[:10].max(), "imb_rest": imb[10:].max(),
+            "corr_rest": corr[10:].max(), "defect_rest": defect[10:].max(),
+            "left_force": max(r["fluid_left_force_x"] for r in rows), "wall": wall}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--passes", type=int, nargs="+", default=[3])
+    ap.add_argument("--dt", type=float, default=2e-8)
+    ap.add_argument("--steps", type=int, default=600)
+    ap.add_argument("--coupling", default=None)
+    ap.add_argument("--quadrature", type=int, default=None)
+    args = ap.parse_args()
+    print("| coupling | passes | Δt [s] | steps | quadrature | step imbalance, steps 1–10 | "
+          "after | corrector after | defect after | max left-wall force [N/m] | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for passes in args.passes:
+        r = run(passes, args.dt, args.steps, args.coupling, args.quadrature)
+        print(f"| {args.coupling or 'fluid alone'} | {passes} | {args.dt:g} | {args.steps} | "
+              f"{args.quadrature or 'p+1'} | {r['imb_start']:.2e} | {r['imb_rest']:.2e} | "
+              f"{r['corr_rest']:.2e} | {r['defect_rest']:.2e} | {r['left_force']:.0f} | "
+              f"{r['wall']:.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
