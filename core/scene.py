@@ -28,6 +28,7 @@ from __future__ import annotations
 import copy
 import tomllib
 from pathlib import Path
+from typing import Literal
 
 import attrs
 import numpy as np
@@ -86,8 +87,10 @@ class TimeConfig:
     """Time stepping. ``dt`` fixes the step; otherwise ``safety`` × the smallest stable limit."""
 
     end: float = attrs.field(validator=positive, metadata={"units": "s", "doc": "end time"})
-    dt: float | None = attrs.field(default=None, validator=positive,
-                                   metadata={"units": "s", "doc": "fixed time step"})
+    dt: float | Literal["auto"] | None = attrs.field(
+        default=None, converter=lambda v: None if v == "auto" else v,
+        validator=attrs.validators.optional(positive),
+        metadata={"units": "s", "doc": "fixed time step; \"auto\" (or absent): automatic"})
     safety: float = attrs.field(default=1.0, validator=in_range(1e-6, 1.0),
                                 metadata={"doc": "factor on the smallest stable-dt estimate"})
     rho_inf: float = attrs.field(default=0.5, validator=in_range(0.0, 1.0),

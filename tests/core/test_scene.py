@@ -193,3 +193,13 @@ def test_fuzz_random_toml_text(tmp_path_factory, reg, text):
 
 def test_dt_limit_ordering():
     assert min([DtLimit(2.0, "a"), DtLimit(1.0, "b")]).reason == "b"
+
+
+def test_dt_auto_restores_the_automatic_step(reg):
+    # a fixed step in the file can be switched back to automatic from --set or a variant
+    d = scene_dict()
+    d["time"]["dt"] = 0.1
+    assert Scene.from_dict(d, (), reg).time.dt == 0.1
+    assert Scene.from_dict(d, ["time.dt=auto"], reg).time.dt is None
+    with pytest.raises(SceneError, match="time.dt"):
+        Scene.from_dict(d, ["time.dt=often"], reg)
