@@ -2,8 +2,10 @@
 
 A *variants* axis has a name and a list of entries, each a variant name or a list of names
 applied together (``[]`` applies none). A *set* axis is an override path with a list of values.
-Every point of the Cartesian product is one run, named by a slug of its axis values
-(``coupling-penalty_beta-0.333333``) that is also its directory name.
+Every point of the Cartesian product is one run (``mode = "product"``, the default), or, with
+``mode = "one_at_a_time"``, the base point (every axis at its first value) and each axis varied
+alone through its other values around it (a cost-knob study: 1 + Σ(nᵢ − 1) runs). Runs are named
+by a slug of their axis values (``coupling-penalty_beta-0.333333``), also their directory name.
 """
 
 from __future__ import annotations
@@ -76,12 +78,21 @@ def set_labels(paths: list[str], taken: set[str]) -> dict[str, str]:
     return {p: (s if last.count(s) == 1 and s not in taken else p) for p, s in zip(paths, last)}
 
 
+def combinations(axes: tuple[Axis, ...], mode: str):
+    """Index tuples (one value index per axis) of the runs, in order (see the module doc)."""
+    if mode == "product":
+        return list(itertools.product(*(range(len(a.values)) for a in axes)))
+    base = (0,) * len(axes)
+    return [base] + [base[:i] + (k,) + base[i + 1:]
+                     for i, axis in enumerate(axes) for k in range(1, len(axis.values))]
+
+
 def expand(axes: tuple[Axis, ...], variants: tuple[str, ...],
-           overrides: tuple[str, ...]) -> tuple[RunPoint, ...]:
-    """Every point of the product: fixed variants, then the axes' variants; fixed overrides,
+           overrides: tuple[str, ...], mode: str = "product") -> tuple[RunPoint, ...]:
+    """Every run of the matrix: fixed variants, then the axes' variants; fixed overrides,
     then the axes' overrides (so a matrix value wins over a fixed one)."""
     points = []
-    for combo in itertools.product(*(range(len(a.values)) for a in axes)):
+    for combo in combinations(axes, mode):
         run_variants, run_overrides, params, parts = list(variants), list(overrides), [], []
         for axis, k in zip(axes, combo):
             value = axis.values[k]

@@ -7,6 +7,8 @@ Layout (``docs/study.md`` has the full description)::
     variants = ["coarse"]                  # applied to every run, first
     [set]                                  # overrides of every run: dotted path = value
     "output.fields" = false
+    [matrix]
+    mode = "product"                       # or "one_at_a_time" (see .matrix)
     [matrix.variants]                      # variant axes: name = [variant or [variants], ...]
     coupling = ["penalty", "strong"]
     [matrix.set]                           # override axes: "dotted.path" = [values]
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
+from typing import Literal
 
 import attrs
 
@@ -34,6 +37,9 @@ RESULT_COLUMNS = ("status", "message", "wall_time_s", "peak_rss_mib", "steps", "
 
 @attrs.frozen
 class MatrixTable:
+    mode: Literal["product", "one_at_a_time"] = attrs.field(
+        default="product", metadata=meta("every combination, or each axis varied alone around "
+                                         "the first values"))
     variants: dict = attrs.field(factory=dict, metadata=meta("axis name = [variants, ...]"))
     set: dict = attrs.field(factory=dict, metadata=meta('"dotted.path" = [values, ...]'))
 
@@ -86,7 +92,8 @@ def load_study(path) -> Study:
     _check_columns(axes, qois)
     overrides = tuple(f"{key}={toml_literal(value)}" for key, value in spec.set.items())
     return Study(name=spec.name or path.stem, path=path.resolve(), scene_path=scene_path,
-                 axes=axes, points=expand(axes, spec.variants, overrides), qois=qois)
+                 axes=axes, points=expand(axes, spec.variants, overrides, spec.matrix.mode),
+                 qois=qois)
 
 
 def _axes(matrix: MatrixTable) -> tuple[Axis, ...]:

@@ -49,6 +49,31 @@ def test_product_order_slugs_and_overrides(tmp_path):
     assert study.columns()[:4] == ["run", "coupling", "coupling.beta", "background.elements"]
 
 
+def test_one_at_a_time_varies_each_axis_alone_around_the_first_values(tmp_path):
+    study = load_study(write(tmp_path, """
+        scene = "scene.toml"
+        [matrix]
+        mode = "one_at_a_time"
+        [matrix.variants]
+        rk = [[], ["rk1"]]
+        [matrix.set]
+        "background.degree" = [2, 1, 3]
+        "time.passes" = [3, 2, 4]
+    """))
+    # base + (2 - 1) + (3 - 1) + (3 - 1) = 6 runs, not the product's 18
+    got = [dict(p.params) for p in study.points]
+    assert got == [
+        {"rk": "none", "background.degree": 2, "time.passes": 3},
+        {"rk": "rk1", "background.degree": 2, "time.passes": 3},
+        {"rk": "none", "background.degree": 1, "time.passes": 3},
+        {"rk": "none", "background.degree": 3, "time.passes": 3},
+        {"rk": "none", "background.degree": 2, "time.passes": 2},
+        {"rk": "none", "background.degree": 2, "time.passes": 4},
+    ]
+    assert study.points[1].variants == ("rk1",)
+    assert study.points[5].overrides == ("background.degree=2", "time.passes=4")
+
+
 def test_slug_falls_back_to_exact_values_and_full_paths(tmp_path):
     study = load_study(write(tmp_path, """
         scene = "scene.toml"
