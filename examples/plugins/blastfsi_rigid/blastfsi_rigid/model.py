@@ -223,6 +223,10 @@ class RigidBody(ForegroundSolid):
     def damage(self) -> np.ndarray:
         return np.zeros(len(self.masses))
 
+    def strain_energy(self) -> float:
+        """A rigid body stores and dissipates nothing beyond its kinetic energy."""
+        return 0.0
+
     def point_data(self) -> dict[str, np.ndarray]:
         return {"displacement": self.block.q[0], "velocity": self.block.q[1],
                 "acceleration": self.block.q[2],
