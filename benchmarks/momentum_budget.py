@@ -8,7 +8,8 @@ momentum Σ|ρu| dV + Σ m|v| over the first 10 steps and over the rest, the cor
 and quadrature defect it splits into, the largest left-wall force and the wall time.
 
 Run: ``python benchmarks/momentum_budget.py --passes 3 4 6 10 [--coupling penalty] [--dt 2e-8]
-[--steps 600] [--quadrature 4]`` (docs/verification/coupling.md §5).
+[--steps 600] [--quadrature 4]`` (docs/verification/coupling.md §5); ``--overhead`` times the
+fluid's budget bookkeeping against one residual evaluation on 128 × 128 elements instead.
 """
 
 from __future__ import annotations
@@ -57,6 +58,31 @@ def run(passes, dt, steps, coupling=None, quadrature=None) -> dict:
             "left_force": max(r["fluid_left_force_x"] for r in rows), "wall": wall}
 
 
+def overhead(repeats: int = 20) -> None:
+    from blastfsi.plugins.iga_fluid.config import Boundaries, GasState, IGAFluidConfig, Region
+    from blastfsi.plugins.iga_fluid.model import IGAFluid
+
+    fluid = IGAFluid(IGAFluidConfig(
+        lower=(0, 0), upper=(1, 1), elements=(128, 128), ambient=GasState(p=1e5, T=300.0),
+        regions=(Region(shape="disc", center=(0.5, 0.5), radius=0.2, p=1e6, T=1000.0),),
+        boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip")))
+    fluid.block.qa[0][...] = fluid.block.q[0]
+    fluid.residual_into(0.0, 1e-7)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        fluid.residual_into(0.0, 1e-7)
+    full = (time.perf_counter() - start) / repeats
+    sides, res = fluid._sides, fluid.block.residual
+    start = time.perf_counter()
+    for _ in range(repeats):
+        sides.begin(fluid.block.qa[0], fluid.block.q[0], 1e-7)
+        sides.finish(res.sum(axis=0), np.zeros(4))
+        sides.add_reaction(res)
+    book = (time.perf_counter() - start) / repeats
+    print(f"residual_into {full * 1e3:.1f} ms, budget bookkeeping {book * 1e3:.2f} ms "
+          f"({book / full:.1%})")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--passes", type=int, nargs="+", default=[3])
@@ -64,7 +90,11 @@ def main():
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--coupling", default=None)
     ap.add_argument("--quadrature", type=int, default=None)
+    ap.add_argument("--overhead", action="store_true")
     args = ap.parse_args()
+    if args.overhead:
+        overhead()
+        return
     print("| coupling | passes | Δt [s] | steps | quadrature | step imbalance, steps 1–10 | "
           "after | corrector after | defect after | max left-wall force [N/m] | wall [s] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
