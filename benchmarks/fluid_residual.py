@@ -2,11 +2,13 @@
 
     python benchmarks/fluid_residual.py [--elements 80] [--repeat 20] [--threads 1 2]
 
-A pass is one residual evaluation (``IGAFluid.residual_into``) plus the integrator's node-wise
-4×4 solve and update; the table reports both the residual alone and a full generalized-α step
-(3 passes) divided by 3. The scene is the chamber blast (a 500 MPa disc in a slip box), run
-for 20 steps first so that SUPG and DC work on real gradients. Each option is timed on every
-thread count of ``--threads`` (numba threads of the residual kernel). Prints a markdown table.
+Times are the best of ``--repeat`` calls, wall and (residual) process CPU time; the CPU time
+of 2 threads adds both threads. A pass is one residual evaluation (``IGAFluid.residual_into``)
+plus the integrator's node-wise 4×4 solve and update; the table reports both the residual
+alone and a full generalized-α step (3 passes) divided by 3. The scene is the chamber blast
+(a 500 MPa disc in a slip box), run for 20 steps first so that SUPG and DC work on real
+gradients. Each option is timed on every thread count of ``--threads`` (numba threads of the
+residual kernel). Prints a markdown table.
 """
 
 from __future__ import annotations
@@ -54,18 +56,20 @@ def measure(n: int, degree: int, tau: str, dc: str, repeat: int) -> dict:
         integ.step(system, t, dt)
         t += dt
     dt = f.stable_dt().dt
-    best_r = np.inf
+    best_r = best_cpu = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         f.residual_into(t, dt)
         best_r = min(best_r, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
     best_s = np.inf
     for _ in range(max(repeat // 3, 3)):
         t0 = time.perf_counter()
         integ.step(system, t, dt)
         best_s = min(best_s, time.perf_counter() - t0)
         t += dt
-    return {"n_ctrl": f.n_ctrl, "residual_s": best_r, "pass_s": best_s / 3.0}
+    return {"n_ctrl": f.n_ctrl, "residual_s": best_r, "residual_cpu_s": best_cpu,
+            "pass_s": best_s / 3.0}
 
 
 def main() -> None:
@@ -79,16 +83,17 @@ def main() -> None:
           f"{platform.python_version()}, numba {numba.__version__}, load average "
           f"{os.getloadavg()[0]:.1f} at start")
     print()
-    print("| grid | p | τ | DC | threads | control points | residual [ms] | pass [ms] "
-          "| updates/s per pass (residual only) | updates/s per pass (full pass) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| grid | p | τ | DC | threads | control points | residual [ms] | residual CPU [ms] "
+          "| pass [ms] | updates/s per pass (residual only) | updates/s per pass (full pass) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for degree, tau, dc in [(2, "direct", "yzb"), (2, "scalar", "yzb"), (2, "none", "none"),
                             (1, "direct", "yzb"), (3, "direct", "yzb")]:
         for threads in args.threads:
             numba.set_num_threads(threads)
             r = measure(n, degree, tau, dc, args.repeat)
             print(f"| {n}×{n} | {degree} | {tau} | {dc} | {threads} | {r['n_ctrl']} | "
-                  f"{1e3 * r['residual_s']:.1f} | {1e3 * r['pass_s']:.1f} | "
+                  f"{1e3 * r['residual_s']:.1f} | {1e3 * r['residual_cpu_s']:.1f} | "
+                  f"{1e3 * r['pass_s']:.1f} | "
                   f"{r['n_ctrl'] / r['residual_s']:.3g} | {r['n_ctrl'] / r['pass_s']:.3g} |",
                   flush=True)
 
