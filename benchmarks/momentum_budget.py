@@ -9,7 +9,9 @@ and quadrature defect it splits into, the largest left-wall force and the wall t
 
 Run: ``python benchmarks/momentum_budget.py --passes 3 4 6 10 [--coupling penalty] [--dt 2e-8]
 [--steps 600] [--quadrature 4]`` (docs/verification/coupling.md §5); ``--overhead`` times the
-fluid's budget bookkeeping against one residual evaluation on 128 × 128 elements instead.
+fluid's budget bookkeeping against one residual evaluation on 128 × 128 elements instead;
+``--piston`` runs the strong coupling's free piston (``benchmarks/free_piston.py``) with the
+fluid's conservative and quasi-linear inertia, and the budget per step after the first 10 %.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 from blastfsi.core.simulation import Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 from tests.coupling.scenes import plate_scene  # noqa: E402
 
 CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],
@@ -83,6 +86,31 @@ def overhead(repeats: int = 20) -> None:
           f"({book / full:.1%})")
 
 
+def piston() -> None:
+    import free_piston
+
+    print("| level | inertia | passes | end speed [m/s] | max error [m/s] | "
+          "budget per step after 10 % |\n|---|---|---|---|---|---|")
+    for level, inertia, passes in ((0, "conservative", 3), (0, "quasi_linear", 3),
+                                   (0, "conservative", 6), (1, "conservative", 3),
+                                   (1, "quasi_linear", 3)):
+        s = free_piston.scene("strong", level)
+        bg = attrs.evolve(s.background, config=attrs.evolve(s.background.config,
+                                                            inertia=inertia))
+        s = attrs.evolve(s, background=bg, time=attrs.evolve(s.time, passes=passes))
+        sim = Simulation(s, write=False)
+        times, speeds, imb = [0.0], [0.0], []
+        while not sim.done():
+            sim.advance()
+            slab, row = sim.solids["slab"], sim.system.integrals()
+            times.append(sim.t)
+            speeds.append(float(slab.masses @ slab.block.q[1][:, 0] / slab.masses.sum()))
+            imb.append(abs(row["budget_momentum_x_step_imbalance"]) / row["budget_momentum_scale"])
+        error = np.abs(np.array(speeds) - free_piston.reference(np.array(times))).max()
+        print(f"| {level} | {inertia} | {passes} | {speeds[-1]:.4f} | {error:.4f} | "
+              f"{max(imb[len(imb) // 10:]):.2e} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--passes", type=int, nargs="+", default=[3])
@@ -91,10 +119,12 @@ def main():
     ap.add_argument("--coupling", default=None)
     ap.add_argument("--quadrature", type=int, default=None)
     ap.add_argument("--overhead", action="store_true")
+    ap.add_argument("--piston", action="store_true")
     args = ap.parse_args()
     if args.overhead:
-        overhead()
-        return
+        return overhead()
+    if args.piston:
+        return piston()
     print("| coupling | passes | Δt [s] | steps | quadrature | step imbalance, steps 1–10 | "
           "after | corrector after | defect after | max left-wall force [N/m] | wall [s] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
