@@ -60,7 +60,8 @@ def build_parts(scene: Scene, registry: Registry | None = None):
                                   scene.time, path="coupling.type")
         system = coupling.build_system(background, list(solids.values()))
     else:
-        system = UncoupledSystem(background, list(solids.values()), list(solids))
+        system = UncoupledSystem(background, list(solids.values()), list(solids),
+                                 rho_inf=scene.time.rho_inf)
     return background, solids, system
 
 
