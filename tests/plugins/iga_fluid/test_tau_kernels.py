@@ -99,7 +99,7 @@ def test_euler_tau_is_the_inverse_square_root_of_the_supg_matrix(general):
         b1, b2 = np.linalg.solve(a0, a1), np.linalg.solve(a0, a2)
         m = g0 * b1 @ b1 + g1 * b2 @ b2 + f * np.eye(4)
         # componentwise scale |M^(−1/2)| |z| of the Schur twin; the twin itself is good to
-        # ~1e-13 there (checked against 40-digit mpmath when this kernel was written)
+        # 2.4e-13 there (40-digit mpmath: benchmarks/fluid_tau_accuracy.py)
         scale = np.abs(R.inv_sqrt(m)) @ np.abs(z)
         assert np.all(np.abs(out - ref) <= 1e-11 * scale)
         T.euler_tau_apply_into(yi, ti, g0, g1, f, out, s3, t3, twice)
