@@ -131,8 +131,12 @@ def _ratio_table(problem: str, ratios: dict, clock: str = "wall") -> str:
 
 def _interleaved(problem: str, ours_n, theirs_n) -> tuple[list[dict], list[dict]]:
     """Run our variants and PyClaw's resolutions in round-robin order (same load for both)."""
+    import numba
+
     runner = pc.sod if problem == "sod" else pc.explosion
-    ours_jobs = [(n, v) for n in ours_n for v in VARIANTS]
+    # variants that need more threads than numba has here (NUMBA_NUM_THREADS) are left out
+    variants = [v for v in VARIANTS if v[2] <= numba.config.NUMBA_NUM_THREADS]
+    ours_jobs = [(n, v) for n in ours_n for v in variants]
     ours, theirs = [], []
     for job, n_theirs in itertools.zip_longest(ours_jobs, theirs_n):
         if job is not None:
