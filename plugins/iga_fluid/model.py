@@ -334,9 +334,12 @@ class IGAFluid(BackgroundSolver):
         u2 = self._yq[:, 2]
         w = self.qp_weights
         etot = self._thermo_q[:, K.E_INT] + 0.5 * (u1 * u1 + u2 * u2)
-        return {"mass": float(np.dot(w, rho)), "momentum_x": float(np.dot(w, rho * u1)),
-                "momentum_y": float(np.dot(w, rho * u2)), "energy": float(np.dot(w, rho * etot)),
-                "momentum_magnitude": float(np.dot(w, rho * np.hypot(u1, u2)))}
+        # sums, not 1-D np.dot: threaded OpenBLAS ddot on 1e4 entries took ~32 ms on a loaded
+        # 2-core machine against 0.015 ms (docs/benchmarks/fluid.md §3)
+        wr = w * rho
+        return {"mass": float(wr.sum()), "momentum_x": float((wr * u1).sum()),
+                "momentum_y": float((wr * u2).sum()), "energy": float((wr * etot).sum()),
+                "momentum_magnitude": float((wr * np.hypot(u1, u2)).sum())}
 
     # -- evaluation and output ------------------------------------------------------------------
 
