@@ -49,6 +49,17 @@ def _matmul(a, b, out):
 
 
 @njit(cache=True)
+def _rodrigues_factors(nrm, dt):
+    """(sin θ/|ω|, (1 − cos θ)/|ω|²) of Q = exp(ΔtΩ) = I + s₁Ω + s₂Ω², θ = Δt|ω|."""
+    theta = dt * nrm
+    if theta < 1e-8:
+        # series: sin θ/|ω| = Δt(1 − θ²/6), (1 − cos θ)/|ω|² = Δt²(½ − θ²/24); θ² < 1e-16
+        return dt, 0.5 * dt * dt
+    sh = math.sin(0.5 * theta)
+    return math.sin(theta) / nrm, 2.0 * sh * sh / (nrm * nrm)  # 1 − cos θ = 2 sin²(θ/2)
+
+
+@njit(cache=True)
 def _rotation_step(L, dt, v_old, r_old, v_new, r_new, work):
     """One Flanagan–Taylor step at one point; writes V⁺, R⁺ and d = R⁺ᵀ D R⁺ into work[_DH]."""
     D = work[_D]
@@ -101,16 +112,7 @@ def _rotation_step(L, dt, v_old, r_old, v_new, r_new, work):
     om[2, 0] = -o2
     om[2, 1] = o1
     om[2, 2] = 0.0
-    nrm = math.sqrt(o1 * o1 + o2 * o2 + o3 * o3)
-    theta = dt * nrm
-    if theta < 1e-8:
-        # series: sin θ/|ω| = Δt(1 − θ²/6), (1 − cos θ)/|ω|² = Δt²(½ − θ²/24); θ² < 1e-16
-        s1 = dt
-        s2 = 0.5 * dt * dt
-    else:
-        s1 = math.sin(theta) / nrm
-        sh = math.sin(0.5 * theta)
-        s2 = 2.0 * sh * sh / (nrm * nrm)  # 1 − cos θ = 2 sin²(θ/2), no cancellation
+    s1, s2 = _rodrigues_factors(math.sqrt(o1 * o1 + o2 * o2 + o3 * o3), dt)
     _matmul(om, om, t1)
     for i in range(3):
         for j in range(3):
@@ -187,15 +189,7 @@ def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old
     m22 = tr - v[2, 2]
     det = m00 * (m11 * m22) + m01 * (-(m10 * m22))
     o3 = w3 + (m00 * m11 - m01 * m10) * z3 / det
-    nrm = math.sqrt(o3 * o3)
-    theta = dt * nrm
-    if theta < 1e-8:
-        s1 = dt
-        s2 = 0.5 * dt * dt
-    else:
-        s1 = math.sin(theta) / nrm
-        sh = math.sin(0.5 * theta)
-        s2 = 2.0 * sh * sh / (nrm * nrm)
+    s1, s2 = _rodrigues_factors(math.sqrt(o3 * o3), dt)
     q00 = s2 * (-o3 * o3) + 1.0
     q01 = s1 * (-o3)
     q10 = s1 * o3
