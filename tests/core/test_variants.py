@@ -1,59 +1,12 @@
 """Named scene variants: [variants.NAME] override tables applied in order, before --set."""
 
-import attrs
 import pytest
 
 from blastfsi.core.cli import main
 from blastfsi.core.errors import SceneError
-from blastfsi.core.hookspecs import hookimpl
-from blastfsi.core.registry import Component, Registry
 from blastfsi.core.scene import Scene
 
-
-@attrs.frozen
-class BoxConfig:
-    lower: tuple[float, float] = (0.0, 0.0)
-    upper: tuple[float, float] = (1.0, 1.0)
-    cells: int = 4
-
-    def bounds(self):
-        return self.lower, self.upper
-
-
-@attrs.frozen
-class Empty:
-    pass
-
-
-@attrs.frozen
-class PenaltyLike:
-    beta: float = 1.0
-
-
-class FakePlugin:
-    @hookimpl
-    def blastfsi_background_solvers(self):
-        return [Component("background", "box", BoxConfig, None)]
-
-    @hookimpl
-    def blastfsi_solids(self):
-        return [Component("solid", "blob", BoxConfig, None)]
-
-    @hookimpl
-    def blastfsi_materials(self):
-        return [Component("material", "mat", Empty, None)]
-
-    @hookimpl
-    def blastfsi_couplings(self):
-        return [Component("coupling", "pen", PenaltyLike, None),
-                Component("coupling", "tie", Empty, None)]
-
-
-@pytest.fixture(scope="module")
-def reg():
-    r = Registry()
-    r.register(FakePlugin(), name="fake")
-    return r
+# `reg` (conftest.py): config-only components box, blob, mat and the couplings glue (beta) and tie
 
 
 def scene_dict():
@@ -61,7 +14,7 @@ def scene_dict():
             "background": {"type": "box", "upper": [2.0, 2.0], "cells": 4},
             "bodies": [{"name": "b", "solid": {"type": "blob", "lower": [0.5, 0.5]},
                         "material": {"type": "mat"}}],
-            "coupling": {"type": "pen", "beta": 2.0},
+            "coupling": {"type": "glue", "beta": 2.0},
             "time": {"end": 1.0, "dt": 0.1},
             "variants": {
                 "fine": {"background.cells": 16, "bodies.b.solid.cells": 9,
@@ -91,7 +44,7 @@ def test_a_new_component_type_replaces_the_table(reg):
     s = Scene.from_dict(scene_dict(), registry=reg, variants=["tie"])
     assert s.coupling.type == "tie" and s.time.dt == 0.5
     s = Scene.from_dict(scene_dict(), registry=reg, variants=["beta9"])
-    assert s.coupling.type == "pen" and s.coupling.config.beta == 9.0
+    assert s.coupling.type == "glue" and s.coupling.config.beta == 9.0
 
 
 def test_variants_apply_in_order_then_overrides(reg):
