@@ -26,9 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-#: damage from which a point counts as fully damaged: the PD solid's threshold of the normalised
-#: mass loss (paper Eq. 24, ``plugins/pd_solid/model.py`` MASS_LOSS_DAMAGE)
-FULL_DAMAGE = 0.99
+from .damage import FULL_DAMAGE
+
 #: solid point fields shown on the snapshots, first one present with a non-zero value
 SOLID_FIELDS = ("damage", "plastic_strain")
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from .blocks import DtLimit, Tangent
 from .budget import Budget
+from .damage import normalised_mass_loss
 from .interfaces import BUDGET_QUANTITIES, BackgroundSolver, ForegroundSolid, System
 
 
@@ -126,6 +127,8 @@ def solid_integrals(name: str, solid: ForegroundSolid) -> dict[str, float]:
     com = (m[:, None] * solid.positions()).sum(axis=0) / m.sum()
     for i in range(v.shape[1]):
         out[f"{name}_com_{'xyz'[i]}"] = float(com[i])
+    if solid.has_damage:
+        out[f"{name}_mass_loss"] = normalised_mass_loss(m, solid.damage())
     return out
 
 

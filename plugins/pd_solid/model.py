@@ -26,6 +26,7 @@ import numpy as np
 
 from blastfsi.core import debug
 from blastfsi.core.blocks import Block, DtLimit, check_finite
+from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
 from blastfsi.plugins.materials.compat import check_damage_history
@@ -38,8 +39,6 @@ log = logging.getLogger(__name__)
 
 #: a bond with damage at or above this counts as broken
 BROKEN = 1.0 - 1e-12
-#: point damage from which a point counts as lost in the normalised mass loss (paper Eq. 24)
-MASS_LOSS_DAMAGE = 0.99
 #: ρ∞ assumed when no time configuration is given (the project's default)
 DEFAULT_RHO_INF = 0.5
 #: Poisson ratio implied by the bond-based model in plane strain
@@ -446,8 +445,7 @@ class PDSolid(ForegroundSolid):
 
     def mass_loss(self) -> float:
         """Normalised solid mass loss (paper Eq. 24): mass of points with d ≥ 0.99 / total."""
-        lost = self.damage() >= MASS_LOSS_DAMAGE
-        return float(self.masses[lost].sum() / self.masses.sum())
+        return normalised_mass_loss(self.masses, self.damage())
 
     def strain_energy(self) -> float:
         """Stored energy [J/m]: PMB potential, or the accumulated stress work (correspondence)."""

@@ -26,6 +26,7 @@ import scipy.sparse.linalg
 import scipy.spatial
 
 from blastfsi.core.blocks import Block, DtLimit, check_finite
+from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
 from blastfsi.plugins.materials.compat import check_damage_history
@@ -266,8 +267,7 @@ class RKPMSolid(ForegroundSolid):
 
     def mass_loss(self) -> float:
         """Normalised mass loss (paper Eq. 24): mass of nodes with d ≥ 0.99 over the total."""
-        lost = self.damage() >= 0.99
-        return float(self.masses[lost].sum() / self.masses.sum())
+        return normalised_mass_loss(self.masses, self.damage())
 
     def strain_energy(self) -> float:
         """Accumulated stress work Σ_c A_c ∫ P : dF [J/m] (trapezoidal per step)."""
