@@ -111,7 +111,7 @@ class Simulation:
         self._probe_points = (np.array([p.point for p in output.probes], float)
                               if output.probes else None)
         self.wall_time = 0.0
-        self._last_series_step = -1
+        self._last_series_step = self._last_fields_step = -1
 
     # -- state --------------------------------------------------------------------------------
 
@@ -134,7 +134,7 @@ class Simulation:
         state, step, t, _ = read_checkpoint(path)
         self.system.load_state_dict(state)
         self.step_index, self.t = step, t
-        self._last_series_step = step
+        self._last_series_step = self._last_fields_step = step
         self._field_times = [ft for ft in self._field_times if ft > t]
         log.info("restarted from %s at step %d, t = %.6g s", path, step, t)
 
@@ -255,8 +255,9 @@ class Simulation:
         while self._field_times and self.t >= self._field_times[0] * (1 - 1e-12):
             self._field_times.pop(0)
             fields_due = True
-        if fields_due and self._fields is not None:
+        if fields_due and self._fields is not None and self._last_fields_step != self.step_index:
             self._fields.write(self.step_index, self.t, self.background, self.solids)
+            self._last_fields_step = self.step_index
         if (out.checkpoint_every and self.step_index > 0
                 and (self.step_index % out.checkpoint_every == 0 or final)):
             self.checkpoint()

@@ -46,3 +46,20 @@ def test_checkpoint_is_atomic_and_checked(tmp_path):
     bad.write_bytes(b"not hdf5")
     with pytest.raises(CheckpointError, match="bad.h5"):
         read_checkpoint(bad)
+
+
+def test_a_snapshot_due_at_the_end_is_written_once(tmp_path):
+    import meshio
+
+    from blastfsi.core.scene import Scene
+
+    dt = 1e-5
+    scene = Scene.from_dict({"name": "box", "background": {"type": "iga_fluid", "upper": [1, 1],
+                                                          "elements": [4, 4]},
+                             "time": {"end": 3 * dt, "dt": dt},
+                             "output": {"fields_at": [3 * dt]}})
+    Simulation(scene, run_dir=tmp_path / "run").run()
+    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "run" / "fields" / "background.xdmf")) as r:
+        r.read_points_cells()
+        times = [r.read_data(k)[0] for k in range(r.num_steps)]
+    assert times == pytest.approx([0.0, 3 * dt])  # the start and the end, the end once
