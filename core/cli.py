@@ -105,8 +105,10 @@ def _run(args) -> int:
     else:
         shutil.copyfile(args.scene, sim.run_dir / "scene.toml")
     sim.run(progress=not args.no_progress and sys.stderr.isatty())
+    from .memory import peak_rss_mib
+
     print(f"finished {scene.name}: {sim.step_index} steps to t = {sim.t:.6g} s in "
-          f"{sim.wall_time:.1f} s; outputs in {sim.run_dir}")
+          f"{sim.wall_time:.1f} s, peak memory {peak_rss_mib():.0f} MiB; outputs in {sim.run_dir}")
     if args.plot or scene.output.figures:
         from .plotting import plot_run
 

@@ -21,6 +21,7 @@ from .config import to_mapping
 from .errors import BlastFSIError, InstabilityError, SceneError
 from .integrator import GeneralizedAlpha
 from .interfaces import ForegroundSolid, System
+from .memory import peak_rss_mib
 from .outputs import (
     FieldWriter,
     SeriesWriter,
@@ -200,6 +201,7 @@ class Simulation:
         handler = self._open_outputs()
         bar = _progress(self.time_config.end, self.t, progress, out.progress_every)
         start = wallclock.perf_counter()
+        status = "error"
         try:
             if self.step_index == 0:
                 self._write_due(force_fields=True)
@@ -211,6 +213,11 @@ class Simulation:
                                         + (f" ({self.dt_limit.reason})" if self.dt_limit else ""))
                 self._write_due()
             self._write_due(force_fields=True, final=True)
+            status = "done"
+        except InstabilityError as err:
+            status = "unstable"
+            self._record_failure(err)
+            raise
         except BlastFSIError as err:
             self._record_failure(err)
             raise
@@ -218,7 +225,16 @@ class Simulation:
             self.wall_time += wallclock.perf_counter() - start
             bar.close()
             self._close_outputs(handler)
+            self._write_run_record(status)
         return self
+
+    def _write_run_record(self, status: str) -> None:
+        """``run.json``: how the run ended, its steps, wall time and peak memory (this process's
+        peak RSS: the run's, for a process that ran only it, as ``blastfsi run`` does)."""
+        if self.write:
+            write_json(self.run_dir / "run.json", {
+                "status": status, "steps": self.step_index, "t": self.t,
+                "wall_time_s": self.wall_time, "peak_rss_mib": peak_rss_mib()})
 
     def _open_outputs(self):
         if not self.write:

@@ -23,10 +23,10 @@ from pathlib import Path
 import attrs
 
 from ..errors import CheckpointError, InstabilityError, PluginError, SceneError, TimeStepError
+from ..memory import peak_rss_mib, reset_peak_rss
 from ..outputs import latest_checkpoint, read_series, write_json
 from ..scene import Scene
 from ..simulation import Simulation, resolved_scene
-from .memory import peak_rss_mib, reset_peak_rss
 from .qoi import Qoi
 
 log = logging.getLogger(__name__)

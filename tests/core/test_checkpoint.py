@@ -1,5 +1,7 @@
 """Checkpoint/restart gives the bit-identical state of an uninterrupted run."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -63,3 +65,6 @@ def test_a_snapshot_due_at_the_end_is_written_once(tmp_path):
         r.read_points_cells()
         times = [r.read_data(k)[0] for k in range(r.num_steps)]
     assert times == pytest.approx([0.0, 3 * dt])  # the start and the end, the end once
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert record["status"] == "done" and record["steps"] == 3
+    assert 50 < record["peak_rss_mib"] < 4096     # an interpreter with numpy, numba and scipy

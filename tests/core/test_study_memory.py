@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from blastfsi.core.study.memory import peak_rss_mib, reset_peak_rss
+from blastfsi.core.memory import peak_rss_mib, reset_peak_rss
 
 SIZE_MIB = 200  # an allocation well above the noise of the interpreter's own RSS changes
 
