@@ -24,6 +24,8 @@ the implicit generalized-α method.
 
 from __future__ import annotations
 
+import logging
+
 import attrs
 import numpy as np
 
@@ -31,6 +33,8 @@ from . import debug
 from .blocks import Block, Tangent
 from .interfaces import System, TimeIntegrator
 from .linalg import solve_blocks_into
+
+log = logging.getLogger(__name__)
 
 
 @attrs.frozen
@@ -87,13 +91,16 @@ class GeneralizedAlpha(TimeIntegrator):
                 np.copyto(dst, src)
             _predict(block, old, dt, p)
         t_alpha = t + p.alpha_f * dt
-        for _ in range(self.passes):
+        for k in range(self.passes):
             for block in blocks:
                 _set_levels(block, self._old[block.name], p)
             tangents = system.evaluate(t_alpha, dt)
             if self._debug:
                 for block in blocks:
-                    debug.check_block_outputs(block, tangents[block.name])
+                    problem = debug.check_block_outputs(block, tangents[block.name])
+                    if problem:
+                        log.warning("BLASTFSI_DEBUG: %s (pass %d of the step from t = %.6g s)",
+                                    problem, k + 1, t)
             if not system.solve_increments(tangents, dt, p, self._delta):
                 for block in blocks:
                     work = self._lhs_work.setdefault(block.name, {})

@@ -116,3 +116,16 @@ def test_invalid_parameters_rejected():
         GeneralizedAlpha(rho_inf=1.5)
     with pytest.raises(ValueError, match="passes"):
         GeneralizedAlpha(passes=0)
+
+
+def test_debug_check_raises_on_shapes_and_reports_non_finite_values():
+    from blastfsi.core import debug
+    from blastfsi.core.blocks import Block, Tangent
+
+    block = Block("b", order=1, q=[np.zeros((3, 2)), np.zeros((3, 2))])
+    ok = Tangent((np.ones((3, 2)), np.ones((3, 2))))
+    assert debug.check_block_outputs(block, ok) is None
+    block.residual[1, 0] = np.nan          # an unstable state's NaN: reported, not raised
+    assert "node 1, component 0" in debug.check_block_outputs(block, ok)
+    with pytest.raises(AssertionError, match="shape"):
+        debug.check_block_outputs(block, Tangent((np.ones((3, 2)), np.ones((2, 2)))))
