@@ -15,6 +15,9 @@ from pathlib import Path
 import meshio
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run_table import print_run_table  # noqa: E402
+
 
 def last_snapshot(run_dir: Path, body: str = "bar") -> Path:
     return sorted((run_dir / "fields").glob(f"{body}_*.vtu"))[-1]
@@ -38,11 +41,8 @@ def row(label: str, run_dir: Path) -> str:
 
 
 def main(args) -> None:
-    print("| run | snapshot | max ε̄p | mean ε̄p at the 4 corners | mean ε̄p over the bar |")
-    print("|---|---|---|---|---|")
-    for item in args:
-        label, path = item.rsplit("=", 1)
-        print(row(label, Path(path)))
+    print_run_table(["run", "snapshot", "max ε̄p", "mean ε̄p at the 4 corners",
+                     "mean ε̄p over the bar"], row, args)
 
 
 if __name__ == "__main__":

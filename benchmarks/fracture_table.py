@@ -21,6 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run_table import print_run_table  # noqa: E402
+
 from blastfsi.core.plotting import final_shape, fracture_zoom, points_across
 
 #: the ductile block's corner transects, as offsets from its centre [m] (docs/examples.md):
@@ -74,13 +77,10 @@ def row(label: str, run_dir: Path) -> str:
 
 
 def main(args):
-    print("| run | t [µs] | mass loss | fragments (≥ 2 points) | debris points | largest "
-          "fragment (mass fraction) | median fragment | mean fragment speed [m/s] | "
-          "band width at the 4 corners [points per row] |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for item in args:
-        label, path = item.rsplit("=", 1)
-        print(row(label, Path(path)))
+    print_run_table(["run", "t [µs]", "mass loss", "fragments (≥ 2 points)", "debris points",
+                     "largest fragment (mass fraction)", "median fragment",
+                     "mean fragment speed [m/s]", "band width at the 4 corners [points per row]"],
+                    row, args)
 
 
 if __name__ == "__main__":

@@ -12,6 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run_table import print_run_table  # noqa: E402
+
 from blastfsi.core.outputs import read_series
 
 TIMES = (1e-4, 3e-4, 7e-4, 1.5e-3)
@@ -29,12 +32,9 @@ def row(label: str, run_dir: Path) -> str:
 
 
 def main(args):
-    print("| run | bar COM x-displacement [mm] at 0.1 / 0.3 / 0.7 / 1.5 ms | right-wall p [MPa] "
-          "at the same times | x-impulse on the bar [N s/m] | status |")
-    print("|---|---|---|---|---|")
-    for item in args:
-        label, path = item.rsplit("=", 1)
-        print(row(label, Path(path)))
+    print_run_table(["run", "bar COM x-displacement [mm] at 0.1 / 0.3 / 0.7 / 1.5 ms",
+                     "right-wall p [MPa] at the same times", "x-impulse on the bar [N s/m]",
+                     "status"], row, args)
 
 
 if __name__ == "__main__":
