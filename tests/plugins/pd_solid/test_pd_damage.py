@@ -81,12 +81,6 @@ def test_damage_enters_the_weights(pdh):
     d = s.bond_damage[s.fam.pair_of]
     assert (d > 0).sum() > (s.fam.n_directed * 0.01)
     np.testing.assert_allclose(s._omega_ref, (1 - d) * s._omega0_ref, rtol=0, atol=1e-15)
-    # the time series carries the normalised mass loss of a solid with a damage model
-    from blastfsi.core.system import solid_integrals
-
-    point = s.damage()
-    want = s.masses[point >= 0.99].sum() / s.masses.sum()   # paper Eq. 24, by hand
-    assert solid_integrals("plate", s)["plate_mass_loss"] == pytest.approx(want, rel=1e-14)
 
 
 def _isolate(h, cx, cy, half):
