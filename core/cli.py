@@ -105,10 +105,11 @@ def _run(args) -> int:
     else:
         shutil.copyfile(args.scene, sim.run_dir / "scene.toml")
     sim.run(progress=not args.no_progress and sys.stderr.isatty())
-    from .memory import peak_rss_mib
-
+    record = sim.run_record()
+    segments = f" over {record['segments']} segments" if record["segments"] > 1 else ""
     print(f"finished {scene.name}: {sim.step_index} steps to t = {sim.t:.6g} s in "
-          f"{sim.wall_time:.1f} s, peak memory {peak_rss_mib():.0f} MiB; outputs in {sim.run_dir}")
+          f"{record['wall_time_s']:.1f} s{segments}, peak memory {record['peak_rss_mib']:.0f} MiB; "
+          f"outputs in {sim.run_dir}")
     if args.plot or scene.output.figures:
         from .plotting import plot_run
 

@@ -163,8 +163,10 @@ def _flush_xdmf(writer) -> None:
     writer.h5_file.flush()
 
 
-def write_checkpoint(path: Path, state: dict, step: int, t: float, scene_json: str) -> Path:
-    """Write the complete state to ``path`` atomically (temporary file, then rename)."""
+def write_checkpoint(path: Path, state: dict, step: int, t: float, scene_json: str,
+                     run_record: dict | None = None) -> Path:
+    """Write the complete state to ``path`` atomically (temporary file, then rename).
+    ``run_record`` (wall time and peak memory so far) lets a restarted run report its totals."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -174,6 +176,7 @@ def write_checkpoint(path: Path, state: dict, step: int, t: float, scene_json: s
             f.attrs["step"] = int(step)
             f.attrs["time"] = float(t)
             f.attrs["scene"] = scene_json
+            f.attrs["run_record"] = json.dumps(run_record or {})
             grp = f.create_group("state")
             for key, value in state.items():
                 grp.create_dataset(key, data=np.asarray(value))
@@ -195,6 +198,16 @@ def read_checkpoint(path) -> tuple[dict, int, float, str]:
             f["state"].visititems(lambda name, obj: state.__setitem__(name, obj[()])
                                   if isinstance(obj, h5py.Dataset) else None)
             return state, int(f.attrs["step"]), float(f.attrs["time"]), str(f.attrs["scene"])
+    except OSError as err:
+        raise CheckpointError(f"cannot read checkpoint {path}: {err}") from None
+
+
+def read_checkpoint_run_record(path) -> dict:
+    """The wall time and peak memory up to a checkpoint (empty for one written before 2026-12-15,
+    which did not record them)."""
+    try:
+        with h5py.File(Path(path), "r") as f:
+            return json.loads(f.attrs.get("run_record", "{}"))
     except OSError as err:
         raise CheckpointError(f"cannot read checkpoint {path}: {err}") from None
 

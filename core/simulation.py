@@ -27,6 +27,7 @@ from .outputs import (
     SeriesWriter,
     latest_checkpoint,
     read_checkpoint,
+    read_checkpoint_run_record,
     write_checkpoint,
     write_json,
 )
@@ -111,7 +112,10 @@ class Simulation:
         self._field_times = sorted(set(output.fields_at))
         self._probe_points = (np.array([p.point for p in output.probes], float)
                               if output.probes else None)
-        self.wall_time = 0.0
+        self.wall_time = 0.0  # seconds stepped, over every segment of a restarted run
+        self._earlier_peak_rss_mib = 0.0  # the peak memory of the segments before a restart
+        self._segment_start: float | None = None
+        self._segments = 1
         self._last_series_step = self._last_fields_step = -1
 
     # -- state --------------------------------------------------------------------------------
@@ -124,7 +128,7 @@ class Simulation:
         if self._series is not None:
             self._series.flush_h5()
         return write_checkpoint(path, self.state_dict(), self.step_index, self.t,
-                                json.dumps(self.resolved, default=str))
+                                json.dumps(self.resolved, default=str), self.run_record())
 
     def restore(self, path=None) -> None:
         """Load a checkpoint (the newest in the run directory by default) to resume from it."""
@@ -133,6 +137,10 @@ class Simulation:
             if path is None:
                 raise SceneError("", f"no checkpoint in {self.run_dir / 'checkpoints'}")
         state, step, t, _ = read_checkpoint(path)
+        record = read_checkpoint_run_record(path)
+        self.wall_time = float(record.get("wall_time_s", 0.0))
+        self._earlier_peak_rss_mib = float(record.get("peak_rss_mib", 0.0))
+        self._segments = int(record.get("segments", 1)) + 1
         self.system.load_state_dict(state)
         self.step_index, self.t = step, t
         self._last_series_step = self._last_fields_step = step
@@ -200,7 +208,7 @@ class Simulation:
         out = self.output_config
         handler = self._open_outputs()
         bar = _progress(self.time_config.end, self.t, progress, out.progress_every)
-        start = wallclock.perf_counter()
+        self._segment_start = wallclock.perf_counter()
         status = "error"
         try:
             if self.step_index == 0:
@@ -222,19 +230,32 @@ class Simulation:
             self._record_failure(err)
             raise
         finally:
-            self.wall_time += wallclock.perf_counter() - start
+            self.wall_time = self._elapsed()
+            self._segment_start = None
             bar.close()
             self._close_outputs(handler)
             self._write_run_record(status)
         return self
 
+    def _elapsed(self) -> float:
+        """Wall time stepped so far, the running segment included."""
+        running = (wallclock.perf_counter() - self._segment_start
+                   if self._segment_start is not None else 0.0)
+        return self.wall_time + running
+
+    def run_record(self) -> dict:
+        """Wall time and peak memory over every segment of the run (a restarted run's segments
+        each ran in their own process: the peak is the largest of theirs)."""
+        return {"wall_time_s": self._elapsed(), "segments": self._segments,
+                "peak_rss_mib": max(peak_rss_mib(), self._earlier_peak_rss_mib)}
+
     def _write_run_record(self, status: str) -> None:
         """``run.json``: how the run ended, its steps, wall time and peak memory (this process's
-        peak RSS: the run's, for a process that ran only it, as ``blastfsi run`` does)."""
+        peak RSS: the run's, for a process that ran only it, as ``blastfsi run`` does), summed
+        and maximised over the segments of a restarted run."""
         if self.write:
             write_json(self.run_dir / "run.json", {
-                "status": status, "steps": self.step_index, "t": self.t,
-                "wall_time_s": self.wall_time, "peak_rss_mib": peak_rss_mib()})
+                "status": status, "steps": self.step_index, "t": self.t, **self.run_record()})
 
     def _open_outputs(self):
         if not self.write:

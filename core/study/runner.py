@@ -103,6 +103,7 @@ def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
     try:
         sim = _prepare(task, scene, run_dir)
         resumed_from = sim.step_index
+        earlier = sim.run_record()  # the wall time and peak memory of the segments before this
         write_json(run_dir / RUNNING, {"pid": os.getpid(), "host": socket.gethostname()})
         _check_qois(task, scene, list(sim.series_row()))  # before a step is taken
         sim.run()
@@ -119,7 +120,7 @@ def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
     import numba
 
     record = {"run": task.slug, "status": "done", "message": "", "qois": qois,
-              **_measured(start), "steps": sim.step_index, "t_end": sim.t,
+              **_measured(start, earlier), "steps": sim.step_index, "t_end": sim.t,
               "resumed_from_step": resumed_from,
               "variants": list(task.variants), "overrides": list(task.overrides),
               "pid": os.getpid(), "host": socket.gethostname(),
@@ -128,8 +129,11 @@ def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
     return record
 
 
-def _measured(start: float) -> dict:
-    return {"wall_time_s": time.perf_counter() - start, "peak_rss_mib": peak_rss_mib()}
+def _measured(start: float, earlier: dict | None = None) -> dict:
+    """Wall time since ``start`` and peak memory, with those of a resumed run's earlier segments."""
+    earlier = earlier or {"wall_time_s": 0.0, "peak_rss_mib": 0.0}
+    return {"wall_time_s": time.perf_counter() - start + earlier["wall_time_s"],
+            "peak_rss_mib": max(peak_rss_mib(), earlier["peak_rss_mib"])}
 
 
 def _prepare(task: RunTask, scene: Scene, run_dir: Path) -> Simulation:

@@ -68,3 +68,29 @@ def test_a_snapshot_due_at_the_end_is_written_once(tmp_path):
     record = json.loads((tmp_path / "run" / "run.json").read_text())
     assert record["status"] == "done" and record["steps"] == 3
     assert 50 < record["peak_rss_mib"] < 4096     # an interpreter with numpy, numba and scipy
+
+
+def test_a_restarted_run_reports_the_wall_time_and_memory_of_all_its_segments(tmp_path):
+    """run.json of a resumed run sums the wall time of its segments and keeps the largest peak
+    memory: the first segment's record is planted in its checkpoint (1000 s, 5000 MiB, values
+    no real segment of this toy system reaches), so only a restart that reads it passes."""
+    import h5py
+
+    out = OutputConfig(checkpoint_every=10, fields=False)
+    first = Simulation.for_system(SYSTEMS["first_order"](),
+                                  TimeConfig(end=1.0, dt=0.01, max_steps=20), out,
+                                  run_dir=tmp_path)
+    first.run()
+    path = tmp_path / "checkpoints" / "ckpt_00000020.h5"
+    assert 0 < json.loads(h5py.File(path, "r").attrs["run_record"])["wall_time_s"]
+    with h5py.File(path, "r+") as f:
+        f.attrs["run_record"] = json.dumps({"wall_time_s": 1000.0, "peak_rss_mib": 5000.0,
+                                            "segments": 1})
+    resumed = Simulation.for_system(SYSTEMS["first_order"](), TimeConfig(end=1.0, dt=0.01),
+                                    out, run_dir=tmp_path)
+    resumed.restore()
+    resumed.run()
+    record = json.loads((tmp_path / "run.json").read_text())
+    assert record["status"] == "done" and record["steps"] == 100 and record["segments"] == 2
+    assert 1000.0 < record["wall_time_s"] < 1000.0 + 60.0  # 80 toy steps take well under 60 s
+    assert record["peak_rss_mib"] == 5000.0
