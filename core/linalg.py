@@ -16,7 +16,7 @@ def _kernel():
     if _KERNEL is None:
         import numba
 
-        @numba.njit(cache=True)
+        @numba.njit(cache=True, nogil=True)
         def solve_blocks(lhs, rhs, fixed, out):
             n, k = rhs.shape
             a = np.empty((k, k))

@@ -6,6 +6,7 @@ import numpy as np
 
 from blastfsi.core.errors import SceneError
 from blastfsi.core.interfaces import BackgroundSolver, CouplingOperator, ForegroundSolid
+from blastfsi.core.overlap import Overlap
 from blastfsi.core.system import ParticipantSystem
 
 from .transfer import PointTransfer
@@ -20,8 +21,9 @@ class CoupledSystem(ParticipantSystem):
     """
 
     def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
-                 rho_inf: float):
+                 rho_inf: float, overlap: bool = True):
         super().__init__(background, solids, [s.block.name for s in solids], rho_inf)
+        self.overlap = Overlap(overlap)
         self.vel = list(background.velocity_components)
         self.mom = list(background.momentum_rows)
         self.transfers = [PointTransfer(background, name, s.block.shape[0])

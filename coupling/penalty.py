@@ -45,7 +45,7 @@ EXPLICIT_DRAG_LIMIT = 1.9
 
 class PenaltySystem(CoupledSystem):
     def __init__(self, config: PenaltyConfig, background, solids, rho_inf: float):
-        super().__init__(background, solids, rho_inf)
+        super().__init__(background, solids, rho_inf, config.overlap)
         self.config = config
         self.blocks = [background.block] + [s.block for s in solids]
         n_ctrl, n_fields = background.block.shape
@@ -71,34 +71,21 @@ class PenaltySystem(CoupledSystem):
 
     def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
         fluid = self.background
-        tan_f = fluid.residual_into(t, dt)
+        # the fluid's residual runs beside the solids' forces: neither reads what the other writes
+        pending = self.overlap.submit(fluid.residual_into, t, dt)
+        try:
+            tangents = {block: self._solid_residual(i, t, dt)
+                        for i, block in enumerate(self.solid_names)}
+        finally:
+            tan_f = self.overlap.finish(pending)
         res_f = fluid.block.residual
-        vel_f = fluid.block.qa[0][:, self.vel]
         self._fluid_drag[...] = 0.0
-        tangents = {}
-        for i, (solid, tr) in enumerate(zip(self.solids, self.transfers)):
-            tr.update(solid.positions(level=True), t)
-            cv = self._cv[i]
-            np.multiply(self.penalty_coefficient(i, dt), solid.volumes, out=cv)
-            cv[~tr.inside] = 0.0
-            force = self.fsi_force[i]
-            np.subtract(tr.interpolate(vel_f), solid.block.qa[1], out=force)
-            force *= cv[:, None]
-            res_f[:, self.mom] += tr.distribute(force)
+        for i, tr in enumerate(self.transfers):
+            res_f[:, self.mom] += tr.distribute(self.fsi_force[i])
             # Lumped drag derivative on the fluid: row sums of Πᵀ diag(C V) Π = Πᵀ (C V).
-            drag_rows = tr.distribute(cv[:, None])[:, 0]
+            drag_rows = tr.distribute(self._cv[i][:, None])[:, 0]
             for v in self.vel:
                 self._fluid_drag[:, v] += drag_rows
-
-            block = solid.block
-            solid.internal_force_into(t, dt, self._internal[i])
-            np.multiply(self._solid_mass[i], block.qa[2], out=block.residual)
-            block.residual -= self._internal[i]
-            block.residual -= force
-            block.residual[block.fixed] = 0.0
-            self._solid_drag[i][...] = cv[:, None]
-            drag = self._solid_drag[i] if self.config.implicit_drag else None
-            tangents[block.name] = Tangent(by_order=[None, drag, self._solid_mass[i]])
         fluid.constrain(res_f)
         drag_f = self._fluid_drag if self.config.implicit_drag else None
         if tan_f.by_order[0] is not None:
@@ -106,6 +93,28 @@ class PenaltySystem(CoupledSystem):
         tangents[fluid.block.name] = Tangent(by_order=[drag_f, tan_f.by_order[1]])
         self.last_dt = dt
         return tangents
+
+    def _solid_residual(self, i: int, t: float, dt: float) -> Tangent:
+        """Body i's drag force f (``fsi_force``), its residual and tangent; reads only the
+        fluid's unknowns, not its residual."""
+        solid, tr = self.solids[i], self.transfers[i]
+        tr.update(solid.positions(level=True), t)
+        cv = self._cv[i]
+        np.multiply(self.penalty_coefficient(i, dt), solid.volumes, out=cv)
+        cv[~tr.inside] = 0.0
+        force = self.fsi_force[i]
+        np.subtract(tr.interpolate(self.background.block.qa[0][:, self.vel]),
+                    solid.block.qa[1], out=force)
+        force *= cv[:, None]
+        block = solid.block
+        solid.internal_force_into(t, dt, self._internal[i])
+        np.multiply(self._solid_mass[i], block.qa[2], out=block.residual)
+        block.residual -= self._internal[i]
+        block.residual -= force
+        block.residual[block.fixed] = 0.0
+        self._solid_drag[i][...] = cv[:, None]
+        drag = self._solid_drag[i] if self.config.implicit_drag else None
+        return Tangent(by_order=[None, drag, self._solid_mass[i]])
 
     def solve_increments(self, tangents, dt, params, deltas) -> bool:
         """Solve fluid and solids together, condensing the drag (see the module docstring)."""

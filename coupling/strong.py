@@ -45,7 +45,7 @@ from .config import StrongConfig
 
 class StrongSystem(CoupledSystem):
     def __init__(self, config: StrongConfig, background, solids, rho_inf: float):
-        super().__init__(background, solids, rho_inf)
+        super().__init__(background, solids, rho_inf, config.overlap)
         self.config = config
         self.blocks = [background.block]
         n_ctrl, n_fields = background.block.shape
@@ -84,7 +84,12 @@ class StrongSystem(CoupledSystem):
 
     def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
         fluid = self.background
-        tan_f = fluid.residual_into(t, dt)
+        # the fluid's residual runs beside the solids' forces: neither reads what the other writes
+        pending = self.overlap.submit(fluid.residual_into, t, dt)
+        try:
+            points = [self._solid_force(i, t, dt) for i in range(len(self.solids))]
+        finally:
+            tan_f = self.overlap.finish(pending)
         if tan_f.by_order[0] is not None:
             raise NotImplementedError("a background tangent with ∂R/∂Y is not combined yet")
         res = fluid.block.residual
@@ -93,11 +98,7 @@ class StrongSystem(CoupledSystem):
         np.copyto(self._y_eval, fluid.block.q[0])
         self._fict_rate[...] = 0.0
         self._fict_mass[...] = 0.0
-        for i, (solid, tr, old) in enumerate(zip(self.solids, self.transfers, self._old)):
-            self._set_levels(solid, old)
-            x = solid.positions(level=True)
-            tr.update(x, t, gradients=self.config.subtract_fluid)
-            solid.internal_force_into(t, dt, self._internal[i])
+        for i, (solid, tr, x) in enumerate(zip(self.solids, self.transfers, points)):
             r = self.fsi_force[i]
             np.multiply(solid.masses[:, None], solid.block.qa[2], out=r)
             r -= self._internal[i]
@@ -120,6 +121,15 @@ class StrongSystem(CoupledSystem):
         fluid.constrain(res)
         self._dt = dt
         return {fluid.block.name: Tangent(by_order=[None, mass])}
+
+    def _solid_force(self, i: int, t: float, dt: float) -> np.ndarray:
+        """Body i at the α levels: its transfer and internal force; its points (n, d) [m]."""
+        solid = self.solids[i]
+        self._set_levels(solid, self._old[i])
+        x = solid.positions(level=True)
+        self.transfers[i].update(x, t, gradients=self.config.subtract_fluid)
+        solid.internal_force_into(t, dt, self._internal[i])
+        return x
 
     def _add_weak_pressure(self, body: int, tr, volumes, res) -> None:
         """Add Σ_P V_P ∂_i(N_A (p − p_ref))(x_P) to the momentum rows (module docstring)."""

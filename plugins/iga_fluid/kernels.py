@@ -55,7 +55,7 @@ RESIDUAL_CHUNKS = 8
 # B-spline basis
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def find_span(knots, p, n_basis, x):
     """Knot span index s with knots[s] <= x < knots[s+1], p <= s <= n_basis - 1 (binary search).
 
@@ -76,7 +76,7 @@ def find_span(knots, p, n_basis, x):
     return lo
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def basis_d1_into(knots, p, span, x, out_n, out_dn, work):
     """Values and first derivatives of the p + 1 B-splines non-zero on ``span`` at ``x``.
 
@@ -107,7 +107,7 @@ def basis_d1_into(knots, p, span, x, out_n, out_dn, work):
         out_dn[a] = p * d
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def basis_2d_at_points_into(knots_x, knots_y, p, nbx, nby, weights, rational, points,
                             want_grad, out_idx, out_val, out_grad, out_inside):
     """Tensor-product (optionally rational) basis at points (m, 2) [m], local order a = ax+(p+1)ay.
@@ -174,7 +174,7 @@ def basis_2d_at_points_into(knots_x, knots_y, p, nbx, nby, weights, rational, po
                     out_grad[k, a, 1] = (out_grad[k, a, 1] - r * wdy) * inv
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def interpolate_points_into(field, idx, val, out):
     """Field (n_ctrl, k) at points: out[m, :] = Σ_a val[m, a] field[idx[m, a], :]."""
     m, nloc = idx.shape
@@ -187,7 +187,7 @@ def interpolate_points_into(field, idx, val, out):
             out[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
     """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q."""
     nel, nloc = elem_ctrl.shape
@@ -210,7 +210,7 @@ def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
 # gas
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
     """Ideal-gas thermodynamic table (n, 7) from pressure p (n,) [Pa] and temperature T (n,) [K]."""
     for i in range(p.shape[0]):
@@ -228,7 +228,7 @@ def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
 # small dense linear algebra (4×4, on preallocated scratch)
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def euler_matrices_into(y, th, a0, a1, a2):
     """A0 = ∂U/∂Y and A_i = ∂F_i/∂Y (4×4) at one point, for any gas given by its table row ``th``.
 
@@ -284,7 +284,7 @@ def euler_matrices_into(y, th, a0, a1, a2):
     a2[3, 0] += u2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def inv4_into(a, out, work):
     """Inverse of a 4×4 matrix by Gauss–Jordan elimination with partial pivoting.
 
@@ -324,7 +324,7 @@ def inv4_into(a, out, work):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def matmul4_into(a, b, out):
     """out = a @ b for 4×4 matrices (out must not alias a or b)."""
     for r in range(4):
@@ -335,7 +335,7 @@ def matmul4_into(a, b, out):
             out[r, c] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def inv_sqrt_db_into(m, iters, out, yk, zk, yinv, zinv, work):
     """M^(−1/2) of a 4×4 matrix with real positive eigenvalues by Denman–Beavers iteration.
 
@@ -377,7 +377,7 @@ def inv_sqrt_db_into(m, iters, out, yk, zk, yinv, zinv, work):
             out[r, c] = zk[r, c] * s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def viscous_matrices_into(u1, u2, mu, kappa, kmat):
     """K_ij (2, 2, 4, 4) with K_ij Y_,j = F_i^diff (formulation-notes §a.2; λ = −2μ/3)."""
     lam = -2.0 * mu / 3.0
@@ -411,7 +411,7 @@ def viscous_matrices_into(u1, u2, mu, kappa, kmat):
     kmat[1, 1, 3, 3] = kappa
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def viscous_flux_into(gy, u1, u2, mu, kappa, fd):
     """F_i^diff (2, 4) from ∇Y (4, 2) at velocity (u1, u2): Stokes stress (λ = −2μ/3), its work,
     heat conduction κ∇T; equal to Σ_j K_ij Y_,j of :func:`viscous_matrices_into`."""
@@ -434,7 +434,7 @@ def viscous_flux_into(gy, u1, u2, mu, kappa, fd):
 # the residual (hot loop)
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G,
                         thermo_q, yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
                         cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
@@ -477,7 +477,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                                    out_nu)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystate, ydot,
                            elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q, yref, mu,
                            kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
@@ -726,7 +726,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                         out_m[c, r, k] += me[a, r, k]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def point_residual_into(ystate, ydot, idx, val, grad, weights, thermo_p, mu, kappa, free,
                         out_r, out_m):
     """Add the Galerkin residual and lumped ∫N_A A0 integrated on weighted points.
@@ -780,7 +780,7 @@ def point_residual_into(ystate, ydot, idx, val, grad, weights, thermo_p, mu, kap
                     out_m[c, r, k] += wn * a0[r, k]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_frac, iters,
                        free, out_r):
     """Add the weak characteristic (far-field) boundary term ∫_Γ N_A A0 B⁻ (Y_ext − Y) dΓ.
@@ -854,7 +854,7 @@ def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_f
                 out_r[c, r] += free[c, r] * wn * flux[r]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u, out_rate):
     """Conservative rate of U at quadrature points from the generalized-α relation on U.
 
@@ -881,7 +881,7 @@ def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u,
 # checks and limits
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def max_wave_speed(ystate, thermo):
     """max over points of |u| + c (m/s); NaN if any entry is not finite."""
     best = 0.0
@@ -894,7 +894,7 @@ def max_wave_speed(ystate, thermo):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def first_bad_point(ystate, thermo):
     """(index, code) of the first control point with a bad state, or (−1, 0).
 

@@ -29,7 +29,7 @@ from numba import njit
 _RHO, _E_INT, _RHO_P, _RHO_T, _RHOE_P, _RHOE_T = 0, 1, 2, 3, 4, 5
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _density_energy_solve(th, r0, r3):
     """(x0, x3) with ρ_p x0 + ρ_T x3 = r0 and (ρe)_p x0 + (ρe)_T x3 = r3 (the p, T block of A0
     once the velocity rows are eliminated)."""
@@ -38,7 +38,7 @@ def _density_energy_solve(th, r0, r3):
             (th[_RHO_P] * r3 - th[_RHOE_P] * r0) / det)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def a0_solve_into(y, th, r, out):
     """out = A0⁻¹ r for A0 = ∂U/∂Y at state ``y`` (4,) with gas table row ``th``.
 
@@ -56,7 +56,7 @@ def a0_solve_into(y, th, r, out):
     out[2] = x2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def sym3_inv_sqrt_apply_into(s, t, out):
     """out = S^(−1/2) t for a symmetric positive definite 3×3 ``s`` (upper triangle read).
 
@@ -110,7 +110,7 @@ def sym3_inv_sqrt_apply_into(s, t, out):
     out[2] = f1 * t[2] + f12 * v2 + f123 * w2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def euler_tau_apply_into(y, th, g0, g1, four_over_dt2, z, s3, t3, out):
     """out = M_Y^(−1/2) z, M_Y = g0 B_1² + g1 B_2² + ``four_over_dt2`` I (Euler, any gas).
 

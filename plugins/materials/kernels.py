@@ -28,7 +28,7 @@ from numba import njit
 _L, _D, _OM, _Q, _DH, _S, _T1, _T2 = range(8)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _embed(vel_grad, k, d, out):
     for i in range(3):
         for j in range(3):
@@ -38,7 +38,7 @@ def _embed(vel_grad, k, d, out):
             out[i, j] = vel_grad[k, i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _matmul(a, b, out):
     for i in range(3):
         for j in range(3):
@@ -48,7 +48,7 @@ def _matmul(a, b, out):
             out[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rodrigues_factors(nrm, dt):
     """(sin θ/|ω|, (1 − cos θ)/|ω|²) of Q = exp(ΔtΩ) = I + s₁Ω + s₂Ω², θ = Δt|ω|."""
     theta = dt * nrm
@@ -59,7 +59,7 @@ def _rodrigues_factors(nrm, dt):
     return math.sin(theta) / nrm, 2.0 * sh * sh / (nrm * nrm)  # 1 − cos θ = 2 sin²(θ/2)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rotation_step(L, dt, v_old, r_old, v_new, r_new, work):
     """One Flanagan–Taylor step at one point; writes V⁺, R⁺ and d = R⁺ᵀ D R⁺ into work[_DH]."""
     D = work[_D]
@@ -136,7 +136,7 @@ def _rotation_step(L, dt, v_old, r_old, v_new, r_new, work):
             dh[i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rotate_out(r, s_hat, out, k, t1):
     """out[k] = R σ̂ Rᵀ."""
     _matmul(r, s_hat, t1)
@@ -148,7 +148,7 @@ def _rotate_out(r, s_hat, out, k, t1):
             out[k, i, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _elastic_trial(s_old, dh, dt, lam, mu, s_new):
     tr = dh[0, 0] + dh[1, 1] + dh[2, 2]
     for i in range(3):
@@ -157,13 +157,13 @@ def _elastic_trial(s_old, dh, dt, lam, mu, s_new):
         s_new[i, i] += dt * lam * tr
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _is_plane(m, k):
     """m[k] (3×3) has the plane-strain form: no in-plane/out-of-plane coupling entries."""
     return m[k, 0, 2] == 0.0 and m[k, 1, 2] == 0.0 and m[k, 2, 0] == 0.0 and m[k, 2, 1] == 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
                  stress_new, stretch_new, rotation_new):
     """The steps of ``_rotation_step`` + ``_elastic_trial`` for a plane-strain point.
@@ -233,7 +233,7 @@ def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old
     sn[2, 1] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _plane_rotate_out(r, s_hat, out, k):
     """out[k] = R σ̂ Rᵀ for a planar R and σ̂ (same operation order as ``_rotate_out``)."""
     t00 = r[0, 0] * s_hat[0, 0] + r[0, 1] * s_hat[1, 0]
@@ -251,14 +251,14 @@ def _plane_rotate_out(r, s_hat, out, k):
     out[k, 2, 1] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _plane_history(k, stress_old, stretch_old, rotation_old):
     return (_is_plane(stress_old, k) and _is_plane(stretch_old, k)
             and _is_plane(rotation_old, k) and stretch_old[k, 2, 2] == 1.0
             and rotation_old[k, 2, 2] == 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
                             stress_new, stretch_new, rotation_new, cauchy_out, work):
     """Hypoelastic linear elasticity (Lamé λ, μ [Pa]) in the unrotated frame, n points."""
@@ -278,18 +278,18 @@ def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rota
         _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def yield_stress(eqps, sy0, hard, ssat, rate):
     """σ_y(ε̄p) = σ_y0 + (σ_sat − σ_y0)(1 − e^{−δ ε̄p}) + H ε̄p (linear: σ_sat = σ_y0)."""
     return sy0 + (ssat - sy0) * (1.0 - math.exp(-rate * eqps)) + hard * eqps
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _yield_slope(eqps, sy0, hard, ssat, rate):
     return (ssat - sy0) * rate * math.exp(-rate * eqps) + hard
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def radial_return(s, eqps_old, lam, mu, sy0, hard, ssat, rate, tol, max_iter):
     """Return-map the trial unrotated stress ``s`` (3×3, in place); the new ε̄p."""
     p = (s[0, 0] + s[1, 1] + s[2, 2]) / 3.0
@@ -319,7 +319,7 @@ def radial_return(s, eqps_old, lam, mu, sy0, hard, ssat, rate, tol, max_iter):
     return eqps_old + dgam
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def j2_update_into(vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
                    stress_old, stretch_old, rotation_old, eqps_old,
                    stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work):
@@ -344,7 +344,7 @@ def j2_update_into(vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
         _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def ramp(r, r_th, r_cr):
     """0 for r ≤ r_th, 1 for r ≥ r_cr, linear in between."""
     if r <= r_th:
@@ -354,14 +354,14 @@ def ramp(r, r_th, r_cr):
     return (r - r_th) / (r_cr - r_th)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def ductile_damage_into(eqps, eps_th, eps_cr, damage_old, damage_new):
     """d⁺ = max(d, ramp(ε̄p; ε_th, ε_cr)) (formulation-notes §d.3)."""
     for k in range(eqps.shape[0]):
         damage_new[k] = max(damage_old[k], ramp(eqps[k], eps_th, eps_cr))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def principal_extremes(s):
     """(largest, smallest) eigenvalue of the symmetric 3×3 ``s``.
 
@@ -393,7 +393,7 @@ def principal_extremes(s):
     return e1, e3
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def brittle_damage_into(cauchy, sigma_t, r_th, r_cr, use_compression, sigma_c, damage_old,
                         damage_new):
     """d⁺ = max(d, ramp(σ_max/σ_t), ramp(−σ_min/σ_c)) (formulation-notes §d.4).

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def cubic_bspline(z):
     """φ(z) = 1 − 6z² + 6z³ (z ≤ ½), 2(1 − z)³ (½ < z ≤ 1), 0 beyond; z ≥ 0."""
     if z <= 0.5:
@@ -31,14 +31,14 @@ def cubic_bspline(z):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def kernel_weight(z1, z2, rect):
     if rect:
         return cubic_bspline(abs(z1)) * cubic_bspline(abs(z2))
     return cubic_bspline(math.sqrt(z1 * z1 + z2 * z2))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _basis(z1, z2, k, out):
     out[0] = 1.0
     out[1] = z1
@@ -49,7 +49,7 @@ def _basis(z1, z2, k, out):
         out[5] = z2 * z2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rk_values_into(points, nodes, offsets, nbr, a, rect, k, out, cond_out):
     """Ψ_I(x_p) for every (p, I) pair of the CSR lists into ``out`` (nnz,).
 
@@ -107,7 +107,7 @@ def rk_values_into(points, nodes, offsets, nbr, a, rect, k, out, cond_out):
             out[e] = s * w
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def kinematics_into(offsets, nbr, grad, disp, F, jac):
     """Per cell: F = I + Σ_I d_I ⊗ b̃_I(c) and J = det F (2D)."""
     nc = offsets.shape[0] - 1
@@ -131,7 +131,7 @@ def kinematics_into(offsets, nbr, grad, disp, F, jac):
         F[c, 1, 1] = f11
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def piola_into(F, jac, cauchy, scale, piola):
     """P = s J σ F⁻ᵀ per cell (2×2 in-plane part), s = 1 − d the stress degradation."""
     nc = F.shape[0]
@@ -153,7 +153,7 @@ def piola_into(F, jac, cauchy, scale, piola):
         piola[c, 1, 1] = f * (s10 * i10 + s11 * i11)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def force_into(offsets, nbr, grad, area, piola, out):
     """Internal force f_I = −Σ_c A_c P_c b̃_I(c) (n, 2), overwriting ``out``."""
     for i in range(out.shape[0]):
@@ -174,7 +174,7 @@ def force_into(offsets, nbr, grad, area, piola, out):
             out[node, 1] -= a * (p10 * b0 + p11 * b1)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def interpolate_into(offsets, nbr, values, coef, out):
     """u(x_p) = Σ_I Ψ_I(x_p) d_I for CSR shape-function values (m, k) ← coef (n, k)."""
     m = offsets.shape[0] - 1
@@ -187,7 +187,7 @@ def interpolate_into(offsets, nbr, values, coef, out):
             out[p, j] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def incremental_gradient_into(F_new, F_old, dt, out):
     """L = (F_new − F_old) F_mid⁻¹ / Δt with F_mid = ½(F_new + F_old) (midpoint rule), per cell.
 
