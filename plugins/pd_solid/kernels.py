@@ -27,7 +27,7 @@ _CHUNKS = 64
 _JACOBI_SWEEPS = 40
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def cubic_spline(z):
     """Cubic B-spline φ(z), φ(0) = 1, support |z| ≤ 1 (notes §c.1)."""
     z = abs(z)
@@ -39,14 +39,14 @@ def cubic_spline(z):
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _kernel(y0, y1, delta, rect):
     if rect:
         return cubic_spline(y0 / delta) * cubic_spline(y1 / delta)
     return cubic_spline(math.sqrt(y0 * y0 + y1 * y1) / delta)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def kernel_weights_into(x, offsets, nbr, pair_of, damage, delta, rect, omega0_out, omega_out):
     """ω⁰_b = φ(y_b) and ω_b = (1 − d_p) φ(y_b) for every directed bond, y_b = x_j − x_i.
 
@@ -61,7 +61,7 @@ def kernel_weights_into(x, offsets, nbr, pair_of, damage, delta, rect, omega0_ou
             omega_out[b] = (1.0 - damage[pair_of[b]]) * w
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def shape_mass_into(omega, vol, offsets, nbr, out):
     """m_i = Σ_j ω_ij V_j (notes §c.4)."""
     n = offsets.shape[0] - 1
@@ -72,7 +72,7 @@ def shape_mass_into(omega, vol, offsets, nbr, out):
         out[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _basis(y0, y1, delta, k, q):
     """Scaled monomials Q(ξ) without a constant: [ξ1, ξ2, ξ1², ξ1ξ2, ξ2²]/δ^deg (k = 2 or 5)."""
     a = y0 / delta
@@ -85,7 +85,7 @@ def _basis(y0, y1, delta, k, q):
         q[4] = c * c
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def sym_eig_into(a, v, k):
     """Cyclic Jacobi eigen-decomposition of the symmetric k×k matrix ``a`` in place.
 
@@ -136,7 +136,92 @@ def sym_eig_into(a, v, k):
                     v[r, q] = s * vrp + c * vrq
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True)
+def _spd_inverse_rows(m, k, lower, minv):
+    """Rows 0–1 of M⁻¹ into ``minv`` (2, k) by Cholesky; True when that certifies full rank.
+
+    ``lower`` (k, k) is scratch for L⁻¹ (M = L Lᵀ, so M⁻¹ = L⁻ᵀ L⁻¹). Every eigenvalue λ of M
+    satisfies λ ≥ 1/tr(M⁻¹), so 1/tr(M⁻¹) returned in ``minv``'s place is checked by the caller
+    against the truncation tolerance: above it, the truncated pseudo-inverse is the inverse. False
+    when a pivot is not positive (the eigen path then decides the rank).
+    """
+    for r in range(k):
+        for s in range(r + 1):
+            acc = m[r, s]
+            for t in range(s):
+                acc -= lower[r, t] * lower[s, t]
+            if r == s:
+                if acc <= 0.0:
+                    return False, 0.0
+                lower[r, r] = math.sqrt(acc)
+            else:
+                lower[r, s] = acc / lower[s, s]
+    # L⁻¹ in place, column by column (lower triangular)
+    for s in range(k):
+        lower[s, s] = 1.0 / lower[s, s]
+        for r in range(s + 1, k):
+            acc = 0.0
+            for t in range(s, r):
+                acc -= lower[r, t] * lower[t, s]
+            lower[r, s] = acc / lower[r, r]
+        for r in range(s):
+            lower[r, s] = 0.0
+    trace = 0.0
+    for r in range(k):
+        d = 0.0
+        for t in range(r, k):
+            d += lower[t, r] * lower[t, r]
+        trace += d
+    for r in range(2):
+        for s in range(k):
+            acc = 0.0
+            for t in range(max(r, s), k):
+                acc += lower[t, r] * lower[t, s]
+            minv[r, s] = acc
+    return True, 1.0 / trace
+
+
+@njit(cache=True, nogil=True)
+def _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv):
+    """Rows 0–1 of the truncated pseudo-inverse of M (destroyed) into ``pinv``; the rank kept.
+
+    Where M has fewer than k eigenvalues above ``tol`` the linear basis's 2×2 block
+    (l00, l01, l11), itself truncated, is used instead (see ``rk_gradient_weights_into``).
+    """
+    sym_eig_into(m, v, k)
+    rank = 0
+    for r in range(2):
+        for s in range(k):
+            pinv[r, s] = 0.0
+    for e in range(k):
+        if m[e, e] > tol:
+            rank += 1
+    if rank == k:
+        for e in range(k):
+            lam = m[e, e]
+            for r in range(2):
+                for s in range(k):
+                    pinv[r, s] += v[r, e] * v[s, e] / lam
+        return rank
+    # rank-deficient family: fall back to the linear basis (the top-left 2×2 block of M),
+    # truncated in turn; keeps linear consistency where it can be had
+    m2[0, 0] = l00
+    m2[0, 1] = l01
+    m2[1, 0] = l01
+    m2[1, 1] = l11
+    sym_eig_into(m2, v2, 2)
+    rank = 0
+    for e in range(2):
+        lam = m2[e, e]
+        if lam > tol:
+            rank += 1
+            for r in range(2):
+                for s in range(2):
+                    pinv[r, s] += v2[r, e] * v2[s, e] / lam
+    return rank
+
+
+@njit(cache=True, nogil=True, parallel=True)
 def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi_out, rank_out):
     """RK gradient weights φ_b (n_dir, 2) with linear (order 1) or quadratic (order 2) consistency.
 
@@ -175,36 +260,13 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
             l00 = m[0, 0]
             l01 = m[0, 1]
             l11 = m[1, 1]
-            sym_eig_into(m, v, k)
-            rank = 0
-            for r in range(2):
-                for s in range(k):
-                    pinv[r, s] = 0.0
-            for e in range(k):
-                if m[e, e] > tol:
-                    rank += 1
-            if rank == k:
-                for e in range(k):
-                    lam = m[e, e]
-                    for r in range(2):
-                        for s in range(k):
-                            pinv[r, s] += v[r, e] * v[s, e] / lam
+            # a sound family (nearly all of them): the inverse by Cholesky, about 5× cheaper
+            # than the eigen-decomposition, whose truncation would keep every eigenvalue
+            sound, lam_bound = _spd_inverse_rows(m, k, v, pinv)
+            if sound and lam_bound > tol:
+                rank = k
             else:
-                # rank-deficient family: fall back to the linear basis (the top-left 2×2 block
-                # of M), truncated in turn; keeps linear consistency where it can be had
-                m2[0, 0] = l00
-                m2[0, 1] = l01
-                m2[1, 0] = l01
-                m2[1, 1] = l11
-                sym_eig_into(m2, v2, 2)
-                rank = 0
-                for e in range(2):
-                    lam = m2[e, e]
-                    if lam > tol:
-                        rank += 1
-                        for r in range(2):
-                            for s in range(2):
-                                pinv[r, s] += v2[r, e] * v2[s, e] / lam
+                rank = _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv)
             rank_out[i] = rank
             for b in range(offsets[i], offsets[i + 1]):
                 j = nbr[b]
@@ -217,7 +279,7 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
                     phi_out[b, r] = w * acc
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
     """G_i = Σ_j (u_j − u_i) ⊗ φ_ij V_j (n, 2, 2): F_i from positions, Ḟ_i or L_i from
     velocities."""
@@ -242,7 +304,7 @@ def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
         out[i, 1, 1] = g11
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def bond_gradient_into(values, x, pairs, g_node, out):
     """Bond-associative gradient per pair (notes §c.3).
 
@@ -267,7 +329,7 @@ def bond_gradient_into(values, x, pairs, g_node, out):
         out[p, 1, 1] = a11 + r1 * y1 * inv
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def tl_velocity_gradient_into(f, fdot, l_out, j_out):
     """L = Ḟ F⁻¹ and J = det F per pair (2×2, plane strain F₃₃ = 1)."""
     npair = f.shape[0]
@@ -284,7 +346,7 @@ def tl_velocity_gradient_into(f, fdot, l_out, j_out):
             l_out[p, r, 1] = fdot[p, r, 0] * i01 + fdot[p, r, 1] * i11
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def midpoint_rate_into(g, c, dt, out):
     """Velocity gradient of the step from an increment gradient (Hughes–Winget midpoint).
 
@@ -313,7 +375,7 @@ def midpoint_rate_into(g, c, dt, out):
             out[p, r, 1] = (g0 * i01 + g1 * i11) * inv_dt
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def jacobian_ratio_into(g, alpha, rank, out):
     """J_{n+1}/J_n = det(I + (1 − α) G) / det(I − α G) per point, G = ∂Δd/∂x_α (n, 2, 2).
 
@@ -331,7 +393,7 @@ def jacobian_ratio_into(g, alpha, rank, out):
         out[i] = num / den
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def level_stress_into(cauchy_old, cauchy_new, alpha, out):
     """In-plane Cauchy stress at the α-level, σ_n + α (σ_{n+1} − σ_n), per pair (n_pairs, 2, 2).
 
@@ -347,7 +409,7 @@ def level_stress_into(cauchy_old, cauchy_new, alpha, out):
                 out[p, a, b] = o + alpha * (cauchy_new[p, a, b] - o)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def piola_into(cauchy, f, jac, out):
     """First Piola–Kirchhoff stress P = J σ F⁻ᵀ per pair (in-plane block; plane strain).
 
@@ -372,7 +434,7 @@ def piola_into(cauchy, f, jac, out):
         out[p, 1, 1] = det * (s10 * t01 + s11 * t11)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work, out):
     """Bond-associative correspondence force per point (n, 2) [N] (notes §c.4).
 
@@ -444,7 +506,7 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
         out[i, 1] = vol[i] * f1
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
     """Bond-based PMB force per point (n, 2) [N]: f_i = V_i Σ_j c μ_b s_b ŷ_b V_j.
 
@@ -472,7 +534,7 @@ def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
         out[i, 1] = c * vol[i] * f1
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, jac):
     """Σ_p C_p J_p ½(σ_n + σ_{n+1}) : L_p, C_p = V_i V_j ω_p (1/m_i + 1/m_j) [W/m].
 
@@ -498,7 +560,7 @@ def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, j
     return total
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def pair_stretch_into(x, pairs, length, out):
     """Bond stretch s_p = |y_p|/|ξ_p| − 1 per pair."""
     npair = pairs.shape[0]
@@ -510,7 +572,7 @@ def pair_stretch_into(x, pairs, length, out):
         out[p] = math.sqrt(y0 * y0 + y1 * y1) / length[p] - 1.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def point_average_into(omega0, vol, offsets, nbr, pair_of, values, m0, out):
     """Kernel-weighted point average of a per-pair scalar: Σ_j ω⁰_ij v_p V_j / m⁰_i."""
     n = offsets.shape[0] - 1
@@ -521,7 +583,7 @@ def point_average_into(omega0, vol, offsets, nbr, pair_of, values, m0, out):
         out[i] = s / m0[i] if m0[i] > 0.0 else 0.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def broken_fraction_into(offsets, pair_of, damage, threshold, out):
     """Fraction of each point's bonds with damage ≥ threshold (1 for a point without bonds)."""
     n = offsets.shape[0] - 1
