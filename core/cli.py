@@ -92,6 +92,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("blastfsi: interrupted; outputs written so far are kept", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (``blastfsi check ... | head``): not an error
+        sys.stdout = None  # nothing more to flush into the closed pipe at exit
+        return 0
 
 
 def _run(args) -> int:

@@ -83,3 +83,19 @@ def test_cli_check_applies_variants(tmp_path, capsys):
     assert "'box-fine' is valid" in out and "variants: fine" in out
     assert "shape (100, 4)" in out                     # (8 + 2)² quadratic control points
     assert main(["check", str(path), "--variant", "coarse"]) == 2
+
+
+def test_cli_output_into_a_closed_pipe_is_not_a_traceback(tmp_path):
+    """``blastfsi check SCENE | head -1``: the reader closes the pipe before the summary ends."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "box.toml"
+    path.write_text('name = "box"\n[background]\ntype = "iga_fluid"\nupper = [1.0, 1.0]\n'
+                    'elements = [4, 4]\n[time]\nend = 1e-3\n')
+    proc = subprocess.Popen([sys.executable, "-c", "from blastfsi.core.cli import main; "
+                             "import sys; sys.exit(main(sys.argv[1:]))", "check", str(path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()                               # the reader is gone before any output
+    err = proc.stderr.read().decode()
+    assert proc.wait() == 0 and "Traceback" not in err, err
