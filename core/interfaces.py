@@ -125,6 +125,9 @@ class BackgroundSolver(Checkpointable):
     velocity_components: tuple[int, ...]
     #: residual rows of the momentum equations (length d), where couplings add forces
     momentum_rows: tuple[int, ...]
+    #: residual row of the total-energy equation, where a coupling adds the power of its forces
+    #: (None: the background has no energy equation)
+    energy_row: int | None = None
     #: column of ``block`` holding the pressure [Pa] (a strong coupling needs the fluid traction)
     pressure_component: int
     #: (n_ctrl, d) control-point locations (Greville abscissae for B-splines) [m]: a linear

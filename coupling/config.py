@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import attrs
 
 from blastfsi.core.config import in_range, positive
@@ -31,6 +33,14 @@ class PenaltyConfig:
                "the fictitious fluid stable); false is the plain explicit treatment"})
     spacing: float | None = attrs.field(default=None, validator=positive, metadata={
         "units": "m", "doc": "h in C_pen; default: each solid's point spacing"})
+    energy_exchange: Literal["none", "conservative", "kinetic"] = attrs.field(
+        default="none", metadata={"doc": (
+            "what the drag puts into the fluid's energy equation: none (the paper's Eq. 21, "
+            "momentum only: the drag's work on the gas comes out of its internal energy); "
+            "conservative (−f·v^s, the power the solid receives: total energy is conserved and "
+            "the dissipation C|v^f − v^s|² heats the gas, the fictitious gas included); kinetic "
+            "(−f·v^f, the drag's work on the gas: its internal energy is left alone and the "
+            "dissipation is dropped)")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={

@@ -25,7 +25,18 @@ cross terms −Σ k (Δv^s + Π Δv^f) of the last pass: measured 10 % of the ex
 200 steps of a blast-loaded plate with 3 passes, 2 % with 6.
 
 The quadrature weight is the reference volume V_P; the force acts on the momentum rows only, as
-in the paper (Ỹ has no p, T slots).
+in the paper (Ỹ has no p, T slots). Then the drag changes the fluid's momentum but not its total
+energy, so its work on the gas, −f·v^f, comes out of the gas's internal energy, and the solid's
+gain f·v^s is made from nothing. ``energy_exchange`` adds to the energy row either the power the
+drag gives the solid (``conservative``: total energy is conserved, the gas is heated by the
+dissipation C|v^f − v^s|² V) or its work on the gas (``kinetic``: the gas's internal energy is
+left alone, the dissipation is dropped)::
+
+    R_A^energy += Σ_P N_A(x_P) f_P·v_P,    v = v^s (conservative) or v^f (kinetic)
+
+Measured in docs/verification/coupling.md §6: debris at km/s dragging gas (the brittle cylinder's
+plain penalty) drains the gas's internal energy to a negative pressure in the paper's form; the
+conservative form heats the fictitious gas under the ring until a point inverts.
 """
 
 from __future__ import annotations
@@ -33,7 +44,7 @@ from __future__ import annotations
 import numpy as np
 
 from blastfsi.core.blocks import DtLimit, Tangent
-from blastfsi.core.errors import InstabilityError
+from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.integrator import solve_lumped_into
 
 from .base import CoupledSystem, CouplingBase
@@ -46,6 +57,10 @@ EXPLICIT_DRAG_LIMIT = 1.9
 class PenaltySystem(CoupledSystem):
     def __init__(self, config: PenaltyConfig, background, solids, rho_inf: float):
         super().__init__(background, solids, rho_inf, config.overlap)
+        if config.energy_exchange != "none" and background.energy_row is None:
+            raise SceneError("coupling.energy_exchange", f"the background "
+                             f"{type(background).__name__} has no energy equation to exchange with",
+                             hint='set coupling.energy_exchange = "none"')
         self.config = config
         self.blocks = [background.block] + [s.block for s in solids]
         n_ctrl, n_fields = background.block.shape
@@ -54,6 +69,7 @@ class PenaltySystem(CoupledSystem):
         self._solid_drag = [np.zeros(s.block.shape) for s in solids]
         self._internal = [np.zeros(s.block.shape) for s in solids]
         self._cv = [np.zeros(s.block.shape[0]) for s in solids]
+        self._fluid_velocity = [np.zeros(s.block.shape) for s in solids]  # Π v^f at the points
         self._spacing = [config.spacing or s.spacing for s in solids]
         self.last_dt = None
         self._drag_limit: DtLimit | None = None
@@ -80,8 +96,14 @@ class PenaltySystem(CoupledSystem):
             tan_f = self.overlap.finish(pending)
         res_f = fluid.block.residual
         self._fluid_drag[...] = 0.0
+        exchange = self.config.energy_exchange
         for i, tr in enumerate(self.transfers):
             res_f[:, self.mom] += tr.distribute(self.fsi_force[i])
+            if exchange != "none":  # the power of −f on the gas, at the solid's or gas's velocity
+                v = (self.solids[i].block.qa[1] if exchange == "conservative"
+                     else self._fluid_velocity[i])
+                power = np.einsum("pd,pd->p", self.fsi_force[i], v)
+                res_f[:, self.background.energy_row] += tr.distribute(power[:, None])[:, 0]
             # Lumped drag derivative on the fluid: row sums of Πᵀ diag(C V) Π = Πᵀ (C V).
             drag_rows = tr.distribute(self._cv[i][:, None])[:, 0]
             for v in self.vel:
@@ -103,8 +125,9 @@ class PenaltySystem(CoupledSystem):
         np.multiply(self.penalty_coefficient(i, dt), solid.volumes, out=cv)
         cv[~tr.inside] = 0.0
         force = self.fsi_force[i]
-        np.subtract(tr.interpolate(self.background.block.qa[0][:, self.vel]),
-                    solid.block.qa[1], out=force)
+        v_fluid = self._fluid_velocity[i]
+        v_fluid[...] = tr.interpolate(self.background.block.qa[0][:, self.vel])
+        np.subtract(v_fluid, solid.block.qa[1], out=force)
         force *= cv[:, None]
         block = solid.block
         solid.internal_force_into(t, dt, self._internal[i])

@@ -62,6 +62,7 @@ class IGAFluid(BackgroundSolver):
     dim = 2
     velocity_components = (1, 2)
     momentum_rows = (1, 2)
+    energy_row = 3
     pressure_component = 0
 
     def __init__(self, config: IGAFluidConfig, gas: GasModel | None = None,

@@ -1,0 +1,64 @@
+"""The penalty's energy exchange: the fluid's total energy receives exactly the drag's power.
+
+A steel plate moving at 40 m/s through air at rest, 100 steps (5 µs): the drag slows it, and
+W = Σ Δt f·v^s (``plate_fsi_work``, about −0.94 J/m here) is the work the gas does on it. The
+walls are slip walls, so the gas's total energy can change only through the coupling: by −W with
+``energy_exchange`` (measured: to 0.2 % of W, the integrator's α-level weights), not at all in
+the paper's momentum-only form (the solid's loss then vanishes from the system's budget).
+"""
+
+import pytest
+
+from blastfsi.core.errors import SceneError
+from blastfsi.core.simulation import Simulation
+
+from .scenes import plate_scene
+
+
+def _energy_change_and_work(exchange: str) -> tuple[float, float, float]:
+    scene = plate_scene({"type": "penalty", "energy_exchange": exchange},
+                        velocity=(40.0, 0.0), end=100 * 5e-8)
+    sim = Simulation(scene, write=False)
+    start = sim.series_row()["fluid_energy"]
+    sim.run()
+    row = sim.series_row()
+    return row["fluid_energy"] - start, row["plate_fsi_work"], row["budget_energy_imbalance"]
+
+
+def test_with_the_exchange_the_gas_gets_the_work_the_plate_loses():
+    change, work, imbalance = _energy_change_and_work("conservative")
+    assert work < -0.5                               # the drag did slow the plate
+    assert change == pytest.approx(-work, rel=0.01)  # measured 0.2 %
+    _, _, paper_imbalance = _energy_change_and_work("none")
+    assert abs(imbalance) < 0.25 * abs(paper_imbalance)  # measured 0.175 against 1.09 J/m
+
+
+def test_the_papers_form_leaves_the_gas_energy_unchanged():
+    change, work, imbalance = _energy_change_and_work("none")
+    assert abs(change) < 0.002 * abs(work)           # measured 0.0007 against 0.94 J/m
+    assert imbalance == pytest.approx(work, rel=0.2)  # the missing work is the imbalance
+
+
+def test_exchange_with_a_background_without_an_energy_equation_is_refused():
+    from blastfsi.coupling.config import PenaltyConfig
+    from blastfsi.coupling.penalty import PenaltySystem
+
+    with pytest.raises(SceneError, match="no energy equation"):
+        PenaltySystem.__init__(PenaltySystem.__new__(PenaltySystem),
+                               PenaltyConfig(energy_exchange="conservative"), _Stub(), [], 0.5)
+
+
+class _Stub:
+    """The least of a background that ``CoupledSystem`` needs before the energy check."""
+
+    energy_row = None
+    velocity_components = (1, 2)
+    momentum_rows = (1, 2)
+
+
+def test_the_kinetic_form_gives_the_gas_its_kinetic_energy_but_not_the_dissipation():
+    """``kinetic`` adds −Σ Δt f·v^f, ``conservative`` −Σ Δt f·v^s: they differ by the drag's
+    dissipation Σ Δt C|v^f − v^s|² V > 0, and the gas, set moving by the plate, gains energy."""
+    kinetic, _, _ = _energy_change_and_work("kinetic")
+    conservative, _, _ = _energy_change_and_work("conservative")
+    assert 0.0 < kinetic < conservative
