@@ -203,6 +203,8 @@ class BackgroundConformance:
         check_implements(s, BackgroundSolver, type(s).__name__)
         assert s.block.order == 1
         assert len(s.velocity_components) == s.dim == len(s.momentum_rows)
+        assert s.energy_row is None or (0 <= s.energy_row < s.block.shape[1]
+                                        and s.energy_row not in s.momentum_rows)
         lim = s.stable_dt()
         assert 0 < lim.dt < np.inf and lim.reason
 
