@@ -138,9 +138,12 @@ class Simulation:
                 raise SceneError("", f"no checkpoint in {self.run_dir / 'checkpoints'}")
         state, step, t, _ = read_checkpoint(path)
         record = read_checkpoint_run_record(path)
+        if not record:
+            log.warning("%s predates run records: the wall time and peak memory of run.json "
+                        "count from this restart only", path)
         self.wall_time = float(record.get("wall_time_s", 0.0))
         self._earlier_peak_rss_mib = float(record.get("peak_rss_mib", 0.0))
-        self._segments = int(record.get("segments", 1)) + 1
+        self._segments = int(record.get("segments", 0)) + 1
         self.system.load_state_dict(state)
         self.step_index, self.t = step, t
         self._last_series_step = self._last_fields_step = step
