@@ -284,19 +284,30 @@ def final_shape(run_dir, body: str) -> tuple[np.ndarray, np.ndarray, dict]:
 
 def final_shape_figure(run_dirs, path: Path) -> Path:
     """Each run's bodies at the last snapshot (coloured by damage or plastic strain) over their
-    reference points (grey)."""
+    reference points (grey), within the background's domain: debris that left it is counted in
+    the title, not drawn (a few points far out would shrink the body to a dot)."""
     plt = _pyplot()
     dirs = [Path(d) for d in run_dirs]
     fig, axes = plt.subplots(1, len(dirs), figsize=(3.6 * len(dirs), 3.4), dpi=110,
                              squeeze=False)
     for ax, d in zip(axes[0], dirs):
+        background = _resolved(d).get("background")
+        lo = hi = None
+        if background is not None:
+            lo, hi = (np.asarray(background["config"][k], float) for k in ("lower", "upper"))
+        outside = 0
         for body in _body_files(d):
             ref, cur, data = final_shape(d, body)
             ax.scatter(ref[:, 0], ref[:, 1], s=1.0, c="0.85", linewidths=0)
             sc = ax.scatter(cur[:, 0], cur[:, 1], s=1.5, linewidths=0, **_colours(data))
+            if lo is not None:
+                outside += int(np.sum(np.any((cur < lo) | (cur > hi), axis=1)))
             if _solid_field(data):
                 fig.colorbar(sc, ax=ax, shrink=0.7, label=_solid_field(data))
-        ax.set_title(d.name, fontsize=8)
+        if lo is not None:
+            ax.set_xlim(lo[0], hi[0])
+            ax.set_ylim(lo[1], hi[1])
+        ax.set_title(d.name + (f" ({outside} points outside)" if outside else ""), fontsize=8)
         ax.set_aspect("equal")
     return _save(fig, path)
 

@@ -109,6 +109,25 @@ def test_final_shape_recovers_the_reference_grid(run_dir):
     _png(plotting.final_shape_figure([run_dir], run_dir / "shape.png"))
 
 
+def test_final_shape_is_drawn_in_the_domain_and_counts_the_points_outside(run_dir, tmp_path,
+                                                                          monkeypatch):
+    """With the domain's right side moved to x = 0.12 m, half the bar's 12 columns (SCENES.md §1
+    bar from 0.09 to 0.15 m, 5 mm cells) lie outside it: 6 × 6 = 36 points."""
+    import json
+
+    shrunk = tmp_path / "shrunk"
+    shutil.copytree(run_dir, shrunk)
+    resolved = json.loads((shrunk / "resolved.json").read_text())
+    resolved["background"]["config"]["upper"] = [0.12, 0.2]
+    (shrunk / "resolved.json").write_text(json.dumps(resolved))
+    figures = []
+    monkeypatch.setattr(plotting, "_save", lambda fig, path: figures.append(fig) or path)
+    plotting.final_shape_figure([shrunk], tmp_path / "shape.png")
+    ax = figures[0].axes[0]
+    assert ax.get_xlim() == pytest.approx((0.0, 0.12)) and ax.get_ylim() == pytest.approx((0, 0.2))
+    assert ax.get_title() == "shrunk (36 points outside)"
+
+
 def test_snapshots_start_from_gas_at_rest(run_dir):
     points, steps = plotting.read_background(run_dir)
     # snapshots at t = 0, at step 3 (fields_at) and at the end (step 6), dt = 125 ns
