@@ -81,7 +81,7 @@ def finished_result(task: RunTask, scene: Scene) -> dict | None:
     record = _read_json(run_dir / DONE)
     if record is None:
         return None
-    if _read_json(run_dir / "resolved.json") != _resolved(scene):
+    if not same_scene(_read_json(run_dir / "resolved.json"), _resolved(scene)):
         log.warning("%s: its scene changed since it finished; running it again", task.slug)
         return None
     try:
@@ -140,7 +140,7 @@ def _prepare(task: RunTask, scene: Scene, run_dir: Path) -> Simulation:
     """A simulation resumed from the newest checkpoint of this scene, or a fresh one in a clean
     directory (a partial run's rows and fields must not mix with the new ones)."""
     if latest_checkpoint(run_dir) is not None and \
-            _read_json(run_dir / "resolved.json") == _resolved(scene):
+            same_scene(_read_json(run_dir / "resolved.json"), _resolved(scene)):
         sim = Simulation(scene, run_dir=run_dir)
         try:
             sim.restore()
@@ -167,6 +167,19 @@ def _evaluate(task: RunTask, scene: Scene, series) -> dict[str, float]:
 def _resolved(scene: Scene):
     """The scene as its run directory's resolved.json holds it (JSON types)."""
     return json.loads(json.dumps(resolved_scene(scene), default=str))
+
+
+#: keys of resolved.json that describe the scene file, not the run: the names of the variants
+#: the file offers (adding one to the file must not make its finished runs stale)
+_NOT_THE_RUN = ("variants",)
+
+
+def same_scene(stored, current) -> bool:
+    """Whether a run directory's resolved.json (``stored``) is a run of ``current``."""
+    if not isinstance(stored, dict):
+        return False
+    return ({k: v for k, v in stored.items() if k not in _NOT_THE_RUN}
+            == {k: v for k, v in current.items() if k not in _NOT_THE_RUN})
 
 
 def _read_json(path: Path):

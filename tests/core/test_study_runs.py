@@ -327,3 +327,15 @@ def test_a_finished_run_whose_scene_changed_runs_again_from_scratch(tmp_path, on
     record = run_task(task)
     assert not record.get("skipped") and record["steps"] == 150  # 1.5e-5 / 1e-7
     assert np.array_equal(read_series(task.run_dir)["step"], np.arange(151))
+
+
+def test_a_variant_added_to_the_scene_file_leaves_its_finished_runs_finished(tmp_path,
+                                                                              one_numba_thread):
+    """resolved.json lists the variants the scene file offers; a new one changes no run."""
+    (task,) = tasks(load_study(write_study(tmp_path, "")), tmp_path / "out")
+    first = run_task(task)
+    with open(tmp_path / "tiny.toml", "a") as fh:
+        fh.write('[variants.finer]\n"background.elements" = [12, 12]\n')
+    (task,) = tasks(load_study(tmp_path / "study.toml"), tmp_path / "out")
+    again = run_task(task)
+    assert again.get("skipped") and again["wall_time_s"] == first["wall_time_s"]
