@@ -143,3 +143,33 @@ def test_shipped_chamber_beta_study_lists_its_four_runs():
         assert tuple(scene.background.config.elements) == (20, 20)  # the coarse level
     assert set(study.qois) == {"bar_dx_1p5ms", "p_right_wall_max", "fsi_force_x_final",
                                "fsi_impulse_x_final"}
+
+
+@pytest.mark.parametrize("name, levels, couplings", [
+    ("brittle_levels", ((30, 30), (40, 40), (60, 60)), ("strong", "penalty", "damaged_penalty")),
+    ("ductile_levels", ((30, 30), (40, 40), (60, 60)), ("strong", "penalty", "damaged_penalty")),
+    ("chamber_levels", ((20, 20), (40, 40), (80, 80)), ("strong", "penalty")),
+])
+def test_shipped_level_studies_cover_every_level_and_coupling(name, levels, couplings):
+    """Each paper example at its three grids (SCENES.md) under each of its couplings, once,
+    each run at its level's step (the scene's own pairing of level and coupling variants)."""
+    study = load_study(EXAMPLES / "studies" / f"{name}.toml")
+    seen = []
+    for point in study.points:
+        scene = Scene.from_toml(study.scene_path, point.overrides, variants=point.variants)
+        seen.append((tuple(scene.background.config.elements), scene.coupling.type))
+        body = scene.bodies[0]
+        spacing = body.solid.config.geometry.spacing
+        # the paper's steps scale with the point spacing at a fixed coupling (SCENES.md)
+        assert scene.time.dt / spacing == pytest.approx(
+            _step_per_spacing(study, scene.coupling.type), rel=1e-9), point.slug
+    assert sorted(seen) == sorted((lv, c) for lv in levels for c in couplings)
+
+
+def _step_per_spacing(study, coupling: str) -> float:
+    """Δt/h of the study's coarse run of ``coupling`` (its first point with that coupling)."""
+    for point in study.points:
+        scene = Scene.from_toml(study.scene_path, point.overrides, variants=point.variants)
+        if scene.coupling.type == coupling:
+            return scene.time.dt / scene.bodies[0].solid.config.geometry.spacing
+    raise AssertionError(coupling)
