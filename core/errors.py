@@ -48,7 +48,7 @@ class InstabilityError(BlastFSIError, FloatingPointError):
     def __init__(self, what: str, *, step: int, time: float, where: str = "",
                  stable_dt: float | None = None, dt: float | None = None, hint: str = ""):
         self.what, self.step, self.time, self.where = what, step, time, where
-        self.stable_dt, self.dt = stable_dt, dt
+        self.stable_dt, self.dt, self.hint = stable_dt, dt, hint
         parts = [f"unstable at step {step}, t = {time:.6g} s: {what}"]
         if where:
             parts.append(f"at {where}")

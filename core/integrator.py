@@ -37,6 +37,16 @@ from .linalg import solve_blocks_into
 log = logging.getLogger(__name__)
 
 
+class NonFiniteIncrement(FloatingPointError):
+    """A corrector pass produced a non-finite increment (a singular lumped left-hand side, or a
+    non-finite residual). Raised at once, before the next pass spreads it through the coupling,
+    so that the participants' checks still find where it started."""
+
+    def __init__(self, block: str, pass_index: int):
+        self.block, self.pass_index = block, pass_index
+        super().__init__(f"non-finite increment of block {block!r} in corrector pass {pass_index}")
+
+
 @attrs.frozen
 class AlphaParameters:
     rho_inf: float
@@ -108,6 +118,9 @@ class GeneralizedAlpha(TimeIntegrator):
                                       self._delta[block.name], work)
             for block in blocks:
                 _update(block, self._delta[block.name], dt, p)
+            for block in blocks:
+                if not np.isfinite(self._delta[block.name]).all():
+                    raise NonFiniteIncrement(block.name, k + 1)
             system.after_pass(t_alpha, dt)
         system.accept_step(t + dt, dt)
 

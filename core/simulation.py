@@ -19,7 +19,7 @@ import numpy as np
 from .blocks import DtLimit
 from .config import to_mapping
 from .errors import BlastFSIError, InstabilityError, SceneError
-from .integrator import GeneralizedAlpha
+from .integrator import GeneralizedAlpha, NonFiniteIncrement
 from .interfaces import ForegroundSolid, System
 from .memory import peak_rss_mib
 from .outputs import (
@@ -185,6 +185,17 @@ class Simulation:
             self.t += dt
             if self.step_index % self.time_config.check_every == 0:
                 self.system.check(self.step_index, self.t, dt)
+        except NonFiniteIncrement as bad:
+            # the participants' checks locate the first bad value; the pass is the context
+            try:
+                self.system.check(self.step_index + 1, self.t + dt, dt)
+            except InstabilityError as err:
+                err = InstabilityError(f"{err.what} (first in corrector pass {bad.pass_index})",
+                                       step=err.step, time=err.time, where=err.where,
+                                       stable_dt=err.stable_dt, dt=err.dt, hint=err.hint)
+                raise self.system.explain_instability(err, dt) from None
+            raise InstabilityError(str(bad), step=self.step_index + 1, time=self.t + dt,
+                                   dt=dt) from None
         except InstabilityError as err:
             raise self.system.explain_instability(err, dt) from None
         return dt

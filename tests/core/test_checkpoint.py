@@ -94,3 +94,49 @@ def test_a_restarted_run_reports_the_wall_time_and_memory_of_all_its_segments(tm
     assert record["status"] == "done" and record["steps"] == 100 and record["segments"] == 2
     assert 1000.0 < record["wall_time_s"] < 1000.0 + 60.0  # 80 toy steps take well under 60 s
     assert record["peak_rss_mib"] == 5000.0
+
+
+class _SingularInPassTwo(SecondOrderODE):
+    """Three independent oscillators whose residual turns non-finite at node 1 in the second pass
+    of step 5; its check names the first non-finite node, as a participant's does."""
+
+    def __init__(self):
+        super().__init__([1.0, 2.0, 3.0], [0.0] * 3, [4.0, 9.0, 16.0], [1.0] * 3, [0.0] * 3)
+        self.steps = self.passes = 0
+        self.spread = False
+
+    def begin_step(self, t, dt):
+        self.steps += 1
+        self.passes = 0
+
+    def evaluate(self, t, dt):
+        tangents = super().evaluate(t, dt)
+        self.passes += 1
+        if self.steps == 5 and self.passes == 2:
+            self.block.residual[1] = np.nan
+        if self.spread:  # what a coupled pass does with a NaN: it reaches every unknown
+            self.block.residual[...] = np.nan
+        return tangents
+
+    def after_pass(self, t, dt):
+        self.spread = not np.isfinite(self.block.q[0]).all()
+
+    def check(self, step, t, dt):
+        from blastfsi.core.errors import InstabilityError
+
+        bad = np.flatnonzero(~np.isfinite(self.block.q[0][:, 0]))
+        if bad.size:
+            raise InstabilityError("non-finite state", step=step, time=t, dt=dt,
+                                   where=f"node {bad[0]}")
+
+
+def test_a_non_finite_increment_stops_the_step_where_it_first_appears():
+    """Without the per-pass check the third pass would spread the NaN to every node and the
+    step's check would name node 0; with it the run stops in pass 2 at node 1."""
+    from blastfsi.core.errors import InstabilityError
+
+    sim = Simulation.for_system(_SingularInPassTwo(), TimeConfig(end=1.0, dt=0.01), write=False)
+    with pytest.raises(InstabilityError) as err:
+        sim.run()
+    assert err.value.step == 5 and err.value.where == "node 1"
+    assert "first in corrector pass 2" in str(err.value)
