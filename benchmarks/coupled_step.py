@@ -1,4 +1,4 @@
-"""Cost of one coupled step of the README demo (coarse chamber, PD bar, penalty): threads and overlap.
+"""Cost of one coupled step of the README demo (coarse chamber, PD bar, penalty): threads, overlap.
 
 Runs the scene in a fresh process per configuration (numba's thread count is fixed at import):
 200 steps to compile and warm up, then ``--steps`` timed steps; reports wall and CPU time per

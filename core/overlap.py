@@ -5,8 +5,8 @@ own unknowns, so they can run at the same time. The numba kernels release the GI
 (``nogil=True``), so two Python threads keep two cores busy; numba's thread count is
 thread-local, and each side gets half of it, so the cores are shared, not oversubscribed.
 
-On the coarse chamber detonation (2 cores) this is the difference between 16.4 ms and
-about 10 ms per step (docs/benchmarks.md); with one numba thread there is nothing to share and
+On the coarse chamber detonation (2 cores) a step takes about 11 ms against 14.4 ms on one
+thread (docs/benchmarks/coupled_step.md); with one numba thread there is nothing to share and
 the work runs in the caller's thread, in the usual order.
 """
 
@@ -16,7 +16,6 @@ import sys
 from concurrent.futures import Future, ThreadPoolExecutor
 
 import numba
-
 
 #: GIL switch interval [s] while two threads overlap. Each kernel call takes the GIL back on
 #: return; at Python's default 5 ms the other thread then waits up to that long for it (measured:
