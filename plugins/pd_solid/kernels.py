@@ -138,12 +138,12 @@ def sym_eig_into(a, v, k):
 
 @njit(cache=True, nogil=True)
 def _spd_inverse_rows(m, k, lower, minv):
-    """Rows 0–1 of M⁻¹ into ``minv`` (2, k) by Cholesky; True when that certifies full rank.
+    """Rows 0–1 of M⁻¹ into ``minv`` (2, k) by Cholesky; returns (ok, λ_low).
 
-    ``lower`` (k, k) is scratch for L⁻¹ (M = L Lᵀ, so M⁻¹ = L⁻ᵀ L⁻¹). Every eigenvalue λ of M
-    satisfies λ ≥ 1/tr(M⁻¹), so 1/tr(M⁻¹) returned in ``minv``'s place is checked by the caller
-    against the truncation tolerance: above it, the truncated pseudo-inverse is the inverse. False
-    when a pivot is not positive (the eigen path then decides the rank).
+    ``lower`` (k, k) is scratch for L⁻¹ (M = L Lᵀ, so M⁻¹ = L⁻ᵀ L⁻¹). ``ok`` is False when a
+    pivot is not positive. λ_low = 1/tr(M⁻¹) is a lower bound of every eigenvalue of M (tr M⁻¹ =
+    Σ 1/λ ≥ 1/λ_min): where it exceeds the truncation tolerance, the truncated pseudo-inverse keeps
+    every eigenvalue and is this inverse; elsewhere the caller takes the eigen path.
     """
     for r in range(k):
         for s in range(r + 1):
