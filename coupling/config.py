@@ -9,6 +9,13 @@ import attrs
 from blastfsi.core.config import in_range, positive
 
 
+def _overlap_option():
+    """The ``overlap`` option every built-in coupling has (its evaluation is the same split)."""
+    return attrs.field(default=True, metadata={
+        "doc": "compute the background's residual on a second thread while the solids compute "
+               "their forces (with 2 or more numba threads, half each; blastfsi.core.overlap)"})
+
+
 @attrs.frozen
 class StrongConfig:
     """Strong (kinematic) coupling, paper Eq. 20: the solid's velocity is Π v of the background."""
@@ -16,9 +23,7 @@ class StrongConfig:
     subtract_fluid: bool = attrs.field(default=True, metadata={
         "doc": "subtract the fictitious fluid's Galerkin terms over the solid (Eq. 20); false "
                "omits it, as some codes do"})
-    overlap: bool = attrs.field(default=True, metadata={
-        "doc": "compute the background's residual on a second thread while the solids compute "
-               "their forces (with 2 or more numba threads, half each; blastfsi.core.overlap)"})
+    overlap: bool = _overlap_option()
     requires_damage = False
 
 
@@ -45,9 +50,7 @@ class PenaltyConfig:
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
         "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
-    overlap: bool = attrs.field(default=True, metadata={
-        "doc": "compute the background's residual on a second thread while the solids compute "
-               "their forces (with 2 or more numba threads, half each; blastfsi.core.overlap)"})
+    overlap: bool = _overlap_option()
 
     @property
     def requires_damage(self) -> bool:
