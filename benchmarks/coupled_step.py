@@ -1,8 +1,10 @@
 """Cost of one coupled step of the README demo (coarse chamber, PD bar, penalty): threads, overlap.
 
 Runs the scene in a fresh process per configuration (numba's thread count is fixed at import):
-200 steps to compile and warm up, then ``--steps`` timed steps; reports wall and CPU time per
-step, and the time the whole demo (12 000 steps) would take at that rate. Configurations: one
+200 steps to compile and warm up, then ``--steps`` timed steps; the configurations take turns,
+``--repeat`` rounds, and each reports its fastest round (timings on the shared machine vary by
+±15 % from minute to minute): wall and CPU time per step, and the time the whole demo (12 000
+steps) would take at that rate. Configurations: one
 numba thread; two threads with the kernels' own parallel loops only (``coupling.overlap =
 false``); two threads with the fluid's residual overlapped with the bar's forces (the default).
 
@@ -56,21 +58,30 @@ def measure(threads: int, overlap: bool, steps: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=800, help="timed steps per configuration")
+    ap.add_argument("--repeat", type=int, default=2, help="rounds; the fastest is reported")
     ap.add_argument("--write", action="store_true", help="write docs/benchmarks/coupled_step.md")
     args = ap.parse_args()
+    best: dict[str, dict] = {}
+    for _ in range(args.repeat):
+        for label, threads, overlap in CONFIGS:
+            r = measure(threads, overlap, args.steps)
+            assert r["overlap"] == overlap, "the overlap did not take effect"
+            if label not in best or r["wall"] < best[label]["wall"]:
+                best[label] = r
+            print(f"{label}: {1e3 * r['wall'] / args.steps:.1f} ms/step", flush=True)
     rows = ["| configuration | wall [ms/step] | CPU [ms/step] | demo at this rate [s] |",
             "|---|---|---|---|"]
-    for label, threads, overlap in CONFIGS:
-        r = measure(threads, overlap, args.steps)
-        assert r["overlap"] == overlap, "the overlap did not take effect"
-        wall, cpu = 1e3 * r["wall"] / args.steps, 1e3 * r["cpu"] / args.steps
+    for label, _, _ in CONFIGS:
+        wall, cpu = (1e3 * best[label][k] / args.steps for k in ("wall", "cpu"))
         rows.append(f"| {label} | {wall:.1f} | {cpu:.1f} | {wall * DEMO_STEPS / 1e3:.0f} |")
-        print(rows[-1], flush=True)
+    print("\n".join(rows))
     lines = ["# One coupled step of the README demo", "",
              "Coarse chamber detonation (20×20 quadratic elements, 450-point PD bar, J2, "
              "penalty β = 1, 3 passes, Δt = 125 ns); "
-             f"{args.steps} steps after 200 of warm-up, each configuration in its own process.",
-             "", f"Command: `python benchmarks/coupled_step.py --steps {args.steps} --write`", "",
+             f"{args.steps} steps after 200 of warm-up, each configuration in its own process; "
+             f"the fastest of {args.repeat} interleaved rounds.", "",
+             f"Command: `python benchmarks/coupled_step.py --steps {args.steps} "
+             f"--repeat {args.repeat} --write`", "",
              f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
              f"{platform.python_version()}; load average at the end "
              f"{os.getloadavg()[0]:.2f}.", "", *rows, ""]
