@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from blastfsi.core.config import from_mapping
 from blastfsi.core.errors import InstabilityError, SceneError
-from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.integrator import GeneralizedAlpha, NonFiniteIncrement
 from blastfsi.core.registry import get_registry
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.config import (
@@ -35,7 +35,11 @@ def run(fluid, steps, passes=3):
     t = 0.0
     for n in range(steps):
         dt = fluid.stable_dt().dt
-        integ.step(system, t, dt)
+        try:
+            integ.step(system, t, dt)
+        except NonFiniteIncrement:  # as Simulation.advance: the check names where it started
+            fluid.check(n + 1, t + dt, dt)
+            raise
         t += dt
         fluid.check(n + 1, t, dt)
     return t
