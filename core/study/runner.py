@@ -100,21 +100,22 @@ def failed(task: RunTask, status: str, message: str, measured: dict | None = Non
 def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
     reset_peak_rss()
     start = time.perf_counter()
+    earlier = None  # the wall time and peak memory of the segments before this one
     try:
         sim = _prepare(task, scene, run_dir)
         resumed_from = sim.step_index
-        earlier = sim.run_record()  # the wall time and peak memory of the segments before this
+        earlier = sim.run_record()
         write_json(run_dir / RUNNING, {"pid": os.getpid(), "host": socket.gethostname()})
         _check_qois(task, scene, list(sim.series_row()))  # before a step is taken
         sim.run()
         qois = _evaluate(task, scene, read_series(run_dir))
     except InstabilityError as err:
-        return failed(task, "unstable", str(err), _measured(start))
+        return failed(task, "unstable", str(err), _measured(start, earlier))
     except BAD_INPUT as err:
-        return failed(task, "bad_input", str(err), _measured(start))
+        return failed(task, "bad_input", str(err), _measured(start, earlier))
     except Exception as err:  # a bug in one run must not end the study: record it, go on
         log.exception("%s: run failed", task.slug)
-        return failed(task, "error", f"{type(err).__name__}: {err}", _measured(start))
+        return failed(task, "error", f"{type(err).__name__}: {err}", _measured(start, earlier))
     finally:
         (run_dir / RUNNING).unlink(missing_ok=True)
     import numba
