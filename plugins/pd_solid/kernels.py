@@ -304,11 +304,21 @@ def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
         out[i, 1, 1] = g11
 
 
+@njit(cache=True, nogil=True)
+def _inverse_square(y0, y1):
+    """1/|ξ|², and 0 for a zero-length ξ (two points at one place)."""
+    length2 = y0 * y0 + y1 * y1
+    return 1.0 / length2 if length2 > 0.0 else 0.0
+
+
 @njit(cache=True, nogil=True, parallel=True)
 def bond_gradient_into(values, x, pairs, g_node, out):
     """Bond-associative gradient per pair (notes §c.3).
 
     Ḡ = ½(G_i + G_j);  G_p = Ḡ + (u_j − u_i − Ḡ ξ) ⊗ ξ/|ξ|²,  ξ = x_j − x_i, so G_p ξ = u_j − u_i.
+    Two points at the same place (debris has no contact) leave ξ no direction: their pair gets
+    Ḡ alone, where 1/|ξ|² would make it NaN and the NaN reach the force through the broken
+    bond's zero weight.
     """
     npair = pairs.shape[0]
     for p in prange(npair):
@@ -316,7 +326,7 @@ def bond_gradient_into(values, x, pairs, g_node, out):
         j = pairs[p, 1]
         y0 = x[j, 0] - x[i, 0]
         y1 = x[j, 1] - x[i, 1]
-        inv = 1.0 / (y0 * y0 + y1 * y1)
+        inv = _inverse_square(y0, y1)
         a00 = 0.5 * (g_node[i, 0, 0] + g_node[j, 0, 0])
         a01 = 0.5 * (g_node[i, 0, 1] + g_node[j, 0, 1])
         a10 = 0.5 * (g_node[i, 1, 0] + g_node[j, 1, 0])
@@ -445,7 +455,9 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
         T_i⟨ξ_ij⟩ = (ω_ij/m_i) S_ij ξ_ij/|ξ_ij|² + N_i φ_ij
         f_i = V_i Σ_j (T_i⟨ξ_ij⟩ − T_j⟨ξ_ji⟩) V_j
 
-    ``n_work`` (n, 2, 2) receives N_i. Points with m_i = 0 (no bonds) get zero force.
+    ``n_work`` (n, 2, 2) receives N_i. Points with m_i = 0 (no bonds) get zero force, broken
+    bonds (ω = 0) are skipped (their stress may be anything, NaN included: debris points can
+    meet, see ``bond_gradient_into``), and a zero-length bond has no ξ/|ξ|² term.
     """
     n = offsets.shape[0] - 1
     for i in prange(n):
@@ -456,11 +468,13 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
         mi = m[i]
         if mi > 0.0:
             for b in range(offsets[i], offsets[i + 1]):
+                if omega[b] == 0.0:  # a broken bond: no force, whatever its stress holds
+                    continue
                 j = nbr[b]
                 p = pair_of[b]
                 y0 = x[j, 0] - x[i, 0]
                 y1 = x[j, 1] - x[i, 1]
-                inv = 1.0 / (y0 * y0 + y1 * y1)
+                inv = _inverse_square(y0, y1)
                 mj = m[j]
                 inv_mj = 1.0 / mj if mj > 0.0 else 0.0
                 c = omega[b] * (0.5 / mi + 0.5 * inv_mj) * vol[j]
@@ -485,12 +499,14 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
         mi = m[i]
         if mi > 0.0:
             for b in range(offsets[i], offsets[i + 1]):
+                if omega[b] == 0.0:  # broken both ways (damage is per pair): φ_b = φ_r = 0
+                    continue
                 j = nbr[b]
                 p = pair_of[b]
                 r = rev[b]
                 y0 = x[j, 0] - x[i, 0]
                 y1 = x[j, 1] - x[i, 1]
-                inv = 1.0 / (y0 * y0 + y1 * y1)
+                inv = _inverse_square(y0, y1)
                 mj = m[j]
                 inv_mj = 1.0 / mj if mj > 0.0 else 0.0
                 c = omega[b] * (1.0 / mi + inv_mj) * inv
@@ -552,6 +568,8 @@ def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, j
         if m[j] > 0.0:
             inv += 1.0 / m[j]
         c = vol[i] * vol[j] * omega[pair_dir[p]] * inv * jac[p]
+        if c == 0.0:  # a broken bond does no work, whatever its stress holds
+            continue
         acc = 0.0
         for a in range(2):
             for b in range(2):

@@ -72,7 +72,9 @@ def bond_gradient_into(values, x, pairs, g_node, out):
     y = x[j] - x[i]
     gbar = 0.5 * (g_node[i] + g_node[j])
     r = values[j] - values[i] - np.einsum("pab,pb->pa", gbar, y)
-    out[...] = gbar + r[:, :, None] * y[:, None, :] / np.sum(y * y, axis=1)[:, None, None]
+    length2 = np.sum(y * y, axis=1)
+    inv = np.divide(1.0, length2, out=np.zeros_like(length2), where=length2 > 0.0)
+    out[...] = gbar + r[:, :, None] * y[:, None, :] * inv[:, None, None]
 
 
 def tl_velocity_gradient_into(f, fdot, l_out, j_out):

@@ -177,3 +177,44 @@ class TestConformanceTotalLagrangian(SolidConformance):
 class TestConformanceBondBased(SolidConformance):
     def make(self):
         return _conformance_solid(model="bond_based", critical_stretch=0.01)
+
+
+def test_broken_bonds_carry_no_force_whatever_their_stress():
+    """A broken bond's stress is never used (ω = 0): NaN there, as two debris points that meet
+    produce (brittle fine strong run, step 1703), leaves every force as it is, bit for bit; a
+    zero-length intact bond gives a finite force."""
+    rng = np.random.default_rng(11)
+    n1 = 5
+    g = (np.arange(n1) + 0.5) * H
+    X = np.array([(a, b) for a in g for b in g]) + rng.uniform(-0.3, 0.3, (n1 * n1, 2)) * H
+    vol = H * H * np.ones(len(X))
+    fam = build_families(X, 2.5 * H, "rectangular")
+    nd, n, npair = fam.n_directed, len(X), fam.n_pairs
+    dmg = np.where(rng.random(npair) < 0.3, 1.0, 0.0)  # 30 % of the bonds broken
+    om0, om = np.empty(nd), np.empty(nd)
+    K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                          om0, om)
+    m = np.empty(n)
+    K.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
+    phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
+    K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
+                               1e-6 * fam.delta ** 2, phi, rank)
+    stress = rng.normal(scale=1e8, size=(npair, 2, 2))
+
+    def force(s, x):
+        out, work = np.empty((n, 2)), np.empty((n, 2, 2))
+        K.bond_force_into(s, x, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om,
+                          m, phi, work, out)
+        return out
+
+    reference = force(stress, X)
+    broken = dmg == 1.0
+    assert broken.any() and np.isfinite(reference).all()
+    poisoned = stress.copy()
+    poisoned[broken] = np.nan
+    np.testing.assert_array_equal(force(poisoned, X), reference)
+    # an intact bond whose two points meet: no direction, no ξ/|ξ|² term, but a finite force
+    i, j = fam.pairs[np.flatnonzero(~broken)[0]]
+    met = X.copy()
+    met[j] = met[i]
+    assert np.isfinite(force(stress, met)).all()

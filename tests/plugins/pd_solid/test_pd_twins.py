@@ -174,3 +174,18 @@ def test_pmb_and_bond_scalars():
     K.broken_fraction_into(fam.offsets, fam.pair_of, dmg, 0.5, a1)
     R.broken_fraction_into(fam.offsets, fam.pair_of, dmg, 0.5, a2)
     _close(a1, a2)
+
+
+@pytest.mark.parametrize("mod", [K, R], ids=["numba", "numpy"])
+def test_bond_gradient_of_two_points_at_one_place_is_their_mean_gradient(mod):
+    """Debris points have no contact and can meet: a zero-length pair has no direction for the
+    bond correction, so its gradient is the mean of its points' (it was NaN, and the NaN reached
+    the force through the broken bond's zero weight: brittle fine strong run, step 1703)."""
+    x = np.array([[0.0, 0.0], [0.3, 0.1], [0.3, 0.1]])  # points 1 and 2 coincide
+    values = np.array([[0.0, 0.0], [1.0, 2.0], [-1.0, 0.5]])
+    g_node = np.array([np.eye(2), [[1.0, 2.0], [3.0, 4.0]], [[-1.0, 0.0], [0.5, 2.0]]])
+    pairs = np.array([[0, 1], [1, 2]])
+    out = np.empty((2, 2, 2))
+    mod.bond_gradient_into(values, x, pairs, g_node, out)
+    np.testing.assert_array_equal(out[1], 0.5 * (g_node[1] + g_node[2]))
+    np.testing.assert_allclose(out[0] @ (x[1] - x[0]), values[1] - values[0], rtol=1e-14)
