@@ -57,6 +57,28 @@ def _neo_hooke(F, lam, mu):
     return W, P
 
 
+def _jittered_family(rng, n1, vol_spread, damaged_fraction, damage, mod):
+    """A jittered n1 × n1 cloud of spacing H with its families, some bonds damaged, and the
+    reference kernel weights, shape masses and RK weights from ``mod`` (kernels or twins):
+    (X, vol, fam, bond damage, ω, m, φ)."""
+    g = (np.arange(n1) + 0.5) * H
+    X = np.array([(a, b) for a in g for b in g]) + rng.uniform(-0.3, 0.3, (n1 * n1, 2)) * H
+    vol = H * H * (rng.uniform(1 - vol_spread, 1 + vol_spread, len(X)) if vol_spread
+                   else np.ones(len(X)))
+    fam = build_families(X, 2.5 * H, "rectangular")
+    nd, n = fam.n_directed, len(X)
+    dmg = np.where(rng.random(fam.n_pairs) < damaged_fraction, damage, 0.0)
+    om0, om = np.empty(nd), np.empty(nd)
+    mod.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                            om0, om)
+    m = np.empty(n)
+    mod.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
+    phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
+    mod.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
+                                 1e-6 * fam.delta ** 2, phi, rank)
+    return X, vol, fam, dmg, om, m, phi
+
+
 def test_total_lagrangian_force_is_minus_energy_gradient():
     """Notes §c.4 [DERIVED]: f = −∂Ψ/∂y, Ψ = Σ_i V_i Σ_j (ω_ij/m_i) W(F_ij) V_j.
 
@@ -64,21 +86,8 @@ def test_total_lagrangian_force_is_minus_energy_gradient():
     the numba kernel. A wrong ½(1/m_i + 1/m_k) factor or a missing projector fails this.
     """
     rng = np.random.default_rng(7)
-    n1 = 6
-    g = (np.arange(n1) + 0.5) * H
-    X = np.array([(a, b) for a in g for b in g]) + rng.uniform(-0.3, 0.3, (n1 * n1, 2)) * H
-    vol = H * H * rng.uniform(0.9, 1.1, len(X))
-    fam = build_families(X, 2.5 * H, "rectangular")
-    nd, n, npair = fam.n_directed, len(X), fam.n_pairs
-    dmg = np.where(rng.random(npair) < 0.1, 0.5, 0.0)   # some damaged bonds
-    om0, om = np.empty(nd), np.empty(nd)
-    R.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
-                          om0, om)
-    m = np.empty(n)
-    R.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
-    phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
-    R.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
-                               1e-6 * fam.delta ** 2, phi, rank)
+    X, vol, fam, dmg, om, m, phi = _jittered_family(rng, 6, 0.1, 0.1, 0.5, R)  # some damaged
+    n, npair = len(X), fam.n_pairs
     lam, mu = 1.0e9, 0.5e9  # Pa, arbitrary
     own = fam.owners()
     first = own < fam.neighbors
@@ -184,21 +193,8 @@ def test_broken_bonds_carry_no_force_whatever_their_stress():
     produce (brittle fine strong run, step 1703), leaves every force as it is, bit for bit; a
     zero-length intact bond gives a finite force."""
     rng = np.random.default_rng(11)
-    n1 = 5
-    g = (np.arange(n1) + 0.5) * H
-    X = np.array([(a, b) for a in g for b in g]) + rng.uniform(-0.3, 0.3, (n1 * n1, 2)) * H
-    vol = H * H * np.ones(len(X))
-    fam = build_families(X, 2.5 * H, "rectangular")
-    nd, n, npair = fam.n_directed, len(X), fam.n_pairs
-    dmg = np.where(rng.random(npair) < 0.3, 1.0, 0.0)  # 30 % of the bonds broken
-    om0, om = np.empty(nd), np.empty(nd)
-    K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
-                          om0, om)
-    m = np.empty(n)
-    K.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
-    phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
-    K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
-                               1e-6 * fam.delta ** 2, phi, rank)
+    X, vol, fam, dmg, om, m, phi = _jittered_family(rng, 5, 0.0, 0.3, 1.0, K)  # 30 % broken
+    n, npair = len(X), fam.n_pairs
     stress = rng.normal(scale=1e8, size=(npair, 2, 2))
 
     def force(s, x):
