@@ -115,7 +115,8 @@ class Simulation:
         self.wall_time = 0.0  # seconds stepped, over every segment of a restarted run
         self._earlier_peak_rss_mib = 0.0  # the peak memory of the segments before a restart
         self._segment_start: float | None = None
-        self._segments = 1
+        self._earlier_segments = 0  # the segments before a restart
+        self._segment_first_step = 0
         self._last_series_step = self._last_fields_step = -1
 
     # -- state --------------------------------------------------------------------------------
@@ -143,7 +144,8 @@ class Simulation:
                         "count from this restart only", path)
         self.wall_time = float(record.get("wall_time_s", 0.0))
         self._earlier_peak_rss_mib = float(record.get("peak_rss_mib", 0.0))
-        self._segments = int(record.get("segments", 0)) + 1
+        self._earlier_segments = int(record.get("segments", 0))
+        self._segment_first_step = step
         self.system.load_state_dict(state)
         self.step_index, self.t = step, t
         self._last_series_step = self._last_fields_step = step
@@ -260,8 +262,14 @@ class Simulation:
     def run_record(self) -> dict:
         """Wall time and peak memory over every segment of the run (a restarted run's segments
         each ran in their own process: the peak is the largest of theirs)."""
-        return {"wall_time_s": self._elapsed(), "segments": self._segments,
+        return {"wall_time_s": self._elapsed(), "segments": self._segments(),
                 "peak_rss_mib": max(peak_rss_mib(), self._earlier_peak_rss_mib)}
+
+    def _segments(self) -> int:
+        """Segments of the run: a resumed one that takes no step (a finished run adopted by a
+        study, or resumed at its end) is not a new segment."""
+        stepped = self.step_index > self._segment_first_step
+        return self._earlier_segments + (1 if stepped or self._earlier_segments == 0 else 0)
 
     def _write_run_record(self, status: str) -> None:
         """``run.json``: how the run ended, its steps, wall time and peak memory (this process's

@@ -96,6 +96,27 @@ def test_a_restarted_run_reports_the_wall_time_and_memory_of_all_its_segments(tm
     assert record["peak_rss_mib"] == 5000.0
 
 
+def test_resuming_a_finished_run_adds_no_segment(tmp_path):
+    """A run resumed at its end (as a study does with a run that ``blastfsi run`` finished)
+    takes no step, so its record keeps the segments it had; one more step makes a new one."""
+    out = OutputConfig(checkpoint_every=10, fields=False)
+
+    def segment(end_steps):
+        sim = Simulation.for_system(SYSTEMS["first_order"](),
+                                    TimeConfig(end=1.0, dt=0.01, max_steps=end_steps), out,
+                                    run_dir=tmp_path)
+        if (tmp_path / "checkpoints").exists():
+            sim.restore()
+        sim.run()
+        return json.loads((tmp_path / "run.json").read_text())
+
+    assert segment(20)["segments"] == 1
+    adopted = segment(20)                  # resumed at step 20 with nothing left to do
+    assert adopted["steps"] == 20 and adopted["segments"] == 1
+    resumed = segment(30)
+    assert resumed["steps"] == 30 and resumed["segments"] == 2
+
+
 class _SingularInPassTwo(SecondOrderODE):
     """Three independent oscillators whose residual turns non-finite at node 1 in the second pass
     of step 5; its check names the first non-finite node, as a participant's does."""
