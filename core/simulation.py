@@ -269,7 +269,7 @@ class Simulation:
         """Segments of the run: a resumed one that takes no step (a finished run adopted by a
         study, or resumed at its end) is not a new segment."""
         stepped = self.step_index > self._segment_first_step
-        return self._earlier_segments + (1 if stepped or self._earlier_segments == 0 else 0)
+        return max(1, self._earlier_segments + stepped)
 
     def _write_run_record(self, status: str) -> None:
         """``run.json``: how the run ended, its steps, wall time and peak memory (this process's
