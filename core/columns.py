@@ -1,0 +1,68 @@
+"""What each series column means: a label and an SI unit, from the column's name.
+
+Columns are named by the parts that produce them (``fluid_mass``, ``bar_com_x``,
+``budget_momentum_x_total``, a probe's own name); the table below maps name patterns to a
+description and a unit, so the series file, the figures and the docs say the same thing. Probe
+columns carry the unit of the field they sample (:data:`FIELD_UNITS`), which the writer passes in.
+All quantities of a 2D run are per unit thickness (m of depth), as the solvers compute them.
+"""
+
+from __future__ import annotations
+
+import re
+
+import attrs
+
+#: units of the background fields a probe can sample (the IGA fluid's ``PROBE_FIELDS``)
+FIELD_UNITS = {"p": "Pa", "u1": "m/s", "u2": "m/s", "u": "m/s", "speed": "m/s", "T": "K",
+               "rho": "kg/m^3", "mach": "1", "e": "J/kg"}
+
+
+@attrs.frozen
+class ColumnInfo:
+    label: str
+    unit: str
+
+
+# (pattern, label template, unit); the first match wins; ``{0}`` is the first group
+_PATTERNS: tuple[tuple[str, str, str], ...] = (
+    (r"step", "step", "1"),
+    (r"time", "time", "s"),
+    (r"dt", "time step taken", "s"),
+    (r"dt_stable", "stable time-step estimate", "s"),
+    (r"fluid_mass", "fluid mass", "kg/m"),
+    (r"fluid_momentum_([xyz])", "fluid momentum {0}", "N s/m"),
+    (r"fluid_momentum_magnitude", "fluid momentum magnitude", "N s/m"),
+    (r"fluid_energy", "fluid total energy", "J/m"),
+    (r"fluid_(\w+)_force_([xyz])", "force of the {0} side on the fluid, {1}", "N/m"),
+    (r"budget_momentum_scale", "momentum scale of the budget", "N s/m"),
+    (r"budget_(\w+?)_(total|boundary|defect|imbalance|step_corrector|step_imbalance)",
+     "budget of {0}: {1}", ""),
+    (r"(\w+)_fsi_force_([xyz])", "coupling force on {0}, {1}", "N/m"),
+    (r"(\w+)_fsi_impulse_([xyz])", "coupling impulse on {0}, {1}", "N s/m"),
+    (r"(\w+)_fsi_work", "coupling work on {0}", "J/m"),
+    (r"(\w+)_points_outside", "points of {0} outside the background", "1"),
+    (r"(\w+)_mass_loss", "normalised mass loss of {0}", "1"),
+    (r"(\w+)_mass", "mass of {0}", "kg/m"),
+    (r"(\w+)_momentum_([xyz])", "momentum of {0}, {1}", "N s/m"),
+    (r"(\w+)_kinetic_energy", "kinetic energy of {0}", "J/m"),
+    (r"(\w+)_com_([xyz])", "centre of mass of {0}, {1}", "m"),
+)
+
+# the unit of a budget column follows the quantity it balances
+_BUDGET_UNITS = {"mass": "kg/m", "momentum_x": "N s/m", "momentum_y": "N s/m",
+                 "momentum_z": "N s/m", "energy": "J/m"}
+
+
+def describe(name: str, probe_field: str | None = None) -> ColumnInfo:
+    """The label and unit of series column ``name``; ``probe_field`` for a probe's column."""
+    if probe_field is not None:
+        return ColumnInfo(f"{probe_field} at probe {name}", FIELD_UNITS.get(probe_field, ""))
+    for pattern, label, unit in _PATTERNS:
+        match = re.fullmatch(pattern, name)
+        if match:
+            groups = match.groups()
+            if pattern.startswith("budget_(") and not unit:
+                unit = _BUDGET_UNITS.get(groups[0], "")
+            return ColumnInfo(label.format(*groups), unit)
+    return ColumnInfo(name, "")
