@@ -22,6 +22,7 @@ def _parser() -> argparse.ArgumentParser:
         prog="blastfsi", description="Immersed FSI under air blast: IGA compressible flow, "
         "peridynamic/RKPM solids, swappable couplings.")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    p.add_argument("--version", action="version", version=f"blastfsi {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a scene file", description="Run a scene to its end time, "
@@ -63,6 +64,15 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("--dry-run", action="store_true", help="list the runs; run nothing")
     study.add_argument("-o", "--out", metavar="DIR", help="study directory (default: runs/NAME)")
     return p
+
+
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("blastfsi")
+    except metadata.PackageNotFoundError:  # run from a source tree that is not installed
+        return "(not installed)"
 
 
 def _scene_options(parser: argparse.ArgumentParser) -> None:
@@ -160,6 +170,8 @@ def _plugins(args) -> int:
     print("plugins:")
     for info in reg.plugins:
         print(f"  {info.name:<14} {info.distribution} {info.version}  ({info.module})")
+    for name, err in reg.failed.items():
+        print(f"  {name:<14} FAILED TO LOAD: {err}")
     for kind in KIND_HOOKS:
         comps = reg.components(kind)
         if not comps:

@@ -23,13 +23,29 @@ solid          ``build(config, material, damage, time_config)``            Foreg
 coupling       ``build(config, time_config)``                              CouplingOperator
 material       ``build(config)``                                           Material
 damage         ``build(config)``                                           DamageModel
-gas            ``build(config)``                                           a gas model
+gas            ``build(config)``                                           GasModel
 =============  ==========================================================  =====================
+
+The factory Protocols below (:data:`FACTORIES`) are that table in code: the registry checks
+every ``build`` against its kind's Protocol when the plugin is loaded, and every config class is
+a frozen attrs class (``@attrs.frozen``).
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, Protocol
+
 import pluggy
+
+if TYPE_CHECKING:  # the interfaces are for type checkers; importing them here is not needed
+    from .interfaces import (
+        BackgroundSolver,
+        CouplingOperator,
+        DamageModel,
+        ForegroundSolid,
+        Material,
+    )
+    from .scene import TimeConfig
 
 PROJECT = "blastfsi"
 
@@ -85,3 +101,39 @@ def blastfsi_gas_models():
     The contract of the built object is defined by the fluid plugin that uses it
     (``blastfsi.plugins.iga_fluid.gas.GasModel``).
     """
+
+
+# -- what ``build`` of each kind is called with --------------------------------------------------
+
+class BackgroundFactory(Protocol):
+    def __call__(self, config: Any, time_config: TimeConfig, /) -> BackgroundSolver: ...
+
+
+class SolidFactory(Protocol):
+    def __call__(self, config: Any, material: Material, damage: DamageModel | None,
+                 time_config: TimeConfig, /) -> ForegroundSolid: ...
+
+
+class CouplingFactory(Protocol):
+    def __call__(self, config: Any, time_config: TimeConfig, /) -> CouplingOperator: ...
+
+
+class MaterialFactory(Protocol):
+    def __call__(self, config: Any, /) -> Material: ...
+
+
+class DamageFactory(Protocol):
+    def __call__(self, config: Any, /) -> DamageModel: ...
+
+
+class GasFactory(Protocol):
+    """The built gas model implements ``blastfsi.plugins.iga_fluid.gas.GasModel``."""
+
+    def __call__(self, config: Any, /) -> Any: ...
+
+
+#: the factory Protocol of each component kind
+FACTORIES: dict[str, type] = {
+    "background": BackgroundFactory, "solid": SolidFactory, "coupling": CouplingFactory,
+    "material": MaterialFactory, "damage": DamageFactory, "gas": GasFactory,
+}

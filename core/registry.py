@@ -14,7 +14,7 @@ from importlib import metadata
 import attrs
 import pluggy
 
-from . import hookspecs
+from . import hookspecs, plugin_checks
 from .errors import InterfaceError, PluginError, SceneError, did_you_mean
 
 log = logging.getLogger(__name__)
@@ -35,7 +35,8 @@ class Component:
     """One buildable thing a plugin offers.
 
     ``name`` is what a scene writes in ``type = "..."``; ``config`` a frozen attrs class of its
-    parameters; ``build`` the constructor (signature per kind in ``core/hookspecs.py``);
+    parameters; ``build`` the constructor (its kind's factory Protocol in ``core/hookspecs.py``;
+    both are checked when the plugin is loaded);
     ``interface`` the ABC the built object must implement (checked at build time);
     ``example`` returns a small valid config, which the conformance suite
     (``blastfsi.core.testing``) builds for every registered component.
@@ -67,10 +68,14 @@ class Registry:
         self.plugins: list[PluginInfo] = []
         self._components: dict[str, dict[str, Component]] | None = None
         self._owner: dict[tuple[str, str], PluginInfo] = {}
+        self._offered: dict[str, dict[str, list[Component]]] = {}
+        #: plugins of the entry-point group that failed to load: {name: PluginError}
+        self.failed: dict[str, PluginError] = {}
 
     def register(self, module, name: str | None = None, distribution: str = "(local)",
                  version: str = "") -> None:
-        """Register a plugin module or object (used for entry points and for tests)."""
+        """Register a plugin module or object (used for entry points and for tests) and check
+        what it offers (:mod:`.plugin_checks`); a bad plugin raises PluginError and stays out."""
         name = name or getattr(module, "__name__", repr(module))
         try:
             self.pm.register(module, name=name)
@@ -78,46 +83,66 @@ class Registry:
             raise PluginError(f"plugin {name!r} cannot be registered: {err}") from None
         except pluggy.PluginValidationError as err:
             raise PluginError(f"plugin {name!r} is invalid: {err}") from None
+        try:
+            offered = self._check(module, name)
+        except BaseException:
+            self.pm.unregister(module)
+            raise
         info = PluginInfo(name, getattr(module, "__name__", name), distribution, version)
         self.plugins.append(info)
+        self._offered[name] = offered
         self._components = None
 
+    def _check(self, module, name: str) -> dict[str, list[Component]]:
+        try:
+            self.pm.check_pending()
+        except pluggy.PluginValidationError as err:
+            raise PluginError(f"plugin {name!r}: {err}; the hooks are "
+                              f"{', '.join(plugin_checks.hook_names())}") from None
+        callers = self.pm.get_hookcallers(module) or []
+        plugin_checks.check_hook_functions(module, name, {hc.name for hc in callers})
+        hook_kind = {hook: kind for kind, hook in KIND_HOOKS.items()}
+        offered: dict[str, list[Component]] = {}
+        for caller in callers:
+            kind = hook_kind[caller.name]
+            for impl in caller.get_hookimpls():
+                if impl.plugin is module:
+                    offered[kind] = plugin_checks.check_offer(name, caller.name, kind,
+                                                              impl.function(), Component)
+        return offered
+
     def load_entry_points(self) -> None:
+        """Register every plugin of the entry-point group. One that fails to import or to pass
+        the load checks is logged and kept in :attr:`failed` (its error is repeated when a scene
+        asks for a type it does not find), so a broken plugin does not hide the others."""
         for ep in metadata.entry_points(group=hookspecs.PROJECT):
             if self.pm.has_plugin(ep.name):
                 continue
-            try:
-                module = ep.load()
-            except Exception as err:  # a broken third-party plugin must not hide the others
-                log.warning("plugin %s (%s) failed to load: %s", ep.name, ep.value, err)
-                continue
             dist = ep.dist.name if ep.dist else "(unknown)"
             version = ep.dist.version if ep.dist else ""
-            self.register(module, name=ep.name, distribution=dist, version=version)
+            try:
+                self.register(ep.load(), name=ep.name, distribution=dist, version=version)
+            except Exception as err:  # a broken third-party plugin must not hide the others
+                if not isinstance(err, PluginError):
+                    err = PluginError(f"plugin {ep.name!r} ({ep.value}) failed to load: "
+                                      f"{type(err).__name__}: {err}")
+                log.warning("%s", err)
+                self.failed[ep.name] = err
 
     def _collect(self) -> dict[str, dict[str, Component]]:
         if self._components is not None:
             return self._components
         table: dict[str, dict[str, Component]] = {k: {} for k in KIND_HOOKS}
-        for kind, hook_name in KIND_HOOKS.items():
-            hook = getattr(self.pm.hook, hook_name)
-            for impl in hook.get_hookimpls():
-                owner = next((p for p in self.plugins if p.name == self.pm.get_name(impl.plugin)),
-                             None)
-                for comp in impl.function() or []:
-                    if not isinstance(comp, Component) or comp.kind != kind:
-                        raise PluginError(
-                            f"plugin {impl.plugin_name!r}: {hook_name} must return Component "
-                            f"entries of kind {kind!r} (got {comp!r})")
+        for info in self.plugins:
+            for kind, comps in self._offered[info.name].items():
+                for comp in comps:
                     if comp.name in table[kind]:
-                        other = self._owner.get((kind, comp.name))
+                        other = self._owner[(kind, comp.name)]
                         raise PluginError(
-                            f"{kind} {comp.name!r} is registered twice (by "
-                            f"{impl.plugin_name!r} and {other.name if other else '?'!r}); "
-                            "rename one of them")
+                            f"{kind} {comp.name!r} is registered twice (by {info.name!r} and "
+                            f"{other.name!r}); rename one of them")
                     table[kind][comp.name] = comp
-                    if owner:
-                        self._owner[(kind, comp.name)] = owner
+                    self._owner[(kind, comp.name)] = info
         self._components = table
         return table
 
@@ -137,8 +162,11 @@ class Registry:
             raise PluginError(f"unknown component kind {kind!r}; {did_you_mean(kind, KIND_HOOKS)}")
         table = self._collect()[kind]
         if name not in table:
-            raise SceneError(path or kind, f"unknown {kind} type", value=name,
-                             hint=did_you_mean(name, table))
+            hint = did_you_mean(name, table)
+            if self.failed:
+                hint += "; plugins that failed to load: " + "; ".join(
+                    str(err) for err in self.failed.values())
+            raise SceneError(path or kind, f"unknown {kind} type", value=name, hint=hint)
         return table[name]
 
     def build(self, kind: str, name: str, config, *args, path: str = ""):
