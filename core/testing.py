@@ -1,7 +1,19 @@
 """The plugin conformance suite: contract tests every plugin of a kind must pass.
 
-Use it from a plugin's own tests by subclassing the suite of its kind and saying how to build
-one instance::
+It ships with blastfsi (``blastfsi.core.testing``; pytest is needed only to run it). A plugin
+author needs one import and one test, as with scikit-learn's ``parametrize_with_checks``::
+
+    from blastfsi.core.testing import parametrize_with_checks
+
+    @parametrize_with_checks([("solid", "rigid"), ("gas", "stiffened")])
+    def test_blastfsi_conformance(check):
+        check()
+
+Each named component is built from its ``example`` config through the registry (the installed
+entry point, or ``plugin=`` for a source checkout), with built-in partners where its kind needs
+them (an elastic material for a solid; a uniform IGA fluid and a PD body for a coupling), and
+every check of its kind's suite becomes one test. To test an instance built by hand instead,
+subclass the suite of its kind and say how to build one::
 
     from blastfsi.core.testing import MaterialConformance
 
@@ -9,13 +21,18 @@ one instance::
         def make(self):
             return MyMaterial(density=1000.0, youngs_modulus=1e9, poisson_ratio=0.3)
 
-pytest then collects every ``test_*`` method. blastfsi runs the same suites over every registered
-component that offers an ``example`` config (``tests/core/test_conformance.py``), so a plugin
-installed by entry point is covered without writing a test. The checks are physics-free
-contracts: shapes, conservation that any discretisation must satisfy, objectivity, restart.
+blastfsi runs the same suites over every registered component that offers an ``example``
+(``tests/core/test_conformance.py``), so a plugin installed by entry point is covered without a
+test of its own. The checks are physics-free contracts (shapes, conservation that any
+discretisation must satisfy, objectivity, restart) and, for gas models, thermodynamic
+consistency: the table's derivatives are the complex-step derivatives of ``density`` and
+``internal_energy``, so both must accept complex ``p`` and ``T`` (plain numpy arithmetic does).
 """
 
 from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
@@ -330,3 +347,206 @@ class CouplingConformance:
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
             assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
+
+
+class GasConformance:
+    """Contract of a gas model (``blastfsi.plugins.iga_fluid.gas.GasModel``): its table of
+    :meth:`thermo_into` agrees with its point functions, the derivatives with complex-step
+    derivatives of ``density`` and ``internal_energy``, the sound speed with the isentropic
+    derivative c² = (∂p/∂ρ)_s of the same two functions, and ``pT_from_rho_e`` inverts them."""
+
+    def make(self):
+        raise NotImplementedError("define make() returning the gas model under test")
+
+    def states(self) -> tuple[np.ndarray, np.ndarray]:
+        """(p [Pa], T [K]) where the model is checked; override for a narrower range."""
+        p = np.geomspace(1e4, 1e8, 5)
+        T = np.array([200.0, 300.0, 800.0, 2000.0, 4000.0])
+        return np.repeat(p, T.size), np.tile(T, p.size)
+
+    def _table(self, gas, p, T):
+        from blastfsi.plugins.iga_fluid.kernels import N_THERMO
+
+        out = np.full((p.size, N_THERMO), np.nan)
+        gas.thermo_into(p, T, out)
+        return out
+
+    @staticmethod
+    def _complex_step(func, p, T):
+        """(∂f/∂p, ∂f/∂T) of ``func(p, T)`` by complex step (exact to round-off)."""
+        hp, hT = 1e-30 * np.abs(p), 1e-30 * np.abs(T)
+        try:
+            dp = np.imag(func(p + 1j * hp, T.astype(complex))) / hp
+            dT = np.imag(func(p.astype(complex), T + 1j * hT)) / hT
+        except TypeError as err:
+            raise AssertionError("density and internal_energy must accept complex p and T "
+                                 f"(complex-step derivatives): {err}") from None
+        if not (np.any(dp != 0.0) or np.any(dT != 0.0)):
+            raise AssertionError("density and internal_energy drop the imaginary part of "
+                                 "complex input (no math.* or float() on p, T)")
+        return dp, dT
+
+    def test_interface(self):
+        from blastfsi.plugins.iga_fluid.gas import GasModel
+
+        gas = self.make()
+        check_implements(gas, GasModel, type(gas).__name__)
+        assert isinstance(gas.describe(), str) and gas.describe()
+
+    def test_table_matches_the_point_functions(self):
+        from blastfsi.plugins.iga_fluid import kernels as K
+
+        gas = self.make()
+        p, T = self.states()
+        table = self._table(gas, p, T)
+        assert np.all(np.isfinite(table)), "thermo_into left entries unset or not finite"
+        for col, func in ((K.RHO, gas.density), (K.E_INT, gas.internal_energy),
+                          (K.C_SOUND, gas.sound_speed)):
+            np.testing.assert_allclose(table[:, col], func(p, T), rtol=1e-12,
+                                       err_msg=func.__name__)
+        assert np.all(table[:, K.RHO] > 0) and np.all(table[:, K.C_SOUND] > 0)
+
+    def test_table_derivatives_are_complex_step_derivatives(self):
+        from blastfsi.plugins.iga_fluid import kernels as K
+
+        gas = self.make()
+        p, T = self.states()
+        table = self._table(gas, p, T)
+        rho_p, rho_T = self._complex_step(gas.density, p, T)
+        e_p, e_T = self._complex_step(gas.internal_energy, p, T)
+        rho, e = gas.density(p, T), gas.internal_energy(p, T)
+        # (ρe)_x = ρ_x e + ρ e_x; the scale of each entry is the size of its terms (the two
+        # cancel for an ideal gas's (ρe)_T), and 1e-10 leaves room for a model's own algebra
+        for col, ref, scale in ((K.RHO_P, rho_p, np.abs(rho_p)), (K.RHO_T, rho_T, np.abs(rho_T)),
+                                (K.RHOE_P, rho_p * e + rho * e_p,
+                                 np.abs(rho_p * e) + np.abs(rho * e_p)),
+                                (K.RHOE_T, rho_T * e + rho * e_T,
+                                 np.abs(rho_T * e) + np.abs(rho * e_T))):
+            err = np.abs(table[:, col] - ref) / np.maximum(scale, 1e-300)
+            assert err.max() <= 1e-10, (col, err.max())
+
+    def test_sound_speed_is_the_isentropic_derivative(self):
+        # de = p/ρ² dρ at constant entropy; with ρ(p, T), e(p, T) this gives dT/dp|s and
+        # 1/c² = dρ/dp|s = ρ_p + ρ_T dT/dp|s (any simple compressible substance)
+        gas = self.make()
+        p, T = self.states()
+        rho = gas.density(p, T)
+        rho_p, rho_T = self._complex_step(gas.density, p, T)
+        e_p, e_T = self._complex_step(gas.internal_energy, p, T)
+        k = p / rho ** 2
+        dT_dp = (k * rho_p - e_p) / (e_T - k * rho_T)
+        c = 1.0 / np.sqrt(rho_p + rho_T * dT_dp)
+        np.testing.assert_allclose(gas.sound_speed(p, T), c, rtol=1e-9)
+
+    def test_inverse_map(self):
+        gas = self.make()
+        p, T = self.states()
+        p2, T2 = gas.pT_from_rho_e(gas.density(p, T), gas.internal_energy(p, T))
+        np.testing.assert_allclose(p2, p, rtol=1e-9)
+        np.testing.assert_allclose(T2, T, rtol=1e-9)
+
+
+#: the suite of each component kind
+SUITES = {"material": MaterialConformance, "damage": DamageConformance,
+          "solid": SolidConformance, "background": BackgroundConformance,
+          "coupling": CouplingConformance, "gas": GasConformance}
+
+
+def check_names(kind: str) -> list[str]:
+    return sorted(n for n in dir(SUITES[kind]) if n.startswith("test_"))
+
+
+class _Parts:
+    """Builds a component from its example config, and the built-in partners its kind needs."""
+
+    def __init__(self, registry):
+        from .scene import TimeConfig
+
+        self.reg = registry
+        self.time = TimeConfig(end=1e-6)
+
+    def config(self, kind: str, name: str):
+        from .config import from_mapping
+
+        comp = self.reg.get(kind, name)
+        if comp.example is None:
+            raise AssertionError(f"{kind} {name!r} offers no example config: give its "
+                                 "Component example=lambda: {...} (a small valid scene table)")
+        cfg = comp.example()
+        return from_mapping(comp.config, cfg, name) if isinstance(cfg, dict) else cfg
+
+    def build(self, kind: str, name: str, config=None, *args):
+        return self.reg.build(kind, name, config or self.config(kind, name), *args)
+
+    def suite(self, kind: str, name: str):
+        suite = SUITES[kind]()
+        if kind in ("material", "damage", "gas"):
+            suite.make = lambda: self.build(kind, name)
+        elif kind == "background":
+            suite.make = lambda: self.build(kind, name, None, self.time)
+        elif kind == "solid":
+            suite.make = lambda: self.build(kind, name, None, self.elastic(), None, self.time)
+        else:
+            suite.make = lambda: self.build(kind, name, None, self.time)
+            suite.make_background = self.still_fluid
+            needs_damage = getattr(self.config(kind, name), "requires_damage", False)
+            suite.make_solid = lambda: self.body(needs_damage)
+        return suite
+
+    def elastic(self):
+        return self.build("material", "elastic")
+
+    def still_fluid(self):
+        """The IGA fluid's example without its charge: uniform gas at rest."""
+        import attrs
+
+        cfg = self.config("background", "iga_fluid")
+        return self.build("background", "iga_fluid", attrs.evolve(cfg, regions=()), self.time)
+
+    def body(self, damaged: bool):
+        damage = self.build("damage", "brittle") if damaged else None
+        solid = self.build("solid", "pd", None, self.elastic(), damage, self.time)
+        solid.block.name = "body"
+        return solid
+
+
+def _registry_with(plugin):
+    from .registry import Registry, get_registry
+
+    if plugin is None:
+        return get_registry()
+    module = importlib.import_module(plugin) if isinstance(plugin, str) else plugin
+    reg = Registry()
+    reg.load_entry_points()
+    if not reg.pm.is_registered(module):    # a source checkout: not installed by entry point
+        reg.register(module, name=getattr(module, "__name__", None))
+    return reg
+
+
+def component_checks(components: Iterable[tuple[str, str]], plugin=None, registry=None
+                     ) -> list[tuple[str, Callable[[], None]]]:
+    """(id, check) for every check of every ``(kind, name)``; each check builds what it needs."""
+    reg = registry or _registry_with(plugin)
+    parts = _Parts(reg)
+    out = []
+    for kind, name in components:
+        reg.get(kind, name)                      # an unknown name fails here, with the known ones
+        for check in check_names(kind):
+            def run(kind=kind, name=name, check=check):
+                getattr(parts.suite(kind, name), check)()
+            run.__name__ = check
+            out.append((f"{kind}-{name}-{check}", run))
+    return out
+
+
+def parametrize_with_checks(components: Iterable[tuple[str, str]], plugin=None, registry=None):
+    """A pytest decorator: one test per conformance check of each ``(kind, name)`` component.
+
+    ``plugin`` (a module or its dotted name) is registered for a source checkout that is not
+    installed; an installed plugin is found through its entry point without it. The decorated
+    test takes one argument, ``check``, and calls it.
+    """
+    import pytest
+
+    checks = component_checks(components, plugin, registry)
+    return pytest.mark.parametrize("check", [c for _, c in checks], ids=[i for i, _ in checks])

@@ -19,9 +19,8 @@ import numpy as np
 import pytest
 
 from blastfsi.core import testing
-from blastfsi.core.config import from_mapping
 from blastfsi.core.registry import get_registry
-from blastfsi.core.scene import Scene, TimeConfig
+from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 
 PACKAGE = Path(__file__).resolve().parents[1] / "examples" / "plugins" / "blastfsi_rigid"
@@ -63,6 +62,28 @@ def test_the_plugins_own_tests_pass_against_the_installed_package(reg):
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
     assert " passed" in out.stdout and "failed" not in out.stdout
+    # the conformance test (blastfsi.core.testing.parametrize_with_checks) ran every check of
+    # both kinds' suites
+    expected = len(testing.check_names("solid")) + len(testing.check_names("gas"))
+    out = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          "--collect-only", str(INSTALLED["src"] / "tests" /
+                                                "test_blastfsi_conformance.py")],
+                         cwd=INSTALLED["src"], env=env, capture_output=True, text=True)
+    assert f"{expected} tests collected" in out.stdout, out.stdout[-2000:]
+
+
+def test_the_plugin_uses_only_installed_blastfsi_modules():
+    """Every ``blastfsi`` import of the worked plugin (package and tests) is a module that ships
+    in the installed distribution; nothing comes from blastfsi's own test tree."""
+    import importlib.util
+
+    imports = re.compile(r"^\s*(?:from|import)\s+([\w.]+)", re.M)
+    names = {m for path in PACKAGE.rglob("*.py") for m in imports.findall(path.read_text())}
+    assert "blastfsi.core.testing" in names
+    assert not any(n == "tests" or n.startswith("tests.") for n in names)
+    for name in (n for n in names if n.split(".")[0] == "blastfsi"):
+        spec = importlib.util.find_spec(name)
+        assert spec is not None and "tests" not in Path(spec.origin).parts, name
 
 
 def pair_distances(x):
@@ -80,18 +101,6 @@ def test_entry_point_registers_both_components(reg):
     assert "rigid" in reg.names("solid") and "stiffened" in reg.names("gas")
     owner = reg.owner("solid", "rigid")
     assert (owner.distribution, owner.version) == ("blastfsi-rigid", "0.1.0")  # its pyproject
-
-
-@pytest.mark.parametrize("check", [n for n in dir(testing.SolidConformance)
-                                   if n.startswith("test_")])
-def test_rigid_passes_the_solid_conformance_suite(reg, check):
-    comp = reg.get("solid", "rigid")
-    material = reg.build("material", "elastic", from_mapping(
-        reg.get("material", "elastic").config, {k: v for k, v in STEEL.items() if k != "type"}))
-    suite = testing.SolidConformance()
-    suite.make = lambda: reg.build("solid", "rigid", from_mapping(comp.config, comp.example()),
-                                   material, None, TimeConfig(end=1e-6))
-    getattr(suite, check)()
 
 
 def _coupled(reg, velocity, dt, end, coupling="penalty"):
