@@ -18,6 +18,17 @@ FIELD_UNITS = {"p": "Pa", "u1": "m/s", "u2": "m/s", "u": "m/s", "speed": "m/s", 
                "rho": "kg/m^3", "mach": "1", "e": "J/kg"}
 
 
+#: units of the solid point data written with each snapshot (``ForegroundSolid.point_data``)
+POINT_DATA_UNITS = {"displacement": "m", "velocity": "m/s", "damage": "1", "free": "1",
+                    "jacobian": "1", "plastic_strain": "1", "stress_xx": "Pa",
+                    "stress_yy": "Pa", "stress_xy": "Pa", "stress_zz": "Pa"}
+
+
+def field_unit(name: str) -> str:
+    """The unit of a background field or solid point-data array ("" when unknown)."""
+    return FIELD_UNITS.get(name, POINT_DATA_UNITS.get(name, ""))
+
+
 @attrs.frozen
 class ColumnInfo:
     label: str

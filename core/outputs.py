@@ -8,7 +8,8 @@ Run directory layout::
       log.txt          the run's log
       series.csv       one row per series step, flushed row by row (survives a crash)
       series.h5        the same columns as HDF5 datasets (flushed at checkpoints and at the end)
-      fields/          background.xdmf (+ .h5) time series; <body>_<step>.vtu point clouds
+      fields/          background.xdmf (+ .h5) time series; <body>.pvd of <body>_<step>.vtu
+                       point clouds (``fields_output``)
       checkpoints/     ckpt_<step>.h5, written to a temporary file and renamed (never corrupt)
       figures/         PNG figures (``blastfsi plot``)
       failure.txt      what went wrong, when a run stopped unstable
@@ -100,67 +101,6 @@ def read_series(run_dir) -> dict[str, np.ndarray]:
         rows = [[float(v) for v in row] for row in reader if row]
     data = np.asarray(rows).reshape(len(rows), len(header))
     return {name: data[:, j] for j, name in enumerate(header)}
-
-
-class FieldWriter:
-    """Background fields as an XDMF time series; each body's points as VTU per snapshot."""
-
-    def __init__(self, directory: Path, suffix: str = ""):
-        self.suffix = suffix
-        self.directory = directory / "fields"
-        self.directory.mkdir(parents=True, exist_ok=True)
-        self._xdmf = None
-        self._mesh_written = False
-
-    def write(self, step: int, t: float, background, bodies: dict) -> None:
-        import meshio
-
-        if background is not None:
-            mesh = background.field_mesh()
-            if self._xdmf is None:
-                self._xdmf = _open_xdmf(self.directory / f"background{self.suffix}.xdmf")
-            if not self._mesh_written:
-                self._xdmf.write_points_cells(mesh.points, mesh.cells)
-                self._mesh_written = True
-            self._xdmf.write_data(t, point_data=mesh.point_data)
-            _flush_xdmf(self._xdmf)
-        for name, solid in bodies.items():
-            pts = solid.positions()
-            pts3 = np.column_stack([pts, np.zeros((len(pts), 3 - pts.shape[1]))])
-            cells = [("vertex", np.arange(len(pts))[:, None])]
-            data = {k: np.asarray(v) for k, v in solid.point_data().items()}
-            meshio.write(str(self.directory / f"{name}_{step:07d}.vtu"),
-                         meshio.Mesh(pts3, cells, point_data=data))
-        log.debug("fields written at step %d, t = %.6g", step, t)
-
-    def close(self) -> None:
-        if self._xdmf is not None:
-            self._xdmf.__exit__(None, None, None)
-            self._xdmf = None
-
-
-def _open_xdmf(path: Path):
-    """A meshio XDMF time-series writer whose HDF5 file sits beside the XDMF file.
-
-    meshio's ``__enter__`` opens ``<stem>.h5`` in the working directory; the XDMF text refers to
-    it by that relative name, which readers resolve beside the XDMF file. So the name stays
-    relative and the file is opened where readers will look.
-    """
-    import h5py
-    import meshio
-
-    writer = meshio.xdmf.TimeSeriesWriter(str(path))
-    writer.h5_filename = path.stem + ".h5"
-    writer.h5_file = h5py.File(path.with_suffix(".h5"), "w")
-    return writer
-
-
-def _flush_xdmf(writer) -> None:
-    """Write the XDMF index and flush the HDF5 data now, so a killed run keeps its snapshots."""
-    from meshio.xdmf.time_series import write_xml
-
-    write_xml(writer.filename, writer.xdmf_file)
-    writer.h5_file.flush()
 
 
 def write_checkpoint(path: Path, state: dict, step: int, t: float, scene_json: str,

@@ -19,11 +19,11 @@ import numpy as np
 from .blocks import DtLimit
 from .config import to_mapping
 from .errors import BlastFSIError, InstabilityError, SceneError
+from .fields_output import FieldWriter
 from .integrator import GeneralizedAlpha, NonFiniteIncrement
 from .interfaces import ForegroundSolid, System
 from .memory import peak_rss_mib
 from .outputs import (
-    FieldWriter,
     SeriesWriter,
     latest_checkpoint,
     read_checkpoint,
