@@ -16,6 +16,10 @@ run, labelled by its directory name):
 
 ``fracture_zoom(run_dir, out, start, end)`` draws a window around one crack and counts the fully
 damaged points across it (Fig 7; :func:`points_across` defines the count).
+
+Every axis is labelled with its quantity and unit: lengths in mm, time in µs or ms after the
+run's length (:func:`time_axis`), series columns after :func:`.columns.describe`; the colour of
+the air and of the solid has a colour bar, and the solid's points a legend.
 """
 
 from __future__ import annotations
@@ -26,10 +30,39 @@ from pathlib import Path
 
 import numpy as np
 
+from .columns import describe, field_unit
 from .damage import FULL_DAMAGE
 
 #: solid point fields shown on the snapshots, first one present with a non-zero value
 SOLID_FIELDS = ("damage", "plastic_strain")
+MM = 1e3                                   # plotted lengths are in mm
+
+
+def unit_label(label: str, unit: str) -> str:
+    """``label [unit]``; ``[–]`` for a dimensionless quantity, no brackets for an unknown unit."""
+    if unit == "1":
+        return f"{label} [–]"
+    if not unit:
+        return label
+    return f"{label} [{unit.replace('^2', '²').replace('^3', '³')}]"
+
+
+def time_axis(t_end: float) -> tuple[float, str]:
+    """(factor from s, unit) of a time axis: µs for runs shorter than 1 ms, else ms."""
+    return (1e6, "µs") if t_end < 1e-3 else (1e3, "ms")
+
+
+def _readable_ticks(ax) -> None:
+    """At most 6 ticks on each axis, without an offset (so labels never run together)."""
+    from matplotlib.ticker import MaxNLocator, ScalarFormatter
+
+    for axis in (ax.xaxis, ax.yaxis):
+        if axis.get_scale() != "linear":
+            continue
+        axis.set_major_locator(MaxNLocator(nbins=6))
+        fmt = ScalarFormatter(useOffset=False)
+        fmt.set_powerlimits((-3, 4))
+        axis.set_major_formatter(fmt)
 
 
 def _pyplot():
@@ -42,7 +75,8 @@ def _pyplot():
 
 
 def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     fig.savefig(path)
     _pyplot().close(fig)
     return path
@@ -61,7 +95,8 @@ def plot_runs(run_dirs, out_dir) -> list[Path]:
     runs = {d.name: read_series(d) for d in dirs}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = column_figures(runs, out)
+    probes = {p["name"]: p["field"] for p in _resolved(dirs[0])["output"]["probes"]}
+    paths = column_figures(runs, out, probes)
     paths.append(history_figure(dirs, out / "histories.png"))
     if all((d / "fracture.csv").exists() for d in dirs):
         paths.append(mass_loss_figure(dirs, out / "mass_loss.png"))
@@ -74,22 +109,29 @@ def plot_runs(run_dirs, out_dir) -> list[Path]:
     return paths
 
 
-def column_figures(runs: dict[str, dict], out: Path) -> list[Path]:
-    """One PNG per time-series column the runs share, one curve per run."""
+def column_figures(runs: dict[str, dict], out: Path, probes: dict[str, str] | None = None
+                   ) -> list[Path]:
+    """One PNG per time-series column the runs share, one curve per run; ``probes`` maps a
+    probe's column to the field it samples (for its unit)."""
     plt = _pyplot()
+    probes = probes or {}
     columns = [c for c in next(iter(runs.values())) if all(c in s for s in runs.values())]
+    scale, unit = time_axis(max(s["time"][-1] for s in runs.values()))
     paths = []
     for name in columns:
         if name in ("step", "time"):
             continue
         fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
         for label, series in runs.items():
-            ax.plot(series["time"] * 1e3, series[name], label=label)
+            ax.plot(series["time"] * scale, series[name], label=label)
         if len(runs) > 1:
             ax.legend(fontsize=7)
-        ax.set_xlabel("time [ms]")
-        ax.set_ylabel(name)
+        info = describe(name, probes.get(name))
+        ax.set_title(name, fontsize=8)
+        ax.set_xlabel(f"time [{unit}]")
+        ax.set_ylabel(unit_label(info.label, info.unit))
         ax.grid(alpha=0.3)
+        _readable_ticks(ax)
         paths.append(_save(fig, out / f"{name}.png"))
     return paths
 
@@ -134,13 +176,15 @@ def history_figure(run_dirs, path: Path) -> Path:
               if all(k in c for c in per_run.values())]
     fig, axes = plt.subplots(len(labels), 1, figsize=(6, 2.4 * max(len(labels), 1)), dpi=110,
                              squeeze=False)
+    scale, unit = time_axis(max(c[k][0][-1] for c in per_run.values() for k in labels))
     for ax, label in zip(axes[:, 0], labels):
         for run, curves in per_run.items():
             t, v = curves[label]
-            ax.plot(t * 1e3, v, label=run)
+            ax.plot(t * scale, v, label=run)
         ax.set_ylabel(label, fontsize=8)
         ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("time [ms]")
+        _readable_ticks(ax)
+    axes[-1, 0].set_xlabel(f"time [{unit}]")
     if len(per_run) > 1:
         axes[0, 0].legend(fontsize=7)
     return _save(fig, path)
@@ -166,11 +210,14 @@ def mass_loss_figure(run_dirs, path: Path) -> Path:
     """Normalised solid mass loss against time, one curve per run and body."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
-    for d in run_dirs:
-        for body, (t, loss) in mass_loss_history(d).items():
-            ax.plot(t * 1e6, loss, marker=".", label=f"{Path(d).name} {body}")
-    ax.set_xlabel("time [µs]")
-    ax.set_ylabel("normalised mass loss")
+    histories = {Path(d).name: mass_loss_history(d) for d in run_dirs}
+    scale, unit = time_axis(max(t[-1] for h in histories.values() for t, _ in h.values()))
+    for run, history in histories.items():
+        for body, (t, loss) in history.items():
+            ax.plot(t * scale, loss, marker=".", label=f"{run} {body}")
+    ax.set_xlabel(f"time [{unit}]")
+    ax.set_ylabel(unit_label("normalised mass loss", "1"))
+    _readable_ticks(ax)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return _save(fig, path)
@@ -197,14 +244,16 @@ def fragment_size_figure(run_dirs, path: Path) -> Path:
 # -- fields (Figs 2, 3, 6, 7, 9) --------------------------------------------------------------
 
 def _body_files(run_dir: Path) -> dict[str, list[Path]]:
-    """{body: its VTU snapshots in step order}; the k-th of each matches the k-th background
-    time (both are written by one ``FieldWriter.write`` call)."""
+    """{body: its VTU snapshots in time order}, from the body's ``.pvd`` collection (which a
+    restart keeps to one history); the k-th of each matches the k-th background time (both are
+    written by one ``FieldWriter.write`` call)."""
+    from .fields_output import read_pvd
+
     fields = run_dir / "fields"
     out = {}
     for body in (b["name"] for b in _resolved(run_dir)["bodies"]):
-        files = sorted(fields.glob(f"{body}_*.vtu"))
-        if files:
-            out[body] = files
+        if (fields / f"{body}.pvd").exists():
+            out[body] = [path for _, path in read_pvd(fields / f"{body}.pvd")]
     return out
 
 
@@ -212,14 +261,14 @@ def read_background(run_dir) -> tuple[np.ndarray, list[tuple[float, dict]]]:
     """(points (m, 2), [(t, point data)] per snapshot) of the background fields."""
     import meshio
 
-    reader = meshio.xdmf.TimeSeriesReader(str(Path(run_dir) / "fields" / "background.xdmf"))
-    points, _ = reader.read_points_cells()
-    steps = []
-    for k in range(reader.num_steps):
-        t, data, _ = reader.read_data(k)
-        # the end of a run can be written twice (a due snapshot, then the final one)
-        if not steps or float(t) > steps[-1][0]:
-            steps.append((float(t), data))
+    with meshio.xdmf.TimeSeriesReader(str(Path(run_dir) / "fields" / "background.xdmf")) as r:
+        points, _ = r.read_points_cells()
+        steps = []
+        for k in range(r.num_steps):
+            t, data, _ = r.read_data(k)
+            # a run written before 2026-12-17 can hold its end twice (a due and a final snapshot)
+            if not steps or float(t) > steps[-1][0]:
+                steps.append((float(t), data))
     return np.asarray(points)[:, :2], steps
 
 
@@ -238,41 +287,75 @@ def _solid_field(data: dict) -> str | None:
     return None
 
 
-def _colours(data: dict) -> dict:
-    """Scatter colours of solid points: the field of :func:`_solid_field`, else plain grey."""
-    name = _solid_field(data)
-    if name is None:
-        return {"c": "0.3"}
-    return {"c": data[name], "cmap": "inferno_r", "vmin": 0.0,
-            "vmax": 1.0 if name == "damage" else None}
+def _solid_colour_scale(datas: list[dict]) -> tuple[str | None, float]:
+    """(field, upper end of its colour scale) shared by every panel: damage 0–1, plastic strain
+    0–its largest value; (None, 0) when the solids show neither."""
+    for name in SOLID_FIELDS:
+        if any(name in d and np.any(d[name] > 0) for d in datas):
+            return name, 1.0 if name == "damage" else max(float(np.max(d[name])) for d in datas
+                                                            if name in d)
+    return None, 0.0
+
+
+def _scatter_solid(ax, pos, data, field, vmax, **kw):
+    """The solid points at ``pos`` [m], coloured by ``field`` (0–vmax) or plain grey."""
+    if field is None or field not in data:
+        return ax.scatter(pos[:, 0] * MM, pos[:, 1] * MM, c="0.3", linewidths=0, **kw)
+    return ax.scatter(pos[:, 0] * MM, pos[:, 1] * MM, c=data[field], cmap="inferno_r",
+                      vmin=0.0, vmax=vmax, linewidths=0, **kw)
+
+
+def _solid_colour_bar(fig, mappable, axes, field: str) -> None:
+    fig.colorbar(mappable, ax=axes, shrink=0.8,
+                 label=unit_label(field.replace("_", " ") + " of the solid", field_unit(field)))
+
+
+def _mm_axes(ax, lo, hi, xlabel=True, ylabel=True) -> None:
+    ax.set_xlim(lo[0] * MM, hi[0] * MM)
+    ax.set_ylim(lo[1] * MM, hi[1] * MM)
+    ax.set_aspect("equal")
+    if xlabel:
+        ax.set_xlabel("x [mm]")
+    if ylabel:
+        ax.set_ylabel("y [mm]")
+    ax.tick_params(labelsize=7)
 
 
 def snapshot_figure(run_dirs, path: Path) -> Path:
-    """Rows: runs; columns: snapshots after t = 0. Air speed [m/s] on the background, the solid
-    points in their current positions coloured by damage (or plastic strain)."""
+    """Rows: runs; columns: snapshots after t = 0. Air speed [m/s] on the background (one colour
+    scale and bar for all panels), the solid points in their current positions coloured by
+    damage (or plastic strain, with its own colour bar) or grey (in the legend)."""
     plt = _pyplot()
     dirs = [Path(d) for d in run_dirs]
     data = [(read_background(d), _body_files(d)) for d in dirs]
     ncol = max(len(steps) - 1 for (_, steps), _ in data)
-    fig, axes = plt.subplots(len(dirs), ncol, figsize=(2.6 * ncol, 2.6 * len(dirs)), dpi=110,
-                             squeeze=False)
+    solids = [[read_body(files[k + 1]) for k in range(len(steps) - 1)
+               for files in bodies.values()] for (_, steps), bodies in data]
+    field, vmax = _solid_colour_scale([pdata for run in solids for _, pdata in run])
+    top = max(float(np.max(f["speed"])) for (_, steps), _ in data for _, f in steps[1:])
+    fig, axes = plt.subplots(len(dirs), ncol, figsize=(2.8 * ncol + 1.6, 2.7 * len(dirs)),
+                             dpi=110, squeeze=False, layout="constrained")
+    air = solid = None
     for row, (d, ((points, steps), bodies)) in enumerate(zip(dirs, data)):
+        lo, hi = points.min(axis=0), points.max(axis=0)
         for col, (t, fields) in enumerate(steps[1:]):
             ax = axes[row, col]
-            ax.tripcolor(points[:, 0], points[:, 1], fields["speed"], cmap="Blues",
-                         shading="gouraud")
+            air = ax.tripcolor(points[:, 0] * MM, points[:, 1] * MM, fields["speed"],
+                               cmap="Blues", shading="gouraud", vmin=0.0, vmax=top)
             for files in bodies.values():
                 pos, pdata = read_body(files[col + 1])
-                ax.scatter(pos[:, 0], pos[:, 1], s=1.5, linewidths=0, **_colours(pdata))
-            ax.set_title(f"{d.name}\nt = {t * 1e6:.0f} µs", fontsize=7)
+                solid = _scatter_solid(ax, pos, pdata, field, vmax, s=1.5, label="solid points")
+            scale, unit = time_axis(steps[-1][0])
+            ax.set_title(f"{d.name}\nt = {t * scale:.4g} {unit}", fontsize=7)
             # the background's extent: points that left the domain are not shown
-            ax.set_xlim(points[:, 0].min(), points[:, 0].max())
-            ax.set_ylim(points[:, 1].min(), points[:, 1].max())
-            ax.set_aspect("equal")
-            ax.set_xticks([])
-            ax.set_yticks([])
+            _mm_axes(ax, lo, hi, xlabel=row == len(dirs) - 1, ylabel=col == 0)
         for col in range(len(steps) - 1, ncol):
             axes[row, col].axis("off")
+    fig.colorbar(air, ax=axes, shrink=0.8, label=unit_label("air speed", field_unit("speed")))
+    if field is not None:
+        _solid_colour_bar(fig, solid, axes, field)
+    elif solid is not None:
+        axes[0, 0].legend(handles=[solid], loc="upper left", fontsize=6, markerscale=4)
     return _save(fig, path)
 
 
@@ -283,32 +366,43 @@ def final_shape(run_dir, body: str) -> tuple[np.ndarray, np.ndarray, dict]:
 
 
 def final_shape_figure(run_dirs, path: Path) -> Path:
-    """Each run's bodies at the last snapshot (coloured by damage or plastic strain) over their
-    reference points (grey), within the background's domain: debris that left it is counted in
-    the title, not drawn (a few points far out would shrink the body to a dot)."""
+    """Each run's bodies at the last snapshot (coloured by damage or plastic strain, with a
+    colour bar) over their reference points (light grey; both in the legend), within the
+    background's domain: debris that left it is counted in the title, not drawn (a few points
+    far out would shrink the body to a dot)."""
     plt = _pyplot()
     dirs = [Path(d) for d in run_dirs]
-    fig, axes = plt.subplots(1, len(dirs), figsize=(3.6 * len(dirs), 3.4), dpi=110,
-                             squeeze=False)
-    for ax, d in zip(axes[0], dirs):
+    shapes = [{body: final_shape(d, body) for body in _body_files(d)} for d in dirs]
+    field, vmax = _solid_colour_scale([data for run in shapes for _, _, data in run.values()])
+    fig, axes = plt.subplots(1, len(dirs), figsize=(3.6 * len(dirs) + 1.2, 3.6), dpi=110,
+                             squeeze=False, layout="constrained")
+    current = None
+    for col, (ax, d, bodies) in enumerate(zip(axes[0], dirs, shapes)):
         background = _resolved(d).get("background")
         lo = hi = None
         if background is not None:
             lo, hi = (np.asarray(background["config"][k], float) for k in ("lower", "upper"))
         outside = 0
-        for body in _body_files(d):
-            ref, cur, data = final_shape(d, body)
-            ax.scatter(ref[:, 0], ref[:, 1], s=1.0, c="0.85", linewidths=0)
-            sc = ax.scatter(cur[:, 0], cur[:, 1], s=1.5, linewidths=0, **_colours(data))
+        for ref, cur, data in bodies.values():
+            reference = ax.scatter(ref[:, 0] * MM, ref[:, 1] * MM, s=1.0, c="0.85", linewidths=0,
+                                   label="reference configuration")
+            current = _scatter_solid(ax, cur, data, field, vmax, s=1.5,
+                                     label="final configuration" + (
+                                         f", coloured by {field.replace('_', ' ')}"
+                                         if field else ""))
             if lo is not None:
                 outside += int(np.sum(np.any((cur < lo) | (cur > hi), axis=1)))
-            if _solid_field(data):
-                fig.colorbar(sc, ax=ax, shrink=0.7, label=_solid_field(data))
-        if lo is not None:
-            ax.set_xlim(lo[0], hi[0])
-            ax.set_ylim(lo[1], hi[1])
+        if lo is None:
+            ax.set_aspect("equal")
+            ax.set_xlabel("x [mm]")
+            ax.set_ylabel("y [mm]")
+        else:
+            _mm_axes(ax, lo, hi, ylabel=col == 0)
         ax.set_title(d.name + (f" ({outside} points outside)" if outside else ""), fontsize=8)
-        ax.set_aspect("equal")
+        if col == 0 and current is not None:
+            ax.legend(handles=[reference, current], loc="upper left", fontsize=6, markerscale=4)
+    if field is not None and current is not None:
+        _solid_colour_bar(fig, current, axes, field)
     return _save(fig, path)
 
 

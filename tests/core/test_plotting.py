@@ -124,7 +124,8 @@ def test_final_shape_is_drawn_in_the_domain_and_counts_the_points_outside(run_di
     monkeypatch.setattr(plotting, "_save", lambda fig, path: figures.append(fig) or path)
     plotting.final_shape_figure([shrunk], tmp_path / "shape.png")
     ax = figures[0].axes[0]
-    assert ax.get_xlim() == pytest.approx((0.0, 0.12)) and ax.get_ylim() == pytest.approx((0, 0.2))
+    # in mm
+    assert ax.get_xlim() == pytest.approx((0.0, 120.0)) and ax.get_ylim() == pytest.approx((0, 200))
     assert ax.get_title() == "shrunk (36 points outside)"
 
 
@@ -191,3 +192,94 @@ def test_fracture_stats_on_checkpoints_and_their_figures(run_dir, tmp_path):
 
 def test_scene_from_run_is_the_scene_that_ran(run_dir):
     assert fracture_stats.scene_from_run(run_dir) == _tiny_scene(damage=True)
+
+
+@pytest.fixture
+def figures(monkeypatch):
+    """Figures handed to plotting._save, kept open for their matplotlib objects (then closed)."""
+    import matplotlib.pyplot as plt
+
+    monkeypatch.setitem(plt.rcParams, "figure.max_open_warning", 0)   # one per column
+    kept = {}
+    monkeypatch.setattr(plotting, "_save", lambda fig, path: kept.setdefault(
+        pathlib.Path(path).name, fig) and path)
+    yield kept
+    for fig in kept.values():
+        plt.close(fig)
+
+
+def _tick_labels_apart(fig, ax):
+    """The x tick labels in view, drawn, do not overlap (``0.00050.0010`` did)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    lo, hi = sorted(ax.get_xlim())
+    boxes = sorted((t.get_window_extent(renderer) for t in ax.get_xticklabels()
+                    if t.get_text() and lo <= t.get_position()[0] <= hi), key=lambda b: b.x0)
+    return len(boxes) >= 2 and all(a.x1 < b.x0 for a, b in zip(boxes, boxes[1:]))
+
+
+def _colour_bar_labels(fig):
+    return {ax.get_ylabel() for ax in fig.axes if hasattr(ax, "_colorbar")}
+
+
+def test_time_axis_follows_the_runs_length():
+    assert plotting.time_axis(4e-6) == (1e6, "µs")      # the issue's 4 µs run
+    assert plotting.time_axis(1.5e-3) == (1e3, "ms")    # examples/chamber_detonation.toml's end
+
+
+def test_column_figures_are_labelled_from_the_column_metadata(run_dir, tmp_path, figures):
+    plotting.plot_runs([run_dir], tmp_path)
+    # the tiny run lasts 6 × 0.125 µs: a µs axis (core/columns.py gives label and unit)
+    mass = figures["fluid_mass.png"].axes[0]
+    assert (mass.get_xlabel(), mass.get_ylabel()) == ("time [µs]", "fluid mass [kg/m]")
+    assert figures["p_wall.png"].axes[0].get_ylabel() == "p at probe p_wall [Pa]"
+    assert figures["bar_com_x.png"].axes[0].get_ylabel() == "centre of mass of bar, x [m]"
+    for name, fig in figures.items():
+        for ax in (a for a in fig.axes if a.get_xlabel() and not hasattr(a, "_colorbar")):
+            assert _tick_labels_apart(fig, ax), name
+            assert ax.xaxis.get_offset_text().get_text() == "", name   # no "+1e-7" offset
+    histories = figures["histories.png"].axes
+    assert histories[-1].get_xlabel() == "time [µs]"
+
+
+def test_snapshots_have_mm_axes_and_colour_bars_with_field_and_unit(run_dir, tmp_path,
+                                                                    figures):
+    plotting.snapshot_figure([run_dir], tmp_path / "snapshots.png")
+    fig = figures.pop("snapshots.png")
+    panels = [ax for ax in fig.axes if not hasattr(ax, "_colorbar") and ax.axison]
+    assert panels and panels[0].get_xlabel() == "x [mm]" and panels[0].get_ylabel() == "y [mm]"
+    # the 0.2 m chamber, in mm
+    assert panels[0].get_xlim() == pytest.approx((0.0, 200.0))
+    # the 6-step run has neither damage nor plastic strain: grey points in a legend
+    assert _colour_bar_labels(fig) == {"air speed [m/s]"}
+    assert [t.get_text() for t in panels[0].get_legend().get_texts()] == ["solid points"]
+    damaged = _with_planted_damage(run_dir, tmp_path / "damaged")
+    plotting.snapshot_figure([damaged], tmp_path / "snapshots.png")
+    assert _colour_bar_labels(figures["snapshots.png"]) == {"air speed [m/s]",
+                                                            "damage of the solid [–]"}
+
+
+def _with_planted_damage(run_dir, out):
+    """A copy of the run whose last bar snapshot carries damage 0…1 (the 6-step run breaks
+    nothing), to draw the coloured solid."""
+    shutil.copytree(run_dir, out)
+    last = plotting._body_files(out)["bar"][-1]
+    mesh = meshio.read(last)
+    mesh.point_data["damage"] = np.linspace(0.0, 1.0, len(mesh.points))
+    meshio.write(last, mesh)
+    return out
+
+
+def test_final_shape_has_a_legend_and_a_colour_bar(run_dir, tmp_path, figures):
+    plotting.final_shape_figure([run_dir], tmp_path / "final_shape.png")
+    ax = figures.pop("final_shape.png").axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("x [mm]", "y [mm]")
+    # the 6-step run has neither damage nor plastic strain: grey points, no colour bar
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == [
+        "reference configuration", "final configuration"]
+    damaged = _with_planted_damage(run_dir, tmp_path / "damaged")
+    plotting.final_shape_figure([damaged], tmp_path / "final_shape.png")
+    fig = figures["final_shape.png"]
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == [
+        "reference configuration", "final configuration, coloured by damage"]
+    assert _colour_bar_labels(fig) == {"damage of the solid [–]"}
