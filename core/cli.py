@@ -1,4 +1,4 @@
-"""The ``blastfsi`` command line: run, check, plugins, plot, study.
+"""The ``blastfsi`` command line: run, check, plugins, plot, docs, study.
 
 The CLI owns the terminal: library code logs; here errors of the project's own types become one
 line on stderr and exit status 2 (bad input) or 3 (a run that went unstable), never a traceback.
@@ -15,6 +15,12 @@ import sys
 from pathlib import Path
 
 EXIT_RUNS_FAILED, EXIT_INPUT, EXIT_UNSTABLE = 1, 2, 3
+
+
+def _version() -> str:
+    from blastfsi import __version__
+
+    return __version__
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -53,7 +59,14 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("-o", "--out", help="figure directory (default: RUN_DIR/figures for one "
                       "run, ./figures for several)")
 
-    study = sub.add_parser("study", help="run a matrix of scene variations (docs/study.md)",
+    docs = sub.add_parser("docs", help="print a documentation page that ships with blastfsi",
+                          description="Without PAGE: list the pages and where the docs and the "
+                          "example scenes are installed. With PAGE (e.g. study, paraview, "
+                          "plugins): print it.")
+    docs.add_argument("page", nargs="?", help="page name, e.g. study or verification/fluid")
+
+    study = sub.add_parser("study", help="run a matrix of scene variations (blastfsi docs "
+                           "study)",
                            description="Run every point of a study file's matrix, each in its own "
                            "run directory, skipping finished ones; keep DIR/summary.csv and .h5.")
     study.add_argument("study", help="study file (TOML)")
@@ -64,15 +77,6 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("--dry-run", action="store_true", help="list the runs; run nothing")
     study.add_argument("-o", "--out", metavar="DIR", help="study directory (default: runs/NAME)")
     return p
-
-
-def _version() -> str:
-    from importlib import metadata
-
-    try:
-        return metadata.version("blastfsi")
-    except metadata.PackageNotFoundError:  # run from a source tree that is not installed
-        return "(not installed)"
 
 
 def _scene_options(parser: argparse.ArgumentParser) -> None:
@@ -91,7 +95,7 @@ def main(argv=None) -> int:
 
     try:
         command = {"run": _run, "check": _check, "plugins": _plugins, "plot": _plot,
-                   "study": _study}
+                   "docs": _docs, "study": _study}
         return command[args.command](args)
     except InstabilityError as err:
         print(f"blastfsi: {err}", file=sys.stderr)
@@ -200,6 +204,19 @@ def _plot(args) -> int:
         out = run_dirs[0] / "figures" if len(run_dirs) == 1 else Path("figures")
     for path in plot_runs(run_dirs, out):
         print(path)
+    return 0
+
+
+def _docs(args) -> int:
+    from .shipped import doc_page, doc_pages, shipped
+
+    if args.page:
+        print(doc_page(args.page).read_text(encoding="utf-8"))
+        return 0
+    print(f"documentation: {shipped('docs')}")
+    print(f"example scenes: {shipped('examples')}")
+    for name in doc_pages():
+        print(f"  {name}")
     return 0
 
 

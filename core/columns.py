@@ -77,3 +77,57 @@ def describe(name: str, probe_field: str | None = None) -> ColumnInfo:
                 unit = _BUDGET_UNITS.get(groups[0], "")
             return ColumnInfo(label.format(*groups), unit)
     return ColumnInfo(name, "")
+
+
+_GROUP = re.compile(r"\((?:\\w\+\??|\[xyz\]|([a-z_|]+))\)")
+
+
+def _placeholders(pattern: str) -> list[str]:
+    """What each group of a pattern stands for: ``<body>``, ``x/y``, ``total/boundary/…``."""
+    first = "<quantity>" if pattern.startswith("budget_") else \
+        "<side>" if pattern.startswith("fluid_") else "<body>"
+    out = []
+    for match in _GROUP.finditer(pattern):
+        text = match.group(0)
+        out.append("x/y" if text == "([xyz])" else match.group(1).replace("|", "/")
+                   if match.group(1) else first)
+    return out
+
+
+def _name_form(pattern: str) -> str:
+    r"""A pattern as the reader sees it: ``(\w+)_com_([xyz])`` → ``<body>_com_{x,y}``."""
+    names = iter(_placeholders(pattern))
+    return _GROUP.sub(lambda m: "{" + next(names).replace("/", ",") + "}"
+                      if m.group(0) == "([xyz])" or m.group(1) else next(names), pattern)
+
+
+def markdown() -> str:
+    """docs/series_columns.md: every series column, its meaning and unit (from this module)."""
+    def code(names):  # ``<body>`` in backticks: bare, markdown would take it for a tag
+        return [f"`{n}`" if n.startswith("<") else n for n in names]
+
+    rows = [f"| `{_name_form(p)}` | {label.format(*code(_placeholders(p)))} | "
+            f"{unit or 'that of the quantity'} |" for p, label, unit in _PATTERNS]
+    fields = [f"| `{name}` | {unit} |" for name, unit in FIELD_UNITS.items()]
+    points = [f"| `{name}` | {unit} |" for name, unit in POINT_DATA_UNITS.items()]
+    return "\n".join([
+        "# Series columns", "",
+        "What each column of `series.csv` / `series.h5` means, generated from",
+        "`blastfsi/core/columns.py` (`python -m blastfsi.core.columns > docs/series_columns.md`;",
+        "a test checks this page against the module). The first matching row names a column;",
+        "`<body>` is a body's name, `<side>` the name of a body seen from the fluid,",
+        "`<quantity>` one of mass, momentum_x, momentum_y, energy. Quantities of a 2D run are",
+        "per unit thickness (per m of depth). Unit 1: dimensionless. The budget columns are",
+        "derived in `docs/verification/coupling.md` §5.", "",
+        "| column | meaning | unit |", "|---|---|---|", *rows,
+        "| `<probe>` (a name in `output.probes`) | the probe's field at its point | "
+        "of the field (below) |", "",
+        "## Fields", "",
+        "Background fields (probes, XDMF snapshots):", "",
+        "| field | unit |", "|---|---|", *fields, "",
+        "Solid point data (VTU snapshots):", "",
+        "| array | unit |", "|---|---|", *points, ""])
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(markdown(), end="")

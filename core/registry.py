@@ -169,6 +169,26 @@ class Registry:
             raise SceneError(path or kind, f"unknown {kind} type", value=name, hint=hint)
         return table[name]
 
+    def name_of(self, config, path: str = "") -> str:
+        """The name of the one component whose config class is ``config``'s own class."""
+        found = [c.name for k in KIND_HOOKS for c in self.components(k) if type(config) is c.config]
+        if len(found) != 1:
+            what = "no registered component has" if not found else \
+                f"components {', '.join(found)} share"
+            raise SceneError(path or "type", f"{what} config class {type(config).__name__}",
+                             hint="give the name: ComponentSpec(name, config)")
+        return found[0]
+
+    def check_name(self, name: str, config, path: str = "") -> None:
+        """A registered ``name`` whose config class ``config`` is not an instance of (in any
+        kind) is a SceneError; names this registry does not know are left to the scene's own."""
+        classes = [c.config for k in KIND_HOOKS for c in self.components(k) if c.name == name]
+        if classes and not any(isinstance(config, cls) for cls in classes):
+            raise SceneError(path or "type", f"{name!r} takes a {classes[0].__name__}, not a "
+                             f"{type(config).__name__}", value=name,
+                             hint=f"ComponentSpec({type(config).__name__}(...)) alone names "
+                             "the component after its config")
+
     def build(self, kind: str, name: str, config, *args, path: str = ""):
         """Build a component and check that the result implements its interface."""
         comp = self.get(kind, name, path)

@@ -45,10 +45,17 @@ KINDS_BY_KEY = {"background": "background", "solid": "solid", "material": "mater
 
 @attrs.frozen
 class ComponentSpec:
-    """A plugin component chosen by name with its (already validated) config object."""
+    """A plugin component chosen by name with its (already validated) config object.
+    ``ComponentSpec(config)`` alone takes the name of the component whose config class it is."""
 
     type: str
-    config: object
+    config: object = None
+
+    def __attrs_post_init__(self):
+        if self.config is None and not isinstance(self.type, str):
+            object.__setattr__(self, "config", self.type)
+            object.__setattr__(self, "type", get_registry().name_of(self.config))
+        get_registry().check_name(self.type, self.config)
 
     @classmethod
     def resolve(cls, kind: str, data, path: str, registry: Registry) -> ComponentSpec:

@@ -283,3 +283,17 @@ def test_final_shape_has_a_legend_and_a_colour_bar(run_dir, tmp_path, figures):
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == [
         "reference configuration", "final configuration, coloured by damage"]
     assert _colour_bar_labels(fig) == {"damage of the solid [–]"}
+
+
+def test_every_series_column_of_a_run_is_described(run_dir):
+    """core/columns.py names every column the tiny coupled run writes (none falls through to its
+    bare name), and docs/series_columns.md is the page that module generates."""
+    from blastfsi.core import columns
+
+    probes = {"p_wall": "p"}                     # _tiny_scene's probe
+    for name in read_series(run_dir):
+        info = columns.describe(name, probes.get(name))
+        assert info.label != name or name in ("step", "time"), name
+        assert info.unit, name
+    page = pathlib.Path(__file__).resolve().parents[2] / "docs" / "series_columns.md"
+    assert page.read_text(encoding="utf-8") == columns.markdown()
