@@ -17,10 +17,17 @@ from pathlib import Path
 EXIT_RUNS_FAILED, EXIT_INPUT, EXIT_UNSTABLE = 1, 2, 3
 
 
-def _version() -> str:
-    from blastfsi import __version__
+class _Version(argparse.Action):
+    """``--version``: imports the package only when asked."""
 
-    return __version__
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="print the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from blastfsi import __version__
+
+        print(f"blastfsi {__version__}")
+        parser.exit()
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -28,7 +35,7 @@ def _parser() -> argparse.ArgumentParser:
         prog="blastfsi", description="Immersed FSI under air blast: IGA compressible flow, "
         "peridynamic/RKPM solids, swappable couplings.")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    p.add_argument("--version", action="version", version=f"blastfsi {_version()}")
+    p.add_argument("--version", action=_Version)
     sub = p.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a scene file", description="Run a scene to its end time, "

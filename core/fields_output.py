@@ -55,11 +55,15 @@ class FieldWriter:
     def __init__(self, directory: Path, suffix: str = ""):
         self.directory = Path(directory) / "fields"
         self.directory.mkdir(parents=True, exist_ok=True)
+        self.segment = suffix
         self.h5_name = f"background{suffix}.h5"
         index = self.directory / INDEX
         self.snapshots: list[dict] = []
         if suffix and index.exists():
-            self.snapshots = json.loads(index.read_text())["snapshots"]
+            # an earlier try of this same segment (a restart from the same checkpoint) is
+            # replaced: its HDF5 file is about to be rewritten
+            self.snapshots = [s for s in json.loads(index.read_text())["snapshots"]
+                              if s["segment"] != suffix]
         self._h5 = None
         self._mesh: dict | None = None   # {"cell_type", "points", "cells"} of this segment's file
 
@@ -67,7 +71,8 @@ class FieldWriter:
         import meshio
 
         self.snapshots = [s for s in self.snapshots if s["step"] < step]
-        entry = {"step": int(step), "t": float(t), "h5": None, "bodies": {}}
+        entry = {"step": int(step), "t": float(t), "segment": self.segment, "h5": None,
+                 "bodies": {}}
         if background is not None:
             entry["fields"] = self._write_background(step, background.field_mesh())
             entry["h5"] = self.h5_name

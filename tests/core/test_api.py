@@ -120,11 +120,12 @@ def test_pip_install_ships_the_api_docs_and_examples_and_no_top_level_core(tmp_p
     assert (package / "__init__.py").exists() and (package / "core" / "testing.py").exists()
     assert (package / "docs" / "paraview.md").exists()
     assert (package / "examples" / "chamber_detonation.toml").exists()
-    code = ("import blastfsi; from blastfsi.core.shipped import shipped; "
-            "print(blastfsi.__version__, blastfsi.__file__, shipped('docs'))")
+    # the conformance helper a plugin author imports comes from the installed package
+    code = ("import blastfsi, blastfsi.core.testing as t; from blastfsi.core.shipped import "
+            "shipped; print(blastfsi.__version__, t.__file__, shipped('docs'))")
     out = subprocess.run([sys.executable, "-S", "-c", code], capture_output=True, text=True,
                          env={"PYTHONPATH": f"{target}:{':'.join(p for p in sys.path if p)}"},
                          cwd=tmp_path, check=True)
-    version, init, docs = out.stdout.split()
-    assert version == VERSION and Path(init) == package / "__init__.py"
+    version, testing, docs = out.stdout.split()
+    assert version == VERSION and Path(testing) == package / "core" / "testing.py"
     assert Path(docs) == package / "docs"

@@ -114,3 +114,22 @@ def test_each_body_has_a_pvd_with_the_snapshot_times(runs):
     first = meshio.read(read_pvd(straight / "fields" / "plate.pvd")[-1][1])
     assert np.array_equal(last.point_data["displacement"], first.point_data["displacement"])
     assert np.any(last.point_data["velocity"][:, 0] != 0.0)   # the blast has reached the plate
+
+
+def test_restarting_the_same_segment_again_replaces_its_snapshots(runs, tmp_path):
+    import shutil
+
+    _, restarted = runs
+    again = tmp_path / "again"
+    shutil.copytree(restarted, again)
+    for path in (again / "checkpoints").glob("ckpt_*.h5"):
+        if path.name != "ckpt_00000003.h5":
+            path.unlink()
+    sim = Simulation(_scene(), run_dir=again)
+    sim.restore()
+    sim.run()
+    before = json.loads((restarted / "fields" / "snapshots.json").read_text())["snapshots"]
+    after = json.loads((again / "fields" / "snapshots.json").read_text())["snapshots"]
+    assert after == before                    # steps 0, 2 (first segment), 4, 6 (from step 3)
+    _, steps = _xdmf(again)
+    assert [t for t, _ in steps] == pytest.approx([0.0, 2 * DT, 4 * DT, 6 * DT], rel=1e-12)

@@ -155,3 +155,14 @@ def test_every_built_in_plugin_passes_the_load_checks():
     assert not reg.failed
     assert {"iga_fluid", "pd_solid", "materials", "rkpm_solid", "couplings"} <= {
         p.name for p in reg.plugins}                                  # pyproject's entry points
+
+
+def test_plugins_command_lists_a_plugin_that_failed_to_load(monkeypatch, capsys):
+    from blastfsi.core import cli
+
+    reg = Registry()
+    reg.failed["jwl_plugin"] = PluginError("plugin 'jwl_plugin': config JWLConfig is mutable")
+    monkeypatch.setattr(registry_module, "get_registry", lambda: reg)
+    assert cli.main(["plugins"]) == 0
+    assert "jwl_plugin     FAILED TO LOAD: plugin 'jwl_plugin': config JWLConfig is mutable" in \
+        capsys.readouterr().out
