@@ -65,7 +65,7 @@ class FieldWriter:
             self.snapshots = [s for s in json.loads(index.read_text())["snapshots"]
                               if s["segment"] != suffix]
         self._h5 = None
-        self._mesh: dict | None = None   # {"cell_type", "points", "cells"} of this segment's file
+        self._mesh: dict | None = None   # cell type, point count, cell shape and dtype
 
     def write(self, step: int, t: float, background, bodies: dict) -> None:
         import meshio
@@ -99,7 +99,7 @@ class FieldWriter:
             self._h5.create_dataset("mesh/cells", data=block.data)
             self._h5["mesh"].attrs["cell_type"] = block.type
             self._mesh = {"cell_type": block.type, "points": len(mesh.points),
-                          "cells": block.data.shape}
+                          "cells": block.data.shape, "cell_dtype": block.data.dtype.str}
         group = f"step_{step:07d}"
         if group in self._h5:             # the end of a run written twice: keep the last
             del self._h5[group]
@@ -130,9 +130,10 @@ class FieldWriter:
         import h5py
 
         with h5py.File(self.directory / snapshot["h5"], "r") as f:
+            cells = f["mesh/cells"]
             return {"cell_type": str(f["mesh"].attrs["cell_type"]),
-                    "points": len(f["mesh/points"]), "cells": f["mesh/cells"].shape,
-                    "h5": snapshot["h5"]}
+                    "points": len(f["mesh/points"]), "cells": cells.shape,
+                    "cell_dtype": cells.dtype.str, "h5": snapshot["h5"]}
 
     def close(self) -> None:
         if self._h5 is not None:
@@ -169,7 +170,7 @@ def xdmf_text(snapshots: list[dict], mesh: dict) -> str:
     _data_item(geometry, f"{mesh['h5']}:/mesh/points", (mesh["points"], 3), "<f8")
     topology = ET.SubElement(grid, "Topology", TopologyType=XDMF_TOPOLOGY[mesh["cell_type"]],
                              NumberOfElements=str(mesh["cells"][0]))
-    _data_item(topology, f"{mesh['h5']}:/mesh/cells", mesh["cells"], "<i8")
+    _data_item(topology, f"{mesh['h5']}:/mesh/cells", mesh["cells"], mesh["cell_dtype"])
     series = ET.SubElement(domain, "Grid", Name="background", GridType="Collection",
                            CollectionType="Temporal")
     pointer = 'xpointer(//Grid[@Name="mesh"]/*[self::Topology or self::Geometry])'

@@ -166,3 +166,15 @@ def test_plugins_command_lists_a_plugin_that_failed_to_load(monkeypatch, capsys)
     assert cli.main(["plugins"]) == 0
     assert "jwl_plugin     FAILED TO LOAD: plugin 'jwl_plugin': config JWLConfig is mutable" in \
         capsys.readouterr().out
+
+
+def test_factory_protocols_give_each_kinds_build_arguments():
+    from blastfsi.core import plugin_checks
+    from blastfsi.core.registry import KIND_HOOKS
+
+    # the build(...) table of core/hookspecs.py's docstring and docs/plugins.md §1
+    assert {k: plugin_checks.factory_parameters(k) for k in KIND_HOOKS} == {
+        "background": ["config", "time_config"],
+        "solid": ["config", "material", "damage", "time_config"],
+        "coupling": ["config", "time_config"], "material": ["config"], "damage": ["config"],
+        "gas": ["config"]}
