@@ -245,15 +245,19 @@ def fragment_size_figure(run_dirs, path: Path) -> Path:
 
 def _body_files(run_dir: Path) -> dict[str, list[Path]]:
     """{body: its VTU snapshots in time order}, from the body's ``.pvd`` collection (which a
-    restart keeps to one history); the k-th of each matches the k-th background time (both are
-    written by one ``FieldWriter.write`` call)."""
+    restart keeps to one history; a run written before 2026-12-17 has none: its files in step
+    order); the k-th of each matches the k-th background time (both are written by one
+    ``FieldWriter.write`` call)."""
     from .fields_output import read_pvd
 
     fields = run_dir / "fields"
     out = {}
     for body in (b["name"] for b in _resolved(run_dir)["bodies"]):
-        if (fields / f"{body}.pvd").exists():
-            out[body] = [path for _, path in read_pvd(fields / f"{body}.pvd")]
+        pvd = fields / f"{body}.pvd"
+        files = [path for _, path in read_pvd(pvd)] if pvd.exists() else \
+            sorted(fields.glob(f"{body}_*.vtu"))
+        if files:
+            out[body] = files
     return out
 
 
@@ -278,13 +282,6 @@ def read_body(path: Path) -> tuple[np.ndarray, dict]:
 
     mesh = meshio.read(str(path))
     return np.asarray(mesh.points)[:, :2], mesh.point_data
-
-
-def _solid_field(data: dict) -> str | None:
-    for name in SOLID_FIELDS:
-        if name in data and np.any(data[name] > 0):
-            return name
-    return None
 
 
 def _solid_colour_scale(datas: list[dict]) -> tuple[str | None, float]:
