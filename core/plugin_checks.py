@@ -89,8 +89,11 @@ def factory_parameters(kind: str) -> list[str]:
     return [p for p in sig.parameters if p != "self"]
 
 
-def check_build(build: Callable, kind: str, what: str) -> None:
-    """``build`` must accept the positional arguments of its kind and require no others."""
+def check_build(build: Callable | None, kind: str, what: str) -> None:
+    """``build`` must accept the positional arguments of its kind and require no others; None
+    marks a config-only component (scenes validate it, nothing builds it: test registries)."""
+    if build is None:
+        return
     if not callable(build):
         raise PluginError(f"{what}: build must be callable (got {build!r})")
     try:

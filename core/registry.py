@@ -192,6 +192,8 @@ class Registry:
     def build(self, kind: str, name: str, config, *args, path: str = ""):
         """Build a component and check that the result implements its interface."""
         comp = self.get(kind, name, path)
+        if comp.build is None:
+            raise PluginError(f"{kind} {name!r} is config-only (its Component has no build)")
         try:
             obj = comp.build(config, *args)
         except TypeError as err:

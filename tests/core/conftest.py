@@ -38,30 +38,26 @@ class CouplingConfig:
     requires_damage: bool = False
 
 
-def _unbuilt(config, *parts):
-    raise AssertionError("scene validation never builds a component")
-
-
 class FakePlugin:
     """Components that only carry configs: scene validation never builds anything."""
 
     @hookimpl
     def blastfsi_background_solvers(self):
-        return [Component("background", "box", BoxConfig, _unbuilt)]
+        return [Component("background", "box", BoxConfig, None)]
 
     @hookimpl
     def blastfsi_solids(self):
-        return [Component("solid", "blob", BoxConfig, _unbuilt)]
+        return [Component("solid", "blob", BoxConfig, None)]
 
     @hookimpl
     def blastfsi_materials(self):
-        return [Component("material", "mat", MatConfig, _unbuilt)]
+        return [Component("material", "mat", MatConfig, None)]
 
     @hookimpl
     def blastfsi_couplings(self):
         # "tie" has no keys: switching "glue" (with beta) to it shows whether beta leaks
-        return [Component("coupling", "glue", CouplingConfig, _unbuilt),
-                Component("coupling", "tie", TieConfig, _unbuilt)]
+        return [Component("coupling", "glue", CouplingConfig, None),
+                Component("coupling", "tie", TieConfig, None)]
 
 
 @pytest.fixture(scope="module")
