@@ -88,6 +88,18 @@ def load_module(path: str):
     return mod
 
 
+def flat_arguments(kw: dict) -> dict:
+    """The keyword arguments of the residual kernel before its tables and options were bundled
+    (a ``--baseline`` from before that change)."""
+    flat = {k: v for k, v in kw.items() if k not in ("tables", "opt")}
+    flat.update(kw["tables"]._asdict())
+    opt = kw["opt"]._asdict()
+    opt["dc_const"] = opt.pop("yzb_scale") if opt["dc_kind"] == K.DC_YZB else opt["c_dc"]
+    opt.pop("c_dc", None)
+    flat.update(opt)
+    return flat
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--elements", type=int, default=40)
@@ -111,7 +123,9 @@ def main() -> None:
                         load_module(args.baseline)))
     for label, mod in modules:
         for tau_name, tau, dc_name, dc in OPTIONS:
-            call_kw = {**kw, "tau_kind": tau, "dc_kind": dc}
+            call_kw = {**kw, "opt": kw["opt"]._replace(tau_kind=tau, dc_kind=dc)}
+            if "opt" not in inspect.signature(mod.fluid_residual_into.py_func).parameters:
+                call_kw = flat_arguments(call_kw)
             t = timings(lambda m=mod, c=call_kw: m.fluid_residual_into(**c), args.repeat)
             print(f"| {label} | {tau_name} | {dc_name} | {1e3 * t[0]:.2f} | {1e3 * t[1]:.2f} | "
                   f"{1e3 * t[2]:.2f} | {1e9 * t[0] / nqp:.0f} |", flush=True)
@@ -124,7 +138,7 @@ def main() -> None:
                   y, fluid.elem_ctrl, fluid.elem_tab, fluid.tab_N, yq)),
               ("ideal_gas_thermo_into", lambda: gas.thermo_into(yq[:, 0], yq[:, 3], th)),
               ("conservative_rate_into", lambda: K.conservative_rate_into(
-                  yq, th, fluid._u_n, fluid._udot_n, kw["dt"], 0.6, 0.7, u, rate)))
+                  yq, th, fluid._u_n, fluid._udot_n, kw["opt"].dt, 0.6, 0.7, u, rate)))
     K.interpolate_qp_into(y, fluid.elem_ctrl, fluid.elem_tab, fluid.tab_N, yq)
     for label, call in others:
         t = timings(call, args.repeat)

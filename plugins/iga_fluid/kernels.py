@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
@@ -434,22 +435,76 @@ def viscous_flux_into(gy, u1, u2, mu, kappa, fd):
 # the residual (hot loop)
 # ----------------------------------------------------------------------------------------------
 
+#: The basis tables of the residual kernel (module docstring: data layout).
+SplineTables = namedtuple("SplineTables", ("elem_ctrl", "elem_tab", "tab_N", "tab_dN", "tab_w",
+                                           "tab_G"))
+
+#: The residual's scalar options. ``tau_kind`` TAU_*; ``tau_iters`` Denman–Beavers iterations
+#: (viscous direct τ); ``dc_kind`` DC_*; ``yzb_scale`` multiplies the YZβ viscosity; ``c_dc`` is
+#: C_DC of the residual-based DC; ``cap_kind`` CAP_* with ``cap_factor``; ``use_inertia``: the
+#: inertia is the conservative rate U̇ given per quadrature point instead of A0 Ẏ.
+ResidualOptions = namedtuple("ResidualOptions", ("mu", "kappa", "dt", "tau_kind", "tau_iters",
+                                                 "dc_kind", "yzb_scale", "c_dc", "cap_kind",
+                                                 "cap_factor", "use_inertia"))
+
+
+def residual_options(mu=0.0, kappa=0.0, dt=1.0, tau_kind=TAU_DIRECT, tau_iters=10,
+                     dc_kind=DC_YZB, yzb_scale=1.0, c_dc=2.5, cap_kind=CAP_NONE, cap_factor=1.0,
+                     use_inertia=False) -> ResidualOptions:
+    """A :data:`ResidualOptions` with the field types fixed (one compiled kernel for all)."""
+    return ResidualOptions(float(mu), float(kappa), float(dt), int(tau_kind), int(tau_iters),
+                           int(dc_kind), float(yzb_scale), float(c_dc), int(cap_kind),
+                           float(cap_factor), bool(use_inertia))
+
+
+#: Per-thread scratch of the residual kernel: the state at a quadrature point (y, yd (4,),
+#: gy (4, 2)), the strong residual ``res``, a0, a1, a2, the SUPG vectors (zr, v, tv, s1, s2 (4,),
+#: s3 (3, 3), t3 (6,)), the viscous τ's 4×4 matrices ``tau_mats`` (11, 4, 4), ``work`` (4, 8),
+#: ``kmat`` (2, 2, 4, 4), the DC's gu (4, 2), nu (4,), the viscous flux fd (2, 4), the element
+#: residual ``re`` (nloc, 4) and mass ``me`` (nloc, 4, 4). The kernel unpacks it once per chunk:
+#: helpers at each quadrature point that took these arrays as arguments made the residual
+#: 1.4–1.7× slower (numba passes each array as a 7–9-word struct; measured in
+#: docs/benchmarks/fluid.md), so the per-point physics stays in the loop, in marked blocks.
+_QpScratch = namedtuple("_QpScratch", ("y", "yd", "gy", "res", "a0", "a1", "a2", "zr", "v", "tv",
+                                       "s1", "s2", "s3", "t3", "tau_mats", "work", "kmat", "gu",
+                                       "nu", "fd", "re", "me"))
+
+
+@njit(cache=True, nogil=True)
+def _new_scratch(nloc):
+    return _QpScratch(np.empty(4), np.empty(4), np.empty((4, 2)), np.empty(4), np.empty((4, 4)),
+                      np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4), np.empty(4),
+                      np.empty(4), np.empty(4), np.empty((3, 3)), np.empty(6), np.empty((11, 4, 4)),
+                      np.empty((4, 8)), np.empty((2, 2, 4, 4)), np.empty((4, 2)), np.empty(4),
+                      np.empty((2, 4)), np.empty((nloc, 4)), np.empty((nloc, 4, 4)))
+
+
+@njit(cache=True, nogil=True)
+def _dc_cap(u1, u2, csnd, g0, g1, opt):
+    """Upper bound of the DC viscosity [m²/s] (CAP_*; notes §a.5 ii)."""
+    if opt.cap_kind == CAP_KCAP:
+        return opt.cap_factor * math.sqrt(u1 * u1 / g0 + u2 * u2 / g1
+                                          + csnd * csnd * (1.0 / g0 + 1.0 / g1))
+    if opt.cap_kind == CAP_EXPLICIT:
+        return 4.0 * opt.cap_factor / (opt.dt * (g0 + g1))
+    return math.inf
+
+
 @njit(cache=True, nogil=True, parallel=True)
-def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G,
-                        thermo_q, yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
-                        cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, out_r, out_m,
+                        out_nu):
     """Galerkin + SUPG + DC residual (n_ctrl, 4) and the lumped ∫N_A A0 (n_ctrl, 4, 4).
 
-    ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``thermo_q`` the gas table at the
-    quadrature points (nel*nq, 7) of ``ystate``. ``yref`` (4,) = (ρ, ρc, ρc, ρE) of the reference
-    state (YZβ scaling). ``tau_kind``: 0 none, 1 direct matrix τ (closed form, :mod:`.tau_kernels`;
-    Denman–Beavers with ``tau_iters`` when viscous), 2 scalar τ.
-    ``dc_kind``: 0 none, 1 YZβ (β = 1, 2 average; ``dc_const`` multiplies ν), 2 residual-based
-    with C_DC = ``dc_const``. ``cap_kind``: 0 no cap; 1 ν ≤ ``cap_factor`` k_cap with
-    k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹) (formulation-notes §a.5 ii); 2 the explicit-diffusion bound
-    ν ≤ ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
+    ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``tables`` a :data:`SplineTables`;
+    ``thermo_q`` the gas table at the quadrature points (nel*nq, 7) of ``ystate``. ``yref`` (4,)
+    = (ρ, ρc, ρc, ρE) of the reference state (YZβ scaling). ``opt`` a :data:`ResidualOptions`:
+    τ none, direct matrix τ (closed form, :mod:`.tau_kernels`; Denman–Beavers with
+    ``tau_iters`` when viscous) or scalar; DC none, YZβ (β = 1, 2 average, × ``yzb_scale``) or
+    residual-based with ``c_dc``; cap none, ν ≤ ``cap_factor`` k_cap with k_cap = sqrt(uᵀG⁻¹u
+    + c² tr G⁻¹) (formulation-notes §a.5 ii), or the explicit-diffusion bound ν ≤
+    ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
     ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations).
-    With ``use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
+    With ``opt.use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
     conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
 
     Parallel without races: elements go in stripes (element columns, or rows if there are
@@ -459,6 +514,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
 
     Residual convention R = ∫N_A (A0 Ẏ + A_i Y_,i) + ∫N_A,i K_ij Y_,j + SUPG + DC (LHS Δ = −R).
     """
+    elem_ctrl = tables.elem_ctrl
     nel, nloc = elem_ctrl.shape
     p1 = int(round(math.sqrt(nloc)))
     nx = elem_ctrl[0, p1] - elem_ctrl[0, 0] - p1 + 1           # nbx − p
@@ -470,55 +526,26 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     n_chunks = min(RESIDUAL_CHUNKS, (n_stripes + p1 - 1) // p1)
     for colour in range(p1):
         for chunk in prange(n_chunks):
-            _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystate, ydot,
-                                   elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
-                                   yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
-                                   cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m,
-                                   out_nu)
+            _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot,
+                                   tables, thermo_q, yref, opt, inertia_q, out_r, out_m, out_nu)
 
 
 @njit(cache=True, nogil=True)
-def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystate, ydot,
-                           elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q, yref, mu,
-                           kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
-                           cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot, tables,
+                           thermo_q, yref, opt, inertia_q, out_r, out_m, out_nu):
     """Add the elements of the stripes colour + p1 (chunk + n_chunks j), j = 0, 1, … (serial)."""
-    nloc = elem_ctrl.shape[1]
+    elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G = tables
+    nel, nloc = elem_ctrl.shape
+    ny = nel // nx
     nq = tab_N.shape[1]
-    viscous = mu != 0.0 or kappa != 0.0
-    y = np.empty(4)
-    yd = np.empty(4)
-    gy = np.empty((4, 2))
-    a0 = np.empty((4, 4))
-    a1 = np.empty((4, 4))
-    a2 = np.empty((4, 4))
-    a0inv = np.empty((4, 4))
-    au1 = np.empty((4, 4))
-    au2 = np.empty((4, 4))
-    mt = np.empty((4, 4))
-    tmp = np.empty((4, 4))
-    tau_u = np.empty((4, 4))
-    yk = np.empty((4, 4))
-    zk = np.empty((4, 4))
-    yinv = np.empty((4, 4))
-    zinv = np.empty((4, 4))
-    work = np.empty((4, 8))
-    kmat = np.empty((2, 2, 4, 4))
-    ku = np.empty((4, 4))
-    res = np.empty(4)
-    v = np.empty(4)
-    tv = np.empty(4)
-    s1 = np.empty(4)
-    s2 = np.empty(4)
-    gu = np.empty((4, 2))
-    nu = np.empty(4)
-    fd = np.empty((2, 4))
-    zr = np.empty(4)
-    s3 = np.empty((3, 3))
-    t3 = np.empty(6)
-    re = np.empty((nloc, 4))
-    me = np.empty((nloc, 4, 4))
-    four_over_dt2 = 4.0 / (dt * dt)
+    (y, yd, gy, res, a0, a1, a2, zr, v, tv, s1, s2, s3, t3, mats, work, kmat, gu, nu, fd, re,
+     me) = _new_scratch(nloc)
+    a0inv, au1, au2, mt, tmp, tau_u, ku, yk, zk, yinv, zinv = (
+        mats[0], mats[1], mats[2], mats[3], mats[4], mats[5], mats[6], mats[7], mats[8], mats[9],
+        mats[10])
+    four_over_dt2 = 4.0 / (opt.dt * opt.dt)
+    use_inertia = opt.use_inertia
+    viscous = opt.mu != 0.0 or opt.kappa != 0.0
     n_stripes = nx if by_column else ny
     stripe_len = ny if by_column else nx
     for stripe in range(colour + p1 * chunk, n_stripes, p1 * n_chunks):
@@ -568,14 +595,14 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                 u2 = y[2]
                 csnd = th[C_SOUND]
                 if viscous:
-                    viscous_flux_into(gy, u1, u2, mu, kappa, fd)
+                    viscous_flux_into(gy, u1, u2, opt.mu, opt.kappa, fd)
                     for a in range(nloc):
                         wdx = wq * tab_dN[t, q, a, 0]
                         wdy = wq * tab_dN[t, q, a, 1]
                         for r in range(4):
                             re[a, r] += wdx * fd[0, r] + wdy * fd[1, r]
                 # SUPG: Σ_k N_A,k A_k τ_Y Res, τ_Y = A0⁻¹ τ_U
-                if tau_kind == TAU_DIRECT and viscous:
+                if opt.tau_kind == TAU_DIRECT and viscous:
                     inv4_into(a0, a0inv, work)
                     matmul4_into(a1, a0inv, au1)
                     matmul4_into(a2, a0inv, au2)
@@ -588,7 +615,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                         for k in range(4):
                             mt[r, k] += g1 * tmp[r, k]
                         mt[r, r] += four_over_dt2
-                    viscous_matrices_into(u1, u2, mu, kappa, kmat)
+                    viscous_matrices_into(u1, u2, opt.mu, opt.kappa, kmat)
                     for i in range(2):
                         gi = g0 if i == 0 else g1
                         for kk in range(2):
@@ -599,7 +626,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                             for r in range(4):
                                 for k in range(4):
                                     mt[r, k] += f * tmp[r, k]
-                    inv_sqrt_db_into(mt, tau_iters, tau_u, yk, zk, yinv, zinv, work)
+                    inv_sqrt_db_into(mt, opt.tau_iters, tau_u, yk, zk, yinv, zinv, work)
                     for r in range(4):
                         s = 0.0
                         for k in range(4):
@@ -610,10 +637,10 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                         for k in range(4):
                             s += a0inv[r, k] * tv[k]
                         v[r] = s
-                elif tau_kind != TAU_NONE:
+                elif opt.tau_kind != TAU_NONE:
                     # Euler: τ_Y Res = M_Y^(−1/2) A0⁻¹ Res in closed form (.tau_kernels)
                     a0_solve_into(y, th, res, zr)
-                    if tau_kind == TAU_DIRECT:
+                    if opt.tau_kind == TAU_DIRECT:
                         euler_tau_apply_into(y, th, g0, g1, four_over_dt2, zr, s3, t3, v)
                     else:
                         ugu = g0 * u1 * u1 + g1 * u2 * u2
@@ -622,7 +649,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                         tau_s = 1.0 / math.sqrt(four_over_dt2 + sp * sp)
                         for r in range(4):
                             v[r] = tau_s * zr[r]
-                if tau_kind != TAU_NONE:
+                if opt.tau_kind != TAU_NONE:
                     for r in range(4):
                         s = 0.0
                         z = 0.0
@@ -638,7 +665,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                             re[a, r] += wdx * s1[r] + wdy * s2[r]
                 # discontinuity capturing on ∇U = A0 ∇Y
                 numax = 0.0
-                if dc_kind != DC_NONE:
+                if opt.dc_kind != DC_NONE:
                     for r in range(4):
                         s = 0.0
                         z = 0.0
@@ -647,17 +674,11 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                             z += a0[r, k] * gy[k, 1]
                         gu[r, 0] = s
                         gu[r, 1] = z
-                    if cap_kind == CAP_KCAP:
-                        kcap = cap_factor * math.sqrt(u1 * u1 / g0 + u2 * u2 / g1
-                                                      + csnd * csnd * (1.0 / g0 + 1.0 / g1))
-                    elif cap_kind == CAP_EXPLICIT:
-                        kcap = 4.0 * cap_factor / (dt * (g0 + g1))
-                    else:
-                        kcap = math.inf
+                    kcap = _dc_cap(u1, u2, csnd, g0, g1, opt)
                     he = 2.0 / math.sqrt(max(g0, g1))
                     for r in range(4):
                         nu[r] = 0.0
-                    if dc_kind == DC_YZB:
+                    if opt.dc_kind == DC_YZB:
                         grad_sq = 0.0
                         z_sq = 0.0
                         u_sq = 0.0
@@ -685,7 +706,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                             zn = math.sqrt(z_sq)
                             nu1 = zn / math.sqrt(grad_sq) * (0.5 * hshoc)
                             nu2 = zn / math.sqrt(u_sq) * (0.5 * hshoc) ** 2
-                            nuv = dc_const * 0.5 * (nu1 + nu2)
+                            nuv = opt.yzb_scale * 0.5 * (nu1 + nu2)
                             if nuv > kcap:
                                 nuv = kcap
                             for r in range(4):
@@ -704,7 +725,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                             gn = math.sqrt(gn)
                             # relative jump per element below round-off: no DC
                             if gn * he * he > 1e-12 * yref[r0] * 2.0:
-                                nuv = dc_const * rn / gn
+                                nuv = opt.c_dc * rn / gn
                                 if nuv > kcap:
                                     nuv = kcap
                                 for r in range(r0, r1 + 1):

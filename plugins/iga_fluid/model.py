@@ -85,6 +85,8 @@ class IGAFluid(BackgroundSolver):
         self.nel = sp.nx * sp.ny
         self.nq = nq1 * nq1
         self.qp_weights = self.tab_w[self.elem_tab].ravel()          # (nel * nq,)
+        self.tables = K.SplineTables(self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_dN,
+                                     self.tab_w, self.tab_G)
         # state
         y0 = project_initial_state(sp, self.gas, config)
         fixed_side = self._boundary_fixed(y0)
@@ -96,9 +98,6 @@ class IGAFluid(BackgroundSolver):
         self._inertia_sum = np.zeros(4)
         # options
         st = config.stabilization
-        self._tau_kind = _TAU[st.tau]
-        self._dc_kind = _DC[st.dc]
-        self._dc_const = st.yzb_scale if st.dc == "yzb" else st.c_dc
         amb = config.ambient
         rho = float(self.gas.density(amb.p, amb.T))
         c = float(self.gas.sound_speed(amb.p, amb.T))
@@ -192,6 +191,15 @@ class IGAFluid(BackgroundSolver):
     def bounds(self):
         return self.config.bounds()
 
+    def residual_options(self, dt: float) -> K.ResidualOptions:
+        """The residual kernel's scalar options for a step ``dt`` [s]."""
+        st = self.config.stabilization
+        return K.residual_options(
+            mu=self.config.mu, kappa=self.config.kappa, dt=dt, tau_kind=_TAU[st.tau],
+            tau_iters=st.tau_iterations, dc_kind=_DC[st.dc], yzb_scale=st.yzb_scale,
+            c_dc=st.c_dc, cap_kind=_CAP[st.cap] if st.k_cap else K.CAP_NONE,
+            cap_factor=st.cap_factor, use_inertia=self._conservative)
+
     def residual_into(self, t: float, dt: float) -> Tangent:
         y = self.block.qa[0]
         yd = self.block.qa[1]
@@ -207,13 +215,9 @@ class IGAFluid(BackgroundSolver):
             K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n,
                                      float(dt), self.alpha.gamma, self.alpha.alpha_m, self._u_k,
                                      self._inertia)
-        K.fluid_residual_into(y, yd, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_dN,
-                              self.tab_w, self.tab_G, self._thermo_q, self.yref,
-                              self.config.mu, self.config.kappa, float(dt), self._tau_kind,
-                              st.tau_iterations, self._dc_kind, self._dc_const,
-                              _CAP[st.cap] if st.k_cap else K.CAP_NONE, st.cap_factor,
-                              self._inertia, self._conservative,
-                              self.block.residual, self._mass, self.nu_q)
+        K.fluid_residual_into(y, yd, self.tables, self._thermo_q, self.yref,
+                              self.residual_options(dt), self._inertia, self.block.residual,
+                              self._mass, self.nu_q)
         res = self.block.residual
         sides = self._sides
         sides.begin(y, self.block.q[0], dt)

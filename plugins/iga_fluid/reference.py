@@ -309,10 +309,14 @@ def _galerkin_parts(y, yd, gy, th, mu, kappa):
     return a0, a1, a2, res, fd
 
 
-def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
-                        yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
-                        cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, out_r, out_m,
+                        out_nu):
     """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
+    elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G = tables
+    mu, kappa, dt = opt.mu, opt.kappa, opt.dt
+    tau_kind, dc_kind = opt.tau_kind, opt.dc_kind
+    cap_kind, cap_factor = opt.cap_kind, opt.cap_factor
+    use_inertia = opt.use_inertia
     nel, nloc = elem_ctrl.shape
     nq = tab_N.shape[1]
     nv = tab_N[elem_tab].reshape(nel * nq, nloc)
@@ -380,7 +384,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
             hshoc = 2.0 / np.where(ok, hs, 1.0)
             nu1 = zn / np.sqrt(np.where(ok, grad_sq, 1.0)) * (0.5 * hshoc)
             nu2 = zn / un * (0.5 * hshoc) ** 2
-            nuv = dc_const * 0.5 * (nu1 + nu2)
+            nuv = opt.yzb_scale * 0.5 * (nu1 + nu2)
             nuv = np.minimum(nuv, kcap)
             nu[:] = np.where(ok, nuv, 0.0)[:, None]
         else:
@@ -389,7 +393,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                 rn = np.linalg.norm(res[:, rows], axis=1)
                 gn = np.sqrt(np.sum(g[:, None, :] * gu[:, rows, :] ** 2, axis=(1, 2)))
                 ok = gn * he ** 2 > 1e-12 * yref[rows[0]] * 2.0
-                nuv = dc_const * rn / np.where(ok, gn, 1.0)
+                nuv = opt.c_dc * rn / np.where(ok, gn, 1.0)
                 nuv = np.minimum(nuv, kcap)
                 nu[:, rows] = np.where(ok, nuv, 0.0)[:, None]
         contrib += w[:, None, None] * nu[:, None, :] * np.einsum("mai,mri->mar", dn, gu)

@@ -107,6 +107,10 @@ def test_euler_tau_is_the_inverse_square_root_of_the_supg_matrix(general):
         assert np.all(np.abs(mz - z) <= 1e-10 * (np.abs(m) @ np.abs(twice)))
 
 
+# inviscid, direct τ, YZβ × 1, no cap, quasi-linear inertia; dt = 1e-6 s (CFL ≈ 0.05 here)
+_OPTIONS = K.residual_options(dt=1e-6, tau_kind=K.TAU_DIRECT, tau_iters=10, dc_kind=K.DC_YZB)
+
+
 def _residual(f, threads):
     y, yd = f.block.qa
     nqp = f.nel * f.nq
@@ -118,9 +122,7 @@ def _residual(f, threads):
     before = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        K.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w,
-                              f.tab_G, th, f.yref, 0.0, 0.0, 1e-6, K.TAU_DIRECT, 10, K.DC_YZB,
-                              1.0, K.CAP_NONE, 1.0, np.zeros((1, 4)), False, r, m, nu)
+        K.fluid_residual_into(y, yd, f.tables, th, f.yref, _OPTIONS, np.zeros((1, 4)), r, m, nu)
     finally:
         numba.set_num_threads(before)
     return r, m, nu, th
@@ -142,9 +144,7 @@ def test_parallel_residual_covers_every_element_once(p, elements):
     r1, m1, nu1, th = _residual(f, 1)
     y, yd = f.block.qa
     r2, m2, nu2 = np.empty_like(r1), np.empty_like(m1), np.empty_like(nu1)
-    R.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w, f.tab_G,
-                          th, f.yref, 0.0, 0.0, 1e-6, K.TAU_DIRECT, 10, K.DC_YZB, 1.0,
-                          K.CAP_NONE, 1.0, np.zeros((1, 4)), False, r2, m2, nu2)
+    R.fluid_residual_into(y, yd, f.tables, th, f.yref, _OPTIONS, np.zeros((1, 4)), r2, m2, nu2)
     scale = np.abs(r2).max(axis=0)
     assert np.all(np.abs(r1 - r2) <= 1e-9 * scale)      # as test_twins: Schur twin's accuracy
     np.testing.assert_allclose(m1, m2, rtol=1e-13, atol=1e-14 * np.abs(m2).max())

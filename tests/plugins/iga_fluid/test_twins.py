@@ -91,13 +91,8 @@ def _residual(f, mod, dt=1e-6, use_inertia=False):
     nu = np.empty(f.nel * f.nq)
     # a random conservative rate (scaled like U/1 ms) for the inertia option
     inertia = np.random.default_rng(3).normal(size=(f.nel * f.nq, 4)) * [1e3, 1e5, 1e5, 1e8]
-    st_ = f.config.stabilization
-    use_inertia = bool(use_inertia)
-    mod.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w, f.tab_G,
-                            th, f.yref, f.config.mu, f.config.kappa, dt, f._tau_kind,
-                            st_.tau_iterations, f._dc_kind, f._dc_const,
-                            {"k_cap": 1, "explicit": 2}[st_.cap] if st_.k_cap else 0,
-                            st_.cap_factor, inertia, use_inertia, r, m, nu)
+    opt = f.residual_options(dt)._replace(use_inertia=bool(use_inertia))
+    mod.fluid_residual_into(y, yd, f.tables, th, f.yref, opt, inertia, r, m, nu)
     return r, m, nu, yq
 
 
