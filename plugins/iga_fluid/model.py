@@ -18,6 +18,7 @@ from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
 
 from . import kernels as K
+from . import limiter as L
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import IGAFluidConfig
 from .gas import GasModel
@@ -128,6 +129,10 @@ class IGAFluid(BackgroundSolver):
         self._alpha_checked = False
         if self._conservative:
             self._state_u_into(self.block.q[0], self._u_n)
+        self._setup_limiter()
+        self._low_ready = False
+        #: most control points the limiter changed in one pass (since construction)
+        self.limited_points = 0
         log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
                  sp.nx, sp.ny, sp.p, self.n_ctrl, self.gas.describe(), st.tau, st.dc)
 
@@ -179,6 +184,102 @@ class IGAFluid(BackgroundSolver):
                         "y": np.empty((p.shape[0], 4)),
                         "thermo": np.empty((p.shape[0], K.N_THERMO)), "segments": segments}
 
+    def _setup_limiter(self) -> None:
+        """The graph (c_ij, lumped mass) and work arrays of the bound-preserving limiter."""
+        self._lim = None
+        if not self.config.stabilization.limiter:
+            return
+        gamma = getattr(self.gas, "gamma", None)
+        if self.gas.name != "ideal" or gamma is None:
+            raise SceneError("background.stabilization.limiter", "the bound-preserving limiter "
+                             "needs an ideal gas (its wave-speed bound is the ideal gas's)",
+                             value=self.gas.name, hint="set stabilization.limiter = false")
+        row_ptr, cols, c, mass = L.graph_coefficients(self.elem_ctrl, self.elem_tab, self.tab_N,
+                                                      self.tab_dN, self.tab_w, self.n_ctrl)
+        n = self.n_ctrl
+        fixed = self.block.fixed
+        self._lim = {"row_ptr": row_ptr, "cols": cols, "c": c, "mass": mass,
+                     "gamma": float(gamma), "d": np.empty(cols.size),
+                     "u_n": np.empty((n, 4)), "u_low": np.empty((n, 4)),
+                     "u_tmp": np.empty((n, 4)), "u_high": np.empty((n, 4)),
+                     "u_lim": np.empty((n, 4)), "theta": np.empty(n),
+                     "fluxes": np.empty((n, 2, 4)), "thermo": np.empty((n, K.N_THERMO)),
+                     # rows whose velocity component is imposed (slip walls, inflow) and
+                     # rows imposed whole (inflow)
+                     "fixed_u": [np.nonzero(fixed[:, k])[0] for k in (1, 2)],
+                     "fixed_all": np.nonzero(fixed[:, 0] | fixed[:, 3])[0]}
+
+    def _conservative_into(self, y: np.ndarray, out: np.ndarray) -> None:
+        """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4)."""
+        th = self._lim["thermo"]
+        with np.errstate(all="ignore"):
+            self.gas.thermo_into(y[:, 0], y[:, 3], th)
+        rho = th[:, K.RHO]
+        out[:, 0] = rho
+        out[:, 1] = rho * y[:, 1]
+        out[:, 2] = rho * y[:, 2]
+        out[:, 3] = rho * (th[:, K.E_INT] + 0.5 * (y[:, 1] ** 2 + y[:, 2] ** 2))
+
+    def _low_order_into(self, dt: float) -> None:
+        """lim['u_low']: the graph-viscosity update of lim['u_n'] over ``dt`` in forward-Euler
+        sub-steps that each keep it a convex combination of admissible states."""
+        lim = self._lim
+        u, tmp = lim["u_low"], lim["u_tmp"]
+        np.copyto(u, lim["u_n"])
+        y_imposed = self.block.q[0]
+        left = dt
+        while left > 0.0:
+            L.graph_viscosity_into(u, lim["row_ptr"], lim["cols"], lim["c"], lim["gamma"],
+                                   lim["d"])
+            h = min(left, L.idp_dt(lim["row_ptr"], lim["cols"], lim["mass"], lim["d"]))
+            if not h > 1e-12 * dt:
+                return        # a non-finite state: check() reports it after the step
+            L.fluxes_into(u, lim["gamma"], lim["fluxes"])
+            L.low_order_step_into(u, lim["row_ptr"], lim["cols"], lim["c"], lim["mass"],
+                                  lim["d"], lim["fluxes"], h, tmp)
+            # imposed rows: the velocity component as imposed (energy kept: the internal
+            # energy can only grow), inflow rows whole
+            for k, rows in zip((1, 2), lim["fixed_u"]):
+                tmp[rows, k] = tmp[rows, 0] * y_imposed[rows, k]
+            if lim["fixed_all"].size:
+                rows = lim["fixed_all"]
+                self._conservative_into(y_imposed, lim["u_lim"])
+                tmp[rows] = lim["u_lim"][rows]
+            np.copyto(u, tmp)
+            left -= h
+
+    def _limit_iterate(self, dt: float) -> None:
+        """Replace the control points where the current iterate Y (a pass's result or the
+        accepted step) breaks the bound (module :mod:`.limiter`). Ẏ and the α-levels follow
+        (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}); qa = q_n + α (q − q_n)), so the passes go on
+        from the limited state. The low-order update is computed once per step."""
+        lim = self._lim
+        y = self.block.q[0]
+        if not self._low_ready:
+            self._conservative_into(self._y_n, lim["u_n"])
+            self._low_order_into(dt)
+            self._low_ready = True
+        self._conservative_into(y, lim["u_high"])
+        n = L.limit_into(lim["u_high"], lim["u_low"], self.config.stabilization.limiter_bound,
+                         lim["u_lim"], lim["theta"])
+        self.limited_points = max(self.limited_points, int(n))
+        if n == 0:
+            return
+        rows = np.nonzero(lim["theta"] < 1.0)[0]
+        u = lim["u_lim"][rows]
+        rho = u[:, 0]
+        vel = u[:, 1:3] / rho[:, None]
+        e = u[:, 3] / rho - 0.5 * (vel ** 2).sum(axis=1)
+        p, T = self.gas.pT_from_rho_e(rho, e)
+        change = np.column_stack([p, vel, T]) - y[rows]
+        change[self.block.fixed[rows]] = 0.0
+        a = self.alpha
+        y[rows] += change
+        self.block.qa[0][rows] += a.alpha_f * change
+        rate = change / (a.gamma * dt)
+        self.block.q[1][rows] += rate
+        self.block.qa[1][rows] += a.alpha_m * rate
+
     def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
         """U at the quadrature points of the control-point state ``y``."""
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yk)
@@ -201,6 +302,8 @@ class IGAFluid(BackgroundSolver):
             cap_factor=st.cap_factor, use_inertia=self._conservative)
 
     def residual_into(self, t: float, dt: float) -> Tangent:
+        if self._lim is not None:
+            self._limit_iterate(float(dt))
         y = self.block.qa[0]
         yd = self.block.qa[1]
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
@@ -272,7 +375,11 @@ class IGAFluid(BackgroundSolver):
                                   "value (the registry build does this from [time])")
 
     def accept_step(self, t_new: float, dt: float) -> None:
-        """Commit U and U̇ at the quadrature points for the conservative inertia."""
+        """Limit the step (``stabilization.limiter``), then commit U and U̇ at the quadrature
+        points for the conservative inertia."""
+        if self._lim is not None:
+            self._limit_iterate(float(dt))
+            self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
         self._alpha_checked = False
         if not self._conservative:

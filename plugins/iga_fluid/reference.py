@@ -470,3 +470,51 @@ def first_bad_point(ystate, thermo):
     if bad.size == 0:
         return -1, 0
     return int(bad[0]), int(codes[bad[0]])
+
+
+# ---------------------------------------------------------------------- limiter (.limiter)
+
+def lambda_max(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma):
+    """Twin of :func:`.limiter.lambda_max` (vectorised)."""
+    c_l = np.sqrt(gamma * p_l / rho_l)
+    c_r = np.sqrt(gamma * p_r / rho_r)
+    z = (gamma - 1.0) / (2.0 * gamma)
+    num = c_l + c_r - 0.5 * (gamma - 1.0) * (u_r - u_l)
+    with np.errstate(invalid="ignore"):
+        p_star = np.where(num > 0.0, (np.maximum(num, 0.0) / (c_l * p_l ** -z + c_r * p_r ** -z))
+                          ** (1.0 / z), 0.0)
+    f = 0.5 * (gamma + 1.0) / gamma
+    lam_l = u_l - c_l * np.sqrt(1.0 + f * np.maximum(0.0, (p_star - p_l) / p_l))
+    lam_r = u_r + c_r * np.sqrt(1.0 + f * np.maximum(0.0, (p_star - p_r) / p_r))
+    return np.maximum(np.abs(lam_l), np.abs(lam_r))
+
+
+def _pressure(u, gamma):
+    return (gamma - 1.0) * (u[..., 3] - 0.5 * (u[..., 1] ** 2 + u[..., 2] ** 2) / u[..., 0])
+
+
+def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
+    """Twin of :func:`.limiter.graph_viscosity_into` (dense over the pairs)."""
+    rows = np.repeat(np.arange(uc.shape[0]), np.diff(row_ptr))
+    norm = np.hypot(c[:, 0], c[:, 1])
+    nrm = c / np.where(norm > 0, norm, 1.0)[:, None]
+    ui, uj = uc[rows], uc[cols]
+    un_i = np.einsum("mk,mk->m", ui[:, 1:3], nrm) / ui[:, 0]
+    un_j = np.einsum("mk,mk->m", uj[:, 1:3], nrm) / uj[:, 0]
+    d = norm * lambda_max(ui[:, 0], un_i, _pressure(ui, gamma), uj[:, 0], un_j,
+                          _pressure(uj, gamma), gamma)
+    d[(rows == cols) | (norm <= 0)] = 0.0
+    n = uc.shape[0]
+    dense = np.zeros((n, n))
+    dense[rows, cols] = d
+    dense = np.maximum(dense, dense.T)
+    out_d[:] = dense[rows, cols]
+
+
+def low_order_step_into(uc, row_ptr, cols, c, mass, d, fluxes, dt, out):
+    """Twin of :func:`.limiter.low_order_step_into`."""
+    rows = np.repeat(np.arange(uc.shape[0]), np.diff(row_ptr))
+    terms = -np.einsum("mk,mkr->mr", c, fluxes[cols]) + d[:, None] * (uc[cols] - uc[rows])
+    s = np.zeros_like(uc)
+    np.add.at(s, rows, terms)
+    out[:] = uc + dt / mass[:, None] * s
