@@ -134,10 +134,11 @@ class Stabilization:
                          " or cap_factor·sqrt(uᵀG⁻¹u + c² tr G⁻¹) (notes §a.5)"})
     cap_factor: float = attrs.field(default=1.0, validator=positive,
                                     metadata={"doc": "multiplier of the cap"})
-    limiter: bool = attrs.field(default=True, metadata={
-        "doc": "bound-preserving correction of each accepted step: where the step leaves ρ or "
-               "ρe below limiter_bound × a low-order (graph-viscosity) update's, blend towards "
-               "that update (ideal gas only; docs/verification/fluid.md §limiter)"})
+    limiter: bool = attrs.field(default=False, metadata={
+        "doc": "bound-preserving correction of every pass and step: where an iterate leaves ρ "
+               "or ρe below limiter_bound × a low-order (graph-viscosity) update's, blend "
+               "towards that update (ideal gas only; off by default: it carries the Sedov "
+               "blast but not a planar 1e5 jump; docs/verification/fluid.md §5)"})
     limiter_bound: float = attrs.field(default=0.1, validator=in_range(1e-3, 1.0), metadata={
         "doc": "κ: the limited step keeps ρ ≥ κ ρ_low and ρe ≥ κ (ρe)_low at every control "
                "point"})

@@ -433,9 +433,21 @@ class IGAFluid(BackgroundSolver):
         raise InstabilityError(
             f"fluid {_BAD[code]} ({vals}, rho = {self._thermo_c[i, K.RHO]:.6g})", step=step,
             time=t, where=f"control point {i} near (x, y) = ({x[0]:.6g}, {x[1]:.6g}) m",
-            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt,
-            hint="reduce the time step (time.safety or time.dt), refine the grid, or raise "
-                 "the discontinuity capturing (stabilization.yzb_scale)")
+            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt, hint=self._remedy())
+
+    def _remedy(self) -> str:
+        """Advice for a bad state: only what was measured to cure it (docs/verification/
+        fluid.md §5). A smaller step, a finer grid and a larger YZβ multiplier were not (issue
+        15: the point blast and the 1e5 jumps still stopped with each of them)."""
+        if self._lim is None:
+            return ("if this is a point blast into near-vacuum, turn on stabilization.limiter "
+                    "(it carries the cylindrical Sedov blast that stops here at step 1 to its "
+                    "end; it does not cure a planar 1e5 pressure jump: docs/verification/"
+                    "fluid.md §5)")
+        return ("the bound-preserving limiter was on, so this state most likely came from "
+                "outside the "
+                "fluid's update (a coupling's source or constraint, or a restart); no fluid "
+                "setting is known to cure it")
 
     def integrals(self) -> dict[str, float]:
         y = self.block.q[0]
