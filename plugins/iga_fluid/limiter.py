@@ -139,26 +139,15 @@ def _flux(u, gamma, out):
 def low_order_step_into(uc, row_ptr, cols, c, mass, d, fluxes, dt, out):
     """One forward-Euler step of the graph-viscosity scheme: out = uc + dt/m_i Σ_j (−c_ij·F_j +
     d_ij (U_j − U_i)); ``fluxes`` (n, 2, 4) hold F(uc)."""
-    n = uc.shape[0]
-    for i in range(n):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        s3 = 0.0
-        for k in range(row_ptr[i], row_ptr[i + 1]):
-            j = cols[k]
-            c1 = c[k, 0]
-            c2 = c[k, 1]
-            dk = d[k]
-            s0 += -(c1 * fluxes[j, 0, 0] + c2 * fluxes[j, 1, 0]) + dk * (uc[j, 0] - uc[i, 0])
-            s1 += -(c1 * fluxes[j, 0, 1] + c2 * fluxes[j, 1, 1]) + dk * (uc[j, 1] - uc[i, 1])
-            s2 += -(c1 * fluxes[j, 0, 2] + c2 * fluxes[j, 1, 2]) + dk * (uc[j, 2] - uc[i, 2])
-            s3 += -(c1 * fluxes[j, 0, 3] + c2 * fluxes[j, 1, 3]) + dk * (uc[j, 3] - uc[i, 3])
+    for i in range(uc.shape[0]):
         f = dt / mass[i]
-        out[i, 0] = uc[i, 0] + f * s0
-        out[i, 1] = uc[i, 1] + f * s1
-        out[i, 2] = uc[i, 2] + f * s2
-        out[i, 3] = uc[i, 3] + f * s3
+        for r in range(4):
+            acc = 0.0
+            for k in range(row_ptr[i], row_ptr[i + 1]):
+                j = cols[k]
+                acc += (-(c[k, 0] * fluxes[j, 0, r] + c[k, 1] * fluxes[j, 1, r])
+                        + d[k] * (uc[j, r] - uc[i, r]))
+            out[i, r] = uc[i, r] + f * acc
 
 
 @njit(cache=True, nogil=True)
