@@ -187,7 +187,22 @@ def _blend_ok(uh, ul, theta, rmin, emin):
 
 
 @njit(cache=True, nogil=True)
-def limit_into(u_high, u_low, kappa, out, out_theta):
+def local_max_into(u_low, row_ptr, cols, slack, out):
+    """(1 + slack) × the largest ρ and E (columns 0, 1 of ``out`` (n, 2)) of the low-order
+    states over each control point's graph neighbours (itself included)."""
+    for i in range(u_low.shape[0]):
+        rmax = 0.0
+        emax = 0.0
+        for k in range(row_ptr[i], row_ptr[i + 1]):
+            j = cols[k]
+            rmax = max(rmax, u_low[j, 0])
+            emax = max(emax, u_low[j, 3])
+        out[i, 0] = (1.0 + slack) * rmax
+        out[i, 1] = (1.0 + slack) * emax
+
+
+@njit(cache=True, nogil=True)
+def limit_into(u_high, u_low, kappa, upper, out, out_theta):
     """Per control point: out = U^L + θ (U^H − U^L), θ ∈ [0, 1] the largest with ρ ≥ κ ρ^L and
     ρe ≥ κ (ρe)^L (θ = 1 where U^H satisfies both). Returns the number of limited points."""
     n_limited = 0
@@ -197,7 +212,7 @@ def limit_into(u_high, u_low, kappa, out, out_theta):
         rmin = kappa * rl
         emin = kappa * el
         rh = u_high[i, 0]
-        ok = rh >= rmin and rh > 0.0
+        ok = rh >= rmin and rh > 0.0 and rh <= upper[i, 0] and u_high[i, 3] <= upper[i, 1]
         if ok:
             ok = _rho_e(rh, u_high[i, 1], u_high[i, 2], u_high[i, 3]) >= emin
         if ok and math.isfinite(rh) and math.isfinite(u_high[i, 3]):
@@ -210,8 +225,15 @@ def limit_into(u_high, u_low, kappa, out, out_theta):
         theta = 1.0
         if not math.isfinite(rh) or not math.isfinite(u_high[i, 3]):
             theta = 0.0
-        elif rh < rmin:
-            theta = (rl - rmin) / (rl - rh)
+        else:
+            if rh < rmin:
+                theta = (rl - rmin) / (rl - rh)
+            elif rh > upper[i, 0]:
+                theta = (upper[i, 0] - rl) / (rh - rl)
+            eh = u_high[i, 3]
+            if eh > upper[i, 1]:
+                theta = min(theta, (upper[i, 1] - u_low[i, 3]) / (eh - u_low[i, 3]))
+            theta = max(theta, 0.0)
         # internal energy: concave along the segment and satisfied at θ = 0, so the admissible
         # θ form an interval [0, θ*]: bisect for its end
         lo = 0.0

@@ -202,7 +202,7 @@ class IGAFluid(BackgroundSolver):
                      "gamma": float(gamma), "d": np.empty(cols.size),
                      "u_n": np.empty((n, 4)), "u_low": np.empty((n, 4)),
                      "u_tmp": np.empty((n, 4)), "u_high": np.empty((n, 4)),
-                     "u_lim": np.empty((n, 4)), "theta": np.empty(n),
+                     "u_lim": np.empty((n, 4)), "theta": np.empty(n), "upper": np.empty((n, 2)),
                      "fluxes": np.empty((n, 2, 4)), "thermo": np.empty((n, K.N_THERMO)),
                      # rows whose velocity component is imposed (slip walls, inflow) and
                      # rows imposed whole (inflow)
@@ -258,10 +258,11 @@ class IGAFluid(BackgroundSolver):
         if not self._low_ready:
             self._conservative_into(self._y_n, lim["u_n"])
             self._low_order_into(dt)
+            L.local_max_into(lim["u_low"], lim["row_ptr"], lim["cols"], 0.1, lim["upper"])
             self._low_ready = True
         self._conservative_into(y, lim["u_high"])
         n = L.limit_into(lim["u_high"], lim["u_low"], self.config.stabilization.limiter_bound,
-                         lim["u_lim"], lim["theta"])
+                         lim["upper"], lim["u_lim"], lim["theta"])
         self.limited_points = max(self.limited_points, int(n))
         if n == 0:
             return
