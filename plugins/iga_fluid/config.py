@@ -137,8 +137,8 @@ class Stabilization:
     limiter: bool = attrs.field(default=False, metadata={
         "doc": "bound-preserving correction of every pass and step: where an iterate leaves ρ "
                "or ρe below limiter_bound × a low-order (graph-viscosity) update's, blend "
-               "towards that update (ideal gas only; off by default: it carries the Sedov "
-               "blast but not a planar 1e5 jump; docs/verification/fluid.md §5)"})
+               "towards that update (ideal gas only; off by default: it does not conserve "
+               "where it acts and costs 60-100 % per step; docs/verification/fluid.md §5)"})
     limiter_bound: float = attrs.field(default=0.1, validator=in_range(1e-3, 1.0), metadata={
         "doc": "κ: the limited step keeps ρ ≥ κ ρ_low and ρe ≥ κ (ρe)_low at every control "
                "point"})

@@ -441,10 +441,9 @@ class IGAFluid(BackgroundSolver):
         fluid.md §5). A smaller step, a finer grid and a larger YZβ multiplier were not (issue
         15: the point blast and the 1e5 jumps still stopped with each of them)."""
         if self._lim is None:
-            return ("if this is a point blast into near-vacuum, turn on stabilization.limiter "
-                    "(it carries the cylindrical Sedov blast that stops here at step 1 to its "
-                    "end; it does not cure a planar 1e5 pressure jump: docs/verification/"
-                    "fluid.md §5)")
+            return ("turn on stabilization.limiter (measured: it carries the cylindrical Sedov "
+                    "blast and the planar 1e5 pressure jump that stop here at step 1 to their "
+                    "end; docs/verification/fluid.md §5)")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the "
                 "fluid's update (a coupling's source or constraint, or a restart); no fluid "

@@ -182,7 +182,7 @@ def test_point_blast_runs_with_the_limiter_and_stops_without():
 def test_sedov_shock_radius(n):
     """Shock radius at t = 1 against R = ξ0 (E t²/ρ0)^(1/4), ξ0 = 1.004 for cylindrical γ = 1.4
     (Kamm & Timmes 2007, LA-UR-07-2849, α = 0.984 = ξ0^−4) within 2 elements; ρ, p, T > 0
-    (measured at 20²: peak ρ at r = 0.987)."""
+    (measured: peak ρ at r = 0.987 at 20², 0.981 at 40²)."""
     out = fp.run(_sedov(n, limiter=True), 1.0)
     y = out.fluid.block.q[0]
     assert y[:, 0].min() > 0 and y[:, 3].min() > 0
@@ -193,7 +193,8 @@ def test_sedov_shock_radius(n):
 
 @pytest.mark.slow
 @pytest.mark.xfail(reason="acceptance 1 %: the per-point blend does not conserve; measured "
-                          "+2.0 % at 20² (docs/verification/fluid.md §5)", strict=False)
+                          "+2.0 % at 20², +1.55 % at 40² (docs/verification/fluid.md §5)",
+                   strict=False)
 def test_sedov_total_energy_within_one_percent():
     out = fp.run(_sedov(20, limiter=True), 1.0, record_integrals=True)
     e = [h[1]["energy"] for h in out.history]
