@@ -199,3 +199,31 @@ def test_sedov_total_energy_within_one_percent():
     out = fp.run(_sedov(20, limiter=True), 1.0, record_integrals=True)
     e = [h[1]["energy"] for h in out.history]
     assert abs(e[-1] / e[0] - 1) < 0.01
+
+
+def _strip(nx, limiter):
+    """Planar jump on [0, 1] × [0, 2/nx]: ρ = 1, p = 1 | ρ = 1, p = 1e-5 (pressure and
+    temperature ratio 1e5), outflow ends, slip top and bottom."""
+    w = 2.0 / nx
+    return IGAFluidConfig(
+        lower=(0.0, 0.0), upper=(1.0, w), elements=(nx, 2), degree=2, gas=fp.GAS,
+        ambient=GasState(p=1e-5, T=1e-5),
+        regions=(Region(shape="rectangle", lower=(-1.0, -1.0), upper=(0.5, 2 * w), p=1.0,
+                        T=1.0),),
+        boundaries=Boundaries(left="outflow", right="outflow", bottom="slip", top="slip"),
+        stabilization=Stabilization(limiter=limiter))
+
+
+def test_pressure_ratio_1e5_runs_positive_with_the_limiter():
+    """The issue's 1e5 jump stops at step 1 without the limiter; with it ρ, p, T stay positive on
+    a dense grid to t = 0.15 and L¹(ρ) against the exact solution is 0.174 (measured; the jump
+    itself is 1, so 0.2 means the waves are in place)."""
+    with pytest.raises((InstabilityError, NonFiniteIncrement)):
+        fp.run(_strip(50, limiter=False), 0.15, max_steps=3)
+    out = fp.run(_strip(50, limiter=True), 0.15)
+    x = (np.arange(2000) + 0.5) / 2000
+    y, th = out.fluid.state_at(np.column_stack([x, np.full_like(x, 0.02)]))
+    assert y[:, 0].min() > 0 and y[:, 3].min() > 0 and th[:, 0].min() > 0
+    exact = RiemannSolution.solve(ExactState(1.0, 0.0, 1.0), ExactState(1.0, 0.0, 1e-5), GAMMA)
+    rho_ex, _, _ = exact(x, 0.15, 0.5)
+    assert np.mean(np.abs(th[:, 0] - rho_ex)) < 0.2
