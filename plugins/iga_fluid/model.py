@@ -18,6 +18,7 @@ from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
 
 from . import kernels as K
+from . import limiter as L
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import IGAFluidConfig
 from .gas import GasModel
@@ -85,6 +86,8 @@ class IGAFluid(BackgroundSolver):
         self.nel = sp.nx * sp.ny
         self.nq = nq1 * nq1
         self.qp_weights = self.tab_w[self.elem_tab].ravel()          # (nel * nq,)
+        self.tables = K.SplineTables(self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_dN,
+                                     self.tab_w, self.tab_G)
         # state
         y0 = project_initial_state(sp, self.gas, config)
         fixed_side = self._boundary_fixed(y0)
@@ -96,9 +99,6 @@ class IGAFluid(BackgroundSolver):
         self._inertia_sum = np.zeros(4)
         # options
         st = config.stabilization
-        self._tau_kind = _TAU[st.tau]
-        self._dc_kind = _DC[st.dc]
-        self._dc_const = st.yzb_scale if st.dc == "yzb" else st.c_dc
         amb = config.ambient
         rho = float(self.gas.density(amb.p, amb.T))
         c = float(self.gas.sound_speed(amb.p, amb.T))
@@ -129,6 +129,10 @@ class IGAFluid(BackgroundSolver):
         self._alpha_checked = False
         if self._conservative:
             self._state_u_into(self.block.q[0], self._u_n)
+        self._setup_limiter()
+        self._low_ready = False
+        #: most control points the limiter changed in one pass (since construction)
+        self.limited_points = 0
         log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
                  sp.nx, sp.ny, sp.p, self.n_ctrl, self.gas.describe(), st.tau, st.dc)
 
@@ -180,6 +184,103 @@ class IGAFluid(BackgroundSolver):
                         "y": np.empty((p.shape[0], 4)),
                         "thermo": np.empty((p.shape[0], K.N_THERMO)), "segments": segments}
 
+    def _setup_limiter(self) -> None:
+        """The graph (c_ij, lumped mass) and work arrays of the bound-preserving limiter."""
+        self._lim = None
+        if not self.config.stabilization.limiter:
+            return
+        gamma = getattr(self.gas, "gamma", None)
+        if self.gas.name != "ideal" or gamma is None:
+            raise SceneError("background.stabilization.limiter", "the bound-preserving limiter "
+                             "needs an ideal gas (its wave-speed bound is the ideal gas's)",
+                             value=self.gas.name, hint="set stabilization.limiter = false")
+        row_ptr, cols, c, mass = L.graph_coefficients(self.elem_ctrl, self.elem_tab, self.tab_N,
+                                                      self.tab_dN, self.tab_w, self.n_ctrl)
+        n = self.n_ctrl
+        fixed = self.block.fixed
+        self._lim = {"row_ptr": row_ptr, "cols": cols, "c": c, "mass": mass,
+                     "gamma": float(gamma), "d": np.empty(cols.size),
+                     "u_n": np.empty((n, 4)), "u_low": np.empty((n, 4)),
+                     "u_tmp": np.empty((n, 4)), "u_high": np.empty((n, 4)),
+                     "u_lim": np.empty((n, 4)), "theta": np.empty(n), "upper": np.empty((n, 2)),
+                     "fluxes": np.empty((n, 2, 4)), "thermo": np.empty((n, K.N_THERMO)),
+                     # rows whose velocity component is imposed (slip walls, inflow) and
+                     # rows imposed whole (inflow)
+                     "fixed_u": [np.nonzero(fixed[:, k])[0] for k in (1, 2)],
+                     "fixed_all": np.nonzero(fixed[:, 0] | fixed[:, 3])[0]}
+
+    def _conservative_into(self, y: np.ndarray, out: np.ndarray) -> None:
+        """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4)."""
+        th = self._lim["thermo"]
+        with np.errstate(all="ignore"):
+            self.gas.thermo_into(y[:, 0], y[:, 3], th)
+        rho = th[:, K.RHO]
+        out[:, 0] = rho
+        out[:, 1] = rho * y[:, 1]
+        out[:, 2] = rho * y[:, 2]
+        out[:, 3] = rho * (th[:, K.E_INT] + 0.5 * (y[:, 1] ** 2 + y[:, 2] ** 2))
+
+    def _low_order_into(self, dt: float) -> None:
+        """lim['u_low']: the graph-viscosity update of lim['u_n'] over ``dt`` in forward-Euler
+        sub-steps that each keep it a convex combination of admissible states."""
+        lim = self._lim
+        u, tmp = lim["u_low"], lim["u_tmp"]
+        np.copyto(u, lim["u_n"])
+        y_imposed = self.block.q[0]
+        left = dt
+        while left > 0.0:
+            L.graph_viscosity_into(u, lim["row_ptr"], lim["cols"], lim["c"], lim["gamma"],
+                                   lim["d"])
+            h = min(left, L.idp_dt(lim["row_ptr"], lim["cols"], lim["mass"], lim["d"]))
+            if not h > 1e-12 * dt:
+                return        # a non-finite state: check() reports it after the step
+            L.fluxes_into(u, lim["gamma"], lim["fluxes"])
+            L.low_order_step_into(u, lim["row_ptr"], lim["cols"], lim["c"], lim["mass"],
+                                  lim["d"], lim["fluxes"], h, tmp)
+            # imposed rows: the velocity component as imposed (energy kept: the internal
+            # energy can only grow), inflow rows whole
+            for k, rows in zip((1, 2), lim["fixed_u"]):
+                tmp[rows, k] = tmp[rows, 0] * y_imposed[rows, k]
+            if lim["fixed_all"].size:
+                rows = lim["fixed_all"]
+                self._conservative_into(y_imposed, lim["u_lim"])
+                tmp[rows] = lim["u_lim"][rows]
+            np.copyto(u, tmp)
+            left -= h
+
+    def _limit_iterate(self, dt: float) -> None:
+        """Replace the control points where the current iterate Y (a pass's result or the
+        accepted step) breaks the bound (module :mod:`.limiter`). Ẏ and the α-levels follow
+        (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}); qa = q_n + α (q − q_n)), so the passes go on
+        from the limited state. The low-order update is computed once per step."""
+        lim = self._lim
+        y = self.block.q[0]
+        if not self._low_ready:
+            self._conservative_into(self._y_n, lim["u_n"])
+            self._low_order_into(dt)
+            L.local_max_into(lim["u_low"], lim["row_ptr"], lim["cols"], 0.1, lim["upper"])
+            self._low_ready = True
+        self._conservative_into(y, lim["u_high"])
+        n = L.limit_into(lim["u_high"], lim["u_low"], self.config.stabilization.limiter_bound,
+                         lim["upper"], lim["u_lim"], lim["theta"])
+        self.limited_points = max(self.limited_points, int(n))
+        if n == 0:
+            return
+        rows = np.nonzero(lim["theta"] < 1.0)[0]
+        u = lim["u_lim"][rows]
+        rho = u[:, 0]
+        vel = u[:, 1:3] / rho[:, None]
+        e = u[:, 3] / rho - 0.5 * (vel ** 2).sum(axis=1)
+        p, T = self.gas.pT_from_rho_e(rho, e)
+        change = np.column_stack([p, vel, T]) - y[rows]
+        change[self.block.fixed[rows]] = 0.0
+        a = self.alpha
+        y[rows] += change
+        self.block.qa[0][rows] += a.alpha_f * change
+        rate = change / (a.gamma * dt)
+        self.block.q[1][rows] += rate
+        self.block.qa[1][rows] += a.alpha_m * rate
+
     def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
         """U at the quadrature points of the control-point state ``y``."""
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yk)
@@ -192,7 +293,18 @@ class IGAFluid(BackgroundSolver):
     def bounds(self):
         return self.config.bounds()
 
+    def residual_options(self, dt: float) -> K.ResidualOptions:
+        """The residual kernel's scalar options for a step ``dt`` [s]."""
+        st = self.config.stabilization
+        return K.residual_options(
+            mu=self.config.mu, kappa=self.config.kappa, dt=dt, tau_kind=_TAU[st.tau],
+            tau_iters=st.tau_iterations, dc_kind=_DC[st.dc], yzb_scale=st.yzb_scale,
+            c_dc=st.c_dc, cap_kind=_CAP[st.cap] if st.k_cap else K.CAP_NONE,
+            cap_factor=st.cap_factor, use_inertia=self._conservative)
+
     def residual_into(self, t: float, dt: float) -> Tangent:
+        if self._lim is not None:
+            self._limit_iterate(float(dt))
         y = self.block.qa[0]
         yd = self.block.qa[1]
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
@@ -207,13 +319,9 @@ class IGAFluid(BackgroundSolver):
             K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n,
                                      float(dt), self.alpha.gamma, self.alpha.alpha_m, self._u_k,
                                      self._inertia)
-        K.fluid_residual_into(y, yd, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_dN,
-                              self.tab_w, self.tab_G, self._thermo_q, self.yref,
-                              self.config.mu, self.config.kappa, float(dt), self._tau_kind,
-                              st.tau_iterations, self._dc_kind, self._dc_const,
-                              _CAP[st.cap] if st.k_cap else K.CAP_NONE, st.cap_factor,
-                              self._inertia, self._conservative,
-                              self.block.residual, self._mass, self.nu_q)
+        K.fluid_residual_into(y, yd, self.tables, self._thermo_q, self.yref,
+                              self.residual_options(dt), self._inertia, self.block.residual,
+                              self._mass, self.nu_q)
         res = self.block.residual
         sides = self._sides
         sides.begin(y, self.block.q[0], dt)
@@ -268,7 +376,11 @@ class IGAFluid(BackgroundSolver):
                                   "value (the registry build does this from [time])")
 
     def accept_step(self, t_new: float, dt: float) -> None:
-        """Commit U and U̇ at the quadrature points for the conservative inertia."""
+        """Limit the step (``stabilization.limiter``), then commit U and U̇ at the quadrature
+        points for the conservative inertia."""
+        if self._lim is not None:
+            self._limit_iterate(float(dt))
+            self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
         self._alpha_checked = False
         if not self._conservative:
@@ -322,9 +434,20 @@ class IGAFluid(BackgroundSolver):
         raise InstabilityError(
             f"fluid {_BAD[code]} ({vals}, rho = {self._thermo_c[i, K.RHO]:.6g})", step=step,
             time=t, where=f"control point {i} near (x, y) = ({x[0]:.6g}, {x[1]:.6g}) m",
-            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt,
-            hint="reduce the time step (time.safety or time.dt), refine the grid, or raise "
-                 "the discontinuity capturing (stabilization.yzb_scale)")
+            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt, hint=self._remedy())
+
+    def _remedy(self) -> str:
+        """Advice for a bad state: only what was measured to cure it (docs/verification/
+        fluid.md §5). A smaller step, a finer grid and a larger YZβ multiplier were not (issue
+        15: the point blast and the 1e5 jumps still stopped with each of them)."""
+        if self._lim is None:
+            return ("turn on stabilization.limiter (measured: it carries the cylindrical Sedov "
+                    "blast and the planar 1e5 pressure jump that stop here at step 1 to their "
+                    "end; docs/verification/fluid.md §5)")
+        return ("the bound-preserving limiter was on, so this state most likely came from "
+                "outside the "
+                "fluid's update (a coupling's source or constraint, or a restart); no fluid "
+                "setting is known to cure it")
 
     def integrals(self) -> dict[str, float]:
         y = self.block.q[0]

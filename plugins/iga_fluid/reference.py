@@ -309,10 +309,14 @@ def _galerkin_parts(y, yd, gy, th, mu, kappa):
     return a0, a1, a2, res, fd
 
 
-def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
-                        yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
-                        cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, out_r, out_m,
+                        out_nu):
     """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
+    elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G = tables
+    mu, kappa, dt = opt.mu, opt.kappa, opt.dt
+    tau_kind, dc_kind = opt.tau_kind, opt.dc_kind
+    cap_kind, cap_factor = opt.cap_kind, opt.cap_factor
+    use_inertia = opt.use_inertia
     nel, nloc = elem_ctrl.shape
     nq = tab_N.shape[1]
     nv = tab_N[elem_tab].reshape(nel * nq, nloc)
@@ -380,7 +384,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
             hshoc = 2.0 / np.where(ok, hs, 1.0)
             nu1 = zn / np.sqrt(np.where(ok, grad_sq, 1.0)) * (0.5 * hshoc)
             nu2 = zn / un * (0.5 * hshoc) ** 2
-            nuv = dc_const * 0.5 * (nu1 + nu2)
+            nuv = opt.yzb_scale * 0.5 * (nu1 + nu2)
             nuv = np.minimum(nuv, kcap)
             nu[:] = np.where(ok, nuv, 0.0)[:, None]
         else:
@@ -389,7 +393,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                 rn = np.linalg.norm(res[:, rows], axis=1)
                 gn = np.sqrt(np.sum(g[:, None, :] * gu[:, rows, :] ** 2, axis=(1, 2)))
                 ok = gn * he ** 2 > 1e-12 * yref[rows[0]] * 2.0
-                nuv = dc_const * rn / np.where(ok, gn, 1.0)
+                nuv = opt.c_dc * rn / np.where(ok, gn, 1.0)
                 nuv = np.minimum(nuv, kcap)
                 nu[:, rows] = np.where(ok, nuv, 0.0)[:, None]
         contrib += w[:, None, None] * nu[:, None, :] * np.einsum("mai,mri->mar", dn, gu)
@@ -466,3 +470,51 @@ def first_bad_point(ystate, thermo):
     if bad.size == 0:
         return -1, 0
     return int(bad[0]), int(codes[bad[0]])
+
+
+# ---------------------------------------------------------------------- limiter (.limiter)
+
+def lambda_max(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma):
+    """Twin of :func:`.limiter.lambda_max` (vectorised)."""
+    c_l = np.sqrt(gamma * p_l / rho_l)
+    c_r = np.sqrt(gamma * p_r / rho_r)
+    z = (gamma - 1.0) / (2.0 * gamma)
+    num = c_l + c_r - 0.5 * (gamma - 1.0) * (u_r - u_l)
+    with np.errstate(invalid="ignore"):
+        p_star = np.where(num > 0.0, (np.maximum(num, 0.0) / (c_l * p_l ** -z + c_r * p_r ** -z))
+                          ** (1.0 / z), 0.0)
+    f = 0.5 * (gamma + 1.0) / gamma
+    lam_l = u_l - c_l * np.sqrt(1.0 + f * np.maximum(0.0, (p_star - p_l) / p_l))
+    lam_r = u_r + c_r * np.sqrt(1.0 + f * np.maximum(0.0, (p_star - p_r) / p_r))
+    return np.maximum(np.abs(lam_l), np.abs(lam_r))
+
+
+def _pressure(u, gamma):
+    return (gamma - 1.0) * (u[..., 3] - 0.5 * (u[..., 1] ** 2 + u[..., 2] ** 2) / u[..., 0])
+
+
+def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
+    """Twin of :func:`.limiter.graph_viscosity_into` (dense over the pairs)."""
+    rows = np.repeat(np.arange(uc.shape[0]), np.diff(row_ptr))
+    norm = np.hypot(c[:, 0], c[:, 1])
+    nrm = c / np.where(norm > 0, norm, 1.0)[:, None]
+    ui, uj = uc[rows], uc[cols]
+    un_i = np.einsum("mk,mk->m", ui[:, 1:3], nrm) / ui[:, 0]
+    un_j = np.einsum("mk,mk->m", uj[:, 1:3], nrm) / uj[:, 0]
+    d = norm * lambda_max(ui[:, 0], un_i, _pressure(ui, gamma), uj[:, 0], un_j,
+                          _pressure(uj, gamma), gamma)
+    d[(rows == cols) | (norm <= 0)] = 0.0
+    n = uc.shape[0]
+    dense = np.zeros((n, n))
+    dense[rows, cols] = d
+    dense = np.maximum(dense, dense.T)
+    out_d[:] = dense[rows, cols]
+
+
+def low_order_step_into(uc, row_ptr, cols, c, mass, d, fluxes, dt, out):
+    """Twin of :func:`.limiter.low_order_step_into`."""
+    rows = np.repeat(np.arange(uc.shape[0]), np.diff(row_ptr))
+    terms = -np.einsum("mk,mkr->mr", c, fluxes[cols]) + d[:, None] * (uc[cols] - uc[rows])
+    s = np.zeros_like(uc)
+    np.add.at(s, rows, terms)
+    out[:] = uc + dt / mass[:, None] * s
