@@ -138,6 +138,10 @@ class Segment:
     end: tuple[float, float] = attrs.field(metadata=meta("second end", "m"))
 
 
+def _default_support(config) -> str:
+    return "circular" if config.model == "bond_based" else "rectangular"
+
+
 def _velocity_ok(instance, attribute, value):
     if callable(value):
         return
@@ -155,9 +159,6 @@ class PDSolidConfig:
     name: str = attrs.field(default="pd", metadata=meta("block name suffix (body:<name>)"))
     horizon_factor: float = attrs.field(default=2.5, validator=in_range(1.0, 10.0),
                                         metadata=meta("horizon δ = m·h"))
-    support: Literal["rectangular", "circular"] = attrs.field(
-        default="rectangular",
-        metadata=meta("family shape: |ξ_k| ≤ δ per direction (paper) or |ξ| ≤ δ"))
     rk_order: Literal[1, 2] = attrs.field(
         default=2, metadata=meta("consistency order of the RK gradient (1 linear, 2 quadratic)"))
     update: Literal["semi_lagrangian", "total_lagrangian"] = attrs.field(
@@ -177,6 +178,16 @@ class PDSolidConfig:
         default=None, validator=positive,
         metadata=meta("bond_based: critical stretch s0 (bonds break when s > s0); none = no "
                       "breaking"))
+    fracture_energy: float | None = attrs.field(
+        default=None, validator=positive,
+        metadata=meta("bond_based: fracture energy G0; s0 is calibrated to the family so that "
+                      "breaking every bond across a straight crack takes G0 (instead of "
+                      "critical_stretch)", "J/m^2"))
+    support: Literal["rectangular", "circular"] = attrs.field(
+        default=attrs.Factory(_default_support, takes_self=True),
+        metadata=meta("family shape: |ξ_k| ≤ δ per direction (the paper's; the correspondence "
+                      "default) or |ξ| ≤ δ (the bond-based default: its lattice is isotropic "
+                      "to 0.6 %, the rectangular one to 3.6 %, docs/verification/fracture.md)"))
     dt_safety: float = attrs.field(
         default=0.35, validator=in_range(1e-6, 10.0),
         metadata=meta("stable time step = dt_safety · h / c_p"))
@@ -202,6 +213,12 @@ class PDSolidConfig:
         if self.critical_stretch is not None and self.model != "bond_based":
             raise ValueError("critical_stretch applies to model = 'bond_based' only; remove it "
                              "or attach a damage model to the correspondence solid")
+        if self.fracture_energy is not None and self.model != "bond_based":
+            raise ValueError("fracture_energy applies to model = 'bond_based' only; remove it "
+                             "or attach a damage model to the correspondence solid")
+        if self.fracture_energy is not None and self.critical_stretch is not None:
+            raise ValueError("give critical_stretch or fracture_energy, not both (the critical "
+                             "stretch follows from the fracture energy)")
 
     @property
     def delta(self) -> float:

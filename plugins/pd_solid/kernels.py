@@ -523,11 +523,12 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
-    """Bond-based PMB force per point (n, 2) [N]: f_i = V_i Σ_j c μ_b s_b ŷ_b V_j.
+def pmb_force_into(x, offsets, nbr, intact, inv_length, c, surface, vol, out):
+    """Bond-based PMB force per point (n, 2) [N]: f_i = V_i Σ_j c ½(g_i + g_j) μ_b s_b ŷ_b V_j.
 
     μ_b = ``intact[b]`` (uint8, 1 intact, 0 broken), ``inv_length[b]`` = 1/|ξ_b|, stretch
-    s = |y|/|ξ| − 1: 13 bytes per bond stream from memory (x_j and V_j are mostly cached).
+    s = |y|/|ξ| − 1, g = ``surface`` the per-point surface correction (1 in the bulk): 13 bytes
+    per bond stream from memory (x_j, g_j and V_j are mostly cached).
     """
     n = offsets.shape[0] - 1
     for i in prange(n):
@@ -535,6 +536,7 @@ def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
         f1 = 0.0
         xi0 = x[i, 0]
         xi1 = x[i, 1]
+        gi = surface[i]
         for b in range(offsets[i], offsets[i + 1]):
             if intact[b] == 0:
                 continue
@@ -542,12 +544,12 @@ def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
             y0 = x[j, 0] - xi0
             y1 = x[j, 1] - xi1
             r = math.sqrt(y0 * y0 + y1 * y1)
-            # c s / r V_j, with s = r/L - 1
-            w = vol[j] * (inv_length[b] - 1.0 / r)
+            # c ½(g_i + g_j) s / r V_j, with s = r/L - 1
+            w = vol[j] * (gi + surface[j]) * (inv_length[b] - 1.0 / r)
             f0 += w * y0
             f1 += w * y1
-        out[i, 0] = c * vol[i] * f0
-        out[i, 1] = c * vol[i] * f1
+        out[i, 0] = 0.5 * c * vol[i] * f0
+        out[i, 1] = 0.5 * c * vol[i] * f1
 
 
 @njit(cache=True, nogil=True, parallel=True)

@@ -9,7 +9,8 @@ Three force models share one object (chosen by ``config.model`` / ``config.updat
 * correspondence, total-Lagrangian: reference weights (recomputed when damage grows), F_i and Ḟ_i
   from displacements and velocities, bond F_ij, L_ij = Ḟ_ij F_ij⁻¹, P_ij = J σ F⁻ᵀ;
 * bond-based PMB: pairwise central force c s ŷ, micromodulus c matched to the plane-strain bulk
-  modulus for ν = 1/4, bonds break irreversibly when s > s0.
+  modulus for ν = 1/4 on the bulk family, stiffened near surfaces (surface correction), bonds
+  break irreversibly when s > s0 (given, or calibrated to the family from G0).
 
 History is per pair (unordered bond), double-buffered: ``internal_force_into`` writes trial
 history from the committed one; ``accept_step`` commits it, advances damage (irreversible), marks
@@ -45,6 +46,51 @@ DEFAULT_RHO_INF = 0.5
 PMB_POISSON = 0.25
 
 
+def lattice_p_speeds(xi: np.ndarray, weight: np.ndarray, micromodulus: float,
+                     density: float, n_dir: int = 180) -> np.ndarray:
+    """Long-wave P speed [m/s] of a PMB lattice for directions k·180°/n_dir, k = 0…n_dir−1.
+
+    A plane wave u = U exp(i k e·x) of a family with bonds ``xi`` (m, 2) and weights |ξ|V_j
+    (m,): ρ ω² U = k² Q U with the acoustic tensor Q = ½ c Σ |ξ| V_j (n·e)² n⊗n (n = ξ/|ξ|,
+    from 1 − cos(k·ξ) ≈ (k·ξ)²/2); the P speed is √(λ_max(Q)/ρ).
+    """
+    n = xi / np.linalg.norm(xi, axis=1)[:, None]
+    theta = np.arange(n_dir) * (math.pi / n_dir)
+    proj = (np.cos(theta)[:, None] * n[None, :, 0] + np.sin(theta)[:, None] * n[None, :, 1])
+    w = 0.5 * micromodulus * weight[None, :] * proj ** 2
+    q = np.einsum("dm,ma,mb->dab", w, n, n)
+    return np.sqrt(np.linalg.eigvalsh(q)[:, -1] / density)
+
+
+def surface_factors(own: np.ndarray, nbr: np.ndarray, weight: np.ndarray,
+                    bulk: float) -> np.ndarray:
+    """Per-point surface correction g (n,) of the PMB: bond i–j is stiffened by ½(g_i + g_j).
+
+    A family cut by a surface or a pre-crack is short of the bulk's Σ_j |ξ|V_j (``weight`` per
+    directed bond, 0 for a pre-cut one), so a uniform expansion would store less energy there.
+    g solves Σ_j ½(g_i + g_j) w_ij = Σ_bulk for every point (sparse, positive definite where
+    every point has a bond; conjugate gradients from g = Σ_bulk/Σ_i): each point then stores
+    the bulk's energy density 2(λ + μ)e² under a uniform expansion e. Points without bonds get 1.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    n = int(own.max()) + 1 if len(own) else 0
+    n = max(n, int(nbr.max()) + 1 if len(nbr) else 0)
+    total = np.bincount(own, weights=weight, minlength=n)
+    live = total > 0
+    guess = np.where(live, bulk / np.where(live, total, 1.0), 1.0)
+    mat = (sp.csr_matrix((0.5 * weight, (own, nbr)), shape=(n, n))
+           + sp.diags(np.where(live, 0.5 * total, 1.0)))
+    rhs = np.where(live, bulk, 1.0)
+    g, info = spla.cg(mat, rhs, x0=guess, rtol=1e-10, maxiter=2000)
+    if info != 0 or not np.all(g > 0):
+        log.warning("PMB surface correction: the exact factors did not converge (cg info %d, "
+                    "min %.3g); using Σ_bulk/Σ_i per point", info, float(np.min(g)))
+        return guess
+    return g
+
+
 class PDSolid(ForegroundSolid):
     """A 2D peridynamic body (see the module docstring)."""
 
@@ -78,8 +124,8 @@ class PDSolid(ForegroundSolid):
                              hint="set solid critical_stretch = s0 and remove the damage table, "
                                   "or use model = 'correspondence'")
         check_damage_history(material, damage)
-        self.has_damage = damage is not None or (self.bond_based and
-                                                 config.critical_stretch is not None)
+        self.has_damage = damage is not None or (self.bond_based and (
+            config.critical_stretch is not None or config.fracture_energy is not None))
         n = len(self.volumes)
         self.n = n
         self.fam = build_families(self.reference_positions, self.delta, config.support)
@@ -212,10 +258,10 @@ class PDSolid(ForegroundSolid):
             self._rank_cur = np.empty(n, dtype=np.int64)
 
     def _init_pmb(self):
-        ndir = self.fam.n_directed
         X = self.reference_positions
         own = self.fam.owners()
-        len_dir = np.linalg.norm(X[self._nbr] - X[own], axis=1)
+        xi = X[self._nbr] - X[own]
+        len_dir = np.linalg.norm(xi, axis=1)
         self._inv_len = 1.0 / len_dir
         self._len_pair = len_dir[self._pair_dir].copy()
         nu = float(getattr(self.material, "poisson_ratio", PMB_POISSON))
@@ -223,13 +269,28 @@ class PDSolid(ForegroundSolid):
             log.warning("bond-based PD has Poisson ratio %.2f in plane strain; the material's "
                         "%.3g is ignored (E is matched through the bulk modulus)",
                         PMB_POISSON, nu)
-        # plane-strain 2D bulk modulus λ + μ for ν = 1/4, matched under isotropic expansion:
-        # W = ¼ c Σ_j |ξ| V_j e² (per point, full family) = 2 (λ + μ) e²
+        # plane-strain 2D bulk modulus λ + μ for ν = 1/4, matched under isotropic expansion on
+        # the bulk family (the largest Σ|ξ|V): W = ¼ c Σ_j |ξ| V_j e² = 2 (λ + μ) e²
         lam_mu = self.youngs_modulus / (2.0 * (1.0 + PMB_POISSON) * (1.0 - 2.0 * PMB_POISSON))
-        sum_len = np.bincount(own, weights=len_dir * self.volumes[self._nbr],
-                              minlength=self.n)
-        self.micromodulus = 8.0 * lam_mu / float(sum_len.max())
-        self._intact = np.empty(ndir, dtype=np.uint8)
+        weight = len_dir * self.volumes[self._nbr]
+        full = np.bincount(own, weights=weight, minlength=self.n)
+        bulk = int(np.argmax(full))
+        self.micromodulus = 8.0 * lam_mu / float(full[bulk])
+        self._surface = surface_factors(own, self._nbr, weight * (
+            self._damage[self._pair_of] < BROKEN), float(full[bulk]))
+        sel = own == bulk
+        self._lattice_speeds = lattice_p_speeds(xi[sel], weight[sel],
+                                                self.micromodulus, self.density)
+        if self.config.fracture_energy is not None:
+            # G0 = Σ over bonds across a unit length of crack x = const of ½ c s0² |ξ| V_i V_j,
+            # V_i per unit length = ξ_x: G0 = ½ c s0² Σ_{ξx>0} ξ_x |ξ| V_j (bulk family)
+            right = sel & (xi[:, 0] > 0)
+            moment = float(np.sum(xi[right, 0] * weight[right]))
+            self.critical_stretch = math.sqrt(2.0 * self.config.fracture_energy
+                                              / (self.micromodulus * moment))
+        else:
+            self.critical_stretch = self.config.critical_stretch
+        self._intact = np.empty(self.fam.n_directed, dtype=np.uint8)
         self._stretch = np.zeros(self.fam.n_pairs)
         self._update_pmb_coef()
         self._jac = np.ones(self.n)
@@ -257,7 +318,7 @@ class PDSolid(ForegroundSolid):
         if self.bond_based:
             np.add(self.reference_positions, qa[0], out=self._x)
             K.pmb_force_into(self._x, self._offsets, self._nbr, self._intact, self._inv_len,
-                             self.micromodulus, self.volumes, out)
+                             self.micromodulus, self._surface, self.volumes, out)
         elif self.total_lagrangian:
             self._force_tl(qa, dt, out)
         else:
@@ -393,7 +454,7 @@ class PDSolid(ForegroundSolid):
 
     def _accept_pmb(self):
         K.pair_stretch_into(self._x, self._pairs, self._len_pair, self._stretch)
-        s0 = self.config.critical_stretch
+        s0 = self.critical_stretch
         if s0 is None:
             return
         snap = self._stretch > s0
@@ -415,18 +476,25 @@ class PDSolid(ForegroundSolid):
                                                 self._pairs, self._pair_dir, omega, m, vol, jac)
 
     def stable_dt(self) -> DtLimit:
-        c = self.wave_speed()
+        # the bond-based lattice is not exactly isotropic: its fastest direction sets the step
+        c = float(self._lattice_speeds.max()) if self.bond_based else self.wave_speed()
         return DtLimit(self.config.dt_safety * self.spacing / c,
                        f"pd solid {self.config.name!r}: {self.config.dt_safety:g}·h/c_p "
                        f"(h = {self.spacing:.3g} m, c_p = {c:.4g} m/s)")
 
     def wave_speed(self) -> float:
-        """Plane-strain P-wave speed [m/s] (ν = 1/4 for the bond-based model)."""
+        """Plane-strain P-wave speed [m/s].
+
+        Bond-based: the long-wave P speed of the bulk family's own lattice, averaged over the
+        directions of propagation (ν = 1/4; ``lattice_p_speeds`` for the spread).
+        """
         if self.bond_based:
-            nu = PMB_POISSON
-            lam_2mu = self.youngs_modulus * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
-            return math.sqrt(lam_2mu / self.density)
+            return float(self._lattice_speeds.mean())
         return float(self.material.wave_speed())
+
+    def lattice_p_speeds(self) -> np.ndarray:
+        """Bond-based: long-wave P speed of the bulk family [m/s] for directions 0°, 1°, …, 179°."""
+        return self._lattice_speeds.copy()
 
     def damage(self) -> np.ndarray:
         out = np.zeros(self.n)
@@ -454,8 +522,10 @@ class PDSolid(ForegroundSolid):
             s = np.empty(self.fam.n_pairs)
             K.pair_stretch_into(x, self._pairs, self._len_pair, s)
             i, j = self._pairs[:, 0], self._pairs[:, 1]
+            stiff = 0.5 * (self._surface[i] + self._surface[j])
             return float(0.5 * self.micromodulus * np.sum(
-                (1 - self._damage) * s * s * self._len_pair * self.volumes[i] * self.volumes[j]))
+                (1 - self._damage) * stiff * s * s * self._len_pair * self.volumes[i]
+                * self.volumes[j]))
         return self.stress_work
 
     def point_stress(self) -> np.ndarray:

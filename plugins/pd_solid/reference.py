@@ -133,12 +133,13 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
     out[...] = f
 
 
-def pmb_force_into(x, offsets, nbr, intact, inv_length, c, vol, out):
+def pmb_force_into(x, offsets, nbr, intact, inv_length, c, surface, vol, out):
     own = _owners(offsets)
     y = x[nbr] - x[own]
     r = np.linalg.norm(y, axis=1)
     s = r * inv_length - 1.0
-    t = (c * intact * vol[nbr] * s / r)[:, None] * y
+    stiff = 0.5 * (surface[own] + surface[nbr])
+    t = (c * stiff * intact * vol[nbr] * s / r)[:, None] * y
     f = np.zeros_like(out)
     np.add.at(f, own, t)
     out[...] = vol[:, None] * f

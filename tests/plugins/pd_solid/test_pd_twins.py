@@ -154,8 +154,9 @@ def test_pmb_and_bond_scalars():
     x = X + 1e-3 * rng.normal(size=X.shape) * 0.01
     f1, f2 = np.empty((n, 2)), np.empty((n, 2))
     inv_len = 1.0 / np.linalg.norm(X[fam.neighbors] - X[own], axis=1)
-    K.pmb_force_into(x, fam.offsets, fam.neighbors, intact, inv_len, 1e12, vol, f1)
-    R.pmb_force_into(x, fam.offsets, fam.neighbors, intact, inv_len, 1e12, vol, f2)
+    surface = rng.uniform(1.0, 3.0, n)  # any positive per-point factors
+    K.pmb_force_into(x, fam.offsets, fam.neighbors, intact, inv_len, 1e12, surface, vol, f1)
+    R.pmb_force_into(x, fam.offsets, fam.neighbors, intact, inv_len, 1e12, surface, vol, f2)
     _close(f1, f2)
     lp = np.linalg.norm(X[fam.pairs[:, 1]] - X[fam.pairs[:, 0]], axis=1)
     s1, s2 = np.empty(npair), np.empty(npair)
