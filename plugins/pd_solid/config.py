@@ -131,6 +131,25 @@ class VelocityBox:
 
 
 @attrs.frozen
+class TractionBox:
+    """A traction t [Pa] on the body's edge, carried by the points inside the closed box: each
+    gets t · L · V_i / Σ_box V (L the box's longer side), a total force t L per unit thickness."""
+
+    lower: tuple[float, float] = attrs.field(metadata=meta("lower corner", "m"))
+    upper: tuple[float, float] = attrs.field(metadata=meta("upper corner", "m"))
+    traction: tuple[float, float] = attrs.field(metadata=meta("traction vector", "Pa"))
+
+    def __attrs_post_init__(self):
+        if not all(u >= lo for lo, u in zip(self.lower, self.upper)):
+            raise ValueError(f"box needs upper >= lower (got lower={self.lower}, "
+                             f"upper={self.upper})")
+
+    @property
+    def length(self) -> float:
+        return max(u - lo for lo, u in zip(self.lower, self.upper))
+
+
+@attrs.frozen
 class Segment:
     """A pre-crack: every bond whose reference segment crosses start–end starts broken."""
 
@@ -204,6 +223,8 @@ class PDSolidConfig:
         metadata=meta("uniform initial velocity, or (Python) a callable X (n,2) -> (n,2)", "m/s"))
     prescribed_velocity: tuple[VelocityBox, ...] = attrs.field(
         default=(), metadata=meta("boxes of points with a fixed velocity"))
+    tractions: tuple[TractionBox, ...] = attrs.field(
+        default=(), metadata=meta("edge tractions, each carried by the points of a box"))
     body_force: tuple[float, float] = attrs.field(
         default=(0.0, 0.0), metadata=meta("body force per unit reference volume", "N/m^3"))
     precracks: tuple[Segment, ...] = attrs.field(

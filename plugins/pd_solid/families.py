@@ -22,6 +22,8 @@ from scipy.spatial import cKDTree
 
 #: a bond at exactly |ξ| = δ (or |ξ_k| = δ) belongs to the family; allow for rounding
 _EDGE_RTOL = 1e-12
+#: an orientation test within this fraction of its magnitude bound counts as collinear
+_CROSS_RTOL = 1e-9
 
 
 @attrs.frozen(eq=False)
@@ -84,9 +86,13 @@ def build_families(positions: np.ndarray, delta: float, support: str = "rectangu
 
 
 def bonds_crossing(positions: np.ndarray, pairs: np.ndarray, start, end) -> np.ndarray:
-    """Mask (n_pairs,) of bonds whose reference segment properly crosses the segment start–end.
+    """Mask (n_pairs,) of bonds whose reference segment crosses the closed segment start–end.
 
-    Used to cut pre-cracks (notches) into a body: those bonds start fully damaged.
+    Used to cut pre-cracks (notches) into a body: those bonds start fully damaged. A bond that
+    passes through an end of the segment is cut; one with an end point on the segment's line is
+    not. Orientations within a relative ``_CROSS_RTOL`` of zero count as zero, so that a tie (a
+    diagonal bond through a notch tip between four nodes) is decided the same way for a bond and
+    its mirror image, not by rounding (a symmetric set-up gets a symmetric cut).
     """
     a = np.asarray(start, dtype=float)
     b = np.asarray(end, dtype=float)
@@ -94,11 +100,15 @@ def bonds_crossing(positions: np.ndarray, pairs: np.ndarray, start, end) -> np.n
     q = positions[pairs[:, 1]]
 
     def orient(u, v, w):
-        return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - \
-               (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+        o = (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - \
+            (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+        # |v − u| |w − u| bounds |o|: below a relative tolerance of it, the sign is rounding's
+        size = np.hypot(v[..., 0] - u[..., 0], v[..., 1] - u[..., 1]) * \
+            np.hypot(w[..., 0] - u[..., 0], w[..., 1] - u[..., 1])
+        return np.where(np.abs(o) <= _CROSS_RTOL * size, 0.0, o)
 
     o1 = orient(p, q, a)
     o2 = orient(p, q, b)
     o3 = orient(a[None, :], b[None, :], p)
     o4 = orient(a[None, :], b[None, :], q)
-    return (o1 * o2 < 0) & (o3 * o4 < 0)
+    return (o1 * o2 <= 0) & (o3 * o4 < 0)

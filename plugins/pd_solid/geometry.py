@@ -229,3 +229,18 @@ def apply_velocities_into(block, reference_positions: np.ndarray, initial_veloci
             vel[mask, c] = box.velocity[c]
             block.fixed[mask, c] = True
     block.qa[1][...] = vel
+
+
+def traction_forces(reference_positions: np.ndarray, volumes: np.ndarray, boxes) -> np.ndarray:
+    """Nodal forces (n, d) [N/m] of edge tractions, each box's ``traction`` × ``length`` spread
+    over the points inside it in proportion to their volumes."""
+    force = np.zeros_like(reference_positions)
+    for k, box in enumerate(boxes):
+        mask = in_box(reference_positions, box.lower, box.upper)
+        if not mask.any():
+            raise SceneError(f"tractions[{k}]", "the box contains no point",
+                             value=(box.lower, box.upper),
+                             hint="enlarge it to cover the edge's nodes (cell centroids)")
+        share = volumes[mask] / volumes[mask].sum()
+        force[mask] += box.length * share[:, None] * np.asarray(box.traction, float)[None, :]
+    return force

@@ -34,7 +34,7 @@ from blastfsi.plugins.materials.compat import check_damage_history
 
 from . import kernels as K
 from .families import bonds_crossing, build_families
-from .geometry import PointCloud, apply_velocities_into
+from .geometry import PointCloud, apply_velocities_into, traction_forces
 
 log = logging.getLogger(__name__)
 
@@ -191,6 +191,8 @@ class PDSolid(ForegroundSolid):
         apply_velocities_into(self.block, self.reference_positions, cfg.initial_velocity,
                               cfg.prescribed_velocity)
         self._body = np.asarray(cfg.body_force, dtype=float)
+        self._edge_force = (traction_forces(self.reference_positions, self.volumes,
+                                            cfg.tractions) if cfg.tractions else None)
 
     def _reference_weights(self, check: bool):
         K.kernel_weights_into(self.reference_positions, self._offsets, self._nbr, self._pair_of,
@@ -325,6 +327,8 @@ class PDSolid(ForegroundSolid):
             self._force_sl(qa, dt, out)
         if self._body[0] != 0.0 or self._body[1] != 0.0:
             out += self._body[None, :] * self.volumes[:, None]
+        if self._edge_force is not None:
+            out += self._edge_force
         self._have_trial = True
         self._last_dt = dt
         if debug.enabled():

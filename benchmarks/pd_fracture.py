@@ -1,0 +1,209 @@
+"""Dynamic-fracture benchmarks of the PD solid: Kalthoff–Winkler and the branching plate.
+
+    python benchmarks/pd_fracture.py kw_cc coarse          # one run: CASE LEVEL
+    python benchmarks/pd_fracture.py --table OUT_DIR       # the Markdown table of finished runs
+
+CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
+``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
+(the scene's default), ``medium`` or ``fine`` (its variants). Each run writes into
+``OUT_DIR/CASE_LEVEL/`` (``--out``, default ``runs/fracture``):
+
+  history.csv   every ``--every`` steps: time, the crack length from each tip (farthest point with
+                damage ≥ 0.5 beyond the tip, ``cracks.tip_distance``), mirror asymmetry
+  result.json   final measures: crack angle per tip (``cracks.crack_angle``, damaged points 2δ to
+                40 mm from the tip), mirror asymmetry (``cracks.mirror_asymmetry``), damaged
+                points between the notches, crack speed (the slope of the crack length over its
+                growth from 10 % to 90 % of its final length) against the Rayleigh speed, branching
+                onset (branching plate), fragment summary (``fragments.fragment_summary``),
+                wall time and steps
+  damage.png    the final damage field (docs/figures/ copies are made by hand)
+
+Runs in memory (no checkpoints): the run directory holds only these files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import platform
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from blastfsi.core.scene import Scene
+from blastfsi.core.simulation import Simulation
+from blastfsi.core.variants import apply_variants, split_variants
+from blastfsi.plugins.pd_solid import cracks
+from blastfsi.plugins.pd_solid.fragments import fragment_summary, solid_fragments
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = {"kw_cc": "kalthoff_winkler.toml", "kw_pmb": "kalthoff_winkler_pmb.toml",
+          "branch_cc": "branching_plate.toml", "branch_pmb": "branching_plate_pmb.toml"}
+#: Kalthoff–Winkler: notch tips (x, y) and the side (+1 up, −1 down) each crack runs to; the
+#: plate's mirror line y = 0.1 m; the region between the notches (x < tip, |y − 0.1| < 25 mm)
+KW_TIPS = (((0.05, 0.125), +1), ((0.05, 0.075), -1))
+KW_MIRROR_Y = 0.1
+#: branching plate: the pre-crack's tip and mirror line y = 0.02 m
+BRANCH_TIP = (0.05, 0.02)
+BRANCH_MIRROR_Y = 0.02
+
+
+def load_scene(case: str, level: str) -> Scene:
+    path = ROOT / "examples" / "fracture" / SCENES[case]
+    data, table = split_variants(tomllib.loads(path.read_text()))
+    apply_variants(data, table, [] if level == "coarse" else [level])
+    return Scene.from_dict(data)
+
+
+def _kw_measures(solid, damage):
+    X, delta = solid.reference_positions, solid.delta
+    out = {}
+    for k, (tip, side) in enumerate(KW_TIPS):
+        out[f"angle_{k}"] = cracks.crack_angle(X, damage, tip, side, 2 * delta, 0.04)
+    between = ((X[:, 0] < KW_TIPS[0][0][0]) & (np.abs(X[:, 1] - KW_MIRROR_Y) < 0.025 - delta))
+    out["damaged_between_notches"] = int(np.count_nonzero(between & (damage >= 0.05)))
+    return out
+
+
+def _branch_onset(solid, damage):
+    """x [m] of the first damaged point (d ≥ 0.5) more than 2δ off the pre-crack's line ahead of
+    the tip: where the crack has split (NaN: no branch)."""
+    X, delta = solid.reference_positions, solid.delta
+    off = ((damage >= cracks.DAMAGED - cracks.ROUNDING) & (X[:, 0] > BRANCH_TIP[0])
+           & (np.abs(X[:, 1] - BRANCH_MIRROR_Y) > 2 * delta))
+    return float(X[off, 0].min()) if off.any() else float("nan")
+
+
+def _lengths(case, solid, damage):
+    X = solid.reference_positions
+    if case.startswith("kw"):
+        return [cracks.tip_distance(X, damage, tip, side, 0.2) for tip, side in KW_TIPS]
+    ahead = (damage >= cracks.DAMAGED - cracks.ROUNDING) & (X[:, 0] > BRANCH_TIP[0])
+    return [float(X[ahead, 0].max() - BRANCH_TIP[0]) if ahead.any() else 0.0]
+
+
+def crack_speed(times, lengths) -> float:
+    """Slope [m/s] of the crack length over its growth from 10 % to 90 % of its final length."""
+    t, a = np.asarray(times), np.asarray(lengths)
+    if a.max() <= 0:
+        return float("nan")
+    grow = (a >= 0.1 * a.max()) & (a <= 0.9 * a.max())
+    if np.count_nonzero(grow) < 2:
+        return float("nan")
+    return float(np.polyfit(t[grow], a[grow], 1)[0])
+
+
+def run(case: str, level: str, out: Path, every: int) -> dict:
+    scene = load_scene(case, level)
+    sim = Simulation(scene, write=False)
+    solid = next(iter(sim.solids.values()))
+    mirror_y = KW_MIRROR_Y if case.startswith("kw") else BRANCH_MIRROR_Y
+    mirror = cracks.mirror_map(solid.reference_positions, 1, mirror_y)
+    rows = []
+    start = time.perf_counter()
+    while not sim.done():
+        sim.advance()
+        if sim.step_index % every == 0 or sim.done():
+            d = solid.damage()
+            rows.append([sim.t, *_lengths(case, solid, d), cracks.mirror_asymmetry(d, mirror)])
+    wall = time.perf_counter() - start
+    damage = solid.damage()
+    mat = solid.material
+    nu = 0.25 if solid.bond_based else float(mat.poisson_ratio)
+    c_s = math.sqrt(mat.youngs_modulus / (2 * (1 + nu)) / mat.density)
+    c_r = cracks.rayleigh_speed(c_s, nu)
+    times = [r[0] for r in rows]
+    n_tips = len(rows[0]) - 2
+    speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
+    result = {"case": case, "level": level, "spacing": solid.spacing, "points": solid.n,
+              "steps": sim.step_index, "wall_s": wall, "threads": 1,
+              "machine": platform.processor() or platform.machine(),
+              "asymmetry": cracks.mirror_asymmetry(damage, mirror),
+              "rayleigh_speed": c_r, "crack_speeds": speeds,
+              "critical_stretch": getattr(solid, "critical_stretch", None),
+              **fragment_summary(solid_fragments(solid))}
+    if case.startswith("kw"):
+        result.update(_kw_measures(solid, damage))
+    else:
+        result["branch_onset_x"] = _branch_onset(solid, damage)
+        onset = result["branch_onset_x"] - BRANCH_TIP[0]
+        hit = [r[0] for r in rows if r[1] >= onset] if math.isfinite(onset) else []
+        result["branch_onset_time"] = hit[0] if hit else float("nan")
+    target = out / f"{case}_{level}"
+    target.mkdir(parents=True, exist_ok=True)
+    with open(target / "history.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time", *[f"length_{k}" for k in range(n_tips)], "asymmetry"])
+        w.writerows(rows)
+    (target / "result.json").write_text(json.dumps(result, indent=1))
+    np.savez_compressed(target / "final.npz", positions=solid.reference_positions,
+                        damage=damage)
+    _figure(solid.reference_positions, damage, solid.spacing, target / "damage.png",
+            f"{case} {level} (h = {solid.spacing * 1e3:g} mm)")
+    return result
+
+
+def _figure(X, damage, h, path, title):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    span = np.ptp(X, axis=0) + h
+    fig, ax = plt.subplots(figsize=(2 + 4 * span[0] / span.max(), 1 + 4 * span[1] / span.max()))
+    size = (72 * 4 * h / span.max()) ** 2
+    sc = ax.scatter(X[:, 0] * 1e3, X[:, 1] * 1e3, c=damage, s=size, marker="s", cmap="magma_r",
+                    vmin=0, vmax=1, linewidths=0)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(title, fontsize=9)
+    fig.colorbar(sc, ax=ax, label="damage", shrink=0.8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def table(out: Path) -> str:
+    rows = ["| case | level | h [mm] | points | angles [°] | Δangle [°] | asymmetry | "
+            "damaged between notches | branch onset x [mm] | crack speed / c_R | fragments | "
+            "steps | wall [s] |", "|" + "---|" * 13]
+    for path in sorted(out.glob("*/result.json")):
+        r = json.loads(path.read_text())
+        speeds = [s / r["rayleigh_speed"] for s in r["crack_speeds"]]
+        if r["case"].startswith("kw"):
+            ang = f"{r['angle_0']:.1f}, {r['angle_1']:.1f}"
+            dang = f"{abs(r['angle_0'] - r['angle_1']):.2f}"
+            between, onset = str(r["damaged_between_notches"]), "–"
+        else:
+            ang, dang, between = "–", "–", "–"
+            onset = f"{r['branch_onset_x'] * 1e3:.1f}"
+        rows.append(f"| {r['case']} | {r['level']} | {r['spacing'] * 1e3:g} | {r['points']} | "
+                    f"{ang} | {dang} | {r['asymmetry']:.4f} | {between} | {onset} | "
+                    f"{', '.join(f'{s:.2f}' for s in speeds)} | {r['fragments']} | "
+                    f"{r['steps']} | {r['wall_s']:.0f} |")
+    return "\n".join(rows)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("case", nargs="?", choices=sorted(SCENES))
+    ap.add_argument("level", nargs="?", default="coarse", choices=["coarse", "medium", "fine"])
+    ap.add_argument("--out", type=Path, default=Path("runs/fracture"))
+    ap.add_argument("--every", type=int, default=10, help="history row every N steps")
+    ap.add_argument("--table", action="store_true", help="print the table of finished runs")
+    args = ap.parse_args(argv)
+    if args.table:
+        print(table(args.out))
+        return
+    if args.case is None:
+        ap.error("give CASE LEVEL, or --table")
+    print(json.dumps(run(args.case, args.level, args.out, args.every), indent=1))
+
+
+if __name__ == "__main__":
+    main()

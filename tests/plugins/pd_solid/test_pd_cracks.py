@@ -1,0 +1,89 @@
+"""Fracture measures (``cracks``), symmetric pre-cracks, edge tractions, and the symmetry of a
+centred impact on the shipped Kalthoff–Winkler plate."""
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blastfsi.plugins.pd_solid import cracks
+from blastfsi.plugins.pd_solid.families import bonds_crossing, build_families
+from blastfsi.plugins.pd_solid.geometry import rectangle
+
+SCENES = Path(__file__).resolve().parents[3] / "examples" / "fracture"
+
+
+def test_rayleigh_speed_against_the_known_ratios():
+    # c_R/c_s = 0.9194 at ν = 1/4 (the root of the Rayleigh equation for κ = 1/3: a classic
+    # value, e.g. Achenbach, Wave Propagation in Elastic Solids, §5.11) and 0.8741 at ν = 0
+    assert cracks.rayleigh_speed(1.0, 0.25) == pytest.approx(0.9194, abs=1e-4)
+    assert cracks.rayleigh_speed(1.0, 0.0) == pytest.approx(0.8741, abs=1e-4)
+
+
+def test_crack_angle_and_length_of_a_straight_damage_line():
+    cloud = rectangle((0, 0), (0.1, 0.1), 1e-3)
+    X = cloud.positions
+    tip = np.array([0.02, 0.05])
+    a = math.radians(65.0)  # any angle: the line's own
+    rel = X - tip
+    dist_line = np.abs(rel[:, 0] * math.sin(a) - rel[:, 1] * math.cos(a))
+    along = rel[:, 0] * math.cos(a) + rel[:, 1] * math.sin(a)
+    d = ((dist_line < 0.6e-3) & (along > 0) & (along < 0.03)).astype(float)
+    assert cracks.crack_angle(X, d, tip, +1, 0.002, 0.04) == pytest.approx(65.0, abs=1.0)
+    mirror = cracks.mirror_map(X, 1, 0.05)
+    assert cracks.crack_angle(X, d[mirror], tip, -1, 0.002, 0.04) == pytest.approx(65.0, abs=1.0)
+    assert cracks.tip_distance(X, d, tip, +1, 0.1) == pytest.approx(0.03, abs=1.5e-3)
+    assert cracks.mirror_asymmetry(d, mirror) == 1.0       # no image damaged
+    both = np.maximum(d, d[mirror])
+    assert cracks.mirror_asymmetry(both, mirror) == 0.0
+
+
+def test_precrack_through_a_tip_between_four_nodes_is_cut_symmetrically():
+    """A notch tip midway between four nodes: the diagonal bond through it used to be cut or not
+    by rounding, so mirror-image notches got different cuts (the source of the asymmetry)."""
+    cloud = rectangle((0, 0), (0.1, 0.2), 2.5e-3)
+    X = cloud.positions
+    fam = build_families(X, 2.5 * 2.5e-3, "rectangular")
+    cut = (bonds_crossing(X, fam.pairs, (0.0, 0.075), (0.05, 0.075))
+           | bonds_crossing(X, fam.pairs, (0.0, 0.125), (0.05, 0.125)))
+    mirror = cracks.mirror_map(X, 1, 0.1)
+    image = {tuple(sorted(p)) for p in mirror[fam.pairs[cut]]}
+    assert image == {tuple(p) for p in fam.pairs[cut]}
+
+
+def test_edge_traction_total_force(pdh):
+    """The points of a traction box carry traction × box length in total (and nothing else)."""
+    s = pdh.rectangle_solid((0, 0), (0.02, 0.01), 1e-3,
+                            tractions=[{"lower": [0, 0.009], "upper": [0.02, 0.01],
+                                        "traction": [0.0, 3e6]}])
+    f = np.empty((s.n, 2))
+    s.internal_force_into(0.0, 1e-8, f)   # undeformed: the bond forces vanish
+    assert f[:, 1].sum() == pytest.approx(3e6 * 0.02, rel=1e-12)
+    assert np.count_nonzero(f[:, 1]) == 20  # the top row of a 20 × 10 grid
+
+
+def _kw_sim(name, end):
+    from blastfsi.core.scene import Scene
+    from blastfsi.core.simulation import Simulation
+
+    data = tomllib.loads((SCENES / name).read_text())
+    data.pop("variants")
+    data["time"]["end"] = end
+    return Simulation(Scene.from_dict(data), write=False)
+
+
+@pytest.mark.parametrize("name, end", [("kalthoff_winkler_pmb.toml", 9e-5),
+                                       pytest.param("kalthoff_winkler.toml", 9e-5,
+                                                    marks=pytest.mark.slow)])
+def test_centred_impact_gives_a_symmetric_damage_field(name, end):
+    """Acceptance: the shipped Kalthoff–Winkler plate (coarse level), struck between its
+    notches: at most 1 % of the damaged points lack a damaged mirror image."""
+    sim = _kw_sim(name, end)
+    sim.run()
+    solid = next(iter(sim.solids.values()))
+    d = solid.damage()
+    mirror = cracks.mirror_map(solid.reference_positions, 1, 0.1)
+    assert np.count_nonzero(d >= cracks.DAMAGED) >= 40   # cracks grew (50 points at 90 µs)
+    assert cracks.mirror_asymmetry(d, mirror) <= 0.01
