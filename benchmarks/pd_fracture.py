@@ -1,7 +1,8 @@
 """Dynamic-fracture benchmarks of the PD solid: Kalthoff–Winkler and the branching plate.
 
     python benchmarks/pd_fracture.py kw_cc coarse          # one run: CASE LEVEL
-    python benchmarks/pd_fracture.py --table OUT_DIR       # the Markdown table of finished runs
+    python benchmarks/pd_fracture.py kw_pmb fine --impact 32   # the edge at 32 m/s instead
+    python benchmarks/pd_fracture.py --table --out OUT_DIR # the Markdown table of finished runs
 
 CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
 ``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
@@ -10,8 +11,8 @@ CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) 
 
   history.csv   every ``--every`` steps: time, the crack length from each tip (farthest point with
                 damage ≥ 0.5 beyond the tip, ``cracks.tip_distance``), mirror asymmetry
-  result.json   final measures: crack angle per tip (``cracks.crack_angle``, damaged points 2δ to
-                40 mm from the tip), mirror asymmetry (``cracks.mirror_asymmetry``), damaged
+  result.json   final measures: crack angle per tip (``cracks.crack_angle``, damaged points δ to
+                δ + 25 mm from the tip), mirror asymmetry (``cracks.mirror_asymmetry``), damaged
                 points between the notches, crack speed (the slope of the crack length over its
                 growth from 10 % to 90 % of its final length) against the Rayleigh speed, branching
                 onset (branching plate), fragment summary (``fragments.fragment_summary``),
@@ -47,23 +48,30 @@ SCENES = {"kw_cc": "kalthoff_winkler.toml", "kw_pmb": "kalthoff_winkler_pmb.toml
 #: plate's mirror line y = 0.1 m; the region between the notches (x < tip, |y − 0.1| < 25 mm)
 KW_TIPS = (((0.05, 0.125), +1), ((0.05, 0.075), -1))
 KW_MIRROR_Y = 0.1
+#: the crack angle is fitted to the damaged points up to this distance from the tip [m]
+ANGLE_RANGE = 0.025
 #: branching plate: the pre-crack's tip and mirror line y = 0.02 m
 BRANCH_TIP = (0.05, 0.02)
 BRANCH_MIRROR_Y = 0.02
 
 
-def load_scene(case: str, level: str) -> Scene:
+def load_scene(case: str, level: str, impact: float | None = None) -> Scene:
+    """The case's scene at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge speed."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
+    if impact is not None:
+        data["bodies"][0]["solid"]["prescribed_velocity"][0]["velocity"] = [impact, 0.0]
     return Scene.from_dict(data)
 
 
-def _kw_measures(solid, damage):
-    X, delta = solid.reference_positions, solid.delta
+def kw_measures(X, damage, delta) -> dict:
+    """Crack angle per notch tip (damaged points δ to δ + ``ANGLE_RANGE`` from it: the crack's
+    first leg, before any branch), and the points between the notches with new damage (d ≥ 0.05,
+    farther than δ from both notches, left of the tips)."""
     out = {}
     for k, (tip, side) in enumerate(KW_TIPS):
-        out[f"angle_{k}"] = cracks.crack_angle(X, damage, tip, side, 2 * delta, 0.04)
+        out[f"angle_{k}"] = cracks.crack_angle(X, damage, tip, side, delta, delta + ANGLE_RANGE)
     between = ((X[:, 0] < KW_TIPS[0][0][0]) & (np.abs(X[:, 1] - KW_MIRROR_Y) < 0.025 - delta))
     out["damaged_between_notches"] = int(np.count_nonzero(between & (damage >= 0.05)))
     return out
@@ -97,8 +105,8 @@ def crack_speed(times, lengths) -> float:
     return float(np.polyfit(t[grow], a[grow], 1)[0])
 
 
-def run(case: str, level: str, out: Path, every: int) -> dict:
-    scene = load_scene(case, level)
+def run(case: str, level: str, out: Path, every: int, impact: float | None = None) -> dict:
+    scene = load_scene(case, level, impact)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     mirror_y = KW_MIRROR_Y if case.startswith("kw") else BRANCH_MIRROR_Y
@@ -119,7 +127,8 @@ def run(case: str, level: str, out: Path, every: int) -> dict:
     times = [r[0] for r in rows]
     n_tips = len(rows[0]) - 2
     speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
-    result = {"case": case, "level": level, "spacing": solid.spacing, "points": solid.n,
+    result = {"case": case if impact is None else f"{case}@{impact:g}m/s", "level": level,
+              "spacing": solid.spacing, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
               "machine": platform.processor() or platform.machine(),
               "asymmetry": cracks.mirror_asymmetry(damage, mirror),
@@ -127,13 +136,13 @@ def run(case: str, level: str, out: Path, every: int) -> dict:
               "critical_stretch": getattr(solid, "critical_stretch", None),
               **fragment_summary(solid_fragments(solid))}
     if case.startswith("kw"):
-        result.update(_kw_measures(solid, damage))
+        result.update(kw_measures(solid.reference_positions, damage, solid.delta))
     else:
         result["branch_onset_x"] = _branch_onset(solid, damage)
         onset = result["branch_onset_x"] - BRANCH_TIP[0]
         hit = [r[0] for r in rows if r[1] >= onset] if math.isfinite(onset) else []
         result["branch_onset_time"] = hit[0] if hit else float("nan")
-    target = out / f"{case}_{level}"
+    target = out / (f"{case}_{level}" if impact is None else f"{case}_v{impact:g}_{level}")
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
         w = csv.writer(fh)
@@ -170,10 +179,18 @@ def _figure(X, damage, h, path, title):
 
 def table(out: Path) -> str:
     rows = ["| case | level | h [mm] | points | angles [°] | Δangle [°] | asymmetry | "
-            "damaged between notches | branch onset x [mm] | crack speed / c_R | fragments | "
-            "steps | wall [s] |", "|" + "---|" * 13]
+            "damaged between notches | branch onset x [mm], t [µs] | crack speed / c_R | "
+            "fragments (≥ 2 points) | debris points | largest fragment | mean fragment speed "
+            "[m/s] | steps | wall [s] |", "|" + "---|" * 16]
     for path in sorted(out.glob("*/result.json")):
         r = json.loads(path.read_text())
+        final = np.load(path.parent / "final.npz")
+        mirror_y = KW_MIRROR_Y if r["case"].startswith("kw") else BRANCH_MIRROR_Y
+        X, damage = final["positions"], final["damage"]
+        # the measures again from the final field: one definition for runs of every date
+        r["asymmetry"] = cracks.mirror_asymmetry(damage, cracks.mirror_map(X, 1, mirror_y))
+        if r["case"].startswith("kw"):
+            r.update(kw_measures(X, damage, 2.5 * r["spacing"]))
         speeds = [s / r["rayleigh_speed"] for s in r["crack_speeds"]]
         if r["case"].startswith("kw"):
             ang = f"{r['angle_0']:.1f}, {r['angle_1']:.1f}"
@@ -181,11 +198,12 @@ def table(out: Path) -> str:
             between, onset = str(r["damaged_between_notches"]), "–"
         else:
             ang, dang, between = "–", "–", "–"
-            onset = f"{r['branch_onset_x'] * 1e3:.1f}"
+            onset = f"{r['branch_onset_x'] * 1e3:.1f}, {r['branch_onset_time'] * 1e6:.1f}"
         rows.append(f"| {r['case']} | {r['level']} | {r['spacing'] * 1e3:g} | {r['points']} | "
                     f"{ang} | {dang} | {r['asymmetry']:.4f} | {between} | {onset} | "
-                    f"{', '.join(f'{s:.2f}' for s in speeds)} | {r['fragments']} | "
-                    f"{r['steps']} | {r['wall_s']:.0f} |")
+                    f"{', '.join(f'{s:.2f}' for s in speeds)} | {r['fragments']:.0f} | "
+                    f"{r['debris_points']:.0f} | {r['largest_mass_fraction']:.3f} | "
+                    f"{r['mean_speed']:.2f} | {r['steps']} | {r['wall_s']:.0f} |")
     return "\n".join(rows)
 
 
@@ -195,6 +213,8 @@ def main(argv=None):
     ap.add_argument("level", nargs="?", default="coarse", choices=["coarse", "medium", "fine"])
     ap.add_argument("--out", type=Path, default=Path("runs/fracture"))
     ap.add_argument("--every", type=int, default=10, help="history row every N steps")
+    ap.add_argument("--impact", type=float, help="Kalthoff–Winkler: edge speed [m/s] instead "
+                    "of the scene's 16 m/s (a sensitivity run)")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     args = ap.parse_args(argv)
     if args.table:
@@ -202,7 +222,7 @@ def main(argv=None):
         return
     if args.case is None:
         ap.error("give CASE LEVEL, or --table")
-    print(json.dumps(run(args.case, args.level, args.out, args.every), indent=1))
+    print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact), indent=1))
 
 
 if __name__ == "__main__":

@@ -111,3 +111,22 @@ def test_pmb_pulse_travels_at_wave_speed(pdh, degrees):
     speed = (xb - xa) / (tb - ta)
     assert abs(speed / c - 1) < 0.01, speed / c - 1
     assert abs(speed / C_CONT - 1) < 0.01, speed / C_CONT - 1
+
+
+def test_critical_stretch_from_fracture_energy(pdh):
+    """s0 from G0: breaking every bond across a straight line, each at stretch s0, releases G0
+    per unit length (counted bond by bond across a line in the bulk), and s0 is the continuum
+    disc's sqrt(5πG0/(12Eδ)) (plane strain, ν = 1/4: c = 48E/(5πδ³), G0 = c s0² δ⁴/4) to 1 %."""
+    from blastfsi.plugins.pd_solid.families import bonds_crossing
+
+    g0 = 22170.0  # J/m², any positive value
+    s = _pmb(pdh, 0.06, 1e-3, fracture_energy=g0)
+    X = s.reference_positions
+    cut = bonds_crossing(X, s._pairs, (0.03, 0.02), (0.03, 0.04))   # 20 mm in the bulk
+    i, j = s._pairs[cut, 0], s._pairs[cut, 1]
+    stiff = 0.5 * (s._surface[i] + s._surface[j])
+    energy = np.sum(0.5 * s.micromodulus * stiff * s.critical_stretch ** 2 * s._len_pair[cut]
+                    * s.volumes[i] * s.volumes[j])
+    assert energy / 0.02 == pytest.approx(g0, rel=0.02)   # the line's ends: ±δ of 20 mm
+    assert s.critical_stretch == pytest.approx(math.sqrt(5 * math.pi * g0 / (12 * E * s.delta)),
+                                               rel=0.01)
