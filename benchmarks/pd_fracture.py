@@ -6,8 +6,8 @@
 
 CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
 ``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
-(the scene's default), ``medium`` or ``fine`` (its variants). Each run writes into
-``OUT_DIR/CASE_LEVEL/`` (``--out``, default ``runs/fracture``):
+(the scene's default), ``medium``, ``fine`` (its variants) or ``finest`` (kw_pmb only).
+Each run writes into ``OUT_DIR/CASE_LEVEL/`` (``--out``, default ``runs/fracture``):
 
   history.csv   every ``--every`` steps: time, the crack length from each tip (farthest point with
                 damage ≥ 0.5 beyond the tip, ``cracks.tip_distance``), mirror asymmetry
@@ -210,7 +210,8 @@ def table(out: Path) -> str:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case", nargs="?", choices=sorted(SCENES))
-    ap.add_argument("level", nargs="?", default="coarse", choices=["coarse", "medium", "fine"])
+    ap.add_argument("level", nargs="?", default="coarse",
+                    choices=["coarse", "medium", "fine", "finest"])
     ap.add_argument("--out", type=Path, default=Path("runs/fracture"))
     ap.add_argument("--every", type=int, default=10, help="history row every N steps")
     ap.add_argument("--impact", type=float, help="Kalthoff–Winkler: edge speed [m/s] instead "
