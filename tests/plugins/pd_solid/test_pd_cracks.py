@@ -55,7 +55,7 @@ def test_precrack_through_a_tip_between_four_nodes_is_cut_symmetrically():
 
 def test_edge_traction_total_force(pdh):
     """The points of a traction box carry traction × box length in total (and nothing else)."""
-    s = pdh.rectangle_solid((0, 0), (0.02, 0.01), 1e-3,
+    s = pdh.rectangle_solid((0, 0), (0.02, 0.01), 1e-3, model="bond_based",
                             tractions=[{"lower": [0, 0.009], "upper": [0.02, 0.01],
                                         "traction": [0.0, 3e6]}])
     f = np.empty((s.n, 2))
@@ -87,3 +87,27 @@ def test_centred_impact_gives_a_symmetric_damage_field(name, end):
     mirror = cracks.mirror_map(solid.reference_positions, 1, 0.1)
     assert np.count_nonzero(d >= cracks.DAMAGED) >= 40   # cracks grew (50 points at 90 µs)
     assert cracks.mirror_asymmetry(d, mirror) <= 0.01
+
+
+def _fracture_scenes():
+    """Each scene's default and variants; the fine levels (12 800 points and more) are slow."""
+    for path in sorted(SCENES.glob("*.toml")):
+        yield path, None
+        for name in tomllib.loads(path.read_text()).get("variants", {}):
+            marks = pytest.mark.slow if name in ("fine", "finest") else ()
+            yield pytest.param(path, name, marks=marks)
+
+
+@pytest.mark.parametrize("path, variant", list(_fracture_scenes()),
+                         ids=lambda v: v.stem if isinstance(v, Path) else str(v))
+def test_fracture_scenes_build(path, variant):
+    """Every shipped fracture scene builds at each of its levels, with a positive stable step
+    and its notch or pre-crack cut."""
+    from blastfsi.core.scene import Scene
+    from blastfsi.core.simulation import build_parts
+
+    scene = Scene.from_toml(path, variants=[variant] if variant else [])
+    _, solids, system = build_parts(scene)
+    assert min(system.stable_dt()).dt > 0
+    solid = next(iter(solids.values()))
+    assert np.count_nonzero(solid.bond_damage == 1.0) > 0
