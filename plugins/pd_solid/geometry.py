@@ -201,6 +201,16 @@ def in_box(points: np.ndarray, lower, upper) -> np.ndarray:
     return np.all((points >= lower) & (points <= upper), axis=1)
 
 
+def points_in_box(points: np.ndarray, box, path: str) -> np.ndarray:
+    """Mask of the points inside ``box`` (with ``lower`` and ``upper``); SceneError at ``path``
+    if there are none."""
+    mask = in_box(points, box.lower, box.upper)
+    if not mask.any():
+        raise SceneError(path, "the box contains no point", value=(box.lower, box.upper),
+                         hint="enlarge it to cover the nodes (cell centroids)")
+    return mask
+
+
 def apply_velocities_into(block, reference_positions: np.ndarray, initial_velocity,
                           prescribed_velocity) -> None:
     """Set a solid block's initial velocity and fix its prescribed components (in place).
@@ -220,11 +230,7 @@ def apply_velocities_into(block, reference_positions: np.ndarray, initial_veloci
     else:
         vel[...] = np.asarray(initial_velocity, dtype=float)[None, :]
     for k, box in enumerate(prescribed_velocity):
-        mask = in_box(reference_positions, box.lower, box.upper)
-        if not mask.any():
-            raise SceneError(f"prescribed_velocity[{k}]", "the box contains no point",
-                             value=(box.lower, box.upper),
-                             hint="enlarge it to cover the nodes (cell centroids)")
+        mask = points_in_box(reference_positions, box, f"prescribed_velocity[{k}]")
         for c in box.components:
             vel[mask, c] = box.velocity[c]
             block.fixed[mask, c] = True
@@ -236,11 +242,7 @@ def traction_forces(reference_positions: np.ndarray, volumes: np.ndarray, boxes)
     over the points inside it in proportion to their volumes."""
     force = np.zeros_like(reference_positions)
     for k, box in enumerate(boxes):
-        mask = in_box(reference_positions, box.lower, box.upper)
-        if not mask.any():
-            raise SceneError(f"tractions[{k}]", "the box contains no point",
-                             value=(box.lower, box.upper),
-                             hint="enlarge it to cover the edge's nodes (cell centroids)")
+        mask = points_in_box(reference_positions, box, f"tractions[{k}]")
         share = volumes[mask] / volumes[mask].sum()
         force[mask] += box.length * share[:, None] * np.asarray(box.traction, float)[None, :]
     return force
