@@ -62,9 +62,10 @@ def lattice_p_speeds(xi: np.ndarray, weight: np.ndarray, micromodulus: float,
     return np.sqrt(np.linalg.eigvalsh(q)[:, -1] / density)
 
 
-def surface_factors(own: np.ndarray, nbr: np.ndarray, weight: np.ndarray,
+def surface_factors(n: int, own: np.ndarray, nbr: np.ndarray, weight: np.ndarray,
                     bulk: float) -> np.ndarray:
-    """Per-point surface correction g (n,) of the PMB: bond i–j is stiffened by ½(g_i + g_j).
+    """Per-point surface correction g (n,) of the n points of a PMB: bond i–j is stiffened by
+    ½(g_i + g_j).
 
     A family cut by a surface or a pre-crack is short of the bulk's Σ_j |ξ|V_j (``weight`` per
     directed bond, 0 for a pre-cut one), so a uniform expansion would store less energy there.
@@ -75,8 +76,6 @@ def surface_factors(own: np.ndarray, nbr: np.ndarray, weight: np.ndarray,
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    n = int(own.max()) + 1 if len(own) else 0
-    n = max(n, int(nbr.max()) + 1 if len(nbr) else 0)
     total = np.bincount(own, weights=weight, minlength=n)
     live = total > 0
     guess = np.where(live, bulk / np.where(live, total, 1.0), 1.0)
@@ -278,7 +277,7 @@ class PDSolid(ForegroundSolid):
         full = np.bincount(own, weights=weight, minlength=self.n)
         bulk = int(np.argmax(full))
         self.micromodulus = 8.0 * lam_mu / float(full[bulk])
-        self._surface = surface_factors(own, self._nbr, weight * (
+        self._surface = surface_factors(self.n, own, self._nbr, weight * (
             self._damage[self._pair_of] < BROKEN), float(full[bulk]))
         sel = own == bulk
         self._lattice_speeds = lattice_p_speeds(xi[sel], weight[sel],
