@@ -28,6 +28,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+import sys
 
 import attrs
 import numpy as np
@@ -125,6 +126,10 @@ def _initial_guess(left: GasState, right: GasState, cl: float, cr: float, gamma:
     return max((gl * left.p + gr * right.p - du) / (gl + gr), 1e-12 * p_min)
 
 
+#: a residual this many ulps of its terms is zero to the arithmetic
+_ROUND_OFF = 8 * sys.float_info.epsilon
+
+
 @attrs.frozen
 class StarState:
     """The star region of a Riemann problem (Toro §4.2).
@@ -148,7 +153,9 @@ def riemann_star(left: GasState, right: GasState, gamma: float = 1.4, *, tol: fl
     """Star-region pressure and velocity of the 1D Euler Riemann problem (Toro ch. 4).
 
     Solves f_L(p) + f_R(p) + (u_R − u_L) = 0 by Newton's method from the adaptive guess and
-    stops when the relative pressure change 2|Δp|/(p_new + p_old) < ``tol``.
+    stops when the relative pressure change 2|Δp|/(p_new + p_old) < ``tol``, or when the
+    residual is at round-off (near vacuum, where f is steep in p and ``tol`` is below what the
+    arithmetic can resolve).
 
     Raises :class:`VacuumError` when u_R − u_L ≥ 2(c_L + c_R)/(γ − 1) (the data generate a
     vacuum, which the pressure function cannot represent).
@@ -167,7 +174,10 @@ def riemann_star(left: GasState, right: GasState, gamma: float = 1.4, *, tol: fl
     for it in range(1, max_iter + 1):  # noqa: B007 (``it`` is reported after the loop)
         fl, dfl = _pressure_function(p, left, cl, gamma)
         fr, dfr = _pressure_function(p, right, cr, gamma)
-        p_new = p - (fl + fr + du) / (dfl + dfr)
+        residual = fl + fr + du
+        if abs(residual) <= _ROUND_OFF * (abs(fl) + abs(fr) + abs(du)):
+            break  # converged to round-off: near vacuum a relative Δp of tol is out of reach
+        p_new = p - residual / (dfl + dfr)
         if p_new <= 0.0:  # Newton overshoot below zero: halve towards zero instead
             p_new = 0.5 * p
         change = 2.0 * abs(p_new - p) / (p_new + p)

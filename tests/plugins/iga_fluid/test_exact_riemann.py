@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from blastfsi.core.errors import SceneError
@@ -101,6 +101,8 @@ def _flux(rho, u, p):
 @settings(max_examples=60, deadline=None)
 @given(rl=st.floats(0.1, 10), ul=st.floats(-3, 3), pl=st.floats(0.05, 100),
        rr=st.floats(0.1, 10), ur=st.floats(-3, 3), pr=st.floats(0.05, 100))
+# near vacuum (p* ≈ 1.5e-9): Newton's relative Δp could not reach 1e-14 (found by hypothesis)
+@example(rl=5.0, ul=-1.125, pl=0.0625, rr=5.0, ur=0.05, pr=0.0546875)
 def test_solution_satisfies_the_integral_conservation_law(rl, ul, pl, rr, ur, pr):
     """∫ U(x, 1) dx over [−L, L] = ∫ U(x, 0) dx − [F(U_R) − F(U_L)] for waves inside the box.
 
