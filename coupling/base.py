@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from blastfsi.core.budget import AlphaImpulse
 from blastfsi.core.errors import SceneError
 from blastfsi.core.interfaces import BackgroundSolver, CouplingOperator, ForegroundSolid
 from blastfsi.core.overlap import Overlap
@@ -15,9 +16,19 @@ from .transfer import PointTransfer
 class CoupledSystem(ParticipantSystem):
     """A background and bodies joined by a coupling.
 
-    Keeps for each body: its transfer Π, the force the fluid exerts on it at the last evaluation
-    (``fsi_force``, (n, d) [N]), and the exchanged impulse and work accumulated over accepted
-    steps (checkpointed, so a restart continues the budget).
+    Keeps for each body: its transfer Π, the force the fluid exerts on it (``fsi_force``, (n, d)
+    [N]), and the exchanged impulse and work accumulated over accepted steps (checkpointed, so a
+    restart continues the budget).
+
+    The force a pass evaluates is not the one the step applies: the last pass's update changes
+    the body's acceleration (strong: the slaved kinematics; penalty: the stiff drag's linearised
+    change k (Π Δv^f − Δv^s)), and with a stiff drag that change is O(1). At ``accept_step``
+    each coupling completes ``fsi_force`` with it (:meth:`complete_forces`), so that
+    m a_αm = F^int + fsi_force holds on every point. The impulse ``<body>_fsi_impulse_*`` is then
+    that α_m-level force integrated with the integrator's weights (:class:`AlphaImpulse`), and
+    for a free body Σ m Δv equals it to round-off (Σ F^int = 0). Booking Δt × the last
+    evaluation's force instead overstated the impulse by 20 % on a blast-loaded plate.
+    ``<body>_fsi_work`` is Σ Δt fsi_force·v_{n+1} (a rectangle rule: not exact).
     """
 
     def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
@@ -29,20 +40,25 @@ class CoupledSystem(ParticipantSystem):
         self.transfers = [PointTransfer(background, name, s.block.shape[0])
                           for name, s in zip(self.solid_names, solids)]
         self.fsi_force = [np.zeros(s.block.shape) for s in solids]
-        self.impulse = [np.zeros(s.dim) for s in solids]
+        self.impulse = [AlphaImpulse(self.alpha, s.dim) for s in solids]
         self.work = np.zeros(len(solids))
 
+    def complete_forces(self, dt: float) -> None:
+        """Add the last pass's update to ``fsi_force`` (class docstring); before the commit."""
+        raise NotImplementedError
+
     def accept_step(self, t_new: float, dt: float) -> None:
+        self.complete_forces(dt)
         for i, solid in enumerate(self.solids):
-            total = self.fsi_force[i].sum(axis=0)
-            self.impulse[i] += dt * total
+            self.impulse[i].add(self.fsi_force[i].sum(axis=0), dt)
             self.work[i] += dt * float(np.sum(self.fsi_force[i] * solid.block.q[1]))
         super().accept_step(t_new, dt)
 
     def state_dict(self) -> dict:
         state = super().state_dict()
         for i, name in enumerate(self.solid_names):
-            state[f"coupling/{name}/impulse"] = self.impulse[i].copy()
+            state[f"coupling/{name}/impulse"] = self.impulse[i].total.copy()
+            state[f"coupling/{name}/impulse_rate"] = self.impulse[i].rate.copy()
             state[f"coupling/{name}/force"] = self.fsi_force[i].copy()
         state["coupling/work"] = self.work.copy()
         return state
@@ -50,7 +66,11 @@ class CoupledSystem(ParticipantSystem):
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         for i, name in enumerate(self.solid_names):
-            self.impulse[i][...] = state[f"coupling/{name}/impulse"]
+            self.impulse[i].total[...] = state[f"coupling/{name}/impulse"]
+            # a checkpoint from before the α-weighted impulse: its rate restarts from the force
+            rate = state.get(f"coupling/{name}/impulse_rate")
+            self.impulse[i].rate[...] = (state[f"coupling/{name}/force"].sum(axis=0)
+                                         if rate is None else rate)
             self.fsi_force[i][...] = state[f"coupling/{name}/force"]
         self.work[...] = state["coupling/work"]
 
@@ -61,7 +81,7 @@ class CoupledSystem(ParticipantSystem):
             for k in range(len(force)):
                 axis = "xyz"[k]
                 out[f"{name}_fsi_force_{axis}"] = float(force[k])
-                out[f"{name}_fsi_impulse_{axis}"] = float(self.impulse[i][k])
+                out[f"{name}_fsi_impulse_{axis}"] = float(self.impulse[i].total[k])
             out[f"{name}_fsi_work"] = float(self.work[i])
             out[f"{name}_points_outside"] = float(self.transfers[i].n_outside)
         return out

@@ -68,6 +68,7 @@ class PenaltySystem(CoupledSystem):
         self._solid_mass = [np.repeat(s.masses[:, None], s.dim, axis=1) for s in solids]
         self._solid_drag = [np.zeros(s.block.shape) for s in solids]
         self._internal = [np.zeros(s.block.shape) for s in solids]
+        self._force_update = [np.zeros(s.block.shape) for s in solids]  # k (Π Δv^f − Δv^s)
         self._cv = [np.zeros(s.block.shape[0]) for s in solids]
         self._fluid_velocity = [np.zeros(s.block.shape) for s in solids]  # Π v^f at the points
         self._spacing = [config.spacing or s.spacing for s in solids]
@@ -129,6 +130,7 @@ class PenaltySystem(CoupledSystem):
         v_fluid[...] = tr.interpolate(self.background.block.qa[0][:, self.vel])
         np.subtract(v_fluid, solid.block.qa[1], out=force)
         force *= cv[:, None]
+        self._force_update[i][...] = 0.0  # the explicit drag's force is the evaluated one
         block = solid.block
         solid.internal_force_into(t, dt, self._internal[i])
         np.multiply(self._solid_mass[i], block.qa[2], out=block.residual)
@@ -163,13 +165,20 @@ class PenaltySystem(CoupledSystem):
         solve_lumped_into(fluid, tangents[fluid.name], dt, params, deltas[fluid.name],
                           self._work)
         dvf = deltas[fluid.name][:, self.vel]
-        for (k, s, fixed), solid, tr in zip(split, self.solids, self.transfers):
+        for (k, s, fixed), solid, tr, update in zip(split, self.solids, self.transfers,
+                                                     self._force_update):
             out = deltas[solid.block.name]
-            np.multiply(k, tr.interpolate(dvf), out=out)
-            out -= solid.block.residual
+            np.multiply(k, tr.interpolate(dvf), out=update)
+            np.subtract(update, solid.block.residual, out=out)
             out /= s + k
             out[fixed] = 0.0
+            update -= k * out  # the drag's linearised change over this update
         return True
+
+    def complete_forces(self, dt: float) -> None:
+        """Add the last update's drag change k (Π Δv^f − Δv^s): then m a_αm = F^int + f."""
+        for force, update in zip(self.fsi_force, self._force_update):
+            force += update
 
     def drag_limit(self) -> DtLimit | None:
         """The explicit drag's step limit on the fictitious fluid, Δt ≲ h √(1.9 ρ_f / (β E));

@@ -182,6 +182,18 @@ class StrongSystem(CoupledSystem):
     def lhs_mass(self) -> np.ndarray:
         return self._mass
 
+    def complete_forces(self, dt: float) -> None:
+        """fsi_force = m a_αm − F^int with the acceleration after the last pass's update (the
+        evaluation's r is one update stale)."""
+        a_m = self.alpha.alpha_m
+        for i, (solid, old) in enumerate(zip(self.solids, self._old)):
+            r = self.fsi_force[i]
+            np.subtract(solid.block.q[2], old[2], out=r)
+            r *= a_m
+            r += old[2]
+            r *= solid.masses[:, None]
+            r -= self._internal[i]
+
     def accept_step(self, t_new: float, dt: float) -> None:
         """Book the fictitious fluid's removed momentum (the last pass's, completed with that
         pass's update α_m M̃_sub Δ as for the walls' reaction), then commit."""

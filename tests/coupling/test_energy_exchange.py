@@ -1,12 +1,16 @@
 """The penalty's energy exchange: the fluid's total energy receives exactly the drag's power.
 
 A steel plate moving at 40 m/s through air at rest, 100 steps (5 µs): the drag slows it, and
-W = Σ Δt f·v^s (``plate_fsi_work``, about −0.94 J/m here) is the work the gas does on it. The
-walls are slip walls, so the gas's total energy can change only through the coupling: by −W with
-``energy_exchange`` (measured: to 0.2 % of W, the integrator's α-level weights), not at all in
-the paper's momentum-only form (the solid's loss then vanishes from the system's budget).
+W = Σ Δt f·v^s (``plate_fsi_work``, about −1.09 J/m here; the plate's kinetic + strain energy
+changes by −1.093) is the work the gas does on it. The walls are slip walls, so the gas's total
+energy can change only through the coupling: by −W with ``conservative`` up to what the last
+corrector pass leaves (its update changes the stiff drag, and so the plate's momentum, but the
+energy row saw the evaluated drag: 16 % of W with 3 passes, 1.1 % with 6), not at all in the
+paper's momentum-only form (the solid's loss then vanishes from the system's budget).
+Numbers: docs/verification/coupling.md §7.
 """
 
+import attrs
 import pytest
 
 from blastfsi.core.errors import SceneError
@@ -15,9 +19,10 @@ from blastfsi.core.simulation import Simulation
 from .scenes import plate_scene
 
 
-def _energy_change_and_work(exchange: str) -> tuple[float, float, float]:
+def _energy_change_and_work(exchange: str, passes: int = 3) -> tuple[float, float, float]:
     scene = plate_scene({"type": "penalty", "energy_exchange": exchange},
                         velocity=(40.0, 0.0), end=100 * 5e-8)
+    scene = attrs.evolve(scene, time=attrs.evolve(scene.time, passes=passes))
     sim = Simulation(scene, write=False)
     start = sim.series_row()["fluid_energy"]
     sim.run()
@@ -28,14 +33,23 @@ def _energy_change_and_work(exchange: str) -> tuple[float, float, float]:
 def test_with_the_exchange_the_gas_gets_the_work_the_plate_loses():
     change, work, imbalance = _energy_change_and_work("conservative")
     assert work < -0.5                               # the drag did slow the plate
-    assert change == pytest.approx(-work, rel=0.01)  # measured 0.2 %
+    # 3 passes: measured 0.924 against 1.098 (the last pass's drag change is not in the energy)
+    assert change == pytest.approx(-work, rel=0.2)
     _, _, paper_imbalance = _energy_change_and_work("none")
-    assert abs(imbalance) < 0.25 * abs(paper_imbalance)  # measured 0.175 against 1.09 J/m
+    assert abs(imbalance) < 0.25 * abs(paper_imbalance)  # measured 0.175 against 1.094 J/m
+
+
+@pytest.mark.slow
+def test_the_conservative_exchange_closes_with_the_corrector():
+    """What ``conservative`` leaves is the corrector's: 6 passes, measured 1.045 against 1.056
+    J/m (1.1 %; 16 % with 3)."""
+    change, work, _ = _energy_change_and_work("conservative", passes=6)
+    assert change == pytest.approx(-work, rel=0.03)
 
 
 def test_the_papers_form_leaves_the_gas_energy_unchanged():
     change, work, imbalance = _energy_change_and_work("none")
-    assert abs(change) < 0.002 * abs(work)           # measured 0.0007 against 0.94 J/m
+    assert abs(change) < 0.002 * abs(work)           # measured 0.0007 against 1.09 J/m
     assert imbalance == pytest.approx(work, rel=0.2)  # the missing work is the imbalance
 
 
