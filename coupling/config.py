@@ -46,6 +46,11 @@ class PenaltyConfig:
             "the dissipation C|v^f − v^s|² heats the gas, the fictitious gas included); kinetic "
             "(−f·v^f, the drag's work on the gas: its internal energy is left alone and the "
             "dissipation is dropped)")})
+    quadrature: Literal["nodes", "cells"] = attrs.field(default="nodes", metadata={"doc": (
+        "where the drag is integrated: nodes (the paper: one point per solid node, weight V_P); "
+        "cells (Simpson's 3 × 3 rule over each node's cell of side h_s: centre, edge midpoints "
+        "and corners, all moving with the node, so the drag reaches the body's surface and "
+        "holds the gas's normal velocity there; 9 × the transfer's cost)")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={

@@ -49,6 +49,7 @@ from blastfsi.core.integrator import solve_lumped_into
 
 from .base import CoupledSystem, CouplingBase
 from .config import PenaltyConfig
+from .transfer import PointTransfer
 
 #: corrector contraction bound of the explicit drag with v^f at the α_f level (notes §f)
 EXPLICIT_DRAG_LIMIT = 1.9
@@ -69,9 +70,16 @@ class PenaltySystem(CoupledSystem):
         self._solid_drag = [np.zeros(s.block.shape) for s in solids]
         self._internal = [np.zeros(s.block.shape) for s in solids]
         self._force_update = [np.zeros(s.block.shape) for s in solids]  # k (Π Δv^f − Δv^s)
-        self._cv = [np.zeros(s.block.shape[0]) for s in solids]
-        self._fluid_velocity = [np.zeros(s.block.shape) for s in solids]  # Π v^f at the points
         self._spacing = [config.spacing or s.spacing for s in solids]
+        # the drag's quadrature points: n_sub per solid point, q = P n_sub + j
+        self._offsets, self._fractions = cell_rule(config.quadrature, background.dim)
+        n_sub = len(self._fractions)
+        self.transfers = [PointTransfer(background, name, n_sub * s.block.shape[0])
+                          for name, s in zip(self.solid_names, solids)]
+        self._cv = [np.zeros(n_sub * s.block.shape[0]) for s in solids]
+        # Π v^f and the drag at the quadrature points
+        self._fluid_velocity = [np.zeros((n_sub * s.block.shape[0], s.dim)) for s in solids]
+        self._drag_q = [np.zeros((n_sub * s.block.shape[0], s.dim)) for s in solids]
         self.last_dt = None
         self._drag_limit: DtLimit | None = None
         self._work: dict = {}
@@ -98,12 +106,13 @@ class PenaltySystem(CoupledSystem):
         res_f = fluid.block.residual
         self._fluid_drag[...] = 0.0
         exchange = self.config.energy_exchange
+        n_sub = len(self._fractions)
         for i, tr in enumerate(self.transfers):
-            res_f[:, self.mom] += tr.distribute(self.fsi_force[i])
+            res_f[:, self.mom] += tr.distribute(self._drag_q[i])
             if exchange != "none":  # the power of −f on the gas, at the solid's or gas's velocity
-                v = (self.solids[i].block.qa[1] if exchange == "conservative"
-                     else self._fluid_velocity[i])
-                power = np.einsum("pd,pd->p", self.fsi_force[i], v)
+                v = (np.repeat(self.solids[i].block.qa[1], n_sub, axis=0)
+                     if exchange == "conservative" else self._fluid_velocity[i])
+                power = np.einsum("pd,pd->p", self._drag_q[i], v)
                 res_f[:, self.background.energy_row] += tr.distribute(power[:, None])[:, 0]
             # Lumped drag derivative on the fluid: row sums of Πᵀ diag(C V) Π = Πᵀ (C V).
             drag_rows = tr.distribute(self._cv[i][:, None])[:, 0]
@@ -121,15 +130,22 @@ class PenaltySystem(CoupledSystem):
         """Body i's drag force f (``fsi_force``), its residual and tangent; reads only the
         fluid's unknowns, not its residual."""
         solid, tr = self.solids[i], self.transfers[i]
-        tr.update(solid.positions(level=True), t)
+        n, n_sub = solid.block.shape[0], len(self._fractions)
+        x = solid.positions(level=True)
+        if n_sub > 1:  # the cell's points move with their node
+            x = (x[:, None, :] + self._spacing[i] * self._offsets[None]).reshape(-1, x.shape[1])
+        tr.update(x, t)
         cv = self._cv[i]
-        np.multiply(self.penalty_coefficient(i, dt), solid.volumes, out=cv)
+        cv_p = self.penalty_coefficient(i, dt) * solid.volumes
+        np.multiply(cv_p[:, None], self._fractions[None], out=cv.reshape(n, n_sub))
         cv[~tr.inside] = 0.0
-        force = self.fsi_force[i]
+        drag_q = self._drag_q[i]
         v_fluid = self._fluid_velocity[i]
         v_fluid[...] = tr.interpolate(self.background.block.qa[0][:, self.vel])
-        np.subtract(v_fluid, solid.block.qa[1], out=force)
-        force *= cv[:, None]
+        np.subtract(v_fluid, np.repeat(solid.block.qa[1], n_sub, axis=0), out=drag_q)
+        drag_q *= cv[:, None]
+        force = self.fsi_force[i]
+        drag_q.reshape(n, n_sub, -1).sum(axis=1, out=force)
         self._force_update[i][...] = 0.0  # the explicit drag's force is the evaluated one
         block = solid.block
         solid.internal_force_into(t, dt, self._internal[i])
@@ -137,7 +153,7 @@ class PenaltySystem(CoupledSystem):
         block.residual -= self._internal[i]
         block.residual -= force
         block.residual[block.fixed] = 0.0
-        self._solid_drag[i][...] = cv[:, None]
+        self._solid_drag[i][...] = cv.reshape(n, n_sub).sum(axis=1)[:, None]
         drag = self._solid_drag[i] if self.config.implicit_drag else None
         return Tangent(by_order=[None, drag, self._solid_mass[i]])
 
@@ -150,29 +166,35 @@ class PenaltySystem(CoupledSystem):
         res_f = fluid.residual
         drag = self._fluid_drag  # the array the fluid's tangent holds: rebuilt condensed
         drag[...] = 0.0
+        n_sub = len(self._fractions)
         split = []
         for i, (solid, tr) in enumerate(zip(self.solids, self.transfers)):
-            k = c * np.broadcast_to(self._cv[i][:, None], solid.block.shape)
+            # k per quadrature point, k_P = Σ_j k_Pj per node (the node's condensed stiffness)
+            k = c * np.broadcast_to(self._cv[i][:, None], (self._cv[i].size, solid.dim))
+            k_node = (c * self._solid_drag[i])
             s = params.alpha_m * self._solid_mass[i]
             fixed = solid.block.fixed
-            share = np.where(fixed, 0.0, k / (s + k))
-            kept = np.where(fixed, k, k * s / (s + k))
-            res_f[:, self.mom] += tr.distribute(share * solid.block.residual)
+            fixed_q = np.repeat(fixed, n_sub, axis=0)
+            share = np.where(fixed_q, 0.0, k / np.repeat(s + k_node, n_sub, axis=0))
+            kept = np.where(fixed_q, k, k * np.repeat(s / (s + k_node), n_sub, axis=0))
+            res_f[:, self.mom] += tr.distribute(share * np.repeat(solid.block.residual, n_sub,
+                                                                  axis=0))
             for j, v in enumerate(self.vel):
                 drag[:, v] += tr.distribute(kept[:, j:j + 1])[:, 0] / c
-            split.append((k, s, fixed))
+            split.append((k, k_node, s, fixed))
         self.background.constrain(res_f)
         solve_lumped_into(fluid, tangents[fluid.name], dt, params, deltas[fluid.name],
                           self._work)
         dvf = deltas[fluid.name][:, self.vel]
-        for (k, s, fixed), solid, tr, update in zip(split, self.solids, self.transfers,
-                                                     self._force_update):
+        for (k, k_node, s, fixed), solid, tr, update in zip(split, self.solids, self.transfers,
+                                                             self._force_update):
             out = deltas[solid.block.name]
-            np.multiply(k, tr.interpolate(dvf), out=update)
+            n = out.shape[0]
+            (k * tr.interpolate(dvf)).reshape(n, n_sub, -1).sum(axis=1, out=update)
             np.subtract(update, solid.block.residual, out=out)
-            out /= s + k
+            out /= s + k_node
             out[fixed] = 0.0
-            update -= k * out  # the drag's linearised change over this update
+            update -= k_node * out  # the drag's linearised change over this update
         return True
 
     def complete_forces(self, dt: float) -> None:
@@ -225,3 +247,16 @@ class PenaltyCoupling(CouplingBase):
     @property
     def requires_damage(self) -> bool:
         return self.config.damage_weighted
+
+
+def cell_rule(quadrature: str, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets (n_sub, dim) in units of the cell side and weight fractions (n_sub,) of the
+    drag's quadrature over a node's cell: the node alone, or Simpson's rule (weights 1, 4, 1 over
+    6 per direction at −½, 0, ½), exact for cubics over the square cell."""
+    if quadrature == "nodes":
+        return np.zeros((1, dim)), np.ones(1)
+    line, weight = np.array([-0.5, 0.0, 0.5]), np.array([1.0, 4.0, 1.0]) / 6.0
+    grids = np.meshgrid(*([line] * dim), indexing="ij")
+    weights = np.meshgrid(*([weight] * dim), indexing="ij")
+    return (np.stack([g.ravel() for g in grids], axis=1),
+            np.prod([w.ravel() for w in weights], axis=0))
