@@ -81,7 +81,7 @@ def reference(case: Case, times, ahead: float):
 
 
 def scene(case: Case, coupling: str, level: int, ahead: float, region_end: str,
-          options: dict) -> Scene:
+          options: dict, fluid: dict | None = None) -> Scene:
     h = 0.005 / 2**level
     height = 4 * h * 2  # a strip of a few elements: 1D-like, with slip walls on all sides
     hs = h / 2
@@ -96,7 +96,7 @@ def scene(case: Case, coupling: str, level: int, ahead: float, region_end: str,
                        "regions": [{"shape": "rectangle", "lower": [0.0, 0.0],
                                     "upper": [end, height], "p": case.p0, "T": T0}],
                        "boundaries": {"left": "slip", "right": "slip", "bottom": "slip",
-                                      "top": "slip"}},
+                                      "top": "slip"}, **(fluid or {})},
         "bodies": [{"name": "slab",
                     "solid": {"type": "pd", "geometry": {
                         "shape": "rectangle", "lower": [x0, 0.0],

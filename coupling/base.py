@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from blastfsi.core.budget import AlphaImpulse
 from blastfsi.core.errors import SceneError
@@ -32,9 +33,15 @@ class CoupledSystem(ParticipantSystem):
     """
 
     def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
-                 rho_inf: float, overlap: bool = True):
+                 rho_inf: float, overlap: bool = True, capturing_in_bodies: bool = True):
         super().__init__(background, solids, [s.block.name for s in solids], rho_inf)
         self.overlap = Overlap(overlap)
+        if not capturing_in_bodies and not hasattr(background, "scale_capturing"):
+            raise SceneError("coupling.capturing_in_bodies", f"the background "
+                             f"{type(background).__name__} cannot switch its capturing off",
+                             hint="set coupling.capturing_in_bodies = true")
+        self._capturing_weight = (None if capturing_in_bodies
+                                  else np.ones(len(background.quadrature_points)))
         self.vel = list(background.velocity_components)
         self.mom = list(background.momentum_rows)
         self.transfers = [PointTransfer(background, name, s.block.shape[0])
@@ -42,6 +49,21 @@ class CoupledSystem(ParticipantSystem):
         self.fsi_force = [np.zeros(s.block.shape) for s in solids]
         self.impulse = [AlphaImpulse(self.alpha, s.dim) for s in solids]
         self.work = np.zeros(len(solids))
+
+    def mask_capturing(self) -> None:
+        """Switch the background's capturing off at its quadrature points within half a point
+        spacing (max norm) of a body point, at the points' current level; before its residual."""
+        w = self._capturing_weight
+        if w is None:
+            return
+        xq = self.background.quadrature_points
+        w[...] = 1.0
+        for solid in self.solids:
+            reach = 0.5 * solid.spacing * (1.0 + 1e-9)
+            dist, _ = cKDTree(solid.positions(level=True)).query(
+                xq, p=np.inf, distance_upper_bound=reach)
+            w[np.isfinite(dist)] = 0.0
+        self.background.scale_capturing(w)
 
     def complete_forces(self, dt: float) -> None:
         """Add the last pass's update to ``fsi_force`` (class docstring); before the commit."""

@@ -16,6 +16,15 @@ def _overlap_option():
                "their forces (with 2 or more numba threads, half each; blastfsi.core.overlap)"})
 
 
+def _capturing_option():
+    """The ``capturing_in_bodies`` option: where the background's discontinuity capturing acts."""
+    return attrs.field(default=True, metadata={
+        "doc": "keep the background's discontinuity capturing inside the bodies (the paper); "
+               "false switches it off at the quadrature points within half a point spacing of "
+               "a body point (the capturing's diffusion carries gas through a body: "
+               "docs/verification/coupling.md §4)"})
+
+
 @attrs.frozen
 class StrongConfig:
     """Strong (kinematic) coupling, paper Eq. 20: the solid's velocity is Π v of the background."""
@@ -24,6 +33,7 @@ class StrongConfig:
         "doc": "subtract the fictitious fluid's Galerkin terms over the solid (Eq. 20); false "
                "omits it, as some codes do"})
     overlap: bool = _overlap_option()
+    capturing_in_bodies: bool = _capturing_option()
     requires_damage = False
 
 
@@ -53,6 +63,7 @@ class PenaltyConfig:
         "holds the gas's normal velocity there; 9 × the transfer's cost)")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
+    capturing_in_bodies: bool = _capturing_option()
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
         "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
     overlap: bool = _overlap_option()

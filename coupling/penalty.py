@@ -57,7 +57,8 @@ EXPLICIT_DRAG_LIMIT = 1.9
 
 class PenaltySystem(CoupledSystem):
     def __init__(self, config: PenaltyConfig, background, solids, rho_inf: float):
-        super().__init__(background, solids, rho_inf, config.overlap)
+        super().__init__(background, solids, rho_inf, config.overlap,
+                         config.capturing_in_bodies)
         if config.energy_exchange != "none" and background.energy_row is None:
             raise SceneError("coupling.energy_exchange", f"the background "
                              f"{type(background).__name__} has no energy equation to exchange with",
@@ -96,6 +97,7 @@ class PenaltySystem(CoupledSystem):
 
     def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
         fluid = self.background
+        self.mask_capturing()
         # the fluid's residual runs beside the solids' forces: neither reads what the other writes
         pending = self.overlap.submit(fluid.residual_into, t, dt)
         try:

@@ -45,7 +45,8 @@ from .config import StrongConfig
 
 class StrongSystem(CoupledSystem):
     def __init__(self, config: StrongConfig, background, solids, rho_inf: float):
-        super().__init__(background, solids, rho_inf, config.overlap)
+        super().__init__(background, solids, rho_inf, config.overlap,
+                         config.capturing_in_bodies)
         self.config = config
         self.blocks = [background.block]
         n_ctrl, n_fields = background.block.shape
@@ -84,6 +85,7 @@ class StrongSystem(CoupledSystem):
 
     def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
         fluid = self.background
+        self.mask_capturing()
         # the fluid's residual runs beside the solids' forces: neither reads what the other writes
         pending = self.overlap.submit(fluid.residual_into, t, dt)
         try:

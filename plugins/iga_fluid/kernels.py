@@ -437,7 +437,8 @@ def viscous_flux_into(gy, u1, u2, mu, kappa, fd):
 @njit(cache=True, nogil=True, parallel=True)
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G,
                         thermo_q, yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
-                        cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+                        cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu,
+                        dc_weight):
     """Galerkin + SUPG + DC residual (n_ctrl, 4) and the lumped ∫N_A A0 (n_ctrl, 4, 4).
 
     ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``thermo_q`` the gas table at the
@@ -448,7 +449,8 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     with C_DC = ``dc_const``. ``cap_kind``: 0 no cap; 1 ν ≤ ``cap_factor`` k_cap with
     k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹) (formulation-notes §a.5 ii); 2 the explicit-diffusion bound
     ν ≤ ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
-    ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations).
+    ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations);
+    ``dc_weight`` (nel*nq,) multiplies it per quadrature point (1: everywhere as computed).
     With ``use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
     conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
 
@@ -474,14 +476,14 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                                    elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
                                    yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const,
                                    cap_kind, cap_factor, inertia_q, use_inertia, out_r, out_m,
-                                   out_nu)
+                                   out_nu, dc_weight)
 
 
 @njit(cache=True, nogil=True)
 def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystate, ydot,
                            elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q, yref, mu,
                            kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
-                           cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+                           cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu, dc_weight):
     """Add the elements of the stripes colour + p1 (chunk + n_chunks j), j = 0, 1, … (serial)."""
     nloc = elem_ctrl.shape[1]
     nq = tab_N.shape[1]
@@ -710,6 +712,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                                 for r in range(r0, r1 + 1):
                                     nu[r] = nuv
                     for r in range(4):
+                        nu[r] *= dc_weight[row]
                         numax = max(numax, nu[r])
                     if numax > 0.0:
                         for a in range(nloc):

@@ -112,6 +112,8 @@ class IGAFluid(BackgroundSolver):
         self._thermo_c = np.empty((self.n_ctrl, K.N_THERMO))
         self._mass = np.zeros((self.n_ctrl, 4, 4))
         self.nu_q = np.zeros(nqp)
+        self.dc_weight_q = np.ones(nqp)  # the capturing's multiplier (scale_capturing)
+        self._qp_x = None
         self._tangent = Tangent(by_order=[None, self._mass])
         self._setup_farfield()
         # conservative inertia: U and U̇ at the quadrature points at t_n (history of the step)
@@ -213,7 +215,7 @@ class IGAFluid(BackgroundSolver):
                               st.tau_iterations, self._dc_kind, self._dc_const,
                               _CAP[st.cap] if st.k_cap else K.CAP_NONE, st.cap_factor,
                               self._inertia, self._conservative,
-                              self.block.residual, self._mass, self.nu_q)
+                              self.block.residual, self._mass, self.nu_q, self.dc_weight_q)
         res = self.block.residual
         sides = self._sides
         sides.begin(y, self.block.q[0], dt)
@@ -280,6 +282,21 @@ class IGAFluid(BackgroundSolver):
                                  self.alpha.gamma, 1.0, self._u_k, self._inertia)
         np.copyto(self._u_n, self._u_k)
         np.copyto(self._udot_n, self._inertia)
+
+    @property
+    def quadrature_points(self) -> np.ndarray:
+        """(nel * nq, 2) positions of the residual's quadrature points [m], row e * nq + q."""
+        if self._qp_x is None:
+            xq = np.empty((self.qp_weights.size, 4))
+            K.interpolate_qp_into(np.pad(self.control_points, ((0, 0), (0, 2))), self.elem_ctrl,
+                                  self.elem_tab, self.tab_N, xq)
+            self._qp_x = xq[:, :2].copy()
+        return self._qp_x
+
+    def scale_capturing(self, weights: np.ndarray) -> None:
+        """Multiply the discontinuity-capturing viscosity at each quadrature point by
+        ``weights`` (nel * nq,) in [0, 1] from the next evaluation on (1: as computed)."""
+        np.copyto(self.dc_weight_q, weights)
 
     def basis_at(self, points, gradients: bool = False):
         return self.space.basis_at(points, gradients)

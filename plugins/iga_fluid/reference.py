@@ -311,7 +311,7 @@ def _galerkin_parts(y, yd, gy, th, mu, kappa):
 
 def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G, thermo_q,
                         yref, mu, kappa, dt, tau_kind, tau_iters, dc_kind, dc_const, cap_kind,
-                        cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu):
+                        cap_factor, inertia_q, use_inertia, out_r, out_m, out_nu, dc_weight):
     """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
     nel, nloc = elem_ctrl.shape
     nq = tab_N.shape[1]
@@ -392,6 +392,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                 nuv = dc_const * rn / np.where(ok, gn, 1.0)
                 nuv = np.minimum(nuv, kcap)
                 nu[:, rows] = np.where(ok, nuv, 0.0)[:, None]
+        nu *= dc_weight[:, None]
         contrib += w[:, None, None] * nu[:, None, :] * np.einsum("mai,mri->mar", dn, gu)
     out_nu[:] = nu.max(axis=1)
     out_r[:] = 0.0
