@@ -52,15 +52,18 @@ class PenaltyConfig:
         default="none", metadata={"doc": (
             "what the drag puts into the fluid's energy equation: none (the paper's Eq. 21, "
             "momentum only: the drag's work on the gas comes out of its internal energy); "
-            "conservative (−f·v^s, the power the solid receives: total energy is conserved and "
-            "the dissipation C|v^f − v^s|² heats the gas, the fictitious gas included); kinetic "
+            "conservative (−f·v^s, the power the solid receives: total energy is conserved up to "
+            "the last corrector pass's drag change, which the energy row does not see: 16 % of "
+            "the work with 3 passes, 1 % with 6, docs/verification/coupling.md §7; the "
+            "dissipation C|v^f − v^s|² heats the gas, the fictitious gas included); kinetic "
             "(−f·v^f, the drag's work on the gas: its internal energy is left alone and the "
             "dissipation is dropped)")})
     quadrature: Literal["nodes", "cells"] = attrs.field(default="nodes", metadata={"doc": (
         "where the drag is integrated: nodes (the paper: one point per solid node, weight V_P); "
         "cells (Simpson's 3 × 3 rule over each node's cell of side h_s: centre, edge midpoints "
         "and corners, all moving with the node, so the drag reaches the body's surface and "
-        "holds the gas's normal velocity there; 9 × the transfer's cost)")})
+        "holds the gas's normal velocity there; 9 × the transfer's cost; ``<body>_points_outside`` "
+        "then counts cell points)")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
     capturing_in_bodies: bool = _capturing_option()

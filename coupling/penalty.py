@@ -28,8 +28,9 @@ The quadrature weight is the reference volume V_P; the force acts on the momentu
 in the paper (Ỹ has no p, T slots). Then the drag changes the fluid's momentum but not its total
 energy, so its work on the gas, −f·v^f, comes out of the gas's internal energy, and the solid's
 gain f·v^s is made from nothing. ``energy_exchange`` adds to the energy row either the power the
-drag gives the solid (``conservative``: total energy is conserved, the gas is heated by the
-dissipation C|v^f − v^s|² V) or its work on the gas (``kinetic``: the gas's internal energy is
+drag gives the solid (``conservative``: total energy is conserved up to the last pass's drag
+change, which moves the solid but not the energy row; the gas is heated by the dissipation
+C|v^f − v^s|² V) or its work on the gas (``kinetic``: the gas's internal energy is
 left alone, the dissipation is dropped)::
 
     R_A^energy += Σ_P N_A(x_P) f_P·v_P,    v = v^s (conservative) or v^f (kinetic)
