@@ -24,6 +24,12 @@ number of passes. Solving the blocks one by one (the plain semi-implicit treatme
 cross terms −Σ k (Δv^s + Π Δv^f) of the last pass: measured 10 % of the exchanged momentum over
 200 steps of a blast-loaded plate with 3 passes, 2 % with 6.
 
+``quadrature = "cells"`` integrates the drag over each node's cell of side h_s by Simpson's
+3 × 3 rule (:func:`cell_rule`) instead of at the node: 9 points x_P + h_s o_j with weights
+V_P w_j, all moving with the node's velocity, so f_P = Σ_j C V_P w_j (v^f(x_Pj) − v^s_P); the
+condensation above then runs over the points with k_P = Σ_j k_Pj per node. Measured on the free
+piston it changes the leak by 5–10 % (docs/verification/free_piston.md).
+
 The quadrature weight is the reference volume V_P; the force acts on the momentum rows only, as
 in the paper (Ỹ has no p, T slots). Then the drag changes the fluid's momentum but not its total
 energy, so its work on the gas, −f·v^f, comes out of the gas's internal energy, and the solid's
