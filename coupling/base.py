@@ -13,6 +13,9 @@ from blastfsi.core.system import ParticipantSystem
 
 from .transfer import PointTransfer
 
+#: the background's conservation rows whose capturing ``capturing_in_bodies`` switches off
+CAPTURING_ROWS_OFF = {"all": [], "no_mass": [0], "none": [0, 1, 2, 3]}
+
 
 class CoupledSystem(ParticipantSystem):
     """A background and bodies joined by a coupling.
@@ -33,15 +36,16 @@ class CoupledSystem(ParticipantSystem):
     """
 
     def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
-                 rho_inf: float, overlap: bool = True, capturing_in_bodies: bool = True):
+                 rho_inf: float, overlap: bool = True, capturing_in_bodies: str = "all"):
         super().__init__(background, solids, [s.block.name for s in solids], rho_inf)
         self.overlap = Overlap(overlap)
-        if not capturing_in_bodies and not hasattr(background, "scale_capturing"):
+        self._capturing_rows = CAPTURING_ROWS_OFF[capturing_in_bodies]
+        if self._capturing_rows and not hasattr(background, "scale_capturing"):
             raise SceneError("coupling.capturing_in_bodies", f"the background "
                              f"{type(background).__name__} cannot switch its capturing off",
-                             hint="set coupling.capturing_in_bodies = true")
-        self._capturing_weight = (None if capturing_in_bodies
-                                  else np.ones(len(background.quadrature_points)))
+                             hint='set coupling.capturing_in_bodies = "all"')
+        self._capturing_weight = (np.ones((len(background.quadrature_points), 4))
+                                  if self._capturing_rows else None)
         self.vel = list(background.velocity_components)
         self.mom = list(background.momentum_rows)
         self.transfers = [PointTransfer(background, name, s.block.shape[0])
@@ -51,8 +55,9 @@ class CoupledSystem(ParticipantSystem):
         self.work = np.zeros(len(solids))
 
     def mask_capturing(self) -> None:
-        """Switch the background's capturing off at its quadrature points within half a point
-        spacing (max norm) of a body point, at the points' current level; before its residual."""
+        """Switch the background's capturing off (in the rows ``capturing_in_bodies`` names) at
+        its quadrature points within half a point spacing (max norm) of a body point, at the
+        points' current level; before its residual."""
         w = self._capturing_weight
         if w is None:
             return
@@ -62,7 +67,7 @@ class CoupledSystem(ParticipantSystem):
             reach = 0.5 * solid.spacing * (1.0 + 1e-9)
             dist, _ = cKDTree(solid.positions(level=True)).query(
                 xq, p=np.inf, distance_upper_bound=reach)
-            w[np.isfinite(dist)] = 0.0
+            w[np.ix_(np.isfinite(dist), self._capturing_rows)] = 0.0
         self.background.scale_capturing(w)
 
     def complete_forces(self, dt: float) -> None:

@@ -18,11 +18,12 @@ def _overlap_option():
 
 def _capturing_option():
     """The ``capturing_in_bodies`` option: where the background's discontinuity capturing acts."""
-    return attrs.field(default=True, metadata={
-        "doc": "keep the background's discontinuity capturing inside the bodies (the paper); "
-               "false switches it off at the quadrature points within half a point spacing of "
-               "a body point (the capturing's diffusion carries gas through a body: "
-               "docs/verification/coupling.md §4)"})
+    return attrs.field(default="all", metadata={"doc": (
+        "the background's discontinuity capturing at its quadrature points inside the bodies "
+        "(within half a point spacing, max norm, of a body point): all (the paper: as "
+        "computed), no_mass (off in the continuity row: no artificial mass diffusion through "
+        "a body), none (off in every row); the capturing's diffusion carries gas through a "
+        "body: docs/verification/free_piston.md")})
 
 
 @attrs.frozen
@@ -33,7 +34,7 @@ class StrongConfig:
         "doc": "subtract the fictitious fluid's Galerkin terms over the solid (Eq. 20); false "
                "omits it, as some codes do"})
     overlap: bool = _overlap_option()
-    capturing_in_bodies: bool = _capturing_option()
+    capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     requires_damage = False
 
 
@@ -66,7 +67,7 @@ class PenaltyConfig:
         "then counts cell points)")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
-    capturing_in_bodies: bool = _capturing_option()
+    capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
         "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
     overlap: bool = _overlap_option()

@@ -450,7 +450,8 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
     k_cap = sqrt(uᵀG⁻¹u + c² tr G⁻¹) (formulation-notes §a.5 ii); 2 the explicit-diffusion bound
     ν ≤ ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
     ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations);
-    ``dc_weight`` (nel*nq,) multiplies it per quadrature point (1: everywhere as computed).
+    ``dc_weight`` (nel*nq, 4) multiplies it per quadrature point and conservation row (1: as
+    computed).
     With ``use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
     conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
 
@@ -712,7 +713,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, ny, by_column, ystat
                                 for r in range(r0, r1 + 1):
                                     nu[r] = nuv
                     for r in range(4):
-                        nu[r] *= dc_weight[row]
+                        nu[r] *= dc_weight[row, r]
                         numax = max(numax, nu[r])
                     if numax > 0.0:
                         for a in range(nloc):

@@ -112,7 +112,7 @@ class IGAFluid(BackgroundSolver):
         self._thermo_c = np.empty((self.n_ctrl, K.N_THERMO))
         self._mass = np.zeros((self.n_ctrl, 4, 4))
         self.nu_q = np.zeros(nqp)
-        self.dc_weight_q = np.ones(nqp)  # the capturing's multiplier (scale_capturing)
+        self.dc_weight_q = np.ones((nqp, 4))  # the capturing's multiplier per row
         self._qp_x = None
         self._tangent = Tangent(by_order=[None, self._mass])
         self._setup_farfield()
@@ -294,9 +294,11 @@ class IGAFluid(BackgroundSolver):
         return self._qp_x
 
     def scale_capturing(self, weights: np.ndarray) -> None:
-        """Multiply the discontinuity-capturing viscosity at each quadrature point by
-        ``weights`` (nel * nq,) in [0, 1] from the next evaluation on (1: as computed)."""
-        np.copyto(self.dc_weight_q, weights)
+        """Multiply the discontinuity-capturing viscosity at each quadrature point and for each
+        conservation row (mass, momentum x, y, energy) by ``weights`` ((nel * nq, 4), or
+        (nel * nq,) for all rows alike; in [0, 1]) from the next evaluation on (1: as computed)."""
+        w = np.asarray(weights, float)
+        np.copyto(self.dc_weight_q, w[:, None] if w.ndim == 1 else w)
 
     def basis_at(self, points, gradients: bool = False):
         return self.space.basis_at(points, gradients)

@@ -392,7 +392,7 @@ def fluid_residual_into(ystate, ydot, elem_ctrl, elem_tab, tab_N, tab_dN, tab_w,
                 nuv = dc_const * rn / np.where(ok, gn, 1.0)
                 nuv = np.minimum(nuv, kcap)
                 nu[:, rows] = np.where(ok, nuv, 0.0)[:, None]
-        nu *= dc_weight[:, None]
+        nu *= dc_weight
         contrib += w[:, None, None] * nu[:, None, :] * np.einsum("mai,mri->mar", dn, gu)
     out_nu[:] = nu.max(axis=1)
     out_r[:] = 0.0

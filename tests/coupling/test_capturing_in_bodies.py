@@ -1,5 +1,6 @@
-"""``coupling.capturing_in_bodies = false``: the background's discontinuity capturing is off at
-its quadrature points inside a body (within half a point spacing, max norm, of a body point).
+"""``coupling.capturing_in_bodies``: the background's discontinuity capturing switched off at its
+quadrature points inside a body (within half a point spacing, max norm, of a body point), in
+every row (``none``) or in the continuity row (``no_mass``).
 
 Checked against what the code does not compute: the quadrature points that lie geometrically in
 the plate's rectangle; the residual's linearity in the capturing viscosity ν (weight 0 gives the
@@ -20,19 +21,23 @@ from .scenes import plate_scene
 LOWER, UPPER = (0.013, 0.011), (0.027, 0.021)  # the plate, straddling element lines (5 mm)
 
 
-def _sim(coupling):
-    return Simulation(plate_scene({"type": coupling, "capturing_in_bodies": False},
+def _sim(coupling, rows="none"):
+    return Simulation(plate_scene({"type": coupling, "capturing_in_bodies": rows},
                                   lower=LOWER, upper=UPPER), write=False)
 
 
-@pytest.mark.parametrize("coupling", ["strong", "penalty"])
-def test_the_mask_is_the_body_region(coupling):
-    sim = _sim(coupling)
+@pytest.mark.parametrize("coupling, rows, off", [("strong", "none", [0, 1, 2, 3]),
+                                                 ("penalty", "none", [0, 1, 2, 3]),
+                                                 ("penalty", "no_mass", [0])])
+def test_the_mask_is_the_body_region(coupling, rows, off):
+    sim = _sim(coupling, rows)
     sim.system.mask_capturing()
     xq = sim.background.quadrature_points
     inside = np.all((xq > LOWER) & (xq < UPPER), axis=1)   # the rectangle the points tile
     assert inside.sum() > 0
-    np.testing.assert_array_equal(sim.background.dc_weight_q, np.where(inside, 0.0, 1.0))
+    expected = np.ones((xq.shape[0], 4))
+    expected[np.ix_(inside, off)] = 0.0
+    np.testing.assert_array_equal(sim.background.dc_weight_q, expected)
 
 
 def _perturbed_residual(fluid, weight):
@@ -68,7 +73,7 @@ def test_kernel_and_twin_agree_with_random_weights():
     K.interpolate_qp_into(y, fluid.elem_ctrl, fluid.elem_tab, fluid.tab_N, yq)
     th = np.empty((nqp, K.N_THERMO))
     fluid.gas.thermo_into(yq[:, 0].copy(), yq[:, 3].copy(), th)
-    weights = np.random.default_rng(3).random(nqp)
+    weights = np.random.default_rng(3).random((nqp, 4))
     out = []
     for mod in (K, R):
         r, m, nu = np.empty((fluid.n_ctrl, 4)), np.empty((fluid.n_ctrl, 4, 4)), np.empty(nqp)
@@ -91,4 +96,4 @@ def test_a_background_that_cannot_switch_capturing_off_is_refused():
         momentum_rows = (1, 2)
 
     with pytest.raises(SceneError, match="cannot switch its capturing off"):
-        CoupledSystem(Stub(), [], 0.5, capturing_in_bodies=False)
+        CoupledSystem(Stub(), [], 0.5, capturing_in_bodies="no_mass")

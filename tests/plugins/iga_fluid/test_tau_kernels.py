@@ -121,7 +121,7 @@ def _residual(f, threads):
         K.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w,
                               f.tab_G, th, f.yref, 0.0, 0.0, 1e-6, K.TAU_DIRECT, 10, K.DC_YZB,
                               1.0, K.CAP_NONE, 1.0, np.zeros((1, 4)), False, r, m, nu,
-                              np.ones(nqp))
+                              np.ones((nqp, 4)))
     finally:
         numba.set_num_threads(before)
     return r, m, nu, th
@@ -146,7 +146,7 @@ def test_parallel_residual_covers_every_element_once(p, elements):
     R.fluid_residual_into(y, yd, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_dN, f.tab_w, f.tab_G,
                           th, f.yref, 0.0, 0.0, 1e-6, K.TAU_DIRECT, 10, K.DC_YZB, 1.0,
                           K.CAP_NONE, 1.0, np.zeros((1, 4)), False, r2, m2, nu2,
-                          np.ones(nu2.size))
+                          np.ones((nu2.size, 4)))
     scale = np.abs(r2).max(axis=0)
     assert np.all(np.abs(r1 - r2) <= 1e-9 * scale)      # as test_twins: Schur twin's accuracy
     np.testing.assert_allclose(m1, m2, rtol=1e-13, atol=1e-14 * np.abs(m2).max())

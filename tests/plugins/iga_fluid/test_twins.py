@@ -97,7 +97,8 @@ def _residual(f, mod, dt=1e-6, use_inertia=False):
                             th, f.yref, f.config.mu, f.config.kappa, dt, f._tau_kind,
                             st_.tau_iterations, f._dc_kind, f._dc_const,
                             {"k_cap": 1, "explicit": 2}[st_.cap] if st_.k_cap else 0,
-                            st_.cap_factor, inertia, use_inertia, r, m, nu, np.ones(f.nel * f.nq))
+                            st_.cap_factor, inertia, use_inertia, r, m, nu,
+                            np.ones((f.nel * f.nq, 4)))
     return r, m, nu, yq
 
 
