@@ -89,11 +89,13 @@ def test_kernel_and_twin_agree_with_random_weights():
 
 
 def test_a_background_that_cannot_switch_capturing_off_is_refused():
-    from blastfsi.coupling.base import CoupledSystem
+    from blastfsi.coupling.config import PenaltyConfig
+    from blastfsi.coupling.penalty import PenaltySystem
 
     class Stub:                      # the least CoupledSystem reads before the check
         velocity_components = (1, 2)
         momentum_rows = (1, 2)
 
     with pytest.raises(SceneError, match="cannot switch its capturing off"):
-        CoupledSystem(Stub(), [], 0.5, capturing_in_bodies="no_mass")
+        PenaltySystem.__init__(PenaltySystem.__new__(PenaltySystem),
+                               PenaltyConfig(capturing_in_bodies="no_mass"), Stub(), [], 0.5)
