@@ -16,6 +16,16 @@ def _overlap_option():
                "their forces (with 2 or more numba threads, half each; blastfsi.core.overlap)"})
 
 
+def _capturing_option():
+    """The ``capturing_in_bodies`` option: where the background's discontinuity capturing acts."""
+    return attrs.field(default="all", metadata={"doc": (
+        "the background's discontinuity capturing at its quadrature points inside the bodies "
+        "(within half a point spacing, max norm, of a body point): all (the paper: as "
+        "computed), no_mass (off in the continuity row: no artificial mass diffusion through "
+        "a body), none (off in every row); the capturing's diffusion carries gas through a "
+        "body: docs/verification/free_piston.md")})
+
+
 @attrs.frozen
 class StrongConfig:
     """Strong (kinematic) coupling, paper Eq. 20: the solid's velocity is Π v of the background."""
@@ -24,6 +34,7 @@ class StrongConfig:
         "doc": "subtract the fictitious fluid's Galerkin terms over the solid (Eq. 20); false "
                "omits it, as some codes do"})
     overlap: bool = _overlap_option()
+    capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     requires_damage = False
 
 
@@ -42,12 +53,21 @@ class PenaltyConfig:
         default="none", metadata={"doc": (
             "what the drag puts into the fluid's energy equation: none (the paper's Eq. 21, "
             "momentum only: the drag's work on the gas comes out of its internal energy); "
-            "conservative (−f·v^s, the power the solid receives: total energy is conserved and "
-            "the dissipation C|v^f − v^s|² heats the gas, the fictitious gas included); kinetic "
+            "conservative (−f·v^s, the power the solid receives: total energy is conserved up to "
+            "the last corrector pass's drag change, which the energy row does not see: 16 % of "
+            "the work with 3 passes, 1 % with 6, docs/verification/coupling.md §7; the "
+            "dissipation C|v^f − v^s|² heats the gas, the fictitious gas included); kinetic "
             "(−f·v^f, the drag's work on the gas: its internal energy is left alone and the "
             "dissipation is dropped)")})
+    quadrature: Literal["nodes", "cells"] = attrs.field(default="nodes", metadata={"doc": (
+        "where the drag is integrated: nodes (the paper: one point per solid node, weight V_P); "
+        "cells (Simpson's 3 × 3 rule over each node's cell of side h_s: centre, edge midpoints "
+        "and corners, all moving with the node, so the drag reaches the body's surface and "
+        "holds the gas's normal velocity there; 9 × the transfer's cost; ``<body>_points_outside`` "
+        "then counts cell points)")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
+    capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
         "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
     overlap: bool = _overlap_option()

@@ -45,7 +45,8 @@ from .config import StrongConfig
 
 class StrongSystem(CoupledSystem):
     def __init__(self, config: StrongConfig, background, solids, rho_inf: float):
-        super().__init__(background, solids, rho_inf, config.overlap)
+        super().__init__(background, solids, rho_inf, config.overlap,
+                         config.capturing_in_bodies)
         self.config = config
         self.blocks = [background.block]
         n_ctrl, n_fields = background.block.shape
@@ -84,6 +85,7 @@ class StrongSystem(CoupledSystem):
 
     def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
         fluid = self.background
+        self.mask_capturing()
         # the fluid's residual runs beside the solids' forces: neither reads what the other writes
         pending = self.overlap.submit(fluid.residual_into, t, dt)
         try:
@@ -181,6 +183,18 @@ class StrongSystem(CoupledSystem):
 
     def lhs_mass(self) -> np.ndarray:
         return self._mass
+
+    def complete_forces(self, dt: float) -> None:
+        """fsi_force = m a_αm − F^int with the acceleration after the last pass's update (the
+        evaluation's r is one update stale)."""
+        a_m = self.alpha.alpha_m
+        for i, (solid, old) in enumerate(zip(self.solids, self._old)):
+            r = self.fsi_force[i]
+            np.subtract(solid.block.q[2], old[2], out=r)
+            r *= a_m
+            r += old[2]
+            r *= solid.masses[:, None]
+            r -= self._internal[i]
 
     def accept_step(self, t_new: float, dt: float) -> None:
         """Book the fictitious fluid's removed momentum (the last pass's, completed with that

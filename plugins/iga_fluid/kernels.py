@@ -491,8 +491,8 @@ def _dc_cap(u1, u2, csnd, g0, g1, opt):
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, out_r, out_m,
-                        out_nu):
+def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc_weight, out_r,
+                        out_m, out_nu):
     """Galerkin + SUPG + DC residual (n_ctrl, 4) and the lumped ∫N_A A0 (n_ctrl, 4, 4).
 
     ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``tables`` a :data:`SplineTables`;
@@ -503,7 +503,9 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, ou
     residual-based with ``c_dc``; cap none, ν ≤ ``cap_factor`` k_cap with k_cap = sqrt(uᵀG⁻¹u
     + c² tr G⁻¹) (formulation-notes §a.5 ii), or the explicit-diffusion bound ν ≤
     ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
-    ``out_nu`` (nel*nq,) receives the DC viscosity [m²/s] (largest over equations).
+    ``dc_weight`` (nel*nq, 4) multiplies the DC viscosity per quadrature point and conservation
+    row (1: as computed; the couplings' ``capturing_in_bodies``). ``out_nu`` (nel*nq,) receives
+    the DC viscosity [m²/s] (largest over equations).
     With ``opt.use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
     conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
 
@@ -527,12 +529,13 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, ou
     for colour in range(p1):
         for chunk in prange(n_chunks):
             _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot,
-                                   tables, thermo_q, yref, opt, inertia_q, out_r, out_m, out_nu)
+                                   tables, thermo_q, yref, opt, inertia_q, dc_weight, out_r, out_m,
+                                   out_nu)
 
 
 @njit(cache=True, nogil=True)
 def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot, tables,
-                           thermo_q, yref, opt, inertia_q, out_r, out_m, out_nu):
+                           thermo_q, yref, opt, inertia_q, dc_weight, out_r, out_m, out_nu):
     """Add the elements of the stripes colour + p1 (chunk + n_chunks j), j = 0, 1, … (serial)."""
     elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G = tables
     nel, nloc = elem_ctrl.shape
@@ -731,6 +734,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                                 for r in range(r0, r1 + 1):
                                     nu[r] = nuv
                     for r in range(4):
+                        nu[r] *= dc_weight[row, r]
                         numax = max(numax, nu[r])
                     if numax > 0.0:
                         for a in range(nloc):

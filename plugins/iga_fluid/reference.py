@@ -309,8 +309,8 @@ def _galerkin_parts(y, yd, gy, th, mu, kappa):
     return a0, a1, a2, res, fd
 
 
-def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, out_r, out_m,
-                        out_nu):
+def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc_weight, out_r,
+                        out_m, out_nu):
     """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
     elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G = tables
     mu, kappa, dt = opt.mu, opt.kappa, opt.dt
@@ -396,6 +396,7 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, ou
                 nuv = opt.c_dc * rn / np.where(ok, gn, 1.0)
                 nuv = np.minimum(nuv, kcap)
                 nu[:, rows] = np.where(ok, nuv, 0.0)[:, None]
+        nu *= dc_weight
         contrib += w[:, None, None] * nu[:, None, :] * np.einsum("mai,mri->mar", dn, gu)
     out_nu[:] = nu.max(axis=1)
     out_r[:] = 0.0

@@ -92,7 +92,8 @@ def _residual(f, mod, dt=1e-6, use_inertia=False):
     # a random conservative rate (scaled like U/1 ms) for the inertia option
     inertia = np.random.default_rng(3).normal(size=(f.nel * f.nq, 4)) * [1e3, 1e5, 1e5, 1e8]
     opt = f.residual_options(dt)._replace(use_inertia=bool(use_inertia))
-    mod.fluid_residual_into(y, yd, f.tables, th, f.yref, opt, inertia, r, m, nu)
+    mod.fluid_residual_into(y, yd, f.tables, th, f.yref, opt, inertia, np.ones((f.nel * f.nq, 4)),
+                            r, m, nu)
     return r, m, nu, yq
 
 
