@@ -122,34 +122,53 @@ def _run(args) -> int:
 
 
 def _check(args) -> int:
+    for line in check_scene(args.scene, args.set, args.variant, build=args.build):
+        print(line)
+    return 0
+
+
+def check_scene(path, overrides=(), variants=(), build: bool = False) -> list[str]:
+    """What ``blastfsi check`` does: read and validate the scene whole (every table through its
+    config, regions, bodies and probes against the domain, output times, sizes against
+    ``[limits]``); with ``build`` also build every part. Returns the summary lines; bad input
+    raises a :class:`~.errors.BlastFSIError` naming the key."""
+    from .consistency import estimated_parts
     from .scene import Scene
 
-    scene = Scene.from_toml(args.scene, args.set, variants=args.variant)
-    print(f"scene {scene.name!r} is valid")
+    scene = Scene.from_toml(path, overrides, variants=variants)
+    lines = [f"scene {scene.name!r} is valid"]
     if scene.variants:
-        print(f"  variants: {', '.join(scene.variants)}")
+        lines.append(f"  variants: {', '.join(scene.variants)}")
     if scene.background is not None:
-        print(f"  background: {scene.background.type}")
+        lines.append(f"  background: {scene.background.type}")
     for body in scene.bodies:
         damage = f", damage {body.damage.type}" if body.damage else ""
-        print(f"  body {body.name!r}: solid {body.solid.type}, "
-              f"material {body.material.type}{damage}")
+        lines.append(f"  body {body.name!r}: solid {body.solid.type}, "
+                     f"material {body.material.type}{damage}")
     if scene.coupling is not None:
-        print(f"  coupling: {scene.coupling.type}")
+        lines.append(f"  coupling: {scene.coupling.type}")
     t = scene.time
     dt = f"dt = {t.dt:g} s" if t.dt else f"automatic dt (safety {t.safety:g})"
-    print(f"  time: end {t.end:g} s, {dt}, rho_inf {t.rho_inf:g}, {t.passes} passes")
-    if args.build:
+    lines.append(f"  time: end {t.end:g} s, {dt}, rho_inf {t.rho_inf:g}, {t.passes} passes")
+    sizes = estimated_parts(scene)
+    if sizes:
+        lines.append(f"  estimated memory: {sum(b for _, b in sizes) / 2**20:.0f} MiB")
+    if build:
+        import attrs
+
+        from .consistency import check_steps
         from .simulation import build_parts
 
         background, solids, system = build_parts(scene)
         for block in system.blocks:
-            print(f"  block {block.name!r}: order {block.order}, shape {block.shape}")
+            lines.append(f"  block {block.name!r}: order {block.order}, shape {block.shape}")
         limits = system.stable_dt()
         if limits:
             lim = min(limits)
-            print(f"  stable dt {lim.dt:.3g} s ({lim.reason})")
-    return 0
+            lines.append(f"  stable dt {lim.dt:.3g} s ({lim.reason})")
+            if t.dt is None:  # the step count of an automatic dt is known only now
+                check_steps(attrs.evolve(t, dt=min(lim.dt * t.safety, t.end)), scene.limits)
+    return lines
 
 
 def _plugins(args) -> int:

@@ -5,9 +5,17 @@ mapping into it, answering unknown keys with "did you mean" and the allowed keys
 out-of-range values with the dotted key path and the value. Supported field types: ``float``,
 ``int``, ``bool``, ``str``, ``typing.Literal[...]``, ``tuple[float, ...]`` and fixed tuples,
 ``X | None``, nested attrs classes, ``tuple[AttrsClass, ...]`` (arrays of tables), ``dict``
-(passed through) and callables (Python API only).
+(passed through), callables (Python API only) and :class:`ComponentSpec` (a nested plugin
+component such as a fluid's gas: a table ``{type = "...", ...}`` resolved through the registry,
+the field's metadata naming its ``kind`` and optionally a ``default_type``).
 
-Field metadata understood here: ``units`` and ``doc`` (shown by ``blastfsi plugins -v``).
+Every number must be sane as well as finite: a float of magnitude above :data:`MAX_MAGNITUDE`
+or a non-zero one below :data:`MIN_MAGNITUDE` (1e308 as a radius, 1e-300 as a spacing) and an
+integer beyond :data:`MAX_INT` are refused with the key path, before anything squares or
+counts with them.
+
+Field metadata understood here: ``units`` and ``doc`` (shown by ``blastfsi plugins -v``),
+``kind`` and ``default_type`` (ComponentSpec fields).
 """
 
 from __future__ import annotations
@@ -23,6 +31,14 @@ from .errors import SceneError, did_you_mean
 
 _NONE = type(None)
 
+#: the largest magnitude a scene number may have: far above any SI value of a blast scene
+#: (pressures ~1e10 Pa, moduli ~1e12 Pa), far below where a square or a cube overflows
+MAX_MAGNITUDE = 1e30
+#: the smallest non-zero magnitude (1/x and x² of it stay finite too)
+MIN_MAGNITUDE = 1e-30
+#: the largest integer (it must fit numpy's int64)
+MAX_INT = 2**62
+
 
 def meta(doc: str, units: str | None = None) -> dict:
     """Field metadata: ``attrs.field(metadata=meta("spacing h", "m"))``."""
@@ -30,6 +46,53 @@ def meta(doc: str, units: str | None = None) -> dict:
     if units:
         md["units"] = units
     return md
+
+
+@attrs.frozen
+class ComponentSpec:
+    """A plugin component chosen by name with its (already validated) config object."""
+
+    type: str
+    config: object
+
+    @classmethod
+    def resolve(cls, kind: str, data, path: str, registry=None) -> ComponentSpec:
+        """Build from a table ``{type = "...", ...}`` or pass a ComponentSpec through."""
+        if registry is None:
+            from .registry import get_registry
+
+            registry = get_registry()
+        if isinstance(data, ComponentSpec):
+            comp = registry.get(kind, data.type, f"{path}.type")
+            if not isinstance(data.config, comp.config):
+                raise SceneError(path, f"config must be a {comp.config.__name__}",
+                                 value=type(data.config).__name__)
+            return data
+        if not isinstance(data, collections.abc.Mapping):
+            raise SceneError(path, f"expected a table with type = <{kind} name>", value=data)
+        if "type" not in data:
+            raise SceneError(_join(path, "type"), "required key is missing",
+                             hint=did_you_mean("", registry.names(kind)))
+        name = data["type"]
+        if not isinstance(name, str):
+            raise SceneError(_join(path, "type"), "expected a string", value=name)
+        comp = registry.get(kind, name, _join(path, "type"))
+        rest = {k: v for k, v in data.items() if k != "type"}
+        return cls(type=name, config=from_mapping(comp.config, rest, path, registry))
+
+
+def component_field(kind: str, default_type: str, doc: str):
+    """An attrs field holding a nested :class:`ComponentSpec` of ``kind`` (default: the
+    component ``default_type`` with its default config). A table given from Python is resolved
+    through the process registry, so a config built by hand is checked as one read from TOML."""
+
+    def to_spec(value):
+        if isinstance(value, collections.abc.Mapping):
+            value = {"type": default_type, **value}
+        return ComponentSpec.resolve(kind, value, "", None)
+
+    return attrs.field(factory=lambda: to_spec({}), converter=to_spec, eq=True,
+                       metadata={"kind": kind, "default_type": default_type, "doc": doc})
 
 
 def positive(instance, attribute, value):
@@ -78,8 +141,10 @@ def _type_name(tp) -> str:
     return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
 
 
-def from_mapping(cls, data, path: str = ""):
-    """Build the attrs class ``cls`` from ``data`` (a mapping), validating every key."""
+def from_mapping(cls, data, path: str = "", registry=None):
+    """Build the attrs class ``cls`` from ``data`` (a mapping), validating every key.
+
+    ``registry`` resolves nested components (default: the process registry)."""
     if attrs.has(type(data)) and isinstance(data, cls):
         return data
     if not isinstance(data, collections.abc.Mapping):
@@ -93,14 +158,25 @@ def from_mapping(cls, data, path: str = ""):
     kwargs = {}
     for name, f in fields.items():
         if name in data:
-            kwargs[name] = convert(hints.get(name, f.type), data[name], _join(path, name))
+            kwargs[name] = _field_value(f, hints.get(name, f.type), data[name],
+                                        _join(path, name), registry)
         elif f.default is attrs.NOTHING:
             raise SceneError(_join(path, name), "required key is missing",
                              hint=f"add {name} = ... to the table")
     try:
         return cls(**kwargs)
-    except (ValueError, TypeError) as err:
+    except SceneError as err:  # raised by the class with a path relative to its table
+        raise err.under(path) from None
+    except (ValueError, TypeError, OverflowError) as err:
         raise SceneError(path or cls.__name__, str(err)) from None
+
+
+def _field_value(f, tp, value, path: str, registry):
+    if tp is ComponentSpec:
+        if isinstance(value, collections.abc.Mapping) and "default_type" in f.metadata:
+            value = {"type": f.metadata["default_type"], **value}
+        return ComponentSpec.resolve(f.metadata["kind"], value, path, registry)
+    return convert(tp, value, path, registry)
 
 
 def _join(path: str, key) -> str:
@@ -109,7 +185,7 @@ def _join(path: str, key) -> str:
     return f"{path}.{key}" if path else str(key)
 
 
-def convert(tp, value, path: str):
+def convert(tp, value, path: str, registry=None):
     """Convert ``value`` to the annotated type ``tp`` or raise SceneError at ``path``."""
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
@@ -123,7 +199,7 @@ def convert(tp, value, path: str):
             if arg is _NONE:
                 continue
             try:
-                return convert(arg, value, path)
+                return convert(arg, value, path, registry)
             except SceneError as err:
                 errors.append(err)
         raise errors[0]
@@ -140,16 +216,18 @@ def convert(tp, value, path: str):
         if not isinstance(value, (list, tuple)):
             raise SceneError(path, "expected an array", value=value)
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(convert(args[0], v, _join(path, i)) for i, v in enumerate(value))
+            return tuple(convert(args[0], v, _join(path, i), registry)
+                         for i, v in enumerate(value))
         if len(value) != len(args):
             raise SceneError(path, f"expected an array of {len(args)} entries", value=value)
-        return tuple(convert(a, v, _join(path, i)) for i, (a, v) in enumerate(zip(args, value)))
+        return tuple(convert(a, v, _join(path, i), registry)
+                     for i, (a, v) in enumerate(zip(args, value)))
     if origin is dict or tp is dict:
         if not isinstance(value, collections.abc.Mapping):
             raise SceneError(path, "expected a table", value=value)
         return dict(value)
     if isinstance(tp, type) and attrs.has(tp):
-        return from_mapping(tp, value, path)
+        return from_mapping(tp, value, path, registry)
     if tp is bool:
         if not isinstance(value, bool):
             raise SceneError(path, "expected true or false", value=value)
@@ -157,13 +235,22 @@ def convert(tp, value, path: str):
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise SceneError(path, "expected an integer", value=value)
+        if abs(value) > MAX_INT:
+            raise SceneError(path, f"integer beyond the sane range ±{MAX_INT:.3g}", value=value)
         return value
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SceneError(path, "expected a number", value=value)
+        try:
+            value = float(value)
+        except OverflowError:  # an integer too large for a float
+            raise SceneError(path, "expected a finite number", value=value) from None
         if not math.isfinite(value):
             raise SceneError(path, "expected a finite number", value=value)
-        return float(value)
+        if abs(value) > MAX_MAGNITUDE or 0.0 < abs(value) < MIN_MAGNITUDE:
+            raise SceneError(path, f"magnitude outside the sane range {MIN_MAGNITUDE:g} to "
+                             f"{MAX_MAGNITUDE:g} (or 0)", value=value)
+        return value
     if tp is str:
         if not isinstance(value, str):
             raise SceneError(path, "expected a string", value=value)

@@ -20,6 +20,7 @@ class SceneError(BlastFSIError, ValueError):
 
     def __init__(self, path: str, message: str, value: object = None, hint: str | None = None):
         self.path = path
+        self.message = message
         self.value = value
         self.hint = hint
         text = f"{path}: {message}" if path else message
@@ -28,6 +29,15 @@ class SceneError(BlastFSIError, ValueError):
         if hint:
             text += f"; {hint}"
         super().__init__(text)
+
+    def under(self, prefix: str) -> SceneError:
+        """The same error with its key path read below ``prefix`` (a config validating itself
+        raises paths relative to its own table; the caller knows where that table sits)."""
+        if not prefix:
+            return self
+        path = prefix if not self.path else (
+            f"{prefix}{self.path}" if self.path.startswith("[") else f"{prefix}.{self.path}")
+        return SceneError(path, self.message, self.value, self.hint)
 
 
 class PluginError(BlastFSIError):

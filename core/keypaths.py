@@ -34,3 +34,24 @@ def list_item(items: list, part: str, where: str):
             return item
     names = [i.get("name") for i in items if isinstance(i, dict)]
     raise SceneError(where, "no entry with this name", value=part, hint=did_you_mean(part, names))
+
+
+def nesting_depth(data, limit: int) -> tuple[int, str]:
+    """(depth, key path) of the deepest table or array in ``data``, walked without recursion
+    and given up just past ``limit`` (so a hostile value costs no more than that)."""
+    deepest, where = 0, ""
+    stack = [(data, 1, "")]
+    while stack:
+        node, depth, path = stack.pop()
+        if depth > deepest:
+            deepest, where = depth, path
+            if depth > limit:
+                break
+        items = (node.items() if isinstance(node, dict)
+                 else enumerate(node) if isinstance(node, list | tuple) else ())
+        for key, value in items:
+            if isinstance(value, dict | list | tuple):
+                sub = f"{path}[{key}]" if isinstance(key, int) else (
+                    f"{path}.{key}" if path else str(key))
+                stack.append((value, depth + 1, sub))
+    return deepest, where

@@ -21,6 +21,11 @@ TOML layout (every table except ``[time]`` is optional; a fluid *and* bodies nee
     type = "penalty"
     [time]                  # TimeConfig
     [output]                # OutputConfig
+    [limits]                # LimitsConfig: memory and step bounds checked before anything runs
+
+Validation is whole (:mod:`.consistency`): names that cannot leave the run directory; regions,
+bodies and probes inside the domain, bodies apart unless ``allow_overlap``; output times inside
+the run; a step count and an estimated memory within ``[limits]``.
 """
 
 from __future__ import annotations
@@ -31,45 +36,20 @@ from pathlib import Path
 from typing import Literal
 
 import attrs
-import numpy as np
 
-from .config import convert, from_mapping, in_range, non_negative, positive
+from . import consistency
+from .config import ComponentSpec, convert, from_mapping, in_range, non_negative, positive
 from .errors import SceneError, did_you_mean
-from .keypaths import descend
+from .keypaths import descend, nesting_depth
 from .registry import Registry, get_registry
 from .variants import apply_variants, split_variants
 
+#: the deepest nesting of tables and arrays a scene may have (the deepest shipped: 5, a
+#: polygon's vertices inside a region inside a background)
+MAX_DEPTH = 16
+
 KINDS_BY_KEY = {"background": "background", "solid": "solid", "material": "material",
                 "damage": "damage", "coupling": "coupling"}
-
-
-@attrs.frozen
-class ComponentSpec:
-    """A plugin component chosen by name with its (already validated) config object."""
-
-    type: str
-    config: object
-
-    @classmethod
-    def resolve(cls, kind: str, data, path: str, registry: Registry) -> ComponentSpec:
-        """Build from a TOML table ``{type = "...", ...}`` or pass a ComponentSpec through."""
-        if isinstance(data, ComponentSpec):
-            comp = registry.get(kind, data.type, f"{path}.type")
-            if not isinstance(data.config, comp.config):
-                raise SceneError(path, f"config must be a {comp.config.__name__}",
-                                 value=type(data.config).__name__)
-            return data
-        if not isinstance(data, dict):
-            raise SceneError(path, f"expected a table with type = <{kind} name>", value=data)
-        if "type" not in data:
-            raise SceneError(f"{path}.type", "required key is missing",
-                             hint=did_you_mean("", registry.names(kind)))
-        name = data["type"]
-        if not isinstance(name, str):
-            raise SceneError(f"{path}.type", "expected a string", value=name)
-        comp = registry.get(kind, name, f"{path}.type")
-        rest = {k: v for k, v in data.items() if k != "type"}
-        return cls(type=name, config=from_mapping(comp.config, rest, path))
 
 
 @attrs.frozen
@@ -80,6 +60,8 @@ class BodySpec:
     solid: ComponentSpec
     material: ComponentSpec
     damage: ComponentSpec | None = None
+    allow_overlap: bool = attrs.field(default=False, metadata={
+        "doc": "this body may share space with others (else overlapping bodies are refused)"})
 
 
 @attrs.frozen
@@ -102,6 +84,11 @@ class TimeConfig:
     check_every: int = attrs.field(default=1, validator=positive,
                                    metadata={"doc": "steps between instability checks"})
 
+    def __attrs_post_init__(self):
+        if self.dt is not None and self.dt > self.end:
+            raise SceneError("dt", "the time step exceeds the end time", value=self.dt,
+                             hint=f"give dt <= end = {self.end:g} s")
+
 
 @attrs.frozen
 class ProbeSpec:
@@ -122,14 +109,23 @@ class OutputConfig:
     fields_at: tuple[float, ...] = attrs.field(default=(), metadata={
         "units": "s", "doc": "times at which to write fields (the end time is always written)"})
     fields: bool = attrs.field(default=True, metadata={"doc": "write field snapshots at all"})
-    field_refinement: int = attrs.field(default=2, validator=positive,
-                                        metadata={"doc": "evaluation points per element edge"})
     checkpoint_every: int | None = attrs.field(default=None, validator=positive,
                                                metadata={"doc": "steps between checkpoints"})
     probes: tuple[ProbeSpec, ...] = ()
     figures: bool = attrs.field(default=False, metadata={"doc": "write figures at the end"})
     progress_every: float = attrs.field(default=0.5, validator=non_negative,
                                         metadata={"units": "s", "doc": "progress refresh"})
+
+
+@attrs.frozen
+class LimitsConfig:
+    """Bounds a scene must keep, checked before anything is built (``[limits]``)."""
+
+    memory_fraction: float = attrs.field(default=0.5, validator=in_range(1e-6, 1.0), metadata={
+        "doc": "refuse a scene whose parts' estimated memory exceeds this fraction of the "
+               "memory available when it is checked"})
+    max_steps: int = attrs.field(default=10**9, validator=positive, metadata={
+        "doc": "refuse a fixed dt that needs more steps than this to reach time.end"})
 
 
 @attrs.frozen
@@ -142,12 +138,16 @@ class Scene:
     bodies: tuple[BodySpec, ...] = ()
     coupling: ComponentSpec | None = None
     output: OutputConfig = OutputConfig()
+    limits: LimitsConfig = LimitsConfig()
     source: dict | None = attrs.field(default=None, eq=False, repr=False)
     variants: tuple[str, ...] = attrs.field(default=(), eq=False, repr=False,
                                             metadata={"doc": "variant names the file defines"})
+    registry: Registry | None = attrs.field(default=None, eq=False, repr=False, metadata={
+        "doc": "where the components come from (None: the process registry)",
+        "resolved": False})
 
     def __attrs_post_init__(self):
-        self.validate()
+        self.validate(self.registry)
 
     # -- construction -------------------------------------------------------------------------
 
@@ -161,10 +161,16 @@ class Scene:
             text = path.read_text(encoding="utf-8")
         except OSError as err:
             raise SceneError("", f"cannot read scene file {str(path)!r}: {err.strerror}") from None
+        except UnicodeDecodeError as err:
+            raise SceneError("", f"{path.name} is not UTF-8 text: byte {err.start} cannot be "
+                             "decoded", hint="save the file as UTF-8") from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
             raise SceneError("", f"{path.name} is not valid TOML: {err}") from None
+        except RecursionError:  # the parser recurses once per nesting level
+            raise SceneError("", f"{path.name} nests arrays or tables too deeply to read",
+                             hint=f"a scene needs at most {MAX_DEPTH} levels") from None
         data.setdefault("name", path.stem)
         return cls.from_dict(data, overrides, registry, variants)
 
@@ -176,13 +182,18 @@ class Scene:
         registry = registry or get_registry()
         if not isinstance(data, dict):
             raise SceneError("", "a scene must be a table", value=data)
+        depth, where = nesting_depth(data, MAX_DEPTH)
+        if depth > MAX_DEPTH:
+            raise SceneError(where, f"nested more than {MAX_DEPTH} levels deep",
+                             hint="a scene table holds numbers, strings, arrays of them and "
+                             "tables of settings")
         data, table = split_variants(copy.deepcopy(data))
         apply_variants(data, table, variants)
         if variants:
             data["name"] = "-".join([str(data.get("name", "scene")), *variants])
         for item in overrides:
             apply_override(data, item)
-        allowed = {"name", "background", "bodies", "coupling", "time", "output"}
+        allowed = {"name", "background", "bodies", "coupling", "time", "output", "limits"}
         for key in data:
             if key not in allowed:
                 raise SceneError(key, "unknown key", hint=did_you_mean(key, allowed))
@@ -192,8 +203,10 @@ class Scene:
             "name": convert(str, data.get("name", "scene"), "name"),
             "time": from_mapping(TimeConfig, data["time"], "time"),
             "output": from_mapping(OutputConfig, data.get("output", {}), "output"),
+            "limits": from_mapping(LimitsConfig, data.get("limits", {}), "limits"),
             "source": data,
             "variants": tuple(table),
+            "registry": registry,
         }
         if data.get("background") is not None:
             kwargs["background"] = ComponentSpec.resolve("background", data["background"],
@@ -210,6 +223,22 @@ class Scene:
     # -- checks across parts ------------------------------------------------------------------
 
     def validate(self, registry: Registry | None = None) -> None:
+        """Check the scene whole; a Python-built scene is held to the same rules as a file."""
+        registry = registry or get_registry()
+        consistency.check_name(self.name, "name")
+        for key, kind in (("background", "background"), ("coupling", "coupling")):
+            spec = getattr(self, key)
+            if spec is not None:
+                ComponentSpec.resolve(kind, spec, key, registry)
+        for i, body in enumerate(self.bodies):
+            consistency.check_name(body.name, f"bodies[{i}].name")
+            for key in ("solid", "material", "damage"):
+                spec = getattr(body, key)
+                if spec is not None:
+                    ComponentSpec.resolve(KINDS_BY_KEY[key], spec, f"bodies[{i}].{key}",
+                                          registry)
+        for i, probe in enumerate(self.output.probes):
+            consistency.check_name(probe.name, f"output.probes[{i}].name")
         names = [b.name for b in self.bodies]
         for i, name in enumerate(names):
             if names.index(name) != i:
@@ -218,7 +247,8 @@ class Scene:
             raise SceneError("coupling", "a scene with a background and bodies needs a coupling",
                              hint="add [coupling] with type = 'strong' or 'penalty'")
         if self.background is None and not self.bodies:
-            raise SceneError("", "the scene is empty: give a [background] or [[bodies]]")
+            raise SceneError("background", "the scene is empty: give a [background] or "
+                             "[[bodies]]")
         if self.coupling is not None and not (self.background is not None and self.bodies):
             raise SceneError("coupling", "a coupling needs both a background and a body",
                              value=self.coupling.type)
@@ -229,23 +259,11 @@ class Scene:
                                      f"coupling {self.coupling.type!r} weights by damage, but body "
                                      f"{body.name!r} has no damage model",
                                      hint="add [bodies.damage]")
-        if self.background is not None and hasattr(self.background.config, "bounds"):
-            lo, hi = (np.asarray(v, float) for v in self.background.config.bounds())
-            for i, body in enumerate(self.bodies):
-                if not hasattr(body.solid.config, "bounds"):
-                    continue
-                blo, bhi = (np.asarray(v, float) for v in body.solid.config.bounds())
-                if np.any(blo < lo) or np.any(bhi > hi):
-                    raise SceneError(f"bodies[{i}].solid", f"body {body.name!r} lies outside the "
-                                     f"background domain {lo.tolist()}–{hi.tolist()}",
-                                     value=[blo.tolist(), bhi.tolist()],
-                                     hint="move the body or enlarge the domain")
-        for i, probe in enumerate(self.output.probes):
-            if self.background is None:
-                raise SceneError(f"output.probes[{i}]", "field probes need a background",
-                                 value=probe.name)
-        if self.time.dt is not None and self.time.dt > self.time.end:
-            raise SceneError("time.dt", "the time step exceeds the end time", value=self.time.dt)
+        consistency.check_inside(self)
+        consistency.check_overlaps(self.bodies)
+        consistency.check_times(self.time, self.output)
+        consistency.check_steps(self.time, self.limits)
+        consistency.check_memory(self)
 
 
 def _body(data, path: str, registry: Registry) -> BodySpec:
@@ -253,7 +271,7 @@ def _body(data, path: str, registry: Registry) -> BodySpec:
         return data
     if not isinstance(data, dict):
         raise SceneError(path, "expected a table", value=data)
-    allowed = {"name", "solid", "material", "damage"}
+    allowed = {"name", "solid", "material", "damage", "allow_overlap"}
     for key in data:
         if key not in allowed:
             raise SceneError(f"{path}.{key}", "unknown key", hint=did_you_mean(key, allowed))
@@ -267,6 +285,7 @@ def _body(data, path: str, registry: Registry) -> BodySpec:
         material=ComponentSpec.resolve("material", data["material"], f"{path}.material", registry),
         damage=None if damage is None else ComponentSpec.resolve("damage", damage,
                                                                  f"{path}.damage", registry),
+        allow_overlap=convert(bool, data.get("allow_overlap", False), f"{path}.allow_overlap"),
     )
 
 

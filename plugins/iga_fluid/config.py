@@ -27,9 +27,18 @@ from typing import Literal
 import attrs
 import numpy as np
 
-from blastfsi.core.config import in_range, non_negative, positive
+from blastfsi.core.config import ComponentSpec, component_field, in_range, non_negative, positive
+from blastfsi.core.errors import SceneError
 
 BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
+
+#: memory per quadrature point and per control point [bytes] of a built solver (placeholders
+#: until measured)
+BYTES_PER_QUADRATURE_POINT = 2000
+BYTES_PER_CONTROL_POINT = 2000
+
+#: the fields a probe can sample (``IGAFluid.probe``)
+PROBE_FIELDS = ("p", "u1", "u2", "T", "rho", "speed", "mach", "e", "u")
 
 
 @attrs.frozen
@@ -88,6 +97,18 @@ class Region:
         if self.shape == "polygon" and len(self.vertices) < 3:
             raise ValueError(f"a polygon needs at least 3 vertices (got {len(self.vertices)})")
 
+    def box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Bounding box (lower, upper) of the region [m]; None for a function region."""
+        if self.shape == "disc":
+            c = np.asarray(self.center, float)
+            return c - self.radius, c + self.radius
+        if self.shape == "rectangle":
+            return np.asarray(self.lower, float), np.asarray(self.upper, float)
+        if self.shape == "polygon":
+            v = np.asarray(self.vertices, float)
+            return v.min(axis=0), v.max(axis=0)
+        return None
+
 
 @attrs.frozen
 class Boundaries:
@@ -136,10 +157,6 @@ class Stabilization:
                                     metadata={"doc": "multiplier of the cap"})
 
 
-def _default_gas():
-    return {"type": "ideal"}
-
-
 @attrs.frozen
 class IGAFluidConfig:
     """The IGA compressible-flow solver on a rectangle (open uniform knot vectors)."""
@@ -157,8 +174,8 @@ class IGAFluidConfig:
         metadata={"doc": "NURBS weights per control point, A = ix + (nx+p) iy (None: B-splines)"})
     quadrature: int | None = attrs.field(default=None, validator=positive,
                                          metadata={"doc": "Gauss points per direction (p+1)"})
-    gas: dict = attrs.field(factory=_default_gas, eq=False,
-                            metadata={"doc": "gas model table: type = 'ideal', ..."})
+    gas: ComponentSpec = component_field("gas", "ideal",
+                                         "gas model table: type = 'ideal', ... (default ideal)")
     ambient: GasState = attrs.field(factory=lambda: GasState(p=101325.0, T=288.15),
                                     metadata={"doc": "ambient state under the regions"})
     regions: tuple[Region, ...] = attrs.field(default=(),
@@ -205,9 +222,26 @@ class IGAFluidConfig:
                 raise ValueError("weights must be positive and finite")
         if "inflow" in self.boundaries.sides().values() and self.inflow is None:
             raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
-        if not isinstance(self.gas, collections.abc.Mapping) or not isinstance(
-                self.gas.get("type", "ideal"), str):
-            raise ValueError("gas must be a table with a type name (e.g. type = 'ideal')")
+        lo, hi = self.bounds()
+        for i, region in enumerate(self.regions):
+            box = region.box()
+            if box is not None and (np.any(box[1] <= lo) or np.any(box[0] >= hi)):
+                raise SceneError(f"regions[{i}]", f"the {region.shape} region lies outside the "
+                                 f"domain {lo.tolist()}–{hi.tolist()}: it paints nothing",
+                                 value=[box[0].tolist(), box[1].tolist()],
+                                 hint="move it into the domain or remove it")
+
+    #: the fields a probe can sample (checked by the scene before a run)
+    probe_fields = PROBE_FIELDS
+
+    def estimate_bytes(self) -> int:
+        """Memory the built solver holds [bytes], from the grid alone: per element, its
+        quadrature points' basis tables and work arrays; per control point, the block's levels
+        and lumped tangent (fitted to measured peaks, docs/benchmarks/memory_estimate.md)."""
+        nx, ny = self.elements
+        q = self.n_quadrature
+        n_ctrl = (nx + self.degree) * (ny + self.degree)
+        return int(nx * ny * q * q * BYTES_PER_QUADRATURE_POINT + n_ctrl * BYTES_PER_CONTROL_POINT)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper corners (2,) of the domain [m]."""

@@ -13,13 +13,13 @@ import math
 import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit, Tangent
-from blastfsi.core.config import from_mapping
+from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
 
 from . import kernels as K
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
-from .config import IGAFluidConfig
+from .config import PROBE_FIELDS, IGAFluidConfig
 from .gas import GasModel
 from .initial import project_initial_state
 from .spline import SplineSpace
@@ -27,7 +27,6 @@ from .spline import SplineSpace
 log = logging.getLogger(__name__)
 
 COMPONENTS = ("p", "u1", "u2", "T")
-PROBE_FIELDS = ("p", "u1", "u2", "T", "rho", "speed", "mach", "e", "u")
 _TAU = {"none": K.TAU_NONE, "direct": K.TAU_DIRECT, "scalar": K.TAU_SCALAR}
 _DC = {"none": K.DC_NONE, "yzb": K.DC_YZB, "residual": K.DC_RESIDUAL}
 _CAP = {"none": K.CAP_NONE, "k_cap": K.CAP_KCAP, "explicit": K.CAP_EXPLICIT}
@@ -35,18 +34,11 @@ _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temp
         4: "non-positive or non-finite density"}
 
 
-def build_gas(gas_table, path: str = "background.gas") -> GasModel:
-    """Build the gas model named by ``gas_table['type']`` through the registry."""
-    if isinstance(gas_table, GasModel):
-        return gas_table
+def build_gas(gas: ComponentSpec, path: str = "background.gas") -> GasModel:
+    """Build the gas model of the (validated) ``config.gas`` through the registry."""
     from blastfsi.core.registry import get_registry
 
-    table = dict(gas_table)
-    name = table.pop("type", "ideal")
-    reg = get_registry()
-    comp = reg.get("gas", name, f"{path}.type")
-    cfg = from_mapping(comp.config, table, path)
-    return reg.build("gas", name, cfg, path=path)
+    return get_registry().build("gas", gas.type, gas.config, path=path)
 
 
 class IGAFluid(BackgroundSolver):

@@ -17,13 +17,16 @@ Example (TOML)::
 from __future__ import annotations
 
 import collections.abc
+import functools
 import math
+import os
 from typing import Literal
 
 import attrs
 import numpy as np
 
 from blastfsi.core.config import in_range, meta, non_negative, positive
+from blastfsi.core.errors import SceneError
 
 _SHAPE_KEYS = {
     "rectangle": ("lower", "upper"),
@@ -82,6 +85,11 @@ class GeometryConfig:
         if self.shape == "annulus" and not self.r_inner < self.r_outer:
             raise ValueError(f"annulus needs r_inner < r_outer (got {self.r_inner}, "
                              f"{self.r_outer})")
+        if self.shape == "mesh":
+            try:
+                _mesh_cloud(self.path, self.spacing)
+            except SceneError as err:  # named "geometry.path" by the reader: ours is "path"
+                raise SceneError("path", err.message, err.value, err.hint) from None
 
     def build(self, path: str = "geometry"):
         """The :class:`~.geometry.PointCloud` of this shape."""
@@ -105,10 +113,60 @@ class GeometryConfig:
         if self.shape == "annulus":
             c = np.array(self.center, float)
             return c - self.r_outer, c + self.r_outer
-        import meshio
+        lo, hi = _mesh_cloud(self.path, self.spacing)[1]
+        return lo.copy(), hi.copy()
 
-        pts = np.asarray(meshio.read(self.path).points, float)[:, :2]
-        return pts.min(axis=0), pts.max(axis=0)
+    def area(self) -> float:
+        """Area of the shape [m²] (of the mesh's cells for a mesh)."""
+        if self.shape == "rectangle":
+            return float(np.prod(np.subtract(self.upper, self.lower)))
+        if self.shape == "hollow_square":
+            return self.outer ** 2 - self.inner ** 2
+        if self.shape == "annulus":
+            return math.pi * (self.r_outer ** 2 - self.r_inner ** 2)
+        return float(_mesh_cloud(self.path, self.spacing)[0].volumes.sum())
+
+    def node_count(self) -> int:
+        """Number of nodes the point cloud will hold (area / h², before it is built)."""
+        if self.shape == "mesh":
+            return len(_mesh_cloud(self.path, self.spacing)[0].volumes)
+        return int(math.ceil(self.area() / self.spacing ** 2))
+
+    def contains(self, points) -> np.ndarray:
+        """Whether points (m, 2) lie strictly inside the shape (a mesh: its bounding box)."""
+        x = np.asarray(points, float)
+        if self.shape in ("rectangle", "mesh"):
+            lo, hi = self.bounds()
+            return np.all((x > lo) & (x < hi), axis=1)
+        d = x - np.asarray(self.center, float)
+        if self.shape == "hollow_square":
+            r = np.abs(d).max(axis=1)
+            return (r < self.outer / 2) & (r > self.inner / 2)
+        r = np.hypot(d[:, 0], d[:, 1])
+        return (r < self.r_outer) & (r > self.r_inner)
+
+
+def _mesh_cloud(path: str, spacing: float | None):
+    """(point cloud, (lower, upper) of the mesh's points) of a mesh file, read once per version
+    of the file (the scene checks it, sizes it and bounds it before the solid builds it)."""
+    try:
+        stamp = os.stat(path).st_mtime_ns
+    except OSError:
+        raise SceneError("geometry.path", "no such mesh file", value=path,
+                         hint="give the path of a file meshio reads (.msh, .vtu, .obj, ...)"
+                         ) from None
+    return _read_mesh(path, spacing, stamp)
+
+
+@functools.lru_cache(maxsize=8)
+def _read_mesh(path: str, spacing: float | None, stamp: int):
+    from .geometry import from_mesh
+
+    cloud = from_mesh(path, spacing)
+    import meshio
+
+    pts = np.asarray(meshio.read(path).points, float)[:, :2]
+    return cloud, (pts.min(axis=0), pts.max(axis=0))
 
 
 @attrs.frozen
@@ -213,3 +271,7 @@ class PDSolidConfig:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (lower, upper) of the body in the reference configuration [m]."""
         return self.geometry.bounds()
+
+    def contains(self, points):
+        """Whether points (m, 2) lie strictly inside the body's reference shape."""
+        return self.geometry.contains(points)

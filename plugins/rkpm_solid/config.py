@@ -99,3 +99,7 @@ class RKPMSolidConfig:
     def bounds(self):
         """Bounding box (lower, upper) of the body in the reference configuration [m]."""
         return self.geometry.bounds()
+
+    def contains(self, points):
+        """Whether points (m, 2) lie strictly inside the body's reference shape."""
+        return self.geometry.contains(points)

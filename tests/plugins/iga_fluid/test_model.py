@@ -341,12 +341,13 @@ def test_config_errors_are_scene_errors_with_hints():
     with pytest.raises(SceneError, match="radius"):
         from_mapping(comp.config, {"regions": [{"shape": "disc", "center": [0, 0],
                                                 "p": 1e5, "T": 300.0}]}, "background")
-    cfg = from_mapping(comp.config, {"gas": {"type": "idael"}}, "background")
-    with pytest.raises(SceneError, match="did you mean 'ideal'"):
-        reg.build("background", "iga_fluid", cfg, None)
-    cfg = from_mapping(comp.config, {"gas": {"type": "ideal", "gama": 1.3}}, "background")
-    with pytest.raises(SceneError, match="did you mean 'gamma'"):
-        reg.build("background", "iga_fluid", cfg, None)
+    # the gas table is a config like any other: checked when the scene is read, not built
+    with pytest.raises(SceneError, match="did you mean 'ideal'") as info:
+        from_mapping(comp.config, {"gas": {"type": "idael"}}, "background")
+    assert info.value.path == "background.gas.type"
+    with pytest.raises(SceneError, match="did you mean 'gamma'") as info:
+        from_mapping(comp.config, {"gas": {"type": "ideal", "gama": 1.3}}, "background")
+    assert info.value.path == "background.gas.gama"
 
 
 def test_built_through_the_registry_with_gas_parameters():
