@@ -21,6 +21,7 @@ Field metadata understood here: ``units`` and ``doc`` (shown by ``blastfsi plugi
 from __future__ import annotations
 
 import collections.abc
+import functools
 import math
 import types
 import typing
@@ -149,7 +150,7 @@ def from_mapping(cls, data, path: str = "", registry=None):
         return data
     if not isinstance(data, collections.abc.Mapping):
         raise SceneError(path, f"expected a table of {cls.__name__} settings", value=data)
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     fields = {f.name: f for f in attrs.fields(cls) if f.init}
     unknown = [k for k in data if k not in fields]
     if unknown:
@@ -177,6 +178,13 @@ def _field_value(f, tp, value, path: str, registry):
             value = {"type": f.metadata["default_type"], **value}
         return ComponentSpec.resolve(f.metadata["kind"], value, path, registry)
     return convert(tp, value, path, registry)
+
+
+@functools.lru_cache(maxsize=None)
+def _type_hints(cls) -> dict:
+    """The resolved annotations of a config class (resolving them costs more than checking
+    a whole table, and a class does not change)."""
+    return typing.get_type_hints(cls)
 
 
 def _join(path: str, key) -> str:

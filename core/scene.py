@@ -169,8 +169,10 @@ class Scene:
         except tomllib.TOMLDecodeError as err:
             raise SceneError("", f"{path.name} is not valid TOML: {err}") from None
         except RecursionError:  # the parser recurses once per nesting level
-            raise SceneError("", f"{path.name} nests arrays or tables too deeply to read",
-                             hint=f"a scene needs at most {MAX_DEPTH} levels") from None
+            key, line = deepest_key(text)
+            raise SceneError(key, f"nested more than {MAX_DEPTH} levels deep ({path.name}, "
+                             f"line {line})", hint="a scene table holds numbers, strings, "
+                             "arrays of them and tables of settings") from None
         data.setdefault("name", path.stem)
         return cls.from_dict(data, overrides, registry, variants)
 
@@ -264,6 +266,33 @@ class Scene:
         consistency.check_times(self.time, self.output)
         consistency.check_steps(self.time, self.limits)
         consistency.check_memory(self)
+
+
+def deepest_key(text: str) -> tuple[str, int]:
+    """(top-level key, line number) where TOML text first nests past :data:`MAX_DEPTH`, by a
+    scan of brackets outside strings and comments (for text too deep for the parser)."""
+    depth, table, key, quote = 0, "", "", None
+    for number, line in enumerate(text.splitlines(), start=1):
+        head = line.split("=", 1)[0].strip()
+        if depth == 0 and head.startswith("["):
+            table = head.strip("[] ")
+        elif depth == 0 and "=" in line and head and not head.startswith("#"):
+            key = ".".join(p for p in (table, head.strip("\"'")) if p)
+        for ch in line:
+            if quote:
+                quote = None if ch == quote else quote
+            elif ch in "\"'":
+                quote = ch
+            elif ch == "#":
+                break
+            elif ch in "[{":
+                depth += 1
+                if depth > MAX_DEPTH:
+                    return key, number
+            elif ch in "]}":
+                depth = max(depth - 1, 0)
+        quote = None  # a one-line string ends with its line
+    return key, 0
 
 
 def _body(data, path: str, registry: Registry) -> BodySpec:

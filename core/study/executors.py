@@ -5,8 +5,14 @@ Each yields the result records of its tasks as they finish, in completion order.
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
 import uuid
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -17,21 +23,62 @@ from .runner import RunTask, failed, run_task, single_thread_numba
 log = logging.getLogger(__name__)
 
 POOL_RESTARTS = 2  # new pools after a worker process died (OOM killer, signal), then give up
+PR_SET_PDEATHSIG = 1  # prctl option (linux/prctl.h): a signal for this process when its parent dies
+WATCH_INTERVAL = 0.5  # s between looks at the parent where prctl is not available
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """End this worker process when the study process that started it dies.
+
+    A pool's workers otherwise outlive a killed parent: they finish the queue and then block
+    for ever. On Linux the kernel sends SIGKILL at the parent's death (``PR_SET_PDEATHSIG``);
+    elsewhere a daemon thread watches the parent pid. A run killed this way resumes from its
+    checkpoint when the study is run again (its lock dies with it).
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+        if armed:
+            if os.getppid() != parent_pid:  # the parent died before prctl took effect
+                os._exit(1)
+            return
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True,
+                     name="blastfsi-parent-watch").start()
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while os.getppid() == parent_pid:
+        time.sleep(WATCH_INTERVAL)
+    os._exit(1)
+
+
+def _init_worker(parent_pid: int) -> None:
+    die_with_parent(parent_pid)
+    single_thread_numba()
+
+
+def local_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` spawned processes, each with one numba thread, each ending when
+    this process ends (:func:`die_with_parent`)."""
+    return ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_init_worker, initargs=(os.getpid(),))
 
 
 def local_results(tasks: list[RunTask], workers: int):
     """Run the tasks in ``workers`` processes of this machine, one numba thread each.
 
     The processes are spawned, not forked, so each sets NUMBA_NUM_THREADS before it imports
-    numba. A worker that dies breaks the pool: its unfinished tasks go to a new pool (they resume
+    numba; they die with this process. A worker that dies breaks the pool: its unfinished tasks go to a new pool (they resume
     from their checkpoints), up to POOL_RESTARTS times.
     """
     pending = list(tasks)
     for _ in range(POOL_RESTARTS + 1):
         broken = []
-        with ProcessPoolExecutor(max_workers=min(workers, len(pending)) or 1,
-                                 mp_context=multiprocessing.get_context("spawn"),
-                                 initializer=single_thread_numba) as pool:
+        with local_pool(min(workers, len(pending)) or 1) as pool:
             futures = {pool.submit(run_task, task): task for task in pending}
             for future in as_completed(futures):
                 try:

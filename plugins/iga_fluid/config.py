@@ -32,10 +32,11 @@ from blastfsi.core.errors import SceneError
 
 BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
 
-#: memory per quadrature point and per control point [bytes] of a built solver (placeholders
-#: until measured)
-BYTES_PER_QUADRATURE_POINT = 2000
-BYTES_PER_CONTROL_POINT = 2000
+#: memory per quadrature point and per control point [bytes] of a built solver that has taken a
+#: step: fitted to the peak-RSS growth at degrees 1, 2, 3 on 80 × 80 elements (within 3 %;
+#: benchmarks/memory_estimate.py, docs/benchmarks/memory_estimate.md)
+BYTES_PER_QUADRATURE_POINT = 1200
+BYTES_PER_CONTROL_POINT = 3300
 
 #: the fields a probe can sample (``IGAFluid.probe``)
 PROBE_FIELDS = ("p", "u1", "u2", "T", "rho", "speed", "mach", "e", "u")
@@ -235,9 +236,9 @@ class IGAFluidConfig:
     probe_fields = PROBE_FIELDS
 
     def estimate_bytes(self) -> int:
-        """Memory the built solver holds [bytes], from the grid alone: per element, its
-        quadrature points' basis tables and work arrays; per control point, the block's levels
-        and lumped tangent (fitted to measured peaks, docs/benchmarks/memory_estimate.md)."""
+        """Memory the built solver holds [bytes], from the grid alone: per quadrature point its
+        basis tables and work arrays, per control point the block's levels and lumped tangent
+        (known before anything is allocated; the scene refuses what will not fit)."""
         nx, ny = self.elements
         q = self.n_quadrature
         n_ctrl = (nx + self.degree) * (ny + self.degree)

@@ -17,7 +17,9 @@ Example (TOML)::
 from __future__ import annotations
 
 import collections.abc
+import contextlib
 import functools
+import io
 import math
 import os
 from typing import Literal
@@ -101,7 +103,8 @@ class GeometryConfig:
             return geometry.hollow_square(self.center, self.outer, self.inner, self.spacing, path)
         if self.shape == "annulus":
             return geometry.annulus(self.center, self.r_inner, self.r_outer, self.spacing, path)
-        return geometry.from_mesh(self.path, self.spacing, path)
+        cloud = _mesh_cloud(self.path, self.spacing)[0]  # read and checked with the scene
+        return geometry.PointCloud(cloud.positions.copy(), cloud.volumes.copy(), cloud.spacing)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (lower, upper) of the shape [m] (of the mesh's cells for a mesh)."""
@@ -160,13 +163,19 @@ def _mesh_cloud(path: str, spacing: float | None):
 
 @functools.lru_cache(maxsize=8)
 def _read_mesh(path: str, spacing: float | None, stamp: int):
-    from .geometry import from_mesh
-
-    cloud = from_mesh(path, spacing)
     import meshio
 
-    pts = np.asarray(meshio.read(path).points, float)[:, :2]
-    return cloud, (pts.min(axis=0), pts.max(axis=0))
+    from .geometry import from_mesh
+
+    try:  # meshio prints its own complaint and calls sys.exit on a file it cannot parse
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            mesh = meshio.read(path)
+    except (Exception, SystemExit) as err:
+        raise SceneError("geometry.path", f"cannot read the mesh: {err or type(err).__name__}",
+                         value=path, hint="give a file meshio reads (.msh, .vtu, .xdmf, .obj, "
+                         "...)") from None
+    pts = np.asarray(mesh.points, float)[:, :2]
+    return from_mesh(mesh, spacing), (pts.min(axis=0), pts.max(axis=0))
 
 
 @attrs.frozen
@@ -203,6 +212,25 @@ def _velocity_ok(instance, attribute, value):
             and all(isinstance(v, float | int) and math.isfinite(v) for v in value)):
         raise ValueError(f"{attribute.name} must be two finite numbers or a Python callable "
                          f"X (n, 2) -> v (n, 2)")
+
+
+#: memory per node and per bond [bytes] of a built body that has taken a step: fitted to the
+#: peak-RSS growth of a 60 × 30 mm bar at h = 0.5 mm with horizons 2.5 h and 5 h (24 and 120
+#: bonds), predicting the circular 2.5 h family within 1 % (benchmarks/memory_estimate.py)
+BYTES_PER_NODE = 850
+BYTES_PER_BOND = 420
+
+
+def lattice_neighbours(factor: float, circular: bool, closed: bool = True) -> int:
+    """Nodes of a unit square lattice within ``factor`` spacings of a node, itself included: in
+    a box (|i|, |j| ≤ factor) or a disc (i² + j² ≤ factor²); ``closed=False``: strictly within
+    (a kernel that vanishes on its support's edge)."""
+    eps = 1e-9 if closed else -1e-9  # a node on the edge, up to round-off, is in or out
+    reach = math.floor(factor + eps)
+    steps = range(-reach, reach + 1)
+    if not circular:
+        return len(steps) ** 2
+    return sum(1 for i in steps for j in steps if i * i + j * j <= factor * factor + eps)
 
 
 @attrs.frozen
@@ -275,3 +303,9 @@ class PDSolidConfig:
     def contains(self, points):
         """Whether points (m, 2) lie strictly inside the body's reference shape."""
         return self.geometry.contains(points)
+
+    def estimate_bytes(self) -> int:
+        """Memory the built body holds [bytes]: per node, and per bond of its family (the
+        lattice neighbours within the horizon), known before the cloud is built."""
+        bonds = lattice_neighbours(self.horizon_factor, self.support == "circular") - 1
+        return int(self.geometry.node_count() * (BYTES_PER_NODE + BYTES_PER_BOND * bonds))

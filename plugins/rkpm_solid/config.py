@@ -22,12 +22,22 @@ from typing import Literal
 import attrs
 
 from blastfsi.core.config import in_range, meta
-from blastfsi.plugins.pd_solid.config import GeometryConfig, VelocityBox
+from blastfsi.plugins.pd_solid.config import GeometryConfig, VelocityBox, lattice_neighbours
 
 #: support factor used when none is given, by basis (quadratic needs more nodes per support:
 #: at 2.5h a point near an edge sees only two rows of nodes with non-negligible weight and the
 #: moment matrix has condition ~1e17; at 3h it is ~1e4, docs/verification/rkpm.md)
 DEFAULT_SUPPORT = {"linear": 2.5, "quadratic": 3.0}
+
+
+#: basis terms of the RK basis in 2D
+BASIS_TERMS = {"linear": 3, "quadratic": 6}
+#: memory per (node, support neighbour) pair [bytes], and per pair and basis term, of a built
+#: body that has taken a step (scni_subcells): fitted to the peak-RSS growth of a 60 × 30 mm
+#: bar at h = 0.5 mm, linear and quadratic; within 3 % at h = 1 and 0.25 mm
+#: (benchmarks/memory_estimate.py)
+BYTES_PER_SUPPORT_PAIR = 2200
+BYTES_PER_SUPPORT_PAIR_TERM = 610
 
 
 def _velocity_ok(instance, attribute, value):
@@ -103,3 +113,12 @@ class RKPMSolidConfig:
     def contains(self, points):
         """Whether points (m, 2) lie strictly inside the body's reference shape."""
         return self.geometry.contains(points)
+
+    def estimate_bytes(self) -> int:
+        """Memory the built body holds [bytes]: per node, per neighbour in its kernel support,
+        a cost that grows with the basis terms, known before the cloud is built."""
+        neighbours = lattice_neighbours(self.support_length_factor, self.support == "circular",
+                                        closed=False)
+        terms = BASIS_TERMS[self.basis]
+        per_pair = BYTES_PER_SUPPORT_PAIR + BYTES_PER_SUPPORT_PAIR_TERM * terms
+        return int(self.geometry.node_count() * neighbours * per_pair)
