@@ -88,9 +88,11 @@ def component_field(kind: str, default_type: str, doc: str):
     through the process registry, so a config built by hand is checked as one read from TOML."""
 
     def to_spec(value):
+        if isinstance(value, ComponentSpec):  # resolved where it was made (maybe elsewhere
+            return value                      # than the process registry)
         if isinstance(value, collections.abc.Mapping):
             value = {"type": default_type, **value}
-        return ComponentSpec.resolve(kind, value, "", None)
+        return ComponentSpec.resolve(kind, value, kind, None)
 
     return attrs.field(factory=lambda: to_spec({}), converter=to_spec, eq=True,
                        metadata={"kind": kind, "default_type": default_type, "doc": doc})
@@ -180,7 +182,7 @@ def _field_value(f, tp, value, path: str, registry):
     return convert(tp, value, path, registry)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _type_hints(cls) -> dict:
     """The resolved annotations of a config class (resolving them costs more than checking
     a whole table, and a class does not change)."""
@@ -269,10 +271,18 @@ def convert(tp, value, path: str, registry=None):
 
 
 def to_mapping(obj) -> dict:
-    """The inverse of :func:`from_mapping` for writing resolved scenes (callables become names)."""
+    """The inverse of :func:`from_mapping` for writing resolved scenes (callables become names;
+    fields with ``resolved = False`` in their metadata, such as a scene's registry, are left
+    out; a nested component is written as its scene table, ``{type = ..., keys...}``)."""
     out = {}
     for f in attrs.fields(type(obj)):
-        out[f.name] = _plain(getattr(obj, f.name))
+        value = getattr(obj, f.name)
+        if not f.metadata.get("resolved", True):
+            continue
+        if "kind" in f.metadata and isinstance(value, ComponentSpec):  # as the table reads
+            out[f.name] = {"type": value.type, **to_mapping(value.config)}
+        else:
+            out[f.name] = _plain(value)
     return out
 
 

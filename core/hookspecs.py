@@ -25,6 +25,19 @@ material       ``build(config)``                                           Mater
 damage         ``build(config)``                                           DamageModel
 gas            ``build(config)``                                           a gas model
 =============  ==========================================================  =====================
+
+A config class may also offer, for the scene's whole-scene checks before anything is built
+(``core/consistency.py``; each optional):
+
+* ``bounds() -> (lower, upper)``: a background's domain, a solid's bounding box [m];
+* ``contains(points) -> bool array``: whether points (m, d) lie strictly inside a solid's
+  shape (overlap checks; without it the bounding box stands for the shape);
+* ``probe_fields``: the field names a background's probes may sample;
+* ``estimate_bytes() -> int``: the memory the built part will hold, from its config alone
+  (a scene over ``limits.memory_fraction`` of the available memory is refused).
+
+A config that validates itself may raise :class:`~blastfsi.core.errors.SceneError` with a key
+path relative to its own table (``"regions[0]"``); the scene puts it below the table's path.
 """
 
 from __future__ import annotations

@@ -72,8 +72,8 @@ def local_results(tasks: list[RunTask], workers: int):
     """Run the tasks in ``workers`` processes of this machine, one numba thread each.
 
     The processes are spawned, not forked, so each sets NUMBA_NUM_THREADS before it imports
-    numba; they die with this process. A worker that dies breaks the pool: its unfinished tasks go to a new pool (they resume
-    from their checkpoints), up to POOL_RESTARTS times.
+    numba; they die with this process. A worker that dies breaks the pool: its unfinished tasks
+    go to a new pool (they resume from their checkpoints), up to POOL_RESTARTS times.
     """
     pending = list(tasks)
     for _ in range(POOL_RESTARTS + 1):

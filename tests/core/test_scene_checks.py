@@ -206,3 +206,21 @@ def test_an_unused_setting_is_not_accepted():
     # output.field_refinement was read by nothing: it is gone, and a scene giving it is told so
     err = refused(CHAMBER, ["output.field_refinement=3"])
     assert err.path == "output.field_refinement" and "unknown key" in err.message
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("part, size, extra", [("fluid", 80, {}), ("pd", 5e-4, {}),
+                                               ("rkpm", 1e-3, {})])
+def test_the_memory_estimate_matches_the_measured_peak(part, size, extra):
+    # measured: the peak-RSS growth of building the part and taking a step, in a fresh process
+    # (benchmarks/memory_estimate.py); the estimates were fitted at these sizes within 4 %,
+    # so 15 % leaves room for allocator noise, not for a wrong model
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "memory_estimate", Path(__file__).resolve().parents[2] / "benchmarks" /
+        "memory_estimate.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    r = bench.measure(part, size, extra)
+    assert 0.85 < r["estimate"] / r["measured"] < 1.15, r
