@@ -10,9 +10,9 @@ component such as a fluid's gas: a table ``{type = "...", ...}`` resolved throug
 the field's metadata naming its ``kind`` and optionally a ``default_type``).
 
 Every number must be sane as well as finite: a float of magnitude above :data:`MAX_MAGNITUDE`
-or a non-zero one below :data:`MIN_MAGNITUDE` (1e308 as a radius, 1e-300 as a spacing) and an
-integer beyond :data:`MAX_INT` are refused with the key path, before anything squares or
-counts with them.
+(1e308 as a radius) and an integer beyond :data:`MAX_INT` are refused with the key path, before
+anything squares or counts with them. (Tiny magnitudes are legal: a coordinate of 1e-311 is
+0; a spacing or step that small is refused by the size and step checks of the scene.)
 
 Field metadata understood here: ``units`` and ``doc`` (shown by ``blastfsi plugins -v``),
 ``kind`` and ``default_type`` (ComponentSpec fields).
@@ -35,8 +35,6 @@ _NONE = type(None)
 #: the largest magnitude a scene number may have: far above any SI value of a blast scene
 #: (pressures ~1e10 Pa, moduli ~1e12 Pa), far below where a square or a cube overflows
 MAX_MAGNITUDE = 1e30
-#: the smallest non-zero magnitude (1/x and x² of it stay finite too)
-MIN_MAGNITUDE = 1e-30
 #: the largest integer (it must fit numpy's int64)
 MAX_INT = 2**62
 
@@ -257,9 +255,9 @@ def convert(tp, value, path: str, registry=None):
             raise SceneError(path, "expected a finite number", value=value) from None
         if not math.isfinite(value):
             raise SceneError(path, "expected a finite number", value=value)
-        if abs(value) > MAX_MAGNITUDE or 0.0 < abs(value) < MIN_MAGNITUDE:
-            raise SceneError(path, f"magnitude outside the sane range {MIN_MAGNITUDE:g} to "
-                             f"{MAX_MAGNITUDE:g} (or 0)", value=value)
+        if abs(value) > MAX_MAGNITUDE:
+            raise SceneError(path, f"magnitude beyond the sane range ±{MAX_MAGNITUDE:g}",
+                             value=value)
         return value
     if tp is str:
         if not isinstance(value, str):

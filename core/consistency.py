@@ -142,7 +142,7 @@ def estimated_parts(scene) -> list[tuple[str, int]]:
             continue
         try:
             sizes.append((path, int(estimate())))
-        except (ValueError, OSError, OverflowError) as err:
+        except (ValueError, OSError, ArithmeticError) as err:  # 1/h² of a spacing of 1e-300
             raise SceneError(path, f"cannot estimate its size: {err}") from None
     return sizes
 

@@ -133,7 +133,7 @@ class GeometryConfig:
         """Number of nodes the point cloud will hold (area / h², before it is built)."""
         if self.shape == "mesh":
             return len(_mesh_cloud(self.path, self.spacing)[0].volumes)
-        return int(math.ceil(self.area() / self.spacing ** 2))
+        return int(math.ceil(self.area() / self.spacing / self.spacing))
 
     def contains(self, points) -> np.ndarray:
         """Whether points (m, 2) lie strictly inside the shape (a mesh: its bounding box)."""

@@ -95,8 +95,8 @@ def test_a_missing_mesh_file_is_a_scene_error_at_check(tmp_path):
 
 @pytest.mark.parametrize("key, value", [
     ("background.regions[0].radius", "1e308"),      # the OverflowError
-    ("background.regions[0].p", "1e-300"),
-    ("bodies.bar.solid.geometry.spacing", "1e-300"),
+    ("background.regions[0].p", "1e31"),
+    ("bodies.bar.solid.geometry.spacing", "-1e300"),
     ("time.end", "1e308"),
 ])
 def test_absurd_magnitudes_are_refused_with_their_key(key, value):
@@ -109,6 +109,12 @@ def test_absurd_magnitudes_are_refused_with_their_key(key, value):
         overrides = [f"{key}={value}"]
     err = refused(CHAMBER, overrides)
     assert err.path == key.replace("bodies.bar", "bodies[0]") and "sane range" in err.message
+
+
+def test_a_spacing_too_small_to_count_is_refused():
+    # h = 1e-300 m: area / h² overflows; the size check says so instead of dividing by zero
+    err = refused(CHAMBER, ["bodies.bar.solid.geometry.spacing=1e-300"])
+    assert err.path == "bodies[0].solid" and "cannot estimate its size" in err.message
 
 
 # -- item 9: whole-scene consistency ---------------------------------------------------------
