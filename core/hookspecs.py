@@ -15,7 +15,7 @@ scene pays only for what it uses.
 
 ``build`` signatures by kind:
 
-=============  ==========================================================  =====================
+=============  ==========================================================  ==============
 kind           build(...)                                                  returns
 =============  ==========================================================  =====================
 background     ``build(config, time_config)``                              BackgroundSolver
@@ -29,6 +29,19 @@ gas            ``build(config)``                                           GasMo
 The factory Protocols below (:data:`FACTORIES`) are that table in code: the registry checks
 every ``build`` against its kind's Protocol when the plugin is loaded, and every config class is
 a frozen attrs class (``@attrs.frozen``).
+=======
+A config class may also offer, for the scene's whole-scene checks before anything is built
+(``core/consistency.py``; each optional):
+
+* ``bounds() -> (lower, upper)``: a background's domain, a solid's bounding box [m];
+* ``contains(points) -> bool array``: whether points (m, d) lie strictly inside a solid's
+  shape (overlap checks; without it the bounding box stands for the shape);
+* ``probe_fields``: the field names a background's probes may sample;
+* ``estimate_bytes() -> int``: the memory the built part will hold, from its config alone
+  (a scene over ``limits.memory_fraction`` of the available memory is refused).
+
+A config that validates itself may raise :class:`~blastfsi.core.errors.SceneError` with a key
+path relative to its own table (``"regions[0]"``); the scene puts it below the table's path.
 """
 
 from __future__ import annotations

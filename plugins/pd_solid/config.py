@@ -17,13 +17,18 @@ Example (TOML)::
 from __future__ import annotations
 
 import collections.abc
+import contextlib
+import functools
+import io
 import math
+import os
 from typing import Literal
 
 import attrs
 import numpy as np
 
 from blastfsi.core.config import in_range, meta, non_negative, positive
+from blastfsi.core.errors import SceneError
 
 _SHAPE_KEYS = {
     "rectangle": ("lower", "upper"),
@@ -82,6 +87,11 @@ class GeometryConfig:
         if self.shape == "annulus" and not self.r_inner < self.r_outer:
             raise ValueError(f"annulus needs r_inner < r_outer (got {self.r_inner}, "
                              f"{self.r_outer})")
+        if self.shape == "mesh":
+            try:
+                _mesh_cloud(self.path, self.spacing)
+            except SceneError as err:  # named "geometry.path" by the reader: ours is "path"
+                raise SceneError("path", err.message, err.value, err.hint) from None
 
     def build(self, path: str = "geometry"):
         """The :class:`~.geometry.PointCloud` of this shape."""
@@ -93,7 +103,8 @@ class GeometryConfig:
             return geometry.hollow_square(self.center, self.outer, self.inner, self.spacing, path)
         if self.shape == "annulus":
             return geometry.annulus(self.center, self.r_inner, self.r_outer, self.spacing, path)
-        return geometry.from_mesh(self.path, self.spacing, path)
+        cloud = _mesh_cloud(self.path, self.spacing)[0]  # read and checked with the scene
+        return geometry.PointCloud(cloud.positions.copy(), cloud.volumes.copy(), cloud.spacing)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (lower, upper) of the shape [m] (of the mesh's cells for a mesh)."""
@@ -105,10 +116,66 @@ class GeometryConfig:
         if self.shape == "annulus":
             c = np.array(self.center, float)
             return c - self.r_outer, c + self.r_outer
-        import meshio
+        lo, hi = _mesh_cloud(self.path, self.spacing)[1]
+        return lo.copy(), hi.copy()
 
-        pts = np.asarray(meshio.read(self.path).points, float)[:, :2]
-        return pts.min(axis=0), pts.max(axis=0)
+    def area(self) -> float:
+        """Area of the shape [m²] (of the mesh's cells for a mesh)."""
+        if self.shape == "rectangle":
+            return float(np.prod(np.subtract(self.upper, self.lower)))
+        if self.shape == "hollow_square":
+            return self.outer ** 2 - self.inner ** 2
+        if self.shape == "annulus":
+            return math.pi * (self.r_outer ** 2 - self.r_inner ** 2)
+        return float(_mesh_cloud(self.path, self.spacing)[0].volumes.sum())
+
+    def node_count(self) -> int:
+        """Number of nodes the point cloud will hold (area / h², before it is built)."""
+        if self.shape == "mesh":
+            return len(_mesh_cloud(self.path, self.spacing)[0].volumes)
+        return int(math.ceil(self.area() / self.spacing / self.spacing))
+
+    def contains(self, points) -> np.ndarray:
+        """Whether points (m, 2) lie strictly inside the shape (a mesh: its bounding box)."""
+        x = np.asarray(points, float)
+        if self.shape in ("rectangle", "mesh"):
+            lo, hi = self.bounds()
+            return np.all((x > lo) & (x < hi), axis=1)
+        d = x - np.asarray(self.center, float)
+        if self.shape == "hollow_square":
+            r = np.abs(d).max(axis=1)
+            return (r < self.outer / 2) & (r > self.inner / 2)
+        r = np.hypot(d[:, 0], d[:, 1])
+        return (r < self.r_outer) & (r > self.r_inner)
+
+
+def _mesh_cloud(path: str, spacing: float | None):
+    """(point cloud, (lower, upper) of the mesh's points) of a mesh file, read once per version
+    of the file (the scene checks it, sizes it and bounds it before the solid builds it)."""
+    try:
+        stamp = os.stat(path).st_mtime_ns
+    except OSError:
+        raise SceneError("geometry.path", "no such mesh file", value=path,
+                         hint="give the path of a file meshio reads (.msh, .vtu, .obj, ...)"
+                         ) from None
+    return _read_mesh(path, spacing, stamp)
+
+
+@functools.lru_cache(maxsize=8)
+def _read_mesh(path: str, spacing: float | None, stamp: int):
+    import meshio
+
+    from .geometry import from_mesh
+
+    try:  # meshio prints its own complaint and calls sys.exit on a file it cannot parse
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            mesh = meshio.read(path)
+    except (Exception, SystemExit) as err:
+        raise SceneError("geometry.path", f"cannot read the mesh: {err or type(err).__name__}",
+                         value=path, hint="give a file meshio reads (.msh, .vtu, .xdmf, .obj, "
+                         "...)") from None
+    pts = np.asarray(mesh.points, float)[:, :2]
+    return from_mesh(mesh, spacing), (pts.min(axis=0), pts.max(axis=0))
 
 
 @attrs.frozen
@@ -168,6 +235,25 @@ def _velocity_ok(instance, attribute, value):
             and all(isinstance(v, float | int) and math.isfinite(v) for v in value)):
         raise ValueError(f"{attribute.name} must be two finite numbers or a Python callable "
                          f"X (n, 2) -> v (n, 2)")
+
+
+#: memory per node and per bond [bytes] of a built body that has taken a step: fitted to the
+#: peak-RSS growth of a 60 × 30 mm bar at h = 0.5 mm with horizons 2.5 h and 5 h (24 and 120
+#: bonds), predicting the circular 2.5 h family within 1 % (benchmarks/memory_estimate.py)
+BYTES_PER_NODE = 850
+BYTES_PER_BOND = 420
+
+
+def lattice_neighbours(factor: float, circular: bool, closed: bool = True) -> int:
+    """Nodes of a unit square lattice within ``factor`` spacings of a node, itself included: in
+    a box (|i|, |j| ≤ factor) or a disc (i² + j² ≤ factor²); ``closed=False``: strictly within
+    (a kernel that vanishes on its support's edge)."""
+    eps = 1e-9 if closed else -1e-9  # a node on the edge, up to round-off, is in or out
+    reach = math.floor(factor + eps)
+    steps = range(-reach, reach + 1)
+    if not circular:
+        return len(steps) ** 2
+    return sum(1 for i in steps for j in steps if i * i + j * j <= factor * factor + eps)
 
 
 @attrs.frozen
@@ -251,3 +337,13 @@ class PDSolidConfig:
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (lower, upper) of the body in the reference configuration [m]."""
         return self.geometry.bounds()
+
+    def contains(self, points):
+        """Whether points (m, 2) lie strictly inside the body's reference shape."""
+        return self.geometry.contains(points)
+
+    def estimate_bytes(self) -> int:
+        """Memory the built body holds [bytes]: per node, and per bond of its family (the
+        lattice neighbours within the horizon), known before the cloud is built."""
+        bonds = lattice_neighbours(self.horizon_factor, self.support == "circular") - 1
+        return int(self.geometry.node_count() * (BYTES_PER_NODE + BYTES_PER_BOND * bonds))
