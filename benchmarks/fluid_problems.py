@@ -127,16 +127,45 @@ def _with_inertia(kw: dict, inertia: str) -> dict:
     return kw
 
 
+def as_fv(config: IGAFluidConfig, **fv_options):
+    """The same problem for the finite-volume fluid: one cell per IGA element, the same domain,
+    gas, initial regions and sides; ``fv_options`` are further FVFluidConfig keys (cfl,
+    limiter)."""
+    from blastfsi.plugins.fv_fluid import config as fv
+
+    def state(s):
+        return None if s is None else fv.GasState(p=s.p, T=s.T, u=tuple(s.u))
+
+    return fv.FVFluidConfig(
+        lower=config.lower, upper=config.upper, cells=tuple(config.elements), gas=config.gas,
+        ambient=state(config.ambient), boundaries=fv.Boundaries(**config.boundaries.sides()),
+        regions=tuple(fv.Region(**attrs.asdict(r, recurse=False)) for r in config.regions),
+        inflow=state(config.inflow), farfield=state(config.farfield), **fv_options)
+
+
+#: run() keywords that every problem passes through
+RUN_KEYS = ("passes", "rho_inf", "safety", "dt", "solver", "fv_options")
+
+
 def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float = 0.5,
         safety: float = 1.0, dt: float | None = None, record_integrals: bool = False,
-        max_steps: int = 1_000_000, initial_y=None, consistent_rate: bool = False) -> FluidRun:
+        max_steps: int = 1_000_000, initial_y=None, consistent_rate: bool = False,
+        solver: str = "iga", fv_options: dict | None = None) -> FluidRun:
     """Advance a fluid-only system to ``t_end``; raise InstabilityError at the first bad state.
 
     ``initial_y``: a function points -> Y (m, 4) projected consistently over the solver's own
     initial state; ``consistent_rate``: start from a consistent Ẏ(0) instead of zero.
+    ``solver = "fv"`` runs the finite-volume fluid on the same problem (:func:`as_fv`).
     """
     from blastfsi.plugins.iga_fluid.model import IGAFluid
 
+    if solver == "fv":
+        from blastfsi.plugins.fv_fluid.model import FVFluid
+
+        if initial_y is not None or consistent_rate:
+            raise SceneError("solver", "a consistent start is an IGA projection", "fv")
+        fluid = FVFluid(as_fv(config, **(fv_options or {})), rho_inf=rho_inf)
+        return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps)
     if (initial_y is not None or consistent_rate) and \
             getattr(config, "inertia", "quasi_linear") == "conservative":
         raise SceneError("background.inertia", "a consistent start overwrites Y and Ẏ after "
@@ -149,6 +178,10 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
     if consistent_rate:
         h0 = dt if dt is not None else safety * fluid.stable_dt().dt
         consistent_rate_into(fluid, min(h0, t_end))
+    return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps)
+
+
+def _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps) -> FluidRun:
     system = UncoupledSystem(background=fluid)
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
     t, steps = 0.0, 0
@@ -191,7 +224,7 @@ def sod_config(nx: int, *, degree: int = 2, ny: int = 2, width: float | None = N
 def sod(nx: int, **kw) -> FluidRun:
     """Run Sod to t = 0.2; errors: L¹ density error on the centre line (1000 uniform sample
     points per unit length at least 20 per element), and the shock position."""
-    run_kw = {k: kw.pop(k) for k in ("passes", "rho_inf", "safety", "dt") if k in kw}
+    run_kw = {k: kw.pop(k) for k in RUN_KEYS if k in kw}
     cfg = sod_config(nx, **kw)
     out = run(cfg, SOD_T, **run_kw)
     n_s = max(1000, 20 * nx)
@@ -295,7 +328,7 @@ def explosion(n: int, *, reference_cells: int = 6000, quarter: bool = True, **kw
     """Run the explosion to t = 0.25; errors: L¹ density error over the quarter [0, 1]²
     against the radial reference (4 × 4 Gauss points per element), and the symmetry error:
     mean |ρ(r, 0) − ρ(r/√2, r/√2)| over 200 radii in [0, 1]."""
-    run_kw = {k: kw.pop(k) for k in ("passes", "rho_inf", "safety", "dt") if k in kw}
+    run_kw = {k: kw.pop(k) for k in RUN_KEYS if k in kw}
     cfg = explosion_config(n, quarter=quarter, **kw)
     out = run(cfg, 0.25, **run_kw)
     ref = toro_cylindrical_explosion(reference_cells)
@@ -329,7 +362,7 @@ def blast_config(ratio: float, n: int, *, degree: int = 2,
 def blast(ratio: float, n: int, t_end: float | None = None, **kw) -> FluidRun:
     """Run the blast until its shock has travelled ~0.5 (t_end from the planar shock speed of
     the same pressure jump unless given); errors: min p, min T over the final control points."""
-    run_kw = {k: kw.pop(k) for k in ("passes", "rho_inf", "safety", "dt") if k in kw}
+    run_kw = {k: kw.pop(k) for k in RUN_KEYS if k in kw}
     if t_end is None:
         inner = ExactState(ratio / 10.0, 0.0, float(ratio))
         sol = RiemannSolution.solve(inner, ExactState(1.0, 0.0, 1.0), GAMMA)
@@ -363,7 +396,7 @@ def reflection_config(mach: float, nx: int, *, length: float = 1.0, x_shock: flo
 def reflection(mach: float, nx: int, **kw) -> FluidRun:
     """Run until the reflected shock is 0.25 L from the wall; errors: the plateau pressure
     between wall and reflected shock (median over [L − 0.15 L, L − 0.02 L]) against p5."""
-    run_kw = {k: kw.pop(k) for k in ("passes", "rho_inf", "safety", "dt") if k in kw}
+    run_kw = {k: kw.pop(k) for k in RUN_KEYS if k in kw}
     length, x_shock = 1.0, 0.5
     refl = reflected_shock(mach, 1.0, 1.0, GAMMA)
     t_hit = (length - x_shock) / refl.incident.speed
@@ -390,7 +423,7 @@ def reflection(mach: float, nx: int, **kw) -> FluidRun:
 def closed_box(n: int, t_end: float = 0.5, **kw) -> FluidRun:
     """The explosion in a closed box [0, 1]² (slip walls on all four sides, disc off-centre
     so that waves reflect): records mass and total energy each step."""
-    run_kw = {k: kw.pop(k) for k in ("passes", "rho_inf", "safety", "dt") if k in kw}
+    run_kw = {k: kw.pop(k) for k in RUN_KEYS if k in kw}
     cfg = IGAFluidConfig(
         lower=(0.0, 0.0), upper=(1.0, 1.0), elements=(n, n), degree=2, gas=GAS,
         ambient=GasState(p=0.1, T=0.8),

@@ -1,0 +1,156 @@
+"""Configuration of the finite-volume background (the ``[background]`` table, ``type = "fv_fluid"``).
+
+Example (TOML)::
+
+    [background]
+    type = "fv_fluid"
+    lower = [0.0, 0.0]
+    upper = [0.2, 0.2]
+    cells = [80, 80]
+    limiter = "mc"
+    gas = { type = "ideal", gamma = 1.4, R = 287.05 }
+    ambient = { p = 101325.0, T = 288.15 }
+    boundaries = { left = "slip", right = "slip", bottom = "slip", top = "slip" }
+    [[background.regions]]
+    shape = "disc"
+    center = [0.05, 0.1]
+    radius = 0.01
+    p = 5e8
+    T = 3000.0
+
+The keys ``gas``, ``ambient``, ``regions``, ``boundaries``, ``inflow`` and ``farfield`` mean what
+they mean for ``iga_fluid``; ``cells`` replaces the IGA's ``elements`` and ``degree``.
+"""
+
+from __future__ import annotations
+
+import collections.abc
+from typing import Literal
+
+import attrs
+import numpy as np
+
+from blastfsi.core.config import in_range, positive
+
+BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
+
+
+@attrs.frozen
+class GasState:
+    """A uniform gas state in primitive variables."""
+
+    p: float = attrs.field(validator=positive, metadata={"doc": "pressure", "units": "Pa"})
+    T: float = attrs.field(validator=positive, metadata={"doc": "temperature", "units": "K"})
+    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
+                                         metadata={"doc": "velocity", "units": "m/s"})
+
+
+@attrs.frozen
+class Region:
+    """A region of the initial state, painted over the ambient state in list order: ``disc``
+    (``center``, ``radius``), ``rectangle`` (``lower``, ``upper``), ``polygon`` (``vertices``,
+    even–odd rule), each with ``p``, ``u``, ``T``; or ``function`` (Python only):
+    ``function(x) -> (p, u, T)`` for points x (m, 2), over the whole domain."""
+
+    shape: Literal["disc", "rectangle", "polygon", "function"] = attrs.field(
+        metadata={"doc": "region kind"})
+    p: float | None = attrs.field(default=None, validator=positive,
+                                  metadata={"doc": "pressure", "units": "Pa"})
+    T: float | None = attrs.field(default=None, validator=positive,
+                                  metadata={"doc": "temperature", "units": "K"})
+    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
+                                         metadata={"doc": "velocity", "units": "m/s"})
+    center: tuple[float, float] | None = attrs.field(default=None,
+                                                     metadata={"doc": "disc centre", "units": "m"})
+    radius: float | None = attrs.field(default=None, validator=positive,
+                                       metadata={"doc": "disc radius", "units": "m"})
+    lower: tuple[float, float] | None = attrs.field(
+        default=None, metadata={"doc": "rectangle lower corner", "units": "m"})
+    upper: tuple[float, float] | None = attrs.field(
+        default=None, metadata={"doc": "rectangle upper corner", "units": "m"})
+    vertices: tuple[tuple[float, float], ...] | None = attrs.field(
+        default=None, metadata={"doc": "polygon vertices (x, y)", "units": "m"})
+    function: collections.abc.Callable | None = attrs.field(
+        default=None, eq=False, metadata={"doc": "f(x) -> (p, u, T) (Python API only)"})
+
+    def __attrs_post_init__(self):
+        need = {"disc": ("center", "radius"), "rectangle": ("lower", "upper"),
+                "polygon": ("vertices",), "function": ("function",)}[self.shape]
+        missing = [k for k in need if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"a {self.shape} region needs {', '.join(missing)}")
+        if self.shape != "function" and (self.p is None or self.T is None):
+            raise ValueError(f"a {self.shape} region needs its state p and T")
+
+
+@attrs.frozen
+class Boundaries:
+    """Boundary kind per side: ``slip`` (mirror state, only the pressure passes), ``outflow``
+    (zero gradient), ``farfield`` (the exterior state as the Riemann problem's outer side),
+    ``inflow`` (the ``inflow`` state outside: supersonic inflow)."""
+
+    left: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = lower[0]"})
+    right: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = upper[0]"})
+    bottom: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = lower[1]"})
+    top: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = upper[1]"})
+
+    def sides(self) -> dict[str, str]:
+        return {"left": self.left, "right": self.right, "bottom": self.bottom, "top": self.top}
+
+
+def _default_gas():
+    return {"type": "ideal"}
+
+
+@attrs.frozen
+class FVFluidConfig:
+    """Cell-centred finite volumes on a rectangle of uniform cells."""
+
+    lower: tuple[float, float] = attrs.field(default=(0.0, 0.0),
+                                             metadata={"doc": "domain lower corner", "units": "m"})
+    upper: tuple[float, float] = attrs.field(default=(1.0, 1.0),
+                                             metadata={"doc": "domain upper corner", "units": "m"})
+    cells: tuple[int, int] = attrs.field(default=(40, 40), metadata={"doc": "cells (nx, ny)"})
+    limiter: Literal["mc", "van_leer", "minmod"] = attrs.field(
+        default="mc", metadata={"doc": "slope limiter of the MUSCL reconstruction in (ρ, u, p)"})
+    gas: dict = attrs.field(factory=_default_gas, eq=False,
+                            metadata={"doc": "gas model table: type = 'ideal', ..."})
+    ambient: GasState = attrs.field(factory=lambda: GasState(p=101325.0, T=288.15),
+                                    metadata={"doc": "ambient state under the regions"})
+    regions: tuple[Region, ...] = attrs.field(default=(),
+                                              metadata={"doc": "initial regions, in order"})
+    boundaries: Boundaries = attrs.field(factory=Boundaries,
+                                         metadata={"doc": "boundary kind per side"})
+    inflow: GasState | None = attrs.field(default=None,
+                                          metadata={"doc": "exterior state of inflow sides"})
+    farfield: GasState | None = attrs.field(default=None,
+                                            metadata={"doc": "exterior state of farfield sides "
+                                                             "(None: the ambient state)"})
+    cfl: float = attrs.field(default=0.5, validator=in_range(1e-6, 1.0),
+                             metadata={"doc": "Δt max over cells of (|u|+c)/Δx + (|v|+c)/Δy "
+                                              "(stable_dt); at most 1"})
+    ic_subcells: int = attrs.field(default=4, validator=in_range(1, 32),
+                                   metadata={"doc": "sample points per direction and cell for "
+                                                    "the initial cell averages"})
+
+    def __attrs_post_init__(self):
+        nx, ny = self.cells
+        if not (isinstance(nx, int) and isinstance(ny, int) and nx >= 1 and ny >= 1):
+            raise ValueError(f"cells must be two whole numbers >= 1 (got {self.cells})")
+        if not all(hi > lo for lo, hi in zip(self.lower, self.upper)):
+            raise ValueError(f"upper {self.upper} must exceed lower {self.lower} in x and y")
+        if "inflow" in self.boundaries.sides().values() and self.inflow is None:
+            raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
+        if not isinstance(self.gas, collections.abc.Mapping) or not isinstance(
+                self.gas.get("type", "ideal"), str):
+            raise ValueError("gas must be a table with a type name (e.g. type = 'ideal')")
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper corners (2,) of the domain [m]."""
+        return np.asarray(self.lower, float), np.asarray(self.upper, float)
+
+    @property
+    def spacing(self) -> tuple[float, float]:
+        """Cell sizes (Δx, Δy) [m]."""
+        lo, hi = self.bounds()
+        return tuple(float(v) for v in (hi - lo) / np.asarray(self.cells, float))

@@ -1,0 +1,424 @@
+"""numba kernels of the finite-volume fluid: pure functions over flat arrays.
+
+Data layout. Cells are numbered ``c = i + nx j`` (i along x, j along y), as the IGA fluid numbers
+its control points. Per cell: conservation variables U = (ρ, ρu, ρv, ρE) [kg/m³, kg/(m² s),
+J/m³], primitive variables W = (ρ, u, v, p), and the block's Y = (p, u, v, T). x-faces are
+numbered ``f = i + (nx + 1) j`` (i = 0..nx), y-faces ``g = i + nx j`` (j = 0..ny); face fluxes
+are (mass, x-momentum, y-momentum, energy) per unit face length.
+
+Sides are numbered as :data:`SIDES` (left, right, bottom, top); ``bc`` (4,) holds one of the
+``BC_*`` codes per side and ``ext`` (4, 4) the exterior primitive state W of farfield and
+inflow sides. Limiters are chosen by ``LIM_*`` codes. Each kernel has a numpy twin in
+:mod:`.reference`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+SIDES = ("left", "right", "bottom", "top")
+BC_SLIP, BC_OUTFLOW, BC_FARFIELD, BC_INFLOW = 0, 1, 2, 3
+LIM_MINMOD, LIM_VAN_LEER, LIM_MC = 0, 1, 2
+
+
+@njit(cache=True, nogil=True)
+def primitive_into(u, gamma, w):
+    """W = (ρ, u, v, p) (n, 4) from U (n, 4)."""
+    for c in range(u.shape[0]):
+        rho = u[c, 0]
+        vx = u[c, 1] / rho
+        vy = u[c, 2] / rho
+        w[c, 0] = rho
+        w[c, 1] = vx
+        w[c, 2] = vy
+        w[c, 3] = (gamma - 1.0) * (u[c, 3] - 0.5 * rho * (vx * vx + vy * vy))
+
+
+@njit(cache=True, nogil=True)
+def conservative_from_y_into(y, gas_r, gamma, out):
+    """U (n, 4) from Y = (p, u, v, T) (n, 4) of an ideal gas (ρ = p/(RT), ρe = p/(γ − 1))."""
+    for c in range(y.shape[0]):
+        rho = y[c, 0] / (gas_r * y[c, 3])
+        out[c, 0] = rho
+        out[c, 1] = rho * y[c, 1]
+        out[c, 2] = rho * y[c, 2]
+        out[c, 3] = y[c, 0] / (gamma - 1.0) + 0.5 * rho * (y[c, 1] ** 2 + y[c, 2] ** 2)
+
+
+@njit(cache=True, nogil=True)
+def y_from_conservative_into(u, gas_r, gamma, out):
+    """Y = (p, u, v, T) (n, 4) from U (n, 4) of an ideal gas (T = e/c_v, p = ρRT)."""
+    for c in range(u.shape[0]):
+        rho = u[c, 0]
+        vx = u[c, 1] / rho
+        vy = u[c, 2] / rho
+        rho_e = u[c, 3] - 0.5 * rho * (vx * vx + vy * vy)
+        out[c, 0] = (gamma - 1.0) * rho_e
+        out[c, 1] = vx
+        out[c, 2] = vy
+        out[c, 3] = (gamma - 1.0) * rho_e / (rho * gas_r)
+
+
+@njit(cache=True, nogil=True)
+def limited(a, b, kind):
+    """Limited slope from the backward and forward differences a, b (TVD limiters)."""
+    if a * b <= 0.0:
+        return 0.0
+    if kind == LIM_MINMOD:
+        return a if abs(a) < abs(b) else b
+    if kind == LIM_VAN_LEER:
+        return 2.0 * a * b / (a + b)
+    s = 1.0 if a > 0.0 else -1.0
+    return s * min(2.0 * abs(a), 2.0 * abs(b), 0.5 * abs(a + b))
+
+
+@njit(cache=True, nogil=True)
+def limited_slopes_into(w, nx, ny, bc, kind, sx, sy):
+    """Limited differences of W per cell along x and y (n, 4) each (a face value is W ± s/2).
+
+    Beyond a slip side the neighbour is the mirror image (normal velocity negated); beyond any
+    other side it is the cell itself (zero slope: first order next to open boundaries).
+    """
+    for j in range(ny):
+        for i in range(nx):
+            c = i + nx * j
+            for k in range(4):
+                wc = w[c, k]
+                if i > 0:
+                    wl = w[c - 1, k]
+                elif bc[0] == BC_SLIP and k == 1:
+                    wl = -wc
+                else:
+                    wl = wc
+                if i < nx - 1:
+                    wr = w[c + 1, k]
+                elif bc[1] == BC_SLIP and k == 1:
+                    wr = -wc
+                else:
+                    wr = wc
+                sx[c, k] = limited(wc - wl, wr - wc, kind)
+                if j > 0:
+                    wb = w[c - nx, k]
+                elif bc[2] == BC_SLIP and k == 2:
+                    wb = -wc
+                else:
+                    wb = wc
+                if j < ny - 1:
+                    wt = w[c + nx, k]
+                elif bc[3] == BC_SLIP and k == 2:
+                    wt = -wc
+                else:
+                    wt = wc
+                sy[c, k] = limited(wc - wb, wt - wc, kind)
+
+
+@njit(cache=True, nogil=True)
+def hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma):
+    """HLLC flux (mass, normal momentum, tangential momentum, energy) between two states.
+
+    Wave speeds of Batten et al. (1997): S_L = min(u_L − c_L, ũ − c̃), S_R = max(u_R + c_R,
+    ũ + c̃) with Roe averages, with which HLLC keeps density and pressure positive.
+    """
+    g1 = gamma - 1.0
+    cl = math.sqrt(gamma * pl / rl)
+    cr = math.sqrt(gamma * pr / rr)
+    el = pl / g1 + 0.5 * rl * (unl * unl + utl * utl)
+    er = pr / g1 + 0.5 * rr * (unr * unr + utr * utr)
+    ql = math.sqrt(rl)
+    qr = math.sqrt(rr)
+    un_m = (ql * unl + qr * unr) / (ql + qr)
+    ut_m = (ql * utl + qr * utr) / (ql + qr)
+    h_m = (ql * (el + pl) / rl + qr * (er + pr) / rr) / (ql + qr)
+    c_m = math.sqrt(max(g1 * (h_m - 0.5 * (un_m * un_m + ut_m * ut_m)), 0.0))
+    sl = min(unl - cl, un_m - c_m)
+    sr = max(unr + cr, un_m + c_m)
+    if sl >= 0.0:
+        return rl * unl, rl * unl * unl + pl, rl * unl * utl, unl * (el + pl)
+    if sr <= 0.0:
+        return rr * unr, rr * unr * unr + pr, rr * unr * utr, unr * (er + pr)
+    ml = rl * (sl - unl)
+    mr = rr * (sr - unr)
+    ss = (pr - pl + unl * ml - unr * mr) / (ml - mr)
+    if ss >= 0.0:
+        r, un, ut, p, e, s = rl, unl, utl, pl, el, sl
+    else:
+        r, un, ut, p, e, s = rr, unr, utr, pr, er, sr
+    fac = r * (s - un) / (s - ss)
+    e_star = fac * (e / r + (ss - un) * (ss + p / (r * (s - un))))
+    return (r * un + s * (fac - r),
+            r * un * un + p + s * (fac * ss - r * un),
+            r * un * ut + s * (fac * ut - r * ut),
+            un * (e + p) + s * (e_star - e))
+
+
+@njit(cache=True, nogil=True)
+def _boundary_flux(side, rho, un, ut, p, interior_right, bc, ext, gamma, out, row):
+    """Flux through a face of side ``side`` whose interior state is (ρ, u_n, u_t, p).
+
+    The normal points along +x (+y); ``interior_right`` is True on the left (bottom) side.
+    A slip wall passes only the normal momentum (the mirror problem's p*), so mass and energy
+    fluxes are exactly zero and a closed box conserves to round-off.
+    """
+    kind = bc[side]
+    if kind == BC_SLIP:
+        gr, gun, gut, gp = rho, -un, ut, p
+    elif kind == BC_OUTFLOW:
+        gr, gun, gut, gp = rho, un, ut, p
+    else:
+        gr = ext[side, 0]
+        if side < 2:
+            gun, gut = ext[side, 1], ext[side, 2]
+        else:
+            gun, gut = ext[side, 2], ext[side, 1]
+        gp = ext[side, 3]
+    if interior_right:
+        f = hllc_flux(gr, gun, gut, gp, rho, un, ut, p, gamma)
+    else:
+        f = hllc_flux(rho, un, ut, p, gr, gun, gut, gp, gamma)
+    fm, fn, ft, fe = f
+    if kind == BC_SLIP:
+        fm, ft, fe = 0.0, 0.0, 0.0
+    out[row, 0] = fm
+    if side < 2:
+        out[row, 1] = fn
+        out[row, 2] = ft
+    else:
+        out[row, 1] = ft
+        out[row, 2] = fn
+    out[row, 3] = fe
+
+
+@njit(cache=True, nogil=True)
+def face_fluxes_into(w, sx, sy, first_order, nx, ny, gamma, bc, ext, fx, fy):
+    """HLLC fluxes on every x-face (fx, ((nx+1) ny, 4)) and y-face (fy, (nx (ny+1), 4)).
+
+    Face states are the MUSCL reconstruction W ± s/2 of the two cells, or both cell averages
+    where either cell is flagged in ``first_order`` (n,) (the per-cell fallback).
+    """
+    for j in range(ny):
+        for i in range(nx + 1):
+            f = i + (nx + 1) * j
+            cl = i - 1 + nx * j
+            cr = i + nx * j
+            lo = i > 0 and first_order[cl] != 0
+            hi = i < nx and first_order[cr] != 0
+            one = 0.0 if (lo or hi) else 0.5
+            rl = ul = vl = pl = rr = ur = vr = pr = 0.0
+            if i > 0:
+                rl = w[cl, 0] + one * sx[cl, 0]
+                ul = w[cl, 1] + one * sx[cl, 1]
+                vl = w[cl, 2] + one * sx[cl, 2]
+                pl = w[cl, 3] + one * sx[cl, 3]
+            if i < nx:
+                rr = w[cr, 0] - one * sx[cr, 0]
+                ur = w[cr, 1] - one * sx[cr, 1]
+                vr = w[cr, 2] - one * sx[cr, 2]
+                pr = w[cr, 3] - one * sx[cr, 3]
+            if i == 0:
+                _boundary_flux(0, rr, ur, vr, pr, True, bc, ext, gamma, fx, f)
+            elif i == nx:
+                _boundary_flux(1, rl, ul, vl, pl, False, bc, ext, gamma, fx, f)
+            else:
+                fm, fn, ft, fe = hllc_flux(rl, ul, vl, pl, rr, ur, vr, pr, gamma)
+                fx[f, 0] = fm
+                fx[f, 1] = fn
+                fx[f, 2] = ft
+                fx[f, 3] = fe
+    for j in range(ny + 1):
+        for i in range(nx):
+            g = i + nx * j
+            cb = i + nx * (j - 1)
+            ct = i + nx * j
+            lo = j > 0 and first_order[cb] != 0
+            hi = j < ny and first_order[ct] != 0
+            one = 0.0 if (lo or hi) else 0.5
+            rl = ul = vl = pl = rr = ur = vr = pr = 0.0
+            if j > 0:
+                rl = w[cb, 0] + one * sy[cb, 0]
+                ul = w[cb, 1] + one * sy[cb, 1]
+                vl = w[cb, 2] + one * sy[cb, 2]
+                pl = w[cb, 3] + one * sy[cb, 3]
+            if j < ny:
+                rr = w[ct, 0] - one * sy[ct, 0]
+                ur = w[ct, 1] - one * sy[ct, 1]
+                vr = w[ct, 2] - one * sy[ct, 2]
+                pr = w[ct, 3] - one * sy[ct, 3]
+            if j == 0:
+                _boundary_flux(2, rr, vr, ur, pr, True, bc, ext, gamma, fy, g)
+            elif j == ny:
+                _boundary_flux(3, rl, vl, ul, pl, False, bc, ext, gamma, fy, g)
+            else:
+                fm, fn, ft, fe = hllc_flux(rl, vl, ul, pl, rr, vr, ur, pr, gamma)
+                fy[g, 0] = fm
+                fy[g, 1] = ft
+                fy[g, 2] = fn
+                fy[g, 3] = fe
+
+
+@njit(cache=True, nogil=True)
+def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
+    """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½})."""
+    for j in range(ny):
+        for i in range(nx):
+            c = i + nx * j
+            f = i + (nx + 1) * j
+            g = i + nx * j
+            for k in range(4):
+                out[c, k] = (u[c, k] - lam_x * (fx[f + 1, k] - fx[f, k])
+                             - lam_y * (fy[g + nx, k] - fy[g, k]))
+
+
+@njit(cache=True, nogil=True)
+def flag_bad_cells(u, gamma, first_order):
+    """Flag the cells of U whose density or pressure is not positive and finite; return how many
+    were newly flagged (cells already flagged are not counted again)."""
+    new = 0
+    for c in range(u.shape[0]):
+        rho = u[c, 0]
+        rho_e = u[c, 3] - 0.5 * (u[c, 1] ** 2 + u[c, 2] ** 2) / rho
+        good = rho > 0.0 and rho_e > 0.0 and math.isfinite(rho_e)
+        if not good and first_order[c] == 0:
+            first_order[c] = 1
+            new += 1
+    return new
+
+
+@njit(cache=True, nogil=True)
+def side_rates_into(fx, fy, nx, ny, dx, dy, out):
+    """What each side's fluxes add to the fluid's totals per unit time, out (4 sides, 4)."""
+    for s in range(4):
+        for k in range(4):
+            out[s, k] = 0.0
+    for j in range(ny):
+        for k in range(4):
+            out[0, k] += fx[(nx + 1) * j, k] * dy
+            out[1, k] -= fx[nx + (nx + 1) * j, k] * dy
+    for i in range(nx):
+        for k in range(4):
+            out[2, k] += fy[i, k] * dx
+            out[3, k] -= fy[i + nx * ny, k] * dx
+
+
+@njit(cache=True, nogil=True)
+def secant_mass_into(ya, yb, gas_r, gamma, volume, out):
+    """Cell matrices M (n, 4, 4) with M (Y_b − Y_a) = V (U(Y_b) − U(Y_a)) exactly (ideal gas).
+
+    The path p, then u, then v, then T: U is linear in p, u and v along its legs and ∝ 1/T along
+    the last, so each column is an exact difference quotient without a division by the step.
+    """
+    g1 = gamma - 1.0
+    for c in range(ya.shape[0]):
+        pa, ua, va, ta = ya[c, 0], ya[c, 1], ya[c, 2], ya[c, 3]
+        pb, ub, vb, tb = yb[c, 0], yb[c, 1], yb[c, 2], yb[c, 3]
+        inv = 1.0 / (gas_r * ta)
+        rho_ba = pb * inv
+        dt_col = -pb / (gas_r * ta * tb)
+        m = out[c]
+        m[0, 0] = volume * inv
+        m[1, 0] = volume * ua * inv
+        m[2, 0] = volume * va * inv
+        m[3, 0] = volume * (1.0 / g1 + 0.5 * (ua * ua + va * va) * inv)
+        m[0, 1] = 0.0
+        m[1, 1] = volume * rho_ba
+        m[2, 1] = 0.0
+        m[3, 1] = volume * 0.5 * rho_ba * (ua + ub)
+        m[0, 2] = 0.0
+        m[1, 2] = 0.0
+        m[2, 2] = volume * rho_ba
+        m[3, 2] = volume * 0.5 * rho_ba * (va + vb)
+        m[0, 3] = volume * dt_col
+        m[1, 3] = volume * dt_col * ub
+        m[2, 3] = volume * dt_col * vb
+        m[3, 3] = volume * dt_col * 0.5 * (ub * ub + vb * vb)
+
+
+@njit(cache=True, nogil=True)
+def max_signal_rate(w, gamma, dx, dy):
+    """max over cells of (|u| + c)/Δx + (|v| + c)/Δy [1/s] (NaN for a non-finite state)."""
+    top = 0.0
+    for c in range(w.shape[0]):
+        rho, p = w[c, 0], w[c, 3]
+        if not (rho > 0.0 and p > 0.0 and math.isfinite(p)):
+            return math.nan
+        cs = math.sqrt(gamma * p / rho)
+        rate = (abs(w[c, 1]) + cs) / dx + (abs(w[c, 2]) + cs) / dy
+        if rate > top:
+            top = rate
+    return top
+
+
+@njit(cache=True, nogil=True)
+def _dual_coordinate(x, lower, h, n):
+    """Index i0, fraction t and dt/dx of a coordinate on the line of cell centres, clamped to
+    the outer centres (within half a cell of the side the value is the outer cell's)."""
+    if n == 1:
+        return 0, 0.0, 0.0
+    s = (x - lower) / h - 0.5
+    if s <= 0.0:
+        return 0, 0.0, 0.0
+    if s >= n - 1:
+        return n - 2, 1.0, 0.0
+    i0 = min(int(s), n - 2)
+    return i0, s - i0, 1.0 / h
+
+
+@njit(cache=True, nogil=True)
+def dual_basis_into(points, lower, upper, dx, dy, nx, ny, idx, val, grad, inside):
+    """Bilinear interpolation between cell centres at points (m, 2): idx, val (m, 4),
+    grad (m, 4, 2) [1/m], inside (m,). Rows of points outside the domain are zero."""
+    for p in range(points.shape[0]):
+        x, y = points[p, 0], points[p, 1]
+        ok = lower[0] <= x <= upper[0] and lower[1] <= y <= upper[1]
+        inside[p] = ok
+        if not ok:
+            for a in range(4):
+                idx[p, a] = 0
+                val[p, a] = 0.0
+                grad[p, a, 0] = 0.0
+                grad[p, a, 1] = 0.0
+            continue
+        i0, tx, gx = _dual_coordinate(x, lower[0], dx, nx)
+        j0, ty, gy = _dual_coordinate(y, lower[1], dy, ny)
+        i1 = min(i0 + 1, nx - 1)
+        j1 = min(j0 + 1, ny - 1)
+        idx[p, 0] = i0 + nx * j0
+        idx[p, 1] = i1 + nx * j0
+        idx[p, 2] = i0 + nx * j1
+        idx[p, 3] = i1 + nx * j1
+        val[p, 0] = (1.0 - tx) * (1.0 - ty)
+        val[p, 1] = tx * (1.0 - ty)
+        val[p, 2] = (1.0 - tx) * ty
+        val[p, 3] = tx * ty
+        grad[p, 0, 0] = -gx * (1.0 - ty)
+        grad[p, 1, 0] = gx * (1.0 - ty)
+        grad[p, 2, 0] = -gx * ty
+        grad[p, 3, 0] = gx * ty
+        grad[p, 0, 1] = -(1.0 - tx) * gy
+        grad[p, 1, 1] = -tx * gy
+        grad[p, 2, 1] = (1.0 - tx) * gy
+        grad[p, 3, 1] = tx * gy
+
+
+@njit(cache=True, nogil=True)
+def first_bad_cell(y):
+    """(index, code) of the first cell of Y with a non-finite value (1), p <= 0 (2) or T <= 0
+    (3); (−1, 0) when every cell is good."""
+    for c in range(y.shape[0]):
+        for k in range(4):
+            if not math.isfinite(y[c, k]):
+                return c, 1
+        if y[c, 0] <= 0.0:
+            return c, 2
+        if y[c, 3] <= 0.0:
+            return c, 3
+    return -1, 0
+
+
+def empty_work(n: int, nx: int, ny: int) -> dict:
+    """Every array one explicit stage needs, allocated once."""
+    return {"w": np.empty((n, 4)), "sx": np.empty((n, 4)), "sy": np.empty((n, 4)),
+            "flag": np.zeros(n, dtype=np.int8), "fx": np.empty(((nx + 1) * ny, 4)),
+            "fy": np.empty((nx * (ny + 1), 4)), "rates": np.empty((4, 4))}

@@ -1,0 +1,360 @@
+"""The finite-volume background: orchestration around :mod:`.kernels`.
+
+How an explicit scheme fits the generalized-α loop
+--------------------------------------------------
+The block is Y = (p, u, v, T) per cell, as the IGA fluid's, so every coupling reads velocities
+and pressure and adds forces the same way. Once per step (at the first evaluation) the fluid
+computes its own explicit update from U_n = U(Y_n): SSP-RK2 (Heun) over two forward-Euler
+stages of MUSCL–HLLC, U* = ½ U_n + ½ E(E(U_n)). Its residual at every pass is
+
+    R = (α_m/γ) V (U(Y) − U*)/Δt + c_s s_n + (what a coupling adds),   c_s = 1 − α_m − α_m(1−γ)/γ
+
+with Y = ``q[0]`` (the end-of-step state) and s_n the cell's coupling source rate at t_n. A
+coupling's source −P thus enters as every other participant's force does: its impulse over the
+step is Δt((1 − γ)s_n + γ s_{n+1}) with (1 − α_m)s_n + α_m s_{n+1} = −P, so fluid and bodies
+exchange the same momentum per step. The lumped mass is the cell's secant matrix
+V ∂U/∂Y along the path from the current Y to Y* = Y(U*) (:func:`.kernels.secant_mass_into`),
+exact for that step: without a coupling the first pass lands on Y* to round-off and further
+passes change nothing, whatever ρ∞ and the number of passes.
+
+Order in time: 2 for the flow (SSP-RK2); a coupling's source is split from the flux update
+(Lie splitting), so a coupled run is first order in the splitting.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from blastfsi.core.blocks import Block, DtLimit, Tangent
+from blastfsi.core.config import from_mapping
+from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
+from blastfsi.core.integrator import AlphaParameters
+from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
+
+from . import kernels as K
+from .config import FVFluidConfig
+from .initial import initial_cell_averages
+
+log = logging.getLogger(__name__)
+
+COMPONENTS = ("p", "u1", "u2", "T")
+PROBE_FIELDS = ("p", "u1", "u2", "T", "rho", "speed", "mach", "e", "u")
+_BC = {"slip": K.BC_SLIP, "outflow": K.BC_OUTFLOW, "farfield": K.BC_FARFIELD,
+       "inflow": K.BC_INFLOW}
+_LIMITER = {"minmod": K.LIM_MINMOD, "van_leer": K.LIM_VAN_LEER, "mc": K.LIM_MC}
+_BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature"}
+#: fallback rounds per stage: each flags the cells that lost positivity and recomputes
+_FALLBACK_ROUNDS = 32
+
+
+def build_gas(gas_table, path: str = "background.gas"):
+    """The gas model named by ``gas_table['type']``, from the registry (kind ``gas``)."""
+    from blastfsi.core.registry import get_registry
+
+    if not isinstance(gas_table, dict):
+        return gas_table
+    table = dict(gas_table)
+    name = table.pop("type", "ideal")
+    reg = get_registry()
+    comp = reg.get("gas", name, f"{path}.type")
+    return reg.build("gas", name, from_mapping(comp.config, table, path), path=path)
+
+
+def ideal_gas_constants(gas, path: str = "background.gas") -> tuple[float, float]:
+    """(R, γ) of a calorically perfect ideal gas, read through the gas-model interface
+    (density, internal energy, sound speed at three states); SceneError for any other gas:
+    the HLLC kernels use p = (γ − 1)ρe."""
+    p = np.array([1e4, 1e5, 1e7])
+    T = np.array([200.0, 300.0, 3000.0])
+    r = p / (np.asarray(gas.density(p, T), float) * T)
+    cv = np.asarray(gas.internal_energy(p, T), float) / T
+    gamma = 1.0 + r / cv
+    c = np.asarray(gas.sound_speed(p, T), float)
+    ok = (np.ptp(r) <= 1e-12 * r[0] and np.ptp(cv) <= 1e-12 * cv[0]
+          and np.allclose(c, np.sqrt(gamma * r * T), rtol=1e-12, atol=0))
+    if not ok:
+        raise SceneError(path, "fv_fluid needs a calorically perfect ideal gas "
+                               "(p = ρRT, e = c_v T)", value=gas.describe(),
+                         hint="use gas = { type = 'ideal', ... } or the iga_fluid background")
+    return float(r[0]), float(gamma[0])
+
+
+class FVFluid(BackgroundSolver):
+    """Compressible Euler flow in cell averages: MUSCL (primitive, limited) + HLLC + SSP-RK2,
+    with a per-cell first-order fallback that keeps ρ and p positive (module docstring for the
+    time loop). ``rho_inf`` must be the integrator's ρ∞ (the registry's build passes it)."""
+
+    dim = 2
+    velocity_components = (1, 2)
+    momentum_rows = (1, 2)
+    energy_row = 3
+    pressure_component = 0
+
+    def __init__(self, config: FVFluidConfig, gas=None, rho_inf: float = 0.5):
+        if not isinstance(config, FVFluidConfig):
+            raise SceneError("background", "expected an FVFluidConfig",
+                             value=type(config).__name__)
+        self.config = config
+        self.gas = gas if gas is not None else build_gas(config.gas)
+        self.gas_r, self.gamma = ideal_gas_constants(self.gas)
+        self.nx, self.ny = config.cells
+        self.dx, self.dy = config.spacing
+        self.volume = self.dx * self.dy
+        n = self.nx * self.ny
+        self.n_ctrl = n
+        self.lower, self.upper = config.bounds()
+        i, j = np.arange(n) % self.nx, np.arange(n) // self.nx
+        #: cell centres (n, 2) [m]: the interpolation's nodes (linear fields reproduced)
+        self.control_points = np.stack([self.lower[0] + (i + 0.5) * self.dx,
+                                        self.lower[1] + (j + 0.5) * self.dy], axis=1)
+        sides = config.boundaries.sides()
+        self._bc = np.array([_BC[sides[s]] for s in K.SIDES], dtype=np.int64)
+        self._ext = np.zeros((4, 4))
+        for k, s in enumerate(K.SIDES):
+            state = (config.inflow if sides[s] == "inflow" else
+                     (config.farfield or config.ambient) if sides[s] == "farfield" else None)
+            if state is not None:
+                rho = state.p / (self.gas_r * state.T)
+                self._ext[k] = [rho, state.u[0], state.u[1], state.p]
+        self._limiter = _LIMITER[config.limiter]
+        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
+        a = self.alpha
+        self._c_source = 1.0 - a.alpha_m - a.alpha_m * (1.0 - a.gamma) / a.gamma
+        u0 = initial_cell_averages(config, self.gas_r, self.gamma)
+        y0 = np.empty((n, 4))
+        K.y_from_conservative_into(u0, self.gas_r, self.gamma, y0)
+        self.block = Block(name="fluid", order=1, q=[y0, np.zeros_like(y0)],
+                           components=COMPONENTS)
+        # the step's explicit target and the coupling's source history
+        self._u_n = np.empty((n, 4))
+        self._u_target = np.empty((n, 4))
+        self._y_target = np.empty((n, 4))
+        self._stage = (np.empty((n, 4)), np.empty((n, 4)))
+        self._u_now = np.empty((n, 4))
+        self._source = np.zeros((n, 4))        # s_n [per cell: kg/s, N, N, W per unit thickness]
+        self._target_dt: float | None = None
+        self._mass = np.zeros((n, 4, 4))
+        self._tangent = Tangent(by_order=[None, self._mass])
+        self._work = K.empty_work(n, self.nx, self.ny)
+        self._step_rates = np.zeros((4, 4))    # the step's mean boundary rates per side
+        self._side_rate = np.zeros((4, 4))     # their α_m-level mirror (boundary_rates)
+        self._reported = np.zeros((4, 4))
+        self.fallback_cells = 0                # cells the last step computed first order
+        log.info("fv_fluid: %d x %d cells, limiter %s, %s", self.nx, self.ny, config.limiter,
+                 self.gas.describe())
+
+    # -- the explicit update --------------------------------------------------------------------
+
+    def _euler_stage(self, u_in: np.ndarray, dt: float, out: np.ndarray) -> None:
+        """out = forward Euler of MUSCL–HLLC from u_in, first order in the cells (and their
+        faces) where the second-order update lost positivity; adds the boundary's rates."""
+        wk = self._work
+        K.primitive_into(u_in, self.gamma, wk["w"])
+        K.limited_slopes_into(wk["w"], self.nx, self.ny, self._bc, self._limiter, wk["sx"],
+                              wk["sy"])
+        flag = wk["flag"]
+        flag[:] = 0
+        for _ in range(_FALLBACK_ROUNDS):
+            K.face_fluxes_into(wk["w"], wk["sx"], wk["sy"], flag, self.nx, self.ny, self.gamma,
+                               self._bc, self._ext, wk["fx"], wk["fy"])
+            K.flux_update_into(u_in, wk["fx"], wk["fy"], self.nx, self.ny, dt / self.dx,
+                               dt / self.dy, out)
+            if K.flag_bad_cells(out, self.gamma, flag) == 0:
+                break
+        self.fallback_cells += int(flag.sum())
+        K.side_rates_into(wk["fx"], wk["fy"], self.nx, self.ny, self.dx, self.dy, wk["rates"])
+        self._step_rates += 0.5 * wk["rates"]
+
+    def _explicit_target(self, dt: float) -> None:
+        """U* = ½ U_n + ½ E(E(U_n)) (SSP-RK2) and Y* from the state at t_n (``q[0]``)."""
+        K.conservative_from_y_into(self.block.q[0], self.gas_r, self.gamma, self._u_n)
+        self._step_rates[...] = 0.0
+        self.fallback_cells = 0
+        first, second = self._stage
+        self._euler_stage(self._u_n, dt, first)
+        self._euler_stage(first, dt, second)
+        np.add(self._u_n, second, out=self._u_target)
+        self._u_target *= 0.5
+        K.y_from_conservative_into(self._u_target, self.gas_r, self.gamma, self._y_target)
+        self._target_dt = dt
+
+    # -- the BackgroundSolver contract ----------------------------------------------------------
+
+    def bounds(self):
+        return self.lower.copy(), self.upper.copy()
+
+    def residual_into(self, t: float, dt: float) -> Tangent:
+        if self._target_dt != dt:
+            self._explicit_target(dt)
+        a = self.alpha
+        y = self.block.q[0]
+        res = self.block.residual
+        K.conservative_from_y_into(y, self.gas_r, self.gamma, self._u_now)
+        np.subtract(self._u_now, self._u_target, out=res)
+        res *= (a.alpha_m / a.gamma) * self.volume / dt
+        res += self._c_source * self._source
+        K.secant_mass_into(y, self._y_target, self.gas_r, self.gamma, self.volume, self._mass)
+        return self._tangent
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """Commit the coupling's source rate s_{n+1} and the boundary's α_m-level rates."""
+        a = self.alpha
+        K.conservative_from_y_into(self.block.q[0], self.gas_r, self.gamma, self._u_now)
+        impulse = self._u_now - self._u_target
+        impulse *= self.volume / dt
+        impulse -= (1.0 - a.gamma) * self._source
+        np.divide(impulse, a.gamma, out=self._source)
+        # The budget integrates a boundary rate r given at the α_m level with the generalized-α
+        # weights; report the r whose impulse is this step's exact Δt × mean flux.
+        new = (self._step_rates - (1.0 - a.gamma) * self._side_rate) / a.gamma
+        self._reported[...] = a.alpha_m * new + (1.0 - a.alpha_m) * self._side_rate
+        self._side_rate[...] = new
+        self._target_dt = None
+
+    def boundary_rates(self, mass: np.ndarray | None = None) -> BoundaryRates:
+        """Each side's flux into the fluid over the last step (as the α_m-level rate whose
+        generalized-α impulse is the step's exact Δt × mean flux); no defect: the scheme
+        conserves exactly."""
+        return BoundaryRates(sides={s: self._reported[k].copy() for k, s in enumerate(K.SIDES)},
+                             defect=np.zeros(4))
+
+    def basis_at(self, points, gradients: bool = False):
+        """Bilinear interpolation between cell centres (4 cells per point), clamped to the
+        outer centres in the half cell along each side."""
+        pts = np.ascontiguousarray(np.asarray(points, float).reshape(-1, 2))
+        m = pts.shape[0]
+        idx = np.empty((m, 4), dtype=np.int64)
+        val = np.empty((m, 4))
+        grad = np.empty((m, 4, 2))
+        inside = np.empty(m, dtype=bool)
+        K.dual_basis_into(pts, self.lower, self.upper, self.dx, self.dy, self.nx, self.ny, idx,
+                          val, grad, inside)
+        return idx, val, (grad if gradients else None), inside
+
+    def point_residual_into(self, points, weights, out_residual, out_mass) -> None:
+        raise SceneError("coupling.subtract_fluid", "the finite-volume background has no "
+                         "pointwise Galerkin residual to subtract under a body",
+                         hint="use coupling.subtract_fluid = false (the fictitious fluid under "
+                              "the body is kept), or the penalty / damaged_penalty coupling")
+
+    def stable_dt(self) -> DtLimit:
+        K.primitive_into(self._conservative(self.block.q[0]), self.gamma, self._work["w"])
+        rate = K.max_signal_rate(self._work["w"], self.gamma, self.dx, self.dy)
+        if not math.isfinite(rate):
+            return DtLimit(math.nan, "fluid CFL (non-finite state)")
+        if rate <= 0.0:
+            return DtLimit(math.inf, "fluid CFL (no waves)")
+        return DtLimit(self.config.cfl / rate, "fluid CFL")
+
+    def check(self, step: int, t: float, dt: float) -> None:
+        y = self.block.q[0]
+        c, code = K.first_bad_cell(y)
+        if c < 0:
+            return
+        x = self.control_points[c]
+        lim = self.stable_dt()
+        vals = ", ".join(f"{n} = {v:.6g}" for n, v in zip(COMPONENTS, y[c]))
+        raise InstabilityError(
+            f"fluid {_BAD[code]} ({vals})", step=step, time=t,
+            where=f"cell {c} at (x, y) = ({x[0]:.6g}, {x[1]:.6g}) m",
+            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt,
+            hint="lower background.cfl or time.safety (the first-order fallback keeps the flow "
+                 "positive for Δt within the CFL limit); a coupling's source can also drain the "
+                 "gas's energy (coupling.energy_exchange)")
+
+    def integrals(self) -> dict[str, float]:
+        u = self._conservative(self.block.q[0])
+        tot = u.sum(axis=0) * self.volume
+        speed = np.hypot(self.block.q[0][:, 1], self.block.q[0][:, 2])
+        return {"mass": float(tot[0]), "momentum_x": float(tot[1]), "momentum_y": float(tot[2]),
+                "energy": float(tot[3]),
+                "momentum_magnitude": float((u[:, 0] * speed).sum() * self.volume)}
+
+    def _conservative(self, y: np.ndarray) -> np.ndarray:
+        K.conservative_from_y_into(y, self.gas_r, self.gamma, self._u_now)
+        return self._u_now
+
+    # -- evaluation and output ------------------------------------------------------------------
+
+    def state_at(self, points, level: bool = False) -> np.ndarray:
+        """Y (m, 4) at points, interpolated as :meth:`basis_at`; ``level``: the α-level state."""
+        idx, val, _, inside = self.basis_at(points)
+        if not inside.all():
+            k = int(np.flatnonzero(~inside)[0])
+            raise SceneError("points", "point outside the background domain",
+                             value=np.asarray(points, float).reshape(-1, 2)[k].tolist(),
+                             hint=f"the domain is {self.lower.tolist()}–{self.upper.tolist()}")
+        y = self.block.qa[0] if level else self.block.q[0]
+        return np.einsum("pa,pak->pk", val, y[idx])
+
+    def density_at(self, points) -> np.ndarray:
+        y = self.state_at(points, level=True)
+        return np.asarray(self.gas.density(y[:, 0], y[:, 3]), float)
+
+    def _field(self, name: str, y: np.ndarray) -> np.ndarray:
+        if name in COMPONENTS:
+            return y[:, COMPONENTS.index(name)].copy()
+        if name == "u":
+            return y[:, 1:3].copy()
+        if name == "rho":
+            return np.asarray(self.gas.density(y[:, 0], y[:, 3]), float)
+        if name == "e":
+            return np.asarray(self.gas.internal_energy(y[:, 0], y[:, 3]), float)
+        speed = np.hypot(y[:, 1], y[:, 2])
+        if name == "speed":
+            return speed
+        return speed / np.asarray(self.gas.sound_speed(y[:, 0], y[:, 3]), float)   # mach
+
+    def probe(self, name: str, points) -> np.ndarray:
+        if name not in PROBE_FIELDS:
+            raise SceneError("probe", "unknown fluid field", value=name,
+                             hint=did_you_mean(name, PROBE_FIELDS))
+        return self._field(name, self.state_at(points))
+
+    def field_mesh(self, refinement: int = 2):
+        """meshio.Mesh of quads on the cell grid refined ``refinement`` times, with point data
+        p, rho, u (m, 2), T, speed, mach from the interpolation of :meth:`basis_at`."""
+        import meshio
+
+        r = max(int(refinement), 1)
+        xs = np.linspace(self.lower[0], self.upper[0], self.nx * r + 1)
+        ys = np.linspace(self.lower[1], self.upper[1], self.ny * r + 1)
+        gx, gy = np.meshgrid(xs, ys, indexing="xy")
+        pts = np.stack([gx.ravel(), gy.ravel()], axis=1)
+        y = self.state_at(pts)
+        n = xs.size
+        i, j = np.meshgrid(np.arange(n - 1), np.arange(ys.size - 1), indexing="xy")
+        a = (i + n * j).ravel()
+        cells = np.stack([a, a + 1, a + 1 + n, a + n], axis=1)
+        data = {f: self._field(f, y) for f in ("p", "rho", "u", "T", "speed", "mach")}
+        return meshio.Mesh(pts, [("quad", cells)], point_data=data)
+
+    def cell_conservative(self) -> np.ndarray:
+        """U = (ρ, ρu, ρv, ρE) (n, 4) of the cells at the current state (a copy)."""
+        return self._conservative(self.block.q[0]).copy()
+
+    # -- checkpoint -----------------------------------------------------------------------------
+
+    def state_dict(self) -> dict:
+        return {"Y": self.block.q[0].copy(), "Ydot": self.block.q[1].copy(),
+                "source_rate": self._source.copy(), "side_rate": self._side_rate.copy(),
+                "side_reported": self._reported.copy()}
+
+    def load_state_dict(self, state: dict) -> None:
+        pairs = [("Y", self.block.q[0]), ("Ydot", self.block.q[1]),
+                 ("source_rate", self._source), ("side_rate", self._side_rate),
+                 ("side_reported", self._reported)]
+        for key, arr in pairs:
+            if key not in state:
+                raise SceneError("checkpoint", f"fluid state lacks {key!r}",
+                                 hint="the checkpoint was written by another scene")
+            value = np.asarray(state[key])
+            if value.shape != arr.shape:
+                raise SceneError("checkpoint", f"fluid {key} has shape {value.shape}, "
+                                               f"expected {arr.shape}",
+                                 hint="restart with the cells that wrote it")
+            np.copyto(arr, value)
+        self._target_dt = None

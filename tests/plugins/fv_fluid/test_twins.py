@@ -1,0 +1,167 @@
+"""Every numba kernel of the FV fluid agrees with its plain-numpy twin (reference.py)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from blastfsi.plugins.fv_fluid import kernels as K
+from blastfsi.plugins.fv_fluid import reference as R
+
+GAMMA, GAS_R = 1.4, 287.05      # air (SCENES.md)
+# Round-off: every kernel and twin evaluate the same formulas in a different order, so results
+# agree to a few ulps of the largest term (p ~ 1e5–1e7 Pa, ρu² of the same size).
+RTOL = 1e-12
+
+
+def _states(rng, n, spread=1.0):
+    """Admissible W = (ρ, u, v, p) (n, 4): densities and pressures over a decade or more."""
+    w = np.empty((n, 4))
+    w[:, 0] = 1.2 * np.exp(spread * rng.normal(size=n))
+    w[:, 1:3] = 300.0 * rng.normal(size=(n, 2))
+    w[:, 3] = 1e5 * np.exp(spread * rng.normal(size=n))
+    return w
+
+
+def _conservative(w):
+    u = np.empty_like(w)
+    u[:, 0] = w[:, 0]
+    u[:, 1:3] = w[:, :1] * w[:, 1:3]
+    u[:, 3] = w[:, 3] / (GAMMA - 1) + 0.5 * w[:, 0] * np.sum(w[:, 1:3] ** 2, axis=1)
+    return u
+
+
+def _pair(kernel, twin, *args, outs):
+    a = [np.zeros_like(o) for o in outs]
+    b = [np.zeros_like(o) for o in outs]
+    ra = getattr(K, kernel)(*args, *a)
+    rb = getattr(R, twin or kernel)(*args, *b)
+    return a, b, ra, rb
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_state_conversions(seed):
+    rng = np.random.default_rng(seed)
+    u = _conservative(_states(rng, 30))
+    (a,), (b,), _, _ = _pair("primitive_into", None, u, GAMMA, outs=[u])
+    np.testing.assert_allclose(a, b, rtol=RTOL, atol=0)
+    (ya,), (yb,), _, _ = _pair("y_from_conservative_into", None, u, GAS_R, GAMMA, outs=[u])
+    np.testing.assert_allclose(ya, yb, rtol=RTOL, atol=0)
+    (ua,), (ub,), _, _ = _pair("conservative_from_y_into", None, ya, GAS_R, GAMMA, outs=[u])
+    np.testing.assert_allclose(ua, ub, rtol=RTOL, atol=0)
+    np.testing.assert_allclose(ua, u, rtol=1e-11, atol=0)    # the round trip, a few ulps
+
+
+@pytest.mark.parametrize("kind", [K.LIM_MINMOD, K.LIM_VAN_LEER, K.LIM_MC])
+@pytest.mark.parametrize("bc", [(0, 0, 0, 0), (1, 2, 0, 3), (0, 1, 1, 0)])
+def test_slopes(kind, bc):
+    rng = np.random.default_rng(kind + 7 * sum(bc))
+    nx, ny = 5, 4
+    w = _states(rng, nx * ny)
+    bc = np.array(bc, dtype=np.int64)
+    (a1, a2), (b1, b2), _, _ = _pair("limited_slopes_into", None, w, nx, ny, bc, kind,
+                                     outs=[w, w])
+    np.testing.assert_allclose(a1, b1, rtol=RTOL, atol=1e-12)
+    np.testing.assert_allclose(a2, b2, rtol=RTOL, atol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_hllc_flux(seed):
+    rng = np.random.default_rng(seed)
+    left, right = _states(rng, 20, spread=2.0), _states(rng, 20, spread=2.0)
+    left[:, 1] *= rng.choice([0.1, 1.0, 10.0], size=20)   # sub- and supersonic, both signs
+    twin = R.hllc_flux(*left.T, *right.T, GAMMA)
+    for k in range(20):
+        f = np.array(K.hllc_flux(*left[k], *right[k], GAMMA))
+        scale = np.abs(twin[k]).max()
+        np.testing.assert_allclose(f, twin[k], rtol=0, atol=RTOL * scale * 10)
+
+
+@pytest.mark.parametrize("bc", [(0, 0, 0, 0), (1, 2, 3, 0), (2, 1, 0, 1)])
+def test_face_fluxes_update_and_side_rates(bc):
+    rng = np.random.default_rng(sum(bc))
+    nx, ny = 6, 5
+    w = _states(rng, nx * ny)
+    bc = np.array(bc, dtype=np.int64)
+    ext = _states(rng, 4)
+    sx, sy = np.empty_like(w), np.empty_like(w)
+    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, sx, sy)
+    flag = (rng.random(nx * ny) < 0.3).astype(np.int8)     # some cells on the fallback
+    fx = np.empty(((nx + 1) * ny, 4))
+    fy = np.empty((nx * (ny + 1), 4))
+    (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, w, sx, sy, flag, nx, ny, GAMMA,
+                                     bc, ext, outs=[fx, fy])
+    scale = max(np.abs(bx).max(), np.abs(by).max())
+    np.testing.assert_allclose(ax, bx, rtol=0, atol=RTOL * scale * 10)
+    np.testing.assert_allclose(ay, by, rtol=0, atol=RTOL * scale * 10)
+    u = _conservative(w)
+    (ua,), (ub,), _, _ = _pair("flux_update_into", None, u, ax, ay, nx, ny, 1e-6, 2e-6,
+                               outs=[u])
+    np.testing.assert_allclose(ua, ub, rtol=RTOL, atol=RTOL * scale * 1e-6)
+    (ra,), (rb,), _, _ = _pair("side_rates_into", None, ax, ay, nx, ny, 0.01, 0.02,
+                               outs=[np.empty((4, 4))])
+    np.testing.assert_allclose(ra, rb, rtol=RTOL, atol=RTOL * scale)
+
+
+def test_flag_bad_cells():
+    rng = np.random.default_rng(5)
+    u = _conservative(_states(rng, 12))
+    u[2, 0] = -1.0                        # negative density
+    u[5, 3] = 0.1 * 0.5 * (u[5, 1] ** 2 + u[5, 2] ** 2) / u[5, 0]   # negative internal energy
+    u[7, 3] = np.nan
+    fa = np.zeros(12, dtype=np.int8)
+    fa[5] = 1                             # already flagged: not counted again
+    fb = fa.copy()
+    assert K.flag_bad_cells(u, GAMMA, fa) == R.flag_bad_cells(u, GAMMA, fb) == 2
+    np.testing.assert_array_equal(fa, fb)
+    assert set(np.flatnonzero(fa)) == {2, 5, 7}
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_secant_mass(seed):
+    rng = np.random.default_rng(seed)
+    wa, wb = _states(rng, 10), _states(rng, 10)
+    ya = np.column_stack([wa[:, 3], wa[:, 1:3], wa[:, 3] / (wa[:, 0] * GAS_R)])
+    yb = np.column_stack([wb[:, 3], wb[:, 1:3], wb[:, 3] / (wb[:, 0] * GAS_R)])
+    out = np.empty((10, 4, 4))
+    (a,), (b,), _, _ = _pair("secant_mass_into", None, ya, yb, GAS_R, GAMMA, 2e-4,
+                             outs=[out])
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=0)    # the twin divides by each leg
+    # the defining property: M (Y_b − Y_a) = V (U(Y_b) − U(Y_a))
+    ua, ub = np.empty((10, 4)), np.empty((10, 4))
+    K.conservative_from_y_into(ya, GAS_R, GAMMA, ua)
+    K.conservative_from_y_into(yb, GAS_R, GAMMA, ub)
+    lhs = np.einsum("ckl,cl->ck", a, yb - ya)
+    np.testing.assert_allclose(lhs, 2e-4 * (ub - ua), rtol=1e-11,
+                               atol=1e-11 * 2e-4 * np.abs(ub - ua).max())
+
+
+def test_signal_rate_and_first_bad_cell():
+    rng = np.random.default_rng(9)
+    w = _states(rng, 15)
+    assert K.max_signal_rate(w, GAMMA, 0.01, 0.02) == pytest.approx(
+        R.max_signal_rate(w, GAMMA, 0.01, 0.02), rel=RTOL)
+    y = np.abs(rng.normal(size=(8, 4))) + 1.0
+    assert K.first_bad_cell(y) == R.first_bad_cell(y) == (-1, 0)
+    for c, k, v, code in ((3, 0, -1.0, 2), (1, 3, 0.0, 3), (2, 1, np.inf, 1)):
+        bad = y.copy()
+        bad[c, k] = v
+        assert K.first_bad_cell(bad) == R.first_bad_cell(bad) == (c, code)
+
+
+@pytest.mark.parametrize("nx,ny", [(5, 4), (1, 3), (2, 1)])
+def test_dual_basis(nx, ny):
+    rng = np.random.default_rng(nx * 10 + ny)
+    lower, upper = np.array([0.1, -0.2]), np.array([0.6, 0.4])
+    dx, dy = (upper - lower) / [nx, ny]
+    pts = lower + (upper - lower) * rng.uniform(-0.1, 1.1, size=(40, 2))
+    pts[:4] = [lower, upper, [lower[0], upper[1]], [upper[0], lower[1]]]   # the corners
+    m = len(pts)
+    outs = [np.empty((m, 4), np.int64), np.empty((m, 4)), np.empty((m, 4, 2)),
+            np.empty(m, bool)]
+    a, b, _, _ = _pair("dual_basis_into", None, pts, lower, upper, dx, dy, nx, ny, outs=outs)
+    for x, y in zip(a, b):
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-13)
