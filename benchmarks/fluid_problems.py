@@ -348,13 +348,16 @@ def explosion(n: int, *, reference_cells: int = 6000, quarter: bool = True, **kw
 # ------------------------------------------------------------------------ blast robustness
 
 def blast_config(ratio: float, n: int, *, degree: int = 2,
-                 stabilization: Stabilization | None = None, cfl: float = 0.5):
+                 stabilization: Stabilization | None = None, cfl: float = 0.5,
+                 temperature_ratio: float = 10.0):
     """A disc (r = 0.2, at the centre of [0, 1]²... quarter with slip symmetry axes) at
-    ``ratio`` × the ambient pressure, same temperature ratio 10 (hot gas), outflow outside."""
+    ``ratio`` × the ambient pressure and ``temperature_ratio`` × its temperature (hot gas),
+    outflow outside."""
     return IGAFluidConfig(
         lower=(0.0, 0.0), upper=(1.0, 1.0), elements=(n, n), degree=degree, gas=GAS,
         ambient=GasState(p=1.0, T=1.0),
-        regions=(Region(shape="disc", center=(0.0, 0.0), radius=0.2, p=float(ratio), T=10.0),),
+        regions=(Region(shape="disc", center=(0.0, 0.0), radius=0.2, p=float(ratio),
+                        T=float(temperature_ratio)),),
         boundaries=Boundaries(left="slip", bottom="slip", right="outflow", top="outflow"),
         stabilization=stabilization or Stabilization(), cfl=cfl)
 
@@ -364,7 +367,7 @@ def blast(ratio: float, n: int, t_end: float | None = None, **kw) -> FluidRun:
     the same pressure jump unless given); errors: min p, min T over the final control points."""
     run_kw = {k: kw.pop(k) for k in RUN_KEYS if k in kw}
     if t_end is None:
-        inner = ExactState(ratio / 10.0, 0.0, float(ratio))
+        inner = ExactState(ratio / kw.get("temperature_ratio", 10.0), 0.0, float(ratio))
         sol = RiemannSolution.solve(inner, ExactState(1.0, 0.0, 1.0), GAMMA)
         t_end = 0.5 / sol.wave_speeds()["right_outer"]
     out = run(blast_config(ratio, n, **kw), t_end, **run_kw)

@@ -9,8 +9,9 @@ its faces (conservative, positive under ``cfl`` ≤ 1/2). Sides: slip, outflow, 
 Gas: any registered ``gas`` model that is a calorically perfect ideal gas.
 
 How the explicit update fits the generalized-α integrator and the couplings: :mod:`.model`.
-Interpolation for transfers and probes: bilinear between cell centres. The strong coupling works
-with ``subtract_fluid = false``; with the subtraction it is refused (no pointwise residual).
+Interpolation for transfers and probes: bilinear between cell centres. The strong coupling's
+subtraction of the fictitious fluid takes each covered cell's residual in proportion to the
+volume of the body's points in it (:meth:`.model.FVFluid.point_residual_into`).
 
 A fluid-only run from Python::
 

@@ -137,6 +137,7 @@ class FVFluid(BackgroundSolver):
         self._source = np.zeros((n, 4))        # s_n [per cell: kg/s, N, N, W per unit thickness]
         self._target_dt: float | None = None
         self._mass = np.zeros((n, 4, 4))
+        self._own_residual = np.zeros((n, 4))   # this pass's residual before any coupling
         self._tangent = Tangent(by_order=[None, self._mass])
         self._work = K.empty_work(n, self.nx, self.ny)
         self._step_rates = np.zeros((4, 4))    # the step's mean boundary rates per side
@@ -196,6 +197,7 @@ class FVFluid(BackgroundSolver):
         np.subtract(self._u_now, self._u_target, out=res)
         res *= (a.alpha_m / a.gamma) * self.volume / dt
         res += self._c_source * self._source
+        np.copyto(self._own_residual, res)
         K.secant_mass_into(y, self._y_target, self.gas_r, self.gamma, self.volume, self._mass)
         return self._tangent
 
@@ -235,10 +237,20 @@ class FVFluid(BackgroundSolver):
         return idx, val, (grad if gradients else None), inside
 
     def point_residual_into(self, points, weights, out_residual, out_mass) -> None:
-        raise SceneError("coupling.subtract_fluid", "the finite-volume background has no "
-                         "pointwise Galerkin residual to subtract under a body",
-                         hint="use coupling.subtract_fluid = false (the fictitious fluid under "
-                              "the body is kept), or the penalty / damaged_penalty coupling")
+        """The cells' residual restricted to weighted points: a finite-volume residual is a
+        Galerkin residual with each cell's indicator as test function and a piecewise-constant
+        density R_c/V, so its integral over the points is Σ_P w_P R_c(P)/V (likewise the mass),
+        c(P) the cell holding P. Uses the last :meth:`residual_into` of this pass (the strong
+        coupling calls it after that). Points outside the domain add nothing."""
+        pts = np.asarray(points, float).reshape(-1, 2)
+        w = np.asarray(weights, float)
+        i = np.floor((pts[:, 0] - self.lower[0]) / self.dx).astype(np.int64)
+        j = np.floor((pts[:, 1] - self.lower[1]) / self.dy).astype(np.int64)
+        inside = np.all((pts >= self.lower) & (pts <= self.upper), axis=1)
+        cell = np.clip(i, 0, self.nx - 1) + self.nx * np.clip(j, 0, self.ny - 1)
+        share = np.bincount(cell[inside], weights=w[inside], minlength=self.n_ctrl) / self.volume
+        out_residual += share[:, None] * self._own_residual
+        out_mass += share[:, None, None] * self._mass
 
     def stable_dt(self) -> DtLimit:
         K.primitive_into(self._conservative(self.block.q[0]), self.gamma, self._work["w"])
