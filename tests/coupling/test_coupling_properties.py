@@ -1,21 +1,27 @@
-"""Consistency of every coupling over random fluid states and random solid positions.
+"""Consistency of every coupling over random fluid states and random solid positions, on every
+background (the IGA fluid and the finite-volume fluid on the same box).
 
 Each check isolates the coupling's contribution ΔR to the fluid residual by subtracting the
 fluid-only residual of the same state; outflow sides keep every row free (slip walls zero the
 normal-velocity rows, by design), so sums are exact.
 """
 
+import attrs
 import hypothesis.strategies as st
 import numpy as np
 import pytest
 from hypothesis import given, settings
 
+from blastfsi.core.scene import ComponentSpec
 from blastfsi.core.simulation import Simulation
+from blastfsi.plugins.fv_fluid.config import Boundaries as FVBoundaries
+from blastfsi.plugins.fv_fluid.config import FVFluidConfig
 
 from .scenes import plate_scene
 
 OUTFLOW = {"boundaries": {"left": "outflow", "right": "outflow", "bottom": "outflow",
                           "top": "outflow"}}
+BACKGROUNDS = ["iga_fluid", "fv_fluid"]
 COUPLINGS = [{"type": "strong", "subtract_fluid": False}, {"type": "penalty"},
              {"type": "penalty", "beta": 7.5, "implicit_drag": False}]
 
@@ -30,10 +36,22 @@ def states(draw):
     return x0, y0, seed, uniform
 
 
-def evaluate(coupling, state, deform=True):
+def on_background(scene, background: str):
+    """The scene with its IGA background replaced by ``background`` on the same box and sides
+    (the finite-volume fluid: one cell per element)."""
+    if background == "iga_fluid":
+        return scene
+    cfg = scene.background.config
+    fv = FVFluidConfig(lower=cfg.lower, upper=cfg.upper, cells=cfg.elements,
+                       boundaries=FVBoundaries(**cfg.boundaries.sides()))
+    return attrs.evolve(scene, background=ComponentSpec(background, fv))
+
+
+def evaluate(coupling, state, deform=True, background="iga_fluid"):
     x0, y0, seed, uniform = state
-    sim = Simulation(plate_scene(coupling, lower=(x0, y0), upper=(x0 + 0.01, y0 + 0.006),
-                                 fluid_extra=OUTFLOW), write=False)
+    scene = plate_scene(coupling, lower=(x0, y0), upper=(x0 + 0.01, y0 + 0.006),
+                        fluid_extra=OUTFLOW)
+    sim = Simulation(on_background(scene, background), write=False)
     rng = np.random.default_rng(seed)
     fluid, solid, system = sim.background, sim.solids["plate"], sim.system
     dt = 5e-8
@@ -69,9 +87,10 @@ def evaluate(coupling, state, deform=True):
 
 @settings(max_examples=12, deadline=None)
 @given(states())
+@pytest.mark.parametrize("background", BACKGROUNDS)
 @pytest.mark.parametrize("coupling", COUPLINGS, ids=lambda c: "-".join(map(str, c.values())))
-def test_exchanged_momentum_is_conserved(coupling, state):
-    sim, delta, vs, _ = evaluate(coupling, state)
+def test_exchanged_momentum_is_conserved(coupling, background, state):
+    sim, delta, vs, _ = evaluate(coupling, state, background=background)
     force = sim.system.fsi_force[0]  # penalty: force on the solid; strong: r = m a − F
     mom = list(sim.background.momentum_rows)
     # Round-off scale: the forces, and for the penalty C V |v| (v^f − v^s cancels digits).
@@ -87,9 +106,11 @@ def test_exchanged_momentum_is_conserved(coupling, state):
 
 @settings(max_examples=12, deadline=None)
 @given(states())
+@pytest.mark.parametrize("background", BACKGROUNDS)
 @pytest.mark.parametrize("coupling", COUPLINGS[1:], ids=["penalty", "penalty-explicit"])
-def test_penalty_power_is_never_positive_and_uniform_motion_feels_nothing(coupling, state):
-    sim, delta, vs, uniform = evaluate(coupling, state)
+def test_penalty_power_is_never_positive_and_uniform_motion_feels_nothing(coupling, background,
+                                                                           state):
+    sim, delta, vs, uniform = evaluate(coupling, state, background=background)
     fluid = sim.background
     force = sim.system.fsi_force[0]
     v_fluid = fluid.block.qa[0][:, list(fluid.velocity_components)]
@@ -108,10 +129,11 @@ def test_penalty_power_is_never_positive_and_uniform_motion_feels_nothing(coupli
 
 @settings(max_examples=12, deadline=None)
 @given(states())
-def test_strong_uniform_motion_exchanges_nothing(state):
+@pytest.mark.parametrize("background", BACKGROUNDS)
+def test_strong_uniform_motion_exchanges_nothing(background, state):
     x0, y0, seed, _ = state
     sim, delta, vs, _ = evaluate({"type": "strong", "subtract_fluid": True},
-                                 (x0, y0, seed, True), deform=False)
+                                 (x0, y0, seed, True), deform=False, background=background)
     # Undeformed, unaccelerated solid in a uniform flow: r = m a − F = 0, and the fictitious
     # fluid's Galerkin terms of a uniform state vanish, so the fluid residual is unchanged.
     assert np.abs(sim.system.fsi_force[0]).max() == 0.0
