@@ -78,13 +78,35 @@ def sod(n: int, riemann_solver: str = "roe") -> dict:
     claw.run()
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    rho_num = claw.solution.state.q[0, :]
-    ref, _, _ = RiemannSolution.solve(SOD_LEFT, SOD_RIGHT, GAMMA).cell_averages(edges, SOD_T,
-                                                                                 SOD_X0)
     steps = int(solver.status["numsteps"])
     return {"code": f"PyClaw classic {riemann_solver.upper()}+MC", "problem": "sod", "n": n,
-            "dofs": n, "l1_rho": float(np.mean(np.abs(rho_num - ref))), "wall_s": wall,
+            "dofs": n, "l1_rho": sod_cell_error(claw.solution.state.q[0, :]), "wall_s": wall,
             "cpu_s": cpu, "steps": steps, "updates_per_s": n * steps / wall}
+
+
+def sod_cell_error(rho_cells: np.ndarray) -> float:
+    """L¹ error of n density cell averages on [0, 1] against the exact cell averages at t."""
+    edges = np.linspace(0.0, 1.0, rho_cells.size + 1)
+    ref, _, _ = RiemannSolution.solve(SOD_LEFT, SOD_RIGHT, GAMMA).cell_averages(edges, SOD_T,
+                                                                                 SOD_X0)
+    return float(np.mean(np.abs(rho_cells - ref)))
+
+
+def explosion_cell_errors(xc, yc, rho_num, reference_cells: int = 4000) -> tuple[float, float]:
+    """(L¹ density error against the radial reference at the cell centres, symmetry error
+    between the x-axis and the diagonal) of an n × n quarter grid, arrays indexed [i, j]."""
+    n = rho_num.shape[0]
+    ref = toro_cylindrical_explosion(reference_cells)
+    pts = np.stack([xc.ravel(), yc.ravel()], axis=1)
+    rho_ref = ref.at(pts)["rho"].reshape(rho_num.shape)
+    # symmetry: density along the x-axis (first row of cells) against the diagonal cells,
+    # both interpolated to the same radii r = (i + ½)h·√2 along the diagonal
+    diag = np.array([rho_num[i, i] for i in range(n)])
+    r_diag = np.hypot(xc[np.arange(n), np.arange(n)], yc[np.arange(n), np.arange(n)])
+    axis_at = np.interp(r_diag, xc[:, 0], rho_num[:, 0])
+    keep = r_diag <= xc[-1, 0]
+    return (float(np.mean(np.abs(rho_num - rho_ref))),
+            float(np.mean(np.abs(diag[keep] - axis_at[keep]))))
 
 
 def explosion(n: int, riemann_solver: str = "roe", reference_cells: int = 4000) -> dict:
@@ -129,18 +151,8 @@ def explosion(n: int, riemann_solver: str = "roe", reference_cells: int = 4000) 
     claw.run()
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    rho_num = claw.solution.state.q[0, ...]
-    ref = toro_cylindrical_explosion(reference_cells)
-    pts = np.stack([xc.ravel(), yc.ravel()], axis=1)
-    rho_ref = ref.at(pts)["rho"].reshape(rho_num.shape)
+    l1, sym = explosion_cell_errors(xc, yc, claw.solution.state.q[0, ...], reference_cells)
     steps = int(solver.status["numsteps"])
-    # symmetry: density along the x-axis (first row of cells) against the diagonal cells,
-    # both interpolated to the same radii r = (i + ½)h·√2 along the diagonal
-    diag = np.array([rho_num[i, i] for i in range(n)])
-    r_diag = np.hypot(xc[np.arange(n), np.arange(n)], yc[np.arange(n), np.arange(n)])
-    axis_at = np.interp(r_diag, xc[:, 0], rho_num[:, 0])
-    keep = r_diag <= xc[-1, 0]
     return {"code": f"PyClaw classic {riemann_solver.upper()}+MC", "problem": "explosion",
-            "n": n, "dofs": n * n, "l1_rho": float(np.mean(np.abs(rho_num - rho_ref))),
-            "symmetry_l1": float(np.mean(np.abs(diag[keep] - axis_at[keep]))), "wall_s": wall,
+            "n": n, "dofs": n * n, "l1_rho": l1, "symmetry_l1": sym, "wall_s": wall,
             "cpu_s": cpu, "steps": steps, "updates_per_s": n * n * steps / wall}

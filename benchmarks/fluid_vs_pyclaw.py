@@ -1,4 +1,5 @@
-"""blastfsi's IGA fluid against PyClaw (classic Clawpack) in the same run: L¹ error vs wall time.
+"""blastfsi's IGA and FV fluids against PyClaw (classic Clawpack) in the same run: L¹ error vs
+wall time.
 
 Problems: Sod (t = 0.2; ours on a strip of 2 elements with slip walls, PyClaw 1D) and Toro's
 cylindrical explosion (t = 0.25, quarter [0, 1]² with walls on the axes, both codes), errors
@@ -12,7 +13,11 @@ step) — the error ratio at equal wall time (our error over PyClaw's, PyClaw's 
 interpolated log-log at our wall time), and a cProfile of one of our runs.
 
 Ours runs with the solver's defaults on 1 and on 2 numba threads, and with the scalar τ (the
-speed option) on 2 threads; PyClaw is serial. The runs of one problem go in round-robin order
+speed option) on 2 threads; PyClaw is serial. The finite-volume fluid (``fv_fluid``, 1 thread,
+one corrector pass, CFL 0.5 and 0.9 of its unsplit sum; Sod on a strip of one cell between
+slip walls) is measured like PyClaw: L¹ of its density cell averages against exact cell
+averages (Sod) or the reference at the cell centres (explosion), throughput in cell updates per
+second per thread (two stages per step counted as one update, as PyClaw's one). The runs of one problem go in round-robin order
 (ours, PyClaw, ours, …) so that both codes see the same background load; the load average
 before and after is written down.
 
@@ -51,6 +56,29 @@ MARKER = "<!-- reading: kept when the script rewrites the tables above -->"
 
 # our variants: label, stabilization keywords, numba threads
 VARIANTS = (("defaults", {}, 1), ("defaults", {}, 2), ("scalar τ", {"tau": "scalar"}, 2))
+#: finite-volume variants: label, FVFluidConfig keywords (1 thread)
+FV_VARIANTS = (("CFL 0.5", {"cfl": 0.5}), ("CFL 0.9", {"cfl": 0.9}))
+
+
+def _fv(problem: str, n: int, variant: tuple) -> dict:
+    import numba
+
+    label, options = variant
+    numba.set_num_threads(1)
+    kw = {"solver": "fv", "passes": 1, "fv_options": options}
+    run = fp.sod(n, ny=1, **kw) if problem == "sod" else fp.explosion(n, **kw)
+    rho = run.fluid.cell_conservative()[:, 0]
+    if problem == "sod":
+        l1, sym = pc.sod_cell_error(rho), None
+    else:
+        c = run.fluid.control_points
+        grid = (n, n)                      # cells i + n j → arrays [i, j]
+        l1, sym = pc.explosion_cell_errors(c[:, 0].reshape(grid).T, c[:, 1].reshape(grid).T,
+                                           rho.reshape(grid).T)
+    return {"code": f"blastfsi FV MUSCL–HLLC ({label}, 1 thr.)", "problem": problem, "n": n,
+            "dofs": run.n_ctrl, "l1_rho": l1, "wall_s": run.wall_s, "steps": run.steps,
+            "updates_per_s": run.n_ctrl * run.steps / run.wall_s, "symmetry_l1": sym,
+            "cpu_s": run.cpu_s}
 
 
 def _ours(problem: str, n: int, variant: tuple) -> dict:
@@ -129,18 +157,19 @@ def _ratio_table(problem: str, ratios: dict, clock: str = "wall") -> str:
     return head + "\n" + "\n".join(body)
 
 
-def _interleaved(problem: str, ours_n, theirs_n) -> tuple[list[dict], list[dict]]:
+def _interleaved(problem: str, ours_n, theirs_n, fv_n=()) -> tuple[list[dict], list[dict]]:
     """Run our variants and PyClaw's resolutions in round-robin order (same load for both)."""
     import numba
 
     runner = pc.sod if problem == "sod" else pc.explosion
     # variants that need more threads than numba has here (NUMBA_NUM_THREADS) are left out
     variants = [v for v in VARIANTS if v[2] <= numba.config.NUMBA_NUM_THREADS]
-    ours_jobs = [(n, v) for n in ours_n for v in variants]
+    ours_jobs = [(_ours, n, v) for n in ours_n for v in variants]
+    ours_jobs += [(_fv, n, v) for n in fv_n for v in FV_VARIANTS]
     ours, theirs = [], []
     for job, n_theirs in itertools.zip_longest(ours_jobs, theirs_n):
         if job is not None:
-            ours.append(_ours(problem, *job))
+            ours.append(job[0](problem, *job[1:]))
         if n_theirs is not None:
             theirs.append(runner(n_theirs))
     return ours, theirs
@@ -152,21 +181,24 @@ def main(argv=None) -> str:
     ap.add_argument("--no-write", action="store_true", help="print, do not write the doc")
     args = ap.parse_args(argv)
     if args.quick:
-        res = {"sod": ((25, 50), (50, 100)), "explosion": ((10, 20), (25, 50))}
+        res = {"sod": ((25, 50), (50, 100), (50, 100)),
+               "explosion": ((10, 20), (25, 50), (25, 50))}
     else:
-        res = {"sod": ((50, 100, 200, 400), (100, 400, 1600, 3200, 6400, 12800)),
-               "explosion": ((25, 50, 100), (25, 50, 100, 200, 400))}
+        res = {"sod": ((50, 100, 200, 400), (100, 400, 1600, 3200, 6400, 12800),
+                       (100, 200, 400, 800, 1600, 3200)),
+               "explosion": ((25, 50, 100), (25, 50, 100, 200, 400), (25, 50, 100, 200))}
     t_start = time.perf_counter()
     # warm-up: compile numba kernels and build the cached radial reference outside timings
     w0 = time.perf_counter()
     fp.sod(10)
     fp.explosion(4)
+    fp.sod(10, ny=1, solver="fv", passes=1)
     warm = time.perf_counter() - w0
     rows, ratios = [], {}
     load0 = os.getloadavg()
     for problem in ("sod", "explosion"):
-        ours_n, theirs_n = res[problem]
-        ours, theirs = _interleaved(problem, ours_n, theirs_n)
+        ours_n, theirs_n, fv_n = res[problem]
+        ours, theirs = _interleaved(problem, ours_n, theirs_n, fv_n)
         rows += ours + theirs
         codes = dict.fromkeys(r["code"] for r in ours)
         for key in ("wall_s", "cpu_s"):
@@ -189,7 +221,7 @@ def main(argv=None) -> str:
         claw_version = clawpack.__version__
     except Exception:  # pragma: no cover
         claw_version = "?"
-    text = f"""# blastfsi IGA fluid vs PyClaw
+    text = f"""# blastfsi IGA and FV fluids vs PyClaw
 
 Command: `{cmd}` (total {total:.0f} s, numba warm-up {warm:.1f} s excluded from the timings).
 Tree: `{rev}`; our stabilization (the solver's defaults at the time): `{Stabilization()}`.
@@ -210,6 +242,14 @@ against exact cell averages). Resolution: elements per unit length (ours), cells
 "Unknown points": control points (ours, (n + 2)·(n_y + 2)) or cells. Throughput: ours in
 control-point updates per second per corrector pass (n_ctrl · steps · 3 / wall), PyClaw in cell
 updates per second (n_cells · steps / wall).
+
+The FV fluid (`fv_fluid`): MUSCL in (ρ, u, v, p) with MC, HLLC, SSP-RK2, unsplit, one
+generalized-α pass (exact for it), 1 numba thread, CFL 0.5 or 0.9 of Δt Σ_d (|u_d| + c)/Δx_d
+(≈ 0.25 or 0.45 per direction in 2D, PyClaw's measure); Sod on [0, 1] × one cell between slip
+walls (a 1-D strip: its CFL counts x only). Its errors are measured as PyClaw's (cell averages
+against exact cell averages for Sod, cell centres against the reference for the explosion), its
+throughput in cell updates per second per thread (n_cells · steps / wall; a step is two
+flux sweeps).
 
 ## Error and cost
 

@@ -13,7 +13,8 @@ scipy's solve_ivp integrates that reference to 1e-10. Each coupling runs at thre
 (fluid h = 5, 2.5, 1.25 mm; solid h_s = h/2); the table gives the slab's centre-of-mass velocity
 error (max over t ≤ T) and the observed rate. Writes docs/verification/free_piston.md.
 
-Run: ``python benchmarks/free_piston.py [--levels 3]``.
+Run: ``python benchmarks/free_piston.py [--levels 3] [--background fv_fluid]``; the finite-volume
+background (one cell per IGA element) writes its table into docs/verification/fv_fluid.md.
 """
 
 from __future__ import annotations
@@ -51,15 +52,16 @@ def reference(times):
     return sol.y[0]
 
 
-def scene(coupling: str, level: int) -> Scene:
+def scene(coupling: str, level: int, background: str = "iga_fluid") -> Scene:
     h = 0.005 / 2**level
     height = 4 * h * 2  # a strip of a few elements: 1D-like, with slip walls on all sides
     hs = h / 2
     dt = 0.4 * hs / np.sqrt(E_S / RHO_S)
+    grid = "elements" if background == "iga_fluid" else "cells"
     return Scene.from_dict({
         "name": f"piston_{coupling}_{level}",
-        "background": {"type": "iga_fluid", "lower": [0.0, 0.0], "upper": [LENGTH, height],
-                       "elements": [int(round(LENGTH / h)), int(round(height / h))],
+        "background": {"type": background, "lower": [0.0, 0.0], "upper": [LENGTH, height],
+                       grid: [int(round(LENGTH / h)), int(round(height / h))],
                        "ambient": {"p": PA, "T": T0},
                        "regions": [{"shape": "rectangle", "lower": [0.0, 0.0],
                                     "upper": [X0 + THICK / 2, height], "p": P0, "T": T0}],
@@ -76,8 +78,8 @@ def scene(coupling: str, level: int) -> Scene:
         "output": {"fields": False}})
 
 
-def run(coupling: str, level: int):
-    sim = Simulation(scene(coupling, level), write=False)
+def run(coupling: str, level: int, background: str = "iga_fluid"):
+    sim = Simulation(scene(coupling, level, background), write=False)
     times, speeds = [0.0], [0.0]
     start = time.perf_counter()
     while not sim.done():
@@ -95,6 +97,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--levels", type=int, default=3)
     ap.add_argument("--couplings", default="strong,penalty,damaged_penalty")
+    ap.add_argument("--background", default="iga_fluid", choices=("iga_fluid", "fv_fluid"))
     args = ap.parse_args()
     u_end = reference(np.array([0.0, END]))[-1]
     rows = []
@@ -103,23 +106,34 @@ def main():
             continue  # no damage model on the slab: identical to the penalty
         errors = []
         for level in range(args.levels):
-            err, wall, steps, u = run(coupling, level)
+            err, wall, steps, u = run(coupling, level, args.background)
             errors.append(err)
             rate = "" if level == 0 else f"{np.log2(errors[-2] / err):.2f}"
             rows.append(f"| {coupling} | {0.005 / 2**level * 1e3:.3g} | {steps} | {u:.3f} | "
                         f"{err:.3e} | {err / u_end:.2%} | {rate} | {wall:.1f} |")
             print(rows[-1], flush=True)
+    table = """| coupling | fluid h [mm] | steps | end speed [m/s] | max error [m/s] | rel. | rate | wall [s] |
+|---|---|---|---|---|---|---|---|
+""" + "\n".join(rows) + "\n"
+    command = (f"python benchmarks/free_piston.py --levels {args.levels}"
+               + ("" if args.background == "iga_fluid" else f" --background {args.background} "
+                  f"--couplings {args.couplings}"))
+    if args.background != "iga_fluid":
+        from fv_fluid_verification import FV_DOC, write_block
+
+        write_block(FV_DOC, "free_piston", f"Command: `{command}`; machine: {platform.machine()}, "
+                    f"Python {platform.python_version()}.\n\n" + table)
+        print(table)
+        return
     text = f"""# Free piston: slab velocity against the closed form
 
-Command: `python benchmarks/free_piston.py --levels {args.levels}`; machine: {platform.machine()},
+Command: `{command}`; machine: {platform.machine()},
 Python {platform.python_version()}. Set-up and reference: the module docstring of
 `benchmarks/free_piston.py` (p0 = 5 bar behind, 1 bar ahead, M = 0.5 kg/m², end {END * 1e3:g} ms).
 The reference slab speed at the end is {u_end:.3f} m/s. The error is the largest difference of the
 slab's centre-of-mass velocity from the reference over the run.
 
-| coupling | fluid h [mm] | steps | end speed [m/s] | max error [m/s] | rel. | rate | wall [s] |
-|---|---|---|---|---|---|---|---|
-""" + "\n".join(rows) + "\n"
+""" + table
     OUT.write_text(text)
     print(text)
 

@@ -27,7 +27,7 @@ from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.fv_fluid.config import Boundaries, FVFluidConfig, GasState
 from blastfsi.plugins.fv_fluid.model import FVFluid
 
-OUT = Path(__file__).resolve().parents[1] / "docs" / "verification" / "fv_fluid.md"
+FV_DOC = Path(__file__).resolve().parents[1] / "docs" / "verification" / "fv_fluid.md"
 FV = {"solver": "fv", "passes": 1}
 
 
@@ -164,7 +164,7 @@ def main():
     body = "\n".join(text) + "\n"
     print(body)
     if not q:
-        write_block(OUT, "verification", body)
+        write_block(FV_DOC, "verification", body)
 
 
 def write_block(path: Path, name: str, body: str) -> None:
