@@ -17,9 +17,9 @@ speed option) on 2 threads; PyClaw is serial. The finite-volume fluid (``fv_flui
 one corrector pass, CFL 0.5 and 0.9 of its unsplit sum; Sod on a strip of one cell between
 slip walls) is measured like PyClaw: L¹ of its density cell averages against exact cell
 averages (Sod) or the reference at the cell centres (explosion), throughput in cell updates per
-second per thread (two stages per step counted as one update, as PyClaw's one). The runs of one problem go in round-robin order
-(ours, PyClaw, ours, …) so that both codes see the same background load; the load average
-before and after is written down.
+second per thread (two stages per step counted as one update, as PyClaw's one). The runs of
+one problem go in round-robin order (ours, PyClaw, ours, …) so that both codes see the same
+background load; the load average before and after is written down.
 
 Run: ``python benchmarks/fluid_vs_pyclaw.py`` (about 5 minutes on 2 cores); ``--quick`` for
 a smoke run; ``--no-write`` to print only.

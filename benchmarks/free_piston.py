@@ -112,9 +112,8 @@ def main():
             rows.append(f"| {coupling} | {0.005 / 2**level * 1e3:.3g} | {steps} | {u:.3f} | "
                         f"{err:.3e} | {err / u_end:.2%} | {rate} | {wall:.1f} |")
             print(rows[-1], flush=True)
-    table = """| coupling | fluid h [mm] | steps | end speed [m/s] | max error [m/s] | rel. | rate | wall [s] |
-|---|---|---|---|---|---|---|---|
-""" + "\n".join(rows) + "\n"
+    table = ("| coupling | fluid h [mm] | steps | end speed [m/s] | max error [m/s] | rel. | rate "
+             "| wall [s] |\n|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n")
     command = (f"python benchmarks/free_piston.py --levels {args.levels}"
                + ("" if args.background == "iga_fluid" else f" --background {args.background} "
                   f"--couplings {args.couplings}"))

@@ -18,9 +18,9 @@ import platform
 import time
 from pathlib import Path
 
+import fluid_problems as fp
 import numpy as np
 
-import fluid_problems as fp
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
@@ -71,8 +71,8 @@ def explosion_table(levels):
 
 
 def reflection_table(machs, nx):
-    rows = ["| Mach | cells | p5 exact | p5 numeric | rel. error | reflected shock x (exact 0.75) |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| Mach | cells | p5 exact | p5 numeric | rel. error | reflected shock x "
+            "(exact 0.75) |", "|---|---|---|---|---|---|"]
     for m in machs:
         e = fp.reflection(m, nx, **FV).errors
         rows.append(f"| {m:g} | {nx} | {e['p5_exact']:.5g} | {e['p5_numeric']:.5g} | "

@@ -1,4 +1,4 @@
-"""Configuration of the finite-volume background (the ``[background]`` table, ``type = "fv_fluid"``).
+"""Configuration of the finite-volume background (``[background]`` with ``type = "fv_fluid"``).
 
 Example (TOML)::
 

@@ -311,7 +311,7 @@ def secant_mass_into(ya, yb, gas_r, gamma, volume, out):
     """
     g1 = gamma - 1.0
     for c in range(ya.shape[0]):
-        pa, ua, va, ta = ya[c, 0], ya[c, 1], ya[c, 2], ya[c, 3]
+        ua, va, ta = ya[c, 1], ya[c, 2], ya[c, 3]       # U is linear in p: p_a drops out
         pb, ub, vb, tb = yb[c, 0], yb[c, 1], yb[c, 2], yb[c, 3]
         inv = 1.0 / (gas_r * ta)
         rho_ba = pb * inv

@@ -254,7 +254,12 @@ class FVFluid(BackgroundSolver):
 
     def stable_dt(self) -> DtLimit:
         K.primitive_into(self._conservative(self.block.q[0]), self.gamma, self._work["w"])
-        rate = K.max_signal_rate(self._work["w"], self.gamma, self.dx, self.dy)
+        # a direction with one cell between two slip walls carries no waves (its two faces
+        # pass the same p*): a 1-D strip is limited by its own direction only
+        walled = [n == 1 and self._bc[2 * k] == self._bc[2 * k + 1] == K.BC_SLIP
+                  for k, n in enumerate((self.nx, self.ny))]
+        rate = K.max_signal_rate(self._work["w"], self.gamma, math.inf if walled[0] else self.dx,
+                                 math.inf if walled[1] else self.dy)
         if not math.isfinite(rate):
             return DtLimit(math.nan, "fluid CFL (non-finite state)")
         if rate <= 0.0:

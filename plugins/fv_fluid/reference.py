@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import BC_INFLOW, BC_FARFIELD, BC_OUTFLOW, BC_SLIP, LIM_MINMOD, LIM_VAN_LEER
+from .kernels import BC_FARFIELD, BC_INFLOW, BC_OUTFLOW, BC_SLIP, LIM_MINMOD, LIM_VAN_LEER
 
 
 def primitive_into(u, gamma, w):
