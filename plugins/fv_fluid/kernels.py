@@ -192,70 +192,52 @@ def _boundary_flux(side, rho, un, ut, p, interior_right, bc, ext, gamma, out, ro
 
 
 @njit(cache=True, nogil=True)
+def _line_fluxes_into(w, s, first_order, n_lines, n_along, line_cell, step, line_face, face_step,
+                      normal, lo_side, hi_side, gamma, bc, ext, out):
+    """HLLC fluxes on the faces of ``n_lines`` lines of cells along one axis: cell k of line l
+    is ``line_cell l + step k``, face k (k = 0..n_along) is ``line_face l + face_step k``;
+    ``normal`` is the column of the normal velocity in W (1 for x, 2 for y)."""
+    t = 3 - normal
+    for line in range(n_lines):
+        for k in range(n_along + 1):
+            f = line_face * line + face_step * k
+            ca = line_cell * line + step * (k - 1)
+            cb = line_cell * line + step * k
+            lo = k > 0 and first_order[ca] != 0
+            hi = k < n_along and first_order[cb] != 0
+            one = 0.0 if (lo or hi) else 0.5
+            rl = unl = utl = pl = rr = unr = utr = pr = 0.0
+            if k > 0:
+                rl = w[ca, 0] + one * s[ca, 0]
+                unl = w[ca, normal] + one * s[ca, normal]
+                utl = w[ca, t] + one * s[ca, t]
+                pl = w[ca, 3] + one * s[ca, 3]
+            if k < n_along:
+                rr = w[cb, 0] - one * s[cb, 0]
+                unr = w[cb, normal] - one * s[cb, normal]
+                utr = w[cb, t] - one * s[cb, t]
+                pr = w[cb, 3] - one * s[cb, 3]
+            if k == 0:
+                _boundary_flux(lo_side, rr, unr, utr, pr, True, bc, ext, gamma, out, f)
+            elif k == n_along:
+                _boundary_flux(hi_side, rl, unl, utl, pl, False, bc, ext, gamma, out, f)
+            else:
+                fm, fn, ft, fe = hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma)
+                out[f, 0] = fm
+                out[f, normal] = fn
+                out[f, t] = ft
+                out[f, 3] = fe
+
+
+@njit(cache=True, nogil=True)
 def face_fluxes_into(w, sx, sy, first_order, nx, ny, gamma, bc, ext, fx, fy):
     """HLLC fluxes on every x-face (fx, ((nx+1) ny, 4)) and y-face (fy, (nx (ny+1), 4)).
 
     Face states are the MUSCL reconstruction W ± s/2 of the two cells, or both cell averages
     where either cell is flagged in ``first_order`` (n,) (the per-cell fallback).
     """
-    for j in range(ny):
-        for i in range(nx + 1):
-            f = i + (nx + 1) * j
-            cl = i - 1 + nx * j
-            cr = i + nx * j
-            lo = i > 0 and first_order[cl] != 0
-            hi = i < nx and first_order[cr] != 0
-            one = 0.0 if (lo or hi) else 0.5
-            rl = ul = vl = pl = rr = ur = vr = pr = 0.0
-            if i > 0:
-                rl = w[cl, 0] + one * sx[cl, 0]
-                ul = w[cl, 1] + one * sx[cl, 1]
-                vl = w[cl, 2] + one * sx[cl, 2]
-                pl = w[cl, 3] + one * sx[cl, 3]
-            if i < nx:
-                rr = w[cr, 0] - one * sx[cr, 0]
-                ur = w[cr, 1] - one * sx[cr, 1]
-                vr = w[cr, 2] - one * sx[cr, 2]
-                pr = w[cr, 3] - one * sx[cr, 3]
-            if i == 0:
-                _boundary_flux(0, rr, ur, vr, pr, True, bc, ext, gamma, fx, f)
-            elif i == nx:
-                _boundary_flux(1, rl, ul, vl, pl, False, bc, ext, gamma, fx, f)
-            else:
-                fm, fn, ft, fe = hllc_flux(rl, ul, vl, pl, rr, ur, vr, pr, gamma)
-                fx[f, 0] = fm
-                fx[f, 1] = fn
-                fx[f, 2] = ft
-                fx[f, 3] = fe
-    for j in range(ny + 1):
-        for i in range(nx):
-            g = i + nx * j
-            cb = i + nx * (j - 1)
-            ct = i + nx * j
-            lo = j > 0 and first_order[cb] != 0
-            hi = j < ny and first_order[ct] != 0
-            one = 0.0 if (lo or hi) else 0.5
-            rl = ul = vl = pl = rr = ur = vr = pr = 0.0
-            if j > 0:
-                rl = w[cb, 0] + one * sy[cb, 0]
-                ul = w[cb, 1] + one * sy[cb, 1]
-                vl = w[cb, 2] + one * sy[cb, 2]
-                pl = w[cb, 3] + one * sy[cb, 3]
-            if j < ny:
-                rr = w[ct, 0] - one * sy[ct, 0]
-                ur = w[ct, 1] - one * sy[ct, 1]
-                vr = w[ct, 2] - one * sy[ct, 2]
-                pr = w[ct, 3] - one * sy[ct, 3]
-            if j == 0:
-                _boundary_flux(2, rr, vr, ur, pr, True, bc, ext, gamma, fy, g)
-            elif j == ny:
-                _boundary_flux(3, rl, vl, ul, pl, False, bc, ext, gamma, fy, g)
-            else:
-                fm, fn, ft, fe = hllc_flux(rl, vl, ul, pl, rr, vr, ur, pr, gamma)
-                fy[g, 0] = fm
-                fy[g, 1] = ft
-                fy[g, 2] = fn
-                fy[g, 3] = fe
+    _line_fluxes_into(w, sx, first_order, ny, nx, nx, 1, nx + 1, 1, 1, 0, 1, gamma, bc, ext, fx)
+    _line_fluxes_into(w, sy, first_order, nx, ny, 1, nx, 1, nx, 2, 2, 3, gamma, bc, ext, fy)
 
 
 @njit(cache=True, nogil=True)
