@@ -32,9 +32,12 @@ def fv_blast_scene(coupling: dict, passes: int = 3):
                         time=attrs.evolve(scene.time, passes=passes))
 
 
-@pytest.fixture(scope="module", params=[{"type": "penalty"},
-                                        {"type": "strong", "subtract_fluid": True}],
-                ids=["penalty", "strong"])
+@pytest.fixture(scope="module", params=[
+    pytest.param({"type": "penalty"}, id="penalty"),
+    # measured 3.8e-11 per step (docs/verification/fv_fluid.md §3); slow to keep the default
+    # run short
+    pytest.param({"type": "strong", "subtract_fluid": True}, id="strong",
+                 marks=pytest.mark.slow)])
 def history(request):
     sim = Simulation(fv_blast_scene(request.param), write=False)
     rows = []
