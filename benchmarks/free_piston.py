@@ -26,8 +26,9 @@ returns after 1.2 ms), only 4 mm, and the leak is the gas that crossed it, relat
 high side's mass.
 
 Run: ``python benchmarks/free_piston.py [--case piston|wall] [--levels 3] [--ahead 1e-4]
-[--couplings strong,penalty] [--set coupling.KEY=VALUE ...] [--out FILE]``; without ``--out``
-the table is only printed.
+[--couplings strong,penalty] [--background iga_fluid|fv_fluid] [--set coupling.KEY=VALUE ...]
+[--out FILE]``; without ``--out`` the table is only printed. The finite-volume background has one
+cell per IGA element.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def reference(case: Case, times, ahead: float):
 
 
 def scene(case: Case, coupling: str, level: int, ahead: float, region_end: str,
-          options: dict, fluid: dict | None = None) -> Scene:
+          options: dict, fluid: dict | None = None, background: str = "iga_fluid") -> Scene:
     h = 0.005 / 2**level
     height = 4 * h * 2  # a strip of a few elements: 1D-like, with slip walls on all sides
     hs = h / 2
@@ -90,8 +91,10 @@ def scene(case: Case, coupling: str, level: int, ahead: float, region_end: str,
     end = x0 if region_end == "face" else x0 + thick / 2
     return Scene.from_dict({
         "name": f"piston_{coupling}_{level}",
-        "background": {"type": "iga_fluid", "lower": [0.0, 0.0], "upper": [case.length, height],
-                       "elements": [int(round(case.length / h)), int(round(height / h))],
+        "background": {"type": background, "lower": [0.0, 0.0], "upper": [case.length, height],
+                       # one FV cell per IGA element
+                       "elements" if background == "iga_fluid" else "cells":
+                           [int(round(case.length / h)), int(round(height / h))],
                        "ambient": {"p": ahead * case.p0, "T": T0},
                        "regions": [{"shape": "rectangle", "lower": [0.0, 0.0],
                                     "upper": [end, height], "p": case.p0, "T": T0}],
@@ -126,8 +129,9 @@ def mass_beyond(fluid, x_from: float, length: float, h: float, height: float) ->
     return float(rho @ np.outer(wx, wy).ravel())
 
 
-def run(case: Case, coupling: str, level: int, ahead: float, region_end: str, options: dict):
-    sc = scene(case, coupling, level, ahead, region_end, options)
+def run(case: Case, coupling: str, level: int, ahead: float, region_end: str, options: dict,
+        background: str = "iga_fluid"):
+    sc = scene(case, coupling, level, ahead, region_end, options, background=background)
     h = 0.005 / 2**level
     height = 8 * h  # as in scene()
     front = case.x0 + case.thick
@@ -158,6 +162,7 @@ def main():
     ap.add_argument("--ahead", type=float, default=None, help="p_a / p0 (default: the case's)")
     ap.add_argument("--region-end", choices=("mid", "face"), default="mid")
     ap.add_argument("--set", action="append", default=[], metavar="coupling.KEY=VALUE")
+    ap.add_argument("--background", default="iga_fluid", choices=("iga_fluid", "fv_fluid"))
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     case = CASES[args.case]
@@ -175,7 +180,7 @@ def main():
         prev = (None, None, None)
         for level in range(args.first_level, args.first_level + args.levels):
             u, x, leak, wall, steps = run(case, coupling, level, args.ahead, args.region_end,
-                                          options)
+                                          options, args.background)
             eu, ex = u / u_ref - 1, x / x_ref - 1
             rows.append(f"| {coupling} | {0.005 / 2**level * 1e3:.3g} | {steps} | {u:.3f} | "
                         f"{eu:+.2%} | {_rate(prev[0], eu)} | {x * 1e3:.4f} | {ex:+.2%} | "
@@ -186,7 +191,8 @@ def main():
     opts = " ".join(f"--set coupling.{k}={v}" for k, v in options.items())
     text = (f"Command: `python benchmarks/free_piston.py --case {args.case} "
             f"--levels {args.levels} --ahead {args.ahead:g} --region-end {args.region_end} "
-            f"--couplings {args.couplings} {opts}`; machine: {platform.machine()}, Python "
+            f"--couplings {args.couplings} --background {args.background} {opts}`; "
+            f"machine: {platform.machine()}, Python "
             f"{platform.python_version()}, shared (wall times noisy). p_a = {args.ahead:g} p0; "
             f"reference at t = {case.end * 1e3:g} ms: U = {u_ref:.3f} m/s, X = "
             f"{x_ref * 1e3:.4f} mm. Leak: gas mass gained ahead of the front face over the run, "
