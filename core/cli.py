@@ -1,8 +1,12 @@
 """The ``blastfsi`` command line: run, check, plugins, plot, study.
 
 The CLI owns the terminal: library code logs; here errors of the project's own types become one
-line on stderr and exit status 2 (bad input) or 3 (a run that went unstable), never a traceback.
-Imports are deferred so that ``blastfsi --help`` starts fast.
+line on stderr, never a traceback. Exit status: 0 done; 1 a study with failed runs; 2 bad input
+(a scene, an option, a run directory that holds another run or a restart that changes the
+scene); 3 a run that went unstable; 4 outputs that cannot be written (a full disk, a read-only
+directory); 128 + the signal for a run stopped by one (130 SIGINT, 143 SIGTERM), after a final
+checkpoint, with the command that resumes it. Imports are deferred so that ``blastfsi --help``
+starts fast.
 """
 
 from __future__ import annotations
@@ -10,11 +14,12 @@ from __future__ import annotations
 import argparse
 import logging
 import shlex
-import shutil
+import signal
 import sys
 from pathlib import Path
 
-EXIT_RUNS_FAILED, EXIT_INPUT, EXIT_UNSTABLE = 1, 2, 3
+EXIT_RUNS_FAILED, EXIT_INPUT, EXIT_UNSTABLE, EXIT_OUTPUT = 1, 2, 3, 4
+EXIT_SIGNAL_BASE = 128  # + the signal's number, as a shell reports a process it ended
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -29,8 +34,14 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("scene", help="scene file (TOML)")
     _scene_options(run)
     run.add_argument("-o", "--out", help="run directory (default: output.directory or runs/NAME)")
-    run.add_argument("--restart", action="store_true",
-                     help="resume from the newest checkpoint in the run directory")
+    again = run.add_mutually_exclusive_group()
+    again.add_argument("--restart", action="store_true",
+                       help="resume the run in the run directory from its newest checkpoint "
+                       "(from the start if it stopped before its first)")
+    again.add_argument("--overwrite", action="store_true",
+                       help="replace the run in the run directory (removes its outputs)")
+    run.add_argument("--allow-safe-changes", action="store_true",
+                     help="let --restart change time.check_every and name (docs/architecture.md)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--plot", action="store_true", help="write figures at the end")
 
@@ -51,6 +62,11 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     plot.add_argument("-o", "--out", help="figure directory (default: RUN_DIR/figures for one "
                       "run, ./figures for several)")
+
+    export = sub.add_parser("export", help="write a run's series.csv from its series.h5",
+                            description="Write RUN_DIR/series.csv from RUN_DIR/series.h5 (a "
+                            "finished run has it already; a killed one does not).")
+    export.add_argument("run_dir", metavar="RUN_DIR")
 
     study = sub.add_parser("study", help="run a matrix of scene variations (docs/study.md)",
                            description="Run every point of a study file's matrix, each in its own "
@@ -77,21 +93,30 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
                         format="%(levelname)s %(name)s: %(message)s")
-    from .errors import BlastFSIError, InstabilityError
+    from .errors import BlastFSIError, InstabilityError, OutputError, RunInterrupted
+    from .signals import Interrupted, raise_interrupted
 
+    signal.signal(signal.SIGTERM, raise_interrupted)  # a SIGTERM before a run starts stepping
     try:
         command = {"run": _run, "check": _check, "plugins": _plugins, "plot": _plot,
-                   "study": _study}
+                   "export": _export, "study": _study}
         return command[args.command](args)
+    except RunInterrupted as err:
+        print(f"blastfsi: {err}", file=sys.stderr)
+        return EXIT_SIGNAL_BASE + err.signum
     except InstabilityError as err:
         print(f"blastfsi: {err}", file=sys.stderr)
         return EXIT_UNSTABLE
+    except OutputError as err:
+        print(f"blastfsi: {err}", file=sys.stderr)
+        return EXIT_OUTPUT
     except BlastFSIError as err:
         print(f"blastfsi: {err}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         print("blastfsi: interrupted; outputs written so far are kept", file=sys.stderr)
-        return 130
+        return EXIT_SIGNAL_BASE + (err.signum if isinstance(err, Interrupted)
+                                   else signal.SIGINT)
     except BrokenPipeError:  # the reader went away (``blastfsi check ... | head``): not an error
         sys.stdout = None  # nothing more to flush into the closed pipe at exit
         return 0
@@ -102,11 +127,10 @@ def _run(args) -> int:
     from .simulation import Simulation
 
     scene = Scene.from_toml(args.scene, args.set, variants=args.variant)
-    sim = Simulation(scene, run_dir=args.out)
+    sim = Simulation(scene, run_dir=args.out, overwrite=args.overwrite, scene_file=args.scene)
+    sim.restart_hint = f"resume it with: {_restart_command(args, sim.run_dir)}"
     if args.restart:
-        sim.restore()
-    else:
-        shutil.copyfile(args.scene, sim.run_dir / "scene.toml")
+        sim.resume(allow_safe_changes=args.allow_safe_changes)
     sim.run(progress=not args.no_progress and sys.stderr.isatty())
     record = sim.run_record()
     segments = f" over {record['segments']} segments" if record["segments"] > 1 else ""
@@ -118,6 +142,24 @@ def _run(args) -> int:
 
         for path in plot_run(sim.run_dir):
             print(f"  figure {path}")
+    return 0
+
+
+def _restart_command(args, run_dir: Path) -> str:
+    """The command that resumes this run: the same scene, variants and overrides."""
+    words = ["blastfsi", "run", args.scene]
+    for name in args.variant:
+        words += ["--variant", name]
+    for override in args.set:
+        words += ["--set", override]
+    words += ["-o", str(run_dir), "--restart"]
+    return shlex.join(words + (["--allow-safe-changes"] if args.allow_safe_changes else []))
+
+
+def _export(args) -> int:
+    from .outputs import export_csv
+
+    print(export_csv(args.run_dir))
     return 0
 
 
@@ -180,8 +222,8 @@ def _plot(args) -> int:
 
     run_dirs = [Path(d) for d in args.run_dirs]
     for run_dir in run_dirs:
-        if not (run_dir / "series.csv").exists():
-            raise SceneError("run_dir", "not a run directory (no series.csv)", value=str(run_dir))
+        if not (run_dir / "series.h5").exists():
+            raise SceneError("run_dir", "not a run directory (no series.h5)", value=str(run_dir))
     if args.out:
         out = Path(args.out)
     else:

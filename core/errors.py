@@ -69,6 +69,33 @@ class CheckpointError(BlastFSIError, OSError):
     """A checkpoint cannot be written, read, or does not match the scene."""
 
 
+class RunDirectoryError(BlastFSIError):
+    """A run directory cannot be used as asked: it holds another run, or a restart would change
+    the scene its checkpoint ran."""
+
+
+class OutputError(BlastFSIError, OSError):
+    """A run's outputs cannot be written or read (a full disk, a read-only directory)."""
+
+
+class RunInterrupted(BlastFSIError):
+    """A run stopped by a signal (SIGINT, SIGTERM) after writing a final checkpoint.
+
+    ``signum`` is the signal; the message says how to resume.
+    """
+
+    def __init__(self, message: str, signum: int):
+        self.signum = signum
+        super().__init__(message)
+
+
+def one_line(err: BaseException) -> str:
+    """An error in one line: an OSError's reason (h5py's carry HDF5's text, without errno),
+    else the first line of its message, else its type."""
+    text = getattr(err, "strerror", None) or str(err)
+    return text.splitlines()[0] if text.strip() else type(err).__name__
+
+
 def did_you_mean(word: str, allowed) -> str:
     """Return a "did you mean 'x'? allowed: a, b, c" hint for an unknown name."""
     allowed = sorted(str(a) for a in allowed)

@@ -25,81 +25,105 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .errors import CheckpointError
+from .columns import describe
+from .errors import CheckpointError, OutputError, one_line
+from .series import SeriesTable
 
 log = logging.getLogger(__name__)
 
 CHECKPOINT_FORMAT = 1
+SERIES_CHUNK = 512       # rows per HDF5 chunk of a series column (4 KiB)
+SERIES_FLUSH_EVERY = 1   # rows between flushes of series.h5 (docs/benchmarks/series_flush.md)
 
 
 class SeriesWriter:
-    """Scalar time series: a CSV appended and flushed per row, and an HDF5 copy."""
+    """``series.h5``: one resizable, chunked float64 dataset per column, each with its ``unit``
+    and ``label`` attributes (:func:`.columns.describe`), in the order the columns appeared.
 
-    def __init__(self, directory: Path, resume_from_step: int | None = None):
-        self.csv_path = directory / "series.csv"
-        self.h5_path = directory / "series.h5"
-        self.columns: list[str] | None = None
-        self.rows: list[list[float]] = []
-        if resume_from_step is not None and self.csv_path.exists():
-            self._truncate_after(resume_from_step)
-        self._file = None
-        self._writer = None
+    Rows come from a :class:`.series.SeriesTable`; :meth:`sync` writes them every
+    ``flush_every`` rows and flushes the file, so a killed run loses at most the rows since the
+    last flush. The file is created afresh (temporary file, then rename) from the rows the table
+    already holds, so a restarted run's file holds exactly the rows up to its checkpoint.
+    """
 
-    def _truncate_after(self, step: int) -> None:
-        """On restart keep the rows up to the checkpoint's step, so none is duplicated."""
-        with open(self.csv_path, newline="") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            kept = [row for row in reader if row and int(float(row[0])) <= step]
-        if header:
-            self.columns = header
-            self.rows = [[float(v) for v in row] for row in kept]
-            with open(self.csv_path, "w", newline="") as fh:
-                w = csv.writer(fh)
-                w.writerow(header)
-                w.writerows(kept)
+    def __init__(self, path: Path, table: SeriesTable, probe_fields: dict[str, str],
+                 flush_every: int = SERIES_FLUSH_EVERY):
+        self.path, self.table, self.probe_fields = Path(path), table, probe_fields
+        self.flush_every = flush_every
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        self._file = h5py.File(tmp, "w", track_order=True)
+        self._written = 0
+        self.flush()
+        self._file.close()
+        os.replace(tmp, self.path)
+        self._file = h5py.File(self.path, "a", locking=False)  # readable while it runs
 
-    def append(self, values: dict[str, float]) -> None:
-        if self.columns is None:
-            self.columns = list(values)
-        if self._file is None:
-            new = not self.csv_path.exists() or self.csv_path.stat().st_size == 0
-            self._file = open(self.csv_path, "a", newline="")
-            self._writer = csv.writer(self._file)
-            if new:
-                self._writer.writerow(self.columns)
-        row = [float(values.get(c, np.nan)) for c in self.columns]
-        self.rows.append(row)
-        self._writer.writerow([repr(v) for v in row])
+    def sync(self) -> None:
+        """Write the new rows if ``flush_every`` of them are waiting."""
+        if self.table.rows - self._written >= self.flush_every:
+            self.flush()
+
+    def flush(self) -> None:
+        rows = self.table.rows
+        for name in self.table.columns:
+            dataset = self._file.get(name)
+            if dataset is None:  # a column that first appears now: its earlier rows are NaN
+                info = describe(name, self.probe_fields.get(name))
+                dataset = self._file.create_dataset(name, shape=(0,), maxshape=(None,),
+                                                    chunks=(SERIES_CHUNK,), dtype="f8")
+                dataset.attrs["unit"], dataset.attrs["label"] = info.unit, info.label
+            start = dataset.shape[0]
+            if start < rows:
+                dataset.resize((rows,))
+                dataset[start:rows] = self.table.column(name, start)
+        self._written = rows
         self._file.flush()
 
-    def flush_h5(self) -> None:
-        if not self.rows:
-            return
-        data = np.asarray(self.rows)
-        tmp = self.h5_path.with_suffix(".h5.tmp")
-        with h5py.File(tmp, "w") as f:
-            for j, name in enumerate(self.columns):
-                f.create_dataset(name, data=data[:, j])
-        os.replace(tmp, self.h5_path)
-
     def close(self) -> None:
-        self.flush_h5()
         if self._file is not None:
-            self._file.close()
-            self._file = None
+            try:
+                self.flush()
+            finally:
+                self._file.close()
+                self._file = None
 
 
 def read_series(run_dir) -> dict[str, np.ndarray]:
-    """Read a run's time series (from HDF5 if complete, else from the CSV)."""
+    """A run's time series from its ``series.h5``, columns in the order they appeared.
+
+    A run killed while flushing may hold columns of unequal length: every column is cut to the
+    rows all of them hold. The file is read without HDF5's lock, so a running run can be read.
+    """
+    path = Path(run_dir) / "series.h5"
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            data = {name: f[name][()] for name in f}
+    except (OSError, KeyError) as err:
+        raise OutputError(f"cannot read the series of {run_dir}: {err}") from None
+    rows = min((len(v) for v in data.values()), default=0)
+    return {name: values[:rows] for name, values in data.items()}
+
+
+def series_units(run_dir) -> dict[str, str]:
+    """The unit of each series column, from the attributes of ``series.h5``."""
+    with h5py.File(Path(run_dir) / "series.h5", "r", locking=False) as f:
+        return {name: str(f[name].attrs.get("unit", "")) for name in f}
+
+
+def export_csv(run_dir) -> Path:
+    """Write ``series.csv`` from ``series.h5`` (header of column names, one row per step, floats
+    as ``repr`` so they read back exactly); temporary file, then rename."""
     run_dir = Path(run_dir)
-    csv_path = run_dir / "series.csv"
-    with open(csv_path, newline="") as fh:
-        reader = csv.reader(fh)
-        header = next(reader)
-        rows = [[float(v) for v in row] for row in reader if row]
-    data = np.asarray(rows).reshape(len(rows), len(header))
-    return {name: data[:, j] for j, name in enumerate(header)}
+    series = read_series(run_dir)
+    path = run_dir / "series.csv"
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(series)
+        for row in zip(*series.values()):
+            writer.writerow([repr(float(v)) for v in row])
+    os.replace(tmp, path)
+    return path
 
 
 class FieldWriter:
@@ -164,13 +188,15 @@ def _flush_xdmf(writer) -> None:
 
 
 def write_checkpoint(path: Path, state: dict, step: int, t: float, scene_json: str,
-                     run_record: dict | None = None) -> Path:
+                     run_record: dict | None = None,
+                     series: dict[str, np.ndarray] | None = None) -> Path:
     """Write the complete state to ``path`` atomically (temporary file, then rename).
-    ``run_record`` (wall time and peak memory so far) lets a restarted run report its totals."""
+    ``run_record`` (wall time and peak memory so far) lets a restarted run report its totals;
+    ``series`` (the rows so far) lets it resume its series file exactly."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = CHECKPOINT_FORMAT
             f.attrs["step"] = int(step)
@@ -180,9 +206,14 @@ def write_checkpoint(path: Path, state: dict, step: int, t: float, scene_json: s
             grp = f.create_group("state")
             for key, value in state.items():
                 grp.create_dataset(key, data=np.asarray(value))
+            if series is not None:
+                rows = f.create_group("series", track_order=True)
+                for name, values in series.items():
+                    rows.create_dataset(name, data=values)
         os.replace(tmp, path)
     except OSError as err:
-        raise CheckpointError(f"cannot write checkpoint {path}: {err}") from None
+        tmp.unlink(missing_ok=True)
+        raise CheckpointError(f"cannot write checkpoint {path}: {one_line(err)}") from None
     return path
 
 
@@ -208,6 +239,17 @@ def read_checkpoint_run_record(path) -> dict:
     try:
         with h5py.File(Path(path), "r") as f:
             return json.loads(f.attrs.get("run_record", "{}"))
+    except OSError as err:
+        raise CheckpointError(f"cannot read checkpoint {path}: {err}") from None
+
+
+def read_checkpoint_series(path) -> dict[str, np.ndarray] | None:
+    """The series rows up to a checkpoint (None for one written before 2026-12-17)."""
+    try:
+        with h5py.File(Path(path), "r") as f:
+            if "series" not in f:
+                return None
+            return {name: f["series"][name][()] for name in f["series"]}
     except OSError as err:
         raise CheckpointError(f"cannot read checkpoint {path}: {err}") from None
 

@@ -22,7 +22,14 @@ from pathlib import Path
 
 import attrs
 
-from ..errors import CheckpointError, InstabilityError, PluginError, SceneError, TimeStepError
+from ..errors import (
+    CheckpointError,
+    InstabilityError,
+    PluginError,
+    RunInterrupted,
+    SceneError,
+    TimeStepError,
+)
 from ..memory import peak_rss_mib, reset_peak_rss
 from ..outputs import latest_checkpoint, read_series, write_json
 from ..scene import Scene
@@ -32,6 +39,7 @@ from .qoi import Qoi
 log = logging.getLogger(__name__)
 
 DONE, RUNNING = "done.json", "running.json"
+RESTART_HINT = "run the study again to resume it"
 BAD_INPUT = (SceneError, PluginError, TimeStepError)
 
 
@@ -109,6 +117,8 @@ def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
         _check_qois(task, scene, list(sim.series_row()))  # before a step is taken
         sim.run()
         qois = _evaluate(task, scene, read_series(run_dir))
+    except RunInterrupted:  # the study was stopped: this run resumes when it is run again
+        raise
     except InstabilityError as err:
         return failed(task, "unstable", str(err), _measured(start, earlier))
     except BAD_INPUT as err:
@@ -143,15 +153,16 @@ def _prepare(task: RunTask, scene: Scene, run_dir: Path) -> Simulation:
     if latest_checkpoint(run_dir) is not None and \
             same_scene(_read_json(run_dir / "resolved.json"), _resolved(scene)):
         sim = Simulation(scene, run_dir=run_dir)
+        sim.restart_hint = RESTART_HINT
         try:
             sim.restore()
-            (run_dir / "failure.txt").unlink(missing_ok=True)
             return sim
         except CheckpointError as err:
             log.warning("%s: cannot resume (%s); starting over", task.slug, err)
     shutil.rmtree(run_dir, ignore_errors=True)
-    sim = Simulation(scene, run_dir=run_dir)
-    shutil.copyfile(task.scene_path, run_dir / "scene.toml")
+    sim = Simulation(scene, run_dir=run_dir, scene_file=task.scene_path)
+    sim.restart_hint = RESTART_HINT
+    sim.claim_run_dir()  # before running.json joins it
     return sim
 
 
