@@ -10,13 +10,15 @@ the resumed run a run of no scene at all, and is refused, naming the keys.
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
-from .errors import RunDirectoryError
+from .errors import OutputError, RunDirectoryError
 
 RESERVE = ".space_reserve"
 RESERVE_BYTES = 1 << 20  # freed at the end of a run, so run.json and failure.txt fit a full disk
+SPACE_MARGIN = 256 << 10  # kept free beyond what a write needs: HDF5's own metadata
 
 #: everything a run (or a study's run) writes into its directory: ``--overwrite`` removes these
 #: and nothing else
@@ -74,6 +76,17 @@ def release_space(run_dir: Path) -> None:
     (run_dir / RESERVE).unlink(missing_ok=True)
 
 
+def require_space(run_dir: Path, nbytes: int, what: str) -> None:
+    """Refuse a write of about ``nbytes`` that would fill the disk, before it starts: HDF5
+    (2.0) can crash the process closing a file whose write failed for want of space."""
+    stat = os.statvfs(run_dir)
+    free = stat.f_bavail * stat.f_frsize
+    if free < nbytes + SPACE_MARGIN:
+        raise OutputError(f"No space left on device for {what} in {run_dir}: "
+                          f"{free / 2**20:.2f} MiB free, about "
+                          f"{(nbytes + SPACE_MARGIN) / 2**20:.2f} MiB needed")
+
+
 def restart_differences(stored: dict, current: dict, allow_safe_changes: bool = False
                         ) -> list[str]:
     """The key paths in which ``current`` differs from the ``stored`` resolved scene (both in
@@ -89,7 +102,10 @@ _MISSING = object()
 
 
 def _flat(value, prefix: str = "") -> dict:
-    """Dotted key paths to leaves; a list of named tables is keyed by name (``bodies.bar``)."""
+    """Dotted key paths to leaves, as a scene file spells them: a component's config keys sit
+    beside its ``type`` and a list of named tables is keyed by name (``bodies.bar``)."""
+    if isinstance(value, dict) and value.keys() == {"type", "config"}:
+        return {f"{prefix}type": value["type"], **_flat(value["config"], prefix)}
     if isinstance(value, dict):
         out = {}
         for key, item in value.items():

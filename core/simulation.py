@@ -55,6 +55,7 @@ from .rundir import (
     claim,
     release_space,
     remove_stale_temporaries,
+    require_space,
     reserve_space,
     restart_differences,
 )
@@ -102,6 +103,9 @@ def _as_json(data: dict) -> dict:
     """A resolved scene in the JSON types its run directory and checkpoints hold."""
     return json.loads(json.dumps(data, default=str))
 
+
+#: free space a field snapshot asks for (a coarse example's is about 0.3 MiB)
+FIELDS_SPACE = 4 << 20
 
 #: what ``run.json`` tells a Python user to do with an interrupted run (the CLI gives its command)
 PYTHON_RESTART_HINT = "resume it with Simulation(scene, run_dir).resume() and .run()"
@@ -194,8 +198,12 @@ class Simulation:
         """Write the state (checked first), the series so far and the run record."""
         self._check_now()
         path = path or (self.run_dir / "checkpoints" / f"ckpt_{self.step_index:08d}.h5")
-        written = write_checkpoint(path, self.state_dict(), self.step_index, self.t,
-                                   json.dumps(self.resolved), self.run_record(), self.series)
+        state, series = self.state_dict(), self.series
+        size = sum(getattr(v, "nbytes", 0) for part in (state, series) for v in part.values())
+        require_space(Path(path).parent if Path(path).parent.exists() else self.run_dir,
+                      size, f"checkpoint {Path(path).name}")
+        written = write_checkpoint(path, state, self.step_index, self.t,
+                                   json.dumps(self.resolved), self.run_record(), series)
         self._last_checkpoint_step = self.step_index
         self._last_checkpoint_wall = wallclock.perf_counter()
         return written
@@ -339,7 +347,7 @@ class Simulation:
 
         With ``handle_signals`` (and in the main thread) the first SIGINT or SIGTERM stops the
         run at the end of its step with a final checkpoint and raises :class:`RunInterrupted`;
-        a second one stops it at once (:class:`KeyboardInterrupt`, no final checkpoint).
+        a second one stops it at once (:class:`RunInterrupted` too, without a final checkpoint).
         """
         out = self.output_config
         handler = self._open_outputs()
@@ -375,7 +383,7 @@ class Simulation:
             status = "interrupted"
             signum = err.signum if isinstance(err, Interrupted) else signal.SIGINT
             failure = RunInterrupted(self._interrupted_message(signum, False), signum)
-            raise
+            raise failure from None
         except BlastFSIError as err:
             failure = err
             raise
@@ -513,6 +521,7 @@ class Simulation:
             self.series_table.append(self.series_row())
             self._last_series_step = self.step_index
             if self._series is not None:
+                require_space(self.run_dir, 8 * len(self.series_table.columns), "the series")
                 self._series.sync()
         if not self.write:
             return
@@ -521,6 +530,7 @@ class Simulation:
             self._field_times.pop(0)
             fields_due = True
         if fields_due and self._fields is not None and self._last_fields_step != self.step_index:
+            require_space(self.run_dir, FIELDS_SPACE, "the fields")
             self._fields.write(self.step_index, self.t, self.background, self.solids)
             self._last_fields_step = self.step_index
         if self.step_index > 0 and self._last_checkpoint_step != self.step_index and (

@@ -14,6 +14,7 @@ def fluid_box(**time) -> dict:
     estimate and probes."""
     return {"name": "box",
             "background": {"type": "iga_fluid", "upper": [0.04, 0.04], "elements": [4, 4],
+                           "ambient": {"p": 1e5, "T": 300.0},
                            "regions": [{"shape": "disc", "center": [0.02, 0.02],
                                         "radius": 0.008, "p": 3e5, "T": 600.0}]},
             "time": {"end": 1e-4, "safety": 0.5, **time},
@@ -23,3 +24,17 @@ def fluid_box(**time) -> dict:
 
 def scene(data: dict, *overrides: str) -> Scene:
     return Scene.from_dict(data, overrides)
+
+
+#: the smallest scene file: a 2×2-element air box, one step of 1e-7 s
+BOX_TOML = """name = "box"
+[background]
+type = "iga_fluid"
+upper = [0.01, 0.01]
+elements = [2, 2]
+[time]
+end = 1e-7
+dt = 1e-7
+[output]
+fields = false
+"""
