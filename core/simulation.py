@@ -349,40 +349,43 @@ class Simulation:
         run at the end of its step with a final checkpoint and raises :class:`RunInterrupted`;
         a second one stops it at once (:class:`RunInterrupted` too, without a final checkpoint).
         """
+        with StopOnSignal(handle_signals) as stop:  # from the start: a signal while opening
+            self._run(stop, progress)                # the outputs is one at a step's end
+        return self
+
+    def _run(self, stop: StopOnSignal, progress: bool) -> None:
         out = self.output_config
         handler = self._open_outputs()
         bar = _progress(self.time_config.end, self.t, progress, out.progress_every)
         self._segment_start = self._last_checkpoint_wall = wallclock.perf_counter()
         status, failure = "error", None
         try:
-            with StopOnSignal(handle_signals) as stop:
-                if self.step_index == 0:
-                    self._write_due(force_fields=True)
-                while not self.done() and stop.signum is None:
-                    dt = self.advance()
-                    bar.update(dt)
-                    if bar.enabled:
-                        bar.set_postfix_str(f"step {self.step_index}, dt {dt:.3g} s" + (
-                            f" ({self.dt_limit.reason})" if self.dt_limit else ""))
-                    self._write_due()
-                    if self.on_step is not None:
-                        self.on_step(self)
-                if stop.signum is None:
-                    self._write_due(force_fields=True, final=True)
-                    status = "done"
-                else:
-                    if self.write and self._last_checkpoint_step != self.step_index:
-                        self.checkpoint()
-                    status = "interrupted"
-                    failure = RunInterrupted(self._interrupted_message(stop.signum, True),
-                                             stop.signum)
+            if self.step_index == 0 and stop.signum is None:
+                self._write_due(force_fields=True)
+            while not self.done() and stop.signum is None:
+                dt = self.advance()
+                bar.update(dt)
+                if bar.enabled:
+                    bar.set_postfix_str(f"step {self.step_index}, dt {dt:.3g} s" + (
+                        f" ({self.dt_limit.reason})" if self.dt_limit else ""))
+                self._write_due()
+                if self.on_step is not None:
+                    self.on_step(self)
+            if stop.signum is None:
+                self._write_due(force_fields=True, final=True)
+                status = "done"
+            else:
+                if self.write and self.step_index > self._last_checkpoint_step:
+                    self.checkpoint()
+                status = "interrupted"
+                failure = RunInterrupted(self._interrupted_message(stop.signum), stop.signum)
         except InstabilityError as err:
             status, failure = "unstable", err
             raise
         except KeyboardInterrupt as err:  # a second signal, or signals left to the caller
             status = "interrupted"
             signum = err.signum if isinstance(err, Interrupted) else signal.SIGINT
-            failure = RunInterrupted(self._interrupted_message(signum, False), signum)
+            failure = RunInterrupted(self._interrupted_message(signum), signum)
             raise failure from None
         except BlastFSIError as err:
             failure = err
@@ -400,15 +403,15 @@ class Simulation:
             self._finish(status, failure, handler)
         if failure is not None:
             raise failure
-        return self
 
-    def _interrupted_message(self, signum: int, checkpointed: bool) -> str:
+    def _interrupted_message(self, signum: int) -> str:
         name = signal.Signals(signum).name
         at = f"step {self.step_index}, t = {self.t:.6g} s"
         if not self.write:
             return f"interrupted by {name} at {at}"
-        if checkpointed:
-            return f"interrupted by {name} at {at}, checkpoint written; {self.restart_hint}"
+        if self._last_checkpoint_step == self.step_index:
+            saved = "checkpoint written" if self.step_index else "before its first step"
+            return f"interrupted by {name} at {at}, {saved}; {self.restart_hint}"
         return (f"interrupted by {name} at {at} before a final checkpoint; it resumes from "
                 f"step {self._last_checkpoint_step}: {self.restart_hint}")
 

@@ -1,0 +1,156 @@
+"""Kill ``blastfsi run`` with SIGKILL, SIGINT or SIGTERM at random (seeded) moments, mid-write
+included, and resume it with ``--restart``: the final state and series are those of the run
+never killed, to the bit, also after a kill before the first checkpoint (issue #13).
+
+Each shipped scene runs in a tiny variant (its coarse level, a few steps, a checkpoint every
+few, a series row every step). The default run kills the README's demo scene three times in
+one chain; the sweep over every scene and signal is ``-m slow``.
+"""
+
+import json
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blastfsi.core.outputs import latest_checkpoint, read_checkpoint, read_series
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+TINY = {"chamber_detonation": 16, "brittle_cylinder": 12, "ductile_block": 12,
+        "rkpm_plate_impact": 12}  # steps: a few seconds of stepping each on 2 cores
+TIMEOUT = 300.0  # s for one segment, numba's cache loaded (a loaded 2-core machine)
+
+
+def _blastfsi():
+    script = Path(sys.executable).with_name("blastfsi")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "blastfsi.core.cli"]
+
+
+def command(name, run_dir):
+    return [*_blastfsi(), "run", str(EXAMPLES / f"{name}.toml"), "--no-progress",
+            "--set", f"time.max_steps={TINY[name]}", "--set", "output.checkpoint_every=3",
+            "--set", "output.series_every=1", "-o", str(run_dir)]
+
+
+def start(cmd, log):
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
+                            env={**__import__("os").environ, "NUMBA_NUM_THREADS": "1"})
+
+
+def _status(run_dir):
+    try:
+        return json.loads((run_dir / "run.json").read_text())["status"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _mtime(path):
+    try:
+        return path.stat().st_mtime_ns
+    except OSError:
+        return None
+
+
+def kill_during(cmd, run_dir, sig, delay, log):
+    """Start ``cmd``, wait until it steps (run.json says running), wait ``delay`` s, send
+    ``sig``; returns (exit status, temporary files found: a kill mid-write)."""
+    before = _mtime(run_dir / "run.json")  # an earlier segment's run.json may say running
+    proc = start(cmd, log)
+    end = time.monotonic() + TIMEOUT
+    while not (_mtime(run_dir / "run.json") != before and _status(run_dir) == "running") \
+            and proc.poll() is None and time.monotonic() < end:
+        time.sleep(0.002)
+    time.sleep(delay)
+    proc.send_signal(sig)
+    rc = proc.wait(timeout=TIMEOUT)
+    return rc, [p.name for p in run_dir.rglob("*.tmp")]
+
+
+def finish(cmd, run_dir, log):
+    """Resume with --restart until done (it may have finished before the kill)."""
+    rc = subprocess.run([*cmd, "--restart"], stdout=log, stderr=subprocess.STDOUT,
+                        timeout=TIMEOUT).returncode
+    assert rc == 0 and _status(run_dir) == "done"
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The run of each tiny scene that nobody killed (and its stepping time, to aim kills)."""
+    made = {}
+
+    def get(name):
+        if name not in made:
+            run_dir = tmp_path_factory.mktemp("ref") / name
+            subprocess.run(command(name, run_dir), check=True, capture_output=True,
+                           timeout=TIMEOUT)
+            made[name] = run_dir, json.loads((run_dir / "run.json").read_text())["wall_time_s"]
+        return made[name]
+    return get
+
+
+def assert_identical(run_dir, ref_dir):
+    state, step, t, _ = read_checkpoint(latest_checkpoint(run_dir))
+    ref_state, ref_step, ref_t, _ = read_checkpoint(latest_checkpoint(ref_dir))
+    assert (step, t) == (ref_step, ref_t)
+    assert state.keys() == ref_state.keys()
+    for key in state:
+        assert np.array_equal(state[key], ref_state[key]), key
+    series, ref = read_series(run_dir), read_series(ref_dir)
+    assert list(series) == list(ref)
+    for name in ref:
+        assert np.array_equal(series[name], ref[name], equal_nan=True), name
+    assert (run_dir / "series.csv").read_text() == (ref_dir / "series.csv").read_text()
+
+
+EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143, signal.SIGKILL: -signal.SIGKILL}
+
+
+def test_killed_three_times_the_demo_resumes_to_the_bit(tmp_path, reference):
+    """SIGKILL before the first checkpoint, then SIGTERM and SIGKILL at random moments."""
+    name = "chamber_detonation"
+    ref_dir, stepping = reference(name)
+    rng = random.Random(13)  # the issue's number: any seed would do
+    run_dir = tmp_path / name
+    cmd = command(name, run_dir)
+    with open(tmp_path / "log.txt", "w") as log:
+        rc, _ = kill_during(cmd, run_dir, signal.SIGKILL, 0.0, log)
+        assert rc == EXIT[signal.SIGKILL] and latest_checkpoint(run_dir) is None
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            rc, _ = kill_during([*cmd, "--restart"], run_dir, sig,
+                                rng.uniform(0, stepping), log)
+            assert rc in (EXIT[sig], 0)
+            if rc == 143:
+                text = (tmp_path / "log.txt").read_text()
+                options = [w for w in cmd[cmd.index("run"):] if w != "--no-progress"]
+                assert f"resume it with: blastfsi {' '.join(options)} --restart" in text
+                assert _status(run_dir) == "interrupted"
+        finish(cmd, run_dir, log)
+    assert_identical(run_dir, ref_dir)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(TINY))
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM],
+                         ids=["SIGKILL", "SIGINT", "SIGTERM"])
+def test_every_scene_killed_at_random_resumes_to_the_bit(tmp_path, reference, name, sig):
+    ref_dir, stepping = reference(name)
+    rng = random.Random(f"{name}-{sig}")
+    run_dir = tmp_path / name
+    cmd = command(name, run_dir)
+    mid_write = []
+    with open(tmp_path / "log.txt", "w") as log:
+        for trial in range(3):  # three kills of the same run, each resumed
+            rc, tmp = kill_during([*cmd, "--restart"] if trial else cmd, run_dir, sig,
+                                  rng.uniform(0, stepping), log)
+            assert rc in (EXIT[sig], 0), (tmp_path / "log.txt").read_text()
+            mid_write += tmp
+        finish(cmd, run_dir, log)
+    assert_identical(run_dir, ref_dir)
+    print(f"{name} {signal.Signals(sig).name}: temporary files at the kills: {mid_write}")
+    shutil.rmtree(run_dir)
