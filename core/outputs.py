@@ -1,17 +1,21 @@
-"""What a run writes: its directory, time series (HDF5 + CSV), fields (XDMF/VTU), checkpoints.
+"""What a run writes: its directory, time series (HDF5, CSV export), fields (XDMF/VTU),
+checkpoints.
 
-Run directory layout::
+Run directory layout (one run per directory: :mod:`.rundir`)::
 
     RUN_DIR/
       scene.toml       the scene file as given (when read from a file)
       resolved.json    the resolved scene, every default filled in
       log.txt          the run's log
-      series.csv       one row per series step, flushed row by row (survives a crash)
-      series.h5        the same columns as HDF5 datasets (flushed at checkpoints and at the end)
+      run.json         how the run ended (``running`` while it steps), steps, wall time, memory
+      series.h5        the series of record: one dataset per column, with its unit, flushed
+                       every row (a killed run loses none)
+      series.csv       exported from series.h5 when the run ends (``blastfsi export``)
       fields/          background.xdmf (+ .h5) time series; <body>_<step>.vtu point clouds
       checkpoints/     ckpt_<step>.h5, written to a temporary file and renamed (never corrupt)
       figures/         PNG figures (``blastfsi plot``)
-      failure.txt      what went wrong, when a run stopped unstable
+      failure.txt      what went wrong, when a run stopped on an error
+      .space_reserve   disk space held while the run steps, for the final records
 """
 
 from __future__ import annotations
@@ -47,9 +51,9 @@ class SeriesWriter:
     """
 
     def __init__(self, path: Path, table: SeriesTable, probe_fields: dict[str, str],
-                 flush_every: int = SERIES_FLUSH_EVERY):
+                 flush_every: int | None = None):
         self.path, self.table, self.probe_fields = Path(path), table, probe_fields
-        self.flush_every = flush_every
+        self.flush_every = flush_every or SERIES_FLUSH_EVERY
         tmp = self.path.with_name(self.path.name + ".tmp")
         self._file = h5py.File(tmp, "w", track_order=True)
         self._written = 0

@@ -128,7 +128,7 @@ class OutputConfig:
                                                metadata={"doc": "steps between checkpoints"})
     checkpoint_wall: float | None = attrs.field(default=300.0, validator=positive, metadata={
         "units": "s", "doc": "wall time between checkpoints (besides checkpoint_every and the "
-        "final one); none: only those"})
+        "final one); None (Python): only those"})
     probes: tuple[ProbeSpec, ...] = ()
     figures: bool = attrs.field(default=False, metadata={"doc": "write figures at the end"})
     progress_every: float = attrs.field(default=0.5, validator=non_negative,
