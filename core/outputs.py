@@ -9,7 +9,7 @@ Run directory layout (one run per directory: :mod:`.rundir`)::
       log.txt          the run's log
       run.json         how the run ended (``running`` while it steps), steps, wall time, memory
       series.h5        the series of record: one dataset per column, with its unit, flushed
-                       every row (a killed run loses none)
+                       every second of wall time
       series.csv       exported from series.h5 when the run ends (``blastfsi export``)
       fields/          background.xdmf (+ .h5) time series; <body>_<step>.vtu point clouds
       checkpoints/     ckpt_<step>.h5, written to a temporary file and renamed (never corrupt)
@@ -24,6 +24,7 @@ import csv
 import json
 import logging
 import os
+import time
 from pathlib import Path
 
 import h5py
@@ -37,23 +38,27 @@ log = logging.getLogger(__name__)
 
 CHECKPOINT_FORMAT = 1
 SERIES_CHUNK = 512       # rows per HDF5 chunk of a series column (4 KiB)
-SERIES_FLUSH_EVERY = 1   # rows between flushes of series.h5 (docs/benchmarks/series_flush.md)
+#: wall seconds between flushes of series.h5: a flush of every column costs about a coarse
+#: chamber step, so per row it would double a run's cost (docs/benchmarks/series_flush.md); a
+#: kill loses at most this long's rows from the file (a restart takes them from its checkpoint)
+SERIES_FLUSH_SECONDS = 1.0
 
 
 class SeriesWriter:
     """``series.h5``: one resizable, chunked float64 dataset per column, each with its ``unit``
     and ``label`` attributes (:func:`.columns.describe`), in the order the columns appeared.
 
-    Rows come from a :class:`.series.SeriesTable`; :meth:`sync` writes them every
-    ``flush_every`` rows and flushes the file, so a killed run loses at most the rows since the
-    last flush. The file is created afresh (temporary file, then rename) from the rows the table
-    already holds, so a restarted run's file holds exactly the rows up to its checkpoint.
+    Rows come from a :class:`.series.SeriesTable`; :meth:`sync` writes them and flushes the
+    file once ``flush_seconds`` (:data:`SERIES_FLUSH_SECONDS`) have passed since the last
+    flush, so a killed run's file lacks at most the rows of that last stretch. The file is
+    created afresh (temporary file, then rename) from the rows the table already holds, so a
+    restarted run's file holds exactly the rows up to its checkpoint.
     """
 
     def __init__(self, path: Path, table: SeriesTable, probe_fields: dict[str, str],
-                 flush_every: int | None = None):
+                 flush_seconds: float | None = None):
         self.path, self.table, self.probe_fields = Path(path), table, probe_fields
-        self.flush_every = flush_every or SERIES_FLUSH_EVERY
+        self.flush_seconds = SERIES_FLUSH_SECONDS if flush_seconds is None else flush_seconds
         tmp = self.path.with_name(self.path.name + ".tmp")
         self._file = h5py.File(tmp, "w", track_order=True)
         self._written = 0
@@ -63,8 +68,9 @@ class SeriesWriter:
         self._file = h5py.File(self.path, "a", locking=False)  # readable while it runs
 
     def sync(self) -> None:
-        """Write the new rows if ``flush_every`` of them are waiting."""
-        if self.table.rows - self._written >= self.flush_every:
+        """Write the new rows if the last flush is ``flush_seconds`` old."""
+        if self.table.rows > self._written and \
+                time.perf_counter() - self._flushed_at >= self.flush_seconds:
             self.flush()
 
     def flush(self) -> None:
@@ -82,6 +88,7 @@ class SeriesWriter:
                 dataset[start:rows] = self.table.column(name, start)
         self._written = rows
         self._file.flush()
+        self._flushed_at = time.perf_counter()
 
     def close(self) -> None:
         if self._file is not None:

@@ -115,7 +115,7 @@ def _attempt(task: RunTask, scene: Scene, run_dir: Path) -> dict:
         earlier = sim.run_record()
         write_json(run_dir / RUNNING, {"pid": os.getpid(), "host": socket.gethostname()})
         _check_qois(task, scene, list(sim.series_row()))  # before a step is taken
-        sim.run()
+        sim.run(handle_signals=False)  # a pool ends its workers by SIGTERM: they must die then
         qois = _evaluate(task, scene, read_series(run_dir))
     except RunInterrupted:  # the study was stopped: this run resumes when it is run again
         raise

@@ -84,9 +84,10 @@ def test_a_column_that_appears_late_is_nan_before(tmp_path):
     assert np.array_equal(sim.series["late"], series["late"], equal_nan=True)
 
 
-def test_the_file_is_flushed_every_row_and_memory_holds_the_same(tmp_path):
-    """The callback reads series.h5 while the run goes on (as a killed run would leave it):
-    it holds every row up to the step just taken."""
+def test_the_file_is_flushed_every_row_and_memory_holds_the_same(tmp_path, monkeypatch):
+    """Flushed every row (no wait between flushes), the callback reads series.h5 while the run
+    goes on (as a killed run would leave it): it holds every row up to the step just taken."""
+    monkeypatch.setattr("blastfsi.core.outputs.SERIES_FLUSH_SECONDS", 0.0)
     seen = []
 
     def on_step(sim):
