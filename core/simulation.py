@@ -400,7 +400,7 @@ class Simulation:
             self.wall_time = self._elapsed()
             self._segment_start = None
             bar.close()
-            self._finish(status, failure, handler)
+            failure = self._finish(status, failure, handler) or failure
         if failure is not None:
             raise failure
 
@@ -487,27 +487,37 @@ class Simulation:
         logging.getLogger("blastfsi").addHandler(handler)
         return handler
 
-    def _finish(self, status: str, failure: BaseException | None, handler) -> None:
+    def _finish(self, status: str, failure: BaseException | None, handler
+                ) -> OutputError | None:
         """Close the outputs and write the final records, whatever failed before: the space
         reserved at the start is given back first, so ``run.json`` and ``failure.txt`` fit on
         a disk the run filled. A record that cannot be written is logged, never raised over
-        the failure that ended the run."""
+        the failure that ended the run; outputs that cannot be closed turn a run that was
+        otherwise done into an error, returned."""
         if failure is not None and not isinstance(failure, RunInterrupted):
             log.error("run stopped: %s", failure)
         if handler is not None:
             logging.getLogger("blastfsi").removeHandler(handler)
             handler.close()
         if not self.write:
-            return
+            return None
         release_space(self.run_dir)
+        late = None
+        for closer in (self._series, self._fields):
+            try:
+                if closer is not None:
+                    closer.close()
+            except (OSError, BlastFSIError) as err:
+                log.error("%s: %s", self.run_dir, err)
+                if failure is None and late is None:
+                    late = OutputError(f"cannot write the outputs of {self.run_dir}: "
+                                       f"{one_line(err)}")
+        failure, status = (late, "error") if late is not None else (failure, status)
         message = "" if failure is None else one_line(failure)
         steps = [lambda: self._write_run_record(status, message)]
         if failure is not None and status != "interrupted":
             steps.append(lambda: (self.run_dir / "failure.txt").write_text(
                 f"{type(failure).__name__}: {message}\n"))
-        for closer in (self._series, self._fields):
-            if closer is not None:
-                steps.insert(0, closer.close)
         if self._series is not None:
             steps.append(lambda: export_csv(self.run_dir))
         self._series = self._fields = None
@@ -516,6 +526,7 @@ class Simulation:
                 step()
             except (OSError, BlastFSIError) as err:
                 log.error("%s: %s", self.run_dir, err)
+        return late
 
     def _write_due(self, force_fields: bool = False, final: bool = False) -> None:
         out = self.output_config

@@ -129,6 +129,7 @@ def test_a_full_disk_ends_with_the_records_written(tmp_path, monkeypatch):
         flush(self)
 
     monkeypatch.setattr(SeriesWriter, "flush", full_after_step_7)
+    monkeypatch.setattr("blastfsi.core.outputs.SERIES_FLUSH_SECONDS", 0.0)  # every row
     with pytest.raises(OutputError, match="No space left on device") as err:
         ode_run(tmp_path, 30).run()
     assert "\n" not in str(err.value)
@@ -187,3 +188,19 @@ def test_a_read_only_directory_is_one_line(small_disk, capsys):
     assert main(["run", str(toml), "-o", str(small_disk / "run"), "--no-progress"]) == 4
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Read-only file system" in err
+
+
+def test_a_series_that_cannot_be_closed_is_no_finished_run(tmp_path, monkeypatch):
+    """The last flush (at the end: a short run flushes only then) fails: the run is an error,
+    not done with a short file."""
+    flush = SeriesWriter.flush
+
+    def full_at_the_end(self):
+        if self.table.rows > 1:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        flush(self)
+
+    monkeypatch.setattr(SeriesWriter, "flush", full_at_the_end)
+    with pytest.raises(OutputError, match="No space left"):
+        ode_run(tmp_path, 5).run()
+    assert json.loads((tmp_path / "run.json").read_text())["status"] == "error"
