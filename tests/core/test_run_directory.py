@@ -118,17 +118,21 @@ def _records(run_dir):
     return record, (run_dir / "failure.txt").read_text()
 
 
+def _flush_full_beyond(rows):
+    """SeriesWriter.flush as on a disk that fills once the table holds more than ``rows``."""
+    flush = SeriesWriter.flush
+
+    def full(self):
+        if self.table.rows > rows:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        flush(self)
+    return full
+
+
 def test_a_full_disk_ends_with_the_records_written(tmp_path, monkeypatch):
     """ENOSPC from the series file at step 7: one-line OutputError, run.json and failure.txt
     written, no temporary file left."""
-    flush = SeriesWriter.flush
-
-    def full_after_step_7(self):
-        if self.table.rows > 8:
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        flush(self)
-
-    monkeypatch.setattr(SeriesWriter, "flush", full_after_step_7)
+    monkeypatch.setattr(SeriesWriter, "flush", _flush_full_beyond(8))
     monkeypatch.setattr("blastfsi.core.outputs.SERIES_FLUSH_SECONDS", 0.0)  # every row
     with pytest.raises(OutputError, match="No space left on device") as err:
         ode_run(tmp_path, 30).run()
@@ -193,14 +197,7 @@ def test_a_read_only_directory_is_one_line(small_disk, capsys):
 def test_a_series_that_cannot_be_closed_is_no_finished_run(tmp_path, monkeypatch):
     """The last flush (at the end: a short run flushes only then) fails: the run is an error,
     not done with a short file."""
-    flush = SeriesWriter.flush
-
-    def full_at_the_end(self):
-        if self.table.rows > 1:
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        flush(self)
-
-    monkeypatch.setattr(SeriesWriter, "flush", full_at_the_end)
+    monkeypatch.setattr(SeriesWriter, "flush", _flush_full_beyond(1))
     with pytest.raises(OutputError, match="No space left"):
         ode_run(tmp_path, 5).run()
     assert json.loads((tmp_path / "run.json").read_text())["status"] == "error"
