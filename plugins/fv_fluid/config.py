@@ -30,7 +30,7 @@ from typing import Literal
 import attrs
 import numpy as np
 
-from blastfsi.core.config import in_range, positive
+from blastfsi.core.config import ComponentSpec, component_field, in_range, positive
 
 BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
 
@@ -98,10 +98,6 @@ class Boundaries:
         return {"left": self.left, "right": self.right, "bottom": self.bottom, "top": self.top}
 
 
-def _default_gas():
-    return {"type": "ideal"}
-
-
 @attrs.frozen
 class FVFluidConfig:
     """Cell-centred finite volumes on a rectangle of uniform cells."""
@@ -113,8 +109,8 @@ class FVFluidConfig:
     cells: tuple[int, int] = attrs.field(default=(40, 40), metadata={"doc": "cells (nx, ny)"})
     limiter: Literal["mc", "van_leer", "minmod"] = attrs.field(
         default="mc", metadata={"doc": "slope limiter of the MUSCL reconstruction in (ρ, u, p)"})
-    gas: dict = attrs.field(factory=_default_gas, eq=False,
-                            metadata={"doc": "gas model table: type = 'ideal', ..."})
+    gas: ComponentSpec = component_field("gas", "ideal",
+                                         "gas model table: type = 'ideal', ... (default ideal)")
     ambient: GasState = attrs.field(factory=lambda: GasState(p=101325.0, T=288.15),
                                     metadata={"doc": "ambient state under the regions"})
     regions: tuple[Region, ...] = attrs.field(default=(),
@@ -141,9 +137,6 @@ class FVFluidConfig:
             raise ValueError(f"upper {self.upper} must exceed lower {self.lower} in x and y")
         if "inflow" in self.boundaries.sides().values() and self.inflow is None:
             raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
-        if not isinstance(self.gas, collections.abc.Mapping) or not isinstance(
-                self.gas.get("type", "ideal"), str):
-            raise ValueError("gas must be a table with a type name (e.g. type = 'ideal')")
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper corners (2,) of the domain [m]."""

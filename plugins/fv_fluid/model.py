@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit, Tangent
-from blastfsi.core.config import from_mapping
+from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
@@ -50,17 +50,11 @@ _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temp
 _FALLBACK_ROUNDS = 32
 
 
-def build_gas(gas_table, path: str = "background.gas"):
-    """The gas model named by ``gas_table['type']``, from the registry (kind ``gas``)."""
+def build_gas(gas: ComponentSpec, path: str = "background.gas"):
+    """Build the gas model of the (validated) ``config.gas`` through the registry (kind ``gas``)."""
     from blastfsi.core.registry import get_registry
 
-    if not isinstance(gas_table, dict):
-        return gas_table
-    table = dict(gas_table)
-    name = table.pop("type", "ideal")
-    reg = get_registry()
-    comp = reg.get("gas", name, f"{path}.type")
-    return reg.build("gas", name, from_mapping(comp.config, table, path), path=path)
+    return get_registry().build("gas", gas.type, gas.config, path=path)
 
 
 def ideal_gas_constants(gas, path: str = "background.gas") -> tuple[float, float]:
