@@ -39,6 +39,7 @@ _EXPORTS = {
                     "blastfsi.core.errors"),
     # the configs of the built-in plugins
     "IGAFluidConfig": "blastfsi.plugins.iga_fluid.config",
+    "FVFluidConfig": "blastfsi.plugins.fv_fluid.config",
     "IdealGasConfig": "blastfsi.plugins.iga_fluid.gas",
     **dict.fromkeys(("PDSolidConfig", "GeometryConfig"), "blastfsi.plugins.pd_solid.config"),
     "RKPMSolidConfig": "blastfsi.plugins.rkpm_solid.config",

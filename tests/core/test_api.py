@@ -112,8 +112,10 @@ def test_pip_install_ships_the_api_docs_and_examples_and_no_top_level_core(tmp_p
         ".venv", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis", "runs",
         ".git", "tests", "benchmarks"))
     target = tmp_path / "site"
+    # build isolation, as a user's `pip install .` has: the test environment need not hold the
+    # build backend (a fresh venv's setuptools may lack bdist_wheel)
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-                    "--no-build-isolation", "--target", str(target), str(src)], check=True)
+                    "--target", str(target), str(src)], check=True)
     assert sorted(p.name for p in target.iterdir() if not p.name.endswith(".dist-info")) == [
         "bin", "blastfsi"]
     package = target / "blastfsi"
