@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import csv
 import json
-import logging
 import os
 import time
 from pathlib import Path
@@ -34,8 +33,6 @@ import numpy as np
 from .columns import describe
 from .errors import CheckpointError, OutputError, one_line
 from .series import SeriesTable
-
-log = logging.getLogger(__name__)
 
 CHECKPOINT_FORMAT = 1
 SERIES_CHUNK = 512       # rows per HDF5 chunk of a series column (4 KiB)
