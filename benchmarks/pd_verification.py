@@ -124,7 +124,7 @@ def energy_drift(update, steps=2000, rho_inf=0.5, dt_factor=1.0):
 def exactness(samples=20):
     """Worst errors over random jittered clouds: quadratic gradients (interior), linear gradients
     (everywhere), force sum and moment for random states and stresses."""
-    from blastfsi.plugins.pd_solid import geometry
+    from blastfsi.plugins.geometry import cloud as geometry
     from blastfsi.plugins.pd_solid import kernels as K
     from blastfsi.plugins.pd_solid.families import build_families
 

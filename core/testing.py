@@ -365,7 +365,7 @@ class GasConformance:
         return np.repeat(p, T.size), np.tile(T, p.size)
 
     def _table(self, gas, p, T):
-        from blastfsi.plugins.iga_fluid.kernels import N_THERMO
+        from blastfsi.plugins.iga_fluid.gas import N_THERMO
 
         out = np.full((p.size, N_THERMO), np.nan)
         gas.thermo_into(p, T, out)
@@ -394,7 +394,7 @@ class GasConformance:
         assert isinstance(gas.describe(), str) and gas.describe()
 
     def test_table_matches_the_point_functions(self):
-        from blastfsi.plugins.iga_fluid import kernels as K
+        from blastfsi.plugins.iga_fluid import gas as K
 
         gas = self.make()
         p, T = self.states()
@@ -407,7 +407,7 @@ class GasConformance:
         assert np.all(table[:, K.RHO] > 0) and np.all(table[:, K.C_SOUND] > 0)
 
     def test_table_derivatives_are_complex_step_derivatives(self):
-        from blastfsi.plugins.iga_fluid import kernels as K
+        from blastfsi.plugins.iga_fluid import gas as K
 
         gas = self.make()
         p, T = self.states()

@@ -10,9 +10,10 @@ import attrs
 from blastfsi.core.scene import BodySpec, ComponentSpec, OutputConfig, Scene, TimeConfig
 from blastfsi.core.simulation import Simulation
 from blastfsi.coupling.config import DamagedPenaltyConfig, PenaltyConfig, StrongConfig
+from blastfsi.plugins.geometry.config import GeometryConfig
 from blastfsi.plugins.iga_fluid.config import Boundaries, IGAFluidConfig
 from blastfsi.plugins.materials.config import DuctileConfig, J2Config
-from blastfsi.plugins.pd_solid.config import GeometryConfig, PDSolidConfig
+from blastfsi.plugins.pd_solid.config import PDSolidConfig
 
 fluid = IGAFluidConfig(lower=(0.0, 0.0), upper=(0.04, 0.04), elements=(8, 8),
                        boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip"))

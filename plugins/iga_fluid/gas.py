@@ -19,6 +19,11 @@ import numpy as np
 
 from blastfsi.core.config import positive
 
+#: columns of the thermodynamic table (n, N_THERMO) that :meth:`GasModel.thermo_into` fills:
+#: ρ, e, ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, c (the kernels and every gas plugin use these names)
+RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
+N_THERMO = 7
+
 
 class GasModel(abc.ABC):
     """An equation of state in the primitive variables (p [Pa], T [K])."""
@@ -30,7 +35,7 @@ class GasModel(abc.ABC):
     def thermo_into(self, p: np.ndarray, T: np.ndarray, out: np.ndarray) -> None:
         """Fill ``out`` (n, 7) with ρ [kg/m³], e [J/kg], ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, c [m/s].
 
-        Column order as :data:`.kernels.RHO` … :data:`.kernels.C_SOUND`. ``p``, ``T`` are (n,).
+        Column order as :data:`RHO` … :data:`C_SOUND` (this module). ``p``, ``T`` are (n,).
         Called on every residual evaluation at every quadrature point: must not allocate.
         """
 

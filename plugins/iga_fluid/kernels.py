@@ -11,6 +11,7 @@ Data layout (written down once, used everywhere):
   span ``ex + p``).
 * State ``Y`` (n_ctrl, 4) = (p [Pa], u1, u2 [m/s], T [K]).
 * Thermodynamic table per point (n, 7): columns ``RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C``
+  (:mod:`.gas` names them, beside the interface that fills them)
   (density ρ, specific internal energy e, ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, sound speed),
   filled by the gas model (``gas.GasModel.thermo_into``). The internal-energy density's
   derivatives are given directly because they do not cancel (ideal gas: ρe = p/(γ − 1)).
@@ -35,11 +36,9 @@ from numba import njit, prange
 # wins; it must be set before numba starts its threads (first parallel call), i.e. here.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
+# the thermodynamic table's columns are the gas interface's (named beside GasModel)
+from .gas import C_SOUND, E_INT, N_THERMO, RHO, RHO_P, RHO_T, RHOE_P, RHOE_T  # noqa: F401
 from .tau_kernels import a0_solve_into, euler_tau_apply_into
-
-# thermodynamic table columns
-RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
-N_THERMO = 7
 
 # option codes passed to the residual kernel
 TAU_NONE, TAU_DIRECT, TAU_SCALAR = 0, 1, 2

@@ -30,11 +30,12 @@ from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.plugins.geometry.boxes import apply_velocities_into, traction_forces
+from blastfsi.plugins.geometry.cloud import PointCloud
 from blastfsi.plugins.materials.compat import check_damage_history
 
 from . import kernels as K
 from .families import bonds_crossing, build_families
-from .geometry import PointCloud, apply_velocities_into, traction_forces
 
 log = logging.getLogger(__name__)
 

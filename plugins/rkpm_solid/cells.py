@@ -79,7 +79,7 @@ def pad_polygons(polygons) -> np.ndarray:
 
 
 def annulus_cells(center, r_inner: float, r_outer: float, h: float) -> Cells:
-    """The sectors of :func:`blastfsi.plugins.pd_solid.geometry.annulus`, same node order."""
+    """The sectors of :func:`blastfsi.plugins.geometry.cloud.annulus`, same node order."""
     import math
 
     c = np.asarray(center, float)
@@ -112,7 +112,7 @@ def annulus_cells(center, r_inner: float, r_outer: float, h: float) -> Cells:
 
 def mesh_cells(mesh) -> Cells:
     """The 2D cells of a meshio mesh (or file), counter-clockwise, in the order in which
-    :func:`blastfsi.plugins.pd_solid.geometry.from_mesh` numbers its nodes."""
+    :func:`blastfsi.plugins.geometry.cloud.from_mesh` numbers its nodes."""
     import meshio
 
     if not isinstance(mesh, meshio.Mesh):

@@ -22,7 +22,7 @@ from typing import Literal
 import attrs
 
 from blastfsi.core.config import in_range, meta
-from blastfsi.plugins.pd_solid.config import GeometryConfig, VelocityBox, lattice_neighbours
+from blastfsi.plugins.geometry.config import GeometryConfig, VelocityBox, lattice_neighbours
 
 #: support factor used when none is given, by basis (quadratic needs more nodes per support:
 #: at 2.5h a point near an edge sees only two rows of nodes with non-negligible weight and the

@@ -29,8 +29,8 @@ from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.plugins.geometry.boxes import apply_velocities_into
 from blastfsi.plugins.materials.compat import check_damage_history
-from blastfsi.plugins.pd_solid.geometry import apply_velocities_into
 
 from . import cells as cellmod
 from . import kernels as K

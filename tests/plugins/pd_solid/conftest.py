@@ -71,7 +71,7 @@ def rectangle_solid(lower, upper, h, material=None, damage=None, cloud=None, rho
 
 def jittered_cloud(lower, upper, h, jitter, seed):
     """A rectangle's cloud with every node moved by up to ``jitter``·h in each direction."""
-    from blastfsi.plugins.pd_solid import geometry
+    from blastfsi.plugins.geometry import cloud as geometry
 
     cloud = geometry.rectangle(lower, upper, h)
     rng = np.random.default_rng(seed)

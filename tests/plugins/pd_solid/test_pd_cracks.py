@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from blastfsi.plugins.geometry.cloud import rectangle
 from blastfsi.plugins.pd_solid import cracks
 from blastfsi.plugins.pd_solid.families import bonds_crossing, build_families
-from blastfsi.plugins.pd_solid.geometry import rectangle
 
 SCENES = Path(__file__).resolve().parents[3] / "examples" / "fracture"
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from blastfsi.core.errors import SceneError
-from blastfsi.plugins.pd_solid.geometry import rectangle
+from blastfsi.plugins.geometry.cloud import rectangle
 from blastfsi.plugins.rkpm_solid import kernels, reference
 from blastfsi.plugins.rkpm_solid.shape import BASIS_SIZE, neighbours, shape_values
 

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import attrs
 
-# The PD solid's geometry table: rectangle | hollow_square | annulus | mesh, with spacing.
+# The shared geometry table: rectangle | hollow_square | annulus | mesh, with spacing.
 # Reusing it gives the rigid body the same point clouds (and the same scene keys) as PD/RKPM.
 from blastfsi.core.config import non_negative, positive
-from blastfsi.plugins.pd_solid.config import GeometryConfig
+from blastfsi.plugins.geometry.config import GeometryConfig
 
 
 def _doc(text, units=None):

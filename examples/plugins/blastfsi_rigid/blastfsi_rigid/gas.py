@@ -16,12 +16,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from blastfsi.plugins.iga_fluid.gas import GasModel
+# the thermodynamic table's column names come with the interface
+from blastfsi.plugins.iga_fluid.gas import (
+    C_SOUND,
+    E_INT,
+    RHO,
+    RHO_P,
+    RHO_T,
+    RHOE_P,
+    RHOE_T,
+    GasModel,
+)
 
 from .config import StiffenedGasConfig
-
-# Column order of the thermodynamic table (blastfsi.plugins.iga_fluid.kernels.RHO ... C_SOUND).
-RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C_SOUND = range(7)
 
 
 class StiffenedGas(GasModel):

@@ -41,14 +41,6 @@ def table(gas, p, T):
     return out
 
 
-def test_table_columns_match_the_solver():
-    # the gas module keeps its own copy of the column order: it must be the solver's
-    from blastfsi_rigid import gas as G
-
-    assert (G.RHO, G.E_INT, G.RHO_P, G.RHO_T, G.RHOE_P, G.RHOE_T, G.C_SOUND) == \
-        (K.RHO, K.E_INT, K.RHO_P, K.RHO_T, K.RHOE_P, K.RHOE_T, K.C_SOUND)
-
-
 @settings(max_examples=60, deadline=None)
 @given(states)
 def test_a0_equals_complex_step_derivative_of_U(state):
