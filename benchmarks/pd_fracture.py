@@ -121,7 +121,7 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     wall = time.perf_counter() - start
     damage = solid.damage()
     mat = solid.material
-    nu = 0.25 if solid.bond_based else float(mat.poisson_ratio)
+    nu = 0.25 if solid.config.model == "bond_based" else float(mat.poisson_ratio)
     c_s = math.sqrt(mat.youngs_modulus / (2 * (1 + nu)) / mat.density)
     c_r = cracks.rayleigh_speed(c_s, nu)
     times = [r[0] for r in rows]

@@ -113,7 +113,8 @@ def profile(side: int, threads: int) -> str:
     s = make_solid(side, "correspondence")
     out = np.zeros(s.block.shape)
     s.internal_force_into(0.0, 1e-8, out)
-    x, vol = s._x, s._vol_cur
+    f = s.forces                                   # the semi-Lagrangian force model
+    x, vol = f._x, f._vol_cur
 
     def t(f, *a):
         f(*a)
@@ -125,21 +126,21 @@ def profile(side: int, threads: int) -> str:
         return 1e3 * float(np.median(ts))
 
     def grads():
-        K.nodal_gradient_into(s._dinc, vol, s._offsets, s._nbr, s._phi, s._g_node)
-        K.bond_gradient_into(s._dinc, x, s._pairs, s._g_node, s._grad_pair)
-        K.midpoint_rate_into(s._grad_pair, s.alpha_f - 0.5, 1e-8, s._lvel)
+        K.nodal_gradient_into(f._dinc, vol, s._offsets, s._nbr, f._phi, f._g_node)
+        K.bond_gradient_into(f._dinc, x, s._pairs, f._g_node, f._grad_pair)
+        K.midpoint_rate_into(f._grad_pair, s.alpha_f - 0.5, 1e-8, f._lvel)
 
     rows = {
         "kernel weights": t(K.kernel_weights_into, x, s._offsets, s._nbr, s._pair_of, s._damage,
-                            s.delta, s._rect, s._omega0, s._omega),
+                            s.delta, s._rect, f._omega0, f._omega),
         "RK weights (5×5 Jacobi per point)": t(K.rk_gradient_weights_into, x, vol, s._offsets,
-                                               s._nbr, s._omega, s.delta, 2, s._tol, s._phi,
-                                               s._rank_cur),
+                                               s._nbr, f._omega, s.delta, 2, f._tol, f._phi,
+                                               f._rank_cur),
         "increment gradients + midpoint rate": t(grads),
-        "material (plugins/materials j2)": t(s.material.update_stress_into, s._lvel, 1e-8,
-                                             s._hist_old, s._hist_new, s._cauchy),
-        "bond force": t(K.bond_force_into, s._stress, x, vol, s._offsets, s._nbr, s._pair_of,
-                        s._rev, s._omega, s._m, s._phi, s._n_work, out),
+        "material (plugins/materials j2)": t(s.material.update_stress_into, f._lvel, 1e-8,
+                                             f._hist_old, f._hist_new, f._cauchy),
+        "bond force": t(K.bond_force_into, f._stress, x, vol, s._offsets, s._nbr, s._pair_of,
+                        s._rev, f._omega, f._m, f._phi, f._n_work, out),
         "whole internal_force_into": t(s.internal_force_into, 0.0, 1e-8, out),
     }
     lines = [f"Stages at {s.n} nodes, {threads} thread(s) "

@@ -158,8 +158,8 @@ def exactness(samples=20):
                                                         "upper": [0.14, 0.12], "spacing": h}})
         s = PDSolid(cfg, HypoelasticMaterial(STEEL), None, None, cloud=cloud)
         sig = rng.normal(scale=1e9, size=(s.fam.n_pairs, 3, 3))
-        s._hist_old["stress"][...] = sig + np.transpose(sig, (0, 2, 1))
-        s._cauchy_old[...] = s._hist_old["stress"]
+        s.forces._hist_old["stress"][...] = sig + np.transpose(sig, (0, 2, 1))
+        s.forces._cauchy_old[...] = s.forces._hist_old["stress"]
         d = 0.02 * h * rng.normal(size=s.block.shape)
         s.block.qa[0][...] = d
         f = np.zeros_like(d)

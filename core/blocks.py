@@ -67,6 +67,24 @@ class Block:
     def shape(self) -> tuple:
         return self.q[0].shape
 
+    def state_arrays(self, keys=None) -> dict[str, np.ndarray]:
+        """The derivatives under their checkpoint keys (default ``q0``, ``q1``[, ``q2``]): the
+        live arrays, for :func:`~blastfsi.core.state.load_state_into` to fill."""
+        keys = keys or [f"q{i}" for i in range(self.order + 1)]
+        if len(keys) != len(self.q):
+            raise ValueError(f"block {self.name!r}: {len(keys)} state keys for "
+                             f"{len(self.q)} arrays")
+        return dict(zip(keys, self.q))
+
+    def state_dict(self, keys=None) -> dict[str, np.ndarray]:
+        """Copies of the derivatives under their checkpoint keys (:meth:`state_arrays`)."""
+        return {key: arr.copy() for key, arr in self.state_arrays(keys).items()}
+
+    def reset_levels(self) -> None:
+        """The α-level copies back to the state, as when the block was built (after a load)."""
+        for src, dst in zip(self.q, self.qa):
+            np.copyto(dst, src)
+
 
 @attrs.define(eq=False)
 class Tangent:

@@ -9,6 +9,7 @@ from blastfsi.core.budget import AlphaImpulse
 from blastfsi.core.errors import SceneError
 from blastfsi.core.interfaces import BackgroundSolver, CouplingOperator, ForegroundSolid
 from blastfsi.core.overlap import Overlap
+from blastfsi.core.state import load_state_into
 from blastfsi.core.system import ParticipantSystem
 
 from .transfer import PointTransfer
@@ -92,14 +93,18 @@ class CoupledSystem(ParticipantSystem):
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
+        arrays = {"coupling/work": self.work}
         for i, name in enumerate(self.solid_names):
-            self.impulse[i].total[...] = state[f"coupling/{name}/impulse"]
-            # a checkpoint from before the α-weighted impulse: its rate restarts from the force
-            rate = state.get(f"coupling/{name}/impulse_rate")
-            self.impulse[i].rate[...] = (state[f"coupling/{name}/force"].sum(axis=0)
-                                         if rate is None else rate)
-            self.fsi_force[i][...] = state[f"coupling/{name}/force"]
-        self.work[...] = state["coupling/work"]
+            arrays[f"coupling/{name}/impulse"] = self.impulse[i].total
+            arrays[f"coupling/{name}/force"] = self.fsi_force[i]
+            if f"coupling/{name}/impulse_rate" in state:
+                arrays[f"coupling/{name}/impulse_rate"] = self.impulse[i].rate
+        # the system's state holds the participants' entries too: only the coupling's are checked
+        load_state_into(state, arrays, "coupling", exact=False)
+        for i, name in enumerate(self.solid_names):
+            if f"coupling/{name}/impulse_rate" not in state:
+                # a checkpoint from before the α-weighted impulse: the rate restarts from the force
+                self.impulse[i].rate[...] = self.fsi_force[i].sum(axis=0)
 
     def integrals(self) -> dict[str, float]:
         out = super().integrals()

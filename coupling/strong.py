@@ -38,6 +38,7 @@ import numpy as np
 
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.budget import AlphaImpulse
+from blastfsi.core.state import load_state_into
 
 from .base import CoupledSystem, CouplingBase
 from .config import StrongConfig
@@ -222,10 +223,14 @@ class StrongSystem(CoupledSystem):
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
-        self.reference_pressure[...] = state["coupling/reference_pressure"]
-        # a checkpoint from before the budget existed restarts it (Budget.load_state_dict)
-        self.fictitious.rate[...] = state.get("coupling/fictitious_rate", 0.0)
-        self.fictitious.total[...] = state.get("coupling/fictitious_total", 0.0)
+        arrays = {"coupling/reference_pressure": self.reference_pressure}
+        if "coupling/fictitious_rate" in state:
+            arrays.update({"coupling/fictitious_rate": self.fictitious.rate,
+                           "coupling/fictitious_total": self.fictitious.total})
+        else:  # a checkpoint from before the budget existed restarts it (Budget.load_state_dict)
+            self.fictitious.rate[...] = 0.0
+            self.fictitious.total[...] = 0.0
+        load_state_into(state, arrays, "strong coupling", exact=False)
 
 
 def _axis_spacing(points: np.ndarray) -> float:

@@ -33,6 +33,7 @@ from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
+from blastfsi.core.state import copies, load_state_into
 
 from . import kernels as K
 from .config import FVFluidConfig
@@ -349,23 +350,14 @@ class FVFluid(BackgroundSolver):
 
     # -- checkpoint -----------------------------------------------------------------------------
 
+    def _state_arrays(self) -> dict[str, np.ndarray]:
+        return {**self.block.state_arrays(("Y", "Ydot")), "source_rate": self._source,
+                "side_rate": self._side_rate, "side_reported": self._reported}
+
     def state_dict(self) -> dict:
-        return {"Y": self.block.q[0].copy(), "Ydot": self.block.q[1].copy(),
-                "source_rate": self._source.copy(), "side_rate": self._side_rate.copy(),
-                "side_reported": self._reported.copy()}
+        return copies(self._state_arrays())
 
     def load_state_dict(self, state: dict) -> None:
-        pairs = [("Y", self.block.q[0]), ("Ydot", self.block.q[1]),
-                 ("source_rate", self._source), ("side_rate", self._side_rate),
-                 ("side_reported", self._reported)]
-        for key, arr in pairs:
-            if key not in state:
-                raise SceneError("checkpoint", f"fluid state lacks {key!r}",
-                                 hint="the checkpoint was written by another scene")
-            value = np.asarray(state[key])
-            if value.shape != arr.shape:
-                raise SceneError("checkpoint", f"fluid {key} has shape {value.shape}, "
-                                               f"expected {arr.shape}",
-                                 hint="restart with the cells that wrote it")
-            np.copyto(arr, value)
+        load_state_into(state, self._state_arrays(), "FV fluid")
+        self.block.reset_levels()
         self._target_dt = None

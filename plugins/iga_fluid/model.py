@@ -16,6 +16,7 @@ from blastfsi.core.blocks import Block, DtLimit, Tangent
 from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
+from blastfsi.core.state import copies, load_state_into
 
 from . import kernels as K
 from . import limiter as L
@@ -546,26 +547,17 @@ class IGAFluid(BackgroundSolver):
 
     # -- checkpoint -----------------------------------------------------------------------------
 
-    def state_dict(self) -> dict:
-        state = {"Y": self.block.q[0].copy(), "Ydot": self.block.q[1].copy()}
+    def _state_arrays(self) -> dict[str, np.ndarray]:
+        arrays = self.block.state_arrays(("Y", "Ydot"))
         if self._conservative:
-            state["U_qp"] = self._u_n.copy()
-            state["Udot_qp"] = self._udot_n.copy()
-        return state
+            arrays.update(U_qp=self._u_n, Udot_qp=self._udot_n)
+        return arrays
+
+    def state_dict(self) -> dict:
+        return copies(self._state_arrays())
 
     def load_state_dict(self, state: dict) -> None:
-        pairs = [("Y", self.block.q[0]), ("Ydot", self.block.q[1])]
-        if self._conservative:
-            pairs += [("U_qp", self._u_n), ("Udot_qp", self._udot_n)]
-        for key, arr in pairs:
-            if key not in state:
-                raise SceneError("checkpoint", f"fluid state lacks {key!r}",
-                                 hint="the checkpoint was written by another scene")
-            value = np.asarray(state[key])
-            if value.shape != arr.shape:
-                raise SceneError("checkpoint", f"fluid {key} has shape {value.shape}, "
-                                               f"expected {arr.shape}",
-                                 hint="restart with the grid and degree that wrote it")
-            np.copyto(arr, value)
+        load_state_into(state, self._state_arrays(), "IGA fluid")
+        self.block.reset_levels()
         np.copyto(self._y_n, self.block.q[0])
         self._alpha_checked = False

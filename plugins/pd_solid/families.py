@@ -20,6 +20,8 @@ import attrs
 import numpy as np
 from scipy.spatial import cKDTree
 
+#: a bond with damage at or above this counts as broken
+BROKEN = 1.0 - 1e-12
 #: a bond at exactly |ξ| = δ (or |ξ_k| = δ) belongs to the family; allow for rounding
 _EDGE_RTOL = 1e-12
 #: an orientation test within this fraction of its magnitude bound counts as collinear

@@ -29,6 +29,7 @@ from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.state import copies, load_state_into, prefixed
 from blastfsi.plugins.geometry.boxes import apply_velocities_into
 from blastfsi.plugins.materials.compat import check_damage_history
 
@@ -373,26 +374,19 @@ class RKPMSolid(ForegroundSolid):
         return out
 
     # ------------------------------------------------------------------ checkpoints
+    def _state_arrays(self) -> dict[str, np.ndarray]:
+        return {**self.block.state_arrays(), "cell_damage": self._damage, "F_old": self._F_old,
+                "piola_old": self._piola_old, **prefixed("history", self._hist_old)}
+
     def state_dict(self) -> dict:
-        state = {f"q{i}": q.copy() for i, q in enumerate(self.block.q)}
-        state["cell_damage"] = self._damage.copy()
-        state["stress_work"] = float(self.stress_work)
-        state["F_old"] = self._F_old.copy()
-        state["piola_old"] = self._piola_old.copy()
-        for key, arr in self._hist_old.items():
-            state[f"history/{key}"] = arr.copy()
-        return state
+        return copies(self._state_arrays()) | {"stress_work": float(self.stress_work)}
 
     def load_state_dict(self, state: dict) -> None:
-        for i, q in enumerate(self.block.q):
-            q[...] = state[f"q{i}"]
-            self.block.qa[i][...] = state[f"q{i}"]
-        self._damage[...] = state["cell_damage"]
+        scalars = load_state_into(state, self._state_arrays(), f"RKPM body {self.config.name!r}",
+                                  scalars=("stress_work",))
+        self.block.reset_levels()
+        self.stress_work = scalars["stress_work"]
         np.subtract(1.0, self._damage, out=self._scale)
-        self.stress_work = float(state["stress_work"])
-        self._F_old[...] = state["F_old"]
-        self._piola_old[...] = state["piola_old"]
         for key, arr in self._hist_old.items():
-            arr[...] = state[f"history/{key}"]
-            self._hist_new[key][...] = arr
+            np.copyto(self._hist_new[key], arr)
         self._have_trial = False

@@ -7,7 +7,7 @@ import meshio
 import numpy as np
 import pytest
 
-from blastfsi.core.errors import InstabilityError, SceneError
+from blastfsi.core.errors import CheckpointError, InstabilityError, SceneError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.fv_fluid.config import Boundaries, FVFluidConfig, GasState, Region
@@ -122,7 +122,7 @@ def test_restart_is_bit_identical():
     advance(a, 10, dt=3e-7)
     advance(b, 10, dt=3e-7)
     assert np.array_equal(a.block.q[0], b.block.q[0])
-    with pytest.raises(SceneError, match="shape"):
+    with pytest.raises(CheckpointError, match="shape"):
         FVFluid(blast(cells=(8, 6))).load_state_dict(state)
 
 

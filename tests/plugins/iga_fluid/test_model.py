@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from blastfsi.core.config import from_mapping
-from blastfsi.core.errors import InstabilityError, SceneError
+from blastfsi.core.errors import CheckpointError, InstabilityError, SceneError
 from blastfsi.core.integrator import GeneralizedAlpha, NonFiniteIncrement
 from blastfsi.core.registry import get_registry
 from blastfsi.core.system import UncoupledSystem
@@ -305,7 +305,7 @@ def test_restart_is_bit_identical():
         t += dt
     assert np.array_equal(f.block.q[0], g.block.q[0])
     assert np.array_equal(f.block.q[1], g.block.q[1])
-    with pytest.raises(SceneError, match="shape"):
+    with pytest.raises(CheckpointError, match="shape"):
         _blast(n=(5, 6)).load_state_dict(state)
 
 

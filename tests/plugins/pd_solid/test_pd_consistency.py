@@ -117,15 +117,15 @@ def test_affine_maps_give_exact_bond_kinematics(pdh, seed, jitter, a, variant):
     # exact: ∂Δd/∂x_α = (A − I) A⁻¹ / α_f for every point and bond
     G = (A - np.eye(2)) @ np.linalg.inv(A) / s.alpha_f
     if update == "total_lagrangian":
-        for arr in (s._f_node, s._f_pair):
+        for arr in (s.forces._f_node, s.forces._f_pair):
             err = np.abs(arr - A[None]).max()
             assert err <= TOL, f"F error {err:.2e}"
-        arrays = (s._grad_pair,)
+        arrays = (s.forces._grad_pair,)
     else:
         # a corner family can lose bonds past δ under the current-bond kernel; the linear
         # fallback still gives exact gradients of affine fields
-        assert s._rank_cur.min() >= 2
-        arrays = (s._g_node, s._grad_pair)
+        assert s.forces._rank_cur.min() >= 2
+        arrays = (s.forces._g_node, s.forces._grad_pair)
     for arr in arrays:
         err = np.abs(arr - G[None]).max() / max(np.abs(G).max(), 1e-3)
         assert err <= TOL, f"increment gradient error {err:.2e}"

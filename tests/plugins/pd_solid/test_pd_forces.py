@@ -30,9 +30,9 @@ def test_forces_balance_momentum_and_moment(pdh, seed, variant, amp):
     rng = np.random.default_rng(seed)
     cloud = pdh.jittered_cloud(LOWER, UPPER, H, 0.3, seed)
     s = pdh.rectangle_solid(LOWER, UPPER, H, cloud=cloud, **VARIANTS[variant])
-    if not s.bond_based:   # an arbitrary symmetric history stress, up to 1 GPa
+    if s.config.model != "bond_based":   # an arbitrary symmetric history stress, up to 1 GPa
         sig = rng.normal(scale=1e9, size=(s.fam.n_pairs, 3, 3))
-        s._hist_old["stress"][...] = 0.5 * (sig + np.transpose(sig, (0, 2, 1)))
+        s.forces._hist_old["stress"][...] = 0.5 * (sig + np.transpose(sig, (0, 2, 1)))
     disp = amp * H * rng.normal(size=s.block.shape)
     s.block.qa[0][...] = disp
     s.block.qa[1][...] = disp / 1e-6
@@ -155,8 +155,8 @@ def test_rigid_rotation_leaves_no_stress(pdh, variant):
         s.block.q[0][...] = d1    # the end-of-step state the solid commits
         s.accept_step((k + 1) * dt, dt)
     E = pdh.STEEL["youngs_modulus"]
-    assert np.abs(s._cauchy).max() <= 1e-8 * E
-    assert np.abs(s._hist_old["stress"]).max() <= 1e-8 * E
+    assert np.abs(s.forces._cauchy).max() <= 1e-8 * E
+    assert np.abs(s.forces._hist_old["stress"]).max() <= 1e-8 * E
     assert np.abs(f).max() <= 1e-8 * E * H
 
 

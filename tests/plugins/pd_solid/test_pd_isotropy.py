@@ -48,7 +48,7 @@ def test_long_wave_speed_matches_wave_speed_axis_and_diagonal(pdh, degrees):
     assert abs(c / s.wave_speed() - 1) < 0.01, (degrees, c / s.wave_speed() - 1)
     assert abs(c / C_CONT - 1) < 0.01, (degrees, c / C_CONT - 1)
     # the lattice analysis behind wave_speed() and the stable step predicts this direction
-    assert abs(c / s.lattice_p_speeds()[degrees] - 1) < 2e-3
+    assert abs(c / s.forces.lattice_p_speeds()[degrees] - 1) < 2e-3
 
 
 def test_rectangular_support_is_anisotropic(pdh):
@@ -58,7 +58,7 @@ def test_rectangular_support_is_anisotropic(pdh):
     axis = _mode_speed(s, 0.0, 0.08) / C_CONT - 1
     diag = _mode_speed(s, math.pi / 4, 0.08) / C_CONT - 1
     assert -0.04 < axis < -0.03 and 0.03 < diag < 0.04, (axis, diag)
-    c_max = s.lattice_p_speeds().max()
+    c_max = s.forces.lattice_p_speeds().max()
     assert s.stable_dt().dt == pytest.approx(s.config.dt_safety * s.spacing / c_max)
 
 
@@ -69,13 +69,13 @@ def test_surface_correction_restores_the_bulk_stiffness_at_edges(pdh):
     s = _pmb(pdh, 0.02, 1e-3, precracks=[{"start": [0.0, 0.01], "end": [0.008, 0.01]}])
     e = 1e-4
     own = s.fam.owners()
-    intact = s._intact.astype(float)
-    g = 0.5 * (s._surface[own] + s._surface[s._nbr])
-    w = 0.25 * s.micromodulus * np.bincount(
-        own, weights=intact * g * s.volumes[s._nbr] / s._inv_len, minlength=s.n) * e * e
+    intact = s.forces._intact.astype(float)
+    g = 0.5 * (s.forces._surface[own] + s.forces._surface[s._nbr])
+    w = 0.25 * s.forces.micromodulus * np.bincount(
+        own, weights=intact * g * s.volumes[s._nbr] / s.forces._inv_len, minlength=s.n) * e * e
     # the conjugate-gradient solve runs to a relative residual of 1e-10
     np.testing.assert_allclose(w, 1.6 * E * e * e, rtol=1e-6)
-    assert s._surface.max() > 2.5  # a corner point's family is about a third of the bulk's
+    assert s.forces._surface.max() > 2.5  # a corner point's family is about a third of the bulk's
 
 
 @pytest.mark.slow
@@ -124,9 +124,10 @@ def test_critical_stretch_from_fracture_energy(pdh):
     X = s.reference_positions
     cut = bonds_crossing(X, s._pairs, (0.03, 0.02), (0.03, 0.04))   # 20 mm in the bulk
     i, j = s._pairs[cut, 0], s._pairs[cut, 1]
-    stiff = 0.5 * (s._surface[i] + s._surface[j])
-    energy = np.sum(0.5 * s.micromodulus * stiff * s.critical_stretch ** 2 * s._len_pair[cut]
-                    * s.volumes[i] * s.volumes[j])
+    pmb = s.forces
+    stiff = 0.5 * (pmb._surface[i] + pmb._surface[j])
+    energy = np.sum(0.5 * pmb.micromodulus * stiff * pmb.critical_stretch ** 2
+                    * pmb._len_pair[cut] * s.volumes[i] * s.volumes[j])
     assert energy / 0.02 == pytest.approx(g0, rel=0.02)   # the line's ends: ±δ of 20 mm
-    assert s.critical_stretch == pytest.approx(math.sqrt(5 * math.pi * g0 / (12 * E * s.delta)),
-                                               rel=0.01)
+    assert pmb.critical_stretch == pytest.approx(math.sqrt(5 * math.pi * g0 / (12 * E * s.delta)),
+                                                 rel=0.01)

@@ -87,6 +87,7 @@ from blastfsi.core.blocks import Block, DtLimit
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.state import load_state_into
 
 from . import kinematics as kin
 from .config import RigidConfig
@@ -242,13 +243,13 @@ class RigidBody(ForegroundSolid):
                                        hint="lower time.dt (see the stable-dt log)")
 
     def state_dict(self) -> dict:
-        return {"q0": self.block.q[0].copy(), "q1": self.block.q[1].copy(),
-                "q2": self.block.q[2].copy(), "theta": float(self.theta)}
+        return self.block.state_dict() | {"theta": float(self.theta)}
 
     def load_state_dict(self, state: dict) -> None:
-        for i, arr in enumerate(self.block.q):
-            arr[...] = state[f"q{i}"]
-        self.theta = float(state["theta"])
+        # the core helper checks keys, shapes and dtypes before it writes (CheckpointError)
+        scalars = load_state_into(state, self.block.state_arrays(),
+                                  f"rigid body {self.block.name!r}", scalars=("theta",))
+        self.theta = scalars["theta"]
         kin.rotate_into(self.arms0, self.theta, self.arms)
         kin.recentre_into(self.masses, self.total_mass, self.arms)
         np.copyto(self._d_old, self.block.q[0])

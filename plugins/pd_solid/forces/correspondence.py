@@ -1,0 +1,197 @@
+"""What the two correspondence force models share: the bond-associative stress update, the
+commit of history, stress and J, the damage model, the stress work and the stress output.
+
+Per pair (unordered bond) the history is double-buffered: :meth:`force_into` writes the trial
+history from the committed one; :meth:`commit_into` recomputes the stress at the final
+displacement and commits it. The update (semi- or total-Lagrangian) says how the displacement
+increment becomes a bond rate (:meth:`_increment_gradient_into`) and how J follows.
+"""
+
+from __future__ import annotations
+
+import abc
+import logging
+
+import numpy as np
+
+from blastfsi.core.errors import SceneError
+from blastfsi.core.state import prefixed
+
+from .. import kernels as K
+from .base import ForceModel
+
+log = logging.getLogger(__name__)
+
+
+class CorrespondenceForces(ForceModel):
+    """RK-PD correspondence with bond-associative stabilisation (notes §c.3–c.4)."""
+
+    def __init__(self, body):
+        super().__init__(body)
+        n, npair, ndir = body.n, body.fam.n_pairs, body.fam.n_directed
+        cfg = body.config
+        # reference RK gradient weights (total Lagrangian; the degenerate-family check)
+        self._k = 2 if cfg.rk_order == 1 else 5
+        self._tol = float(cfg.moment_rtol) * body.delta ** 2
+        self._phi_ref = np.empty((ndir, 2))
+        self._rank = np.empty(n, dtype=np.int64)
+        self._reference_gradients()
+        self._check_families()
+        mat = body.material
+        self._hist_old = mat.initial_history(npair)
+        self._hist_new = {k: v.copy() for k, v in self._hist_old.items()}
+        self._cauchy = np.zeros((npair, 3, 3))
+        self._cauchy_old = np.zeros((npair, 3, 3))
+        self._stress = np.zeros((npair, 2, 2))       # σ (SL) or P (TL), in-plane
+        self._grad_pair = np.zeros((npair, 2, 2))    # L (SL) or Ḟ (TL)
+        self._lvel = np.zeros((npair, 2, 2))         # L per pair
+        self._n_work = np.zeros((n, 2, 2))
+        self._g_node = np.zeros((n, 2, 2))
+        self.jac = np.ones(n)
+        self._jac_trial = np.ones(n)
+        self._vol_cur = body.volumes.copy()
+        self._x = np.empty((n, 2))
+        self._dinc = np.zeros((n, 2))
+
+    def _reference_gradients(self) -> None:
+        body, fam = self.body, self.body.fam
+        K.rk_gradient_weights_into(body.reference_positions, body.volumes, fam.offsets,
+                                   fam.neighbors, body._omega_ref, body.delta,
+                                   body.config.rk_order, self._tol, self._phi_ref, self._rank)
+
+    def _check_families(self) -> None:
+        body = self.body
+        counts = body.fam.counts()
+        # judge the families themselves: points with pre-cut bonds are the user's choice
+        intact = body._broken_frac == 0.0
+        bad = np.nonzero((self._rank < 2) & intact)[0]
+        if len(bad):
+            i = int(bad[0])
+            raise SceneError(
+                "geometry", f"{len(bad)} point(s) have a degenerate family (no 2D gradient "
+                f"can be formed); point {i} at {body.reference_positions[i]} has "
+                f"{counts[i]} neighbours and moment-matrix rank {self._rank[i]} < 2 "
+                f"(horizon_factor = {body.config.horizon_factor})",
+                value=int(self._rank[i]),
+                hint="increase horizon_factor, or make the body at least a few spacings "
+                     "thick (a single row of points has collinear bonds)")
+        weak = np.nonzero((self._rank < self._k) & intact)[0]
+        if len(weak):
+            i = int(weak[0])
+            log.warning("%d point(s) have a rank-deficient moment matrix for rk_order = %d "
+                        "(e.g. point %d at %s: %d neighbours, rank %d < %d); the truncated "
+                        "inverse keeps linear but not quadratic consistency there",
+                        len(weak), body.config.rk_order, i, body.reference_positions[i],
+                        counts[i], self._rank[i], self._k)
+
+    # ------------------------------------------------------------------ the step
+    @abc.abstractmethod
+    def _increment_gradient_into(self, dinc: np.ndarray) -> None:
+        """The increment's bond gradient into ``_grad_pair`` (and ``_g_node``) from the weights
+        of the last evaluation."""
+
+    @abc.abstractmethod
+    def _trial_jacobian(self) -> None:
+        """The trial J_{n+1} into ``_jac_trial``."""
+
+    @abc.abstractmethod
+    def _work_weights(self) -> tuple:
+        """(V, m, ω, J per pair) of the force, for the stress work."""
+
+    def _stress_update(self, dinc, dt):
+        """Trial stress σ_{n+1} from the step's displacement increment Δd (n, 2).
+
+        G = ∂Δd/∂x_α from the weights of the last evaluation (SL: current φ̂ and volumes at x_α;
+        TL: G = ΔF F_α⁻¹), the midpoint rate L = G (I − (α_f − ½) G)⁻¹/Δt, then the material.
+        Also the trial J_{n+1}.
+        """
+        self._increment_gradient_into(dinc)
+        K.midpoint_rate_into(self._grad_pair, self.body.alpha_f - 0.5, dt, self._lvel)
+        self.body.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
+                                              self._cauchy)
+        self._trial_jacobian()
+
+    def _increment(self, qa) -> np.ndarray:
+        """The step's displacement increment Δd = (d_α − d_n)/α_f (n, 2)."""
+        buf = self._dinc
+        np.subtract(qa[0], self.body._d_n, out=buf)
+        buf *= 1.0 / self.body.alpha_f
+        return buf
+
+    def commit_into(self, dt, damage) -> bool:
+        body = self.body
+        # the committed stress follows the final displacement d_{n+1}, not the last pass's
+        # iterate: committing the latter makes the 3-pass scheme weakly unstable (|λ| = 1.007 at
+        # ωΔt = 0.9, docs/verification/pd_solid.md)
+        np.subtract(body.block.q[0], body._d_n, out=self._dinc)
+        self._stress_update(self._dinc, dt)
+        self._accumulate_stress_work(dt)
+        for key, new in self._hist_new.items():
+            np.copyto(self._hist_old[key], new)
+        np.copyto(self._cauchy_old, self._cauchy)
+        np.copyto(self.jac, self._jac_trial)
+        if body.damage_model is None:
+            return False
+        trial = body._damage_trial
+        body.damage_model.update_damage_into(self._cauchy, self._hist_new, damage, trial)
+        np.maximum(trial, damage, out=trial)
+        if np.any(trial > damage):
+            np.copyto(damage, trial)
+            return True
+        return False
+
+    def _accumulate_stress_work(self, dt):
+        """Stress power over the step: Σ_p C_p J_p ½(σ_n + σ_{n+1}) : L_p Δt.
+
+        C_p = V_i V_j ω_p (1/m_i + 1/m_j) are the pair weights of the force (current volumes and
+        weights in SL; reference ones and J_p = det F_p in TL), L_p the step's rate.
+        """
+        vol, m, omega, jac = self._work_weights()
+        self.stress_work += dt * K.stress_power(self._cauchy_old, self._cauchy, self._lvel,
+                                                self.body.fam.pairs, self.body._pair_dir, omega,
+                                                m, vol, jac)
+
+    def restored(self) -> None:
+        for key, arr in self._hist_old.items():
+            np.copyto(self._hist_new[key], arr)
+        self.damage_changed()
+
+    # ------------------------------------------------------------------ output
+    def wave_speed(self) -> float:
+        return float(self.body.material.wave_speed())
+
+    def strain_energy(self) -> float:
+        """The accumulated stress work [J/m]."""
+        return self.stress_work
+
+    def point_stress(self) -> np.ndarray:
+        """Kernel-weighted average of the committed bond stress (n, 3, 3)."""
+        body, fam = self.body, self.body.fam
+        out = np.zeros((body.n, 3, 3))
+        tmp = np.empty(body.n)
+        for a in range(3):
+            for b in range(3):
+                K.point_average_into(body._omega0_ref, body.volumes, fam.offsets, fam.neighbors,
+                                     fam.pair_of, np.ascontiguousarray(self._cauchy_old[:, a, b]),
+                                     body._m0_ref, tmp)
+                out[:, a, b] = tmp
+        return out
+
+    def point_data(self) -> dict[str, np.ndarray]:
+        body, fam = self.body, self.body.fam
+        s = self.point_stress()
+        data = dict(stress_xx=s[:, 0, 0], stress_yy=s[:, 1, 1], stress_xy=s[:, 0, 1],
+                    stress_zz=s[:, 2, 2])
+        if "eqps" in self._hist_old:
+            tmp = np.empty(body.n)
+            K.point_average_into(body._omega0_ref, body.volumes, fam.offsets, fam.neighbors,
+                                 fam.pair_of, self._hist_old["eqps"], body._m0_ref, tmp)
+            data["plastic_strain"] = tmp
+        return data
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        return {"jacobian": self.jac, **prefixed("history", self._hist_old),
+                "cauchy_old": self._cauchy_old}
+
+    def debug_arrays(self) -> dict[str, np.ndarray]:
+        return {"cauchy": self._cauchy, "stress": self._stress, "rate": self._lvel}
