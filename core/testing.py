@@ -45,6 +45,35 @@ def _rotation_3(theta: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def _state_copy(component) -> dict:
+    return {k: np.array(v, copy=True) for k, v in component.state_dict().items()}
+
+
+def _refuses(load, state: dict, key: str, what: str) -> None:
+    """``load(state)`` raises CheckpointError whose message names ``key`` and ``what``."""
+    from .errors import CheckpointError
+
+    try:
+        load(state)
+    except CheckpointError as err:
+        assert repr(key) in str(err) and what in str(err), f"{what} of {key!r}: {err}"
+        return
+    raise AssertionError(f"load_state_dict accepted a state with a wrong {what} for {key!r} "
+                         "(check it with blastfsi.core.state.load_state_into)")
+
+
+def check_state_is_checked(load, state: dict, keys, missing: bool = True) -> None:
+    """For every key: a missing entry (with ``missing``), a wrong shape and a wrong dtype are
+    each a CheckpointError that names the key (:mod:`blastfsi.core.state`)."""
+    for key in keys:
+        value = np.asarray(state[key])
+        if missing:
+            _refuses(load, {k: v for k, v in state.items() if k != key}, key, "lacks")
+        _refuses(load, state | {key: np.zeros((*value.shape, 2), value.dtype)}, key, "shape")
+        other = np.float32 if value.dtype == np.float64 else np.float64
+        _refuses(load, state | {key: value.astype(other)}, key, "dtype")
+
+
 class MaterialConformance:
     """Contract of :class:`~blastfsi.core.interfaces.Material` (2D plane strain)."""
 
@@ -203,6 +232,10 @@ class SolidConformance:
         for key, value in other.state_dict().items():
             assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
 
+    def test_state_checks_keys_shapes_and_dtypes(self):
+        state = _state_copy(self.make())
+        check_state_is_checked(self.make().load_state_dict, state, state)
+
 
 class BackgroundConformance:
     """Contract of :class:`~blastfsi.core.interfaces.BackgroundSolver`."""
@@ -248,6 +281,10 @@ class BackgroundConformance:
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
             assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
+
+    def test_state_checks_keys_shapes_and_dtypes(self):
+        state = _state_copy(self.make())
+        check_state_is_checked(self.make().load_state_dict, state, state)
 
     def test_constrain_zeroes_the_fixed_rows(self):
         s = self.make()
@@ -347,6 +384,13 @@ class CouplingConformance:
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
             assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
+
+    def test_state_checks_shapes_and_dtypes(self):
+        # the coupling's own entries (its participants check theirs); some keys are optional
+        # for checkpoints older than them, so a missing one is not always an error
+        state = _state_copy(self._system()[0])
+        keys = [k for k in state if k.startswith("coupling/")]
+        check_state_is_checked(self._system()[0].load_state_dict, state, keys, missing=False)
 
 
 class GasConformance:

@@ -16,19 +16,14 @@ from __future__ import annotations
 
 import numpy as np
 
-# the thermodynamic table's column names come with the interface
-from blastfsi.plugins.iga_fluid.gas import (
-    C_SOUND,
-    E_INT,
-    RHO,
-    RHO_P,
-    RHO_T,
-    RHOE_P,
-    RHOE_T,
-    GasModel,
-)
+from blastfsi.plugins.iga_fluid import gas as thermo
+from blastfsi.plugins.iga_fluid.gas import GasModel
 
 from .config import StiffenedGasConfig
+
+# the thermodynamic table's columns, as the interface names them (not a copy of their values)
+RHO, E_INT, RHO_P, RHO_T = thermo.RHO, thermo.E_INT, thermo.RHO_P, thermo.RHO_T
+RHOE_P, RHOE_T, C_SOUND = thermo.RHOE_P, thermo.RHOE_T, thermo.C_SOUND
 
 
 class StiffenedGas(GasModel):
