@@ -188,6 +188,14 @@ class TestConformanceBondBased(SolidConformance):
         return _conformance_solid(model="bond_based", critical_stretch=0.01)
 
 
+@pytest.mark.parametrize(("kw", "name"), [
+    ({}, "SemiLagrangianForces"), ({"update": "total_lagrangian"}, "TotalLagrangianForces"),
+    ({"model": "bond_based"}, "PMBForces")])
+def test_the_force_model_is_chosen_once_from_model_and_update(kw, name):
+    # config.model / config.update pick one force model at build (pd_solid/forces/__init__.py)
+    assert type(_conformance_solid(**kw).forces).__name__ == name
+
+
 def test_broken_bonds_carry_no_force_whatever_their_stress():
     """A broken bond's stress is never used (ω = 0): NaN there, as two debris points that meet
     produce (brittle fine strong run, step 1703), leaves every force as it is, bit for bit; a
