@@ -1,14 +1,15 @@
 """Map the top-level folders onto the ``blastfsi`` package.
 
 ``blastfsi/`` (the public API, ``blastfsi/__init__.py``) installs as ``blastfsi``; ``core/``,
-``plugins/`` and ``coupling/`` install as ``blastfsi.core``, ``blastfsi.plugins`` and
-``blastfsi.coupling``, so nothing called ``core`` lands at the top of site-packages. The package
-list is computed so a new sub-package needs no edit here.
+``plugins/``, ``coupling/`` and ``tools/`` install as ``blastfsi.core``, ``blastfsi.plugins``,
+``blastfsi.coupling`` and ``blastfsi.tools``, so nothing called ``core`` lands at the top of
+site-packages. The package list is computed so a new sub-package needs no edit here.
 """
 
 from setuptools import find_packages, setup
 
-ROOTS = {"core": "blastfsi.core", "plugins": "blastfsi.plugins", "coupling": "blastfsi.coupling"}
+ROOTS = {"core": "blastfsi.core", "plugins": "blastfsi.plugins", "coupling": "blastfsi.coupling",
+         "tools": "blastfsi.tools"}
 
 packages, package_dir = ["blastfsi"], {"blastfsi": "blastfsi"}
 for folder, name in ROOTS.items():

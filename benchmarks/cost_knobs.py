@@ -54,7 +54,7 @@ def main(argv=None) -> None:
     p.add_argument("--time", type=int, default=0, metavar="N", help="steps to time per run")
     p.add_argument("-o", "--out", type=Path, help="study directory (default: runs/NAME)")
     args = p.parse_args(argv)
-    from blastfsi.core.study import load_study
+    from blastfsi.tools.study import load_study
 
     study = load_study(args.study)
     study_dir = args.out or Path("runs") / study.name

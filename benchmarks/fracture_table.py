@@ -6,7 +6,7 @@ Needs each run's ``fracture.csv`` and ``fragments.csv`` (``benchmarks/fracture_s
 Prints one Markdown row per run: final mass loss (paper Eq. 24), fragment count (≥ 2 points),
 debris points, largest and median fragment mass fractions, mass-weighted mean fragment speed,
 and, for the ductile block, the damage-band width at its four corner cracks: in each quadrant,
-the fully damaged points (``core.plotting.points_across``) on each row of points between 30 and
+the fully damaged points (``tools.plotting.points_across``) on each row of points between 30 and
 45 mm from the block's centre (the middle of the 45° corner cracks), counted between 25 and 50 mm
 from the centre, averaged over those rows. The upper-right corner's zoom, on the row nearest to
 37.5 mm, is written to ``RUN_DIR/figures/zoom.png`` (Fig 7).
@@ -24,7 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from run_table import print_run_table  # noqa: E402
 
-from blastfsi.core.plotting import final_shape, fracture_zoom, points_across
+from blastfsi.tools.plotting import final_shape, fracture_zoom, points_across
 
 #: the ductile block's corner transects, as offsets from its centre [m] (docs/examples.md):
 #: rows from ROWS[0] to ROWS[1], each counted from INNER to OUTER; the zoom on the row at ZOOM_ROW

@@ -11,8 +11,8 @@ The public Python API, one import away::
 or built in Python from the configs of the built-in plugins, e.g.
 ``blastfsi.ComponentSpec(blastfsi.PenaltyConfig(beta=3.0))`` (the type follows from the config).
 Names load on first use, so ``import blastfsi`` stays cheap: no plugin, kernel or numba import.
-The modules behind them (``blastfsi.core.*``, ``blastfsi.plugins.*``, ``blastfsi.coupling.*``)
-stay importable for everything else.
+The modules behind them (``blastfsi.core.*``, ``blastfsi.plugins.*``, ``blastfsi.coupling.*``,
+``blastfsi.tools.*``) stay importable for everything else.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ _EXPORTS = {
     **dict.fromkeys(("Scene", "ComponentSpec", "BodySpec", "TimeConfig", "OutputConfig",
                      "ProbeSpec"), "blastfsi.core.scene"),
     "Simulation": "blastfsi.core.simulation",
-    **dict.fromkeys(("plot_run", "plot_runs"), "blastfsi.core.plotting"),
+    **dict.fromkeys(("plot_run", "plot_runs"), "blastfsi.tools.plotting"),
     "read_series": "blastfsi.core.outputs",
     **dict.fromkeys(("Component", "get_registry"), "blastfsi.core.registry"),
     "hookimpl": "blastfsi.core.hookspecs",

@@ -1,4 +1,4 @@
-"""blastfsi core: interfaces, scene model, registry, integrator, outputs, CLI (no physics)."""
+"""blastfsi core: interfaces, scene model, registry, integrator, outputs (no physics, no tools)."""
 
 import logging as _logging
 

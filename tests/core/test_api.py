@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 import blastfsi
-from blastfsi.core import cli
 from blastfsi.core.errors import SceneError
+from blastfsi.tools import cli
 
 ROOT = Path(__file__).resolve().parents[2]
 VERSION = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
@@ -120,6 +120,7 @@ def test_pip_install_ships_the_api_docs_and_examples_and_no_top_level_core(tmp_p
         "bin", "blastfsi"]
     package = target / "blastfsi"
     assert (package / "__init__.py").exists() and (package / "core" / "testing.py").exists()
+    assert (package / "tools" / "cli.py").exists()  # the console script's module
     assert (package / "docs" / "paraview.md").exists()
     assert (package / "examples" / "chamber_detonation.toml").exists()
     # the conformance helper a plugin author imports comes from the installed package

@@ -29,7 +29,7 @@ TIMEOUT = 300.0  # s for one segment, numba's cache loaded (a loaded 2-core mach
 
 def _blastfsi():
     script = Path(sys.executable).with_name("blastfsi")
-    return [str(script)] if script.exists() else [sys.executable, "-m", "blastfsi.core.cli"]
+    return [str(script)] if script.exists() else [sys.executable, "-m", "blastfsi.tools.cli"]
 
 
 def command(name, run_dir):

@@ -158,7 +158,7 @@ def test_every_built_in_plugin_passes_the_load_checks():
 
 
 def test_plugins_command_lists_a_plugin_that_failed_to_load(monkeypatch, capsys):
-    from blastfsi.core import cli
+    from blastfsi.tools import cli
 
     reg = Registry()
     reg.failed["jwl_plugin"] = PluginError("plugin 'jwl_plugin': config JWLConfig is mutable")

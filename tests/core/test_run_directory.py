@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blastfsi.core.cli import main
 from blastfsi.core.errors import CheckpointError, OutputError, RunDirectoryError
 from blastfsi.core.outputs import SeriesWriter, read_series
 from blastfsi.core.rundir import RESERVE_BYTES, restart_differences
 from blastfsi.core.scene import OutputConfig, TimeConfig
 from blastfsi.core.simulation import Simulation
+from blastfsi.tools.cli import main
 
 from .runs import BOX_TOML, fluid_box, oscillator, scene
 

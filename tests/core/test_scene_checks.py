@@ -10,9 +10,9 @@ from pathlib import Path
 import attrs
 import pytest
 
-from blastfsi.core.cli import check_scene
 from blastfsi.core.errors import SceneError
 from blastfsi.core.scene import ComponentSpec, Scene, TimeConfig
+from blastfsi.tools.cli import check_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 CHAMBER = EXAMPLES / "chamber_detonation.toml"      # 0.2 m square, bar at x 0.09–0.15

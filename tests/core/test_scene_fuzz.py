@@ -4,7 +4,7 @@ A seeded generator makes :data:`N_MUTANTS` mutants of examples/*.toml (type chan
 huge, negative, NaN and infinite numbers, strings, deep arrays, unknown keys, positions out of
 the domain, overlapping bodies, bad names, bad output times, undecodable bytes, truncated
 text, missing mesh files, bad variants and overrides) and checks each with the function the CLI
-calls (:func:`blastfsi.core.cli.check_scene`), in this process. Every refusal must be a
+calls (:func:`blastfsi.tools.cli.check_scene`), in this process. Every refusal must be a
 :class:`SceneError` naming a key path (file-level faults excepted: they have no key), every
 check must end within :data:`CHECK_LIMIT_S`, and every accepted mutant must survive two steps of
 a run in memory (a seeded sample by default, all of them under ``-m slow``). A few mutants go
@@ -28,10 +28,10 @@ from pathlib import Path
 import attrs
 import pytest
 
-from blastfsi.core.cli import check_scene
 from blastfsi.core.errors import BlastFSIError, InstabilityError, SceneError
 from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
+from blastfsi.tools.cli import check_scene
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.toml"))
 SEED = 13            # the number: any fixed seed makes the same mutants
@@ -312,7 +312,7 @@ def test_the_command_line_answers_in_one_line(tmp_path, kind):
     path = tmp_path / f"{kind}.toml"
     path.write_bytes(raw)
     args = [*(f"--variant={v}" for v in variants), *(f"--set={o}" for o in overrides)]
-    out = subprocess.run([sys.executable, "-m", "blastfsi.core.cli", "check", str(path), *args],
+    out = subprocess.run([sys.executable, "-m", "blastfsi.tools.cli", "check", str(path), *args],
                          capture_output=True, text=True, timeout=120,
                          env=dict(os.environ, NUMBA_NUM_THREADS="1"))
     assert "Traceback" not in out.stderr, out.stderr

@@ -10,13 +10,13 @@ import h5py
 import numpy as np
 import pytest
 
-from blastfsi.core.cli import main
 from blastfsi.core.columns import describe
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.odes import FirstOrderODE
 from blastfsi.core.outputs import read_series, series_units
 from blastfsi.core.scene import OutputConfig, Scene, TimeConfig
 from blastfsi.core.simulation import Simulation
+from blastfsi.tools.cli import main
 
 from .runs import fluid_box, oscillator
 

@@ -2,9 +2,9 @@
 
 import pytest
 
-from blastfsi.core.cli import main
 from blastfsi.core.errors import SceneError
 from blastfsi.core.scene import Scene
+from blastfsi.tools.cli import main
 
 # `reg` (conftest.py): config-only components box, blob, mat and the couplings glue (beta) and tie
 
@@ -93,7 +93,7 @@ def test_cli_output_into_a_closed_pipe_is_not_a_traceback(tmp_path):
     path = tmp_path / "box.toml"
     path.write_text('name = "box"\n[background]\ntype = "iga_fluid"\nupper = [1.0, 1.0]\n'
                     'elements = [4, 4]\n[time]\nend = 1e-3\n')
-    proc = subprocess.Popen([sys.executable, "-c", "from blastfsi.core.cli import main; "
+    proc = subprocess.Popen([sys.executable, "-c", "from blastfsi.tools.cli import main; "
                              "import sys; sys.exit(main(sys.argv[1:]))", "check", str(path)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()                               # the reader is gone before any output

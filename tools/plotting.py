@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .columns import describe, field_unit
-from .damage import FULL_DAMAGE
+from blastfsi.core.columns import describe, field_unit
+from blastfsi.core.damage import FULL_DAMAGE
 
 #: solid point fields shown on the snapshots, first one present with a non-zero value
 SOLID_FIELDS = ("damage", "plastic_strain")
@@ -89,7 +89,7 @@ def plot_run(run_dir) -> list[Path]:
 
 def plot_runs(run_dirs, out_dir) -> list[Path]:
     """Every figure of the module docstring that the runs' outputs allow; returns the paths."""
-    from .outputs import read_series
+    from blastfsi.core.outputs import read_series
 
     dirs = [Path(d) for d in run_dirs]
     runs = {d.name: read_series(d) for d in dirs}
@@ -149,7 +149,7 @@ def history_curves(run_dir) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     series' centre of mass minus its first value) and ``<body> fluid force x [kN/m]`` (the
     integrated penalty or constraint force on the body) for each body.
     """
-    from .outputs import read_series
+    from blastfsi.core.outputs import read_series
 
     run_dir = Path(run_dir)
     series = read_series(run_dir)
@@ -248,7 +248,7 @@ def _body_files(run_dir: Path) -> dict[str, list[Path]]:
     restart keeps to one history; a run written before 2026-12-17 has none: its files in step
     order); the k-th of each matches the k-th background time (both are written by one
     ``FieldWriter.write`` call)."""
-    from .fields_output import read_pvd
+    from blastfsi.core.fields_output import read_pvd
 
     fields = run_dir / "fields"
     out = {}

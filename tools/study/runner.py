@@ -22,7 +22,7 @@ from pathlib import Path
 
 import attrs
 
-from ..errors import (
+from blastfsi.core.errors import (
     CheckpointError,
     InstabilityError,
     PluginError,
@@ -30,10 +30,11 @@ from ..errors import (
     SceneError,
     TimeStepError,
 )
-from ..memory import peak_rss_mib, reset_peak_rss
-from ..outputs import latest_checkpoint, read_series, write_json
-from ..scene import Scene
-from ..simulation import Simulation, resolved_scene
+from blastfsi.core.memory import peak_rss_mib, reset_peak_rss
+from blastfsi.core.outputs import latest_checkpoint, read_series, write_json
+from blastfsi.core.scene import Scene
+from blastfsi.core.simulation import Simulation, resolved_scene
+
 from .qoi import Qoi
 
 log = logging.getLogger(__name__)

@@ -7,9 +7,9 @@ import pytest
 
 from blastfsi.core.errors import SceneError
 from blastfsi.core.scene import Scene, parse_override
-from blastfsi.core.study import load_study
-from blastfsi.core.study.matrix import toml_literal
-from blastfsi.core.study.qoi import Qoi
+from blastfsi.tools.study import load_study
+from blastfsi.tools.study.matrix import toml_literal
+from blastfsi.tools.study.qoi import Qoi
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -13,7 +13,7 @@ import pytest
 # the study's parent: a pool of two workers, each busy in a task far longer than the test waits
 PARENT = textwrap.dedent("""
     import json, sys, time
-    from blastfsi.core.study.executors import local_pool
+    from blastfsi.tools.study.executors import local_pool
 
     pool = local_pool(2)
     futures = [pool.submit(time.sleep, 120) for _ in range(2)]

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import attrs
 
-from ..errors import SceneError
+from blastfsi.core.errors import SceneError
+
 from .executors import dask_results, local_results, require_dask
 from .runner import BAD_INPUT, RunTask, failed, finished_result
 from .spec import Study

@@ -14,13 +14,13 @@ import h5py
 import numpy as np
 import pytest
 
-from blastfsi.core.cli import main
 from blastfsi.core.outputs import latest_checkpoint, read_series
 from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
-from blastfsi.core.study import load_study, run_study
-from blastfsi.core.study.driver import tasks
-from blastfsi.core.study.runner import run_task
+from blastfsi.tools.cli import main
+from blastfsi.tools.study import load_study, run_study
+from blastfsi.tools.study.driver import tasks
+from blastfsi.tools.study.runner import run_task
 
 # A 6x6-element air box with a 1 MPa disc (a weak blast): 200 steps of 1e-7 s run in about a
 # second (numba cache warm); the fixed dt is below the CFL limit of 6.9e-6 s (blastfsi check).
@@ -284,7 +284,7 @@ def test_a_local_worker_killed_mid_run_breaks_no_run(tmp_path):
     path = write_study(tmp_path, '[set]\n"time.end" = 6e-5\n"output.checkpoint_every" = 100\n'
                        '[matrix.set]\n"background.elements" = [[6, 6], [7, 7], [8, 8]]\n')
     out = tmp_path / "out"
-    study = start(["blastfsi.core.cli", "study", str(path), "--workers", "2", "-o", str(out)],
+    study = start(["blastfsi.tools.cli", "study", str(path), "--workers", "2", "-o", str(out)],
                   tmp_path / "study.log")
     slug, pid = wait_for(lambda: a_run_past_its_first_checkpoint(out), "a run in progress", 120)
     os.kill(pid, signal.SIGKILL)

@@ -14,8 +14,8 @@ from typing import Literal
 import attrs
 import numpy as np
 
-from ..config import meta, non_negative
-from ..errors import SceneError, did_you_mean
+from blastfsi.core.config import meta, non_negative
+from blastfsi.core.errors import SceneError, did_you_mean
 
 END_TOLERANCE = 1e-9  # relative: a series' last time equals the end time to round-off
 

@@ -114,8 +114,8 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
                         format="%(levelname)s %(name)s: %(message)s")
-    from .errors import BlastFSIError, InstabilityError, OutputError, RunInterrupted
-    from .signals import Interrupted, raise_interrupted
+    from blastfsi.core.errors import BlastFSIError, InstabilityError, OutputError, RunInterrupted
+    from blastfsi.core.signals import Interrupted, raise_interrupted
 
     signal.signal(signal.SIGTERM, raise_interrupted)  # a SIGTERM before a run starts stepping
     try:
@@ -144,8 +144,8 @@ def main(argv=None) -> int:
 
 
 def _run(args) -> int:
-    from .scene import Scene
-    from .simulation import Simulation
+    from blastfsi.core.scene import Scene
+    from blastfsi.core.simulation import Simulation
 
     scene = Scene.from_toml(args.scene, args.set, variants=args.variant)
     sim = Simulation(scene, run_dir=args.out, overwrite=args.overwrite, scene_file=args.scene)
@@ -178,7 +178,7 @@ def _restart_command(args, run_dir: Path) -> str:
 
 
 def _export(args) -> int:
-    from .outputs import export_csv
+    from blastfsi.core.outputs import export_csv
 
     print(export_csv(args.run_dir))
     return 0
@@ -195,8 +195,8 @@ def check_scene(path, overrides=(), variants=(), build: bool = False) -> list[st
     config, regions, bodies and probes against the domain, output times, sizes against
     ``[limits]``); with ``build`` also build every part. Returns the summary lines; bad input
     raises a :class:`~.errors.BlastFSIError` naming the key."""
-    from .consistency import estimated_parts
-    from .scene import Scene
+    from blastfsi.core.consistency import estimated_parts
+    from blastfsi.core.scene import Scene
 
     scene = Scene.from_toml(path, overrides, variants=variants)
     lines = [f"scene {scene.name!r} is valid"]
@@ -219,8 +219,8 @@ def check_scene(path, overrides=(), variants=(), build: bool = False) -> list[st
     if build:
         import attrs
 
-        from .consistency import check_steps
-        from .simulation import build_parts
+        from blastfsi.core.consistency import check_steps
+        from blastfsi.core.simulation import build_parts
 
         background, solids, system = build_parts(scene)
         for block in system.blocks:
@@ -235,8 +235,8 @@ def check_scene(path, overrides=(), variants=(), build: bool = False) -> list[st
 
 
 def _plugins(args) -> int:
-    from .config import field_doc
-    from .registry import KIND_HOOKS, get_registry
+    from blastfsi.core.config import field_doc
+    from blastfsi.core.registry import KIND_HOOKS, get_registry
 
     reg = get_registry()
     print("plugins:")
@@ -259,7 +259,8 @@ def _plugins(args) -> int:
 
 
 def _plot(args) -> int:
-    from .errors import SceneError
+    from blastfsi.core.errors import SceneError
+
     from .plotting import plot_runs
 
     run_dirs = [Path(d) for d in args.run_dirs]
@@ -276,7 +277,7 @@ def _plot(args) -> int:
 
 
 def _docs(args) -> int:
-    from .shipped import doc_page, doc_pages, shipped
+    from blastfsi.core.shipped import doc_page, doc_pages, shipped
 
     if args.page:
         print(doc_page(args.page).read_text(encoding="utf-8"))

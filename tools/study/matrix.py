@@ -18,7 +18,7 @@ from typing import Literal
 
 import attrs
 
-from ..errors import SceneError
+from blastfsi.core.errors import SceneError
 
 SLUG_SAFE = re.compile(r"[^A-Za-z0-9.+-]+")  # anything else in a value becomes "_"
 MAX_SLUG = 200  # below the 255-byte file-name limit, with room for suffixes

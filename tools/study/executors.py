@@ -17,7 +17,8 @@ import uuid
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
-from ..errors import SceneError
+from blastfsi.core.errors import SceneError
+
 from .runner import RunTask, failed, run_task, single_thread_numba
 
 log = logging.getLogger(__name__)

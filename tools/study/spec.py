@@ -25,8 +25,9 @@ from typing import Literal
 
 import attrs
 
-from ..config import from_mapping, meta
-from ..errors import SceneError
+from blastfsi.core.config import from_mapping, meta
+from blastfsi.core.errors import SceneError
+
 from .matrix import Axis, RunPoint, expand, set_axis, set_labels, toml_literal, variant_axis
 from .qoi import Qoi
 

@@ -27,7 +27,7 @@ DEADLINE = 240.0
 def warm_numba_cache(tmp_path):
     """Compile (or load) the kernels of a run once, in one process, not in each worker at once."""
     (tmp_path / "warm.toml").write_text(TINY_SCENE)
-    subprocess.run([sys.executable, "-m", "blastfsi.core.cli", "run", str(tmp_path / "warm.toml"),
+    subprocess.run([sys.executable, "-m", "blastfsi.tools.cli", "run", str(tmp_path / "warm.toml"),
                     "--set", "time.max_steps=2", "-o", str(tmp_path / "warm")], check=True,
                    capture_output=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
 
@@ -51,7 +51,7 @@ def test_a_worker_killed_mid_study_loses_and_duplicates_no_run(tmp_path, warm_nu
         with Client(scheduler_file=str(scheduler_file), timeout="60s") as client:
             client.wait_for_workers(2, timeout=60)
             address = client.scheduler.address
-        study = start(["blastfsi.core.cli", "study", str(path), "--scheduler", address,
+        study = start(["blastfsi.tools.cli", "study", str(path), "--scheduler", address,
                        "-o", str(out)], tmp_path / "study.log", env)
         killed_slug, killed_pid = wait_for(lambda: a_run_past_its_first_checkpoint(out),
                                            "a run in progress", timeout=DEADLINE)

@@ -1,4 +1,4 @@
-"""The paper's figures (core/plotting.py) on a tiny coupled run made here, and the fracture
+"""The paper's figures (tools/plotting.py) on a tiny coupled run made here, and the fracture
 statistics of benchmarks/fracture_stats.py on its checkpoints: each writes a non-empty PNG and
 the numbers it returns are checked against the run's own data."""
 
@@ -11,10 +11,10 @@ import meshio
 import numpy as np
 import pytest
 
-from blastfsi.core import plotting
 from blastfsi.core.outputs import read_series
 from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
+from blastfsi.tools import plotting
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
 import fracture_stats  # noqa: E402
