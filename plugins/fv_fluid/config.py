@@ -19,83 +19,21 @@ Example (TOML)::
     T = 3000.0
 
 The keys ``gas``, ``ambient``, ``regions``, ``boundaries``, ``inflow`` and ``farfield`` mean what
-they mean for ``iga_fluid``; ``cells`` replaces the IGA's ``elements`` and ``degree``.
+they mean for ``iga_fluid`` (the classes are shared: plugins/flow/config.py); ``cells`` replaces
+the IGA's ``elements`` and ``degree``. The boundary kinds as finite volumes impose them: ``slip``
+a mirror state (only the pressure passes), ``outflow`` zero gradient, ``farfield`` the exterior
+state as the Riemann problem's outer side, ``inflow`` the ``inflow`` state outside.
 """
 
 from __future__ import annotations
 
-import collections.abc
 from typing import Literal
 
 import attrs
 import numpy as np
 
-from blastfsi.core.config import ComponentSpec, component_field, in_range, positive
-
-BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
-
-
-@attrs.frozen
-class GasState:
-    """A uniform gas state in primitive variables."""
-
-    p: float = attrs.field(validator=positive, metadata={"doc": "pressure", "units": "Pa"})
-    T: float = attrs.field(validator=positive, metadata={"doc": "temperature", "units": "K"})
-    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
-                                         metadata={"doc": "velocity", "units": "m/s"})
-
-
-@attrs.frozen
-class Region:
-    """A region of the initial state, painted over the ambient state in list order: ``disc``
-    (``center``, ``radius``), ``rectangle`` (``lower``, ``upper``), ``polygon`` (``vertices``,
-    even–odd rule), each with ``p``, ``u``, ``T``; or ``function`` (Python only):
-    ``function(x) -> (p, u, T)`` for points x (m, 2), over the whole domain."""
-
-    shape: Literal["disc", "rectangle", "polygon", "function"] = attrs.field(
-        metadata={"doc": "region kind"})
-    p: float | None = attrs.field(default=None, validator=positive,
-                                  metadata={"doc": "pressure", "units": "Pa"})
-    T: float | None = attrs.field(default=None, validator=positive,
-                                  metadata={"doc": "temperature", "units": "K"})
-    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
-                                         metadata={"doc": "velocity", "units": "m/s"})
-    center: tuple[float, float] | None = attrs.field(default=None,
-                                                     metadata={"doc": "disc centre", "units": "m"})
-    radius: float | None = attrs.field(default=None, validator=positive,
-                                       metadata={"doc": "disc radius", "units": "m"})
-    lower: tuple[float, float] | None = attrs.field(
-        default=None, metadata={"doc": "rectangle lower corner", "units": "m"})
-    upper: tuple[float, float] | None = attrs.field(
-        default=None, metadata={"doc": "rectangle upper corner", "units": "m"})
-    vertices: tuple[tuple[float, float], ...] | None = attrs.field(
-        default=None, metadata={"doc": "polygon vertices (x, y)", "units": "m"})
-    function: collections.abc.Callable | None = attrs.field(
-        default=None, eq=False, metadata={"doc": "f(x) -> (p, u, T) (Python API only)"})
-
-    def __attrs_post_init__(self):
-        need = {"disc": ("center", "radius"), "rectangle": ("lower", "upper"),
-                "polygon": ("vertices",), "function": ("function",)}[self.shape]
-        missing = [k for k in need if getattr(self, k) is None]
-        if missing:
-            raise ValueError(f"a {self.shape} region needs {', '.join(missing)}")
-        if self.shape != "function" and (self.p is None or self.T is None):
-            raise ValueError(f"a {self.shape} region needs its state p and T")
-
-
-@attrs.frozen
-class Boundaries:
-    """Boundary kind per side: ``slip`` (mirror state, only the pressure passes), ``outflow``
-    (zero gradient), ``farfield`` (the exterior state as the Riemann problem's outer side),
-    ``inflow`` (the ``inflow`` state outside: supersonic inflow)."""
-
-    left: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = lower[0]"})
-    right: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = upper[0]"})
-    bottom: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = lower[1]"})
-    top: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = upper[1]"})
-
-    def sides(self) -> dict[str, str]:
-        return {"left": self.left, "right": self.right, "bottom": self.bottom, "top": self.top}
+from blastfsi.core.config import ComponentSpec, component_field, in_range
+from blastfsi.plugins.flow.config import Boundaries, GasState, Region, check_regions_in_domain
 
 
 @attrs.frozen
@@ -137,6 +75,7 @@ class FVFluidConfig:
             raise ValueError(f"upper {self.upper} must exceed lower {self.lower} in x and y")
         if "inflow" in self.boundaries.sides().values() and self.inflow is None:
             raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
+        check_regions_in_domain(self.regions, *self.bounds())
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper corners (2,) of the domain [m]."""

@@ -11,44 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from blastfsi.core.errors import SceneError
-
-
-def _in_polygon(points: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """Even–odd rule, points (m, 2) against a closed polygon (k, 2)."""
-    x, y = points[:, 0], points[:, 1]
-    inside = np.zeros(len(points), dtype=bool)
-    for (x1, y1), (x2, y2) in zip(vertices, np.roll(vertices, -1, axis=0)):
-        crosses = (y1 > y) != (y2 > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inside ^= crosses & (x < x1 + (y - y1) * (x2 - x1) / (y2 - y1))
-    return inside
-
-
-def painted_state(config, points: np.ndarray):
-    """p (m,), u (m, 2), T (m,) of the painted initial state at points (m, 2)."""
-    m = len(points)
-    amb = config.ambient
-    p, T = np.full(m, float(amb.p)), np.full(m, float(amb.T))
-    u = np.tile(np.asarray(amb.u, float), (m, 1))
-    for k, region in enumerate(config.regions):
-        if region.shape == "function":
-            rp, ru, rT = region.function(points)
-            p[:], T[:] = np.broadcast_to(rp, (m,)), np.broadcast_to(rT, (m,))
-            u[:] = np.broadcast_to(ru, (m, 2))
-            if not (np.all(np.isfinite(p) & (p > 0)) and np.all(np.isfinite(T) & (T > 0))):
-                raise SceneError(f"background.regions[{k}]", "the region function returned a "
-                                 "non-positive or non-finite pressure or temperature")
-            continue
-        if region.shape == "disc":
-            mask = np.sum((points - np.asarray(region.center)) ** 2, axis=1) <= region.radius**2
-        elif region.shape == "rectangle":
-            mask = np.all((points >= region.lower) & (points <= region.upper), axis=1)
-        else:
-            mask = _in_polygon(points, np.asarray(region.vertices, float))
-        p[mask], T[mask] = region.p, region.T
-        u[mask] = region.u
-    return p, u, T
+from blastfsi.plugins.flow.regions import painted_state
 
 
 def initial_cell_averages(config, gas_r: float, gamma: float) -> np.ndarray:

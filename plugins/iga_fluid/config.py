@@ -17,20 +17,28 @@ Example (TOML)::
     radius = 0.01
     p = 5e8
     T = 3000.0
+
+Boundary kinds (``boundaries``, shared with every flow background: plugins/flow/config.py), as
+this solver imposes them:
+
+* ``slip``: wall, normal velocity held at zero strongly (``block.fixed``);
+* ``outflow``: natural, nothing imposed (zero-gradient extrapolation of the flux). Well posed
+  where the flow leaves; where gas enters through it, the inflow side has no data and small
+  perturbations grow unless discontinuity capturing damps them — use ``farfield``;
+* ``farfield``: weak characteristic condition, incoming waves carry the ``farfield`` state
+  (default: the ambient state), outgoing waves leave (non-reflecting to first order);
+* ``inflow``: p, u, T held at ``inflow`` strongly (supersonic inflow).
 """
 
 from __future__ import annotations
 
-import collections.abc
 from typing import Literal
 
 import attrs
 import numpy as np
 
 from blastfsi.core.config import ComponentSpec, component_field, in_range, non_negative, positive
-from blastfsi.core.errors import SceneError
-
-BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
+from blastfsi.plugins.flow.config import Boundaries, GasState, Region, check_regions_in_domain
 
 #: memory per quadrature point and per control point [bytes] of a built solver that has taken a
 #: step: fitted to the peak-RSS growth at degrees 1, 2, 3 on 80 × 80 elements (within 3 %;
@@ -40,97 +48,6 @@ BYTES_PER_CONTROL_POINT = 3300
 
 #: the fields a probe can sample (``IGAFluid.probe``)
 PROBE_FIELDS = ("p", "u1", "u2", "T", "rho", "speed", "mach", "e", "u")
-
-
-@attrs.frozen
-class GasState:
-    """A uniform gas state in primitive variables."""
-
-    p: float = attrs.field(validator=positive, metadata={"doc": "pressure", "units": "Pa"})
-    T: float = attrs.field(validator=positive, metadata={"doc": "temperature", "units": "K"})
-    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
-                                         metadata={"doc": "velocity", "units": "m/s"})
-
-
-@attrs.frozen
-class Region:
-    """A region of the initial state, painted over the ambient state in list order.
-
-    ``shape``: ``"disc"`` (``center``, ``radius``), ``"rectangle"`` (``lower``, ``upper``),
-    ``"polygon"`` (``vertices``, even–odd rule) with the state (``p``, ``u``, ``T``), or
-    ``"function"``: ``function(x) -> (p, u, T)`` for points x (m, 2), returning p (m,), u (m, 2),
-    T (m,) (or broadcastable scalars); a function region covers the whole domain (Python only).
-    """
-
-    shape: Literal["disc", "rectangle", "polygon", "function"] = attrs.field(
-        metadata={"doc": "region kind"})
-    p: float | None = attrs.field(default=None, validator=positive,
-                                  metadata={"doc": "pressure", "units": "Pa"})
-    T: float | None = attrs.field(default=None, validator=positive,
-                                  metadata={"doc": "temperature", "units": "K"})
-    u: tuple[float, float] = attrs.field(default=(0.0, 0.0),
-                                         metadata={"doc": "velocity", "units": "m/s"})
-    center: tuple[float, float] | None = attrs.field(default=None,
-                                                     metadata={"doc": "disc centre", "units": "m"})
-    radius: float | None = attrs.field(default=None, validator=positive,
-                                       metadata={"doc": "disc radius", "units": "m"})
-    lower: tuple[float, float] | None = attrs.field(default=None,
-                                                    metadata={"doc": "rectangle lower corner",
-                                                              "units": "m"})
-    upper: tuple[float, float] | None = attrs.field(default=None,
-                                                    metadata={"doc": "rectangle upper corner",
-                                                              "units": "m"})
-    vertices: tuple[tuple[float, float], ...] | None = attrs.field(
-        default=None, metadata={"doc": "polygon vertices (x, y)", "units": "m"})
-    function: collections.abc.Callable | None = attrs.field(
-        default=None, eq=False, metadata={"doc": "f(x) -> (p, u, T) (Python API only)"})
-
-    def __attrs_post_init__(self):
-        need = {"disc": ("center", "radius"), "rectangle": ("lower", "upper"),
-                "polygon": ("vertices",), "function": ("function",)}[self.shape]
-        missing = [k for k in need if getattr(self, k) is None]
-        if missing:
-            raise ValueError(f"a {self.shape} region needs {', '.join(missing)}")
-        if self.shape != "function" and (self.p is None or self.T is None):
-            raise ValueError(f"a {self.shape} region needs its state p and T")
-        if self.shape == "rectangle" and not all(hi > lo for lo, hi in zip(self.lower, self.upper)):
-            raise ValueError(f"rectangle upper {self.upper} must exceed lower {self.lower}")
-        if self.shape == "polygon" and len(self.vertices) < 3:
-            raise ValueError(f"a polygon needs at least 3 vertices (got {len(self.vertices)})")
-
-    def box(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Bounding box (lower, upper) of the region [m]; None for a function region."""
-        if self.shape == "disc":
-            c = np.asarray(self.center, float)
-            return c - self.radius, c + self.radius
-        if self.shape == "rectangle":
-            return np.asarray(self.lower, float), np.asarray(self.upper, float)
-        if self.shape == "polygon":
-            v = np.asarray(self.vertices, float)
-            return v.min(axis=0), v.max(axis=0)
-        return None
-
-
-@attrs.frozen
-class Boundaries:
-    """Boundary kind per side.
-
-    * ``slip``: wall, normal velocity held at zero strongly (``block.fixed``);
-    * ``outflow``: natural, nothing imposed (zero-gradient extrapolation of the flux). Well
-      posed where the flow leaves; where gas enters through it, the inflow side has no data and
-      small perturbations grow unless discontinuity capturing damps them — use ``farfield``;
-    * ``farfield``: weak characteristic condition, incoming waves carry the ``farfield`` state
-      (default: the ambient state), outgoing waves leave (non-reflecting to first order);
-    * ``inflow``: p, u, T held at ``inflow`` strongly (supersonic inflow).
-    """
-
-    left: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = lower[0]"})
-    right: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side x = upper[0]"})
-    bottom: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = lower[1]"})
-    top: BoundaryKind = attrs.field(default="outflow", metadata={"doc": "side y = upper[1]"})
-
-    def sides(self) -> dict[str, str]:
-        return {"left": self.left, "right": self.right, "bottom": self.bottom, "top": self.top}
 
 
 @attrs.frozen
@@ -231,14 +148,7 @@ class IGAFluidConfig:
                 raise ValueError("weights must be positive and finite")
         if "inflow" in self.boundaries.sides().values() and self.inflow is None:
             raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
-        lo, hi = self.bounds()
-        for i, region in enumerate(self.regions):
-            box = region.box()
-            if box is not None and (np.any(box[1] <= lo) or np.any(box[0] >= hi)):
-                raise SceneError(f"regions[{i}]", f"the {region.shape} region lies outside the "
-                                 f"domain {lo.tolist()}–{hi.tolist()}: it paints nothing",
-                                 value=[box[0].tolist(), box[1].tolist()],
-                                 hint="move it into the domain or remove it")
+        check_regions_in_domain(self.regions, *self.bounds())
 
     #: the fields a probe can sample (checked by the scene before a run)
     probe_fields = PROBE_FIELDS

@@ -225,8 +225,8 @@ def test_projection_is_positive_and_conservative(ratio, tratio, r, cx, cy, p, sp
     assert np.all(y[:, 0] > 0) and np.all(y[:, 3] > 0)
     pts = f.space.quadrature_points(4)
     w = np.tile(f.space.quadrature_weights(4), 42)
-    from blastfsi.plugins.iga_fluid.initial import target_state
-    ps, us, ts = target_state(cfg, pts)
+    from blastfsi.plugins.flow.regions import painted_state
+    ps, us, ts = painted_state(cfg, pts)
     exact = w @ conservative(AIR, ps, us, ts)
     idx, val, _, _ = f.space.basis_at(pts)
     integral_n = np.bincount(idx.ravel(), weights=(w[:, None] * val).ravel(), minlength=f.n_ctrl)
