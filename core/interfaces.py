@@ -344,18 +344,3 @@ class TimeIntegrator(abc.ABC):
     @abc.abstractmethod
     def step(self, system: System, t: float, dt: float) -> None:
         """Advance every block of ``system`` from ``t`` to ``t + dt`` in place."""
-
-
-class Output(abc.ABC):
-    """Something a run writes at a cadence (probes, fields, checkpoints)."""
-
-    @abc.abstractmethod
-    def due(self, step: int, t: float) -> bool:
-        """True if this output should be written now."""
-
-    @abc.abstractmethod
-    def write(self, simulation, step: int, t: float) -> None:
-        """Write from the simulation's current state."""
-
-    def close(self) -> None:  # noqa: B027 - optional hook, a no-op by default
-        """Flush and close files (also called when a run fails)."""

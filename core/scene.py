@@ -228,8 +228,10 @@ class Scene:
     # -- checks across parts ------------------------------------------------------------------
 
     def validate(self, registry: Registry | None = None) -> None:
-        """Check the scene whole; a Python-built scene is held to the same rules as a file."""
-        registry = registry or get_registry()
+        """Check the scene whole; a Python-built scene is held to the same rules as a file.
+        Components resolve through ``registry``, by default the scene's own (else the process
+        registry)."""
+        registry = registry or self.registry or get_registry()
         consistency.check_name(self.name, "name")
         for key, kind in (("background", "background"), ("coupling", "coupling")):
             spec = getattr(self, key)

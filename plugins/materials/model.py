@@ -18,10 +18,10 @@ the stresses on exit of every call (off by default: the time loop trusts its inp
 from __future__ import annotations
 
 import logging
-import os
 
 import numpy as np
 
+from blastfsi.core import debug
 from blastfsi.core.errors import SceneError
 from blastfsi.core.interfaces import DamageModel, Material
 
@@ -33,10 +33,6 @@ log = logging.getLogger(__name__)
 #: relative tolerance of the radial-return Newton iteration (on σ_y0)
 RETURN_TOL = 1e-13
 RETURN_MAX_ITER = 50
-
-
-def _debug() -> bool:
-    return os.environ.get("BLASTFSI_DEBUG", "") not in ("", "0")
 
 
 def _check_call(vel_grad, old, new, cauchy_out, layout):
@@ -95,13 +91,13 @@ class HypoelasticMaterial(Material):
         return hist
 
     def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
-        if _debug():
+        if debug.enabled():
             _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
         kernels.hypoelastic_update_into(
             vel_grad, float(dt), self.lam, self.mu, old["stress"], old["stretch"],
             old["rotation"], new["stress"], new["stretch"], new["rotation"], cauchy_out,
             self._work)
-        if _debug():
+        if debug.enabled():
             _check_finite(cauchy_out, self.name)
 
 
@@ -133,14 +129,14 @@ class J2Material(HypoelasticMaterial):
         return layout
 
     def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
-        if _debug():
+        if debug.enabled():
             _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
         kernels.j2_update_into(
             vel_grad, float(dt), self.lam, self.mu, self.sy0, self.hardening, self.ssat,
             self.rate, RETURN_TOL, RETURN_MAX_ITER,
             old["stress"], old["stretch"], old["rotation"], old["eqps"],
             new["stress"], new["stretch"], new["rotation"], new["eqps"], cauchy_out, self._work)
-        if _debug():
+        if debug.enabled():
             _check_finite(cauchy_out, self.name)
 
 

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 
 from blastfsi.core.blocks import DtLimit
 from blastfsi.core.errors import BlastFSIError, SceneError
+from blastfsi.core.registry import Registry
 from blastfsi.core.scene import Scene, apply_override, parse_override
 
 
@@ -27,6 +28,17 @@ def test_valid_scene_and_overrides(reg):
     assert s.bodies[0].solid.config.cells == 7
     assert s.bodies[0].material.config.density == 2.5
     assert s.time.passes == 4
+
+
+def test_validate_resolves_through_the_registry_it_is_given(reg):
+    """The fake components exist only in ``reg``: the scene's own registry (the default) and an
+    explicit one accept them, an empty registry knows none of them."""
+    s = Scene.from_dict(scene_dict(), registry=reg)
+    s.validate()
+    s.validate(reg)
+    with pytest.raises(SceneError) as info:
+        s.validate(Registry())
+    assert info.value.path == "background.type"
 
 
 @pytest.mark.parametrize("override, path, words", [
