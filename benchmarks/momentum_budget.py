@@ -17,30 +17,18 @@ fluid's conservative and quasi-linear inertia, and the budget per step after the
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import attrs
 import numpy as np
 
 from blastfsi.core.simulation import Simulation
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tests.coupling.scenes import plate_scene  # noqa: E402
-
-CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],
-          "regions": [{"shape": "disc", "center": [0.012, 0.02], "radius": 0.004, "p": 2e6,
-                       "T": 1000.0}]}
+from blastfsi.tools.scenes import blast_plate_scene
 
 
 def scene(passes: int, dt: float, steps: int, coupling: str | None, quadrature: int | None):
-    fluid = dict(CHARGE, **({"quadrature": quadrature} if quadrature else {}))
-    s = plate_scene({"type": coupling or "penalty"}, dt=dt, end=steps * dt, lower=(0.02, 0.015),
-                    upper=(0.026, 0.025), fluid_extra=fluid)
-    s = attrs.evolve(s, time=attrs.evolve(s.time, passes=passes))
-    return s if coupling else attrs.evolve(s, bodies=(), coupling=None)
+    return blast_plate_scene(coupling and {"type": coupling}, dt=dt, steps=steps, passes=passes,
+                             fluid_extra={"quadrature": quadrature} if quadrature else None)
 
 
 def run(passes, dt, steps, coupling=None, quadrature=None) -> dict:

@@ -11,17 +11,15 @@ Writes docs/verification/penalty_limits.md. Run: ``python benchmarks/penalty_lim
 from __future__ import annotations
 
 import platform
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.simulation import Simulation
+from blastfsi.tools.scenes import plate_scene
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "coupling"))
-from scenes import plate_scene  # noqa: E402 - the tests' plate scene, shared on purpose
 
 OUT = ROOT / "docs" / "verification" / "penalty_limits.md"
 RHO_F = 101325.0 / (287.05 * 288.15)

@@ -24,7 +24,7 @@ from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 
 PACKAGE = Path(__file__).resolve().parents[1] / "examples" / "plugins" / "blastfsi_rigid"
-# steel and the small air box of tests/coupling/scenes.py
+# steel and the small air box of tools/scenes.py (plate_scene)
 STEEL = {"type": "elastic", "density": 7850.0, "youngs_modulus": 200e9, "poisson_ratio": 0.3}
 SLIP = {"left": "slip", "right": "slip", "bottom": "slip", "top": "slip"}
 PLATE = {"shape": "rectangle", "lower": [0.015, 0.015], "upper": [0.025, 0.025],

@@ -15,8 +15,7 @@ from blastfsi.core.errors import SceneError
 from blastfsi.core.simulation import Simulation
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid import reference as R
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import plate_scene
 
 LOWER, UPPER = (0.013, 0.011), (0.027, 0.021)  # the plate, straddling element lines (5 mm)
 

@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from blastfsi.core.simulation import Simulation
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import plate_scene
 
 
 @pytest.mark.parametrize("coupling", [{"type": "strong"}, {"type": "penalty"}],

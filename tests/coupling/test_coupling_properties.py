@@ -16,8 +16,7 @@ from blastfsi.core.scene import ComponentSpec
 from blastfsi.core.simulation import Simulation
 from blastfsi.plugins.fv_fluid.config import Boundaries as FVBoundaries
 from blastfsi.plugins.fv_fluid.config import FVFluidConfig
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import plate_scene
 
 OUTFLOW = {"boundaries": {"left": "outflow", "right": "outflow", "bottom": "outflow",
                           "top": "outflow"}}

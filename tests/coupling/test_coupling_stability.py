@@ -5,8 +5,7 @@ import pytest
 
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.simulation import Simulation
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import plate_scene
 
 COUPLINGS = [{"type": "strong"}, {"type": "strong", "subtract_fluid": False},
              {"type": "penalty"}, {"type": "damaged_penalty"}]

@@ -15,8 +15,7 @@ import pytest
 
 from blastfsi.core.errors import SceneError
 from blastfsi.core.simulation import Simulation
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import plate_scene
 
 
 def _energy_change_and_work(exchange: str, passes: int = 3) -> tuple[float, float, float]:

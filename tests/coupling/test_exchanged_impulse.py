@@ -13,13 +13,9 @@ import pytest
 
 from blastfsi.core.outputs import read_series
 from blastfsi.core.simulation import Simulation
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import blast_plate_scene
 
 STEPS, DT = 40, 4e-8   # 1.6 µs: the charge's blast reaches and pushes the plate
-CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],   # the momentum-budget scene's charge
-          "regions": [{"shape": "disc", "center": [0.012, 0.02], "radius": 0.004, "p": 2e6,
-                       "T": 1000.0}]}
 
 
 @pytest.mark.parametrize("coupling", [{"type": "strong"}, {"type": "penalty"},
@@ -27,8 +23,7 @@ CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],   # the momentum-budget s
                          ids=["strong", "penalty", "penalty-kinetic"])
 def test_free_body_momentum_change_equals_its_fsi_impulse_in_the_files(tmp_path, coupling):
     # launched at (5, 1) m/s, so the momentum change differs from the final momentum
-    scene = plate_scene(coupling, dt=DT, end=STEPS * DT, velocity=(5.0, 1.0),
-                        lower=(0.02, 0.015), upper=(0.026, 0.025), fluid_extra=CHARGE)
+    scene = blast_plate_scene(coupling, dt=DT, steps=STEPS, velocity=(5.0, 1.0))
     Simulation(scene, run_dir=tmp_path).run()
     series = read_series(tmp_path)
     for axis in "xy":

@@ -15,14 +15,10 @@ import numpy as np
 import pytest
 
 from blastfsi.core.simulation import Simulation
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import blast_plate_scene
 
 STEPS, DT = 300, 4e-8          # 12 µs: the blast reaches the left wall
 AMBIENT_WALL_FORCE = 101325.0 * 0.04   # ambient pressure × the wall's height [N/m]
-CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],
-          "regions": [{"shape": "disc", "center": [0.012, 0.02], "radius": 0.004, "p": 2e6,
-                       "T": 1000.0}]}
 COLUMNS = ("budget_momentum_x_step_imbalance", "budget_momentum_x_step_corrector",
            "budget_momentum_x_imbalance", "budget_momentum_x_boundary",
            "budget_momentum_x_total", "budget_momentum_scale", "fluid_left_force_x",
@@ -38,11 +34,8 @@ def budget_history(scene) -> dict[str, np.ndarray]:
     return {k: np.array([r.get(k, np.nan) for r in rows]) for k in COLUMNS}
 
 
-def blast_scene(coupling, passes=3):
-    scene = plate_scene(coupling or {"type": "penalty"}, dt=DT, end=STEPS * DT,
-                        lower=(0.02, 0.015), upper=(0.026, 0.025), fluid_extra=CHARGE)
-    scene = attrs.evolve(scene, time=attrs.evolve(scene.time, passes=passes))
-    return scene if coupling else attrs.evolve(scene, bodies=(), coupling=None)
+def blast_scene(coupling):
+    return blast_plate_scene(coupling, dt=DT, steps=STEPS)
 
 
 @pytest.fixture(scope="module", params=["penalty", "strong"])

@@ -11,8 +11,7 @@ import pytest
 
 from blastfsi.core.overlap import Overlap
 from blastfsi.core.simulation import Simulation
-
-from .scenes import plate_scene
+from blastfsi.tools.scenes import plate_scene
 
 needs_two_threads = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
                                        reason="overlap needs 2 numba threads")

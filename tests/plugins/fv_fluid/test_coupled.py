@@ -11,25 +11,19 @@ import pytest
 
 from blastfsi.core.scene import ComponentSpec
 from blastfsi.core.simulation import Simulation
+from blastfsi.tools.scenes import blast_plate_scene
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-sys.path.insert(0, str(ROOT / "tests" / "coupling"))
 import fluid_problems as fp  # noqa: E402
-from scenes import plate_scene  # noqa: E402
 
 STEPS, DT = 300, 4e-8          # 12 µs: the blast reaches the left wall (test_momentum_budget)
-CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],
-          "regions": [{"shape": "disc", "center": [0.012, 0.02], "radius": 0.004, "p": 2e6,
-                       "T": 1000.0}]}
 
 
 def fv_blast_scene(coupling: dict, passes: int = 3):
-    scene = plate_scene(coupling, dt=DT, end=STEPS * DT, lower=(0.02, 0.015),
-                        upper=(0.026, 0.025), fluid_extra=CHARGE)
+    scene = blast_plate_scene(coupling, dt=DT, steps=STEPS, passes=passes)
     return attrs.evolve(scene, background=ComponentSpec("fv_fluid",
-                                                        fp.as_fv(scene.background.config)),
-                        time=attrs.evolve(scene.time, passes=passes))
+                                                        fp.as_fv(scene.background.config)))
 
 
 @pytest.fixture(scope="module", params=[
