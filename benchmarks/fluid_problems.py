@@ -181,6 +181,20 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
     return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps)
 
 
+def advance_steps(fluid, steps: int, *, passes: int = 3, rho_inf: float = 0.5) -> float:
+    """``steps`` steps of a fluid alone at its stable dt, each state checked (InstabilityError
+    at the first bad one); the time reached."""
+    system = UncoupledSystem(background=fluid)
+    integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
+    t = 0.0
+    for n in range(steps):
+        dt = fluid.stable_dt().dt
+        integ.step(system, t, dt)
+        t += dt
+        fluid.check(n + 1, t, dt)
+    return t
+
+
 def _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps) -> FluidRun:
     system = UncoupledSystem(background=fluid)
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)

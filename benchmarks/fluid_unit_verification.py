@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from fluid_problems import advance_steps
 from scipy.interpolate import BSpline
 
 from blastfsi.core.errors import InstabilityError
@@ -74,18 +75,6 @@ def l2_table():
               + ", ".join(f"{r:.2f}" for r in rates) + f" | {p + 1} |")
 
 
-def run(f, steps):
-    system = UncoupledSystem(background=f)
-    integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
-    t = 0.0
-    for n in range(steps):
-        dt = f.stable_dt().dt
-        integ.step(system, t, dt)
-        t += dt
-        f.check(n + 1, t, dt)
-    return t
-
-
 def free_stream_table():
     print("| case | boundaries | DC | max relative drift after 1000 steps (p, u1, u2, T) |")
     print("|---|---|---|---|")
@@ -102,7 +91,7 @@ def free_stream_table():
                                     stabilization=Stabilization(dc=dc)))
         y0 = f.block.q[0].copy()
         try:
-            run(f, 1000)
+            advance_steps(f, 1000)
             drift = np.abs(f.block.q[0] - y0).max(axis=0) / np.array([1e5, c, c, 300.0])
             text = ", ".join(f"{d:.1e}" for d in drift)
         except InstabilityError as err:
@@ -124,7 +113,7 @@ def cap_table():
                 regions=(Region(shape="rectangle", lower=(-1, -1), upper=(0.1, 1),
                                 p=101325.0 * 5000, T=3000.0),)))
             try:
-                run(f, 200)
+                advance_steps(f, 200)
                 row.append("200 steps, p_min/p₀ = %.3g" % (f.block.q[0][:, 0].min() / 101325))
             except InstabilityError as err:
                 row.append(f"negative p at step {err.step}")

@@ -22,8 +22,6 @@ import fluid_problems as fp
 import numpy as np
 
 from blastfsi.core.errors import InstabilityError
-from blastfsi.core.integrator import GeneralizedAlpha
-from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.fv_fluid.config import Boundaries, FVFluidConfig, GasState
 from blastfsi.plugins.fv_fluid.model import FVFluid
 
@@ -92,13 +90,7 @@ def free_stream_table(steps):
                             ambient=GasState(p=101325.0, T=288.15, u=u))
         fluid = FVFluid(cfg)
         y0 = fluid.block.q[0].copy()
-        system = UncoupledSystem(background=fluid)
-        integ = GeneralizedAlpha(rho_inf=0.5, passes=1)
-        t = 0.0
-        for _ in range(steps):
-            dt = fluid.stable_dt().dt
-            integ.step(system, t, dt)
-            t += dt
+        fp.advance_steps(fluid, steps, passes=1)   # one pass is exact for the explicit update
         scale = np.array([101325.0, 340.0, 340.0, 288.15])   # p, c, c, T of the stream
         dev = np.abs(fluid.block.q[0] - y0) / scale
         rows.append(f"| {name} | {u} | {steps} | {dev.max():.1e} |")
