@@ -10,7 +10,7 @@ from typing import Literal
 import attrs
 import numpy as np
 
-from blastfsi.core.config import positive
+from blastfsi.core.config import meta, positive
 from blastfsi.core.errors import SceneError
 
 BoundaryKind = Literal["slip", "outflow", "farfield", "inflow"]
@@ -110,3 +110,33 @@ class Boundaries:
 
     def sides(self) -> dict[str, str]:
         return {"left": self.left, "right": self.right, "bottom": self.bottom, "top": self.top}
+
+
+def ambient_field():
+    """The ``ambient`` state under the regions (default: still air at 101 325 Pa, 288.15 K)."""
+    return attrs.field(factory=lambda: GasState(p=101325.0, T=288.15),
+                       metadata=meta("ambient state under the regions"))
+
+
+def regions_field():
+    return attrs.field(default=(), metadata=meta("initial regions, in order"))
+
+
+def boundaries_field():
+    return attrs.field(factory=Boundaries, metadata=meta("boundary kind per side"))
+
+
+def exterior_state_field(doc: str):
+    """An optional state outside the domain (``inflow``, ``farfield``)."""
+    return attrs.field(default=None, metadata=meta(doc))
+
+
+def check_flow_domain(config) -> None:
+    """What every flow background's config checks of its domain (``bounds()``), sides and
+    regions: a domain of positive extent, an inflow state for inflow sides, no region outside."""
+    lower, upper = config.bounds()
+    if not all(hi > lo for lo, hi in zip(lower, upper)):
+        raise ValueError(f"upper {config.upper} must exceed lower {config.lower} in x and y")
+    if "inflow" in config.boundaries.sides().values() and config.inflow is None:
+        raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
+    check_regions_in_domain(config.regions, lower, upper)

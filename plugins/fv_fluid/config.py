@@ -33,7 +33,16 @@ import attrs
 import numpy as np
 
 from blastfsi.core.config import ComponentSpec, component_field, in_range
-from blastfsi.plugins.flow.config import Boundaries, GasState, Region, check_regions_in_domain
+from blastfsi.plugins.flow.config import (
+    Boundaries,
+    GasState,
+    Region,
+    ambient_field,
+    boundaries_field,
+    check_flow_domain,
+    exterior_state_field,
+    regions_field,
+)
 
 
 @attrs.frozen
@@ -49,17 +58,12 @@ class FVFluidConfig:
         default="mc", metadata={"doc": "slope limiter of the MUSCL reconstruction in (ρ, u, p)"})
     gas: ComponentSpec = component_field("gas", "ideal",
                                          "gas model table: type = 'ideal', ... (default ideal)")
-    ambient: GasState = attrs.field(factory=lambda: GasState(p=101325.0, T=288.15),
-                                    metadata={"doc": "ambient state under the regions"})
-    regions: tuple[Region, ...] = attrs.field(default=(),
-                                              metadata={"doc": "initial regions, in order"})
-    boundaries: Boundaries = attrs.field(factory=Boundaries,
-                                         metadata={"doc": "boundary kind per side"})
-    inflow: GasState | None = attrs.field(default=None,
-                                          metadata={"doc": "exterior state of inflow sides"})
-    farfield: GasState | None = attrs.field(default=None,
-                                            metadata={"doc": "exterior state of farfield sides "
-                                                             "(None: the ambient state)"})
+    ambient: GasState = ambient_field()
+    regions: tuple[Region, ...] = regions_field()
+    boundaries: Boundaries = boundaries_field()
+    inflow: GasState | None = exterior_state_field("exterior state of inflow sides")
+    farfield: GasState | None = exterior_state_field("exterior state of farfield sides (None: the "
+                                                     "ambient state)")
     cfl: float = attrs.field(default=0.5, validator=in_range(1e-6, 1.0),
                              metadata={"doc": "Δt max over cells of (|u|+c)/Δx + (|v|+c)/Δy "
                                               "(stable_dt); at most 1"})
@@ -71,11 +75,7 @@ class FVFluidConfig:
         nx, ny = self.cells
         if not (isinstance(nx, int) and isinstance(ny, int) and nx >= 1 and ny >= 1):
             raise ValueError(f"cells must be two whole numbers >= 1 (got {self.cells})")
-        if not all(hi > lo for lo, hi in zip(self.lower, self.upper)):
-            raise ValueError(f"upper {self.upper} must exceed lower {self.lower} in x and y")
-        if "inflow" in self.boundaries.sides().values() and self.inflow is None:
-            raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
-        check_regions_in_domain(self.regions, *self.bounds())
+        check_flow_domain(self)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper corners (2,) of the domain [m]."""

@@ -38,7 +38,16 @@ import attrs
 import numpy as np
 
 from blastfsi.core.config import ComponentSpec, component_field, in_range, non_negative, positive
-from blastfsi.plugins.flow.config import Boundaries, GasState, Region, check_regions_in_domain
+from blastfsi.plugins.flow.config import (
+    Boundaries,
+    GasState,
+    Region,
+    ambient_field,
+    boundaries_field,
+    check_flow_domain,
+    exterior_state_field,
+    regions_field,
+)
 
 #: memory per quadrature point and per control point [bytes] of a built solver that has taken a
 #: step: fitted to the peak-RSS growth at degrees 1, 2, 3 on 80 × 80 elements (within 3 %;
@@ -102,17 +111,12 @@ class IGAFluidConfig:
                                          metadata={"doc": "Gauss points per direction (p+1)"})
     gas: ComponentSpec = component_field("gas", "ideal",
                                          "gas model table: type = 'ideal', ... (default ideal)")
-    ambient: GasState = attrs.field(factory=lambda: GasState(p=101325.0, T=288.15),
-                                    metadata={"doc": "ambient state under the regions"})
-    regions: tuple[Region, ...] = attrs.field(default=(),
-                                              metadata={"doc": "initial regions, in order"})
-    boundaries: Boundaries = attrs.field(factory=Boundaries,
-                                         metadata={"doc": "boundary kind per side"})
-    inflow: GasState | None = attrs.field(default=None,
-                                          metadata={"doc": "state held on inflow sides"})
-    farfield: GasState | None = attrs.field(default=None,
-                                            metadata={"doc": "exterior state of farfield sides "
-                                                             "(None: the ambient state)"})
+    ambient: GasState = ambient_field()
+    regions: tuple[Region, ...] = regions_field()
+    boundaries: Boundaries = boundaries_field()
+    inflow: GasState | None = exterior_state_field("state held on inflow sides")
+    farfield: GasState | None = exterior_state_field("exterior state of farfield sides (None: the "
+                                                     "ambient state)")
     farfield_epsilon: float = attrs.field(default=0.1, validator=positive,
                                           metadata={"doc": "ε/c of the smooth |B| in the "
                                                            "farfield flux"})
@@ -136,8 +140,6 @@ class IGAFluidConfig:
         nx, ny = self.elements
         if not (isinstance(nx, int) and isinstance(ny, int) and nx >= 1 and ny >= 1):
             raise ValueError(f"elements must be two whole numbers >= 1 (got {self.elements})")
-        if not all(hi > lo for lo, hi in zip(self.lower, self.upper)):
-            raise ValueError(f"upper {self.upper} must exceed lower {self.lower} in x and y")
         if self.weights is not None:
             n_ctrl = (nx + self.degree) * (ny + self.degree)
             w = np.asarray(self.weights, float)
@@ -146,9 +148,7 @@ class IGAFluidConfig:
                                  f"(nx+p)(ny+p) = {n_ctrl} (got {w.size})")
             if not np.all(np.isfinite(w) & (w > 0)):
                 raise ValueError("weights must be positive and finite")
-        if "inflow" in self.boundaries.sides().values() and self.inflow is None:
-            raise ValueError("an inflow side needs the inflow state: add inflow = {p, T, u}")
-        check_regions_in_domain(self.regions, *self.bounds())
+        check_flow_domain(self)
 
     #: the fields a probe can sample (checked by the scene before a run)
     probe_fields = PROBE_FIELDS
