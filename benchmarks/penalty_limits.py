@@ -53,7 +53,7 @@ def main():
     text = f"""# Penalty coupling: where the time step runs out
 
 Command: `python benchmarks/penalty_limits.py`; machine: {platform.machine()}, Python
-{platform.python_version()}. Plate and box: `tests/coupling/scenes.py` (steel-like plate, h = 1 mm,
+{platform.python_version()}. Plate and box: `tools/scenes.py` (steel-like plate, h = 1 mm,
 launched at 5 m/s in still air, 8×8 quadratic elements, 3 passes, ρ∞ = 0.5), 3 µs.
 
 | drag | β | Δt [s] | Δt C_pen/ρ_f | Δt C_pen/ρ_s = β(c_E Δt/h)² | result |
