@@ -127,8 +127,12 @@ def boundaries_field():
 
 
 def exterior_state_field(doc: str):
-    """An optional state outside the domain (``inflow``, ``farfield``)."""
+    """An optional state outside the domain (``inflow``, whose meaning is the solver's)."""
     return attrs.field(default=None, metadata=meta(doc))
+
+
+def farfield_field():
+    return exterior_state_field("exterior state of farfield sides (None: the ambient state)")
 
 
 def check_flow_domain(config) -> None:

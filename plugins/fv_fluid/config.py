@@ -33,16 +33,8 @@ import attrs
 import numpy as np
 
 from blastfsi.core.config import ComponentSpec, component_field, in_range
-from blastfsi.plugins.flow.config import (
-    Boundaries,
-    GasState,
-    Region,
-    ambient_field,
-    boundaries_field,
-    check_flow_domain,
-    exterior_state_field,
-    regions_field,
-)
+from blastfsi.plugins.flow import config as flow
+from blastfsi.plugins.flow.config import Boundaries, GasState, Region
 
 
 @attrs.frozen
@@ -58,12 +50,11 @@ class FVFluidConfig:
         default="mc", metadata={"doc": "slope limiter of the MUSCL reconstruction in (ρ, u, p)"})
     gas: ComponentSpec = component_field("gas", "ideal",
                                          "gas model table: type = 'ideal', ... (default ideal)")
-    ambient: GasState = ambient_field()
-    regions: tuple[Region, ...] = regions_field()
-    boundaries: Boundaries = boundaries_field()
-    inflow: GasState | None = exterior_state_field("exterior state of inflow sides")
-    farfield: GasState | None = exterior_state_field("exterior state of farfield sides (None: the "
-                                                     "ambient state)")
+    ambient: GasState = flow.ambient_field()
+    regions: tuple[Region, ...] = flow.regions_field()
+    boundaries: Boundaries = flow.boundaries_field()
+    inflow: GasState | None = flow.exterior_state_field("exterior state of inflow sides")
+    farfield: GasState | None = flow.farfield_field()
     cfl: float = attrs.field(default=0.5, validator=in_range(1e-6, 1.0),
                              metadata={"doc": "Δt max over cells of (|u|+c)/Δx + (|v|+c)/Δy "
                                               "(stable_dt); at most 1"})
@@ -75,7 +66,7 @@ class FVFluidConfig:
         nx, ny = self.cells
         if not (isinstance(nx, int) and isinstance(ny, int) and nx >= 1 and ny >= 1):
             raise ValueError(f"cells must be two whole numbers >= 1 (got {self.cells})")
-        check_flow_domain(self)
+        flow.check_flow_domain(self)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper corners (2,) of the domain [m]."""

@@ -38,16 +38,8 @@ import attrs
 import numpy as np
 
 from blastfsi.core.config import ComponentSpec, component_field, in_range, non_negative, positive
-from blastfsi.plugins.flow.config import (
-    Boundaries,
-    GasState,
-    Region,
-    ambient_field,
-    boundaries_field,
-    check_flow_domain,
-    exterior_state_field,
-    regions_field,
-)
+from blastfsi.plugins.flow import config as flow
+from blastfsi.plugins.flow.config import Boundaries, GasState, Region
 
 #: memory per quadrature point and per control point [bytes] of a built solver that has taken a
 #: step: fitted to the peak-RSS growth at degrees 1, 2, 3 on 80 × 80 elements (within 3 %;
@@ -111,12 +103,11 @@ class IGAFluidConfig:
                                          metadata={"doc": "Gauss points per direction (p+1)"})
     gas: ComponentSpec = component_field("gas", "ideal",
                                          "gas model table: type = 'ideal', ... (default ideal)")
-    ambient: GasState = ambient_field()
-    regions: tuple[Region, ...] = regions_field()
-    boundaries: Boundaries = boundaries_field()
-    inflow: GasState | None = exterior_state_field("state held on inflow sides")
-    farfield: GasState | None = exterior_state_field("exterior state of farfield sides (None: the "
-                                                     "ambient state)")
+    ambient: GasState = flow.ambient_field()
+    regions: tuple[Region, ...] = flow.regions_field()
+    boundaries: Boundaries = flow.boundaries_field()
+    inflow: GasState | None = flow.exterior_state_field("state held on inflow sides")
+    farfield: GasState | None = flow.farfield_field()
     farfield_epsilon: float = attrs.field(default=0.1, validator=positive,
                                           metadata={"doc": "ε/c of the smooth |B| in the "
                                                            "farfield flux"})
@@ -148,7 +139,7 @@ class IGAFluidConfig:
                                  f"(nx+p)(ny+p) = {n_ctrl} (got {w.size})")
             if not np.all(np.isfinite(w) & (w > 0)):
                 raise ValueError("weights must be positive and finite")
-        check_flow_domain(self)
+        flow.check_flow_domain(self)
 
     #: the fields a probe can sample (checked by the scene before a run)
     probe_fields = PROBE_FIELDS
