@@ -11,17 +11,15 @@ Writes docs/verification/penalty_limits.md. Run: ``python benchmarks/penalty_lim
 from __future__ import annotations
 
 import platform
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.simulation import Simulation
+from blastfsi.tools.scenes import plate_scene
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "coupling"))
-from scenes import plate_scene  # noqa: E402 - the tests' plate scene, shared on purpose
 
 OUT = ROOT / "docs" / "verification" / "penalty_limits.md"
 RHO_F = 101325.0 / (287.05 * 288.15)
@@ -55,7 +53,7 @@ def main():
     text = f"""# Penalty coupling: where the time step runs out
 
 Command: `python benchmarks/penalty_limits.py`; machine: {platform.machine()}, Python
-{platform.python_version()}. Plate and box: `tests/coupling/scenes.py` (steel-like plate, h = 1 mm,
+{platform.python_version()}. Plate and box: `tools/scenes.py` (steel-like plate, h = 1 mm,
 launched at 5 m/s in still air, 8×8 quadratic elements, 3 passes, ρ∞ = 0.5), 3 µs.
 
 | drag | β | Δt [s] | Δt C_pen/ρ_f | Δt C_pen/ρ_s = β(c_E Δt/h)² | result |
