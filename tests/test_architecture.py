@@ -46,12 +46,8 @@ ALLOWED = {
 # Known arrows that break the rule today, each removed by another branch of issue #14.
 # The lead deletes these entries at merge (the test below fails on an entry whose arrow is gone).
 KNOWN_ARROWS = {
-    # rkpm_solid -> pd_solid (point-cloud geometry): removed by the shared plugins/geometry part
-    ("blastfsi.plugins.rkpm_solid.config", "blastfsi.plugins.pd_solid.config"),
-    ("blastfsi.plugins.rkpm_solid.model", "blastfsi.plugins.pd_solid.geometry"),
     # core.testing's GasConformance -> the IGA fluid's gas model and thermo table layout (deferred
     # imports): the gas contract belongs beside GasModel in a shared part, not in core
-    ("blastfsi.core.testing", "blastfsi.plugins.iga_fluid.kernels"),
     ("blastfsi.core.testing", "blastfsi.plugins.iga_fluid.gas"),
 }
 
