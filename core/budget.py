@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .interfaces import BUDGET_QUANTITIES, BoundaryRates
+from .interfaces import BoundaryRates, budget_quantities
+from .levels import StepLevels
 
 
 class AlphaImpulse:
@@ -24,14 +25,14 @@ class AlphaImpulse:
     solid at rest); ``step`` the last step's impulse, ``total`` the sum over the run.
     """
 
-    def __init__(self, params, n: int):
-        self.params = params
+    def __init__(self, levels: StepLevels, n: int):
+        self.levels = levels
         self.rate = np.zeros(n)
         self.step = np.zeros(n)
         self.total = np.zeros(n)
 
     def add(self, source: np.ndarray, dt: float) -> None:
-        p = self.params
+        p = self.levels
         new = (source - (1.0 - p.alpha_m) * self.rate) / p.alpha_m
         self.step[...] = dt * ((1.0 - p.gamma) * self.rate + p.gamma * new)
         self.total += self.step
@@ -39,12 +40,14 @@ class AlphaImpulse:
 
 
 class Budget:
-    """Totals, boundary impulse, quadrature defect and imbalance of (mass, momentum, energy)."""
+    """Totals, boundary impulse, quadrature defect and imbalance of (mass, momentum, energy)
+    in ``dim`` dimensions (:func:`~blastfsi.core.interfaces.budget_quantities`)."""
 
-    def __init__(self, params):
-        n = len(BUDGET_QUANTITIES)
-        self.boundary = AlphaImpulse(params, n)
-        self.defect = AlphaImpulse(params, n)
+    def __init__(self, levels: StepLevels, dim: int):
+        self.quantities = budget_quantities(dim)
+        n = len(self.quantities)
+        self.boundary = AlphaImpulse(levels, n)
+        self.defect = AlphaImpulse(levels, n)
         self.initial = np.full(n, np.nan)
         self.totals = np.full(n, np.nan)
         self.step_change = np.zeros(n)
@@ -69,7 +72,7 @@ class Budget:
     def columns(self) -> dict[str, float]:
         out = {}
         step_imbalance = self.step_change - self.boundary.step
-        for k, q in enumerate(BUDGET_QUANTITIES):
+        for k, q in enumerate(self.quantities):
             out[f"budget_{q}_total"] = float(self.totals[k])
             out[f"budget_{q}_boundary"] = float(self.boundary.total[k])
             out[f"budget_{q}_defect"] = float(self.defect.total[k])
@@ -78,8 +81,8 @@ class Budget:
             out[f"budget_{q}_step_imbalance"] = float(step_imbalance[k])
             out[f"budget_{q}_step_corrector"] = float(step_imbalance[k] + self.defect.step[k])
         for side, rate in self.sides.items():
-            out[f"fluid_{side}_force_x"] = float(rate[1])
-            out[f"fluid_{side}_force_y"] = float(rate[2])
+            for k, force in enumerate(rate[1:-1]):
+                out[f"fluid_{side}_force_{'xyz'[k]}"] = float(force)
         return out
 
     def state_dict(self) -> dict:

@@ -18,13 +18,17 @@ scene pays only for what it uses.
 =============  ==========================================================  ==============
 kind           build(...)                                                  returns
 =============  ==========================================================  =====================
-background     ``build(config, time_config)``                              BackgroundSolver
-solid          ``build(config, material, damage, time_config)``            ForegroundSolid
-coupling       ``build(config, time_config)``                              CouplingOperator
+background     ``build(config, levels)``                                   BackgroundSolver
+solid          ``build(config, material, damage, levels)``                 ForegroundSolid
+coupling       ``build(config, levels)``                                   CouplingOperator
 material       ``build(config)``                                           Material
 damage         ``build(config)``                                           DamageModel
 gas            ``build(config)``                                           GasModel
 =============  ==========================================================  =====================
+
+``levels`` is the :class:`~blastfsi.core.levels.StepLevels` of the integrator that will advance
+the part (α_m, α_f, γ, β, passes, the order-2 stability limit); the built object keeps it as its
+``levels`` and evaluates at those levels, assuming nothing else about the integrator.
 
 The factory Protocols below (:data:`FACTORIES`) are that table in code: the registry checks
 every ``build`` against its kind's Protocol when the plugin is loaded, and every config class is
@@ -58,7 +62,7 @@ if TYPE_CHECKING:  # the interfaces are for type checkers; importing them here i
         ForegroundSolid,
         Material,
     )
-    from .scene import TimeConfig
+    from .levels import StepLevels
 
 PROJECT = "blastfsi"
 
@@ -119,16 +123,16 @@ def blastfsi_gas_models():
 # -- what ``build`` of each kind is called with --------------------------------------------------
 
 class BackgroundFactory(Protocol):
-    def __call__(self, config: Any, time_config: TimeConfig, /) -> BackgroundSolver: ...
+    def __call__(self, config: Any, levels: StepLevels, /) -> BackgroundSolver: ...
 
 
 class SolidFactory(Protocol):
     def __call__(self, config: Any, material: Material, damage: DamageModel | None,
-                 time_config: TimeConfig, /) -> ForegroundSolid: ...
+                 levels: StepLevels, /) -> ForegroundSolid: ...
 
 
 class CouplingFactory(Protocol):
-    def __call__(self, config: Any, time_config: TimeConfig, /) -> CouplingOperator: ...
+    def __call__(self, config: Any, levels: StepLevels, /) -> CouplingOperator: ...
 
 
 class MaterialFactory(Protocol):

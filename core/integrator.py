@@ -25,14 +25,16 @@ the implicit generalized-α method.
 from __future__ import annotations
 
 import logging
+from functools import lru_cache, partial
 
-import attrs
 import numpy as np
 
 from . import debug
-from .blocks import Block, Tangent
+from .blocks import Block
 from .interfaces import System, TimeIntegrator
-from .linalg import solve_blocks_into
+from .levels import StepLevels
+from .linalg import solve_lumped_into
+from .stability import explicit_limit
 
 log = logging.getLogger(__name__)
 
@@ -47,37 +49,37 @@ class NonFiniteIncrement(FloatingPointError):
         super().__init__(f"non-finite increment of block {block!r} in corrector pass {pass_index}")
 
 
-@attrs.frozen
-class AlphaParameters:
-    rho_inf: float
-    alpha_m: float
-    alpha_f: float
-    gamma: float
-    beta: float
+def generalized_alpha_levels(rho_inf: float, passes: int) -> StepLevels:
+    """The :class:`StepLevels` of the explicit generalized-α with spectral radius ``rho_inf``
+    at infinity and ``passes`` corrector passes (the formulas of the module docstring)."""
+    if not 0.0 <= rho_inf <= 1.0:
+        raise ValueError(f"rho_inf must lie in [0, 1] (got {rho_inf})")
+    if int(passes) != passes or passes < 1:
+        raise ValueError(f"passes must be a whole number >= 1 (got {passes})")
+    alpha_m = 0.5 * (3.0 - rho_inf) / (1.0 + rho_inf)
+    alpha_f = 1.0 / (1.0 + rho_inf)
+    gamma = 0.5 + alpha_m - alpha_f
+    beta = 0.25 * (1.0 + alpha_m - alpha_f) ** 2
+    return StepLevels(alpha_m, alpha_f, gamma, beta, int(passes),
+                      f"generalized-α (ρ∞ = {rho_inf:g}, {int(passes)} passes)",
+                      partial(_oscillator_limit, rho_inf, int(passes)))
 
-    @classmethod
-    def from_rho_inf(cls, rho_inf: float) -> AlphaParameters:
-        if not 0.0 <= rho_inf <= 1.0:
-            raise ValueError(f"rho_inf must lie in [0, 1] (got {rho_inf})")
-        alpha_m = 0.5 * (3.0 - rho_inf) / (1.0 + rho_inf)
-        alpha_f = 1.0 / (1.0 + rho_inf)
-        gamma = 0.5 + alpha_m - alpha_f
-        beta = 0.25 * (1.0 + alpha_m - alpha_f) ** 2
-        return cls(rho_inf, alpha_m, alpha_f, gamma, beta)
+
+@lru_cache(maxsize=32)
+def _oscillator_limit(rho_inf: float, passes: int) -> float:
+    return explicit_limit(GeneralizedAlpha(rho_inf, passes))
 
 
 class GeneralizedAlpha(TimeIntegrator):
     """The paper's explicit generalized-α predictor–multicorrector.
 
     ``rho_inf`` in [0, 1] is the spectral radius at infinity; ``passes`` ≥ 1 corrector passes.
+    ``levels`` (:func:`generalized_alpha_levels`) is what every participant is built with.
     Work arrays are allocated once per block and reused.
     """
 
     def __init__(self, rho_inf: float = 0.5, passes: int = 3):
-        if int(passes) != passes or passes < 1:
-            raise ValueError(f"passes must be a whole number >= 1 (got {passes})")
-        self.params = AlphaParameters.from_rho_inf(rho_inf)
-        self.passes = int(passes)
+        self.levels = generalized_alpha_levels(rho_inf, passes)
         self._old: dict[str, list[np.ndarray]] = {}
         self._delta: dict[str, np.ndarray] = {}
         self._lhs_work: dict[str, dict] = {}
@@ -92,7 +94,7 @@ class GeneralizedAlpha(TimeIntegrator):
         return old, self._delta[block.name]
 
     def step(self, system: System, t: float, dt: float) -> None:
-        p = self.params
+        p = self.levels
         blocks = system.blocks
         system.begin_step(t, dt)
         for block in blocks:
@@ -101,7 +103,7 @@ class GeneralizedAlpha(TimeIntegrator):
                 np.copyto(dst, src)
             _predict(block, old, dt, p)
         t_alpha = t + p.alpha_f * dt
-        for k in range(self.passes):
+        for k in range(p.passes):
             for block in blocks:
                 _set_levels(block, self._old[block.name], p)
             tangents = system.evaluate(t_alpha, dt)
@@ -125,7 +127,7 @@ class GeneralizedAlpha(TimeIntegrator):
         system.accept_step(t + dt, dt)
 
 
-def _predict(block: Block, old, dt: float, p: AlphaParameters) -> None:
+def _predict(block: Block, old, dt: float, p: StepLevels) -> None:
     k = block.order
     block.q[k][...] = ((p.gamma - 1.0) / p.gamma) * old[k]
     block.q[k - 1][...] = old[k - 1]
@@ -134,7 +136,7 @@ def _predict(block: Block, old, dt: float, p: AlphaParameters) -> None:
             (1.0 - 2.0 * p.beta) * old[2] + 2.0 * p.beta * block.q[2])
 
 
-def _set_levels(block: Block, old, p: AlphaParameters) -> None:
+def _set_levels(block: Block, old, p: StepLevels) -> None:
     k = block.order
     for i in range(k + 1):
         a = p.alpha_m if i == k else p.alpha_f
@@ -143,59 +145,9 @@ def _set_levels(block: Block, old, p: AlphaParameters) -> None:
         block.qa[i] += old[i]
 
 
-def _update(block: Block, delta: np.ndarray, dt: float, p: AlphaParameters) -> None:
+def _update(block: Block, delta: np.ndarray, dt: float, p: StepLevels) -> None:
     k = block.order
     block.q[k] += delta
     block.q[k - 1] += (p.gamma * dt) * delta
     if k == 2:
         block.q[0] += (p.beta * dt * dt) * delta
-
-
-def lhs_coefficients(order: int, dt: float, p: AlphaParameters) -> list[float]:
-    """Coefficient of ∂R/∂q[i] in the LHS, for i = 0..order."""
-    if order == 1:
-        return [p.alpha_f * p.gamma * dt, p.alpha_m]
-    return [p.alpha_f * p.beta * dt * dt, p.alpha_f * p.gamma * dt, p.alpha_m]
-
-
-def solve_lumped_into(block: Block, tangent: Tangent, dt: float, p: AlphaParameters,
-                      out: np.ndarray, work: dict | None = None) -> None:
-    """Solve ``LHS Δ = −R`` node by node; fixed DOFs get Δ = 0.
-
-    Diagonal tangents are solved by division; dense per-node blocks by
-    :func:`~blastfsi.core.linalg.solve_blocks_into`. ``work`` caches the dense LHS buffer.
-    """
-    if tangent.by_order[block.order] is None:
-        raise ValueError(f"block {block.name!r}: the tangent has no mass (∂R/∂q[{block.order}])")
-    coeffs = lhs_coefficients(block.order, dt, p)
-    parts = [(c, m) for c, m in zip(coeffs, tangent.by_order) if m is not None]
-    if all(m.ndim == 2 for _, m in parts):
-        c0, m0 = parts[0]
-        np.multiply(m0, c0, out=out)
-        for c, m in parts[1:]:
-            out += c * m
-        np.divide(block.residual, out, out=out)
-        np.negative(out, out=out)
-        out[block.fixed] = 0.0
-        return
-    n, k = block.shape
-    lhs = work.get("lhs") if work is not None else None
-    if lhs is None or lhs.shape != (n, k, k):
-        lhs = np.empty((n, k, k))
-        if work is not None:
-            work["lhs"] = lhs
-    diag = np.arange(k)
-    first = True
-    for c, m in parts:
-        if m.ndim == 3 and first:
-            np.multiply(m, c, out=lhs)
-        elif m.ndim == 3:
-            lhs += c * m
-        else:
-            if first:
-                lhs[...] = 0.0
-            lhs[:, diag, diag] += c * m
-        first = False
-    rhs = work.setdefault("rhs", np.empty((n, k))) if work is not None else np.empty((n, k))
-    np.negative(block.residual, out=rhs)
-    solve_blocks_into(lhs, rhs, block.fixed, out)

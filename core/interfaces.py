@@ -26,6 +26,7 @@ import attrs
 import numpy as np
 
 from .blocks import Block, DtLimit, Tangent
+from .levels import StepLevels
 
 
 class Checkpointable(abc.ABC):
@@ -60,11 +61,12 @@ class System(Checkpointable):
         :class:`Tangent`, keyed by block name. Residual convention: ``LHS Δ = −R``.
         """
 
-    def solve_increments(self, tangents: dict, dt: float, params, deltas: dict) -> bool:
+    def solve_increments(self, tangents: dict, dt: float, levels: StepLevels,
+                         deltas: dict) -> bool:
         """Optionally solve ``LHS Δ = −R`` for all blocks jointly; return True if done.
 
-        ``deltas`` maps block names to preallocated (n, k) arrays to fill; ``params`` are the
-        integrator's :class:`~blastfsi.core.integrator.AlphaParameters`. The default (False)
+        ``deltas`` maps block names to preallocated (n, k) arrays to fill; ``levels`` are the
+        integrator's :class:`~blastfsi.core.levels.StepLevels`. The default (False)
         lets the integrator solve each block on its own with its lumped tangent. A coupling
         whose blocks are joined by a stiff term solves them together here (the penalty does).
         """
@@ -93,19 +95,21 @@ class System(Checkpointable):
         return err
 
 
-#: the conserved totals of a budget, in the order of ``BoundaryRates`` arrays
-BUDGET_QUANTITIES = ("mass", "momentum_x", "momentum_y", "energy")
+def budget_quantities(dim: int) -> tuple[str, ...]:
+    """The conserved totals of a budget in ``dim`` dimensions, in the order of
+    :class:`BoundaryRates` arrays: ``mass``, ``momentum_x`` .. (one per axis), ``energy``."""
+    return ("mass", *(f"momentum_{'xyz'[i]}" for i in range(dim)), "energy")
 
 
 @attrs.frozen
 class BoundaryRates:
     """What a background's boundary adds to its totals per unit time, at one evaluation.
 
-    ``sides`` maps each side name to an array (4,) over :data:`BUDGET_QUANTITIES` [kg/s, N, N, W
-    per unit thickness in 2D]: the force and power the boundary exerts *on the fluid* (a wall's
-    load is its negative). ``defect`` (4,) is the part of the residual's sum that the discrete
-    form does not carry to the boundary (zero for a form that conserves exactly), so that a
-    converged step has ∫U̇ = Σ sides − defect.
+    ``sides`` maps each side name to an array (d + 2,) over :func:`budget_quantities` [kg/s,
+    N (d of them), W; per unit thickness in 2D]: the force and power the boundary exerts *on
+    the fluid* (a wall's load is its negative). ``defect`` (d + 2,) is the part of the
+    residual's sum that the discrete form does not carry to the boundary (zero for a form that
+    conserves exactly), so that a converged step has ∫U̇ = Σ sides − defect.
     """
 
     sides: dict[str, np.ndarray]
@@ -121,6 +125,8 @@ class BackgroundSolver(Checkpointable):
 
     dim: int
     block: Block
+    #: the step levels of the integrator it was built for (its build's ``levels``)
+    levels: StepLevels
     #: indices of the velocity components inside ``block`` columns (length d)
     velocity_components: tuple[int, ...]
     #: residual rows of the momentum equations (length d), where couplings add forces
@@ -199,7 +205,7 @@ class BackgroundSolver(Checkpointable):
     @abc.abstractmethod
     def integrals(self) -> dict[str, float]:
         """Totals over the domain: ``mass`` [kg/m], ``momentum_x``.. [kg/s], ``energy`` [J/m]
-        (the keys of :data:`BUDGET_QUANTITIES`), optionally ``momentum_magnitude`` ∫ρ|u| [kg/s],
+        (the keys of :func:`budget_quantities`), optionally ``momentum_magnitude`` ∫ρ|u| [kg/s],
         the scale of the system's momentum budget."""
 
     @abc.abstractmethod
@@ -224,6 +230,8 @@ class ForegroundSolid(Checkpointable):
 
     dim: int
     block: Block
+    #: the step levels of the integrator it was built for (its build's ``levels``)
+    levels: StepLevels
     #: reference positions (n, d) [m]
     reference_positions: np.ndarray
     #: reference volumes (n,) [m^d]
@@ -339,7 +347,13 @@ class DamageModel(abc.ABC):
 
 
 class TimeIntegrator(abc.ABC):
-    """Advances a :class:`System` by one step."""
+    """Advances a :class:`System` by one step.
+
+    ``levels`` is what the integrator's step evaluates its participants at; the driver builds
+    every participant with it (``docs/architecture.md``, "The flow of one step").
+    """
+
+    levels: StepLevels
 
     @abc.abstractmethod
     def step(self, system: System, t: float, dt: float) -> None:

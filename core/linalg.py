@@ -1,4 +1,6 @@
-"""Node-by-node dense solves for block-lumped left-hand sides.
+"""Node-by-node solves of lumped left-hand sides: the dense per-node kernel, and the lumped
+step solve ``LHS Δ = −R`` of a block for given :class:`~blastfsi.core.levels.StepLevels`
+(the integrator's own solve, and a coupling's when it solves its blocks jointly).
 
 The numba kernel is compiled on first use only (importing this module compiles nothing); its
 numpy twin :func:`solve_blocks_np` is the reference in tests.
@@ -6,7 +8,13 @@ numpy twin :func:`solve_blocks_np` is the reference in tests.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from .blocks import Block, Tangent
+    from .levels import StepLevels
 
 _KERNEL = None
 
@@ -75,3 +83,53 @@ def solve_blocks_np(lhs: np.ndarray, rhs: np.ndarray, fixed: np.ndarray) -> np.n
     a[rows, :, cols] = 0.0
     a[rows, cols, cols] = 1.0
     return np.linalg.solve(a, b[..., None])[..., 0]
+
+
+def lhs_coefficients(order: int, dt: float, p: StepLevels) -> list[float]:
+    """Coefficient of ∂R/∂q[i] in the LHS, for i = 0..order."""
+    if order == 1:
+        return [p.alpha_f * p.gamma * dt, p.alpha_m]
+    return [p.alpha_f * p.beta * dt * dt, p.alpha_f * p.gamma * dt, p.alpha_m]
+
+
+def solve_lumped_into(block: Block, tangent: Tangent, dt: float, p: StepLevels,
+                      out: np.ndarray, work: dict | None = None) -> None:
+    """Solve ``LHS Δ = −R`` node by node; fixed DOFs get Δ = 0.
+
+    Diagonal tangents are solved by division; dense per-node blocks by
+    :func:`~blastfsi.core.linalg.solve_blocks_into`. ``work`` caches the dense LHS buffer.
+    """
+    if tangent.by_order[block.order] is None:
+        raise ValueError(f"block {block.name!r}: the tangent has no mass (∂R/∂q[{block.order}])")
+    coeffs = lhs_coefficients(block.order, dt, p)
+    parts = [(c, m) for c, m in zip(coeffs, tangent.by_order) if m is not None]
+    if all(m.ndim == 2 for _, m in parts):
+        c0, m0 = parts[0]
+        np.multiply(m0, c0, out=out)
+        for c, m in parts[1:]:
+            out += c * m
+        np.divide(block.residual, out, out=out)
+        np.negative(out, out=out)
+        out[block.fixed] = 0.0
+        return
+    n, k = block.shape
+    lhs = work.get("lhs") if work is not None else None
+    if lhs is None or lhs.shape != (n, k, k):
+        lhs = np.empty((n, k, k))
+        if work is not None:
+            work["lhs"] = lhs
+    diag = np.arange(k)
+    first = True
+    for c, m in parts:
+        if m.ndim == 3 and first:
+            np.multiply(m, c, out=lhs)
+        elif m.ndim == 3:
+            lhs += c * m
+        else:
+            if first:
+                lhs[...] = 0.0
+            lhs[:, diag, diag] += c * m
+        first = False
+    rhs = work.setdefault("rhs", np.empty((n, k))) if work is not None else np.empty((n, k))
+    np.negative(block.residual, out=rhs)
+    solve_blocks_into(lhs, rhs, block.fixed, out)

@@ -66,13 +66,20 @@ from .system import UncoupledSystem
 
 log = logging.getLogger(__name__)
 
+def integrator_for(time: TimeConfig) -> GeneralizedAlpha:
+    """The integrator a scene's ``[time]`` asks for; its ``levels`` build every participant."""
+    return GeneralizedAlpha(time.rho_inf, time.passes)
+
+
 def build_parts(scene: Scene, registry: Registry | None = None):
-    """Build (background, {body name: solid}, system) for a scene."""
+    """Build (background, {body name: solid}, system) for a scene, every participant for the
+    levels of the scene's integrator (:func:`integrator_for`)."""
     registry = registry or get_registry()
+    levels = integrator_for(scene.time).levels
     background = None
     if scene.background is not None:
         background = registry.build("background", scene.background.type, scene.background.config,
-                                    scene.time, path="background.type")
+                                    levels, path="background.type")
     solids: dict[str, ForegroundSolid] = {}
     for i, body in enumerate(scene.bodies):
         material = registry.build("material", body.material.type, body.material.config,
@@ -82,16 +89,15 @@ def build_parts(scene: Scene, registry: Registry | None = None):
             damage = registry.build("damage", body.damage.type, body.damage.config,
                                     path=f"bodies[{i}].damage.type")
         solid = registry.build("solid", body.solid.type, body.solid.config, material, damage,
-                               scene.time, path=f"bodies[{i}].solid.type")
+                               levels, path=f"bodies[{i}].solid.type")
         solid.block.name = body.name
         solids[body.name] = solid
     if scene.coupling is not None:
         coupling = registry.build("coupling", scene.coupling.type, scene.coupling.config,
-                                  scene.time, path="coupling.type")
+                                  levels, path="coupling.type")
         system = coupling.build_system(background, list(solids.values()))
     else:
-        system = UncoupledSystem(background, list(solids.values()), list(solids),
-                                 rho_inf=scene.time.rho_inf)
+        system = UncoupledSystem(levels, background, list(solids.values()), list(solids))
     return background, solids, system
 
 
@@ -131,8 +137,8 @@ class Simulation:
                  registry: Registry | None = None, *, overwrite: bool = False,
                  scene_file=None, on_step: Callable[[Simulation], None] | None = None):
         background, solids, system = build_parts(scene, registry)
-        self._setup(system, scene.time, scene.output, scene.name, run_dir, write,
-                    background, solids, resolved_scene(scene))
+        self._setup(integrator_for(scene.time), system, scene.time, scene.output, scene.name,
+                    run_dir, write, background, solids, resolved_scene(scene))
         self.scene = scene
         self.overwrite, self.scene_file, self.on_step = overwrite, scene_file, on_step
 
@@ -141,18 +147,22 @@ class Simulation:
                    name: str = "system", run_dir=None, write: bool = True, *,
                    overwrite: bool = False,
                    on_step: Callable[[Simulation], None] | None = None) -> Simulation:
-        """Drive an already built :class:`System` (ODE verification, custom compositions)."""
+        """Drive an already built :class:`System` (ODE verification, custom compositions) with
+        the integrator of ``time`` (:func:`integrator_for`; build its participants with that
+        integrator's ``levels``)."""
         sim = cls.__new__(cls)
-        sim._setup(system, time, output or OutputConfig(), name, run_dir, write, None, {},
+        sim._setup(integrator_for(time), system, time, output or OutputConfig(), name, run_dir,
+                   write, None, {},
                    {"name": name})
         sim.scene = None
         sim.overwrite, sim.scene_file, sim.on_step = overwrite, None, on_step
         return sim
 
-    def _setup(self, system, time, output, name, run_dir, write, background, solids, resolved):
-        self.system, self.background, self.solids = system, background, solids
+    def _setup(self, integrator, system, time, output, name, run_dir, write, background, solids,
+               resolved):
+        self.integrator, self.system = integrator, system
+        self.background, self.solids = background, solids
         self.time_config, self.output_config, self.resolved = time, output, _as_json(resolved)
-        self.integrator = GeneralizedAlpha(time.rho_inf, time.passes)
         self.t = 0.0
         self.step_index = 0
         self.dt = 0.0  # the step taken last (none yet)

@@ -12,46 +12,53 @@ import numpy as np
 from .blocks import DtLimit, Tangent
 from .budget import Budget
 from .damage import normalised_mass_loss
-from .interfaces import BUDGET_QUANTITIES, BackgroundSolver, ForegroundSolid, System
+from .errors import SceneError
+from .interfaces import BackgroundSolver, ForegroundSolid, System, budget_quantities
+from .levels import StepLevels
 
 
 class ParticipantSystem(System):
     """Shared plumbing: checkpoint state, stability limits, checks, integrals and the budget.
 
+    ``levels`` are the step levels of the integrator that advances the system; every
+    participant must have been built with the same (its ``levels``), or the system refuses it.
     With a background that reports :meth:`~BackgroundSolver.boundary_rates`, the system keeps a
-    :class:`~blastfsi.core.budget.Budget` of (mass, momentum, energy) over fluid and bodies; its
-    impulses need the integrator's generalized-α parameters: ``rho_inf`` (default: the
-    background's ``alpha``, which the IGA fluid is built with from ``time.rho_inf``, else 0.5).
+    :class:`~blastfsi.core.budget.Budget` of (mass, momentum, energy) over fluid and bodies,
+    whose impulses use those levels' weights.
     """
 
     def __init__(self, background: BackgroundSolver | None, solids: list[ForegroundSolid],
-                 solid_names: list[str] | None = None, rho_inf: float | None = None):
-        from .integrator import AlphaParameters
-
+                 solid_names: list[str] | None, levels: StepLevels):
         self.background = background
         self.solids = list(solids)
         self.solid_names = solid_names or [f"body{i}" for i in range(len(self.solids))]
+        self.levels = levels
+        for name, part in self.participants():
+            if part.levels != levels:
+                raise SceneError("time", f"{name} ({type(part).__name__}) was built for "
+                                 f"{part.levels.label}, but the system is advanced with "
+                                 f"{levels.label}",
+                                 hint="build every participant with the integrator's levels "
+                                      "(Simulation does this from [time])")
+        self.dim = background.dim if background is not None else self.solids[0].dim
         self.blocks = []
         self._forces = [np.zeros(s.block.shape) for s in self.solids]
-        if rho_inf is None:
-            rho_inf = getattr(getattr(background, "alpha", None), "rho_inf", 0.5)
-        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
-        self.budget = Budget(self.alpha) if background is not None else None
+        self.budget = Budget(levels, self.dim) if background is not None else None
 
     def begin_step(self, t: float, dt: float) -> None:
         if self.budget is not None and not self.budget.started:
             self.budget.start(self.budget_totals())
 
     def budget_totals(self) -> np.ndarray:
-        """(mass, momentum x, momentum y, energy) of fluid and bodies together (4,); a body's
+        """(mass, momentum (d,), energy) of fluid and bodies together (d + 2,); a body's
         energy is kinetic plus :meth:`~ForegroundSolid.strain_energy`."""
         fluid = self.background.integrals()
-        totals = np.array([fluid[q] for q in BUDGET_QUANTITIES], float)
+        totals = np.array([fluid[q] for q in budget_quantities(self.dim)], float)
         for solid in self.solids:
             m, v = solid.masses, solid.block.q[1]
             totals[0] += m.sum()
-            totals[1:3] += m @ v[:, :2]
-            totals[3] += 0.5 * np.sum(m[:, None] * v * v) + solid.strain_energy()
+            totals[1:-1] += m @ v
+            totals[-1] += 0.5 * np.sum(m[:, None] * v * v) + solid.strain_energy()
         return totals
 
     def lhs_mass(self) -> np.ndarray | None:
@@ -139,14 +146,13 @@ class UncoupledSystem(ParticipantSystem):
     lumped mass as the tangent.
     """
 
-    def __init__(self, background: BackgroundSolver | None = None,
-                 solids: list[ForegroundSolid] | None = None, solid_names=None,
-                 rho_inf: float | None = None):
-        super().__init__(background, solids or [], solid_names, rho_inf)
-        if background is None and not self.solids:
+    def __init__(self, levels: StepLevels, background: BackgroundSolver | None = None,
+                 solids: list[ForegroundSolid] | None = None, solid_names=None):
+        if background is None and not solids:
             raise ValueError("an uncoupled system needs a background solver or at least one solid")
-        if background is not None and self.solids:
+        if background is not None and solids:
             raise ValueError("a fluid together with solids needs a coupling operator")
+        super().__init__(background, solids or [], solid_names, levels)
         if background is not None:
             self.blocks.append(background.block)
         self._solid_mass = []

@@ -36,7 +36,18 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
-from .interfaces import BUDGET_QUANTITIES, BackgroundSolver, DamageModel, ForegroundSolid, Material
+from .integrator import GeneralizedAlpha
+from .interfaces import (
+    BackgroundSolver,
+    DamageModel,
+    ForegroundSolid,
+    Material,
+    System,
+    TimeIntegrator,
+    budget_quantities,
+)
+from .levels import StepLevels
+from .linalg import solve_lumped_into
 from .registry import check_implements
 
 
@@ -138,10 +149,19 @@ class DamageConformance:
 
 
 class SolidConformance:
-    """Contract of :class:`~blastfsi.core.interfaces.ForegroundSolid`."""
+    """Contract of :class:`~blastfsi.core.interfaces.ForegroundSolid`.
 
-    def make(self) -> ForegroundSolid:
-        raise NotImplementedError("define make() returning a small solid under test")
+    ``make(levels)`` builds the solid for an integrator's :class:`StepLevels`: the checks build
+    it for the default generalized-α, and for :class:`CentralDifference`, a second integrator
+    that advances it through the same interface (the solid must not assume generalized-α).
+    """
+
+    #: the levels of the integrator most checks build the solid for (the scene defaults)
+    levels = GeneralizedAlpha().levels
+
+    def make(self, levels: StepLevels) -> ForegroundSolid:
+        raise NotImplementedError("define make(levels) returning a small solid under test, "
+                                  "built for the integrator levels given")
 
     def _force(self, solid, disp=None, vel=None, dt=1e-8):
         if disp is not None:
@@ -153,8 +173,9 @@ class SolidConformance:
         return out
 
     def test_interface_and_shapes(self):
-        s = self.make()
+        s = self.make(self.levels)
         check_implements(s, ForegroundSolid, type(s).__name__)
+        assert s.levels == self.levels, "the solid must keep the levels it was built for"
         n, d = s.block.shape
         assert s.block.order == 2 and d == s.dim
         assert s.reference_positions.shape == (n, d)
@@ -166,19 +187,19 @@ class SolidConformance:
         assert 0 < lim.dt < np.inf and lim.reason
 
     def test_rest_state_has_no_force(self):
-        s = self.make()
+        s = self.make(self.levels)
         force = self._force(s, np.zeros(s.block.shape), np.zeros(s.block.shape))
         scale = s.youngs_modulus * s.spacing
         assert np.abs(force).max() <= 1e-10 * scale
 
     def test_rigid_translation_has_no_force(self):
-        s = self.make()
+        s = self.make(self.levels)
         shift = np.tile([3e-4 * s.spacing, -2e-4 * s.spacing][: s.dim], (s.block.shape[0], 1))
         force = self._force(s, shift, shift / 1e-8)
         assert np.abs(force).max() <= 1e-8 * s.youngs_modulus * s.spacing
 
     def test_forces_sum_to_zero(self):
-        s = self.make()
+        s = self.make(self.levels)
         rng = np.random.default_rng(2)
         disp = 1e-3 * s.spacing * rng.normal(size=s.block.shape)
         vel = disp / 1e-6
@@ -188,20 +209,109 @@ class SolidConformance:
         assert np.abs(force.sum(axis=0)).max() <= 1e-10 * scale
 
     def test_rest_state_stores_no_energy(self):
-        s = self.make()
+        s = self.make(self.levels)
         energy = s.strain_energy()      # NaN (the default) leaves the body out of the budget
         assert isinstance(energy, float)
         assert np.isnan(energy) or abs(energy) <= 1e-12 * s.youngs_modulus * s.volumes.sum()
 
     def test_state_roundtrip(self):
-        s = self.make()
+        s = self.make(self.levels)
         rng = np.random.default_rng(3)
         s.block.q[1][...] = rng.normal(size=s.block.shape)
         state = {k: np.array(v, copy=True) for k, v in s.state_dict().items()}
-        other = self.make()
+        other = self.make(self.levels)
         other.load_state_dict(state)
         for key, value in other.state_dict().items():
             assert np.array_equal(np.asarray(value), np.asarray(state[key]), equal_nan=True), key
+
+    def _free_vibration(self, integrator: TimeIntegrator, dt: float, steps: int) -> np.ndarray:
+        """Displacement (n, d) after ``steps`` steps of ``dt`` from rest with a smooth initial
+        velocity of strain rate ~1e-6 c/L (small strain: the linear regime of any material)."""
+        from .system import UncoupledSystem
+
+        s = self.make(integrator.levels)
+        x = s.reference_positions
+        lo, hi = x.min(axis=0), x.max(axis=0)
+        xi = (x - lo) / (hi - lo)
+        wave = np.sqrt(s.youngs_modulus * s.volumes.sum() / s.masses.sum())   # √(E/ρ) [m/s]
+        s.block.q[1][...] = 1e-6 * wave * np.sin(np.pi * xi)
+        system = UncoupledSystem(integrator.levels, solids=[s])
+        for k in range(steps):
+            integrator.step(system, k * dt, dt)
+        return s.block.q[0].copy()
+
+    def test_second_integrator_agrees_to_second_order(self):
+        # The same body under central difference and under generalized-α, both second order:
+        # their difference must fall like Δt² (halving Δt: a quarter). A solid that assumed
+        # generalized-α (its α_f, its weights) would be evaluated at the wrong level under
+        # central difference and agree only to first order (a half).
+        cd, ga = CentralDifference(), GeneralizedAlpha()
+        dt = 0.25 * min(self.make(cd.levels).stable_dt().dt, self.make(ga.levels).stable_dt().dt)
+        errors = []
+        for k in (1, 2):
+            d_cd = self._free_vibration(cd, dt / k, 40 * k)
+            d_ga = self._free_vibration(ga, dt / k, 40 * k)
+            scale = np.abs(d_ga).max()
+            assert scale > 0
+            errors.append(np.abs(d_cd - d_ga).max() / scale)
+        assert errors[0] < 0.05, errors       # both resolve the motion (40 steps of Δt)
+        # order ≥ 1.5 (0.25 for order 2), or agreement to round-off (a motion both integrate
+        # exactly, such as a rigid body's)
+        assert errors[1] < max(0.35 * errors[0], 1e-12), errors
+
+    def test_rigid_translation_is_exact_under_central_difference(self):
+        # a uniform velocity strains nothing: central difference moves every point by v t
+        # exactly (to the round-off of summing the steps)
+        s = self.make(CentralDifference.levels)
+        if np.any(self._force(s, np.zeros(s.block.shape), np.zeros(s.block.shape)) != 0.0):
+            return              # a body force: the translation is not free
+        from .system import UncoupledSystem
+
+        v = np.array([2.0, -1.0, 0.5][: s.dim]) * 1e-3 * s.spacing / s.stable_dt().dt
+        s.block.q[1][...] = v
+        system, dt = UncoupledSystem(s.levels, solids=[s]), 0.5 * s.stable_dt().dt
+        for k in range(20):
+            CentralDifference().step(system, k * dt, dt)
+        expected = np.broadcast_to(v * 20 * dt, s.block.shape)
+        np.testing.assert_allclose(s.block.q[0], expected, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(s.block.q[1], np.broadcast_to(v, s.block.shape), rtol=1e-12)
+
+
+class CentralDifference(TimeIntegrator):
+    """Explicit central difference (velocity Verlet) for systems of order-2 blocks: a second,
+    test-only integrator, written against the :class:`System` interface alone.
+
+    d_{n+1} = d_n + Δt v_n + ½Δt² a_n, v_{n+½} = v_n + ½Δt a_n; one evaluation at the end of the
+    step (α_m = α_f = 1) gives a_{n+1} = −R/M with the state at t_{n+1} and a zero acceleration
+    in ``qa[2]``; v_{n+1} = v_{n+½} + ½Δt a_{n+1} (γ = ½, β = 0). Second order, symplectic,
+    stable for ω Δt ≤ 2 (Hughes, *The Finite Element Method*, §9.1.3).
+    """
+
+    levels = StepLevels(alpha_m=1.0, alpha_f=1.0, gamma=0.5, beta=0.0, passes=1,
+                        label="central difference (test-only)",
+                        oscillator_limit=lambda: 2.0)   # the closed form quoted above
+
+    def __init__(self):
+        self._delta: dict[str, np.ndarray] = {}
+
+    def step(self, system: System, t: float, dt: float) -> None:
+        system.begin_step(t, dt)
+        for b in system.blocks:
+            if b.order != 2:
+                raise TypeError(f"central difference advances order-2 blocks, not {b.name!r}")
+            b.q[0] += dt * b.q[1] + 0.5 * dt * dt * b.q[2]
+            b.q[1] += 0.5 * dt * b.q[2]
+            b.q[2][...] = 0.0
+            for q, qa in zip(b.q, b.qa):
+                np.copyto(qa, q)
+        tangents = system.evaluate(t + dt, dt)
+        for b in system.blocks:
+            delta = self._delta.setdefault(b.name, np.empty(b.shape))
+            solve_lumped_into(b, tangents[b.name], dt, self.levels, delta)
+            b.q[2] += delta
+            b.q[1] += 0.5 * dt * delta
+        system.after_pass(t + dt, dt)
+        system.accept_step(t + dt, dt)
 
 
 class BackgroundConformance:
@@ -218,6 +328,7 @@ class BackgroundConformance:
     def test_interface(self):
         s = self.make()
         check_implements(s, BackgroundSolver, type(s).__name__)
+        assert isinstance(s.levels, StepLevels)
         assert s.block.order == 1
         assert len(s.velocity_components) == s.dim == len(s.momentum_rows)
         assert s.energy_row is None or (0 <= s.energy_row < s.block.shape[1]
@@ -263,9 +374,10 @@ class BackgroundConformance:
         rates = s.boundary_rates()
         if rates is None:               # optional: the system's budget then has no boundary
             return
-        assert rates.defect.shape == (len(BUDGET_QUANTITIES),)
+        n = len(budget_quantities(s.dim))
+        assert rates.defect.shape == (n,)
         for side, rate in rates.sides.items():
-            assert rate.shape == (len(BUDGET_QUANTITIES),) and np.all(np.isfinite(rate)), side
+            assert rate.shape == (n,) and np.all(np.isfinite(rate)), side
 
 
 def omega_max(solid: ForegroundSolid, iters: int = 150, seed: int = 0) -> float:
@@ -460,10 +572,8 @@ class _Parts:
     """Builds a component from its example config, and the built-in partners its kind needs."""
 
     def __init__(self, registry):
-        from .scene import TimeConfig
-
         self.reg = registry
-        self.time = TimeConfig(end=1e-6)
+        self.levels = SolidConformance.levels
 
     def config(self, kind: str, name: str):
         from .config import from_mapping
@@ -483,11 +593,11 @@ class _Parts:
         if kind in ("material", "damage", "gas"):
             suite.make = lambda: self.build(kind, name)
         elif kind == "background":
-            suite.make = lambda: self.build(kind, name, None, self.time)
+            suite.make = lambda: self.build(kind, name, None, self.levels)
         elif kind == "solid":
-            suite.make = lambda: self.build(kind, name, None, self.elastic(), None, self.time)
+            suite.make = lambda levels: self.build(kind, name, None, self.elastic(), None, levels)
         else:
-            suite.make = lambda: self.build(kind, name, None, self.time)
+            suite.make = lambda: self.build(kind, name, None, self.levels)
             suite.make_background = self.still_fluid
             needs_damage = getattr(self.config(kind, name), "requires_damage", False)
             suite.make_solid = lambda: self.body(needs_damage)
@@ -501,11 +611,11 @@ class _Parts:
         import attrs
 
         cfg = self.config("background", "iga_fluid")
-        return self.build("background", "iga_fluid", attrs.evolve(cfg, regions=()), self.time)
+        return self.build("background", "iga_fluid", attrs.evolve(cfg, regions=()), self.levels)
 
     def body(self, damaged: bool):
         damage = self.build("damage", "brittle") if damaged else None
-        solid = self.build("solid", "pd", None, self.elastic(), damage, self.time)
+        solid = self.build("solid", "pd", None, self.elastic(), damage, self.levels)
         solid.block.name = "body"
         return solid
 

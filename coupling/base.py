@@ -8,6 +8,7 @@ from scipy.spatial import cKDTree
 from blastfsi.core.budget import AlphaImpulse
 from blastfsi.core.errors import SceneError
 from blastfsi.core.interfaces import BackgroundSolver, CouplingOperator, ForegroundSolid
+from blastfsi.core.levels import StepLevels
 from blastfsi.core.overlap import Overlap
 from blastfsi.core.system import ParticipantSystem
 
@@ -36,8 +37,8 @@ class CoupledSystem(ParticipantSystem):
     """
 
     def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
-                 rho_inf: float, overlap: bool = True, capturing_in_bodies: str = "all"):
-        super().__init__(background, solids, [s.block.name for s in solids], rho_inf)
+                 levels: StepLevels, overlap: bool = True, capturing_in_bodies: str = "all"):
+        super().__init__(background, solids, [s.block.name for s in solids], levels)
         self.overlap = Overlap(overlap)
         self._capturing_rows = CAPTURING_ROWS_OFF[capturing_in_bodies]
         if self._capturing_rows and not hasattr(background, "scale_capturing"):
@@ -51,7 +52,7 @@ class CoupledSystem(ParticipantSystem):
         self.transfers = [PointTransfer(background, name, s.block.shape[0])
                           for name, s in zip(self.solid_names, solids)]
         self.fsi_force = [np.zeros(s.block.shape) for s in solids]
-        self.impulse = [AlphaImpulse(self.alpha, s.dim) for s in solids]
+        self.impulse = [AlphaImpulse(self.levels, s.dim) for s in solids]
         self.work = np.zeros(len(solids))
 
     def mask_capturing(self) -> None:
@@ -119,9 +120,9 @@ class CouplingBase(CouplingOperator):
 
     system_class: type
 
-    def __init__(self, config, time_config):
+    def __init__(self, config, levels: StepLevels):
         self.config = config
-        self.rho_inf = time_config.rho_inf if time_config is not None else 0.5
+        self.levels = levels
 
     def build_system(self, background, solids):
         if background is None or not solids:
@@ -132,4 +133,4 @@ class CouplingBase(CouplingOperator):
                     raise SceneError("coupling", f"{type(self).__name__} weights by damage, but "
                                      f"body {s.block.name!r} has no damage model",
                                      hint="add a damage model to the body or use 'penalty'")
-        return self.system_class(self.config, background, solids, self.rho_inf)
+        return self.system_class(self.config, background, solids, self.levels)

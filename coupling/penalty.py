@@ -52,7 +52,8 @@ import numpy as np
 
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.errors import InstabilityError, SceneError
-from blastfsi.core.integrator import solve_lumped_into
+from blastfsi.core.levels import StepLevels
+from blastfsi.core.linalg import solve_lumped_into
 
 from .base import CoupledSystem, CouplingBase
 from .config import PenaltyConfig
@@ -63,8 +64,8 @@ EXPLICIT_DRAG_LIMIT = 1.9
 
 
 class PenaltySystem(CoupledSystem):
-    def __init__(self, config: PenaltyConfig, background, solids, rho_inf: float):
-        super().__init__(background, solids, rho_inf, config.overlap,
+    def __init__(self, config: PenaltyConfig, background, solids, levels: StepLevels):
+        super().__init__(background, solids, levels, config.overlap,
                          config.capturing_in_bodies)
         if config.energy_exchange != "none" and background.energy_row is None:
             raise SceneError("coupling.energy_exchange", f"the background "
@@ -166,11 +167,11 @@ class PenaltySystem(CoupledSystem):
         drag = self._solid_drag[i] if self.config.implicit_drag else None
         return Tangent(by_order=[None, drag, self._solid_mass[i]])
 
-    def solve_increments(self, tangents, dt, params, deltas) -> bool:
+    def solve_increments(self, tangents, dt, levels, deltas) -> bool:
         """Solve fluid and solids together, condensing the drag (see the module docstring)."""
         if not self.config.implicit_drag:
             return False
-        c = params.alpha_f * params.gamma * dt
+        c = levels.alpha_f * levels.gamma * dt
         fluid = self.background.block
         res_f = fluid.residual
         drag = self._fluid_drag  # the array the fluid's tangent holds: rebuilt condensed
@@ -181,7 +182,7 @@ class PenaltySystem(CoupledSystem):
             # k per quadrature point, k_P = Σ_j k_Pj per node (the node's condensed stiffness)
             k = c * np.broadcast_to(self._cv[i][:, None], (self._cv[i].size, solid.dim))
             k_node = (c * self._solid_drag[i])
-            s = params.alpha_m * self._solid_mass[i]
+            s = levels.alpha_m * self._solid_mass[i]
             fixed = solid.block.fixed
             fixed_q = np.repeat(fixed, n_sub, axis=0)
             share = np.where(fixed_q, 0.0, k / np.repeat(s + k_node, n_sub, axis=0))
@@ -192,7 +193,7 @@ class PenaltySystem(CoupledSystem):
                 drag[:, v] += tr.distribute(kept[:, j:j + 1])[:, 0] / c
             split.append((k, k_node, s, fixed))
         self.background.constrain(res_f)
-        solve_lumped_into(fluid, tangents[fluid.name], dt, params, deltas[fluid.name],
+        solve_lumped_into(fluid, tangents[fluid.name], dt, levels, deltas[fluid.name],
                           self._work)
         dvf = deltas[fluid.name][:, self.vel]
         for (k, k_node, s, fixed), solid, tr, update in zip(split, self.solids, self.transfers,

@@ -7,16 +7,16 @@ from blastfsi.core.registry import Component
 from .config import DamagedPenaltyConfig, PenaltyConfig, StrongConfig
 
 
-def _strong(config, time_config):
+def _strong(config, levels):
     from .strong import StrongCoupling
 
-    return StrongCoupling(config, time_config)
+    return StrongCoupling(config, levels)
 
 
-def _penalty(config, time_config):
+def _penalty(config, levels):
     from .penalty import PenaltyCoupling
 
-    return PenaltyCoupling(config, time_config)
+    return PenaltyCoupling(config, levels)
 
 
 @hookimpl

@@ -38,14 +38,15 @@ import numpy as np
 
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.budget import AlphaImpulse
+from blastfsi.core.levels import StepLevels
 
 from .base import CoupledSystem, CouplingBase
 from .config import StrongConfig
 
 
 class StrongSystem(CoupledSystem):
-    def __init__(self, config: StrongConfig, background, solids, rho_inf: float):
-        super().__init__(background, solids, rho_inf, config.overlap,
+    def __init__(self, config: StrongConfig, background, solids, levels: StepLevels):
+        super().__init__(background, solids, levels, config.overlap,
                          config.capturing_in_bodies)
         self.config = config
         self.blocks = [background.block]
@@ -58,14 +59,14 @@ class StrongSystem(CoupledSystem):
         self.reference_pressure = np.full(len(solids), np.nan)
         self._dt = None
         # the fictitious fluid's momentum the subtraction removes, for the budget
-        self.fictitious = AlphaImpulse(self.alpha, len(self.mom))
+        self.fictitious = AlphaImpulse(self.levels, len(self.mom))
         self._fict_rate = np.zeros(len(self.mom))
         self._fict_mass = np.zeros((n_ctrl, len(self.mom), n_fields))
         self._y_eval = np.zeros((n_ctrl, n_fields))
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
-        p = self.alpha
+        p = self.levels
         for solid, old in zip(self.solids, self._old):
             q = solid.block.q
             for src, dst in zip(q, old):
@@ -76,7 +77,7 @@ class StrongSystem(CoupledSystem):
                 (1.0 - 2.0 * p.beta) * old[2] + 2.0 * p.beta * q[2])
 
     def _set_levels(self, solid, old) -> None:
-        p = self.alpha
+        p = self.levels
         b = solid.block
         for i, a in enumerate((p.alpha_f, p.alpha_f, p.alpha_m)):
             np.subtract(b.q[i], old[i], out=b.qa[i])
@@ -169,7 +170,7 @@ class StrongSystem(CoupledSystem):
         return limits
 
     def after_pass(self, t: float, dt: float) -> None:
-        p = self.alpha
+        p = self.levels
         vel_f = self.background.block.q[0][:, self.vel]
         for solid, tr in zip(self.solids, self.transfers):
             q = solid.block.q
@@ -187,7 +188,7 @@ class StrongSystem(CoupledSystem):
     def complete_forces(self, dt: float) -> None:
         """fsi_force = m a_αm − F^int with the acceleration after the last pass's update (the
         evaluation's r is one update stale)."""
-        a_m = self.alpha.alpha_m
+        a_m = self.levels.alpha_m
         for i, (solid, old) in enumerate(zip(self.solids, self._old)):
             r = self.fsi_force[i]
             np.subtract(solid.block.q[2], old[2], out=r)
@@ -199,7 +200,7 @@ class StrongSystem(CoupledSystem):
     def accept_step(self, t_new: float, dt: float) -> None:
         """Book the fictitious fluid's removed momentum (the last pass's, completed with that
         pass's update α_m M̃_sub Δ as for the walls' reaction), then commit."""
-        p = self.alpha
+        p = self.levels
         delta = (self.background.block.q[0] - self._y_eval) / (p.gamma * dt)
         rate = self._fict_rate + p.alpha_m * np.einsum("ark,ak->r", self._fict_mass, delta)
         self.fictitious.add(rate, dt)
@@ -211,7 +212,7 @@ class StrongSystem(CoupledSystem):
         weak pressure term): the momentum the strong scheme conserves. The mass and energy rows
         keep the fictitious fluid, so it stays in those totals."""
         totals = super().budget_totals()
-        totals[1:3] -= self.fictitious.total
+        totals[1:-1] -= self.fictitious.total
         return totals
 
     def state_dict(self) -> dict:

@@ -31,8 +31,8 @@ import numpy as np
 from blastfsi.core.blocks import Block, DtLimit, Tangent
 from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
-from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
+from blastfsi.core.levels import StepLevels
 
 from . import kernels as K
 from .config import FVFluidConfig
@@ -79,7 +79,8 @@ def ideal_gas_constants(gas, path: str = "background.gas") -> tuple[float, float
 class FVFluid(BackgroundSolver):
     """Compressible Euler flow in cell averages: MUSCL (primitive, limited) + HLLC + SSP-RK2,
     with a per-cell first-order fallback that keeps ρ and p positive (module docstring for the
-    time loop). ``rho_inf`` must be the integrator's ρ∞ (the registry's build passes it)."""
+    time loop). ``levels`` are the integrator's :class:`~blastfsi.core.levels.StepLevels` (the
+    registry's build passes them)."""
 
     dim = 2
     velocity_components = (1, 2)
@@ -87,7 +88,7 @@ class FVFluid(BackgroundSolver):
     energy_row = 3
     pressure_component = 0
 
-    def __init__(self, config: FVFluidConfig, gas=None, rho_inf: float = 0.5):
+    def __init__(self, config: FVFluidConfig, levels: StepLevels, gas=None):
         if not isinstance(config, FVFluidConfig):
             raise SceneError("background", "expected an FVFluidConfig",
                              value=type(config).__name__)
@@ -114,8 +115,8 @@ class FVFluid(BackgroundSolver):
                 rho = state.p / (self.gas_r * state.T)
                 self._ext[k] = [rho, state.u[0], state.u[1], state.p]
         self._limiter = _LIMITER[config.limiter]
-        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
-        a = self.alpha
+        self.levels = levels
+        a = levels
         self._c_source = 1.0 - a.alpha_m - a.alpha_m * (1.0 - a.gamma) / a.gamma
         u0 = initial_cell_averages(config, self.gas_r, self.gamma)
         y0 = np.empty((n, 4))
@@ -184,7 +185,7 @@ class FVFluid(BackgroundSolver):
     def residual_into(self, t: float, dt: float) -> Tangent:
         if self._target_dt != dt:
             self._explicit_target(dt)
-        a = self.alpha
+        a = self.levels
         y = self.block.q[0]
         res = self.block.residual
         K.conservative_from_y_into(y, self.gas_r, self.gamma, self._u_now)
@@ -197,7 +198,7 @@ class FVFluid(BackgroundSolver):
 
     def accept_step(self, t_new: float, dt: float) -> None:
         """Commit the coupling's source rate s_{n+1} and the boundary's α_m-level rates."""
-        a = self.alpha
+        a = self.levels
         K.conservative_from_y_into(self.block.q[0], self.gas_r, self.gamma, self._u_now)
         impulse = self._u_now - self._u_target
         impulse *= self.volume / dt

@@ -9,10 +9,9 @@ from blastfsi.core.registry import Component
 from .config import FVFluidConfig
 
 
-def _build_fluid(config, time_config=None):
+def _build_fluid(config, levels):
     from .model import FVFluid
-    rho_inf = time_config.rho_inf if time_config is not None else 0.5
-    return FVFluid(config, rho_inf=rho_inf)
+    return FVFluid(config, levels)
 
 
 def _example():

@@ -16,6 +16,7 @@ from blastfsi.core.blocks import Block, DtLimit, Tangent
 from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
+from blastfsi.core.levels import StepLevels
 
 from . import kernels as K
 from . import limiter as L
@@ -47,9 +48,9 @@ class IGAFluid(BackgroundSolver):
 
     Residual: Galerkin (quasi-linear form, consistent inertia) + SUPG + DC; see
     :func:`.kernels.fluid_residual_into`. ``gas`` may override ``config.gas`` with a built
-    :class:`~.gas.GasModel`. ``rho_inf`` must be the generalized-α ρ∞ of the integrator that
-    advances the block (``time.rho_inf``; the registry's build passes it): the conservative
-    inertia (``config.inertia``) uses its γ and α_m.
+    :class:`~.gas.GasModel`. ``levels`` are the :class:`~blastfsi.core.levels.StepLevels` of the
+    integrator that advances the block (the registry's build passes them): the conservative
+    inertia (``config.inertia``), the limiter and the boundary budget use its α_m, α_f and γ.
     """
 
     dim = 2
@@ -58,8 +59,7 @@ class IGAFluid(BackgroundSolver):
     energy_row = 3
     pressure_component = 0
 
-    def __init__(self, config: IGAFluidConfig, gas: GasModel | None = None,
-                 rho_inf: float = 0.5):
+    def __init__(self, config: IGAFluidConfig, levels: StepLevels, gas: GasModel | None = None):
         if not isinstance(config, IGAFluidConfig):
             raise SceneError("background", "expected an IGAFluidConfig",
                              value=type(config).__name__)
@@ -109,9 +109,7 @@ class IGAFluid(BackgroundSolver):
         self._tangent = Tangent(by_order=[None, self._mass])
         self._setup_farfield()
         # conservative inertia: U and U̇ at the quadrature points at t_n (history of the step)
-        from blastfsi.core.integrator import AlphaParameters
-
-        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
+        self.levels = levels
         self._conservative = config.inertia == "conservative"
         self._u_n = np.zeros((nqp, 4))
         self._udot_n = np.zeros((nqp, 4))
@@ -119,8 +117,7 @@ class IGAFluid(BackgroundSolver):
         self._inertia = np.zeros((nqp, 4) if self._conservative else (1, 4))
         self._yk = np.empty((nqp, 4))
         self._thermo_k = np.empty((nqp, K.N_THERMO))
-        self._y_n = self.block.q[0].copy()       # Y at t_n (to check the integrator's α_f)
-        self._alpha_checked = False
+        self._y_n = self.block.q[0].copy()       # Y at t_n (the limiter's low-order start)
         if self._conservative:
             self._state_u_into(self.block.q[0], self._u_n)
         self._setup_limiter()
@@ -268,7 +265,7 @@ class IGAFluid(BackgroundSolver):
         p, T = self.gas.pT_from_rho_e(rho, e)
         change = np.column_stack([p, vel, T]) - y[rows]
         change[self.block.fixed[rows]] = 0.0
-        a = self.alpha
+        a = self.levels
         y[rows] += change
         self.block.qa[0][rows] += a.alpha_f * change
         rate = change / (a.gamma * dt)
@@ -280,7 +277,7 @@ class IGAFluid(BackgroundSolver):
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yk)
         self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
         K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n, 1.0,
-                                 self.alpha.gamma, 0.0, out_u, self._inertia)
+                                 self.levels.gamma, 0.0, out_u, self._inertia)
 
     # -- the BackgroundSolver contract ----------------------------------------------------------
 
@@ -305,13 +302,11 @@ class IGAFluid(BackgroundSolver):
         self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
         st = self.config.stabilization
         if self._conservative:
-            if not self._alpha_checked:
-                self._check_alpha()
             K.interpolate_qp_into(self.block.q[0], self.elem_ctrl, self.elem_tab, self.tab_N,
                                   self._yk)
             self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
             K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n,
-                                     float(dt), self.alpha.gamma, self.alpha.alpha_m, self._u_k,
+                                     float(dt), self.levels.gamma, self.levels.alpha_m, self._u_k,
                                      self._inertia)
         K.fluid_residual_into(y, yd, self.tables, self._thermo_q, self.yref,
                               self.residual_options(dt), self._inertia, self.dc_weight_q,
@@ -347,27 +342,8 @@ class IGAFluid(BackgroundSolver):
         """Per side and the quadrature defect of the last pass, its reactions completed with
         that pass's update (:mod:`.budget`)."""
         lhs = self._mass if mass is None else mass
-        return BoundaryRates(sides=self._sides.rates(self.block.q[0], lhs, self.alpha),
+        return BoundaryRates(sides=self._sides.rates(self.block.q[0], lhs, self.levels),
                              defect=self._sides.defect.copy())
-
-    def _check_alpha(self) -> None:
-        """Infer α_f from qa[0] = Y_n + α_f (Y − Y_n) once per step; it must match ``rho_inf``."""
-        y, ya = self.block.q[0], self.block.qa[0]
-        diff = np.abs(y - self._y_n)
-        k = int(np.argmax(diff))
-        i, j = divmod(k, 4)
-        change = diff[i, j]
-        if change <= 1e-9 * max(abs(self._y_n[i, j]), 1e-300):
-            return                               # predictor pass: Y = Y_n, nothing to infer
-        alpha_f = (ya[i, j] - self._y_n[i, j]) / (y[i, j] - self._y_n[i, j])
-        self._alpha_checked = True
-        if abs(alpha_f - self.alpha.alpha_f) > 1e-6:
-            rho = 1.0 / alpha_f - 1.0
-            raise SceneError("time.rho_inf", "the fluid's conservative inertia was built for "
-                             f"rho_inf = {self.alpha.rho_inf:g} but the integrator uses "
-                             f"rho_inf ≈ {rho:.3g}",
-                             hint="build IGAFluid(config, rho_inf=...) with the integrator's "
-                                  "value (the registry build does this from [time])")
 
     def accept_step(self, t_new: float, dt: float) -> None:
         """Limit the step (``stabilization.limiter``), then commit U and U̇ at the quadrature
@@ -376,14 +352,13 @@ class IGAFluid(BackgroundSolver):
             self._limit_iterate(float(dt))
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
-        self._alpha_checked = False
         if not self._conservative:
             return
         K.interpolate_qp_into(self.block.q[0], self.elem_ctrl, self.elem_tab, self.tab_N,
                               self._yk)
         self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
         K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n, float(dt),
-                                 self.alpha.gamma, 1.0, self._u_k, self._inertia)
+                                 self.levels.gamma, 1.0, self._u_k, self._inertia)
         np.copyto(self._u_n, self._u_k)
         np.copyto(self._udot_n, self._inertia)
 
@@ -568,4 +543,3 @@ class IGAFluid(BackgroundSolver):
                                  hint="restart with the grid and degree that wrote it")
             np.copyto(arr, value)
         np.copyto(self._y_n, self.block.q[0])
-        self._alpha_checked = False

@@ -10,10 +10,9 @@ from .config import IGAFluidConfig
 from .gas import GasModel, IdealGasConfig
 
 
-def _build_fluid(config, time_config=None):
+def _build_fluid(config, levels):
     from .model import IGAFluid
-    rho_inf = getattr(time_config, "rho_inf", 0.5) if time_config is not None else 0.5
-    return IGAFluid(config, rho_inf=rho_inf)
+    return IGAFluid(config, levels)
 
 
 def _build_ideal_gas(config):

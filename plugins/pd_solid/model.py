@@ -30,6 +30,7 @@ from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.levels import StepLevels
 from blastfsi.plugins.materials.compat import check_damage_history
 
 from . import kernels as K
@@ -40,8 +41,6 @@ log = logging.getLogger(__name__)
 
 #: a bond with damage at or above this counts as broken
 BROKEN = 1.0 - 1e-12
-#: ρ∞ assumed when no time configuration is given (the project's default)
-DEFAULT_RHO_INF = 0.5
 #: Poisson ratio implied by the bond-based model in plane strain
 PMB_POISSON = 0.25
 
@@ -95,15 +94,14 @@ class PDSolid(ForegroundSolid):
 
     dim = 2
 
-    def __init__(self, config, material, damage=None, time_config=None,
+    def __init__(self, config, material, damage, levels: StepLevels,
                  cloud: PointCloud | None = None):
         self.config = config
         self.material = material
         self.damage_model = damage
-        self.time_config = time_config
-        rho_inf = float(getattr(time_config, "rho_inf", DEFAULT_RHO_INF))
-        #: level of the force in the step, t_n + α_f Δt (generalized-α, α_f = 1/(1 + ρ∞))
-        self.alpha_f = 1.0 / (1.0 + rho_inf)
+        self.levels = levels
+        #: level of the force in the step, t_n + α_f Δt (the integrator's α_f)
+        self.alpha_f = levels.alpha_f
         cloud = cloud if cloud is not None else config.geometry.build("geometry")
         if cloud.dim != 2:
             raise SceneError("geometry", "the PD solid is two-dimensional", value=cloud.dim)

@@ -9,10 +9,10 @@ from blastfsi.core.registry import Component
 from .config import PDSolidConfig
 
 
-def _build_pd(config, material, damage, time_config):
+def _build_pd(config, material, damage, levels):
     from .model import PDSolid
 
-    return PDSolid(config, material, damage, time_config)
+    return PDSolid(config, material, damage, levels)
 
 
 def _example():

@@ -29,6 +29,7 @@ from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.levels import StepLevels
 from blastfsi.plugins.materials.compat import check_damage_history
 from blastfsi.plugins.pd_solid.geometry import apply_velocities_into
 
@@ -69,11 +70,11 @@ class RKPMSolid(ForegroundSolid):
 
     dim = 2
 
-    def __init__(self, config, material, damage=None, time_config=None, cloud=None, cells=None):
+    def __init__(self, config, material, damage, levels: StepLevels, cloud=None, cells=None):
         self.config = config
         self.material = material
         self.damage_model = damage
-        self.time_config = time_config
+        self.levels = levels
         if (cloud is None) != (cells is None):
             raise ValueError("pass both cloud and cells, or neither")
         if cloud is None:
@@ -154,12 +155,8 @@ class RKPMSolid(ForegroundSolid):
         self._body = np.asarray(config.body_force, dtype=float)[None, :] * self.volumes[:, None]
         self._has_body = bool(np.any(self._body != 0))
         self.omega_max = self._estimate_omega_max()
-        from .stability import explicit_limit
-
-        self.rho_inf = float(getattr(time_config, "rho_inf", 0.5))
-        self.passes = int(getattr(time_config, "passes", 3))
-        #: ω·Δt limit of the explicit generalized-α for these ρ∞ and passes (measured)
-        self.omega_dt_limit = explicit_limit(self.rho_inf, self.passes)
+        #: ω·Δt limit of the integrator's explicit step on an order-2 block (measured)
+        self.omega_dt_limit = levels.omega_dt_limit()
         log.debug("rkpm body %r: %d nodes, %d smoothing cells, support %.3g m, %d gradient "
                   "entries", config.name, n, nc, self.support_length, len(self._g_nbr))
 
@@ -225,8 +222,7 @@ class RKPMSolid(ForegroundSolid):
         dt = self.config.dt_safety * self.omega_dt_limit / self.omega_max
         return DtLimit(dt, f"rkpm solid {self.config.name!r}: {self.config.dt_safety:g}·"
                            f"{self.omega_dt_limit:.3g}/ω_max (ω_max = {self.omega_max:.4g} rad/s "
-                           f"by power iteration; ω·Δt limit of generalized-α at ρ∞ = "
-                           f"{self.rho_inf:g}, {self.passes} passes; h/c_p = "
+                           f"by power iteration; ω·Δt limit of {self.levels.label}; h/c_p = "
                            f"{self.spacing / self.material.wave_speed():.3g} s)")
 
     def _estimate_omega_max(self, iters: int = 60, margin: float = 1.02) -> float:

@@ -9,10 +9,10 @@ from blastfsi.core.registry import Component
 from .config import RKPMSolidConfig
 
 
-def _build_rkpm(config, material, damage, time_config):
+def _build_rkpm(config, material, damage, levels):
     from .model import RKPMSolid
 
-    return RKPMSolid(config, material, damage, time_config)
+    return RKPMSolid(config, material, damage, levels)
 
 
 def _example():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from blastfsi.core.integrator import AlphaParameters, GeneralizedAlpha
+from blastfsi.core.integrator import GeneralizedAlpha, generalized_alpha_levels
 from blastfsi.core.linalg import solve_blocks_into, solve_blocks_np
 from blastfsi.core.odes import FirstOrderODE, SecondOrderODE, amplification_matrix, spectral_radius
 
@@ -25,7 +25,7 @@ def observed_order(errors, dts):
 
 def test_parameters_for_rho_half():
     # formulation-notes §b.1: ρ∞ = 0.5 gives α_m = 5/6, α_f = 2/3, γ = 2/3, β = 49/144.
-    p = AlphaParameters.from_rho_inf(0.5)
+    p = generalized_alpha_levels(0.5, 3)
     assert (p.alpha_m, p.alpha_f, p.gamma) == pytest.approx((5 / 6, 2 / 3, 2 / 3), abs=1e-15)
     assert p.beta == pytest.approx(49 / 144, abs=1e-15)
 

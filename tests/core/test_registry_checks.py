@@ -115,13 +115,13 @@ def test_build_that_takes_too_few_parameters():
     def blastfsi_couplings():
         return [Component("coupling", "tie", GoodConfig, lambda config: object())]
     msg = load_error(plugin(blastfsi_couplings=blastfsi_couplings))
-    assert "coupling 'tie'" in msg and "'time_config'" in msg
+    assert "coupling 'tie'" in msg and "'levels'" in msg
 
 
 @pytest.mark.parametrize("build", [
-    lambda config, time_config=None: None,        # the IGA fluid's form
+    lambda config, levels=None: None,             # an optional second parameter
     lambda *args: None,
-    lambda config, time_config, *, extra=1: None,
+    lambda config, levels, *, extra=1: None,
 ])
 def test_builds_that_fit_their_protocol(build):
     @hookimpl
@@ -174,7 +174,7 @@ def test_factory_protocols_give_each_kinds_build_arguments():
 
     # the build(...) table of core/hookspecs.py's docstring and docs/plugins.md §1
     assert {k: plugin_checks.factory_parameters(k) for k in KIND_HOOKS} == {
-        "background": ["config", "time_config"],
-        "solid": ["config", "material", "damage", "time_config"],
-        "coupling": ["config", "time_config"], "material": ["config"], "damage": ["config"],
+        "background": ["config", "levels"],
+        "solid": ["config", "material", "damage", "levels"],
+        "coupling": ["config", "levels"], "material": ["config"], "damage": ["config"],
         "gas": ["config"]}

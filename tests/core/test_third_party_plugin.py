@@ -63,7 +63,8 @@ class SpringRow(ForegroundSolid):
 
     dim, has_damage, spacing = 2, False, 1.0
 
-    def __init__(self, config, material):
+    def __init__(self, config, material, levels):
+        self.levels = levels          # the integrator's step levels (unused by this force)
         n = config.n
         self.k = config.stiffness
         self.youngs_modulus = material.youngs_modulus
@@ -100,7 +101,7 @@ class SpringRow(ForegroundSolid):
 @hookimpl
 def blastfsi_solids():
     return [Component("solid", "spring_row", SpringRowConfig,
-                      lambda cfg, mat, dmg, time: SpringRow(cfg, mat),
+                      lambda cfg, mat, dmg, levels: SpringRow(cfg, mat, levels),
                       "independent mass-spring points", ForegroundSolid)]
 
 

@@ -7,8 +7,11 @@ import numpy as np
 from hypothesis import given, settings
 
 from blastfsi.core.config import from_mapping
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.registry import get_registry
 from blastfsi.coupling.transfer import PointTransfer
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
 REG = get_registry()
 _FLUIDS = {}

@@ -16,6 +16,10 @@ from blastfsi.plugins.iga_fluid.model import IGAFluid
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
 import fluid_problems as fp  # noqa: E402
 
+from blastfsi.core.integrator import GeneralizedAlpha
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 SLIP = Boundaries(left="slip", right="slip", bottom="slip", top="slip")
 
 
@@ -31,7 +35,7 @@ def test_gas_at_rest_loads_each_wall_with_p_times_its_length(degree):
     p, lx, ly = 2.5e5, 0.3, 0.2  # any pressure and box: the force is p L per side exactly
     fluid = IGAFluid(IGAFluidConfig(lower=(0.0, 0.0), upper=(lx, ly), elements=(6, 4),
                                     degree=degree, ambient=GasState(p=p, T=300.0),
-                                    boundaries=SLIP))
+                                    boundaries=SLIP), LEVELS)
     evaluate_at_rest(fluid)
     rates = fluid.boundary_rates()
     # force on the fluid (a wall's load is its negative): inward normal times p L; no mass or

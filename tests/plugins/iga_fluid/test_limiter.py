@@ -27,6 +27,10 @@ from blastfsi.plugins.iga_fluid.model import IGAFluid
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benchmarks"))
 import fluid_problems as fp  # noqa: E402
 
+from blastfsi.core.integrator import GeneralizedAlpha
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 GAMMA = 1.4
 SLIP = Boundaries(left="slip", right="slip", bottom="slip", top="slip")
 
@@ -35,7 +39,7 @@ def _fluid(p=2, n=(4, 3), boundaries=SLIP, limiter=True, **kw):
     cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(0.4, 0.3), elements=n, degree=p, gas=fp.GAS,
                          ambient=GasState(p=1.0, T=1.0), boundaries=boundaries,
                          stabilization=Stabilization(limiter=limiter, **kw))
-    return IGAFluid(cfg)
+    return IGAFluid(cfg, LEVELS)
 
 
 def _random_states(f, seed=0):
@@ -148,7 +152,7 @@ def test_limiter_needs_an_ideal_gas():
     assert issubclass(Other, GasModel)
     cfg = IGAFluidConfig(elements=(2, 2), stabilization=Stabilization(limiter=True))
     with pytest.raises(SceneError, match="ideal gas"):
-        IGAFluid(cfg, gas=Other())
+        IGAFluid(cfg, LEVELS, gas=Other())
 
 
 def _sedov(n, limiter, ambient_ratio=1e-6):

@@ -5,11 +5,14 @@ import numba
 import numpy as np
 import pytest
 
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid import reference as R
 from blastfsi.plugins.iga_fluid import tau_kernels as T
 from blastfsi.plugins.iga_fluid.config import GasState, IGAFluidConfig, Stabilization
 from blastfsi.plugins.iga_fluid.gas import IdealGas
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
 GAS = IdealGas()
 
@@ -138,7 +141,7 @@ def test_parallel_residual_covers_every_element_once(p, elements):
     cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(0.4, 0.3), elements=elements, degree=p,
                          ambient=GasState(p=1e5, T=300.0, u=(50.0, -20.0)),
                          stabilization=Stabilization(tau="direct", dc="yzb"))
-    f = IGAFluid(cfg)
+    f = IGAFluid(cfg, LEVELS)
     rng = np.random.default_rng(5)
     f.block.qa[0][:] = f.block.q[0] * rng.uniform(0.7, 1.4, (f.n_ctrl, 4))  # large gradients
     f.block.qa[1][:] = rng.normal(size=(f.n_ctrl, 4)) * [1e7, 1e4, 1e4, 3e4]

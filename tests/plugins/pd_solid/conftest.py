@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from blastfsi.core.config import from_mapping
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.interfaces import Material
 
 # steel-like round numbers (not a calibration): E = 200 GPa, ν = 0.3, ρ = 7800 kg/m³
@@ -65,8 +66,8 @@ def rectangle_solid(lower, upper, h, material=None, damage=None, cloud=None, rho
 
     cfg = solid_config({"shape": "rectangle", "lower": list(lower), "upper": list(upper),
                         "spacing": h}, **kw)
-    time = types.SimpleNamespace(rho_inf=rho_inf)   # the part of TimeConfig the solid reads
-    return PDSolid(cfg, material or SmallStrainElastic(), damage, time, cloud=cloud)
+    levels = GeneralizedAlpha(rho_inf=rho_inf).levels
+    return PDSolid(cfg, material or SmallStrainElastic(), damage, levels, cloud=cloud)
 
 
 def jittered_cloud(lower, upper, h, jitter, seed):
@@ -81,12 +82,11 @@ def jittered_cloud(lower, upper, h, jitter, seed):
 
 def run(solid, steps, dt, rho_inf=0.5, passes=3, callback=None):
     """Advance a solid alone with the project's generalized-α integrator."""
-    from blastfsi.core.integrator import GeneralizedAlpha
     from blastfsi.core.system import UncoupledSystem
 
-    assert abs(solid.alpha_f - 1.0 / (1.0 + rho_inf)) < 1e-15, "build the solid with this rho_inf"
-    system = UncoupledSystem(solids=[solid])
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
+    assert solid.levels.alpha_f == integ.levels.alpha_f, "build the solid with this rho_inf"
+    system = UncoupledSystem(solid.levels, solids=[solid])
     t = 0.0
     for k in range(steps):
         integ.step(system, t, dt)

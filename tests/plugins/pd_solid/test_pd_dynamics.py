@@ -132,7 +132,7 @@ def test_j2_uniaxial_strain_follows_the_analytic_curve(pdh):
     """Homogeneous uniaxial strain imposed on every point; the solid's point stress σ_xx follows
     K ε + (2/3) q(ε), q = 2Gε (elastic) or σ_y0 + 2GH/(3G + H)(ε − σ_y0/2G) (linear hardening),
     ε = ln(1 + e) (the hypoelastic law integrates D)."""
-    from blastfsi.core.integrator import AlphaParameters
+    from blastfsi.core.integrator import generalized_alpha_levels
     from blastfsi.plugins.materials.config import J2Config
     from blastfsi.plugins.materials.model import J2Material
 
@@ -140,7 +140,7 @@ def test_j2_uniaxial_strain_follows_the_analytic_curve(pdh):
     mat = J2Material(J2Config(**pdh.STEEL, yield_stress=sy0, hardening_modulus=hard))
     s = pdh.rectangle_solid((0, 0), (0.008, 0.006), H, material=mat)
     X = s.reference_positions
-    af = AlphaParameters.from_rho_inf(0.5).alpha_f
+    af = generalized_alpha_levels(0.5, 3).alpha_f
     steps, e_end, dt = 400, 0.02, 1e-7
     f = np.zeros_like(X)
     E, nu = pdh.STEEL["youngs_modulus"], pdh.STEEL["poisson_ratio"]

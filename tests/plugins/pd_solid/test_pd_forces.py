@@ -130,7 +130,7 @@ def test_rigid_rotation_leaves_no_stress(pdh, variant):
     The end-of-step states are exact rotations; the α-level state is the integrator's linear
     interpolation between them. The step's rate is taken on the midpoint configuration
     (Hughes–Winget), where a rigid rotation's increment gradient is exactly skew."""
-    from blastfsi.core.integrator import AlphaParameters
+    from blastfsi.core.integrator import generalized_alpha_levels
     from blastfsi.plugins.materials.config import ElasticConfig
     from blastfsi.plugins.materials.model import HypoelasticMaterial
 
@@ -140,7 +140,7 @@ def test_rigid_rotation_leaves_no_stress(pdh, variant):
     c = X.mean(axis=0)
     steps, dt = 1000, 1e-7
     omega = (np.pi / 2) / (steps * dt)
-    af = AlphaParameters.from_rho_inf(0.5).alpha_f
+    af = generalized_alpha_levels(0.5, 3).alpha_f
     f = np.zeros_like(X)
     def rotated(th):
         Rm = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
@@ -160,7 +160,7 @@ def test_rigid_rotation_leaves_no_stress(pdh, variant):
     assert np.abs(f).max() <= 1e-8 * E * H
 
 
-def _conformance_solid(**kw):
+def _conformance_solid(levels, **kw):
 
     from blastfsi.core.config import from_mapping
     from blastfsi.plugins.materials.config import ElasticConfig
@@ -170,22 +170,22 @@ def _conformance_solid(**kw):
 
     cfg = from_mapping(PDSolidConfig, {"geometry": {"shape": "rectangle", "lower": [0, 0],
                                                     "upper": [0.01, 0.006], "spacing": H}, **kw})
-    return PDSolid(cfg, HypoelasticMaterial(ElasticConfig(7800.0, 200e9, 0.3)), None, None)
+    return PDSolid(cfg, HypoelasticMaterial(ElasticConfig(7800.0, 200e9, 0.3)), None, levels)
 
 
 class TestConformanceSemiLagrangian(SolidConformance):
-    def make(self):
-        return _conformance_solid()
+    def make(self, levels):
+        return _conformance_solid(levels)
 
 
 class TestConformanceTotalLagrangian(SolidConformance):
-    def make(self):
-        return _conformance_solid(update="total_lagrangian")
+    def make(self, levels):
+        return _conformance_solid(levels, update="total_lagrangian")
 
 
 class TestConformanceBondBased(SolidConformance):
-    def make(self):
-        return _conformance_solid(model="bond_based", critical_stretch=0.01)
+    def make(self, levels):
+        return _conformance_solid(levels, model="bond_based", critical_stretch=0.01)
 
 
 def test_broken_bonds_carry_no_force_whatever_their_stress():

@@ -8,6 +8,7 @@ from scipy.spatial.distance import cdist
 
 from blastfsi.core.config import from_mapping
 from blastfsi.core.errors import SceneError
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.plugins.pd_solid import geometry
 from blastfsi.plugins.pd_solid.config import PDSolidConfig
 from blastfsi.plugins.pd_solid.families import build_families
@@ -101,7 +102,7 @@ def test_config_bounds_and_registry_build():
     np.testing.assert_allclose(ann.bounds()[0], [0.055, 0.055])
     solid = get_registry().build("solid", "pd", cfg,
                                  HypoelasticMaterial(ElasticConfig(7800.0, 200e9, 0.3)), None,
-                                 None)
+                                 GeneralizedAlpha().levels)
     assert isinstance(solid, ForegroundSolid) and solid.delta == pytest.approx(0.003)
 
 

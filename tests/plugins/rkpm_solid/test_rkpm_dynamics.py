@@ -7,6 +7,8 @@ import pytest
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 L_BAR = 0.2  # bar length [m]
 H = 0.01     # spacing [m]: 20 × 2 nodes
 
@@ -23,8 +25,8 @@ def _bar(make_solid, integration, v0=1.0):
 
 
 def _run(solid, steps, dt=None, rho_inf=0.5, probe=None):
-    system = UncoupledSystem(solids=[solid])
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=3)
+    system = UncoupledSystem(solid.levels, solids=[solid])
     dt = dt or solid.stable_dt().dt
     t = 0.0
     trace, energy = [], []
@@ -82,7 +84,7 @@ def test_time_step_edge(make_solid):
     s.block.q[1][...] = rng.normal(size=s.block.shape)
     assert s.omega_dt_limit == pytest.approx(1.17, abs=0.01)
     dt_bad = 1.4 * s.omega_dt_limit / s.omega_max
-    system = UncoupledSystem(solids=[s])
+    system = UncoupledSystem(LEVELS, solids=[s])
     integ = GeneralizedAlpha(0.5, 3)
     with pytest.raises(InstabilityError, match="stable dt estimate"):
         t = 0.0

@@ -9,12 +9,14 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from blastfsi.core.config import from_mapping
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.plugins.rkpm_solid.config import RKPMSolidConfig
 from blastfsi.plugins.rkpm_solid.model import RKPMSolid
 
 
 def _build(geometry, steel, **opts):
-    return RKPMSolid(from_mapping(RKPMSolidConfig, {"geometry": geometry, **opts}), steel)
+    return RKPMSolid(from_mapping(RKPMSolidConfig, {"geometry": geometry, **opts}), steel, None,
+                     GeneralizedAlpha().levels)
 
 
 def _patch_error(s, linfield):

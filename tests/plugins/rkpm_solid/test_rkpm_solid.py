@@ -6,24 +6,27 @@ import pytest
 
 from blastfsi.core.config import from_mapping
 from blastfsi.core.errors import SceneError
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.registry import get_registry
 from blastfsi.core.testing import SolidConformance
 from blastfsi.plugins.materials.config import BrittleConfig, DuctileConfig
 from blastfsi.plugins.materials.model import BrittleDamage, DuctileDamage
 from blastfsi.plugins.rkpm_solid.config import RKPMSolidConfig
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 GEOM = {"shape": "rectangle", "lower": [0.0, 0.0], "upper": [0.01, 0.006], "spacing": 0.001}
 
 
 class TestRKPMConformance(SolidConformance):
-    def make(self):
+    def make(self, levels):
         reg = get_registry()
         mat = reg.build("material", "elastic", from_mapping(
             reg.get("material", "elastic").config,
             {"density": 7800.0, "youngs_modulus": 200e9, "poisson_ratio": 0.3}))
         cfg = from_mapping(RKPMSolidConfig, {"geometry": GEOM, "jitter": 0.2,
                                              "integration": "scni"})
-        return reg.build("solid", "rkpm", cfg, mat, None, None)
+        return reg.build("solid", "rkpm", cfg, mat, None, levels)
 
 
 def test_registered():
@@ -67,7 +70,7 @@ def test_state_roundtrip_after_steps(make_solid):
     from blastfsi.core.system import UncoupledSystem
 
     def run(s, steps, t0=0.0):
-        sysm = UncoupledSystem(solids=[s])
+        sysm = UncoupledSystem(LEVELS, solids=[s])
         gi = GeneralizedAlpha(0.5, 3)
         dt = s.stable_dt().dt
         t = t0

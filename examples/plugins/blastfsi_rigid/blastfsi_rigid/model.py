@@ -64,9 +64,9 @@ writes, f_i what the coupling adds after it (the fluid's drag), unknown to the s
    besides the solid's own, f_eff,i = m_i (a_n + α_m (a − a_n))_i − F_i (exact for the lumped
    explicit solve after the last pass; the penalty's implicit drag is included as balanced),
    and corrects the rigid accelerations by δα = Σ (r^α − r^n) × f_eff / (α_m I), with
-   ω += γ Δt δα and θ += β Δt² δα (Newmark's dependence of ω, θ on α_{n+1}). α_m, γ, β come
-   from the scene's ``time.rho_inf`` (``time_config`` at build; 0.5 without one), so the body
-   assumes blastfsi's generalized-α integrator with that ρ∞. Measured on a corner-loaded plate
+   ω += γ Δt δα and θ += β Δt² δα (Newmark's dependence of ω, θ on α_{n+1}). α_m, α_f, γ, β
+   are the integrator's step levels (``levels`` at build), so the body follows whatever
+   integrator advances it. Measured on a corner-loaded plate
    against scipy: θ error 6.0e-4 → 5.2e-6 at Δt = 1e-4 s, rate 1.16 → 1.82.
 
 Consequences, each checked in ``tests/``: a free spin turns by exactly ω Δt per step (f_eff
@@ -85,8 +85,8 @@ import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit
 from blastfsi.core.errors import InstabilityError, SceneError
-from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.levels import StepLevels
 
 from . import kinematics as kin
 from .config import RigidConfig
@@ -105,7 +105,7 @@ class RigidBody(ForegroundSolid):
     dim = 2
     has_damage = False
 
-    def __init__(self, config: RigidConfig, material, damage=None, time_config=None):
+    def __init__(self, config: RigidConfig, material, damage, levels: StepLevels):
         if damage is not None:
             raise SceneError("bodies.damage", "a rigid body cannot carry a damage model",
                              value=type(damage).__name__, hint="remove [bodies.damage]")
@@ -130,8 +130,7 @@ class RigidBody(ForegroundSolid):
         self._force = np.zeros((n, 2))       # F of the last evaluation
         self._arms_alpha = np.zeros((n, 2))  # α_f-level arms, for the torque
         self._work = np.zeros((n, 2))
-        rho_inf = getattr(time_config, "rho_inf", 0.5) if time_config is not None else 0.5
-        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
+        self.levels = levels
         self._radius = float(np.sqrt(np.einsum("ij,ij->i", self.arms0, self.arms0).max()))
         v0 = np.asarray(config.initial_velocity, dtype=float)
         w0 = float(config.initial_angular_velocity)
@@ -166,7 +165,7 @@ class RigidBody(ForegroundSolid):
     def accept_step(self, t_new: float, dt: float) -> None:
         """Project the nodal state onto the rigid motion (module docstring, items 3 and 4)."""
         q0, q1, q2 = self.block.q
-        m, total, inertia, p = self.masses, self.total_mass, self.inertia, self.alpha
+        m, total, inertia, p = self.masses, self.total_mass, self.inertia, self.levels
         work = self._work
         c = (m[:, None] * q0).sum(axis=0) / total
         np.subtract(q0, self._d_old, out=work)                  # d − d_n

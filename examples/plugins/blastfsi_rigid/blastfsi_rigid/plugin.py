@@ -10,10 +10,10 @@ from blastfsi.plugins.iga_fluid.gas import GasModel
 from .config import RigidConfig, StiffenedGasConfig
 
 
-def _build_rigid(config, material, damage, time_config):
+def _build_rigid(config, material, damage, levels):
     from .model import RigidBody
 
-    return RigidBody(config, material, damage, time_config)
+    return RigidBody(config, material, damage, levels)
 
 
 def _build_stiffened(config):

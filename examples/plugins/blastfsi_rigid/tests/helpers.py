@@ -6,7 +6,6 @@ from blastfsi_rigid.model import RigidBody
 
 from blastfsi.core.config import from_mapping
 from blastfsi.core.integrator import GeneralizedAlpha
-from blastfsi.core.scene import TimeConfig
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.materials.config import ElasticConfig
 from blastfsi.plugins.materials.model import HypoelasticMaterial
@@ -20,11 +19,12 @@ DISC = {"shape": "annulus", "center": [0.01, 0.01], "r_inner": 0.0, "r_outer": 0
         "spacing": 0.001}
 
 
-def rigid(geometry=PLATE, rho_inf=0.5, **keys):
-    """A rigid body for an integrator with spectral radius ``rho_inf`` (the scene's time.rho_inf,
-    which the body reads for its torque-arm correction)."""
+def rigid(geometry=PLATE, rho_inf=0.5, levels=None, **keys):
+    """A rigid body for the integrator levels ``levels``, by default those of the generalized-α
+    with spectral radius ``rho_inf`` (the body reads them for its torque-arm correction)."""
+    levels = levels or GeneralizedAlpha(rho_inf).levels
     return RigidBody(from_mapping(RigidConfig, {"geometry": geometry, **keys}), STEEL, None,
-                     TimeConfig(end=1.0, rho_inf=rho_inf))
+                     levels)
 
 
 def pair_distances(x):
@@ -42,4 +42,4 @@ def run(system, dt, steps, rho_inf=0.5, passes=3):
 
 
 def alone(body):
-    return UncoupledSystem(solids=[body])
+    return UncoupledSystem(body.levels, solids=[body])

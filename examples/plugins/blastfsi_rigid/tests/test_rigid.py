@@ -16,13 +16,14 @@ from blastfsi.core.testing import SolidConformance
 class TestRigidConformance(SolidConformance):
     """blastfsi's contract for every solid (shapes, zero force at rest, momentum, restart)."""
 
-    def make(self):
-        return rigid(PLATE, initial_velocity=[1.0, -0.5], initial_angular_velocity=3.0)
+    def make(self, levels):
+        return rigid(PLATE, levels=levels, initial_velocity=[1.0, -0.5],
+                     initial_angular_velocity=3.0)
 
 
 class TestRigidDiscConformance(SolidConformance):
-    def make(self):
-        return rigid(DISC)
+    def make(self, levels):
+        return rigid(DISC, levels=levels)
 
 
 def test_mass_properties_of_the_plate_match_the_continuum():
@@ -163,7 +164,7 @@ def test_damage_model_is_refused():
 
     cfg = from_mapping(RigidConfig, {"geometry": PLATE})
     with pytest.raises(SceneError, match="cannot carry a damage model"):
-        RigidBody(cfg, STEEL, DuctileDamage(DuctileConfig(eps_th=0.2, eps_cr=0.3)))
+        RigidBody(cfg, STEEL, DuctileDamage(DuctileConfig(eps_th=0.2, eps_cr=0.3)), None)
 
 
 def test_unknown_key_answers_did_you_mean():
