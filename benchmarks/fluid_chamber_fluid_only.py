@@ -15,11 +15,13 @@ from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.model import IGAFluid
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 n = int(sys.argv[1])
 dt = float(sys.argv[2])
 tend = float(sys.argv[3])
-f = IGAFluid(scene(n, 2, "direct", "yzb"))
-s = UncoupledSystem(background=f)
+f = IGAFluid(scene(n, 2, "direct", "yzb"), LEVELS)
+s = UncoupledSystem(LEVELS, background=f)
 integ = GeneralizedAlpha()
 t = 0
 k = 0

@@ -27,13 +27,15 @@ from blastfsi.core.system import UncoupledSystem  # noqa: E402
 from blastfsi.plugins.iga_fluid.config import Stabilization  # noqa: E402
 from blastfsi.plugins.iga_fluid.model import IGAFluid  # noqa: E402
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 
 def cpu_per_step(n: int, steps: int, limiter: bool, degree: int) -> tuple[float, np.ndarray]:
     best, y = np.inf, None
     for _ in range(3):
         fluid = IGAFluid(fp.explosion_config(n, degree=degree,
-                                             stabilization=Stabilization(limiter=limiter)))
-        system = UncoupledSystem(background=fluid)
+                                             stabilization=Stabilization(limiter=limiter)), LEVELS)
+        system = UncoupledSystem(LEVELS, background=fluid)
         integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
         dt = fluid.stable_dt().dt
         integ.step(system, 0.0, dt)                 # compile, warm caches

@@ -112,14 +112,6 @@ def consistent_rate_into(fluid, dt: float, iterations: int = 40) -> float:
     return norm / r0 if r0 else 0.0
 
 
-def _takes_rho_inf() -> bool:
-    """Whether IGAFluid accepts the integrator's ρ∞ (its conservative inertia needs it)."""
-    import inspect
-
-    from blastfsi.plugins.iga_fluid.model import IGAFluid
-    return "rho_inf" in inspect.signature(IGAFluid.__init__).parameters
-
-
 def _with_inertia(kw: dict, inertia: str) -> dict:
     """Add ``inertia`` to config keywords when the solver has that option."""
     if "inertia" in {f.name for f in attrs.fields(IGAFluidConfig)}:
@@ -164,26 +156,27 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
 
         if initial_y is not None or consistent_rate:
             raise SceneError("solver", "a consistent start is an IGA projection", "fv")
-        fluid = FVFluid(as_fv(config, **(fv_options or {})), rho_inf=rho_inf)
-        return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps)
+        integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
+        fluid = FVFluid(as_fv(config, **(fv_options or {})), integ.levels)
+        return _advance(fluid, integ, t_end, safety, dt, record_integrals, max_steps)
     if (initial_y is not None or consistent_rate) and \
             getattr(config, "inertia", "quasi_linear") == "conservative":
         raise SceneError("background.inertia", "a consistent start overwrites Y and Ẏ after "
                          "construction, which the conservative inertia's quadrature-point "
                          "history (U, U̇ at t_n) does not follow", "conservative",
                          "use inertia = 'quasi_linear' for these studies (vortex() does)")
-    fluid = IGAFluid(config, rho_inf=rho_inf) if _takes_rho_inf() else IGAFluid(config)
+    integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
+    fluid = IGAFluid(config, integ.levels)
     if initial_y is not None:
         consistent_projection_into(fluid, initial_y)
     if consistent_rate:
         h0 = dt if dt is not None else safety * fluid.stable_dt().dt
         consistent_rate_into(fluid, min(h0, t_end))
-    return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps)
+    return _advance(fluid, integ, t_end, safety, dt, record_integrals, max_steps)
 
 
-def _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps) -> FluidRun:
-    system = UncoupledSystem(background=fluid)
-    integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
+def _advance(fluid, integ, t_end, safety, dt, record_integrals, max_steps) -> FluidRun:
+    system = UncoupledSystem(integ.levels, background=fluid)
     t, steps = 0.0, 0
     history = [(0.0, fluid.integrals())] if record_integrals else []
     t0 = time.perf_counter()
@@ -199,8 +192,8 @@ def _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_st
             history.append((t, fluid.integrals()))
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    return FluidRun(fluid=fluid, steps=steps, t=t, wall_s=wall, passes=passes, history=history,
-                    cpu_s=cpu)
+    return FluidRun(fluid=fluid, steps=steps, t=t, wall_s=wall, passes=integ.levels.passes,
+                    history=history, cpu_s=cpu)
 
 
 # -------------------------------------------------------------------------------- Sod strip

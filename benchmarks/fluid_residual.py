@@ -36,6 +36,8 @@ from blastfsi.plugins.iga_fluid.config import (
 )
 from blastfsi.plugins.iga_fluid.model import IGAFluid
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 
 def scene(n: int, degree: int, tau: str, dc: str) -> IGAFluidConfig:
     return IGAFluidConfig(
@@ -47,8 +49,8 @@ def scene(n: int, degree: int, tau: str, dc: str) -> IGAFluidConfig:
 
 
 def measure(n: int, degree: int, tau: str, dc: str, repeat: int) -> dict:
-    f = IGAFluid(scene(n, degree, tau, dc))
-    system = UncoupledSystem(background=f)
+    f = IGAFluid(scene(n, degree, tau, dc), LEVELS)
+    system = UncoupledSystem(LEVELS, background=f)
     integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
     t = 0.0
     for _ in range(20):                                  # warm-up (compilation) + real gradients

@@ -27,6 +27,8 @@ from blastfsi.plugins.iga_fluid.config import (
 from blastfsi.plugins.iga_fluid.model import IGAFluid
 from blastfsi.plugins.iga_fluid.spline import SplineSpace, l2_error, l2_project, open_uniform_knots
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 SLIP = Boundaries("slip", "slip", "slip", "slip")
 FAR = Boundaries("farfield", "farfield", "farfield", "farfield")
 
@@ -75,7 +77,7 @@ def l2_table():
 
 
 def run(f, steps):
-    system = UncoupledSystem(background=f)
+    system = UncoupledSystem(LEVELS, background=f)
     integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
     t = 0.0
     for n in range(steps):
@@ -99,7 +101,7 @@ def free_stream_table():
         u = (0.0, 0.0) if name == "rest" else (120.0, -40.0)
         f = IGAFluid(IGAFluidConfig(upper=(0.6, 0.5), elements=(6, 5), degree=2,
                                     ambient=GasState(p=1e5, T=300.0, u=u), boundaries=bnd,
-                                    stabilization=Stabilization(dc=dc)))
+                                    stabilization=Stabilization(dc=dc)), LEVELS)
         y0 = f.block.q[0].copy()
         try:
             run(f, 1000)
@@ -122,7 +124,7 @@ def cap_table():
                 lower=(0, 0), upper=(0.2, 0.01), elements=(40, 2), cfl=cfl, boundaries=SLIP,
                 ambient=GasState(p=101325.0, T=288.15), stabilization=stab,
                 regions=(Region(shape="rectangle", lower=(-1, -1), upper=(0.1, 1),
-                                p=101325.0 * 5000, T=3000.0),)))
+                                p=101325.0 * 5000, T=3000.0),)), LEVELS)
             try:
                 run(f, 200)
                 row.append("200 steps, p_min/p₀ = %.3g" % (f.block.q[0][:, 0].min() / 101325))
@@ -141,9 +143,9 @@ def mass_table():
         f = IGAFluid(IGAFluidConfig(upper=(0.2, 0.2), elements=(8, 8), boundaries=SLIP, cfl=cfl,
                                     inertia=inertia,
                                     regions=(Region(shape="disc", center=(0.1, 0.1),
-                                                    radius=0.03, p=1e7, T=2000.0),)))
+                                                    radius=0.03, p=1e7, T=2000.0),)), LEVELS)
         m0 = f.integrals()
-        system = UncoupledSystem(background=f)
+        system = UncoupledSystem(LEVELS, background=f)
         integ = GeneralizedAlpha(passes=passes)
         t = 0.0
         while t < 1e-4 * (1 - 1e-12):

@@ -27,6 +27,8 @@ from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.fv_fluid.config import Boundaries, FVFluidConfig, GasState
 from blastfsi.plugins.fv_fluid.model import FVFluid
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 FV_DOC = Path(__file__).resolve().parents[1] / "docs" / "verification" / "fv_fluid.md"
 FV = {"solver": "fv", "passes": 1}
 
@@ -90,9 +92,9 @@ def free_stream_table(steps):
     for name, bnd, u in cases:
         cfg = FVFluidConfig(lower=(0.0, 0.0), upper=(0.06, 0.05), cells=(12, 10), boundaries=bnd,
                             ambient=GasState(p=101325.0, T=288.15, u=u))
-        fluid = FVFluid(cfg)
+        fluid = FVFluid(cfg, LEVELS)
         y0 = fluid.block.q[0].copy()
-        system = UncoupledSystem(background=fluid)
+        system = UncoupledSystem(LEVELS, background=fluid)
         integ = GeneralizedAlpha(rho_inf=0.5, passes=1)
         t = 0.0
         for _ in range(steps):

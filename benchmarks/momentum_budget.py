@@ -28,7 +28,10 @@ from blastfsi.core.simulation import Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from blastfsi.core.integrator import GeneralizedAlpha
 from tests.coupling.scenes import plate_scene  # noqa: E402
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
 CHARGE = {"upper": [0.08, 0.04], "elements": [32, 16],
           "regions": [{"shape": "disc", "center": [0.012, 0.02], "radius": 0.004, "p": 2e6,
@@ -68,7 +71,7 @@ def overhead(repeats: int = 20) -> None:
     fluid = IGAFluid(IGAFluidConfig(
         lower=(0, 0), upper=(1, 1), elements=(128, 128), ambient=GasState(p=1e5, T=300.0),
         regions=(Region(shape="disc", center=(0.5, 0.5), radius=0.2, p=1e6, T=1000.0),),
-        boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip")))
+        boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip")), LEVELS)
     fluid.block.qa[0][...] = fluid.block.q[0]
     fluid.residual_into(0.0, 1e-7)
     start = time.perf_counter()

@@ -26,10 +26,13 @@ import numpy as np
 from numba import njit, prange
 
 from blastfsi.core.config import from_mapping
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.plugins.materials.config import J2Config
 from blastfsi.plugins.materials.model import J2Material
 from blastfsi.plugins.pd_solid.config import PDSolidConfig
 from blastfsi.plugins.pd_solid.model import PDSolid
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
 STEEL = dict(density=7850.0, youngs_modulus=200e9, poisson_ratio=0.3)
 #: bytes the PMB kernel must move per directed bond when x_j, V_j hit cache: neighbour index
@@ -62,7 +65,7 @@ def make_solid(n_side: int, model: str) -> PDSolid:
                      "spacing": h},
         "model": model, **({"critical_stretch": 0.01} if model == "bond_based" else {})})
     mat = J2Material(J2Config(**STEEL, yield_stress=400e6, hardening_modulus=1e9))
-    s = PDSolid(cfg, mat, None, None)
+    s = PDSolid(cfg, mat, None, LEVELS)
     rng = np.random.default_rng(0)
     s.block.qa[0][...] = 1e-4 * h * rng.normal(size=s.block.shape)
     s.block.qa[1][...] = 1.0 * rng.normal(size=s.block.shape)

@@ -12,19 +12,20 @@ iteration.
 from __future__ import annotations
 
 import argparse
-import types
 
 import numba
 import numpy as np
 
 from blastfsi.core.config import from_mapping
-from blastfsi.core.integrator import AlphaParameters, GeneralizedAlpha
+from blastfsi.core.integrator import GeneralizedAlpha, generalized_alpha_levels
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.core.testing import omega_max
 from blastfsi.plugins.materials.config import ElasticConfig
 from blastfsi.plugins.materials.model import HypoelasticMaterial
 from blastfsi.plugins.pd_solid.config import PDSolidConfig
 from blastfsi.plugins.pd_solid.model import PDSolid
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
 STEEL = ElasticConfig(density=7800.0, youngs_modulus=200e9, poisson_ratio=0.3)
 
@@ -36,7 +37,7 @@ def amplification(wdt, rho=0.5, passes=3, commit_final=True):
     the force from the α-level stress; the committed stress is re-evaluated at d_{n+1}
     (``commit_final``) or kept from the last pass.
     """
-    p = AlphaParameters.from_rho_inf(rho)
+    p = generalized_alpha_levels(rho, passes)
     am, af, g, b = p.alpha_m, p.alpha_f, p.gamma, p.beta
     w2 = wdt * wdt
 
@@ -66,12 +67,12 @@ def amplification(wdt, rho=0.5, passes=3, commit_final=True):
 def solid(lower, upper, h, rho_inf=0.5, **kw):
     cfg = from_mapping(PDSolidConfig, {"geometry": {"shape": "rectangle", "lower": list(lower),
                                                     "upper": list(upper), "spacing": h}, **kw})
-    return PDSolid(cfg, HypoelasticMaterial(STEEL), None, types.SimpleNamespace(rho_inf=rho_inf))
+    return PDSolid(cfg, HypoelasticMaterial(STEEL), None, GeneralizedAlpha(rho_inf).levels)
 
 
 def run(s, steps, dt, rho_inf=0.5, cb=None):
-    system = UncoupledSystem(solids=[s])
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=3)
+    system = UncoupledSystem(s.levels, solids=[s])
     t = 0.0
     for k in range(steps):
         integ.step(system, t, dt)
@@ -156,7 +157,7 @@ def exactness(samples=20):
         cloud = geometry.PointCloud(X, c.volumes, h)
         cfg = from_mapping(PDSolidConfig, {"geometry": {"shape": "rectangle", "lower": [0, 0],
                                                         "upper": [0.14, 0.12], "spacing": h}})
-        s = PDSolid(cfg, HypoelasticMaterial(STEEL), None, None, cloud=cloud)
+        s = PDSolid(cfg, HypoelasticMaterial(STEEL), None, LEVELS, cloud=cloud)
         sig = rng.normal(scale=1e9, size=(s.fam.n_pairs, 3, 3))
         s._hist_old["stress"][...] = sig + np.transpose(sig, (0, 2, 1))
         s._cauchy_old[...] = s._hist_old["stress"]

@@ -15,6 +15,8 @@ from blastfsi.plugins.materials.model import J2Material
 from blastfsi.plugins.rkpm_solid.config import RKPMSolidConfig
 from blastfsi.plugins.rkpm_solid.model import RKPMSolid
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 MAT = J2Material(J2Config(7800.0, 200e9, 0.3, yield_stress=300e6, hardening_modulus=2e9))
 
 
@@ -29,9 +31,9 @@ def main():
                     "geometry": {"shape": "rectangle", "lower": [0, 0],
                                  "upper": [nx * 1e-3, ny * 1e-3], "spacing": 1e-3},
                     "unknowns": unk, "integration": integ, "initial_velocity": [1.0, 0.0]})
-                s = RKPMSolid(cfg, MAT)
+                s = RKPMSolid(cfg, MAT, None, LEVELS)
                 build = time.perf_counter() - t0
-                system = UncoupledSystem(solids=[s])
+                system = UncoupledSystem(LEVELS, solids=[s])
                 gi = GeneralizedAlpha(0.5, 3)
                 dt = s.stable_dt().dt
                 gi.step(system, 0.0, dt)

@@ -24,13 +24,15 @@ from blastfsi.plugins.rkpm_solid.config import RKPMSolidConfig
 from blastfsi.plugins.rkpm_solid.model import RKPMSolid
 from blastfsi.plugins.rkpm_solid.statics import solve_linear_static
 
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
+
 STEEL = HypoelasticMaterial(ElasticConfig(7800.0, 200e9, 0.3))
 
 
-def solid(lower, upper, h, material=STEEL, **opts):
+def solid(lower, upper, h, material=STEEL, levels=LEVELS, **opts):
     table = {"geometry": {"shape": "rectangle", "lower": list(lower), "upper": list(upper),
                           "spacing": h}, **opts}
-    return RKPMSolid(from_mapping(RKPMSolidConfig, table), material)
+    return RKPMSolid(from_mapping(RKPMSolidConfig, table), material, None, levels)
 
 
 def patch_error(integration, basis):
@@ -52,13 +54,13 @@ def patch_error(integration, basis):
 
 
 def bar_run(h, integration, rho_inf=0.5, steps=2000, L=0.2):
-    s = solid((0, 0), (L, 2 * h), h, integration=integration,
+    integ = GeneralizedAlpha(rho_inf, 3)
+    s = solid((0, 0), (L, 2 * h), h, integration=integration, levels=integ.levels,
               prescribed_velocity=[{"lower": [-1, -1], "upper": [1, 1],
                                     "velocity": [0.0, 0.0], "components": [1]}],
               initial_velocity=lambda X: np.column_stack([np.cos(np.pi * X[:, 0] / L),
                                                           0 * X[:, 0]]))
-    system = UncoupledSystem(solids=[s])
-    integ = GeneralizedAlpha(rho_inf, 3)
+    system = UncoupledSystem(integ.levels, solids=[s])
     dt = s.stable_dt().dt
     end = int(np.argmin(s.reference_positions[:, 0]))
     e0 = s.kinetic_energy()

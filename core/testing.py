@@ -194,7 +194,8 @@ class SolidConformance:
 
     def test_rigid_translation_has_no_force(self):
         s = self.make(self.levels)
-        shift = np.tile([3e-4 * s.spacing, -2e-4 * s.spacing][: s.dim], (s.block.shape[0], 1))
+        shift = np.tile(np.array([3e-4, -2e-4, 1e-4][: s.dim]) * s.spacing,
+                        (s.block.shape[0], 1))
         force = self._force(s, shift, shift / 1e-8)
         assert np.abs(force).max() <= 1e-8 * s.youngs_modulus * s.spacing
 

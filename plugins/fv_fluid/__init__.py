@@ -25,9 +25,9 @@ A fluid-only run from Python::
                                            p=5e6, T=3000.0),),
                            boundaries=Boundaries(left="slip", right="slip", bottom="slip",
                                                  top="slip"))
-    fluid = FVFluid(config, rho_inf=0.5)
-    system = UncoupledSystem(background=fluid)
     integrator = GeneralizedAlpha(rho_inf=0.5, passes=1)   # one pass is exact uncoupled
+    fluid = FVFluid(config, integrator.levels)
+    system = UncoupledSystem(integrator.levels, background=fluid)
     t = 0.0
     for step in range(100):
         dt = fluid.stable_dt().dt

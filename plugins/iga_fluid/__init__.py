@@ -18,10 +18,9 @@ A fluid-only run from Python::
         ambient=GasState(p=101325.0, T=288.15),
         regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.01, p=5e6, T=3000.0),),
         boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip"))
-    fluid = IGAFluid(config, rho_inf=0.5)    # ρ∞ of the integrator below (the registry's
-                                             # build takes it from the scene's [time])
-    system = UncoupledSystem(background=fluid)
     integrator = GeneralizedAlpha(rho_inf=0.5, passes=3)
+    fluid = IGAFluid(config, integrator.levels)    # built for the integrator's step levels
+    system = UncoupledSystem(integrator.levels, background=fluid)
     t = 0.0
     for step in range(100):
         dt = fluid.stable_dt().dt            # CFL 0.5 by default (config.cfl)

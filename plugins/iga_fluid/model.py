@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import math
 
+import attrs
 import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit, Tangent
@@ -41,6 +42,25 @@ def build_gas(gas: ComponentSpec, path: str = "background.gas") -> GasModel:
     from blastfsi.core.registry import get_registry
 
     return get_registry().build("gas", gas.type, gas.config, path=path)
+
+
+@attrs.frozen
+class FarfieldQuadrature:
+    """Gauss points on the farfield sides: their basis, the exterior state, work arrays."""
+
+    #: control-point indices (m, n_local) and basis values (m, n_local) at the points
+    idx: np.ndarray
+    val: np.ndarray
+    #: outward unit normals (m, 2) and quadrature weights (m,) [m]
+    normals: np.ndarray
+    weights: np.ndarray
+    #: the exterior state Y_ext = (p, u1, u2, T)
+    yext: np.ndarray
+    #: work: Y (m, 4) and its thermodynamic table (m, N_THERMO) at the points
+    y: np.ndarray
+    thermo: np.ndarray
+    #: (side index into ``SIDES``, slice of its points), one per farfield side
+    segments: list
 
 
 class IGAFluid(BackgroundSolver):
@@ -169,11 +189,10 @@ class IGAFluid(BackgroundSolver):
             p = np.concatenate(pts)
             idx, val, _, _ = sp.basis_at(p)
             s = self.config.farfield or self.config.ambient
-            self._ff = {"idx": idx, "val": val, "normals": np.concatenate(nrm),
-                        "weights": np.concatenate(wts), "yext": np.array([s.p, s.u[0], s.u[1],
-                                                                          s.T], float),
-                        "y": np.empty((p.shape[0], 4)),
-                        "thermo": np.empty((p.shape[0], K.N_THERMO)), "segments": segments}
+            self._ff = FarfieldQuadrature(
+                idx=idx, val=val, normals=np.concatenate(nrm), weights=np.concatenate(wts),
+                yext=np.array([s.p, s.u[0], s.u[1], s.T], float), y=np.empty((p.shape[0], 4)),
+                thermo=np.empty((p.shape[0], K.N_THERMO)), segments=segments)
 
     def _setup_limiter(self) -> None:
         """The graph (c_ij, lumped mass) and work arrays of the bound-preserving limiter."""
@@ -321,12 +340,12 @@ class IGAFluid(BackgroundSolver):
         sides.finish(res.sum(axis=0), self._inertia_sum)
         if self._ff is not None:
             ff = self._ff
-            K.interpolate_points_into(y, ff["idx"], ff["val"], ff["y"])
-            self.gas.thermo_into(ff["y"][:, 0], ff["y"][:, 3], ff["thermo"])
-            for s, seg in ff["segments"]:      # one side at a time: its term goes to its budget
+            K.interpolate_points_into(y, ff.idx, ff.val, ff.y)
+            self.gas.thermo_into(ff.y[:, 0], ff.y[:, 3], ff.thermo)
+            for s, seg in ff.segments:         # one side at a time: its term goes to its budget
                 before = res.sum(axis=0)
-                K.farfield_flux_into(y, ff["idx"][seg], ff["val"][seg], ff["normals"][seg],
-                                     ff["weights"][seg], ff["thermo"][seg], ff["yext"],
+                K.farfield_flux_into(y, ff.idx[seg], ff.val[seg], ff.normals[seg],
+                                     ff.weights[seg], ff.thermo[seg], ff.yext,
                                      self.config.farfield_epsilon, max(st.tau_iterations, 20),
                                      self._free, res)
                 sides.farfield[s] = res.sum(axis=0) - before

@@ -88,13 +88,18 @@ def test_kernel_and_twin_agree_with_random_weights():
 
 
 def test_a_background_that_cannot_switch_capturing_off_is_refused():
+    from blastfsi.core.integrator import GeneralizedAlpha
     from blastfsi.coupling.config import PenaltyConfig
     from blastfsi.coupling.penalty import PenaltySystem
+
+    levels = GeneralizedAlpha().levels
 
     class Stub:                      # the least CoupledSystem reads before the check
         velocity_components = (1, 2)
         momentum_rows = (1, 2)
+        dim = 2
 
+    Stub.levels = levels
     with pytest.raises(SceneError, match="cannot switch its capturing off"):
         PenaltySystem.__init__(PenaltySystem.__new__(PenaltySystem),
-                               PenaltyConfig(capturing_in_bodies="no_mass"), Stub(), [], 0.5)
+                               PenaltyConfig(capturing_in_bodies="no_mass"), Stub(), [], levels)

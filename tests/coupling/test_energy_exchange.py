@@ -14,6 +14,7 @@ import attrs
 import pytest
 
 from blastfsi.core.errors import SceneError
+from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.simulation import Simulation
 
 from .scenes import plate_scene
@@ -59,7 +60,8 @@ def test_exchange_with_a_background_without_an_energy_equation_is_refused():
 
     with pytest.raises(SceneError, match="no energy equation"):
         PenaltySystem.__init__(PenaltySystem.__new__(PenaltySystem),
-                               PenaltyConfig(energy_exchange="conservative"), _Stub(), [], 0.5)
+                               PenaltyConfig(energy_exchange="conservative"), _Stub(), [],
+                               _Stub.levels)
 
 
 class _Stub:
@@ -68,6 +70,8 @@ class _Stub:
     energy_row = None
     velocity_components = (1, 2)
     momentum_rows = (1, 2)
+    dim = 2
+    levels = GeneralizedAlpha().levels
 
 
 def test_the_kinetic_form_gives_the_gas_its_kinetic_energy_but_not_the_dissipation():

@@ -23,7 +23,7 @@ def fluid(nx, ny, degree):
         comp = REG.get("background", "iga_fluid")
         cfg = from_mapping(comp.config, {"lower": [-0.3, 0.1], "upper": [0.5, 0.7],
                                          "elements": [nx, ny], "degree": degree})
-        _FLUIDS[key] = REG.build("background", "iga_fluid", cfg, None)
+        _FLUIDS[key] = REG.build("background", "iga_fluid", cfg, LEVELS)
     return _FLUIDS[key]
 
 
