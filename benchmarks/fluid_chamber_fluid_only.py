@@ -12,15 +12,15 @@ sys.path.insert(0, __import__('os').path.dirname(__file__))
 from fluid_residual import scene
 
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
-from blastfsi.plugins.iga_fluid.model import IGAFluid
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
 n = int(sys.argv[1])
 dt = float(sys.argv[2])
 tend = float(sys.argv[3])
-f = IGAFluid(scene(n, 2, "direct", "yzb"), LEVELS)
+f = build_background("iga_fluid", scene(n, 2, "direct", "yzb"), LEVELS)
 s = UncoupledSystem(LEVELS, background=f)
 integ = GeneralizedAlpha()
 t = 0

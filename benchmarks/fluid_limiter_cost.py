@@ -23,9 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import fluid_problems as fp  # noqa: E402
 
 from blastfsi.core.integrator import GeneralizedAlpha  # noqa: E402
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem  # noqa: E402
 from blastfsi.plugins.iga_fluid.config import Stabilization  # noqa: E402
-from blastfsi.plugins.iga_fluid.model import IGAFluid  # noqa: E402
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
@@ -33,7 +33,7 @@ LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ
 def cpu_per_step(n: int, steps: int, limiter: bool, degree: int) -> tuple[float, np.ndarray]:
     best, y = np.inf, None
     for _ in range(3):
-        fluid = IGAFluid(fp.explosion_config(n, degree=degree,
+        fluid = build_background("iga_fluid", fp.explosion_config(n, degree=degree,
                                              stabilization=Stabilization(limiter=limiter)), LEVELS)
         system = UncoupledSystem(LEVELS, background=fluid)
         integ = GeneralizedAlpha(rho_inf=0.5, passes=3)

@@ -20,6 +20,7 @@ import numpy as np
 
 from blastfsi.core.errors import SceneError
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.config import (
     Boundaries,
@@ -149,15 +150,13 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
     initial state; ``consistent_rate``: start from a consistent Ẏ(0) instead of zero.
     ``solver = "fv"`` runs the finite-volume fluid on the same problem (:func:`as_fv`).
     """
-    from blastfsi.plugins.iga_fluid.model import IGAFluid
 
     if solver == "fv":
-        from blastfsi.plugins.fv_fluid.model import FVFluid
 
         if initial_y is not None or consistent_rate:
             raise SceneError("solver", "a consistent start is an IGA projection", "fv")
         integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
-        fluid = FVFluid(as_fv(config, **(fv_options or {})), integ.levels)
+        fluid = build_background("fv_fluid", as_fv(config, **(fv_options or {})), integ.levels)
         return _advance(fluid, integ, t_end, safety, dt, record_integrals, max_steps)
     if (initial_y is not None or consistent_rate) and \
             getattr(config, "inertia", "quasi_linear") == "conservative":
@@ -166,7 +165,7 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
                          "history (U, U̇ at t_n) does not follow", "conservative",
                          "use inertia = 'quasi_linear' for these studies (vortex() does)")
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
-    fluid = IGAFluid(config, integ.levels)
+    fluid = build_background("iga_fluid", config, integ.levels)
     if initial_y is not None:
         consistent_projection_into(fluid, initial_y)
     if consistent_rate:

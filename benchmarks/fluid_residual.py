@@ -26,6 +26,7 @@ import numba
 import numpy as np
 
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.config import (
     Boundaries,
@@ -34,7 +35,6 @@ from blastfsi.plugins.iga_fluid.config import (
     Region,
     Stabilization,
 )
-from blastfsi.plugins.iga_fluid.model import IGAFluid
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
@@ -49,7 +49,7 @@ def scene(n: int, degree: int, tau: str, dc: str) -> IGAFluidConfig:
 
 
 def measure(n: int, degree: int, tau: str, dc: str, repeat: int) -> dict:
-    f = IGAFluid(scene(n, degree, tau, dc), LEVELS)
+    f = build_background("iga_fluid", scene(n, degree, tau, dc), LEVELS)
     system = UncoupledSystem(LEVELS, background=f)
     integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
     t = 0.0

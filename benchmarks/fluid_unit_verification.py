@@ -15,6 +15,7 @@ from scipy.interpolate import BSpline
 
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid.config import (
@@ -24,7 +25,6 @@ from blastfsi.plugins.iga_fluid.config import (
     Region,
     Stabilization,
 )
-from blastfsi.plugins.iga_fluid.model import IGAFluid
 from blastfsi.plugins.iga_fluid.spline import SplineSpace, l2_error, l2_project, open_uniform_knots
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
@@ -99,9 +99,10 @@ def free_stream_table():
              ("rest", SLIP, "slip box", "yzb")]
     for name, bnd, bname, dc in cases:
         u = (0.0, 0.0) if name == "rest" else (120.0, -40.0)
-        f = IGAFluid(IGAFluidConfig(upper=(0.6, 0.5), elements=(6, 5), degree=2,
-                                    ambient=GasState(p=1e5, T=300.0, u=u), boundaries=bnd,
-                                    stabilization=Stabilization(dc=dc)), LEVELS)
+        cfg = IGAFluidConfig(upper=(0.6, 0.5), elements=(6, 5), degree=2,
+                             ambient=GasState(p=1e5, T=300.0, u=u), boundaries=bnd,
+                             stabilization=Stabilization(dc=dc))
+        f = build_background("iga_fluid", cfg, LEVELS)
         y0 = f.block.q[0].copy()
         try:
             run(f, 1000)
@@ -120,7 +121,7 @@ def cap_table():
                         ("explicit ν ≤ 1/(Δt Σ 1/h²)", Stabilization(k_cap=True, cap="explicit"))]:
         row = []
         for cfl in (0.1, 0.25, 0.5):
-            f = IGAFluid(IGAFluidConfig(
+            f = build_background("iga_fluid", IGAFluidConfig(
                 lower=(0, 0), upper=(0.2, 0.01), elements=(40, 2), cfl=cfl, boundaries=SLIP,
                 ambient=GasState(p=101325.0, T=288.15), stabilization=stab,
                 regions=(Region(shape="rectangle", lower=(-1, -1), upper=(0.1, 1),
@@ -140,10 +141,10 @@ def mass_table():
                                  ("quasi_linear", 3, 0.1), ("quasi_linear", 8, 0.5),
                                  ("conservative", 3, 0.5), ("conservative", 3, 0.25),
                                  ("conservative", 3, 0.1), ("conservative", 8, 0.5)]:
-        f = IGAFluid(IGAFluidConfig(upper=(0.2, 0.2), elements=(8, 8), boundaries=SLIP, cfl=cfl,
-                                    inertia=inertia,
-                                    regions=(Region(shape="disc", center=(0.1, 0.1),
-                                                    radius=0.03, p=1e7, T=2000.0),)), LEVELS)
+        cfg = IGAFluidConfig(upper=(0.2, 0.2), elements=(8, 8), boundaries=SLIP, cfl=cfl,
+                             inertia=inertia, regions=(Region(shape="disc", center=(0.1, 0.1),
+                                                              radius=0.03, p=1e7, T=2000.0),))
+        f = build_background("iga_fluid", cfg, LEVELS)
         m0 = f.integrals()
         system = UncoupledSystem(LEVELS, background=f)
         integ = GeneralizedAlpha(passes=passes)

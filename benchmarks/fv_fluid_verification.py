@@ -23,9 +23,9 @@ import numpy as np
 
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.fv_fluid.config import Boundaries, FVFluidConfig, GasState
-from blastfsi.plugins.fv_fluid.model import FVFluid
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
@@ -92,7 +92,7 @@ def free_stream_table(steps):
     for name, bnd, u in cases:
         cfg = FVFluidConfig(lower=(0.0, 0.0), upper=(0.06, 0.05), cells=(12, 10), boundaries=bnd,
                             ambient=GasState(p=101325.0, T=288.15, u=u))
-        fluid = FVFluid(cfg, LEVELS)
+        fluid = build_background("fv_fluid", cfg, LEVELS)
         y0 = fluid.block.q[0].copy()
         system = UncoupledSystem(LEVELS, background=fluid)
         integ = GeneralizedAlpha(rho_inf=0.5, passes=1)

@@ -24,7 +24,7 @@ from pathlib import Path
 import attrs
 import numpy as np
 
-from blastfsi.core.simulation import Simulation
+from blastfsi.core.simulation import Simulation, build_background
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -66,9 +66,8 @@ def run(passes, dt, steps, coupling=None, quadrature=None) -> dict:
 
 def overhead(repeats: int = 20) -> None:
     from blastfsi.plugins.iga_fluid.config import Boundaries, GasState, IGAFluidConfig, Region
-    from blastfsi.plugins.iga_fluid.model import IGAFluid
 
-    fluid = IGAFluid(IGAFluidConfig(
+    fluid = build_background("iga_fluid", IGAFluidConfig(
         lower=(0, 0), upper=(1, 1), elements=(128, 128), ambient=GasState(p=1e5, T=300.0),
         regions=(Region(shape="disc", center=(0.5, 0.5), radius=0.2, p=1e6, T=1000.0),),
         boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip")), LEVELS)

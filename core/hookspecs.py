@@ -18,7 +18,7 @@ scene pays only for what it uses.
 =============  ==========================================================  ==============
 kind           build(...)                                                  returns
 =============  ==========================================================  =====================
-background     ``build(config, levels)``                                   BackgroundSolver
+background     ``build(config, levels, parts)``                            BackgroundSolver
 solid          ``build(config, material, damage, levels)``                 ForegroundSolid
 coupling       ``build(config, levels)``                                   CouplingOperator
 material       ``build(config)``                                           Material
@@ -28,7 +28,9 @@ gas            ``build(config)``                                           GasMo
 
 ``levels`` is the :class:`~blastfsi.core.levels.StepLevels` of the integrator that will advance
 the part (α_m, α_f, γ, β, passes, the order-2 stability limit); the built object keeps it as its
-``levels`` and evaluates at those levels, assuming nothing else about the integrator.
+``levels`` and evaluates at those levels, assuming nothing else about the integrator. ``parts``
+maps each component nested in a background's config (a ``component_field``, such as the IGA
+fluid's ``gas``) to the component the registry built from it.
 
 The factory Protocols below (:data:`FACTORIES`) are that table in code: the registry checks
 every ``build`` against its kind's Protocol when the plugin is loaded, and every config class is
@@ -123,7 +125,8 @@ def blastfsi_gas_models():
 # -- what ``build`` of each kind is called with --------------------------------------------------
 
 class BackgroundFactory(Protocol):
-    def __call__(self, config: Any, levels: StepLevels, /) -> BackgroundSolver: ...
+    def __call__(self, config: Any, levels: StepLevels, parts: dict[str, Any], /
+                 ) -> BackgroundSolver: ...
 
 
 class SolidFactory(Protocol):

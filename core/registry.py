@@ -189,6 +189,19 @@ class Registry:
                              hint=f"ComponentSpec({type(config).__name__}(...)) alone names "
                              "the component after its config")
 
+    def build_nested(self, config, path: str = "") -> dict:
+        """Build the components nested in ``config`` (its ``component_field`` entries, e.g. a
+        fluid's gas) through this registry: ``{field name: built component}``. A scene hands
+        them to the part's ``build`` (``parts``), so no part looks up a registry itself."""
+        parts = {}
+        for field in attrs.fields(type(config)):
+            kind = field.metadata.get("kind")
+            if kind is not None:
+                spec = getattr(config, field.name)
+                parts[field.name] = self.build(kind, spec.type, spec.config,
+                                               path=f"{path}.{field.name}.type".lstrip("."))
+        return parts
+
     def build(self, kind: str, name: str, config, *args, path: str = ""):
         """Build a component and check that the result implements its interface."""
         comp = self.get(kind, name, path)

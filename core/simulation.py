@@ -38,7 +38,8 @@ from .errors import (
 )
 from .fields_output import FieldWriter
 from .integrator import GeneralizedAlpha, NonFiniteIncrement
-from .interfaces import ForegroundSolid, System
+from .interfaces import BackgroundSolver, ForegroundSolid, System
+from .levels import StepLevels
 from .memory import peak_rss_mib
 from .outputs import (
     SeriesWriter,
@@ -71,6 +72,16 @@ def integrator_for(time: TimeConfig) -> GeneralizedAlpha:
     return GeneralizedAlpha(time.rho_inf, time.passes)
 
 
+def build_background(name: str, config, levels: StepLevels, registry: Registry | None = None,
+                     path: str = "background.type") -> BackgroundSolver:
+    """The background ``name`` built from ``config`` as a scene builds it: its nested parts (the
+    gas) first, through ``registry`` (default: the process registry), for the integrator's
+    ``levels``. Also for scripts and tests that compose a system by hand."""
+    registry = registry or get_registry()
+    return registry.build("background", name, config, levels,
+                          registry.build_nested(config, "background"), path=path)
+
+
 def build_parts(scene: Scene, registry: Registry | None = None):
     """Build (background, {body name: solid}, system) for a scene, every participant for the
     levels of the scene's integrator (:func:`integrator_for`)."""
@@ -78,8 +89,8 @@ def build_parts(scene: Scene, registry: Registry | None = None):
     levels = integrator_for(scene.time).levels
     background = None
     if scene.background is not None:
-        background = registry.build("background", scene.background.type, scene.background.config,
-                                    levels, path="background.type")
+        background = build_background(scene.background.type, scene.background.config, levels,
+                                      registry)
     solids: dict[str, ForegroundSolid] = {}
     for i, body in enumerate(scene.bodies):
         material = registry.build("material", body.material.type, body.material.config,

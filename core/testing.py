@@ -49,6 +49,7 @@ from .interfaces import (
 from .levels import StepLevels
 from .linalg import solve_lumped_into
 from .registry import check_implements
+from .simulation import build_background
 
 
 def _rotation_3(theta: float) -> np.ndarray:
@@ -594,7 +595,8 @@ class _Parts:
         if kind in ("material", "damage", "gas"):
             suite.make = lambda: self.build(kind, name)
         elif kind == "background":
-            suite.make = lambda: self.build(kind, name, None, self.levels)
+            suite.make = lambda: build_background(name, self.config(kind, name), self.levels,
+                                                  self.reg)
         elif kind == "solid":
             suite.make = lambda levels: self.build(kind, name, None, self.elastic(), None, levels)
         else:
@@ -612,7 +614,7 @@ class _Parts:
         import attrs
 
         cfg = self.config("background", "iga_fluid")
-        return self.build("background", "iga_fluid", attrs.evolve(cfg, regions=()), self.levels)
+        return build_background("iga_fluid", attrs.evolve(cfg, regions=()), self.levels, self.reg)
 
     def body(self, damaged: bool):
         damage = self.build("damage", "brittle") if damaged else None

@@ -17,8 +17,8 @@ A fluid-only run from Python::
 
     from blastfsi.core.integrator import GeneralizedAlpha
     from blastfsi.core.system import UncoupledSystem
+    from blastfsi.core.simulation import build_background
     from blastfsi.plugins.fv_fluid.config import FVFluidConfig, Region, Boundaries
-    from blastfsi.plugins.fv_fluid.model import FVFluid
 
     config = FVFluidConfig(lower=(0.0, 0.0), upper=(0.2, 0.2), cells=(80, 80),
                            regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.01,
@@ -26,7 +26,7 @@ A fluid-only run from Python::
                            boundaries=Boundaries(left="slip", right="slip", bottom="slip",
                                                  top="slip"))
     integrator = GeneralizedAlpha(rho_inf=0.5, passes=1)   # one pass is exact uncoupled
-    fluid = FVFluid(config, integrator.levels)
+    fluid = build_background("fv_fluid", config, integrator.levels)   # with its gas
     system = UncoupledSystem(integrator.levels, background=fluid)
     t = 0.0
     for step in range(100):

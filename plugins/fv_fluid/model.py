@@ -29,7 +29,6 @@ import math
 import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit, Tangent
-from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
 from blastfsi.core.levels import StepLevels
@@ -48,13 +47,6 @@ _LIMITER = {"minmod": K.LIM_MINMOD, "van_leer": K.LIM_VAN_LEER, "mc": K.LIM_MC}
 _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature"}
 #: fallback rounds per stage: each flags the cells that lost positivity and recomputes
 _FALLBACK_ROUNDS = 32
-
-
-def build_gas(gas: ComponentSpec, path: str = "background.gas"):
-    """Build the gas model of the (validated) ``config.gas`` through the registry (kind ``gas``)."""
-    from blastfsi.core.registry import get_registry
-
-    return get_registry().build("gas", gas.type, gas.config, path=path)
 
 
 def ideal_gas_constants(gas, path: str = "background.gas") -> tuple[float, float]:
@@ -79,8 +71,8 @@ def ideal_gas_constants(gas, path: str = "background.gas") -> tuple[float, float
 class FVFluid(BackgroundSolver):
     """Compressible Euler flow in cell averages: MUSCL (primitive, limited) + HLLC + SSP-RK2,
     with a per-cell first-order fallback that keeps ρ and p positive (module docstring for the
-    time loop). ``levels`` are the integrator's :class:`~blastfsi.core.levels.StepLevels` (the
-    registry's build passes them)."""
+    time loop). ``levels`` are the integrator's :class:`~blastfsi.core.levels.StepLevels`, ``gas``
+    the gas model built from ``config.gas`` (the registry's build passes both)."""
 
     dim = 2
     velocity_components = (1, 2)
@@ -88,12 +80,12 @@ class FVFluid(BackgroundSolver):
     energy_row = 3
     pressure_component = 0
 
-    def __init__(self, config: FVFluidConfig, levels: StepLevels, gas=None):
+    def __init__(self, config: FVFluidConfig, levels: StepLevels, gas):
         if not isinstance(config, FVFluidConfig):
             raise SceneError("background", "expected an FVFluidConfig",
                              value=type(config).__name__)
         self.config = config
-        self.gas = gas if gas is not None else build_gas(config.gas)
+        self.gas = gas
         self.gas_r, self.gamma = ideal_gas_constants(self.gas)
         self.nx, self.ny = config.cells
         self.dx, self.dy = config.spacing

@@ -9,9 +9,9 @@ from blastfsi.core.registry import Component
 from .config import FVFluidConfig
 
 
-def _build_fluid(config, levels):
+def _build_fluid(config, levels, parts):
     from .model import FVFluid
-    return FVFluid(config, levels)
+    return FVFluid(config, levels, parts["gas"])
 
 
 def _example():

@@ -9,8 +9,8 @@ A fluid-only run from Python::
 
     from blastfsi.core.integrator import GeneralizedAlpha
     from blastfsi.core.system import UncoupledSystem
+    from blastfsi.core.simulation import build_background
     from blastfsi.plugins.iga_fluid.config import IGAFluidConfig, GasState, Region, Boundaries
-    from blastfsi.plugins.iga_fluid.model import IGAFluid
 
     config = IGAFluidConfig(
         lower=(0.0, 0.0), upper=(0.2, 0.2), elements=(40, 40), degree=2,
@@ -19,7 +19,8 @@ A fluid-only run from Python::
         regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.01, p=5e6, T=3000.0),),
         boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip"))
     integrator = GeneralizedAlpha(rho_inf=0.5, passes=3)
-    fluid = IGAFluid(config, integrator.levels)    # built for the integrator's step levels
+    fluid = build_background("iga_fluid", config, integrator.levels)  # with its gas, for the
+                                             # integrator's step levels, as a scene builds it
     system = UncoupledSystem(integrator.levels, background=fluid)
     t = 0.0
     for step in range(100):

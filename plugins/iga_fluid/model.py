@@ -14,7 +14,6 @@ import attrs
 import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit, Tangent
-from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
 from blastfsi.core.levels import StepLevels
@@ -35,13 +34,6 @@ _DC = {"none": K.DC_NONE, "yzb": K.DC_YZB, "residual": K.DC_RESIDUAL}
 _CAP = {"none": K.CAP_NONE, "k_cap": K.CAP_KCAP, "explicit": K.CAP_EXPLICIT}
 _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature",
         4: "non-positive or non-finite density"}
-
-
-def build_gas(gas: ComponentSpec, path: str = "background.gas") -> GasModel:
-    """Build the gas model of the (validated) ``config.gas`` through the registry."""
-    from blastfsi.core.registry import get_registry
-
-    return get_registry().build("gas", gas.type, gas.config, path=path)
 
 
 @attrs.frozen
@@ -67,10 +59,11 @@ class IGAFluid(BackgroundSolver):
     """Compressible Euler / Navier–Stokes in (p, u, T) on a C^{p−1} B-spline (NURBS) space.
 
     Residual: Galerkin (quasi-linear form, consistent inertia) + SUPG + DC; see
-    :func:`.kernels.fluid_residual_into`. ``gas`` may override ``config.gas`` with a built
-    :class:`~.gas.GasModel`. ``levels`` are the :class:`~blastfsi.core.levels.StepLevels` of the
-    integrator that advances the block (the registry's build passes them): the conservative
-    inertia (``config.inertia``), the limiter and the boundary budget use its α_m, α_f and γ.
+    :func:`.kernels.fluid_residual_into`. ``gas`` is the :class:`~.gas.GasModel` built from
+    ``config.gas`` (the registry's build passes it). ``levels`` are the
+    :class:`~blastfsi.core.levels.StepLevels` of the integrator that advances the block (the
+    registry's build passes them too): the conservative inertia (``config.inertia``), the
+    limiter and the boundary budget use their α_m, α_f and γ.
     """
 
     dim = 2
@@ -79,12 +72,12 @@ class IGAFluid(BackgroundSolver):
     energy_row = 3
     pressure_component = 0
 
-    def __init__(self, config: IGAFluidConfig, levels: StepLevels, gas: GasModel | None = None):
+    def __init__(self, config: IGAFluidConfig, levels: StepLevels, gas: GasModel):
         if not isinstance(config, IGAFluidConfig):
             raise SceneError("background", "expected an IGAFluidConfig",
                              value=type(config).__name__)
         self.config = config
-        self.gas = gas if gas is not None else build_gas(config.gas)
+        self.gas = gas
         self.space = SplineSpace(config.lower, config.upper, config.elements, config.degree,
                                  config.weights)
         sp = self.space

@@ -10,9 +10,9 @@ from .config import IGAFluidConfig
 from .gas import GasModel, IdealGasConfig
 
 
-def _build_fluid(config, levels):
+def _build_fluid(config, levels, parts):
     from .model import IGAFluid
-    return IGAFluid(config, levels)
+    return IGAFluid(config, levels, parts["gas"])
 
 
 def _build_ideal_gas(config):

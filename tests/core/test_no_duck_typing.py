@@ -27,7 +27,8 @@ ALLOWED_REFLECTION = {
     # an OSError's strerror (not every OSError carries one)
     ("errors.py", "strerror"),
     # plugin loading: a plugin module's hook functions and name, a Component's fields, whether
-    # a config class is frozen, the abstract methods a built object leaves out
+    # a config class is frozen, the abstract methods a built object leaves out; the nested
+    # component fields of a config (Registry.build_nested)
     ("plugin_checks.py", "*"), ("plugin_checks.py", "__name__"),
     ("registry.py", "__name__"), ("registry.py", "__abstractmethods__"),
     ("registry.py", "__isabstractmethod__"), ("registry.py", "*"), ("testing.py", "__name__"),

@@ -119,9 +119,9 @@ def test_build_that_takes_too_few_parameters():
 
 
 @pytest.mark.parametrize("build", [
-    lambda config, levels=None: None,             # an optional second parameter
+    lambda config, levels, parts=None: None,      # an optional last parameter
     lambda *args: None,
-    lambda config, levels, *, extra=1: None,
+    lambda config, levels, parts, *, extra=1: None,
 ])
 def test_builds_that_fit_their_protocol(build):
     @hookimpl
@@ -174,7 +174,7 @@ def test_factory_protocols_give_each_kinds_build_arguments():
 
     # the build(...) table of core/hookspecs.py's docstring and docs/plugins.md §1
     assert {k: plugin_checks.factory_parameters(k) for k in KIND_HOOKS} == {
-        "background": ["config", "levels"],
+        "background": ["config", "levels", "parts"],
         "solid": ["config", "material", "damage", "levels"],
         "coupling": ["config", "levels"], "material": ["config"], "damage": ["config"],
         "gas": ["config"]}

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from blastfsi.core.config import from_mapping
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.registry import get_registry
+from blastfsi.core.simulation import build_background
 from blastfsi.coupling.transfer import PointTransfer
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
@@ -23,7 +24,7 @@ def fluid(nx, ny, degree):
         comp = REG.get("background", "iga_fluid")
         cfg = from_mapping(comp.config, {"lower": [-0.3, 0.1], "upper": [0.5, 0.7],
                                          "elements": [nx, ny], "degree": degree})
-        _FLUIDS[key] = REG.build("background", "iga_fluid", cfg, LEVELS)
+        _FLUIDS[key] = build_background("iga_fluid", cfg, LEVELS, REG)
     return _FLUIDS[key]
 
 

@@ -17,6 +17,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks
 import fluid_problems as fp  # noqa: E402
 
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
@@ -33,9 +34,9 @@ def evaluate_at_rest(fluid: IGAFluid) -> None:
 @pytest.mark.parametrize("degree", [1, 2, 3])
 def test_gas_at_rest_loads_each_wall_with_p_times_its_length(degree):
     p, lx, ly = 2.5e5, 0.3, 0.2  # any pressure and box: the force is p L per side exactly
-    fluid = IGAFluid(IGAFluidConfig(lower=(0.0, 0.0), upper=(lx, ly), elements=(6, 4),
-                                    degree=degree, ambient=GasState(p=p, T=300.0),
-                                    boundaries=SLIP), LEVELS)
+    cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(lx, ly), elements=(6, 4), degree=degree,
+                         ambient=GasState(p=p, T=300.0), boundaries=SLIP)
+    fluid = build_background("iga_fluid", cfg, LEVELS)
     evaluate_at_rest(fluid)
     rates = fluid.boundary_rates()
     # force on the fluid (a wall's load is its negative): inward normal times p L; no mass or

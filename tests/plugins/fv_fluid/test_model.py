@@ -9,6 +9,7 @@ import pytest
 
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.fv_fluid.config import Boundaries, FVFluidConfig, GasState, Region
 from blastfsi.plugins.fv_fluid.model import FVFluid
@@ -47,7 +48,7 @@ def advance(fluid, steps, passes=1, rho_inf=0.5, dt=None):
 def test_free_stream_stays_uniform(bnd, u):
     cfg = FVFluidConfig(lower=(0.0, 0.0), upper=(0.06, 0.05), cells=(12, 10), boundaries=bnd,
                         ambient=GasState(p=101325.0, T=288.15, u=u))
-    fluid = FVFluid(cfg, LEVELS)
+    fluid = build_background("fv_fluid", cfg, LEVELS)
     y0 = fluid.block.q[0].copy()
     advance(fluid, 200)
     scale = np.array([101325.0, 340.0, 340.0, 288.15])   # p, sound speed, T of the stream
@@ -56,7 +57,7 @@ def test_free_stream_stays_uniform(bnd, u):
 
 
 def test_closed_box_conserves_to_round_off():
-    fluid = FVFluid(blast(), LEVELS)
+    fluid = build_background("fv_fluid", blast(), LEVELS)
     before = fluid.integrals()
     _, t = advance(fluid, 150)
     after = fluid.integrals()
@@ -78,7 +79,7 @@ def test_double_rarefaction_falls_back_to_first_order_and_stays_positive():
                                         p=0.4, T=1.0, u=(-20.0, 0.0)),),
                         boundaries=Boundaries("outflow", "outflow", "slip", "slip"), cfl=0.9)
     integ = GeneralizedAlpha(rho_inf=0.5, passes=1)
-    fluid = FVFluid(cfg, integ.levels)
+    fluid = build_background("fv_fluid", cfg, integ.levels)
     system = UncoupledSystem(integ.levels, background=fluid)
     t, fell_back = 0.0, 0
     for k in range(200):
@@ -95,16 +96,17 @@ def test_double_rarefaction_falls_back_to_first_order_and_stays_positive():
 def test_one_pass_is_the_explicit_update_whatever_the_integrator(passes, rho_inf):
     # the secant mass lands the first pass on the explicit target; further passes and other ρ∞
     # change nothing beyond round-off
-    ref = FVFluid(blast(), GeneralizedAlpha(0.5, 1).levels)
+    ref = build_background("fv_fluid", blast(), GeneralizedAlpha(0.5, 1).levels)
     advance(ref, 20, passes=1, rho_inf=0.5, dt=2e-7)
-    other = FVFluid(blast(), GeneralizedAlpha(rho_inf, passes).levels)
+    other = build_background("fv_fluid", blast(), GeneralizedAlpha(rho_inf, passes).levels)
     advance(other, 20, passes=passes, rho_inf=rho_inf, dt=2e-7)
     scale = np.abs(ref.block.q[0]).max(axis=0)
     assert np.all(np.abs(other.block.q[0] - ref.block.q[0]).max(axis=0) <= 1e-12 * scale)
 
 
 def test_budget_of_an_open_blast_balances_each_step():
-    fluid = FVFluid(blast(boundaries=Boundaries("slip", "outflow", "farfield", "outflow")), LEVELS)
+    cfg = blast(boundaries=Boundaries("slip", "outflow", "farfield", "outflow"))
+    fluid = build_background("fv_fluid", cfg, LEVELS)
     system, _ = advance(fluid, 80)
     cols = system.integrals()
     totals = fluid.integrals()
@@ -116,20 +118,20 @@ def test_budget_of_an_open_blast_balances_each_step():
 
 
 def test_restart_is_bit_identical():
-    a = FVFluid(blast(), LEVELS)
+    a = build_background("fv_fluid", blast(), LEVELS)
     advance(a, 10)
     state = {k: np.array(v, copy=True) for k, v in a.state_dict().items()}
-    b = FVFluid(blast(), LEVELS)
+    b = build_background("fv_fluid", blast(), LEVELS)
     b.load_state_dict(state)
     advance(a, 10, dt=3e-7)
     advance(b, 10, dt=3e-7)
     assert np.array_equal(a.block.q[0], b.block.q[0])
     with pytest.raises(SceneError, match="shape"):
-        FVFluid(blast(cells=(8, 6)), LEVELS).load_state_dict(state)
+        build_background("fv_fluid", blast(cells=(8, 6)), LEVELS).load_state_dict(state)
 
 
 def test_fields_and_probes_have_the_iga_names_and_units():
-    fluid = FVFluid(blast(), LEVELS)
+    fluid = build_background("fv_fluid", blast(), LEVELS)
     pts = np.array([[0.03, 0.025], [0.07, 0.05]])
     p, T, rho = (fluid.probe(f, pts) for f in ("p", "T", "rho"))
     np.testing.assert_allclose(rho, p / (AIR_R * T), rtol=1e-14)     # ideal gas, SI units
@@ -148,7 +150,7 @@ def test_fields_and_probes_have_the_iga_names_and_units():
 
 
 def test_interpolation_reproduces_linear_fields_inside():
-    fluid = FVFluid(blast(), LEVELS)
+    fluid = build_background("fv_fluid", blast(), LEVELS)
     c = fluid.control_points
     field = 3.0 + 20.0 * c[:, :1] - 7.0 * c[:, 1:]
     rng = np.random.default_rng(1)
@@ -163,7 +165,7 @@ def test_interpolation_reproduces_linear_fields_inside():
 
 
 def test_check_reports_the_cell_and_the_limit():
-    fluid = FVFluid(blast(), LEVELS)
+    fluid = build_background("fv_fluid", blast(), LEVELS)
     fluid.block.q[0][37, 0] = -5.0
     with pytest.raises(InstabilityError, match="non-positive pressure") as err:
         fluid.check(3, 1e-6, 1e-7)
@@ -197,11 +199,11 @@ def test_bad_config_is_refused():
     with pytest.raises(ValueError, match="inflow"):
         FVFluidConfig(boundaries=Boundaries(left="inflow"))
     with pytest.raises(SceneError, match="FVFluidConfig"):
-        FVFluid({"cells": [4, 4]}, LEVELS)
+        build_background("fv_fluid", {"cells": [4, 4]}, LEVELS)
 
 
 def test_stable_dt_is_the_cfl_estimate():
-    fluid = FVFluid(blast(cfl=0.4), LEVELS)
+    fluid = build_background("fv_fluid", blast(cfl=0.4), LEVELS)
     y = fluid.block.q[0]
     c = np.sqrt(1.4 * AIR_R * y[:, 3])                 # ideal-gas sound speed, at rest
     dx, dy = 0.08 / 16, 0.06 / 12

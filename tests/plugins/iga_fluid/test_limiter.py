@@ -11,6 +11,7 @@ import pytest
 
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.integrator import NonFiniteIncrement
+from blastfsi.core.simulation import build_background
 from blastfsi.plugins.iga_fluid import limiter as L
 from blastfsi.plugins.iga_fluid import reference as R
 from blastfsi.plugins.iga_fluid.config import (
@@ -39,7 +40,7 @@ def _fluid(p=2, n=(4, 3), boundaries=SLIP, limiter=True, **kw):
     cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(0.4, 0.3), elements=n, degree=p, gas=fp.GAS,
                          ambient=GasState(p=1.0, T=1.0), boundaries=boundaries,
                          stabilization=Stabilization(limiter=limiter, **kw))
-    return IGAFluid(cfg, LEVELS)
+    return build_background("iga_fluid", cfg, LEVELS)
 
 
 def _random_states(f, seed=0):

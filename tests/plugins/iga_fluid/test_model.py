@@ -13,6 +13,7 @@ from blastfsi.core.config import from_mapping
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.integrator import GeneralizedAlpha, NonFiniteIncrement
 from blastfsi.core.registry import get_registry
+from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.config import (
     Boundaries,
@@ -67,7 +68,7 @@ def test_free_stream_stays_uniform_for_1000_steps(name, u, bnd, stab, nurbs, tol
     cfg = IGAFluidConfig(upper=(0.6, 0.5), elements=(6, 5), degree=p, weights=w,
                          ambient=GasState(p=1e5, T=300.0, u=u), boundaries=bnd,
                          stabilization=stab)
-    f = IGAFluid(cfg, LEVELS)
+    f = build_background("iga_fluid", cfg, LEVELS)
     y0 = f.block.q[0].copy()
     run(f, 1000)
     c = math.sqrt(1.4 * 287.05 * 300.0)
@@ -84,7 +85,7 @@ def _blast(n=(8, 8), degree=2, bnd=SLIP, **kw):
     cfg = IGAFluidConfig(upper=(0.2, 0.2), elements=n, degree=degree, boundaries=bnd,
                          regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.03, p=1e7,
                                          T=2000.0),), **kw)
-    return IGAFluid(cfg, LEVELS)
+    return build_background("iga_fluid", cfg, LEVELS)
 
 
 def test_centred_blast_in_a_box_is_symmetric():
@@ -108,7 +109,7 @@ def test_centred_blast_in_a_box_is_symmetric():
 
 
 def _mass_drift(cfl=0.5, passes=3, inertia="conservative", t_end=1e-4, pressure=1e7):
-    f = IGAFluid(IGAFluidConfig(
+    f = build_background("iga_fluid", IGAFluidConfig(
         upper=(0.2, 0.2), elements=(8, 8), boundaries=SLIP, cfl=cfl, inertia=inertia,
         regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.03, p=pressure, T=2000.0),)),
         LEVELS)
@@ -172,7 +173,7 @@ def test_point_residual_at_quadrature_points_equals_galerkin_residual():
 
 def test_tangent_is_lumped_mass_of_a0():
     """Σ_A M_A = ∫ A0 dΩ; for a uniform state at rest that is A0 × area."""
-    f = IGAFluid(IGAFluidConfig(upper=(0.3, 0.2), elements=(3, 2)), LEVELS)
+    f = build_background("iga_fluid", IGAFluidConfig(upper=(0.3, 0.2), elements=(3, 2)), LEVELS)
     tan = f.residual_into(0.0, 1e-6)
     assert tan.by_order[0] is None and tan.by_order[1].shape == (f.n_ctrl, 4, 4)
     amb = f.config.ambient
@@ -192,7 +193,7 @@ def test_tangent_is_lumped_mass_of_a0():
 def test_stable_dt_is_cfl_h_over_max_wave_speed():
     cfg = IGAFluidConfig(upper=(0.4, 0.2), elements=(8, 5), cfl=0.4,
                          ambient=GasState(p=2e5, T=400.0, u=(30.0, 40.0)))
-    f = IGAFluid(cfg, LEVELS)
+    f = build_background("iga_fluid", cfg, LEVELS)
     lim = f.stable_dt()
     c = math.sqrt(1.4 * 287.05 * 400.0)
     assert lim.dt == pytest.approx(0.4 * 0.04 / (50.0 + c), rel=1e-13)   # h = min(0.05, 0.04)
@@ -202,7 +203,7 @@ def test_stable_dt_is_cfl_h_over_max_wave_speed():
 def test_integrals_of_a_uniform_state():
     cfg = IGAFluidConfig(upper=(0.4, 0.2), elements=(4, 3),
                          ambient=GasState(p=2e5, T=400.0, u=(30.0, -40.0)))
-    out = IGAFluid(cfg, LEVELS).integrals()
+    out = build_background("iga_fluid", cfg, LEVELS).integrals()
     rho = 2e5 / (287.05 * 400.0)
     area = 0.08
     e = 287.05 / 0.4 * 400.0 + 0.5 * 2500.0
@@ -223,7 +224,7 @@ def test_projection_is_positive_and_conservative(ratio, tratio, r, cx, cy, p, sp
                  u=(speed, -0.5 * speed))
     cfg = IGAFluidConfig(upper=(0.2, 0.2), elements=(7, 6), degree=p, regions=(reg,),
                          ambient=GasState(p=1e5, T=300.0), ic_quadrature=4)
-    f = IGAFluid(cfg, LEVELS)
+    f = build_background("iga_fluid", cfg, LEVELS)
     y = f.block.q[0]
     assert np.all(y[:, 0] > 0) and np.all(y[:, 3] > 0)
     pts = f.space.quadrature_points(4)
@@ -240,9 +241,9 @@ def test_projection_is_positive_and_conservative(ratio, tratio, r, cx, cy, p, sp
 
 def test_region_kinds_paint_the_same_square():
     sq = dict(p=4e5, T=600.0)
-    a = IGAFluid(IGAFluidConfig(upper=(0.2, 0.2), elements=(5, 5), regions=(
+    a = build_background("iga_fluid", IGAFluidConfig(upper=(0.2, 0.2), elements=(5, 5), regions=(
         Region(shape="rectangle", lower=(0.05, 0.05), upper=(0.12, 0.15), **sq),)), LEVELS)
-    b = IGAFluid(IGAFluidConfig(upper=(0.2, 0.2), elements=(5, 5), regions=(
+    b = build_background("iga_fluid", IGAFluidConfig(upper=(0.2, 0.2), elements=(5, 5), regions=(
         Region(shape="polygon", vertices=((0.05, 0.05), (0.12, 0.05), (0.12, 0.15),
                                           (0.05, 0.15)), **sq),)), LEVELS)
 
@@ -250,7 +251,7 @@ def test_region_kinds_paint_the_same_square():
         inside = np.all((x >= [0.05, 0.05]) & (x <= [0.12, 0.15]), axis=1)
         return np.where(inside, 4e5, 101325.0), 0.0, np.where(inside, 600.0, 288.15)
 
-    c = IGAFluid(IGAFluidConfig(upper=(0.2, 0.2), elements=(5, 5),
+    c = build_background("iga_fluid", IGAFluidConfig(upper=(0.2, 0.2), elements=(5, 5),
                                 regions=(Region(shape="function", function=func),)), LEVELS)
     np.testing.assert_array_equal(a.block.q[0], b.block.q[0])
     np.testing.assert_allclose(a.block.q[0], c.block.q[0], rtol=1e-14)
@@ -358,7 +359,7 @@ def test_built_through_the_registry_with_gas_parameters():
     comp = reg.get("background", "iga_fluid")
     cfg = from_mapping(comp.config, {"elements": [3, 3], "gas": {"type": "ideal", "gamma": 1.3,
                                                                  "R": 300.0}}, "background")
-    f = reg.build("background", "iga_fluid", cfg, LEVELS)
+    f = build_background("iga_fluid", cfg, LEVELS, reg)
     assert isinstance(f, IGAFluid) and f.gas.gamma == 1.3
     lo, hi = cfg.bounds()
     np.testing.assert_array_equal(lo, [0, 0]) and np.testing.assert_array_equal(hi, [1, 1])
@@ -369,7 +370,7 @@ def test_a_system_refuses_a_fluid_built_for_other_levels():
     other = GeneralizedAlpha(rho_inf=0.2, passes=3)
     with pytest.raises(SceneError, match="ρ∞ = 0.5.*ρ∞ = 0.2"):
         UncoupledSystem(other.levels, background=f)
-    g = get_registry().build("background", "iga_fluid", f.config, other.levels)
+    g = build_background("iga_fluid", f.config, other.levels)
     assert g.levels == other.levels
     other.step(UncoupledSystem(other.levels, background=g), 0.0, g.stable_dt().dt)
 
@@ -383,7 +384,7 @@ def test_supersonic_inflow_holds_its_state_and_free_stream():
                          boundaries=Boundaries("inflow", "farfield", "farfield", "farfield"),
                          regions=(Region(shape="disc", center=(0.3, 0.15), radius=0.05, p=1.5e5,
                                          T=300.0, u=(2 * c, 0.0)),))
-    f = IGAFluid(cfg, LEVELS)
+    f = build_background("iga_fluid", cfg, LEVELS)
     left = f.space.control_points[:, 0] == 0.0
     assert np.all(f.block.fixed[left]) and not np.any(f.block.fixed[~left])
     y_in = f.block.q[0][left].copy()

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid import reference as R
 from blastfsi.plugins.iga_fluid import tau_kernels as T
@@ -136,12 +137,11 @@ def _residual(f, threads):
 def test_parallel_residual_covers_every_element_once(p, elements):
     """Grid shapes that stripe by columns, by rows, with uneven colours and a single element:
     the kernel's residual equals the numpy twin's, and 1 and 2 threads agree exactly."""
-    from blastfsi.plugins.iga_fluid.model import IGAFluid
 
     cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(0.4, 0.3), elements=elements, degree=p,
                          ambient=GasState(p=1e5, T=300.0, u=(50.0, -20.0)),
                          stabilization=Stabilization(tau="direct", dc="yzb"))
-    f = IGAFluid(cfg, LEVELS)
+    f = build_background("iga_fluid", cfg, LEVELS)
     rng = np.random.default_rng(5)
     f.block.qa[0][:] = f.block.q[0] * rng.uniform(0.7, 1.4, (f.n_ctrl, 4))  # large gradients
     f.block.qa[1][:] = rng.normal(size=(f.n_ctrl, 4)) * [1e7, 1e4, 1e4, 3e4]

@@ -8,11 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid import reference as R
 from blastfsi.plugins.iga_fluid.config import GasState, IGAFluidConfig, Stabilization
 from blastfsi.plugins.iga_fluid.gas import IdealGas
-from blastfsi.plugins.iga_fluid.model import IGAFluid
 
 LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
@@ -72,7 +72,7 @@ def _fluid(tau="direct", dc="yzb", mu=0.0, kappa=0.0, weights=False, seed=0, p=2
                                                      cap=cap or "k_cap",
                                                      cap_factor=1e-4 if cap == "explicit" else 0.3),
                          mu=mu, kappa=kappa)
-    f = IGAFluid(cfg, LEVELS)
+    f = build_background("iga_fluid", cfg, LEVELS)
     rng = np.random.default_rng(seed + 1)
     y = f.block.q[0]
     y[:, 0] *= rng.uniform(0.7, 1.5, len(y))          # ±50 % pressure: large gradients
