@@ -44,7 +44,9 @@ A config class may also offer, for the scene's whole-scene checks before anythin
   shape (overlap checks; without it the bounding box stands for the shape);
 * ``probe_fields``: the field names a background's probes may sample;
 * ``estimate_bytes() -> int``: the memory the built part will hold, from its config alone
-  (a scene over ``limits.memory_fraction`` of the available memory is refused).
+  (a scene over ``limits.memory_fraction`` of the available memory is refused);
+* ``requires_damage``: a coupling's config that weights by damage, so that every body must
+  carry a damage model.
 
 A config that validates itself may raise :class:`~blastfsi.core.errors.SceneError` with a key
 path relative to its own table (``"regions[0]"``); the scene puts it below the table's path.

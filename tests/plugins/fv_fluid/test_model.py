@@ -199,7 +199,7 @@ def test_bad_config_is_refused():
     with pytest.raises(ValueError, match="inflow"):
         FVFluidConfig(boundaries=Boundaries(left="inflow"))
     with pytest.raises(SceneError, match="FVFluidConfig"):
-        build_background("fv_fluid", {"cells": [4, 4]}, LEVELS)
+        FVFluid({"cells": [4, 4]}, LEVELS, None)
 
 
 def test_stable_dt_is_the_cfl_estimate():
