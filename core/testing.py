@@ -244,9 +244,10 @@ class SolidConformance:
 
     def test_second_integrator_agrees_to_second_order(self):
         # The same body under central difference and under generalized-α, both second order:
-        # their difference must fall like Δt² (halving Δt: a quarter). A solid that assumed
-        # generalized-α (its α_f, its weights) would be evaluated at the wrong level under
-        # central difference and agree only to first order (a half).
+        # their difference must fall like Δt² (halving Δt: a quarter). A solid that evaluates
+        # its force at a generalized-α level of its own instead of its levels' lags under
+        # central difference and agrees only to first order (a half; one such solid fails in
+        # tests/core/test_second_integrator.py).
         cd, ga = CentralDifference(), GeneralizedAlpha()
         dt = 0.25 * min(self.make(cd.levels).stable_dt().dt, self.make(ga.levels).stable_dt().dt)
         errors = []

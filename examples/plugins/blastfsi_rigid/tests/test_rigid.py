@@ -102,7 +102,7 @@ class PointLoad(UncoupledSystem):
     added to the residual after the solid's own force, as a coupling adds its drag)."""
 
     def __init__(self, body, point, force):
-        super().__init__(solids=[body])
+        super().__init__(body.levels, solids=[body])
         self.point, self.force = point, np.asarray(force, float)
         # consistent start: a(0) = P(M⁻¹ f), the rigid acceleration the load gives at rest
         f = np.zeros(body.block.shape)
