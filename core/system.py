@@ -13,7 +13,7 @@ from .blocks import DtLimit, Tangent
 from .budget import Budget
 from .damage import normalised_mass_loss
 from .errors import SceneError
-from .interfaces import BackgroundSolver, ForegroundSolid, System, budget_quantities
+from .interfaces import BackgroundSolver, ForegroundSolid, System
 from .levels import StepLevels
 
 
@@ -53,7 +53,7 @@ class ParticipantSystem(System):
         """(mass, momentum (d,), energy) of fluid and bodies together (d + 2,); a body's
         energy is kinetic plus :meth:`~ForegroundSolid.strain_energy`."""
         fluid = self.background.integrals()
-        totals = np.array([fluid[q] for q in budget_quantities(self.dim)], float)
+        totals = np.array([fluid[q] for q in self.budget.quantities], float)
         for solid in self.solids:
             m, v = solid.masses, solid.block.q[1]
             totals[0] += m.sum()
