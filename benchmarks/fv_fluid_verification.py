@@ -22,8 +22,9 @@ import fluid_problems as fp
 import numpy as np
 
 from blastfsi.core.errors import InstabilityError
+from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
 from blastfsi.plugins.fv_fluid.config import Boundaries, FVFluidConfig, GasState
-from blastfsi.plugins.fv_fluid.model import FVFluid
 
 FV_DOC = Path(__file__).resolve().parents[1] / "docs" / "verification" / "fv_fluid.md"
 FV = {"solver": "fv", "passes": 1}
@@ -88,9 +89,10 @@ def free_stream_table(steps):
     for name, bnd, u in cases:
         cfg = FVFluidConfig(lower=(0.0, 0.0), upper=(0.06, 0.05), cells=(12, 10), boundaries=bnd,
                             ambient=GasState(p=101325.0, T=288.15, u=u))
-        fluid = FVFluid(cfg)
+        integ = GeneralizedAlpha(rho_inf=0.5, passes=1)
+        fluid = build_background("fv_fluid", cfg, integ.levels)
         y0 = fluid.block.q[0].copy()
-        fp.advance_steps(fluid, steps, passes=1)   # one pass is exact for the explicit update
+        fp.advance_steps(fluid, integ, steps)   # one pass is exact for the explicit update
         scale = np.array([101325.0, 340.0, 340.0, 288.15])   # p, c, c, T of the stream
         dev = np.abs(fluid.block.q[0] - y0) / scale
         rows.append(f"| {name} | {u} | {steps} | {dev.max():.1e} |")

@@ -22,8 +22,11 @@ import time
 import attrs
 import numpy as np
 
-from blastfsi.core.simulation import Simulation
+from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import Simulation, build_background
 from blastfsi.tools.scenes import blast_plate_scene
+
+LEVELS = GeneralizedAlpha().levels   # the step levels of the scene defaults (ρ∞ = 0.5, 3 passes)
 
 
 def scene(passes: int, dt: float, steps: int, coupling: str | None, quadrature: int | None):
@@ -51,12 +54,11 @@ def run(passes, dt, steps, coupling=None, quadrature=None) -> dict:
 
 def overhead(repeats: int = 20) -> None:
     from blastfsi.plugins.iga_fluid.config import Boundaries, GasState, IGAFluidConfig, Region
-    from blastfsi.plugins.iga_fluid.model import IGAFluid
 
-    fluid = IGAFluid(IGAFluidConfig(
+    fluid = build_background("iga_fluid", IGAFluidConfig(
         lower=(0, 0), upper=(1, 1), elements=(128, 128), ambient=GasState(p=1e5, T=300.0),
         regions=(Region(shape="disc", center=(0.5, 0.5), radius=0.2, p=1e6, T=1000.0),),
-        boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip")))
+        boundaries=Boundaries(left="slip", right="slip", bottom="slip", top="slip")), LEVELS)
     fluid.block.qa[0][...] = fluid.block.q[0]
     fluid.residual_into(0.0, 1e-7)
     start = time.perf_counter()

@@ -18,13 +18,19 @@ scene pays only for what it uses.
 =============  ==========================================================  ==============
 kind           build(...)                                                  returns
 =============  ==========================================================  =====================
-background     ``build(config, time_config)``                              BackgroundSolver
-solid          ``build(config, material, damage, time_config)``            ForegroundSolid
-coupling       ``build(config, time_config)``                              CouplingOperator
+background     ``build(config, levels, parts)``                            BackgroundSolver
+solid          ``build(config, material, damage, levels)``                 ForegroundSolid
+coupling       ``build(config, levels)``                                   CouplingOperator
 material       ``build(config)``                                           Material
 damage         ``build(config)``                                           DamageModel
 gas            ``build(config)``                                           GasModel
 =============  ==========================================================  =====================
+
+``levels`` is the :class:`~blastfsi.core.levels.StepLevels` of the integrator that will advance
+the part (α_m, α_f, γ, β, passes, the order-2 stability limit); the built object keeps it as its
+``levels`` and evaluates at those levels, assuming nothing else about the integrator. ``parts``
+maps each component nested in a background's config (a ``component_field``, such as the IGA
+fluid's ``gas``) to the component the registry built from it.
 
 The factory Protocols below (:data:`FACTORIES`) are that table in code: the registry checks
 every ``build`` against its kind's Protocol when the plugin is loaded, and every config class is
@@ -38,7 +44,9 @@ A config class may also offer, for the scene's whole-scene checks before anythin
   shape (overlap checks; without it the bounding box stands for the shape);
 * ``probe_fields``: the field names a background's probes may sample;
 * ``estimate_bytes() -> int``: the memory the built part will hold, from its config alone
-  (a scene over ``limits.memory_fraction`` of the available memory is refused).
+  (a scene over ``limits.memory_fraction`` of the available memory is refused);
+* ``requires_damage``: a coupling's config that weights by damage, so that every body must
+  carry a damage model.
 
 A config that validates itself may raise :class:`~blastfsi.core.errors.SceneError` with a key
 path relative to its own table (``"regions[0]"``); the scene puts it below the table's path.
@@ -58,7 +66,7 @@ if TYPE_CHECKING:  # the interfaces are for type checkers; importing them here i
         ForegroundSolid,
         Material,
     )
-    from .scene import TimeConfig
+    from .levels import StepLevels
 
 PROJECT = "blastfsi"
 
@@ -119,16 +127,17 @@ def blastfsi_gas_models():
 # -- what ``build`` of each kind is called with --------------------------------------------------
 
 class BackgroundFactory(Protocol):
-    def __call__(self, config: Any, time_config: TimeConfig, /) -> BackgroundSolver: ...
+    def __call__(self, config: Any, levels: StepLevels, parts: dict[str, Any], /
+                 ) -> BackgroundSolver: ...
 
 
 class SolidFactory(Protocol):
     def __call__(self, config: Any, material: Material, damage: DamageModel | None,
-                 time_config: TimeConfig, /) -> ForegroundSolid: ...
+                 levels: StepLevels, /) -> ForegroundSolid: ...
 
 
 class CouplingFactory(Protocol):
-    def __call__(self, config: Any, time_config: TimeConfig, /) -> CouplingOperator: ...
+    def __call__(self, config: Any, levels: StepLevels, /) -> CouplingOperator: ...
 
 
 class MaterialFactory(Protocol):

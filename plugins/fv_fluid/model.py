@@ -29,10 +29,9 @@ import math
 import numpy as np
 
 from blastfsi.core.blocks import Block, DtLimit, Tangent
-from blastfsi.core.config import ComponentSpec
 from blastfsi.core.errors import InstabilityError, SceneError, did_you_mean
-from blastfsi.core.integrator import AlphaParameters
 from blastfsi.core.interfaces import BackgroundSolver, BoundaryRates
+from blastfsi.core.levels import StepLevels
 from blastfsi.core.state import copies, load_state_into
 
 from . import kernels as K
@@ -49,13 +48,6 @@ _LIMITER = {"minmod": K.LIM_MINMOD, "van_leer": K.LIM_VAN_LEER, "mc": K.LIM_MC}
 _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature"}
 #: fallback rounds per stage: each flags the cells that lost positivity and recomputes
 _FALLBACK_ROUNDS = 32
-
-
-def build_gas(gas: ComponentSpec, path: str = "background.gas"):
-    """Build the gas model of the (validated) ``config.gas`` through the registry (kind ``gas``)."""
-    from blastfsi.core.registry import get_registry
-
-    return get_registry().build("gas", gas.type, gas.config, path=path)
 
 
 def ideal_gas_constants(gas, path: str = "background.gas") -> tuple[float, float]:
@@ -80,7 +72,8 @@ def ideal_gas_constants(gas, path: str = "background.gas") -> tuple[float, float
 class FVFluid(BackgroundSolver):
     """Compressible Euler flow in cell averages: MUSCL (primitive, limited) + HLLC + SSP-RK2,
     with a per-cell first-order fallback that keeps ρ and p positive (module docstring for the
-    time loop). ``rho_inf`` must be the integrator's ρ∞ (the registry's build passes it)."""
+    time loop). ``levels`` are the integrator's :class:`~blastfsi.core.levels.StepLevels`, ``gas``
+    the gas model built from ``config.gas`` (the registry's build passes both)."""
 
     dim = 2
     velocity_components = (1, 2)
@@ -88,12 +81,12 @@ class FVFluid(BackgroundSolver):
     energy_row = 3
     pressure_component = 0
 
-    def __init__(self, config: FVFluidConfig, gas=None, rho_inf: float = 0.5):
+    def __init__(self, config: FVFluidConfig, levels: StepLevels, gas):
         if not isinstance(config, FVFluidConfig):
             raise SceneError("background", "expected an FVFluidConfig",
                              value=type(config).__name__)
         self.config = config
-        self.gas = gas if gas is not None else build_gas(config.gas)
+        self.gas = gas
         self.gas_r, self.gamma = ideal_gas_constants(self.gas)
         self.nx, self.ny = config.cells
         self.dx, self.dy = config.spacing
@@ -115,8 +108,8 @@ class FVFluid(BackgroundSolver):
                 rho = state.p / (self.gas_r * state.T)
                 self._ext[k] = [rho, state.u[0], state.u[1], state.p]
         self._limiter = _LIMITER[config.limiter]
-        self.alpha = AlphaParameters.from_rho_inf(rho_inf)
-        a = self.alpha
+        self.levels = levels
+        a = levels
         self._c_source = 1.0 - a.alpha_m - a.alpha_m * (1.0 - a.gamma) / a.gamma
         u0 = initial_cell_averages(config, self.gas_r, self.gamma)
         y0 = np.empty((n, 4))
@@ -185,7 +178,7 @@ class FVFluid(BackgroundSolver):
     def residual_into(self, t: float, dt: float) -> Tangent:
         if self._target_dt != dt:
             self._explicit_target(dt)
-        a = self.alpha
+        a = self.levels
         y = self.block.q[0]
         res = self.block.residual
         K.conservative_from_y_into(y, self.gas_r, self.gamma, self._u_now)
@@ -198,7 +191,7 @@ class FVFluid(BackgroundSolver):
 
     def accept_step(self, t_new: float, dt: float) -> None:
         """Commit the coupling's source rate s_{n+1} and the boundary's α_m-level rates."""
-        a = self.alpha
+        a = self.levels
         K.conservative_from_y_into(self.block.q[0], self.gas_r, self.gamma, self._u_now)
         impulse = self._u_now - self._u_target
         impulse *= self.volume / dt

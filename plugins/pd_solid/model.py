@@ -26,6 +26,7 @@ from blastfsi.core.blocks import Block, DtLimit, check_finite
 from blastfsi.core.damage import normalised_mass_loss
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.levels import StepLevels
 from blastfsi.core.state import copies, load_state_into
 from blastfsi.plugins.geometry.boxes import apply_velocities_into, traction_forces
 from blastfsi.plugins.geometry.cloud import PointCloud
@@ -37,24 +38,20 @@ from .forces import force_model_for
 
 log = logging.getLogger(__name__)
 
-#: ρ∞ assumed when no time configuration is given (the project's default)
-DEFAULT_RHO_INF = 0.5
-
 
 class PDSolid(ForegroundSolid):
     """A 2D peridynamic body (see the module docstring); ``forces`` is its force model."""
 
     dim = 2
 
-    def __init__(self, config, material, damage=None, time_config=None,
+    def __init__(self, config, material, damage, levels: StepLevels,
                  cloud: PointCloud | None = None):
         self.config = config
         self.material = material
         self.damage_model = damage
-        self.time_config = time_config
-        rho_inf = float(getattr(time_config, "rho_inf", DEFAULT_RHO_INF))
-        #: level of the force in the step, t_n + α_f Δt (generalized-α, α_f = 1/(1 + ρ∞))
-        self.alpha_f = 1.0 / (1.0 + rho_inf)
+        self.levels = levels
+        #: level of the force in the step, t_n + α_f Δt (the integrator's α_f)
+        self.alpha_f = levels.alpha_f
         cloud = cloud if cloud is not None else config.geometry.build("geometry")
         if cloud.dim != 2:
             raise SceneError("geometry", "the PD solid is two-dimensional", value=cloud.dim)
