@@ -9,7 +9,14 @@ Data layout (``n`` material points: PD bonds or RKPM nodes):
   column in 2D, so D_33 = 0 and σ_33 is kept.
 * history arrays: ``stress`` (n, 3, 3) unrotated Cauchy stress σ̂ [Pa], ``stretch`` (n, 3, 3) left
   stretch V, ``rotation`` (n, 3, 3) rotation R, ``eqps`` (n,) equivalent plastic strain ε̄p.
-* ``work`` (8, 3, 3) scratch owned by the caller (allocated once, reused every call).
+* ``work`` (c, 8, 3, 3) scratch owned by the caller (allocated once, reused every call; see
+  :func:`new_work`): one (8, 3, 3) slot per chunk of the parallel loop, c ≥ 1.
+
+The stress updates are per point and independent: at ``PARALLEL_MIN`` points or more they run
+as c fixed chunks in a ``prange`` (below it, serially in the caller's thread: a parallel region
+costs ~10 µs on a quiet machine, a scheduler time slice when another process holds a core). The
+arithmetic of a point does not depend on its chunk, so the results are bitwise the same for any
+thread count and any c.
 
 Kinematics (Flanagan–Taylor / Green–Naghdi, formulation-notes §d.1), per point:
 D = sym L, W = skew L, z_i = ε_ikj (D V)_jk, w_i = −½ ε_ijk W_jk, ω = w + (tr V I − V)⁻¹ z,
@@ -22,10 +29,20 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+import numpy as np
+from numba import njit, prange
 
 # slots of the (8, 3, 3) scratch array
 _L, _D, _OM, _Q, _DH, _S, _T1, _T2 = range(8)
+#: chunks of the parallel stress updates (the leading axis of ``work``)
+WORK_CHUNKS = 64
+#: below this many points the stress updates run serially (measured: docs/benchmarks/pd_solid.md)
+PARALLEL_MIN = 2048
+
+
+def new_work(chunks: int = WORK_CHUNKS) -> np.ndarray:
+    """Scratch for the stress updates: (chunks, 8, 3, 3)."""
+    return np.zeros((chunks, 8, 3, 3))
 
 
 @njit(cache=True, nogil=True)
@@ -48,7 +65,7 @@ def _matmul(a, b, out):
             out[i, j] = s
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _rodrigues_factors(nrm, dt):
     """(sin θ/|ω|, (1 − cos θ)/|ω|²) of Q = exp(ΔtΩ) = I + s₁Ω + s₂Ω², θ = Δt|ω|."""
     theta = dt * nrm
@@ -157,36 +174,40 @@ def _elastic_trial(s_old, dh, dt, lam, mu, s_new):
         s_new[i, i] += dt * lam * tr
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _is_plane(m, k):
     """m[k] (3×3) has the plane-strain form: no in-plane/out-of-plane coupling entries."""
     return m[k, 0, 2] == 0.0 and m[k, 1, 2] == 0.0 and m[k, 2, 0] == 0.0 and m[k, 2, 1] == 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
                  stress_new, stretch_new, rotation_new):
     """The steps of ``_rotation_step`` + ``_elastic_trial`` for a plane-strain point.
 
     With L₃ⱼ = Lⱼ₃ = 0 and a planar history (V₃₃ = R₃₃ = 1, no 3-coupling entries) the general
     3×3 algebra only ever adds exact zeros to these products, so this keeps its operation order
-    and gives the same numbers with a quarter of the work; the planar form is preserved.
+    and gives the same numbers with a quarter of the work; the planar form is preserved. Entries
+    are indexed in place, not through per-point views (whose reference counts, shared by all
+    threads, serialise a parallel loop).
     """
     l00 = vel_grad[k, 0, 0]
     l01 = vel_grad[k, 0, 1]
     l10 = vel_grad[k, 1, 0]
     l11 = vel_grad[k, 1, 1]
-    v = stretch_old[k]
-    r = rotation_old[k]
+    v00 = stretch_old[k, 0, 0]
+    v01 = stretch_old[k, 0, 1]
+    v10 = stretch_old[k, 1, 0]
+    v11 = stretch_old[k, 1, 1]
     d01 = 0.5 * (l01 + l10)
     w3 = 0.5 * (l10 - l01)
-    z3 = (d01 * v[0, 0] + l11 * v[1, 0]) - (l00 * v[0, 1] + d01 * v[1, 1])
-    tr = v[0, 0] + v[1, 1] + v[2, 2]
-    m00 = tr - v[0, 0]
-    m01 = -v[0, 1]
-    m10 = -v[1, 0]
-    m11 = tr - v[1, 1]
-    m22 = tr - v[2, 2]
+    z3 = (d01 * v00 + l11 * v10) - (l00 * v01 + d01 * v11)
+    tr = v00 + v11 + stretch_old[k, 2, 2]
+    m00 = tr - v00
+    m01 = -v01
+    m10 = -v10
+    m11 = tr - v11
+    m22 = tr - stretch_old[k, 2, 2]
     det = m00 * (m11 * m22) + m01 * (-(m10 * m22))
     o3 = w3 + (m00 * m11 - m01 * m10) * z3 / det
     s1, s2 = _rodrigues_factors(math.sqrt(o3 * o3), dt)
@@ -194,64 +215,70 @@ def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old
     q01 = s1 * (-o3)
     q10 = s1 * o3
     q11 = s2 * (o3 * (-o3)) + 1.0
-    rn = rotation_new[k]
-    rn[0, 0] = q00 * r[0, 0] + q01 * r[1, 0]
-    rn[0, 1] = q00 * r[0, 1] + q01 * r[1, 1]
-    rn[1, 0] = q10 * r[0, 0] + q11 * r[1, 0]
-    rn[1, 1] = q10 * r[0, 1] + q11 * r[1, 1]
-    vn = stretch_new[k]
-    vn[0, 0] = v[0, 0] + dt * ((l00 * v[0, 0] + l01 * v[1, 0]) - v[0, 1] * o3)
-    vn[0, 1] = v[0, 1] + dt * ((l00 * v[0, 1] + l01 * v[1, 1]) - v[0, 0] * (-o3))
-    vn[1, 0] = v[1, 0] + dt * ((l10 * v[0, 0] + l11 * v[1, 0]) - v[1, 1] * o3)
-    vn[1, 1] = v[1, 1] + dt * ((l10 * v[0, 1] + l11 * v[1, 1]) - v[1, 0] * (-o3))
-    for m in (rn, vn):
-        m[0, 2] = 0.0
-        m[1, 2] = 0.0
-        m[2, 0] = 0.0
-        m[2, 1] = 0.0
-        m[2, 2] = 1.0
+    r00 = rotation_old[k, 0, 0]
+    r01 = rotation_old[k, 0, 1]
+    r10 = rotation_old[k, 1, 0]
+    r11 = rotation_old[k, 1, 1]
+    n00 = q00 * r00 + q01 * r10
+    n01 = q00 * r01 + q01 * r11
+    n10 = q10 * r00 + q11 * r10
+    n11 = q10 * r01 + q11 * r11
+    rotation_new[k, 0, 0] = n00
+    rotation_new[k, 0, 1] = n01
+    rotation_new[k, 1, 0] = n10
+    rotation_new[k, 1, 1] = n11
+    stretch_new[k, 0, 0] = v00 + dt * ((l00 * v00 + l01 * v10) - v01 * o3)
+    stretch_new[k, 0, 1] = v01 + dt * ((l00 * v01 + l01 * v11) - v00 * (-o3))
+    stretch_new[k, 1, 0] = v10 + dt * ((l10 * v00 + l11 * v10) - v11 * o3)
+    stretch_new[k, 1, 1] = v11 + dt * ((l10 * v01 + l11 * v11) - v10 * (-o3))
+    _set_plane_rest(rotation_new, k, 1.0)
+    _set_plane_rest(stretch_new, k, 1.0)
     # d = R⁺ᵀ D R⁺ (in plane; d₃₃ = 0)
-    t00 = l00 * rn[0, 0] + d01 * rn[1, 0]
-    t01 = l00 * rn[0, 1] + d01 * rn[1, 1]
-    t10 = d01 * rn[0, 0] + l11 * rn[1, 0]
-    t11 = d01 * rn[0, 1] + l11 * rn[1, 1]
-    h00 = rn[0, 0] * t00 + rn[1, 0] * t10
-    h01 = rn[0, 0] * t01 + rn[1, 0] * t11
-    h10 = rn[0, 1] * t00 + rn[1, 1] * t10
-    h11 = rn[0, 1] * t01 + rn[1, 1] * t11
+    t00 = l00 * n00 + d01 * n10
+    t01 = l00 * n01 + d01 * n11
+    t10 = d01 * n00 + l11 * n10
+    t11 = d01 * n01 + l11 * n11
+    h00 = n00 * t00 + n10 * t10
+    h01 = n00 * t01 + n10 * t11
+    h10 = n01 * t00 + n11 * t10
+    h11 = n01 * t01 + n11 * t11
     trd = h00 + h11
-    so = stress_old[k]
-    sn = stress_new[k]
-    sn[0, 0] = so[0, 0] + dt * 2.0 * mu * h00 + dt * lam * trd
-    sn[0, 1] = so[0, 1] + dt * 2.0 * mu * h01
-    sn[1, 0] = so[1, 0] + dt * 2.0 * mu * h10
-    sn[1, 1] = so[1, 1] + dt * 2.0 * mu * h11 + dt * lam * trd
-    sn[2, 2] = so[2, 2] + dt * lam * trd
-    sn[0, 2] = 0.0
-    sn[1, 2] = 0.0
-    sn[2, 0] = 0.0
-    sn[2, 1] = 0.0
+    stress_new[k, 0, 0] = stress_old[k, 0, 0] + dt * 2.0 * mu * h00 + dt * lam * trd
+    stress_new[k, 0, 1] = stress_old[k, 0, 1] + dt * 2.0 * mu * h01
+    stress_new[k, 1, 0] = stress_old[k, 1, 0] + dt * 2.0 * mu * h10
+    stress_new[k, 1, 1] = stress_old[k, 1, 1] + dt * 2.0 * mu * h11 + dt * lam * trd
+    _set_plane_rest(stress_new, k, stress_old[k, 2, 2] + dt * lam * trd)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _set_plane_rest(m, k, m22):
+    """Zero the out-of-plane coupling entries of m[k] and set m[k, 2, 2]."""
+    m[k, 0, 2] = 0.0
+    m[k, 1, 2] = 0.0
+    m[k, 2, 0] = 0.0
+    m[k, 2, 1] = 0.0
+    m[k, 2, 2] = m22
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _plane_rotate_out(r, s_hat, out, k):
-    """out[k] = R σ̂ Rᵀ for a planar R and σ̂ (same operation order as ``_rotate_out``)."""
-    t00 = r[0, 0] * s_hat[0, 0] + r[0, 1] * s_hat[1, 0]
-    t01 = r[0, 0] * s_hat[0, 1] + r[0, 1] * s_hat[1, 1]
-    t10 = r[1, 0] * s_hat[0, 0] + r[1, 1] * s_hat[1, 0]
-    t11 = r[1, 0] * s_hat[0, 1] + r[1, 1] * s_hat[1, 1]
-    out[k, 0, 0] = t00 * r[0, 0] + t01 * r[0, 1]
-    out[k, 0, 1] = t00 * r[1, 0] + t01 * r[1, 1]
-    out[k, 1, 0] = t10 * r[0, 0] + t11 * r[0, 1]
-    out[k, 1, 1] = t10 * r[1, 0] + t11 * r[1, 1]
-    out[k, 2, 2] = s_hat[2, 2]
-    out[k, 0, 2] = 0.0
-    out[k, 1, 2] = 0.0
-    out[k, 2, 0] = 0.0
-    out[k, 2, 1] = 0.0
+    """out[k] = R σ̂ Rᵀ for planar R[k] and σ̂[k] (same operation order as ``_rotate_out``)."""
+    r00 = r[k, 0, 0]
+    r01 = r[k, 0, 1]
+    r10 = r[k, 1, 0]
+    r11 = r[k, 1, 1]
+    t00 = r00 * s_hat[k, 0, 0] + r01 * s_hat[k, 1, 0]
+    t01 = r00 * s_hat[k, 0, 1] + r01 * s_hat[k, 1, 1]
+    t10 = r10 * s_hat[k, 0, 0] + r11 * s_hat[k, 1, 0]
+    t11 = r10 * s_hat[k, 0, 1] + r11 * s_hat[k, 1, 1]
+    out[k, 0, 0] = t00 * r00 + t01 * r01
+    out[k, 0, 1] = t00 * r10 + t01 * r11
+    out[k, 1, 0] = t10 * r00 + t11 * r01
+    out[k, 1, 1] = t10 * r10 + t11 * r11
+    _set_plane_rest(out, k, s_hat[k, 2, 2])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _plane_history(k, stress_old, stretch_old, rotation_old):
     return (_is_plane(stress_old, k) and _is_plane(stretch_old, k)
             and _is_plane(rotation_old, k) and stretch_old[k, 2, 2] == 1.0
@@ -259,18 +286,17 @@ def _plane_history(k, stress_old, stretch_old, rotation_old):
 
 
 @njit(cache=True, nogil=True)
-def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
-                            stress_new, stretch_new, rotation_new, cauchy_out, work):
-    """Hypoelastic linear elasticity (Lamé λ, μ [Pa]) in the unrotated frame, n points."""
-    n = vel_grad.shape[0]
+def _hypoelastic_rows(lo, hi, vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                      stress_new, stretch_new, rotation_new, cauchy_out, work):
+    """Points lo..hi−1 of ``hypoelastic_update_into``; ``work`` (8, 3, 3)."""
     d = vel_grad.shape[1]
-    L = work[_L]
-    for k in range(n):
+    for k in range(lo, hi):
         if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
             _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
                          stress_new, stretch_new, rotation_new)
-            _plane_rotate_out(rotation_new[k], stress_new[k], cauchy_out, k)
+            _plane_rotate_out(rotation_new, stress_new, cauchy_out, k)
             continue
+        L = work[_L]
         _embed(vel_grad, k, d, L)
         _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k], rotation_new[k],
                        work)
@@ -278,25 +304,45 @@ def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rota
         _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, parallel=True)
+def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                            stress_new, stretch_new, rotation_new, cauchy_out, work):
+    """Hypoelastic linear elasticity (Lamé λ, μ [Pa]) in the unrotated frame, n points."""
+    n = vel_grad.shape[0]
+    nchunk = work.shape[0]
+    if n < PARALLEL_MIN or nchunk == 1:
+        _hypoelastic_rows(0, n, vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                          stress_new, stretch_new, rotation_new, cauchy_out, work[0])
+        return
+    for c in prange(nchunk):
+        _hypoelastic_rows(c * n // nchunk, (c + 1) * n // nchunk, vel_grad, dt, lam, mu,
+                          stress_old, stretch_old, rotation_old, stress_new, stretch_new,
+                          rotation_new, cauchy_out, work[c])
+
+
+@njit(cache=True, nogil=True, inline="always")
 def yield_stress(eqps, sy0, hard, ssat, rate):
     """σ_y(ε̄p) = σ_y0 + (σ_sat − σ_y0)(1 − e^{−δ ε̄p}) + H ε̄p (linear: σ_sat = σ_y0)."""
+    if ssat == sy0 or rate == 0.0:  # linear: the saturation term is an exact zero, skip exp
+        return sy0 + hard * eqps
     return sy0 + (ssat - sy0) * (1.0 - math.exp(-rate * eqps)) + hard * eqps
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _yield_slope(eqps, sy0, hard, ssat, rate):
+    if ssat == sy0 or rate == 0.0:
+        return hard
     return (ssat - sy0) * rate * math.exp(-rate * eqps) + hard
 
 
-@njit(cache=True, nogil=True)
-def radial_return(s, eqps_old, lam, mu, sy0, hard, ssat, rate, tol, max_iter):
-    """Return-map the trial unrotated stress ``s`` (3×3, in place); the new ε̄p."""
-    p = (s[0, 0] + s[1, 1] + s[2, 2]) / 3.0
+@njit(cache=True, nogil=True, inline="always")
+def radial_return(s, k, eqps_old, mu, sy0, hard, ssat, rate, tol, max_iter):
+    """Return-map the trial unrotated stress s[k] (3×3, in place); the new ε̄p."""
+    p = (s[k, 0, 0] + s[k, 1, 1] + s[k, 2, 2]) / 3.0
     j2 = 0.0
     for i in range(3):
         for j in range(3):
-            dev = s[i, j] - (p if i == j else 0.0)
+            dev = s[k, i, j] - (p if i == j else 0.0)
             j2 += dev * dev
     q = math.sqrt(1.5 * j2)
     f = q - yield_stress(eqps_old, sy0, hard, ssat, rate)
@@ -313,35 +359,53 @@ def radial_return(s, eqps_old, lam, mu, sy0, hard, ssat, rate, tol, max_iter):
     for i in range(3):
         for j in range(3):
             if i == j:
-                s[i, j] = p + scale * (s[i, j] - p)
+                s[k, i, j] = p + scale * (s[k, i, j] - p)
             else:
-                s[i, j] = scale * s[i, j]
+                s[k, i, j] = scale * s[k, i, j]
     return eqps_old + dgam
 
 
 @njit(cache=True, nogil=True)
+def _j2_rows(lo, hi, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
+             stress_old, stretch_old, rotation_old, eqps_old,
+             stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work):
+    """Points lo..hi−1 of ``j2_update_into``; ``work`` (8, 3, 3)."""
+    d = vel_grad.shape[1]
+    for k in range(lo, hi):
+        plane = d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old)
+        if plane:
+            _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                         stress_new, stretch_new, rotation_new)
+        else:
+            L = work[_L]
+            _embed(vel_grad, k, d, L)
+            _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k],
+                           rotation_new[k], work)
+            _elastic_trial(stress_old[k], work[_DH], dt, lam, mu, stress_new[k])
+        eqps_new[k] = radial_return(stress_new, k, eqps_old[k], mu, sy0, hard, ssat, rate, tol,
+                                    max_iter)
+        if plane:
+            _plane_rotate_out(rotation_new, stress_new, cauchy_out, k)
+        else:
+            _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
+
+
+@njit(cache=True, nogil=True, parallel=True)
 def j2_update_into(vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
                    stress_old, stretch_old, rotation_old, eqps_old,
                    stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work):
     """Hypoelastic J2 plasticity with radial return (formulation-notes §d.2), n points."""
     n = vel_grad.shape[0]
-    d = vel_grad.shape[1]
-    L = work[_L]
-    for k in range(n):
-        if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
-            _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
-                         stress_new, stretch_new, rotation_new)
-            eqps_new[k] = radial_return(stress_new[k], eqps_old[k], lam, mu, sy0, hard, ssat,
-                                        rate, tol, max_iter)
-            _plane_rotate_out(rotation_new[k], stress_new[k], cauchy_out, k)
-            continue
-        _embed(vel_grad, k, d, L)
-        _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k], rotation_new[k],
-                       work)
-        _elastic_trial(stress_old[k], work[_DH], dt, lam, mu, stress_new[k])
-        eqps_new[k] = radial_return(stress_new[k], eqps_old[k], lam, mu, sy0, hard, ssat, rate,
-                                    tol, max_iter)
-        _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
+    nchunk = work.shape[0]
+    if n < PARALLEL_MIN or nchunk == 1:
+        _j2_rows(0, n, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
+                 stress_old, stretch_old, rotation_old, eqps_old, stress_new, stretch_new,
+                 rotation_new, eqps_new, cauchy_out, work[0])
+        return
+    for c in prange(nchunk):
+        _j2_rows(c * n // nchunk, (c + 1) * n // nchunk, vel_grad, dt, lam, mu, sy0, hard,
+                 ssat, rate, tol, max_iter, stress_old, stretch_old, rotation_old, eqps_old,
+                 stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work[c])
 
 
 @njit(cache=True, nogil=True)

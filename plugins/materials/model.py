@@ -75,7 +75,7 @@ class HypoelasticMaterial(Material):
         self.lam, self.mu = lame(self.youngs_modulus, self.poisson_ratio)
         #: 3D bulk modulus K = λ + 2μ/3 [Pa]
         self.bulk_modulus = self.lam + 2.0 * self.mu / 3.0
-        self._work = np.zeros((8, 3, 3))
+        self._work = kernels.new_work()
 
     @property
     def shear_modulus(self) -> float:

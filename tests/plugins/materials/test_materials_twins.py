@@ -28,7 +28,7 @@ def test_hypoelastic_kernel_matches_numpy(elastic, d, mhelp):
     dt = 1e-6
     out = [np.empty((n, 3, 3)) for _ in range(4)]
     kernels.hypoelastic_update_into(L, dt, elastic.lam, elastic.mu, s, v, r,
-                                    out[0], out[1], out[2], out[3], np.zeros((8, 3, 3)))
+                                    out[0], out[1], out[2], out[3], kernels.new_work(1))
     ref = reference.hypoelastic_update_np(L, dt, elastic.lam, elastic.mu, s, v, r)
     for got, want in zip(out, ref):
         assert _rel(got, want) < RTOL
@@ -48,7 +48,7 @@ def test_j2_kernel_matches_numpy(which, d, request, mhelp):
     out = [np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty(n),
            np.empty((n, 3, 3))]
     kernels.j2_update_into(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate, 1e-13, 50,
-                           s, v, r, e, *out, np.zeros((8, 3, 3)))
+                           s, v, r, e, *out, kernels.new_work(1))
     ref = reference.j2_update_np(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
                                  s, v, r, e)
     eqps_new = out[3]
@@ -120,11 +120,11 @@ def test_plane_strain_fast_path_equals_the_general_3x3_path(which, request, mhel
             out = [np.empty((n, 3, 3)) for _ in range(3)] + [np.empty(n), np.empty((n, 3, 3))]
             if which == "elastic":
                 kernels.hypoelastic_update_into(L, 1e-6, m.lam, m.mu, s0, v0, r0, out[0],
-                                                out[1], out[2], out[4], np.zeros((8, 3, 3)))
+                                                out[1], out[2], out[4], kernels.new_work(1))
                 out[3] = e0
             else:
                 kernels.j2_update_into(L, 1e-6, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
-                                       1e-13, 50, s0, v0, r0, e0, *out, np.zeros((8, 3, 3)))
+                                       1e-13, 50, s0, v0, r0, e0, *out, kernels.new_work(1))
             outs[d] = out
             states[d] = tuple(out[:4])
         for got, want in zip(outs[2], outs[3]):
