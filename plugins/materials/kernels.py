@@ -177,7 +177,8 @@ def _elastic_trial(s_old, dh, dt, lam, mu, s_new):
 @njit(cache=True, nogil=True, inline="always")
 def _is_plane(m, k):
     """m[k] (3×3) has the plane-strain form: no in-plane/out-of-plane coupling entries."""
-    return m[k, 0, 2] == 0.0 and m[k, 1, 2] == 0.0 and m[k, 2, 0] == 0.0 and m[k, 2, 1] == 0.0
+    # non-short-circuit &: one branch for the whole test, not one per entry
+    return (m[k, 0, 2] == 0.0) & (m[k, 1, 2] == 0.0) & (m[k, 2, 0] == 0.0) & (m[k, 2, 1] == 0.0)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -210,7 +211,9 @@ def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old
     m22 = tr - stretch_old[k, 2, 2]
     det = m00 * (m11 * m22) + m01 * (-(m10 * m22))
     o3 = w3 + (m00 * m11 - m01 * m10) * z3 / det
-    s1, s2 = _rodrigues_factors(math.sqrt(o3 * o3), dt)
+    # |ω| = √(o3²) = |o3| exactly (IEEE: no overflow here, and an underflowing o3² only
+    # reaches the θ < 1e-8 series, which does not use |ω|)
+    s1, s2 = _rodrigues_factors(abs(o3), dt)
     q00 = s2 * (-o3 * o3) + 1.0
     q01 = s1 * (-o3)
     q10 = s1 * o3
@@ -280,9 +283,8 @@ def _plane_rotate_out(r, s_hat, out, k):
 
 @njit(cache=True, nogil=True, inline="always")
 def _plane_history(k, stress_old, stretch_old, rotation_old):
-    return (_is_plane(stress_old, k) and _is_plane(stretch_old, k)
-            and _is_plane(rotation_old, k) and stretch_old[k, 2, 2] == 1.0
-            and rotation_old[k, 2, 2] == 1.0)
+    return (_is_plane(stress_old, k) & _is_plane(stretch_old, k) & _is_plane(rotation_old, k)
+            & (stretch_old[k, 2, 2] == 1.0) & (rotation_old[k, 2, 2] == 1.0))
 
 
 @njit(cache=True, nogil=True)
