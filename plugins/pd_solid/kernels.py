@@ -9,6 +9,11 @@ Every kernel has a plain-numpy twin of the same name in :mod:`.reference`; the t
 they agree. Functions whose names end in ``_into`` write their last argument(s) and allocate
 nothing proportional to the problem size.
 
+Parallel loops: each kernel loops over points (gathering its own bonds, so no two iterations
+write one place) or over pairs, with ``prange`` from ``PARALLEL_MIN`` items on and a plain loop
+below; an item's arithmetic does not depend on which thread runs it, so the results are bitwise
+the same for any thread count. (``stress_power``'s sum is the exception: see there.)
+
 Equations: formulation-notes §c.1 (kernel), §c.2 (moment matrix, gradient weights), §c.3
 (bond-associative kinematics), §c.4 (force state); the bond-based PMB force is Silling's
 prototype microelastic brittle model with micromodulus c.
@@ -23,6 +28,10 @@ from numba import njit, prange
 
 #: number of work chunks in kernels that need per-thread scratch (allocated once per chunk)
 _CHUNKS = 64
+#: loops shorter than this (points, pairs or directed bonds, as each kernel says) run serially in
+#: the caller's thread: a parallel region costs ~5–10 µs on a quiet machine and up to a
+#: scheduler time slice (ms) when another process holds a core (docs/benchmarks/pd_solid.md)
+PARALLEL_MIN = 4096
 #: Jacobi sweeps for the symmetric eigenproblem of the moment matrix
 _JACOBI_SWEEPS = 40
 
@@ -53,26 +62,46 @@ def kernel_weights_into(x, offsets, nbr, pair_of, damage, delta, rect, omega0_ou
     ``rect`` True: φ(|y₁|/δ)φ(|y₂|/δ) (rectangular support); False: φ(|y|/δ).
     """
     n = x.shape[0]
-    for i in prange(n):
-        for b in range(offsets[i], offsets[i + 1]):
-            j = nbr[b]
-            w = _kernel(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, rect)
-            omega0_out[b] = w
-            omega_out[b] = (1.0 - damage[pair_of[b]]) * w
+    if offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            _kernel_weights_at(i, x, offsets, nbr, pair_of, damage, delta, rect, omega0_out,
+                               omega_out)
+    else:
+        for i in prange(n):
+            _kernel_weights_at(i, x, offsets, nbr, pair_of, damage, delta, rect, omega0_out,
+                               omega_out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _kernel_weights_at(i, x, offsets, nbr, pair_of, damage, delta, rect, omega0_out, omega_out):
+    for b in range(offsets[i], offsets[i + 1]):
+        j = nbr[b]
+        w = _kernel(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, rect)
+        omega0_out[b] = w
+        omega_out[b] = (1.0 - damage[pair_of[b]]) * w
 
 
 @njit(cache=True, nogil=True, parallel=True)
 def shape_mass_into(omega, vol, offsets, nbr, out):
     """m_i = Σ_j ω_ij V_j (notes §c.4)."""
     n = offsets.shape[0] - 1
-    for i in prange(n):
-        s = 0.0
-        for b in range(offsets[i], offsets[i + 1]):
-            s += omega[b] * vol[nbr[b]]
-        out[i] = s
+    if offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            out[i] = _shape_mass_at(i, omega, vol, offsets, nbr)
+    else:
+        for i in prange(n):
+            out[i] = _shape_mass_at(i, omega, vol, offsets, nbr)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _shape_mass_at(i, omega, vol, offsets, nbr):
+    s = 0.0
+    for b in range(offsets[i], offsets[i + 1]):
+        s += omega[b] * vol[nbr[b]]
+    return s
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _basis(y0, y1, delta, k, q):
     """Scaled monomials Q(ξ) without a constant: [ξ1, ξ2, ξ1², ξ1ξ2, ξ2²]/δ^deg (k = 2 or 5)."""
     a = y0 / delta
@@ -136,7 +165,7 @@ def sym_eig_into(a, v, k):
                     v[r, q] = s * vrp + c * vrq
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _spd_inverse_rows(m, k, lower, minv):
     """Rows 0–1 of M⁻¹ into ``minv`` (2, k) by Cholesky; returns (ok, λ_low).
 
@@ -221,6 +250,120 @@ def _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv):
     return rank
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _moment5_into(i, x, vol, offsets, nbr, omega, delta, m):
+    """M_i for the quadratic basis (k = 5) in scalars: the generic loop's sums, term for term in
+    the same order (so the same bits), without a load and a store of M per term."""
+    m00 = 0.0
+    m01 = 0.0
+    m02 = 0.0
+    m03 = 0.0
+    m04 = 0.0
+    m10 = 0.0
+    m11 = 0.0
+    m12 = 0.0
+    m13 = 0.0
+    m14 = 0.0
+    m20 = 0.0
+    m21 = 0.0
+    m22 = 0.0
+    m23 = 0.0
+    m24 = 0.0
+    m30 = 0.0
+    m31 = 0.0
+    m32 = 0.0
+    m33 = 0.0
+    m34 = 0.0
+    m40 = 0.0
+    m41 = 0.0
+    m42 = 0.0
+    m43 = 0.0
+    m44 = 0.0
+    for b in range(offsets[i], offsets[i + 1]):
+        j = nbr[b]
+        q0 = (x[j, 0] - x[i, 0]) / delta
+        q1 = (x[j, 1] - x[i, 1]) / delta
+        q2 = q0 * q0
+        q3 = q0 * q1
+        q4 = q1 * q1
+        w = omega[b] * vol[j]
+        m00 += w * q0 * q0
+        m01 += w * q0 * q1
+        m02 += w * q0 * q2
+        m03 += w * q0 * q3
+        m04 += w * q0 * q4
+        m10 += w * q1 * q0
+        m11 += w * q1 * q1
+        m12 += w * q1 * q2
+        m13 += w * q1 * q3
+        m14 += w * q1 * q4
+        m20 += w * q2 * q0
+        m21 += w * q2 * q1
+        m22 += w * q2 * q2
+        m23 += w * q2 * q3
+        m24 += w * q2 * q4
+        m30 += w * q3 * q0
+        m31 += w * q3 * q1
+        m32 += w * q3 * q2
+        m33 += w * q3 * q3
+        m34 += w * q3 * q4
+        m40 += w * q4 * q0
+        m41 += w * q4 * q1
+        m42 += w * q4 * q2
+        m43 += w * q4 * q3
+        m44 += w * q4 * q4
+    m[0, 0] = m00
+    m[0, 1] = m01
+    m[0, 2] = m02
+    m[0, 3] = m03
+    m[0, 4] = m04
+    m[1, 0] = m10
+    m[1, 1] = m11
+    m[1, 2] = m12
+    m[1, 3] = m13
+    m[1, 4] = m14
+    m[2, 0] = m20
+    m[2, 1] = m21
+    m[2, 2] = m22
+    m[2, 3] = m23
+    m[2, 4] = m24
+    m[3, 0] = m30
+    m[3, 1] = m31
+    m[3, 2] = m32
+    m[3, 3] = m33
+    m[3, 4] = m34
+    m[4, 0] = m40
+    m[4, 1] = m41
+    m[4, 2] = m42
+    m[4, 3] = m43
+    m[4, 4] = m44
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _phi5_into(i, x, offsets, nbr, omega, delta, pinv, phi_out):
+    """φ_b = (ω_b/δ) [M⁺ Q(ξ_b)]_{1:2} for k = 5, M⁺'s two rows held in scalars."""
+    p00 = pinv[0, 0]
+    p01 = pinv[0, 1]
+    p02 = pinv[0, 2]
+    p03 = pinv[0, 3]
+    p04 = pinv[0, 4]
+    p10 = pinv[1, 0]
+    p11 = pinv[1, 1]
+    p12 = pinv[1, 2]
+    p13 = pinv[1, 3]
+    p14 = pinv[1, 4]
+    for b in range(offsets[i], offsets[i + 1]):
+        j = nbr[b]
+        q0 = (x[j, 0] - x[i, 0]) / delta
+        q1 = (x[j, 1] - x[i, 1]) / delta
+        q2 = q0 * q0
+        q3 = q0 * q1
+        q4 = q1 * q1
+        w = omega[b] / delta
+        phi_out[b, 0] = w * (0.0 + p00 * q0 + p01 * q1 + p02 * q2 + p03 * q3 + p04 * q4)
+        phi_out[b, 1] = w * (0.0 + p10 * q0 + p11 * q1 + p12 * q2 + p13 * q3 + p14 * q4)
+
+
 @njit(cache=True, nogil=True, parallel=True)
 def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi_out, rank_out):
     """RK gradient weights φ_b (n_dir, 2) with linear (order 1) or quadratic (order 2) consistency.
@@ -235,18 +378,31 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
     lose linear consistency (and with it the balance of moments).
     """
     n = x.shape[0]
-    k = 2 if order == 1 else 5
+    if offsets[n] < PARALLEL_MIN:
+        _rk_gradient_rows(0, n, x, vol, offsets, nbr, omega, delta, order, tol, phi_out,
+                          rank_out)
+        return
     nchunk = min(n, _CHUNKS)
     for ch in prange(nchunk):
-        m = np.empty((k, k))
-        v = np.empty((k, k))
-        pinv = np.empty((2, k))
-        q = np.empty(k)
-        m2 = np.empty((2, 2))
-        v2 = np.empty((2, 2))
-        lo = ch * n // nchunk
-        hi = (ch + 1) * n // nchunk
-        for i in range(lo, hi):
+        _rk_gradient_rows(ch * n // nchunk, (ch + 1) * n // nchunk, x, vol, offsets, nbr, omega,
+                          delta, order, tol, phi_out, rank_out)
+
+
+@njit(cache=True, nogil=True)
+def _rk_gradient_rows(lo, hi, x, vol, offsets, nbr, omega, delta, order, tol, phi_out,
+                      rank_out):
+    """Points lo..hi−1 of ``rk_gradient_weights_into``, with this chunk's scratch."""
+    k = 2 if order == 1 else 5
+    m = np.empty((k, k))
+    v = np.empty((k, k))
+    pinv = np.empty((2, k))
+    q = np.empty(k)
+    m2 = np.empty((2, 2))
+    v2 = np.empty((2, 2))
+    for i in range(lo, hi):
+        if k == 5:
+            _moment5_into(i, x, vol, offsets, nbr, omega, delta, m)
+        else:
             for r in range(k):
                 for s in range(k):
                     m[r, s] = 0.0
@@ -257,26 +413,29 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
                 for r in range(k):
                     for s in range(k):
                         m[r, s] += w * q[r] * q[s]
-            l00 = m[0, 0]
-            l01 = m[0, 1]
-            l11 = m[1, 1]
-            # a sound family (nearly all of them): the inverse by Cholesky, about 5× cheaper
-            # than the eigen-decomposition, whose truncation would keep every eigenvalue
-            sound, lam_bound = _spd_inverse_rows(m, k, v, pinv)
-            if sound and lam_bound > tol:
-                rank = k
-            else:
-                rank = _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv)
-            rank_out[i] = rank
-            for b in range(offsets[i], offsets[i + 1]):
-                j = nbr[b]
-                _basis(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, k, q)
-                w = omega[b] / delta
-                for r in range(2):
-                    acc = 0.0
-                    for s in range(k):
-                        acc += pinv[r, s] * q[s]
-                    phi_out[b, r] = w * acc
+        l00 = m[0, 0]
+        l01 = m[0, 1]
+        l11 = m[1, 1]
+        # a sound family (nearly all of them): the inverse by Cholesky, about 5× cheaper
+        # than the eigen-decomposition, whose truncation would keep every eigenvalue
+        sound, lam_bound = _spd_inverse_rows(m, k, v, pinv)
+        if sound and lam_bound > tol:
+            rank = k
+        else:
+            rank = _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv)
+        rank_out[i] = rank
+        if k == 5:
+            _phi5_into(i, x, offsets, nbr, omega, delta, pinv, phi_out)
+            continue
+        for b in range(offsets[i], offsets[i + 1]):
+            j = nbr[b]
+            _basis(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, k, q)
+            w = omega[b] / delta
+            for r in range(2):
+                acc = 0.0
+                for s in range(k):
+                    acc += pinv[r, s] * q[s]
+                phi_out[b, r] = w * acc
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -284,27 +443,36 @@ def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
     """G_i = Σ_j (u_j − u_i) ⊗ φ_ij V_j (n, 2, 2): F_i from positions, Ḟ_i or L_i from
     velocities."""
     n = offsets.shape[0] - 1
-    for i in prange(n):
-        g00 = 0.0
-        g01 = 0.0
-        g10 = 0.0
-        g11 = 0.0
-        for b in range(offsets[i], offsets[i + 1]):
-            j = nbr[b]
-            w = vol[j]
-            d0 = (values[j, 0] - values[i, 0]) * w
-            d1 = (values[j, 1] - values[i, 1]) * w
-            g00 += d0 * phi[b, 0]
-            g01 += d0 * phi[b, 1]
-            g10 += d1 * phi[b, 0]
-            g11 += d1 * phi[b, 1]
-        out[i, 0, 0] = g00
-        out[i, 0, 1] = g01
-        out[i, 1, 0] = g10
-        out[i, 1, 1] = g11
+    if offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            _nodal_gradient_at(i, values, vol, offsets, nbr, phi, out)
+    else:
+        for i in prange(n):
+            _nodal_gradient_at(i, values, vol, offsets, nbr, phi, out)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _nodal_gradient_at(i, values, vol, offsets, nbr, phi, out):
+    g00 = 0.0
+    g01 = 0.0
+    g10 = 0.0
+    g11 = 0.0
+    for b in range(offsets[i], offsets[i + 1]):
+        j = nbr[b]
+        w = vol[j]
+        d0 = (values[j, 0] - values[i, 0]) * w
+        d1 = (values[j, 1] - values[i, 1]) * w
+        g00 += d0 * phi[b, 0]
+        g01 += d0 * phi[b, 1]
+        g10 += d1 * phi[b, 0]
+        g11 += d1 * phi[b, 1]
+    out[i, 0, 0] = g00
+    out[i, 0, 1] = g01
+    out[i, 1, 0] = g10
+    out[i, 1, 1] = g11
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _inverse_square(y0, y1):
     """1/|ξ|², and 0 for a zero-length ξ (two points at one place)."""
     length2 = y0 * y0 + y1 * y1
@@ -321,39 +489,57 @@ def bond_gradient_into(values, x, pairs, g_node, out):
     bond's zero weight.
     """
     npair = pairs.shape[0]
-    for p in prange(npair):
-        i = pairs[p, 0]
-        j = pairs[p, 1]
-        y0 = x[j, 0] - x[i, 0]
-        y1 = x[j, 1] - x[i, 1]
-        inv = _inverse_square(y0, y1)
-        a00 = 0.5 * (g_node[i, 0, 0] + g_node[j, 0, 0])
-        a01 = 0.5 * (g_node[i, 0, 1] + g_node[j, 0, 1])
-        a10 = 0.5 * (g_node[i, 1, 0] + g_node[j, 1, 0])
-        a11 = 0.5 * (g_node[i, 1, 1] + g_node[j, 1, 1])
-        r0 = values[j, 0] - values[i, 0] - (a00 * y0 + a01 * y1)
-        r1 = values[j, 1] - values[i, 1] - (a10 * y0 + a11 * y1)
-        out[p, 0, 0] = a00 + r0 * y0 * inv
-        out[p, 0, 1] = a01 + r0 * y1 * inv
-        out[p, 1, 0] = a10 + r1 * y0 * inv
-        out[p, 1, 1] = a11 + r1 * y1 * inv
+    if npair < PARALLEL_MIN:
+        for p in range(npair):
+            _bond_gradient_at(p, values, x, pairs, g_node, out)
+    else:
+        for p in prange(npair):
+            _bond_gradient_at(p, values, x, pairs, g_node, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bond_gradient_at(p, values, x, pairs, g_node, out):
+    i = pairs[p, 0]
+    j = pairs[p, 1]
+    y0 = x[j, 0] - x[i, 0]
+    y1 = x[j, 1] - x[i, 1]
+    inv = _inverse_square(y0, y1)
+    a00 = 0.5 * (g_node[i, 0, 0] + g_node[j, 0, 0])
+    a01 = 0.5 * (g_node[i, 0, 1] + g_node[j, 0, 1])
+    a10 = 0.5 * (g_node[i, 1, 0] + g_node[j, 1, 0])
+    a11 = 0.5 * (g_node[i, 1, 1] + g_node[j, 1, 1])
+    r0 = values[j, 0] - values[i, 0] - (a00 * y0 + a01 * y1)
+    r1 = values[j, 1] - values[i, 1] - (a10 * y0 + a11 * y1)
+    out[p, 0, 0] = a00 + r0 * y0 * inv
+    out[p, 0, 1] = a01 + r0 * y1 * inv
+    out[p, 1, 0] = a10 + r1 * y0 * inv
+    out[p, 1, 1] = a11 + r1 * y1 * inv
 
 
 @njit(cache=True, nogil=True, parallel=True)
 def tl_velocity_gradient_into(f, fdot, l_out, j_out):
     """L = Ḟ F⁻¹ and J = det F per pair (2×2, plane strain F₃₃ = 1)."""
     npair = f.shape[0]
-    for p in prange(npair):
-        det = f[p, 0, 0] * f[p, 1, 1] - f[p, 0, 1] * f[p, 1, 0]
-        j_out[p] = det
-        inv = 1.0 / det
-        i00 = f[p, 1, 1] * inv
-        i01 = -f[p, 0, 1] * inv
-        i10 = -f[p, 1, 0] * inv
-        i11 = f[p, 0, 0] * inv
-        for r in range(2):
-            l_out[p, r, 0] = fdot[p, r, 0] * i00 + fdot[p, r, 1] * i10
-            l_out[p, r, 1] = fdot[p, r, 0] * i01 + fdot[p, r, 1] * i11
+    if npair < PARALLEL_MIN:
+        for p in range(npair):
+            _tl_velocity_gradient_at(p, f, fdot, l_out, j_out)
+    else:
+        for p in prange(npair):
+            _tl_velocity_gradient_at(p, f, fdot, l_out, j_out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tl_velocity_gradient_at(p, f, fdot, l_out, j_out):
+    det = f[p, 0, 0] * f[p, 1, 1] - f[p, 0, 1] * f[p, 1, 0]
+    j_out[p] = det
+    inv = 1.0 / det
+    i00 = f[p, 1, 1] * inv
+    i01 = -f[p, 0, 1] * inv
+    i10 = -f[p, 1, 0] * inv
+    i11 = f[p, 0, 0] * inv
+    for r in range(2):
+        l_out[p, r, 0] = fdot[p, r, 0] * i00 + fdot[p, r, 1] * i10
+        l_out[p, r, 1] = fdot[p, r, 0] * i01 + fdot[p, r, 1] * i11
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -368,21 +554,30 @@ def midpoint_rate_into(g, c, dt, out):
     """
     npair = g.shape[0]
     inv_dt = 1.0 / dt
-    for p in prange(npair):
-        a00 = 1.0 - c * g[p, 0, 0]
-        a01 = -c * g[p, 0, 1]
-        a10 = -c * g[p, 1, 0]
-        a11 = 1.0 - c * g[p, 1, 1]
-        det = a00 * a11 - a01 * a10
-        i00 = a11 / det
-        i01 = -a01 / det
-        i10 = -a10 / det
-        i11 = a00 / det
-        for r in range(2):
-            g0 = g[p, r, 0]
-            g1 = g[p, r, 1]
-            out[p, r, 0] = (g0 * i00 + g1 * i10) * inv_dt
-            out[p, r, 1] = (g0 * i01 + g1 * i11) * inv_dt
+    if npair < PARALLEL_MIN:
+        for p in range(npair):
+            _midpoint_rate_at(p, g, c, out, inv_dt)
+    else:
+        for p in prange(npair):
+            _midpoint_rate_at(p, g, c, out, inv_dt)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _midpoint_rate_at(p, g, c, out, inv_dt):
+    a00 = 1.0 - c * g[p, 0, 0]
+    a01 = -c * g[p, 0, 1]
+    a10 = -c * g[p, 1, 0]
+    a11 = 1.0 - c * g[p, 1, 1]
+    det = a00 * a11 - a01 * a10
+    i00 = a11 / det
+    i01 = -a01 / det
+    i10 = -a10 / det
+    i11 = a00 / det
+    for r in range(2):
+        g0 = g[p, r, 0]
+        g1 = g[p, r, 1]
+        out[p, r, 0] = (g0 * i00 + g1 * i10) * inv_dt
+        out[p, r, 1] = (g0 * i01 + g1 * i11) * inv_dt
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -392,15 +587,24 @@ def jacobian_ratio_into(g, alpha, rank, out):
     Points with ``rank`` < 2 (a family that no longer spans the plane) get 1.
     """
     n = g.shape[0]
-    for i in prange(n):
-        if rank[i] < 2:
-            out[i] = 1.0
-            continue
-        b = 1.0 - alpha
-        num = (1.0 + b * g[i, 0, 0]) * (1.0 + b * g[i, 1, 1]) - b * b * g[i, 0, 1] * g[i, 1, 0]
-        den = ((1.0 - alpha * g[i, 0, 0]) * (1.0 - alpha * g[i, 1, 1])
-               - alpha * alpha * g[i, 0, 1] * g[i, 1, 0])
-        out[i] = num / den
+    if n < PARALLEL_MIN:
+        for i in range(n):
+            _jacobian_ratio_at(i, g, alpha, rank, out)
+    else:
+        for i in prange(n):
+            _jacobian_ratio_at(i, g, alpha, rank, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _jacobian_ratio_at(i, g, alpha, rank, out):
+    if rank[i] < 2:
+        out[i] = 1.0
+        return
+    b = 1.0 - alpha
+    num = (1.0 + b * g[i, 0, 0]) * (1.0 + b * g[i, 1, 1]) - b * b * g[i, 0, 1] * g[i, 1, 0]
+    den = ((1.0 - alpha * g[i, 0, 0]) * (1.0 - alpha * g[i, 1, 1])
+           - alpha * alpha * g[i, 0, 1] * g[i, 1, 0])
+    out[i] = num / den
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -412,11 +616,20 @@ def level_stress_into(cauchy_old, cauchy_new, alpha, out):
     step on the stiffness and damps every mode at first order in ωΔt.
     """
     npair = cauchy_new.shape[0]
-    for p in prange(npair):
-        for a in range(2):
-            for b in range(2):
-                o = cauchy_old[p, a, b]
-                out[p, a, b] = o + alpha * (cauchy_new[p, a, b] - o)
+    if npair < PARALLEL_MIN:
+        for p in range(npair):
+            _level_stress_at(p, cauchy_old, cauchy_new, alpha, out)
+    else:
+        for p in prange(npair):
+            _level_stress_at(p, cauchy_old, cauchy_new, alpha, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _level_stress_at(p, cauchy_old, cauchy_new, alpha, out):
+    for a in range(2):
+        for b in range(2):
+            o = cauchy_old[p, a, b]
+            out[p, a, b] = o + alpha * (cauchy_new[p, a, b] - o)
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -426,22 +639,31 @@ def piola_into(cauchy, f, jac, out):
     ``cauchy`` may be (n_pairs, 3, 3) or its in-plane block (n_pairs, 2, 2).
     """
     npair = f.shape[0]
-    for p in prange(npair):
-        det = jac[p]
-        inv = 1.0 / det
-        # F^-T
-        t00 = f[p, 1, 1] * inv
-        t01 = -f[p, 1, 0] * inv
-        t10 = -f[p, 0, 1] * inv
-        t11 = f[p, 0, 0] * inv
-        s00 = cauchy[p, 0, 0]
-        s01 = cauchy[p, 0, 1]
-        s10 = cauchy[p, 1, 0]
-        s11 = cauchy[p, 1, 1]
-        out[p, 0, 0] = det * (s00 * t00 + s01 * t10)
-        out[p, 0, 1] = det * (s00 * t01 + s01 * t11)
-        out[p, 1, 0] = det * (s10 * t00 + s11 * t10)
-        out[p, 1, 1] = det * (s10 * t01 + s11 * t11)
+    if npair < PARALLEL_MIN:
+        for p in range(npair):
+            _piola_at(p, cauchy, f, jac, out)
+    else:
+        for p in prange(npair):
+            _piola_at(p, cauchy, f, jac, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _piola_at(p, cauchy, f, jac, out):
+    det = jac[p]
+    inv = 1.0 / det
+    # F^-T
+    t00 = f[p, 1, 1] * inv
+    t01 = -f[p, 1, 0] * inv
+    t10 = -f[p, 0, 1] * inv
+    t11 = f[p, 0, 0] * inv
+    s00 = cauchy[p, 0, 0]
+    s01 = cauchy[p, 0, 1]
+    s10 = cauchy[p, 1, 0]
+    s11 = cauchy[p, 1, 1]
+    out[p, 0, 0] = det * (s00 * t00 + s01 * t10)
+    out[p, 0, 1] = det * (s00 * t01 + s01 * t11)
+    out[p, 1, 0] = det * (s10 * t00 + s11 * t10)
+    out[p, 1, 1] = det * (s10 * t01 + s11 * t11)
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -460,66 +682,86 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
     meet, see ``bond_gradient_into``), and a zero-length bond has no ξ/|ξ|² term.
     """
     n = offsets.shape[0] - 1
-    for i in prange(n):
-        n00 = 0.0
-        n01 = 0.0
-        n10 = 0.0
-        n11 = 0.0
-        mi = m[i]
-        if mi > 0.0:
-            for b in range(offsets[i], offsets[i + 1]):
-                if omega[b] == 0.0:  # a broken bond: no force, whatever its stress holds
-                    continue
-                j = nbr[b]
-                p = pair_of[b]
-                y0 = x[j, 0] - x[i, 0]
-                y1 = x[j, 1] - x[i, 1]
-                inv = _inverse_square(y0, y1)
-                mj = m[j]
-                inv_mj = 1.0 / mj if mj > 0.0 else 0.0
-                c = omega[b] * (0.5 / mi + 0.5 * inv_mj) * vol[j]
-                s00 = stress[p, 0, 0]
-                s01 = stress[p, 0, 1]
-                s10 = stress[p, 1, 0]
-                s11 = stress[p, 1, 1]
-                # S (I - y y^T/|y|^2) = S - (S y) y^T/|y|^2
-                sy0 = (s00 * y0 + s01 * y1) * inv
-                sy1 = (s10 * y0 + s11 * y1) * inv
-                n00 += c * (s00 - sy0 * y0)
-                n01 += c * (s01 - sy0 * y1)
-                n10 += c * (s10 - sy1 * y0)
-                n11 += c * (s11 - sy1 * y1)
-        n_work[i, 0, 0] = n00
-        n_work[i, 0, 1] = n01
-        n_work[i, 1, 0] = n10
-        n_work[i, 1, 1] = n11
-    for i in prange(n):
-        f0 = 0.0
-        f1 = 0.0
-        mi = m[i]
-        if mi > 0.0:
-            for b in range(offsets[i], offsets[i + 1]):
-                if omega[b] == 0.0:  # broken both ways (damage is per pair): φ_b = φ_r = 0
-                    continue
-                j = nbr[b]
-                p = pair_of[b]
-                r = rev[b]
-                y0 = x[j, 0] - x[i, 0]
-                y1 = x[j, 1] - x[i, 1]
-                inv = _inverse_square(y0, y1)
-                mj = m[j]
-                inv_mj = 1.0 / mj if mj > 0.0 else 0.0
-                c = omega[b] * (1.0 / mi + inv_mj) * inv
-                t0 = c * (stress[p, 0, 0] * y0 + stress[p, 0, 1] * y1)
-                t1 = c * (stress[p, 1, 0] * y0 + stress[p, 1, 1] * y1)
-                t0 += n_work[i, 0, 0] * phi[b, 0] + n_work[i, 0, 1] * phi[b, 1]
-                t1 += n_work[i, 1, 0] * phi[b, 0] + n_work[i, 1, 1] * phi[b, 1]
-                t0 -= n_work[j, 0, 0] * phi[r, 0] + n_work[j, 0, 1] * phi[r, 1]
-                t1 -= n_work[j, 1, 0] * phi[r, 0] + n_work[j, 1, 1] * phi[r, 1]
-                f0 += t0 * vol[j]
-                f1 += t1 * vol[j]
-        out[i, 0] = vol[i] * f0
-        out[i, 1] = vol[i] * f1
+    if offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work)
+        for i in range(n):
+            _bond_force_at(i, stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work,
+                           out)
+    else:
+        for i in prange(n):
+            _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work)
+        for i in prange(n):
+            _bond_force_at(i, stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work,
+                           out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work):
+    """N_i of ``bond_force_into``."""
+    n00 = 0.0
+    n01 = 0.0
+    n10 = 0.0
+    n11 = 0.0
+    mi = m[i]
+    if mi > 0.0:
+        for b in range(offsets[i], offsets[i + 1]):
+            if omega[b] == 0.0:  # a broken bond: no force, whatever its stress holds
+                continue
+            j = nbr[b]
+            p = pair_of[b]
+            y0 = x[j, 0] - x[i, 0]
+            y1 = x[j, 1] - x[i, 1]
+            inv = _inverse_square(y0, y1)
+            mj = m[j]
+            inv_mj = 1.0 / mj if mj > 0.0 else 0.0
+            c = omega[b] * (0.5 / mi + 0.5 * inv_mj) * vol[j]
+            s00 = stress[p, 0, 0]
+            s01 = stress[p, 0, 1]
+            s10 = stress[p, 1, 0]
+            s11 = stress[p, 1, 1]
+            # S (I - y y^T/|y|^2) = S - (S y) y^T/|y|^2
+            sy0 = (s00 * y0 + s01 * y1) * inv
+            sy1 = (s10 * y0 + s11 * y1) * inv
+            n00 += c * (s00 - sy0 * y0)
+            n01 += c * (s01 - sy0 * y1)
+            n10 += c * (s10 - sy1 * y0)
+            n11 += c * (s11 - sy1 * y1)
+    n_work[i, 0, 0] = n00
+    n_work[i, 0, 1] = n01
+    n_work[i, 1, 0] = n10
+    n_work[i, 1, 1] = n11
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bond_force_at(i, stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work, out):
+    """f_i of ``bond_force_into`` from N of i and its neighbours."""
+    f0 = 0.0
+    f1 = 0.0
+    mi = m[i]
+    if mi > 0.0:
+        for b in range(offsets[i], offsets[i + 1]):
+            if omega[b] == 0.0:  # broken both ways (damage is per pair): φ_b = φ_r = 0
+                continue
+            j = nbr[b]
+            p = pair_of[b]
+            r = rev[b]
+            y0 = x[j, 0] - x[i, 0]
+            y1 = x[j, 1] - x[i, 1]
+            inv = _inverse_square(y0, y1)
+            mj = m[j]
+            inv_mj = 1.0 / mj if mj > 0.0 else 0.0
+            c = omega[b] * (1.0 / mi + inv_mj) * inv
+            t0 = c * (stress[p, 0, 0] * y0 + stress[p, 0, 1] * y1)
+            t1 = c * (stress[p, 1, 0] * y0 + stress[p, 1, 1] * y1)
+            t0 += n_work[i, 0, 0] * phi[b, 0] + n_work[i, 0, 1] * phi[b, 1]
+            t1 += n_work[i, 1, 0] * phi[b, 0] + n_work[i, 1, 1] * phi[b, 1]
+            t0 -= n_work[j, 0, 0] * phi[r, 0] + n_work[j, 0, 1] * phi[r, 1]
+            t1 -= n_work[j, 1, 0] * phi[r, 0] + n_work[j, 1, 1] * phi[r, 1]
+            f0 += t0 * vol[j]
+            f1 += t1 * vol[j]
+    out[i, 0] = vol[i] * f0
+    out[i, 1] = vol[i] * f1
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -531,25 +773,34 @@ def pmb_force_into(x, offsets, nbr, intact, inv_length, c, surface, vol, out):
     per bond stream from memory (x_j, g_j and V_j are mostly cached).
     """
     n = offsets.shape[0] - 1
-    for i in prange(n):
-        f0 = 0.0
-        f1 = 0.0
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        gi = surface[i]
-        for b in range(offsets[i], offsets[i + 1]):
-            if intact[b] == 0:
-                continue
-            j = nbr[b]
-            y0 = x[j, 0] - xi0
-            y1 = x[j, 1] - xi1
-            r = math.sqrt(y0 * y0 + y1 * y1)
-            # c ½(g_i + g_j) s / r V_j, with s = r/L - 1
-            w = vol[j] * (gi + surface[j]) * (inv_length[b] - 1.0 / r)
-            f0 += w * y0
-            f1 += w * y1
-        out[i, 0] = 0.5 * c * vol[i] * f0
-        out[i, 1] = 0.5 * c * vol[i] * f1
+    if offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            _pmb_force_at(i, x, offsets, nbr, intact, inv_length, c, surface, vol, out)
+    else:
+        for i in prange(n):
+            _pmb_force_at(i, x, offsets, nbr, intact, inv_length, c, surface, vol, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pmb_force_at(i, x, offsets, nbr, intact, inv_length, c, surface, vol, out):
+    f0 = 0.0
+    f1 = 0.0
+    xi0 = x[i, 0]
+    xi1 = x[i, 1]
+    gi = surface[i]
+    for b in range(offsets[i], offsets[i + 1]):
+        if intact[b] == 0:
+            continue
+        j = nbr[b]
+        y0 = x[j, 0] - xi0
+        y1 = x[j, 1] - xi1
+        r = math.sqrt(y0 * y0 + y1 * y1)
+        # c ½(g_i + g_j) s / r V_j, with s = r/L - 1
+        w = vol[j] * (gi + surface[j]) * (inv_length[b] - 1.0 / r)
+        f0 += w * y0
+        f1 += w * y1
+    out[i, 0] = 0.5 * c * vol[i] * f0
+    out[i, 1] = 0.5 * c * vol[i] * f1
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -560,8 +811,27 @@ def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, j
     (ones for the semi-Lagrangian form).
     """
     npair = pairs.shape[0]
+    if npair < PARALLEL_MIN:
+        return _stress_power_sum(0, npair, cauchy_old, cauchy_new, rate, pairs, pair_dir, omega,
+                                 m, vol, jac)
+    # fixed chunks summed in order: the total does not depend on the thread count (a prange
+    # reduction's would), though its rounding differs from the serial sum's
+    partial = np.empty(_CHUNKS)
+    for ch in prange(_CHUNKS):
+        partial[ch] = _stress_power_sum(ch * npair // _CHUNKS, (ch + 1) * npair // _CHUNKS,
+                                        cauchy_old, cauchy_new, rate, pairs, pair_dir, omega,
+                                        m, vol, jac)
     total = 0.0
-    for p in prange(npair):
+    for ch in range(_CHUNKS):
+        total += partial[ch]
+    return total
+
+
+@njit(cache=True, nogil=True)
+def _stress_power_sum(lo, hi, cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol,
+                      jac):
+    total = 0.0
+    for p in range(lo, hi):
         i = pairs[p, 0]
         j = pairs[p, 1]
         inv = 0.0
@@ -584,33 +854,60 @@ def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, j
 def pair_stretch_into(x, pairs, length, out):
     """Bond stretch s_p = |y_p|/|ξ_p| − 1 per pair."""
     npair = pairs.shape[0]
-    for p in prange(npair):
-        i = pairs[p, 0]
-        j = pairs[p, 1]
-        y0 = x[j, 0] - x[i, 0]
-        y1 = x[j, 1] - x[i, 1]
-        out[p] = math.sqrt(y0 * y0 + y1 * y1) / length[p] - 1.0
+    if npair < PARALLEL_MIN:
+        for p in range(npair):
+            _pair_stretch_at(p, x, pairs, length, out)
+    else:
+        for p in prange(npair):
+            _pair_stretch_at(p, x, pairs, length, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pair_stretch_at(p, x, pairs, length, out):
+    i = pairs[p, 0]
+    j = pairs[p, 1]
+    y0 = x[j, 0] - x[i, 0]
+    y1 = x[j, 1] - x[i, 1]
+    out[p] = math.sqrt(y0 * y0 + y1 * y1) / length[p] - 1.0
 
 
 @njit(cache=True, nogil=True, parallel=True)
 def point_average_into(omega0, vol, offsets, nbr, pair_of, values, m0, out):
     """Kernel-weighted point average of a per-pair scalar: Σ_j ω⁰_ij v_p V_j / m⁰_i."""
     n = offsets.shape[0] - 1
-    for i in prange(n):
-        s = 0.0
-        for b in range(offsets[i], offsets[i + 1]):
-            s += omega0[b] * values[pair_of[b]] * vol[nbr[b]]
-        out[i] = s / m0[i] if m0[i] > 0.0 else 0.0
+    if offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            _point_average_at(i, omega0, vol, offsets, nbr, pair_of, values, m0, out)
+    else:
+        for i in prange(n):
+            _point_average_at(i, omega0, vol, offsets, nbr, pair_of, values, m0, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _point_average_at(i, omega0, vol, offsets, nbr, pair_of, values, m0, out):
+    s = 0.0
+    for b in range(offsets[i], offsets[i + 1]):
+        s += omega0[b] * values[pair_of[b]] * vol[nbr[b]]
+    out[i] = s / m0[i] if m0[i] > 0.0 else 0.0
 
 
 @njit(cache=True, nogil=True, parallel=True)
 def broken_fraction_into(offsets, pair_of, damage, threshold, out):
     """Fraction of each point's bonds with damage ≥ threshold (1 for a point without bonds)."""
     n = offsets.shape[0] - 1
-    for i in prange(n):
-        cnt = offsets[i + 1] - offsets[i]
-        broken = 0
-        for b in range(offsets[i], offsets[i + 1]):
-            if damage[pair_of[b]] >= threshold:
-                broken += 1
-        out[i] = broken / cnt if cnt > 0 else 1.0
+    if offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            _broken_fraction_at(i, offsets, pair_of, damage, threshold, out)
+    else:
+        for i in prange(n):
+            _broken_fraction_at(i, offsets, pair_of, damage, threshold, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _broken_fraction_at(i, offsets, pair_of, damage, threshold, out):
+    cnt = offsets[i + 1] - offsets[i]
+    broken = 0
+    for b in range(offsets[i], offsets[i + 1]):
+        if damage[pair_of[b]] >= threshold:
+            broken += 1
+    out[i] = broken / cnt if cnt > 0 else 1.0

@@ -17,7 +17,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+#: loops shorter than this (cells, or cell–node entries, as each kernel says) run serially in the
+#: caller's thread; above it per-cell kernels run as a ``prange`` (each cell writes only its own
+#: entries, so the results are bitwise the same for any thread count). ``force_into`` scatters
+#: cells onto shared nodes and stays serial.
+PARALLEL_MIN = 4096
 
 
 @njit(cache=True, nogil=True)
@@ -107,50 +113,68 @@ def rk_values_into(points, nodes, offsets, nbr, a, rect, k, out, cond_out):
             out[e] = s * w
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, parallel=True)
 def kinematics_into(offsets, nbr, grad, disp, F, jac):
     """Per cell: F = I + Σ_I d_I ⊗ b̃_I(c) and J = det F (2D)."""
     nc = offsets.shape[0] - 1
-    for c in range(nc):
-        f00 = 1.0
-        f01 = 0.0
-        f10 = 0.0
-        f11 = 1.0
-        for e in range(offsets[c], offsets[c + 1]):
-            node = nbr[e]
-            b0 = grad[e, 0]
-            b1 = grad[e, 1]
-            f00 += disp[node, 0] * b0
-            f01 += disp[node, 0] * b1
-            f10 += disp[node, 1] * b0
-            f11 += disp[node, 1] * b1
-        jac[c] = f00 * f11 - f01 * f10
-        F[c, 0, 0] = f00
-        F[c, 0, 1] = f01
-        F[c, 1, 0] = f10
-        F[c, 1, 1] = f11
+    if offsets[nc] < PARALLEL_MIN:
+        for c in range(nc):
+            _kinematics_at(c, offsets, nbr, grad, disp, F, jac)
+    else:
+        for c in prange(nc):
+            _kinematics_at(c, offsets, nbr, grad, disp, F, jac)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _kinematics_at(c, offsets, nbr, grad, disp, F, jac):
+    f00 = 1.0
+    f01 = 0.0
+    f10 = 0.0
+    f11 = 1.0
+    for e in range(offsets[c], offsets[c + 1]):
+        node = nbr[e]
+        b0 = grad[e, 0]
+        b1 = grad[e, 1]
+        f00 += disp[node, 0] * b0
+        f01 += disp[node, 0] * b1
+        f10 += disp[node, 1] * b0
+        f11 += disp[node, 1] * b1
+    jac[c] = f00 * f11 - f01 * f10
+    F[c, 0, 0] = f00
+    F[c, 0, 1] = f01
+    F[c, 1, 0] = f10
+    F[c, 1, 1] = f11
+
+
+@njit(cache=True, nogil=True, parallel=True)
 def piola_into(F, jac, cauchy, scale, piola):
     """P = s J σ F⁻ᵀ per cell (2×2 in-plane part), s = 1 − d the stress degradation."""
     nc = F.shape[0]
-    for c in range(nc):
-        det = jac[c]
-        i00 = F[c, 1, 1] / det
-        i01 = -F[c, 0, 1] / det
-        i10 = -F[c, 1, 0] / det
-        i11 = F[c, 0, 0] / det
-        f = scale[c] * det
-        s00 = cauchy[c, 0, 0]
-        s01 = cauchy[c, 0, 1]
-        s10 = cauchy[c, 1, 0]
-        s11 = cauchy[c, 1, 1]
-        # (σ F⁻ᵀ)_ij = σ_ik (F⁻¹)_jk
-        piola[c, 0, 0] = f * (s00 * i00 + s01 * i01)
-        piola[c, 0, 1] = f * (s00 * i10 + s01 * i11)
-        piola[c, 1, 0] = f * (s10 * i00 + s11 * i01)
-        piola[c, 1, 1] = f * (s10 * i10 + s11 * i11)
+    if nc < PARALLEL_MIN:
+        for c in range(nc):
+            _piola_at(c, F, jac, cauchy, scale, piola)
+    else:
+        for c in prange(nc):
+            _piola_at(c, F, jac, cauchy, scale, piola)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _piola_at(c, F, jac, cauchy, scale, piola):
+    det = jac[c]
+    i00 = F[c, 1, 1] / det
+    i01 = -F[c, 0, 1] / det
+    i10 = -F[c, 1, 0] / det
+    i11 = F[c, 0, 0] / det
+    f = scale[c] * det
+    s00 = cauchy[c, 0, 0]
+    s01 = cauchy[c, 0, 1]
+    s10 = cauchy[c, 1, 0]
+    s11 = cauchy[c, 1, 1]
+    # (σ F⁻ᵀ)_ij = σ_ik (F⁻¹)_jk
+    piola[c, 0, 0] = f * (s00 * i00 + s01 * i01)
+    piola[c, 0, 1] = f * (s00 * i10 + s01 * i11)
+    piola[c, 1, 0] = f * (s10 * i00 + s11 * i01)
+    piola[c, 1, 1] = f * (s10 * i10 + s11 * i11)
 
 
 @njit(cache=True, nogil=True)
@@ -174,20 +198,29 @@ def force_into(offsets, nbr, grad, area, piola, out):
             out[node, 1] -= a * (p10 * b0 + p11 * b1)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, parallel=True)
 def interpolate_into(offsets, nbr, values, coef, out):
     """u(x_p) = Σ_I Ψ_I(x_p) d_I for CSR shape-function values (m, k) ← coef (n, k)."""
     m = offsets.shape[0] - 1
     k = coef.shape[1]
-    for p in range(m):
-        for j in range(k):
-            s = 0.0
-            for e in range(offsets[p], offsets[p + 1]):
-                s += values[e] * coef[nbr[e], j]
-            out[p, j] = s
+    if offsets[m] < PARALLEL_MIN:
+        for p in range(m):
+            _interpolate_at(p, offsets, nbr, values, coef, out, k)
+    else:
+        for p in prange(m):
+            _interpolate_at(p, offsets, nbr, values, coef, out, k)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _interpolate_at(p, offsets, nbr, values, coef, out, k):
+    for j in range(k):
+        s = 0.0
+        for e in range(offsets[p], offsets[p + 1]):
+            s += values[e] * coef[nbr[e], j]
+        out[p, j] = s
+
+
+@njit(cache=True, nogil=True, parallel=True)
 def incremental_gradient_into(F_new, F_old, dt, out):
     """L = (F_new − F_old) F_mid⁻¹ / Δt with F_mid = ½(F_new + F_old) (midpoint rule), per cell.
 
@@ -195,21 +228,30 @@ def incremental_gradient_into(F_new, F_old, dt, out):
     belongs to the configuration F_new whatever time level F_new is at.
     """
     nc = F_new.shape[0]
-    for c in range(nc):
-        m00 = 0.5 * (F_new[c, 0, 0] + F_old[c, 0, 0])
-        m01 = 0.5 * (F_new[c, 0, 1] + F_old[c, 0, 1])
-        m10 = 0.5 * (F_new[c, 1, 0] + F_old[c, 1, 0])
-        m11 = 0.5 * (F_new[c, 1, 1] + F_old[c, 1, 1])
-        det = (m00 * m11 - m01 * m10) * dt
-        i00 = m11 / det
-        i01 = -m01 / det
-        i10 = -m10 / det
-        i11 = m00 / det
-        a00 = F_new[c, 0, 0] - F_old[c, 0, 0]
-        a01 = F_new[c, 0, 1] - F_old[c, 0, 1]
-        a10 = F_new[c, 1, 0] - F_old[c, 1, 0]
-        a11 = F_new[c, 1, 1] - F_old[c, 1, 1]
-        out[c, 0, 0] = a00 * i00 + a01 * i10
-        out[c, 0, 1] = a00 * i01 + a01 * i11
-        out[c, 1, 0] = a10 * i00 + a11 * i10
-        out[c, 1, 1] = a10 * i01 + a11 * i11
+    if nc < PARALLEL_MIN:
+        for c in range(nc):
+            _incremental_gradient_at(c, F_new, F_old, dt, out)
+    else:
+        for c in prange(nc):
+            _incremental_gradient_at(c, F_new, F_old, dt, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _incremental_gradient_at(c, F_new, F_old, dt, out):
+    m00 = 0.5 * (F_new[c, 0, 0] + F_old[c, 0, 0])
+    m01 = 0.5 * (F_new[c, 0, 1] + F_old[c, 0, 1])
+    m10 = 0.5 * (F_new[c, 1, 0] + F_old[c, 1, 0])
+    m11 = 0.5 * (F_new[c, 1, 1] + F_old[c, 1, 1])
+    det = (m00 * m11 - m01 * m10) * dt
+    i00 = m11 / det
+    i01 = -m01 / det
+    i10 = -m10 / det
+    i11 = m00 / det
+    a00 = F_new[c, 0, 0] - F_old[c, 0, 0]
+    a01 = F_new[c, 0, 1] - F_old[c, 0, 1]
+    a10 = F_new[c, 1, 0] - F_old[c, 1, 0]
+    a11 = F_new[c, 1, 1] - F_old[c, 1, 1]
+    out[c, 0, 0] = a00 * i00 + a01 * i10
+    out[c, 0, 1] = a00 * i01 + a01 * i11
+    out[c, 1, 0] = a10 * i00 + a11 * i10
+    out[c, 1, 1] = a10 * i01 + a11 * i11
