@@ -5,6 +5,7 @@ rotation increment, eigvalsh for principal stresses), so agreement checks the ke
 algebra, the Rodrigues formula and the closed-form eigenvalues.
 """
 
+import numba
 import numpy as np
 import pytest
 
@@ -14,29 +15,44 @@ from blastfsi.plugins.materials import kernels, reference
 RTOL = 1e-12
 
 
+#: (copies, chunks of the scratch): the random states once, in one chunk, take the serial loop;
+#: tiled past kernels.PARALLEL_MIN points with the default chunks, the prange over chunks (the
+#: twin then runs on the distinct states only: it costs an expm per point)
+SIZES = pytest.mark.parametrize("copies, chunks", [(1, 1), (kernels.PARALLEL_MIN // 16 + 1,
+                                                             kernels.WORK_CHUNKS)],
+                                ids=["serial", "parallel"])
+
+
+def _tiled(copies, *arrays):
+    return [np.tile(a, (copies,) + (1,) * (a.ndim - 1)) for a in arrays]
+
+
 def _rel(a, b):
     return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
 
 
+@SIZES
 @pytest.mark.parametrize("d", [2, 3])
-def test_hypoelastic_kernel_matches_numpy(elastic, d, mhelp):
+def test_hypoelastic_kernel_matches_numpy(elastic, d, mhelp, copies, chunks):
     rng = np.random.default_rng(1)
     n = 16
     s, v, r, _ = mhelp.random_state(rng, n, d)
     # velocity gradients with Δt|L| up to 0.05: large enough that spin and stretch terms matter
     L = rng.uniform(-1.0, 1.0, size=(n, d, d)) * 5e4
     dt = 1e-6
-    out = [np.empty((n, 3, 3)) for _ in range(4)]
-    kernels.hypoelastic_update_into(L, dt, elastic.lam, elastic.mu, s, v, r,
-                                    out[0], out[1], out[2], out[3], kernels.new_work(1))
+    out = [np.empty((n * copies, 3, 3)) for _ in range(4)]
+    kernels.hypoelastic_update_into(*_tiled(copies, L)[:1], dt, elastic.lam, elastic.mu,
+                                    *_tiled(copies, s, v, r), out[0], out[1], out[2], out[3],
+                                    kernels.new_work(chunks))
     ref = reference.hypoelastic_update_np(L, dt, elastic.lam, elastic.mu, s, v, r)
-    for got, want in zip(out, ref):
+    for got, want in zip(out, _tiled(copies, *ref)):
         assert _rel(got, want) < RTOL
 
 
+@SIZES
 @pytest.mark.parametrize("d", [2, 3])
 @pytest.mark.parametrize("which", ["j2_linear", "j2_saturation"])
-def test_j2_kernel_matches_numpy(which, d, request, mhelp):
+def test_j2_kernel_matches_numpy(which, d, request, mhelp, copies, chunks):
     m = request.getfixturevalue(which)
     rng = np.random.default_rng(2)
     n = 32
@@ -45,17 +61,19 @@ def test_j2_kernel_matches_numpy(which, d, request, mhelp):
     # Δt|L| up to 1e-3: stress increments of O(100 MPa), comparable to the distance to yield
     L = rng.uniform(-1.0, 1.0, size=(n, d, d)) * 1e3
     dt = 1e-6
-    out = [np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty(n),
-           np.empty((n, 3, 3))]
-    kernels.j2_update_into(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate, 1e-13, 50,
-                           s, v, r, e, *out, kernels.new_work(1))
+    nt = n * copies
+    out = [np.empty((nt, 3, 3)), np.empty((nt, 3, 3)), np.empty((nt, 3, 3)), np.empty(nt),
+           np.empty((nt, 3, 3))]
+    kernels.j2_update_into(*_tiled(copies, L), dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat,
+                           m.rate, 1e-13, 50, *_tiled(copies, s, v, r, e), *out,
+                           kernels.new_work(chunks))
     ref = reference.j2_update_np(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
                                  s, v, r, e)
-    eqps_new = out[3]
+    eqps_new = out[3][:n]
     # the random states must exercise both branches, or the test proves nothing about the return
     plastic = eqps_new > e
     assert 0 < plastic.sum() < n
-    for got, want in zip(out, ref):
+    for got, want in zip(out, _tiled(copies, *ref)):
         assert _rel(got, want) < RTOL
 
 
@@ -131,3 +149,38 @@ def test_plane_strain_fast_path_equals_the_general_3x3_path(which, request, mhel
             assert np.array_equal(got, want)
     if which == "j2_linear":
         assert (states[2][3] > e).any()           # the return map was exercised
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
+def test_j2_update_gives_the_same_bits_serially_and_on_two_threads(j2_linear, mhelp):
+    """Points are independent and their arithmetic does not depend on the chunk: the serial loop
+    (one chunk), one thread and two threads over the chunks agree bit for bit."""
+    m = j2_linear
+    rng = np.random.default_rng(6)
+    n = 64
+    s, v, r, e = mhelp.random_state(rng, n, 2, scale=250e6)
+    v[:, 2, 2] = r[:, 2, 2] = 1.0                 # planar, as the solids start: the fast path
+    r[:, :2, 2] = r[:, 2, :2] = 0.0
+    L = rng.uniform(-1.0, 1.0, size=(n, 2, 2)) * 1e3
+    # distinct L per copy, the states tiled past PARALLEL_MIN (random_state costs an expm a point)
+    copies = kernels.PARALLEL_MIN // n + 1
+    s, v, r, e = _tiled(copies, s, v, r, e)
+    n *= copies
+    L = rng.uniform(-1.0, 1.0, size=(n, 2, 2)) * 1e3
+
+    def run(chunks, threads):
+        out = [np.empty((n, 3, 3)) for _ in range(3)] + [np.empty(n), np.empty((n, 3, 3))]
+        numba.set_num_threads(threads)
+        kernels.j2_update_into(L, 1e-6, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate, 1e-13,
+                               50, s, v, r, e, *out, kernels.new_work(chunks))
+        return out
+
+    before = numba.get_num_threads()
+    try:
+        runs = [run(1, 1), run(kernels.WORK_CHUNKS, 1), run(kernels.WORK_CHUNKS, 2)]
+    finally:
+        numba.set_num_threads(before)
+    assert (runs[0][3] > e).any() and (runs[0][3] == e).any()  # plastic and elastic points
+    for other in runs[1:]:
+        for a, b in zip(runs[0], other):
+            np.testing.assert_array_equal(a, b)

@@ -1,5 +1,6 @@
 """Every numba kernel of the PD solid agrees with its plain-numpy twin on small random inputs."""
 
+import numba
 import numpy as np
 import pytest
 
@@ -11,6 +12,12 @@ from blastfsi.plugins.pd_solid.families import build_families
 RTOL = 1e-12
 
 
+#: plate sides: 7² points (~1e3 directed bonds) run every kernel's serial loop, 30² (~2e4 directed
+#: bonds, ~1e4 pairs, both above K.PARALLEL_MIN, checked in _setup) the prange loop of every kernel
+#: that counts bonds or pairs (jacobian_ratio_into counts points: its own test below)
+SIDES = pytest.mark.parametrize("n_side", [7, 30], ids=["serial", "parallel"])
+
+
 def _setup(seed, support="rectangular", n_side=7):
     rng = np.random.default_rng(seed)
     h = 0.01  # 1 cm spacing, arbitrary
@@ -19,6 +26,8 @@ def _setup(seed, support="rectangular", n_side=7):
     vol = h * h * rng.uniform(0.8, 1.2, len(X))
     fam = build_families(X, 2.5 * h, support)
     dmg = rng.uniform(0, 1, fam.n_pairs) * (rng.random(fam.n_pairs) < 0.2)
+    if n_side >= 30:  # the parallel branch of every kernel is taken
+        assert min(fam.n_pairs, fam.n_directed) >= K.PARALLEL_MIN
     return rng, X, vol, fam, dmg
 
 
@@ -27,9 +36,10 @@ def _close(a, b):
     assert np.abs(a - b).max() <= RTOL * scale
 
 
+@SIDES
 @pytest.mark.parametrize("support", ["rectangular", "circular"])
-def test_kernel_weights_and_mass(support):
-    rng, X, vol, fam, dmg = _setup(1, support)
+def test_kernel_weights_and_mass(support, n_side):
+    rng, X, vol, fam, dmg = _setup(1, support, n_side)
     nd = fam.n_directed
     outs = [np.empty(nd) for _ in range(4)]
     args = (X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, support == "rectangular")
@@ -50,9 +60,10 @@ def test_cubic_spline_values():
         assert float(R.cubic_spline(z)) == pytest.approx(want, abs=1e-15)
 
 
+@SIDES
 @pytest.mark.parametrize("order", [1, 2])
-def test_rk_weights(order):
-    rng, X, vol, fam, dmg = _setup(2)
+def test_rk_weights(order, n_side):
+    rng, X, vol, fam, dmg = _setup(2, n_side=n_side)
     nd, n = fam.n_directed, len(X)
     om0, om = np.empty(nd), np.empty(nd)
     K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
@@ -82,8 +93,9 @@ def test_sym_eig_matches_numpy():
         np.testing.assert_allclose(v @ np.diag(np.diag(w)) @ v.T, a, atol=1e-12 * np.abs(a).max())
 
 
-def test_gradients_kinematics_and_force():
-    rng, X, vol, fam, dmg = _setup(4)
+@SIDES
+def test_gradients_kinematics_and_force(n_side):
+    rng, X, vol, fam, dmg = _setup(4, n_side=n_side)
     nd, n, npair = fam.n_directed, len(X), fam.n_pairs
     om0, om = np.empty(nd), np.empty(nd)
     K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
@@ -146,8 +158,9 @@ def test_gradients_kinematics_and_force():
     assert K.stress_power(*args) == pytest.approx(R.stress_power(*args), rel=1e-12)
 
 
-def test_pmb_and_bond_scalars():
-    rng, X, vol, fam, dmg = _setup(5)
+@SIDES
+def test_pmb_and_bond_scalars(n_side):
+    rng, X, vol, fam, dmg = _setup(5, n_side=n_side)
     nd, n, npair = fam.n_directed, len(X), fam.n_pairs
     own = fam.owners()
     intact = (dmg[fam.pair_of] < 0.5).astype(np.uint8)
@@ -190,3 +203,52 @@ def test_bond_gradient_of_two_points_at_one_place_is_their_mean_gradient(mod):
     mod.bond_gradient_into(values, x, pairs, g_node, out)
     np.testing.assert_array_equal(out[1], 0.5 * (g_node[1] + g_node[2]))
     np.testing.assert_allclose(out[0] @ (x[1] - x[0]), values[1] - values[0], rtol=1e-14)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
+def test_kernels_give_the_same_bits_on_one_and_two_threads():
+    """Every loop gathers per point or per pair and stress_power sums fixed chunks in order, so a
+    second thread changes no bit (a race or a thread-dependent reduction would)."""
+    rng, X, vol, fam, dmg = _setup(6, n_side=30)
+    nd, n, npair = fam.n_directed, len(X), fam.n_pairs
+    first = fam.owners() < fam.neighbors
+    pdir = np.empty(npair, np.int64)
+    pdir[fam.pair_of[first]] = np.nonzero(first)[0]
+    sig, sig_old = rng.normal(size=(2, npair, 2, 2))
+    rate = rng.normal(size=(npair, 2, 2))
+
+    def run():
+        om0, om, phi = np.empty(nd), np.empty(nd), np.empty((nd, 2))
+        m, rank = np.empty(n), np.empty(n, np.int64)
+        nw, f = np.empty((n, 2, 2)), np.empty((n, 2))
+        K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                              om0, om)
+        K.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
+        K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
+                                   1e-6 * fam.delta ** 2, phi, rank)
+        K.bond_force_into(sig, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om,
+                          m, phi, nw, f)
+        power = K.stress_power(sig_old, sig, rate, fam.pairs, pdir, om, m, vol, np.ones(npair))
+        return [om, m, phi, rank, f, np.array([power])]
+
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = run()
+        numba.set_num_threads(2)
+        two = run()
+    finally:
+        numba.set_num_threads(before)
+    for a, b in zip(one, two):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("n", [50, K.PARALLEL_MIN + 1], ids=["serial", "parallel"])
+def test_jacobian_ratio_both_loops(n):
+    rng = np.random.default_rng(7)
+    g = 0.1 * rng.uniform(-1.0, 1.0, (n, 2, 2))   # |G| ≤ 0.1: both determinants positive
+    rk = np.where(rng.random(n) < 0.1, 1, 5)       # some points without a 2D gradient
+    r1, r2 = np.empty(n), np.empty(n)
+    K.jacobian_ratio_into(g, 2.0 / 3.0, rk, r1)
+    R.jacobian_ratio_into(g, 2.0 / 3.0, rk, r2)
+    _close(r1, r2)
