@@ -251,29 +251,20 @@ def _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _moment5_into(i, x, vol, offsets, nbr, omega, delta, m):
-    """M_i for the quadratic basis (k = 5) in scalars: the generic loop's sums, term for term in
-    the same order (so the same bits), without a load and a store of M per term."""
+def _moment5_lower_into(i, x, vol, offsets, nbr, omega, delta, m):
+    """The lower triangle of M_i for the quadratic basis (k = 5), all the Cholesky inverse reads,
+    in scalars: ``_moment_into``'s sums term for term in the same order (so the same bits),
+    without a load and a store of M per term."""
     m00 = 0.0
-    m01 = 0.0
-    m02 = 0.0
-    m03 = 0.0
-    m04 = 0.0
     m10 = 0.0
     m11 = 0.0
-    m12 = 0.0
-    m13 = 0.0
-    m14 = 0.0
     m20 = 0.0
     m21 = 0.0
     m22 = 0.0
-    m23 = 0.0
-    m24 = 0.0
     m30 = 0.0
     m31 = 0.0
     m32 = 0.0
     m33 = 0.0
-    m34 = 0.0
     m40 = 0.0
     m41 = 0.0
     m42 = 0.0
@@ -288,55 +279,50 @@ def _moment5_into(i, x, vol, offsets, nbr, omega, delta, m):
         q4 = q1 * q1
         w = omega[b] * vol[j]
         m00 += w * q0 * q0
-        m01 += w * q0 * q1
-        m02 += w * q0 * q2
-        m03 += w * q0 * q3
-        m04 += w * q0 * q4
         m10 += w * q1 * q0
         m11 += w * q1 * q1
-        m12 += w * q1 * q2
-        m13 += w * q1 * q3
-        m14 += w * q1 * q4
         m20 += w * q2 * q0
         m21 += w * q2 * q1
         m22 += w * q2 * q2
-        m23 += w * q2 * q3
-        m24 += w * q2 * q4
         m30 += w * q3 * q0
         m31 += w * q3 * q1
         m32 += w * q3 * q2
         m33 += w * q3 * q3
-        m34 += w * q3 * q4
         m40 += w * q4 * q0
         m41 += w * q4 * q1
         m42 += w * q4 * q2
         m43 += w * q4 * q3
         m44 += w * q4 * q4
     m[0, 0] = m00
-    m[0, 1] = m01
-    m[0, 2] = m02
-    m[0, 3] = m03
-    m[0, 4] = m04
     m[1, 0] = m10
     m[1, 1] = m11
-    m[1, 2] = m12
-    m[1, 3] = m13
-    m[1, 4] = m14
     m[2, 0] = m20
     m[2, 1] = m21
     m[2, 2] = m22
-    m[2, 3] = m23
-    m[2, 4] = m24
     m[3, 0] = m30
     m[3, 1] = m31
     m[3, 2] = m32
     m[3, 3] = m33
-    m[3, 4] = m34
     m[4, 0] = m40
     m[4, 1] = m41
     m[4, 2] = m42
     m[4, 3] = m43
     m[4, 4] = m44
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _moment_into(i, x, vol, offsets, nbr, omega, delta, k, q, m):
+    """M_i = Σ_j ω_ij Q(ξ_ij) Q(ξ_ij)ᵀ V_j (k × k), every entry."""
+    for r in range(k):
+        for s in range(k):
+            m[r, s] = 0.0
+    for b in range(offsets[i], offsets[i + 1]):
+        j = nbr[b]
+        _basis(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, k, q)
+        w = omega[b] * vol[j]
+        for r in range(k):
+            for s in range(k):
+                m[r, s] += w * q[r] * q[s]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -401,28 +387,18 @@ def _rk_gradient_rows(lo, hi, x, vol, offsets, nbr, omega, delta, order, tol, ph
     v2 = np.empty((2, 2))
     for i in range(lo, hi):
         if k == 5:
-            _moment5_into(i, x, vol, offsets, nbr, omega, delta, m)
+            _moment5_lower_into(i, x, vol, offsets, nbr, omega, delta, m)
         else:
-            for r in range(k):
-                for s in range(k):
-                    m[r, s] = 0.0
-            for b in range(offsets[i], offsets[i + 1]):
-                j = nbr[b]
-                _basis(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], delta, k, q)
-                w = omega[b] * vol[j]
-                for r in range(k):
-                    for s in range(k):
-                        m[r, s] += w * q[r] * q[s]
-        l00 = m[0, 0]
-        l01 = m[0, 1]
-        l11 = m[1, 1]
+            _moment_into(i, x, vol, offsets, nbr, omega, delta, k, q, m)
         # a sound family (nearly all of them): the inverse by Cholesky, about 5× cheaper
         # than the eigen-decomposition, whose truncation would keep every eigenvalue
         sound, lam_bound = _spd_inverse_rows(m, k, v, pinv)
         if sound and lam_bound > tol:
             rank = k
         else:
-            rank = _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv)
+            if k == 5:  # the eigen path reads the whole M: assemble it (rare: weak families)
+                _moment_into(i, x, vol, offsets, nbr, omega, delta, k, q, m)
+            rank = _truncated_rows(m, v, k, m[0, 0], m[0, 1], m[1, 1], tol, m2, v2, pinv)
         rank_out[i] = rank
         if k == 5:
             _phi5_into(i, x, offsets, nbr, omega, delta, pinv, phi_out)
