@@ -12,7 +12,7 @@ nothing proportional to the problem size.
 Parallel loops: each kernel loops over points (gathering its own bonds, so no two iterations
 write one place) or over pairs, with ``prange`` from ``PARALLEL_MIN`` items on and a plain loop
 below; an item's arithmetic does not depend on which thread runs it, so the results are bitwise
-the same for any thread count. (``stress_power``'s sum is the exception: see there.)
+the same for any thread count. ``stress_power``'s sum (once a step) runs serially.
 
 Equations: formulation-notes §c.1 (kernel), §c.2 (moment matrix, gradient weights), §c.3
 (bond-associative kinematics), §c.4 (force state); the bond-based PMB force is Silling's
@@ -779,35 +779,16 @@ def _pmb_force_at(i, x, offsets, nbr, intact, inv_length, c, surface, vol, out):
     out[i, 1] = 0.5 * c * vol[i] * f1
 
 
-@njit(cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True)
 def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, jac):
     """Σ_p C_p J_p ½(σ_n + σ_{n+1}) : L_p, C_p = V_i V_j ω_p (1/m_i + 1/m_j) [W/m].
 
     ``omega`` per directed bond (``pair_dir[p]`` is the bond i→j of pair p), ``jac`` per pair
-    (ones for the semi-Lagrangian form).
+    (ones for the semi-Lagrangian form). A serial sum in pair order, once a step: the total does
+    not depend on the thread count (a prange reduction's did) and keeps the serial rounding.
     """
-    npair = pairs.shape[0]
-    if npair < PARALLEL_MIN:
-        return _stress_power_sum(0, npair, cauchy_old, cauchy_new, rate, pairs, pair_dir, omega,
-                                 m, vol, jac)
-    # fixed chunks summed in order: the total does not depend on the thread count (a prange
-    # reduction's would), though its rounding differs from the serial sum's
-    partial = np.empty(_CHUNKS)
-    for ch in prange(_CHUNKS):
-        partial[ch] = _stress_power_sum(ch * npair // _CHUNKS, (ch + 1) * npair // _CHUNKS,
-                                        cauchy_old, cauchy_new, rate, pairs, pair_dir, omega,
-                                        m, vol, jac)
     total = 0.0
-    for ch in range(_CHUNKS):
-        total += partial[ch]
-    return total
-
-
-@njit(cache=True, nogil=True)
-def _stress_power_sum(lo, hi, cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol,
-                      jac):
-    total = 0.0
-    for p in range(lo, hi):
+    for p in range(pairs.shape[0]):
         i = pairs[p, 0]
         j = pairs[p, 1]
         inv = 0.0

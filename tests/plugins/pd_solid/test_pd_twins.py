@@ -207,8 +207,8 @@ def test_bond_gradient_of_two_points_at_one_place_is_their_mean_gradient(mod):
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
 def test_kernels_give_the_same_bits_on_one_and_two_threads():
-    """Every loop gathers per point or per pair and stress_power sums fixed chunks in order, so a
-    second thread changes no bit (a race or a thread-dependent reduction would)."""
+    """Every loop gathers per point or per pair and stress_power sums serially, so a second
+    thread changes no bit (a race or a thread-dependent reduction would)."""
     rng, X, vol, fam, dmg = _setup(6, n_side=30)
     nd, n, npair = fam.n_directed, len(X), fam.n_pairs
     first = fam.owners() < fam.neighbors
