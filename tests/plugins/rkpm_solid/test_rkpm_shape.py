@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.sparse
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -97,9 +98,12 @@ def test_too_small_support_is_a_scene_error():
         shape_values(np.array([[0.5, 0.001]]), NODES, 0.25, True, 2)
 
 
-def test_kinematics_and_force_kernels_match_numpy():
+# 30 cells take the kernels' serial loops; 4100 cells (past kernels.PARALLEL_MIN cells, and
+# cell–node entries) their prange loops
+@pytest.mark.parametrize("nc", [30, kernels.PARALLEL_MIN + 4], ids=["serial", "parallel"])
+def test_kinematics_and_force_kernels_match_numpy(nc):
     rng = np.random.default_rng(2)
-    n, nc = 12, 30
+    n = 12
     off = np.concatenate([[0], np.cumsum(rng.integers(1, 6, nc))]).astype(np.int64)
     nbr = rng.integers(0, n, off[-1]).astype(np.int64)
     # a cell lists a node once (the assembled CSR has unique columns per row)
@@ -128,3 +132,10 @@ def test_kinematics_and_force_kernels_match_numpy():
     inc = np.empty((nc, 2, 2))
     kernels.incremental_gradient_into(F2, F, 1e-3, inc)
     assert np.allclose(inc, reference.incremental_gradient_np(F2, F, 1e-3), rtol=1e-12, atol=0)
+    # interpolation u(x_c) = Σ_I Ψ_I d_I against scipy's sparse product (the cells as points);
+    # ≤ 5 terms each ≤ max|Ψ| max|d|: rounding below 1e-14 of that
+    values = rng.normal(size=off[-1])
+    got = np.empty((nc, 2))
+    kernels.interpolate_into(off, nbr, values, disp, got)
+    matrix = scipy.sparse.csr_matrix((values, nbr, off), shape=(nc, n))
+    assert np.max(np.abs(got - matrix @ disp)) < 1e-14 * np.abs(disp).max() * np.abs(values).max()
