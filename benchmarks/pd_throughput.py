@@ -300,6 +300,12 @@ def main(argv=None):
         cells += (f"{nbytes / 1e6:.0f} | {nbytes / t_last / 1e9 / bw[last]:.2f} | "
                   f"{mem[(label, n)] / 1e3:.2f} |")
         lines.append(cells)
+    starved = sum(per[nt][1] < 0.8 * nt for *_, per in rows for nt in threads)
+    if starved:
+        lines += ["", f"**Under load: in {starved} of {len(rows) * len(threads)} measurements "
+                  "the process got less than 0.8 CPU-seconds per wall second and thread "
+                  "(CPU/wall column). These figures, the 2/1 ratio above all, do not measure "
+                  "the kernels; rerun on a quiet machine.**"]
     if slopes:
         lines += ["", f"| model | nodes | time / force eval [ms] ({threads[-1]} threads) | "
                   "log–log slope |", "|---|---|---|---|"]
