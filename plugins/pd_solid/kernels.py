@@ -552,16 +552,18 @@ def pmb_force_into(x, offsets, nbr, intact, inv_length, c, surface, vol, out):
         out[i, 1] = 0.5 * c * vol[i] * f1
 
 
-@njit(cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True)
 def stress_power(cauchy_old, cauchy_new, rate, pairs, pair_dir, omega, m, vol, jac):
     """Σ_p C_p J_p ½(σ_n + σ_{n+1}) : L_p, C_p = V_i V_j ω_p (1/m_i + 1/m_j) [W/m].
 
     ``omega`` per directed bond (``pair_dir[p]`` is the bond i→j of pair p), ``jac`` per pair
-    (ones for the semi-Lagrangian form).
+    (ones for the semi-Lagrangian form). Summed in pair order on one thread: a reduction split
+    over threads rounds by the thread count, and the accumulated stress work of a run resumed
+    with another count would then differ in its last bits (issue #13).
     """
     npair = pairs.shape[0]
     total = 0.0
-    for p in prange(npair):
+    for p in range(npair):
         i = pairs[p, 0]
         j = pairs[p, 1]
         inv = 0.0

@@ -3,11 +3,15 @@ included, and resume it with ``--restart``: the final state and series are those
 never killed, to the bit, also after a kill before the first checkpoint (issue #13).
 
 Each shipped scene runs in a tiny variant (its coarse level, a few steps, a checkpoint every
-few, a series row every step). The demo chain (three kills of the README's demo scene) and the
+few, a series row every step). The killed segments run on one numba thread, the runs never
+killed and the last segments on two: a run resumed on another thread count must continue to
+the bit too (a reduction split over threads once made the resumed PD stress work differ in its
+last bits). One kill of the demo is in the default suite; the demo chain (three kills) and the
 sweep over every scene and signal are ``-m slow``.
 """
 
 import json
+import os
 import random
 import shutil
 import signal
@@ -25,6 +29,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 TINY = {"chamber_detonation": 16, "brittle_cylinder": 12, "ductile_block": 12,
         "rkpm_plate_impact": 12}  # steps: a few seconds of stepping each on 2 cores
 TIMEOUT = 300.0  # s for one segment, numba's cache loaded (a loaded 2-core machine)
+KILLED_THREADS, FINISHING_THREADS = 1, 2  # numba threads: any two different counts would do
 
 
 def _blastfsi():
@@ -38,9 +43,12 @@ def command(name, run_dir):
             "--set", "output.series_every=1", "-o", str(run_dir)]
 
 
+def _env(threads):
+    return {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
+
+
 def start(cmd, log):
-    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
-                            env={**__import__("os").environ, "NUMBA_NUM_THREADS": "1"})
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=_env(KILLED_THREADS))
 
 
 def _status(run_dir):
@@ -75,7 +83,7 @@ def kill_during(cmd, run_dir, sig, delay, log):
 def finish(cmd, run_dir, log):
     """Resume with --restart until done (it may have finished before the kill)."""
     rc = subprocess.run([*cmd, "--restart"], stdout=log, stderr=subprocess.STDOUT,
-                        timeout=TIMEOUT).returncode
+                        timeout=TIMEOUT, env=_env(FINISHING_THREADS)).returncode
     assert rc == 0 and _status(run_dir) == "done"
 
 
@@ -88,7 +96,7 @@ def reference(tmp_path_factory):
         if name not in made:
             run_dir = tmp_path_factory.mktemp("ref") / name
             subprocess.run(command(name, run_dir), check=True, capture_output=True,
-                           timeout=TIMEOUT)
+                           timeout=TIMEOUT, env=_env(FINISHING_THREADS))
             made[name] = run_dir, json.loads((run_dir / "run.json").read_text())["wall_time_s"]
         return made[name]
     return get
@@ -111,8 +119,28 @@ def assert_identical(run_dir, ref_dir):
 EXIT = {signal.SIGINT: 130, signal.SIGTERM: 143, signal.SIGKILL: -signal.SIGKILL}
 
 
-# slow, not default: in 1 of 4 full-suite runs after the merge the resumed state differed
-# (first key bar/stress_work), a timing-dependent defect still open in issue #13
+def test_killed_on_one_thread_the_demo_resumes_on_two_to_the_bit(tmp_path, reference):
+    """SIGKILL once the checkpoint at step 12 of 16 is on disk, resume on another thread count.
+
+    Before the PD stress power was summed on one thread, the 12 steps summed on one thread left
+    ``bar/stress_work`` a few ulps from the run summed on two (the merged-suite failure: the
+    run never killed inherited the suite's thread count, the killed segments ran on one)."""
+    name = "chamber_detonation"
+    ref_dir, _ = reference(name)
+    run_dir = tmp_path / name
+    cmd = command(name, run_dir)
+    written = run_dir / "checkpoints" / "ckpt_00000012.h5"  # 12: late in the 16 steps
+    with open(tmp_path / "log.txt", "w") as log:
+        proc = start(cmd, log)
+        end = time.monotonic() + TIMEOUT
+        while not written.exists() and proc.poll() is None and time.monotonic() < end:
+            time.sleep(0.002)
+        proc.send_signal(signal.SIGKILL)
+        assert proc.wait(timeout=TIMEOUT) in (EXIT[signal.SIGKILL], 0)
+        finish(cmd, run_dir, log)
+    assert_identical(run_dir, ref_dir)
+
+
 @pytest.mark.slow
 def test_killed_three_times_the_demo_resumes_to_the_bit(tmp_path, reference):
     """SIGKILL before the first checkpoint, then SIGTERM and SIGKILL at random moments."""
