@@ -115,18 +115,26 @@ def check_times(time, output) -> None:
                              value=t, hint="give times between 0 and time.end")
 
 
-def check_steps(time, limits) -> None:
-    """A fixed dt must reach ``time.end`` within ``limits.max_steps`` (unless ``max_steps``
-    stops the run earlier): ``end = 1e308`` would otherwise run for ever."""
-    if time.dt is None:
+def check_steps(time, limits, stable_dt: float | None = None) -> None:
+    """The run must reach ``time.end`` within ``limits.max_steps`` (unless ``time.max_steps``
+    stops it earlier): ``end = 1e308`` would otherwise run for ever. A fixed dt is counted
+    exactly; an automatic one only once the parts are built, from the first ``stable_dt``
+    (``time.safety`` × it per step: an estimate, the stable step changes as the run goes)."""
+    if time.dt is not None:
+        dt, what = time.dt, f"steps of dt = {time.dt:g} s"
+    elif stable_dt is not None and stable_dt > 0:
+        dt = min(time.safety * stable_dt, time.end)
+        what = (f"steps of the automatic dt, about {dt:.3g} s (time.safety = {time.safety:g} "
+                f"× the first stable dt {stable_dt:.3g} s)")
+    else:
         return
-    steps = time.end / time.dt
+    steps = time.end / dt
     if time.max_steps is not None:
         steps = min(steps, time.max_steps)
     if steps > limits.max_steps:
-        raise SceneError("time.end", f"reaching it takes {steps:.3g} steps of dt = "
-                         f"{time.dt:g} s, more than limits.max_steps = {limits.max_steps:g}",
-                         value=time.end, hint="shorten the run, or raise limits.max_steps")
+        raise SceneError("time.end", f"reaching it takes {steps:.3g} {what}, more than "
+                         f"limits.max_steps = {limits.max_steps:g}", value=time.end,
+                         hint="shorten the run, or raise limits.max_steps")
 
 
 def estimated_parts(scene) -> list[tuple[str, int]]:

@@ -2,7 +2,8 @@
 run of the same scene, stale temporary files removed, disk space kept for the final records.
 
 What a restart may change: the output settings (``output.*``), how far the run goes
-(``time.end``, ``time.max_steps``) and the names of the variants the scene file offers. With
+(``time.end``, ``time.max_steps``), the bounds it is checked against (``limits.*``: they refuse
+a run, they decide no number) and the names of the variants the scene file offers. With
 ``allow_safe_changes`` also :data:`SAFE_CHANGES`: settings that decide neither the numbers nor
 which steps are taken. Anything else (physics, grid, coupling, time step, integrator) would make
 the resumed run a run of no scene at all, and is refused, naming the keys.
@@ -27,7 +28,7 @@ RUN_OUTPUTS = frozenset({"scene.toml", "resolved.json", "log.txt", "series.csv",
                          "done.json", "running.json", RESERVE})
 
 #: key paths a restart may change (a prefix ending in "." covers the whole table)
-ALWAYS_ALLOWED = ("output.", "time.end", "time.max_steps", "variants", "source")
+ALWAYS_ALLOWED = ("output.", "time.end", "time.max_steps", "limits.", "variants", "source")
 #: key paths a restart may change with ``allow_safe_changes``: ``time.check_every`` sets how
 #: often the state is checked (a check only reads it; the last step is always checked) and
 #: ``name`` labels the run (its directory is already chosen)

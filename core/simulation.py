@@ -26,6 +26,7 @@ import numpy as np
 
 from .blocks import DtLimit
 from .config import to_mapping
+from .consistency import check_steps
 from .errors import (
     BlastFSIError,
     CheckpointError,
@@ -59,7 +60,7 @@ from .rundir import (
     reserve_space,
     restart_differences,
 )
-from .scene import OutputConfig, Scene, TimeConfig
+from .scene import LimitsConfig, OutputConfig, Scene, TimeConfig
 from .series import SeriesTable
 from .signals import Interrupted, StopOnSignal
 from .system import UncoupledSystem
@@ -133,7 +134,7 @@ class Simulation:
         background, solids, system = build_parts(scene, registry)
         self._setup(system, scene.time, scene.output, scene.name, run_dir, write,
                     background, solids, resolved_scene(scene))
-        self.scene = scene
+        self.scene, self.limits = scene, scene.limits
         self.overwrite, self.scene_file, self.on_step = overwrite, scene_file, on_step
 
     @classmethod
@@ -145,7 +146,7 @@ class Simulation:
         sim = cls.__new__(cls)
         sim._setup(system, time, output or OutputConfig(), name, run_dir, write, None, {},
                    {"name": name})
-        sim.scene = None
+        sim.scene, sim.limits = None, LimitsConfig()
         sim.overwrite, sim.scene_file, sim.on_step = overwrite, None, on_step
         return sim
 
@@ -258,8 +259,8 @@ class Simulation:
         if changed:
             raise RunDirectoryError(
                 f"cannot restart: the scene differs from the one {source} ran in "
-                f"{', '.join(changed)}; only output settings, time.end and time.max_steps may "
-                "change (start a new run with --overwrite or another -o)")
+                f"{', '.join(changed)}; only output settings, time.end, time.max_steps and "
+                "limits may change (start a new run with --overwrite or another -o)")
 
     # -- stepping -----------------------------------------------------------------------------
 
@@ -349,9 +350,20 @@ class Simulation:
         run at the end of its step with a final checkpoint and raises :class:`RunInterrupted`;
         a second one stops it at once (:class:`RunInterrupted` too, without a final checkpoint).
         """
+        self._refuse_endless()
         with StopOnSignal(handle_signals) as stop:  # from the start: a signal while opening
             self._run(stop, progress)                # the outputs is one at a step's end
         return self
+
+    def _refuse_endless(self) -> None:
+        """Refuse a run of more than ``limits.max_steps`` steps before it writes anything: an
+        automatic dt is counted here, from the built parts' first stable step (the scene alone
+        cannot count it; ``end = 1e30`` would run for ever)."""
+        stable = None
+        if self.time_config.dt is None:
+            limits = self.system.stable_dt()
+            stable = min(limits).dt if limits else None
+        check_steps(self.time_config, self.limits, stable)
 
     def _run(self, stop: StopOnSignal, progress: bool) -> None:
         out = self.output_config

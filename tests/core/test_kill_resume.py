@@ -26,9 +26,14 @@ import pytest
 from blastfsi.core.outputs import latest_checkpoint, read_checkpoint, read_series
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+#: every shipped example (examples/*.toml, examples/fracture/*.toml) and its steps: a few seconds
+#: of stepping each on 2 cores (the PMB plates step faster: more steps)
 TINY = {"chamber_detonation": 16, "brittle_cylinder": 12, "ductile_block": 12,
-        "rkpm_plate_impact": 12}  # steps: a few seconds of stepping each on 2 cores
+        "rkpm_plate_impact": 12, "fracture/kalthoff_winkler": 24,
+        "fracture/kalthoff_winkler_pmb": 60, "fracture/branching_plate": 24,
+        "fracture/branching_plate_pmb": 60}
 TIMEOUT = 300.0  # s for one segment, numba's cache loaded (a loaded 2-core machine)
+CHECKPOINT_EVERY = 3  # steps: several checkpoints in every tiny run
 KILLED_THREADS, FINISHING_THREADS = 1, 2  # numba threads: any two different counts would do
 
 
@@ -39,7 +44,8 @@ def _blastfsi():
 
 def command(name, run_dir):
     return [*_blastfsi(), "run", str(EXAMPLES / f"{name}.toml"), "--no-progress",
-            "--set", f"time.max_steps={TINY[name]}", "--set", "output.checkpoint_every=3",
+            "--set", f"time.max_steps={TINY[name]}",
+            "--set", f"output.checkpoint_every={CHECKPOINT_EVERY}",
             "--set", "output.series_every=1", "-o", str(run_dir)]
 
 
@@ -65,16 +71,31 @@ def _mtime(path):
         return None
 
 
+MID_WRITE = "mid-write"  # a kill aimed at the moment a checkpoint is half written
+
+
+def _writing(run_dir):
+    try:
+        return any(e.name.endswith(".tmp") for e in os.scandir(run_dir / "checkpoints"))
+    except OSError:
+        return False
+
+
 def kill_during(cmd, run_dir, sig, delay, log):
-    """Start ``cmd``, wait until it steps (run.json says running), wait ``delay`` s, send
-    ``sig``; returns (exit status, temporary files found: a kill mid-write)."""
+    """Start ``cmd``, wait until it steps (run.json says running), wait ``delay`` s (or, for
+    :data:`MID_WRITE`, until a checkpoint's temporary file appears), send ``sig``; returns
+    (exit status, temporary files found: a kill mid-write)."""
     before = _mtime(run_dir / "run.json")  # an earlier segment's run.json may say running
     proc = start(cmd, log)
     end = time.monotonic() + TIMEOUT
     while not (_mtime(run_dir / "run.json") != before and _status(run_dir) == "running") \
             and proc.poll() is None and time.monotonic() < end:
         time.sleep(0.002)
-    time.sleep(delay)
+    if delay == MID_WRITE:
+        while not _writing(run_dir) and proc.poll() is None and time.monotonic() < end:
+            pass  # a checkpoint of a tiny scene is written in milliseconds: no sleep
+    else:
+        time.sleep(delay)
     proc.send_signal(sig)
     rc = proc.wait(timeout=TIMEOUT)
     return rc, [p.name for p in run_dir.rglob("*.tmp")]
@@ -94,7 +115,7 @@ def reference(tmp_path_factory):
 
     def get(name):
         if name not in made:
-            run_dir = tmp_path_factory.mktemp("ref") / name
+            run_dir = tmp_path_factory.mktemp("ref") / Path(name).name
             subprocess.run(command(name, run_dir), check=True, capture_output=True,
                            timeout=TIMEOUT, env=_env(FINISHING_THREADS))
             made[name] = run_dir, json.loads((run_dir / "run.json").read_text())["wall_time_s"]
@@ -170,18 +191,27 @@ def test_killed_three_times_the_demo_resumes_to_the_bit(tmp_path, reference):
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM],
                          ids=["SIGKILL", "SIGINT", "SIGTERM"])
 def test_every_scene_killed_at_random_resumes_to_the_bit(tmp_path, reference, name, sig):
+    """Four kills of one run, each resumed: as soon as it steps (before its first checkpoint),
+    at two random moments, and while a checkpoint is being written."""
     ref_dir, stepping = reference(name)
     rng = random.Random(f"{name}-{sig}")
-    run_dir = tmp_path / name
+    run_dir = tmp_path / Path(name).name
     cmd = command(name, run_dir)
-    mid_write = []
+    moments = [0.0, rng.uniform(0, stepping), rng.uniform(0, stepping), MID_WRITE]
+    mid_write, kills, before_first = [], 0, None
     with open(tmp_path / "log.txt", "w") as log:
-        for trial in range(3):  # three kills of the same run, each resumed
-            rc, tmp = kill_during([*cmd, "--restart"] if trial else cmd, run_dir, sig,
-                                  rng.uniform(0, stepping), log)
+        for trial, delay in enumerate(moments):
+            rc, tmp = kill_during([*cmd, "--restart"] if trial else cmd, run_dir, sig, delay,
+                                  log)
             assert rc in (EXIT[sig], 0), (tmp_path / "log.txt").read_text()
+            kills += rc == EXIT[sig]
             mid_write += tmp
+            if trial == 0:  # before the first periodic checkpoint: none, or only
+                first = latest_checkpoint(run_dir)  # the one a graceful stop writes
+                before_first = first is None or int(first.stem.split("_")[1]) < CHECKPOINT_EVERY
         finish(cmd, run_dir, log)
     assert_identical(run_dir, ref_dir)
-    print(f"{name} {signal.Signals(sig).name}: temporary files at the kills: {mid_write}")
+    print(f"KILL-SWEEP {name} {signal.Signals(sig).name}: {kills} kills of {len(moments)} "
+          f"segments, {len(moments)} resumes, killed before the first checkpoint: "
+          f"{before_first}, temporary files at the kills: {mid_write}, bitwise: yes")
     shutil.rmtree(run_dir)

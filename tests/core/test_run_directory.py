@@ -69,8 +69,9 @@ def test_a_restart_that_changes_the_physics_is_refused_naming_the_keys(tmp_path)
     with pytest.raises(RunDirectoryError) as err:
         Simulation(changed, run_dir=tmp_path).resume()
     assert "background.ambient.p, time.safety" in str(err.value)
-    # output settings and how far to run may change
-    fine = scene(data, "output.series_every=2", "time.end=2e-4", "time.max_steps=5")
+    # output settings, how far to run and the limits it is checked against may change
+    fine = scene(data, "output.series_every=2", "time.end=2e-4", "time.max_steps=5",
+                 "limits.memory_fraction=0.4", "limits.max_steps=100")
     sim = Simulation(fine, run_dir=tmp_path)
     assert sim.resume() and sim.step_index == 3
     # time.check_every only with the explicit flag (it decides no number: rundir.SAFE_CHANGES)

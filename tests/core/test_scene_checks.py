@@ -10,9 +10,10 @@ from pathlib import Path
 import attrs
 import pytest
 
-from blastfsi.core.cli import check_scene
+from blastfsi.core.cli import check_scene, main
 from blastfsi.core.errors import SceneError
 from blastfsi.core.scene import ComponentSpec, Scene, TimeConfig
+from blastfsi.core.simulation import Simulation
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 CHAMBER = EXAMPLES / "chamber_detonation.toml"      # 0.2 m square, bar at x 0.09–0.15
@@ -177,6 +178,22 @@ def test_check_build_bounds_the_steps_of_an_automatic_dt():
     with pytest.raises(SceneError, match="limits.max_steps") as info:
         check_scene(PLATE, ["time.end=1e6"], build=True)
     assert info.value.path == "time.end"
+
+
+def test_run_refuses_an_automatic_dt_of_too_many_steps_before_writing(tmp_path, capsys):
+    """Plain ``check`` cannot count an automatic dt's steps; ``run`` counts them once the parts
+    are built: 1e6 s at the plate's first stable step (under a µs: > 1e12 steps) is past
+    limits.max_steps = 1e9, and nothing is written."""
+    run_dir = tmp_path / "run"
+    assert main(["run", str(PLATE), "--set", "time.end=1e6", "-o", str(run_dir),
+                 "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("blastfsi: time.end")
+    assert "automatic dt" in err and "limits.max_steps" in err
+    assert not run_dir.exists() or not any(run_dir.iterdir())
+    # stopped early by time.max_steps, the same end is a run (one step of it)
+    sim = Simulation(Scene.from_toml(PLATE, ["time.end=1e6", "time.max_steps=1"]), write=False)
+    assert sim.run().step_index == 1
 
 
 def test_the_gas_table_is_checked_with_the_scene():
