@@ -141,6 +141,10 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # the reader went away (``blastfsi check ... | head``): not an error
         sys.stdout = None  # nothing more to flush into the closed pipe at exit
         return 0
+    finally:
+        if argv is None:  # the program exits now, its records written: a late signal would
+            for sig in (signal.SIGINT, signal.SIGTERM):  # only turn its status into a
+                signal.signal(sig, signal.SIG_IGN)       # traceback or a kill
 
 
 def _run(args) -> int:

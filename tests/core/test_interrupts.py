@@ -4,6 +4,8 @@
 import json
 import os
 import signal
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -12,7 +14,7 @@ from blastfsi.core.errors import RunInterrupted
 from blastfsi.core.scene import OutputConfig, TimeConfig
 from blastfsi.core.simulation import Simulation
 
-from .runs import oscillator
+from .runs import BOX_TOML, oscillator
 
 TIME = TimeConfig(end=0.3, dt=0.01)  # 30 steps
 OUT = OutputConfig(fields=False, checkpoint_every=5)
@@ -57,3 +59,22 @@ def test_a_second_signal_stops_at_once(tmp_path):
         sim.run()
     assert not (tmp_path / "checkpoints" / "ckpt_00000007.h5").exists()
     assert json.loads((tmp_path / "run.json").read_text())["status"] == "interrupted"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_as_the_finished_program_exits_leaves_it_done(tmp_path, sig):
+    """The signal lands once ``blastfsi run`` has printed that it finished: the old CLI then
+    exited killed (-15), by KeyboardInterrupt (-2) or with a traceback, its run.json done."""
+    toml = tmp_path / "box.toml"
+    toml.write_text(BOX_TOML)
+    proc = subprocess.Popen([sys.executable, "-m", "blastfsi.core.cli", "run", str(toml), "-o",
+                             str(tmp_path / "run"), "--no-progress"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+    assert proc.stdout.readline().startswith("finished box")
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    # before the program's last line the signal is an interruption (one line), after it ignored
+    assert proc.returncode in (0, 128 + sig) and "Traceback" not in err, err
+    assert err.count("\n") <= 1 and "KeyboardInterrupt" not in err
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["status"] == "done"
