@@ -173,7 +173,8 @@ def test_a_really_full_disk(small_disk):
     """The disk fills while the run writes (a filler leaves the reserve and 400 KiB): the run
     stops with one line and still writes run.json and failure.txt."""
     run_dir = small_disk / "run"
-    sim = Simulation.for_system(oscillator(), TimeConfig(end=1e9, dt=0.01),
+    # max_steps: more rows than the disk holds, within limits.max_steps (a run is refused past it)
+    sim = Simulation.for_system(oscillator(), TimeConfig(end=1e9, dt=0.01, max_steps=10**8),
                                 OutputConfig(fields=False, checkpoint_every=200),
                                 run_dir=run_dir)
     free = os.statvfs(small_disk).f_bavail * os.statvfs(small_disk).f_frsize
