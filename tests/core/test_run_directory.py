@@ -69,8 +69,9 @@ def test_a_restart_that_changes_the_physics_is_refused_naming_the_keys(tmp_path)
     with pytest.raises(RunDirectoryError) as err:
         Simulation(changed, run_dir=tmp_path).resume()
     assert "background.ambient.p, time.safety" in str(err.value)
-    # output settings and how far to run may change
-    fine = scene(data, "output.series_every=2", "time.end=2e-4", "time.max_steps=5")
+    # output settings, how far to run and the limits it is checked against may change
+    fine = scene(data, "output.series_every=2", "time.end=2e-4", "time.max_steps=5",
+                 "limits.memory_fraction=0.4", "limits.max_steps=100")
     sim = Simulation(fine, run_dir=tmp_path)
     assert sim.resume() and sim.step_index == 3
     # time.check_every only with the explicit flag (it decides no number: rundir.SAFE_CHANGES)
@@ -172,7 +173,8 @@ def test_a_really_full_disk(small_disk):
     """The disk fills while the run writes (a filler leaves the reserve and 400 KiB): the run
     stops with one line and still writes run.json and failure.txt."""
     run_dir = small_disk / "run"
-    sim = Simulation.for_system(oscillator(), TimeConfig(end=1e9, dt=0.01),
+    # max_steps: more rows than the disk holds, within limits.max_steps (a run is refused past it)
+    sim = Simulation.for_system(oscillator(), TimeConfig(end=1e9, dt=0.01, max_steps=10**8),
                                 OutputConfig(fields=False, checkpoint_every=200),
                                 run_dir=run_dir)
     free = os.statvfs(small_disk).f_bavail * os.statvfs(small_disk).f_frsize
