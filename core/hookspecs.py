@@ -120,7 +120,7 @@ def blastfsi_gas_models():
     """Equations of state for a background fluid (kind ``gas``): ideal gas, stiffened gas, ...
 
     The contract of the built object is defined by the fluid plugin that uses it
-    (``blastfsi.plugins.iga_fluid.gas.GasModel``).
+    (``blastfsi.core.interfaces.GasModel``).
     """
 
 
@@ -149,7 +149,7 @@ class DamageFactory(Protocol):
 
 
 class GasFactory(Protocol):
-    """The built gas model implements ``blastfsi.plugins.iga_fluid.gas.GasModel``."""
+    """The built gas model implements ``blastfsi.core.interfaces.GasModel``."""
 
     def __call__(self, config: Any, /) -> Any: ...
 

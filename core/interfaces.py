@@ -330,6 +330,48 @@ class Material(abc.ABC):
         return float(np.sqrt(lam_2mu / self.density))
 
 
+#: columns of the thermodynamic table (n, N_THERMO) that :meth:`GasModel.thermo_into` fills:
+#: ρ, e, ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, c (the kernels and every gas plugin use these names)
+RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
+N_THERMO = 7
+
+
+class GasModel(abc.ABC):
+    """An equation of state in the primitive variables (p [Pa], T [K]): a plugin of kind ``gas``,
+    built by the scene's registry and handed to a flow background's build (``parts["gas"]``)."""
+
+    #: registry name (``"ideal"``)
+    name: str = ""
+
+    @abc.abstractmethod
+    def thermo_into(self, p: np.ndarray, T: np.ndarray, out: np.ndarray) -> None:
+        """Fill ``out`` (n, 7) with ρ [kg/m³], e [J/kg], ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, c [m/s].
+
+        Column order as :data:`RHO` … :data:`C_SOUND` (this module's constants); ``p``, ``T``
+        are (n,).
+        Called on every residual evaluation at every quadrature point: must not allocate.
+        """
+
+    @abc.abstractmethod
+    def density(self, p, T):
+        """ρ(p, T) [kg/m³] (array or scalar)."""
+
+    @abc.abstractmethod
+    def internal_energy(self, p, T):
+        """Specific internal energy e(p, T) [J/kg]."""
+
+    @abc.abstractmethod
+    def sound_speed(self, p, T):
+        """c(p, T) [m/s]."""
+
+    @abc.abstractmethod
+    def pT_from_rho_e(self, rho, e):
+        """Inverse map: (p, T) from density [kg/m³] and specific internal energy [J/kg]."""
+
+    def describe(self) -> str:
+        return self.name
+
+
 class DamageModel(abc.ABC):
     """Irreversible damage in [0, 1] at material points, from their stress and history.
 

@@ -510,7 +510,7 @@ class CouplingConformance:
 
 
 class GasConformance:
-    """Contract of a gas model (``blastfsi.plugins.iga_fluid.gas.GasModel``): its table of
+    """Contract of a gas model (``blastfsi.core.interfaces.GasModel``): its table of
     :meth:`thermo_into` agrees with its point functions, the derivatives with complex-step
     derivatives of ``density`` and ``internal_energy``, the sound speed with the isentropic
     derivative c² = (∂p/∂ρ)_s of the same two functions, and ``pT_from_rho_e`` inverts them."""
@@ -525,7 +525,7 @@ class GasConformance:
         return np.repeat(p, T.size), np.tile(T, p.size)
 
     def _table(self, gas, p, T):
-        from blastfsi.plugins.iga_fluid.gas import N_THERMO
+        from .interfaces import N_THERMO
 
         out = np.full((p.size, N_THERMO), np.nan)
         gas.thermo_into(p, T, out)
@@ -547,14 +547,14 @@ class GasConformance:
         return dp, dT
 
     def test_interface(self):
-        from blastfsi.plugins.iga_fluid.gas import GasModel
+        from .interfaces import GasModel
 
         gas = self.make()
         check_implements(gas, GasModel, type(gas).__name__)
         assert isinstance(gas.describe(), str) and gas.describe()
 
     def test_table_matches_the_point_functions(self):
-        from blastfsi.plugins.iga_fluid import gas as K
+        from . import interfaces as K
 
         gas = self.make()
         p, T = self.states()
@@ -567,7 +567,7 @@ class GasConformance:
         assert np.all(table[:, K.RHO] > 0) and np.all(table[:, K.C_SOUND] > 0)
 
     def test_table_derivatives_are_complex_step_derivatives(self):
-        from blastfsi.plugins.iga_fluid import gas as K
+        from . import interfaces as K
 
         gas = self.make()
         p, T = self.states()

@@ -43,13 +43,9 @@ ALLOWED = {
     "tools": {"core", "shared", "solver", "coupling", "tools"},
 }
 
-# Known arrows that break the rule today, each removed by another branch of issue #14.
-# The lead deletes these entries at merge (the test below fails on an entry whose arrow is gone).
-KNOWN_ARROWS = {
-    # core.testing's GasConformance -> the IGA fluid's gas model and thermo table layout (deferred
-    # imports): the gas contract belongs beside GasModel in a shared part, not in core
-    ("blastfsi.core.testing", "blastfsi.plugins.iga_fluid.gas"),
-}
+# Arrows that break the rule but are tolerated for now, each with why: none today. An entry whose
+# arrow is gone fails test_every_known_arrow_still_exists, so the list cannot go stale.
+KNOWN_ARROWS: set[tuple[str, str]] = set()
 
 
 def package_roots(tree: Path) -> dict[str, str]:

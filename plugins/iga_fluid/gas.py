@@ -1,9 +1,10 @@
 """Gas models (equations of state) for the IGA fluid, as plugins of kind ``gas``.
 
 The solver never knows which gas it runs: everything it needs at a point is the thermodynamic
-table of :meth:`GasModel.thermo_into` — density ρ(p, T), specific internal energy e(p, T), the
-partial derivatives ρ_p, ρ_T, (ρe)_p, (ρe)_T, and the sound speed c — from which the residual kernel
-builds A0 = ∂U/∂Y and A_i = ∂F_i/∂Y for any equation of state (see
+table of :meth:`~blastfsi.core.interfaces.GasModel.thermo_into` (the contract and its column
+names live in ``core/interfaces.py``, beside the other plugin kinds') — density ρ(p, T), specific
+internal energy e(p, T), the partial derivatives ρ_p, ρ_T, (ρe)_p, (ρe)_T, and the sound speed c —
+from which the residual kernel builds A0 = ∂U/∂Y and A_i = ∂F_i/∂Y for any equation of state (see
 :func:`.kernels.euler_matrices_into`). A stiffened gas or JWL is a new :class:`GasModel`
 subclass registered through the ``blastfsi_gas_models`` hook; the solver does not change.
 
@@ -12,51 +13,11 @@ This module is cheap to import (numpy, attrs only); compiled kernels are importe
 
 from __future__ import annotations
 
-import abc
-
 import attrs
 import numpy as np
 
 from blastfsi.core.config import positive
-
-#: columns of the thermodynamic table (n, N_THERMO) that :meth:`GasModel.thermo_into` fills:
-#: ρ, e, ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, c (the kernels and every gas plugin use these names)
-RHO, E_INT, RHO_P, RHO_T, RHOE_P, RHOE_T, C_SOUND = 0, 1, 2, 3, 4, 5, 6
-N_THERMO = 7
-
-
-class GasModel(abc.ABC):
-    """An equation of state in the primitive variables (p [Pa], T [K])."""
-
-    #: registry name (``"ideal"``)
-    name: str = ""
-
-    @abc.abstractmethod
-    def thermo_into(self, p: np.ndarray, T: np.ndarray, out: np.ndarray) -> None:
-        """Fill ``out`` (n, 7) with ρ [kg/m³], e [J/kg], ∂ρ/∂p, ∂ρ/∂T, ∂(ρe)/∂p, ∂(ρe)/∂T, c [m/s].
-
-        Column order as :data:`RHO` … :data:`C_SOUND` (this module). ``p``, ``T`` are (n,).
-        Called on every residual evaluation at every quadrature point: must not allocate.
-        """
-
-    @abc.abstractmethod
-    def density(self, p, T):
-        """ρ(p, T) [kg/m³] (array or scalar)."""
-
-    @abc.abstractmethod
-    def internal_energy(self, p, T):
-        """Specific internal energy e(p, T) [J/kg]."""
-
-    @abc.abstractmethod
-    def sound_speed(self, p, T):
-        """c(p, T) [m/s]."""
-
-    @abc.abstractmethod
-    def pT_from_rho_e(self, rho, e):
-        """Inverse map: (p, T) from density [kg/m³] and specific internal energy [J/kg]."""
-
-    def describe(self) -> str:
-        return self.name
+from blastfsi.core.interfaces import GasModel
 
 
 @attrs.frozen

@@ -36,8 +36,18 @@ from numba import njit, prange
 # wins; it must be set before numba starts its threads (first parallel call), i.e. here.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-# the thermodynamic table's columns are the gas interface's (named beside GasModel)
-from .gas import C_SOUND, E_INT, N_THERMO, RHO, RHO_P, RHO_T, RHOE_P, RHOE_T  # noqa: F401
+# the thermodynamic table's columns are the gas interface's (core/interfaces.py, beside GasModel)
+from blastfsi.core.interfaces import (  # noqa: F401
+    C_SOUND,
+    E_INT,
+    N_THERMO,
+    RHO,
+    RHO_P,
+    RHO_T,
+    RHOE_P,
+    RHOE_T,
+)
+
 from .tau_kernels import a0_solve_into, euler_tau_apply_into
 
 # option codes passed to the residual kernel

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from blastfsi.plugins.iga_fluid import gas as thermo
-from blastfsi.plugins.iga_fluid.gas import GasModel
+from blastfsi.core import interfaces as thermo
+from blastfsi.core.interfaces import GasModel
 
 from .config import StiffenedGasConfig
 

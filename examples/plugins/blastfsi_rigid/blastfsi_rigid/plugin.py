@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 from blastfsi.core.hookspecs import hookimpl
-from blastfsi.core.interfaces import ForegroundSolid
+from blastfsi.core.interfaces import ForegroundSolid, GasModel
 from blastfsi.core.registry import Component
-from blastfsi.plugins.iga_fluid.gas import GasModel
 
 from .config import RigidConfig, StiffenedGasConfig
 
