@@ -3,7 +3,7 @@ step solve ``LHS Δ = −R`` of a block for given :class:`~blastfsi.core.levels.
 (the integrator's own solve, and a coupling's when it solves its blocks jointly).
 
 The numba kernel is compiled on first use only (importing this module compiles nothing); its
-numpy twin :func:`solve_blocks_np` is the reference in tests.
+numpy twin :func:`solve_blocks` is the reference in tests.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def _kernel():
         import numba
 
         @numba.njit(cache=True, nogil=True)
-        def solve_blocks(lhs, rhs, fixed, out):
+        def solve_blocks_kernel(lhs, rhs, fixed, out):
             n, k = rhs.shape
             a = np.empty((k, k))
             b = np.empty(k)
@@ -62,7 +62,7 @@ def _kernel():
                         s -= a[i, j] * out[node, j]
                     out[node, i] = s / a[i, i]
 
-        _KERNEL = solve_blocks
+        _KERNEL = solve_blocks_kernel
     return _KERNEL
 
 
@@ -74,7 +74,7 @@ def solve_blocks_into(lhs: np.ndarray, rhs: np.ndarray, fixed: np.ndarray, out: 
     _kernel()(lhs, rhs, fixed, out)
 
 
-def solve_blocks_np(lhs: np.ndarray, rhs: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+def solve_blocks(lhs: np.ndarray, rhs: np.ndarray, fixed: np.ndarray) -> np.ndarray:
     """Plain-numpy twin of :func:`solve_blocks_into` (allocates; for tests)."""
     a = lhs.copy()
     b = np.where(fixed, 0.0, rhs)

@@ -6,32 +6,32 @@ import numpy as np
 import scipy.sparse
 
 
-def cubic_bspline_np(z):
+def cubic_bspline(z):
     z = np.abs(np.asarray(z, float))
     return np.where(z <= 0.5, 1 - 6 * z**2 + 6 * z**3, np.where(z <= 1, 2 * (1 - z) ** 3, 0.0))
 
 
-def kernel_weight_np(z, rect):
+def kernel_weight(z, rect):
     """z (..., 2)."""
     if rect:
-        return cubic_bspline_np(z[..., 0]) * cubic_bspline_np(z[..., 1])
-    return cubic_bspline_np(np.linalg.norm(z, axis=-1))
+        return cubic_bspline(z[..., 0]) * cubic_bspline(z[..., 1])
+    return cubic_bspline(np.linalg.norm(z, axis=-1))
 
 
-def basis_np(z, k):
+def basis(z, k):
     cols = [np.ones(z.shape[:-1]), z[..., 0], z[..., 1]]
     if k == 6:
         cols += [z[..., 0] ** 2, z[..., 0] * z[..., 1], z[..., 1] ** 2]
     return np.stack(cols, axis=-1)
 
 
-def rk_values_np(points, nodes, offsets, nbr, a, rect, k):
+def rk_values(points, nodes, offsets, nbr, a, rect, k):
     out = np.zeros(len(nbr))
     for p in range(len(points)):
         sl = slice(offsets[p], offsets[p + 1])
         z = (points[p] - nodes[nbr[sl]]) / a
-        w = kernel_weight_np(z, rect)
-        H = basis_np(z, k)
+        w = kernel_weight(z, rect)
+        H = basis(z, k)
         M = (H * w[:, None]).T @ H
         c = np.linalg.solve(M, np.eye(k)[0])
         out[sl] = (H @ c) * w
@@ -47,7 +47,7 @@ def gradient_matrices(offsets, nbr, grad, n_nodes):
     return bx, by
 
 
-def kinematics_np(offsets, nbr, grad, disp):
+def kinematics(offsets, nbr, grad, disp):
     """(F, J) per cell."""
     bx, by = gradient_matrices(offsets, nbr, grad, disp.shape[0])
     gu = np.stack([np.stack([bx @ disp[:, i], by @ disp[:, i]], -1) for i in range(2)], 1)
@@ -55,7 +55,7 @@ def kinematics_np(offsets, nbr, grad, disp):
     return F, np.linalg.det(F)
 
 
-def force_np(offsets, nbr, grad, area, F, cauchy, scale):
+def force(offsets, nbr, grad, area, F, cauchy, scale):
     bx, by = gradient_matrices(offsets, nbr, grad, grad.shape[0] and int(nbr.max()) + 1)
     J = np.linalg.det(F)
     P = (scale * J)[:, None, None] * cauchy[:, :2, :2] @ np.linalg.inv(F).transpose(0, 2, 1)
@@ -64,5 +64,5 @@ def force_np(offsets, nbr, grad, area, F, cauchy, scale):
     return np.column_stack([fx, fy])
 
 
-def incremental_gradient_np(F_new, F_old, dt):
+def incremental_gradient(F_new, F_old, dt):
     return (F_new - F_old) @ np.linalg.inv(0.5 * (F_new + F_old)) / dt

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from blastfsi.core.integrator import GeneralizedAlpha, generalized_alpha_levels
-from blastfsi.core.linalg import solve_blocks_into, solve_blocks_np
+from blastfsi.core.linalg import solve_blocks, solve_blocks_into
 from blastfsi.core.odes import FirstOrderODE, SecondOrderODE, amplification_matrix, spectral_radius
 
 ROTATION = np.array([[0.0, -1.0], [1.0, 0.0]])  # ẏ = i y written for (Re y, Im y)
@@ -107,7 +107,7 @@ def test_dense_block_solver_twins_agree():
     fixed = rng.random((50, 4)) < 0.2
     out = np.empty_like(rhs)
     solve_blocks_into(lhs, rhs, fixed, out)
-    np.testing.assert_allclose(out, solve_blocks_np(lhs, rhs, fixed), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(out, solve_blocks(lhs, rhs, fixed), rtol=1e-12, atol=1e-12)
     assert np.all(out[fixed] == 0.0)
 
 

@@ -8,7 +8,7 @@ from hypothesis.extra.numpy import arrays
 
 from blastfsi.plugins.materials.config import ElasticConfig, J2Config
 from blastfsi.plugins.materials.model import HypoelasticMaterial, J2Material
-from blastfsi.plugins.materials.reference import von_mises_np
+from blastfsi.plugins.materials.reference import von_mises
 
 # entries in [−1, 1]; magnitudes below 1e-6 snap to 0 (subnormal rates are not a material state)
 finite = st.floats(-1.0, 1.0, allow_nan=False).map(lambda x: 0.0 if abs(x) < 1e-6 else x)
@@ -83,7 +83,7 @@ def test_radial_return_lands_on_yield_surface(sy_ratio, hard_ratio, sat, rate, e
     m = J2Material(cfg)
     hist = m.initial_history(1)
     s0 = 0.5 * (stress + stress.T) * sy0  # a prior stress of the order of the yield stress
-    q0 = von_mises_np(s0)
+    q0 = von_mises(s0)
     sy_old = float(m.yield_stress(eqps0))
     if q0 > sy_old:  # put the prior state on or inside the surface (a converged state)
         s0 = np.trace(s0) / 3 * np.eye(3) + (s0 - np.trace(s0) / 3 * np.eye(3)) * sy_old / q0
@@ -95,7 +95,7 @@ def test_radial_return_lands_on_yield_surface(sy_ratio, hard_ratio, sat, rate, e
     # increments up to 3 yield strains: elastic, barely plastic and far outside the surface
     Lv = L * amp * (sy0 / e) / dt
     m.update_stress_into(Lv[None], dt, hist, new, out)
-    q = von_mises_np(new["stress"][0])
+    q = von_mises(new["stress"][0])
     sy_new = float(m.yield_stress(new["eqps"][0]))
     assert new["eqps"][0] >= eqps0
     if new["eqps"][0] > eqps0:
@@ -103,4 +103,4 @@ def test_radial_return_lands_on_yield_surface(sy_ratio, hard_ratio, sat, rate, e
     else:
         assert q <= sy_new * (1 + 1e-12)
     # the Cauchy stress is the rotated unrotated stress; J2 is rotation invariant
-    assert abs(von_mises_np(out[0]) - q) <= 1e-10 * max(q, sy0)
+    assert abs(von_mises(out[0]) - q) <= 1e-10 * max(q, sy0)

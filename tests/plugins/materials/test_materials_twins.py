@@ -44,7 +44,7 @@ def test_hypoelastic_kernel_matches_numpy(elastic, d, mhelp, copies, chunks):
     kernels.hypoelastic_update_into(*_tiled(copies, L)[:1], dt, elastic.lam, elastic.mu,
                                     *_tiled(copies, s, v, r), out[0], out[1], out[2], out[3],
                                     kernels.new_work(chunks))
-    ref = reference.hypoelastic_update_np(L, dt, elastic.lam, elastic.mu, s, v, r)
+    ref = reference.hypoelastic_update(L, dt, elastic.lam, elastic.mu, s, v, r)
     for got, want in zip(out, _tiled(copies, *ref)):
         assert _rel(got, want) < RTOL
 
@@ -67,7 +67,7 @@ def test_j2_kernel_matches_numpy(which, d, request, mhelp, copies, chunks):
     kernels.j2_update_into(*_tiled(copies, L), dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat,
                            m.rate, 1e-13, 50, *_tiled(copies, s, v, r, e), *out,
                            kernels.new_work(chunks))
-    ref = reference.j2_update_np(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
+    ref = reference.j2_update(L, dt, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
                                  s, v, r, e)
     eqps_new = out[3][:n]
     # the random states must exercise both branches, or the test proves nothing about the return
@@ -101,8 +101,8 @@ def test_damage_kernels_match_numpy():
     d_old = rng.uniform(0.0, 1.0, n) * (rng.random(n) < 0.3)
     d_new = np.empty(n)
     kernels.ductile_damage_into(eqps, 0.2, 0.25, d_old, d_new)
-    assert np.array_equal(d_new, reference.ductile_damage_np(eqps, 0.2, 0.25, d_old)) or \
-        np.max(np.abs(d_new - reference.ductile_damage_np(eqps, 0.2, 0.25, d_old))) < 1e-14
+    assert np.array_equal(d_new, reference.ductile_damage(eqps, 0.2, 0.25, d_old)) or \
+        np.max(np.abs(d_new - reference.ductile_damage(eqps, 0.2, 0.25, d_old))) < 1e-14
 
     s = rng.normal(size=(n, 3, 3)) * 60e6
     s = 0.5 * (s + s.transpose(0, 2, 1))
@@ -110,7 +110,7 @@ def test_damage_kernels_match_numpy():
     for sigma_c in (None, 150e6):
         kernels.brittle_damage_into(s, 100e6, 0.9, 1.0, sigma_c is not None,
                                     sigma_c or 1.0, d_old, d_new)
-        want = reference.brittle_damage_np(s, 100e6, 0.9, 1.0, sigma_c, d_old)
+        want = reference.brittle_damage(s, 100e6, 0.9, 1.0, sigma_c, d_old)
         assert np.max(np.abs(d_new - want)) < 1e-9
         assert ((d_new > d_old) & (d_new < 1)).any()
 

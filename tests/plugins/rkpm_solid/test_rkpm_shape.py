@@ -21,7 +21,7 @@ def test_cubic_bspline_hand_values():
     for z, want in [(0.0, 1.0), (0.25, 0.71875), (0.5, 0.25), (0.75, 0.03125), (1.0, 0.0),
                     (1.5, 0.0)]:
         assert kernels.cubic_bspline(z) == pytest.approx(want, abs=1e-15)
-        assert reference.cubic_bspline_np(z) == pytest.approx(want, abs=1e-15)
+        assert reference.cubic_bspline(z) == pytest.approx(want, abs=1e-15)
 
 
 @pytest.mark.parametrize("order", [1, 2])
@@ -31,7 +31,7 @@ def test_rk_values_kernel_matches_numpy(order, rect):
     pts = rng.uniform([0, 0], [1.0, 0.6], size=(40, 2))
     a = (2.5 if order == 1 else 3.0) * H
     off, nbr, val = shape_values(pts, NODES, a, rect, order)
-    ref = reference.rk_values_np(pts, NODES, off, nbr, a, rect, BASIS_SIZE[order])
+    ref = reference.rk_values(pts, NODES, off, nbr, a, rect, BASIS_SIZE[order])
     assert np.max(np.abs(val - ref)) < 1e-12
 
 
@@ -115,7 +115,7 @@ def test_kinematics_and_force_kernels_match_numpy(nc):
     rng.normal(size=(n, 2))  # unused draw, kept so the later random inputs stay the same
     F, J = np.empty((nc, 2, 2)), np.empty(nc)
     kernels.kinematics_into(off, nbr, grad, disp, F, J)
-    Fr, Jr = reference.kinematics_np(off, nbr, grad, disp)
+    Fr, Jr = reference.kinematics(off, nbr, grad, disp)
     assert np.allclose(F, Fr, rtol=0, atol=1e-14)
     assert np.allclose(J, Jr, rtol=0, atol=1e-14)
     cauchy = rng.normal(size=(nc, 3, 3))
@@ -126,12 +126,12 @@ def test_kinematics_and_force_kernels_match_numpy(nc):
     kernels.piola_into(F, J, cauchy, scale, P)
     out = np.empty((n, 2))
     kernels.force_into(off, nbr, grad, area, P, out)
-    want = reference.force_np(off, nbr, grad, area, F, cauchy, scale)
+    want = reference.force(off, nbr, grad, area, F, cauchy, scale)
     assert np.max(np.abs(out[: len(want)] - want)) < 1e-12 * np.abs(want).max()
     F2 = F + 0.01 * rng.normal(size=F.shape)
     inc = np.empty((nc, 2, 2))
     kernels.incremental_gradient_into(F2, F, 1e-3, inc)
-    assert np.allclose(inc, reference.incremental_gradient_np(F2, F, 1e-3), rtol=1e-12, atol=0)
+    assert np.allclose(inc, reference.incremental_gradient(F2, F, 1e-3), rtol=1e-12, atol=0)
     # interpolation u(x_c) = Σ_I Ψ_I d_I against scipy's sparse product (the cells as points);
     # ≤ 5 terms each ≤ max|Ψ| max|d|: rounding below 1e-14 of that
     values = rng.normal(size=off[-1])
