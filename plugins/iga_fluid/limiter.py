@@ -171,84 +171,259 @@ def idp_dt(row_ptr, cols, mass, d):
     return best
 
 
+# -- bounds -----------------------------------------------------------------------------------
+# per control point: (ρ_min, (ρe)_min, ρ_max, E_max)
+N_BOUNDS = 4
+#: the upper bounds' slack over the neighbours' largest ρ and E (with lower bounds only the
+#: 1e5 strip's energy grew 1e6-fold by t = 0.035: docs/verification/fluid.md §5)
+UPPER_SLACK = 0.1
+
+
 @njit(cache=True, nogil=True)
 def _rho_e(rho, m1, m2, e_tot):
     return e_tot - 0.5 * (m1 * m1 + m2 * m2) / rho
 
 
 @njit(cache=True, nogil=True)
-def _blend_ok(uh, ul, theta, rmin, emin):
-    r = ul[0] + theta * (uh[0] - ul[0])
-    if not r >= rmin:
-        return False
-    e = _rho_e(r, ul[1] + theta * (uh[1] - ul[1]), ul[2] + theta * (uh[2] - ul[2]),
-               ul[3] + theta * (uh[3] - ul[3]))
-    return e >= emin
-
-
-@njit(cache=True, nogil=True)
-def local_max_into(u_low, row_ptr, cols, slack, out):
-    """(1 + slack) × the largest ρ and E (columns 0, 1 of ``out`` (n, 2)) of the low-order
-    states over each control point's graph neighbours (itself included)."""
-    for i in range(u_low.shape[0]):
-        rmax = 0.0
-        emax = 0.0
+def neighbour_bounds_into(u, row_ptr, cols, kappa, slack, out):
+    """out (n, 4): κ × the smallest ρ and ρe, (1 + slack) × the largest ρ and E of the states
+    ``u`` over each control point's graph neighbours (itself included)."""
+    for i in range(u.shape[0]):
+        rmin = math.inf
+        emin = math.inf
+        rmax = -math.inf
+        emax = -math.inf
         for k in range(row_ptr[i], row_ptr[i + 1]):
             j = cols[k]
-            rmax = max(rmax, u_low[j, 0])
-            emax = max(emax, u_low[j, 3])
-        out[i, 0] = (1.0 + slack) * rmax
-        out[i, 1] = (1.0 + slack) * emax
+            rmin = min(rmin, u[j, 0])
+            emin = min(emin, _rho_e(u[j, 0], u[j, 1], u[j, 2], u[j, 3]))
+            rmax = max(rmax, u[j, 0])
+            emax = max(emax, u[j, 3])
+        out[i, 0] = kappa * rmin
+        out[i, 1] = kappa * emin
+        out[i, 2] = (1.0 + slack) * rmax
+        out[i, 3] = (1.0 + slack) * emax
 
 
 @njit(cache=True, nogil=True)
-def limit_into(u_high, u_low, kappa, upper, out, out_theta):
-    """Per control point: out = U^L + θ (U^H − U^L), θ ∈ [0, 1] the largest with ρ ≥ κ ρ^L and
-    ρe ≥ κ (ρe)^L (θ = 1 where U^H satisfies both). Returns the number of limited points."""
-    n_limited = 0
+def _inside(r, m1, m2, e_tot, b):
+    if not (r >= b[0] and r > 0.0 and r <= b[2] and e_tot <= b[3]):
+        return False
+    return _rho_e(r, m1, m2, e_tot) >= b[1]
+
+
+@njit(cache=True, nogil=True)
+def outside_into(u, bounds, out):
+    """out[i] = True where the state u_i (n, 4) is outside its bounds (or not finite); returns
+    the count."""
+    n_out = 0
+    for i in range(u.shape[0]):
+        bad = not _inside(u[i, 0], u[i, 1], u[i, 2], u[i, 3], bounds[i])
+        out[i] = bad
+        n_out += bad
+    return n_out
+
+
+# -- convex limiting of antisymmetric pair fluxes ----------------------------------------------
+
+@njit(cache=True, nogil=True)
+def _largest_step(base, g, b):
+    """Largest t ∈ [0, 1] with base + t g inside the bounds b (0 if base is outside). The set
+    is convex (ρe(U) is concave) and holds t = 0, so the admissible t form an interval."""
+    if not _inside(base[0], base[1], base[2], base[3], b):
+        return 0.0
+    t = 1.0
+    if g[0] < 0.0:
+        t = min(t, (b[0] - base[0]) / g[0])
+    elif g[0] > 0.0:
+        t = min(t, (b[2] - base[0]) / g[0])
+    if g[3] > 0.0:
+        t = min(t, (b[3] - base[3]) / g[3])
+    t = max(t, 0.0)
+    if _rho_e(base[0] + t * g[0], base[1] + t * g[1], base[2] + t * g[2],
+              base[3] + t * g[3]) >= b[1]:
+        return t
+    lo = 0.0
+    hi = t
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if _rho_e(base[0] + mid * g[0], base[1] + mid * g[1], base[2] + mid * g[2],
+                  base[3] + mid * g[3]) >= b[1]:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, nogil=True)
+def pair_steps_into(base, u_high, flux, mass, row_ptr, cols, bounds, out_t, out_back):
+    """Per pair k = (i, j), with n_i the number of i's neighbours: out_t[k], the largest
+    t ∈ [0, 1] with base_i + t n_i f_ij / m_i inside i's bounds, and out_back[k], the largest
+    with U^H_i − t n_i f_ij / m_i inside them (1 on the diagonal and where f_ij = 0)."""
+    g = np.empty(4)
+    for i in range(base.shape[0]):
+        n_i = row_ptr[i + 1] - row_ptr[i] - 1
+        s = n_i / mass[i]
+        for k in range(row_ptr[i], row_ptr[i + 1]):
+            zero = True
+            for r in range(4):
+                g[r] = s * flux[k, r]
+                zero = zero and flux[k, r] == 0.0
+            if cols[k] == i or zero:
+                out_t[k] = 1.0
+                out_back[k] = 1.0
+                continue
+            out_t[k] = _largest_step(base[i], g, bounds[i])
+            for r in range(4):
+                g[r] = -g[r]
+            out_back[k] = _largest_step(u_high[i], g, bounds[i])
+
+
+@njit(cache=True, nogil=True)
+def pair_limits_into(steps, back, row_ptr, cols, transpose, limited, out_l):
+    """Symmetric limiters l_ij = l_ji ∈ [0, 1] (convex limiting, Guermond, Nazarov, Popov &
+    Tomas 2018) from the pair steps of :func:`pair_steps_into`. A point i in the set S
+    (``limited``, on entry the points whose U^H is outside its bounds) is written from its base,
+    base_i + Σ_j l_ij f_ij / m_i = Σ_j (1/n_i)(base_i + l_ij n_i f_ij / m_i), and needs
+    l_ij ≤ steps; a point outside S from its high-order state, U^H_i − Σ_j (1 − l_ij) f_ij / m_i
+    = Σ_j (1/n_i)(U^H_i − (1 − l_ij) n_i f_ij / m_i), and needs 1 − l_ij ≤ back. Either way the
+    point is a convex combination of states inside its (convex) bounds. l_ij is the smallest
+    step of its ends in S (1 if none); a point outside S whose need fails joins S, until none
+    does. Returns the size of S."""
+    n = row_ptr.size - 1
+    while True:
+        for i in range(n):
+            for k in range(row_ptr[i], row_ptr[i + 1]):
+                lim = 1.0
+                if limited[i]:
+                    lim = steps[k]
+                if limited[cols[k]]:
+                    lim = min(lim, steps[transpose[k]])
+                out_l[k] = lim
+        grown = False
+        for i in range(n):
+            if limited[i]:
+                continue
+            for k in range(row_ptr[i], row_ptr[i + 1]):
+                if 1.0 - out_l[k] > back[k]:
+                    limited[i] = True
+                    grown = True
+                    break
+        if not grown:
+            break
+    size = 0
+    for i in range(n):
+        size += limited[i]
+    return size
+
+
+@njit(cache=True, nogil=True)
+def apply_limits_into(u_high, flux, limits, mass, row_ptr, cols, out, out_changed):
+    """out_i = U^H_i − Σ_j (1 − l_ij) f_ij / m_i: the limited state, U^H_i bit for bit where
+    every l_ij = 1. Σ_i m_i out_i = Σ_i m_i U^H_i (f antisymmetric, l symmetric). Returns the
+    number of changed points (flagged in ``out_changed``)."""
+    n_changed = 0
     for i in range(u_high.shape[0]):
-        rl = u_low[i, 0]
-        el = _rho_e(rl, u_low[i, 1], u_low[i, 2], u_low[i, 3])
-        rmin = kappa * rl
-        emin = kappa * el
-        rh = u_high[i, 0]
-        ok = rh >= rmin and rh > 0.0 and rh <= upper[i, 0] and u_high[i, 3] <= upper[i, 1]
-        if ok:
-            ok = _rho_e(rh, u_high[i, 1], u_high[i, 2], u_high[i, 3]) >= emin
-        if ok and math.isfinite(rh) and math.isfinite(u_high[i, 3]):
-            out_theta[i] = 1.0
-            for k in range(4):
-                out[i, k] = u_high[i, k]
-            continue
-        n_limited += 1
-        # density: linear in θ
-        theta = 1.0
-        if not math.isfinite(rh) or not math.isfinite(u_high[i, 3]):
-            theta = 0.0
-        else:
-            if rh < rmin:
-                theta = (rl - rmin) / (rl - rh)
-            elif rh > upper[i, 0]:
-                theta = (upper[i, 0] - rl) / (rh - rl)
-            eh = u_high[i, 3]
-            if eh > upper[i, 1]:
-                theta = min(theta, (upper[i, 1] - u_low[i, 3]) / (eh - u_low[i, 3]))
-            theta = max(theta, 0.0)
-        # internal energy: concave along the segment and satisfied at θ = 0, so the admissible
-        # θ form an interval [0, θ*]: bisect for its end
-        lo = 0.0
-        hi = theta
-        if _blend_ok(u_high[i], u_low[i], hi, rmin, emin):
-            lo = hi
-        else:
-            for _ in range(40):
-                mid = 0.5 * (lo + hi)
-                if _blend_ok(u_high[i], u_low[i], mid, rmin, emin):
-                    lo = mid
-                else:
-                    hi = mid
-        theta = lo
-        out_theta[i] = theta
-        for k in range(4):
-            out[i, k] = u_low[i, k] + theta * (u_high[i, k] - u_low[i, k])
-    return n_limited
+        changed = False
+        for r in range(4):
+            out[i, r] = u_high[i, r]
+        for k in range(row_ptr[i], row_ptr[i + 1]):
+            w = 1.0 - limits[k]
+            if w > 0.0:
+                changed = True
+                for r in range(4):
+                    out[i, r] -= w * flux[k, r] / mass[i]
+        out_changed[i] = changed
+        n_changed += changed
+    return n_changed
+
+
+@njit(cache=True, nogil=True)
+def potential_fluxes_into(phi, row_ptr, cols, out):
+    """f_ij = φ_i − φ_j (nnz, 4): exactly antisymmetric."""
+    for i in range(phi.shape[0]):
+        for k in range(row_ptr[i], row_ptr[i + 1]):
+            j = cols[k]
+            for r in range(4):
+                out[k, r] = phi[i, r] - phi[j, r]
+
+
+def transpose_index(row_ptr, cols):
+    """For each pair k = (i, j) of the (structurally symmetric) CSR pattern, the index of (j, i)."""
+    n = row_ptr.size - 1
+    rows = np.repeat(np.arange(n), np.diff(row_ptr))
+    keys = rows * n + cols
+    return np.searchsorted(keys, cols * n + rows).astype(np.int64)
+
+
+class PairFluxLimiter:
+    """Conservative limiting of a high-order state U^H towards a low-order U^L on the control
+    points' graph (the pairs that share an element).
+
+    The difference m_i (U^H_i − U^L_i) is written as antisymmetric pair fluxes f_ij = φ_i − φ_j
+    plus a remainder s_i: φ solves the graph Laplacian L φ = m (U^H − U^L) − s (unit weights,
+    factorised once), the minimum-norm flux field with that divergence. s is the total
+    G = Σ_i m_i (U^H_i − U^L_i), spread in proportion to m_i over the set O of points whose U^H
+    is outside its bounds, and dropped: the limited state is U^L_i + Σ_j l_ij f_ij / m_i, so
+    Σ_i m_i U_i is the low-order state's to round-off (which, in a closed box, is the start of the
+    step's: the classic FCT statement, Zalesak 1979, Kuzmin 2012). Dropping G where the iterate
+    is outside does not reach the bounds: those points are written from U^L. The fluxes are
+    limited pair by pair (:func:`pair_limits_into`); only pairs next to a point that needs it
+    change, elsewhere U_i = U^H_i bit for bit.
+    """
+
+    def __init__(self, row_ptr, cols, mass):
+        import scipy.sparse as sps
+        from scipy.sparse.linalg import splu
+
+        n = mass.size
+        self.row_ptr, self.cols, self.mass = row_ptr, cols, mass
+        self.transpose = transpose_index(row_ptr, cols)
+        rows = np.repeat(np.arange(n), np.diff(row_ptr))
+        off = rows != cols
+        adj = sps.csr_matrix((np.ones(int(off.sum())), (rows[off], cols[off])), shape=(n, n))
+        lap = sps.diags(np.asarray(adj.sum(axis=1)).ravel()) - adj
+        # φ_0 = 0 grounds the constant null space; the right side sums to zero
+        self._solve = splu(lap[1:, 1:].tocsc()).solve
+        nnz = cols.size
+        self.phi = np.zeros((n, 4))
+        self.flux = np.empty((nnz, 4))
+        self.limits = np.empty(nnz)
+        self.steps = np.empty(nnz)
+        self.back = np.empty(nnz)
+        self.limited = np.empty(n, dtype=np.bool_)
+        self.n_limited = 0
+        self.replaced = 0
+        self.outside = np.empty(n, dtype=np.bool_)
+        self.changed = np.empty(n, dtype=np.bool_)
+
+    def limit_into(self, u_high, u_low, bounds, out) -> int:
+        """out: the limited state; returns the number of changed points (``self.changed``).
+        A non-finite U^H_i is replaced by U^L_i first (counted in ``self.replaced``)."""
+        m = self.mass
+        bad = ~np.isfinite(u_high).all(axis=1)
+        self.replaced = int(bad.sum())
+        if self.replaced:
+            u_high = np.where(bad[:, None], u_low, u_high)
+        if outside_into(u_high, bounds, self.outside) == 0:
+            np.copyto(out, u_high)
+            self.changed[:] = False
+            self.n_limited = 0
+            return 0
+        diff = m[:, None] * (u_high - u_low)
+        # the remainder s: the total, taken from the points outside their bounds
+        share = np.where(self.outside, m, 0.0)
+        remainder = share[:, None] * (diff.sum(axis=0) / share.sum())
+        diff -= remainder
+        self.phi[1:] = self._solve(diff[1:])
+        potential_fluxes_into(self.phi, self.row_ptr, self.cols, self.flux)
+        pair_steps_into(u_low, u_high, self.flux, m, self.row_ptr, self.cols, bounds,
+                        self.steps, self.back)
+        np.copyto(self.limited, self.outside)
+        self.n_limited = pair_limits_into(self.steps, self.back, self.row_ptr, self.cols,
+                                          self.transpose, self.limited, self.limits)
+        apply_limits_into(u_high, self.flux, self.limits, m, self.row_ptr, self.cols, out,
+                          self.changed)
+        out[self.outside] -= remainder[self.outside] / m[self.outside, None]
+        self.changed |= self.outside
+        return int(self.changed.sum())

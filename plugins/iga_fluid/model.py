@@ -124,6 +124,7 @@ class IGAFluid(BackgroundSolver):
         if self._conservative:
             self._state_u_into(self.block.q[0], self._u_n)
         self._setup_limiter()
+        self._bounds_ready = False
         self._low_ready = False
         #: most control points the limiter changed in one pass (since construction)
         self.limited_points = 0
@@ -196,7 +197,9 @@ class IGAFluid(BackgroundSolver):
                      "gamma": float(gamma), "d": np.empty(cols.size),
                      "u_n": np.empty((n, 4)), "u_low": np.empty((n, 4)),
                      "u_tmp": np.empty((n, 4)), "u_high": np.empty((n, 4)),
-                     "u_lim": np.empty((n, 4)), "theta": np.empty(n), "upper": np.empty((n, 2)),
+                     "u_lim": np.empty((n, 4)), "bounds": np.empty((n, L.N_BOUNDS)),
+                     "bounds_low": np.empty((n, L.N_BOUNDS)),
+                     "pairs": L.PairFluxLimiter(row_ptr, cols, mass),
                      "fluxes": np.empty((n, 2, 4)), "thermo": np.empty((n, K.N_THERMO)),
                      # rows whose velocity component is imposed (slip walls, inflow) and
                      # rows imposed whole (inflow)
@@ -243,31 +246,50 @@ class IGAFluid(BackgroundSolver):
             left -= h
 
     def _limit_iterate(self, dt: float) -> None:
-        """Replace the control points where the current iterate Y (a pass's result or the
-        accepted step) breaks the bound (module :mod:`.limiter`). Ẏ and the α-levels follow
-        (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}); qa = q_n + α (q − q_n)), so the passes go on
-        from the limited state. The low-order update is computed once per step."""
+        """Limit the control points where the current iterate Y (a pass's result or the
+        accepted step) breaks the bounds, conservatively (module :mod:`.limiter`). Ẏ and the
+        α-levels follow (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}); qa = q_n + α (q − q_n)), so
+        the passes go on from the limited state.
+
+        Cheap test first: the bounds from U^n's neighbours (κ × the smallest ρ and ρe, 1.1 × the
+        largest ρ and E) are computed once per step; an iterate inside them is inside the full
+        bounds (their union with the low-order state's), so nothing else is computed. The
+        low-order update is computed at most once per step, when an iterate fails the test."""
         lim = self._lim
+        kappa = self.config.stabilization.limiter_bound
         y = self.block.q[0]
-        if not self._low_ready:
+        bounds, pairs = lim["bounds"], lim["pairs"]
+        if not self._bounds_ready:
             self._conservative_into(self._y_n, lim["u_n"])
-            self._low_order_into(dt)
-            L.local_max_into(lim["u_low"], lim["row_ptr"], lim["cols"], 0.1, lim["upper"])
-            self._low_ready = True
+            L.neighbour_bounds_into(lim["u_n"], lim["row_ptr"], lim["cols"], kappa,
+                                    L.UPPER_SLACK, bounds)
+            self._bounds_ready = True
         self._conservative_into(y, lim["u_high"])
-        n = L.limit_into(lim["u_high"], lim["u_low"], self.config.stabilization.limiter_bound,
-                         lim["upper"], lim["u_lim"], lim["theta"])
-        self.limited_points = max(self.limited_points, int(n))
+        if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
+            return
+        if not self._low_ready:
+            self._low_order_into(dt)
+            L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], kappa,
+                                    L.UPPER_SLACK, lim["bounds_low"])
+            np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
+            np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
+            self._low_ready = True
+            if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
+                return
+        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"])
+        self.limited_points = max(self.limited_points, n)
         if n == 0:
             return
-        rows = np.nonzero(lim["theta"] < 1.0)[0]
+        rows = np.nonzero(pairs.changed)[0]
         u = lim["u_lim"][rows]
+        fixed = self.block.fixed[rows]
         rho = u[:, 0]
-        vel = u[:, 1:3] / rho[:, None]
+        # imposed velocity components stay imposed; ρ and E are kept (so mass and energy)
+        vel = np.where(fixed[:, 1:3], y[rows, 1:3], u[:, 1:3] / rho[:, None])
         e = u[:, 3] / rho - 0.5 * (vel ** 2).sum(axis=1)
         p, T = self.gas.pT_from_rho_e(rho, e)
         change = np.column_stack([p, vel, T]) - y[rows]
-        change[self.block.fixed[rows]] = 0.0
+        change[fixed] = 0.0
         a = self.alpha
         y[rows] += change
         self.block.qa[0][rows] += a.alpha_f * change
@@ -374,6 +396,7 @@ class IGAFluid(BackgroundSolver):
         points for the conservative inertia."""
         if self._lim is not None:
             self._limit_iterate(float(dt))
+            self._bounds_ready = False
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
         self._alpha_checked = False

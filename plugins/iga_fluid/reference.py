@@ -519,3 +519,79 @@ def low_order_step_into(uc, row_ptr, cols, c, mass, d, fluxes, dt, out):
     s = np.zeros_like(uc)
     np.add.at(s, rows, terms)
     out[:] = uc + dt / mass[:, None] * s
+
+
+def _rho_e(u):
+    return u[..., 3] - 0.5 * (u[..., 1] ** 2 + u[..., 2] ** 2) / u[..., 0]
+
+
+def neighbour_bounds_into(u, row_ptr, cols, kappa, slack, out):
+    """Twin of :func:`.limiter.neighbour_bounds_into` (reductions over the CSR rows)."""
+    starts = row_ptr[:-1]
+    out[:, 0] = kappa * np.minimum.reduceat(u[cols, 0], starts)
+    out[:, 1] = kappa * np.minimum.reduceat(_rho_e(u)[cols], starts)
+    out[:, 2] = (1.0 + slack) * np.maximum.reduceat(u[cols, 0], starts)
+    out[:, 3] = (1.0 + slack) * np.maximum.reduceat(u[cols, 3], starts)
+
+
+def _largest_step(base, g, b):
+    """Largest t ∈ [0, 1] with base + t g inside b, in closed form: linear limits for ρ and E,
+    then the smallest positive root of ρ(t) (ρe(t) − ρe_min), a quadratic in t."""
+    inside = (base[0] >= b[0]) and base[0] > 0 and base[0] <= b[2] and base[3] <= b[3] and \
+        _rho_e(base) >= b[1]
+    if not inside:
+        return 0.0
+    t = 1.0
+    if g[0] < 0:
+        t = min(t, (b[0] - base[0]) / g[0])
+    elif g[0] > 0:
+        t = min(t, (b[2] - base[0]) / g[0])
+    if g[3] > 0:
+        t = min(t, (b[3] - base[3]) / g[3])
+    t = max(t, 0.0)
+    a2 = g[0] * g[3] - 0.5 * (g[1] ** 2 + g[2] ** 2)
+    a1 = base[0] * g[3] + g[0] * base[3] - base[1] * g[1] - base[2] * g[2] - b[1] * g[0]
+    a0 = base[0] * base[3] - 0.5 * (base[1] ** 2 + base[2] ** 2) - b[1] * base[0]
+    roots = np.roots([a2, a1, a0]) if abs(a2) > 0 else np.array([-a0 / a1 if a1 else np.inf])
+    real = roots[np.isreal(roots)].real
+    positive = real[real > 0]
+    return float(min(t, positive.min())) if positive.size else t
+
+
+def pair_steps_into(base, u_high, flux, mass, row_ptr, cols, bounds, out_t, out_back):
+    """Twin of :func:`.limiter.pair_steps_into`."""
+    n = base.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(row_ptr))
+    share = (np.diff(row_ptr) - 1)[rows] / mass[rows]
+    out_t[:] = 1.0
+    out_back[:] = 1.0
+    for k in np.nonzero((rows != cols) & np.any(flux != 0, axis=1))[0]:
+        g = share[k] * flux[k]
+        out_t[k] = _largest_step(base[rows[k]], g, bounds[rows[k]])
+        out_back[k] = _largest_step(u_high[rows[k]], -g, bounds[rows[k]])
+
+
+def pair_limits_into(steps, back, row_ptr, cols, transpose, limited, out_l):
+    """Twin of :func:`.limiter.pair_limits_into` (whole-array sweeps)."""
+    rows = np.repeat(np.arange(row_ptr.size - 1), np.diff(row_ptr))
+    while True:
+        out_l[:] = np.minimum(np.where(limited[rows], steps, 1.0),
+                              np.where(limited[cols], steps[transpose], 1.0))
+        fails = np.zeros(limited.size, dtype=bool)
+        np.logical_or.at(fails, rows, 1.0 - out_l > back)
+        grow = fails & ~limited
+        if not grow.any():
+            return int(limited.sum())
+        limited |= grow
+
+
+def apply_limits_into(u_high, flux, limits, mass, row_ptr, cols, out, out_changed):
+    """Twin of :func:`.limiter.apply_limits_into`."""
+    rows = np.repeat(np.arange(u_high.shape[0]), np.diff(row_ptr))
+    s = np.zeros_like(u_high)
+    np.add.at(s, rows, (1.0 - limits)[:, None] * flux)
+    out[:] = u_high - s / mass[:, None]
+    hit = np.zeros(u_high.shape[0], dtype=bool)
+    hit[rows[limits < 1.0]] = True
+    out_changed[:] = hit
+    return int(hit.sum())

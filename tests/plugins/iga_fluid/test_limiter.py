@@ -115,28 +115,121 @@ def test_low_order_update_conserves_and_stays_positive_in_a_closed_box():
     assert ul[:, 0].min() > 0 and rho_e.min() > 0
 
 
-def test_limit_blends_only_where_the_bound_is_broken():
-    u_low = np.array([[1.0, 0.0, 0.0, 2.5], [1.0, 0.5, 0.0, 2.5]])
-    u_high = np.array([[1.1, 0.1, 0.0, 2.6], [1.0, 3.0, 0.0, 2.5]])   # 2nd: ρe = −2 < 0
-    out, theta = np.empty_like(u_low), np.empty(2)
-    upper = np.full((2, 2), 1e9)                    # no upper bound here
-    n = L.limit_into(u_high, u_low, 0.1, upper, out, theta)
-    assert n == 1 and theta[0] == 1.0 and np.array_equal(out[0], u_high[0])
-    rho_e = out[1, 3] - 0.5 * (out[1, 1] ** 2 + out[1, 2] ** 2) / out[1, 0]
-    bound = 0.1 * (2.5 - 0.125)                     # κ (ρe)_low of the second point
-    assert 0.0 < theta[1] < 1.0 and bound <= rho_e < bound * (1 + 1e-6)
+def _limiting_case(p=2, n=(10, 8), seed=4):
+    """A fluid's graph, an admissible low-order state, its bounds (κ = 0.1, 10 % slack) and a
+    high-order state: the low-order one perturbed by 1 %, and by 30 % at a tenth of the points,
+    which pushes some of them out of their bounds (ρe < 0, ρ above the neighbours' largest)."""
+    f = _fluid(p, n=n)
+    lim = f._lim
+    rng = np.random.default_rng(seed)
+    u_low = _random_states(f, seed)
+    bounds = np.empty((f.n_ctrl, L.N_BOUNDS))
+    L.neighbour_bounds_into(u_low, lim["row_ptr"], lim["cols"], 0.1, 0.1, bounds)
+    size = np.where(rng.random(f.n_ctrl) < 0.1, 0.3, 0.01)[:, None]
+    u_high = u_low * (1.0 + size * rng.normal(0.0, 1.0, u_low.shape))
+    return f, u_low, u_high, bounds
 
 
-def test_limit_caps_an_overshoot_of_the_local_maximum():
-    """Upper bounds: ρ ≤ ρ_max and E ≤ E_max (linear, so θ is exact)."""
-    u_low = np.array([[1.0, 0.0, 0.0, 2.5]])
-    u_high = np.array([[3.0, 0.0, 0.0, 10.0]])
-    upper = np.array([[1.1, 3.0]])                  # ρ_max, E_max
-    out, theta = np.empty_like(u_low), np.empty(1)
-    assert L.limit_into(u_high, u_low, 0.1, upper, out, theta) == 1
-    # ρ binds first: θ = (1.1 − 1)/(3 − 1) = 0.05 < (3 − 2.5)/(10 − 2.5)
-    assert math.isclose(theta[0], 0.05, rel_tol=1e-12)
-    assert math.isclose(out[0, 0], 1.1, rel_tol=1e-12) and out[0, 3] <= 3.0
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_bounds_and_pair_limits_match_numpy(p):
+    """Twins: neighbourhood bounds (numpy reductions), pair limits (closed-form roots of the
+    quadratic ρ(t)(ρe(t) − ρe_min) against the kernel's bisection: 2^-40 ≈ 1e-12) and the
+    application."""
+    f, u_low, u_high, bounds = _limiting_case(p)
+    lim = f._lim
+    b2 = np.empty_like(bounds)
+    R.neighbour_bounds_into(u_low, lim["row_ptr"], lim["cols"], 0.1, 0.1, b2)
+    np.testing.assert_allclose(bounds, b2, rtol=1e-14)
+    pairs = lim["pairs"]
+    flux = np.random.default_rng(1).normal(0.0, 0.2, (lim["cols"].size, 4)) * \
+        np.abs(u_low).mean(axis=0)
+    flux -= flux[pairs.transpose]                    # antisymmetric
+    nnz = flux.shape[0]
+    steps = [np.empty(nnz) for _ in range(4)]
+    args = (u_low, u_high, flux, lim["mass"], lim["row_ptr"], lim["cols"], bounds)
+    L.pair_steps_into(*args, steps[0], steps[1])
+    R.pair_steps_into(*args, steps[2], steps[3])
+    assert 0.01 < np.mean(steps[0] < 1) and np.abs(steps[0] - steps[2]).max() < 1e-9
+    assert 0.01 < np.mean(steps[1] < 1) and np.abs(steps[1] - steps[3]).max() < 1e-9
+    outside = np.empty(f.n_ctrl, bool)
+    L.outside_into(u_high, bounds, outside)
+    s1, s2 = outside.copy(), outside.copy()
+    l1, l2 = np.empty(nnz), np.empty(nnz)
+    n1 = L.pair_limits_into(steps[0], steps[1], lim["row_ptr"], lim["cols"], pairs.transpose,
+                            s1, l1)
+    n2 = R.pair_limits_into(steps[0], steps[1], lim["row_ptr"], lim["cols"], pairs.transpose,
+                            s2, l2)
+    assert n1 == n2 > outside.sum() and np.array_equal(s1, s2) and np.array_equal(l1, l2)
+    o1, o2 = np.empty_like(u_low), np.empty_like(u_low)
+    c1, c2 = np.empty(f.n_ctrl, bool), np.empty(f.n_ctrl, bool)
+    n1 = L.apply_limits_into(u_high, flux, l1, lim["mass"], lim["row_ptr"], lim["cols"], o1, c1)
+    n2 = R.apply_limits_into(u_high, flux, l1, lim["mass"], lim["row_ptr"], lim["cols"], o2, c2)
+    assert n1 == n2 and np.array_equal(c1, c2)
+    np.testing.assert_allclose(o1, o2, rtol=1e-12, atol=1e-14 * np.abs(u_high).max())
+
+
+@pytest.mark.parametrize("p", [1, 2, 4])
+def test_pair_flux_limiting_conserves_and_keeps_the_bounds(p):
+    """Σ_i m_i U_i of the limited state is the low-order state's to round-off (antisymmetric
+    fluxes, symmetric limiters, the total difference taken where U^H is outside), every point
+    ends inside its bounds (the convex combinations of GNPT 2018), and points whose pairs are all
+    unlimited keep U^H bit for bit."""
+    f, u_low, u_high, bounds = _limiting_case(p)
+    pairs = f._lim["pairs"]
+    m = f._lim["mass"]
+    outside = np.empty(f.n_ctrl, bool)
+    assert L.outside_into(u_high, bounds, outside) > 0
+    out = np.empty_like(u_high)
+    n = pairs.limit_into(u_high, u_low, bounds, out)
+    assert 0 < n < f.n_ctrl
+    total = m @ np.abs(u_high)
+    assert np.all(np.abs(m @ out - m @ u_low) <= 1e-13 * total)
+    assert L.outside_into(out, bounds, outside) == 0
+    assert np.array_equal(out[~pairs.changed], u_high[~pairs.changed])
+
+
+def test_pair_flux_limiting_leaves_an_admissible_state_alone():
+    f, u_low, _, bounds = _limiting_case()
+    u_high = u_low * 1.01                          # inside the 10 % slack and above κ
+    out = np.empty_like(u_high)
+    assert f._lim["pairs"].limit_into(u_high, u_low, bounds, out) == 0
+    assert np.array_equal(out, u_high)
+
+
+def test_limiter_conserves_mass_and_energy_in_a_closed_box_where_it_acts():
+    """A 1e5:1 blast in a slip box: the limiter acts (points changed), and after each call that
+    changes the state Σ_i m_i U_i of mass and energy is the step's start value to round-off
+    (the low-order update's, conservative in a closed box; the walls take the normal momentum).
+    """
+    cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(1.0, 1.0), elements=(12, 12), degree=2,
+                         gas=fp.GAS, ambient=GasState(p=1e-5, T=1e-5), boundaries=SLIP,
+                         regions=(Region(shape="disc", center=(0.4, 0.45), radius=0.25, p=1.0,
+                                         T=1.0),),
+                         stabilization=Stabilization(limiter=True))
+    f = IGAFluid(cfg)
+    lim = f._lim
+    worst = []
+    limit = f._limit_iterate
+
+    def recorded(dt):
+        before = f.block.q[0].copy()
+        limit(dt)
+        if np.array_equal(before, f.block.q[0]):
+            return
+        u = np.empty((f.n_ctrl, 4))
+        f._conservative_into(f.block.q[0], u)
+        start = lim["mass"] @ lim["u_n"]
+        worst.append(np.abs(lim["mass"] @ u - start)[[0, 3]] / np.abs(start[[0, 3]]))
+
+    f._limit_iterate = recorded
+    system = fp.UncoupledSystem(background=f)
+    integ = fp.GeneralizedAlpha(rho_inf=0.5, passes=3)
+    t, dt = 0.0, f.stable_dt().dt
+    for _ in range(6):
+        integ.step(system, t, dt)
+        t += dt
+    assert f.limited_points > 0 and len(worst) >= 2             # measured: 2 of 18 calls
+    assert np.max(worst) < 1e-13
 
 
 def test_limiter_needs_an_ideal_gas():
