@@ -150,8 +150,11 @@ RUN_KEYS = ("passes", "rho_inf", "safety", "dt", "solver", "fv_options")
 def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float = 0.5,
         safety: float = 1.0, dt: float | None = None, record_integrals: bool = False,
         max_steps: int = 1_000_000, initial_y=None, consistent_rate: bool = False,
-        solver: str = "iga", fv_options: dict | None = None) -> FluidRun:
+        solver: str = "iga", fv_options: dict | None = None, stops: tuple = (),
+        on_stop=None) -> FluidRun:
     """Advance a fluid-only system to ``t_end``; raise InstabilityError at the first bad state.
+
+    ``stops``: times the steps land on exactly, calling ``on_stop(fluid, t)`` at each.
 
     ``initial_y``: a function points -> Y (m, 4) projected consistently over the solver's own
     initial state; ``consistent_rate``: start from a consistent Ẏ(0) instead of zero.
@@ -165,7 +168,8 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
         if initial_y is not None or consistent_rate:
             raise SceneError("solver", "a consistent start is an IGA projection", "fv")
         fluid = FVFluid(as_fv(config, **(fv_options or {})), rho_inf=rho_inf)
-        return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps)
+        return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps,
+                        stops, on_stop)
     if (initial_y is not None or consistent_rate) and \
             getattr(config, "inertia", "quasi_linear") == "conservative":
         raise SceneError("background.inertia", "a consistent start overwrites Y and Ẏ after "
@@ -178,23 +182,28 @@ def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float
     if consistent_rate:
         h0 = dt if dt is not None else safety * fluid.stable_dt().dt
         consistent_rate_into(fluid, min(h0, t_end))
-    return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps)
+    return _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps,
+                    stops, on_stop)
 
 
-def _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps) -> FluidRun:
+def _advance(fluid, t_end, passes, rho_inf, safety, dt, record_integrals, max_steps,
+             stops=(), on_stop=None) -> FluidRun:
     system = UncoupledSystem(background=fluid)
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
     t, steps = 0.0, 0
     history = [(0.0, fluid.integrals())] if record_integrals else []
     t0 = time.perf_counter()
     c0 = time.process_time()
+    pending = sorted(s for s in stops if s < t_end) + [t_end]
     while t < t_end * (1 - 1e-12) and steps < max_steps:
         h = dt if dt is not None else safety * fluid.stable_dt().dt
-        h = min(h, t_end - t)
+        h = min(h, pending[0] - t)
         integ.step(system, t, h)
         t += h
         steps += 1
         fluid.check(steps, t, h)
+        if t >= pending[0] * (1 - 1e-12) and len(pending) > 1:
+            on_stop(fluid, pending.pop(0))
         if record_integrals:
             history.append((t, fluid.integrals()))
     wall = time.perf_counter() - t0
