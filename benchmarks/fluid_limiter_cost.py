@@ -5,7 +5,9 @@
 Toro's cylindrical explosion (benchmarks/fluid_problems.py) with the limiter off and on, the
 same steps (fixed Δt from the first CFL estimate), 1 numba thread; prints a markdown table of the
 best of three process-CPU times per step and the limiter's share, and whether the runs agree
-bit for bit (the limiter is inactive in this problem at these steps).
+bit for bit (the limiter is inactive in this problem at these steps: its cheap test passes).
+Then the cylindrical Sedov blast (tests/plugins/iga_fluid/test_limiter.py), where the limiter
+acts every step and the fluid cannot run without it: the CPU share of the limiter's calls.
 """
 
 from __future__ import annotations
@@ -45,6 +47,37 @@ def cpu_per_step(n: int, steps: int, limiter: bool, degree: int) -> tuple[float,
     return best, y
 
 
+def sedov_share(n: int, steps: int) -> tuple[float, float, int]:
+    """(CPU per step [s], the limiter's share of it, most points changed in a pass) over the
+    first ``steps`` steps of the Sedov blast at n² (after one step that compiles)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "plugins" /
+                           "iga_fluid"))
+    from test_limiter import _sedov
+
+    fluid = IGAFluid(_sedov(n, limiter=True))
+    spent = [0.0]
+    limit = fluid._limit_iterate
+
+    def timed(dt):
+        t0 = time.process_time()
+        limit(dt)
+        spent[0] += time.process_time() - t0
+
+    fluid._limit_iterate = timed
+    system = UncoupledSystem(background=fluid)
+    integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
+    t = 0.0
+    for k in range(steps + 1):
+        if k == 1:
+            spent[0] = 0.0
+            t0 = time.process_time()
+        dt = fluid.stable_dt().dt
+        integ.step(system, t, dt)
+        t += dt
+    total = time.process_time() - t0
+    return total / steps, spent[0] / total, fluid.limited_points
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--elements", type=int, default=40)
@@ -60,6 +93,12 @@ def main() -> None:
         on, y_on = cpu_per_step(args.elements, args.steps, True, degree)
         print(f"| {degree} | {1e3 * off:.1f} | {1e3 * on:.1f} | {100 * (on / off - 1):+.0f} % | "
               f"{np.array_equal(y_off, y_on)} |", flush=True)
+    print()
+    print("| Sedov, limiter acting | CPU per step [ms] | limiter's share | most points changed |")
+    print("|---|---|---|---|")
+    for n in (20, 40):
+        per, share, pts = sedov_share(n, args.steps)
+        print(f"| {n}² | {1e3 * per:.1f} | {100 * share:.0f} % | {pts} |", flush=True)
 
 
 if __name__ == "__main__":

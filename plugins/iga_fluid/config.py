@@ -157,13 +157,19 @@ class Stabilization:
     cap_factor: float = attrs.field(default=1.0, validator=positive,
                                     metadata={"doc": "multiplier of the cap"})
     limiter: bool = attrs.field(default=False, metadata={
-        "doc": "bound-preserving correction of every pass and step: where an iterate leaves ρ "
-               "or ρe below limiter_bound × a low-order (graph-viscosity) update's, blend "
-               "towards that update (ideal gas only; off by default: it does not conserve "
-               "where it acts and costs 60-100 % per step; docs/verification/fluid.md §5)"})
+        "doc": "bound-preserving, conservative correction of every pass and step: where an "
+               "iterate leaves its bounds (ρ, ρe ≥ limiter_bound × the neighbours' smallest, ρ, "
+               "E ≤ (1 + limiter_slack) × their largest, of the step's start and of a "
+               "low-order graph-viscosity update), pair fluxes towards that update are limited "
+               "(ideal gas only; docs/verification/fluid.md §5)"})
     limiter_bound: float = attrs.field(default=0.1, validator=in_range(1e-3, 1.0), metadata={
-        "doc": "κ: the limited step keeps ρ ≥ κ ρ_low and ρe ≥ κ (ρe)_low at every control "
-               "point"})
+        "doc": "κ: the limited step keeps ρ and ρe at least κ × the smallest over each control "
+               "point's neighbours"})
+    limiter_slack: float = attrs.field(default=0.1, validator=in_range(0.0, 1.0), metadata={
+        "doc": "the upper bounds' slack over the neighbours' largest ρ and E. 0.01 makes the "
+               "1e5 pressure jump's L¹(p) converge (it grows with 0.1) but acts in smooth flow "
+               "(vortex error +40 %) and costs Sedov's energy 1.5 % (docs/verification/fluid.md "
+               "§5)"})
 
 
 @attrs.frozen

@@ -174,9 +174,6 @@ def idp_dt(row_ptr, cols, mass, d):
 # -- bounds -----------------------------------------------------------------------------------
 # per control point: (ρ_min, (ρe)_min, ρ_max, E_max)
 N_BOUNDS = 4
-#: the upper bounds' slack over the neighbours' largest ρ and E (with lower bounds only the
-#: 1e5 strip's energy grew 1e6-fold by t = 0.035: docs/verification/fluid.md §5)
-UPPER_SLACK = 0.1
 
 
 @njit(cache=True, nogil=True)

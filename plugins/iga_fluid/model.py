@@ -251,26 +251,27 @@ class IGAFluid(BackgroundSolver):
         α-levels follow (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}); qa = q_n + α (q − q_n)), so
         the passes go on from the limited state.
 
-        Cheap test first: the bounds from U^n's neighbours (κ × the smallest ρ and ρe, 1.1 × the
-        largest ρ and E) are computed once per step; an iterate inside them is inside the full
-        bounds (their union with the low-order state's), so nothing else is computed. The
-        low-order update is computed at most once per step, when an iterate fails the test."""
+        Cheap test first: the bounds from U^n's neighbours (κ × the smallest ρ and ρe, (1 +
+        slack) × the largest ρ and E) are computed once per step; an iterate inside them is
+        inside the full bounds (their union with the low-order state's), so nothing else is
+        computed. The low-order update is computed at most once per step, when an iterate fails
+        the test."""
         lim = self._lim
-        kappa = self.config.stabilization.limiter_bound
+        st = self.config.stabilization
         y = self.block.q[0]
         bounds, pairs = lim["bounds"], lim["pairs"]
         if not self._bounds_ready:
             self._conservative_into(self._y_n, lim["u_n"])
-            L.neighbour_bounds_into(lim["u_n"], lim["row_ptr"], lim["cols"], kappa,
-                                    L.UPPER_SLACK, bounds)
+            L.neighbour_bounds_into(lim["u_n"], lim["row_ptr"], lim["cols"], st.limiter_bound,
+                                    st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(y, lim["u_high"])
         if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
             return
         if not self._low_ready:
             self._low_order_into(dt)
-            L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], kappa,
-                                    L.UPPER_SLACK, lim["bounds_low"])
+            L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], st.limiter_bound,
+                                    st.limiter_slack, lim["bounds_low"])
             np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
             np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
             self._low_ready = True

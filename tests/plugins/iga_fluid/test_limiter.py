@@ -23,6 +23,7 @@ from blastfsi.plugins.iga_fluid.config import (
 from blastfsi.plugins.iga_fluid.exact import GasState as ExactState
 from blastfsi.plugins.iga_fluid.exact import RiemannSolution
 from blastfsi.plugins.iga_fluid.model import IGAFluid
+from blastfsi.plugins.iga_fluid.sedov import SedovSolution
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benchmarks"))
 import fluid_problems as fp  # noqa: E402
@@ -270,28 +271,40 @@ def test_point_blast_runs_with_the_limiter_and_stops_without():
     assert y[:, 0].min() > 0 and y[:, 3].min() > 0
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("n", [20, 40])
-def test_sedov_shock_radius(n):
-    """Shock radius at t = 1 against R = ξ0 (E t²/ρ0)^(1/4), ξ0 = 1.004 for cylindrical γ = 1.4
-    (Kamm & Timmes 2007, LA-UR-07-2849, α = 0.984 = ξ0^−4) within 2 elements; ρ, p, T > 0
-    (measured: peak ρ at r = 0.987 at 20², 0.981 at 40²)."""
-    out = fp.run(_sedov(n, limiter=True), 1.0)
-    y = out.fluid.block.q[0]
-    assert y[:, 0].min() > 0 and y[:, 3].min() > 0
-    r = np.linspace(0.0, 1.15, 600)
-    rho = out.fluid.probe("rho", np.column_stack([r, np.full_like(r, 1e-9)]))
-    assert abs(r[rho.argmax()] - 1.004) < 2 * 1.2 / n
+def _sedov_run(n):
+    """Sedov at n² to t = 1: the shock radius on the axis (the peak of ρ) at t = 0.25, 0.5,
+    0.75, 1, the largest relative change of the total energy, the final state and peak ρ."""
+    r = np.linspace(0.0, 1.15, 1200)
+    radii = {}
+
+    def record(fluid, t):
+        rho = fluid.probe("rho", np.column_stack([r, np.full_like(r, 1e-9)]))
+        radii[t] = (r[rho.argmax()], rho.max())
+
+    out = fp.run(_sedov(n, limiter=True), 1.0, record_integrals=True, stops=(0.25, 0.5, 0.75),
+                 on_stop=record)
+    record(out.fluid, 1.0)
+    e = np.array([h[1]["energy"] for h in out.history])
+    return radii, float(np.abs(e / e[0] - 1).max()), out.fluid.block.q[0]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="acceptance 1 %: the per-point blend does not conserve; measured "
-                          "+2.0 % at 20², +1.55 % at 40² (docs/verification/fluid.md §5)",
-                   strict=False)
-def test_sedov_total_energy_within_one_percent():
-    out = fp.run(_sedov(20, limiter=True), 1.0, record_integrals=True)
-    e = [h[1]["energy"] for h in out.history]
-    assert abs(e[-1] / e[0] - 1) < 0.01
+def test_sedov_against_the_similarity_solution():
+    """20² and 40²: ρ, p, T > 0 to t = 1; the shock radius within 2 elements of the similarity
+    solution's (sedov.py; ξ0 = 1.00402) at t = 0.25, 0.5, 0.75, 1; total energy within 1 % at
+    every step; peak ρ rising with resolution toward (γ + 1)/(γ − 1) = 6. Measured
+    (docs/verification/fluid.md §5): energy within 0.54 % and 0.64 %, radius within 1.3 h and
+    0.7 h, peak ρ 2.04 and 2.86."""
+    exact = SedovSolution.solve(2, GAMMA)
+    peaks = []
+    for n in (20, 40):
+        radii, energy, y = _sedov_run(n)
+        assert y[:, 0].min() > 0 and y[:, 3].min() > 0
+        for t, (radius, _) in radii.items():
+            assert abs(radius - exact.shock_radius(t)) < 2 * 1.2 / n, (n, t, radius)
+        assert energy < 0.01, (n, energy)
+        peaks.append(radii[1.0][1])
+    assert peaks[0] < peaks[1] < 6.0, peaks
 
 
 def _strip(nx, limiter):
@@ -309,7 +322,7 @@ def _strip(nx, limiter):
 
 def test_pressure_ratio_1e5_runs_positive_with_the_limiter():
     """The issue's 1e5 jump stops at step 1 without the limiter; with it ρ, p, T stay positive on
-    a dense grid to t = 0.15 and L¹(ρ) against the exact solution is 0.174 (measured; the jump
+    a dense grid to t = 0.15 and L¹(ρ) against the exact solution is 0.186 (measured; the jump
     itself is 1, so 0.2 means the waves are in place)."""
     with pytest.raises((InstabilityError, NonFiniteIncrement)):
         fp.run(_strip(50, limiter=False), 0.15, max_steps=3)
