@@ -15,12 +15,13 @@ The method (docs/verification/fluid.md §limiter):
   fan, so it stays admissible when Δt Σ_j 2 d_ij ≤ m_i; the step is split into that many
   forward-Euler sub-steps. Σ_j c_ij = 0 (partition of unity) and d_ij = d_ji, so Σ_i m_i U_i
   changes only by boundary fluxes (at a slip wall, where u·n = 0, only the momentum's p n).
-* **Limiting** per control point (Zhang & Shu, J. Comput. Phys. 229, 2010; Guermond,
-  Nazarov, Popov & Tomas, SIAM J. Sci. Comput. 40, 2018, convex limiting): where the
-  high-order U_i^H of the generalized-α step leaves the set ρ ≥ κ ρ_i^L, ρe ≥ κ (ρe)_i^L, it is
-  replaced by U_i^L + θ_i (U_i^H − U_i^L) with the largest θ_i ∈ [0, 1] inside that set
-  (convex: ρe(U) = E − |m|²/(2ρ) is concave), found by bisection. Elsewhere nothing changes,
-  bit for bit: smooth flow never meets the bound.
+* **Limiting**, conservative (:class:`PairFluxLimiter`): the difference m_i (U^H_i − U^L_i)
+  is written as antisymmetric pair fluxes f_ij = −f_ji (a graph-Laplacian potential), limited by
+  symmetric l_ij = l_ji ∈ [0, 1] from the convex limiting of Guermond, Nazarov, Popov & Tomas
+  (SIAM J. Sci. Comput. 40, 2018) so that every point stays in its bounds: ρ, ρe ≥ κ × the
+  neighbours' smallest, ρ, E ≤ (1 + slack) × their largest (of U^n and U^L). Σ_i m_i U_i is the
+  low-order state's (Zalesak's FCT statement, J. Comput. Phys. 31, 1979); a point whose pairs
+  are all unlimited keeps U^H bit for bit, and an iterate inside the U^n bounds needs no U^L.
 """
 
 from __future__ import annotations

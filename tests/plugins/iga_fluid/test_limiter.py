@@ -26,6 +26,7 @@ from blastfsi.plugins.iga_fluid.model import IGAFluid
 from blastfsi.plugins.iga_fluid.sedov import SedovSolution
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benchmarks"))
+import fluid_limiter_study as study  # noqa: E402
 import fluid_problems as fp  # noqa: E402
 
 GAMMA = 1.4
@@ -333,3 +334,34 @@ def test_pressure_ratio_1e5_runs_positive_with_the_limiter():
     exact = RiemannSolution.solve(ExactState(1.0, 0.0, 1.0), ExactState(1.0, 0.0, 1e-5), GAMMA)
     rho_ex, _, _ = exact(x, 0.15, 0.5)
     assert np.mean(np.abs(th[:, 0] - rho_ex)) < 0.2
+
+
+_P_RATIO = study.STRIPS[0][0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [
+    pytest.param(_P_RATIO, marks=pytest.mark.xfail(
+        strict=True, reason="measured: L¹(p) 0.038 → 0.047 at 50 → 100 elements with the default "
+                            "limiter_slack 0.1 (0.018 → 0.013 with 0.01); L¹(ρ) converges")),
+    study.STRIPS[1][0], study.STRIPS[2][0]])
+def test_strip_stays_positive_and_its_l1_error_falls(name):
+    """The issue's strips at 50 and 100 elements against the exact Riemann solver: ρ, p, T > 0 at
+    the control points and on a dense line, and L¹(ρ), L¹(p) fall (docs/verification/fluid.md
+    §5; the contact's pressure stays exact, 4e-15)."""
+    _, left, right, t_end = next(s for s in study.STRIPS if s[0] == name)
+    runs = [study.strip(nx, left, right, t_end) for nx in (50, 100)]
+    for r in runs:
+        assert min(r["min_ctrl"]) > 0 and min(r["min_dense"]) > 0, r
+    assert runs[1]["l1_rho"] < runs[0]["l1_rho"], runs
+    assert runs[1]["l1_p"] < runs[0]["l1_p"] or runs[1]["l1_p"] < 1e-12, runs
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [20, 40, 80])
+@pytest.mark.parametrize("ratio", [1e3, 1e4, 1e5, 1e6])
+def test_blast_matrix_stays_positive(ratio, n):
+    """Pressure and temperature ratio both = ratio (equal density) in fluid_problems.blast: p, T
+    > 0 at every control point to the end (measured min p 0.73–1 at 20² and 40²)."""
+    out = fp.blast(ratio, n, temperature_ratio=ratio, stabilization=Stabilization(limiter=True))
+    assert out.errors["min_p"] > 0 and out.errors["min_T"] > 0
