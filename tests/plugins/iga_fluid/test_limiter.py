@@ -24,8 +24,10 @@ from blastfsi.plugins.iga_fluid.config import (
 from blastfsi.plugins.iga_fluid.exact import GasState as ExactState
 from blastfsi.plugins.iga_fluid.exact import RiemannSolution
 from blastfsi.plugins.iga_fluid.model import IGAFluid
+from blastfsi.plugins.iga_fluid.sedov import SedovSolution
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benchmarks"))
+import fluid_limiter_study as study  # noqa: E402
 import fluid_problems as fp  # noqa: E402
 
 from blastfsi.core.integrator import GeneralizedAlpha
@@ -120,28 +122,121 @@ def test_low_order_update_conserves_and_stays_positive_in_a_closed_box():
     assert ul[:, 0].min() > 0 and rho_e.min() > 0
 
 
-def test_limit_blends_only_where_the_bound_is_broken():
-    u_low = np.array([[1.0, 0.0, 0.0, 2.5], [1.0, 0.5, 0.0, 2.5]])
-    u_high = np.array([[1.1, 0.1, 0.0, 2.6], [1.0, 3.0, 0.0, 2.5]])   # 2nd: ρe = −2 < 0
-    out, theta = np.empty_like(u_low), np.empty(2)
-    upper = np.full((2, 2), 1e9)                    # no upper bound here
-    n = L.limit_into(u_high, u_low, 0.1, upper, out, theta)
-    assert n == 1 and theta[0] == 1.0 and np.array_equal(out[0], u_high[0])
-    rho_e = out[1, 3] - 0.5 * (out[1, 1] ** 2 + out[1, 2] ** 2) / out[1, 0]
-    bound = 0.1 * (2.5 - 0.125)                     # κ (ρe)_low of the second point
-    assert 0.0 < theta[1] < 1.0 and bound <= rho_e < bound * (1 + 1e-6)
+def _limiting_case(p=2, n=(10, 8), seed=4):
+    """A fluid's graph, an admissible low-order state, its bounds (κ = 0.1, 10 % slack) and a
+    high-order state: the low-order one perturbed by 1 %, and by 30 % at a tenth of the points,
+    which pushes some of them out of their bounds (ρe < 0, ρ above the neighbours' largest)."""
+    f = _fluid(p, n=n)
+    lim = f._lim
+    rng = np.random.default_rng(seed)
+    u_low = _random_states(f, seed)
+    bounds = np.empty((f.n_ctrl, L.N_BOUNDS))
+    L.neighbour_bounds_into(u_low, lim["row_ptr"], lim["cols"], 0.1, 0.1, bounds)
+    size = np.where(rng.random(f.n_ctrl) < 0.1, 0.3, 0.01)[:, None]
+    u_high = u_low * (1.0 + size * rng.normal(0.0, 1.0, u_low.shape))
+    return f, u_low, u_high, bounds
 
 
-def test_limit_caps_an_overshoot_of_the_local_maximum():
-    """Upper bounds: ρ ≤ ρ_max and E ≤ E_max (linear, so θ is exact)."""
-    u_low = np.array([[1.0, 0.0, 0.0, 2.5]])
-    u_high = np.array([[3.0, 0.0, 0.0, 10.0]])
-    upper = np.array([[1.1, 3.0]])                  # ρ_max, E_max
-    out, theta = np.empty_like(u_low), np.empty(1)
-    assert L.limit_into(u_high, u_low, 0.1, upper, out, theta) == 1
-    # ρ binds first: θ = (1.1 − 1)/(3 − 1) = 0.05 < (3 − 2.5)/(10 − 2.5)
-    assert math.isclose(theta[0], 0.05, rel_tol=1e-12)
-    assert math.isclose(out[0, 0], 1.1, rel_tol=1e-12) and out[0, 3] <= 3.0
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_bounds_and_pair_limits_match_numpy(p):
+    """Twins: neighbourhood bounds (numpy reductions), pair limits (closed-form roots of the
+    quadratic ρ(t)(ρe(t) − ρe_min) against the kernel's bisection: 2^-40 ≈ 1e-12) and the
+    application."""
+    f, u_low, u_high, bounds = _limiting_case(p)
+    lim = f._lim
+    b2 = np.empty_like(bounds)
+    R.neighbour_bounds_into(u_low, lim["row_ptr"], lim["cols"], 0.1, 0.1, b2)
+    np.testing.assert_allclose(bounds, b2, rtol=1e-14)
+    pairs = lim["pairs"]
+    flux = np.random.default_rng(1).normal(0.0, 0.2, (lim["cols"].size, 4)) * \
+        np.abs(u_low).mean(axis=0)
+    flux -= flux[pairs.transpose]                    # antisymmetric
+    nnz = flux.shape[0]
+    steps = [np.empty(nnz) for _ in range(4)]
+    args = (u_low, u_high, flux, lim["mass"], lim["row_ptr"], lim["cols"], bounds)
+    L.pair_steps_into(*args, steps[0], steps[1])
+    R.pair_steps_into(*args, steps[2], steps[3])
+    assert 0.01 < np.mean(steps[0] < 1) and np.abs(steps[0] - steps[2]).max() < 1e-9
+    assert 0.01 < np.mean(steps[1] < 1) and np.abs(steps[1] - steps[3]).max() < 1e-9
+    outside = np.empty(f.n_ctrl, bool)
+    L.outside_into(u_high, bounds, outside)
+    s1, s2 = outside.copy(), outside.copy()
+    l1, l2 = np.empty(nnz), np.empty(nnz)
+    n1 = L.pair_limits_into(steps[0], steps[1], lim["row_ptr"], lim["cols"], pairs.transpose,
+                            s1, l1)
+    n2 = R.pair_limits_into(steps[0], steps[1], lim["row_ptr"], lim["cols"], pairs.transpose,
+                            s2, l2)
+    assert n1 == n2 > outside.sum() and np.array_equal(s1, s2) and np.array_equal(l1, l2)
+    o1, o2 = np.empty_like(u_low), np.empty_like(u_low)
+    c1, c2 = np.empty(f.n_ctrl, bool), np.empty(f.n_ctrl, bool)
+    n1 = L.apply_limits_into(u_high, flux, l1, lim["mass"], lim["row_ptr"], lim["cols"], o1, c1)
+    n2 = R.apply_limits_into(u_high, flux, l1, lim["mass"], lim["row_ptr"], lim["cols"], o2, c2)
+    assert n1 == n2 and np.array_equal(c1, c2)
+    np.testing.assert_allclose(o1, o2, rtol=1e-12, atol=1e-14 * np.abs(u_high).max())
+
+
+@pytest.mark.parametrize("p", [1, 2, 4])
+def test_pair_flux_limiting_conserves_and_keeps_the_bounds(p):
+    """Σ_i m_i U_i of the limited state is the low-order state's to round-off (antisymmetric
+    fluxes, symmetric limiters, the total difference taken where U^H is outside), every point
+    ends inside its bounds (the convex combinations of GNPT 2018), and points whose pairs are all
+    unlimited keep U^H bit for bit."""
+    f, u_low, u_high, bounds = _limiting_case(p)
+    pairs = f._lim["pairs"]
+    m = f._lim["mass"]
+    outside = np.empty(f.n_ctrl, bool)
+    assert L.outside_into(u_high, bounds, outside) > 0
+    out = np.empty_like(u_high)
+    n = pairs.limit_into(u_high, u_low, bounds, out)
+    assert 0 < n < f.n_ctrl
+    total = m @ np.abs(u_high)
+    assert np.all(np.abs(m @ out - m @ u_low) <= 1e-13 * total)
+    assert L.outside_into(out, bounds, outside) == 0
+    assert np.array_equal(out[~pairs.changed], u_high[~pairs.changed])
+
+
+def test_pair_flux_limiting_leaves_an_admissible_state_alone():
+    f, u_low, _, bounds = _limiting_case()
+    u_high = u_low * 1.01                          # inside the 10 % slack and above κ
+    out = np.empty_like(u_high)
+    assert f._lim["pairs"].limit_into(u_high, u_low, bounds, out) == 0
+    assert np.array_equal(out, u_high)
+
+
+def test_limiter_conserves_mass_and_energy_in_a_closed_box_where_it_acts():
+    """A 1e5:1 blast in a slip box: the limiter acts (points changed), and after each call that
+    changes the state Σ_i m_i U_i of mass and energy is the step's start value to round-off
+    (the low-order update's, conservative in a closed box; the walls take the normal momentum).
+    """
+    cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(1.0, 1.0), elements=(12, 12), degree=2,
+                         gas=fp.GAS, ambient=GasState(p=1e-5, T=1e-5), boundaries=SLIP,
+                         regions=(Region(shape="disc", center=(0.4, 0.45), radius=0.25, p=1.0,
+                                         T=1.0),),
+                         stabilization=Stabilization(limiter=True))
+    f = build_background("iga_fluid", cfg, LEVELS)
+    lim = f._lim
+    worst = []
+    limit = f._limit_iterate
+
+    def recorded(dt):
+        before = f.block.q[0].copy()
+        limit(dt)
+        if np.array_equal(before, f.block.q[0]):
+            return
+        u = np.empty((f.n_ctrl, 4))
+        f._conservative_into(f.block.q[0], u)
+        start = lim["mass"] @ lim["u_n"]
+        worst.append(np.abs(lim["mass"] @ u - start)[[0, 3]] / np.abs(start[[0, 3]]))
+
+    f._limit_iterate = recorded
+    system = fp.UncoupledSystem(LEVELS, background=f)
+    integ = fp.GeneralizedAlpha(rho_inf=0.5, passes=3)
+    t, dt = 0.0, f.stable_dt().dt
+    for _ in range(6):
+        integ.step(system, t, dt)
+        t += dt
+    assert f.limited_points > 0 and len(worst) >= 2             # measured: 2 of 18 calls
+    assert np.max(worst) < 1e-13
 
 
 def test_limiter_needs_an_ideal_gas():
@@ -156,54 +251,51 @@ def test_limiter_needs_an_ideal_gas():
         IGAFluid(cfg, LEVELS, gas=Other())
 
 
-def _sedov(n, limiter, ambient_ratio=1e-6):
-    """Cylindrical Sedov on the quarter [0, 1.2]² (slip symmetry axes): energy E0 = 1 per unit
-    length (full plane) in a disc of 3.5 elements, ρ = 1, ambient p = ``ambient_ratio`` × the
-    disc's."""
-    h = 1.2 / n
-    r0 = 3.5 * h
-    p_in = (GAMMA - 1.0) / (math.pi * r0 ** 2)
-    return IGAFluidConfig(
-        lower=(0.0, 0.0), upper=(1.2, 1.2), elements=(n, n), degree=2, gas=fp.GAS,
-        ambient=GasState(p=p_in * ambient_ratio, T=p_in * ambient_ratio),
-        regions=(Region(shape="disc", center=(0.0, 0.0), radius=r0, p=p_in, T=p_in),),
-        boundaries=Boundaries(left="slip", bottom="slip", right="outflow", top="outflow"),
-        stabilization=Stabilization(limiter=limiter))
-
-
 def test_point_blast_runs_with_the_limiter_and_stops_without():
     """The issue's failure: Sedov with ambient/disc pressure 1e-6 stops at step 1 without the
     limiter; with it, ρ, p, T stay positive (measured: 12 steps at 12², no failure)."""
     with pytest.raises((InstabilityError, NonFiniteIncrement)):
-        fp.run(_sedov(12, limiter=False), 1.0, max_steps=3)
-    out = fp.run(_sedov(12, limiter=True), 1.0, max_steps=12)
+        fp.run(fp.sedov_config(12, limiter=False), 1.0, max_steps=3)
+    out = fp.run(fp.sedov_config(12, limiter=True), 1.0, max_steps=12)
     y = out.fluid.block.q[0]
     assert out.fluid.limited_points > 0
     assert y[:, 0].min() > 0 and y[:, 3].min() > 0
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("n", [20, 40])
-def test_sedov_shock_radius(n):
-    """Shock radius at t = 1 against R = ξ0 (E t²/ρ0)^(1/4), ξ0 = 1.004 for cylindrical γ = 1.4
-    (Kamm & Timmes 2007, LA-UR-07-2849, α = 0.984 = ξ0^−4) within 2 elements; ρ, p, T > 0
-    (measured: peak ρ at r = 0.987 at 20², 0.981 at 40²)."""
-    out = fp.run(_sedov(n, limiter=True), 1.0)
-    y = out.fluid.block.q[0]
-    assert y[:, 0].min() > 0 and y[:, 3].min() > 0
-    r = np.linspace(0.0, 1.15, 600)
-    rho = out.fluid.probe("rho", np.column_stack([r, np.full_like(r, 1e-9)]))
-    assert abs(r[rho.argmax()] - 1.004) < 2 * 1.2 / n
+def _sedov_run(n):
+    """Sedov at n² to t = 1: the shock radius on the axis (the peak of ρ) at t = 0.25, 0.5,
+    0.75, 1, the largest relative change of the total energy, the final state and peak ρ."""
+    r = np.linspace(0.0, 1.15, 1200)
+    radii = {}
+
+    def record(fluid, t):
+        rho = fluid.probe("rho", np.column_stack([r, np.full_like(r, 1e-9)]))
+        radii[t] = (r[rho.argmax()], rho.max())
+
+    out = fp.run(fp.sedov_config(n, limiter=True), 1.0, record_integrals=True,
+                 stops=(0.25, 0.5, 0.75), on_stop=record)
+    record(out.fluid, 1.0)
+    e = np.array([h[1]["energy"] for h in out.history])
+    return radii, float(np.abs(e / e[0] - 1).max()), out.fluid.block.q[0]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="acceptance 1 %: the per-point blend does not conserve; measured "
-                          "+2.0 % at 20², +1.55 % at 40² (docs/verification/fluid.md §5)",
-                   strict=False)
-def test_sedov_total_energy_within_one_percent():
-    out = fp.run(_sedov(20, limiter=True), 1.0, record_integrals=True)
-    e = [h[1]["energy"] for h in out.history]
-    assert abs(e[-1] / e[0] - 1) < 0.01
+def test_sedov_against_the_similarity_solution():
+    """20² and 40²: ρ, p, T > 0 to t = 1; the shock radius within 2 elements of the similarity
+    solution's (sedov.py; ξ0 = 1.00402) at t = 0.25, 0.5, 0.75, 1; total energy within 1 % at
+    every step; peak ρ rising with resolution toward (γ + 1)/(γ − 1) = 6. Measured
+    (docs/verification/fluid.md §5): energy within 0.54 % and 0.64 %, radius within 1.3 h and
+    0.7 h, peak ρ 2.04 and 2.86."""
+    exact = SedovSolution.solve(2, GAMMA)
+    peaks = []
+    for n in (20, 40):
+        radii, energy, y = _sedov_run(n)
+        assert y[:, 0].min() > 0 and y[:, 3].min() > 0
+        for t, (radius, _) in radii.items():
+            assert abs(radius - exact.shock_radius(t)) < 2 * 1.2 / n, (n, t, radius)
+        assert energy < 0.01, (n, energy)
+        peaks.append(radii[1.0][1])
+    assert peaks[0] < peaks[1] < 6.0, peaks
 
 
 def _strip(nx, limiter):
@@ -221,7 +313,7 @@ def _strip(nx, limiter):
 
 def test_pressure_ratio_1e5_runs_positive_with_the_limiter():
     """The issue's 1e5 jump stops at step 1 without the limiter; with it ρ, p, T stay positive on
-    a dense grid to t = 0.15 and L¹(ρ) against the exact solution is 0.174 (measured; the jump
+    a dense grid to t = 0.15 and L¹(ρ) against the exact solution is 0.186 (measured; the jump
     itself is 1, so 0.2 means the waves are in place)."""
     with pytest.raises((InstabilityError, NonFiniteIncrement)):
         fp.run(_strip(50, limiter=False), 0.15, max_steps=3)
@@ -232,3 +324,34 @@ def test_pressure_ratio_1e5_runs_positive_with_the_limiter():
     exact = RiemannSolution.solve(ExactState(1.0, 0.0, 1.0), ExactState(1.0, 0.0, 1e-5), GAMMA)
     rho_ex, _, _ = exact(x, 0.15, 0.5)
     assert np.mean(np.abs(th[:, 0] - rho_ex)) < 0.2
+
+
+_P_RATIO = study.STRIPS[0][0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [
+    pytest.param(_P_RATIO, marks=pytest.mark.xfail(
+        strict=True, reason="measured: L¹(p) 0.038 → 0.047 at 50 → 100 elements with the default "
+                            "limiter_slack 0.1 (0.018 → 0.013 with 0.01); L¹(ρ) converges")),
+    study.STRIPS[1][0], study.STRIPS[2][0]])
+def test_strip_stays_positive_and_its_l1_error_falls(name):
+    """The issue's strips at 50 and 100 elements against the exact Riemann solver: ρ, p, T > 0 at
+    the control points and on a dense line, and L¹(ρ), L¹(p) fall (docs/verification/fluid.md
+    §5; the contact's pressure stays exact, 4e-15)."""
+    _, left, right, t_end = next(s for s in study.STRIPS if s[0] == name)
+    runs = [study.strip(nx, left, right, t_end) for nx in (50, 100)]
+    for r in runs:
+        assert min(r["min_ctrl"]) > 0 and min(r["min_dense"]) > 0, r
+    assert runs[1]["l1_rho"] < runs[0]["l1_rho"], runs
+    assert runs[1]["l1_p"] < runs[0]["l1_p"] or runs[1]["l1_p"] < 1e-12, runs
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [20, 40, 80])
+@pytest.mark.parametrize("ratio", [1e3, 1e4, 1e5, 1e6])
+def test_blast_matrix_stays_positive(ratio, n):
+    """Pressure and temperature ratio both = ratio (equal density) in fluid_problems.blast: p, T
+    > 0 at every control point to the end (measured min p 0.73–1 at 20² and 40²)."""
+    out = fp.blast(ratio, n, temperature_ratio=ratio, stabilization=Stabilization(limiter=True))
+    assert out.errors["min_p"] > 0 and out.errors["min_T"] > 0
