@@ -10,6 +10,7 @@ import pytest
 from blastfsi.core.blocks import Block, DtLimit
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.interfaces import ForegroundSolid, budget_quantities
+from blastfsi.core.state import load_state_into
 from blastfsi.core.system import UncoupledSystem, solid_integrals
 from blastfsi.core.testing import CentralDifference, SolidConformance
 
@@ -63,11 +64,11 @@ class SpringLattice(ForegroundSolid):
         return {"displacement": self.block.q[0]}
 
     def state_dict(self):
-        return {f"q{i}": q.copy() for i, q in enumerate(self.block.q)}
+        return self.block.state_dict()
 
     def load_state_dict(self, state):
-        for i, q in enumerate(self.block.q):
-            q[...] = state[f"q{i}"]
+        load_state_into(state, self.block.state_arrays(), "spring lattice")
+        self.block.reset_levels()
 
 
 class OwnAlphaLattice(SpringLattice):

@@ -25,6 +25,7 @@ from blastfsi.core.config import positive
 from blastfsi.core.hookspecs import hookimpl
 from blastfsi.core.interfaces import ForegroundSolid, Material
 from blastfsi.core.registry import Component
+from blastfsi.core.state import load_state_into
 
 
 @attrs.frozen
@@ -91,11 +92,11 @@ class SpringRow(ForegroundSolid):
         return {"displacement": self.block.q[0]}
 
     def state_dict(self):
-        return {f"q{i}": q.copy() for i, q in enumerate(self.block.q)}
+        return self.block.state_dict()
 
     def load_state_dict(self, state):
-        for i, q in enumerate(self.block.q):
-            q[...] = state[f"q{i}"]
+        load_state_into(state, self.block.state_arrays(), "spring row")
+        self.block.reset_levels()
 
 
 @hookimpl
