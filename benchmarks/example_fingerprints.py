@@ -102,8 +102,8 @@ def main(argv=None) -> int:
                   flush=True)
         else:
             print(f"{label}: {result['steps']} steps", flush=True)
-    if args.write:
-        args.write.write_text(json.dumps(results, indent=1))
+        if args.write:  # after every run, so a long --full set keeps what it finished
+            args.write.write_text(json.dumps(results, indent=1))
     return 1 if failed else 0
 
 
