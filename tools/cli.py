@@ -221,8 +221,6 @@ def check_scene(path, overrides=(), variants=(), build: bool = False) -> list[st
     if sizes:
         lines.append(f"  estimated memory: {sum(b for _, b in sizes) / 2**20:.0f} MiB")
     if build:
-        import attrs
-
         from blastfsi.core.consistency import check_steps
         from blastfsi.core.simulation import build_parts
 
@@ -233,8 +231,7 @@ def check_scene(path, overrides=(), variants=(), build: bool = False) -> list[st
         if limits:
             lim = min(limits)
             lines.append(f"  stable dt {lim.dt:.3g} s ({lim.reason})")
-            if t.dt is None:  # the step count of an automatic dt is known only now
-                check_steps(attrs.evolve(t, dt=min(lim.dt * t.safety, t.end)), scene.limits)
+            check_steps(t, scene.limits, lim.dt)  # an automatic dt's steps are known only now
     return lines
 
 
