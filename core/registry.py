@@ -221,10 +221,17 @@ class Registry:
 
 
 def check_implements(obj, interface: type, what: str) -> None:
-    """Raise InterfaceError naming the abstract methods that ``obj``'s class leaves out."""
+    """Raise InterfaceError naming the abstract methods that ``obj``'s class leaves out, or the
+    attributes the interface declares (annotated, with no class default) that ``obj`` lacks."""
     if isinstance(obj, interface):
         missing = sorted(getattr(type(obj), "__abstractmethods__", ()))
         if not missing:
+            unset = declared_attributes_missing(obj, interface)
+            if unset:
+                raise InterfaceError(f"{what}: {type(obj).__name__} does not set "
+                                     f"{', '.join(unset)} of {interface.__name__}; set them "
+                                     "when it is built (the interface's docstrings say what "
+                                     "they hold)")
             return
     else:
         missing = sorted(name for name, member in inspect.getmembers(interface)
@@ -235,6 +242,14 @@ def check_implements(obj, interface: type, what: str) -> None:
                                  f"{interface.__name__}; subclass it")
     raise InterfaceError(f"{what}: {type(obj).__name__} does not implement "
                          f"{', '.join(missing)} of {interface.__name__}; add these methods")
+
+
+def declared_attributes_missing(obj, interface: type) -> list[str]:
+    """The attributes ``interface`` declares by annotation alone (no class default) that
+    ``obj`` does not have: e.g. a solid built without the ``levels`` it was built for."""
+    declared = inspect.get_annotations(interface)
+    return sorted(name for name in declared
+                  if not hasattr(interface, name) and not hasattr(obj, name))
 
 
 _REGISTRY: Registry | None = None

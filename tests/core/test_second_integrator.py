@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from blastfsi.core.blocks import Block, DtLimit
+from blastfsi.core.errors import InterfaceError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.interfaces import ForegroundSolid, budget_quantities
+from blastfsi.core.registry import check_implements
 from blastfsi.core.state import load_state_into
 from blastfsi.core.system import UncoupledSystem, solid_integrals
 from blastfsi.core.testing import CentralDifference, SolidConformance
@@ -147,3 +149,14 @@ def test_central_difference_conserves_the_lattice_energy():
     assert np.abs(history - e0).max() < 0.01 * e0        # (ωΔt)²/4 = 1 % at most
     # no drift: the last tenth's mean is the first tenth's to a tenth of the oscillation
     assert abs(history[-200:].mean() - history[:200].mean()) < 0.1 * np.ptp(history) + 1e-15
+
+
+def test_a_solid_that_keeps_no_levels_is_refused_at_build_naming_them():
+    # ForegroundSolid declares `levels` (annotation, no default): a solid that never sets it is
+    # an InterfaceError where the registry checks the built object, not an AttributeError later
+    # when a system reads it
+    s = SpringLattice(GeneralizedAlpha().levels)
+    check_implements(s, ForegroundSolid, "solid 'lattice'")        # complete: passes
+    del s.levels
+    with pytest.raises(InterfaceError, match=r"does not set levels of ForegroundSolid"):
+        check_implements(s, ForegroundSolid, "solid 'lattice'")
