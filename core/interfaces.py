@@ -202,6 +202,18 @@ class BackgroundSolver(Checkpointable):
     def accept_step(self, t_new: float, dt: float) -> None:
         """Nothing by default: the fluid carries no history beyond its block."""
 
+    def capturing_points(self) -> np.ndarray | None:
+        """Positions (m, d) [m] at which the background's shock-capturing viscosity acts, one row
+        per weight of :meth:`scale_capturing`; None (the default): it has none a coupling may
+        scale (a coupling then needs ``capturing_in_bodies = "all"``)."""
+        return None
+
+    def scale_capturing(self, weights: np.ndarray) -> None:
+        """Multiply the capturing viscosity at each of :meth:`capturing_points` and for each
+        conservation row by ``weights`` ((m, n_rows) or (m,), in [0, 1]) from the next
+        evaluation on. Only a background that gives capturing points implements it."""
+        raise NotImplementedError(f"{type(self).__name__} has no capturing to scale")
+
     @abc.abstractmethod
     def integrals(self) -> dict[str, float]:
         """Totals over the domain: ``mass`` [kg/m], ``momentum_x``.. [kg/s], ``energy`` [J/m]

@@ -42,11 +42,12 @@ class CoupledSystem(ParticipantSystem):
         super().__init__(background, solids, [s.block.name for s in solids], levels)
         self.overlap = Overlap(overlap)
         self._capturing_rows = CAPTURING_ROWS_OFF[capturing_in_bodies]
-        if self._capturing_rows and not hasattr(background, "scale_capturing"):
+        self._capturing_points = background.capturing_points() if self._capturing_rows else None
+        if self._capturing_rows and self._capturing_points is None:
             raise SceneError("coupling.capturing_in_bodies", f"the background "
                              f"{type(background).__name__} cannot switch its capturing off",
                              hint='set coupling.capturing_in_bodies = "all"')
-        self._capturing_weight = (np.ones((len(background.quadrature_points), 4))
+        self._capturing_weight = (np.ones((len(self._capturing_points), 4))
                                   if self._capturing_rows else None)
         self.vel = list(background.velocity_components)
         self.mom = list(background.momentum_rows)
@@ -63,7 +64,7 @@ class CoupledSystem(ParticipantSystem):
         w = self._capturing_weight
         if w is None:
             return
-        xq = self.background.quadrature_points
+        xq = self._capturing_points
         w[...] = 1.0
         for solid in self.solids:
             reach = 0.5 * solid.spacing * (1.0 + 1e-9)

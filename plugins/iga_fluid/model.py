@@ -409,6 +409,11 @@ class IGAFluid(BackgroundSolver):
             self._qp_x = xq[:, :2].copy()
         return self._qp_x
 
+    def capturing_points(self) -> np.ndarray:
+        """The residual's quadrature points (:attr:`quadrature_points`): the DC viscosity is
+        computed, and may be scaled, at each."""
+        return self.quadrature_points
+
     def scale_capturing(self, weights: np.ndarray) -> None:
         """Multiply the discontinuity-capturing viscosity at each quadrature point and for each
         conservation row (mass, momentum x, y, energy) by ``weights`` ((nel * nq, 4), or

@@ -88,6 +88,7 @@ def test_kernel_and_twin_agree_with_random_weights():
 
 def test_a_background_that_cannot_switch_capturing_off_is_refused():
     from blastfsi.core.integrator import GeneralizedAlpha
+    from blastfsi.core.interfaces import BackgroundSolver
     from blastfsi.coupling.config import PenaltyConfig
     from blastfsi.coupling.penalty import PenaltySystem
 
@@ -97,6 +98,7 @@ def test_a_background_that_cannot_switch_capturing_off_is_refused():
         velocity_components = (1, 2)
         momentum_rows = (1, 2)
         dim = 2
+        capturing_points = BackgroundSolver.capturing_points   # the default: none to scale
 
     Stub.levels = levels
     with pytest.raises(SceneError, match="cannot switch its capturing off"):
