@@ -112,6 +112,7 @@ def _scene_options(parser: argparse.ArgumentParser) -> None:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    args.as_program = argv is None
     logging.basicConfig(level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
                         format="%(levelname)s %(name)s: %(message)s")
     from blastfsi.core.errors import BlastFSIError, InstabilityError, OutputError, RunInterrupted
@@ -142,9 +143,15 @@ def main(argv=None) -> int:
         sys.stdout = None  # nothing more to flush into the closed pipe at exit
         return 0
     finally:
-        if argv is None:  # the program exits now, its records written: a late signal would
-            for sig in (signal.SIGINT, signal.SIGTERM):  # only turn its status into a
-                signal.signal(sig, signal.SIG_IGN)       # traceback or a kill
+        if args.as_program:  # the program exits now, its records written
+            _ignore_late_signals()
+
+
+def _ignore_late_signals() -> None:
+    """Once a run's records are written its status is decided: a late SIGINT/SIGTERM could only
+    turn it into a traceback or a kill, so the program ignores them from then on."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
 
 
 def _run(args) -> int:
@@ -157,6 +164,8 @@ def _run(args) -> int:
     if args.restart:
         sim.resume(allow_safe_changes=args.allow_safe_changes)
     sim.run(progress=not args.no_progress and sys.stderr.isatty())
+    if args.as_program:  # done and recorded: from here on only printing and figures remain,
+        _ignore_late_signals()   # and the line below may be the last thing a caller waits for
     record = sim.run_record()
     segments = f" over {record['segments']} segments" if record["segments"] > 1 else ""
     print(f"finished {scene.name}: {sim.step_index} steps to t = {sim.t:.6g} s in "
