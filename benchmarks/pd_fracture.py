@@ -39,6 +39,7 @@ import numpy as np
 from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 from blastfsi.core.variants import apply_variants, split_variants
+from blastfsi.plugins.geometry import cloud as geometry_cloud
 from blastfsi.plugins.pd_solid import cracks
 from blastfsi.plugins.pd_solid.fragments import fragment_summary, solid_fragments
 
@@ -61,20 +62,57 @@ BRANCH_TIP = (0.05, 0.02)
 BRANCH_MIRROR_Y = 0.02
 
 
-def scene_data(case: str, level: str, impact: float | None = None) -> dict:
+def scene_data(case: str, level: str, impact: float | None = None,
+               horizon: float | None = None, centred: bool = False) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
-    speed."""
+    speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
+    line's y) so that the mirror line is y = 0 (with :func:`exactly_mirrored_grid`)."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
     if impact is not None:
         data["bodies"][0]["solid"]["prescribed_velocity"][0]["velocity"] = [impact, 0.0]
+    if horizon is not None:
+        data["bodies"][0]["solid"]["horizon_factor"] = horizon
+    if centred:
+        _shift_y(data["bodies"][0]["solid"], -mirror_line(case))
     return data
 
 
-def load_scene(case: str, level: str, impact: float | None = None) -> Scene:
+def mirror_line(case: str) -> float:
+    """y [m] of the case's mirror line."""
+    return KW_MIRROR_Y if case.startswith("kw") else BRANCH_MIRROR_Y
+
+
+def _shift_y(solid: dict, dy: float) -> None:
+    """Move the geometry, pre-cracks and load boxes of a solid's table by dy in y (rounded to
+    1 nm: the shifted scene's numbers are the ones a user would write)."""
+    boxes = [solid["geometry"], *solid.get("prescribed_velocity", []),
+             *solid.get("tractions", [])]
+    for box in boxes:
+        for key in ("lower", "upper"):
+            if key in box:
+                box[key] = [box[key][0], round(box[key][1] + dy, 9)]
+    for crack in solid.get("precracks", []):
+        for key in ("start", "end"):
+            crack[key] = [crack[key][0], round(crack[key][1] + dy, 9)]
+
+
+def exactly_mirrored_grid(lower, nx, ny, hx, hy):
+    """The rectangle's cell centres with y = (k − (ny − 1)/2)·hy: exactly antisymmetric about
+    y = 0 (the geometry's lower + (k + ½)·hy rounds differently on the two sides). Replaces
+    ``geometry.cloud._grid`` in this process for ``--centred`` runs, whose box is centred on
+    y = 0: the same points to within one rounding."""
+    xs = lower[0] + (np.arange(nx) + 0.5) * hx
+    ys = (np.arange(ny) - 0.5 * (ny - 1)) * hy
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    return np.column_stack([gx.ravel(), gy.ravel()])
+
+
+def load_scene(case: str, level: str, impact: float | None = None,
+               horizon: float | None = None, centred: bool = False) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
-    return Scene.from_dict(scene_data(case, level, impact))
+    return Scene.from_dict(scene_data(case, level, impact, horizon, centred))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -93,17 +131,15 @@ def kw_measures(X, damage, delta) -> dict:
     return out
 
 
-def _branch_onset(solid, damage):
+def _branch_onset(X, delta, damage):
     """x [m] of the first damaged point (d ≥ 0.5) more than 2δ off the pre-crack's line ahead of
     the tip: where the crack has split (NaN: no branch)."""
-    X, delta = solid.reference_positions, solid.delta
     off = ((damage >= cracks.DAMAGED - cracks.ROUNDING) & (X[:, 0] > BRANCH_TIP[0])
            & (np.abs(X[:, 1] - BRANCH_MIRROR_Y) > 2 * delta))
     return float(X[off, 0].min()) if off.any() else float("nan")
 
 
-def _lengths(case, solid, damage):
-    X = solid.reference_positions
+def _lengths(case, X, damage):
     if case.startswith("kw"):
         return [cracks.tip_distance(X, damage, tip, side, 0.2) for tip, side in KW_TIPS]
     ahead = (damage >= cracks.DAMAGED - cracks.ROUNDING) & (X[:, 0] > BRANCH_TIP[0])
@@ -121,19 +157,23 @@ def crack_speed(times, lengths) -> float:
     return float(np.polyfit(t[grow], a[grow], 1)[0])
 
 
-def run(case: str, level: str, out: Path, every: int, impact: float | None = None) -> dict:
-    scene = load_scene(case, level, impact)
+def run(case: str, level: str, out: Path, every: int, impact: float | None = None,
+        horizon: float | None = None, centred: bool = False) -> dict:
+    scene = load_scene(case, level, impact, horizon, centred)
+    if centred:
+        geometry_cloud._grid = exactly_mirrored_grid
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
-    mirror_y = KW_MIRROR_Y if case.startswith("kw") else BRANCH_MIRROR_Y
-    mirror = cracks.mirror_map(solid.reference_positions, 1, mirror_y)
+    # measured in the scene's own frame (the tips and regions are in it)
+    X = solid.reference_positions + [0.0, mirror_line(case) if centred else 0.0]
+    mirror = cracks.mirror_map(X, 1, mirror_line(case))
     rows = []
     start = time.perf_counter()
     while not sim.done():
         sim.advance()
         if sim.step_index % every == 0 or sim.done():
             d = solid.damage()
-            rows.append([sim.t, *_lengths(case, solid, d), cracks.mirror_asymmetry(d, mirror)])
+            rows.append([sim.t, *_lengths(case, X, d), cracks.mirror_asymmetry(d, mirror)])
     wall = time.perf_counter() - start
     damage = solid.damage()
     mat = solid.material
@@ -143,8 +183,10 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     times = [r[0] for r in rows]
     n_tips = len(rows[0]) - 2
     speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
-    result = {"case": case if impact is None else f"{case}@{impact:g}m/s", "level": level,
-              "spacing": solid.spacing, "points": solid.n,
+    label = case + ("" if impact is None else f"@{impact:g}m/s") + (
+        "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "")
+    result = {"case": label, "level": level,
+              "spacing": solid.spacing, "delta": solid.delta, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
               "machine": platform.processor() or platform.machine(),
               "asymmetry": cracks.mirror_asymmetry(damage, mirror),
@@ -152,22 +194,23 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
               "critical_stretch": getattr(solid, "critical_stretch", None),
               **fragment_summary(solid_fragments(solid))}
     if case.startswith("kw"):
-        result.update(kw_measures(solid.reference_positions, damage, solid.delta))
+        result.update(kw_measures(X, damage, solid.delta))
     else:
-        result["branch_onset_x"] = _branch_onset(solid, damage)
+        result["branch_onset_x"] = _branch_onset(X, solid.delta, damage)
         onset = result["branch_onset_x"] - BRANCH_TIP[0]
         hit = [r[0] for r in rows if r[1] >= onset] if math.isfinite(onset) else []
         result["branch_onset_time"] = hit[0] if hit else float("nan")
-    target = out / (f"{case}_{level}" if impact is None else f"{case}_v{impact:g}_{level}")
+    name = case + ("" if impact is None else f"_v{impact:g}") + (
+        "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "")
+    target = out / f"{name}_{level}"
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time", *[f"length_{k}" for k in range(n_tips)], "asymmetry"])
         w.writerows(rows)
     (target / "result.json").write_text(json.dumps(result, indent=1))
-    np.savez_compressed(target / "final.npz", positions=solid.reference_positions,
-                        damage=damage)
-    _figure(solid.reference_positions, damage, solid.spacing, target / "damage.png",
+    np.savez_compressed(target / "final.npz", positions=X, damage=damage)
+    _figure(X, damage, solid.spacing, target / "damage.png",
             f"{case} {level} (h = {solid.spacing * 1e3:g} mm)")
     return result
 
@@ -206,7 +249,7 @@ def table(out: Path) -> str:
         # the measures again from the final field: one definition for runs of every date
         r["asymmetry"] = cracks.mirror_asymmetry(damage, cracks.mirror_map(X, 1, mirror_y))
         if r["case"].startswith("kw"):
-            r.update(kw_measures(X, damage, 2.5 * r["spacing"]))
+            r.update(kw_measures(X, damage, r.get("delta", 2.5 * r["spacing"])))
         speeds = [s / r["rayleigh_speed"] for s in r["crack_speeds"]]
         if r["case"].startswith("kw"):
             ang = f"{r['angle_0']:.1f}, {r['angle_1']:.1f}"
@@ -246,6 +289,10 @@ def main(argv=None):
     ap.add_argument("--every", type=int, default=10, help="history row every N steps")
     ap.add_argument("--impact", type=float, help="Kalthoff–Winkler: edge speed [m/s] instead "
                     "of the scene's 16 m/s (a sensitivity run)")
+    ap.add_argument("--horizon", type=float, help="horizon ratio m = δ/h instead of the "
+                    "scene's (a sensitivity run)")
+    ap.add_argument("--centred", action="store_true", help="the plate moved to its mirror line "
+                    "at y = 0, with exactly mirrored points (a symmetry run)")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -255,7 +302,8 @@ def main(argv=None):
         return
     if args.case is None:
         ap.error("give CASE LEVEL, or --table")
-    print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact), indent=1))
+    print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
+                         args.horizon, args.centred), indent=1))
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ Data layout (every kernel in :mod:`.kernels` reads these arrays):
   Bond history (stress, plastic strain, damage) lives per pair: the bond-level kinematics of
   formulation-notes §c.3 are symmetric in (i, j), so ij and ji share one material point.
 * ``offsets`` (n + 1,) int64, ``neighbors`` (n_dir,) int32 — directed bonds of point i are
-  ``neighbors[offsets[i]:offsets[i+1]]`` (sorted), n_dir = 2 n_pairs.
+  ``neighbors[offsets[i]:offsets[i+1]]``, n_dir = 2 n_pairs, in the mirror-canonical order of
+  :func:`mirror_canonical_order` (not by index).
 * ``pair_of`` (n_dir,) int32 — the pair of each directed bond.
 * ``reverse`` (n_dir,) int64 — the directed bond j→i of each i→j.
 
@@ -26,6 +27,8 @@ BROKEN = 1.0 - 1e-12
 _EDGE_RTOL = 1e-12
 #: an orientation test within this fraction of its magnitude bound counts as collinear
 _CROSS_RTOL = 1e-9
+#: bond vectors are compared on a grid of this fraction of δ when ordering (lattice rounding)
+_KEY_RTOL = 1e-6
 
 
 @attrs.frozen(eq=False)
@@ -74,17 +77,38 @@ def build_families(positions: np.ndarray, delta: float, support: str = "rectangu
     src = np.concatenate([pairs[:, 0], pairs[:, 1]])
     dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
     pid = np.concatenate([np.arange(n_pairs), np.arange(n_pairs)])
-    order = np.lexsort((dst, src))
+    order = mirror_canonical_order(positions, src, dst, delta)
     src, dst, pid = src[order], dst[order], pid[order]
     offsets = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(src, minlength=n), out=offsets[1:])
-    # reverse bond: position of (dst, src) in the sorted directed list
+    # reverse bond: position of (dst, src) in the directed list
     key = src * n + dst
-    rkey = dst * n + src
-    reverse = np.searchsorted(key, rkey).astype(np.int64)
+    by_key = np.argsort(key)
+    reverse = by_key[np.searchsorted(key[by_key], dst * n + src)].astype(np.int64)
     return Families(offsets=offsets, neighbors=dst.astype(np.int32),
                     pair_of=pid.astype(np.int32), reverse=reverse,
                     pairs=pairs.astype(np.int32), delta=float(delta), support=support)
+
+
+def mirror_canonical_order(positions, src, dst, delta) -> np.ndarray:
+    """The order of the directed bonds src→dst: by point, then by the bond's (ξ₁, |ξ₂|) (on a
+    grid of ``_KEY_RTOL``·δ), then the bond towards the line y = 0 first (ξ₂·y_i ≤ 0 before
+    ξ₂·y_i > 0).
+
+    Why: every kernel sums a point's bonds in list order, and floating-point sums depend on the
+    order. A point i and its mirror image i' about y = 0 then visit mirrored bonds in the same
+    order (the same key, and the member of each (ξ₁, ±ξ₂) pair nearer the line first), so each
+    of i' 's sums is, term by term, the mirror of i's: with exactly mirrored positions the
+    whole state stays bitwise mirrored (negation and sign changes are exact in IEEE
+    arithmetic). Sorted by index instead, the mirror reverses the order within each column, and
+    the rounding differences grow where a crack branches (docs/verification/fracture.md §B).
+    """
+    xi = positions[dst] - positions[src]
+    grid = _KEY_RTOL * delta
+    ax = np.rint(xi[:, 0] / grid).astype(np.int64)
+    ay = np.rint(np.abs(xi[:, 1]) / grid).astype(np.int64)
+    away = (xi[:, 1] * positions[src, 1] > 0.0) | ((positions[src, 1] == 0.0) & (xi[:, 1] > 0))
+    return np.lexsort((dst, away, ay, ax, src))
 
 
 def bonds_crossing(positions: np.ndarray, pairs: np.ndarray, start, end) -> np.ndarray:

@@ -137,3 +137,65 @@ def test_fracture_scenes_build(path, variant):
     assert min(system.stable_dt()).dt > 0
     solid = next(iter(solids.values()))
     assert np.count_nonzero(solid.bond_damage == 1.0) > 0
+
+
+def _mirrored_cloud(width, height, h):
+    """A width × height rectangle's cell centres, centred on y = 0 with y = (k − (ny − 1)/2)·h:
+    exactly antisymmetric (the geometry's lower + (k + ½)h rounds differently on the two sides)."""
+    from blastfsi.plugins.geometry.cloud import PointCloud
+
+    nx, ny = round(width / h), round(height / h)
+    xs = (np.arange(nx) + 0.5) * h
+    ys = (np.arange(ny) - 0.5 * (ny - 1)) * h
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    pos = np.column_stack([gx.ravel(), gy.ravel()])
+    return PointCloud(pos, np.full(len(pos), h * h), h)
+
+
+def test_bond_order_is_mirror_canonical():
+    """A point and its mirror image about y = 0 list mirrored bonds in the same order, so that
+    every sum over a family runs term for term mirrored (``families.mirror_canonical_order``)."""
+    cloud = _mirrored_cloud(0.012, 0.010, 1e-3)
+    X = cloud.positions
+    mirror = cracks.mirror_map(X, 1, 0.0)
+    for support in ("rectangular", "circular"):
+        fam = build_families(X, 3.3e-3, support)
+        for i in range(len(X)):
+            a = X[fam.neighbors[fam.offsets[i]:fam.offsets[i + 1]]] - X[i]
+            k = mirror[i]
+            b = X[fam.neighbors[fam.offsets[k]:fam.offsets[k + 1]]] - X[k]
+            assert np.array_equal(a[:, 0], b[:, 0]) and np.array_equal(a[:, 1], -b[:, 1])
+        # the reverse bond of every bond is the bond back
+        owners = fam.owners()
+        assert np.array_equal(fam.neighbors[fam.reverse], owners)
+        assert np.array_equal(owners[fam.reverse], fam.neighbors)
+
+
+def test_mirrored_setup_stays_bitwise_mirrored(pdh):
+    """Correspondence + brittle, two notches and an impact between them, all mirrored about
+    y = 0 on exactly mirrored points: after 150 steps (cracks grown from both tips) the
+    displacement, velocity and damage fields are bitwise mirrored. With the bonds in index
+    order instead (before issue #19's fourth session) the rounding of the sums differs between
+    a point and its image: 1e-19 m by 100 steps on the Kalthoff–Winkler plate at h = 5 mm."""
+    from blastfsi.plugins.materials.config import BrittleConfig, ElasticConfig
+    from blastfsi.plugins.materials.model import BrittleDamage, HypoelasticMaterial
+
+    h = 1e-3
+    # 20 × 20 mm plate, notches from the left edge at y = ±4 mm to x = 8 mm, the edge between
+    # them driven at 5 m/s; σ_cr = 400 MPa (the damage test's value: reached within the run)
+    s = pdh.rectangle_solid(
+        (0, -0.01), (0.02, 0.01), h, cloud=_mirrored_cloud(0.02, 0.02, h),
+        material=HypoelasticMaterial(ElasticConfig(**pdh.STEEL)),
+        damage=BrittleDamage(BrittleConfig(sigma_cr=400e6)),
+        precracks=[{"start": [-1e-3, 0.004], "end": [0.008, 0.004]},
+                   {"start": [-1e-3, -0.004], "end": [0.008, -0.004]}],
+        prescribed_velocity=[{"lower": [-1, -0.0035], "upper": [0.002, 0.0035],
+                              "velocity": [5.0, 0.0], "components": [0, 1]}])
+    d0 = s.damage().copy()
+    pdh.run(s, 150, s.stable_dt().dt)
+    m = cracks.mirror_map(s.reference_positions, 1, 0.0)
+    u, v, d = s.block.q[0], s.block.q[1], s.damage()
+    assert np.count_nonzero(d - d0 >= 0.3) >= 4   # the cracks grew
+    assert np.array_equal(u[:, 0], u[m, 0]) and np.array_equal(u[:, 1], -u[m, 1])
+    assert np.array_equal(v[:, 0], v[m, 0]) and np.array_equal(v[:, 1], -v[m, 1])
+    assert np.array_equal(d, d[m])
