@@ -135,8 +135,77 @@ def mass_beyond(fluid, x_from: float, length: float, h: float, height: float) ->
     return float(rho @ np.outer(wx, wy).ravel())
 
 
+#: offsets of the series' pressure samples from the slab's faces, in fluid elements h
+SAMPLE_OFFSETS = (-2.0, -1.0, 0.0, 1.0, 2.0)
+
+
+#: the system's columns the series copies: the fluid's mass and the x-momentum budget
+BUDGET_COLUMNS = ("fluid_mass", "fluid_momentum_x", "slab_momentum_x", "slab_fsi_impulse_x",
+                  "budget_momentum_x_imbalance", "budget_mass_imbalance",
+                  "budget_momentum_x_boundary")
+
+
+class SeriesRecorder:
+    """Every ``every`` steps: the slab's U, the drag on it by layer of points (back layer:
+    within one fluid element of the back face, front layer: of the front face, the rest), the
+    mid-line pressure at ``SAMPLE_OFFSETS`` elements behind the back face and ahead of the front
+    face, the gas mass and x momentum ahead of the front face and inside the slab's region, and
+    the most control points the limiter changed in one pass since the last row."""
+
+    def __init__(self, case: Case, h: float, height: float, x_com0: float, every: int):
+        self.case, self.h, self.height, self.x_com0, self.every = case, h, height, x_com0, every
+        self.rows: list[dict] = []
+
+    def __call__(self, sim) -> None:
+        if sim.step_index % self.every and not sim.done():
+            return
+        case, h, height = self.case, self.h, self.height
+        slab, fluid = sim.solids["slab"], sim.background
+        m = slab.masses
+        x = slab.positions()[:, 0]
+        shift = float(m @ x / m.sum()) - self.x_com0
+        back, front = case.x0 + shift, case.x0 + case.thick + shift
+        force = sim.system.fsi_force[0][:, 0]
+        layer_back, layer_front = x < back + h, x > front - h
+        row = {"t": sim.t, "U": float(m @ slab.block.q[1][:, 0] / m.sum()), "X": shift,
+               "F": float(force.sum()), "F_back": float(force[layer_back].sum()),
+               "F_front": float(force[layer_front].sum()),
+               "F_mid": float(force[~layer_back & ~layer_front].sum()),
+               "ahead": mass_beyond(fluid, front, case.length, h, height),
+               "inside": (mass_beyond(fluid, back, case.length, h, height)
+                          - mass_beyond(fluid, front, case.length, h, height)),
+               "limited": float(getattr(fluid, "limited_points", 0))}
+        for o in SAMPLE_OFFSETS:
+            row[f"p_back{o:+g}"] = float(fluid.probe("p", np.array([[back + o * h,
+                                                                      height / 2]]))[0])
+            row[f"p_front{o:+g}"] = float(fluid.probe("p", np.array([[front - o * h,
+                                                                       height / 2]]))[0])
+        line = np.column_stack([np.linspace(back, front, 17)[1:-1], np.full(15, height / 2)])
+        rho, u = fluid.probe("rho", line), fluid.probe("u1", line)
+        row["inside_momentum"] = float(np.mean(rho * u) * (front - back) * height)
+        row["inside_u"] = float(np.mean(u))
+        row["inside_p"] = float(np.mean(fluid.probe("p", line)))
+        totals = sim.system.integrals()
+        for key in BUDGET_COLUMNS:
+            row[key] = totals.get(key, np.nan)
+        self.rows.append(row)
+        if hasattr(fluid, "limited_points"):
+            fluid.limited_points = 0  # a diagnostic counter (a running maximum): per row
+
+    def write(self, path: str, ahead: float) -> None:
+        """The rows as a CSV with the closed form's U at each row's time."""
+        times = np.array([r["t"] for r in self.rows])
+        u_ref, x_ref = reference(self.case, np.concatenate([[0.0], times]), ahead)
+        cols = list(self.rows[0]) + ["U_ref", "X_ref"]
+        with open(path, "w") as fh:
+            fh.write(",".join(cols) + "\n")
+            for r, ur, xr in zip(self.rows, u_ref[1:], x_ref[1:]):
+                fh.write(",".join(f"{v:.9e}" for v in [*r.values(), ur, xr]) + "\n")
+
+
 def run(case: Case, coupling: str, level: int, ahead: float, region_end: str, options: dict,
-        background: str = "iga_fluid", fluid: dict | None = None):
+        background: str = "iga_fluid", fluid: dict | None = None, series: str | None = None,
+        every: int = 10):
     sc = scene(case, coupling, level, ahead, region_end, options, fluid, background)
     h = 0.005 / 2**level
     height = 8 * h  # as in scene()
@@ -145,8 +214,14 @@ def run(case: Case, coupling: str, level: int, ahead: float, region_end: str, op
     slab = sim.solids["slab"]
     x_com0 = float(slab.masses @ slab.positions()[:, 0] / slab.masses.sum())
     ahead0 = mass_beyond(sim.background, front, case.length, h, height)
+    recorder = None
+    if series:
+        recorder = SeriesRecorder(case, h, height, x_com0, every)
+        sim.on_step = recorder
     start = time.perf_counter()
     sim.run()
+    if recorder is not None:
+        recorder.write(f"{series}_{coupling}_{level}.csv", ahead)
     wall = time.perf_counter() - start
     u = float(slab.masses @ slab.block.q[1][:, 0] / slab.masses.sum())
     x = float(slab.masses @ slab.positions()[:, 0] / slab.masses.sum()) - x_com0
@@ -182,6 +257,9 @@ def main():
                     metavar="coupling.KEY=VALUE | background.KEY[.SUBKEY]=VALUE")
     ap.add_argument("--background", default="iga_fluid", choices=("iga_fluid", "fv_fluid"))
     ap.add_argument("--out", default=None)
+    ap.add_argument("--series", default=None, metavar="PREFIX",
+                    help="write a time series per run to PREFIX_<coupling>_<level>.csv")
+    ap.add_argument("--every", type=int, default=10, help="steps between series rows")
     args = ap.parse_args()
     case = CASES[args.case]
     if args.thick is not None:  # same M = ρ_s t, so the same closed form
@@ -207,7 +285,8 @@ def main():
         for level in range(args.first_level, args.first_level + args.levels):
             try:
                 u, x, leak, wall, steps = run(case, coupling, level, args.ahead,
-                                              args.region_end, options, args.background, fluid)
+                                              args.region_end, options, args.background, fluid,
+                                              args.series, args.every)
             except InstabilityError as err:  # a row that says where and when it stopped
                 rows.append(f"| {coupling} | {0.005 / 2**level * 1e3:.3g} | — | stopped: "
                             f"{str(err).splitlines()[0]} |" + " |" * 8)
