@@ -33,21 +33,6 @@ def _margin_option():
         "background control-point spacings beyond each body (0: inside the bodies only)")})
 
 
-def _relaxation_option():
-    """The ``fictitious_relaxation`` option: hold the gas under the bodies to its surroundings."""
-    return attrs.field(default="none", metadata={"doc": (
-        "relax the fictitious gas under the bodies toward the harmonic extension of the gas "
-        "around them (coupling/fictitious.py): none (the paper); energy (its pressure, at its "
-        "own density: mass kept, energy not); state (its pressure and temperature: neither "
-        "kept); the momentum rows are untouched")})
-
-
-def _rate_option():
-    """The ``fictitious_rate`` option: how fast the relaxation acts."""
-    return attrs.field(default=1.0, validator=positive, metadata={"doc": (
-        "the relaxation's rate per step: c = rate / Δt (1: about one step)")})
-
-
 @attrs.frozen
 class StrongConfig:
     """Strong (kinematic) coupling, paper Eq. 20: the solid's velocity is Π v of the background."""
@@ -88,19 +73,10 @@ class PenaltyConfig:
         "and corners, all moving with the node, so the drag reaches the body's surface and "
         "holds the gas's normal velocity there; 9 × the transfer's cost; ``<body>_points_outside`` "
         "then counts cell points)")})
-    cell_reach: float = attrs.field(default=0.5, validator=positive, metadata={"doc": (
-        "with quadrature = cells: the rule's outer points at ± cell_reach h_s from the node "
-        "(0.5: the node's own cell); larger spreads the drag over a wider square, so that the "
-        "surface nodes hold the gas in a band of (cell_reach − 0.5) h_s beyond the body")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
-    fictitious_relaxation: Literal["none", "energy", "state"] = _relaxation_option()
-    fictitious_rate: float = _rate_option()
-    fictitious_target: Literal["harmonic", "lowest"] = attrs.field(default="harmonic", metadata={
-        "doc": "the relaxation's target: harmonic (the extension of the gas around) or lowest "
-               "(the lowest-pressure state next to the body)"})
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
         "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
     overlap: bool = _overlap_option()

@@ -57,7 +57,6 @@ from blastfsi.core.linalg import solve_lumped_into
 
 from .base import CoupledSystem, CouplingBase
 from .config import PenaltyConfig
-from .fictitious import FictitiousRelaxation
 from .transfer import PointTransfer
 
 #: corrector contraction bound of the explicit drag with v^f at the α_f level (notes §f)
@@ -84,8 +83,7 @@ class PenaltySystem(CoupledSystem):
         self._force_update = [np.zeros(s.block.shape) for s in solids]  # k (Π Δv^f − Δv^s)
         self._spacing = [config.spacing or s.spacing for s in solids]
         # the drag's quadrature points: n_sub per solid point, q = P n_sub + j
-        self._offsets, self._fractions = cell_rule(config.quadrature, background.dim,
-                                                   config.cell_reach)
+        self._offsets, self._fractions = cell_rule(config.quadrature, background.dim)
         n_sub = len(self._fractions)
         self.transfers = [PointTransfer(background, name, n_sub * s.block.shape[0])
                           for name, s in zip(self.solid_names, solids)]
@@ -97,11 +95,6 @@ class PenaltySystem(CoupledSystem):
         self._drag_limit: DtLimit | None = None
         self._work: dict = {}
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
-        self._relax = (FictitiousRelaxation(background, config.fictitious_relaxation,
-                                            config.fictitious_rate, config.fictitious_target)
-                       if config.fictitious_relaxation != "none" else None)
-        self._order0 = (np.zeros((n_ctrl, n_fields, n_fields)) if self._relax else None)
-        self._relax_tangent = np.zeros_like(self._order0) if self._relax else None
 
     def penalty_coefficient(self, i: int, dt: float) -> np.ndarray:
         """C_P (n,) [kg m⁻³ s⁻¹] of body i for the step Δt."""
@@ -137,29 +130,13 @@ class PenaltySystem(CoupledSystem):
             drag_rows = tr.distribute(self._cv[i][:, None])[:, 0]
             for v in self.vel:
                 self._fluid_drag[:, v] += drag_rows
+        fluid.constrain(res_f)
+        drag_f = self._fluid_drag if self.config.implicit_drag else None
         if tan_f.by_order[0] is not None:
             raise NotImplementedError("a background tangent with ∂R/∂Y is not combined yet")
-        if self._relax is not None:
-            self._relax.select(self.stepped)
-            self._relax.add_into(fluid.block.qa[0], tan_f.by_order[1], dt, res_f,
-                                 self._relax_tangent)
-        fluid.constrain(res_f)
-        tangents[fluid.block.name] = Tangent(by_order=[self._fluid_order0(),
-                                                       tan_f.by_order[1]])
+        tangents[fluid.block.name] = Tangent(by_order=[drag_f, tan_f.by_order[1]])
         self.last_dt = dt
         return tangents
-
-    def _fluid_order0(self) -> np.ndarray | None:
-        """The fluid's ∂R/∂Y: the lumped drag (implicit drag), with the fictitious gas's
-        relaxation (coupling/fictitious.py) a dense (n, k, k) one."""
-        drag_f = self._fluid_drag if self.config.implicit_drag else None
-        if self._relax is None:
-            return drag_f
-        np.copyto(self._order0, self._relax_tangent)
-        if drag_f is not None:
-            diag = np.arange(drag_f.shape[1])
-            self._order0[:, diag, diag] += drag_f
-        return self._order0
 
     def _solid_residual(self, i: int, t: float, dt: float) -> Tangent:
         """Body i's drag force f (``fsi_force``), its residual and tangent; reads only the
@@ -219,10 +196,8 @@ class PenaltySystem(CoupledSystem):
                 drag[:, v] += tr.distribute(kept[:, j:j + 1])[:, 0] / c
             split.append((k, k_node, s, fixed))
         self.background.constrain(res_f)
-        tangent = tangents[fluid.name]
-        if self._relax is not None:
-            tangent = Tangent(by_order=[self._fluid_order0(), tangent.by_order[1]])
-        solve_lumped_into(fluid, tangent, dt, levels, deltas[fluid.name], self._work)
+        solve_lumped_into(fluid, tangents[fluid.name], dt, levels, deltas[fluid.name],
+                          self._work)
         dvf = deltas[fluid.name][:, self.vel]
         for (k, k_node, s, fixed), solid, tr, update in zip(split, self.stepped, self.transfers,
                                                              self._force_update):
@@ -294,15 +269,13 @@ class PenaltyCoupling(CouplingBase):
         return self.config.damage_weighted
 
 
-def cell_rule(quadrature: str, dim: int, reach: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+def cell_rule(quadrature: str, dim: int) -> tuple[np.ndarray, np.ndarray]:
     """Offsets (n_sub, dim) in units of the cell side and weight fractions (n_sub,) of the
     drag's quadrature over a node's cell: the node alone, or Simpson's rule (weights 1, 4, 1 over
-    6 per direction at −r, 0, r), with r = ``reach`` = ½ exact for cubics over the square cell;
-    a larger r spreads each node's drag over a wider square (cells of the surface reach beyond
-    the body by (r − ½) h_s)."""
+    6 per direction at −½, 0, ½), exact for cubics over the square cell."""
     if quadrature == "nodes":
         return np.zeros((1, dim)), np.ones(1)
-    line, weight = np.array([-reach, 0.0, reach]), np.array([1.0, 4.0, 1.0]) / 6.0
+    line, weight = np.array([-0.5, 0.0, 0.5]), np.array([1.0, 4.0, 1.0]) / 6.0
     grids = np.meshgrid(*([line] * dim), indexing="ij")
     weights = np.meshgrid(*([weight] * dim), indexing="ij")
     return (np.stack([g.ravel() for g in grids], axis=1),
