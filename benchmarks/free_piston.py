@@ -28,7 +28,10 @@ high side's mass.
 Run: ``python benchmarks/free_piston.py [--case piston|wall] [--levels 3] [--ahead 1e-4]
 [--region-end mid|face] [--thick MM] [--couplings strong,penalty] [--background
 iga_fluid|fv_fluid] [--set coupling.KEY=VALUE | --set background.KEY.SUBKEY=VALUE ...]
-[--out FILE]``; without ``--out`` the table is only printed. The finite-volume background has one
+[--out FILE] [--series PREFIX [--every N]]``; without ``--out`` the table is only printed.
+``--series`` writes each run's time series (:class:`SeriesRecorder`, every N steps) to
+``PREFIX_<coupling>_<level>.csv`` with the closed form's U and X at each row's time
+(docs/verification/free_piston.md §4). The finite-volume background has one
 cell per IGA element. ``--thick`` changes the slab's thickness at the same mass per area (so the
 same closed form): the slab's thickness in elements at a given h. A level that stops (an
 InstabilityError) is a row saying where and when; the gas left inside the slab's region and the
@@ -149,8 +152,9 @@ class SeriesRecorder:
     """Every ``every`` steps: the slab's U, the drag on it by layer of points (back layer:
     within one fluid element of the back face, front layer: of the front face, the rest), the
     mid-line pressure at ``SAMPLE_OFFSETS`` elements behind the back face and ahead of the front
-    face, the gas mass and x momentum ahead of the front face and inside the slab's region, and
-    the most control points the limiter changed in one pass since the last row."""
+    face, the gas mass ahead of the front face and inside the slab's region, the mean p, u and
+    ρu on the slab's mid-line, the system's ``BUDGET_COLUMNS``, and the most control points the
+    limiter changed in one pass since the last row."""
 
     def __init__(self, case: Case, h: float, height: float, x_com0: float, every: int):
         self.case, self.h, self.height, self.x_com0, self.every = case, h, height, x_com0, every
@@ -220,9 +224,9 @@ def run(case: Case, coupling: str, level: int, ahead: float, region_end: str, op
         sim.on_step = recorder
     start = time.perf_counter()
     sim.run()
+    wall = time.perf_counter() - start  # with a recorder: its probes included
     if recorder is not None:
         recorder.write(f"{series}_{coupling}_{level}.csv", ahead)
-    wall = time.perf_counter() - start
     u = float(slab.masses @ slab.block.q[1][:, 0] / slab.masses.sum())
     x = float(slab.masses @ slab.positions()[:, 0] / slab.masses.sum()) - x_com0
     leak = mass_beyond(sim.background, front + x, case.length, h, height) - ahead0
