@@ -56,6 +56,7 @@ from blastfsi.core.levels import StepLevels
 from blastfsi.core.linalg import solve_lumped_into
 
 from .base import CoupledSystem, CouplingBase
+from .condense import condense_into_fluid, solid_increments_into
 from .config import PenaltyConfig
 from .transfer import PointTransfer
 
@@ -94,6 +95,9 @@ class PenaltySystem(CoupledSystem):
         self.last_dt = None
         self._drag_limit: DtLimit | None = None
         self._work: dict = {}
+        # the condensed solve's columns and scratch sums (coupling/condense.py)
+        self._mom_vel = (np.array(self.mom, dtype=np.int64), np.array(self.vel, dtype=np.int64))
+        self._condense_sums = (np.zeros((n_ctrl, len(self.mom))), np.zeros(n_ctrl))
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
 
     def penalty_coefficient(self, i: int, dt: float) -> np.ndarray:
@@ -179,35 +183,19 @@ class PenaltySystem(CoupledSystem):
         res_f = fluid.residual
         drag = self._fluid_drag  # the array the fluid's tangent holds: rebuilt condensed
         drag[...] = 0.0
-        n_sub = len(self._fractions)
-        split = []
+        mom, vel = self._mom_vel
         for i, (solid, tr) in enumerate(zip(self.stepped, self.transfers)):
-            # k per quadrature point, k_P = Σ_j k_Pj per node (the node's condensed stiffness)
-            k = c * np.broadcast_to(self._cv[i][:, None], (self._cv[i].size, solid.dim))
-            k_node = (c * self._solid_drag[i])
-            s = levels.alpha_m * self._solid_mass[i]
-            fixed = solid.block.fixed
-            fixed_q = np.repeat(fixed, n_sub, axis=0)
-            share = np.where(fixed_q, 0.0, k / np.repeat(s + k_node, n_sub, axis=0))
-            kept = np.where(fixed_q, k, k * np.repeat(s / (s + k_node), n_sub, axis=0))
-            res_f[:, self.mom] += tr.distribute(share * np.repeat(solid.block.residual, n_sub,
-                                                                  axis=0))
-            for j, v in enumerate(self.vel):
-                drag[:, v] += tr.distribute(kept[:, j:j + 1])[:, 0] / c
-            split.append((k, k_node, s, fixed))
+            condense_into_fluid(c, levels.alpha_m, self._cv[i], self._solid_drag[i],
+                                self._solid_mass[i], solid.block.residual, solid.block.fixed,
+                                tr.idx, tr.val, mom, vel, res_f, drag, *self._condense_sums)
         self.background.constrain(res_f)
         solve_lumped_into(fluid, tangents[fluid.name], dt, levels, deltas[fluid.name],
                           self._work)
-        dvf = deltas[fluid.name][:, self.vel]
-        for (k, k_node, s, fixed), solid, tr, update in zip(split, self.stepped, self.transfers,
-                                                             self._force_update):
-            out = deltas[solid.block.name]
-            n = out.shape[0]
-            (k * tr.interpolate(dvf)).reshape(n, n_sub, -1).sum(axis=1, out=update)
-            np.subtract(update, solid.block.residual, out=out)
-            out /= s + k_node
-            out[fixed] = 0.0
-            update -= k_node * out  # the drag's linearised change over this update
+        for i, (solid, tr) in enumerate(zip(self.stepped, self.transfers)):
+            solid_increments_into(c, levels.alpha_m, self._cv[i], self._solid_drag[i],
+                                  self._solid_mass[i], solid.block.residual, solid.block.fixed,
+                                  tr.idx, tr.val, deltas[fluid.name], vel,
+                                  deltas[solid.block.name], self._force_update[i])
         return True
 
     def complete_forces(self, dt: float) -> None:

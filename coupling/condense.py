@@ -1,0 +1,84 @@
+"""The penalty's condensed solve per body as numba loops (``PenaltySystem.solve_increments``).
+
+With k_q = c C_q V_q per drag quadrature point q of node P (c = α_f γ Δt), k_P = Σ_j k_Pj and
+s_P = α_m m_P, the condensation (coupling/penalty.py's module docstring) adds to the fluid
+
+    R_f^mom  += Πᵀ (k/(s + k_P) R_s),      D_f^vel += Πᵀ (k s/(s + k_P)) / c
+
+(fixed solid rows: k/(s + k_P) → 0 and k s/(s + k_P) → k), and after the fluid's solve gives each
+body Δv^s = (Σ_j k Π Δv^f − R_s)/(s + k_P) with the drag's linearised change
+u = Σ_j k Π Δv^f − k_P Δv^s. The loops do the array version's operations in its order (each
+product of Π into a zeroed sum that is then added, point by point as ``PointTransfer`` adds),
+so the results are its bits; the array version is the twin in tests/coupling/test_condense.py.
+Nothing is allocated: the sums go in the caller's scratch.
+"""
+
+from __future__ import annotations
+
+import numba
+
+
+@numba.njit(cache=True, nogil=True)
+def condense_into_fluid(c, alpha_m, cv, node_drag, mass, residual, fixed, idx, val, mom, vel,
+                        res_f, drag_f, sum_r, sum_d):
+    """Add one body's condensed terms to the fluid's residual ``res_f`` (rows ``mom``) and
+    lumped drag ``drag_f`` (columns ``vel``), both (n_ctrl, k).
+
+    ``cv`` (n n_sub,) the drag's C V per quadrature point, ``node_drag`` (n, d) its sum per
+    node, ``mass`` (n, d), ``residual`` (n, d) and ``fixed`` (n, d) the body's; ``idx``, ``val``
+    (n n_sub, nloc) the transfer's padded basis; ``sum_r`` (n_ctrl, d) and ``sum_d`` (n_ctrl,)
+    scratch.
+    """
+    n, dim = residual.shape
+    m, nloc = idx.shape
+    n_sub = m // n
+    n_ctrl = res_f.shape[0]
+    sum_r[:, :] = 0.0
+    for q in range(m):
+        p = q // n_sub
+        k = c * cv[q]
+        for a in range(nloc):
+            w = val[q, a]
+            row = idx[q, a]
+            for j in range(dim):
+                share = 0.0 if fixed[p, j] else k / (alpha_m * mass[p, j] + c * node_drag[p, j])
+                sum_r[row, j] += w * (share * residual[p, j])
+    for row in range(n_ctrl):
+        for j in range(dim):
+            res_f[row, mom[j]] += sum_r[row, j]
+    for j in range(dim):
+        sum_d[:] = 0.0
+        for q in range(m):
+            p = q // n_sub
+            k = c * cv[q]
+            s = alpha_m * mass[p, j]
+            kept = k if fixed[p, j] else k * (s / (s + c * node_drag[p, j]))
+            for a in range(nloc):
+                sum_d[idx[q, a]] += val[q, a] * kept
+        for row in range(n_ctrl):
+            drag_f[row, vel[j]] += sum_d[row] / c
+
+
+@numba.njit(cache=True, nogil=True)
+def solid_increments_into(c, alpha_m, cv, node_drag, mass, residual, fixed, idx, val, dv_fluid,
+                          vel, out, update):
+    """One body's Δv^s into ``out`` (n, d) and the drag's linearised change into ``update``
+    (n, d), from the fluid's increment ``dv_fluid`` (n_ctrl, k; its columns ``vel``)."""
+    n, dim = residual.shape
+    m, nloc = idx.shape
+    n_sub = m // n
+    for p in range(n):
+        for j in range(dim):
+            u = 0.0
+            for sub in range(n_sub):
+                q = p * n_sub + sub
+                g = 0.0
+                for a in range(nloc):
+                    g += val[q, a] * dv_fluid[idx[q, a], vel[j]]
+                u += (c * cv[q]) * g
+            k_node = c * node_drag[p, j]
+            dv = (u - residual[p, j]) / (alpha_m * mass[p, j] + k_node)
+            if fixed[p, j]:
+                dv = 0.0
+            out[p, j] = dv
+            update[p, j] = u - k_node * dv
