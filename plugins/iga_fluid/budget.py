@@ -78,6 +78,9 @@ class SideBudget:
     ``fixed_side`` (n_ctrl, 4) int: the side (index into ``SIDES``) whose constraint fixes each
     row, −1 on free rows. Per evaluation: :meth:`begin`, :meth:`add_reaction` for each array of
     rows that is about to be zeroed, :meth:`finish` with the interior sum and the inertia.
+    Only the last evaluation of a step is read (:meth:`rates`, :attr:`defect`), so the side
+    integrals ∮F·n wait until then, on a copy of the state they are of: a corrector pass
+    does not pay for them.
     """
 
     def __init__(self, space, fixed_side: np.ndarray, gas):
@@ -87,12 +90,16 @@ class SideBudget:
         self._key = fixed_side.ravel()[flat] * 4 + flat % 4          # side * 4 + column
         self._rows = np.empty(flat.size)
         self.reaction = np.zeros((len(SIDES), 4))
-        self.flux = np.zeros((len(SIDES), 4))
         self.farfield = np.zeros((len(SIDES), 4))
-        self.defect = np.zeros(4)
+        self._flux = np.zeros((len(SIDES), 4))
+        self._defect = np.zeros(4)
+        self._residual_sum = np.zeros(4)
+        self._inertia = np.zeros(4)
+        self._flux_due = self._defect_due = False
         self._node = flat // 4
         self._col = flat % 4
         self._y_eval = np.zeros(fixed_side.shape)
+        self._y_flux = np.zeros(fixed_side.shape)
         self._dt = np.nan
         self._quad = []
         for side in SIDES:
@@ -102,16 +109,25 @@ class SideBudget:
                                np.empty((w.size, K.N_THERMO))))
 
     def begin(self, y: np.ndarray, y_iterate: np.ndarray, dt: float) -> None:
-        """Reset the reactions and integrate ∮F·n of every side for the α-level state ``y``;
+        """Reset the reactions; ∮F·n of every side will be of the α-level state ``y`` (kept);
         ``y_iterate`` is the pass's Y (the update's starting point)."""
         np.copyto(self._y_eval, y_iterate)
+        np.copyto(self._y_flux, y)
+        self._flux_due = True
         self._dt = dt
         self.reaction[...] = 0.0
         self.farfield[...] = 0.0
-        for s, (idx, val, nrm, w, ys, th) in enumerate(self._quad):
-            K.interpolate_points_into(y, idx, val, ys)
-            self.gas.thermo_into(ys[:, 0], ys[:, 3], th)
-            normal_flux(ys, th, nrm, w, self.flux[s])
+
+    @property
+    def flux(self) -> np.ndarray:
+        """∮_s F·n (4 sides, 4) of the last :meth:`begin`'s state."""
+        if self._flux_due:
+            for s, (idx, val, nrm, w, ys, th) in enumerate(self._quad):
+                K.interpolate_points_into(self._y_flux, idx, val, ys)
+                self.gas.thermo_into(ys[:, 0], ys[:, 3], th)
+                normal_flux(ys, th, nrm, w, self._flux[s])
+            self._flux_due = False
+        return self._flux
 
     def add_reaction(self, residual: np.ndarray) -> None:
         """Add the fixed rows of ``residual`` (n_ctrl, 4) to their sides' reactions."""
@@ -120,9 +136,19 @@ class SideBudget:
                                                   minlength=self.reaction.size)
 
     def finish(self, residual_sum: np.ndarray, inertia: np.ndarray) -> None:
+        """Keep the interior residual's sum and the inertia for :attr:`defect`."""
+        np.copyto(self._residual_sum, residual_sum)
+        np.copyto(self._inertia, inertia)
+        self._defect_due = True
+
+    @property
+    def defect(self) -> np.ndarray:
         """ε = Q − Σ_s ∮_s F·n, with Q = Σ_A R_A − ∫U̇ from the interior residual's sum."""
-        np.subtract(residual_sum, inertia, out=self.defect)
-        self.defect -= self.flux.sum(axis=0)
+        if self._defect_due:
+            np.subtract(self._residual_sum, self._inertia, out=self._defect)
+            self._defect -= self.flux.sum(axis=0)
+            self._defect_due = False
+        return self._defect
 
     def rates(self, y_end: np.ndarray, mass: np.ndarray, params) -> dict[str, np.ndarray]:
         """B_s (4,) per side: what side s adds to (mass, momentum x, momentum y, energy) per
@@ -134,5 +160,6 @@ class SideBudget:
         completed = self.reaction.ravel() + np.bincount(self._key, weights=update,
                                                         minlength=self.reaction.size)
         completed = completed.reshape(self.reaction.shape)
-        return {side: completed[s] - self.flux[s] - self.farfield[s]
+        flux = self.flux
+        return {side: completed[s] - flux[s] - self.farfield[s]
                 for s, side in enumerate(SIDES)}
