@@ -21,8 +21,8 @@ from numba import njit, prange
 
 #: loops shorter than this (cells, or cell–node entries, as each kernel says) run serially in the
 #: caller's thread; above it per-cell kernels run as a ``prange`` (each cell writes only its own
-#: entries, so the results are bitwise the same for any thread count). ``force_into`` scatters
-#: cells onto shared nodes and stays serial.
+#: entries, so the results are bitwise the same for any thread count); ``force_into`` runs per
+#: node over the entries grouped by node (:func:`node_entries`), for the same reason.
 PARALLEL_MIN = 4096
 
 
@@ -177,25 +177,47 @@ def _piola_at(c, F, jac, cauchy, scale, piola):
     piola[c, 1, 1] = f * (s10 * i10 + s11 * i11)
 
 
-@njit(cache=True, nogil=True)
-def force_into(offsets, nbr, grad, area, piola, out):
-    """Internal force f_I = −Σ_c A_c P_c b̃_I(c) (n, 2), overwriting ``out``."""
-    for i in range(out.shape[0]):
-        out[i, 0] = 0.0
-        out[i, 1] = 0.0
-    nc = offsets.shape[0] - 1
-    for c in range(nc):
+def node_entries(offsets, nbr, n_nodes):
+    """The cell–node entries grouped by node for :func:`force_into`: ``(node_offsets (n + 1,),
+    entries (nnz,), entry_cells (nnz,))``, each node's entries in the order of their cells (a
+    stable sort), so that a node sums its cells' terms in the order a scatter over the cells
+    would add them. Built once per body (the smoothing cells do not change)."""
+    entries = np.argsort(nbr, kind="stable").astype(np.int64)
+    cells = np.repeat(np.arange(offsets.shape[0] - 1, dtype=np.int64), np.diff(offsets))
+    node_offsets = np.zeros(n_nodes + 1, dtype=np.int64)
+    np.cumsum(np.bincount(nbr, minlength=n_nodes), out=node_offsets[1:])
+    return node_offsets, entries, cells[entries]
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def force_into(node_offsets, entries, entry_cells, grad, area, piola, out):
+    """Internal force f_I = −Σ_c A_c P_c b̃_I(c) (n, 2), overwriting ``out``; the entries by
+    node from :func:`node_entries`. Each node gathers its cells' terms in cell order (the
+    bits of a scatter over the cells, for any thread count), serially below ``PARALLEL_MIN``
+    entries."""
+    n = out.shape[0]
+    if node_offsets[n] < PARALLEL_MIN:
+        for i in range(n):
+            _force_at(i, node_offsets, entries, entry_cells, grad, area, piola, out)
+    else:
+        for i in prange(n):
+            _force_at(i, node_offsets, entries, entry_cells, grad, area, piola, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _force_at(i, node_offsets, entries, entry_cells, grad, area, piola, out):
+    f0 = 0.0
+    f1 = 0.0
+    for k in range(node_offsets[i], node_offsets[i + 1]):
+        e = entries[k]
+        c = entry_cells[k]
         a = area[c]
-        p00 = piola[c, 0, 0]
-        p01 = piola[c, 0, 1]
-        p10 = piola[c, 1, 0]
-        p11 = piola[c, 1, 1]
-        for e in range(offsets[c], offsets[c + 1]):
-            node = nbr[e]
-            b0 = grad[e, 0]
-            b1 = grad[e, 1]
-            out[node, 0] -= a * (p00 * b0 + p01 * b1)
-            out[node, 1] -= a * (p10 * b0 + p11 * b1)
+        b0 = grad[e, 0]
+        b1 = grad[e, 1]
+        f0 -= a * (piola[c, 0, 0] * b0 + piola[c, 0, 1] * b1)
+        f1 -= a * (piola[c, 1, 0] * b0 + piola[c, 1, 1] * b1)
+    out[i, 0] = f0
+    out[i, 1] = f1
 
 
 @njit(cache=True, nogil=True, parallel=True)

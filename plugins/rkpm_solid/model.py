@@ -116,6 +116,7 @@ class RKPMSolid(ForegroundSolid):
         (self._g_off, self._g_nbr, self._grad), self._qshape = smoothed_gradients(
             self.quadrature, icells.n, self.area, self.reference_positions,
             self.support_length, self.rect, self.order, "solid", tree)
+        self._by_node = K.node_entries(self._g_off, self._g_nbr, n)  # the force's gather order
         # Ψ_I at the nodes: physical displacement for output, u(x_J) = Σ_I Ψ_I(x_J) d_I
         self._n_off, self._n_nbr, self._n_val = shape_values(
             self.reference_positions, self.reference_positions, self.support_length, self.rect,
@@ -179,10 +180,10 @@ class RKPMSolid(ForegroundSolid):
                                          self._cauchy)
         K.piola_into(self._F, self._J, self._cauchy, self._scale, self._piola)
         if self.nodal:
-            K.force_into(self._g_off, self._g_nbr, self._grad, self.area, self._piola, self._fd)
+            K.force_into(*self._by_node, self._grad, self.area, self._piola, self._fd)
             out[...] = self._lu.solve(self._fd, trans="T")
         else:
-            K.force_into(self._g_off, self._g_nbr, self._grad, self.area, self._piola, out)
+            K.force_into(*self._by_node, self._grad, self.area, self._piola, out)
         if self._has_body:
             out += self._body
         self._have_trial = True

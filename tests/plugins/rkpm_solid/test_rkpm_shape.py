@@ -125,9 +125,16 @@ def test_kinematics_and_force_kernels_match_numpy(nc):
     P = np.empty((nc, 2, 2))
     kernels.piola_into(F, J, cauchy, scale, P)
     out = np.empty((n, 2))
-    kernels.force_into(off, nbr, grad, area, P, out)
+    kernels.force_into(*kernels.node_entries(off, nbr, n), grad, area, P, out)
     want = reference.force(off, nbr, grad, area, F, cauchy, scale)
     assert np.max(np.abs(out[: len(want)] - want)) < 1e-12 * np.abs(want).max()
+    # the per-node gather adds in the order of a scatter over the cells: the same bits
+    scatter = np.zeros((n, 2))
+    for c in range(nc):
+        for e in range(off[c], off[c + 1]):
+            scatter[nbr[e], 0] -= area[c] * (P[c, 0, 0] * grad[e, 0] + P[c, 0, 1] * grad[e, 1])
+            scatter[nbr[e], 1] -= area[c] * (P[c, 1, 0] * grad[e, 0] + P[c, 1, 1] * grad[e, 1])
+    assert np.array_equal(out, scatter)
     F2 = F + 0.01 * rng.normal(size=F.shape)
     inc = np.empty((nc, 2, 2))
     kernels.incremental_gradient_into(F2, F, 1e-3, inc)
