@@ -56,8 +56,13 @@ from blastfsi.core.levels import StepLevels
 from blastfsi.core.linalg import solve_lumped_into
 
 from .base import CoupledSystem, CouplingBase
-from .condense import condense_into_fluid, solid_increments_into
 from .config import PenaltyConfig
+from .penalty_kernels import (
+    condense_into_fluid,
+    distribute_add_into,
+    drag_into,
+    solid_increments_into,
+)
 from .transfer import PointTransfer
 
 #: corrector contraction bound of the explicit drag with v^f at the α_f level (notes §f)
@@ -95,7 +100,8 @@ class PenaltySystem(CoupledSystem):
         self.last_dt = None
         self._drag_limit: DtLimit | None = None
         self._work: dict = {}
-        # the condensed solve's columns and scratch sums (coupling/condense.py)
+        # the fluid's momentum rows and velocity columns, and scratch sums Πᵀ(...) (n_ctrl, d)
+        # and (n_ctrl,) for the loops of coupling/penalty_kernels.py
         self._mom_vel = (np.array(self.mom, dtype=np.int64), np.array(self.vel, dtype=np.int64))
         self._condense_sums = (np.zeros((n_ctrl, len(self.mom))), np.zeros(n_ctrl))
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
@@ -123,17 +129,18 @@ class PenaltySystem(CoupledSystem):
         self._fluid_drag[...] = 0.0
         exchange = self.config.energy_exchange
         n_sub = len(self._fractions)
+        mom, vel = self._mom_vel
+        sums, _ = self._condense_sums
         for i, tr in enumerate(self.transfers):
-            res_f[:, self.mom] += tr.distribute(self._drag_q[i])
+            distribute_add_into(tr.idx, tr.val, self._drag_q[i], mom, sums, res_f)
             if exchange != "none":  # the power of −f on the gas, at the solid's or gas's velocity
                 v = (np.repeat(self.stepped[i].block.qa[1], n_sub, axis=0)
                      if exchange == "conservative" else self._fluid_velocity[i])
                 power = np.einsum("pd,pd->p", self._drag_q[i], v)
                 res_f[:, self.background.energy_row] += tr.distribute(power[:, None])[:, 0]
             # Lumped drag derivative on the fluid: row sums of Πᵀ diag(C V) Π = Πᵀ (C V).
-            drag_rows = tr.distribute(self._cv[i][:, None])[:, 0]
-            for v in self.vel:
-                self._fluid_drag[:, v] += drag_rows
+            distribute_add_into(tr.idx, tr.val, self._cv[i][:, None], vel, sums,
+                                self._fluid_drag)
         fluid.constrain(res_f)
         drag_f = self._fluid_drag if self.config.implicit_drag else None
         if tan_f.by_order[0] is not None:
@@ -154,15 +161,10 @@ class PenaltySystem(CoupledSystem):
         tr.update(x, t)
         cv = self._cv[i]
         cv_p = self.penalty_coefficient(i, dt / self.levels.substeps) * solid.volumes
-        np.multiply(cv_p[:, None], self._fractions[None], out=cv.reshape(n, n_sub))
-        cv[~tr.inside] = 0.0
-        drag_q = self._drag_q[i]
-        v_fluid = self._fluid_velocity[i]
-        v_fluid[...] = tr.interpolate(self.background.block.qa[0][:, self.vel])
-        np.subtract(v_fluid, np.repeat(solid.block.qa[1], n_sub, axis=0), out=drag_q)
-        drag_q *= cv[:, None]
         force = self.stepped_force[i]
-        drag_q.reshape(n, n_sub, -1).sum(axis=1, out=force)
+        drag_into(cv_p, self._fractions, tr.inside, tr.idx, tr.val, self.background.block.qa[0],
+                  self._mom_vel[1], solid.block.qa[1], cv, self._fluid_velocity[i],
+                  self._drag_q[i], force)
         self._force_update[i][...] = 0.0  # the explicit drag's force is the evaluated one
         block = solid.block
         solid.internal_force_into(t, dt, self._internal[i])

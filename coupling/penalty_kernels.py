@@ -1,4 +1,8 @@
-"""The penalty's condensed solve per body as numba loops (``PenaltySystem.solve_increments``).
+"""The penalty coupling's per-pass loops: the drag at the body's points and the condensed solve.
+
+The drag (``PenaltySystem._solid_residual``, ``evaluate``): C V per quadrature point, the fluid
+velocity Π v^f there, f_q = C V (Π v^f − v^s) and its sum per node, and Πᵀ of what goes to the
+fluid. The condensed solve per body (``PenaltySystem.solve_increments``):
 
 With k_q = c C_q V_q per drag quadrature point q of node P (c = α_f γ Δt), k_P = Σ_j k_Pj and
 s_P = α_m m_P, the condensation (coupling/penalty.py's module docstring) adds to the fluid
@@ -9,7 +13,8 @@ s_P = α_m m_P, the condensation (coupling/penalty.py's module docstring) adds t
 body Δv^s = (Σ_j k Π Δv^f − R_s)/(s + k_P) with the drag's linearised change
 u = Σ_j k Π Δv^f − k_P Δv^s. The loops do the array version's operations in its order (each
 product of Π into a zeroed sum that is then added, point by point as ``PointTransfer`` adds),
-so the results are its bits; the array version is the twin in tests/coupling/test_condense.py.
+so the results are its bits; the array version is the twin in
+tests/coupling/test_penalty_kernels.py.
 Nothing is allocated: the sums go in the caller's scratch.
 """
 
@@ -82,3 +87,47 @@ def solid_increments_into(c, alpha_m, cv, node_drag, mass, residual, fixed, idx,
                 dv = 0.0
             out[p, j] = dv
             update[p, j] = u - k_node * dv
+
+
+@numba.njit(cache=True, nogil=True)
+def drag_into(cv_node, fractions, inside, idx, val, fluid_state, vel, v_solid, cv, v_fluid,
+              drag_q, force):
+    """The drag of one body at its quadrature points q = P n_sub + j: ``cv`` (m,) = C V_P w_j
+    (0 outside the fluid), ``v_fluid`` (m, d) = Π v^f (columns ``vel`` of ``fluid_state``),
+    ``drag_q`` (m, d) = C V (Π v^f − v^s_P) and its sum per node ``force`` (n, d)."""
+    n, dim = v_solid.shape
+    m, nloc = idx.shape
+    n_sub = m // n
+    for p in range(n):
+        for j in range(dim):
+            force[p, j] = 0.0
+        for sub in range(n_sub):
+            q = p * n_sub + sub
+            w = cv_node[p] * fractions[sub] if inside[q] else 0.0
+            cv[q] = w
+            for j in range(dim):
+                g = 0.0
+                for a in range(nloc):
+                    g += val[q, a] * fluid_state[idx[q, a], vel[j]]
+                v_fluid[q, j] = g
+                f = (g - v_solid[p, j]) * w
+                drag_q[q, j] = f
+                force[p, j] += f
+
+
+@numba.njit(cache=True, nogil=True)
+def distribute_add_into(idx, val, values, rows, sums, out):
+    """``out[:, rows[j]] += (Πᵀ values)[:, j % k]`` for values (m, k): Πᵀ into ``sums``
+    (n_ctrl, k) from zero, point by point (``PointTransfer.distribute``), then added."""
+    m, nloc = idx.shape
+    k = values.shape[1]
+    sums[:, :] = 0.0
+    for q in range(m):
+        for a in range(nloc):
+            row = idx[q, a]
+            w = val[q, a]
+            for j in range(k):
+                sums[row, j] += w * values[q, j]
+    for row in range(out.shape[0]):
+        for j in range(rows.shape[0]):
+            out[row, rows[j]] += sums[row, j % k]

@@ -1,4 +1,4 @@
-"""The penalty's condensed-solve loops (coupling/condense.py) equal their array twin bit for bit.
+"""The penalty coupling's loops (coupling/penalty_kernels.py) equal their array twins bit for bit.
 
 The twin is the array form ``PenaltySystem.solve_increments`` had before the loops, with Π and Πᵀ
 as scipy CSR products (the products ``PointTransfer`` reproduces bitwise,
@@ -10,7 +10,12 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from blastfsi.coupling.condense import condense_into_fluid, solid_increments_into
+from blastfsi.coupling.penalty_kernels import (
+    condense_into_fluid,
+    distribute_add_into,
+    drag_into,
+    solid_increments_into,
+)
 
 MOM = VEL = [1, 2]  # the IGA fluid's momentum rows and velocity columns of Y = (p, u, v, T)
 
@@ -69,4 +74,44 @@ def test_condensed_solve_loops_equal_the_array_form_bitwise(n, n_sub, nloc, seed
                           np.array(VEL), out, update)
     for got, want in ((res_f, want_r), (drag_f, want_d), (out, want_out),
                       (update, want_update)):
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 12), n_sub=st.sampled_from([1, 9]), seed=st.integers(0, 2**31 - 1))
+def test_drag_and_distribution_loops_equal_the_array_form_bitwise(n, n_sub, seed):
+    rng = np.random.default_rng(seed)
+    n_ctrl, dim, m, nloc = 30, 2, n * n_sub, 9
+    cv_node = 10.0 ** rng.uniform(3, 6, n)       # C V_P of the demo's magnitude
+    fractions = rng.dirichlet(np.ones(n_sub))      # the cell rule's weights sum to 1
+    inside = rng.random(m) > 0.2
+    idx, val = rng.integers(0, n_ctrl, (m, nloc)), rng.random((m, nloc))
+    fluid_state, v_solid = rng.normal(size=(n_ctrl, 4)), rng.normal(size=(n, dim))
+    pi = sp.csr_matrix((val.ravel(), idx.ravel(), np.arange(0, m * nloc + 1, nloc)),
+                       shape=(m, n_ctrl))
+    pi_t = pi.T.tocsr()
+    # the array form (PenaltySystem._solid_residual and evaluate before the loops)
+    want_cv = np.empty(m)
+    np.multiply(cv_node[:, None], fractions[None], out=want_cv.reshape(n, n_sub))
+    want_cv[~inside] = 0.0
+    want_vf = pi @ fluid_state[:, VEL]
+    want_drag = want_vf - np.repeat(v_solid, n_sub, axis=0)
+    want_drag *= want_cv[:, None]
+    want_force = np.empty((n, dim))
+    want_drag.reshape(n, n_sub, -1).sum(axis=1, out=want_force)
+    res_f, drag_f = rng.normal(size=(n_ctrl, 4)), rng.random((n_ctrl, 4))
+    want_r, want_d = res_f.copy(), drag_f.copy()
+    want_r[:, MOM] += pi_t @ want_drag
+    rows = (pi_t @ want_cv[:, None])[:, 0]
+    for v in VEL:
+        want_d[:, v] += rows
+
+    cv, vf, drag, force = np.empty(m), np.empty((m, dim)), np.empty((m, dim)), np.empty((n, dim))
+    drag_into(cv_node, fractions, inside, idx, val, fluid_state, np.array(VEL), v_solid, cv, vf,
+              drag, force)
+    sums = np.empty((n_ctrl, dim))
+    distribute_add_into(idx, val, drag, np.array(MOM), sums, res_f)
+    distribute_add_into(idx, val, cv[:, None], np.array(VEL), sums, drag_f)
+    for got, want in ((cv, want_cv), (vf, want_vf), (drag, want_drag), (force, want_force),
+                      (res_f, want_r), (drag_f, want_d)):
         assert np.array_equal(got.view(np.int64), want.view(np.int64))
