@@ -30,6 +30,7 @@ update's linearisation misses is left to the imbalance.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from . import kernels as K
@@ -88,7 +89,7 @@ class SideBudget:
         flat = np.flatnonzero(fixed_side.ravel() >= 0)
         self._flat = flat
         self._key = fixed_side.ravel()[flat] * 4 + flat % 4          # side * 4 + column
-        self._rows = np.empty(flat.size)
+        self._sums = np.empty(len(SIDES) * 4)
         self.reaction = np.zeros((len(SIDES), 4))
         self.farfield = np.zeros((len(SIDES), 4))
         self._flux = np.zeros((len(SIDES), 4))
@@ -131,9 +132,8 @@ class SideBudget:
 
     def add_reaction(self, residual: np.ndarray) -> None:
         """Add the fixed rows of ``residual`` (n_ctrl, 4) to their sides' reactions."""
-        np.take(residual.ravel(), self._flat, out=self._rows)
-        self.reaction.ravel()[...] += np.bincount(self._key, weights=self._rows,
-                                                  minlength=self.reaction.size)
+        _add_reaction_into(residual.reshape(-1), self._flat, self._key, self._sums,
+                           self.reaction.reshape(-1))
 
     def finish(self, residual_sum: np.ndarray, inertia: np.ndarray) -> None:
         """Keep the interior residual's sum and the inertia for :attr:`defect`."""
@@ -163,3 +163,14 @@ class SideBudget:
         flux = self.flux
         return {side: completed[s] - flux[s] - self.farfield[s]
                 for s, side in enumerate(SIDES)}
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_reaction_into(residual, flat, key, sums, reaction):
+    """reaction += the sums by ``key`` of residual[flat], each from zero in the order of
+    ``flat`` (``np.bincount``'s order: its bits)."""
+    sums[:] = 0.0
+    for i in range(flat.shape[0]):
+        sums[key[i]] += residual[flat[i]]
+    for k in range(reaction.shape[0]):
+        reaction[k] += sums[k]
