@@ -3,6 +3,8 @@
     python benchmarks/fluid_residual.py [--elements 80] [--repeat 20] [--threads 1 2]
     NUMBA_NUM_THREADS=2 python benchmarks/fluid_residual.py --elements 40 --default-only
         # the medium chamber's fluid: the 2-thread speed-up of its residual, with CPU / wall
+    NUMBA_NUM_THREADS=2 python benchmarks/fluid_residual.py --elements 40 --interleaved
+        # the same, 1 and 2 threads in turn in one process (the ratio on a loaded machine)
 
 Times are the best of ``--repeat`` calls, wall and (residual) process CPU time; the CPU time
 of 2 threads adds both threads. A pass is one residual evaluation (``IGAFluid.residual_into``)
@@ -76,6 +78,34 @@ def measure(n: int, degree: int, tau: str, dc: str, repeat: int) -> dict:
             "pass_s": best_s / 3.0}
 
 
+def interleaved(n: int, repeat: int) -> dict:
+    """The default residual on 1 and 2 threads in turn, ``repeat`` rounds in one process: best
+    wall and CPU time of each, and whether the two thread counts give the same bits."""
+    f = build_background("iga_fluid", scene(n, 2, "direct", "yzb"), LEVELS)
+    system = UncoupledSystem(LEVELS, background=f)
+    integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
+    t = 0.0
+    for threads in (2, 1):                               # compile, then real gradients
+        numba.set_num_threads(threads)
+        for _ in range(10):
+            dt = f.stable_dt().dt
+            integ.step(system, t, dt)
+            t += dt
+    dt = f.stable_dt().dt
+    best = {1: [np.inf, np.inf], 2: [np.inf, np.inf]}
+    outputs = {}
+    for _ in range(repeat):
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            t0, c0 = time.perf_counter(), time.process_time()
+            f.residual_into(t, dt)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            best[threads] = [min(best[threads][0], wall), min(best[threads][1], cpu)]
+            outputs[threads] = (f.block.residual.copy(), f._mass.copy(), f.nu_q.copy())
+    same = all(np.array_equal(a, b) for a, b in zip(outputs[1], outputs[2]))
+    return {"n_ctrl": f.n_ctrl, "best": best, "bitwise": same}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--elements", type=int, default=80)
@@ -83,8 +113,21 @@ def main() -> None:
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--default-only", action="store_true",
                     help="only the default options (p = 2, direct τ, YZβ), and the speed-up")
+    ap.add_argument("--interleaved", action="store_true",
+                    help="the default residual on 1 and 2 threads in turn in one process "
+                         "(needs NUMBA_NUM_THREADS >= 2): the ratio under load")
     args = ap.parse_args()
     n = args.elements
+    if args.interleaved:
+        load0 = os.getloadavg()[0]
+        r = interleaved(n, args.repeat)
+        (w1, c1), (w2, c2) = r["best"][1], r["best"][2]
+        print(f"{n}×{n}, {r['n_ctrl']} control points, best of {args.repeat} interleaved "
+              f"rounds: 1 thread {1e3 * w1:.2f} ms wall ({1e3 * c1:.2f} ms CPU), 2 threads "
+              f"{1e3 * w2:.2f} ms wall ({1e3 * c2:.2f} ms CPU); 2 threads / 1 thread "
+              f"{w1 / w2:.2f}; CPU / wall {c1 / w1:.2f} and {c2 / w2:.2f}; the same bits: "
+              f"{r['bitwise']}; load average {load0:.1f} → {os.getloadavg()[0]:.1f}")
+        return
     print(f"machine: {platform.processor() or platform.machine()}, Python "
           f"{platform.python_version()}, numba {numba.__version__}, load average "
           f"{os.getloadavg()[0]:.1f} at start")

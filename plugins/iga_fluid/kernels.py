@@ -545,7 +545,12 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
 @njit(cache=True, nogil=True)
 def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot, tables,
                            thermo_q, yref, opt, inertia_q, dc_weight, out_r, out_m, out_nu):
-    """Add the elements of the stripes colour + p1 (chunk + n_chunks j), j = 0, 1, … (serial)."""
+    """Add the elements of the stripes colour + p1 j, j in the chunk's block of the colour's
+    stripes (serial). Blocks of consecutive j, their sizes within one of each other: numba's
+    prange gives each thread consecutive chunks, so every thread gets an even share (dealt out
+    round-robin, 40 stripes of p = 2 over 8 chunks gave one of 2 threads 24 stripes, a
+    speed-up bound of 1.67). Stripes of one colour share no control point, so which chunk
+    takes a stripe changes no addition order: the same bits on any thread count."""
     elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G = tables
     nel, nloc = elem_ctrl.shape
     ny = nel // nx
@@ -563,7 +568,9 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
     viscous = opt.mu != 0.0 or opt.kappa != 0.0
     n_stripes = nx if by_column else ny
     stripe_len = ny if by_column else nx
-    for stripe in range(colour + p1 * chunk, n_stripes, p1 * n_chunks):
+    n_colour = (n_stripes - colour + p1 - 1) // p1            # stripes of this colour
+    for i_stripe in range(chunk * n_colour // n_chunks, (chunk + 1) * n_colour // n_chunks):
+        stripe = colour + p1 * i_stripe
         for pos in range(stripe_len):
             e = stripe + nx * pos if by_column else pos + nx * stripe
             t = elem_tab[e]
