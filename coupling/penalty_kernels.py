@@ -13,8 +13,8 @@ s_P = α_m m_P, the condensation (coupling/penalty.py's module docstring) adds t
 body Δv^s = (Σ_j k Π Δv^f − R_s)/(s + k_P) with the drag's linearised change
 u = Σ_j k Π Δv^f − k_P Δv^s. The loops do the array version's operations in its order (each
 product of Π into a zeroed sum that is then added, point by point as ``PointTransfer`` adds),
-so the results are its bits; the array version is the twin in
-tests/coupling/test_penalty_kernels.py.
+so the results are its bits; the array version is the twin (:mod:`.reference`, compared in
+tests/coupling/test_penalty_kernels.py).
 Nothing is allocated: the sums go in the caller's scratch.
 """
 

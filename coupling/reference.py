@@ -1,0 +1,67 @@
+"""Plain-numpy twins of :mod:`.penalty_kernels` (the array form the penalty had before its
+loops; Π and Πᵀ as scipy CSR products, which ``PointTransfer`` reproduces bitwise), each under
+its kernel's name and signature, less the kernels' scratch arguments."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+
+def _transfer(idx, val, n_ctrl):
+    """Π (m, n_ctrl) and Πᵀ as CSR matrices from the padded basis arrays."""
+    m, nloc = idx.shape
+    pi = sp.csr_matrix((val.ravel(), idx.ravel(), np.arange(0, m * nloc + 1, nloc)),
+                       shape=(m, n_ctrl))
+    return pi, pi.T.tocsr()
+
+
+def _condensed(c, alpha_m, cv, node_drag, mass):
+    k = c * np.broadcast_to(cv[:, None], (cv.size, mass.shape[1]))
+    return k, c * node_drag, alpha_m * mass
+
+
+def condense_into_fluid(c, alpha_m, cv, node_drag, mass, residual, fixed, idx, val, mom, vel,
+                        res_f, drag_f):
+    n_sub = idx.shape[0] // residual.shape[0]
+    _, pi_t = _transfer(idx, val, res_f.shape[0])
+    k, k_node, s = _condensed(c, alpha_m, cv, node_drag, mass)
+    fixed_q = np.repeat(fixed, n_sub, axis=0)
+    share = np.where(fixed_q, 0.0, k / np.repeat(s + k_node, n_sub, axis=0))
+    kept = np.where(fixed_q, k, k * np.repeat(s / (s + k_node), n_sub, axis=0))
+    res_f[:, mom] += pi_t @ (share * np.repeat(residual, n_sub, axis=0))
+    for j, v in enumerate(vel):
+        drag_f[:, v] += (pi_t @ kept[:, j:j + 1])[:, 0] / c
+
+
+def solid_increments_into(c, alpha_m, cv, node_drag, mass, residual, fixed, idx, val, dv_fluid,
+                          vel, out, update):
+    n = residual.shape[0]
+    n_sub = idx.shape[0] // n
+    pi, _ = _transfer(idx, val, dv_fluid.shape[0])
+    k, k_node, s = _condensed(c, alpha_m, cv, node_drag, mass)
+    (k * (pi @ dv_fluid[:, vel])).reshape(n, n_sub, -1).sum(axis=1, out=update)
+    np.subtract(update, residual, out=out)
+    out /= s + k_node
+    out[fixed] = 0.0
+    update -= k_node * out
+
+
+def drag_into(cv_node, fractions, inside, idx, val, fluid_state, vel, v_solid, cv, v_fluid,
+              drag_q, force):
+    n = v_solid.shape[0]
+    n_sub = fractions.size
+    pi, _ = _transfer(idx, val, fluid_state.shape[0])
+    np.multiply(cv_node[:, None], fractions[None], out=cv.reshape(n, n_sub))
+    cv[~inside] = 0.0
+    v_fluid[...] = pi @ fluid_state[:, vel]
+    np.subtract(v_fluid, np.repeat(v_solid, n_sub, axis=0), out=drag_q)
+    drag_q *= cv[:, None]
+    drag_q.reshape(n, n_sub, -1).sum(axis=1, out=force)
+
+
+def distribute_add_into(idx, val, values, rows, out):
+    _, pi_t = _transfer(idx, val, out.shape[0])
+    sums = pi_t @ values
+    for j, row in enumerate(rows):
+        out[:, row] += sums[:, j % values.shape[1]]
