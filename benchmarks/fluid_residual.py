@@ -78,6 +78,16 @@ def measure(n: int, degree: int, tau: str, dc: str, repeat: int) -> dict:
             "pass_s": best_s / 3.0}
 
 
+@numba.njit(parallel=True, cache=True)
+def _ceiling_loop(x, out):
+    """Independent arithmetic per entry, no shared writes: what 2 threads can give here."""
+    for i in numba.prange(x.shape[0]):
+        v = x[i]
+        for _ in range(200):
+            v = v * 0.999 + 1e-3 / (1.0 + v * v)
+        out[i] = v
+
+
 def interleaved(n: int, repeat: int) -> dict:
     """The default residual on 1 and 2 threads in turn, ``repeat`` rounds in one process: best
     wall and CPU time of each, and whether the two thread counts give the same bits."""
@@ -103,7 +113,16 @@ def interleaved(n: int, repeat: int) -> dict:
             best[threads] = [min(best[threads][0], wall), min(best[threads][1], cpu)]
             outputs[threads] = (f.block.residual.copy(), f._mass.copy(), f.nu_q.copy())
     same = all(np.array_equal(a, b) for a, b in zip(outputs[1], outputs[2]))
-    return {"n_ctrl": f.n_ctrl, "best": best, "bitwise": same}
+    x, y = np.linspace(0.0, 1.0, 14_400), np.empty(14_400)   # one entry per quadrature point
+    ceiling = {1: np.inf, 2: np.inf}
+    for _ in range(repeat):
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            t0 = time.perf_counter()
+            _ceiling_loop(x, y)
+            ceiling[threads] = min(ceiling[threads], time.perf_counter() - t0)
+    return {"n_ctrl": f.n_ctrl, "best": best, "bitwise": same,
+            "ceiling": ceiling[1] / ceiling[2]}
 
 
 def main() -> None:
@@ -127,6 +146,8 @@ def main() -> None:
               f"{1e3 * w2:.2f} ms wall ({1e3 * c2:.2f} ms CPU); 2 threads / 1 thread "
               f"{w1 / w2:.2f}; CPU / wall {c1 / w1:.2f} and {c2 / w2:.2f}; the same bits: "
               f"{r['bitwise']}; load average {load0:.1f} → {os.getloadavg()[0]:.1f}")
+        print(f"the machine's own 2 threads / 1 on an independent arithmetic loop (the "
+              f"ceiling, same rounds): {r['ceiling']:.2f}")
         return
     print(f"machine: {platform.processor() or platform.machine()}, Python "
           f"{platform.python_version()}, numba {numba.__version__}, load average "

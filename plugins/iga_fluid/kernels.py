@@ -60,6 +60,12 @@ CAP_NONE, CAP_KCAP, CAP_EXPLICIT = 0, 1, 2
 # thread count; 8 covers the 2-core CI machines and small workstations)
 RESIDUAL_CHUNKS = 8
 
+#: the per-point kernels beside the residual (interpolation to the quadrature points, the gas
+#: table, the conservative rate) run as a prange from this many points (the medium chamber has
+#: 14 400; each point writes only its own row, so the bits do not depend on the thread count),
+#: serially below it, where waking the threads costs more than it saves
+POINTWISE_PARALLEL_MIN = 4096
+
 
 # ----------------------------------------------------------------------------------------------
 # B-spline basis
@@ -197,41 +203,63 @@ def interpolate_points_into(field, idx, val, out):
             out[i, j] = s
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, parallel=True)
 def interpolate_qp_into(field, elem_ctrl, elem_tab, tab_N, out):
-    """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q."""
-    nel, nloc = elem_ctrl.shape
+    """Field (n_ctrl, k) at every quadrature point: out (nel * nq, k), row e * nq + q.
+    Each element writes its own rows: a prange from ``POINTWISE_PARALLEL_MIN`` points."""
+    nel = elem_ctrl.shape[0]
+    if nel * tab_N.shape[1] < POINTWISE_PARALLEL_MIN:
+        for e in range(nel):
+            _interpolate_element_into(e, field, elem_ctrl, elem_tab, tab_N, out)
+    else:
+        for e in prange(nel):
+            _interpolate_element_into(e, field, elem_ctrl, elem_tab, tab_N, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _interpolate_element_into(e, field, elem_ctrl, elem_tab, tab_N, out):
+    nloc = elem_ctrl.shape[1]
     nq = tab_N.shape[1]
     k = field.shape[1]
-    for e in range(nel):
-        t = elem_tab[e]
-        for q in range(nq):
-            row = e * nq + q
+    t = elem_tab[e]
+    for q in range(nq):
+        row = e * nq + q
+        for j in range(k):
+            out[row, j] = 0.0
+        for a in range(nloc):
+            nv = tab_N[t, q, a]
+            c = elem_ctrl[e, a]
             for j in range(k):
-                out[row, j] = 0.0
-            for a in range(nloc):
-                nv = tab_N[t, q, a]
-                c = elem_ctrl[e, a]
-                for j in range(k):
-                    out[row, j] += nv * field[c, j]
+                out[row, j] += nv * field[c, j]
 
 
 # ----------------------------------------------------------------------------------------------
 # gas
 # ----------------------------------------------------------------------------------------------
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, parallel=True)
 def ideal_gas_thermo_into(p, T, gas_r, cv, gamma, out):
-    """Ideal-gas thermodynamic table (n, 7) from pressure p (n,) [Pa] and temperature T (n,) [K]."""
-    for i in range(p.shape[0]):
-        rho = p[i] / (gas_r * T[i])
-        out[i, RHO] = rho
-        out[i, E_INT] = cv * T[i]
-        out[i, RHO_P] = 1.0 / (gas_r * T[i])
-        out[i, RHO_T] = -rho / T[i]
-        out[i, RHOE_P] = cv / gas_r          # ρe = p c_v / R = p / (γ − 1)
-        out[i, RHOE_T] = 0.0
-        out[i, C_SOUND] = math.sqrt(gamma * gas_r * T[i]) if T[i] > 0.0 else 0.0
+    """Ideal-gas thermodynamic table (n, 7) from pressure p (n,) [Pa] and temperature T (n,) [K]
+    (per point: a prange from ``POINTWISE_PARALLEL_MIN`` points)."""
+    n = p.shape[0]
+    if n < POINTWISE_PARALLEL_MIN:
+        for i in range(n):
+            _ideal_gas_row_into(i, p, T, gas_r, cv, gamma, out)
+    else:
+        for i in prange(n):
+            _ideal_gas_row_into(i, p, T, gas_r, cv, gamma, out)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ideal_gas_row_into(i, p, T, gas_r, cv, gamma, out):
+    rho = p[i] / (gas_r * T[i])
+    out[i, RHO] = rho
+    out[i, E_INT] = cv * T[i]
+    out[i, RHO_P] = 1.0 / (gas_r * T[i])
+    out[i, RHO_T] = -rho / T[i]
+    out[i, RHOE_P] = cv / gas_r          # ρe = p c_v / R = p / (γ − 1)
+    out[i, RHOE_T] = 0.0
+    out[i, C_SOUND] = math.sqrt(gamma * gas_r * T[i]) if T[i] > 0.0 else 0.0
 
 
 # ----------------------------------------------------------------------------------------------
@@ -932,7 +960,7 @@ def farfield_flux_into(ystate, idx, val, normals, weights, thermo_b, yext, eps_f
                 out_r[c, r] += free[c, r] * wn * flux[r]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, parallel=True)
 def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u, out_rate):
     """Conservative rate of U at quadrature points from the generalized-α relation on U.
 
@@ -942,17 +970,30 @@ def conservative_rate_into(yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u,
     The sum over control points of the mass rows is then exactly ∫U̇ at α_m, so a converged
     step conserves ∫U (quasi-linear A0 Ẏ does not: ρ(p, T) is not linear in Y).
     """
-    for i in range(yq.shape[0]):
-        rho = thermo[i, RHO]
-        u1 = yq[i, 1]
-        u2 = yq[i, 2]
-        out_u[i, 0] = rho
-        out_u[i, 1] = rho * u1
-        out_u[i, 2] = rho * u2
-        out_u[i, 3] = rho * (thermo[i, E_INT] + 0.5 * (u1 * u1 + u2 * u2))
-        for k in range(4):
-            new = (out_u[i, k] - u_old[i, k] - dt * (1.0 - gamma) * udot_old[i, k]) / (gamma * dt)
-            out_rate[i, k] = udot_old[i, k] + alpha * (new - udot_old[i, k])
+    m = yq.shape[0]
+    if m < POINTWISE_PARALLEL_MIN:
+        for i in range(m):
+            _conservative_rate_row_into(i, yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u,
+                                        out_rate)
+    else:
+        for i in prange(m):
+            _conservative_rate_row_into(i, yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u,
+                                        out_rate)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _conservative_rate_row_into(i, yq, thermo, u_old, udot_old, dt, gamma, alpha, out_u,
+                                out_rate):
+    rho = thermo[i, RHO]
+    u1 = yq[i, 1]
+    u2 = yq[i, 2]
+    out_u[i, 0] = rho
+    out_u[i, 1] = rho * u1
+    out_u[i, 2] = rho * u2
+    out_u[i, 3] = rho * (thermo[i, E_INT] + 0.5 * (u1 * u1 + u2 * u2))
+    for k in range(4):
+        new = (out_u[i, k] - u_old[i, k] - dt * (1.0 - gamma) * udot_old[i, k]) / (gamma * dt)
+        out_rate[i, k] = udot_old[i, k] + alpha * (new - udot_old[i, k])
 
 
 # ----------------------------------------------------------------------------------------------
