@@ -9,6 +9,8 @@ less the kernels' profiled time is the other estimate. Prints one markdown row; 
 names it (run it on two trees to compare them).
 
     python benchmarks/step_overhead.py [--steps 300] [--label this tree]
+    python benchmarks/step_overhead.py --pieces [--repeat 200]
+        # the pieces issue 17 replaced: old array form against the new loops, in one process
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from numba.core.registry import CPUDispatcher
 
 import blastfsi.core.outputs as outputs
@@ -53,6 +56,92 @@ def simulation(tmp: str, tag: str, steps: int) -> Simulation:
     return Simulation(scene, run_dir=f"{tmp}/{tag}")
 
 
+def _best_cpu(call, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        c0 = time.process_time()
+        call()
+        best = min(best, time.process_time() - c0)
+    return best
+
+
+class _Product:
+    """``A @ x`` as a call (a transfer's product in place of a matrix)."""
+
+    def __init__(self, apply):
+        self.apply = apply
+
+    def __matmul__(self, x):
+        return self.apply(x)
+
+
+def pieces(tmp: str, repeat: int) -> None:
+    """The pieces of the step this issue replaced, old array form against the new loops, on the
+    demo's own arrays after 50 steps, in turn in one process (CPU, best of ``repeat``): the
+    ratio and the saving per step survive a loaded machine that the totals above do not."""
+    from blastfsi.coupling import penalty_kernels as PK
+    from blastfsi.coupling import reference as PR
+
+    sim = simulation(tmp, "pieces", 50)
+    sim.run()
+    sy, fluid = sim.system, sim.system.background
+    tr, solid, levels = sy.transfers[0], sy.stepped[0], sy.levels
+    # the twins' Π products as the step had them before (PointTransfer's numba products, not
+    # the twins' scipy matrices): the "before" column is the old code's cost
+    PR._transfer = lambda idx, val, n: (_Product(tr.interpolate), _Product(tr.distribute))
+    c, am, dt = levels.alpha_f * levels.gamma * sim.dt, levels.alpha_m, sim.dt
+    mom, vel = sy._mom_vel
+    res_f, drag_f = fluid.block.residual.copy(), sy._fluid_drag.copy()
+    dv = np.zeros(fluid.block.shape)
+    out, upd = np.empty(solid.block.shape), np.empty(solid.block.shape)
+    args = (c, am, sy._cv[0], sy._solid_drag[0], sy._solid_mass[0], solid.block.residual,
+            solid.block.fixed, tr.idx, tr.val)
+    cv_p = sy.penalty_coefficient(0, dt) * solid.volumes
+    drag = (cv_p, sy._fractions, tr.inside, tr.idx, tr.val, fluid.block.qa[0], vel,
+            solid.block.qa[1], np.empty_like(sy._cv[0]), np.empty_like(sy._fluid_velocity[0]),
+            np.empty_like(sy._drag_q[0]), np.empty(solid.block.shape))
+    sums = sy._condense_sums
+    sides = fluid._sides
+    def flux():
+        sides._flux_due = True
+        return sides.flux
+
+    def bincount_reaction():  # the array form add_reaction had
+        taken = np.take(fluid.block.residual.ravel(), sides._flat)
+        sides.reaction.ravel()[...] += np.bincount(sides._key, weights=taken,
+                                                   minlength=sides.reaction.size)
+
+    cases = [
+        ("condensed solve, per pass", 3,
+         lambda: (PR.condense_into_fluid(*args, mom, vel, res_f, drag_f),
+                  PR.solid_increments_into(*args, dv, vel, out, upd)),
+         lambda: (PK.condense_into_fluid(*args, mom, vel, res_f, drag_f, *sums),
+                  PK.solid_increments_into(*args, dv, vel, out, upd))),
+        ("drag at the points and its distribution, per pass", 3,
+         lambda: (PR.drag_into(*drag), PR.distribute_add_into(tr.idx, tr.val, drag[-2], mom,
+                                                              res_f),
+                  PR.distribute_add_into(tr.idx, tr.val, drag[-4][:, None], vel, drag_f)),
+         lambda: (PK.drag_into(*drag), PK.distribute_add_into(tr.idx, tr.val, drag[-2], mom,
+                                                              sums[0], res_f),
+                  PK.distribute_add_into(tr.idx, tr.val, drag[-4][:, None], vel, sums[0],
+                                         drag_f))),
+        ("side reactions, per constraint (9 a step)", 9, bincount_reaction,
+         lambda: sides.add_reaction(fluid.block.residual)),
+        ("side integrals ∮F·n (3 a step before, 1 now)", None, flux, flux),
+    ]
+    print("| piece | before [µs] | after [µs] | before / after | saved per step [µs] |")
+    print("|---|---|---|---|---|")
+    for label, per_step, old, new in cases:
+        old(), new()                                      # compile
+        t_old = t_new = float("inf")
+        for _ in range(repeat):
+            t_old, t_new = min(t_old, _best_cpu(old, 1)), min(t_new, _best_cpu(new, 1))
+        saved = 3 * t_old - t_new if per_step is None else per_step * (t_old - t_new)
+        print(f"| {label} | {1e6 * t_old:.1f} | {1e6 * t_new:.1f} | {t_old / t_new:.2f} | "
+              f"{1e6 * saved:.0f} |", flush=True)
+    print(f"load average {os.getloadavg()[0]:.1f}", file=sys.stderr)
+
+
 def main() -> None:
     # series.h5 is flushed once a wall second has passed (core/outputs.py): on a loaded machine
     # that is every row, on a quiet one every few dozen steps. Flushed at the end only here, so
@@ -62,7 +151,14 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warm", type=int, default=50)
     ap.add_argument("--label", default="this tree")
+    ap.add_argument("--pieces", action="store_true",
+                    help="only the replaced pieces, old against new in one process")
+    ap.add_argument("--repeat", type=int, default=200, help="rounds of --pieces")
     args = ap.parse_args()
+    if args.pieces:
+        with tempfile.TemporaryDirectory() as tmp:
+            pieces(tmp, args.repeat)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         simulation(tmp, "warm", args.warm).run()
         sim = simulation(tmp, "plain", args.steps)

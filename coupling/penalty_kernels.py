@@ -42,12 +42,12 @@ def condense_into_fluid(c, alpha_m, cv, node_drag, mass, residual, fixed, idx, v
     for q in range(m):
         p = q // n_sub
         k = c * cv[q]
-        for a in range(nloc):
-            w = val[q, a]
-            row = idx[q, a]
-            for j in range(dim):
-                share = 0.0 if fixed[p, j] else k / (alpha_m * mass[p, j] + c * node_drag[p, j])
-                sum_r[row, j] += w * (share * residual[p, j])
+        # j outside a: each sum_r[row, j] still receives its terms in (q, a) order
+        for j in range(dim):
+            share = 0.0 if fixed[p, j] else k / (alpha_m * mass[p, j] + c * node_drag[p, j])
+            x = share * residual[p, j]
+            for a in range(nloc):
+                sum_r[idx[q, a], j] += val[q, a] * x
     for row in range(n_ctrl):
         for j in range(dim):
             res_f[row, mom[j]] += sum_r[row, j]
