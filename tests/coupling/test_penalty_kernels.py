@@ -1,0 +1,71 @@
+"""The penalty coupling's loops (coupling/penalty_kernels.py) equal their numpy twins
+(coupling/reference.py: the array form they replace) bit for bit."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from blastfsi.coupling import penalty_kernels as K
+from blastfsi.coupling import reference as R
+
+MOM = VEL = np.array([1, 2])  # the IGA fluid's momentum rows and velocity columns, Y = (p, u, v, T)
+
+
+def _bits_equal(got, want):
+    return np.array_equal(np.asarray(got).view(np.int64), np.asarray(want).view(np.int64))
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(1, 12), n_sub=st.sampled_from([1, 9]), nloc=st.sampled_from([4, 9]),
+       seed=st.integers(0, 2**31 - 1))
+def test_condensed_solve_loops_equal_their_twins_bitwise(n, n_sub, nloc, seed):
+    rng = np.random.default_rng(seed)
+    n_ctrl, dim, m = 30, 2, n * n_sub
+    # magnitudes of the demo: C V ~ 1e3–1e6, masses ~ 1e-3–1, c = α_f γ Δt ~ 1e-7
+    cv = 10.0 ** rng.uniform(3, 6, m)
+    cv[rng.random(m) < 0.2] = 0.0                            # points outside the fluid
+    node_drag = np.repeat(cv.reshape(n, n_sub).sum(axis=1)[:, None], dim, axis=1)
+    mass = np.repeat(10.0 ** rng.uniform(-3, 0, n)[:, None], dim, axis=1)
+    residual = rng.normal(size=(n, dim))
+    fixed = rng.random((n, dim)) < 0.2
+    idx = rng.integers(0, n_ctrl, (m, nloc))                 # repeats allowed, as at a corner
+    val = rng.random((m, nloc))
+    res_f, drag_f = rng.normal(size=(n_ctrl, 4)), rng.random((n_ctrl, 4))
+    dv_fluid = rng.normal(size=(n_ctrl, 4))
+    c, alpha_m = 10.0 ** rng.uniform(-8, -6), 5 / 6   # α_m of the first-order form, ρ∞ = 0.5
+    args = (c, alpha_m, cv, node_drag, mass, residual, fixed, idx, val)
+    want_r, want_d = res_f.copy(), drag_f.copy()
+    R.condense_into_fluid(*args, MOM, VEL, want_r, want_d)
+    K.condense_into_fluid(*args, MOM, VEL, res_f, drag_f, np.empty((n_ctrl, dim)),
+                          np.empty(n_ctrl))
+    want_out, want_update, out, update = (np.empty((n, dim)) for _ in range(4))
+    R.solid_increments_into(*args, dv_fluid, VEL, want_out, want_update)
+    K.solid_increments_into(*args, dv_fluid, VEL, out, update)
+    for got, want in ((res_f, want_r), (drag_f, want_d), (out, want_out),
+                      (update, want_update)):
+        assert _bits_equal(got, want)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 12), n_sub=st.sampled_from([1, 9]), seed=st.integers(0, 2**31 - 1))
+def test_drag_and_distribution_loops_equal_their_twins_bitwise(n, n_sub, seed):
+    rng = np.random.default_rng(seed)
+    n_ctrl, dim, m, nloc = 30, 2, n * n_sub, 9
+    cv_node = 10.0 ** rng.uniform(3, 6, n)       # C V_P of the demo's magnitude
+    fractions = rng.dirichlet(np.ones(n_sub))      # the cell rule's weights sum to 1
+    inside = rng.random(m) > 0.2
+    idx, val = rng.integers(0, n_ctrl, (m, nloc)), rng.random((m, nloc))
+    fluid_state, v_solid = rng.normal(size=(n_ctrl, 4)), rng.normal(size=(n, dim))
+    got = [np.empty(m), np.empty((m, dim)), np.empty((m, dim)), np.empty((n, dim))]
+    want = [np.empty_like(a) for a in got]
+    R.drag_into(cv_node, fractions, inside, idx, val, fluid_state, VEL, v_solid, *want)
+    K.drag_into(cv_node, fractions, inside, idx, val, fluid_state, VEL, v_solid, *got)
+    cv, _, drag, _ = got
+    for values, rows in ((drag, MOM), (cv[:, None], VEL)):   # the drag's rows; its derivative
+        out = rng.normal(size=(n_ctrl, 4))
+        want.append(out.copy())
+        R.distribute_add_into(idx, val, values, rows, want[-1])
+        K.distribute_add_into(idx, val, values, rows, np.empty((n_ctrl, values.shape[1])), out)
+        got.append(out)
+    for g, w in zip(got, want):
+        assert _bits_equal(g, w)
