@@ -214,6 +214,12 @@ class BackgroundSolver(Checkpointable):
         evaluation on. Only a background that gives capturing points implements it."""
         raise NotImplementedError(f"{type(self).__name__} has no capturing to scale")
 
+    def hold_velocities(self, points: np.ndarray) -> None:
+        """The control points (indices) whose velocity a strong coupling slaves a body to: a
+        background that corrects its state after the update (a bound-preserving limiter) must
+        leave their velocity as the update made it. The default has no such correction."""
+        return None
+
     @abc.abstractmethod
     def integrals(self) -> dict[str, float]:
         """Totals over the domain: ``mass`` [kg/m], ``momentum_x``.. [kg/s], ``energy`` [J/m]

@@ -177,6 +177,10 @@ class StrongSystem(CoupledSystem):
     def after_pass(self, t: float, dt: float) -> None:
         p = self.levels
         vel_f = self.background.block.q[0][:, self.vel]
+        # the rows the bodies are slaved to keep their velocity through the background's
+        # limiting (before the next evaluation and at the commit)
+        self.background.hold_velocities(np.unique(np.concatenate(
+            [tr.idx[tr.inside].ravel() for tr in self.transfers])))
         for solid, tr in zip(self.solids, self.transfers):
             q = solid.block.q
             new_v = tr.interpolate(vel_f)

@@ -147,7 +147,6 @@ class IGAFluid(BackgroundSolver):
         self.limited_points = 0
         #: ∫U(Y_h) the last restoration left changed (mass, momentum x, y, energy)
         self.totals_defect = np.zeros(4)
-        self._step_totals = None
         log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
                  sp.nx, sp.ny, sp.p, self.n_ctrl, self.gas.describe(), st.tau, st.dc)
 
@@ -223,7 +222,12 @@ class IGAFluid(BackgroundSolver):
                      # rows whose velocity component is imposed (slip walls, inflow) and
                      # rows imposed whole (inflow)
                      "fixed_u": [np.nonzero(fixed[:, k])[0] for k in (1, 2)],
-                     "fixed_all": np.nonzero(fixed[:, 0] | fixed[:, 3])[0]}
+                     "fixed_all": np.nonzero(fixed[:, 0] | fixed[:, 3])[0],
+                     # velocity components the limiter keeps: the imposed ones, and those of
+                     # the points a strong coupling slaves a body to (hold_velocities)
+                     "vel_kept": fixed[:, 1:3].copy(),
+                     # the points changed in this step, and ∫U(Y_h) at its start
+                     "step_changed": np.zeros(n, dtype=bool), "totals_n": None}
 
     def _conservative_into(self, y: np.ndarray, out: np.ndarray) -> None:
         """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4)."""
@@ -274,19 +278,18 @@ class IGAFluid(BackgroundSolver):
         slack) × the largest ρ and E) are computed once per step; an iterate inside them is
         inside the full bounds (their union with the low-order state's), so nothing else is
         computed. The low-order update is computed at most once per step, when an iterate fails
-        the test. Where the iterate was admissible, the limited state gets its quadrature
-        totals back (:meth:`_restore_totals`)."""
+        the test. The limited state gets the totals of a conservative step
+        (:meth:`_conserve`)."""
         lim = self._lim
+        lim["conserved"] = False
         st = self.config.stabilization
-        y = self.block.q[0]
         bounds, pairs = lim["bounds"], lim["pairs"]
         if not self._bounds_ready:
             self._conservative_into(self._y_n, lim["u_n"])
             L.neighbour_bounds_into(lim["u_n"], lim["row_ptr"], lim["cols"], st.limiter_bound,
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
-            self._step_totals = None
-        self._conservative_into(y, lim["u_high"])
+        self._conservative_into(self.block.q[0], lim["u_high"])
         if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
             return
         if not self._low_ready:
@@ -303,23 +306,37 @@ class IGAFluid(BackgroundSolver):
         if n == 0:
             return
         rows = np.nonzero(pairs.changed)[0]
-        # the totals to restore: the iterate's where it is admissible (p, T > 0 at the control
-        # points, so at every quadrature point); an inadmissible one's mean nothing, and the
-        # last limited iterate's of this step stand in (U^n's at the first)
-        if (y[:, 0] > 0.0).all() and (y[:, 3] > 0.0).all():
-            target = self._quadrature_totals(y)
-        elif self._step_totals is not None:
-            target = self._step_totals
-        else:
-            target = self._quadrature_totals(self._y_n)
         self._set_rows(rows, lim["u_lim"][rows], dt)
-        # the changed points first; what they cannot take inside their bounds, with their
-        # graph neighbours
-        if not self._restore_totals(rows, target, dt):
+        lim["step_changed"] |= pairs.changed
+        self._conserve(dt)
+        lim["conserved"] = True
+
+    def _conserve(self, dt: float) -> None:
+        """Give the limited iterate the totals of a conservative step (:meth:`_step_target`):
+        the points the limiter changed in this step first; what they cannot take inside their
+        bounds, with their graph neighbours."""
+        lim = self._lim
+        changed = lim["step_changed"]
+        target = self._step_target(dt)
+        if not self._restore_totals(np.nonzero(changed)[0], target, dt):
             ptr = lim["row_ptr"]
-            changed = np.repeat(pairs.changed, np.diff(ptr))       # per pair: its row changed
-            self._restore_totals(np.unique(lim["cols"][changed]), target, dt)
-        self._step_totals = target
+            per_pair = np.repeat(changed, np.diff(ptr))       # per pair: its row changed
+            self._restore_totals(np.unique(lim["cols"][per_pair]), target, dt)
+
+    def _step_target(self, dt: float) -> np.ndarray:
+        """∫U^n + Δt S: the quadrature totals ∫U(Y_h) a conservative step ends with. S is what
+        the boundaries and the couplings add per unit time, read off the last evaluation (whose
+        residual, couplings' terms included, ``block.residual`` still holds): its free rows sum
+        to ∫U̇ + Σ_s ∮F·n + ε − reactions + sources (:mod:`.budget`), so S = ∫U̇ − Σ R_free + ε
+        is what makes them sum to zero, with the sides' fluxes exact (ε, the quasi-linear
+        form's quadrature defect, left out). In a closed box S is (0, wall forces, 0): mass and
+        energy end as they began. The high-order passes conserve ∫U only as far as they
+        converge, and an iterate that went wild (p or T ≤ 0 at a control point) by much less."""
+        lim = self._lim
+        if lim["totals_n"] is None:
+            lim["totals_n"] = self._quadrature_totals(self._y_n)
+        rate = self._inertia_sum - self.block.residual.sum(axis=0) + self._sides.defect
+        return lim["totals_n"] + dt * rate
 
     def _set_rows(self, rows: np.ndarray, u: np.ndarray, dt: float) -> None:
         """Write the conservative states ``u`` (len(rows), 4) into Y at ``rows``; imposed
@@ -328,7 +345,7 @@ class IGAFluid(BackgroundSolver):
         y = self.block.q[0]
         fixed = self.block.fixed[rows]
         rho = u[:, 0]
-        vel = np.where(fixed[:, 1:3], y[rows, 1:3], u[:, 1:3] / rho[:, None])
+        vel = np.where(self._lim["vel_kept"][rows], y[rows, 1:3], u[:, 1:3] / rho[:, None])
         e = u[:, 3] / rho - 0.5 * (vel ** 2).sum(axis=1)
         p, T = self.gas.pT_from_rho_e(rho, e)
         change = np.column_stack([p, vel, T]) - y[rows]
@@ -352,7 +369,8 @@ class IGAFluid(BackgroundSolver):
         lim = self._lim
         m = lim["mass"][rows]
         bounds = lim["bounds"][rows]
-        free = ~self.block.fixed[rows]
+        free = np.ones((rows.size, 4), dtype=bool)
+        free[:, 1:3] = ~lim["vel_kept"][rows]
         y = self.block.q[0]
         u = np.empty((rows.size, 4))
         corr = np.empty((rows.size, 4))
@@ -446,6 +464,16 @@ class IGAFluid(BackgroundSolver):
         self.constrain(res)
         return self._tangent
 
+    def hold_velocities(self, points: np.ndarray) -> None:
+        """The control points (indices) whose velocity a strong coupling slaves a body to, from
+        the next limiting on: the limiter keeps their velocity (ρ and E are still limited), so
+        the body keeps moving with the fluid's control velocities. Replaces the last call's."""
+        if self._lim is None:
+            return
+        kept = self._lim["vel_kept"]
+        np.copyto(kept, self.block.fixed[:, 1:3])
+        kept[points] = True
+
     def constrain(self, residual: np.ndarray) -> None:
         """Add the fixed rows of ``residual`` to their sides' reactions, then zero them."""
         self._sides.add_reaction(residual)
@@ -463,6 +491,13 @@ class IGAFluid(BackgroundSolver):
         points for the conservative inertia."""
         if self._lim is not None:
             self._limit_iterate(float(dt))
+            lim = self._lim
+            if lim["step_changed"].any() and not lim["conserved"]:
+                # the limiter acted in a pass: the accepted state gets the conservative totals
+                # even where it is inside its bounds (the wild pass's defect is carried)
+                self._conserve(float(dt))
+            lim["step_changed"][:] = False
+            lim["totals_n"] = None
             self._bounds_ready = False
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
