@@ -224,7 +224,58 @@ def outside_into(u, bounds, out):
     return n_out
 
 
+@njit(cache=True, nogil=True)
+def element_totals(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv):
+    """∫U(Y_h) (ρ, ρu1, ρu2, ρE) over the elements ``elems`` by the residual's quadrature, for
+    the ideal gas (ρ = p/(R T), e = c_v T) and the control-point states ``y`` (n, 4) = (p, u1,
+    u2, T): the part of the totals a change of the control points inside them can move."""
+    out = np.zeros(4)
+    nq = tab_N.shape[1]
+    for e in elems:
+        t = elem_tab[e]
+        for q in range(nq):
+            p = u1 = u2 = temp = 0.0
+            for a in range(elem_ctrl.shape[1]):
+                nv = tab_N[t, q, a]
+                c = elem_ctrl[e, a]
+                p += nv * y[c, 0]
+                u1 += nv * y[c, 1]
+                u2 += nv * y[c, 2]
+                temp += nv * y[c, 3]
+            wr = tab_w[t, q] * p / (gas_r * temp)
+            out[0] += wr
+            out[1] += wr * u1
+            out[2] += wr * u2
+            out[3] += wr * (cv * temp + 0.5 * (u1 * u1 + u2 * u2))
+    return out
+
+
 # -- convex limiting of antisymmetric pair fluxes ----------------------------------------------
+
+@njit(cache=True, nogil=True)
+def _first_root(a, q, c, t):
+    """The smallest root in (0, t] of a s² + q s + c with c ≥ 0, shrunk by a few ulps so the
+    state there is inside (0 where none is found: the caller bisects)."""
+    best = 0.0
+    if abs(a) <= 1e-14 * (abs(q) + abs(c)):
+        if q < 0.0:
+            best = -c / q
+    else:
+        disc = q * q - 4.0 * a * c
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            # the stable pair of roots: r1 = (−q − sign(q)√disc)/(2a), r2 = c/(a r1)
+            w = -0.5 * (q + sq) if q >= 0.0 else -0.5 * (q - sq)
+            best = math.inf
+            for r in (w / a, c / w if w != 0.0 else math.inf):
+                if 0.0 < r < best:
+                    best = r
+            if best == math.inf:
+                best = 0.0
+    if best <= 0.0 or best > t:
+        return 0.0
+    return best * (1.0 - 4e-16)
+
 
 @njit(cache=True, nogil=True)
 def _largest_step(base, g, b):
@@ -243,6 +294,15 @@ def _largest_step(base, g, b):
     if _rho_e(base[0] + t * g[0], base[1] + t * g[1], base[2] + t * g[2],
               base[3] + t * g[3]) >= b[1]:
         return t
+    # ρ (ρe − b) is a quadratic a s² + q s + c in s with the sign of ρe − b (ρ > 0 on [0, t]);
+    # ρe − b is concave along the line, so its first root in (0, t) ends the interval
+    a = g[0] * g[3] - 0.5 * (g[1] * g[1] + g[2] * g[2])
+    q = base[0] * g[3] + g[0] * base[3] - base[1] * g[1] - base[2] * g[2] - b[1] * g[0]
+    c = base[0] * base[3] - 0.5 * (base[1] * base[1] + base[2] * base[2]) - b[1] * base[0]
+    root = _first_root(a, q, c, t)
+    if root > 0.0 and _rho_e(base[0] + root * g[0], base[1] + root * g[1],
+                             base[2] + root * g[2], base[3] + root * g[3]) >= b[1]:
+        return root
     lo = 0.0
     hi = t
     for _ in range(40):

@@ -227,7 +227,8 @@ class IGAFluid(BackgroundSolver):
                      # the points a strong coupling slaves a body to (hold_velocities)
                      "vel_kept": fixed[:, 1:3].copy(),
                      # the points changed in this step, and ∫U(Y_h) at its start
-                     "step_changed": np.zeros(n, dtype=bool), "totals_n": None}
+                     "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
+                     "mark": np.zeros(n, dtype=bool)}
 
     def _conservative_into(self, y: np.ndarray, out: np.ndarray) -> None:
         """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4)."""
@@ -358,21 +359,33 @@ class IGAFluid(BackgroundSolver):
         self.block.qa[1][rows] += a.alpha_m * rate
 
     def _restore_totals(self, rows: np.ndarray, target: np.ndarray, dt: float) -> bool:
-        """Give the limited iterate back the quadrature totals ∫U(Y_h) (``target``: mass,
-        momentum, energy) it had before limiting: the measure the high-order step conserves
-        (its conservative inertia is ∫N_A U(Y_h)), which the pair fluxes, conservative in
-        Σ m_i U(Y_i), do not keep (U is not linear in Y). On ``rows``, those that can take it
-        inside their bounds: ρ and E scaled, the free velocity components shifted, by the defect
-        over those rows' lumped totals. A row the correction would take outside its bounds is
-        left out and the rest take its share; repeated, since U(Y_h) is not linear in the
-        control values. ``self.totals_defect``: what is left; returns whether it is round-off."""
+        """Give the limited iterate the quadrature totals ∫U(Y_h) ``target`` (mass, momentum,
+        energy; :meth:`_step_target`): the measure the high-order step conserves (its
+        conservative inertia is ∫N_A U(Y_h)), which the pair fluxes, conservative in Σ m_i U(Y_i),
+        do not keep (U is not linear in Y). On ``rows``, those that can take it inside their
+        bounds: ρ and E scaled, the free velocity components shifted, by the defect over those
+        rows' lumped totals. A row the correction would take outside its bounds is left out and
+        the rest take its share; repeated, since U(Y_h) is not linear in the control values.
+        Only the elements around ``rows`` change, so after one evaluation of the whole field the
+        totals are followed there (:func:`.limiter.element_totals`). ``self.totals_defect``:
+        what is left; returns whether it is round-off."""
         lim = self._lim
         m = lim["mass"][rows]
         bounds = lim["bounds"][rows]
         free = np.ones((rows.size, 4), dtype=bool)
         free[:, 1:3] = ~lim["vel_kept"][rows]
         y = self.block.q[0]
-        u = np.empty((rows.size, 4))
+        mark = lim["mark"]
+        mark[rows] = True
+        elems = np.nonzero(mark[self.elem_ctrl].any(axis=1))[0]
+        mark[rows] = False
+        gas = self.gas
+
+        def local():
+            return L.element_totals(y, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_w,
+                                    elems, gas.R, gas.cv)
+
+        base = self._quadrature_totals(y) - local()
         corr = np.empty((rows.size, 4))
         steps = np.empty(rows.size)
         use = np.ones(rows.size, dtype=bool)
@@ -380,11 +393,15 @@ class IGAFluid(BackgroundSolver):
         scale = np.abs(target)
         scale[1:3] = math.sqrt(2.0 * abs(target[0] * target[3]))
         for _ in range(_RESTORE_ITERATIONS):
-            defect = self._quadrature_totals(y) - target
+            defect = base + local() - target
             if np.all(np.abs(defect) <= _RESTORED * scale):
                 break
-            self._conservative_into(y, lim["u_tmp"])
-            u[:] = lim["u_tmp"][rows]
+            yr = y[rows]
+            u = np.empty((rows.size, 4))
+            u[:, 0] = gas.density(yr[:, 0], yr[:, 3])
+            u[:, 1:3] = u[:, :1] * yr[:, 1:3]
+            u[:, 3] = u[:, 0] * (gas.internal_energy(yr[:, 0], yr[:, 3])
+                                 + 0.5 * (yr[:, 1] ** 2 + yr[:, 2] ** 2))
             while use.any():
                 for r in (0, 3):
                     w = np.where(use, u[:, r], 0.0)
@@ -400,7 +417,7 @@ class IGAFluid(BackgroundSolver):
             if not use.any():
                 break
             self._set_rows(rows, u + corr, dt)
-        self.totals_defect = self._quadrature_totals(y) - target
+        self.totals_defect = base + local() - target
         return bool(np.all(np.abs(self.totals_defect) <= _RESTORED * scale))
 
     def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
