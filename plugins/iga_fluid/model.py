@@ -37,6 +37,9 @@ _CAP = {"none": K.CAP_NONE, "k_cap": K.CAP_KCAP, "explicit": K.CAP_EXPLICIT}
 #: that shrinks the defect by one to two orders (measured: ≤ 2e-11 of the totals after 8 in a
 #: 1e5:1 box blast at p = 1–4; docs/verification/fluid.md §5)
 _RESTORE_ITERATIONS = 8
+#: sets of points the restoration tries: the changed ones, then each time with their graph
+#: neighbours (measured: a 1e5:1 box blast at p = 2 needed the third once in 8 steps)
+_RESTORE_RINGS = 4
 #: relative defect of the totals taken as restored (round-off of a sum over the quadrature points)
 _RESTORED = 1e-13
 _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature",
@@ -315,14 +318,17 @@ class IGAFluid(BackgroundSolver):
     def _conserve(self, dt: float) -> None:
         """Give the limited iterate the totals of a conservative step (:meth:`_step_target`):
         the points the limiter changed in this step first; what they cannot take inside their
-        bounds, with their graph neighbours."""
+        bounds, with their graph neighbours, then theirs (up to ``_RESTORE_RINGS`` times)."""
         lim = self._lim
-        changed = lim["step_changed"]
+        rows = lim["step_changed"]
         target = self._step_target(dt)
-        if not self._restore_totals(np.nonzero(changed)[0], target, dt):
-            ptr = lim["row_ptr"]
-            per_pair = np.repeat(changed, np.diff(ptr))       # per pair: its row changed
-            self._restore_totals(np.unique(lim["cols"][per_pair]), target, dt)
+        ptr, cols = lim["row_ptr"], lim["cols"]
+        for _ in range(_RESTORE_RINGS):
+            if self._restore_totals(np.nonzero(rows)[0], target, dt):
+                return
+            wider = np.zeros_like(rows)
+            wider[cols[np.repeat(rows, np.diff(ptr))]] = True     # every pair of a row in
+            rows = wider
 
     def _step_target(self, dt: float) -> np.ndarray:
         """∫U^n + Δt S: the quadrature totals ∫U(Y_h) a conservative step ends with. S is what

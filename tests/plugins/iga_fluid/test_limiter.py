@@ -203,40 +203,39 @@ def test_pair_flux_limiting_leaves_an_admissible_state_alone():
 
 
 @pytest.mark.parametrize("p", [1, 2, 3, 4])
-def test_limiter_keeps_the_quadrature_totals_in_a_closed_box_where_it_acts(p):
-    """A 1e5:1 blast in a slip box: the limiter acts (points changed), and every call that
-    changes an admissible iterate leaves its quadrature totals ∫U(Y_h) of mass and energy (the
-    measure the step's conservative inertia conserves) as they were, to 1e-10 (measured ≤ 2e-11
-    with 8 restoration passes; the pair fluxes alone change them by up to 5 % at p = 1)."""
+def test_a_limited_step_conserves_mass_and_energy_in_a_closed_box(p):
+    """A 1e5:1 blast in a slip box (u·n = 0 on every side: nothing crosses it): every step in
+    which the limiter acted ends with the quadrature totals ∫U(Y_h) of mass and energy it began
+    with, to 1e-12 of them (measured ≤ 7e-14: the round-off of the sums; a step it did not act
+    in moves them by up to 7e-4 here, the 3-pass corrector's own non-conservation)."""
     cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(1.0, 1.0), elements=(12, 12), degree=p,
                          gas=fp.GAS, ambient=GasState(p=1e-5, T=1e-5), boundaries=SLIP,
                          regions=(Region(shape="disc", center=(0.4, 0.45), radius=0.25, p=1.0,
                                          T=1.0),),
                          stabilization=Stabilization(limiter=True))
     f = build_background("iga_fluid", cfg, LEVELS)
-    worst = []
-    limit = f._limit_iterate
+    acted, worst = [], []
+    conserve = f._conserve
 
     def recorded(dt):
-        before = f.block.q[0].copy()
-        start = f._quadrature_totals(before)
-        limit(dt)
-        admissible = before[:, 0].min() > 0 and before[:, 3].min() > 0
-        if np.array_equal(before, f.block.q[0]) or not admissible:
-            return
-        after = f._quadrature_totals(f.block.q[0])
-        worst.append(np.abs(after - start)[[0, 3]] / np.abs(start[[0, 3]]))
+        acted.append(dt)
+        conserve(dt)
 
-    f._limit_iterate = recorded
+    f._conserve = recorded
     system = fp.UncoupledSystem(LEVELS, background=f)
     integ = fp.GeneralizedAlpha(rho_inf=0.5, passes=3)
     t, dt = 0.0, f.stable_dt().dt
-    for n in range(6):
+    for n in range(8):
+        start = f._quadrature_totals(f.block.q[0])
+        acted.clear()
         integ.step(system, t, dt)
         t += dt
         f.check(n + 1, t, dt)
-    assert f.limited_points > 0 and len(worst) >= 2             # measured: 2–10 of 24 calls
-    assert np.max(worst) < 1e-10
+        if acted:
+            end = f._quadrature_totals(f.block.q[0])
+            worst.append(np.abs(end - start)[[0, 3]] / np.abs(start[[0, 3]]))
+    assert f.limited_points > 0 and len(worst) >= 3             # measured: 4–8 of 8 steps
+    assert np.max(worst) < 1e-12
 
 
 def test_limiter_needs_an_ideal_gas():
