@@ -129,15 +129,33 @@ def test_a_coupled_plate_in_a_strong_blast_stays_positive(coupling):
     """A PD plate, penalty- or strongly-coupled, in a 1e6:1 blast: without the limiter the
     fluid stops at step 1; with it, 30 steps (the shock crosses the 4 mm gap in about 10) stay
     positive at every control point, the limiter acts, and the blast has pushed the plate
-    (+x momentum; measured 2.3 kg m/s per m with the penalty)."""
+    (+x momentum; measured 2.3 kg m/s per m with the penalty). Strong: the limiter changes
+    control points the plate is slaved to (measured: 24 changes in 30 steps) but keeps their
+    velocity, so after every step the plate's velocity is the interpolated fluid velocity bit
+    for bit (measured 0; without ``hold_velocities`` 7.7e-10 of the largest speed)."""
     with pytest.raises(FAILS):
         sim = _coupled(coupling, False, 2)
         while not sim.done():
             sim.advance()
     sim = _coupled(coupling, True, 30)
+    fluid, system = sim.background, sim.system
+    held = [0]
+    set_rows = fluid._set_rows
+
+    def recorded(rows, u, dt):
+        before = fluid.block.q[0][rows].copy()
+        set_rows(rows, u, dt)
+        slaved = fluid._lim["vel_kept"][rows].all(axis=1) & ~fluid.block.fixed[rows, 1]
+        held[0] += int((slaved & np.any(before != fluid.block.q[0][rows], axis=1)).sum())
+
+    fluid._set_rows = recorded
     while not sim.done():
         sim.advance()
+        if coupling == "strong":
+            for solid, tr in zip(system.solids, system.transfers):
+                v = tr.interpolate(fluid.block.q[0][:, system.vel])
+                np.testing.assert_array_equal(v[tr.inside], solid.block.q[1][tr.inside])
     assert sim.step_index == 30
-    fluid = sim.background
     assert _positive(fluid) and fluid.limited_points > 0
-    assert sim.system.integrals()["plate_momentum_x"] > 0.0
+    assert held[0] > 0 if coupling == "strong" else held[0] == 0
+    assert system.integrals()["plate_momentum_x"] > 0.0
