@@ -57,6 +57,12 @@ FREE_STREAM = [
      Boundaries("farfield", "farfield", "farfield", "farfield"), Stabilization(dc="none"),
      False, 1e-14),
     ("rest-slip-box", (0.0, 0.0), SLIP, Stabilization(), True, 1e-13),
+    # the bound-preserving limiter on (issue 15): a uniform state never leaves its bounds
+    ("flow-outflow-limiter", (120.0, -40.0), Boundaries(), Stabilization(limiter=True), False,
+     1e-10),
+    ("flow-farfield-limiter", (120.0, -40.0),
+     Boundaries("farfield", "farfield", "farfield", "farfield"), Stabilization(limiter=True),
+     True, 1e-13),
 ]
 
 
@@ -79,6 +85,8 @@ def test_free_stream_stays_uniform_for_1000_steps(name, u, bnd, stab, nurbs, tol
     # 1e-12 relative jumps) damps them, so it saturates at ~1e-11 (measured 5e-12; without DC
     # it grows ~1.4 % per step, docs/verification/fluid.md §2). farfield: measured 3e-16.
     assert drift.max() <= tol, drift
+    if stab.limiter:
+        assert f.limited_points == 0           # inside its bounds: left alone, bit for bit
 
 
 def _blast(n=(8, 8), degree=2, bnd=SLIP, **kw):
