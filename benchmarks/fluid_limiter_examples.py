@@ -29,8 +29,8 @@ CASES = (("chamber_detonation.toml", "chamber_levels.toml"),
 
 def run(scene_file: str, limiter: bool, end: float | None) -> tuple[Simulation, float]:
     overrides = [f"background.stabilization.limiter={str(limiter).lower()}"]
-    if end is not None:
-        overrides.append(f"time.end={end!r}")
+    if end is not None:        # field snapshots after the shorter end are left out
+        overrides += [f"time.end={end!r}", "output.fields_at=[]"]
     scene = Scene.from_toml(EXAMPLES / scene_file, overrides=overrides)
     t0 = time.process_time()
     sim = Simulation(scene, run_dir=None, write=False).run(progress=False,

@@ -5,7 +5,7 @@ limiter off and on.
     python benchmarks/fluid_limiter_study.py strips [--resolutions 50 100]
     python benchmarks/fluid_limiter_study.py blast [--resolutions 20 40 80]
     python benchmarks/fluid_limiter_study.py regression
-    python benchmarks/fluid_limiter_study.py sedov [--resolutions 20 40 80]
+    python benchmarks/fluid_limiter_study.py sedov [--resolutions 20 40 80] [--safety 1]
 
 Prints markdown tables (p = 2, CFL 0.5, 3 passes, κ = 0.1, 1 numba thread).
 """
@@ -145,12 +145,13 @@ def regression() -> None:
 SEDOV_STOPS = (0.25, 0.5, 0.75)
 
 
-def sedov_run(n: int) -> dict:
+def sedov_run(n: int, safety: float = 1.0) -> dict:
     """fluid_problems.sedov_config at n² to t = 1 with the limiter: the shock radius on the axis
     (the peak of ρ over 1200 points) less the similarity solution's at t = 0.25, 0.5, 0.75, 1
     [elements], the peak ρ at t = 1, the largest relative change of the total energy over the
     steps in the quadrature measure ∫U(Y_h) (``integrals()``, what the step conserves) and in
-    the lumped one Σ m_i U(Y_i) (the low-order update's), and the final control points."""
+    the lumped one Σ m_i U(Y_i) (the low-order update's), and the final control points.
+    ``safety`` scales the CFL step (1 − 1e-12: a round-off-level variant of the same run)."""
     exact = SedovSolution.solve(2, fp.GAMMA)
     r = np.linspace(0.0, 1.15, 1200)
     radii, lumped = {}, []
@@ -166,7 +167,7 @@ def sedov_run(n: int) -> dict:
 
     cfg = fp.sedov_config(n, limiter=True)
     out = fp.run(cfg, 1.0, record_integrals=True, stops=SEDOV_STOPS, on_stop=record,
-                 on_step=lumped_energy)
+                 on_step=lumped_energy, safety=safety)
     record(out.fluid, 1.0)
     e = np.array([h[1]["energy"] for h in out.history])
     el = np.array(lumped)
@@ -179,13 +180,13 @@ def sedov_run(n: int) -> dict:
             "limited": out.fluid.limited_points}
 
 
-def sedov(resolutions) -> None:
+def sedov(resolutions, safety: float = 1.0) -> None:
     print("| elements | steps | min p, min T at t = 1 | R − R_exact at t = 0.25, 0.5, 0.75, 1 "
           "[elements] | peak ρ at t = 1 | energy ∫U(Y_h): largest change, at t = 1 | energy "
           "Σ m U(Y_i): largest change | most points changed in a pass | CPU [s] |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in resolutions:
-        r = sedov_run(n)
+        r = sedov_run(n, safety)
         offs = ", ".join(f"{v:+.2f}" for v in r["radius_offsets"])
         print(f"| {n}² | {r['steps']} | {r['min_p']:.2g}, {r['min_T']:.2g} | {offs} | "
               f"{r['peak_rho']:.3g} | {100 * r['energy_max']:.2f} %, "
@@ -197,12 +198,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("part", choices=("strips", "blast", "regression", "sedov"))
     ap.add_argument("--resolutions", type=int, nargs="+")
+    ap.add_argument("--safety", type=float, default=1.0,
+                    help="sedov: CFL step scale (1 - 1e-12: a round-off-level variant)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     if args.part == "strips":
         strips(args.resolutions or (50, 100))
     elif args.part == "sedov":
-        sedov(args.resolutions or (20, 40, 80))
+        sedov(args.resolutions or (20, 40, 80), args.safety)
     elif args.part == "blast":
         blast(args.resolutions or (20, 40, 80))
     else:
