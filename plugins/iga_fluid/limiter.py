@@ -22,8 +22,9 @@ The method (docs/verification/fluid.md §limiter):
   neighbours' smallest, ρ, E ≤ (1 + slack) × their largest (of U^n and U^L). Σ_i m_i U_i is the
   low-order state's (Zalesak's FCT statement, J. Comput. Phys. 31, 1979); a point whose pairs
   are all unlimited keeps U^H bit for bit, and an iterate inside the U^n bounds needs no U^L.
-  The fluid then gives the limited iterate back its quadrature totals ∫U(Y_h), the measure its
-  step conserves (``IGAFluid._restore_totals``; U is not linear in the control values Y).
+  The fluid then gives the limited iterate the quadrature totals ∫U(Y_h) of a conservative
+  step, ∫U^n + Δt × what the boundaries and couplings add (``IGAFluid._conserve``; U is not
+  linear in the control values Y, so Σ m_i U_i and ∫U(Y_h) differ).
 """
 
 from __future__ import annotations
