@@ -327,3 +327,27 @@ def test_blast_matrix_stays_positive(ratio, n):
     > 0 at every control point to the end (measured min p 0.73–1 at 20² and 40²)."""
     out = fp.blast(ratio, n, temperature_ratio=ratio, stabilization=Stabilization(limiter=True))
     assert out.errors["min_p"] > 0 and out.errors["min_T"] > 0
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_element_totals_match_the_quadrature_totals(p):
+    """limiter.element_totals (the restoration's local ∫U(Y_h)) over every element against the
+    fluid's whole-field numpy path (interpolation, the gas model's thermo table, weighted sums) on
+    random admissible control values: equal to round-off (1e-13 relative; the sums are in another
+    order), and the totals of two halves of the elements add up to the whole."""
+    cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(1.0, 0.8), elements=(5, 4), degree=p,
+                         gas=fp.GAS, stabilization=Stabilization(limiter=True))
+    f = build_background("iga_fluid", cfg, LEVELS)
+    rng = np.random.default_rng(3)
+    y = np.column_stack([rng.uniform(0.5, 2.0, f.n_ctrl), rng.uniform(-1, 1, (f.n_ctrl, 2)),
+                         rng.uniform(0.5, 2.0, f.n_ctrl)])
+    every = np.arange(f.nel)
+
+    def local(elems):
+        return L.element_totals(y, f.elem_ctrl, f.elem_tab, f.tab_N, f.tab_w, elems, f.gas.R,
+                                f.gas.cv)
+
+    whole = f._quadrature_totals(y)
+    np.testing.assert_allclose(local(every), whole, rtol=1e-13, atol=1e-13 * np.abs(whole).max())
+    np.testing.assert_allclose(local(every[::2]) + local(every[1::2]), whole, rtol=1e-13,
+                               atol=1e-13 * np.abs(whole).max())
