@@ -37,6 +37,9 @@ _CAP = {"none": K.CAP_NONE, "k_cap": K.CAP_KCAP, "explicit": K.CAP_EXPLICIT}
 #: that shrinks the defect by one to two orders (measured: ≤ 2e-11 of the totals after 8 in a
 #: 1e5:1 box blast at p = 1–4; docs/verification/fluid.md §5)
 _RESTORE_ITERATIONS = 8
+#: sets of points the restoration tries: the changed ones, then each time with their graph
+#: neighbours (measured: a 1e5:1 box blast at p = 2 needed the third once in 8 steps)
+_RESTORE_RINGS = 4
 #: relative defect of the totals taken as restored (round-off of a sum over the quadrature points)
 _RESTORED = 1e-13
 _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature",
@@ -147,7 +150,6 @@ class IGAFluid(BackgroundSolver):
         self.limited_points = 0
         #: ∫U(Y_h) the last restoration left changed (mass, momentum x, y, energy)
         self.totals_defect = np.zeros(4)
-        self._step_totals = None
         log.info("iga_fluid: %d x %d elements, degree %d, %d control points, %s, tau=%s, dc=%s",
                  sp.nx, sp.ny, sp.p, self.n_ctrl, self.gas.describe(), st.tau, st.dc)
 
@@ -223,7 +225,13 @@ class IGAFluid(BackgroundSolver):
                      # rows whose velocity component is imposed (slip walls, inflow) and
                      # rows imposed whole (inflow)
                      "fixed_u": [np.nonzero(fixed[:, k])[0] for k in (1, 2)],
-                     "fixed_all": np.nonzero(fixed[:, 0] | fixed[:, 3])[0]}
+                     "fixed_all": np.nonzero(fixed[:, 0] | fixed[:, 3])[0],
+                     # velocity components the limiter keeps: the imposed ones, and those of
+                     # the points a strong coupling slaves a body to (hold_velocities)
+                     "vel_kept": fixed[:, 1:3].copy(),
+                     # the points changed in this step, and ∫U(Y_h) at its start
+                     "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
+                     "mark": np.zeros(n, dtype=bool)}
 
     def _conservative_into(self, y: np.ndarray, out: np.ndarray) -> None:
         """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4)."""
@@ -274,19 +282,18 @@ class IGAFluid(BackgroundSolver):
         slack) × the largest ρ and E) are computed once per step; an iterate inside them is
         inside the full bounds (their union with the low-order state's), so nothing else is
         computed. The low-order update is computed at most once per step, when an iterate fails
-        the test. Where the iterate was admissible, the limited state gets its quadrature
-        totals back (:meth:`_restore_totals`)."""
+        the test. The limited state gets the totals of a conservative step
+        (:meth:`_conserve`)."""
         lim = self._lim
+        lim["conserved"] = False
         st = self.config.stabilization
-        y = self.block.q[0]
         bounds, pairs = lim["bounds"], lim["pairs"]
         if not self._bounds_ready:
             self._conservative_into(self._y_n, lim["u_n"])
             L.neighbour_bounds_into(lim["u_n"], lim["row_ptr"], lim["cols"], st.limiter_bound,
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
-            self._step_totals = None
-        self._conservative_into(y, lim["u_high"])
+        self._conservative_into(self.block.q[0], lim["u_high"])
         if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
             return
         if not self._low_ready:
@@ -303,23 +310,40 @@ class IGAFluid(BackgroundSolver):
         if n == 0:
             return
         rows = np.nonzero(pairs.changed)[0]
-        # the totals to restore: the iterate's where it is admissible (p, T > 0 at the control
-        # points, so at every quadrature point); an inadmissible one's mean nothing, and the
-        # last limited iterate's of this step stand in (U^n's at the first)
-        if (y[:, 0] > 0.0).all() and (y[:, 3] > 0.0).all():
-            target = self._quadrature_totals(y)
-        elif self._step_totals is not None:
-            target = self._step_totals
-        else:
-            target = self._quadrature_totals(self._y_n)
         self._set_rows(rows, lim["u_lim"][rows], dt)
-        # the changed points first; what they cannot take inside their bounds, with their
-        # graph neighbours
-        if not self._restore_totals(rows, target, dt):
-            ptr = lim["row_ptr"]
-            changed = np.repeat(pairs.changed, np.diff(ptr))       # per pair: its row changed
-            self._restore_totals(np.unique(lim["cols"][changed]), target, dt)
-        self._step_totals = target
+        lim["step_changed"] |= pairs.changed
+        self._conserve(dt)
+        lim["conserved"] = True
+
+    def _conserve(self, dt: float) -> None:
+        """Give the limited iterate the totals of a conservative step (:meth:`_step_target`):
+        the points the limiter changed in this step first; what they cannot take inside their
+        bounds, with their graph neighbours, then theirs (up to ``_RESTORE_RINGS`` times)."""
+        lim = self._lim
+        rows = lim["step_changed"]
+        target = self._step_target(dt)
+        ptr, cols = lim["row_ptr"], lim["cols"]
+        for _ in range(_RESTORE_RINGS):
+            if self._restore_totals(np.nonzero(rows)[0], target, dt):
+                return
+            wider = np.zeros_like(rows)
+            wider[cols[np.repeat(rows, np.diff(ptr))]] = True     # every pair of a row in
+            rows = wider
+
+    def _step_target(self, dt: float) -> np.ndarray:
+        """∫U^n + Δt S: the quadrature totals ∫U(Y_h) a conservative step ends with. S is what
+        the boundaries and the couplings add per unit time, read off the last evaluation (whose
+        residual, couplings' terms included, ``block.residual`` still holds): its free rows sum
+        to ∫U̇ + Σ_s ∮F·n + ε − reactions + sources (:mod:`.budget`), so S = ∫U̇ − Σ R_free + ε
+        is what makes them sum to zero, with the sides' fluxes exact (ε, the quasi-linear
+        form's quadrature defect, left out). In a closed box S is (0, wall forces, 0): mass and
+        energy end as they began. The high-order passes conserve ∫U only as far as they
+        converge, and an iterate that went wild (p or T ≤ 0 at a control point) by much less."""
+        lim = self._lim
+        if lim["totals_n"] is None:
+            lim["totals_n"] = self._quadrature_totals(self._y_n)
+        rate = self._inertia_sum - self.block.residual.sum(axis=0) + self._sides.defect
+        return lim["totals_n"] + dt * rate
 
     def _set_rows(self, rows: np.ndarray, u: np.ndarray, dt: float) -> None:
         """Write the conservative states ``u`` (len(rows), 4) into Y at ``rows``; imposed
@@ -328,7 +352,7 @@ class IGAFluid(BackgroundSolver):
         y = self.block.q[0]
         fixed = self.block.fixed[rows]
         rho = u[:, 0]
-        vel = np.where(fixed[:, 1:3], y[rows, 1:3], u[:, 1:3] / rho[:, None])
+        vel = np.where(self._lim["vel_kept"][rows], y[rows, 1:3], u[:, 1:3] / rho[:, None])
         e = u[:, 3] / rho - 0.5 * (vel ** 2).sum(axis=1)
         p, T = self.gas.pT_from_rho_e(rho, e)
         change = np.column_stack([p, vel, T]) - y[rows]
@@ -341,20 +365,33 @@ class IGAFluid(BackgroundSolver):
         self.block.qa[1][rows] += a.alpha_m * rate
 
     def _restore_totals(self, rows: np.ndarray, target: np.ndarray, dt: float) -> bool:
-        """Give the limited iterate back the quadrature totals ∫U(Y_h) (``target``: mass,
-        momentum, energy) it had before limiting: the measure the high-order step conserves
-        (its conservative inertia is ∫N_A U(Y_h)), which the pair fluxes, conservative in
-        Σ m_i U(Y_i), do not keep (U is not linear in Y). On ``rows``, those that can take it
-        inside their bounds: ρ and E scaled, the free velocity components shifted, by the defect
-        over those rows' lumped totals. A row the correction would take outside its bounds is
-        left out and the rest take its share; repeated, since U(Y_h) is not linear in the
-        control values. ``self.totals_defect``: what is left; returns whether it is round-off."""
+        """Give the limited iterate the quadrature totals ∫U(Y_h) ``target`` (mass, momentum,
+        energy; :meth:`_step_target`): the measure the high-order step conserves (its
+        conservative inertia is ∫N_A U(Y_h)), which the pair fluxes, conservative in Σ m_i U(Y_i),
+        do not keep (U is not linear in Y). On ``rows``, those that can take it inside their
+        bounds: ρ and E scaled, the free velocity components shifted, by the defect over those
+        rows' lumped totals. A row the correction would take outside its bounds is left out and
+        the rest take its share; repeated, since U(Y_h) is not linear in the control values.
+        Only the elements around ``rows`` change, so after one evaluation of the whole field the
+        totals are followed there (:func:`.limiter.element_totals`). ``self.totals_defect``:
+        what is left; returns whether it is round-off."""
         lim = self._lim
         m = lim["mass"][rows]
         bounds = lim["bounds"][rows]
-        free = ~self.block.fixed[rows]
+        free = np.ones((rows.size, 4), dtype=bool)
+        free[:, 1:3] = ~lim["vel_kept"][rows]
         y = self.block.q[0]
-        u = np.empty((rows.size, 4))
+        mark = lim["mark"]
+        mark[rows] = True
+        elems = np.nonzero(mark[self.elem_ctrl].any(axis=1))[0]
+        mark[rows] = False
+        gas = self.gas
+
+        def local():
+            return L.element_totals(y, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_w,
+                                    elems, gas.R, gas.cv)
+
+        base = self._quadrature_totals(y) - local()
         corr = np.empty((rows.size, 4))
         steps = np.empty(rows.size)
         use = np.ones(rows.size, dtype=bool)
@@ -362,11 +399,15 @@ class IGAFluid(BackgroundSolver):
         scale = np.abs(target)
         scale[1:3] = math.sqrt(2.0 * abs(target[0] * target[3]))
         for _ in range(_RESTORE_ITERATIONS):
-            defect = self._quadrature_totals(y) - target
+            defect = base + local() - target
             if np.all(np.abs(defect) <= _RESTORED * scale):
                 break
-            self._conservative_into(y, lim["u_tmp"])
-            u[:] = lim["u_tmp"][rows]
+            yr = y[rows]
+            u = np.empty((rows.size, 4))
+            u[:, 0] = gas.density(yr[:, 0], yr[:, 3])
+            u[:, 1:3] = u[:, :1] * yr[:, 1:3]
+            u[:, 3] = u[:, 0] * (gas.internal_energy(yr[:, 0], yr[:, 3])
+                                 + 0.5 * (yr[:, 1] ** 2 + yr[:, 2] ** 2))
             while use.any():
                 for r in (0, 3):
                     w = np.where(use, u[:, r], 0.0)
@@ -382,7 +423,7 @@ class IGAFluid(BackgroundSolver):
             if not use.any():
                 break
             self._set_rows(rows, u + corr, dt)
-        self.totals_defect = self._quadrature_totals(y) - target
+        self.totals_defect = base + local() - target
         return bool(np.all(np.abs(self.totals_defect) <= _RESTORED * scale))
 
     def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
@@ -446,6 +487,16 @@ class IGAFluid(BackgroundSolver):
         self.constrain(res)
         return self._tangent
 
+    def hold_velocities(self, points: np.ndarray) -> None:
+        """The control points (indices) whose velocity a strong coupling slaves a body to, from
+        the next limiting on: the limiter keeps their velocity (ρ and E are still limited), so
+        the body keeps moving with the fluid's control velocities. Replaces the last call's."""
+        if self._lim is None:
+            return
+        kept = self._lim["vel_kept"]
+        np.copyto(kept, self.block.fixed[:, 1:3])
+        kept[points] = True
+
     def constrain(self, residual: np.ndarray) -> None:
         """Add the fixed rows of ``residual`` to their sides' reactions, then zero them."""
         self._sides.add_reaction(residual)
@@ -463,6 +514,13 @@ class IGAFluid(BackgroundSolver):
         points for the conservative inertia."""
         if self._lim is not None:
             self._limit_iterate(float(dt))
+            lim = self._lim
+            if lim["step_changed"].any() and not lim["conserved"]:
+                # the limiter acted in a pass: the accepted state gets the conservative totals
+                # even where it is inside its bounds (the wild pass's defect is carried)
+                self._conserve(float(dt))
+            lim["step_changed"][:] = False
+            lim["totals_n"] = None
             self._bounds_ready = False
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
