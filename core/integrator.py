@@ -20,11 +20,15 @@ Step (for a block of order k with derivatives q[0..k]; Δ is the increment of q[
 With only the mass in the Tangent the scheme is explicit; at least three passes are needed for
 undamped oscillation (``docs/verification/integrator.md``). With the full linear tangent one pass is
 the implicit generalized-α method.
+
+A background that declares its update explicit and that nothing couples to
+(``System.explicit_background``) skips the passes: its block is set to its own explicit target.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from functools import lru_cache, partial
 
 import numpy as np
@@ -100,6 +104,9 @@ class GeneralizedAlpha(TimeIntegrator):
         return old, self._delta[block.name]
 
     def step(self, system: System, t: float, dt: float) -> None:
+        if system.explicit_background is not None:
+            self._explicit_step(system, system.explicit_background, t, dt)
+            return
         p = self.levels
         blocks = system.blocks
         system.begin_step(t, dt)
@@ -130,6 +137,27 @@ class GeneralizedAlpha(TimeIntegrator):
                 if not np.isfinite(self._delta[block.name]).all():
                     raise NonFiniteIncrement(block.name, k + 1)
             system.after_pass(t_alpha, dt)
+        system.accept_step(t + dt, dt)
+
+
+    def _explicit_step(self, system: System, background, t: float, dt: float) -> None:
+        """A lone explicit background's step: its block set to the state the passes land on
+        (they would reach it only through its secant solve, to round-off), Ẏ from the rate
+        rule Y_{n+1} = Y_n + Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}) as an update of the passes leaves it.
+        The α-levels ``qa`` are not formed: without a coupling nothing reads them."""
+        gamma = self.levels.gamma
+        block = background.block
+        old, _ = self._work(block)
+        system.begin_step(t, dt)
+        y, rate, y_old = block.q[0], block.q[1], old[0]
+        np.copyto(y_old, y)
+        background.explicit_state_into(t, dt, y)
+        if not math.isfinite(y.sum()):     # one reduction (states lie far below overflow)
+            raise NonFiniteIncrement(block.name, 1)
+        np.subtract(y, y_old, out=y_old)
+        y_old *= 1.0 / (gamma * dt)
+        rate *= (gamma - 1.0) / gamma
+        rate += y_old
         system.accept_step(t + dt, dt)
 
 

@@ -49,6 +49,11 @@ class System(Checkpointable):
     """The discrete problem the integrator advances: blocks and their joint residual."""
 
     blocks: list[Block]
+    #: a background that nothing in the system couples to and whose update is explicit
+    #: (:attr:`BackgroundSolver.explicit_update`): the integrator sets its block to its
+    #: :meth:`~BackgroundSolver.explicit_state_into` instead of solving the corrector passes
+    #: (None, the default: every block goes through the passes)
+    explicit_background: BackgroundSolver | None = None
 
     def begin_step(self, t: float, dt: float) -> None:
         """Called once before the predictor (a strong coupling predicts its slaved points here)."""
@@ -139,6 +144,10 @@ class BackgroundSolver(Checkpointable):
     #: (n_ctrl, d) control-point locations (Greville abscissae for B-splines) [m]: a linear
     #: field sampled there and interpolated with the basis is reproduced exactly
     control_points: np.ndarray
+    #: True: the step is an explicit update to a state the background computes itself from
+    #: ``q[0]`` at t_n, its residual only steering the block onto it. Alone in a system it is
+    #: then advanced by :meth:`explicit_state_into` (``System.explicit_background``)
+    explicit_update: bool = False
 
     @abc.abstractmethod
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -190,6 +199,12 @@ class BackgroundSolver(Checkpointable):
         α-level state. A strong coupling subtracts the fictitious fluid over the solid this way
         (and restores the weak form of the pressure term itself, see ``coupling/strong.py``).
         """
+
+    def explicit_state_into(self, t: float, dt: float, out: np.ndarray) -> None:
+        """Write the block's state at ``t + dt`` (n_ctrl, n_fields) into ``out`` from ``q[0]``
+        at ``t``, with no coupling: the state the corrector passes would land on. Only a
+        background with :attr:`explicit_update` implements it; :meth:`accept_step` follows."""
+        raise NotImplementedError(f"{type(self).__name__} has no explicit update")
 
     @abc.abstractmethod
     def stable_dt(self) -> DtLimit:

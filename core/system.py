@@ -180,6 +180,8 @@ class UncoupledSystem(ParticipantSystem):
         super().__init__(background, solids or [], solid_names, levels)
         if background is not None:
             self.blocks.append(background.block)
+            if background.explicit_update:       # nothing couples to it: the integrator's
+                self.explicit_background = background   # fast path (core/integrator.py)
         self._solid_mass = []
         for solid in self.solids:
             self.blocks.append(solid.block)

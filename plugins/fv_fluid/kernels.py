@@ -78,43 +78,51 @@ def limited(a, b, kind):
 
 
 @njit(cache=True, nogil=True)
-def limited_slopes_into(w, nx, ny, bc, kind, sx, sy):
+def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
     """Limited differences of W per cell along x and y (n, 4) each (a face value is W ± s/2).
 
     Beyond a slip side the neighbour is the mirror image (normal velocity negated); beyond any
-    other side it is the cell itself (zero slope: first order next to open boundaries).
+    other side it is the cell itself (zero slope: first order next to open boundaries). A
+    direction flagged in ``walled`` (2,) (one cell between two slip walls) has zero slopes
+    (both neighbours are mirror images, the differences of opposite signs): set, not computed.
     """
+    if walled[0]:
+        sx[:] = 0.0
+    if walled[1]:
+        sy[:] = 0.0
     for j in range(ny):
         for i in range(nx):
             c = i + nx * j
             for k in range(4):
                 wc = w[c, k]
-                if i > 0:
-                    wl = w[c - 1, k]
-                elif bc[0] == BC_SLIP and k == 1:
-                    wl = -wc
-                else:
-                    wl = wc
-                if i < nx - 1:
-                    wr = w[c + 1, k]
-                elif bc[1] == BC_SLIP and k == 1:
-                    wr = -wc
-                else:
-                    wr = wc
-                sx[c, k] = limited(wc - wl, wr - wc, kind)
-                if j > 0:
-                    wb = w[c - nx, k]
-                elif bc[2] == BC_SLIP and k == 2:
-                    wb = -wc
-                else:
-                    wb = wc
-                if j < ny - 1:
-                    wt = w[c + nx, k]
-                elif bc[3] == BC_SLIP and k == 2:
-                    wt = -wc
-                else:
-                    wt = wc
-                sy[c, k] = limited(wc - wb, wt - wc, kind)
+                if not walled[0]:
+                    if i > 0:
+                        wl = w[c - 1, k]
+                    elif bc[0] == BC_SLIP and k == 1:
+                        wl = -wc
+                    else:
+                        wl = wc
+                    if i < nx - 1:
+                        wr = w[c + 1, k]
+                    elif bc[1] == BC_SLIP and k == 1:
+                        wr = -wc
+                    else:
+                        wr = wc
+                    sx[c, k] = limited(wc - wl, wr - wc, kind)
+                if not walled[1]:
+                    if j > 0:
+                        wb = w[c - nx, k]
+                    elif bc[2] == BC_SLIP and k == 2:
+                        wb = -wc
+                    else:
+                        wb = wc
+                    if j < ny - 1:
+                        wt = w[c + nx, k]
+                    elif bc[3] == BC_SLIP and k == 2:
+                        wt = -wc
+                    else:
+                        wt = wc
+                    sy[c, k] = limited(wc - wb, wt - wc, kind)
 
 
 @njit(cache=True, nogil=True)
@@ -411,6 +419,19 @@ def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source):
 
 
 @njit(cache=True, nogil=True)
+def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
+    """The sides' α_m-level rates (4, 4) of an accepted step, in place: new = (r − (1 − γ_a)
+    side_rate)/γ_a, whose generalized-α impulse is the step's Δt × mean rate r; reported = α_m
+    new + (1 − α_m) side_rate; side_rate ← new."""
+    for s in range(step_rates.shape[0]):
+        for k in range(step_rates.shape[1]):
+            old = side_rate[s, k]
+            new = (step_rates[s, k] - (1.0 - gamma_a) * old) / gamma_a
+            reported[s, k] = alpha_m * new + (1.0 - alpha_m) * old
+            side_rate[s, k] = new
+
+
+@njit(cache=True, nogil=True)
 def totals_into(y, gas_r, gamma, volume, out):
     """out (5,) = V Σ (ρ, ρu, ρv, ρE, ρ|u|) over the cells of Y."""
     g1 = gamma - 1.0
@@ -505,7 +526,7 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     positivity, recompute their faces first order); the sides' rates (4, 4) of the final
     fluxes. Returns the number of cells computed first order."""
     primitive_into(u_in, gamma, w)
-    limited_slopes_into(w, nx, ny, bc, kind, sx, sy)
+    limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy)
     flag[:] = 0
     if hancock:
         hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, flag)

@@ -16,7 +16,9 @@ step is Δt((1 − γ)s_n + γ s_{n+1}) with (1 − α_m)s_n + α_m s_{n+1} = �
 exchange the same momentum per step. The lumped mass is the cell's secant matrix
 V ∂U/∂Y along the path from the current Y to Y* = Y(U*) (:func:`.kernels.secant_mass_into`),
 exact for that step: without a coupling the first pass lands on Y* to round-off and further
-passes change nothing, whatever ρ∞ and the number of passes.
+passes change nothing, whatever ρ∞ and the number of passes. So the fluid declares its update
+explicit: alone in a system, the integrator sets its block to Y* directly
+(:meth:`FVFluid.explicit_state_into`), without the passes' secant solve.
 
 Order in time: 2 for the flow (either scheme); a coupling's source is split from the flux update
 (Lie splitting), so a coupled run is first order in the splitting.
@@ -83,6 +85,7 @@ class FVFluid(BackgroundSolver):
     momentum_rows = (1, 2)
     energy_row = 3
     pressure_component = 0
+    explicit_update = True
 
     def __init__(self, config: FVFluidConfig, levels: StepLevels, gas):
         if not isinstance(config, FVFluidConfig):
@@ -116,6 +119,9 @@ class FVFluid(BackgroundSolver):
         self._walled = np.array([n == 1 and self._bc[2 * k] == self._bc[2 * k + 1] == K.BC_SLIP
                                  for k, n in enumerate((self.nx, self.ny))])
         self._totals = np.empty(5)
+        #: 1/Δx, 1/Δy of the CFL rate (0 along a walled direction)
+        self._inv_spacing = tuple(0.0 if walled else 1.0 / h
+                                  for walled, h in zip(self._walled, (self.dx, self.dy)))
         self._hancock = config.scheme == "muscl_hancock"
         self.levels = levels
         a = levels
@@ -140,6 +146,9 @@ class FVFluid(BackgroundSolver):
         self._step_rates = np.zeros((4, 4))    # the step's mean boundary rates per side
         self._side_rate = np.zeros((4, 4))     # their α_m-level mirror (boundary_rates)
         self._reported = np.zeros((4, 4))
+        # views of the rows of _reported (what accept_step last committed), built once
+        self._rates = BoundaryRates(sides={s: self._reported[k] for k, s in enumerate(K.SIDES)},
+                                    defect=np.zeros(4))
         self.fallback_cells = 0                # cells the last step computed first order
         log.info("fv_fluid: %d x %d cells, limiter %s, %s", self.nx, self.ny, config.limiter,
                  self.gas.describe())
@@ -192,6 +201,12 @@ class FVFluid(BackgroundSolver):
         np.copyto(self._own_residual, res)
         return self._tangent
 
+    def explicit_state_into(self, t: float, dt: float, out: np.ndarray) -> None:
+        """Y* = Y(U*) of the step from ``q[0]``: what the passes land on without a coupling
+        (the integrator's fast path for a fluid alone)."""
+        self._explicit_target(dt)
+        np.copyto(out, self._y_target)
+
     def accept_step(self, t_new: float, dt: float) -> None:
         """Commit the coupling's source rate s_{n+1} and the boundary's α_m-level rates."""
         a = self.levels
@@ -199,17 +214,14 @@ class FVFluid(BackgroundSolver):
                              self.gas_r, self.gamma, self._source)
         # The budget integrates a boundary rate r given at the α_m level with the generalized-α
         # weights; report the r whose impulse is this step's exact Δt × mean flux.
-        new = (self._step_rates - (1.0 - a.gamma) * self._side_rate) / a.gamma
-        self._reported[...] = a.alpha_m * new + (1.0 - a.alpha_m) * self._side_rate
-        self._side_rate[...] = new
+        K.side_rates_commit(self._step_rates, a.gamma, a.alpha_m, self._side_rate, self._reported)
         self._target_dt = None
 
     def boundary_rates(self, mass: np.ndarray | None = None) -> BoundaryRates:
         """Each side's flux into the fluid over the last step (as the α_m-level rate whose
         generalized-α impulse is the step's exact Δt × mean flux); no defect: the scheme
         conserves exactly."""
-        return BoundaryRates(sides={s: self._reported[k].copy() for k, s in enumerate(K.SIDES)},
-                             defect=np.zeros(4))
+        return self._rates
 
     def basis_at(self, points, gradients: bool = False):
         """Bilinear interpolation between cell centres (4 cells per point), clamped to the
@@ -241,8 +253,7 @@ class FVFluid(BackgroundSolver):
         out_mass += share[:, None, None] * self._mass
 
     def stable_dt(self) -> DtLimit:
-        inv = [0.0 if walled else 1.0 / h for walled, h in zip(self._walled, (self.dx, self.dy))]
-        rate = K.max_signal_rate(self.block.q[0], self.gas_r, self.gamma, inv[0], inv[1])
+        rate = K.max_signal_rate(self.block.q[0], self.gas_r, self.gamma, *self._inv_spacing)
         if not math.isfinite(rate):
             return DtLimit(math.nan, "fluid CFL (non-finite state)")
         if rate <= 0.0:

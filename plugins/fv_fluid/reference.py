@@ -70,7 +70,9 @@ def _padded(w, nx, ny, bc):
     return g
 
 
-def limited_slopes_into(w, nx, ny, bc, kind, sx, sy):
+def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
+    # ``walled`` unused: every slope of a walled direction comes out zero here from its mirror
+    # ghosts, which the kernel takes for granted (test_twins checks the two agree)
     g = _padded(w, nx, ny, bc)
     c = g[1:-1, 1:-1]
     sx[...] = _limit(c - g[1:-1, :-2], g[1:-1, 2:] - c, kind).reshape(-1, 4)
@@ -252,6 +254,12 @@ def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source):
     source[...] = (impulse - (1.0 - gamma_a) * source) / gamma_a
 
 
+def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
+    new = (step_rates - (1.0 - gamma_a) * side_rate) / gamma_a
+    reported[...] = alpha_m * new + (1.0 - alpha_m) * side_rate
+    side_rate[...] = new
+
+
 def totals_into(y, gas_r, gamma, volume, out):
     u = _cons(y, gas_r, gamma)
     out[:4] = volume * u.sum(axis=0)
@@ -293,7 +301,7 @@ def first_bad_cell(y):
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
                      rounds, w, wc, sx, sy, flag, fx, fy, out, rates):
     primitive_into(u_in, gamma, w)
-    limited_slopes_into(w, nx, ny, bc, kind, sx, sy)
+    limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy)
     flag[:] = 0
     if hancock:
         hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, flag)

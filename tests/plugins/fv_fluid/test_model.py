@@ -28,9 +28,13 @@ def blast(boundaries=SLIP, cells=(16, 12), **kw):
                          boundaries=boundaries, **kw)
 
 
-def advance(fluid, steps, passes=1, rho_inf=0.5, dt=None):
+def advance(fluid, steps, passes=1, rho_inf=0.5, dt=None, fast=True):
+    """``fast`` False: every step through the corrector passes, not the integrator's fast path
+    for a lone explicit background."""
     integ = GeneralizedAlpha(rho_inf=rho_inf, passes=passes)
     system = UncoupledSystem(fluid.levels, background=fluid)
+    if not fast:
+        system.explicit_background = None
     t = 0.0
     for k in range(steps):
         h = dt if dt is not None else fluid.stable_dt().dt
@@ -94,12 +98,12 @@ def test_double_rarefaction_falls_back_to_first_order_and_stays_positive():
 
 @pytest.mark.parametrize("passes, rho_inf", [(3, 0.5), (1, 0.0), (2, 1.0)])
 def test_one_pass_is_the_explicit_update_whatever_the_integrator(passes, rho_inf):
-    # the secant mass lands the first pass on the explicit target; further passes and other ρ∞
-    # change nothing beyond round-off
+    # the secant mass lands the first pass on the explicit target (the fast path's state);
+    # further passes and other ρ∞ change nothing beyond round-off
     ref = build_background("fv_fluid", blast(), GeneralizedAlpha(0.5, 1).levels)
     advance(ref, 20, passes=1, rho_inf=0.5, dt=2e-7)
     other = build_background("fv_fluid", blast(), GeneralizedAlpha(rho_inf, passes).levels)
-    advance(other, 20, passes=passes, rho_inf=rho_inf, dt=2e-7)
+    advance(other, 20, passes=passes, rho_inf=rho_inf, dt=2e-7, fast=False)
     scale = np.abs(ref.block.q[0]).max(axis=0)
     assert np.all(np.abs(other.block.q[0] - ref.block.q[0]).max(axis=0) <= 1e-12 * scale)
 

@@ -61,9 +61,25 @@ def test_slopes(kind, bc):
     w = _states(rng, nx * ny)
     bc = np.array(bc, dtype=np.int64)
     (a1, a2), (b1, b2), _, _ = _pair("limited_slopes_into", None, w, nx, ny, bc, kind,
-                                     outs=[w, w])
+                                     np.zeros(2, dtype=np.bool_), outs=[w, w])
     np.testing.assert_allclose(a1, b1, rtol=RTOL, atol=1e-12)
     np.testing.assert_allclose(a2, b2, rtol=RTOL, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", [K.LIM_MINMOD, K.LIM_VAN_LEER, K.LIM_MC, K.LIM_SUPERBEE])
+def test_walled_slopes_are_zero_as_the_mirror_ghosts_give(kind):
+    # a strip of one cell between slip walls in y (and one in x): the kernel sets those slopes
+    # to zero, the twin computes them from the mirror ghosts (any velocity, so the mirrored
+    # component's differences have opposite signs)
+    rng = np.random.default_rng(kind)
+    bc = np.zeros(4, dtype=np.int64)
+    for nx, ny, walled in ((8, 1, (False, True)), (1, 7, (True, False))):
+        w = _states(rng, nx * ny)
+        (a1, a2), (b1, b2), _, _ = _pair("limited_slopes_into", None, w, nx, ny, bc, kind,
+                                         np.array(walled), outs=[w, w])
+        np.testing.assert_allclose(a1, b1, rtol=RTOL, atol=1e-12)
+        np.testing.assert_allclose(a2, b2, rtol=RTOL, atol=1e-12)
+        assert not (a2 if walled[1] else a1).any()
 
 
 @settings(max_examples=30, deadline=None)
@@ -88,7 +104,7 @@ def test_face_fluxes_update_and_side_rates(bc, hancock):
     bc = np.array(bc, dtype=np.int64)
     ext = _states(rng, 4)
     sx, sy = np.empty_like(w), np.empty_like(w)
-    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, sx, sy)
+    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
     # the reconstruction's centre: W itself (SSP-RK2) or a perturbed W (a Hancock half step)
     wc = w * (1.0 + 0.05 * rng.normal(size=w.shape)) if hancock else w
     flag = (rng.random(nx * ny) < 0.3).astype(np.int8)     # some cells on the fallback
@@ -116,7 +132,7 @@ def test_hancock_predictor(bc):
     w = _states(rng, nx * ny, spread=2.0)
     bc = np.array(bc, dtype=np.int64)
     sx, sy = np.empty_like(w), np.empty_like(w)
-    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, sx, sy)
+    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
     sx[3, 3] = -10.0 * w[3, 3]             # a slope that makes a face pressure negative
     flag = np.zeros(nx * ny, dtype=np.int8)
     # λ = Δt/Δx of a Courant number ~ 1 for |u| + c ~ 700 m/s (the states above)
@@ -161,7 +177,7 @@ def test_walled_strip_has_no_flux_across():
     w = _states(rng, nx)
     bc = np.zeros(4, dtype=np.int64)
     sx, sy = np.empty_like(w), np.empty_like(w)
-    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, sx, sy)
+    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
     flag = np.zeros(nx, dtype=np.int8)
     ext = np.zeros((4, 4))
     out = {}
@@ -199,6 +215,14 @@ def test_residual_source_and_totals(seed):
     np.testing.assert_allclose(sa, sb, rtol=1e-9, atol=1e-9 * np.abs(sb).max())
     (ta,), (tb,), _, _ = _pair("totals_into", None, y, GAS_R, GAMMA, 1e-4, outs=[np.empty(5)])
     np.testing.assert_allclose(ta, tb, rtol=1e-12, atol=1e-12 * np.abs(tb).max())
+    # the sides' rates at the α_m level: (γ, α_m) of ρ∞ = 0.5 are (2/3, 5/6)
+    step, old_rate = rng.normal(size=(4, 4)), rng.normal(size=(4, 4))
+    (sa, ra), (sb, rb) = [old_rate.copy(), np.empty((4, 4))], [old_rate.copy(), np.empty((4, 4))]
+    K.side_rates_commit(step, 2 / 3, 5 / 6, sa, ra)
+    R.side_rates_commit(step, 2 / 3, 5 / 6, sb, rb)
+    np.testing.assert_allclose(sa, sb, rtol=RTOL, atol=RTOL)
+    np.testing.assert_allclose(ra, rb, rtol=RTOL, atol=RTOL)
+    assert not np.allclose(sa, old_rate)
 
 
 def test_flag_bad_cells():
