@@ -13,16 +13,17 @@ step) — the error ratio at equal wall time (our error over PyClaw's, PyClaw's 
 interpolated log-log at our wall time), and a cProfile of one of our runs.
 
 Ours runs with the solver's defaults on 1 and on 2 numba threads, and with the scalar τ (the
-speed option) on 2 threads; PyClaw is serial. The finite-volume fluid (``fv_fluid``, 1 thread,
-one corrector pass, CFL 0.5 and 0.9 of its unsplit sum; Sod on a strip of one cell between
-slip walls) is measured like PyClaw: L¹ of its density cell averages against exact cell
-averages (Sod) or the reference at the cell centres (explosion), throughput in cell updates per
-second per thread (two stages per step counted as one update, as PyClaw's one). The runs of
+speed option) on 2 threads; PyClaw is serial. The finite-volume fluid (``fv_fluid``,
+MUSCL–Hancock at CFL 0.9 of its unsplit sum, MC or superbee, 1 or 2 threads; Sod on a strip of
+one cell between slip walls) is measured like PyClaw: L¹ of its density cell averages against
+exact cell averages (Sod) or the reference at the cell centres (explosion), throughput in cell
+updates per second per thread. The runs of
 one problem go in round-robin order (ours, PyClaw, ours, …) so that both codes see the same
 background load; the load average before and after is written down.
 
 Run: ``python benchmarks/fluid_vs_pyclaw.py`` (about 5 minutes on 2 cores); ``--quick`` for
-a smoke run; ``--no-write`` to print only.
+a smoke run; ``--no-write`` to print only; ``--fv-only [--threads N]`` for the FV fluid alone
+(``NUMBA_NUM_THREADS=1`` and ``=2``: ``docs/benchmarks/fluid_vs_pyclaw_fv*.md``).
 """
 
 from __future__ import annotations
@@ -56,10 +57,10 @@ MARKER = "<!-- reading: kept when the script rewrites the tables above -->"
 
 # our variants: label, stabilization keywords, numba threads
 VARIANTS = (("defaults", {}, 1), ("defaults", {}, 2), ("scalar τ", {"tau": "scalar"}, 2))
-#: finite-volume variants: label, FVFluidConfig keywords, numba threads (the plugin's defaults:
-#: MUSCL–Hancock, MC, CFL 0.5; the previous default SSP-RK2 for reference)
-FV_VARIANTS = (("SSP-RK2, MC, CFL 0.5", {"scheme": "ssp_rk2", "cfl": 0.5}, 1),
-               ("Hancock, MC, CFL 0.9", {"cfl": 0.9}, 1),
+#: finite-volume variants: label, FVFluidConfig keywords, numba threads (MUSCL–Hancock, the
+#: plugin's default scheme; MC is its default limiter, superbee the benchmark's configuration,
+#: one for every resolution of both problems)
+FV_VARIANTS = (("Hancock, MC, CFL 0.9", {"cfl": 0.9}, 1),
                ("Hancock, superbee, CFL 0.9", {"cfl": 0.9, "limiter": "superbee"}, 1),
                ("Hancock, superbee, CFL 0.9", {"cfl": 0.9, "limiter": "superbee"}, 2))
 FV_DOC = DOC.with_name("fluid_vs_pyclaw_fv.md")
@@ -83,7 +84,7 @@ def _fv(problem: str, n: int, variant: tuple) -> dict:
     return {"code": f"blastfsi FV MUSCL–HLLC ({label}, {threads} thr.)", "problem": problem,
             "n": n,
             "dofs": run.n_ctrl, "l1_rho": l1, "wall_s": run.wall_s, "steps": run.steps,
-            "updates_per_s": run.n_ctrl * run.steps / run.wall_s, "symmetry_l1": sym,
+            "updates_per_s": run.n_ctrl * run.steps / run.wall_s / threads, "symmetry_l1": sym,
             "cpu_s": run.cpu_s}
 
 
@@ -163,14 +164,20 @@ def _ratio_table(problem: str, ratios: dict, clock: str = "wall") -> str:
     return head + "\n" + "\n".join(body)
 
 
-def _interleaved(problem: str, ours_n, theirs_n, fv_n=()) -> tuple[list[dict], list[dict]]:
-    """Run our variants and PyClaw's resolutions in round-robin order (same load for both)."""
+def _fits(variant: tuple, threads: int | None) -> bool:
+    """Whether a variant runs here: numba has its threads (NUMBA_NUM_THREADS), and it has
+    exactly ``threads`` of them where given."""
     import numba
 
+    n = variant[2]
+    return n <= numba.config.NUMBA_NUM_THREADS and (threads is None or n == threads)
+
+
+def _interleaved(problem: str, ours_n, theirs_n, fv_n=(), threads=None):
+    """Run our variants and PyClaw's resolutions in round-robin order (same load for both)."""
     runner = pc.sod if problem == "sod" else pc.explosion
-    # variants that need more threads than numba has here (NUMBA_NUM_THREADS) are left out
-    variants = [v for v in VARIANTS if v[2] <= numba.config.NUMBA_NUM_THREADS]
-    fv_variants = [v for v in FV_VARIANTS if v[2] <= numba.config.NUMBA_NUM_THREADS]
+    variants = [v for v in VARIANTS if _fits(v, threads)]
+    fv_variants = [v for v in FV_VARIANTS if _fits(v, threads)]
     ours_jobs = [(_ours, n, v) for n in ours_n for v in variants]
     ours_jobs += [(_fv, n, v) for n in fv_n for v in fv_variants]
     ours, theirs = [], []
@@ -189,14 +196,19 @@ def main(argv=None) -> str:
     ap.add_argument("--fv-only", action="store_true",
                     help="the FV fluid and PyClaw only (no IGA runs): docs/benchmarks/"
                          "fluid_vs_pyclaw_fv.md")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="only the variants on this many numba threads (with --fv-only and "
+                         "more than 1: docs/benchmarks/fluid_vs_pyclaw_fv_<N>threads.md)")
     args = ap.parse_args(argv)
     if args.quick:
         res = {"sod": ((25, 50), (50, 100), (50, 100)),
                "explosion": ((10, 20), (25, 50), (25, 50))}
     elif args.fv_only:
-        res = {"sod": ((), (100, 200, 400, 800, 1600, 3200, 6400),
+        # PyClaw's range spans the FV runs' times: its coarsest runs are cheaper than the FV
+        # fluid's coarsest (25, 50 cells; 10², 12²), its finest dearer than the FV's finest
+        res = {"sod": ((), (25, 50, 100, 200, 400, 800, 1600, 3200, 6400),
                        (100, 200, 400, 800, 1600, 3200)),
-               "explosion": ((), (16, 25, 50, 100, 200, 300), (25, 50, 100, 200))}
+               "explosion": ((), (10, 12, 16, 25, 50, 100, 200), (25, 50, 100, 200))}
     else:
         res = {"sod": ((50, 100, 200, 400), (100, 400, 1600, 3200, 6400, 12800),
                        (100, 200, 400, 800, 1600, 3200)),
@@ -221,7 +233,7 @@ def main(argv=None) -> str:
     load0 = os.getloadavg()
     for problem in ("sod", "explosion"):
         ours_n, theirs_n, fv_n = res[problem]
-        ours, theirs = _interleaved(problem, ours_n, theirs_n, fv_n)
+        ours, theirs = _interleaved(problem, ours_n, theirs_n, fv_n, args.threads)
         rows += ours + theirs
         codes = dict.fromkeys(r["code"] for r in ours)
         for key in ("wall_s", "cpu_s"):
@@ -229,9 +241,9 @@ def main(argv=None) -> str:
                                                          theirs, key) for c in codes}
     load1 = os.getloadavg()
     prof_problem, prof_n = ("explosion", 20) if args.quick else ("explosion", 50)
-    fv_kw = {"solver": "fv", "passes": 1, "fv_options": FV_VARIANTS[2][1]}
+    fv_kw = {"solver": "fv", "passes": 1, "fv_options": FV_VARIANTS[1][1]}
     profile = _profile(prof_problem, prof_n, **(fv_kw if args.fv_only else {}))
-    prof_label = f"FV {FV_VARIANTS[2][0]}" if args.fv_only else "defaults"
+    prof_label = f"FV {FV_VARIANTS[1][0]}" if args.fv_only else "defaults"
     total = time.perf_counter() - t_start
     import subprocess
 
@@ -239,7 +251,11 @@ def main(argv=None) -> str:
     rev = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
                          text=True, cwd=DOC.parents[2]).stdout.strip()
     cmd = ("python benchmarks/fluid_vs_pyclaw.py" + (" --quick" if args.quick else "")
-           + (" --fv-only" if args.fv_only else ""))
+           + (" --fv-only" if args.fv_only else "")
+           + (f" --threads {args.threads}" if args.threads else ""))
+    import numba
+
+    cmd = f"NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS} {cmd}"
     machine = (f"2-core CI-class x86-64 machine, Python {platform.python_version()}, "
                f"numpy {np.__version__}")
     try:
@@ -302,6 +318,8 @@ flux sweeps).
     if args.fv_only:
         text = _fv_page(text, cmd, total, warm, rev, machine, claw_version, load0, load1)
     doc = FV_DOC if args.fv_only else DOC
+    if args.fv_only and args.threads and args.threads > 1:
+        doc = FV_DOC.with_name(f"{FV_DOC.stem}_{args.threads}threads.md")
     if not args.no_write:
         doc.parent.mkdir(parents=True, exist_ok=True)
         # keep the hand-written reading of the numbers (everything from the marker on)
@@ -330,13 +348,14 @@ Set-up. Sod: t = 0.2, jump at x = 0.5 on [0, 1]; PyClaw 1D, Roe with entropy fix
 the FV fluid on [0, 1] × one cell between slip walls (a 1-D strip: no flux and no CFL limit
 across it). Explosion: quarter [0, 1]², walls on x = 0 and y = 0, outflow elsewhere, t = 0.25;
 PyClaw 2D Roe (4-wave, transverse corrections), MC, CFL 0.45 (unsplit). The FV fluid
-(`fv_fluid`): MUSCL in (ρ, u, v, p), HLLC, MUSCL–Hancock (one flux sweep per step) or SSP-RK2
-(two), unsplit, one generalized-α pass (exact for it), CFL of Δt Σ_d (|u_d| + c)/Δx_d (0.9 ≈
-0.45 per direction in 2D, PyClaw's measure). Errors as PyClaw's: L¹ of density cell averages
-against exact cell averages (Sod) or against the radial reference at the cell centres
-(explosion). Throughput: cell updates per second (n_cells · steps / wall), per thread for the
-1-thread rows. Wall time: the time loop of the framework (generalized-α step, budget, checks),
-as a scene runs it.
+(`fv_fluid`): MUSCL in (ρ, u, v, p), HLLC, MUSCL–Hancock (one flux sweep per step), unsplit,
+CFL of Δt Σ_d (|u_d| + c)/Δx_d (0.9 ≈ 0.45 per direction in 2D, PyClaw's measure); one
+configuration for every resolution of both problems (the rows name it). Errors as PyClaw's: L¹
+of density cell averages against exact cell averages (Sod) or against the radial reference at
+the cell centres (explosion). Throughput: cell updates per second per thread (n_cells · steps /
+wall / threads). Wall time: the time loop of the framework as a scene runs it: the
+integrator's step of a lone explicit background (the block set to the explicit update, no
+corrector passes; `core/integrator.py`), the budget, the stable step and the checks.
 
 {tables}"""
 
