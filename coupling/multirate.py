@@ -205,6 +205,8 @@ class MultiratePenaltySystem(PenaltySystem):
 class _SubSteps:
     """The bodies alone over one sub-step, for the integrator."""
 
+    explicit_background = None        # bodies only: every block through the passes
+
     def __init__(self, owner: MultiratePenaltySystem):
         self.owner = owner
         self.blocks = [s.block for s in owner.solids]
