@@ -139,7 +139,6 @@ class GeneralizedAlpha(TimeIntegrator):
             system.after_pass(t_alpha, dt)
         system.accept_step(t + dt, dt)
 
-
     def _explicit_step(self, system: System, background, t: float, dt: float) -> None:
         """A lone explicit background's step: its block set to the state the passes land on
         (they would reach it only through its secant solve, to round-off), Ẏ from the rate
