@@ -317,13 +317,6 @@ def _largest_step(base, g, b):
 
 
 @njit(cache=True, nogil=True)
-def largest_steps_into(base, g, bounds, out):
-    """out[i]: the largest t ∈ [0, 1] with base_i + t g_i inside bounds_i, per row (n, 4)."""
-    for i in range(base.shape[0]):
-        out[i] = _largest_step(base[i], g[i], bounds[i])
-
-
-@njit(cache=True, nogil=True)
 def pair_steps_into(base, u_high, flux, mass, row_ptr, cols, bounds, out_t, out_back):
     """Per pair k = (i, j), with n_i the number of i's neighbours: out_t[k], the largest
     t ∈ [0, 1] with base_i + t n_i f_ij / m_i inside i's bounds, and out_back[k], the largest

@@ -393,7 +393,7 @@ class IGAFluid(BackgroundSolver):
 
         base = self._quadrature_totals(y) - local()
         corr = np.empty((rows.size, 4))
-        steps = np.empty(rows.size)
+        outside = np.empty(rows.size, dtype=bool)
         use = np.ones(rows.size, dtype=bool)
         # momentum on the scale √(2 M E) ≥ |∫ρu| (Cauchy–Schwarz): a symmetric flow's is 0
         scale = np.abs(target)
@@ -415,8 +415,12 @@ class IGAFluid(BackgroundSolver):
                 for k in (1, 2):
                     w = np.where(use & free[:, k], u[:, 0], 0.0)
                     corr[:, k] = -w * (defect[k] / (m @ w)) if w.any() else 0.0
-                L.largest_steps_into(u, corr, bounds, steps)
-                short = use & (steps < 1.0)
+                # judged by the corrected state, not by the step from u: a row the limiter
+                # left on its bound reads back from Y an ulp either side of it, and a step
+                # from just outside is 0 even where the correction points inside (that broke
+                # a symmetric flow's mirror image, docs/verification/fluid.md §5)
+                L.outside_into(u + corr, bounds, outside)
+                short = use & outside
                 if not short.any():
                     break
                 use &= ~short
