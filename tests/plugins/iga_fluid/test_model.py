@@ -96,9 +96,14 @@ def _blast(n=(8, 8), degree=2, bnd=SLIP, **kw):
     return build_background("iga_fluid", cfg, LEVELS)
 
 
-def test_centred_blast_in_a_box_is_symmetric():
-    f = _blast()
+@pytest.mark.parametrize("limiter", [False, True])
+def test_centred_blast_in_a_box_is_symmetric(limiter):
+    # with the limiter: it acts in this 100:1 blast from step 9; before the restoration's rule
+    # was mended, a row an ulp outside its bound was left out and the net lost its mirror
+    # symmetry by 5e-3 of the scale (docs/verification/fluid.md §5)
+    f = _blast(stabilization=Stabilization(limiter=limiter))
     run(f, 60)
+    assert (f.limited_points > 0) == limiter
     # mirror symmetry x -> 0.2 - x of the control net (A = ix + nbx iy)
     nb = f.space.nbx
     y = f.block.q[0].reshape(nb, nb, 4)
