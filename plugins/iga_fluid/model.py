@@ -26,6 +26,7 @@ from .config import PROBE_FIELDS, IGAFluidConfig
 from .gas import GasModel
 from .initial import project_initial_state
 from .spline import SplineSpace
+from .totals import TOTALS, quadrature_totals_into
 
 log = logging.getLogger(__name__)
 
@@ -140,6 +141,10 @@ class IGAFluid(BackgroundSolver):
         self._inertia = np.zeros((nqp, 4) if self._conservative else (1, 4))
         self._yk = np.empty((nqp, 4))
         self._thermo_k = np.empty((nqp, K.N_THERMO))
+        # ∫U of the state ``_totals_of`` (its bits), kept for :meth:`integrals`
+        self._totals = np.empty(len(TOTALS))
+        self._totals_of: np.ndarray | None = None
+        self._totals_scratch = np.empty((len(TOTALS), nqp))
         self._y_n = self.block.q[0].copy()       # Y at t_n (the limiter's low-order start)
         if self._conservative:
             self._state_u_into(self.block.q[0], self._u_n)
@@ -533,6 +538,7 @@ class IGAFluid(BackgroundSolver):
         K.interpolate_qp_into(self.block.q[0], self.elem_ctrl, self.elem_tab, self.tab_N,
                               self._yk)
         self.gas.thermo_into(self._yk[:, 0], self._yk[:, 3], self._thermo_k)
+        self._remember_totals(self.block.q[0], self._yk, self._thermo_k)  # for integrals()
         K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n, float(dt),
                                  self.levels.gamma, 1.0, self._u_k, self._inertia)
         np.copyto(self._u_n, self._u_k)
@@ -621,21 +627,28 @@ class IGAFluid(BackgroundSolver):
         residual's quadrature (``self._yq`` and ``self._thermo_q`` hold its points after)."""
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
         self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
-        rho = self._thermo_q[:, K.RHO]
-        u1 = self._yq[:, 1]
-        u2 = self._yq[:, 2]
-        etot = self._thermo_q[:, K.E_INT] + 0.5 * (u1 * u1 + u2 * u2)
-        # sums, not 1-D np.dot: threaded OpenBLAS ddot on 1e4 entries took ~32 ms on a loaded
-        # 2-core machine against 0.015 ms (docs/benchmarks/fluid.md §3)
-        wr = self.qp_weights * rho
-        return np.array([wr.sum(), (wr * u1).sum(), (wr * u2).sum(), (wr * etot).sum()])
+        out = np.empty(len(TOTALS))
+        quadrature_totals_into(self.qp_weights, self._yq, self._thermo_q, self._totals_scratch,
+                               out)
+        return out[:4]
+
+    def _remember_totals(self, y: np.ndarray, yq: np.ndarray, thermo: np.ndarray) -> None:
+        """Keep ∫U of ``y`` from its quadrature points' state ``yq`` and table ``thermo``."""
+        quadrature_totals_into(self.qp_weights, yq, thermo, self._totals_scratch, self._totals)
+        if self._totals_of is None:
+            self._totals_of = np.empty_like(y)
+        np.copyto(self._totals_of, y)
 
     def integrals(self) -> dict[str, float]:
-        tot = self._quadrature_totals(self.block.q[0])
-        wr = self.qp_weights * self._thermo_q[:, K.RHO]
-        return {"mass": float(tot[0]), "momentum_x": float(tot[1]),
-                "momentum_y": float(tot[2]), "energy": float(tot[3]),
-                "momentum_magnitude": float((wr * np.hypot(self._yq[:, 1], self._yq[:, 2])).sum())}
+        y = self.block.q[0]
+        # the budget reads them at every step, the series again: the accepted state's were
+        # kept by accept_step (the same points and table); recomputed when Y's bits changed
+        if self._totals_of is None or not np.array_equal(y.view(np.uint64),
+                                                         self._totals_of.view(np.uint64)):
+            K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
+            self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
+            self._remember_totals(y, self._yq, self._thermo_q)
+        return dict(zip(TOTALS, self._totals.tolist()))
 
     # -- evaluation and output ------------------------------------------------------------------
 
