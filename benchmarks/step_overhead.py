@@ -1,14 +1,16 @@
 """Per-step time of the README demo outside the numba kernels (the Python around them).
 
 Runs the demo scene (coarse chamber, PD bar, penalty; no field snapshots) for ``--warm`` steps
-to compile, then ``--steps`` steps twice on one thread: once plainly (CPU and wall time per
-step) and once under cProfile, whose own-time entries are split into numba kernels (every
-dispatcher of a loaded blastfsi module) and the rest. The profiler adds its own cost per Python
+to compile, then ``--steps`` steps of the run's loop twice on one thread (from its 10th step
+on, so the run's one-time start and finish are not in it; ``--whole-run``: whole runs, as the
+tables before session 5): once plainly (CPU and wall time per step) and once under cProfile,
+whose own-time entries are split into numba kernels (every dispatcher of a loaded blastfsi
+module) and the rest. The profiler adds its own cost per Python
 call, so "outside the kernels" is an upper bound of the plain run's; the plain CPU per step
 less the kernels' profiled time is the other estimate. Prints one markdown row; ``--label``
 names it (run it on two trees to compare them).
 
-    python benchmarks/step_overhead.py [--steps 300] [--label this tree]
+    python benchmarks/step_overhead.py [--steps 300] [--label this tree] [--whole-run]
     python benchmarks/step_overhead.py --pieces [--repeat 200]
         # the pieces issue 17 replaced: old array form against the new loops, in one process
 """
@@ -142,6 +144,28 @@ def pieces(tmp: str, repeat: int) -> None:
     print(f"load average {os.getloadavg()[0]:.1f}", file=sys.stderr)
 
 
+#: steps of the measured run before its window opens (its start: outputs opened, step 0 written)
+_SKIP = 10
+
+
+def _in_the_loop(sim: Simulation, steps: int, prof: cProfile.Profile | None = None):
+    """CPU and wall time [s] of ``steps`` steps of the run's loop (step, outputs due, series
+    rows), from step ``_SKIP`` on: the run's one-time start and finish (outputs opened, final
+    checkpoint, CSV export) are left out; ``prof`` profiles that window only."""
+    marks = {}
+
+    def mark(s: Simulation) -> None:
+        if s.step_index in (_SKIP, _SKIP + steps):
+            if prof is not None:
+                (prof.enable if s.step_index == _SKIP else prof.disable)()
+            marks[s.step_index] = (time.process_time(), time.perf_counter())
+
+    sim.on_step = mark
+    sim.run()
+    (c0, w0), (c1, w1) = marks[_SKIP], marks[_SKIP + steps]
+    return c1 - c0, w1 - w0
+
+
 def main() -> None:
     # series.h5 is flushed once a wall second has passed (core/outputs.py): on a loaded machine
     # that is every row, on a quiet one every few dozen steps. Flushed at the end only here, so
@@ -151,6 +175,9 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warm", type=int, default=50)
     ap.add_argument("--label", default="this tree")
+    ap.add_argument("--whole-run", action="store_true",
+                    help="time whole runs of --steps steps, their start and finish included "
+                         "(the tables before session 5)")
     ap.add_argument("--pieces", action="store_true",
                     help="only the replaced pieces, old against new in one process")
     ap.add_argument("--repeat", type=int, default=200, help="rounds of --pieces")
@@ -161,15 +188,20 @@ def main() -> None:
         return
     with tempfile.TemporaryDirectory() as tmp:
         simulation(tmp, "warm", args.warm).run()
-        sim = simulation(tmp, "plain", args.steps)
-        cpu, wall = time.process_time(), time.perf_counter()
-        sim.run()
-        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
-        sim = simulation(tmp, "profiled", args.steps)
-        prof = cProfile.Profile(time.process_time)  # CPU time: the load does not count
-        prof.enable()
-        sim.run()
-        prof.disable()
+        if args.whole_run:
+            sim = simulation(tmp, "plain", args.steps)
+            cpu, wall = time.process_time(), time.perf_counter()
+            sim.run()
+            cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+            sim = simulation(tmp, "profiled", args.steps)
+            prof = cProfile.Profile(time.process_time)  # CPU time: the load does not count
+            prof.enable()
+            sim.run()
+            prof.disable()
+        else:
+            cpu, wall = _in_the_loop(simulation(tmp, "plain", _SKIP + args.steps), args.steps)
+            prof = cProfile.Profile(time.process_time)  # CPU time: the load does not count
+            _in_the_loop(simulation(tmp, "profiled", _SKIP + args.steps), args.steps, prof)
     stats = pstats.Stats(prof).stats
     kernels = kernel_codes()
     in_kernels = sum(v[2] for k, v in stats.items() if k in kernels)
