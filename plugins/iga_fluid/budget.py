@@ -57,20 +57,29 @@ def side_quadrature(space, side: str, n_gauss: int):
     return points, normals, np.tile(0.5 * h * wg, n_el)
 
 
-def normal_flux(y: np.ndarray, thermo: np.ndarray, normals: np.ndarray, weights: np.ndarray,
-                out: np.ndarray) -> None:
-    """∮ F(Y)·n by quadrature into ``out`` (4,): (ρu_n, ρu u_n + p n, (ρE + p) u_n).
+def normal_fluxes(y: np.ndarray, thermo: np.ndarray, normals: np.ndarray, weights: np.ndarray,
+                  bounds: np.ndarray, out: np.ndarray) -> None:
+    """∮ F(Y)·n by quadrature on each side into ``out`` (n_sides, 4): (ρu_n, ρu u_n + p n,
+    (ρE + p) u_n); side s has the points ``bounds[s]:bounds[s + 1]``.
 
-    ``y`` (m, 4) and ``thermo`` (m, 7) at the quadrature points of a side.
+    ``y`` (m, 4) and ``thermo`` (m, 7) at the quadrature points of all sides. The products
+    are formed once for all points and dotted per side (each side's dots see the same
+    entries and strides as a side alone: its bits).
     """
     rho = thermo[:, K.RHO]
     un = y[:, 1] * normals[:, 0] + y[:, 2] * normals[:, 1]
     wu = weights * un
-    out[0] = wu @ rho
-    out[1] = wu @ (rho * y[:, 1]) + weights @ (y[:, 0] * normals[:, 0])
-    out[2] = wu @ (rho * y[:, 2]) + weights @ (y[:, 0] * normals[:, 1])
+    mom_x, mom_y = rho * y[:, 1], rho * y[:, 2]
+    p_x, p_y = y[:, 0] * normals[:, 0], y[:, 0] * normals[:, 1]
     e_tot = thermo[:, K.E_INT] + 0.5 * (y[:, 1] ** 2 + y[:, 2] ** 2)
-    out[3] = wu @ (rho * e_tot + y[:, 0])
+    enthalpy = rho * e_tot + y[:, 0]
+    for s in range(out.shape[0]):
+        a, b = bounds[s], bounds[s + 1]
+        w, wus = weights[a:b], wu[a:b]
+        out[s, 0] = wus @ rho[a:b]
+        out[s, 1] = wus @ mom_x[a:b] + w @ p_x[a:b]
+        out[s, 2] = wus @ mom_y[a:b] + w @ p_y[a:b]
+        out[s, 3] = wus @ enthalpy[a:b]
 
 
 class SideBudget:
@@ -102,12 +111,14 @@ class SideBudget:
         self._y_eval = np.zeros(fixed_side.shape)
         self._y_flux = np.zeros(fixed_side.shape)
         self._dt = np.nan
-        self._quad = []
-        for side in SIDES:
-            pts, nrm, w = side_quadrature(space, side, space.p + 1)
-            idx, val, _, _ = space.basis_at(pts)
-            self._quad.append((idx, val, nrm, w, np.empty((w.size, 4)),
-                               np.empty((w.size, K.N_THERMO))))
+        # the Gauss points of all sides in one array, side s at bounds[s]:bounds[s + 1]
+        quad = [side_quadrature(space, side, space.p + 1) for side in SIDES]
+        self._bounds = np.cumsum([0] + [w.size for _, _, w in quad])
+        self._normals = np.concatenate([nrm for _, nrm, _ in quad])
+        self._weights = np.concatenate([w for _, _, w in quad])
+        self._idx, self._val, _, _ = space.basis_at(np.concatenate([pts for pts, _, _ in quad]))
+        self._y_sides = np.empty((self._weights.size, 4))
+        self._thermo_sides = np.empty((self._weights.size, K.N_THERMO))
 
     def begin(self, y: np.ndarray, y_iterate: np.ndarray, dt: float) -> None:
         """Reset the reactions; ∮F·n of every side will be of the α-level state ``y`` (kept);
@@ -123,10 +134,10 @@ class SideBudget:
     def flux(self) -> np.ndarray:
         """∮_s F·n (4 sides, 4) of the last :meth:`begin`'s state."""
         if self._flux_due:
-            for s, (idx, val, nrm, w, ys, th) in enumerate(self._quad):
-                K.interpolate_points_into(self._y_flux, idx, val, ys)
-                self.gas.thermo_into(ys[:, 0], ys[:, 3], th)
-                normal_flux(ys, th, nrm, w, self._flux[s])
+            ys, th = self._y_sides, self._thermo_sides
+            K.interpolate_points_into(self._y_flux, self._idx, self._val, ys)
+            self.gas.thermo_into(ys[:, 0], ys[:, 3], th)
+            normal_fluxes(ys, th, self._normals, self._weights, self._bounds, self._flux)
             self._flux_due = False
         return self._flux
 

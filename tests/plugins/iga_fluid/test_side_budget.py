@@ -4,7 +4,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from blastfsi.plugins.iga_fluid.budget import SIDES, _add_reaction_into
+from blastfsi.plugins.iga_fluid import kernels as K
+from blastfsi.plugins.iga_fluid.budget import SIDES, _add_reaction_into, normal_fluxes
 
 
 @settings(max_examples=40, deadline=None)
@@ -22,3 +23,37 @@ def test_reaction_sums_equal_bincount_bitwise(n_ctrl, seed):
     _add_reaction_into(residual.reshape(-1), flat, key, np.empty(reaction.size),
                        reaction.reshape(-1))
     assert np.array_equal(reaction.ravel().view(np.int64), want.view(np.int64))
+
+
+def _one_side_flux(y, thermo, normals, weights):
+    """∮F·n of one side in the form the budget had (one side's arrays at a time)."""
+    rho = thermo[:, K.RHO]
+    un = y[:, 1] * normals[:, 0] + y[:, 2] * normals[:, 1]
+    wu = weights * un
+    e_tot = thermo[:, K.E_INT] + 0.5 * (y[:, 1] ** 2 + y[:, 2] ** 2)
+    return np.array([wu @ rho, wu @ (rho * y[:, 1]) + weights @ (y[:, 0] * normals[:, 0]),
+                     wu @ (rho * y[:, 2]) + weights @ (y[:, 0] * normals[:, 1]),
+                     wu @ (rho * e_tot + y[:, 0])])
+
+
+@settings(max_examples=30, deadline=None)
+@given(sizes=st.lists(st.integers(1, 130), min_size=4, max_size=4),
+       seed=st.integers(0, 2**31 - 1))
+def test_all_sides_at_once_equal_each_side_alone_bitwise(sizes, seed):
+    # sizes up to 130 points a side: the BLAS dot's unrolled blocks and its tail both occur
+    rng = np.random.default_rng(seed)
+    bounds = np.cumsum([0] + sizes)
+    m = bounds[-1]
+    y = np.column_stack([rng.uniform(1e4, 1e6, m), rng.normal(0, 300, (m, 2)),
+                         rng.uniform(250, 3000, m)])
+    thermo = rng.uniform(0.1, 1e6, (m, K.N_THERMO))
+    normals = rng.choice([-1.0, 0.0, 1.0], (m, 2))
+    weights = rng.uniform(0.0, 1e-3, m)
+    out = np.empty((len(SIDES), 4))
+    normal_fluxes(y, thermo, normals, weights, bounds, out)
+    for s in range(len(SIDES)):
+        seg = slice(bounds[s], bounds[s + 1])
+        # each side on its own arrays (fresh, as the per-side work arrays were)
+        want = _one_side_flux(y[seg].copy(), thermo[seg].copy(), normals[seg].copy(),
+                              weights[seg].copy())
+        assert out[s].tobytes() == want.tobytes()
