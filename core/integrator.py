@@ -39,6 +39,7 @@ from .interfaces import System, TimeIntegrator
 from .levels import StepLevels
 from .linalg import solve_lumped_into
 from .stability import explicit_limit
+from .step_kernels import alpha_level_into, update_into
 
 log = logging.getLogger(__name__)
 
@@ -131,11 +132,10 @@ class GeneralizedAlpha(TimeIntegrator):
                     work = self._lhs_work.setdefault(block.name, {})
                     solve_lumped_into(block, tangents[block.name], dt, p,
                                       self._delta[block.name], work)
-            for block in blocks:
-                _update(block, self._delta[block.name], dt, p)
-            for block in blocks:
-                if not np.isfinite(self._delta[block.name]).all():
-                    raise NonFiniteIncrement(block.name, k + 1)
+            bad = [block.name for block in blocks
+                   if not update_into(block.q, self._delta[block.name], dt, p.gamma, p.beta)]
+            if bad:
+                raise NonFiniteIncrement(bad[0], k + 1)
             system.after_pass(t_alpha, dt)
         system.accept_step(t + dt, dt)
 
@@ -172,15 +172,4 @@ def _predict(block: Block, old, dt: float, p: StepLevels) -> None:
 def _set_levels(block: Block, old, p: StepLevels) -> None:
     k = block.order
     for i in range(k + 1):
-        a = p.alpha_m if i == k else p.alpha_f
-        np.subtract(block.q[i], old[i], out=block.qa[i])
-        block.qa[i] *= a
-        block.qa[i] += old[i]
-
-
-def _update(block: Block, delta: np.ndarray, dt: float, p: StepLevels) -> None:
-    k = block.order
-    block.q[k] += delta
-    block.q[k - 1] += (p.gamma * dt) * delta
-    if k == 2:
-        block.q[0] += (p.beta * dt * dt) * delta
+        alpha_level_into(block.q[i], old[i], p.alpha_m if i == k else p.alpha_f, block.qa[i])
