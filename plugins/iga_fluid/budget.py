@@ -146,9 +146,10 @@ class SideBudget:
         _add_reaction_into(residual.reshape(-1), self._flat, self._key, self._sums,
                            self.reaction.reshape(-1))
 
-    def finish(self, residual_sum: np.ndarray, inertia: np.ndarray) -> None:
-        """Keep the interior residual's sum and the inertia for :attr:`defect`."""
-        np.copyto(self._residual_sum, residual_sum)
+    def finish(self, residual: np.ndarray, inertia: np.ndarray) -> None:
+        """Keep the interior residual's column sums (``residual`` (n_ctrl, 4) before its fixed
+        rows are zeroed) and the inertia for :attr:`defect`."""
+        column_sums_into(residual, self._residual_sum)
         np.copyto(self._inertia, inertia)
         self._defect_due = True
 
@@ -174,6 +175,17 @@ class SideBudget:
         flux = self.flux
         return {side: completed[s] - flux[s] - self.farfield[s]
                 for s, side in enumerate(SIDES)}
+
+
+@numba.njit(cache=True, nogil=True)
+def column_sums_into(a, out):
+    """out (k,) = the column sums of ``a`` (n, k), k ≥ 2, row by row from zero: numpy's order
+    for ``a.sum(axis=0)`` of such a C-ordered array (one column is summed pairwise instead)."""
+    for j in range(out.shape[0]):
+        out[j] = 0.0
+    for i in range(a.shape[0]):
+        for j in range(out.shape[0]):
+            out[j] += a[i, j]
 
 
 @numba.njit(cache=True, nogil=True)

@@ -481,7 +481,7 @@ class IGAFluid(BackgroundSolver):
             np.dot(self.qp_weights, self._inertia, out=self._inertia_sum)
         else:
             np.einsum("akl,al->k", self._mass, yd, out=self._inertia_sum)
-        sides.finish(res.sum(axis=0), self._inertia_sum)
+        sides.finish(res, self._inertia_sum)
         if self._ff is not None:
             ff = self._ff
             K.interpolate_points_into(y, ff.idx, ff.val, ff.y)

@@ -5,7 +5,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from blastfsi.plugins.iga_fluid import kernels as K
-from blastfsi.plugins.iga_fluid.budget import SIDES, _add_reaction_into, normal_fluxes
+from blastfsi.plugins.iga_fluid.budget import (
+    SIDES,
+    _add_reaction_into,
+    column_sums_into,
+    normal_fluxes,
+)
 
 
 @settings(max_examples=40, deadline=None)
@@ -57,3 +62,13 @@ def test_all_sides_at_once_equal_each_side_alone_bitwise(sizes, seed):
         want = _one_side_flux(y[seg].copy(), thermo[seg].copy(), normals[seg].copy(),
                               weights[seg].copy())
         assert out[s].tobytes() == want.tobytes()
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 3000), k=st.integers(2, 6), seed=st.integers(0, 2**31 - 1))
+def test_column_sums_equal_numpys_sum_over_rows_bitwise(n, k, seed):
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, k)) * 10.0 ** rng.uniform(-3, 3, (n, k))
+    out = np.empty(k)
+    column_sums_into(a, out)
+    assert out.tobytes() == a.sum(axis=0).tobytes()
