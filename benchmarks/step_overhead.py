@@ -5,10 +5,11 @@ to compile, then ``--steps`` steps of the run's loop twice on one thread (from i
 on, so the run's one-time start and finish are not in it; ``--whole-run``: whole runs, as the
 tables before session 5): once plainly (CPU and wall time per step) and once under cProfile,
 whose own-time entries are split into numba kernels (every dispatcher of a loaded blastfsi
-module) and the rest. The profiler adds its own cost per Python
-call, so "outside the kernels" is an upper bound of the plain run's; the plain CPU per step
-less the kernels' profiled time is the other estimate. Prints one markdown row; ``--label``
-names it (run it on two trees to compare them).
+module) and the rest. The profiler adds its own cost per Python call, so "outside the
+kernels" is an upper bound of the plain run's; the plain CPU per step less the kernels'
+profiled time is the other estimate. The profile's count of Python-level calls per step
+(numpy's and the kernels' included) is the one column the load cannot change. Prints one
+markdown row; ``--label`` names it (run it on two trees to compare them).
 
     python benchmarks/step_overhead.py [--steps 300] [--label this tree] [--whole-run]
     python benchmarks/step_overhead.py --pieces [--repeat 200]
@@ -104,9 +105,6 @@ def pieces(tmp: str, repeat: int) -> None:
             np.empty_like(sy._drag_q[0]), np.empty(solid.block.shape))
     sums = sy._condense_sums
     sides = fluid._sides
-    def flux():
-        sides._flux_due = True
-        return sides.flux
 
     def bincount_reaction():  # the array form add_reaction had
         taken = np.take(fluid.block.residual.ravel(), sides._flat)
@@ -129,8 +127,8 @@ def pieces(tmp: str, repeat: int) -> None:
                                          drag_f))),
         ("side reactions, per constraint (9 a step)", 9, bincount_reaction,
          lambda: sides.add_reaction(fluid.block.residual)),
-        ("side integrals ∮F·n (3 a step before, 1 now)", None, flux, flux),
     ]
+    cases += _session5_cases(sim)
     print("| piece | before [µs] | after [µs] | before / after | saved per step [µs] |")
     print("|---|---|---|---|---|")
     for label, per_step, old, new in cases:
@@ -164,6 +162,103 @@ def _in_the_loop(sim: Simulation, steps: int, prof: cProfile.Profile | None = No
     sim.run()
     (c0, w0), (c1, w1) = marks[_SKIP], marks[_SKIP + steps]
     return c1 - c0, w1 - w0
+
+
+def _session5_cases(sim: Simulation) -> list:
+    """Session 5's pieces: (label, calls per step, the former numpy form, the new call)."""
+    from blastfsi.core.blocks import Tangent
+    from blastfsi.core.linalg import lhs_coefficients, solve_blocks_into, solve_lumped_into
+    from blastfsi.core.step_kernels import alpha_level_into, update_into
+    from blastfsi.plugins.iga_fluid import kernels as K
+    from blastfsi.plugins.iga_fluid.budget import column_sums_into
+
+    sy, fluid, levels, dt = sim.system, sim.system.background, sim.system.levels, sim.dt
+    gas, sides, y = fluid.gas, fluid._sides, fluid.block.q[0]
+
+    def old_integrals():  # interpolation, gas table, five numpy sums at every call
+        K.interpolate_qp_into(y, fluid.elem_ctrl, fluid.elem_tab, fluid.tab_N, fluid._yq)
+        gas.thermo_into(fluid._yq[:, 0], fluid._yq[:, 3], fluid._thermo_q)
+        th, u1, u2 = fluid._thermo_q, fluid._yq[:, 1], fluid._yq[:, 2]
+        wr = fluid.qp_weights * th[:, K.RHO]
+        etot = th[:, K.E_INT] + 0.5 * (u1 * u1 + u2 * u2)
+        return {"mass": float(wr.sum()), "momentum_x": float((wr * u1).sum()),
+                "momentum_y": float((wr * u2).sum()), "energy": float((wr * etot).sum()),
+                "momentum_magnitude": float((wr * np.hypot(u1, u2)).sum())}
+
+    def new_integrals():  # accept_step's added loop on its own interpolation, then the read
+        fluid._remember_totals(y, fluid._yk, fluid._thermo_k)
+        return fluid.integrals()
+
+    b = sides._bounds
+    per_side = [(sides._idx[b[s]:b[s + 1]].copy(), sides._val[b[s]:b[s + 1]].copy(),
+                 sides._normals[b[s]:b[s + 1]].copy(), sides._weights[b[s]:b[s + 1]].copy(),
+                 np.empty((b[s + 1] - b[s], 4)), np.empty((b[s + 1] - b[s], K.N_THERMO)))
+                for s in range(len(b) - 1)]
+
+    def old_fluxes():  # each side on its own: interpolation, gas table, products, dots
+        for s, (idx, val, nrm, w, ys, th) in enumerate(per_side):
+            K.interpolate_points_into(sides._y_flux, idx, val, ys)
+            gas.thermo_into(ys[:, 0], ys[:, 3], th)
+            rho = th[:, K.RHO]
+            wu = w * (ys[:, 1] * nrm[:, 0] + ys[:, 2] * nrm[:, 1])
+            e_tot = th[:, K.E_INT] + 0.5 * (ys[:, 1] ** 2 + ys[:, 2] ** 2)
+            sides._flux[s] = (wu @ rho, wu @ (rho * ys[:, 1]) + w @ (ys[:, 0] * nrm[:, 0]),
+                              wu @ (rho * ys[:, 2]) + w @ (ys[:, 0] * nrm[:, 1]),
+                              wu @ (rho * e_tot + ys[:, 0]))
+
+    def new_fluxes():
+        sides._flux_due = True
+        return sides.flux
+
+    block = fluid.block
+    tangent = Tangent(by_order=[sy._fluid_drag, fluid._mass])
+    lhs, rhs, delta, work = np.empty(block.shape + (4,)), np.empty(block.shape), \
+        np.empty(block.shape), {}
+    diag = np.arange(4)
+
+    def old_solve():  # the dense LHS by fancy indexing and temporaries, then the solve
+        c0, c1 = lhs_coefficients(block.order, dt, levels)
+        lhs[...] = 0.0
+        lhs[:, diag, diag] += c0 * sy._fluid_drag
+        lhs[...] += c1 * fluid._mass
+        np.negative(block.residual, out=rhs)
+        solve_blocks_into(lhs, rhs, block.fixed, delta)
+
+    res, col = block.residual, np.empty(4)
+    blocks = [(b.q, [a.copy() for a in b.q], [np.empty_like(a) for a in b.q],
+               np.full(b.shape, 1e-9)) for b in sy.blocks]   # updates on copies: q is only read
+
+    def old_levels_update():  # per pass: the α-levels, the update, the finiteness checks
+        for q, old, qa, d in blocks:
+            k = len(q) - 1
+            for i in range(k + 1):
+                np.subtract(q[i], old[i], out=qa[i])
+                qa[i] *= levels.alpha_m if i == k else levels.alpha_f
+                qa[i] += old[i]
+            old[k] += d
+            old[k - 1] += (levels.gamma * dt) * d
+            if k == 2:
+                old[0] += (levels.beta * dt * dt) * d
+        return all(np.isfinite(d).all() for *_, d in blocks)
+
+    def new_levels_update():
+        for q, old, qa, d in blocks:
+            k = len(q) - 1
+            for i in range(k + 1):
+                alpha_level_into(q[i], old[i], levels.alpha_m if i == k else levels.alpha_f,
+                                 qa[i])
+            update_into(old, d, dt, levels.gamma, levels.beta)
+
+    return [
+        ("budget totals ∫U (integrals), per step", 1, old_integrals, new_integrals),
+        ("side integrals ∮F·n, 4 sides, per step", 1, old_fluxes, new_fluxes),
+        ("fluid's lumped LHS and solve, per pass", 3, old_solve,
+         lambda: solve_lumped_into(block, tangent, dt, levels, delta, work)),
+        ("residual's column sums (defect), per pass", 3, lambda: res.sum(axis=0),
+         lambda: column_sums_into(res, col)),
+        ("α-levels and update of fluid and bar, per pass", 3, old_levels_update,
+         new_levels_update),
+    ]
 
 
 def main() -> None:
@@ -206,15 +301,16 @@ def main() -> None:
     kernels = kernel_codes()
     in_kernels = sum(v[2] for k, v in stats.items() if k in kernels)
     total = sum(v[2] for v in stats.values())
+    calls = sum(v[1] for v in stats.values())   # deterministic: what the load cannot change
     n = args.steps
     ms = 1e3 / n
     print(f"load average {os.getloadavg()[0]:.1f}; CPU/wall of the plain run "
           f"{cpu / wall:.2f}", file=sys.stderr)
     print("| tree | CPU per step [ms] | wall per step [ms] | kernels (profiled) [ms] | "
-          "outside, profiled [ms] | outside, plain CPU − kernels [ms] |")
-    print("|---|---|---|---|---|---|")
+          "outside, profiled [ms] | outside, plain CPU − kernels [ms] | calls per step |")
+    print("|---|---|---|---|---|---|---|")
     print(f"| {args.label} | {cpu * ms:.2f} | {wall * ms:.2f} | {in_kernels * ms:.2f} | "
-          f"{(total - in_kernels) * ms:.2f} | {(cpu - in_kernels) * ms:.2f} |")
+          f"{(total - in_kernels) * ms:.2f} | {(cpu - in_kernels) * ms:.2f} | {calls / n:.0f} |")
 
 
 if __name__ == "__main__":
