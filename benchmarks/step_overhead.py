@@ -7,9 +7,8 @@ tables before session 5): once plainly (CPU and wall time per step) and once und
 whose own-time entries are split into numba kernels (every dispatcher of a loaded blastfsi
 module) and the rest. The profiler adds its own cost per Python call, so "outside the
 kernels" is an upper bound of the plain run's; the plain CPU per step less the kernels'
-profiled time is the other estimate. The profile's count of Python-level calls per step
-(numpy's and the kernels' included) is the one column the load cannot change. Prints one
-markdown row; ``--label`` names it (run it on two trees to compare them).
+profiled time is the other estimate. Prints one markdown row; ``--label`` names it (run it
+on two trees to compare them).
 
     python benchmarks/step_overhead.py [--steps 300] [--label this tree] [--whole-run]
     python benchmarks/step_overhead.py --pieces [--repeat 200]
@@ -301,16 +300,15 @@ def main() -> None:
     kernels = kernel_codes()
     in_kernels = sum(v[2] for k, v in stats.items() if k in kernels)
     total = sum(v[2] for v in stats.values())
-    calls = sum(v[1] for v in stats.values())   # deterministic: what the load cannot change
     n = args.steps
     ms = 1e3 / n
     print(f"load average {os.getloadavg()[0]:.1f}; CPU/wall of the plain run "
           f"{cpu / wall:.2f}", file=sys.stderr)
     print("| tree | CPU per step [ms] | wall per step [ms] | kernels (profiled) [ms] | "
-          "outside, profiled [ms] | outside, plain CPU − kernels [ms] | calls per step |")
-    print("|---|---|---|---|---|---|---|")
+          "outside, profiled [ms] | outside, plain CPU − kernels [ms] |")
+    print("|---|---|---|---|---|---|")
     print(f"| {args.label} | {cpu * ms:.2f} | {wall * ms:.2f} | {in_kernels * ms:.2f} | "
-          f"{(total - in_kernels) * ms:.2f} | {(cpu - in_kernels) * ms:.2f} | {calls / n:.0f} |")
+          f"{(total - in_kernels) * ms:.2f} | {(cpu - in_kernels) * ms:.2f} |")
 
 
 if __name__ == "__main__":
