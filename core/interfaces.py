@@ -229,6 +229,12 @@ class BackgroundSolver(Checkpointable):
         evaluation on. Only a background that gives capturing points implements it."""
         raise NotImplementedError(f"{type(self).__name__} has no capturing to scale")
 
+    def scale_supg(self, weights: np.ndarray) -> None:
+        """Multiply the streamline-upwind (SUPG) term at each of :meth:`capturing_points` by
+        ``weights`` ((m,), in [0, 1]) from the next evaluation on. Only a background that gives
+        capturing points and has an SUPG term implements it."""
+        raise NotImplementedError(f"{type(self).__name__} has no SUPG term to scale")
+
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to: a
         background that corrects its state after the update (a bound-preserving limiter) must

@@ -39,19 +39,23 @@ class CoupledSystem(ParticipantSystem):
 
     def __init__(self, background: BackgroundSolver, solids: list[ForegroundSolid],
                  levels: StepLevels, overlap: bool = True, capturing_in_bodies: str = "all",
-                 capturing_margin: float = 0.0):
+                 capturing_margin: float = 0.0, supg_in_bodies: str = "all"):
         super().__init__(background, solids, [s.block.name for s in solids], levels)
         self.overlap = Overlap(overlap)
         self._capturing_rows = CAPTURING_ROWS_OFF[capturing_in_bodies]
-        self._capturing_points = background.capturing_points() if self._capturing_rows else None
-        if self._capturing_rows and self._capturing_points is None:
-            raise SceneError("coupling.capturing_in_bodies", f"the background "
-                             f"{type(background).__name__} cannot switch its capturing off",
-                             hint='set coupling.capturing_in_bodies = "all"')
+        self._supg_off = supg_in_bodies == "none"
+        masked = bool(self._capturing_rows) or self._supg_off
+        self._capturing_points = background.capturing_points() if masked else None
+        if masked and self._capturing_points is None:
+            key, term = (("capturing_in_bodies", "capturing") if self._capturing_rows
+                         else ("supg_in_bodies", "SUPG"))
+            raise SceneError(f"coupling.{key}", f"the background {type(background).__name__} "
+                             f"cannot switch its {term} off", hint=f'set coupling.{key} = "all"')
         self._capturing_weight = (np.ones((len(self._capturing_points), 4))
                                   if self._capturing_rows else None)
+        self._supg_weight = np.ones(len(self._capturing_points)) if self._supg_off else None
         self._capturing_margin = (capturing_margin * axis_spacing(background.control_points)
-                                  if self._capturing_rows else 0.0)
+                                  if masked else 0.0)
         self.vel = list(background.velocity_components)
         self.mom = list(background.momentum_rows)
         self.transfers = [PointTransfer(background, name, s.block.shape[0])
@@ -65,21 +69,27 @@ class CoupledSystem(ParticipantSystem):
         self.work = np.zeros(len(solids))
 
     def mask_capturing(self) -> None:
-        """Switch the background's capturing off (in the rows ``capturing_in_bodies`` names) at
-        its quadrature points within half a point spacing (max norm) of a body point, widened by
-        ``capturing_margin`` background spacings, at the points' current level; before its
-        residual."""
-        w = self._capturing_weight
-        if w is None:
+        """Switch the background's capturing (in the rows ``capturing_in_bodies`` names) and,
+        with ``supg_in_bodies = "none"``, its SUPG term off at its quadrature points within half
+        a point spacing (max norm) of a body point, widened by ``capturing_margin`` background
+        spacings, at the points' current level; before its residual."""
+        if self._capturing_points is None:
             return
         xq = self._capturing_points
-        w[...] = 1.0
+        inside = np.zeros(len(xq), bool)
         for solid in self.stepped:
             reach = (0.5 * solid.spacing + self._capturing_margin) * (1.0 + 1e-9)
             dist, _ = cKDTree(solid.positions(level=True)).query(
                 xq, p=np.inf, distance_upper_bound=reach)
-            w[np.ix_(np.isfinite(dist), self._capturing_rows)] = 0.0
-        self.background.scale_capturing(w)
+            inside |= np.isfinite(dist)
+        if self._capturing_weight is not None:
+            w = self._capturing_weight
+            w[...] = 1.0
+            w[np.ix_(inside, self._capturing_rows)] = 0.0
+            self.background.scale_capturing(w)
+        if self._supg_weight is not None:
+            np.copyto(self._supg_weight, np.where(inside, 0.0, 1.0))
+            self.background.scale_supg(self._supg_weight)
 
     def complete_forces(self, dt: float) -> None:
         """Add the last pass's update to ``fsi_force`` (class docstring); before the commit."""

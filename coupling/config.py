@@ -33,6 +33,16 @@ def _margin_option():
         "background control-point spacings beyond each body (0: inside the bodies only)")})
 
 
+def _supg_option():
+    """The ``supg_in_bodies`` option: where the background's SUPG term acts."""
+    return attrs.field(default="all", metadata={"doc": (
+        "the background's SUPG term at its quadrature points inside the bodies (the region of "
+        "capturing_in_bodies, capturing_margin included): all (the paper: as computed), none "
+        "(off); its residual leaves out the coupling's force, so inside a body it turns the "
+        "pressure gradient the drag holds into a mass flux through the body: "
+        "docs/verification/free_piston.md §5")})
+
+
 @attrs.frozen
 class StrongConfig:
     """Strong (kinematic) coupling, paper Eq. 20: the solid's velocity is Π v of the background."""
@@ -43,6 +53,7 @@ class StrongConfig:
     overlap: bool = _overlap_option()
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
+    supg_in_bodies: Literal["all", "none"] = _supg_option()
     requires_damage = False
 
 
@@ -77,6 +88,7 @@ class PenaltyConfig:
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
+    supg_in_bodies: Literal["all", "none"] = _supg_option()
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
         "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
     overlap: bool = _overlap_option()

@@ -74,7 +74,8 @@ class PenaltySystem(CoupledSystem):
 
     def __init__(self, config: PenaltyConfig, background, solids, levels: StepLevels):
         super().__init__(background, solids, levels, config.overlap,
-                         config.capturing_in_bodies, config.capturing_margin)
+                         config.capturing_in_bodies, config.capturing_margin,
+                         config.supg_in_bodies)
         if config.energy_exchange != "none" and background.energy_row is None:
             raise SceneError("coupling.energy_exchange", f"the background "
                              f"{type(background).__name__} has no energy equation to exchange with",

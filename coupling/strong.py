@@ -52,7 +52,8 @@ class StrongSystem(CoupledSystem):
 
     def __init__(self, config: StrongConfig, background, solids, levels: StepLevels):
         super().__init__(background, solids, levels, config.overlap,
-                         config.capturing_in_bodies, config.capturing_margin)
+                         config.capturing_in_bodies, config.capturing_margin,
+                         config.supg_in_bodies)
         self.config = config
         self.blocks = [background.block]
         n_ctrl, n_fields = background.block.shape

@@ -528,8 +528,8 @@ def _dc_cap(u1, u2, csnd, g0, g1, opt):
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc_weight, out_r,
-                        out_m, out_nu):
+def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc_weight,
+                        supg_weight, out_r, out_m, out_nu):
     """Galerkin + SUPG + DC residual (n_ctrl, 4) and the lumped ∫N_A A0 (n_ctrl, 4, 4).
 
     ``ystate`` is Y at α_f, ``ydot`` Ẏ at α_m (n_ctrl, 4); ``tables`` a :data:`SplineTables`;
@@ -541,7 +541,9 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
     + c² tr G⁻¹) (formulation-notes §a.5 ii), or the explicit-diffusion bound ν ≤
     ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
     ``dc_weight`` (nel*nq, 4) multiplies the DC viscosity per quadrature point and conservation
-    row (1: as computed; the couplings' ``capturing_in_bodies``). ``out_nu`` (nel*nq,) receives
+    row (1: as computed; the couplings' ``capturing_in_bodies``). ``supg_weight`` (nel*nq,)
+    multiplies the SUPG term per quadrature point (1: as computed, bit for bit; 0: no SUPG
+    there, the couplings' ``supg_in_bodies``). ``out_nu`` (nel*nq,) receives
     the DC viscosity [m²/s] (largest over equations).
     With ``opt.use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
     conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
@@ -566,13 +568,14 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
     for colour in range(p1):
         for chunk in prange(n_chunks):
             _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot,
-                                   tables, thermo_q, yref, opt, inertia_q, dc_weight, out_r, out_m,
-                                   out_nu)
+                                   tables, thermo_q, yref, opt, inertia_q, dc_weight, supg_weight,
+                                   out_r, out_m, out_nu)
 
 
 @njit(cache=True, nogil=True)
 def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot, tables,
-                           thermo_q, yref, opt, inertia_q, dc_weight, out_r, out_m, out_nu):
+                           thermo_q, yref, opt, inertia_q, dc_weight, supg_weight, out_r, out_m,
+                           out_nu):
     """Add the elements of the stripes colour + p1 j, j in the chunk's block of the colour's
     stripes (serial). Blocks of consecutive j, their sizes within one of each other: numba's
     prange gives each thread consecutive chunks, so every thread gets an even share (dealt out
@@ -663,8 +666,10 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                 csnd = th[C_SOUND]
                 if viscous:
                     viscous_flux_into(gy, u1, u2, opt.mu, opt.kappa, fd)
-                # SUPG: Σ_k N_A,k A_k τ_Y Res, τ_Y = A0⁻¹ τ_U
-                if opt.tau_kind == TAU_DIRECT and viscous:
+                # SUPG: Σ_k N_A,k A_k τ_Y Res, τ_Y = A0⁻¹ τ_U, × the point's weight
+                w_supg = supg_weight[row]
+                supg = opt.tau_kind != TAU_NONE and w_supg != 0.0
+                if supg and opt.tau_kind == TAU_DIRECT and viscous:
                     inv4_into(a0, a0inv, work)
                     matmul4_into(a1, a0inv, au1)
                     matmul4_into(a2, a0inv, au2)
@@ -699,7 +704,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         for k in range(4):
                             s += a0inv[r, k] * tv[k]
                         v[r] = s
-                elif opt.tau_kind != TAU_NONE:
+                elif supg:
                     # Euler: τ_Y Res = M_Y^(−1/2) A0⁻¹ Res in closed form (.tau_kernels)
                     a0_solve_into(y, th, res, zr)
                     if opt.tau_kind == TAU_DIRECT:
@@ -711,7 +716,6 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         tau_s = 1.0 / math.sqrt(four_over_dt2 + sp * sp)
                         for r in range(4):
                             v[r] = tau_s * zr[r]
-                supg = opt.tau_kind != TAU_NONE
                 if supg:
                     for r in range(4):
                         s = 0.0
@@ -719,6 +723,9 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         for k in range(4):
                             s += a1[r, k] * v[k]
                             z += a2[r, k] * v[k]
+                        if w_supg != 1.0:          # weight 1 keeps the bits as they were
+                            s *= w_supg
+                            z *= w_supg
                         s1[r] = s
                         s2[r] = z
                 # discontinuity capturing on ∇U = A0 ∇Y

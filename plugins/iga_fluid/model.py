@@ -128,6 +128,7 @@ class IGAFluid(BackgroundSolver):
         self._mass = np.zeros((self.n_ctrl, 4, 4))
         self.nu_q = np.zeros(nqp)
         self.dc_weight_q = np.ones((nqp, 4))  # the capturing's multiplier per row
+        self.supg_weight_q = np.ones(nqp)     # the SUPG term's multiplier
         self._qp_x = None
         self._tangent = Tangent(by_order=[None, self._mass])
         self._setup_farfield()
@@ -468,7 +469,7 @@ class IGAFluid(BackgroundSolver):
                                      self._inertia)
         K.fluid_residual_into(y, yd, self.tables, self._thermo_q, self.yref,
                               self.residual_options(dt), self._inertia, self.dc_weight_q,
-                              self.block.residual, self._mass, self.nu_q)
+                              self.supg_weight_q, self.block.residual, self._mass, self.nu_q)
         res = self.block.residual
         sides = self._sides
         sides.begin(y, self.block.q[0], dt)
@@ -559,6 +560,11 @@ class IGAFluid(BackgroundSolver):
         (nel * nq,) for all rows alike; in [0, 1]) from the next evaluation on (1: as computed)."""
         w = np.asarray(weights, float)
         np.copyto(self.dc_weight_q, w[:, None] if w.ndim == 1 else w)
+
+    def scale_supg(self, weights: np.ndarray) -> None:
+        """Multiply the SUPG term at each quadrature point (:meth:`capturing_points`) by
+        ``weights`` ((nel * nq,), in [0, 1]) from the next evaluation on (1: as computed)."""
+        np.copyto(self.supg_weight_q, np.asarray(weights, float))
 
     def basis_at(self, points, gradients: bool = False):
         return self.space.basis_at(points, gradients)

@@ -309,8 +309,8 @@ def _galerkin_parts(y, yd, gy, th, mu, kappa):
     return a0, a1, a2, res, fd
 
 
-def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc_weight, out_r,
-                        out_m, out_nu):
+def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc_weight,
+                        supg_weight, out_r, out_m, out_nu):
     """Twin of :func:`.kernels.fluid_residual_into`, vectorised over all quadrature points."""
     elem_ctrl, elem_tab, tab_N, tab_dN, tab_w, tab_G = tables
     mu, kappa, dt = opt.mu, opt.kappa, opt.dt
@@ -354,6 +354,7 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
             tau_s = 1.0 / np.sqrt(4.0 / dt ** 2 + sp ** 2)
             tv = tau_s[:, None] * res
         v = np.einsum("mrk,mk->mr", a0inv, tv)
+        v = v * np.asarray(supg_weight)[:, None]
         s1 = np.einsum("mrk,mk->mr", a1, v)
         s2 = np.einsum("mrk,mk->mr", a2, v)
         contrib += w[:, None, None] * (dn[:, :, 0, None] * s1[:, None, :]

@@ -78,7 +78,7 @@ def test_kernel_and_twin_agree_with_random_weights():
         r, m, nu = np.empty((fluid.n_ctrl, 4)), np.empty((fluid.n_ctrl, 4, 4)), np.empty(nqp)
         opt = K.residual_options(dt=5e-8, tau_kind=K.TAU_DIRECT, tau_iters=10, dc_kind=K.DC_YZB)
         mod.fluid_residual_into(y, yd, fluid.tables, th, fluid.yref, opt, np.zeros((1, 4)),
-                                weights, r, m, nu)
+                                weights, np.ones(nqp), r, m, nu)
         out.append((r, nu))
     (r1, nu1), (r2, nu2) = out
     # as test_twins: the twin's τ is a different algorithm, accurate to 1e-9 of the residual
@@ -86,7 +86,9 @@ def test_kernel_and_twin_agree_with_random_weights():
     np.testing.assert_allclose(nu1, nu2, rtol=1e-9, atol=1e-12 * nu2.max())
 
 
-def test_a_background_that_cannot_switch_capturing_off_is_refused():
+@pytest.mark.parametrize("option, term", [({"capturing_in_bodies": "no_mass"}, "capturing"),
+                                          ({"supg_in_bodies": "none"}, "SUPG")])
+def test_a_background_that_cannot_switch_capturing_off_is_refused(option, term):
     from blastfsi.core.integrator import GeneralizedAlpha
     from blastfsi.core.interfaces import BackgroundSolver
     from blastfsi.coupling.config import PenaltyConfig
@@ -101,9 +103,9 @@ def test_a_background_that_cannot_switch_capturing_off_is_refused():
         capturing_points = BackgroundSolver.capturing_points   # the default: none to scale
 
     Stub.levels = levels
-    with pytest.raises(SceneError, match="cannot switch its capturing off"):
+    with pytest.raises(SceneError, match=f"cannot switch its {term} off"):
         PenaltySystem.__init__(PenaltySystem.__new__(PenaltySystem),
-                               PenaltyConfig(capturing_in_bodies="no_mass"), Stub(), [], levels)
+                               PenaltyConfig(**option), Stub(), [], levels)
 
 
 @pytest.mark.parametrize("coupling", ["strong", "penalty"])
