@@ -230,9 +230,10 @@ class BackgroundSolver(Checkpointable):
         raise NotImplementedError(f"{type(self).__name__} has no capturing to scale")
 
     def scale_supg(self, weights: np.ndarray) -> None:
-        """Multiply the streamline-upwind (SUPG) term at each of :meth:`capturing_points` by
-        ``weights`` ((m,), in [0, 1]) from the next evaluation on. Only a background that gives
-        capturing points and has an SUPG term implements it."""
+        """Multiply each conservation row of the residual the streamline-upwind (SUPG) term
+        sees, at each of :meth:`capturing_points`, by ``weights`` ((m, n_rows) or (m,), in [0,
+        1]) from the next evaluation on. Only a background that gives capturing points and has
+        an SUPG term implements it."""
         raise NotImplementedError(f"{type(self).__name__} has no SUPG term to scale")
 
     def hold_velocities(self, points: np.ndarray) -> None:

@@ -17,6 +17,10 @@ from .transfer import PointTransfer
 
 #: the background's conservation rows whose capturing ``capturing_in_bodies`` switches off
 CAPTURING_ROWS_OFF = {"all": [], "no_mass": [0], "none": [0, 1, 2, 3]}
+#: the rows of the residual SUPG sees that ``supg_in_bodies`` switches off ("no_momentum": the
+#: background's momentum rows, where the coupling's force would balance the residual)
+SUPG_ROWS_OFF = {"all": lambda bg: [], "no_momentum": lambda bg: list(bg.momentum_rows),
+                 "none": lambda bg: [0, 1, 2, 3]}
 
 
 class CoupledSystem(ParticipantSystem):
@@ -43,8 +47,8 @@ class CoupledSystem(ParticipantSystem):
         super().__init__(background, solids, [s.block.name for s in solids], levels)
         self.overlap = Overlap(overlap)
         self._capturing_rows = CAPTURING_ROWS_OFF[capturing_in_bodies]
-        self._supg_off = supg_in_bodies == "none"
-        masked = bool(self._capturing_rows) or self._supg_off
+        self._supg_rows = SUPG_ROWS_OFF[supg_in_bodies](background)
+        masked = bool(self._capturing_rows) or bool(self._supg_rows)
         self._capturing_points = background.capturing_points() if masked else None
         if masked and self._capturing_points is None:
             key, term = (("capturing_in_bodies", "capturing") if self._capturing_rows
@@ -53,7 +57,8 @@ class CoupledSystem(ParticipantSystem):
                              f"cannot switch its {term} off", hint=f'set coupling.{key} = "all"')
         self._capturing_weight = (np.ones((len(self._capturing_points), 4))
                                   if self._capturing_rows else None)
-        self._supg_weight = np.ones(len(self._capturing_points)) if self._supg_off else None
+        self._supg_weight = (np.ones((len(self._capturing_points), 4))
+                             if self._supg_rows else None)
         self._capturing_margin = (capturing_margin * axis_spacing(background.control_points)
                                   if masked else 0.0)
         self.vel = list(background.velocity_components)
@@ -69,10 +74,11 @@ class CoupledSystem(ParticipantSystem):
         self.work = np.zeros(len(solids))
 
     def mask_capturing(self) -> None:
-        """Switch the background's capturing (in the rows ``capturing_in_bodies`` names) and,
-        with ``supg_in_bodies = "none"``, its SUPG term off at its quadrature points within half
-        a point spacing (max norm) of a body point, widened by ``capturing_margin`` background
-        spacings, at the points' current level; before its residual."""
+        """Switch the background's capturing (in the rows ``capturing_in_bodies`` names) and
+        the rows of the residual its SUPG term sees (those ``supg_in_bodies`` names) off at its
+        quadrature points within half a point spacing (max norm) of a body point, widened by
+        ``capturing_margin`` background spacings, at the points' current level; before its
+        residual."""
         if self._capturing_points is None:
             return
         xq = self._capturing_points
@@ -82,14 +88,13 @@ class CoupledSystem(ParticipantSystem):
             dist, _ = cKDTree(solid.positions(level=True)).query(
                 xq, p=np.inf, distance_upper_bound=reach)
             inside |= np.isfinite(dist)
-        if self._capturing_weight is not None:
-            w = self._capturing_weight
-            w[...] = 1.0
-            w[np.ix_(inside, self._capturing_rows)] = 0.0
-            self.background.scale_capturing(w)
-        if self._supg_weight is not None:
-            np.copyto(self._supg_weight, np.where(inside, 0.0, 1.0))
-            self.background.scale_supg(self._supg_weight)
+        for w, rows, scale in ((self._capturing_weight, self._capturing_rows,
+                                self.background.scale_capturing),
+                               (self._supg_weight, self._supg_rows, self.background.scale_supg)):
+            if w is not None:
+                w[...] = 1.0
+                w[np.ix_(inside, rows)] = 0.0
+                scale(w)
 
     def complete_forces(self, dt: float) -> None:
         """Add the last pass's update to ``fsi_force`` (class docstring); before the commit."""

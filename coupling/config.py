@@ -36,9 +36,11 @@ def _margin_option():
 def _supg_option():
     """The ``supg_in_bodies`` option: where the background's SUPG term acts."""
     return attrs.field(default="all", metadata={"doc": (
-        "the background's SUPG term at its quadrature points inside the bodies (the region of "
-        "capturing_in_bodies, capturing_margin included): all (the paper: as computed), none "
-        "(off); its residual leaves out the coupling's force, so inside a body it turns the "
+        "the strong residual the background's SUPG term sees at its quadrature points inside "
+        "the bodies (the region of capturing_in_bodies, capturing_margin included): all (the "
+        "paper: the fluid's own residual), no_momentum (its momentum rows zero: where the "
+        "coupling holds the gas, its force balances them), none (no SUPG there); the fluid's "
+        "own residual leaves out the coupling's force, so inside a body SUPG turns the "
         "pressure gradient the drag holds into a mass flux through the body: "
         "docs/verification/free_piston.md §5")})
 
@@ -53,7 +55,7 @@ class StrongConfig:
     overlap: bool = _overlap_option()
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
-    supg_in_bodies: Literal["all", "none"] = _supg_option()
+    supg_in_bodies: Literal["all", "no_momentum", "none"] = _supg_option()
     requires_damage = False
 
 
@@ -88,7 +90,7 @@ class PenaltyConfig:
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
-    supg_in_bodies: Literal["all", "none"] = _supg_option()
+    supg_in_bodies: Literal["all", "no_momentum", "none"] = _supg_option()
     damage_cap: float = attrs.field(default=1.0, validator=in_range(0.0, 1.0), metadata={
         "doc": "largest damage the weight sees: 1 lets a broken point decouple fully"})
     overlap: bool = _overlap_option()

@@ -541,10 +541,10 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
     + c² tr G⁻¹) (formulation-notes §a.5 ii), or the explicit-diffusion bound ν ≤
     ``cap_factor`` / (Δt (1/h_x² + 1/h_y²)) = 4 ``cap_factor`` / (Δt tr G).
     ``dc_weight`` (nel*nq, 4) multiplies the DC viscosity per quadrature point and conservation
-    row (1: as computed; the couplings' ``capturing_in_bodies``). ``supg_weight`` (nel*nq,)
-    multiplies the SUPG term per quadrature point (1: as computed, bit for bit; 0: no SUPG
-    there, the couplings' ``supg_in_bodies``). ``out_nu`` (nel*nq,) receives
-    the DC viscosity [m²/s] (largest over equations).
+    row (1: as computed; the couplings' ``capturing_in_bodies``). ``supg_weight`` (nel*nq, 4)
+    multiplies each row of the strong residual SUPG sees, per quadrature point (1: as computed,
+    bit for bit; all 0: no SUPG there; the couplings' ``supg_in_bodies``). ``out_nu``
+    (nel*nq,) receives the DC viscosity [m²/s] (largest over equations).
     With ``opt.use_inertia`` the inertia A0 Ẏ is replaced by ``inertia_q`` (nel*nq, 4), the
     conservative rate U̇ at α_m (see :func:`conservative_rate_into`), in Galerkin, SUPG and DC.
 
@@ -666,9 +666,16 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                 csnd = th[C_SOUND]
                 if viscous:
                     viscous_flux_into(gy, u1, u2, opt.mu, opt.kappa, fd)
-                # SUPG: Σ_k N_A,k A_k τ_Y Res, τ_Y = A0⁻¹ τ_U, × the point's weight
-                w_supg = supg_weight[row]
-                supg = opt.tau_kind != TAU_NONE and w_supg != 0.0
+                # SUPG: Σ_k N_A,k A_k τ_Y W Res, τ_Y = A0⁻¹ τ_U, W the point's row weights
+                # (identity: Res itself, the bits as they were; s1 is scratch until SUPG's sum)
+                w0, w1, w2, w3 = (supg_weight[row, 0], supg_weight[row, 1],
+                                  supg_weight[row, 2], supg_weight[row, 3])
+                supg = opt.tau_kind != TAU_NONE and (w0 != 0.0 or w1 != 0.0 or w2 != 0.0
+                                                     or w3 != 0.0)
+                rs = res
+                if supg and not (w0 == 1.0 and w1 == 1.0 and w2 == 1.0 and w3 == 1.0):
+                    s1[0], s1[1], s1[2], s1[3] = w0 * res[0], w1 * res[1], w2 * res[2], w3 * res[3]
+                    rs = s1
                 if supg and opt.tau_kind == TAU_DIRECT and viscous:
                     inv4_into(a0, a0inv, work)
                     matmul4_into(a1, a0inv, au1)
@@ -697,7 +704,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                     for r in range(4):
                         s = 0.0
                         for k in range(4):
-                            s += tau_u[r, k] * res[k]
+                            s += tau_u[r, k] * rs[k]
                         tv[r] = s
                     for r in range(4):
                         s = 0.0
@@ -706,7 +713,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         v[r] = s
                 elif supg:
                     # Euler: τ_Y Res = M_Y^(−1/2) A0⁻¹ Res in closed form (.tau_kernels)
-                    a0_solve_into(y, th, res, zr)
+                    a0_solve_into(y, th, rs, zr)
                     if opt.tau_kind == TAU_DIRECT:
                         euler_tau_apply_into(y, th, g0, g1, four_over_dt2, zr, s3, t3, v)
                     else:
@@ -723,9 +730,6 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         for k in range(4):
                             s += a1[r, k] * v[k]
                             z += a2[r, k] * v[k]
-                        if w_supg != 1.0:          # weight 1 keeps the bits as they were
-                            s *= w_supg
-                            z *= w_supg
                         s1[r] = s
                         s2[r] = z
                 # discontinuity capturing on ∇U = A0 ∇Y

@@ -128,7 +128,7 @@ class IGAFluid(BackgroundSolver):
         self._mass = np.zeros((self.n_ctrl, 4, 4))
         self.nu_q = np.zeros(nqp)
         self.dc_weight_q = np.ones((nqp, 4))  # the capturing's multiplier per row
-        self.supg_weight_q = np.ones(nqp)     # the SUPG term's multiplier
+        self.supg_weight_q = np.ones((nqp, 4))  # SUPG's multiplier of each residual row
         self._qp_x = None
         self._tangent = Tangent(by_order=[None, self._mass])
         self._setup_farfield()
@@ -562,9 +562,12 @@ class IGAFluid(BackgroundSolver):
         np.copyto(self.dc_weight_q, w[:, None] if w.ndim == 1 else w)
 
     def scale_supg(self, weights: np.ndarray) -> None:
-        """Multiply the SUPG term at each quadrature point (:meth:`capturing_points`) by
-        ``weights`` ((nel * nq,), in [0, 1]) from the next evaluation on (1: as computed)."""
-        np.copyto(self.supg_weight_q, np.asarray(weights, float))
+        """Multiply each row (mass, momentum x, y, energy) of the strong residual the SUPG term
+        sees, at each quadrature point (:meth:`capturing_points`), by ``weights`` ((nel * nq,
+        4), or (nel * nq,) for all rows alike; in [0, 1]) from the next evaluation on (1: as
+        computed)."""
+        w = np.asarray(weights, float)
+        np.copyto(self.supg_weight_q, w[:, None] if w.ndim == 1 else w)
 
     def basis_at(self, points, gradients: bool = False):
         return self.space.basis_at(points, gradients)

@@ -336,6 +336,7 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
     mass = (w[:, None, None, None] * nv[:, :, None, None]) * a0[:, None, :, :]
     u1, u2, c = y[:, 1], y[:, 2], thermo_q[:, C_SOUND]
     if tau_kind != TAU_NONE:
+        res_supg = res * supg_weight
         a0inv = np.linalg.inv(a0)
         if tau_kind == TAU_DIRECT:
             au1 = a1 @ a0inv
@@ -348,13 +349,12 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
                     for k in range(2):
                         ku = kmat[:, i, k] @ a0inv
                         mt += 3.0 * (g[:, i] * g[:, k])[:, None, None] * (ku @ ku)
-            tv = np.einsum("mrk,mk->mr", inv_sqrt(mt), res)
+            tv = np.einsum("mrk,mk->mr", inv_sqrt(mt), res_supg)
         else:
             sp = np.sqrt(g[:, 0] * u1 ** 2 + g[:, 1] * u2 ** 2) + c * np.sqrt(g.max(axis=1))
             tau_s = 1.0 / np.sqrt(4.0 / dt ** 2 + sp ** 2)
-            tv = tau_s[:, None] * res
+            tv = tau_s[:, None] * res_supg
         v = np.einsum("mrk,mk->mr", a0inv, tv)
-        v = v * np.asarray(supg_weight)[:, None]
         s1 = np.einsum("mrk,mk->mr", a1, v)
         s2 = np.einsum("mrk,mk->mr", a2, v)
         contrib += w[:, None, None] * (dn[:, :, 0, None] * s1[:, None, :]

@@ -78,7 +78,7 @@ def test_kernel_and_twin_agree_with_random_weights():
         r, m, nu = np.empty((fluid.n_ctrl, 4)), np.empty((fluid.n_ctrl, 4, 4)), np.empty(nqp)
         opt = K.residual_options(dt=5e-8, tau_kind=K.TAU_DIRECT, tau_iters=10, dc_kind=K.DC_YZB)
         mod.fluid_residual_into(y, yd, fluid.tables, th, fluid.yref, opt, np.zeros((1, 4)),
-                                weights, np.ones(nqp), r, m, nu)
+                                weights, np.ones((nqp, 4)), r, m, nu)
         out.append((r, nu))
     (r1, nu1), (r2, nu2) = out
     # as test_twins: the twin's τ is a different algorithm, accurate to 1e-9 of the residual

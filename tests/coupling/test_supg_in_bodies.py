@@ -22,14 +22,18 @@ def _sim(coupling, **options):
                       write=False)
 
 
-@pytest.mark.parametrize("coupling", ["strong", "penalty"])
-def test_the_supg_mask_is_the_body_region_and_leaves_the_capturing_alone(coupling):
-    sim = _sim(coupling, supg_in_bodies="none")
+@pytest.mark.parametrize("coupling, option, off", [("strong", "none", [0, 1, 2, 3]),
+                                                   ("penalty", "none", [0, 1, 2, 3]),
+                                                   ("penalty", "no_momentum", [1, 2])])
+def test_the_supg_mask_is_the_body_region_and_leaves_the_capturing_alone(coupling, option, off):
+    sim = _sim(coupling, supg_in_bodies=option)
     sim.system.mask_capturing()
     xq = sim.background.quadrature_points
     inside = np.all((xq > LOWER) & (xq < UPPER), axis=1)   # the rectangle the points tile
     assert 0 < inside.sum() < xq.shape[0]
-    np.testing.assert_array_equal(sim.background.supg_weight_q, np.where(inside, 0.0, 1.0))
+    expected = np.ones((xq.shape[0], 4))
+    expected[np.ix_(inside, off)] = 0.0
+    np.testing.assert_array_equal(sim.background.supg_weight_q, expected)
     np.testing.assert_array_equal(sim.background.dc_weight_q, 1.0)  # capturing_in_bodies = all
 
 
@@ -61,7 +65,7 @@ def test_weight_zero_inside_changes_only_the_rows_it_reaches_and_is_affine():
                          ("complement", 1.0 - w)):
         fluid.scale_supg(weight)
         parts[name] = _residual(fluid)
-    masked_elements = np.unique(np.flatnonzero(w == 0.0) // fluid.nq)
+    masked_elements = np.unique(np.flatnonzero(w[:, 0] == 0.0) // fluid.nq)
     reached = np.zeros(fluid.n_ctrl, bool)
     reached[fluid.elem_ctrl[masked_elements].ravel()] = True
     assert np.array_equal(parts["masked"][~reached], parts["all"][~reached])

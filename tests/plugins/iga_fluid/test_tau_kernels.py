@@ -127,7 +127,7 @@ def _residual(f, threads):
     numba.set_num_threads(threads)
     try:
         K.fluid_residual_into(y, yd, f.tables, th, f.yref, _OPTIONS, np.zeros((1, 4)),
-                              np.ones((nqp, 4)), np.ones(nqp), r, m, nu)
+                              np.ones((nqp, 4)), np.ones((nqp, 4)), r, m, nu)
     finally:
         numba.set_num_threads(before)
     return r, m, nu, th
@@ -149,7 +149,7 @@ def test_parallel_residual_covers_every_element_once(p, elements):
     y, yd = f.block.qa
     r2, m2, nu2 = np.empty_like(r1), np.empty_like(m1), np.empty_like(nu1)
     R.fluid_residual_into(y, yd, f.tables, th, f.yref, _OPTIONS, np.zeros((1, 4)),
-                          np.ones((nu2.size, 4)), np.ones(nu2.size), r2, m2, nu2)
+                          np.ones((nu2.size, 4)), np.ones((nu2.size, 4)), r2, m2, nu2)
     scale = np.abs(r2).max(axis=0)
     assert np.all(np.abs(r1 - r2) <= 1e-9 * scale)      # as test_twins: Schur twin's accuracy
     np.testing.assert_allclose(m1, m2, rtol=1e-13, atol=1e-14 * np.abs(m2).max())

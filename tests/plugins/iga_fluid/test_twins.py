@@ -95,7 +95,7 @@ def _residual(f, mod, dt=1e-6, use_inertia=False, supg_weight=None):
     # a random conservative rate (scaled like U/1 ms) for the inertia option
     inertia = np.random.default_rng(3).normal(size=(f.nel * f.nq, 4)) * [1e3, 1e5, 1e5, 1e8]
     opt = f.residual_options(dt)._replace(use_inertia=bool(use_inertia))
-    supg = np.ones(f.nel * f.nq) if supg_weight is None else supg_weight
+    supg = np.ones((f.nel * f.nq, 4)) if supg_weight is None else supg_weight
     mod.fluid_residual_into(y, yd, f.tables, th, f.yref, opt, inertia, np.ones((f.nel * f.nq, 4)),
                             supg, r, m, nu)
     return r, m, nu, yq
@@ -136,24 +136,26 @@ def test_residual_kernel_matches_numpy(tau, dc, mu, kappa, weights, cap, inertia
 @pytest.mark.parametrize("tau, mu, kappa", [("direct", 0.0, 0.0), ("scalar", 0.0, 0.0),
                                              ("direct", 1.8e-5, 0.025)])
 def test_supg_weight_scales_the_supg_term(tau, mu, kappa):
-    """A per-point SUPG weight (the couplings' ``supg_in_bodies``): kernel = twin for random
-    weights with exact zeros; weight 0 everywhere is the τ-none residual bit for bit (the
-    same code path, SUPG skipped); a uniform ½ adds half the SUPG term (it is linear in the
-    weight; round-off of the ≈ 1e7-sized Galerkin rows bounds the difference)."""
+    """Per-point, per-row weights of the residual SUPG sees (the couplings'
+    ``supg_in_bodies``): kernel = twin for random weights with exact zeros; weight 0 everywhere
+    is the τ-none residual bit for bit (SUPG skipped); a uniform ½ adds half the SUPG term
+    (linear in the residual; round-off of the ≈ 1e7-sized Galerkin rows bounds the
+    difference)."""
     f = _fluid(tau, "yzb", mu, kappa)
     nqp = f.nel * f.nq
-    w = np.random.default_rng(7).uniform(0.0, 1.0, nqp)
-    w[::3] = 0.0
+    w = np.random.default_rng(7).uniform(0.0, 1.0, (nqp, 4))
+    w[::3] = 0.0                                         # whole points off
+    w[1::3, 1:3] = 0.0                                   # the momentum rows off
     r1 = _residual(f, K, supg_weight=w)[0]
     r2 = _residual(f, R, supg_weight=w)[0]
     scale = np.abs(r2).max(axis=0)
     assert np.all(np.abs(r1 - r2) <= 1e-9 * scale)      # as above: the twin's τ accuracy
     full = _residual(f, K)[0]
-    off = _residual(f, K, supg_weight=np.zeros(nqp))[0]
+    off = _residual(f, K, supg_weight=np.zeros((nqp, 4)))[0]
     untouched = _residual(_fluid("none", "yzb", mu, kappa), K)[0]
     assert np.array_equal(off, untouched)
     assert not np.array_equal(full, off)                 # there is an SUPG term to switch off
-    half = _residual(f, K, supg_weight=np.full(nqp, 0.5))[0]
+    half = _residual(f, K, supg_weight=np.full((nqp, 4), 0.5))[0]
     assert np.all(np.abs((half - off) - 0.5 * (full - off)) <= 1e-12 * scale)
 
 
