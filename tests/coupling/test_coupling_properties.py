@@ -23,9 +23,9 @@ OUTFLOW = {"boundaries": {"left": "outflow", "right": "outflow", "bottom": "outf
 BACKGROUNDS = ["iga_fluid", "fv_fluid"]
 COUPLINGS = [{"type": "strong", "subtract_fluid": False}, {"type": "penalty"},
              {"type": "penalty", "beta": 7.5, "implicit_drag": False}]
-# the gas-tight variant (issue #16): the capturing off over each body and one element beyond,
-# with the bound-preserving limiter; only a background that can scale its capturing has it
-TIGHT = {"capturing_in_bodies": "none", "capturing_margin": 1.0}
+# the gas-tight variant (issue #16): the capturing and SUPG off over each body and one element
+# beyond, with the bound-preserving limiter; only a background that can scale them has it
+TIGHT = {"capturing_in_bodies": "none", "capturing_margin": 1.0, "supg_in_bodies": "none"}
 TIGHT_FLUID = {"stabilization": {"limiter": True}}
 TIGHT_COUPLINGS = [{"type": "strong", "subtract_fluid": False, **TIGHT},
                    {"type": "penalty", **TIGHT}]
@@ -89,7 +89,7 @@ def evaluate(coupling, state, deform=True, background="iga_fluid"):
     for arr in (solid.block.q[1], solid.block.qa[1]):
         arr[...] = vs
     solid.block.qa[2][...] = 0.0
-    system.mask_capturing()  # the fluid alone with the same capturing (a no-op unless tight)
+    system.mask_capturing()  # the fluid alone with the same capturing and SUPG (tight only)
     fluid.residual_into(0.0, dt)
     alone = fluid.block.residual.copy()
     if coupling["type"] == "strong":
