@@ -63,10 +63,13 @@ BRANCH_MIRROR_Y = 0.02
 
 
 def scene_data(case: str, level: str, impact: float | None = None,
-               horizon: float | None = None, centred: bool = False) -> dict:
+               horizon: float | None = None, centred: bool = False,
+               fracture_energy: float | None = None) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
-    line's y) so that the mirror line is y = 0 (with :func:`exactly_mirrored_grid`)."""
+    line's y) so that the mirror line is y = 0 (with :func:`exactly_mirrored_grid`);
+    ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
+    at the critical stretch calibrated from G0."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
@@ -76,6 +79,9 @@ def scene_data(case: str, level: str, impact: float | None = None,
         data["bodies"][0]["solid"]["horizon_factor"] = horizon
     if centred:
         _shift_y(data["bodies"][0]["solid"], -mirror_line(case))
+    if fracture_energy is not None:
+        data["bodies"][0].pop("damage", None)
+        data["bodies"][0]["solid"]["fracture_energy"] = fracture_energy
     return data
 
 
@@ -110,9 +116,10 @@ def exactly_mirrored_grid(lower, nx, ny, hx, hy):
 
 
 def load_scene(case: str, level: str, impact: float | None = None,
-               horizon: float | None = None, centred: bool = False) -> Scene:
+               horizon: float | None = None, centred: bool = False,
+               fracture_energy: float | None = None) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
-    return Scene.from_dict(scene_data(case, level, impact, horizon, centred))
+    return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -158,8 +165,9 @@ def crack_speed(times, lengths) -> float:
 
 
 def run(case: str, level: str, out: Path, every: int, impact: float | None = None,
-        horizon: float | None = None, centred: bool = False) -> dict:
-    scene = load_scene(case, level, impact, horizon, centred)
+        horizon: float | None = None, centred: bool = False,
+        fracture_energy: float | None = None) -> dict:
+    scene = load_scene(case, level, impact, horizon, centred, fracture_energy)
     if centred:
         geometry_cloud._grid = exactly_mirrored_grid
     sim = Simulation(scene, write=False)
@@ -184,14 +192,15 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     n_tips = len(rows[0]) - 2
     speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
     label = case + ("" if impact is None else f"@{impact:g}m/s") + (
-        "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "")
+        "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
+        "" if fracture_energy is None else f" G0={fracture_energy:g}")
     result = {"case": label, "level": level,
               "spacing": solid.spacing, "delta": solid.delta, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
               "machine": platform.processor() or platform.machine(),
               "asymmetry": cracks.mirror_asymmetry(damage, mirror),
               "rayleigh_speed": c_r, "crack_speeds": speeds,
-              "critical_stretch": getattr(solid, "critical_stretch", None),
+              "critical_stretch": getattr(solid.forces, "critical_stretch", None),
               **fragment_summary(solid_fragments(solid))}
     if case.startswith("kw"):
         result.update(kw_measures(X, damage, solid.delta))
@@ -201,7 +210,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         hit = [r[0] for r in rows if r[1] >= onset] if math.isfinite(onset) else []
         result["branch_onset_time"] = hit[0] if hit else float("nan")
     name = case + ("" if impact is None else f"_v{impact:g}") + (
-        "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "")
+        "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
+        "" if fracture_energy is None else f"_g{fracture_energy:g}")
     target = out / f"{name}_{level}"
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
@@ -293,6 +303,9 @@ def main(argv=None):
                     "scene's (a sensitivity run)")
     ap.add_argument("--centred", action="store_true", help="the plate moved to its mirror line "
                     "at y = 0, with exactly mirrored points (a symmetry run)")
+    ap.add_argument("--fracture-energy", type=float, help="correspondence: bonds break at the "
+                    "critical stretch calibrated from this G0 [J/m^2] instead of the scene's "
+                    "damage table")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -303,7 +316,7 @@ def main(argv=None):
     if args.case is None:
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
-                         args.horizon, args.centred), indent=1))
+                         args.horizon, args.centred, args.fracture_energy), indent=1))
 
 
 if __name__ == "__main__":

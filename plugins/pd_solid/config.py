@@ -99,13 +99,14 @@ class PDSolidConfig:
                       "bond-based PMB model (cheap; Poisson ratio fixed at 1/4)"))
     critical_stretch: float | None = attrs.field(
         default=None, validator=positive,
-        metadata=meta("bond_based: critical stretch s0 (bonds break when s > s0); none = no "
-                      "breaking"))
+        metadata=meta("critical stretch s0 (bonds break when s > s0; correspondence: beside "
+                      "its damage model, if any); none = no breaking"))
     fracture_energy: float | None = attrs.field(
         default=None, validator=positive,
-        metadata=meta("bond_based: fracture energy G0; s0 is calibrated to the family so that "
-                      "breaking every bond across a straight crack takes G0 (instead of "
-                      "critical_stretch)", "J/m^2"))
+        metadata=meta("fracture energy G0; s0 is calibrated to the family so that breaking "
+                      "every bond across a straight crack takes G0 (instead of critical_stretch; "
+                      "correspondence: with the micromodulus of a bond-based solid of the "
+                      "material's bulk modulus)", "J/m^2"))
     support: Literal["rectangular", "circular"] = attrs.field(
         default=attrs.Factory(_default_support, takes_self=True),
         metadata=meta("family shape: |ξ_k| ≤ δ per direction (the paper's; the correspondence "
@@ -135,12 +136,6 @@ class PDSolidConfig:
         default=(), metadata=meta("segments whose crossing bonds start broken (notches)"))
 
     def __attrs_post_init__(self):
-        if self.critical_stretch is not None and self.model != "bond_based":
-            raise ValueError("critical_stretch applies to model = 'bond_based' only; remove it "
-                             "or attach a damage model to the correspondence solid")
-        if self.fracture_energy is not None and self.model != "bond_based":
-            raise ValueError("fracture_energy applies to model = 'bond_based' only; remove it "
-                             "or attach a damage model to the correspondence solid")
         if self.fracture_energy is not None and self.critical_stretch is not None:
             raise ValueError("give critical_stretch or fracture_energy, not both (the critical "
                              "stretch follows from the fracture energy)")

@@ -1,5 +1,6 @@
 """What the two correspondence force models share: the bond-associative stress update, the
-commit of history, stress and J, the damage model, the stress work and the stress output.
+commit of history, stress and J, the damage model (and bond breaking by a critical stretch from
+the fracture energy, :mod:`.stretch`), the stress work and the stress output.
 
 Per pair (unordered bond) the history is double-buffered: :meth:`force_into` writes the trial
 history from the committed one; :meth:`commit_into` recomputes the stress at the final
@@ -19,6 +20,7 @@ from blastfsi.core.state import prefixed
 
 from .. import kernels as K
 from .base import ForceModel
+from .stretch import StretchBreaker, bulk_bond_weights, critical_stretch, micromodulus
 
 log = logging.getLogger(__name__)
 
@@ -52,6 +54,27 @@ class CorrespondenceForces(ForceModel):
         self._vol_cur = body.volumes.copy()
         self._x = np.empty((n, 2))
         self._dinc = np.zeros((n, 2))
+        self.critical_stretch = self._critical_stretch()
+        self._breaker = (None if self.critical_stretch is None
+                         else StretchBreaker(body, self.critical_stretch))
+
+    @classmethod
+    def breaks_bonds(cls, config) -> bool:
+        return config.critical_stretch is not None or config.fracture_energy is not None
+
+    def _critical_stretch(self) -> float | None:
+        """s0: given, or from G0 on the bulk family with the micromodulus of a bond-based solid
+        of the material's plane-strain bulk modulus λ + μ (:mod:`.stretch`); None: no breaking."""
+        cfg = self.body.config
+        if cfg.fracture_energy is None:
+            return cfg.critical_stretch
+        mat = self.body.material
+        nu = float(mat.poisson_ratio)
+        lam_mu = float(mat.youngs_modulus) / (2.0 * (1.0 + nu) * (1.0 - 2.0 * nu))
+        xi, weight, full, bulk = bulk_bond_weights(self.body)
+        sel = self.body.fam.owners() == bulk
+        return critical_stretch(cfg.fracture_energy, micromodulus(lam_mu, float(full[bulk])),
+                                xi[sel], weight[sel])
 
     def _reference_gradients(self) -> None:
         body, fam = self.body, self.body.fam
@@ -130,15 +153,17 @@ class CorrespondenceForces(ForceModel):
             np.copyto(self._hist_old[key], new)
         np.copyto(self._cauchy_old, self._cauchy)
         np.copyto(self.jac, self._jac_trial)
-        if body.damage_model is None:
-            return False
-        trial = body._damage_trial
-        body.damage_model.update_damage_into(self._cauchy, self._hist_new, damage, trial)
-        np.maximum(trial, damage, out=trial)
-        if np.any(trial > damage):
-            np.copyto(damage, trial)
-            return True
-        return False
+        grew = False
+        if body.damage_model is not None:
+            trial = body._damage_trial
+            body.damage_model.update_damage_into(self._cauchy, self._hist_new, damage, trial)
+            np.maximum(trial, damage, out=trial)
+            if np.any(trial > damage):
+                np.copyto(damage, trial)
+                grew = True
+        if self._breaker is not None:
+            grew = self._breaker.break_into(body.block.q[0], damage) or grew
+        return grew
 
     def _accumulate_stress_work(self, dt):
         """Stress power over the step: Σ_p C_p J_p ½(σ_n + σ_{n+1}) : L_p Δt.

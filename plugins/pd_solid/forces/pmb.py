@@ -17,6 +17,7 @@ from blastfsi.core.errors import SceneError
 from .. import kernels as K
 from ..families import BROKEN
 from .base import ForceModel
+from .stretch import bulk_bond_weights, critical_stretch, micromodulus
 
 log = logging.getLogger(__name__)
 
@@ -86,9 +87,8 @@ class PMBForces(ForceModel):
     def __init__(self, body):
         super().__init__(body)
         fam = body.fam
-        X = body.reference_positions
         own = fam.owners()
-        xi = X[fam.neighbors] - X[own]
+        xi, weight, full, bulk = bulk_bond_weights(body)
         len_dir = np.linalg.norm(xi, axis=1)
         self._inv_len = 1.0 / len_dir
         self._len_pair = len_dir[body._pair_dir].copy()
@@ -98,12 +98,9 @@ class PMBForces(ForceModel):
                         "%.3g is ignored (E is matched through the bulk modulus)",
                         PMB_POISSON, nu)
         # plane-strain 2D bulk modulus λ + μ for ν = 1/4, matched under isotropic expansion on
-        # the bulk family (the largest Σ|ξ|V): W = ¼ c Σ_j |ξ| V_j e² = 2 (λ + μ) e²
+        # the bulk family (the largest Σ|ξ|V)
         lam_mu = body.youngs_modulus / (2.0 * (1.0 + PMB_POISSON) * (1.0 - 2.0 * PMB_POISSON))
-        weight = len_dir * body.volumes[fam.neighbors]
-        full = np.bincount(own, weights=weight, minlength=body.n)
-        bulk = int(np.argmax(full))
-        self.micromodulus = 8.0 * lam_mu / float(full[bulk])
+        self.micromodulus = micromodulus(lam_mu, float(full[bulk]))
         self._surface = surface_factors(body.n, own, fam.neighbors, weight * (
             body._damage[fam.pair_of] < BROKEN), float(full[bulk]))
         sel = own == bulk
@@ -111,12 +108,8 @@ class PMBForces(ForceModel):
                                                 self.micromodulus, body.density)
         fracture_energy = body.config.fracture_energy
         if fracture_energy is not None:
-            # G0 = Σ over bonds across a unit length of crack x = const of ½ c s0² |ξ| V_i V_j,
-            # V_i per unit length = ξ_x: G0 = ½ c s0² Σ_{ξx>0} ξ_x |ξ| V_j (bulk family)
-            right = sel & (xi[:, 0] > 0)
-            moment = float(np.sum(xi[right, 0] * weight[right]))
-            self.critical_stretch = math.sqrt(2.0 * fracture_energy
-                                              / (self.micromodulus * moment))
+            self.critical_stretch = critical_stretch(fracture_energy, self.micromodulus,
+                                                     xi[sel], weight[sel])
         else:
             self.critical_stretch = body.config.critical_stretch
         self._x = np.empty((body.n, 2))

@@ -65,7 +65,7 @@ def test_config_bounds_and_registry_build():
     ({"geometry": {**RECT, "r_inner": 0.1}}, "does not use r_inner"),
     ({"geometry": RECT, "support": "square"}, "allowed: circular, rectangular"),
     ({"geometry": RECT, "rk_order": 3}, "not an allowed choice"),
-    ({"geometry": RECT, "critical_stretch": 0.01}, "applies to model = 'bond_based' only"),
+    ({"geometry": RECT, "critical_stretch": 0.01, "fracture_energy": 1.0}, "not both"),
     ({"geometry": RECT, "initial_velocity": [1.0]}, "expected an array of 2 entries"),
 ])
 def test_config_errors_name_the_key(mapping, match):

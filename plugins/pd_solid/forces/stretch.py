@@ -1,0 +1,67 @@
+"""Bond breaking by critical stretch, calibrated to the family from the fracture energy G0.
+
+Shared by the bond-based PMB (its own micromodulus) and the correspondence model (the
+micromodulus of a bond-based solid with the same plane-strain bulk modulus on the same family:
+bonds break when s > s0, as in the correspondence fracture of Warren et al. 2009, with s0 from G0
+as in Silling & Askari 2005; docs/verification/fracture.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import kernels as K
+
+
+def bulk_bond_weights(body) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(ξ of every directed bond (m, 2), its weight |ξ| V_j (m,), Σ_j |ξ| V_j per point (n,),
+    the bulk point: the one with the largest sum, a full family)."""
+    fam = body.fam
+    X = body.reference_positions
+    own = fam.owners()
+    xi = X[fam.neighbors] - X[own]
+    weight = np.linalg.norm(xi, axis=1) * body.volumes[fam.neighbors]
+    full = np.bincount(own, weights=weight, minlength=body.n)
+    return xi, weight, full, int(np.argmax(full))
+
+
+def micromodulus(lam_mu: float, full_sum: float) -> float:
+    """The PMB micromodulus c [Pa/m^3] that stores the plane-strain bulk energy 2(λ + μ)e² under
+    a uniform expansion e on a family with Σ_j |ξ| V_j = ``full_sum``: ¼ c Σ e² = 2(λ + μ) e²."""
+    return 8.0 * lam_mu / full_sum
+
+
+def critical_stretch(fracture_energy: float, micro: float, xi: np.ndarray,
+                     weight: np.ndarray) -> float:
+    """s0 such that breaking every bond of the bulk family (``xi``, ``weight``) across a straight
+    crack x = const takes G0: G0 = ½ c s0² Σ_{ξx>0} ξ_x |ξ| V_j (the bonds from a unit length of
+    the crack's one side, V_i per unit length = ξ_x)."""
+    right = xi[:, 0] > 0
+    moment = float(np.sum(xi[right, 0] * weight[right]))
+    return math.sqrt(2.0 * fracture_energy / (micro * moment))
+
+
+class StretchBreaker:
+    """Breaks bonds (pair damage → 1) whose stretch exceeds s0 at the committed positions."""
+
+    def __init__(self, body, s0: float):
+        self.body = body
+        self.s0 = float(s0)
+        pairs = body.fam.pairs
+        X = body.reference_positions
+        self._len_pair = np.linalg.norm(X[pairs[:, 1]] - X[pairs[:, 0]], axis=1)
+        self._x = np.empty((body.n, 2))
+        self._stretch = np.zeros(body.fam.n_pairs)
+        self._snap = np.zeros(body.fam.n_pairs, dtype=bool)
+
+    def break_into(self, displacement: np.ndarray, damage: np.ndarray) -> bool:
+        """Set damage = 1 where s > s0 at X + ``displacement``; True when a bond broke."""
+        np.add(self.body.reference_positions, displacement, out=self._x)
+        K.pair_stretch_into(self._x, self.body.fam.pairs, self._len_pair, self._stretch)
+        np.greater(self._stretch, self.s0, out=self._snap)
+        if not np.any(self._snap) or np.all(damage[self._snap] >= 1.0):
+            return False
+        damage[self._snap] = 1.0
+        return True
