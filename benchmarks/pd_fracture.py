@@ -39,7 +39,6 @@ import numpy as np
 from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 from blastfsi.core.variants import apply_variants, split_variants
-from blastfsi.plugins.geometry import cloud as geometry_cloud
 from blastfsi.plugins.pd_solid import cracks
 from blastfsi.plugins.pd_solid.fragments import fragment_summary, solid_fragments
 
@@ -67,7 +66,7 @@ def scene_data(case: str, level: str, impact: float | None = None,
                fracture_energy: float | None = None) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
-    line's y) so that the mirror line is y = 0 (with :func:`exactly_mirrored_grid`);
+    line's y) so that the mirror line is y = 0;
     ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
     at the critical stretch calibrated from G0."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
@@ -102,17 +101,6 @@ def _shift_y(solid: dict, dy: float) -> None:
     for crack in solid.get("precracks", []):
         for key in ("start", "end"):
             crack[key] = [crack[key][0], round(crack[key][1] + dy, 9)]
-
-
-def exactly_mirrored_grid(lower, nx, ny, hx, hy):
-    """The rectangle's cell centres with y = (k − (ny − 1)/2)·hy: exactly antisymmetric about
-    y = 0 (the geometry's lower + (k + ½)·hy rounds differently on the two sides). Replaces
-    ``geometry.cloud._grid`` in this process for ``--centred`` runs, whose box is centred on
-    y = 0: the same points to within one rounding."""
-    xs = lower[0] + (np.arange(nx) + 0.5) * hx
-    ys = (np.arange(ny) - 0.5 * (ny - 1)) * hy
-    gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    return np.column_stack([gx.ravel(), gy.ravel()])
 
 
 def load_scene(case: str, level: str, impact: float | None = None,
@@ -168,8 +156,6 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         horizon: float | None = None, centred: bool = False,
         fracture_energy: float | None = None) -> dict:
     scene = load_scene(case, level, impact, horizon, centred, fracture_energy)
-    if centred:
-        geometry_cloud._grid = exactly_mirrored_grid
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
@@ -302,7 +288,7 @@ def main(argv=None):
     ap.add_argument("--horizon", type=float, help="horizon ratio m = δ/h instead of the "
                     "scene's (a sensitivity run)")
     ap.add_argument("--centred", action="store_true", help="the plate moved to its mirror line "
-                    "at y = 0, with exactly mirrored points (a symmetry run)")
+                    "at y = 0 (a symmetry run: the same grid about the body's centre)")
     ap.add_argument("--fracture-energy", type=float, help="correspondence: bonds break at the "
                     "critical stretch calibrated from this G0 [J/m^2] instead of the scene's "
                     "damage table")

@@ -9,8 +9,12 @@ Public API (shared by every point-cloud solid: PD, RKPM, third-party ones)::
     mask  = in_box(cloud.positions, lower, upper)      # points inside a closed box
 
 Every generator returns a :class:`PointCloud` whose volumes sum to the exact area of the shape
-(rectangle, hollow square, annulus) or of the mesh. Bad input raises
-:class:`~blastfsi.core.errors.SceneError` naming the key (``path``), the value and a fix.
+(rectangle, hollow square, annulus) or of the mesh. The shapes' nodes are built about the shape's
+centre (its ``origin``) as offsets that are exact mirror images across the centre lines
+(``local_positions``): a solid that computes with them keeps a symmetric set-up bitwise
+symmetric, which global coordinates cannot (x ↦ 2c − x is not exact in floating point).
+Bad input raises :class:`~blastfsi.core.errors.SceneError` naming the key (``path``), the value
+and a fix.
 """
 
 from __future__ import annotations
@@ -36,11 +40,21 @@ class PointCloud:
     positions : (n, d) reference positions [m]
     volumes : (n,) reference volumes (areas per unit thickness in 2D) [m^d]
     spacing : nominal spacing h [m]
+    origin : (d,) the body frame's origin [m] (the shape's centre; None: the global origin)
+    local : (n, d) positions in the body frame, computed exactly rather than as positions −
+        origin (None: the positions)
     """
 
     positions: np.ndarray
     volumes: np.ndarray
     spacing: float
+    origin: np.ndarray | None = None
+    local: np.ndarray | None = None
+
+    @property
+    def local_positions(self) -> np.ndarray:
+        """Positions in the body frame (origin + local = positions, to rounding) [m]."""
+        return self.positions if self.local is None else self.local
 
     @property
     def n(self) -> int:
@@ -71,9 +85,11 @@ def _cells(length: float, h: float, path: str, what: str) -> int:
     return n
 
 
-def _grid(lower, nx: int, ny: int, hx: float, hy: float) -> np.ndarray:
-    xs = lower[0] + (np.arange(nx) + 0.5) * hx
-    ys = lower[1] + (np.arange(ny) + 0.5) * hy
+def _grid(nx: int, ny: int, hx: float, hy: float) -> np.ndarray:
+    """Cell centres of an nx × ny grid centred on 0: (k − (n − 1)/2)·h, exact mirror images
+    (the half-integer factor is exact, its product with h rounds symmetrically)."""
+    xs = (np.arange(nx) - 0.5 * (nx - 1)) * hx
+    ys = (np.arange(ny) - 0.5 * (ny - 1)) * hy
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     return np.column_stack([gx.ravel(), gy.ravel()])
 
@@ -88,8 +104,10 @@ def rectangle(lower, upper, h: float, path: str = "geometry") -> PointCloud:
     nx = _cells(size[0], h, path, "width (upper[0] - lower[0])")
     ny = _cells(size[1], h, path, "height (upper[1] - lower[1])")
     hx, hy = size[0] / nx, size[1] / ny
-    pos = _grid(lower, nx, ny, hx, hy)
-    return PointCloud(pos, np.full(len(pos), hx * hy), float(max(hx, hy)))
+    center = 0.5 * (lower + upper)
+    local = _grid(nx, ny, hx, hy)
+    return PointCloud(center + local, np.full(len(local), hx * hy), float(max(hx, hy)),
+                      center, local)
 
 
 def hollow_square(center, outer: float, inner: float, h: float,
@@ -105,13 +123,11 @@ def hollow_square(center, outer: float, inner: float, h: float,
         raise SceneError(f"{path}.inner", "the hole must be smaller than the square "
                          "(0 < inner < outer)", value=(inner, outer))
     n = _cells(outer, h, path, "outer side")
-    lower = center - outer / 2.0
     hs = outer / n
-    pos = _grid(lower, n, n, hs, hs)
-    rel = np.abs(pos - center)
-    keep = np.maximum(rel[:, 0], rel[:, 1]) > inner / 2.0
-    pos = pos[keep]
-    return PointCloud(pos, np.full(len(pos), hs * hs), float(hs))
+    local = _grid(n, n, hs, hs)
+    rel = np.abs(local)
+    local = local[np.maximum(rel[:, 0], rel[:, 1]) > inner / 2.0]
+    return PointCloud(center + local, np.full(len(local), hs * hs), float(hs), center, local)
 
 
 def annulus(center, r_inner: float, r_outer: float, h: float,
@@ -132,10 +148,10 @@ def annulus(center, r_inner: float, r_outer: float, h: float,
         r = r_inner + (k + 0.5) * hr
         nt = max(int(round(2.0 * math.pi * r / h)), 3)
         theta = (np.arange(nt) + 0.5) * (2.0 * math.pi / nt)
-        pts.append(np.column_stack([center[0] + r * np.cos(theta),
-                                    center[1] + r * np.sin(theta)]))
+        pts.append(np.column_stack([r * np.cos(theta), r * np.sin(theta)]))
         vols.append(np.full(nt, 2.0 * math.pi * r * hr / nt))
-    return PointCloud(np.concatenate(pts), np.concatenate(vols), float(hr))
+    local = np.concatenate(pts)
+    return PointCloud(center + local, np.concatenate(vols), float(hr), center, local)
 
 
 def _polygon_area_centroid(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -57,6 +57,10 @@ class PDSolid(ForegroundSolid):
             raise SceneError("geometry", "the PD solid is two-dimensional", value=cloud.dim)
         self.cloud = cloud
         self.reference_positions = np.ascontiguousarray(cloud.positions, dtype=float)
+        #: the same points in the body frame (the cloud's exact offsets from its centre): every
+        #: sum over a family uses these, so a set-up symmetric about the body's centre line
+        #: stays bitwise symmetric (geometry.cloud); bond vectors are the same to rounding
+        self.local_positions = np.ascontiguousarray(cloud.local_positions, dtype=float)
         self.volumes = np.ascontiguousarray(cloud.volumes, dtype=float)
         self.spacing = float(cloud.spacing)
         self.delta = float(config.horizon_factor * self.spacing)
@@ -69,7 +73,7 @@ class PDSolid(ForegroundSolid):
         self.has_damage = damage is not None or force_model.breaks_bonds(config)
         n = len(self.volumes)
         self.n = n
-        self.fam = build_families(self.reference_positions, self.delta, config.support)
+        self.fam = build_families(self.local_positions, self.delta, config.support)
         fam = self.fam
         self._offsets = fam.offsets
         self._nbr = fam.neighbors
@@ -124,7 +128,7 @@ class PDSolid(ForegroundSolid):
 
     def reference_kernel_weights(self) -> None:
         """Reference kernel weights ω⁰ (undamaged) and ω (damaged) of every directed bond."""
-        K.kernel_weights_into(self.reference_positions, self._offsets, self._nbr, self._pair_of,
+        K.kernel_weights_into(self.local_positions, self._offsets, self._nbr, self._pair_of,
                               self._damage, self.delta, self._rect, self._omega0_ref,
                               self._omega_ref)
 

@@ -78,7 +78,7 @@ class CorrespondenceForces(ForceModel):
 
     def _reference_gradients(self) -> None:
         body, fam = self.body, self.body.fam
-        K.rk_gradient_weights_into(body.reference_positions, body.volumes, fam.offsets,
+        K.rk_gradient_weights_into(body.local_positions, body.volumes, fam.offsets,
                                    fam.neighbors, body._omega_ref, body.delta,
                                    body.config.rk_order, self._tol, self._phi_ref, self._rank)
 

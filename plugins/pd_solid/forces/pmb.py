@@ -125,7 +125,7 @@ class PMBForces(ForceModel):
 
     def force_into(self, qa, dt, out):
         body, fam = self.body, self.body.fam
-        np.add(body.reference_positions, qa[0], out=self._x)
+        np.add(body.local_positions, qa[0], out=self._x)
         K.pmb_force_into(self._x, fam.offsets, fam.neighbors, self._intact, self._inv_len,
                          self.micromodulus, self._surface, body.volumes, out)
 
@@ -157,7 +157,7 @@ class PMBForces(ForceModel):
     def strain_energy(self) -> float:
         """The bond potential ½ c Σ_p (1 − d_p) ½(g_i + g_j) s_p² |ξ_p| V_i V_j [J/m]."""
         body = self.body
-        x = body.reference_positions + body.block.q[0]
+        x = body.local_positions + body.block.q[0]
         s = np.empty(body.fam.n_pairs)
         K.pair_stretch_into(x, body.fam.pairs, self._len_pair, s)
         i, j = body.fam.pairs[:, 0], body.fam.pairs[:, 1]

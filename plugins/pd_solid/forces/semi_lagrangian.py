@@ -30,7 +30,7 @@ class SemiLagrangianForces(CorrespondenceForces):
     def force_into(self, qa, dt, out):
         body, fam = self.body, self.body.fam
         x = self._x
-        np.add(body.reference_positions, qa[0], out=x)
+        np.add(body.local_positions, qa[0], out=x)
         vol = self._vol_cur
         np.multiply(self.jac, body.volumes, out=vol)
         if self._current_kernel:

@@ -19,7 +19,7 @@ def bulk_bond_weights(body) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """(ξ of every directed bond (m, 2), its weight |ξ| V_j (m,), Σ_j |ξ| V_j per point (n,),
     the bulk point: the one with the largest sum, a full family)."""
     fam = body.fam
-    X = body.reference_positions
+    X = body.local_positions
     own = fam.owners()
     xi = X[fam.neighbors] - X[own]
     weight = np.linalg.norm(xi, axis=1) * body.volumes[fam.neighbors]
@@ -50,7 +50,7 @@ class StretchBreaker:
         self.body = body
         self.s0 = float(s0)
         pairs = body.fam.pairs
-        X = body.reference_positions
+        X = body.local_positions
         self._len_pair = np.linalg.norm(X[pairs[:, 1]] - X[pairs[:, 0]], axis=1)
         self._x = np.empty((body.n, 2))
         self._stretch = np.zeros(body.fam.n_pairs)
@@ -58,7 +58,7 @@ class StretchBreaker:
 
     def break_into(self, displacement: np.ndarray, damage: np.ndarray) -> bool:
         """Set damage = 1 where s > s0 at X + ``displacement``; True when a bond broke."""
-        np.add(self.body.reference_positions, displacement, out=self._x)
+        np.add(self.body.local_positions, displacement, out=self._x)
         K.pair_stretch_into(self._x, self.body.fam.pairs, self._len_pair, self._stretch)
         np.greater(self._stretch, self.s0, out=self._snap)
         if not np.any(self._snap) or np.all(damage[self._snap] >= 1.0):

@@ -25,7 +25,7 @@ class TotalLagrangianForces(CorrespondenceForces):
     def force_into(self, qa, dt, out):
         body, fam = self.body, self.body.fam
         y = self._x
-        X = body.reference_positions
+        X = body.local_positions
         np.add(X, qa[0], out=y)
         K.nodal_gradient_into(y, body.volumes, fam.offsets, fam.neighbors, self._phi_ref,
                               self._f_node)
@@ -41,7 +41,7 @@ class TotalLagrangianForces(CorrespondenceForces):
         body, fam = self.body, self.body.fam
         K.nodal_gradient_into(dinc, body.volumes, fam.offsets, fam.neighbors, self._phi_ref,
                               self._g_node)
-        K.bond_gradient_into(dinc, body.reference_positions, fam.pairs, self._g_node,
+        K.bond_gradient_into(dinc, body.local_positions, fam.pairs, self._g_node,
                              self._df_pair)
         K.tl_velocity_gradient_into(self._f_pair, self._df_pair, self._grad_pair, self._j_pair)
 

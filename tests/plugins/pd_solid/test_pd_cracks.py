@@ -199,3 +199,47 @@ def test_mirrored_setup_stays_bitwise_mirrored(pdh):
     assert np.array_equal(u[:, 0], u[m, 0]) and np.array_equal(u[:, 1], -u[m, 1])
     assert np.array_equal(v[:, 0], v[m, 0]) and np.array_equal(v[:, 1], -v[m, 1])
     assert np.array_equal(d, d[m])
+
+
+def test_symmetric_setup_away_from_y0_stays_bitwise_mirrored(pdh):
+    """The same set-up as above written as a user would, on the shipped grid: the plate from the
+    rectangle generator centred on y = 0.1 m (as the Kalthoff–Winkler plate), not on y = 0.
+    The generator builds the nodes as exact offsets about the body's centre and the solid sums
+    in that frame, so the fields stay bitwise mirrored about y = 0.1 (damage: 0 points
+    unmirrored). Before (nodes at lower + (k + ½)h, sums in global coordinates) the points
+    themselves were mirrored only to rounding, which no bond order can undo."""
+    from blastfsi.plugins.materials.config import BrittleConfig, ElasticConfig
+    from blastfsi.plugins.materials.model import BrittleDamage, HypoelasticMaterial
+
+    h, yc = 1e-3, 0.1   # the Kalthoff–Winkler plate's mirror line
+    s = pdh.rectangle_solid(
+        (0, yc - 0.01), (0.02, yc + 0.01), h,
+        material=HypoelasticMaterial(ElasticConfig(**pdh.STEEL)),
+        damage=BrittleDamage(BrittleConfig(sigma_cr=400e6)),
+        precracks=[{"start": [-1e-3, yc + 0.004], "end": [0.008, yc + 0.004]},
+                   {"start": [-1e-3, yc - 0.004], "end": [0.008, yc - 0.004]}],
+        prescribed_velocity=[{"lower": [-1, yc - 0.0035], "upper": [0.002, yc + 0.0035],
+                              "velocity": [5.0, 0.0], "components": [0, 1]}])
+    d0 = s.damage().copy()
+    pdh.run(s, 150, s.stable_dt().dt)
+    m = cracks.mirror_map(s.reference_positions, 1, yc)
+    u, v, d = s.block.q[0], s.block.q[1], s.damage()
+    assert np.count_nonzero(d - d0 >= 0.3) >= 4   # the cracks grew
+    assert np.count_nonzero(d != d[m]) == 0
+    assert np.array_equal(u[:, 0], u[m, 0]) and np.array_equal(u[:, 1], -u[m, 1])
+    assert np.array_equal(v[:, 0], v[m, 0]) and np.array_equal(v[:, 1], -v[m, 1])
+
+
+def test_rectangle_nodes_are_exact_offsets_about_the_centre():
+    """The rectangle generator's body-frame nodes are exact mirror images across both centre
+    lines, and origin + local is the global position to rounding."""
+    from blastfsi.plugins.geometry.cloud import rectangle
+
+    c = rectangle((0.0, 0.0), (0.1, 0.2), 1.25e-3)   # the fine Kalthoff–Winkler plate
+    L = c.local_positions
+    my = cracks.mirror_map(L, 1, 0.0)
+    mx = cracks.mirror_map(L, 0, 0.0)
+    assert np.array_equal(L[my, 1], -L[:, 1]) and np.array_equal(L[my, 0], L[:, 0])
+    assert np.array_equal(L[mx, 0], -L[:, 0]) and np.array_equal(L[mx, 1], L[:, 1])
+    # 1 ulp of the largest coordinate (0.2 m): the two frames are the same points
+    np.testing.assert_allclose(c.origin + L, c.positions, rtol=0, atol=np.spacing(0.2))
