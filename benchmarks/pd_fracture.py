@@ -39,7 +39,6 @@ import numpy as np
 from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 from blastfsi.core.variants import apply_variants, split_variants
-from blastfsi.plugins.geometry import cloud as geometry_cloud
 from blastfsi.plugins.pd_solid import cracks
 from blastfsi.plugins.pd_solid.fragments import fragment_summary, solid_fragments
 
@@ -63,10 +62,13 @@ BRANCH_MIRROR_Y = 0.02
 
 
 def scene_data(case: str, level: str, impact: float | None = None,
-               horizon: float | None = None, centred: bool = False) -> dict:
+               horizon: float | None = None, centred: bool = False,
+               fracture_energy: float | None = None) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
-    line's y) so that the mirror line is y = 0 (with :func:`exactly_mirrored_grid`)."""
+    line's y) so that the mirror line is y = 0;
+    ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
+    at the critical stretch calibrated from G0."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
@@ -76,6 +78,9 @@ def scene_data(case: str, level: str, impact: float | None = None,
         data["bodies"][0]["solid"]["horizon_factor"] = horizon
     if centred:
         _shift_y(data["bodies"][0]["solid"], -mirror_line(case))
+    if fracture_energy is not None:
+        data["bodies"][0].pop("damage", None)
+        data["bodies"][0]["solid"]["fracture_energy"] = fracture_energy
     return data
 
 
@@ -98,21 +103,11 @@ def _shift_y(solid: dict, dy: float) -> None:
             crack[key] = [crack[key][0], round(crack[key][1] + dy, 9)]
 
 
-def exactly_mirrored_grid(lower, nx, ny, hx, hy):
-    """The rectangle's cell centres with y = (k − (ny − 1)/2)·hy: exactly antisymmetric about
-    y = 0 (the geometry's lower + (k + ½)·hy rounds differently on the two sides). Replaces
-    ``geometry.cloud._grid`` in this process for ``--centred`` runs, whose box is centred on
-    y = 0: the same points to within one rounding."""
-    xs = lower[0] + (np.arange(nx) + 0.5) * hx
-    ys = (np.arange(ny) - 0.5 * (ny - 1)) * hy
-    gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    return np.column_stack([gx.ravel(), gy.ravel()])
-
-
 def load_scene(case: str, level: str, impact: float | None = None,
-               horizon: float | None = None, centred: bool = False) -> Scene:
+               horizon: float | None = None, centred: bool = False,
+               fracture_energy: float | None = None) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
-    return Scene.from_dict(scene_data(case, level, impact, horizon, centred))
+    return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -158,10 +153,9 @@ def crack_speed(times, lengths) -> float:
 
 
 def run(case: str, level: str, out: Path, every: int, impact: float | None = None,
-        horizon: float | None = None, centred: bool = False) -> dict:
-    scene = load_scene(case, level, impact, horizon, centred)
-    if centred:
-        geometry_cloud._grid = exactly_mirrored_grid
+        horizon: float | None = None, centred: bool = False,
+        fracture_energy: float | None = None) -> dict:
+    scene = load_scene(case, level, impact, horizon, centred, fracture_energy)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
@@ -184,14 +178,15 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     n_tips = len(rows[0]) - 2
     speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
     label = case + ("" if impact is None else f"@{impact:g}m/s") + (
-        "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "")
+        "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
+        "" if fracture_energy is None else f" G0={fracture_energy:g}")
     result = {"case": label, "level": level,
               "spacing": solid.spacing, "delta": solid.delta, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
               "machine": platform.processor() or platform.machine(),
               "asymmetry": cracks.mirror_asymmetry(damage, mirror),
               "rayleigh_speed": c_r, "crack_speeds": speeds,
-              "critical_stretch": getattr(solid, "critical_stretch", None),
+              "critical_stretch": getattr(solid.forces, "critical_stretch", None),
               **fragment_summary(solid_fragments(solid))}
     if case.startswith("kw"):
         result.update(kw_measures(X, damage, solid.delta))
@@ -201,7 +196,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         hit = [r[0] for r in rows if r[1] >= onset] if math.isfinite(onset) else []
         result["branch_onset_time"] = hit[0] if hit else float("nan")
     name = case + ("" if impact is None else f"_v{impact:g}") + (
-        "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "")
+        "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
+        "" if fracture_energy is None else f"_g{fracture_energy:g}")
     target = out / f"{name}_{level}"
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
@@ -292,7 +288,10 @@ def main(argv=None):
     ap.add_argument("--horizon", type=float, help="horizon ratio m = δ/h instead of the "
                     "scene's (a sensitivity run)")
     ap.add_argument("--centred", action="store_true", help="the plate moved to its mirror line "
-                    "at y = 0, with exactly mirrored points (a symmetry run)")
+                    "at y = 0 (a symmetry run: the same grid about the body's centre)")
+    ap.add_argument("--fracture-energy", type=float, help="correspondence: bonds break at the "
+                    "critical stretch calibrated from this G0 [J/m^2] instead of the scene's "
+                    "damage table")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -303,7 +302,7 @@ def main(argv=None):
     if args.case is None:
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
-                         args.horizon, args.centred), indent=1))
+                         args.horizon, args.centred, args.fracture_energy), indent=1))
 
 
 if __name__ == "__main__":
