@@ -74,12 +74,15 @@ class Stabilization:
                          " or cap_factor·sqrt(uᵀG⁻¹u + c² tr G⁻¹) (notes §a.5)"})
     cap_factor: float = attrs.field(default=1.0, validator=positive,
                                     metadata={"doc": "multiplier of the cap"})
-    limiter: bool = attrs.field(default=False, metadata={
+    limiter: bool | Literal["auto"] = attrs.field(default="auto", metadata={
         "doc": "bound-preserving, conservative correction of every pass and step: where an "
                "iterate leaves its bounds (ρ, ρe ≥ limiter_bound × the neighbours' smallest, ρ, "
                "E ≤ (1 + limiter_slack) × their largest, of the step's start and of a "
                "low-order graph-viscosity update), pair fluxes towards that update are limited "
-               "(ideal gas only; docs/verification/fluid.md §5)"})
+               "(docs/verification/fluid.md §5). It needs an ideal gas: \"auto\" (default) "
+               "turns it on for the ideal gas and off for any other, true asks for it (refused "
+               "for another gas), false turns it off. A step it does not act in is bit for bit "
+               "the step without it"})
     limiter_bound: float = attrs.field(default=0.1, validator=in_range(1e-3, 1.0), metadata={
         "doc": "κ: the limited step keeps ρ and ρe at least κ × the smallest over each control "
                "point's neighbours"})

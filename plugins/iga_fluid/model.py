@@ -203,10 +203,15 @@ class IGAFluid(BackgroundSolver):
     def _setup_limiter(self) -> None:
         """The graph (c_ij, lumped mass) and work arrays of the bound-preserving limiter."""
         self._lim = None
-        if not self.config.stabilization.limiter:
+        wanted = self.config.stabilization.limiter
+        if wanted is False:
             return
         gamma = getattr(self.gas, "gamma", None)
         if self.gas.name != "ideal" or gamma is None:
+            if wanted == "auto":
+                log.info("iga_fluid: the bound-preserving limiter is off: it needs an ideal gas "
+                         "(gas %r)", self.gas.name)
+                return
             raise SceneError("background.stabilization.limiter", "the bound-preserving limiter "
                              "needs an ideal gas (its wave-speed bound is the ideal gas's)",
                              value=self.gas.name, hint="set stabilization.limiter = false")
@@ -607,10 +612,13 @@ class IGAFluid(BackgroundSolver):
         """Advice for a bad state: only what was measured to cure it (docs/verification/
         fluid.md §5). A smaller step, a finer grid and a larger YZβ multiplier were not (issue
         15: the point blast and the 1e5 jumps still stopped with each of them)."""
-        if self._lim is None:
+        if self._lim is None and self.gas.name == "ideal":
             return ("turn on stabilization.limiter (measured: it carries the cylindrical Sedov "
                     "blast and the planar 1e5 pressure jump that stop here at step 1 to their "
                     "end; docs/verification/fluid.md §5)")
+        if self._lim is None:
+            return (f"no fluid setting is known to cure it for the gas {self.gas.name!r} (the "
+                    "bound-preserving limiter needs an ideal gas)")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the "
                 "fluid's update (a coupling's source or constraint, or a restart); no fluid "
