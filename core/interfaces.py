@@ -229,6 +229,13 @@ class BackgroundSolver(Checkpointable):
         evaluation on. Only a background that gives capturing points implements it."""
         raise NotImplementedError(f"{type(self).__name__} has no capturing to scale")
 
+    def decline_limiter(self, coupling: str, reason: str) -> None:
+        """A coupling (``coupling``, e.g. "penalty coupling") whose sources a bound-preserving
+        correction of the state is known to spoil (``reason``): a background with such a
+        correction leaves it out where it was on by default, and refuses it where it was asked
+        for. The default has none."""
+        return None
+
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to: a
         background that corrects its state after the update (a bound-preserving limiter) must

@@ -79,6 +79,10 @@ class PenaltySystem(CoupledSystem):
             raise SceneError("coupling.energy_exchange", f"the background "
                              f"{type(background).__name__} has no energy equation to exchange with",
                              hint='set coupling.energy_exchange = "none"')
+        # measured: the limited corrector turns a moving plate's drag work in still air from
+        # -1.1 to +3974 J/m (docs/verification/fluid.md §5)
+        background.decline_limiter("penalty coupling", "it spoils the penalty's drag and energy "
+                                   "exchange (its bounds know nothing of the stiff sources)")
         self.config = config
         self.blocks = [background.block] + [s.block for s in solids]
         n_ctrl, n_fields = background.block.shape

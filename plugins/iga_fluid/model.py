@@ -42,6 +42,11 @@ _RESTORE_ITERATIONS = 8
 _RESTORE_RINGS = 4
 #: relative defect of the totals taken as restored (round-off of a sum over the quadrature points)
 _RESTORED = 1e-13
+#: the largest Courant number Δt s_max / h_min of a step the limiter may act in: its guarantee is
+#: for a CFL-type step. Measured (8² 100:1 blast, 200 steps): Courant 1 stays mirror-symmetric
+#: (momentum 1e-16), Courant 2 runs on positive but lopsided (|∫ρu| 0.8 of ∫ρ|u| = 4.3); the
+#: 1e-9 allows for round-off in Δt = CFL h_min / s_max itself
+_COURANT_LIMITED = 1.0 + 1e-9
 _BAD = {1: "non-finite state", 2: "non-positive pressure", 3: "non-positive temperature",
         4: "non-positive or non-finite density"}
 
@@ -203,6 +208,7 @@ class IGAFluid(BackgroundSolver):
     def _setup_limiter(self) -> None:
         """The graph (c_ij, lumped mass) and work arrays of the bound-preserving limiter."""
         self._lim = None
+        self._limiter_declined = None
         wanted = self.config.stabilization.limiter
         if wanted is False:
             return
@@ -236,7 +242,10 @@ class IGAFluid(BackgroundSolver):
                      "vel_kept": fixed[:, 1:3].copy(),
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
-                     "mark": np.zeros(n, dtype=bool)}
+                     "mark": np.zeros(n, dtype=bool),
+                     # (Courant number, control point of the fastest wave) of the first step
+                     # too large for the limiter
+                     "too_large": None}
 
     def _conservative_into(self, y: np.ndarray, out: np.ndarray) -> None:
         """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4)."""
@@ -291,6 +300,8 @@ class IGAFluid(BackgroundSolver):
         (:meth:`_conserve`)."""
         lim = self._lim
         lim["conserved"] = False
+        if lim["too_large"] is not None:
+            return
         st = self.config.stabilization
         bounds, pairs = lim["bounds"], lim["pairs"]
         if not self._bounds_ready:
@@ -302,6 +313,10 @@ class IGAFluid(BackgroundSolver):
         if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
             return
         if not self._low_ready:
+            courant, fastest = self._courant(dt)
+            if courant > _COURANT_LIMITED:
+                lim["too_large"] = (courant, fastest)   # check() stops the run with the reason
+                return
             self._low_order_into(dt)
             L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], st.limiter_bound,
                                     st.limiter_slack, lim["bounds_low"])
@@ -319,6 +334,14 @@ class IGAFluid(BackgroundSolver):
         lim["step_changed"] |= pairs.changed
         self._conserve(dt)
         lim["conserved"] = True
+
+    def _courant(self, dt: float) -> tuple[float, int]:
+        """Δt s_max / h_min of the step's start state, and the control point of s_max."""
+        th, y = self._lim["thermo"], self._y_n
+        self.gas.thermo_into(y[:, 0], y[:, 3], th)
+        speed = np.hypot(y[:, 1], y[:, 2]) + th[:, K.C_SOUND]
+        i = int(np.argmax(speed))
+        return dt * float(speed[i]) / self.h_min, i
 
     def _conserve(self, dt: float) -> None:
         """Give the limited iterate the totals of a conservative step (:meth:`_step_target`):
@@ -496,6 +519,20 @@ class IGAFluid(BackgroundSolver):
         self.constrain(res)
         return self._tangent
 
+    def decline_limiter(self, coupling: str, reason: str) -> None:
+        """The "auto" limiter is turned off (logged) for a coupling whose sources it spoils; a
+        limiter asked for (``true``) is refused there."""
+        if self._lim is None:
+            return
+        if self.config.stabilization.limiter is True:
+            raise SceneError("background.stabilization.limiter", "the bound-preserving limiter "
+                             f"cannot be used with this {coupling}: {reason}", value=True,
+                             hint="leave stabilization.limiter at \"auto\" or set it false")
+        log.info("iga_fluid: the bound-preserving limiter is off with this %s: %s", coupling,
+                 reason)
+        self._lim = None
+        self._limiter_declined = f"it is off with this {coupling}: {reason}"
+
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to, from
         the next limiting on: the limiter keeps their velocity (ρ and E are still limited), so
@@ -594,6 +631,19 @@ class IGAFluid(BackgroundSolver):
         return DtLimit(self.config.cfl * self.h_min / s, "fluid CFL")
 
     def check(self, step: int, t: float, dt: float) -> None:
+        if self._lim is not None and self._lim["too_large"] is not None:
+            courant, i = self._lim["too_large"]
+            x = self.space.control_points[i]
+            lim = self.stable_dt()
+            raise InstabilityError(
+                f"a step too large for the bound-preserving limiter (Courant number "
+                f"{courant:.3g} > 1 in a step it had to act in; it was left out there)",
+                step=step, time=t, dt=dt, stable_dt=lim.dt if math.isfinite(lim.dt) else None,
+                where=f"the fastest wave, at control point {i} near (x, y) = ({x[0]:.6g}, "
+                      f"{x[1]:.6g}) m, at the step's start",
+                hint="lower background.cfl (or time.dt) to a Courant number of at most 1: the "
+                     "limiter keeps the state positive and right only for a CFL-type step "
+                     "(docs/verification/fluid.md §5)")
         y = self.block.q[0]
         with np.errstate(all="ignore"):
             self.gas.thermo_into(y[:, 0], y[:, 3], self._thermo_c)
@@ -612,6 +662,9 @@ class IGAFluid(BackgroundSolver):
         """Advice for a bad state: only what was measured to cure it (docs/verification/
         fluid.md §5). A smaller step, a finer grid and a larger YZβ multiplier were not (issue
         15: the point blast and the 1e5 jumps still stopped with each of them)."""
+        if self._limiter_declined is not None:
+            return ("no fluid setting is known to cure it here (the bound-preserving limiter "
+                    f"{self._limiter_declined})")
         if self._lim is None and self.gas.name == "ideal":
             return ("turn on stabilization.limiter (measured: it carries the cylindrical Sedov "
                     "blast and the planar 1e5 pressure jump that stop here at step 1 to their "

@@ -1,7 +1,8 @@
 """The bound-preserving limiter where issue 15 asks it to hold beyond the plain p = 2 runs: every
 degree 1–4, every boundary type (slip, outflow, inflow, farfield), inside the generalized-α
-passes (any pass count, the α relations kept), and with a penalty- and a strongly-coupled body
-in a blast that stops the fluid at step 1 without the limiter."""
+passes (any pass count, the α relations kept), with a strongly-coupled body in a blast that
+stops the fluid at step 1 without the limiter; left out with a penalty coupling, and a step too
+large for it stops the run."""
 
 import sys
 from pathlib import Path
@@ -9,9 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blastfsi.core.errors import InstabilityError
+from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.integrator import GeneralizedAlpha, NonFiniteIncrement
 from blastfsi.core.simulation import Simulation, build_background
+from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.config import (
     Boundaries,
     GasState,
@@ -19,7 +21,7 @@ from blastfsi.plugins.iga_fluid.config import (
     Region,
     Stabilization,
 )
-from blastfsi.tools.scenes import blast_plate_scene
+from blastfsi.tools.scenes import blast_plate_scene, plate_scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benchmarks"))
 import fluid_problems as fp  # noqa: E402
@@ -124,12 +126,12 @@ def _coupled(coupling, limiter, steps):
     return Simulation(scene, write=False)
 
 
-@pytest.mark.parametrize("coupling", ["penalty", "strong"])
+@pytest.mark.parametrize("coupling", ["strong"])
 def test_a_coupled_plate_in_a_strong_blast_stays_positive(coupling):
-    """A PD plate, penalty- or strongly-coupled, in a 1e6:1 blast: without the limiter the
-    fluid stops at step 1; with it, 30 steps (the shock crosses the 4 mm gap in about 10) stay
-    positive at every control point, the limiter acts, and the blast has pushed the plate
-    (+x momentum; measured 2.3 kg m/s per m with the penalty). Strong: the limiter changes
+    """A strongly-coupled PD plate in a 1e6:1 blast: without the limiter the fluid stops at
+    step 1; with it, 30 steps (the shock crosses the 4 mm gap in about 10) stay positive at
+    every control point, the limiter acts, and the blast has pushed the plate (+x momentum).
+    (With a penalty coupling the limiter is left out: next test.) The limiter changes
     control points the plate is slaved to (measured: 24 changes in 30 steps) but keeps their
     velocity, so after every step the plate's velocity is the interpolated fluid velocity bit
     for bit (measured 0; without ``hold_velocities`` 7.7e-10 of the largest speed)."""
@@ -157,5 +159,52 @@ def test_a_coupled_plate_in_a_strong_blast_stays_positive(coupling):
                 np.testing.assert_array_equal(v[tr.inside], solid.block.q[1][tr.inside])
     assert sim.step_index == 30
     assert _positive(fluid) and fluid.limited_points > 0
-    assert held[0] > 0 if coupling == "strong" else held[0] == 0
+    assert held[0] > 0
     assert system.integrals()["plate_momentum_x"] > 0.0
+
+
+@pytest.mark.parametrize("coupling", ["penalty", "damaged_penalty"])
+def test_the_limiter_is_left_out_with_a_penalty_coupling(coupling):
+    """Its bounds know nothing of the penalty's stiff sources, and limiting the corrector's
+    transient overshoot spoils the exchange (measured: a plate moving at 40 m/s through still
+    air, 100 steps: drag work +3974 J/m against -1.098 without it; docs/verification/fluid.md
+    §5). "auto" turns it off there, a limiter asked for is refused."""
+    damaged = coupling == "damaged_penalty"
+    # SCENES.md §2's ductile damage and J2 steel, which the damaged penalty needs
+    damage = {"type": "ductile", "eps_th": 0.18, "eps_cr": 0.2}
+    j2 = {"type": "j2", "density": 7850.0, "youngs_modulus": 200e9, "poisson_ratio": 0.3,
+          "yield_stress": 400e6, "hardening_modulus": 1e9}
+
+    def scene(limiter):
+        return plate_scene({"type": coupling}, velocity=(40.0, 0.0),
+                           damage=damage if damaged else None, material=j2 if damaged else None,
+                           fluid_extra={"stabilization": {"limiter": limiter}})
+
+    assert Simulation(scene("auto"), write=False).background._lim is None
+    with pytest.raises(SceneError, match="stabilization.limiter.*penalty coupling"):
+        Simulation(scene(True), write=False)
+
+
+@pytest.mark.parametrize("cfl", [2.0, 8.0])
+def test_a_step_too_large_for_the_limiter_stops_the_run(cfl):
+    """Its guarantee is for a CFL-type step: at Courant 2 and 8 the 100:1 blast ran on
+    positive but lopsided (momentum_x −0.82 and 1.10 against 0 by symmetry, 200 steps, ρ∞ =
+    0.5) before this check; now the first step it has to act in stops, naming the step bound
+    (as Simulation.advance: a non-finite increment is reported by the check)."""
+    f = build_background("iga_fluid", IGAFluidConfig(
+        upper=(0.2, 0.2), elements=(8, 8), cfl=cfl, boundaries=Boundaries(
+            left="slip", right="slip", bottom="slip", top="slip"),
+        regions=(Region(shape="disc", center=(0.1, 0.1), radius=0.03, p=1e7, T=2000.0),)),
+        GeneralizedAlpha().levels)
+    integ = GeneralizedAlpha()
+    system = UncoupledSystem(integ.levels, background=f)
+    with pytest.raises(InstabilityError, match=f"Courant number {cfl:g} > 1") as err:
+        t = 0.0
+        for n in range(5):
+            dt = f.stable_dt().dt
+            try:
+                integ.step(system, t, dt)
+            finally:
+                f.check(n + 1, t + dt, dt)
+            t += dt
+    assert err.value.step == 1 and "control point" in err.value.where

@@ -289,11 +289,15 @@ def test_check_reports_step_time_location_and_stable_dt():
 
 
 def test_too_large_a_step_stops_with_instability_error():
-    """CFL 8 (16× the default) blows up; the check stops it with a diagnostic, not NaNs."""
-    f = _blast(n=(8, 8), cfl=8.0)
-    with pytest.raises(InstabilityError) as err:
-        run(f, 200)
-    assert err.value.step <= 200 and "control point" in err.value.where
+    """CFL 8 (16× the default) blows up; the check stops it with a diagnostic, not NaNs. With
+    the limiter ("auto", on for this ideal gas) the step stops at the first step it would have
+    to act in, by its step bound (Courant 8 > 1); without it, at the first bad value."""
+    for limiter in ("auto", False):
+        f = _blast(n=(8, 8), cfl=8.0, stabilization=Stabilization(limiter=limiter))
+        with pytest.raises(InstabilityError) as err:
+            run(f, 200)
+        assert err.value.step <= 200 and "control point" in err.value.where
+        assert ("Courant number 8" in err.value.what) == (limiter == "auto")
 
 
 def test_restart_is_bit_identical():
