@@ -232,8 +232,8 @@ class BackgroundSolver(Checkpointable):
     def decline_limiter(self, coupling: str, reason: str) -> None:
         """A coupling (``coupling``, e.g. "penalty coupling") whose sources a bound-preserving
         correction of the state is known to spoil (``reason``): a background with such a
-        correction leaves it out where it was on by default, and refuses it where it was asked
-        for. The default has none."""
+        correction leaves it out where it was on by default, and warns where it was asked for.
+        The default has none."""
         return None
 
     def hold_velocities(self, points: np.ndarray) -> None:

@@ -79,10 +79,12 @@ class Stabilization:
                "iterate leaves its bounds (ρ, ρe ≥ limiter_bound × the neighbours' smallest, ρ, "
                "E ≤ (1 + limiter_slack) × their largest, of the step's start and of a "
                "low-order graph-viscosity update), pair fluxes towards that update are limited "
-               "(docs/verification/fluid.md §5). It needs an ideal gas: \"auto\" (default) "
-               "turns it on for the ideal gas and off for any other, true asks for it (refused "
-               "for another gas), false turns it off. A step it does not act in is bit for bit "
-               "the step without it"})
+               "(docs/verification/fluid.md §5). \"auto\" (default) turns it on for the ideal "
+               "gas and off for any other gas and with a penalty coupling (whose exchange it "
+               "spoils), true asks for it (refused for another gas, a warning with a penalty "
+               "coupling), false turns it off. A step "
+               "it does not act in is bit for bit the step without it; a step it has to act in "
+               "at a Courant number above 1 stops the run"})
     limiter_bound: float = attrs.field(default=0.1, validator=in_range(1e-3, 1.0), metadata={
         "doc": "κ: the limited step keeps ρ and ρe at least κ × the smallest over each control "
                "point's neighbours"})

@@ -521,13 +521,13 @@ class IGAFluid(BackgroundSolver):
 
     def decline_limiter(self, coupling: str, reason: str) -> None:
         """The "auto" limiter is turned off (logged) for a coupling whose sources it spoils; a
-        limiter asked for (``true``) is refused there."""
+        limiter asked for (``true``: the examples' ``tight`` variant) stays on, with a warning."""
         if self._lim is None:
             return
         if self.config.stabilization.limiter is True:
-            raise SceneError("background.stabilization.limiter", "the bound-preserving limiter "
-                             f"cannot be used with this {coupling}: {reason}", value=True,
-                             hint="leave stabilization.limiter at \"auto\" or set it false")
+            log.warning("iga_fluid: the bound-preserving limiter was asked for with this %s, "
+                        "but %s (docs/verification/fluid.md §5)", coupling, reason)
+            return
         log.info("iga_fluid: the bound-preserving limiter is off with this %s: %s", coupling,
                  reason)
         self._lim = None

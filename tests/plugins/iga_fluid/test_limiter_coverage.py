@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blastfsi.core.errors import InstabilityError, SceneError
+from blastfsi.core.errors import InstabilityError
 from blastfsi.core.integrator import GeneralizedAlpha, NonFiniteIncrement
 from blastfsi.core.simulation import Simulation, build_background
 from blastfsi.core.system import UncoupledSystem
@@ -164,11 +164,12 @@ def test_a_coupled_plate_in_a_strong_blast_stays_positive(coupling):
 
 
 @pytest.mark.parametrize("coupling", ["penalty", "damaged_penalty"])
-def test_the_limiter_is_left_out_with_a_penalty_coupling(coupling):
+def test_the_limiter_is_left_out_with_a_penalty_coupling(coupling, caplog):
     """Its bounds know nothing of the penalty's stiff sources, and limiting the corrector's
     transient overshoot spoils the exchange (measured: a plate moving at 40 m/s through still
     air, 100 steps: drag work +3974 J/m against -1.098 without it; docs/verification/fluid.md
-    §5). "auto" turns it off there, a limiter asked for is refused."""
+    §5). "auto" turns it off there; a limiter asked for (the examples' ``tight`` variant) stays
+    on, with a warning that says so."""
     damaged = coupling == "damaged_penalty"
     # SCENES.md §2's ductile damage and J2 steel, which the damaged penalty needs
     damage = {"type": "ductile", "eps_th": 0.18, "eps_cr": 0.2}
@@ -181,8 +182,9 @@ def test_the_limiter_is_left_out_with_a_penalty_coupling(coupling):
                            fluid_extra={"stabilization": {"limiter": limiter}})
 
     assert Simulation(scene("auto"), write=False).background._lim is None
-    with pytest.raises(SceneError, match="stabilization.limiter.*penalty coupling"):
-        Simulation(scene(True), write=False)
+    with caplog.at_level("WARNING", logger="blastfsi"):
+        assert Simulation(scene(True), write=False).background._lim is not None
+    assert "asked for with this penalty coupling" in caplog.text
 
 
 @pytest.mark.parametrize("cfl", [2.0, 8.0])
