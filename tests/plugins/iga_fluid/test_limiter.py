@@ -224,8 +224,11 @@ def test_a_limited_step_conserves_mass_and_energy_in_a_closed_box(p):
     f._conserve = recorded
     system = fp.UncoupledSystem(LEVELS, background=f)
     integ = fp.GeneralizedAlpha(rho_inf=0.5, passes=3)
-    t, dt = 0.0, f.stable_dt().dt
+    t = 0.0
     for n in range(8):
+        # the CFL step of each step's start (a step fixed at the first one's reaches Courant
+        # 1.03 by step 6 at p = 1 and 3, which the limiter refuses)
+        dt = f.stable_dt().dt
         start = f._quadrature_totals(f.block.q[0])
         acted.clear()
         integ.step(system, t, dt)
@@ -234,7 +237,7 @@ def test_a_limited_step_conserves_mass_and_energy_in_a_closed_box(p):
         if acted:
             end = f._quadrature_totals(f.block.q[0])
             worst.append(np.abs(end - start)[[0, 3]] / np.abs(start[[0, 3]]))
-    assert f.limited_points > 0 and len(worst) >= 3             # measured: 4–8 of 8 steps
+    assert f.limited_points > 0 and len(worst) >= 3             # measured: 3–8 of 8 steps
     assert np.max(worst) < 1e-12
 
 
