@@ -2,7 +2,7 @@
 against the exact Riemann solver, the blast matrix, and the no-regression problems with the
 limiter off and on.
 
-    python benchmarks/fluid_limiter_study.py strips [--resolutions 50 100]
+    python benchmarks/fluid_limiter_study.py strips [--resolutions 50 100] [--only "1e5 at"]
     python benchmarks/fluid_limiter_study.py blast [--resolutions 20 40 80]
     python benchmarks/fluid_limiter_study.py regression
     python benchmarks/fluid_limiter_study.py sedov [--resolutions 20 40 80] [--safety 1]
@@ -76,11 +76,13 @@ def strip(nx: int, left, right, t_end: float) -> dict:
             "steps": out.steps, "cpu": out.cpu_s, "limited": out.fluid.limited_points}
 
 
-def strips(resolutions) -> None:
+def strips(resolutions, only: str = "") -> None:
     print("| problem | elements | L¹(ρ) | L¹(p) | min ρ, p, T control points | min ρ, p, T dense "
           "line | steps | most points changed in a pass | CPU [s] |")
     print("|---|---|---|---|---|---|---|---|---|")
     for name, left, right, t_end in STRIPS:
+        if only not in name:
+            continue
         for nx in resolutions:
             r = strip(nx, left, right, t_end)
             if "failed" in r:
@@ -200,10 +202,11 @@ def main() -> None:
     ap.add_argument("--resolutions", type=int, nargs="+")
     ap.add_argument("--safety", type=float, default=1.0,
                     help="sedov: CFL step scale (1 - 1e-12: a round-off-level variant)")
+    ap.add_argument("--only", default="", help="strips: those whose name contains this")
     args = ap.parse_args()
     t0 = time.perf_counter()
     if args.part == "strips":
-        strips(args.resolutions or (50, 100))
+        strips(args.resolutions or (50, 100), args.only)
     elif args.part == "sedov":
         sedov(args.resolutions or (20, 40, 80), args.safety)
     elif args.part == "blast":
