@@ -4,7 +4,8 @@ Data layout. Cells are numbered ``c = i + nx j`` (i along x, j along y), as the 
 its control points. Per cell: conservation variables U = (ρ, ρu, ρv, ρE) [kg/m³, kg/(m² s),
 J/m³], primitive variables W = (ρ, u, v, p), and the block's Y = (p, u, v, T). x-faces are
 numbered ``f = i + (nx + 1) j`` (i = 0..nx), y-faces ``g = i + nx j`` (j = 0..ny); face fluxes
-are (mass, x-momentum, y-momentum, energy) per unit face length.
+(4, faces) are (mass, x-momentum, y-momentum, energy) per unit face length, one row per
+variable (so that runs of faces are contiguous: the HLLC sweep vectorises).
 
 Sides are numbered as :data:`SIDES` (left, right, bottom, top); ``bc`` (4,) holds one of the
 ``BC_*`` codes per side and ``ext`` (4, 4) the exterior primitive state W of farfield and
@@ -125,12 +126,14 @@ def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
                     sy[c, k] = limited(wc - wb, wt - wc, kind)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma):
     """HLLC flux (mass, normal momentum, tangential momentum, energy) between two states.
 
     Wave speeds of Batten et al. (1997): S_L = min(u_L − c_L, ũ − c̃), S_R = max(u_R + c_R,
     ũ + c̃) with Roe averages, with which HLLC keeps density and pressure positive.
+    Branch-free (every case computed, the right one selected) so that a loop over faces
+    vectorises; the selected value is the same expression as in a branching form, bit for bit.
     """
     g1 = gamma - 1.0
     cl = math.sqrt(gamma * pl / rl)
@@ -145,28 +148,59 @@ def hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma):
     c_m = math.sqrt(max(g1 * (h_m - 0.5 * (un_m * un_m + ut_m * ut_m)), 0.0))
     sl = min(unl - cl, un_m - c_m)
     sr = max(unr + cr, un_m + c_m)
-    if sl >= 0.0:
-        return rl * unl, rl * unl * unl + pl, rl * unl * utl, unl * (el + pl)
-    if sr <= 0.0:
-        return rr * unr, rr * unr * unr + pr, rr * unr * utr, unr * (er + pr)
     ml = rl * (sl - unl)
     mr = rr * (sr - unr)
     ss = (pr - pl + unl * ml - unr * mr) / (ml - mr)
-    if ss >= 0.0:
-        r, un, ut, p, e, s = rl, unl, utl, pl, el, sl
-    else:
-        r, un, ut, p, e, s = rr, unr, utr, pr, er, sr
+    left = ss >= 0.0                      # the star state on the contact's upwind side
+    r = rl if left else rr
+    un = unl if left else unr
+    ut = utl if left else utr
+    p = pl if left else pr
+    e = el if left else er
+    s = sl if left else sr
     fac = r * (s - un) / (s - ss)
     e_star = fac * (e / r + (ss - un) * (ss + p / (r * (s - un))))
-    return (r * un + s * (fac - r),
-            r * un * un + p + s * (fac * ss - r * un),
-            r * un * ut + s * (fac * ut - r * ut),
-            un * (e + p) + s * (e_star - e))
+    fm = r * un + s * (fac - r)
+    fn = r * un * un + p + s * (fac * ss - r * un)
+    ft = r * un * ut + s * (fac * ut - r * ut)
+    fe = un * (e + p) + s * (e_star - e)
+    sup_l, sup_r = sl >= 0.0, sr <= 0.0   # supersonic: the upwind side's physical flux
+    fm = rl * unl if sup_l else (rr * unr if sup_r else fm)
+    fn = rl * unl * unl + pl if sup_l else (rr * unr * unr + pr if sup_r else fn)
+    ft = rl * unl * utl if sup_l else (rr * unr * utr if sup_r else ft)
+    fe = unl * (el + pl) if sup_l else (unr * (er + pr) if sup_r else fe)
+    return fm, fn, ft, fe
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _hllc_run(rl, unl, utl, pl, rr, unr, utr, pr, gamma, fm, fn, ft, fe):
+    """:func:`hllc_flux` over aligned runs (1-D arrays) of left and right face states: a
+    loop of independent faces with unit stride, which LLVM vectorises (sqrt and division in
+    SIMD lanes, IEEE-exact: the same bits as face by face)."""
+    for m in range(rl.shape[0]):
+        fm[m], fn[m], ft[m], fe[m] = hllc_flux(rl[m], unl[m], utl[m], pl[m], rr[m], unr[m],
+                                               utr[m], pr[m], gamma)
+
+
+@njit(cache=True, nogil=True)
+def face_states_into(wc, sx, sy, walled, xs, ys):
+    """The MUSCL face states per cell, one row per variable (structure of arrays, for
+    :func:`_hllc_run`): xs[0] (4, n) = W_c − s_x/2 at the cell's low x-face, xs[1] = W_c + s_x/2
+    at its high x-face; ys likewise along y. A walled direction carries no flux: not filled."""
+    for c in range(wc.shape[0]):
+        for k in range(4):
+            if not walled[0]:
+                xs[0, k, c] = wc[c, k] - 0.5 * sx[c, k]
+                xs[1, k, c] = wc[c, k] + 0.5 * sx[c, k]
+            if not walled[1]:
+                ys[0, k, c] = wc[c, k] - 0.5 * sy[c, k]
+                ys[1, k, c] = wc[c, k] + 0.5 * sy[c, k]
 
 
 @njit(cache=True, nogil=True)
 def _boundary_flux(side, rho, un, ut, p, interior_right, bc, ext, gamma, out, row):
-    """Flux through a face of side ``side`` whose interior state is (ρ, u_n, u_t, p).
+    """Flux through a face of side ``side`` whose interior state is (ρ, u_n, u_t, p), into
+    column ``row`` of out (4, faces).
 
     The normal points along +x (+y); ``interior_right`` is True on the left (bottom) side.
     A slip wall passes only the normal momentum (the mirror problem's p*), so mass and energy
@@ -191,76 +225,111 @@ def _boundary_flux(side, rho, un, ut, p, interior_right, bc, ext, gamma, out, ro
     fm, fn, ft, fe = f
     if kind == BC_SLIP:
         fm, ft, fe = 0.0, 0.0, 0.0
-    out[row, 0] = fm
+    out[0, row] = fm
     if side < 2:
-        out[row, 1] = fn
-        out[row, 2] = ft
+        out[1, row] = fn
+        out[2, row] = ft
     else:
-        out[row, 1] = ft
-        out[row, 2] = fn
-    out[row, 3] = fe
+        out[1, row] = ft
+        out[2, row] = fn
+    out[3, row] = fe
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _line_fluxes_into(w, wc, s, first_order, n_lines, n_along, line_cell, step, line_face,
-                      face_step, normal, lo_side, hi_side, gamma, bc, ext, out):
-    """HLLC fluxes on the faces of ``n_lines`` lines of cells along one axis: cell k of line l
-    is ``line_cell l + step k``, face k (k = 0..n_along) is ``line_face l + face_step k``;
-    ``normal`` is the column of the normal velocity in W (1 for x, 2 for y)."""
+def _interior_fluxes_into(states, n_rows, row_cells, count, shift, row_faces, first, normal,
+                          gamma, out):
+    """HLLC on the interior faces of one axis, row by row: face m (m < ``count``) of row r is
+    column ``row_faces r + first + m`` of out (4, faces), between the cells a = ``row_cells`` r
+    + m (its high face state, states[1]) and a + ``shift`` (its low one, states[0]); ``normal``
+    is the row of the normal velocity (1 for x, 2 for y). Rows write disjoint faces: threads
+    over rows."""
     t = 3 - normal
-    for line in prange(n_lines):         # lines write disjoint faces: threads over lines
-        for k in range(n_along + 1):
-            f = line_face * line + face_step * k
-            ca = line_cell * line + step * (k - 1)
-            cb = line_cell * line + step * k
-            lo = k > 0 and first_order[ca] != 0
-            hi = k < n_along and first_order[cb] != 0
-            first = lo or hi
-            one = 0.0 if first else 0.5
-            src = w if first else wc
-            rl = unl = utl = pl = rr = unr = utr = pr = 0.0
-            if k > 0:
-                rl = src[ca, 0] + one * s[ca, 0]
-                unl = src[ca, normal] + one * s[ca, normal]
-                utl = src[ca, t] + one * s[ca, t]
-                pl = src[ca, 3] + one * s[ca, 3]
-            if k < n_along:
-                rr = src[cb, 0] - one * s[cb, 0]
-                unr = src[cb, normal] - one * s[cb, normal]
-                utr = src[cb, t] - one * s[cb, t]
-                pr = src[cb, 3] - one * s[cb, 3]
-            if k == 0:
-                _boundary_flux(lo_side, rr, unr, utr, pr, True, bc, ext, gamma, out, f)
-            elif k == n_along:
-                _boundary_flux(hi_side, rl, unl, utl, pl, False, bc, ext, gamma, out, f)
-            else:
-                fm, fn, ft, fe = hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma)
-                out[f, 0] = fm
-                out[f, normal] = fn
-                out[f, t] = ft
-                out[f, 3] = fe
+    nx = row_cells
+    hi, lo = states[1], states[0]
+    for r in prange(n_rows):
+        a = slice(nx * r, nx * r + count)
+        b = slice(nx * r + shift, nx * r + shift + count)
+        f = slice(row_faces * r + first, row_faces * r + first + count)
+        _hllc_run(hi[0, a], hi[normal, a], hi[t, a], hi[3, a], lo[0, b], lo[normal, b],
+                  lo[t, b], lo[3, b], gamma, out[0, f], out[normal, f], out[t, f], out[3, f])
 
 
 @njit(cache=True, nogil=True)
-def face_fluxes_into(w, wc, sx, sy, first_order, nx, ny, gamma, bc, ext, walled, fx, fy):
-    """HLLC fluxes on every x-face (fx, ((nx+1) ny, 4)) and y-face (fy, (nx (ny+1), 4)).
+def _first_order_face(w, s, ca, cb, normal, gamma, out, f):
+    """Recompute face f (a column of out (4, faces)) between cells ca and cb from their cell
+    averages: the per-cell fallback's face."""
+    t = 3 - normal
+    fm, fn, ft, fe = hllc_flux(w[ca, 0] + 0.0 * s[ca, 0], w[ca, normal] + 0.0 * s[ca, normal],
+                               w[ca, t] + 0.0 * s[ca, t], w[ca, 3] + 0.0 * s[ca, 3],
+                               w[cb, 0] - 0.0 * s[cb, 0], w[cb, normal] - 0.0 * s[cb, normal],
+                               w[cb, t] - 0.0 * s[cb, t], w[cb, 3] - 0.0 * s[cb, 3], gamma)
+    out[0, f] = fm
+    out[normal, f] = fn
+    out[t, f] = ft
+    out[3, f] = fe
 
-    Face states are the MUSCL reconstruction W_c ± s/2 of the two cells (W_c = W, or the
-    MUSCL–Hancock half-step state), or both cell averages W where either cell is flagged in
-    ``first_order`` (n,) (the per-cell fallback). A direction flagged in ``walled`` (2,) (one
-    cell between two slip walls: a 1-D strip) carries no flux: its two walls' pressures are
-    taken to balance, as :func:`max_signal_rate` takes it to carry no waves.
+
+@njit(cache=True, nogil=True)
+def _side_state(w, s, states, c, hi, flagged, normal):
+    """A boundary face's interior state (ρ, u_n, u_t, p): cell c's high (``hi``) or low face
+    state, or (where flagged) its average, as :func:`_first_order_face` forms it."""
+    t = 3 - normal
+    if flagged and hi:
+        return (w[c, 0] + 0.0 * s[c, 0], w[c, normal] + 0.0 * s[c, normal],
+                w[c, t] + 0.0 * s[c, t], w[c, 3] + 0.0 * s[c, 3])
+    if flagged:
+        return (w[c, 0] - 0.0 * s[c, 0], w[c, normal] - 0.0 * s[c, normal],
+                w[c, t] - 0.0 * s[c, t], w[c, 3] - 0.0 * s[c, 3])
+    st = states[1 if hi else 0]
+    return st[0, c], st[normal, c], st[t, c], st[3, c]
+
+
+@njit(cache=True, nogil=True)
+def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, walled, fx, fy):
+    """HLLC fluxes on every x-face (fx, (4, (nx+1) ny)) and y-face (fy, (4, nx (ny+1))).
+
+    Face states are the MUSCL reconstruction W_c ± s/2 of the two cells (xs, ys of
+    :func:`face_states_into`; W_c = W, or the MUSCL–Hancock half-step state), or both cell
+    averages W where either cell is flagged in ``first_order`` (n,) (the per-cell fallback: those
+    faces are recomputed after the vectorised sweep). A direction flagged in ``walled`` (2,)
+    (one cell between two slip walls: a 1-D strip) carries no flux: its two walls' pressures
+    are taken to balance, as :func:`max_signal_rate` takes it to carry no waves.
     """
     if walled[0]:
         fx[:] = 0.0
     else:
-        _line_fluxes_into(w, wc, sx, first_order, ny, nx, nx, 1, nx + 1, 1, 1, 0, 1, gamma, bc,
-                          ext, fx)
+        _interior_fluxes_into(xs, ny, nx, nx - 1, 1, nx + 1, 1, 1, gamma, fx)
+        for j in range(ny):
+            lo, hi = nx * j, nx * j + nx - 1
+            rho, un, ut, p = _side_state(w, sx, xs, lo, False, first_order[lo] != 0, 1)
+            _boundary_flux(0, rho, un, ut, p, True, bc, ext, gamma, fx, (nx + 1) * j)
+            rho, un, ut, p = _side_state(w, sx, xs, hi, True, first_order[hi] != 0, 1)
+            _boundary_flux(1, rho, un, ut, p, False, bc, ext, gamma, fx, nx + (nx + 1) * j)
     if walled[1]:
         fy[:] = 0.0
     else:
-        _line_fluxes_into(w, wc, sy, first_order, nx, ny, 1, nx, 1, nx, 2, 2, 3, gamma, bc, ext,
-                          fy)
+        _interior_fluxes_into(ys, ny - 1, nx, nx, nx, nx, nx, 2, gamma, fy)
+        for i in range(nx):
+            lo, hi = i, i + nx * (ny - 1)
+            rho, un, ut, p = _side_state(w, sy, ys, lo, False, first_order[lo] != 0, 2)
+            _boundary_flux(2, rho, un, ut, p, True, bc, ext, gamma, fy, i)
+            rho, un, ut, p = _side_state(w, sy, ys, hi, True, first_order[hi] != 0, 2)
+            _boundary_flux(3, rho, un, ut, p, False, bc, ext, gamma, fy, i + nx * ny)
+    for c in range(w.shape[0]):            # the fallback's interior faces, first order
+        if first_order[c] == 0:
+            continue
+        i, j = c % nx, c // nx
+        if not walled[0]:
+            f = i + (nx + 1) * j
+            if i > 0:
+                _first_order_face(w, sx, c - 1, c, 1, gamma, fx, f)
+            if i < nx - 1:
+                _first_order_face(w, sx, c, c + 1, 1, gamma, fx, f + 1)
+        if not walled[1]:
+            if j > 0:
+                _first_order_face(w, sy, c - nx, c, 2, gamma, fy, c)
+            if j < ny - 1:
+                _first_order_face(w, sy, c, c + nx, 2, gamma, fy, c + nx)
 
 
 @njit(cache=True, nogil=True)
@@ -296,15 +365,16 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
 
 @njit(cache=True, nogil=True)
 def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
-    """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½})."""
+    """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½}) from the
+    face fluxes fx, fy (4, faces)."""
     for j in range(ny):
         for i in range(nx):
             c = i + nx * j
             f = i + (nx + 1) * j
             g = i + nx * j
             for k in range(4):
-                out[c, k] = (u[c, k] - lam_x * (fx[f + 1, k] - fx[f, k])
-                             - lam_y * (fy[g + nx, k] - fy[g, k]))
+                out[c, k] = (u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
+                             - lam_y * (fy[k, g + nx] - fy[k, g]))
 
 
 @njit(cache=True, nogil=True)
@@ -324,18 +394,19 @@ def flag_bad_cells(u, gamma, first_order):
 
 @njit(cache=True, nogil=True)
 def side_rates_into(fx, fy, nx, ny, dx, dy, out):
-    """What each side's fluxes add to the fluid's totals per unit time, out (4 sides, 4)."""
+    """What each side's fluxes (fx, fy (4, faces)) add to the fluid's totals per unit time,
+    out (4 sides, 4)."""
     for s in range(4):
         for k in range(4):
             out[s, k] = 0.0
     for j in range(ny):
         for k in range(4):
-            out[0, k] += fx[(nx + 1) * j, k] * dy
-            out[1, k] -= fx[nx + (nx + 1) * j, k] * dy
+            out[0, k] += fx[k, (nx + 1) * j] * dy
+            out[1, k] -= fx[k, nx + (nx + 1) * j] * dy
     for i in range(nx):
         for k in range(4):
-            out[2, k] += fy[i, k] * dx
-            out[3, k] -= fy[i + nx * ny, k] * dx
+            out[2, k] += fy[k, i] * dx
+            out[3, k] -= fy[k, i + nx * ny] * dx
 
 
 @njit(cache=True, nogil=True)
@@ -519,9 +590,10 @@ def first_bad_cell(y):
 
 @njit(cache=True, nogil=True)
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
-                     rounds, w, wc, sx, sy, flag, fx, fy, out, rates):
+                     rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
     """One explicit MUSCL–HLLC update out = U − Δt div F from u_in, in one call: primitive
-    state, limited slopes, (``hancock``: the half-step predictor, else W_c = W), fluxes, update,
+    state, limited slopes, (``hancock``: the half-step predictor, else W_c = W), face states,
+    fluxes, update,
     and up to ``rounds`` rounds of the per-cell first-order fallback (flag the cells that lost
     positivity, recompute their faces first order); the sides' rates (4, 4) of the final
     fluxes. Returns the number of cells computed first order."""
@@ -533,8 +605,9 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
         centre = wc
     else:
         centre = w
+    face_states_into(centre, sx, sy, walled, xs, ys)
     for _ in range(rounds):
-        face_fluxes_into(w, centre, sx, sy, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
+        face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
         flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, out)
         if flag_bad_cells(out, gamma, flag) == 0:
             break
@@ -548,6 +621,6 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
 def empty_work(n: int, nx: int, ny: int) -> dict:
     """Every array one explicit stage needs, allocated once."""
     return {"w": np.empty((n, 4)), "wc": np.empty((n, 4)), "sx": np.empty((n, 4)),
-            "sy": np.empty((n, 4)),
-            "flag": np.zeros(n, dtype=np.int8), "fx": np.empty(((nx + 1) * ny, 4)),
-            "fy": np.empty((nx * (ny + 1), 4)), "rates": np.empty((4, 4))}
+            "sy": np.empty((n, 4)), "xs": np.empty((2, 4, n)), "ys": np.empty((2, 4, n)),
+            "flag": np.zeros(n, dtype=np.int8), "fx": np.empty((4, (nx + 1) * ny)),
+            "fy": np.empty((4, nx * (ny + 1))), "rates": np.empty((4, 4))}

@@ -164,8 +164,8 @@ class FVFluid(BackgroundSolver):
         self.fallback_cells += K.muscl_stage_into(
             u_in, dt / self.dx, dt / self.dy, hancock, self.nx, self.ny, self.dx, self.dy,
             self.gamma, self._bc, self._ext, self._walled, self._limiter, _FALLBACK_ROUNDS,
-            wk["w"], wk["wc"], wk["sx"], wk["sy"], wk["flag"], wk["fx"], wk["fy"], out,
-            wk["rates"])
+            wk["w"], wk["wc"], wk["sx"], wk["sy"], wk["xs"], wk["ys"], wk["flag"], wk["fx"],
+            wk["fy"], out, wk["rates"])
         self._step_rates += weight * wk["rates"]
 
     def _explicit_target(self, dt: float) -> None:

@@ -153,18 +153,27 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
     return int(new.sum())
 
 
-def face_fluxes_into(w, wc, sx, sy, first_order, nx, ny, gamma, bc, ext, walled, fx, fy):
+def face_states_into(wc, sx, sy, walled, xs, ys):
+    for k, (s, out) in enumerate(((sx, xs), (sy, ys))):
+        if not walled[k]:
+            out[0] = (wc - 0.5 * s).T
+            out[1] = (wc + 0.5 * s).T
+
+
+def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, walled, fx, fy):
     grid = w.reshape(ny, nx, 4)
-    centre = wc.reshape(ny, nx, 4)
     flag = first_order.reshape(ny, nx) != 0
-    for normal, slope, out in ((1, sx, fx), (2, sy, fy)):
-        s = 0.5 * slope.reshape(ny, nx, 4)
+    for normal, states, out in ((1, xs, fx), (2, ys, fy)):
+        if walled[normal - 1]:
+            out[...] = 0.0
+            continue
+        # states at a cell's low and high faces, (ny, nx, 4)
+        low, high = (st.T.reshape(ny, nx, 4) for st in states)
         if normal == 2:                      # work along axis 1 in both cases
-            g, s, fl = grid.transpose(1, 0, 2), s.transpose(1, 0, 2), flag.T
-            gc = centre.transpose(1, 0, 2)
+            g, fl = grid.transpose(1, 0, 2), flag.T
+            low, high = low.transpose(1, 0, 2), high.transpose(1, 0, 2)
         else:
-            g, fl, gc = grid, flag, centre
-        low, high = gc - s, gc + s            # states at a cell's low and high faces
+            g, fl = grid, flag
         # per interior face: first order if either cell is flagged
         first = fl[:, :-1] | fl[:, 1:]
         left = np.where(first[..., None], g[:, :-1], high[:, :-1])
@@ -186,12 +195,12 @@ def face_fluxes_into(w, wc, sx, sy, first_order, nx, ny, gamma, bc, ext, walled,
         faces[:, -1] = _side_flux(bc[hi_side], ext[hi_side], hi_state, False, gamma, normal)
         if normal == 2:
             faces = faces.transpose(1, 0, 2)
-        out[...] = 0.0 if walled[normal - 1] else faces.reshape(-1, 4)
+        out[...] = faces.reshape(-1, 4).T
 
 
 def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
-    gx = fx.reshape(ny, nx + 1, 4)
-    gy = fy.reshape(ny + 1, nx, 4)
+    gx = fx.T.reshape(ny, nx + 1, 4)
+    gy = fy.T.reshape(ny + 1, nx, 4)
     div = lam_x * (gx[:, 1:] - gx[:, :-1]) + lam_y * (gy[1:] - gy[:-1])
     out[...] = u - div.reshape(-1, 4)
 
@@ -206,8 +215,8 @@ def flag_bad_cells(u, gamma, first_order):
 
 
 def side_rates_into(fx, fy, nx, ny, dx, dy, out):
-    gx = fx.reshape(ny, nx + 1, 4)
-    gy = fy.reshape(ny + 1, nx, 4)
+    gx = fx.T.reshape(ny, nx + 1, 4)
+    gy = fy.T.reshape(ny + 1, nx, 4)
     out[0] = gx[:, 0].sum(axis=0) * dy
     out[1] = -gx[:, -1].sum(axis=0) * dy
     out[2] = gy[0].sum(axis=0) * dx
@@ -299,15 +308,15 @@ def first_bad_cell(y):
 
 
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
-                     rounds, w, wc, sx, sy, flag, fx, fy, out, rates):
+                     rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
     primitive_into(u_in, gamma, w)
     limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy)
     flag[:] = 0
     if hancock:
         hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, flag)
-    centre = wc if hancock else w
+    face_states_into(wc if hancock else w, sx, sy, walled, xs, ys)
     for _ in range(rounds):
-        face_fluxes_into(w, centre, sx, sy, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
+        face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
         flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, out)
         if flag_bad_cells(out, gamma, flag) == 0:
             break

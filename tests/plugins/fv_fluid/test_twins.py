@@ -108,10 +108,14 @@ def test_face_fluxes_update_and_side_rates(bc, hancock):
     # the reconstruction's centre: W itself (SSP-RK2) or a perturbed W (a Hancock half step)
     wc = w * (1.0 + 0.05 * rng.normal(size=w.shape)) if hancock else w
     flag = (rng.random(nx * ny) < 0.3).astype(np.int8)     # some cells on the fallback
-    fx = np.empty(((nx + 1) * ny, 4))
-    fy = np.empty((nx * (ny + 1), 4))
+    fx = np.empty((4, (nx + 1) * ny))
+    fy = np.empty((4, nx * (ny + 1)))
     walled = np.zeros(2, dtype=np.bool_)
-    (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, w, wc, sx, sy, flag, nx, ny,
+    xs, ys = np.empty((2, 4, nx * ny)), np.empty((2, 4, nx * ny))
+    (xa, ya), (xb, yb), _, _ = _pair("face_states_into", None, wc, sx, sy, walled, outs=[xs, ys])
+    np.testing.assert_array_equal(xa, xb)   # W_c ± s/2: the same two operations in both
+    np.testing.assert_array_equal(ya, yb)
+    (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, w, sx, sy, xa, ya, flag, nx, ny,
                                      GAMMA, bc, ext, walled, outs=[fx, fy])
     scale = max(np.abs(bx).max(), np.abs(by).max())
     np.testing.assert_allclose(ax, bx, rtol=0, atol=RTOL * scale * 10)
@@ -162,11 +166,12 @@ def test_muscl_stage(hancock):
     walled = np.zeros(2, dtype=np.bool_)
     args = (u, lam, lam, hancock, nx, ny, 0.01, 0.01, GAMMA, bc, ext, walled, K.LIM_MC, 32)
     outs = [np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
-            np.zeros(n, np.int8), np.empty(((nx + 1) * ny, 4)), np.empty((nx * (ny + 1), 4)),
+            np.empty((2, 4, n)), np.empty((2, 4, n)),
+            np.zeros(n, np.int8), np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1))),
             np.empty((n, 4)), np.empty((4, 4))]
     a, b, ca, cb = _pair("muscl_stage_into", None, *args, outs=outs)
     assert ca == cb > 0                    # the fallback fired (the jump of 1e4)
-    for k in (4, 7, 8):                    # the flags, the update, the side rates
+    for k in (6, 9, 10):                   # the flags, the update, the side rates
         np.testing.assert_allclose(a[k], b[k], rtol=1e-11, atol=1e-11 * np.abs(b[k]).max())
 
 
@@ -182,9 +187,11 @@ def test_walled_strip_has_no_flux_across():
     ext = np.zeros((4, 4))
     out = {}
     for walled in ((False, False), (False, True)):
-        fx, fy = np.empty(((nx + 1) * ny, 4)), np.empty((nx * (ny + 1), 4))
-        (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, w, w, sx, sy, flag, nx, ny,
-                                         GAMMA, bc, ext, np.array(walled), outs=[fx, fy])
+        fx, fy = np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1)))
+        xs, ys = np.empty((2, 4, nx)), np.empty((2, 4, nx))
+        K.face_states_into(w, sx, sy, np.array(walled), xs, ys)
+        (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, w, sx, sy, xs, ys, flag, nx,
+                                         ny, GAMMA, bc, ext, np.array(walled), outs=[fx, fy])
         np.testing.assert_allclose(ax, bx, rtol=0, atol=RTOL * 10 * np.abs(bx).max())
         np.testing.assert_allclose(ay, by, rtol=0, atol=RTOL * 10 * np.abs(by).max())
         out[walled] = ax, ay
@@ -291,3 +298,31 @@ def test_dual_basis(nx, ny):
     a, b, _, _ = _pair("dual_basis_into", None, pts, lower, upper, dx, dy, nx, ny, outs=outs)
     for x, y in zip(a, b):
         np.testing.assert_allclose(x, y, rtol=0, atol=1e-13)
+
+
+def test_vectorised_sweep_is_the_scalar_flux_bit_for_bit():
+    """The interior faces' SIMD sweep (:func:`K._hllc_run` over runs of faces) gives exactly
+    :func:`K.hllc_flux` of each face's two states, called one face at a time."""
+    rng = np.random.default_rng(5)
+    nx, ny = 9, 7
+    w = _states(rng, nx * ny, spread=2.0)
+    w[::5, 1] *= 10.0                       # supersonic faces of both signs among them
+    w[::7, 2] *= -10.0
+    sx, sy = np.empty_like(w), np.empty_like(w)
+    bc = np.array((1, 1, 1, 1), dtype=np.int64)
+    walled = np.zeros(2, dtype=np.bool_)
+    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, walled, sx, sy)
+    xs, ys = np.empty((2, 4, nx * ny)), np.empty((2, 4, nx * ny))
+    K.face_states_into(w, sx, sy, walled, xs, ys)
+    fx, fy = np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1)))
+    K.face_fluxes_into(w, sx, sy, xs, ys, np.zeros(nx * ny, np.int8), nx, ny, GAMMA, bc,
+                       np.zeros((4, 4)), walled, fx, fy)
+    for j in range(ny):
+        for i in range(1, nx):
+            a, b = xs[1, :, i - 1 + nx * j], xs[0, :, i + nx * j]
+            f = K.hllc_flux(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3], GAMMA)
+            assert tuple(fx[:, i + (nx + 1) * j]) == f
+    for g in range(nx, nx * ny):
+        a, b = ys[1, :, g - nx], ys[0, :, g]
+        fm, fn, ft, fe = K.hllc_flux(a[0], a[2], a[1], a[3], b[0], b[2], b[1], b[3], GAMMA)
+        assert tuple(fy[:, g]) == (fm, ft, fn, fe)
