@@ -618,9 +618,42 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     return count
 
 
-def empty_work(n: int, nx: int, ny: int) -> dict:
-    """Every array one explicit stage needs, allocated once."""
-    return {"w": np.empty((n, 4)), "wc": np.empty((n, 4)), "sx": np.empty((n, 4)),
-            "sy": np.empty((n, 4)), "xs": np.empty((2, 4, n)), "ys": np.empty((2, 4, n)),
-            "flag": np.zeros(n, dtype=np.int8), "fx": np.empty((4, (nx + 1) * ny)),
-            "fy": np.empty((4, nx * (ny + 1))), "rates": np.empty((4, 4))}
+@njit(cache=True, nogil=True)
+def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext, walled, kind,
+                         rounds, work, u_n, u_target, y_target, step_rates):
+    """The step's explicit target from Y_n (n, 4) in one call: U_n = U(Y_n); MUSCL–Hancock's
+    one update U* = U_n − Δt div F (``hancock``) or SSP-RK2's ½ (U_n + E(E(U_n))) of two
+    forward-Euler stages (:func:`muscl_stage_into`); Y* = Y(U*); ``step_rates`` (4, 4) the
+    step's mean boundary rates (each stage's sides' rates times its weight, 1 or ½). ``work``:
+    the arrays of :func:`empty_work`. Returns the cells computed first order, over the stages.
+    """
+    w, wc, sx, sy, xs, ys, flag, fx, fy, rates, first, second = work
+    conservative_from_y_into(y_n, gas_r, gamma, u_n)
+    lam_x, lam_y = dt / dx, dt / dy
+    step_rates[:] = 0.0
+    weight = 1.0 if hancock else 0.5
+    count = 0
+    for stage in range(1 if hancock else 2):
+        u_in = u_n if stage == 0 else first
+        out = (u_target if hancock else first) if stage == 0 else second
+        count += muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext,
+                                  walled, kind, rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out,
+                                  rates)
+        for s in range(4):
+            for k in range(4):
+                step_rates[s, k] += weight * rates[s, k]
+    if not hancock:
+        for c in range(u_n.shape[0]):
+            for k in range(4):
+                u_target[c, k] = (u_n[c, k] + second[c, k]) * 0.5
+    y_from_conservative_into(u_target, gas_r, gamma, y_target)
+    return count
+
+
+def empty_work(n: int, nx: int, ny: int) -> tuple:
+    """Every array one explicit step needs, allocated once: (w, wc, sx, sy, xs, ys, flag, fx,
+    fy, rates) of :func:`muscl_stage_into` and SSP-RK2's two stage results (first, second)."""
+    return (np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
+            np.empty((2, 4, n)), np.empty((2, 4, n)), np.zeros(n, dtype=np.int8),
+            np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1))), np.empty((4, 4)),
+            np.empty((n, 4)), np.empty((n, 4)))

@@ -135,7 +135,6 @@ class FVFluid(BackgroundSolver):
         self._u_n = np.empty((n, 4))
         self._u_target = np.empty((n, 4))
         self._y_target = np.empty((n, 4))
-        self._stage_out = (np.empty((n, 4)), np.empty((n, 4)))
         self._u_now = np.empty((n, 4))
         self._source = np.zeros((n, 4))        # s_n [per cell: kg/s, N, N, W per unit thickness]
         self._target_dt: float | None = None
@@ -155,34 +154,15 @@ class FVFluid(BackgroundSolver):
 
     # -- the explicit update --------------------------------------------------------------------
 
-    def _stage(self, u_in: np.ndarray, dt: float, hancock: bool, weight: float,
-               out: np.ndarray) -> None:
-        """out = one explicit MUSCL–HLLC update from u_in (forward Euler, or MUSCL–Hancock),
-        first order in the cells (and their faces) where the second-order update lost
-        positivity (:func:`.kernels.muscl_stage_into`); adds ``weight`` × the boundary's rates."""
-        wk = self._work
-        self.fallback_cells += K.muscl_stage_into(
-            u_in, dt / self.dx, dt / self.dy, hancock, self.nx, self.ny, self.dx, self.dy,
-            self.gamma, self._bc, self._ext, self._walled, self._limiter, _FALLBACK_ROUNDS,
-            wk["w"], wk["wc"], wk["sx"], wk["sy"], wk["xs"], wk["ys"], wk["flag"], wk["fx"],
-            wk["fy"], out, wk["rates"])
-        self._step_rates += weight * wk["rates"]
-
     def _explicit_target(self, dt: float) -> None:
         """U* from U_n (the state at t_n, ``q[0]``): MUSCL–Hancock's one update, or SSP-RK2's
-        ½ U_n + ½ E(E(U_n)); and Y* = Y(U*)."""
-        K.conservative_from_y_into(self.block.q[0], self.gas_r, self.gamma, self._u_n)
-        self._step_rates[...] = 0.0
-        self.fallback_cells = 0
-        if self._hancock:
-            self._stage(self._u_n, dt, True, 1.0, self._u_target)
-        else:
-            first, second = self._stage_out
-            self._stage(self._u_n, dt, False, 0.5, first)
-            self._stage(first, dt, False, 0.5, second)
-            np.add(self._u_n, second, out=self._u_target)
-            self._u_target *= 0.5
-        K.y_from_conservative_into(self._u_target, self.gas_r, self.gamma, self._y_target)
+        ½ U_n + ½ E(E(U_n)), first order in the cells (and their faces) where the second-order
+        update lost positivity; Y* = Y(U*) and the step's boundary rates
+        (:func:`.kernels.explicit_target_into`, one call)."""
+        self.fallback_cells = K.explicit_target_into(
+            self.block.q[0], dt, self._hancock, self.nx, self.ny, self.dx, self.dy, self.gas_r,
+            self.gamma, self._bc, self._ext, self._walled, self._limiter, _FALLBACK_ROUNDS,
+            self._work, self._u_n, self._u_target, self._y_target, self._step_rates)
         self._target_dt = dt
 
     # -- the BackgroundSolver contract ----------------------------------------------------------

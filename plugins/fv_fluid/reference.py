@@ -322,3 +322,23 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
             break
     side_rates_into(fx, fy, nx, ny, dx, dy, rates)
     return int(flag.sum())
+
+
+def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext, walled, kind,
+                         rounds, work, u_n, u_target, y_target, step_rates):
+    w, wc, sx, sy, xs, ys, flag, fx, fy, rates, first, second = work
+    conservative_from_y_into(y_n, gas_r, gamma, u_n)
+    step_rates[...] = 0.0
+    args = (dt / dx, dt / dy, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind, rounds,
+            w, wc, sx, sy, xs, ys, flag, fx, fy)
+    if hancock:
+        count = muscl_stage_into(u_n, *args, u_target, rates)
+        step_rates += rates
+    else:
+        count = 0
+        for u_in, out in ((u_n, first), (first, second)):
+            count += muscl_stage_into(u_in, *args, out, rates)
+            step_rates += 0.5 * rates
+        u_target[...] = 0.5 * (u_n + second)
+    y_from_conservative_into(u_target, gas_r, gamma, y_target)
+    return count

@@ -175,6 +175,35 @@ def test_muscl_stage(hancock):
         np.testing.assert_allclose(a[k], b[k], rtol=1e-11, atol=1e-11 * np.abs(b[k]).max())
 
 
+@pytest.mark.parametrize("hancock", [False, True])
+def test_explicit_target(hancock):
+    """The step's target in one call (U(Y_n), one or two stages, Y(U*), the weighted rates)
+    against the twins' composition, with the fallback firing (a 1e4 pressure jump)."""
+    rng = np.random.default_rng(3)
+    nx, ny = 7, 6
+    n = nx * ny
+    w = _states(rng, n)
+    w[: nx * 2, 3] *= 1e4
+    y = np.empty((n, 4))
+    K.y_from_conservative_into(_conservative(w), GAS_R, GAMMA, y)
+    bc = np.array((0, 1, 2, 0), dtype=np.int64)
+    ext = _states(rng, 4)
+    dt = 0.35 * 0.01 / 4e4                 # Courant ~ 0.35 for |u| + c ~ 4e4 m/s, Δx = 0.01 m
+    res = []
+    for mod in (K, R):
+        work = K.empty_work(n, nx, ny)
+        outs = [np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((4, 4))]
+        count = mod.explicit_target_into(y, dt, hancock, nx, ny, 0.01, 0.01, GAS_R, GAMMA, bc,
+                                         ext, np.zeros(2, dtype=np.bool_), K.LIM_MC, 32, work,
+                                         *outs)
+        res.append((count, outs))
+    (ca, a), (cb, b) = res
+    assert ca == cb > 0
+    for x, y_ in zip(a, b):
+        assert np.isfinite(y_).all()
+        np.testing.assert_allclose(x, y_, rtol=1e-11, atol=1e-11 * np.abs(y_).max())
+
+
 def test_walled_strip_has_no_flux_across():
     """One cell between two slip walls in y: no y-flux, and x-fluxes as without the flag."""
     rng = np.random.default_rng(21)
