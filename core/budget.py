@@ -12,10 +12,33 @@ residual only to first order in its increment). Columns: ``docs/verification/cou
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .interfaces import BoundaryRates, budget_quantities
 from .levels import StepLevels
+
+_KERNEL = None
+
+
+def _impulse_kernel():
+    """The numba kernel of :meth:`AlphaImpulse.add` over flat arrays, compiled on first use;
+    element by element the same operations as the numpy expression it replaced (same bits)."""
+    global _KERNEL
+    if _KERNEL is None:
+        import numba
+
+        @numba.njit(cache=True, nogil=True)
+        def impulse_add(source, dt, alpha_m, gamma, rate, step, total):
+            for k in range(rate.shape[0]):
+                new = (source[k] - (1.0 - alpha_m) * rate[k]) / alpha_m
+                step[k] = dt * ((1.0 - gamma) * rate[k] + gamma * new)
+                total[k] += step[k]
+                rate[k] = new
+
+        _KERNEL = impulse_add
+    return _KERNEL
 
 
 class AlphaImpulse:
@@ -32,11 +55,15 @@ class AlphaImpulse:
         self.total = np.zeros(n)
 
     def add(self, source: np.ndarray, dt: float) -> None:
+        """rate_{n+1} = (source − (1 − α_m) rate_n)/α_m; step = Δt((1 − γ) rate_n + γ rate_{n+1});
+        total += step (one compiled call: the per-step budget books several of these)."""
         p = self.levels
-        new = (source - (1.0 - p.alpha_m) * self.rate) / p.alpha_m
-        self.step[...] = dt * ((1.0 - p.gamma) * self.rate + p.gamma * new)
-        self.total += self.step
-        self.rate[...] = new
+        src = np.ascontiguousarray(source, dtype=float).reshape(-1)
+        if src.size != self.rate.size:       # a source broadcast over the impulse's shape
+            src = np.ascontiguousarray(np.broadcast_to(source, self.rate.shape),
+                                       dtype=float).reshape(-1)
+        _impulse_kernel()(src, dt, p.alpha_m, p.gamma, self.rate.reshape(-1),
+                          self.step.reshape(-1), self.total.reshape(-1))
 
 
 class Budget:
@@ -55,7 +82,7 @@ class Budget:
 
     @property
     def started(self) -> bool:
-        return not np.isnan(self.initial[0])
+        return not math.isnan(self.initial[0])
 
     def start(self, totals: np.ndarray) -> None:
         self.initial[...] = totals

@@ -151,13 +151,39 @@ class GeneralizedAlpha(TimeIntegrator):
         y, rate, y_old = block.q[0], block.q[1], old[0]
         np.copyto(y_old, y)
         background.explicit_state_into(t, dt, y)
-        if not math.isfinite(y.sum()):     # one reduction (states lie far below overflow)
+        if not _rate_rule_kernel()(y, y_old, rate, 1.0 / (gamma * dt), (gamma - 1.0) / gamma):
             raise NonFiniteIncrement(block.name, 1)
-        np.subtract(y, y_old, out=y_old)
-        y_old *= 1.0 / (gamma * dt)
-        rate *= (gamma - 1.0) / gamma
-        rate += y_old
         system.accept_step(t + dt, dt)
+
+
+_RATE_RULE = None
+
+
+def _rate_rule_kernel():
+    """The explicit step's rate rule over a block's (2-D) arrays, compiled on first use: False
+    (nothing written) if the new state y has a non-finite entry, else y_old ← (y − y_old) c_new
+    and rate ← rate c_old + y_old, the operations of the numpy form in the same order (same
+    bits): c_new = 1/(γ Δt), c_old = (γ − 1)/γ."""
+    global _RATE_RULE
+    if _RATE_RULE is None:
+        import numba
+
+        @numba.njit(cache=True, nogil=True)
+        def rate_rule(y, y_old, rate, c_new, c_old):
+            n, m = y.shape
+            for i in range(n):
+                for j in range(m):
+                    if not math.isfinite(y[i, j]):
+                        return False
+            for i in range(n):
+                for j in range(m):
+                    d = (y[i, j] - y_old[i, j]) * c_new
+                    y_old[i, j] = d
+                    rate[i, j] = rate[i, j] * c_old + d
+            return True
+
+        _RATE_RULE = rate_rule
+    return _RATE_RULE
 
 
 def _predict(block: Block, old, dt: float, p: StepLevels) -> None:
