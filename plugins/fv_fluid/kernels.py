@@ -399,12 +399,11 @@ def side_rates_into(fx, fy, nx, ny, dx, dy, out):
     for s in range(4):
         for k in range(4):
             out[s, k] = 0.0
-    for j in range(ny):
-        for k in range(4):
+    for k in range(4):                   # each sum in face order; rows of fx, fy contiguous
+        for j in range(ny):
             out[0, k] += fx[k, (nx + 1) * j] * dy
             out[1, k] -= fx[k, nx + (nx + 1) * j] * dy
-    for i in range(nx):
-        for k in range(4):
+        for i in range(nx):
             out[2, k] += fy[k, i] * dx
             out[3, k] -= fy[k, i + nx * ny] * dx
 
