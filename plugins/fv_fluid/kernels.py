@@ -63,19 +63,42 @@ def y_from_conservative_into(u, gas_r, gamma, out):
         out[c, 3] = (gamma - 1.0) * rho_e / (rho * gas_r)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def limited(a, b, kind):
-    """Limited slope from the backward and forward differences a, b (TVD limiters)."""
-    if a * b <= 0.0:
-        return 0.0
-    if kind == LIM_MINMOD:
-        return a if abs(a) < abs(b) else b
-    if kind == LIM_VAN_LEER:
-        return 2.0 * a * b / (a + b)
+    """Limited slope from the backward and forward differences a, b (TVD limiters); the
+    limiter's value is formed, then zeroed where a b <= 0 (no branch on the data: the cell
+    loops vectorise or at least do not mispredict)."""
     s = 1.0 if a > 0.0 else -1.0
-    if kind == LIM_SUPERBEE:
-        return s * max(min(2.0 * abs(a), abs(b)), min(abs(a), 2.0 * abs(b)))
-    return s * min(2.0 * abs(a), 2.0 * abs(b), 0.5 * abs(a + b))
+    if kind == LIM_MINMOD:
+        r = a if abs(a) < abs(b) else b
+    elif kind == LIM_VAN_LEER:
+        r = 2.0 * a * b / (a + b)
+    elif kind == LIM_SUPERBEE:
+        r = s * max(min(2.0 * abs(a), abs(b)), min(abs(a), 2.0 * abs(b)))
+    else:
+        r = s * min(2.0 * abs(a), 2.0 * abs(b), 0.5 * abs(a + b))
+    return 0.0 if a * b <= 0.0 else r
+
+
+@njit(cache=True, nogil=True)
+def _edge_slope(w, c, k, has_lo, has_hi, step, slip_lo, slip_hi, normal, kind):
+    """Cell c's limited slope of W[:, k] along an axis (neighbours c ∓ ``step``) next to a side:
+    beyond a slip side the mirror image (the normal velocity ``normal`` negated), beyond any
+    other the cell itself."""
+    wc = w[c, k]
+    if has_lo:
+        wl = w[c - step, k]
+    elif slip_lo and k == normal:
+        wl = -wc
+    else:
+        wl = wc
+    if has_hi:
+        wr = w[c + step, k]
+    elif slip_hi and k == normal:
+        wr = -wc
+    else:
+        wr = wc
+    return limited(wc - wl, wr - wc, kind)
 
 
 @njit(cache=True, nogil=True)
@@ -86,44 +109,35 @@ def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
     other side it is the cell itself (zero slope: first order next to open boundaries). A
     direction flagged in ``walled`` (2,) (one cell between two slip walls) has zero slopes
     (both neighbours are mirror images, the differences of opposite signs): set, not computed.
+    Interior cells in one loop without side tests, the cells along the sides after it.
     """
     if walled[0]:
         sx[:] = 0.0
+    else:
+        slip_l, slip_r = bc[0] == BC_SLIP, bc[1] == BC_SLIP
+        for j in range(ny):
+            row = nx * j
+            for c in range(row + 1, row + nx - 1):
+                for k in range(4):
+                    sx[c, k] = limited(w[c, k] - w[c - 1, k], w[c + 1, k] - w[c, k], kind)
+            for i in (0, nx - 1):
+                c = row + i
+                for k in range(4):
+                    sx[c, k] = _edge_slope(w, c, k, i > 0, i < nx - 1, 1, slip_l, slip_r, 1,
+                                           kind)
     if walled[1]:
         sy[:] = 0.0
-    for j in range(ny):
-        for i in range(nx):
-            c = i + nx * j
+    else:
+        slip_b, slip_t = bc[2] == BC_SLIP, bc[3] == BC_SLIP
+        for c in range(nx, nx * (ny - 1)):
             for k in range(4):
-                wc = w[c, k]
-                if not walled[0]:
-                    if i > 0:
-                        wl = w[c - 1, k]
-                    elif bc[0] == BC_SLIP and k == 1:
-                        wl = -wc
-                    else:
-                        wl = wc
-                    if i < nx - 1:
-                        wr = w[c + 1, k]
-                    elif bc[1] == BC_SLIP and k == 1:
-                        wr = -wc
-                    else:
-                        wr = wc
-                    sx[c, k] = limited(wc - wl, wr - wc, kind)
-                if not walled[1]:
-                    if j > 0:
-                        wb = w[c - nx, k]
-                    elif bc[2] == BC_SLIP and k == 2:
-                        wb = -wc
-                    else:
-                        wb = wc
-                    if j < ny - 1:
-                        wt = w[c + nx, k]
-                    elif bc[3] == BC_SLIP and k == 2:
-                        wt = -wc
-                    else:
-                        wt = wc
-                    sy[c, k] = limited(wc - wb, wt - wc, kind)
+                sy[c, k] = limited(w[c, k] - w[c - nx, k], w[c + nx, k] - w[c, k], kind)
+        for j in (0, ny - 1):
+            for i in range(nx):
+                c = i + nx * j
+                for k in range(4):
+                    sy[c, k] = _edge_slope(w, c, k, j > 0, j < ny - 1, nx, slip_b, slip_t, 2,
+                                           kind)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -334,7 +348,8 @@ def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, wal
 
 @njit(cache=True, nogil=True)
 def _admissible(rho, p):
-    return rho > 0.0 and p > 0.0 and math.isfinite(rho) and math.isfinite(p)
+    """ρ and p positive and finite (non-short-circuit: no branch on the data)."""
+    return (rho > 0.0) & (p > 0.0) & math.isfinite(rho) & math.isfinite(p)
 
 
 @njit(cache=True, nogil=True)
@@ -353,10 +368,11 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
         wc[c, 1] = u - ax * (u * xu + xp / r) - ay * v * yu
         wc[c, 2] = v - ax * u * xv - ay * (v * yv + yp / r)
         wc[c, 3] = p - ax * (u * xp + gamma * p * xu) - ay * (v * yp + gamma * p * yv)
-        good = True
-        for sgn in (-0.5, 0.5):
-            good = (good and _admissible(wc[c, 0] + sgn * xr, wc[c, 3] + sgn * xp)
-                    and _admissible(wc[c, 0] + sgn * yr, wc[c, 3] + sgn * yp))
+        r_c, p_c = wc[c, 0], wc[c, 3]
+        good = (_admissible(r_c - 0.5 * xr, p_c - 0.5 * xp)
+                & _admissible(r_c + 0.5 * xr, p_c + 0.5 * xp)
+                & _admissible(r_c - 0.5 * yr, p_c - 0.5 * yp)
+                & _admissible(r_c + 0.5 * yr, p_c + 0.5 * yp))
         if not good and first_order[c] == 0:
             first_order[c] = 1
             new += 1
@@ -395,17 +411,20 @@ def flag_bad_cells(u, gamma, first_order):
 @njit(cache=True, nogil=True)
 def side_rates_into(fx, fy, nx, ny, dx, dy, out):
     """What each side's fluxes (fx, fy (4, faces)) add to the fluid's totals per unit time,
-    out (4 sides, 4)."""
-    for s in range(4):
-        for k in range(4):
-            out[s, k] = 0.0
-    for k in range(4):                   # each sum in face order; rows of fx, fy contiguous
+    out (4 sides, 4). Each sum runs in face order in a local accumulator (no store to ``out``
+    per face, which may alias the fluxes for all the compiler knows)."""
+    for k in range(4):
+        left = right = bottom = top = 0.0
         for j in range(ny):
-            out[0, k] += fx[k, (nx + 1) * j] * dy
-            out[1, k] -= fx[k, nx + (nx + 1) * j] * dy
+            left += fx[k, (nx + 1) * j] * dy
+            right -= fx[k, nx + (nx + 1) * j] * dy
         for i in range(nx):
-            out[2, k] += fy[k, i] * dx
-            out[3, k] -= fy[k, i + nx * ny] * dx
+            bottom += fy[k, i] * dx
+            top -= fy[k, i + nx * ny] * dx
+        out[0, k] = left
+        out[1, k] = right
+        out[2, k] = bottom
+        out[3, k] = top
 
 
 @njit(cache=True, nogil=True)
@@ -505,19 +524,21 @@ def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
 def totals_into(y, gas_r, gamma, volume, out):
     """out (5,) = V Σ (ρ, ρu, ρv, ρE, ρ|u|) over the cells of Y."""
     g1 = gamma - 1.0
-    for k in range(5):
-        out[k] = 0.0
+    mass = mom_x = mom_y = energy = mom_mag = 0.0     # local accumulators, summed in cell order
     for c in range(y.shape[0]):
         p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
         rho = p / (gas_r * temp)
         q2 = vx * vx + vy * vy
-        out[0] += rho
-        out[1] += rho * vx
-        out[2] += rho * vy
-        out[3] += p / g1 + 0.5 * rho * q2
-        out[4] += rho * math.sqrt(q2)
-    for k in range(5):
-        out[k] *= volume
+        mass += rho
+        mom_x += rho * vx
+        mom_y += rho * vy
+        energy += p / g1 + 0.5 * rho * q2
+        mom_mag += rho * math.sqrt(q2)
+    out[0] = mass * volume
+    out[1] = mom_x * volume
+    out[2] = mom_y * volume
+    out[3] = energy * volume
+    out[4] = mom_mag * volume
 
 
 @njit(cache=True, nogil=True)
