@@ -249,23 +249,40 @@ def _boundary_flux(side, rho, un, ut, p, interior_right, bc, ext, gamma, out, ro
     out[3, row] = fe
 
 
+@njit(cache=True, nogil=True)
+def _interior_row(states, r, row_cells, count, shift, row_faces, first, normal, gamma, out):
+    """HLLC on the interior faces of row r of one axis: face m (m < ``count``) is column
+    ``row_faces r + first + m`` of out (4, faces), between the cells a = ``row_cells`` r + m
+    (its high face state, states[1]) and a + ``shift`` (its low one, states[0]); ``normal`` is
+    the row of the normal velocity (1 for x, 2 for y)."""
+    t = 3 - normal
+    hi, lo = states[1], states[0]
+    a = slice(row_cells * r, row_cells * r + count)
+    b = slice(row_cells * r + shift, row_cells * r + shift + count)
+    f = slice(row_faces * r + first, row_faces * r + first + count)
+    _hllc_run(hi[0, a], hi[normal, a], hi[t, a], hi[3, a], lo[0, b], lo[normal, b], lo[t, b],
+              lo[3, b], gamma, out[0, f], out[normal, f], out[t, f], out[3, f])
+
+
 @njit(cache=True, nogil=True, parallel=True)
+def _rows_threaded(states, n_rows, row_cells, count, shift, row_faces, first, normal, gamma,
+                   out):
+    for r in prange(n_rows):             # rows write disjoint faces
+        _interior_row(states, r, row_cells, count, shift, row_faces, first, normal, gamma, out)
+
+
+@njit(cache=True, nogil=True)
 def _interior_fluxes_into(states, n_rows, row_cells, count, shift, row_faces, first, normal,
                           gamma, out):
-    """HLLC on the interior faces of one axis, row by row: face m (m < ``count``) of row r is
-    column ``row_faces r + first + m`` of out (4, faces), between the cells a = ``row_cells`` r
-    + m (its high face state, states[1]) and a + ``shift`` (its low one, states[0]); ``normal``
-    is the row of the normal velocity (1 for x, 2 for y). Rows write disjoint faces: threads
-    over rows."""
-    t = 3 - normal
-    nx = row_cells
-    hi, lo = states[1], states[0]
-    for r in prange(n_rows):
-        a = slice(nx * r, nx * r + count)
-        b = slice(nx * r + shift, nx * r + shift + count)
-        f = slice(row_faces * r + first, row_faces * r + first + count)
-        _hllc_run(hi[0, a], hi[normal, a], hi[t, a], hi[3, a], lo[0, b], lo[normal, b],
-                  lo[t, b], lo[3, b], gamma, out[0, f], out[normal, f], out[t, f], out[3, f])
+    """:func:`_interior_row` over ``n_rows`` rows, threaded over the rows where there are
+    several (on one row, a 1-D strip's, a parallel launch costs and cannot gain)."""
+    if n_rows > 1:
+        _rows_threaded(states, n_rows, row_cells, count, shift, row_faces, first, normal, gamma,
+                       out)
+    else:
+        for r in range(n_rows):
+            _interior_row(states, r, row_cells, count, shift, row_faces, first, normal, gamma,
+                          out)
 
 
 @njit(cache=True, nogil=True)
