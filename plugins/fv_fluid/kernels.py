@@ -4,7 +4,8 @@ Data layout. Cells are numbered ``c = i + nx j`` (i along x, j along y), as the 
 its control points. Per cell: conservation variables U = (ρ, ρu, ρv, ρE) [kg/m³, kg/(m² s),
 J/m³], primitive variables W = (ρ, u, v, p), and the block's Y = (p, u, v, T). x-faces are
 numbered ``f = i + (nx + 1) j`` (i = 0..nx), y-faces ``g = i + nx j`` (j = 0..ny); face fluxes
-are (mass, x-momentum, y-momentum, energy) per unit face length.
+(4, faces) are (mass, x-momentum, y-momentum, energy) per unit face length, one row per
+variable (so that runs of faces are contiguous: the HLLC sweep vectorises).
 
 Sides are numbered as :data:`SIDES` (left, right, bottom, top); ``bc`` (4,) holds one of the
 ``BC_*`` codes per side and ``ext`` (4, 4) the exterior primitive state W of farfield and
@@ -62,19 +63,42 @@ def y_from_conservative_into(u, gas_r, gamma, out):
         out[c, 3] = (gamma - 1.0) * rho_e / (rho * gas_r)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def limited(a, b, kind):
-    """Limited slope from the backward and forward differences a, b (TVD limiters)."""
-    if a * b <= 0.0:
-        return 0.0
-    if kind == LIM_MINMOD:
-        return a if abs(a) < abs(b) else b
-    if kind == LIM_VAN_LEER:
-        return 2.0 * a * b / (a + b)
+    """Limited slope from the backward and forward differences a, b (TVD limiters); the
+    limiter's value is formed, then zeroed where a b <= 0 (no branch on the data: the cell
+    loops vectorise or at least do not mispredict)."""
     s = 1.0 if a > 0.0 else -1.0
-    if kind == LIM_SUPERBEE:
-        return s * max(min(2.0 * abs(a), abs(b)), min(abs(a), 2.0 * abs(b)))
-    return s * min(2.0 * abs(a), 2.0 * abs(b), 0.5 * abs(a + b))
+    if kind == LIM_MINMOD:
+        r = a if abs(a) < abs(b) else b
+    elif kind == LIM_VAN_LEER:
+        r = 2.0 * a * b / (a + b)
+    elif kind == LIM_SUPERBEE:
+        r = s * max(min(2.0 * abs(a), abs(b)), min(abs(a), 2.0 * abs(b)))
+    else:
+        r = s * min(2.0 * abs(a), 2.0 * abs(b), 0.5 * abs(a + b))
+    return 0.0 if a * b <= 0.0 else r
+
+
+@njit(cache=True, nogil=True)
+def _edge_slope(w, c, k, has_lo, has_hi, step, slip_lo, slip_hi, normal, kind):
+    """Cell c's limited slope of W[:, k] along an axis (neighbours c ∓ ``step``) next to a side:
+    beyond a slip side the mirror image (the normal velocity ``normal`` negated), beyond any
+    other the cell itself."""
+    wc = w[c, k]
+    if has_lo:
+        wl = w[c - step, k]
+    elif slip_lo and k == normal:
+        wl = -wc
+    else:
+        wl = wc
+    if has_hi:
+        wr = w[c + step, k]
+    elif slip_hi and k == normal:
+        wr = -wc
+    else:
+        wr = wc
+    return limited(wc - wl, wr - wc, kind)
 
 
 @njit(cache=True, nogil=True)
@@ -85,52 +109,45 @@ def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
     other side it is the cell itself (zero slope: first order next to open boundaries). A
     direction flagged in ``walled`` (2,) (one cell between two slip walls) has zero slopes
     (both neighbours are mirror images, the differences of opposite signs): set, not computed.
+    Interior cells in one loop without side tests, the cells along the sides after it.
     """
     if walled[0]:
         sx[:] = 0.0
+    else:
+        slip_l, slip_r = bc[0] == BC_SLIP, bc[1] == BC_SLIP
+        for j in range(ny):
+            row = nx * j
+            for c in range(row + 1, row + nx - 1):
+                for k in range(4):
+                    sx[c, k] = limited(w[c, k] - w[c - 1, k], w[c + 1, k] - w[c, k], kind)
+            for i in (0, nx - 1):
+                c = row + i
+                for k in range(4):
+                    sx[c, k] = _edge_slope(w, c, k, i > 0, i < nx - 1, 1, slip_l, slip_r, 1,
+                                           kind)
     if walled[1]:
         sy[:] = 0.0
-    for j in range(ny):
-        for i in range(nx):
-            c = i + nx * j
+    else:
+        slip_b, slip_t = bc[2] == BC_SLIP, bc[3] == BC_SLIP
+        for c in range(nx, nx * (ny - 1)):
             for k in range(4):
-                wc = w[c, k]
-                if not walled[0]:
-                    if i > 0:
-                        wl = w[c - 1, k]
-                    elif bc[0] == BC_SLIP and k == 1:
-                        wl = -wc
-                    else:
-                        wl = wc
-                    if i < nx - 1:
-                        wr = w[c + 1, k]
-                    elif bc[1] == BC_SLIP and k == 1:
-                        wr = -wc
-                    else:
-                        wr = wc
-                    sx[c, k] = limited(wc - wl, wr - wc, kind)
-                if not walled[1]:
-                    if j > 0:
-                        wb = w[c - nx, k]
-                    elif bc[2] == BC_SLIP and k == 2:
-                        wb = -wc
-                    else:
-                        wb = wc
-                    if j < ny - 1:
-                        wt = w[c + nx, k]
-                    elif bc[3] == BC_SLIP and k == 2:
-                        wt = -wc
-                    else:
-                        wt = wc
-                    sy[c, k] = limited(wc - wb, wt - wc, kind)
+                sy[c, k] = limited(w[c, k] - w[c - nx, k], w[c + nx, k] - w[c, k], kind)
+        for j in (0, ny - 1):
+            for i in range(nx):
+                c = i + nx * j
+                for k in range(4):
+                    sy[c, k] = _edge_slope(w, c, k, j > 0, j < ny - 1, nx, slip_b, slip_t, 2,
+                                           kind)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma):
     """HLLC flux (mass, normal momentum, tangential momentum, energy) between two states.
 
     Wave speeds of Batten et al. (1997): S_L = min(u_L − c_L, ũ − c̃), S_R = max(u_R + c_R,
     ũ + c̃) with Roe averages, with which HLLC keeps density and pressure positive.
+    Branch-free (every case computed, the right one selected) so that a loop over faces
+    vectorises; the selected value is the same expression as in a branching form, bit for bit.
     """
     g1 = gamma - 1.0
     cl = math.sqrt(gamma * pl / rl)
@@ -145,28 +162,59 @@ def hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma):
     c_m = math.sqrt(max(g1 * (h_m - 0.5 * (un_m * un_m + ut_m * ut_m)), 0.0))
     sl = min(unl - cl, un_m - c_m)
     sr = max(unr + cr, un_m + c_m)
-    if sl >= 0.0:
-        return rl * unl, rl * unl * unl + pl, rl * unl * utl, unl * (el + pl)
-    if sr <= 0.0:
-        return rr * unr, rr * unr * unr + pr, rr * unr * utr, unr * (er + pr)
     ml = rl * (sl - unl)
     mr = rr * (sr - unr)
     ss = (pr - pl + unl * ml - unr * mr) / (ml - mr)
-    if ss >= 0.0:
-        r, un, ut, p, e, s = rl, unl, utl, pl, el, sl
-    else:
-        r, un, ut, p, e, s = rr, unr, utr, pr, er, sr
+    left = ss >= 0.0                      # the star state on the contact's upwind side
+    r = rl if left else rr
+    un = unl if left else unr
+    ut = utl if left else utr
+    p = pl if left else pr
+    e = el if left else er
+    s = sl if left else sr
     fac = r * (s - un) / (s - ss)
     e_star = fac * (e / r + (ss - un) * (ss + p / (r * (s - un))))
-    return (r * un + s * (fac - r),
-            r * un * un + p + s * (fac * ss - r * un),
-            r * un * ut + s * (fac * ut - r * ut),
-            un * (e + p) + s * (e_star - e))
+    fm = r * un + s * (fac - r)
+    fn = r * un * un + p + s * (fac * ss - r * un)
+    ft = r * un * ut + s * (fac * ut - r * ut)
+    fe = un * (e + p) + s * (e_star - e)
+    sup_l, sup_r = sl >= 0.0, sr <= 0.0   # supersonic: the upwind side's physical flux
+    fm = rl * unl if sup_l else (rr * unr if sup_r else fm)
+    fn = rl * unl * unl + pl if sup_l else (rr * unr * unr + pr if sup_r else fn)
+    ft = rl * unl * utl if sup_l else (rr * unr * utr if sup_r else ft)
+    fe = unl * (el + pl) if sup_l else (unr * (er + pr) if sup_r else fe)
+    return fm, fn, ft, fe
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _hllc_run(rl, unl, utl, pl, rr, unr, utr, pr, gamma, fm, fn, ft, fe):
+    """:func:`hllc_flux` over aligned runs (1-D arrays) of left and right face states: a
+    loop of independent faces with unit stride, which LLVM vectorises (sqrt and division in
+    SIMD lanes, IEEE-exact: the same bits as face by face)."""
+    for m in range(rl.shape[0]):
+        fm[m], fn[m], ft[m], fe[m] = hllc_flux(rl[m], unl[m], utl[m], pl[m], rr[m], unr[m],
+                                               utr[m], pr[m], gamma)
+
+
+@njit(cache=True, nogil=True)
+def face_states_into(wc, sx, sy, walled, xs, ys):
+    """The MUSCL face states per cell, one row per variable (structure of arrays, for
+    :func:`_hllc_run`): xs[0] (4, n) = W_c − s_x/2 at the cell's low x-face, xs[1] = W_c + s_x/2
+    at its high x-face; ys likewise along y. A walled direction carries no flux: not filled."""
+    for c in range(wc.shape[0]):
+        for k in range(4):
+            if not walled[0]:
+                xs[0, k, c] = wc[c, k] - 0.5 * sx[c, k]
+                xs[1, k, c] = wc[c, k] + 0.5 * sx[c, k]
+            if not walled[1]:
+                ys[0, k, c] = wc[c, k] - 0.5 * sy[c, k]
+                ys[1, k, c] = wc[c, k] + 0.5 * sy[c, k]
 
 
 @njit(cache=True, nogil=True)
 def _boundary_flux(side, rho, un, ut, p, interior_right, bc, ext, gamma, out, row):
-    """Flux through a face of side ``side`` whose interior state is (ρ, u_n, u_t, p).
+    """Flux through a face of side ``side`` whose interior state is (ρ, u_n, u_t, p), into
+    column ``row`` of out (4, faces).
 
     The normal points along +x (+y); ``interior_right`` is True on the left (bottom) side.
     A slip wall passes only the normal momentum (the mirror problem's p*), so mass and energy
@@ -191,81 +239,134 @@ def _boundary_flux(side, rho, un, ut, p, interior_right, bc, ext, gamma, out, ro
     fm, fn, ft, fe = f
     if kind == BC_SLIP:
         fm, ft, fe = 0.0, 0.0, 0.0
-    out[row, 0] = fm
+    out[0, row] = fm
     if side < 2:
-        out[row, 1] = fn
-        out[row, 2] = ft
+        out[1, row] = fn
+        out[2, row] = ft
     else:
-        out[row, 1] = ft
-        out[row, 2] = fn
-    out[row, 3] = fe
-
-
-@njit(cache=True, nogil=True, parallel=True)
-def _line_fluxes_into(w, wc, s, first_order, n_lines, n_along, line_cell, step, line_face,
-                      face_step, normal, lo_side, hi_side, gamma, bc, ext, out):
-    """HLLC fluxes on the faces of ``n_lines`` lines of cells along one axis: cell k of line l
-    is ``line_cell l + step k``, face k (k = 0..n_along) is ``line_face l + face_step k``;
-    ``normal`` is the column of the normal velocity in W (1 for x, 2 for y)."""
-    t = 3 - normal
-    for line in prange(n_lines):         # lines write disjoint faces: threads over lines
-        for k in range(n_along + 1):
-            f = line_face * line + face_step * k
-            ca = line_cell * line + step * (k - 1)
-            cb = line_cell * line + step * k
-            lo = k > 0 and first_order[ca] != 0
-            hi = k < n_along and first_order[cb] != 0
-            first = lo or hi
-            one = 0.0 if first else 0.5
-            src = w if first else wc
-            rl = unl = utl = pl = rr = unr = utr = pr = 0.0
-            if k > 0:
-                rl = src[ca, 0] + one * s[ca, 0]
-                unl = src[ca, normal] + one * s[ca, normal]
-                utl = src[ca, t] + one * s[ca, t]
-                pl = src[ca, 3] + one * s[ca, 3]
-            if k < n_along:
-                rr = src[cb, 0] - one * s[cb, 0]
-                unr = src[cb, normal] - one * s[cb, normal]
-                utr = src[cb, t] - one * s[cb, t]
-                pr = src[cb, 3] - one * s[cb, 3]
-            if k == 0:
-                _boundary_flux(lo_side, rr, unr, utr, pr, True, bc, ext, gamma, out, f)
-            elif k == n_along:
-                _boundary_flux(hi_side, rl, unl, utl, pl, False, bc, ext, gamma, out, f)
-            else:
-                fm, fn, ft, fe = hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma)
-                out[f, 0] = fm
-                out[f, normal] = fn
-                out[f, t] = ft
-                out[f, 3] = fe
+        out[1, row] = ft
+        out[2, row] = fn
+    out[3, row] = fe
 
 
 @njit(cache=True, nogil=True)
-def face_fluxes_into(w, wc, sx, sy, first_order, nx, ny, gamma, bc, ext, walled, fx, fy):
-    """HLLC fluxes on every x-face (fx, ((nx+1) ny, 4)) and y-face (fy, (nx (ny+1), 4)).
+def _interior_row(states, r, row_cells, count, shift, row_faces, first, normal, gamma, out):
+    """HLLC on the interior faces of row r of one axis: face m (m < ``count``) is column
+    ``row_faces r + first + m`` of out (4, faces), between the cells a = ``row_cells`` r + m
+    (its high face state, states[1]) and a + ``shift`` (its low one, states[0]); ``normal`` is
+    the row of the normal velocity (1 for x, 2 for y)."""
+    t = 3 - normal
+    hi, lo = states[1], states[0]
+    a = slice(row_cells * r, row_cells * r + count)
+    b = slice(row_cells * r + shift, row_cells * r + shift + count)
+    f = slice(row_faces * r + first, row_faces * r + first + count)
+    _hllc_run(hi[0, a], hi[normal, a], hi[t, a], hi[3, a], lo[0, b], lo[normal, b], lo[t, b],
+              lo[3, b], gamma, out[0, f], out[normal, f], out[t, f], out[3, f])
 
-    Face states are the MUSCL reconstruction W_c ± s/2 of the two cells (W_c = W, or the
-    MUSCL–Hancock half-step state), or both cell averages W where either cell is flagged in
-    ``first_order`` (n,) (the per-cell fallback). A direction flagged in ``walled`` (2,) (one
-    cell between two slip walls: a 1-D strip) carries no flux: its two walls' pressures are
-    taken to balance, as :func:`max_signal_rate` takes it to carry no waves.
+
+@njit(cache=True, nogil=True, parallel=True)
+def _rows_threaded(states, n_rows, row_cells, count, shift, row_faces, first, normal, gamma,
+                   out):
+    for r in prange(n_rows):             # rows write disjoint faces
+        _interior_row(states, r, row_cells, count, shift, row_faces, first, normal, gamma, out)
+
+
+@njit(cache=True, nogil=True)
+def _interior_fluxes_into(states, n_rows, row_cells, count, shift, row_faces, first, normal,
+                          gamma, out):
+    """:func:`_interior_row` over ``n_rows`` rows, threaded over the rows where there are
+    several (on one row, a 1-D strip's, a parallel launch costs and cannot gain)."""
+    if n_rows > 1:
+        _rows_threaded(states, n_rows, row_cells, count, shift, row_faces, first, normal, gamma,
+                       out)
+    else:
+        for r in range(n_rows):
+            _interior_row(states, r, row_cells, count, shift, row_faces, first, normal, gamma,
+                          out)
+
+
+@njit(cache=True, nogil=True)
+def _first_order_face(w, s, ca, cb, normal, gamma, out, f):
+    """Recompute face f (a column of out (4, faces)) between cells ca and cb from their cell
+    averages: the per-cell fallback's face."""
+    t = 3 - normal
+    fm, fn, ft, fe = hllc_flux(w[ca, 0] + 0.0 * s[ca, 0], w[ca, normal] + 0.0 * s[ca, normal],
+                               w[ca, t] + 0.0 * s[ca, t], w[ca, 3] + 0.0 * s[ca, 3],
+                               w[cb, 0] - 0.0 * s[cb, 0], w[cb, normal] - 0.0 * s[cb, normal],
+                               w[cb, t] - 0.0 * s[cb, t], w[cb, 3] - 0.0 * s[cb, 3], gamma)
+    out[0, f] = fm
+    out[normal, f] = fn
+    out[t, f] = ft
+    out[3, f] = fe
+
+
+@njit(cache=True, nogil=True)
+def _side_state(w, s, states, c, hi, flagged, normal):
+    """A boundary face's interior state (ρ, u_n, u_t, p): cell c's high (``hi``) or low face
+    state, or (where flagged) its average, as :func:`_first_order_face` forms it."""
+    t = 3 - normal
+    if flagged and hi:
+        return (w[c, 0] + 0.0 * s[c, 0], w[c, normal] + 0.0 * s[c, normal],
+                w[c, t] + 0.0 * s[c, t], w[c, 3] + 0.0 * s[c, 3])
+    if flagged:
+        return (w[c, 0] - 0.0 * s[c, 0], w[c, normal] - 0.0 * s[c, normal],
+                w[c, t] - 0.0 * s[c, t], w[c, 3] - 0.0 * s[c, 3])
+    st = states[1 if hi else 0]
+    return st[0, c], st[normal, c], st[t, c], st[3, c]
+
+
+@njit(cache=True, nogil=True)
+def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, walled, fx, fy):
+    """HLLC fluxes on every x-face (fx, (4, (nx+1) ny)) and y-face (fy, (4, nx (ny+1))).
+
+    Face states are the MUSCL reconstruction W_c ± s/2 of the two cells (xs, ys of
+    :func:`face_states_into`; W_c = W, or the MUSCL–Hancock half-step state), or both cell
+    averages W where either cell is flagged in ``first_order`` (n,) (the per-cell fallback: those
+    faces are recomputed after the vectorised sweep). A direction flagged in ``walled`` (2,)
+    (one cell between two slip walls: a 1-D strip) carries no flux: its two walls' pressures
+    are taken to balance, as :func:`max_signal_rate` takes it to carry no waves.
     """
     if walled[0]:
         fx[:] = 0.0
     else:
-        _line_fluxes_into(w, wc, sx, first_order, ny, nx, nx, 1, nx + 1, 1, 1, 0, 1, gamma, bc,
-                          ext, fx)
+        _interior_fluxes_into(xs, ny, nx, nx - 1, 1, nx + 1, 1, 1, gamma, fx)
+        for j in range(ny):
+            lo, hi = nx * j, nx * j + nx - 1
+            rho, un, ut, p = _side_state(w, sx, xs, lo, False, first_order[lo] != 0, 1)
+            _boundary_flux(0, rho, un, ut, p, True, bc, ext, gamma, fx, (nx + 1) * j)
+            rho, un, ut, p = _side_state(w, sx, xs, hi, True, first_order[hi] != 0, 1)
+            _boundary_flux(1, rho, un, ut, p, False, bc, ext, gamma, fx, nx + (nx + 1) * j)
     if walled[1]:
         fy[:] = 0.0
     else:
-        _line_fluxes_into(w, wc, sy, first_order, nx, ny, 1, nx, 1, nx, 2, 2, 3, gamma, bc, ext,
-                          fy)
+        _interior_fluxes_into(ys, ny - 1, nx, nx, nx, nx, nx, 2, gamma, fy)
+        for i in range(nx):
+            lo, hi = i, i + nx * (ny - 1)
+            rho, un, ut, p = _side_state(w, sy, ys, lo, False, first_order[lo] != 0, 2)
+            _boundary_flux(2, rho, un, ut, p, True, bc, ext, gamma, fy, i)
+            rho, un, ut, p = _side_state(w, sy, ys, hi, True, first_order[hi] != 0, 2)
+            _boundary_flux(3, rho, un, ut, p, False, bc, ext, gamma, fy, i + nx * ny)
+    for c in range(w.shape[0]):            # the fallback's interior faces, first order
+        if first_order[c] == 0:
+            continue
+        i, j = c % nx, c // nx
+        if not walled[0]:
+            f = i + (nx + 1) * j
+            if i > 0:
+                _first_order_face(w, sx, c - 1, c, 1, gamma, fx, f)
+            if i < nx - 1:
+                _first_order_face(w, sx, c, c + 1, 1, gamma, fx, f + 1)
+        if not walled[1]:
+            if j > 0:
+                _first_order_face(w, sy, c - nx, c, 2, gamma, fy, c)
+            if j < ny - 1:
+                _first_order_face(w, sy, c, c + nx, 2, gamma, fy, c + nx)
 
 
 @njit(cache=True, nogil=True)
 def _admissible(rho, p):
-    return rho > 0.0 and p > 0.0 and math.isfinite(rho) and math.isfinite(p)
+    """ρ and p positive and finite (non-short-circuit: no branch on the data)."""
+    return (rho > 0.0) & (p > 0.0) & math.isfinite(rho) & math.isfinite(p)
 
 
 @njit(cache=True, nogil=True)
@@ -284,10 +385,11 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
         wc[c, 1] = u - ax * (u * xu + xp / r) - ay * v * yu
         wc[c, 2] = v - ax * u * xv - ay * (v * yv + yp / r)
         wc[c, 3] = p - ax * (u * xp + gamma * p * xu) - ay * (v * yp + gamma * p * yv)
-        good = True
-        for sgn in (-0.5, 0.5):
-            good = (good and _admissible(wc[c, 0] + sgn * xr, wc[c, 3] + sgn * xp)
-                    and _admissible(wc[c, 0] + sgn * yr, wc[c, 3] + sgn * yp))
+        r_c, p_c = wc[c, 0], wc[c, 3]
+        good = (_admissible(r_c - 0.5 * xr, p_c - 0.5 * xp)
+                & _admissible(r_c + 0.5 * xr, p_c + 0.5 * xp)
+                & _admissible(r_c - 0.5 * yr, p_c - 0.5 * yp)
+                & _admissible(r_c + 0.5 * yr, p_c + 0.5 * yp))
         if not good and first_order[c] == 0:
             first_order[c] = 1
             new += 1
@@ -296,15 +398,16 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
 
 @njit(cache=True, nogil=True)
 def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
-    """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½})."""
+    """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½}) from the
+    face fluxes fx, fy (4, faces)."""
     for j in range(ny):
         for i in range(nx):
             c = i + nx * j
             f = i + (nx + 1) * j
             g = i + nx * j
             for k in range(4):
-                out[c, k] = (u[c, k] - lam_x * (fx[f + 1, k] - fx[f, k])
-                             - lam_y * (fy[g + nx, k] - fy[g, k]))
+                out[c, k] = (u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
+                             - lam_y * (fy[k, g + nx] - fy[k, g]))
 
 
 @njit(cache=True, nogil=True)
@@ -324,18 +427,21 @@ def flag_bad_cells(u, gamma, first_order):
 
 @njit(cache=True, nogil=True)
 def side_rates_into(fx, fy, nx, ny, dx, dy, out):
-    """What each side's fluxes add to the fluid's totals per unit time, out (4 sides, 4)."""
-    for s in range(4):
-        for k in range(4):
-            out[s, k] = 0.0
-    for j in range(ny):
-        for k in range(4):
-            out[0, k] += fx[(nx + 1) * j, k] * dy
-            out[1, k] -= fx[nx + (nx + 1) * j, k] * dy
-    for i in range(nx):
-        for k in range(4):
-            out[2, k] += fy[i, k] * dx
-            out[3, k] -= fy[i + nx * ny, k] * dx
+    """What each side's fluxes (fx, fy (4, faces)) add to the fluid's totals per unit time,
+    out (4 sides, 4). Each sum runs in face order in a local accumulator (no store to ``out``
+    per face, which may alias the fluxes for all the compiler knows)."""
+    for k in range(4):
+        left = right = bottom = top = 0.0
+        for j in range(ny):
+            left += fx[k, (nx + 1) * j] * dy
+            right -= fx[k, nx + (nx + 1) * j] * dy
+        for i in range(nx):
+            bottom += fy[k, i] * dx
+            top -= fy[k, i + nx * ny] * dx
+        out[0, k] = left
+        out[1, k] = right
+        out[2, k] = bottom
+        out[3, k] = top
 
 
 @njit(cache=True, nogil=True)
@@ -435,19 +541,21 @@ def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
 def totals_into(y, gas_r, gamma, volume, out):
     """out (5,) = V Σ (ρ, ρu, ρv, ρE, ρ|u|) over the cells of Y."""
     g1 = gamma - 1.0
-    for k in range(5):
-        out[k] = 0.0
+    mass = mom_x = mom_y = energy = mom_mag = 0.0     # local accumulators, summed in cell order
     for c in range(y.shape[0]):
         p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
         rho = p / (gas_r * temp)
         q2 = vx * vx + vy * vy
-        out[0] += rho
-        out[1] += rho * vx
-        out[2] += rho * vy
-        out[3] += p / g1 + 0.5 * rho * q2
-        out[4] += rho * math.sqrt(q2)
-    for k in range(5):
-        out[k] *= volume
+        mass += rho
+        mom_x += rho * vx
+        mom_y += rho * vy
+        energy += p / g1 + 0.5 * rho * q2
+        mom_mag += rho * math.sqrt(q2)
+    out[0] = mass * volume
+    out[1] = mom_x * volume
+    out[2] = mom_y * volume
+    out[3] = energy * volume
+    out[4] = mom_mag * volume
 
 
 @njit(cache=True, nogil=True)
@@ -519,9 +627,10 @@ def first_bad_cell(y):
 
 @njit(cache=True, nogil=True)
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
-                     rounds, w, wc, sx, sy, flag, fx, fy, out, rates):
+                     rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
     """One explicit MUSCL–HLLC update out = U − Δt div F from u_in, in one call: primitive
-    state, limited slopes, (``hancock``: the half-step predictor, else W_c = W), fluxes, update,
+    state, limited slopes, (``hancock``: the half-step predictor, else W_c = W), face states,
+    fluxes, update,
     and up to ``rounds`` rounds of the per-cell first-order fallback (flag the cells that lost
     positivity, recompute their faces first order); the sides' rates (4, 4) of the final
     fluxes. Returns the number of cells computed first order."""
@@ -533,8 +642,9 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
         centre = wc
     else:
         centre = w
+    face_states_into(centre, sx, sy, walled, xs, ys)
     for _ in range(rounds):
-        face_fluxes_into(w, centre, sx, sy, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
+        face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
         flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, out)
         if flag_bad_cells(out, gamma, flag) == 0:
             break
@@ -545,9 +655,42 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     return count
 
 
-def empty_work(n: int, nx: int, ny: int) -> dict:
-    """Every array one explicit stage needs, allocated once."""
-    return {"w": np.empty((n, 4)), "wc": np.empty((n, 4)), "sx": np.empty((n, 4)),
-            "sy": np.empty((n, 4)),
-            "flag": np.zeros(n, dtype=np.int8), "fx": np.empty(((nx + 1) * ny, 4)),
-            "fy": np.empty((nx * (ny + 1), 4)), "rates": np.empty((4, 4))}
+@njit(cache=True, nogil=True)
+def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext, walled, kind,
+                         rounds, work, u_n, u_target, y_target, step_rates):
+    """The step's explicit target from Y_n (n, 4) in one call: U_n = U(Y_n); MUSCL–Hancock's
+    one update U* = U_n − Δt div F (``hancock``) or SSP-RK2's ½ (U_n + E(E(U_n))) of two
+    forward-Euler stages (:func:`muscl_stage_into`); Y* = Y(U*); ``step_rates`` (4, 4) the
+    step's mean boundary rates (each stage's sides' rates times its weight, 1 or ½). ``work``:
+    the arrays of :func:`empty_work`. Returns the cells computed first order, over the stages.
+    """
+    w, wc, sx, sy, xs, ys, flag, fx, fy, rates, first, second = work
+    conservative_from_y_into(y_n, gas_r, gamma, u_n)
+    lam_x, lam_y = dt / dx, dt / dy
+    step_rates[:] = 0.0
+    weight = 1.0 if hancock else 0.5
+    count = 0
+    for stage in range(1 if hancock else 2):
+        u_in = u_n if stage == 0 else first
+        out = (u_target if hancock else first) if stage == 0 else second
+        count += muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext,
+                                  walled, kind, rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out,
+                                  rates)
+        for s in range(4):
+            for k in range(4):
+                step_rates[s, k] += weight * rates[s, k]
+    if not hancock:
+        for c in range(u_n.shape[0]):
+            for k in range(4):
+                u_target[c, k] = (u_n[c, k] + second[c, k]) * 0.5
+    y_from_conservative_into(u_target, gas_r, gamma, y_target)
+    return count
+
+
+def empty_work(n: int, nx: int, ny: int) -> tuple:
+    """Every array one explicit step needs, allocated once: (w, wc, sx, sy, xs, ys, flag, fx,
+    fy, rates) of :func:`muscl_stage_into` and SSP-RK2's two stage results (first, second)."""
+    return (np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
+            np.empty((2, 4, n)), np.empty((2, 4, n)), np.zeros(n, dtype=np.int8),
+            np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1))), np.empty((4, 4)),
+            np.empty((n, 4)), np.empty((n, 4)))
