@@ -83,7 +83,7 @@ class PenaltySystem(CoupledSystem):
         # measured: the limited corrector turns a moving plate's drag work in still air from
         # -1.1 to +3974 J/m (docs/verification/fluid.md §5)
         background.decline_limiter("penalty coupling", "it spoils the penalty's drag and energy "
-                                   "exchange (its bounds know nothing of the stiff sources)")
+                                   "exchange; its bounds know nothing of the stiff sources")
         self.config = config
         self.blocks = [background.block] + [s.block for s in solids]
         n_ctrl, n_fields = background.block.shape

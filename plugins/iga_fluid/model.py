@@ -537,7 +537,7 @@ class IGAFluid(BackgroundSolver):
         log.info("iga_fluid: the bound-preserving limiter is off with this %s: %s", coupling,
                  reason)
         self._lim = None
-        self._limiter_declined = f"it is off with this {coupling}: {reason}"
+        self._limiter_declined = f"is off with this {coupling}: {reason}"
 
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to, from

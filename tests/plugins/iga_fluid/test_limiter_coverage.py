@@ -181,7 +181,12 @@ def test_the_limiter_is_left_out_with_a_penalty_coupling(coupling, caplog):
                            damage=damage if damaged else None, material=j2 if damaged else None,
                            fluid_extra={"stabilization": {"limiter": limiter}})
 
-    assert Simulation(scene("auto"), write=False).background._lim is None
+    left_out = Simulation(scene("auto"), write=False).background
+    assert left_out._lim is None
+    # the advice of an unstable run says why, and names no limiter to turn on
+    assert left_out._remedy().startswith("no fluid setting is known to cure it here (the "
+                                         "bound-preserving limiter is off with this penalty "
+                                         "coupling: it spoils")
     with caplog.at_level("WARNING", logger="blastfsi"):
         assert Simulation(scene(True), write=False).background._lim is not None
     assert "asked for with this penalty coupling" in caplog.text
