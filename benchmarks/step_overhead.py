@@ -98,10 +98,11 @@ def pieces(tmp: str, repeat: int) -> None:
     out, upd = np.empty(solid.block.shape), np.empty(solid.block.shape)
     args = (c, am, sy._cv[0], sy._solid_drag[0], sy._solid_mass[0], solid.block.residual,
             solid.block.fixed, tr.idx, tr.val)
-    cv_p = sy.penalty_coefficient(0, dt) * solid.volumes
-    drag = (cv_p, sy._fractions, tr.inside, tr.idx, tr.val, fluid.block.qa[0], vel,
-            solid.block.qa[1], np.empty_like(sy._cv[0]), np.empty_like(sy._fluid_velocity[0]),
-            np.empty_like(sy._drag_q[0]), np.empty(solid.block.shape))
+    drag = (sy._penalty_scale(0, dt), sy._penalty_weight(0), solid.volumes, sy._fractions,
+            tr.inside, tr.idx, tr.val, fluid.block.qa[0], vel, solid.block.qa[1],
+            np.empty_like(sy._cv[0]), np.empty_like(sy._fluid_velocity[0]),
+            np.empty_like(sy._drag_q[0]), np.empty(solid.block.shape),
+            np.empty(solid.block.shape))
     sums = sy._condense_sums
     sides = fluid._sides
 
@@ -117,12 +118,12 @@ def pieces(tmp: str, repeat: int) -> None:
          lambda: (PK.condense_into_fluid(*args, mom, vel, res_f, drag_f, *sums),
                   PK.solid_increments_into(*args, dv, vel, out, upd))),
         ("drag at the points and its distribution, per pass", 3,
-         lambda: (PR.drag_into(*drag), PR.distribute_add_into(tr.idx, tr.val, drag[-2], mom,
+         lambda: (PR.drag_into(*drag), PR.distribute_add_into(tr.idx, tr.val, drag[-3], mom,
                                                               res_f),
-                  PR.distribute_add_into(tr.idx, tr.val, drag[-4][:, None], vel, drag_f)),
-         lambda: (PK.drag_into(*drag), PK.distribute_add_into(tr.idx, tr.val, drag[-2], mom,
+                  PR.distribute_add_into(tr.idx, tr.val, drag[-5][:, None], vel, drag_f)),
+         lambda: (PK.drag_into(*drag), PK.distribute_add_into(tr.idx, tr.val, drag[-3], mom,
                                                               sums[0], res_f),
-                  PK.distribute_add_into(tr.idx, tr.val, drag[-4][:, None], vel, sums[0],
+                  PK.distribute_add_into(tr.idx, tr.val, drag[-5][:, None], vel, sums[0],
                                          drag_f))),
         ("side reactions, per constraint (9 a step)", 9, bincount_reaction,
          lambda: sides.add_reaction(fluid.block.residual)),

@@ -58,6 +58,7 @@ from blastfsi.core.linalg import solve_lumped_into
 from .base import CoupledSystem, CouplingBase
 from .config import PenaltyConfig
 from .penalty_kernels import (
+    body_residual_into,
     condense_into_fluid,
     distribute_add_into,
     drag_into,
@@ -90,6 +91,7 @@ class PenaltySystem(CoupledSystem):
         self._fluid_drag = np.zeros((n_ctrl, n_fields))
         self._solid_mass = [np.repeat(s.masses[:, None], s.dim, axis=1) for s in solids]
         self._solid_drag = [np.zeros(s.block.shape) for s in solids]
+        self._undamaged = [np.ones(s.block.shape[0]) for s in solids]
         self._internal = [np.zeros(s.block.shape) for s in solids]
         self._force_update = [np.zeros(s.block.shape) for s in solids]  # k (Π Δv^f − Δv^s)
         self._spacing = [config.spacing or s.spacing for s in solids]
@@ -111,14 +113,16 @@ class PenaltySystem(CoupledSystem):
         self._condense_sums = (np.zeros((n_ctrl, len(self.mom))), np.zeros(n_ctrl))
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
 
-    def penalty_coefficient(self, i: int, dt: float) -> np.ndarray:
-        """C_P (n,) [kg m⁻³ s⁻¹] of body i for the step Δt."""
-        solid = self.solids[i]
-        c = self.config.beta * solid.youngs_modulus * dt / self._spacing[i] ** 2
-        weight = np.ones(solid.block.shape[0])
-        if self.config.damage_weighted:
-            weight -= np.minimum(solid.damage(), self.config.damage_cap)
-        return c * weight
+    def _penalty_scale(self, i: int, dt: float) -> float:
+        """β E Δt / h² of body i [kg m⁻³ s⁻¹]: C_P of an undamaged point (C_P = that times
+        :meth:`_penalty_weight`)."""
+        return self.config.beta * self.solids[i].youngs_modulus * dt / self._spacing[i] ** 2
+
+    def _penalty_weight(self, i: int) -> np.ndarray:
+        """1 − min(d_P, cap) (n,) with the damaged penalty, else ones (kept, not rebuilt)."""
+        if not self.config.damage_weighted:
+            return self._undamaged[i]
+        return 1.0 - np.minimum(self.solids[i].damage(), self.config.damage_cap)
 
     def evaluate(self, t: float, dt: float) -> dict[str, Tangent]:
         fluid = self.background
@@ -159,25 +163,20 @@ class PenaltySystem(CoupledSystem):
         fluid's unknowns, not its residual. Multi-rate: the body's stand-in, and C_P of the
         body's sub-step Δt / substeps (``coupling/multirate.py``)."""
         solid, tr = self.stepped[i], self.transfers[i]
-        n, n_sub = solid.block.shape[0], len(self._fractions)
         x = solid.positions(level=True)
-        if n_sub > 1:  # the cell's points move with their node
+        if len(self._fractions) > 1:  # the cell's points move with their node
             x = (x[:, None, :] + self._spacing[i] * self._offsets[None]).reshape(-1, x.shape[1])
         tr.update(x, t)
-        cv = self._cv[i]
-        cv_p = self.penalty_coefficient(i, dt / self.levels.substeps) * solid.volumes
-        force = self.stepped_force[i]
-        drag_into(cv_p, self._fractions, tr.inside, tr.idx, tr.val, self.background.block.qa[0],
-                  self._mom_vel[1], solid.block.qa[1], cv, self._fluid_velocity[i],
-                  self._drag_q[i], force)
-        self._force_update[i][...] = 0.0  # the explicit drag's force is the evaluated one
         block = solid.block
+        drag_into(self._penalty_scale(i, dt / self.levels.substeps), self._penalty_weight(i),
+                  solid.volumes, self._fractions, tr.inside, tr.idx, tr.val,
+                  self.background.block.qa[0], self._mom_vel[1], block.qa[1], self._cv[i],
+                  self._fluid_velocity[i], self._drag_q[i], self.stepped_force[i],
+                  self._solid_drag[i])
+        self._force_update[i][...] = 0.0  # the explicit drag's force is the evaluated one
         solid.internal_force_into(t, dt, self._internal[i])
-        np.multiply(self._solid_mass[i], block.qa[2], out=block.residual)
-        block.residual -= self._internal[i]
-        block.residual -= force
-        block.residual[block.fixed] = 0.0
-        self._solid_drag[i][...] = cv.reshape(n, n_sub).sum(axis=1)[:, None]
+        body_residual_into(self._solid_mass[i], block.qa[2], self._internal[i],
+                           self.stepped_force[i], block.fixed, block.residual)
         drag = self._solid_drag[i] if self.config.implicit_drag else None
         return Tangent(by_order=[None, drag, self._solid_mass[i]])
 

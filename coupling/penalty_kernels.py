@@ -1,8 +1,8 @@
 """The penalty coupling's per-pass loops: the drag at the body's points and the condensed solve.
 
 The drag (``PenaltySystem._solid_residual``, ``evaluate``): C V per quadrature point, the fluid
-velocity Π v^f there, f_q = C V (Π v^f − v^s) and its sum per node, and Πᵀ of what goes to the
-fluid. The condensed solve per body (``PenaltySystem.solve_increments``):
+velocity Π v^f there, f_q = C V (Π v^f − v^s), its sum per node and that of C V, the body's
+residual, and Πᵀ of what goes to the fluid. The condensed solve per body (``PenaltySystem.solve_increments``):
 
 With k_q = c C_q V_q per drag quadrature point q of node P (c = α_f γ Δt), k_P = Σ_j k_Pj and
 s_P = α_m m_P, the condensation (coupling/penalty.py's module docstring) adds to the fluid
@@ -21,6 +21,8 @@ Nothing is allocated: the sums go in the caller's scratch.
 from __future__ import annotations
 
 import numba
+
+from blastfsi.core.summation import pairwise_sum
 
 
 @numba.njit(cache=True, nogil=True)
@@ -90,20 +92,23 @@ def solid_increments_into(c, alpha_m, cv, node_drag, mass, residual, fixed, idx,
 
 
 @numba.njit(cache=True, nogil=True)
-def drag_into(cv_node, fractions, inside, idx, val, fluid_state, vel, v_solid, cv, v_fluid,
-              drag_q, force):
+def drag_into(c, weight, volumes, fractions, inside, idx, val, fluid_state, vel, v_solid, cv,
+              v_fluid, drag_q, force, node_drag):
     """The drag of one body at its quadrature points q = P n_sub + j: ``cv`` (m,) = C V_P w_j
-    (0 outside the fluid), ``v_fluid`` (m, d) = Π v^f (columns ``vel`` of ``fluid_state``),
-    ``drag_q`` (m, d) = C V (Π v^f − v^s_P) and its sum per node ``force`` (n, d)."""
+    with C_P = c ``weight``[P] (0 outside the fluid), ``v_fluid`` (m, d) = Π v^f (columns
+    ``vel`` of ``fluid_state``), ``drag_q`` (m, d) = C V (Π v^f − v^s_P), its sum per node
+    ``force`` (n, d), and Σ_j C V_P w_j per node in every column of ``node_drag`` (n, d), summed
+    as numpy sums a row (the drag's lumped derivative)."""
     n, dim = v_solid.shape
     m, nloc = idx.shape
     n_sub = m // n
     for p in range(n):
+        cv_node = (c * weight[p]) * volumes[p]
         for j in range(dim):
             force[p, j] = 0.0
         for sub in range(n_sub):
             q = p * n_sub + sub
-            w = cv_node[p] * fractions[sub] if inside[q] else 0.0
+            w = cv_node * fractions[sub] if inside[q] else 0.0
             cv[q] = w
             for j in range(dim):
                 g = 0.0
@@ -113,6 +118,21 @@ def drag_into(cv_node, fractions, inside, idx, val, fluid_state, vel, v_solid, c
                 f = (g - v_solid[p, j]) * w
                 drag_q[q, j] = f
                 force[p, j] += f
+        total = 0.0 + pairwise_sum(cv, p * n_sub, n_sub)
+        for j in range(dim):
+            node_drag[p, j] = total
+
+
+@numba.njit(cache=True, nogil=True)
+def body_residual_into(mass, acceleration, internal, force, fixed, out):
+    """A body's residual ``out`` = m a − F^int − f (n, d), 0 on its ``fixed`` rows."""
+    n, dim = out.shape
+    for p in range(n):
+        for j in range(dim):
+            r = mass[p, j] * acceleration[p, j]
+            r -= internal[p, j]
+            r -= force[p, j]
+            out[p, j] = 0.0 if fixed[p, j] else r
 
 
 @numba.njit(cache=True, nogil=True)

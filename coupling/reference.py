@@ -47,17 +47,26 @@ def solid_increments_into(c, alpha_m, cv, node_drag, mass, residual, fixed, idx,
     update -= k_node * out
 
 
-def drag_into(cv_node, fractions, inside, idx, val, fluid_state, vel, v_solid, cv, v_fluid,
-              drag_q, force):
+def drag_into(c, weight, volumes, fractions, inside, idx, val, fluid_state, vel, v_solid, cv,
+              v_fluid, drag_q, force, node_drag):
     n = v_solid.shape[0]
     n_sub = fractions.size
     pi, _ = _transfer(idx, val, fluid_state.shape[0])
+    cv_node = (c * weight) * volumes
     np.multiply(cv_node[:, None], fractions[None], out=cv.reshape(n, n_sub))
     cv[~inside] = 0.0
     v_fluid[...] = pi @ fluid_state[:, vel]
     np.subtract(v_fluid, np.repeat(v_solid, n_sub, axis=0), out=drag_q)
     drag_q *= cv[:, None]
     drag_q.reshape(n, n_sub, -1).sum(axis=1, out=force)
+    node_drag[...] = cv.reshape(n, n_sub).sum(axis=1)[:, None]
+
+
+def body_residual_into(mass, acceleration, internal, force, fixed, out):
+    np.multiply(mass, acceleration, out=out)
+    out -= internal
+    out -= force
+    out[fixed] = 0.0
 
 
 def distribute_add_into(idx, val, values, rows, out):

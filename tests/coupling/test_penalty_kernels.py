@@ -51,16 +51,20 @@ def test_condensed_solve_loops_equal_their_twins_bitwise(n, n_sub, nloc, seed):
 def test_drag_and_distribution_loops_equal_their_twins_bitwise(n, n_sub, seed):
     rng = np.random.default_rng(seed)
     n_ctrl, dim, m, nloc = 30, 2, n * n_sub, 9
-    cv_node = 10.0 ** rng.uniform(3, 6, n)       # C V_P of the demo's magnitude
+    # C_P V_P of the demo's magnitude, 1e3–1e6: c = β E Δt / h² ~ 1e5–1e7, V_P ~ 1e-3–1e-2
+    c, volumes = 10.0 ** rng.uniform(5, 7), 10.0 ** rng.uniform(-3, -2, n)
+    weight = np.where(rng.random(n) < 0.5, 1.0, rng.random(n))   # 1 − min(d, cap): 1 undamaged
     fractions = rng.dirichlet(np.ones(n_sub))      # the cell rule's weights sum to 1
     inside = rng.random(m) > 0.2
     idx, val = rng.integers(0, n_ctrl, (m, nloc)), rng.random((m, nloc))
     fluid_state, v_solid = rng.normal(size=(n_ctrl, 4)), rng.normal(size=(n, dim))
-    got = [np.empty(m), np.empty((m, dim)), np.empty((m, dim)), np.empty((n, dim))]
+    got = [np.empty(m), np.empty((m, dim)), np.empty((m, dim)), np.empty((n, dim)),
+           np.empty((n, dim))]
     want = [np.empty_like(a) for a in got]
-    R.drag_into(cv_node, fractions, inside, idx, val, fluid_state, VEL, v_solid, *want)
-    K.drag_into(cv_node, fractions, inside, idx, val, fluid_state, VEL, v_solid, *got)
-    cv, _, drag, _ = got
+    args = (c, weight, volumes, fractions, inside, idx, val, fluid_state, VEL, v_solid)
+    R.drag_into(*args, *want)
+    K.drag_into(*args, *got)
+    cv, _, drag, _, _ = got
     for values, rows in ((drag, MOM), (cv[:, None], VEL)):   # the drag's rows; its derivative
         out = rng.normal(size=(n_ctrl, 4))
         want.append(out.copy())
@@ -69,3 +73,19 @@ def test_drag_and_distribution_loops_equal_their_twins_bitwise(n, n_sub, seed):
         got.append(out)
     for g, w in zip(got, want):
         assert _bits_equal(g, w)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 40), seed=st.integers(0, 2**31 - 1))
+def test_body_residual_loop_equals_its_twin_bitwise(n, seed):
+    rng = np.random.default_rng(seed)
+    dim = 2
+    # masses 1e-3–1 kg/m (the demo's points), accelerations and forces over six decades
+    mass = np.repeat(10.0 ** rng.uniform(-3, 0, n)[:, None], dim, axis=1)
+    acc, internal, force = (rng.normal(size=(n, dim)) * 10.0 ** rng.uniform(0, 6, (n, dim))
+                            for _ in range(3))
+    fixed = rng.random((n, dim)) < 0.2
+    got, want = np.full((n, dim), np.nan), np.full((n, dim), np.nan)
+    R.body_residual_into(mass, acc, internal, force, fixed, want)
+    K.body_residual_into(mass, acc, internal, force, fixed, got)
+    assert _bits_equal(got, want)

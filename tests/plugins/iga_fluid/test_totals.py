@@ -5,25 +5,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid.totals import (
     TOTALS,
-    pairwise_sum,
     quadrature_totals,
     quadrature_totals_into,
 )
-
-
-@settings(max_examples=60, deadline=None)
-@given(n=st.integers(0, 5000), seed=st.integers(0, 10_000))
-def test_pairwise_sum_is_numpys_sum_bitwise(n, seed):
-    # entries over six decades, both signs: any other order of the additions rounds differently
-    rng = np.random.default_rng(seed)
-    a = rng.standard_normal(n) * 10.0 ** rng.uniform(-3, 3, n)
-    assert 0.0 + pairwise_sum(a, 0, n) == a.sum()
 
 
 @pytest.mark.parametrize("n", [1, 7, 8, 129, 3600, 32_400])   # 3600: the demo's 20² × 9 points
