@@ -12,7 +12,8 @@ name            shape        meaning
 ==============  ===========  ===================================================
 
 Setting the environment variable ``BLASTFSI_DEBUG=1`` checks shapes on entry and finiteness of
-the stresses on exit of every call (off by default: the time loop trusts its inputs).
+the stresses on exit of every call (off by default: the time loop trusts its inputs). It is read
+when the material is built, as the integrator reads it (not at each of the step's calls).
 """
 
 from __future__ import annotations
@@ -72,6 +73,7 @@ class HypoelasticMaterial(Material):
         #: 3D bulk modulus K = λ + 2μ/3 [Pa]
         self.bulk_modulus = self.lam + 2.0 * self.mu / 3.0
         self._work = kernels.new_work()
+        self._debug = debug.enabled()
 
     @property
     def shear_modulus(self) -> float:
@@ -91,13 +93,13 @@ class HypoelasticMaterial(Material):
         return hist
 
     def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
-        if debug.enabled():
+        if self._debug:
             _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
         kernels.hypoelastic_update_into(
             vel_grad, float(dt), self.lam, self.mu, old["stress"], old["stretch"],
             old["rotation"], new["stress"], new["stretch"], new["rotation"], cauchy_out,
             self._work)
-        if debug.enabled():
+        if self._debug:
             _check_finite(cauchy_out, self.name)
 
 
@@ -129,14 +131,14 @@ class J2Material(HypoelasticMaterial):
         return layout
 
     def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
-        if debug.enabled():
+        if self._debug:
             _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
         kernels.j2_update_into(
             vel_grad, float(dt), self.lam, self.mu, self.sy0, self.hardening, self.ssat,
             self.rate, RETURN_TOL, RETURN_MAX_ITER,
             old["stress"], old["stretch"], old["rotation"], old["eqps"],
             new["stress"], new["stretch"], new["rotation"], new["eqps"], cauchy_out, self._work)
-        if debug.enabled():
+        if self._debug:
             _check_finite(cauchy_out, self.name)
 
 

@@ -116,6 +116,7 @@ class PDSolid(ForegroundSolid):
         self._apply_free_points()
         self.reference_weights()
         self.forces = force_model(self)
+        self._debug = debug.enabled()   # read once, as the integrator does
 
     # ------------------------------------------------------------------ construction helpers
     def _init_loads(self):
@@ -158,7 +159,7 @@ class PDSolid(ForegroundSolid):
         if self._edge_force is not None:
             out += self._edge_force
         self._have_trial = True
-        if debug.enabled():
+        if self._debug:
             self._debug_check(out)
 
     def _debug_check(self, out):

@@ -149,14 +149,15 @@ class CorrespondenceForces(ForceModel):
         np.subtract(body.block.q[0], body._d_n, out=self._dinc)
         self._stress_update(self._dinc, dt)
         self._accumulate_stress_work(dt)
-        for key, new in self._hist_new.items():
-            np.copyto(self._hist_old[key], new)
-        np.copyto(self._cauchy_old, self._cauchy)
+        # the trial buffers become the committed ones, by swapping, not copying (≈ 1.7 MB a
+        # step on the demo's bar): every evaluation rewrites each trial entry from the committed
+        self._hist_old, self._hist_new = self._hist_new, self._hist_old
+        self._cauchy_old, self._cauchy = self._cauchy, self._cauchy_old
         np.copyto(self.jac, self._jac_trial)
         grew = False
         if body.damage_model is not None:
             trial = body._damage_trial
-            body.damage_model.update_damage_into(self._cauchy, self._hist_new, damage, trial)
+            body.damage_model.update_damage_into(self._cauchy_old, self._hist_old, damage, trial)
             np.maximum(trial, damage, out=trial)
             if np.any(trial > damage):
                 np.copyto(damage, trial)

@@ -63,9 +63,9 @@ def test_bad_material_tables(table, match):
 
 
 def test_debug_flag_checks_shapes(monkeypatch):
+    monkeypatch.setenv("BLASTFSI_DEBUG", "1")     # read when the material is built
     reg = get_registry()
     m = reg.build("material", "elastic", from_mapping(reg.get("material", "elastic").config, STEEL))
-    monkeypatch.setenv("BLASTFSI_DEBUG", "1")
     old, new = m.initial_history(2), m.initial_history(2)
     with pytest.raises(ValueError, match="cauchy_out"):
         m.update_stress_into(np.zeros((2, 2, 2)), 1e-6, old, new, np.zeros((3, 3, 3)))

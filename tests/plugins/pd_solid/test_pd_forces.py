@@ -156,7 +156,7 @@ def test_rigid_rotation_leaves_no_stress(pdh, variant):
         s.block.q[0][...] = d1    # the end-of-step state the solid commits
         s.accept_step((k + 1) * dt, dt)
     E = pdh.STEEL["youngs_modulus"]
-    assert np.abs(s.forces._cauchy).max() <= 1e-8 * E
+    assert np.abs(s.forces._cauchy_old).max() <= 1e-8 * E
     assert np.abs(s.forces._hist_old["stress"]).max() <= 1e-8 * E
     assert np.abs(f).max() <= 1e-8 * E * H
 
