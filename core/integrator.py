@@ -39,7 +39,7 @@ from .interfaces import System, TimeIntegrator
 from .levels import StepLevels
 from .linalg import solve_lumped_into
 from .stability import explicit_limit
-from .step_kernels import alpha_level_into, update_into
+from .step_kernels import alpha_level_into, predict_into, update_into
 
 log = logging.getLogger(__name__)
 
@@ -115,7 +115,7 @@ class GeneralizedAlpha(TimeIntegrator):
             old, _ = self._work(block)
             for src, dst in zip(block.q, old):
                 np.copyto(dst, src)
-            _predict(block, old, dt, p)
+            predict_into(block.q, old, dt, p.gamma, p.beta)
         t_alpha = t + p.alpha_f * dt
         for k in range(p.passes):
             for block in blocks:
@@ -184,15 +184,6 @@ def _rate_rule_kernel():
 
         _RATE_RULE = rate_rule
     return _RATE_RULE
-
-
-def _predict(block: Block, old, dt: float, p: StepLevels) -> None:
-    k = block.order
-    block.q[k][...] = ((p.gamma - 1.0) / p.gamma) * old[k]
-    block.q[k - 1][...] = old[k - 1]
-    if k == 2:
-        block.q[0][...] = old[0] + dt * old[1] + 0.5 * dt * dt * (
-            (1.0 - 2.0 * p.beta) * old[2] + 2.0 * p.beta * block.q[2])
 
 
 def _set_levels(block: Block, old, p: StepLevels) -> None:

@@ -1,10 +1,11 @@
 """The generalized-α step's arithmetic on one block, a loop per array instead of numpy's three
 to five temporaries per level: the α-levels of a pass and the update by Δ with its finiteness
-check (formulas: :mod:`~blastfsi.core.integrator`).
+check, and the predictor (formulas: :mod:`~blastfsi.core.integrator`).
 
 Each entry is formed by the same operations in the same order as the numpy twins
-:func:`alpha_level` and :func:`update`, so the results are the same bits (tests). The numba
-kernels are compiled on first use only (importing this module compiles nothing).
+:func:`alpha_level`, :func:`update` and :func:`predict`, so the results are the same bits
+(tests). The numba kernels are compiled on first use only (importing this module compiles
+nothing).
 """
 
 from __future__ import annotations
@@ -41,7 +42,19 @@ def _compile() -> None:
                     finite = False
         return finite
 
-    _KERNELS.update(level=alpha_level_into, update=update_into)
+    @numba.njit(cache=True, nogil=True)
+    def predict_into(old_k, q_k, a, old_k1, q_k1, old0, old1, q0, dt, half_dt2, c_old, c_new,
+                     second_order):
+        n, k = q_k.shape
+        for i in range(n):
+            for j in range(k):
+                q_k[i, j] = a * old_k[i, j]
+                q_k1[i, j] = old_k1[i, j]
+                if second_order:
+                    q0[i, j] = (old0[i, j] + dt * old1[i, j]) + half_dt2 * (
+                        c_old * old_k[i, j] + c_new * q_k[i, j])
+
+    _KERNELS.update(level=alpha_level_into, update=update_into, predict=predict_into)
 
 
 def alpha_level_into(q: np.ndarray, old: np.ndarray, a: float, out: np.ndarray) -> None:
@@ -60,6 +73,29 @@ def update_into(q: list[np.ndarray], delta: np.ndarray, dt: float, gamma: float,
     k = len(q) - 1
     c2 = beta * dt * dt
     return bool(_KERNELS["update"](delta, q[k], q[k - 1], gamma * dt, q[0], c2, k == 2))
+
+
+def predict_into(q: list[np.ndarray], old: list[np.ndarray], dt: float, gamma: float,
+                 beta: float) -> None:
+    """The predictor from the step's start ``old`` into ``q``: q[k] = ((γ − 1)/γ) q[k]_n,
+    q[k−1] = q[k−1]_n, and for k = 2
+    q[0] = q[0]_n + Δt q[1]_n + ½Δt² ((1 − 2β) q[2]_n + 2β q[2])."""
+    if not _KERNELS:
+        _compile()
+    k = len(q) - 1
+    _KERNELS["predict"](old[k], q[k], (gamma - 1.0) / gamma, old[k - 1], q[k - 1], old[0],
+                        old[1], q[0], dt, 0.5 * dt * dt, 1.0 - 2.0 * beta, 2.0 * beta, k == 2)
+
+
+def predict(q: list[np.ndarray], old: list[np.ndarray], dt: float, gamma: float,
+            beta: float) -> None:
+    """Plain-numpy twin of :func:`predict_into` (the integrator's former form; in place)."""
+    k = len(q) - 1
+    q[k][...] = ((gamma - 1.0) / gamma) * old[k]
+    q[k - 1][...] = old[k - 1]
+    if k == 2:
+        q[0][...] = old[0] + dt * old[1] + 0.5 * dt * dt * (
+            (1.0 - 2.0 * beta) * old[2] + 2.0 * beta * q[2])
 
 
 def alpha_level(q: np.ndarray, old: np.ndarray, a: float) -> np.ndarray:

@@ -2,7 +2,8 @@
 
 The drag (``PenaltySystem._solid_residual``, ``evaluate``): C V per quadrature point, the fluid
 velocity Π v^f there, f_q = C V (Π v^f − v^s), its sum per node and that of C V, the body's
-residual, and Πᵀ of what goes to the fluid. The condensed solve per body (``PenaltySystem.solve_increments``):
+residual, and Πᵀ of what goes to the fluid. The condensed solve per body
+(``PenaltySystem.solve_increments``):
 
 With k_q = c C_q V_q per drag quadrature point q of node P (c = α_f γ Δt), k_P = Σ_j k_Pj and
 s_P = α_m m_P, the condensation (coupling/penalty.py's module docstring) adds to the fluid

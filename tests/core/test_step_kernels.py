@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 
 from blastfsi.core.integrator import generalized_alpha_levels
-from blastfsi.core.step_kernels import alpha_level, alpha_level_into, update, update_into
+from blastfsi.core.step_kernels import (
+    alpha_level,
+    alpha_level_into,
+    predict,
+    predict_into,
+    update,
+    update_into,
+)
 
 LEVELS = generalized_alpha_levels(0.5, 3)   # the scene default's α_m, α_f, γ, β
 
@@ -36,5 +43,17 @@ def test_update_equals_the_numpy_twin_bitwise(order, bad):
     twin = [a.copy() for a in q]
     finite = update_into(q, delta, dt, LEVELS.gamma, LEVELS.beta)
     assert finite == update(twin, delta, dt, LEVELS.gamma, LEVELS.beta) == (not bad)
+    for a, b in zip(q, twin):
+        assert a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_predict_equals_the_numpy_twin_bitwise(order):
+    rng = np.random.default_rng(10 + order)
+    old = _arrays(rng, (450, 2), order + 1)        # the demo bar's shape
+    q, twin = _arrays(rng, (450, 2), order + 1), _arrays(rng, (450, 2), order + 1)
+    dt = 1.25e-7                                   # the demo's step
+    predict_into(q, old, dt, LEVELS.gamma, LEVELS.beta)
+    predict(twin, old, dt, LEVELS.gamma, LEVELS.beta)
     for a, b in zip(q, twin):
         assert a.tobytes() == b.tobytes()
