@@ -168,7 +168,7 @@ def _session5_cases(sim: Simulation) -> list:
     """Session 5's pieces: (label, calls per step, the former numpy form, the new call)."""
     from blastfsi.core.blocks import Tangent
     from blastfsi.core.linalg import lhs_coefficients, solve_blocks_into, solve_lumped_into
-    from blastfsi.core.step_kernels import alpha_level_into, update_into
+    from blastfsi.core.step_kernels import alpha_levels_into, update_into
     from blastfsi.plugins.iga_fluid import kernels as K
     from blastfsi.plugins.iga_fluid.budget import column_sums_into
 
@@ -243,10 +243,7 @@ def _session5_cases(sim: Simulation) -> list:
 
     def new_levels_update():
         for q, old, qa, d in blocks:
-            k = len(q) - 1
-            for i in range(k + 1):
-                alpha_level_into(q[i], old[i], levels.alpha_m if i == k else levels.alpha_f,
-                                 qa[i])
+            alpha_levels_into(q, old, qa, levels.alpha_f, levels.alpha_m)
             update_into(old, d, dt, levels.gamma, levels.beta)
 
     return [

@@ -39,7 +39,7 @@ from .interfaces import System, TimeIntegrator
 from .levels import StepLevels
 from .linalg import solve_lumped_into
 from .stability import explicit_limit
-from .step_kernels import alpha_level_into, predict_into, update_into
+from .step_kernels import alpha_levels_into, predict_into, update_into
 
 log = logging.getLogger(__name__)
 
@@ -119,7 +119,8 @@ class GeneralizedAlpha(TimeIntegrator):
         t_alpha = t + p.alpha_f * dt
         for k in range(p.passes):
             for block in blocks:
-                _set_levels(block, self._old[block.name], p)
+                alpha_levels_into(block.q, self._old[block.name], block.qa, p.alpha_f,
+                                  p.alpha_m)
             tangents = system.evaluate(t_alpha, dt)
             if self._debug:
                 for block in blocks:
@@ -186,7 +187,3 @@ def _rate_rule_kernel():
     return _RATE_RULE
 
 
-def _set_levels(block: Block, old, p: StepLevels) -> None:
-    k = block.order
-    for i in range(k + 1):
-        alpha_level_into(block.q[i], old[i], p.alpha_m if i == k else p.alpha_f, block.qa[i])

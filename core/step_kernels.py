@@ -21,11 +21,15 @@ def _compile() -> None:
     import numba
 
     @numba.njit(cache=True, nogil=True)
-    def alpha_level_into(q, old, a, out):
-        n, k = q.shape
+    def alpha_levels_into(q0, q1, q2, old0, old1, old2, qa0, qa1, qa2, a_f, a_m, second_order):
+        n, k = q0.shape
+        a1 = a_f if second_order else a_m
         for i in range(n):
             for j in range(k):
-                out[i, j] = (q[i, j] - old[i, j]) * a + old[i, j]
+                qa0[i, j] = (q0[i, j] - old0[i, j]) * a_f + old0[i, j]
+                qa1[i, j] = (q1[i, j] - old1[i, j]) * a1 + old1[i, j]
+                if second_order:
+                    qa2[i, j] = (q2[i, j] - old2[i, j]) * a_m + old2[i, j]
 
     @numba.njit(cache=True, nogil=True)
     def update_into(delta, q_k, q_k1, c1, q_k2, c2, second_order):
@@ -54,14 +58,17 @@ def _compile() -> None:
                     q0[i, j] = (old0[i, j] + dt * old1[i, j]) + half_dt2 * (
                         c_old * old_k[i, j] + c_new * q_k[i, j])
 
-    _KERNELS.update(level=alpha_level_into, update=update_into, predict=predict_into)
+    _KERNELS.update(levels=alpha_levels_into, update=update_into, predict=predict_into)
 
 
-def alpha_level_into(q: np.ndarray, old: np.ndarray, a: float, out: np.ndarray) -> None:
-    """``out`` = q_n + a (q − q_n), with ``old`` = q_n, entry by entry."""
+def alpha_levels_into(q: list[np.ndarray], old: list[np.ndarray], qa: list[np.ndarray],
+                      alpha_f: float, alpha_m: float) -> None:
+    """A block's α-levels in one loop: ``qa[i]`` = q_n + a (q[i] − q_n) with ``old[i]`` = q_n,
+    a = α_m for the highest derivative (i = k) and α_f below it."""
     if not _KERNELS:
         _compile()
-    _KERNELS["level"](q, old, a, out)
+    _KERNELS["levels"](q[0], q[1], q[-1], old[0], old[1], old[-1], qa[0], qa[1], qa[-1],
+                       alpha_f, alpha_m, len(q) == 3)
 
 
 def update_into(q: list[np.ndarray], delta: np.ndarray, dt: float, gamma: float,
@@ -99,7 +106,8 @@ def predict(q: list[np.ndarray], old: list[np.ndarray], dt: float, gamma: float,
 
 
 def alpha_level(q: np.ndarray, old: np.ndarray, a: float) -> np.ndarray:
-    """Plain-numpy twin of :func:`alpha_level_into` (the integrator's former form)."""
+    """Plain-numpy twin of one level of :func:`alpha_levels_into` (the integrator's former
+    form)."""
     out = np.subtract(q, old)
     out *= a
     out += old

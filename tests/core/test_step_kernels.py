@@ -6,7 +6,7 @@ import pytest
 from blastfsi.core.integrator import generalized_alpha_levels
 from blastfsi.core.step_kernels import (
     alpha_level,
-    alpha_level_into,
+    alpha_levels_into,
     predict,
     predict_into,
     update,
@@ -22,13 +22,15 @@ def _arrays(rng, shape, count):
 
 
 @pytest.mark.parametrize("shape", [(1, 1), (450, 2), (484, 4)])   # the demo's bar and fluid
-def test_alpha_level_equals_the_numpy_twin_bitwise(shape):
-    rng = np.random.default_rng(shape[0])
-    q, old = _arrays(rng, shape, 2)
-    out = np.empty(shape)
-    for a in (LEVELS.alpha_m, LEVELS.alpha_f):
-        alpha_level_into(q, old, a, out)
-        assert out.tobytes() == alpha_level(q, old, a).tobytes()
+@pytest.mark.parametrize("order", [1, 2])
+def test_alpha_levels_equal_the_numpy_twin_bitwise(shape, order):
+    rng = np.random.default_rng(shape[0] + order)
+    q, old = _arrays(rng, shape, order + 1), _arrays(rng, shape, order + 1)
+    qa = [np.empty(shape) for _ in q]
+    alpha_levels_into(q, old, qa, LEVELS.alpha_f, LEVELS.alpha_m)
+    for i in range(order + 1):
+        a = LEVELS.alpha_m if i == order else LEVELS.alpha_f
+        assert qa[i].tobytes() == alpha_level(q[i], old[i], a).tobytes()
 
 
 @pytest.mark.parametrize("order", [1, 2])
