@@ -36,6 +36,23 @@ PARALLEL_MIN = 4096
 _JACOBI_SWEEPS = 40
 
 
+@njit(cache=True, nogil=True)
+def current_configuration_into(local, disp, jac, vol, x_out, vol_out):
+    """Current positions x = X + d (n, 2) and volumes V J (n,) per point."""
+    for i in range(local.shape[0]):
+        x_out[i, 0] = local[i, 0] + disp[i, 0]
+        x_out[i, 1] = local[i, 1] + disp[i, 1]
+        vol_out[i] = jac[i] * vol[i]
+
+
+@njit(cache=True, nogil=True)
+def increment_into(disp, disp_n, scale, out):
+    """The displacement increment (d − d_n) ``scale`` per entry (n, 2)."""
+    for i in range(disp.shape[0]):
+        for a in range(disp.shape[1]):
+            out[i, a] = (disp[i, a] - disp_n[i, a]) * scale
+
+
 @njit(cache=True, nogil=True, inline="always")
 def cubic_spline(z):
     """Cubic B-spline φ(z), φ(0) = 1, support |z| ≤ 1 (notes §c.1)."""

@@ -9,6 +9,16 @@ from __future__ import annotations
 import numpy as np
 
 
+def current_configuration_into(local, disp, jac, vol, x_out, vol_out):
+    np.add(local, disp, out=x_out)
+    np.multiply(jac, vol, out=vol_out)
+
+
+def increment_into(disp, disp_n, scale, out):
+    np.subtract(disp, disp_n, out=out)
+    out *= scale
+
+
 def cubic_spline(z):
     z = np.abs(np.asarray(z, dtype=float))
     return np.where(z <= 0.5, 1 - 6 * z**2 + 6 * z**3, np.where(z <= 1.0, 2 * (1 - z) ** 3, 0.0))

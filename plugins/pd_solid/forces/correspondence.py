@@ -136,10 +136,8 @@ class CorrespondenceForces(ForceModel):
 
     def _increment(self, qa) -> np.ndarray:
         """The step's displacement increment Δd = (d_α − d_n)/α_f (n, 2)."""
-        buf = self._dinc
-        np.subtract(qa[0], self.body._d_n, out=buf)
-        buf *= 1.0 / self.body.alpha_f
-        return buf
+        K.increment_into(qa[0], self.body._d_n, 1.0 / self.body.alpha_f, self._dinc)
+        return self._dinc
 
     def commit_into(self, dt, damage) -> bool:
         body = self.body

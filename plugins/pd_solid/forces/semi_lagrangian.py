@@ -29,10 +29,8 @@ class SemiLagrangianForces(CorrespondenceForces):
 
     def force_into(self, qa, dt, out):
         body, fam = self.body, self.body.fam
-        x = self._x
-        np.add(body.local_positions, qa[0], out=x)
-        vol = self._vol_cur
-        np.multiply(self.jac, body.volumes, out=vol)
+        x, vol = self._x, self._vol_cur
+        K.current_configuration_into(body.local_positions, qa[0], self.jac, body.volumes, x, vol)
         if self._current_kernel:
             K.kernel_weights_into(x, fam.offsets, fam.neighbors, fam.pair_of, body._damage,
                                   body.delta, body._rect, self._omega0, self._omega)

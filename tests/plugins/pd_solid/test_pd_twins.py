@@ -252,3 +252,20 @@ def test_jacobian_ratio_both_loops(n):
     K.jacobian_ratio_into(g, 2.0 / 3.0, rk, r1)
     R.jacobian_ratio_into(g, 2.0 / 3.0, rk, r2)
     _close(r1, r2)
+
+
+def test_current_configuration_and_increment_are_their_twins_bitwise():
+    rng = np.random.default_rng(11)
+    n = 450                                        # the demo bar's points
+    # positions ~ 1e-2 m, displacements over six decades, J near 1, volumes ~ 4e-6 m²
+    local, d, d_n = rng.normal(size=(n, 2)) * 1e-2, *(rng.normal(size=(n, 2)) *
+                                                     10.0 ** rng.uniform(-9, -3, (n, 2))
+                                                     for _ in range(2))
+    jac, vol = 1.0 + 1e-3 * rng.normal(size=n), 4e-6 * rng.uniform(0.5, 1.0, n)
+    got = [np.empty((n, 2)), np.empty(n), np.empty((n, 2))]
+    want = [np.empty_like(a) for a in got]
+    for mod, out in ((K, got), (R, want)):
+        mod.current_configuration_into(local, d, jac, vol, out[0], out[1])
+        mod.increment_into(d, d_n, 1.0 / (2.0 / 3.0), out[2])   # 1/α_f at ρ∞ = 0.5
+    for a, b in zip(got, want):
+        assert a.tobytes() == b.tobytes()
