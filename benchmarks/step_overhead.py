@@ -128,7 +128,7 @@ def pieces(tmp: str, repeat: int) -> None:
         ("side reactions, per constraint (9 a step)", 9, bincount_reaction,
          lambda: sides.add_reaction(fluid.block.residual)),
     ]
-    cases += _session5_cases(sim)
+    cases += _session5_cases(sim) + _session6_cases(sim)
     print("| piece | before [µs] | after [µs] | before / after | saved per step [µs] |")
     print("|---|---|---|---|---|")
     for label, per_step, old, new in cases:
@@ -255,6 +255,89 @@ def _session5_cases(sim: Simulation) -> list:
          lambda: column_sums_into(res, col)),
         ("α-levels and update of fluid and bar, per pass", 3, old_levels_update,
          new_levels_update),
+    ]
+
+
+def _session6_cases(sim: Simulation) -> list:
+    """Session 6's pieces: (label, calls per step, the former numpy form, the new call)."""
+    from blastfsi.core import debug
+    from blastfsi.core.step_kernels import predict, predict_into
+    from blastfsi.coupling.penalty_kernels import body_residual_into, drag_into
+    from blastfsi.plugins.pd_solid import kernels as PDK
+
+    sy, fluid, levels, dt = sim.system, sim.system.background, sim.system.levels, sim.dt
+    tr, solid = sy.transfers[0], sy.stepped[0]
+    block, n = solid.block, solid.block.shape[0]
+    internal, force, res = sy._internal[0], np.empty(block.shape), np.empty(block.shape)
+    node_drag = np.empty(block.shape)
+    scale, weight = sy._penalty_scale(0, dt), sy._penalty_weight(0)
+
+    def drag(c, w):  # the drag loop both forms call (the old one is its C_P V_P argument less)
+        drag_into(c, w, solid.volumes, sy._fractions, tr.inside, tr.idx, tr.val,
+                  fluid.block.qa[0], sy._mom_vel[1], block.qa[1], sy._cv[0],
+                  sy._fluid_velocity[0], sy._drag_q[0], force, node_drag)
+
+    def old_body():  # C_P by np.ones, C_P V_P, then the residual and node sums by numpy
+        cv_p = scale * np.ones(n) * solid.volumes
+        drag(scale, weight)
+        np.multiply(sy._solid_mass[0], block.qa[2], out=res)
+        np.subtract(res, internal, out=res)
+        np.subtract(res, force, out=res)
+        res[block.fixed] = 0.0
+        node_drag[...] = sy._cv[0].reshape(n, -1).sum(axis=1)[:, None]
+        return cv_p
+
+    def new_body():
+        drag(sy._penalty_scale(0, dt), sy._penalty_weight(0))
+        body_residual_into(sy._solid_mass[0], block.qa[2], internal, force, block.fixed, res)
+
+    forces = solid.forces
+    hist = [forces._hist_old, forces._hist_new]
+    cauchy = [forces._cauchy_old, forces._cauchy]
+
+    def old_commit():  # the committed history and stress copied from the trial buffers
+        for key, new in hist[1].items():
+            np.copyto(hist[0][key], new)
+        np.copyto(cauchy[0], cauchy[1])
+
+    def new_commit():  # swapped (twice here, so that the body keeps its buffers)
+        for _ in range(2):
+            forces._hist_old, forces._hist_new = forces._hist_new, forces._hist_old
+            forces._cauchy_old, forces._cauchy = forces._cauchy, forces._cauchy_old
+
+    blocks = [([a.copy() for a in b.q], [a.copy() for a in b.q]) for b in sy.blocks]
+
+    def old_predict():
+        for q, old in blocks:
+            predict(q, old, dt, levels.gamma, levels.beta)
+
+    def new_predict():
+        for q, old in blocks:
+            predict_into(q, old, dt, levels.gamma, levels.beta)
+
+    x, vol, dinc = np.empty((n, 2)), np.empty(n), np.empty((n, 2))
+    local, d_n, jac = solid.local_positions, solid._d_n, forces.jac
+
+    def old_configuration():  # np.add, np.multiply, np.subtract, *=
+        np.add(local, block.qa[0], out=x)
+        np.multiply(jac, solid.volumes, out=vol)
+        np.subtract(block.qa[0], d_n, out=dinc)
+        np.multiply(dinc, 1.0 / solid.alpha_f, out=dinc)
+
+    def new_configuration():
+        PDK.current_configuration_into(local, block.qa[0], jac, solid.volumes, x, vol)
+        PDK.increment_into(block.qa[0], d_n, 1.0 / solid.alpha_f, dinc)
+
+    material = solid.material
+    return [
+        ("body's C_P V_P, residual and node drag sums (the drag loop in both), per pass", 3,
+         old_body, new_body),
+        ("commit of the PD history and stress, per step", 1, old_commit, new_commit),
+        ("debug switch read by the materials and the PD body (11 a step)", 11, debug.enabled,
+         lambda: material._debug),
+        ("predictor of fluid and bar, per step", 1, old_predict, new_predict),
+        ("PD current configuration and increment, per pass", 3, old_configuration,
+         new_configuration),
     ]
 
 
