@@ -24,6 +24,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import cProfile
+import gc
 import pstats
 import sys
 import tempfile
@@ -41,14 +42,14 @@ SCENE = Path(__file__).resolve().parents[1] / "examples" / "chamber_detonation.t
 
 
 def kernel_codes() -> set[tuple[str, int, str]]:
-    """(file, first line, name) of every numba dispatcher in the loaded blastfsi modules."""
+    """(file, first line, name) of every numba dispatcher of blastfsi: those at module level
+    and those compiled on first use inside a function (core/linalg.py, core/step_kernels.py,
+    the integrator's rate rule), found among the live objects."""
     codes = set()
-    for name, mod in list(sys.modules.items()):
-        if not name.startswith("blastfsi") or mod is None:
-            continue
-        for obj in vars(mod).values():
-            if isinstance(obj, CPUDispatcher):
-                code = obj.py_func.__code__
+    for obj in gc.get_objects():
+        if isinstance(obj, CPUDispatcher):
+            code = obj.py_func.__code__
+            if obj.py_func.__module__.startswith("blastfsi"):
                 codes.add((code.co_filename, code.co_firstlineno, code.co_name))
     return codes
 
