@@ -49,6 +49,9 @@ SCENES = {"kw_cc": "kalthoff_winkler.toml", "kw_pmb": "kalthoff_winkler_pmb.toml
 #: plate's mirror line y = 0.1 m; the region between the notches (x < tip, |y − 0.1| < 25 mm)
 KW_TIPS = (((0.05, 0.125), +1), ((0.05, 0.075), -1))
 KW_MIRROR_Y = 0.1
+#: ... the back face x = 0.1 m; its centre: x > 0.1 m − 2δ, |y − 0.1 m| < 40 mm (away from where
+#: the main cracks meet the plate's edges; fracture.md §C.2)
+KW_BACK_X, KW_BACK_HALF = 0.1, 0.04
 #: the crack angle: a line fitted to the damaged points from ANGLE_FROM (or 2δ, the larger) to
 #: ANGLE_TO from the tip [m], the crack's straight part, past the kink where it leaves the notch
 #: and before it bends to the plate's edge; the kink itself: from δ to that start, through the tip
@@ -63,12 +66,12 @@ BRANCH_MIRROR_Y = 0.02
 
 def scene_data(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
-               fracture_energy: float | None = None) -> dict:
+               fracture_energy: float | None = None, support: str | None = None) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
     line's y) so that the mirror line is y = 0;
     ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
-    at the critical stretch calibrated from G0."""
+    at the critical stretch calibrated from G0; ``support`` replaces the family's shape."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
@@ -81,6 +84,8 @@ def scene_data(case: str, level: str, impact: float | None = None,
     if fracture_energy is not None:
         data["bodies"][0].pop("damage", None)
         data["bodies"][0]["solid"]["fracture_energy"] = fracture_energy
+    if support is not None:
+        data["bodies"][0]["solid"]["support"] = support
     return data
 
 
@@ -105,16 +110,17 @@ def _shift_y(solid: dict, dy: float) -> None:
 
 def load_scene(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
-               fracture_energy: float | None = None) -> Scene:
+               fracture_energy: float | None = None, support: str | None = None) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
-    return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy))
+    return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy,
+                                      support))
 
 
 def kw_measures(X, damage, delta) -> dict:
     """Crack angle per notch tip (the straight part: a line fitted to the damaged points from
     max(``ANGLE_FROM``, 2δ) to ``ANGLE_TO`` from it), the kink's angle (the chord from the tip
-    to the points from δ to that start), and the points between the notches with new damage
-    (d ≥ 0.05, farther than δ from both notches, left of the tips)."""
+    to the points from δ to that start), and the points with new damage (d ≥ 0.05) between the
+    notches (farther than δ from both, left of the tips) and at the back face's centre."""
     out = {}
     start = max(ANGLE_FROM, 2.0 * delta)
     for k, (tip, side) in enumerate(KW_TIPS):
@@ -123,6 +129,8 @@ def kw_measures(X, damage, delta) -> dict:
         out[f"kink_{k}"] = cracks.kink_angle(X, damage, tip, side, delta, start)
     between = ((X[:, 0] < KW_TIPS[0][0][0]) & (np.abs(X[:, 1] - KW_MIRROR_Y) < 0.025 - delta))
     out["damaged_between_notches"] = int(np.count_nonzero(between & (damage >= 0.05)))
+    back = (X[:, 0] > KW_BACK_X - 2.0 * delta) & (np.abs(X[:, 1] - KW_MIRROR_Y) < KW_BACK_HALF)
+    out["damaged_back_face"] = int(np.count_nonzero(back & (damage >= 0.05)))
     return out
 
 
@@ -154,8 +162,8 @@ def crack_speed(times, lengths) -> float:
 
 def run(case: str, level: str, out: Path, every: int, impact: float | None = None,
         horizon: float | None = None, centred: bool = False,
-        fracture_energy: float | None = None) -> dict:
-    scene = load_scene(case, level, impact, horizon, centred, fracture_energy)
+        fracture_energy: float | None = None, support: str | None = None) -> dict:
+    scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
@@ -179,7 +187,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
     label = case + ("" if impact is None else f"@{impact:g}m/s") + (
         "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
-        "" if fracture_energy is None else f" G0={fracture_energy:g}")
+        "" if fracture_energy is None else f" G0={fracture_energy:g}") + (
+        "" if support is None else f" {support}")
     result = {"case": label, "level": level,
               "spacing": solid.spacing, "delta": solid.delta, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
@@ -197,7 +206,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         result["branch_onset_time"] = hit[0] if hit else float("nan")
     name = case + ("" if impact is None else f"_v{impact:g}") + (
         "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
-        "" if fracture_energy is None else f"_g{fracture_energy:g}")
+        "" if fracture_energy is None else f"_g{fracture_energy:g}") + (
+        "" if support is None else f"_{support}")
     target = out / f"{name}_{level}"
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
@@ -234,9 +244,9 @@ def _figure(X, damage, h, path, title):
 
 def table(out: Path) -> str:
     rows = ["| case | level | h [mm] | points | angles [°] | Δangle [°] | kink [°] | asymmetry | "
-            "damaged between notches | branch onset x [mm], t [µs] | crack speed / c_R | "
-            "fragments (≥ 2 points) | debris points | largest fragment | mean fragment speed "
-            "[m/s] | steps | wall [s] |", "|" + "---|" * 17]
+            "damaged between notches | back-face centre | branch onset x [mm], t [µs] | "
+            "crack speed / c_R | fragments (≥ 2 points) | debris points | largest fragment | "
+            "mean fragment speed [m/s] | steps | wall [s] |", "|" + "---|" * 18]
     for path in sorted(out.glob("*/result.json")):
         r = json.loads(path.read_text())
         final = np.load(path.parent / "final.npz")
@@ -252,11 +262,13 @@ def table(out: Path) -> str:
             dang = f"{abs(r['angle_0'] - r['angle_1']):.2f}"
             kink = f"{r['kink_0']:.1f}, {r['kink_1']:.1f}"
             between, onset = str(r["damaged_between_notches"]), "–"
+            back = str(r["damaged_back_face"])
         else:
-            ang, dang, kink, between = "–", "–", "–", "–"
+            ang, dang, kink, between, back = "–", "–", "–", "–", "–"
             onset = f"{r['branch_onset_x'] * 1e3:.1f}, {r['branch_onset_time'] * 1e6:.1f}"
         rows.append(f"| {r['case']} | {r['level']} | {r['spacing'] * 1e3:g} | {r['points']} | "
-                    f"{ang} | {dang} | {kink} | {r['asymmetry']:.4f} | {between} | {onset} | "
+                    f"{ang} | {dang} | {kink} | {r['asymmetry']:.4f} | {between} | {back} | "
+                    f"{onset} | "
                     f"{', '.join(f'{s:.2f}' for s in speeds)} | {r['fragments']:.0f} | "
                     f"{r['debris_points']:.0f} | {r['largest_mass_fraction']:.3f} | "
                     f"{r['mean_speed']:.2f} | {r['steps']} | {r['wall_s']:.0f} |")
@@ -292,6 +304,8 @@ def main(argv=None):
     ap.add_argument("--fracture-energy", type=float, help="correspondence: bonds break at the "
                     "critical stretch calibrated from this G0 [J/m^2] instead of the scene's "
                     "damage table")
+    ap.add_argument("--support", choices=["rectangular", "circular"],
+                    help="the family's shape instead of the scene's (a sensitivity run)")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -302,7 +316,8 @@ def main(argv=None):
     if args.case is None:
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
-                         args.horizon, args.centred, args.fracture_energy), indent=1))
+                         args.horizon, args.centred, args.fracture_energy, args.support),
+                     indent=1))
 
 
 if __name__ == "__main__":

@@ -63,18 +63,25 @@ class CorrespondenceForces(ForceModel):
         return config.critical_stretch is not None or config.fracture_energy is not None
 
     def _critical_stretch(self) -> float | None:
-        """s0: given, or from G0 on the bulk family with the micromodulus of a bond-based solid
-        of the material's plane-strain bulk modulus λ + μ (:mod:`.stretch`); None: no breaking."""
-        cfg = self.body.config
+        """s0: given, or from G0 on the bulk family (None: no breaking).
+
+        A pair holds the energy V_i V_j ω (1/m_i + 1/m_j) W(ε_p) (the potential whose gradient
+        the force is, m undamaged), so breaking it releases the share ω V_j/m of W, not the
+        PMB's |ξ| V_j/Σ|ξ|V: the PMB calibration of :mod:`.stretch` with the kernel shares
+        ω V_j in place of |ξ| V_j and W = 2(λ + μ)s0² (a uniform expansion, plane strain), i.e.
+        G0 = 4(λ + μ) s0² Σ_{ξx>0} ξx ω V_j / Σ_j ω V_j. With the PMB's weights the crack
+        would take 0.49 G0 on the rectangular family at m = 2.5 (fracture.md §C.4)."""
+        body, cfg = self.body, self.body.config
         if cfg.fracture_energy is None:
             return cfg.critical_stretch
-        mat = self.body.material
+        mat = body.material
         nu = float(mat.poisson_ratio)
         lam_mu = float(mat.youngs_modulus) / (2.0 * (1.0 + nu) * (1.0 - 2.0 * nu))
-        xi, weight, full, bulk = bulk_bond_weights(self.body)
-        sel = self.body.fam.owners() == bulk
-        return critical_stretch(cfg.fracture_energy, micromodulus(lam_mu, float(full[bulk])),
-                                xi[sel], weight[sel])
+        xi, _, _, bulk = bulk_bond_weights(body)  # the bulk point: a full family
+        share = body._omega0_ref * body.volumes[body.fam.neighbors]
+        sel = body.fam.owners() == bulk
+        return critical_stretch(cfg.fracture_energy, micromodulus(lam_mu, float(share[sel].sum())),
+                                xi[sel], share[sel])
 
     def _reference_gradients(self) -> None:
         body, fam = self.body, self.body.fam

@@ -1,8 +1,10 @@
 """Correspondence bonds broken at a critical stretch calibrated from the fracture energy G0.
 
-The calibration is checked against the continuum disc of a bond-based solid (Silling & Askari
-2005, plane strain): c = 48E/(5πδ³) for ν = 1/4 and G0 = c s0² δ⁴/4, so s0 = sqrt(5πG0/(12Eδ));
-the breaking against a uniform expansion, whose bond stretch is the expansion itself.
+The calibration is checked against the energy a straight cut actually releases: the model's
+potential Ψ = Σ_pairs V_i V_j ω_p (1/m_i + 1/m_j) W(ε_p) (the one whose gradient its force is,
+test_pd_forces.py::test_total_lagrangian_force_is_minus_energy_gradient) under a uniform
+expansion e, where W = 2(λ + μ)e² (plane strain); the breaking against a uniform expansion,
+whose bond stretch is the expansion itself.
 """
 
 import math
@@ -20,13 +22,37 @@ def _cc(pdh, nu, **kw):
                                **kw)
 
 
-def test_correspondence_critical_stretch_is_the_continuum_disc_s0(pdh):
-    s = _cc(pdh, 0.25, support="circular")
+@pytest.mark.parametrize("support", ["rectangular", "circular"])
+def test_a_straight_cut_at_s0_releases_the_fracture_energy(pdh, support):
+    """Cut the bulk along x = const at the uniform expansion e = s0: the pairs it breaks held
+    G0 per unit length. Counted on the body's own pairs, weights and shape masses, over the rows
+    farther than 2δ from the top and bottom edges (full families on both sides of each pair)."""
+    from blastfsi.plugins.pd_solid.families import bonds_crossing
+
+    s = _cc(pdh, 0.25, support=support)
     assert s.config.model == "correspondence" and s.has_damage
-    # the disc's value to 1 % (the lattice's Σ|ξ|V and first moment differ from the disc's
-    # integrals by the discretisation, as for the PMB in test_pd_isotropy.py)
-    assert s.forces.critical_stretch == pytest.approx(
-        math.sqrt(5 * math.pi * G0 / (12 * E * s.delta)), rel=0.01)
+    s0, h, delta = s.forces.critical_stretch, s.spacing, s.delta
+    nu = 0.25
+    lam_mu = E / (2 * (1 + nu) * (1 - 2 * nu))
+    X, fam, vol = s.local_positions, s.fam, s.volumes
+    i, j = fam.pairs[:, 0], fam.pairs[:, 1]
+    own = fam.owners()
+    first = own < fam.neighbors
+    omega = np.empty(fam.n_pairs)
+    omega[fam.pair_of[first]] = s._omega0_ref[first]
+    held = vol[i] * vol[j] * omega * (1 / s._m0_ref[i] + 1 / s._m0_ref[j]) * 2 * lam_mu * s0 ** 2
+    # the line halfway between two columns (no bond ends on it); rows numbered from the bottom
+    xc = X[np.argmin(np.abs(X[:, 0])), 0] + 0.5 * h
+    row = np.round((X[:, 1] - X[:, 1].min()) / h)
+    skip = math.ceil(2 * delta / h)
+    band = (row[i] >= skip) & (row[i] <= row.max() - skip)
+    # each pair counted once, by its first point's row: every row of the band holds every bond
+    # type that crosses the line once per column it spans
+    cut = bonds_crossing(X, fam.pairs, (xc, X[:, 1].min() - h), (xc, X[:, 1].max() + h))
+    released = np.sum(held[cut & band]) / ((row.max() - 2 * skip + 1) * h)
+    # exact on the lattice up to rounding; with the PMB's weights |ξ|V it would be 0.49 G0
+    # (rectangular) / 0.55 G0 (circular) at m = 2.5
+    assert released == pytest.approx(G0, rel=1e-9)
 
 
 def test_critical_stretch_follows_the_bulk_modulus(pdh):
