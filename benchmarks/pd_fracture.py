@@ -2,6 +2,7 @@
 
     python benchmarks/pd_fracture.py kw_cc coarse          # one run: CASE LEVEL
     python benchmarks/pd_fracture.py kw_pmb fine --impact 32   # the edge at 32 m/s instead
+    python benchmarks/pd_fracture.py kw_cc medium --fracture-energy 22170 --support circular
     python benchmarks/pd_fracture.py --table --out OUT_DIR # the Markdown table of finished runs
     python benchmarks/pd_fracture.py --fragments           # their fragment statistics
 
@@ -14,9 +15,10 @@ Each run writes into ``OUT_DIR/CASE_LEVEL/`` (``--out``, default ``runs/fracture
                 damage ≥ 0.5 beyond the tip, ``cracks.tip_distance``), mirror asymmetry
   result.json   final measures: crack angle per tip (``cracks.crack_angle``, damaged points δ to
                 δ + 25 mm from the tip), mirror asymmetry (``cracks.mirror_asymmetry``), damaged
-                points between the notches, crack speed (the slope of the crack length over its
-                growth from 10 % to 90 % of its final length) against the Rayleigh speed, branching
-                onset (branching plate), fragment summary (``fragments.fragment_summary``),
+                points between the notches and at the back face's centre, crack speed (the
+                slope of the crack length over its growth from 10 % to 90 % of its final
+                length) against the Rayleigh speed, branching onset (branching plate),
+                fragment summary (``fragments.fragment_summary``),
                 wall time and steps
   damage.png    the final damage field (docs/figures/ copies are made by hand)
 

@@ -105,8 +105,8 @@ class PDSolidConfig:
         default=None, validator=positive,
         metadata=meta("fracture energy G0; s0 is calibrated to the family so that breaking "
                       "every bond across a straight crack takes G0 (instead of critical_stretch; "
-                      "correspondence: with the micromodulus of a bond-based solid of the "
-                      "material's bulk modulus)", "J/m^2"))
+                      "correspondence: the energy its pairs hold, their kernel-weighted shares "
+                      "of the strain energy)", "J/m^2"))
     support: Literal["rectangular", "circular"] = attrs.field(
         default=attrs.Factory(_default_support, takes_self=True),
         metadata=meta("family shape: |ξ_k| ≤ δ per direction (the paper's; the correspondence "

@@ -1,9 +1,10 @@
 """Bond breaking by critical stretch, calibrated to the family from the fracture energy G0.
 
-Shared by the bond-based PMB (its own micromodulus) and the correspondence model (the
-micromodulus of a bond-based solid with the same plane-strain bulk modulus on the same family:
-bonds break when s > s0, as in the correspondence fracture of Warren et al. 2009, with s0 from G0
-as in Silling & Askari 2005; docs/verification/fracture.md).
+Shared by the bond-based PMB (its own micromodulus, the pair weights |ξ| V_j) and the
+correspondence model (the same calibration on the pair weights ω V_j its energy is shared by,
+``CorrespondenceForces._critical_stretch``): bonds break when s > s0, as in the correspondence
+fracture of Warren et al. 2009, with s0 from G0 as in Silling & Askari 2005;
+docs/verification/fracture.md.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ def bulk_bond_weights(body) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
 
 def micromodulus(lam_mu: float, full_sum: float) -> float:
     """The PMB micromodulus c [Pa/m^3] that stores the plane-strain bulk energy 2(λ + μ)e² under
-    a uniform expansion e on a family with Σ_j |ξ| V_j = ``full_sum``: ¼ c Σ e² = 2(λ + μ) e²."""
+    a uniform expansion e on a family with Σ_j |ξ| V_j = ``full_sum``: ¼ c Σ e² = 2(λ + μ) e²
+    (with the weights ω V_j and their sum, the same factor for the correspondence pairs)."""
     return 8.0 * lam_mu / full_sum
 
 
