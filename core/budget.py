@@ -19,26 +19,52 @@ import numpy as np
 from .interfaces import BoundaryRates, budget_quantities
 from .levels import StepLevels
 
-_KERNEL = None
+_KERNELS = None
 
 
-def _impulse_kernel():
-    """The numba kernel of :meth:`AlphaImpulse.add` over flat arrays, compiled on first use;
-    element by element the same operations as the numpy expression it replaced (same bits)."""
-    global _KERNEL
-    if _KERNEL is None:
+def _kernels():
+    """The numba kernels of :meth:`AlphaImpulse.add` and :meth:`Budget.accept` over flat
+    arrays, compiled on first use; element by element the same operations as the numpy
+    expressions they replaced (same bits)."""
+    global _KERNELS
+    if _KERNELS is None:
         import numba
+
+        @numba.njit(cache=True, nogil=True)
+        def impulse_entry(source, dt, alpha_m, gamma, rate, step, total, k):
+            new = (source - (1.0 - alpha_m) * rate[k]) / alpha_m
+            step[k] = dt * ((1.0 - gamma) * rate[k] + gamma * new)
+            total[k] += step[k]
+            rate[k] = new
 
         @numba.njit(cache=True, nogil=True)
         def impulse_add(source, dt, alpha_m, gamma, rate, step, total):
             for k in range(rate.shape[0]):
-                new = (source[k] - (1.0 - alpha_m) * rate[k]) / alpha_m
-                step[k] = dt * ((1.0 - gamma) * rate[k] + gamma * new)
-                total[k] += step[k]
-                rate[k] = new
+                impulse_entry(source[k], dt, alpha_m, gamma, rate, step, total, k)
 
-        _KERNEL = impulse_add
-    return _KERNEL
+        @numba.njit(cache=True, nogil=True)
+        def accept(sides, defect, totals, dt, alpha_m, gamma, b_rate, b_step, b_total, d_rate,
+                   d_step, d_total, booked, change):
+            # False (nothing written) unless every array has the totals' length; the sides
+            # summed in order from 0, as Python's sum
+            n = booked.shape[0]
+            ok = defect.shape[0] == n and totals.shape[0] == n
+            for side in sides:
+                ok = ok and side.shape[0] == n
+            if not ok:
+                return False
+            for k in range(n):
+                source = 0.0
+                for side in sides:
+                    source += side[k]
+                impulse_entry(source, dt, alpha_m, gamma, b_rate, b_step, b_total, k)
+                impulse_entry(defect[k], dt, alpha_m, gamma, d_rate, d_step, d_total, k)
+                change[k] = totals[k] - booked[k]
+                booked[k] = totals[k]
+            return True
+
+        _KERNELS = impulse_add, accept
+    return _KERNELS
 
 
 class AlphaImpulse:
@@ -62,8 +88,8 @@ class AlphaImpulse:
         if src.size != self.rate.size:       # a source broadcast over the impulse's shape
             src = np.ascontiguousarray(np.broadcast_to(source, self.rate.shape),
                                        dtype=float).reshape(-1)
-        _impulse_kernel()(src, dt, p.alpha_m, p.gamma, self.rate.reshape(-1),
-                          self.step.reshape(-1), self.total.reshape(-1))
+        _kernels()[0](src, dt, p.alpha_m, p.gamma, self.rate.reshape(-1),
+                      self.step.reshape(-1), self.total.reshape(-1))
 
 
 class Budget:
@@ -79,6 +105,7 @@ class Budget:
         self.totals = np.full(n, np.nan)
         self.step_change = np.zeros(n)
         self.sides: dict[str, np.ndarray] = {}
+        self._levels = levels
 
     @property
     def started(self) -> bool:
@@ -91,7 +118,15 @@ class Budget:
     def accept(self, totals: np.ndarray, rates: BoundaryRates, dt: float) -> None:
         """Book one accepted step: the new totals and the boundary rates of its last pass."""
         self.sides = rates.sides
-        self.boundary.add(sum(rates.sides.values()), dt)
+        sides = tuple(rates.sides.values())
+        p, b, d = self._levels, self.boundary, self.defect
+        # one compiled call for the step's bookkeeping where the arrays are flat (the
+        # contract's (d + 2,) of every side and the defect)
+        if sides and _kernels()[1](
+                sides, rates.defect, totals, dt, p.alpha_m, p.gamma, b.rate, b.step, b.total,
+                d.rate, d.step, d.total, self.totals, self.step_change):
+            return
+        self.boundary.add(sum(sides), dt)
         self.defect.add(rates.defect, dt)
         np.subtract(totals, self.totals, out=self.step_change)
         self.totals[...] = totals

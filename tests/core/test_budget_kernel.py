@@ -29,3 +29,38 @@ def test_impulse_recursion_is_the_numpy_expression(rho_inf, shape, source_shape)
         np.testing.assert_array_equal(imp.rate, rate)
         np.testing.assert_array_equal(imp.step, step)
         np.testing.assert_array_equal(imp.total, total)
+
+
+def _numpy_accept(budget, totals, rates, dt):
+    """Budget.accept's numpy path (the kernel's twin): sum of the sides, two impulses."""
+    budget.sides = rates.sides
+    budget.boundary.add(sum(rates.sides.values()), dt)
+    budget.defect.add(rates.defect, dt)
+    np.subtract(totals, budget.totals, out=budget.step_change)
+    budget.totals[...] = totals
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_accept_kernel_is_the_numpy_path(dim):
+    from blastfsi.core.budget import Budget
+    from blastfsi.core.interfaces import BoundaryRates
+
+    levels = GeneralizedAlpha(rho_inf=0.5, passes=1).levels
+    compiled, twin = Budget(levels, dim), Budget(levels, dim)
+    n = dim + 2
+    rng = np.random.default_rng(11)
+    start = rng.normal(size=n)
+    compiled.start(start)
+    twin.start(start)
+    for _ in range(5):
+        scale = 10.0 ** rng.integers(-8, 8)          # forces of any size, signs mixed
+        rates = BoundaryRates(sides={s: rng.normal(size=n) * scale for s in "abcd"},
+                              defect=rng.normal(size=n) * scale)
+        totals, dt = rng.normal(size=n), float(rng.uniform(1e-8, 1e-3))
+        compiled.accept(totals, rates, dt)
+        _numpy_accept(twin, totals, rates, dt)
+        for a, b in ((compiled.boundary, twin.boundary), (compiled.defect, twin.defect)):
+            for name in ("rate", "step", "total"):
+                np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        np.testing.assert_array_equal(compiled.totals, twin.totals)
+        np.testing.assert_array_equal(compiled.step_change, twin.step_change)
