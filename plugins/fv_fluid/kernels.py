@@ -397,17 +397,25 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
 
 
 @njit(cache=True, nogil=True)
-def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
+def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, walled, out):
     """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½}) from the
-    face fluxes fx, fy (4, faces)."""
+    face fluxes fx, fy (4, faces). A direction flagged in ``walled`` (2,) has zero fluxes, whose
+    term (Δt/Δh (0 − 0) = +0, and x − (+0) = x for every x) is left out: the same bits."""
     for j in range(ny):
         for i in range(nx):
             c = i + nx * j
             f = i + (nx + 1) * j
             g = i + nx * j
-            for k in range(4):
-                out[c, k] = (u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
-                             - lam_y * (fy[k, g + nx] - fy[k, g]))
+            if walled[1]:
+                for k in range(4):
+                    out[c, k] = u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
+            elif walled[0]:
+                for k in range(4):
+                    out[c, k] = u[c, k] - lam_y * (fy[k, g + nx] - fy[k, g])
+            else:
+                for k in range(4):
+                    out[c, k] = (u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
+                                 - lam_y * (fy[k, g + nx] - fy[k, g]))
 
 
 @njit(cache=True, nogil=True)
@@ -426,18 +434,21 @@ def flag_bad_cells(u, gamma, first_order):
 
 
 @njit(cache=True, nogil=True)
-def side_rates_into(fx, fy, nx, ny, dx, dy, out):
+def side_rates_into(fx, fy, nx, ny, dx, dy, walled, out):
     """What each side's fluxes (fx, fy (4, faces)) add to the fluid's totals per unit time,
     out (4 sides, 4). Each sum runs in face order in a local accumulator (no store to ``out``
-    per face, which may alias the fluxes for all the compiler knows)."""
+    per face, which may alias the fluxes for all the compiler knows). The sides of a direction
+    flagged in ``walled`` (2,) carry zero fluxes: their sums (+0 from +0 terms) are not run."""
     for k in range(4):
         left = right = bottom = top = 0.0
-        for j in range(ny):
-            left += fx[k, (nx + 1) * j] * dy
-            right -= fx[k, nx + (nx + 1) * j] * dy
-        for i in range(nx):
-            bottom += fy[k, i] * dx
-            top -= fy[k, i + nx * ny] * dx
+        if not walled[0]:
+            for j in range(ny):
+                left += fx[k, (nx + 1) * j] * dy
+                right -= fx[k, nx + (nx + 1) * j] * dy
+        if not walled[1]:
+            for i in range(nx):
+                bottom += fy[k, i] * dx
+                top -= fy[k, i + nx * ny] * dx
         out[0, k] = left
         out[1, k] = right
         out[2, k] = bottom
@@ -645,10 +656,10 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     face_states_into(centre, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
-        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, out)
+        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)
         if flag_bad_cells(out, gamma, flag) == 0:
             break
-    side_rates_into(fx, fy, nx, ny, dx, dy, rates)
+    side_rates_into(fx, fy, nx, ny, dx, dy, walled, rates)
     count = 0
     for c in range(flag.shape[0]):
         count += flag[c]

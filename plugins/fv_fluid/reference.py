@@ -198,7 +198,8 @@ def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, wal
         out[...] = faces.reshape(-1, 4).T
 
 
-def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
+def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, walled, out):
+    # ``walled`` unused: a walled direction's zero fluxes add nothing here
     gx = fx.T.reshape(ny, nx + 1, 4)
     gy = fy.T.reshape(ny + 1, nx, 4)
     div = lam_x * (gx[:, 1:] - gx[:, :-1]) + lam_y * (gy[1:] - gy[:-1])
@@ -214,7 +215,8 @@ def flag_bad_cells(u, gamma, first_order):
     return int(new.sum())
 
 
-def side_rates_into(fx, fy, nx, ny, dx, dy, out):
+def side_rates_into(fx, fy, nx, ny, dx, dy, walled, out):
+    # ``walled`` unused: a walled direction's zero fluxes sum to zero here
     gx = fx.T.reshape(ny, nx + 1, 4)
     gy = fy.T.reshape(ny + 1, nx, 4)
     out[0] = gx[:, 0].sum(axis=0) * dy
@@ -317,10 +319,10 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     face_states_into(wc if hancock else w, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
-        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, out)
+        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)
         if flag_bad_cells(out, gamma, flag) == 0:
             break
-    side_rates_into(fx, fy, nx, ny, dx, dy, rates)
+    side_rates_into(fx, fy, nx, ny, dx, dy, walled, rates)
     return int(flag.sum())
 
 

@@ -122,10 +122,10 @@ def test_face_fluxes_update_and_side_rates(bc, hancock):
     np.testing.assert_allclose(ay, by, rtol=0, atol=RTOL * scale * 10)
     u = _conservative(w)
     (ua,), (ub,), _, _ = _pair("flux_update_into", None, u, ax, ay, nx, ny, 1e-6, 2e-6,
-                               outs=[u])
+                               walled, outs=[u])
     np.testing.assert_allclose(ua, ub, rtol=RTOL, atol=RTOL * scale * 1e-6)
     (ra,), (rb,), _, _ = _pair("side_rates_into", None, ax, ay, nx, ny, 0.01, 0.02,
-                               outs=[np.empty((4, 4))])
+                               walled, outs=[np.empty((4, 4))])
     np.testing.assert_allclose(ra, rb, rtol=RTOL, atol=RTOL * scale)
 
 
@@ -226,6 +226,16 @@ def test_walled_strip_has_no_flux_across():
         out[walled] = ax, ay
     np.testing.assert_array_equal(out[False, True][0], out[False, False][0])
     assert not out[False, True][1].any()
+    # the update and the side rates leave the walled direction's zero fluxes out: the same
+    # bits as adding them (x − (+0) = x; sums of +0 are +0)
+    fx, fy = out[False, True]
+    u = _conservative(w)
+    for kernel, args, shape in (("flux_update_into", (u, fx, fy, nx, ny, 1e-6, 2e-6), u.shape),
+                                ("side_rates_into", (fx, fy, nx, ny, 0.01, 0.02), (4, 4))):
+        a, b = np.empty(shape), np.empty(shape)
+        getattr(K, kernel)(*args, np.zeros(2, np.bool_), a)
+        getattr(K, kernel)(*args, np.array([False, True]), b)
+        assert a.tobytes() == b.tobytes()
 
 
 @settings(max_examples=15, deadline=None)
