@@ -197,18 +197,25 @@ def _hllc_run(rl, unl, utl, pl, rr, unr, utr, pr, gamma, fm, fn, ft, fe):
 
 
 @njit(cache=True, nogil=True)
+def _cell_face_states(c, centre, sx, sy, walled, xs, ys):
+    """Cell c's face states from its reconstruction centre (4 values) and slopes, into
+    xs, ys (:func:`face_states_into`)."""
+    for k in range(4):
+        if not walled[0]:
+            xs[0, k, c] = centre[k] - 0.5 * sx[c, k]
+            xs[1, k, c] = centre[k] + 0.5 * sx[c, k]
+        if not walled[1]:
+            ys[0, k, c] = centre[k] - 0.5 * sy[c, k]
+            ys[1, k, c] = centre[k] + 0.5 * sy[c, k]
+
+
+@njit(cache=True, nogil=True)
 def face_states_into(wc, sx, sy, walled, xs, ys):
     """The MUSCL face states per cell, one row per variable (structure of arrays, for
     :func:`_hllc_run`): xs[0] (4, n) = W_c − s_x/2 at the cell's low x-face, xs[1] = W_c + s_x/2
     at its high x-face; ys likewise along y. A walled direction carries no flux: not filled."""
     for c in range(wc.shape[0]):
-        for k in range(4):
-            if not walled[0]:
-                xs[0, k, c] = wc[c, k] - 0.5 * sx[c, k]
-                xs[1, k, c] = wc[c, k] + 0.5 * sx[c, k]
-            if not walled[1]:
-                ys[0, k, c] = wc[c, k] - 0.5 * sy[c, k]
-                ys[1, k, c] = wc[c, k] + 0.5 * sy[c, k]
+        _cell_face_states(c, wc[c], sx, sy, walled, xs, ys)
 
 
 @njit(cache=True, nogil=True)
@@ -370,9 +377,10 @@ def _admissible(rho, p):
 
 
 @njit(cache=True, nogil=True)
-def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
+def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, first_order):
     """MUSCL–Hancock half step in primitive variables (Toro §14.4), per cell:
-    W_c = W − ½ Δt/Δx A_x(W) s_x − ½ Δt/Δy A_y(W) s_y, A the quasi-linear Euler matrices.
+    W_c = W − ½ Δt/Δx A_x(W) s_x − ½ Δt/Δy A_y(W) s_y, A the quasi-linear Euler matrices, and
+    the face states W_c ± s/2 (xs, ys of :func:`face_states_into`) in the same pass.
     Flags in ``first_order`` the cells with a face state W_c ± s/2 of non-positive ρ or p;
     returns how many were newly flagged."""
     new = 0
@@ -385,6 +393,7 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
         wc[c, 1] = u - ax * (u * xu + xp / r) - ay * v * yu
         wc[c, 2] = v - ax * u * xv - ay * (v * yv + yp / r)
         wc[c, 3] = p - ax * (u * xp + gamma * p * xu) - ay * (v * yp + gamma * p * yv)
+        _cell_face_states(c, wc[c], sx, sy, walled, xs, ys)
         r_c, p_c = wc[c, 0], wc[c, 3]
         good = (_admissible(r_c - 0.5 * xr, p_c - 0.5 * xp)
                 & _admissible(r_c + 0.5 * xr, p_c + 0.5 * xp)
@@ -522,17 +531,21 @@ def explicit_residual_into(y, y_target, u_target, source, scale, c_source, gas_r
 
 
 @njit(cache=True, nogil=True)
-def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source):
-    """s ← (scale (U(Y) − U*) − (1 − γ_a) s)/γ_a in place: the coupling's source rate at t_{n+1}
-    from the step's impulse (scale = V/Δt), generalized-α's rate rule."""
-    g1 = gamma - 1.0
-    for c in range(y.shape[0]):
-        p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
-        rho = p / (gas_r * temp)
-        u = (rho, rho * vx, rho * vy, p / g1 + 0.5 * rho * (vx * vx + vy * vy))
-        for k in range(4):
-            imp = scale * (u[k] - u_target[c, k])
-            source[c, k] = (imp - (1.0 - gamma_a) * source[c, k]) / gamma_a
+def source_rate_from_u(u, u_target, scale, gamma_a, source):
+    """s ← (scale (U − U*) − (1 − γ_a) s)/γ_a in place, U (n, 4) the cells' conservative state:
+    the coupling's source rate at t_{n+1} from the step's impulse (scale = V/Δt),
+    generalized-α's rate rule. Over the flat arrays (entry by entry: the loop vectorises)."""
+    a, b, out = u.reshape(-1), u_target.reshape(-1), source.reshape(-1)
+    for m in range(out.shape[0]):
+        imp = scale * (a[m] - b[m])
+        out[m] = (imp - (1.0 - gamma_a) * out[m]) / gamma_a
+
+
+@njit(cache=True, nogil=True)
+def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source, u):
+    """:func:`source_rate_from_u` of U(Y) (into ``u`` (n, 4), scratch) for Y (n, 4)."""
+    conservative_from_y_into(y, gas_r, gamma, u)
+    source_rate_from_u(u, u_target, scale, gamma_a, source)
 
 
 @njit(cache=True, nogil=True)
@@ -636,12 +649,67 @@ def first_bad_cell(y):
     return -1, 0
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def state_summary_into(y, gas_r, gamma, volume, inv_dx, inv_dy, u, totals, rate, bad):
+    """One pass over the cells of Y (n, 4) for what follows an accepted step: U(Y) into u
+    (:func:`conservative_from_y_into`), totals (5,) (:func:`totals_into`), rate (1,) the
+    max signal rate (:func:`max_signal_rate`) and bad (2,) the first bad cell and its code
+    (:func:`first_bad_cell`), each formed as that kernel forms it (the same bits). No error
+    on a division by zero (T = 0: a bad state, for :meth:`check` to report)."""
+    g1 = gamma - 1.0
+    mass = mom_x = mom_y = energy = mom_mag = 0.0
+    top = 0.0
+    bad[0], bad[1] = -1, 0
+    for c in range(y.shape[0]):
+        p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
+        rho = p / (gas_r * temp)
+        u[c, 0] = rho
+        u[c, 1] = rho * vx
+        u[c, 2] = rho * vy
+        u[c, 3] = p / (gamma - 1.0) + 0.5 * rho * (vx ** 2 + vy ** 2)
+        q2 = vx * vx + vy * vy
+        mass += rho
+        mom_x += rho * vx
+        mom_y += rho * vy
+        energy += p / g1 + 0.5 * rho * q2
+        mom_mag += rho * math.sqrt(q2)
+        cs = math.sqrt(gamma * gas_r * temp)
+        r = (abs(vx) + cs) * inv_dx + (abs(vy) + cs) * inv_dy
+        if r > top:
+            top = r
+        if not (p > 0.0 and temp > 0.0 and math.isfinite(p) and math.isfinite(temp)):
+            top = math.nan                 # stays NaN: NaN > x is false
+        if bad[0] < 0:
+            finite = (math.isfinite(p) & math.isfinite(vx) & math.isfinite(vy)
+                      & math.isfinite(temp))
+            code = 1 if not finite else (2 if p <= 0.0 else (3 if temp <= 0.0 else 0))
+            if code:
+                bad[0], bad[1] = c, code
+    totals[0] = mass * volume
+    totals[1] = mom_x * volume
+    totals[2] = mom_y * volume
+    totals[3] = energy * volume
+    totals[4] = mom_mag * volume
+    rate[0] = top
+
+
+@njit(cache=True, nogil=True)
+def same_values(a, b):
+    """True where the (n, 4) arrays a and b hold the same values (NaN never equal): one
+    vectorised pass over the flat arrays."""
+    x, z = a.reshape(-1), b.reshape(-1)
+    same = True
+    for m in range(x.shape[0]):
+        same &= x[m] == z[m]
+    return same
+
+
 @njit(cache=True, nogil=True)
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
                      rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
     """One explicit MUSCL–HLLC update out = U − Δt div F from u_in, in one call: primitive
-    state, limited slopes, (``hancock``: the half-step predictor, else W_c = W), face states,
-    fluxes, update,
+    state, limited slopes, face states (``hancock``: about the half-step predictor's W_c, else
+    about W), fluxes, update,
     and up to ``rounds`` rounds of the per-cell first-order fallback (flag the cells that lost
     positivity, recompute their faces first order); the sides' rates (4, 4) of the final
     fluxes. Returns the number of cells computed first order."""
@@ -649,11 +717,9 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy)
     flag[:] = 0
     if hancock:
-        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, flag)
-        centre = wc
+        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, flag)
     else:
-        centre = w
-    face_states_into(centre, sx, sy, walled, xs, ys)
+        face_states_into(w, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
         flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)
@@ -668,15 +734,17 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
 
 @njit(cache=True, nogil=True)
 def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext, walled, kind,
-                         rounds, work, u_n, u_target, y_target, step_rates):
-    """The step's explicit target from Y_n (n, 4) in one call: U_n = U(Y_n); MUSCL–Hancock's
+                         rounds, work, have_u_n, u_n, u_target, y_target, step_rates):
+    """The step's explicit target from Y_n (n, 4) in one call: U_n = U(Y_n) (unless
+    ``have_u_n``: u_n holds it already, from :func:`state_summary_into`); MUSCL–Hancock's
     one update U* = U_n − Δt div F (``hancock``) or SSP-RK2's ½ (U_n + E(E(U_n))) of two
     forward-Euler stages (:func:`muscl_stage_into`); Y* = Y(U*); ``step_rates`` (4, 4) the
     step's mean boundary rates (each stage's sides' rates times its weight, 1 or ½). ``work``:
     the arrays of :func:`empty_work`. Returns the cells computed first order, over the stages.
     """
     w, wc, sx, sy, xs, ys, flag, fx, fy, rates, first, second = work
-    conservative_from_y_into(y_n, gas_r, gamma, u_n)
+    if not have_u_n:
+        conservative_from_y_into(y_n, gas_r, gamma, u_n)
     lam_x, lam_y = dt / dx, dt / dy
     step_rates[:] = 0.0
     weight = 1.0 if hancock else 0.5

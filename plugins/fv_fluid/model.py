@@ -138,6 +138,12 @@ class FVFluid(BackgroundSolver):
         self._u_now = np.empty((n, 4))
         self._source = np.zeros((n, 4))        # s_n [per cell: kg/s, N, N, W per unit thickness]
         self._target_dt: float | None = None
+        # what the fast path's one pass over Y* = Y(U*) found (K.state_summary_into, with U(Y*)
+        # into _u_n): used while the block's state is still Y*, compared value by value
+        self._summary_totals = np.empty(5)
+        self._summary_rate = np.empty(1)
+        self._summary_bad = np.empty(2, dtype=np.int64)
+        self._summarised = False
         self._mass = np.zeros((n, 4, 4))
         self._own_residual = np.zeros((n, 4))   # this pass's residual before any coupling
         self._tangent = Tangent(by_order=[None, self._mass])
@@ -159,11 +165,19 @@ class FVFluid(BackgroundSolver):
         ½ U_n + ½ E(E(U_n)), first order in the cells (and their faces) where the second-order
         update lost positivity; Y* = Y(U*) and the step's boundary rates
         (:func:`.kernels.explicit_target_into`, one call)."""
+        have_u_n = self._at_summary()          # U(Y_n) in _u_n from the last step's pass
+        self._summarised = False
         self.fallback_cells = K.explicit_target_into(
             self.block.q[0], dt, self._hancock, self.nx, self.ny, self.dx, self.dy, self.gas_r,
             self.gamma, self._bc, self._ext, self._walled, self._limiter, _FALLBACK_ROUNDS,
-            self._work, self._u_n, self._u_target, self._y_target, self._step_rates)
+            self._work, have_u_n, self._u_n, self._u_target, self._y_target, self._step_rates)
         self._target_dt = dt
+
+    def _at_summary(self) -> bool:
+        """True while the block's state is the Y* that :meth:`explicit_state_into` summarised
+        (value by value: any change to ``q[0]`` since, a coupling's or a user's, falls back to
+        the kernels over ``q[0]``)."""
+        return self._summarised and K.same_values(self.block.q[0], self._y_target)
 
     # -- the BackgroundSolver contract ----------------------------------------------------------
 
@@ -186,12 +200,22 @@ class FVFluid(BackgroundSolver):
         (the integrator's fast path for a fluid alone)."""
         self._explicit_target(dt)
         np.copyto(out, self._y_target)
+        # one pass over Y* for what follows the step (the source update, the budget's totals,
+        # check, the next stable step and the next step's U_n)
+        K.state_summary_into(self._y_target, self.gas_r, self.gamma, self.volume,
+                             *self._inv_spacing, self._u_n, self._summary_totals,
+                             self._summary_rate, self._summary_bad)
+        self._summarised = True
 
     def accept_step(self, t_new: float, dt: float) -> None:
         """Commit the coupling's source rate s_{n+1} and the boundary's α_m-level rates."""
         a = self.levels
-        K.source_rate_update(self.block.q[0], self._u_target, self.volume / dt, a.gamma,
-                             self.gas_r, self.gamma, self._source)
+        if self._at_summary():
+            K.source_rate_from_u(self._u_n, self._u_target, self.volume / dt, a.gamma,
+                                 self._source)
+        else:
+            K.source_rate_update(self.block.q[0], self._u_target, self.volume / dt, a.gamma,
+                                 self.gas_r, self.gamma, self._source, self._u_now)
         # The budget integrates a boundary rate r given at the α_m level with the generalized-α
         # weights; report the r whose impulse is this step's exact Δt × mean flux.
         K.side_rates_commit(self._step_rates, a.gamma, a.alpha_m, self._side_rate, self._reported)
@@ -233,7 +257,8 @@ class FVFluid(BackgroundSolver):
         out_mass += share[:, None, None] * self._mass
 
     def stable_dt(self) -> DtLimit:
-        rate = K.max_signal_rate(self.block.q[0], self.gas_r, self.gamma, *self._inv_spacing)
+        rate = (self._summary_rate[0] if self._at_summary() else
+                K.max_signal_rate(self.block.q[0], self.gas_r, self.gamma, *self._inv_spacing))
         if not math.isfinite(rate):
             return DtLimit(math.nan, "fluid CFL (non-finite state)")
         if rate <= 0.0:
@@ -242,7 +267,7 @@ class FVFluid(BackgroundSolver):
 
     def check(self, step: int, t: float, dt: float) -> None:
         y = self.block.q[0]
-        c, code = K.first_bad_cell(y)
+        c, code = (self._summary_bad if self._at_summary() else K.first_bad_cell(y))
         if c < 0:
             return
         x = self.control_points[c]
@@ -258,7 +283,10 @@ class FVFluid(BackgroundSolver):
 
     def integrals(self) -> dict[str, float]:
         tot = self._totals
-        K.totals_into(self.block.q[0], self.gas_r, self.gamma, self.volume, tot)
+        if self._at_summary():
+            np.copyto(tot, self._summary_totals)
+        else:
+            K.totals_into(self.block.q[0], self.gas_r, self.gamma, self.volume, tot)
         return {"mass": float(tot[0]), "momentum_x": float(tot[1]), "momentum_y": float(tot[2]),
                 "energy": float(tot[3]), "momentum_magnitude": float(tot[4])}
 
@@ -338,3 +366,4 @@ class FVFluid(BackgroundSolver):
         load_state_into(state, self._state_arrays(), "FV fluid")
         self.block.reset_levels()
         self._target_dt = None
+        self._summarised = False

@@ -137,13 +137,14 @@ def _side_flux(kind, ext_state, inner, interior_right, gamma, normal):
     return out
 
 
-def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
+def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, first_order):
     r, u, v, p = w.T
     ax = np.stack([u * sx[:, 0] + r * sx[:, 1], u * sx[:, 1] + sx[:, 3] / r, u * sx[:, 2],
                    u * sx[:, 3] + gamma * p * sx[:, 1]], axis=1)
     ay = np.stack([v * sy[:, 0] + r * sy[:, 2], v * sy[:, 1], v * sy[:, 2] + sy[:, 3] / r,
                    v * sy[:, 3] + gamma * p * sy[:, 2]], axis=1)
     wc[...] = w - 0.5 * lam_x * ax - 0.5 * lam_y * ay
+    face_states_into(wc, sx, sy, walled, xs, ys)
     faces = np.stack([wc + sgn * s for s in (sx, sy) for sgn in (-0.5, 0.5)])
     with np.errstate(invalid="ignore"):
         good = np.all((faces[..., 0] > 0) & (faces[..., 3] > 0) & np.isfinite(faces[..., 0])
@@ -260,9 +261,14 @@ def explicit_residual_into(y, y_target, u_target, source, scale, c_source, gas_r
     secant_mass_into(y, y_target, gas_r, gamma, volume, mass)
 
 
-def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source):
-    impulse = scale * (_cons(y, gas_r, gamma) - u_target)
+def source_rate_from_u(u, u_target, scale, gamma_a, source):
+    impulse = scale * (u - u_target)
     source[...] = (impulse - (1.0 - gamma_a) * source) / gamma_a
+
+
+def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source, u):
+    u[...] = _cons(y, gas_r, gamma)
+    source_rate_from_u(u, u_target, scale, gamma_a, source)
 
 
 def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
@@ -309,14 +315,27 @@ def first_bad_cell(y):
     return c, int(np.argmax(bad[c])) + 1
 
 
+def state_summary_into(y, gas_r, gamma, volume, inv_dx, inv_dy, u, totals, rate, bad):
+    u[...] = _cons(y, gas_r, gamma)
+    totals_into(y, gas_r, gamma, volume, totals)
+    with np.errstate(invalid="ignore"):
+        rate[0] = max_signal_rate(y, gas_r, gamma, inv_dx, inv_dy)
+    bad[:] = first_bad_cell(y)
+
+
+def same_values(a, b):
+    return bool(np.all(a == b))
+
+
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
                      rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
     primitive_into(u_in, gamma, w)
     limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy)
     flag[:] = 0
     if hancock:
-        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, flag)
-    face_states_into(wc if hancock else w, sx, sy, walled, xs, ys)
+        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, flag)
+    else:
+        face_states_into(w, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
         flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)
@@ -327,9 +346,10 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
 
 
 def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext, walled, kind,
-                         rounds, work, u_n, u_target, y_target, step_rates):
+                         rounds, work, have_u_n, u_n, u_target, y_target, step_rates):
     w, wc, sx, sy, xs, ys, flag, fx, fy, rates, first, second = work
-    conservative_from_y_into(y_n, gas_r, gamma, u_n)
+    if not have_u_n:
+        conservative_from_y_into(y_n, gas_r, gamma, u_n)
     step_rates[...] = 0.0
     args = (dt / dx, dt / dy, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind, rounds,
             w, wc, sx, sy, xs, ys, flag, fx, fy)

@@ -142,12 +142,20 @@ def test_hancock_predictor(bc):
     # λ = Δt/Δx of a Courant number ~ 1 for |u| + c ~ 700 m/s (the states above)
     wa, wb = np.empty_like(w), np.empty_like(w)
     fa, fb = flag.copy(), flag.copy()
-    na = K.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, wa, fa)
-    nb = R.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, wb, fb)
+    walled = np.zeros(2, dtype=np.bool_)
+    states = [[np.empty((2, 4, nx * ny)) for _ in range(2)] for _ in range(2)]
+    na = K.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, walled, wa, *states[0],
+                                fa)
+    nb = R.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, walled, wb, *states[1],
+                                fb)
     scale = np.abs(wb).max(axis=0)        # per column: ρ, u, v and p differ in size
     np.testing.assert_allclose(wa / scale, wb / scale, rtol=0, atol=10 * RTOL)
     np.testing.assert_array_equal(fa, fb)
     assert na == nb >= 1 and fa[3] == 1
+    # the face states of the same pass are face_states_into's of W_c, bit for bit
+    xs, ys = np.empty((2, 4, nx * ny)), np.empty((2, 4, nx * ny))
+    K.face_states_into(wa, sx, sy, walled, xs, ys)
+    assert xs.tobytes() == states[0][0].tobytes() and ys.tobytes() == states[0][1].tobytes()
 
 
 @pytest.mark.parametrize("hancock", [False, True])
@@ -195,7 +203,7 @@ def test_explicit_target(hancock):
         outs = [np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((4, 4))]
         count = mod.explicit_target_into(y, dt, hancock, nx, ny, 0.01, 0.01, GAS_R, GAMMA, bc,
                                          ext, np.zeros(2, dtype=np.bool_), K.LIM_MC, 32, work,
-                                         *outs)
+                                         False, *outs)
         res.append((count, outs))
     (ca, a), (cb, b) = res
     assert ca == cb > 0
@@ -256,8 +264,8 @@ def test_residual_source_and_totals(seed):
     np.testing.assert_allclose(ra, rb, rtol=1e-9, atol=1e-9 * np.abs(rb).max())
     np.testing.assert_allclose(ma, mb, rtol=1e-8, atol=1e-8 * np.abs(mb).max())
     sa, sb = source.copy(), source.copy()
-    K.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sa)
-    R.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sb)
+    K.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sa, np.empty_like(y))
+    R.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sb, np.empty_like(y))
     np.testing.assert_allclose(sa, sb, rtol=1e-9, atol=1e-9 * np.abs(sb).max())
     (ta,), (tb,), _, _ = _pair("totals_into", None, y, GAS_R, GAMMA, 1e-4, outs=[np.empty(5)])
     np.testing.assert_allclose(ta, tb, rtol=1e-12, atol=1e-12 * np.abs(tb).max())
@@ -365,3 +373,66 @@ def test_vectorised_sweep_is_the_scalar_flux_bit_for_bit():
         a, b = ys[1, :, g - nx], ys[0, :, g]
         fm, fn, ft, fe = K.hllc_flux(a[0], a[2], a[1], a[3], b[0], b[2], b[1], b[3], GAMMA)
         assert tuple(fy[:, g]) == (fm, ft, fn, fe)
+
+
+def _summary_states(rng, n):
+    """Y of admissible cells, then copies with one bad cell each (every code of
+    first_bad_cell, at the first, a middle and the last cell)."""
+    y = np.empty((n, 4))
+    K.y_from_conservative_into(_conservative(_states(rng, n)), GAS_R, GAMMA, y)
+    states = [y]
+    for c, k, v in ((0, 0, -1.0), (n // 2, 0, 0.0), (n // 2, 3, -1.0), (n - 1, 1, np.inf),
+                    (n // 2, 2, np.nan), (3, 3, -np.inf)):
+        bad = y.copy()
+        bad[c, k] = v
+        bad[n - 2, 0] = -2.0               # a later bad cell: the first one is reported
+        states.append(bad)
+    return states
+
+
+@pytest.mark.parametrize("inv", [(100.0, 50.0), (100.0, 0.0)])   # 2-D, and a walled y
+def test_state_summary_is_each_kernel_bit_for_bit(inv):
+    """The fast path's one pass over Y* gives exactly what conservative_from_y_into,
+    totals_into, max_signal_rate and first_bad_cell give one at a time (and its twin agrees)."""
+    rng = np.random.default_rng(17)
+    n = 40
+    states = _summary_states(rng, n)
+    for y in states:
+        outs = [np.empty((n, 4)), np.empty(5), np.empty(1), np.empty(2, np.int64)]
+        K.state_summary_into(y, GAS_R, GAMMA, 1e-4, *inv, *outs)
+        u, tot = np.empty((n, 4)), np.empty(5)
+        K.conservative_from_y_into(y, GAS_R, GAMMA, u)
+        K.totals_into(y, GAS_R, GAMMA, 1e-4, tot)
+        assert outs[0].tobytes() == u.tobytes()
+        assert outs[1].tobytes() == tot.tobytes()
+        rate = K.max_signal_rate(y, GAS_R, GAMMA, *inv)
+        assert outs[2][0] == rate or (np.isnan(rate) and np.isnan(outs[2][0]))
+        assert tuple(outs[3]) == K.first_bad_cell(y)
+        twin = [np.empty_like(o) for o in outs]
+        R.state_summary_into(y, GAS_R, GAMMA, 1e-4, *inv, *twin)
+        np.testing.assert_array_equal(twin[3], outs[3])
+        np.testing.assert_array_equal(twin[2], outs[2])      # NaN where bad, in both
+        if outs[3][0] < 0:                 # finite totals: the twin sums in another order
+            np.testing.assert_allclose(twin[1], outs[1], rtol=1e-12, atol=0)
+            np.testing.assert_allclose(twin[0], outs[0], rtol=RTOL, atol=0)
+    # T = 0 (which the separate kernels divide by, raising): no error, the cell reported
+    y = states[0].copy()
+    y[5, 3] = 0.0
+    outs = [np.empty((n, 4)), np.empty(5), np.empty(1), np.empty(2, np.int64)]
+    K.state_summary_into(y, GAS_R, GAMMA, 1e-4, *inv, *outs)
+    assert tuple(outs[3]) == K.first_bad_cell(y) == (5, 3) and np.isnan(outs[2][0])
+
+
+def test_source_rate_from_u_and_same_values():
+    rng = np.random.default_rng(23)
+    n = 30
+    u, u_target, source = (rng.normal(size=(n, 4)) for _ in range(3))
+    sa, sb = source.copy(), source.copy()
+    K.source_rate_from_u(u, u_target, 3.0e2, 0.6, sa)      # (γ_a of ρ∞ ≈ 0.5's size)
+    R.source_rate_from_u(u, u_target, 3.0e2, 0.6, sb)
+    np.testing.assert_allclose(sa, sb, rtol=RTOL, atol=RTOL * np.abs(sb).max())
+    b = u.copy()
+    assert K.same_values(u, b) and R.same_values(u, b)
+    for value in (np.nextafter(u[7, 2], np.inf), np.nan):
+        b[7, 2] = value
+        assert not K.same_values(u, b) and not R.same_values(u, b)
