@@ -197,25 +197,18 @@ def _hllc_run(rl, unl, utl, pl, rr, unr, utr, pr, gamma, fm, fn, ft, fe):
 
 
 @njit(cache=True, nogil=True)
-def _cell_face_states(c, centre, sx, sy, walled, xs, ys):
-    """Cell c's face states from its reconstruction centre (4 values) and slopes, into
-    xs, ys (:func:`face_states_into`)."""
-    for k in range(4):
-        if not walled[0]:
-            xs[0, k, c] = centre[k] - 0.5 * sx[c, k]
-            xs[1, k, c] = centre[k] + 0.5 * sx[c, k]
-        if not walled[1]:
-            ys[0, k, c] = centre[k] - 0.5 * sy[c, k]
-            ys[1, k, c] = centre[k] + 0.5 * sy[c, k]
-
-
-@njit(cache=True, nogil=True)
 def face_states_into(wc, sx, sy, walled, xs, ys):
     """The MUSCL face states per cell, one row per variable (structure of arrays, for
     :func:`_hllc_run`): xs[0] (4, n) = W_c − s_x/2 at the cell's low x-face, xs[1] = W_c + s_x/2
     at its high x-face; ys likewise along y. A walled direction carries no flux: not filled."""
     for c in range(wc.shape[0]):
-        _cell_face_states(c, wc[c], sx, sy, walled, xs, ys)
+        for k in range(4):
+            if not walled[0]:
+                xs[0, k, c] = wc[c, k] - 0.5 * sx[c, k]
+                xs[1, k, c] = wc[c, k] + 0.5 * sx[c, k]
+            if not walled[1]:
+                ys[0, k, c] = wc[c, k] - 0.5 * sy[c, k]
+                ys[1, k, c] = wc[c, k] + 0.5 * sy[c, k]
 
 
 @njit(cache=True, nogil=True)
@@ -377,10 +370,9 @@ def _admissible(rho, p):
 
 
 @njit(cache=True, nogil=True)
-def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, first_order):
+def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
     """MUSCL–Hancock half step in primitive variables (Toro §14.4), per cell:
-    W_c = W − ½ Δt/Δx A_x(W) s_x − ½ Δt/Δy A_y(W) s_y, A the quasi-linear Euler matrices, and
-    the face states W_c ± s/2 (xs, ys of :func:`face_states_into`) in the same pass.
+    W_c = W − ½ Δt/Δx A_x(W) s_x − ½ Δt/Δy A_y(W) s_y, A the quasi-linear Euler matrices.
     Flags in ``first_order`` the cells with a face state W_c ± s/2 of non-positive ρ or p;
     returns how many were newly flagged."""
     new = 0
@@ -393,7 +385,6 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, fir
         wc[c, 1] = u - ax * (u * xu + xp / r) - ay * v * yu
         wc[c, 2] = v - ax * u * xv - ay * (v * yv + yp / r)
         wc[c, 3] = p - ax * (u * xp + gamma * p * xu) - ay * (v * yp + gamma * p * yv)
-        _cell_face_states(c, wc[c], sx, sy, walled, xs, ys)
         r_c, p_c = wc[c, 0], wc[c, 3]
         good = (_admissible(r_c - 0.5 * xr, p_c - 0.5 * xp)
                 & _admissible(r_c + 0.5 * xr, p_c + 0.5 * xp)
@@ -708,8 +699,8 @@ def same_values(a, b):
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
                      rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
     """One explicit MUSCL–HLLC update out = U − Δt div F from u_in, in one call: primitive
-    state, limited slopes, face states (``hancock``: about the half-step predictor's W_c, else
-    about W), fluxes, update,
+    state, limited slopes, (``hancock``: the half-step predictor, else W_c = W), face states,
+    fluxes, update,
     and up to ``rounds`` rounds of the per-cell first-order fallback (flag the cells that lost
     positivity, recompute their faces first order); the sides' rates (4, 4) of the final
     fluxes. Returns the number of cells computed first order."""
@@ -717,9 +708,11 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy)
     flag[:] = 0
     if hancock:
-        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, flag)
+        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, flag)
+        centre = wc
     else:
-        face_states_into(w, sx, sy, walled, xs, ys)
+        centre = w
+    face_states_into(centre, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
         flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)

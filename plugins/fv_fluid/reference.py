@@ -137,14 +137,13 @@ def _side_flux(kind, ext_state, inner, interior_right, gamma, normal):
     return out
 
 
-def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, first_order):
+def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
     r, u, v, p = w.T
     ax = np.stack([u * sx[:, 0] + r * sx[:, 1], u * sx[:, 1] + sx[:, 3] / r, u * sx[:, 2],
                    u * sx[:, 3] + gamma * p * sx[:, 1]], axis=1)
     ay = np.stack([v * sy[:, 0] + r * sy[:, 2], v * sy[:, 1], v * sy[:, 2] + sy[:, 3] / r,
                    v * sy[:, 3] + gamma * p * sy[:, 2]], axis=1)
     wc[...] = w - 0.5 * lam_x * ax - 0.5 * lam_y * ay
-    face_states_into(wc, sx, sy, walled, xs, ys)
     faces = np.stack([wc + sgn * s for s in (sx, sy) for sgn in (-0.5, 0.5)])
     with np.errstate(invalid="ignore"):
         good = np.all((faces[..., 0] > 0) & (faces[..., 3] > 0) & np.isfinite(faces[..., 0])
@@ -333,9 +332,8 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy)
     flag[:] = 0
     if hancock:
-        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, walled, wc, xs, ys, flag)
-    else:
-        face_states_into(w, sx, sy, walled, xs, ys)
+        hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, flag)
+    face_states_into(wc if hancock else w, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
         flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)

@@ -142,20 +142,12 @@ def test_hancock_predictor(bc):
     # λ = Δt/Δx of a Courant number ~ 1 for |u| + c ~ 700 m/s (the states above)
     wa, wb = np.empty_like(w), np.empty_like(w)
     fa, fb = flag.copy(), flag.copy()
-    walled = np.zeros(2, dtype=np.bool_)
-    states = [[np.empty((2, 4, nx * ny)) for _ in range(2)] for _ in range(2)]
-    na = K.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, walled, wa, *states[0],
-                                fa)
-    nb = R.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, walled, wb, *states[1],
-                                fb)
+    na = K.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, wa, fa)
+    nb = R.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, wb, fb)
     scale = np.abs(wb).max(axis=0)        # per column: ρ, u, v and p differ in size
     np.testing.assert_allclose(wa / scale, wb / scale, rtol=0, atol=10 * RTOL)
     np.testing.assert_array_equal(fa, fb)
     assert na == nb >= 1 and fa[3] == 1
-    # the face states of the same pass are face_states_into's of W_c, bit for bit
-    xs, ys = np.empty((2, 4, nx * ny)), np.empty((2, 4, nx * ny))
-    K.face_states_into(wa, sx, sy, walled, xs, ys)
-    assert xs.tobytes() == states[0][0].tobytes() and ys.tobytes() == states[0][1].tobytes()
 
 
 @pytest.mark.parametrize("hancock", [False, True])
