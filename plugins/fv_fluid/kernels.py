@@ -553,24 +553,28 @@ def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
 
 
 @njit(cache=True, nogil=True)
+def _add_cell_totals(acc, p, vx, vy, rho, g1):
+    """The accumulators (ρ, ρu, ρv, ρE, ρ|u|) (a tuple) with one cell of Y added."""
+    q2 = vx * vx + vy * vy
+    return (acc[0] + rho, acc[1] + rho * vx, acc[2] + rho * vy,
+            acc[3] + (p / g1 + 0.5 * rho * q2), acc[4] + rho * math.sqrt(q2))
+
+
+@njit(cache=True, nogil=True)
+def _store_totals(acc, volume, out):
+    for k in range(5):
+        out[k] = acc[k] * volume
+
+
+@njit(cache=True, nogil=True)
 def totals_into(y, gas_r, gamma, volume, out):
     """out (5,) = V Σ (ρ, ρu, ρv, ρE, ρ|u|) over the cells of Y."""
     g1 = gamma - 1.0
-    mass = mom_x = mom_y = energy = mom_mag = 0.0     # local accumulators, summed in cell order
+    acc = (0.0, 0.0, 0.0, 0.0, 0.0)        # local accumulators, summed in cell order
     for c in range(y.shape[0]):
         p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
-        rho = p / (gas_r * temp)
-        q2 = vx * vx + vy * vy
-        mass += rho
-        mom_x += rho * vx
-        mom_y += rho * vy
-        energy += p / g1 + 0.5 * rho * q2
-        mom_mag += rho * math.sqrt(q2)
-    out[0] = mass * volume
-    out[1] = mom_x * volume
-    out[2] = mom_y * volume
-    out[3] = energy * volume
-    out[4] = mom_mag * volume
+        acc = _add_cell_totals(acc, p, vx, vy, p / (gas_r * temp), g1)
+    _store_totals(acc, volume, out)
 
 
 @njit(cache=True, nogil=True)
@@ -648,7 +652,7 @@ def state_summary_into(y, gas_r, gamma, volume, inv_dx, inv_dy, u, totals, rate,
     (:func:`first_bad_cell`), each formed as that kernel forms it (the same bits). No error
     on a division by zero (T = 0: a bad state, for :meth:`check` to report)."""
     g1 = gamma - 1.0
-    mass = mom_x = mom_y = energy = mom_mag = 0.0
+    acc = (0.0, 0.0, 0.0, 0.0, 0.0)
     top = 0.0
     bad[0], bad[1] = -1, 0
     for c in range(y.shape[0]):
@@ -658,12 +662,7 @@ def state_summary_into(y, gas_r, gamma, volume, inv_dx, inv_dy, u, totals, rate,
         u[c, 1] = rho * vx
         u[c, 2] = rho * vy
         u[c, 3] = p / (gamma - 1.0) + 0.5 * rho * (vx ** 2 + vy ** 2)
-        q2 = vx * vx + vy * vy
-        mass += rho
-        mom_x += rho * vx
-        mom_y += rho * vy
-        energy += p / g1 + 0.5 * rho * q2
-        mom_mag += rho * math.sqrt(q2)
+        acc = _add_cell_totals(acc, p, vx, vy, rho, g1)
         cs = math.sqrt(gamma * gas_r * temp)
         r = (abs(vx) + cs) * inv_dx + (abs(vy) + cs) * inv_dy
         if r > top:
@@ -676,11 +675,7 @@ def state_summary_into(y, gas_r, gamma, volume, inv_dx, inv_dy, u, totals, rate,
             code = 1 if not finite else (2 if p <= 0.0 else (3 if temp <= 0.0 else 0))
             if code:
                 bad[0], bad[1] = c, code
-    totals[0] = mass * volume
-    totals[1] = mom_x * volume
-    totals[2] = mom_y * volume
-    totals[3] = energy * volume
-    totals[4] = mom_mag * volume
+    _store_totals(acc, volume, totals)
     rate[0] = top
 
 
