@@ -397,17 +397,25 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
 
 
 @njit(cache=True, nogil=True)
-def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
+def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, walled, out):
     """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½}) from the
-    face fluxes fx, fy (4, faces)."""
+    face fluxes fx, fy (4, faces). A direction flagged in ``walled`` (2,) has zero fluxes, whose
+    term (Δt/Δh (0 − 0) = +0, and x − (+0) = x for every x) is left out: the same bits."""
     for j in range(ny):
         for i in range(nx):
             c = i + nx * j
             f = i + (nx + 1) * j
             g = i + nx * j
-            for k in range(4):
-                out[c, k] = (u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
-                             - lam_y * (fy[k, g + nx] - fy[k, g]))
+            if walled[1]:
+                for k in range(4):
+                    out[c, k] = u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
+            elif walled[0]:
+                for k in range(4):
+                    out[c, k] = u[c, k] - lam_y * (fy[k, g + nx] - fy[k, g])
+            else:
+                for k in range(4):
+                    out[c, k] = (u[c, k] - lam_x * (fx[k, f + 1] - fx[k, f])
+                                 - lam_y * (fy[k, g + nx] - fy[k, g]))
 
 
 @njit(cache=True, nogil=True)
@@ -426,18 +434,21 @@ def flag_bad_cells(u, gamma, first_order):
 
 
 @njit(cache=True, nogil=True)
-def side_rates_into(fx, fy, nx, ny, dx, dy, out):
+def side_rates_into(fx, fy, nx, ny, dx, dy, walled, out):
     """What each side's fluxes (fx, fy (4, faces)) add to the fluid's totals per unit time,
     out (4 sides, 4). Each sum runs in face order in a local accumulator (no store to ``out``
-    per face, which may alias the fluxes for all the compiler knows)."""
+    per face, which may alias the fluxes for all the compiler knows). The sides of a direction
+    flagged in ``walled`` (2,) carry zero fluxes: their sums (+0 from +0 terms) are not run."""
     for k in range(4):
         left = right = bottom = top = 0.0
-        for j in range(ny):
-            left += fx[k, (nx + 1) * j] * dy
-            right -= fx[k, nx + (nx + 1) * j] * dy
-        for i in range(nx):
-            bottom += fy[k, i] * dx
-            top -= fy[k, i + nx * ny] * dx
+        if not walled[0]:
+            for j in range(ny):
+                left += fx[k, (nx + 1) * j] * dy
+                right -= fx[k, nx + (nx + 1) * j] * dy
+        if not walled[1]:
+            for i in range(nx):
+                bottom += fy[k, i] * dx
+                top -= fy[k, i + nx * ny] * dx
         out[0, k] = left
         out[1, k] = right
         out[2, k] = bottom
@@ -511,17 +522,21 @@ def explicit_residual_into(y, y_target, u_target, source, scale, c_source, gas_r
 
 
 @njit(cache=True, nogil=True)
-def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source):
-    """s ← (scale (U(Y) − U*) − (1 − γ_a) s)/γ_a in place: the coupling's source rate at t_{n+1}
-    from the step's impulse (scale = V/Δt), generalized-α's rate rule."""
-    g1 = gamma - 1.0
-    for c in range(y.shape[0]):
-        p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
-        rho = p / (gas_r * temp)
-        u = (rho, rho * vx, rho * vy, p / g1 + 0.5 * rho * (vx * vx + vy * vy))
-        for k in range(4):
-            imp = scale * (u[k] - u_target[c, k])
-            source[c, k] = (imp - (1.0 - gamma_a) * source[c, k]) / gamma_a
+def source_rate_from_u(u, u_target, scale, gamma_a, source):
+    """s ← (scale (U − U*) − (1 − γ_a) s)/γ_a in place, U (n, 4) the cells' conservative state:
+    the coupling's source rate at t_{n+1} from the step's impulse (scale = V/Δt),
+    generalized-α's rate rule. Over the flat arrays (entry by entry: the loop vectorises)."""
+    a, b, out = u.reshape(-1), u_target.reshape(-1), source.reshape(-1)
+    for m in range(out.shape[0]):
+        imp = scale * (a[m] - b[m])
+        out[m] = (imp - (1.0 - gamma_a) * out[m]) / gamma_a
+
+
+@njit(cache=True, nogil=True)
+def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source, u):
+    """:func:`source_rate_from_u` of U(Y) (into ``u`` (n, 4), scratch) for Y (n, 4)."""
+    conservative_from_y_into(y, gas_r, gamma, u)
+    source_rate_from_u(u, u_target, scale, gamma_a, source)
 
 
 @njit(cache=True, nogil=True)
@@ -538,24 +553,28 @@ def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
 
 
 @njit(cache=True, nogil=True)
+def _add_cell_totals(acc, p, vx, vy, rho, g1):
+    """The accumulators (ρ, ρu, ρv, ρE, ρ|u|) (a tuple) with one cell of Y added."""
+    q2 = vx * vx + vy * vy
+    return (acc[0] + rho, acc[1] + rho * vx, acc[2] + rho * vy,
+            acc[3] + (p / g1 + 0.5 * rho * q2), acc[4] + rho * math.sqrt(q2))
+
+
+@njit(cache=True, nogil=True)
+def _store_totals(acc, volume, out):
+    for k in range(5):
+        out[k] = acc[k] * volume
+
+
+@njit(cache=True, nogil=True)
 def totals_into(y, gas_r, gamma, volume, out):
     """out (5,) = V Σ (ρ, ρu, ρv, ρE, ρ|u|) over the cells of Y."""
     g1 = gamma - 1.0
-    mass = mom_x = mom_y = energy = mom_mag = 0.0     # local accumulators, summed in cell order
+    acc = (0.0, 0.0, 0.0, 0.0, 0.0)        # local accumulators, summed in cell order
     for c in range(y.shape[0]):
         p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
-        rho = p / (gas_r * temp)
-        q2 = vx * vx + vy * vy
-        mass += rho
-        mom_x += rho * vx
-        mom_y += rho * vy
-        energy += p / g1 + 0.5 * rho * q2
-        mom_mag += rho * math.sqrt(q2)
-    out[0] = mass * volume
-    out[1] = mom_x * volume
-    out[2] = mom_y * volume
-    out[3] = energy * volume
-    out[4] = mom_mag * volume
+        acc = _add_cell_totals(acc, p, vx, vy, p / (gas_r * temp), g1)
+    _store_totals(acc, volume, out)
 
 
 @njit(cache=True, nogil=True)
@@ -625,6 +644,52 @@ def first_bad_cell(y):
     return -1, 0
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def state_summary_into(y, gas_r, gamma, volume, inv_dx, inv_dy, u, totals, rate, bad):
+    """One pass over the cells of Y (n, 4) for what follows an accepted step: U(Y) into u
+    (:func:`conservative_from_y_into`), totals (5,) (:func:`totals_into`), rate (1,) the
+    max signal rate (:func:`max_signal_rate`) and bad (2,) the first bad cell and its code
+    (:func:`first_bad_cell`), each formed as that kernel forms it (the same bits). No error
+    on a division by zero (T = 0: a bad state, for :meth:`check` to report)."""
+    g1 = gamma - 1.0
+    acc = (0.0, 0.0, 0.0, 0.0, 0.0)
+    top = 0.0
+    bad[0], bad[1] = -1, 0
+    for c in range(y.shape[0]):
+        p, vx, vy, temp = y[c, 0], y[c, 1], y[c, 2], y[c, 3]
+        rho = p / (gas_r * temp)
+        u[c, 0] = rho
+        u[c, 1] = rho * vx
+        u[c, 2] = rho * vy
+        u[c, 3] = p / (gamma - 1.0) + 0.5 * rho * (vx ** 2 + vy ** 2)
+        acc = _add_cell_totals(acc, p, vx, vy, rho, g1)
+        cs = math.sqrt(gamma * gas_r * temp)
+        r = (abs(vx) + cs) * inv_dx + (abs(vy) + cs) * inv_dy
+        if r > top:
+            top = r
+        if not (p > 0.0 and temp > 0.0 and math.isfinite(p) and math.isfinite(temp)):
+            top = math.nan                 # stays NaN: NaN > x is false
+        if bad[0] < 0:
+            finite = (math.isfinite(p) & math.isfinite(vx) & math.isfinite(vy)
+                      & math.isfinite(temp))
+            code = 1 if not finite else (2 if p <= 0.0 else (3 if temp <= 0.0 else 0))
+            if code:
+                bad[0], bad[1] = c, code
+    _store_totals(acc, volume, totals)
+    rate[0] = top
+
+
+@njit(cache=True, nogil=True)
+def same_values(a, b):
+    """True where the (n, 4) arrays a and b hold the same values (NaN never equal): one
+    vectorised pass over the flat arrays."""
+    x, z = a.reshape(-1), b.reshape(-1)
+    same = True
+    for m in range(x.shape[0]):
+        same &= x[m] == z[m]
+    return same
+
+
 @njit(cache=True, nogil=True)
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
                      rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
@@ -645,10 +710,10 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     face_states_into(centre, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
-        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, out)
+        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)
         if flag_bad_cells(out, gamma, flag) == 0:
             break
-    side_rates_into(fx, fy, nx, ny, dx, dy, rates)
+    side_rates_into(fx, fy, nx, ny, dx, dy, walled, rates)
     count = 0
     for c in range(flag.shape[0]):
         count += flag[c]
@@ -657,15 +722,17 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
 
 @njit(cache=True, nogil=True)
 def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext, walled, kind,
-                         rounds, work, u_n, u_target, y_target, step_rates):
-    """The step's explicit target from Y_n (n, 4) in one call: U_n = U(Y_n); MUSCL–Hancock's
+                         rounds, work, have_u_n, u_n, u_target, y_target, step_rates):
+    """The step's explicit target from Y_n (n, 4) in one call: U_n = U(Y_n) (unless
+    ``have_u_n``: u_n holds it already, from :func:`state_summary_into`); MUSCL–Hancock's
     one update U* = U_n − Δt div F (``hancock``) or SSP-RK2's ½ (U_n + E(E(U_n))) of two
     forward-Euler stages (:func:`muscl_stage_into`); Y* = Y(U*); ``step_rates`` (4, 4) the
     step's mean boundary rates (each stage's sides' rates times its weight, 1 or ½). ``work``:
     the arrays of :func:`empty_work`. Returns the cells computed first order, over the stages.
     """
     w, wc, sx, sy, xs, ys, flag, fx, fy, rates, first, second = work
-    conservative_from_y_into(y_n, gas_r, gamma, u_n)
+    if not have_u_n:
+        conservative_from_y_into(y_n, gas_r, gamma, u_n)
     lam_x, lam_y = dt / dx, dt / dy
     step_rates[:] = 0.0
     weight = 1.0 if hancock else 0.5

@@ -198,7 +198,8 @@ def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, wal
         out[...] = faces.reshape(-1, 4).T
 
 
-def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, out):
+def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, walled, out):
+    # ``walled`` unused: a walled direction's zero fluxes add nothing here
     gx = fx.T.reshape(ny, nx + 1, 4)
     gy = fy.T.reshape(ny + 1, nx, 4)
     div = lam_x * (gx[:, 1:] - gx[:, :-1]) + lam_y * (gy[1:] - gy[:-1])
@@ -214,7 +215,8 @@ def flag_bad_cells(u, gamma, first_order):
     return int(new.sum())
 
 
-def side_rates_into(fx, fy, nx, ny, dx, dy, out):
+def side_rates_into(fx, fy, nx, ny, dx, dy, walled, out):
+    # ``walled`` unused: a walled direction's zero fluxes sum to zero here
     gx = fx.T.reshape(ny, nx + 1, 4)
     gy = fy.T.reshape(ny + 1, nx, 4)
     out[0] = gx[:, 0].sum(axis=0) * dy
@@ -258,9 +260,14 @@ def explicit_residual_into(y, y_target, u_target, source, scale, c_source, gas_r
     secant_mass_into(y, y_target, gas_r, gamma, volume, mass)
 
 
-def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source):
-    impulse = scale * (_cons(y, gas_r, gamma) - u_target)
+def source_rate_from_u(u, u_target, scale, gamma_a, source):
+    impulse = scale * (u - u_target)
     source[...] = (impulse - (1.0 - gamma_a) * source) / gamma_a
+
+
+def source_rate_update(y, u_target, scale, gamma_a, gas_r, gamma, source, u):
+    u[...] = _cons(y, gas_r, gamma)
+    source_rate_from_u(u, u_target, scale, gamma_a, source)
 
 
 def side_rates_commit(step_rates, gamma_a, alpha_m, side_rate, reported):
@@ -307,6 +314,18 @@ def first_bad_cell(y):
     return c, int(np.argmax(bad[c])) + 1
 
 
+def state_summary_into(y, gas_r, gamma, volume, inv_dx, inv_dy, u, totals, rate, bad):
+    u[...] = _cons(y, gas_r, gamma)
+    totals_into(y, gas_r, gamma, volume, totals)
+    with np.errstate(invalid="ignore"):
+        rate[0] = max_signal_rate(y, gas_r, gamma, inv_dx, inv_dy)
+    bad[:] = first_bad_cell(y)
+
+
+def same_values(a, b):
+    return bool(np.all(a == b))
+
+
 def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind,
                      rounds, w, wc, sx, sy, xs, ys, flag, fx, fy, out, rates):
     primitive_into(u_in, gamma, w)
@@ -317,17 +336,18 @@ def muscl_stage_into(u_in, lam_x, lam_y, hancock, nx, ny, dx, dy, gamma, bc, ext
     face_states_into(wc if hancock else w, sx, sy, walled, xs, ys)
     for _ in range(rounds):
         face_fluxes_into(w, sx, sy, xs, ys, flag, nx, ny, gamma, bc, ext, walled, fx, fy)
-        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, out)
+        flux_update_into(u_in, fx, fy, nx, ny, lam_x, lam_y, walled, out)
         if flag_bad_cells(out, gamma, flag) == 0:
             break
-    side_rates_into(fx, fy, nx, ny, dx, dy, rates)
+    side_rates_into(fx, fy, nx, ny, dx, dy, walled, rates)
     return int(flag.sum())
 
 
 def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext, walled, kind,
-                         rounds, work, u_n, u_target, y_target, step_rates):
+                         rounds, work, have_u_n, u_n, u_target, y_target, step_rates):
     w, wc, sx, sy, xs, ys, flag, fx, fy, rates, first, second = work
-    conservative_from_y_into(y_n, gas_r, gamma, u_n)
+    if not have_u_n:
+        conservative_from_y_into(y_n, gas_r, gamma, u_n)
     step_rates[...] = 0.0
     args = (dt / dx, dt / dy, hancock, nx, ny, dx, dy, gamma, bc, ext, walled, kind, rounds,
             w, wc, sx, sy, xs, ys, flag, fx, fy)

@@ -122,10 +122,10 @@ def test_face_fluxes_update_and_side_rates(bc, hancock):
     np.testing.assert_allclose(ay, by, rtol=0, atol=RTOL * scale * 10)
     u = _conservative(w)
     (ua,), (ub,), _, _ = _pair("flux_update_into", None, u, ax, ay, nx, ny, 1e-6, 2e-6,
-                               outs=[u])
+                               walled, outs=[u])
     np.testing.assert_allclose(ua, ub, rtol=RTOL, atol=RTOL * scale * 1e-6)
     (ra,), (rb,), _, _ = _pair("side_rates_into", None, ax, ay, nx, ny, 0.01, 0.02,
-                               outs=[np.empty((4, 4))])
+                               walled, outs=[np.empty((4, 4))])
     np.testing.assert_allclose(ra, rb, rtol=RTOL, atol=RTOL * scale)
 
 
@@ -195,7 +195,7 @@ def test_explicit_target(hancock):
         outs = [np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((4, 4))]
         count = mod.explicit_target_into(y, dt, hancock, nx, ny, 0.01, 0.01, GAS_R, GAMMA, bc,
                                          ext, np.zeros(2, dtype=np.bool_), K.LIM_MC, 32, work,
-                                         *outs)
+                                         False, *outs)
         res.append((count, outs))
     (ca, a), (cb, b) = res
     assert ca == cb > 0
@@ -226,6 +226,16 @@ def test_walled_strip_has_no_flux_across():
         out[walled] = ax, ay
     np.testing.assert_array_equal(out[False, True][0], out[False, False][0])
     assert not out[False, True][1].any()
+    # the update and the side rates leave the walled direction's zero fluxes out: the same
+    # bits as adding them (x − (+0) = x; sums of +0 are +0)
+    fx, fy = out[False, True]
+    u = _conservative(w)
+    for kernel, args, shape in (("flux_update_into", (u, fx, fy, nx, ny, 1e-6, 2e-6), u.shape),
+                                ("side_rates_into", (fx, fy, nx, ny, 0.01, 0.02), (4, 4))):
+        a, b = np.empty(shape), np.empty(shape)
+        getattr(K, kernel)(*args, np.zeros(2, np.bool_), a)
+        getattr(K, kernel)(*args, np.array([False, True]), b)
+        assert a.tobytes() == b.tobytes()
 
 
 @settings(max_examples=15, deadline=None)
@@ -246,8 +256,8 @@ def test_residual_source_and_totals(seed):
     np.testing.assert_allclose(ra, rb, rtol=1e-9, atol=1e-9 * np.abs(rb).max())
     np.testing.assert_allclose(ma, mb, rtol=1e-8, atol=1e-8 * np.abs(mb).max())
     sa, sb = source.copy(), source.copy()
-    K.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sa)
-    R.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sb)
+    K.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sa, np.empty_like(y))
+    R.source_rate_update(y, u_target, 3.0e2, 0.6, GAS_R, GAMMA, sb, np.empty_like(y))
     np.testing.assert_allclose(sa, sb, rtol=1e-9, atol=1e-9 * np.abs(sb).max())
     (ta,), (tb,), _, _ = _pair("totals_into", None, y, GAS_R, GAMMA, 1e-4, outs=[np.empty(5)])
     np.testing.assert_allclose(ta, tb, rtol=1e-12, atol=1e-12 * np.abs(tb).max())
@@ -355,3 +365,66 @@ def test_vectorised_sweep_is_the_scalar_flux_bit_for_bit():
         a, b = ys[1, :, g - nx], ys[0, :, g]
         fm, fn, ft, fe = K.hllc_flux(a[0], a[2], a[1], a[3], b[0], b[2], b[1], b[3], GAMMA)
         assert tuple(fy[:, g]) == (fm, ft, fn, fe)
+
+
+def _summary_states(rng, n):
+    """Y of admissible cells, then copies with one bad cell each (every code of
+    first_bad_cell, at the first, a middle and the last cell)."""
+    y = np.empty((n, 4))
+    K.y_from_conservative_into(_conservative(_states(rng, n)), GAS_R, GAMMA, y)
+    states = [y]
+    for c, k, v in ((0, 0, -1.0), (n // 2, 0, 0.0), (n // 2, 3, -1.0), (n - 1, 1, np.inf),
+                    (n // 2, 2, np.nan), (3, 3, -np.inf)):
+        bad = y.copy()
+        bad[c, k] = v
+        bad[n - 2, 0] = -2.0               # a later bad cell: the first one is reported
+        states.append(bad)
+    return states
+
+
+@pytest.mark.parametrize("inv", [(100.0, 50.0), (100.0, 0.0)])   # 2-D, and a walled y
+def test_state_summary_is_each_kernel_bit_for_bit(inv):
+    """The fast path's one pass over Y* gives exactly what conservative_from_y_into,
+    totals_into, max_signal_rate and first_bad_cell give one at a time (and its twin agrees)."""
+    rng = np.random.default_rng(17)
+    n = 40
+    states = _summary_states(rng, n)
+    for y in states:
+        outs = [np.empty((n, 4)), np.empty(5), np.empty(1), np.empty(2, np.int64)]
+        K.state_summary_into(y, GAS_R, GAMMA, 1e-4, *inv, *outs)
+        u, tot = np.empty((n, 4)), np.empty(5)
+        K.conservative_from_y_into(y, GAS_R, GAMMA, u)
+        K.totals_into(y, GAS_R, GAMMA, 1e-4, tot)
+        assert outs[0].tobytes() == u.tobytes()
+        assert outs[1].tobytes() == tot.tobytes()
+        rate = K.max_signal_rate(y, GAS_R, GAMMA, *inv)
+        assert outs[2][0] == rate or (np.isnan(rate) and np.isnan(outs[2][0]))
+        assert tuple(outs[3]) == K.first_bad_cell(y)
+        twin = [np.empty_like(o) for o in outs]
+        R.state_summary_into(y, GAS_R, GAMMA, 1e-4, *inv, *twin)
+        np.testing.assert_array_equal(twin[3], outs[3])
+        np.testing.assert_array_equal(twin[2], outs[2])      # NaN where bad, in both
+        if outs[3][0] < 0:                 # finite totals: the twin sums in another order
+            np.testing.assert_allclose(twin[1], outs[1], rtol=1e-12, atol=0)
+            np.testing.assert_allclose(twin[0], outs[0], rtol=RTOL, atol=0)
+    # T = 0 (which the separate kernels divide by, raising): no error, the cell reported
+    y = states[0].copy()
+    y[5, 3] = 0.0
+    outs = [np.empty((n, 4)), np.empty(5), np.empty(1), np.empty(2, np.int64)]
+    K.state_summary_into(y, GAS_R, GAMMA, 1e-4, *inv, *outs)
+    assert tuple(outs[3]) == K.first_bad_cell(y) == (5, 3) and np.isnan(outs[2][0])
+
+
+def test_source_rate_from_u_and_same_values():
+    rng = np.random.default_rng(23)
+    n = 30
+    u, u_target, source = (rng.normal(size=(n, 4)) for _ in range(3))
+    sa, sb = source.copy(), source.copy()
+    K.source_rate_from_u(u, u_target, 3.0e2, 0.6, sa)      # (γ_a of ρ∞ ≈ 0.5's size)
+    R.source_rate_from_u(u, u_target, 3.0e2, 0.6, sb)
+    np.testing.assert_allclose(sa, sb, rtol=RTOL, atol=RTOL * np.abs(sb).max())
+    b = u.copy()
+    assert K.same_values(u, b) and R.same_values(u, b)
+    for value in (np.nextafter(u[7, 2], np.inf), np.nan):
+        b[7, 2] = value
+        assert not K.same_values(u, b) and not R.same_values(u, b)
