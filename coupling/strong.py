@@ -27,6 +27,18 @@ control points covered by the solid with (nearly) no equation for p and T — a 
 mass that blows up at once (measured: negative T inside a slab within ~100 steps). The fictitious
 fluid's mass and energy balances are kept, so p and T stay defined under the solid.
 
+``fictitious_state = "extend"`` (not the paper) replaces the fictitious fluid's own state by the
+gas's: the weak form reads p only in Ω_f, but the smooth basis makes p in the element layer
+beyond each face a blend of the control values inside the body, so the fictitious gas's
+pressure (0.4 p0 under a free piston's front face, fed by the chamber behind) pushes on the
+body from the near-vacuum ahead, an O(1) force however fine h is (docs/verification/
+free_piston.md §6). Each control point whose basis function lies mostly in the bodies takes
+the state (p and T; the velocity is the body's) of the nearest control point outside them, as
+a ghost fluid does: its continuity and energy rows are replaced by that condition at every
+pass (the momentum rows stay the body's), and the fictitious fluid's terms are subtracted from
+every row, so the rows outside read only the gas. The mass and energy the condition adds or
+removes are not booked: the budget's imbalance shows them.
+
 After each pass the slaved kinematics follow the background: v_P ← Π v_A, Δa_P = Δv_P/(γΔt),
 a_P += Δa_P, d_P += βΔt² Δa_P (formulation-notes §e.2); the step starts with the same
 Newmark predictor as an order-2 block. A point outside the domain keeps its velocity.
@@ -35,6 +47,7 @@ Newmark predictor as an order-2 block. A point outside the domain keeps its velo
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.budget import AlphaImpulse
@@ -69,6 +82,13 @@ class StrongSystem(CoupledSystem):
         self._fict_rate = np.zeros(len(self.mom))
         self._fict_mass = np.zeros((n_ctrl, len(self.mom), n_fields))
         self._y_eval = np.zeros((n_ctrl, n_fields))
+        # the rows (and their own state components) fictitious_state = "extend" replaces
+        self._gas_rows = [k for k in range(n_fields) if k not in self.mom]
+        # the rows the fictitious fluid's terms are subtracted from: with "extend" all, so the
+        # rows outside the bodies read only the gas (the rows inside have their condition)
+        self._sub_rows = (list(range(n_fields)) if config.fictitious_state == "extend"
+                          else self.mom)
+        self._measure = None  # ∫N_A dΩ, for "extend" (_basis_measure)
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
@@ -122,14 +142,59 @@ class StrongSystem(CoupledSystem):
                 # fixed rows get no subtraction (point_residual_into skips them): nor their mass
                 self._sub_mass[fluid.block.fixed] = 0.0
                 before = res[:, self.mom].sum(axis=0)
-                res[:, self.mom] -= self._sub_res[:, self.mom]
-                mass[:, self.mom, :] -= self._sub_mass[:, self.mom, :]
+                rows = self._sub_rows
+                res[:, rows] -= self._sub_res[:, rows]
+                mass[:, rows, :] -= self._sub_mass[:, rows, :]
                 self._add_weak_pressure(i, tr, solid.volumes, res)
                 self._fict_rate += before - res[:, self.mom].sum(axis=0)
                 self._fict_mass += self._sub_mass[:, self.mom, :]
+        if self.config.fictitious_state == "extend":
+            self._extend_fictitious(res, mass, dt)
         fluid.constrain(res)
         self._dt = dt
         return {fluid.block.name: Tangent(by_order=[None, mass])}
+
+    def _extend_fictitious(self, res, mass, dt: float) -> None:
+        """Replace the gas rows (all but the momentum rows) of each control point whose basis
+        function lies mostly in the bodies (Σ_P V_P N_A(x_P) ≥ ½ ∫N_A dΩ, at the α level) by
+        Y_A^c → Y_B^c of the nearest such point B outside: with the row's ∂R/∂Ẏ the unit row,
+        the lumped update (LHS = α_m ∂R/∂Ẏ) gives Δ = (Y_B − Y_A)/(γΔt), so Y_A lands on the
+        current Y_B (module docstring)."""
+        fluid = self.background
+        n_ctrl = len(fluid.control_points)
+        covered = np.zeros(n_ctrl)
+        for solid, tr in zip(self.solids, self.transfers):
+            w = np.where(tr.inside, solid.volumes, 0.0)[:, None] * tr.val
+            covered += np.bincount(tr.idx.ravel(), weights=w.ravel(), minlength=n_ctrl)
+        inside = covered >= 0.5 * self._basis_measure()
+        if not inside.any() or inside.all():
+            return
+        ctrl = fluid.control_points
+        outside = np.flatnonzero(~inside)
+        rows = np.flatnonzero(inside)
+        near = outside[cKDTree(ctrl[outside]).query(ctrl[rows])[1]]
+        y = fluid.block.q[0]
+        p = self.levels
+        for c in self._gas_rows:
+            mass[rows, c, :] = 0.0
+            mass[rows, c, c] = 1.0
+            res[rows, c] = (p.alpha_m / (p.gamma * dt)) * (y[rows, c] - y[near, c])
+
+    def _basis_measure(self) -> np.ndarray:
+        """∫N_A dΩ of every control point (n_ctrl,), by the midpoint rule on a grid 8 × finer
+        than the control points' spacing; computed once."""
+        if self._measure is None:
+            fluid = self.background
+            lo, hi = fluid.bounds()
+            n = np.maximum(1, np.ceil((hi - lo) / (axis_spacing(fluid.control_points) / 8)))
+            axes = [lo[k] + (np.arange(int(n[k])) + 0.5) * (hi[k] - lo[k]) / n[k]
+                    for k in range(len(lo))]
+            pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
+            idx, val, _, _ = fluid.basis_at(pts)
+            cell = float(np.prod((hi - lo) / n))
+            self._measure = cell * np.bincount(idx.ravel(), weights=val.ravel(),
+                                               minlength=len(fluid.control_points))
+        return self._measure
 
     def _solid_force(self, i: int, t: float, dt: float) -> np.ndarray:
         """Body i at the α levels: its transfer and internal force; its points (n, d) [m]."""
@@ -190,7 +255,6 @@ class StrongSystem(CoupledSystem):
             q[2] += delta_a
             q[1][...] = new_v
             q[0] += (p.beta * dt * dt) * delta_a
-
 
     def lhs_mass(self) -> np.ndarray:
         return self._mass

@@ -1,0 +1,67 @@
+"""The strong coupling's ``fictitious_state = "extend"``: the control points whose basis function
+lies mostly in a body take, in one lumped pass, the gas state (p, T) of the nearest control
+point outside the body; the other rows keep the fluid's and the body's equations."""
+
+import hypothesis.strategies as st
+import numpy as np
+from hypothesis import given, settings
+
+from blastfsi.core.linalg import solve_lumped_into
+from blastfsi.core.simulation import Simulation
+from blastfsi.core.step_kernels import update_into
+from blastfsi.tools.scenes import plate_scene
+
+# a 10 × 6 mm plate in the 40 mm box on 16 × 16 elements (2.5 mm): whole elements under it
+ELEMENTS = (16, 16)
+SIZE = (0.01, 0.006)
+
+
+def covered_fraction(fluid, lower, upper, n=400):
+    """∫_plate N_A / ∫_box N_A of every control point, by the midpoint rule on an n × n grid of
+    the box (independent of the body's points)."""
+    lo, hi = fluid.bounds()
+    axes = [lo[k] + (np.arange(n) + 0.5) * (hi[k] - lo[k]) / n for k in range(2)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    idx, val, _, _ = fluid.basis_at(pts)
+    in_plate = np.all((pts >= lower) & (pts <= upper), axis=1).astype(float)
+    total = np.bincount(idx.ravel(), weights=val.ravel(), minlength=fluid.n_ctrl)
+    plate = np.bincount(idx.ravel(), weights=(val * in_plate[:, None]).ravel(),
+                        minlength=fluid.n_ctrl)
+    return plate / total
+
+
+@settings(max_examples=6, deadline=None)
+@given(x0=st.floats(0.005, 0.025), y0=st.floats(0.005, 0.029), seed=st.integers(0, 2**32 - 1))
+def test_one_pass_lands_the_covered_points_on_their_nearest_outside_neighbour(x0, y0, seed):
+    lower, upper = np.array([x0, y0]), np.array([x0, y0]) + SIZE
+    sim = Simulation(plate_scene({"type": "strong", "fictitious_state": "extend"},
+                                 elements=ELEMENTS, lower=tuple(lower), upper=tuple(upper)),
+                     write=False)
+    fluid, system, levels = sim.background, sim.system, sim.system.levels
+    rng = np.random.default_rng(seed)
+    y = fluid.block.q[0]
+    y[:, 0] = 101325.0 * (1 + 0.1 * rng.random(len(y)))  # random p and T: 10 %
+    y[:, 3] = 288.15 * (1 + 0.1 * rng.random(len(y)))
+    fluid.block.qa[0][...] = y
+    before = y.copy()
+    for old, q in zip(system._old[0], sim.solids["plate"].block.q):
+        old[...] = q  # the step-start state: the body at rest where it was made
+    dt = 5e-8  # the scene's step
+    tangent = system.evaluate(0.0, dt)[fluid.block.name]
+    delta = np.empty_like(y)
+    solve_lumped_into(fluid.block, tangent, dt, levels, delta)
+    update_into(fluid.block.q, delta, dt, levels.gamma, levels.beta)
+    frac = covered_fraction(fluid, lower, upper)
+    ctrl = fluid.control_points
+    # the rule's ½ threshold: the body's point quadrature of its area is exact to a point
+    # spacing, the grid's to 1/400 of the box, so only points clear of it are checked: a point
+    # covered > 0.6 takes the state of a point covered < 0.6 no farther than the nearest one
+    # covered < 0.4
+    maybe_out, surely_out = np.flatnonzero(frac < 0.6), np.flatnonzero(frac < 0.4)
+    for a in np.flatnonzero(frac > 0.6):
+        reach = np.linalg.norm(ctrl[surely_out] - ctrl[a], axis=1).min() * (1 + 1e-9)
+        dist = np.linalg.norm(ctrl[maybe_out] - ctrl[a], axis=1)
+        targets = maybe_out[dist <= reach]
+        got = y[a, [0, 3]]
+        assert any(np.allclose(got, before[b, [0, 3]], rtol=1e-12) for b in targets), a
+    assert (frac > 0.6).any()  # the plate covers some points whatever its position
