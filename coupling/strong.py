@@ -47,6 +47,8 @@ Newmark predictor as an order-2 block. A point outside the domain keeps its velo
 from __future__ import annotations
 
 import numpy as np
+from scipy import sparse
+from scipy.sparse.linalg import spsolve
 from scipy.spatial import cKDTree
 
 from blastfsi.core.blocks import DtLimit, Tangent
@@ -169,16 +171,46 @@ class StrongSystem(CoupledSystem):
         inside = covered >= 0.5 * self._basis_measure()
         if not inside.any() or inside.all():
             return
-        ctrl = fluid.control_points
-        outside = np.flatnonzero(~inside)
         rows = np.flatnonzero(inside)
-        near = outside[cKDTree(ctrl[outside]).query(ctrl[rows])[1]]
         y = fluid.block.q[0]
+        target = self._fictitious_target(inside, y[:, self._gas_rows])
         p = self.levels
-        for c in self._gas_rows:
+        for k, c in enumerate(self._gas_rows):
             mass[rows, c, :] = 0.0
             mass[rows, c, c] = 1.0
-            res[rows, c] = (p.alpha_m / (p.gamma * dt)) * (y[rows, c] - y[near, c])
+            res[rows, c] = (p.alpha_m / (p.gamma * dt)) * (y[rows, c] - target[:, k])
+
+    def _fictitious_target(self, inside: np.ndarray, gas: np.ndarray) -> np.ndarray:
+        """The covered points' gas state (len(inside.nonzero()), k) from ``gas`` (n_ctrl, k),
+        all > 0: a covered point next to an outside one (within one control-point spacing per
+        axis) takes the nearest outside point's state; a point deeper inside, the graph-harmonic
+        interpolation of log Y between those (a sharp jump between the copies of the two sides
+        inside a body, 1e4 in ρ under a free piston, is a wave speed ~5c for the limiter's
+        low-order step; measured: a stop at level 2)."""
+        ctrl = self.background.control_points / self._ctrl_spacing()
+        rows, outside = np.flatnonzero(inside), np.flatnonzero(~inside)
+        tree = cKDTree(ctrl[outside])
+        target = gas[outside[tree.query(ctrl[rows])[1]]]
+        deep = tree.query(ctrl[rows], p=np.inf)[0] > 1.0 + 1e-6
+        if not deep.any():
+            return target
+        # graph Laplacian over the covered points (neighbours: max-norm distance ≤ 1 spacing)
+        pairs = cKDTree(ctrl[rows]).query_pairs(1.0 + 1e-6, p=np.inf, output_type="ndarray")
+        n = len(rows)
+        adj = sparse.coo_matrix((np.ones(2 * len(pairs)), (np.r_[pairs[:, 0], pairs[:, 1]],
+                                                           np.r_[pairs[:, 1], pairs[:, 0]])),
+                                shape=(n, n)).tocsr()
+        lap = sparse.diags(np.asarray(adj.sum(axis=1)).ravel()) - adj
+        d, r = np.flatnonzero(deep), np.flatnonzero(~deep)
+        rhs = adj[d][:, r] @ np.log(target[r])
+        target[d] = np.exp(spsolve(lap[d][:, d].tocsc(), rhs).reshape(len(d), -1))
+        return target
+
+    def _ctrl_spacing(self) -> np.ndarray:
+        """The median gap between distinct control-point coordinates, per axis (d,) [m]."""
+        pts = self.background.control_points
+        return np.array([np.median(np.diff(np.unique(np.round(pts[:, k], 12))))
+                         for k in range(pts.shape[1])])
 
     def _basis_measure(self) -> np.ndarray:
         """∫N_A dΩ of every control point (n_ctrl,), by the midpoint rule on a grid 8 × finer

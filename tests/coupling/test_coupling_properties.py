@@ -145,14 +145,18 @@ def test_penalty_power_is_never_positive_and_uniform_motion_feels_nothing(coupli
 @given(states())
 @pytest.mark.parametrize("coupling, background",
                          [({"type": "strong"}, b) for b in BACKGROUNDS]
-                         + [({"type": "strong", **TIGHT}, "iga_fluid")],
-                         ids=["iga_fluid", "fv_fluid", "tight-iga_fluid"])
+                         + [({"type": "strong", **TIGHT}, "iga_fluid"),
+                            ({"type": "strong", **TIGHT, "fictitious_state": "extend"},
+                             "iga_fluid")],
+                         ids=["iga_fluid", "fv_fluid", "tight-iga_fluid",
+                              "tight-extend-iga_fluid"])
 def test_strong_uniform_motion_exchanges_nothing(coupling, background, state):
     x0, y0, seed, _ = state
     sim, delta, vs, _ = evaluate({**coupling, "subtract_fluid": True},
                                  (x0, y0, seed, True), deform=False, background=background)
     # Undeformed, unaccelerated solid in a uniform flow: r = m a − F = 0, and the fictitious
-    # fluid's Galerkin terms of a uniform state vanish, so the fluid residual is unchanged.
+    # fluid's Galerkin terms of a uniform state vanish, so the fluid residual is unchanged
+    # ("extend": the covered rows' condition Y_A − Y_B is 0 in a uniform state too).
     assert np.abs(sim.system.fsi_force[0]).max() == 0.0
     scale = 101325.0 * 0.04  # pressure × domain size: the residual's momentum scale [N/m]
     assert np.abs(delta).max() <= 1e-12 * scale

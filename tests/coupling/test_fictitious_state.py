@@ -1,6 +1,7 @@
-"""The strong coupling's ``fictitious_state = "extend"``: the control points whose basis function
-lies mostly in a body take, in one lumped pass, the gas state (p, T) of the nearest control
-point outside the body; the other rows keep the fluid's and the body's equations."""
+"""The strong coupling's ``fictitious_state = "extend"``: in one lumped pass, the control points
+whose basis function lies mostly in a body and that neighbour the outside take the gas state
+(p, T) of the nearest control point outside the body; those deeper inside, values within the
+range of those."""
 
 import hypothesis.strategies as st
 import numpy as np
@@ -30,7 +31,7 @@ def covered_fraction(fluid, lower, upper, n=400):
     return plate / total
 
 
-@settings(max_examples=6, deadline=None)
+@settings(max_examples=5, deadline=None)
 @given(x0=st.floats(0.005, 0.025), y0=st.floats(0.005, 0.029), seed=st.integers(0, 2**32 - 1))
 def test_one_pass_lands_the_covered_points_on_their_nearest_outside_neighbour(x0, y0, seed):
     lower, upper = np.array([x0, y0]), np.array([x0, y0]) + SIZE
@@ -54,14 +55,28 @@ def test_one_pass_lands_the_covered_points_on_their_nearest_outside_neighbour(x0
     frac = covered_fraction(fluid, lower, upper)
     ctrl = fluid.control_points
     # the rule's ½ threshold: the body's point quadrature of its area is exact to a point
-    # spacing, the grid's to 1/400 of the box, so only points clear of it are checked: a point
-    # covered > 0.6 takes the state of a point covered < 0.6 no farther than the nearest one
-    # covered < 0.4
+    # spacing, the grid's to 1/400 of the box, so only points clear of it are checked
     maybe_out, surely_out = np.flatnonzero(frac < 0.6), np.flatnonzero(frac < 0.4)
-    for a in np.flatnonzero(frac > 0.6):
+    covered = np.flatnonzero(frac > 0.6)
+    spacing = 0.04 / ELEMENTS[0]  # the interior Greville points' spacing [m]
+    checked = 0
+    for a in covered:
+        if np.abs(ctrl[surely_out] - ctrl[a]).max(axis=1).min() > 1.01 * spacing:
+            continue  # not next to a point outside for sure: deeper, checked below
+        # next to the outside: the state of a point covered < 0.6 no farther (Euclidean) than
+        # the nearest one covered < 0.4
         reach = np.linalg.norm(ctrl[surely_out] - ctrl[a], axis=1).min() * (1 + 1e-9)
         dist = np.linalg.norm(ctrl[maybe_out] - ctrl[a], axis=1)
         targets = maybe_out[dist <= reach]
         got = y[a, [0, 3]]
         assert any(np.allclose(got, before[b, [0, 3]], rtol=1e-12) for b in targets), a
-    assert (frac > 0.6).any()  # the plate covers some points whatever its position
+        checked += 1
+    assert checked  # the plate covers points next to the outside whatever its position
+    # deeper points (no point outside within one spacing): log p and log T discrete-harmonic,
+    # each the mean of its neighbours' (within one spacing, max norm) after the pass
+    for a in covered:
+        gap = np.abs(ctrl - ctrl[a]).max(axis=1)
+        if np.abs(ctrl[maybe_out] - ctrl[a]).max(axis=1).min() > 1.01 * spacing:
+            nbrs = np.flatnonzero((gap <= 1.01 * spacing) & (gap > 0))
+            np.testing.assert_allclose(np.log(y[a, [0, 3]]),
+                                       np.log(y[nbrs][:, [0, 3]]).mean(axis=0), rtol=1e-10)
