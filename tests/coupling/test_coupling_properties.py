@@ -159,4 +159,12 @@ def test_strong_uniform_motion_exchanges_nothing(coupling, background, state):
     # ("extend": the covered rows' condition Y_A − Y_B is 0 in a uniform state too).
     assert np.abs(sim.system.fsi_force[0]).max() == 0.0
     scale = 101325.0 * 0.04  # pressure × domain size: the residual's momentum scale [N/m]
-    assert np.abs(delta).max() <= 1e-12 * scale
+    tol = np.full(delta.shape, 1e-12 * scale)
+    if coupling.get("fictitious_state") == "extend":
+        # the covered points' rows (α_m/(γΔt))(Y_A − Y*_A): Y* = exp of a harmonic mean of
+        # log Y is Y to round-off, amplified by 1/Δt (Δt = 5e-8 s, as in evaluate())
+        lv = sim.system.levels
+        gas = [k for k in range(delta.shape[1]) if k not in sim.background.momentum_rows]
+        y = sim.background.block.q[0][:, gas]
+        tol[:, gas] += 1e-12 * lv.alpha_m / (lv.gamma * 5e-8) * np.abs(y)
+    assert np.all(np.abs(delta) <= tol)
