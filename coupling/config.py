@@ -57,12 +57,13 @@ class StrongConfig:
     capturing_margin: float = _margin_option()
     supg_in_bodies: Literal["all", "no_momentum", "none"] = _supg_option()
     fictitious_state: Literal["evolve", "extend"] = attrs.field(default="evolve", metadata={
-        "doc": "the gas state (all but the velocity) of the background's control points inside "
-               "the bodies (Greville point within half a point spacing, max norm, of a body "
-               "point): evolve (the paper: their own mass and energy rows), extend (after "
-               "every pass, the state of the nearest control point outside the bodies, so the "
-               "smooth basis carries each face's outer gas across it instead of the fictitious "
-               "gas's pressure; booked in the budget): docs/verification/free_piston.md §6"})
+        "doc": "the gas state (p, T) of the background's control points whose basis function "
+               "lies mostly in the bodies: evolve (the paper: their own mass and energy rows), "
+               "extend (at every pass, next to the outside the state of the nearest control "
+               "point outside the bodies, deeper inside a harmonic interpolation of log p, log T "
+               "between those; the fictitious fluid's terms leave every row), so the smooth "
+               "basis carries each face's own gas across it instead of the fictitious gas's "
+               "pressure (not booked in the budget): docs/verification/free_piston.md §6"})
     requires_damage = False
 
 

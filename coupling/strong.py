@@ -33,11 +33,12 @@ beyond each face a blend of the control values inside the body, so the fictitiou
 pressure (0.4 p0 under a free piston's front face, fed by the chamber behind) pushes on the
 body from the near-vacuum ahead, an O(1) force however fine h is (docs/verification/
 free_piston.md §6). Each control point whose basis function lies mostly in the bodies takes
-the state (p and T; the velocity is the body's) of the nearest control point outside them, as
-a ghost fluid does: its continuity and energy rows are replaced by that condition at every
-pass (the momentum rows stay the body's), and the fictitious fluid's terms are subtracted from
-every row, so the rows outside read only the gas. The mass and energy the condition adds or
-removes are not booked: the budget's imbalance shows them.
+a gas state (p and T; the velocity is the body's): next to the outside that of the nearest
+control point outside them, as a ghost fluid does, deeper inside the graph-harmonic
+interpolation of log p and log T between those. Its continuity and energy rows are replaced by
+that condition at every pass (the momentum rows stay the body's), and the fictitious fluid's
+terms are subtracted from every row, so the rows outside read only the gas. The mass and
+energy the condition adds or removes are not booked: the budget's imbalance shows them.
 
 After each pass the slaved kinematics follow the background: v_P ← Π v_A, Δa_P = Δv_P/(γΔt),
 a_P += Δa_P, d_P += βΔt² Δa_P (formulation-notes §e.2); the step starts with the same
