@@ -230,7 +230,15 @@ def element_totals(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv):
     """∫U(Y_h) (ρ, ρu1, ρu2, ρE) over the elements ``elems`` by the residual's quadrature, for
     the ideal gas (ρ = p/(R T), e = c_v T) and the control-point states ``y`` (n, 4) = (p, u1,
     u2, T): the part of the totals a change of the control points inside them can move."""
-    out = np.zeros(4)
+    out = np.empty(4)
+    element_totals_into(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def element_totals_into(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv, out):
+    """:func:`element_totals` into ``out`` (4,)."""
+    out[:] = 0.0
     nq = tab_N.shape[1]
     for e in elems:
         t = elem_tab[e]
@@ -248,7 +256,6 @@ def element_totals(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv):
             out[1] += wr * u1
             out[2] += wr * u2
             out[3] += wr * (cv * temp + 0.5 * (u1 * u1 + u2 * u2))
-    return out
 
 
 # -- convex limiting of antisymmetric pair fluxes ----------------------------------------------

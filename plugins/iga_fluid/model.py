@@ -21,6 +21,7 @@ from blastfsi.core.state import copies, load_state_into
 
 from . import kernels as K
 from . import limiter as L
+from . import limiter_restore as LR
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import PROBE_FIELDS, IGAFluidConfig
 from .gas import GasModel
@@ -34,15 +35,9 @@ COMPONENTS = ("p", "u1", "u2", "T")
 _TAU = {"none": K.TAU_NONE, "direct": K.TAU_DIRECT, "scalar": K.TAU_SCALAR}
 _DC = {"none": K.DC_NONE, "yzb": K.DC_YZB, "residual": K.DC_RESIDUAL}
 _CAP = {"none": K.CAP_NONE, "k_cap": K.CAP_KCAP, "explicit": K.CAP_EXPLICIT}
-#: passes of the limiter's restoration of the quadrature totals, each an evaluation of ∫U(Y_h)
-#: that shrinks the defect by one to two orders (measured: ≤ 2e-11 of the totals after 8 in a
-#: 1e5:1 box blast at p = 1–4; docs/verification/fluid.md §5)
-_RESTORE_ITERATIONS = 8
 #: sets of points the restoration tries: the changed ones, then each time with their graph
 #: neighbours (measured: a 1e5:1 box blast at p = 2 needed the third once in 8 steps)
 _RESTORE_RINGS = 4
-#: relative defect of the totals taken as restored (round-off of a sum over the quadrature points)
-_RESTORED = 1e-13
 #: the largest Courant number Δt s_max / h_min of a step the limiter may act in: its guarantee is
 #: for a CFL-type step. Measured (8² 100:1 blast, 200 steps): Courant 1 stays mirror-symmetric
 #: (momentum 1e-16), Courant 2 runs on positive but lopsided (|∫ρu| 0.8 of ∫ρ|u| = 4.3); the
@@ -83,6 +78,8 @@ class IGAFluid(BackgroundSolver):
     """
 
     dim = 2
+    #: the limiter's restoration work arrays (:meth:`_restore_work`)
+    _restore: LR.RestoreWork | None = None
     velocity_components = (1, 2)
     momentum_rows = (1, 2)
     energy_row = 3
@@ -345,7 +342,9 @@ class IGAFluid(BackgroundSolver):
         """Δt s_max / h_min of the step's start state, and the control point of s_max."""
         th, y = self._lim["thermo"], self._y_n
         self.gas.thermo_into(y[:, 0], y[:, 3], th)
-        speed = np.hypot(y[:, 1], y[:, 2]) + th[:, K.C_SOUND]
+        speed = self._restore_work().speed
+        np.hypot(y[:, 1], y[:, 2], out=speed)
+        speed += th[:, K.C_SOUND]
         i = int(np.argmax(speed))
         return dt * float(speed[i]) / self.h_min, i
 
@@ -354,15 +353,16 @@ class IGAFluid(BackgroundSolver):
         the points the limiter changed in this step first; what they cannot take inside their
         bounds, with their graph neighbours, then theirs (up to ``_RESTORE_RINGS`` times)."""
         lim = self._lim
-        rows = lim["step_changed"]
+        work = self._restore_work()
+        flags = lim["step_changed"]
         target = self._step_target(dt)
-        ptr, cols = lim["row_ptr"], lim["cols"]
-        for _ in range(_RESTORE_RINGS):
-            if self._restore_totals(np.nonzero(rows)[0], target, dt):
+        for ring in range(_RESTORE_RINGS):
+            n = LR.rows_of_into(flags, work.rows)
+            if self._restore_totals(work.rows[:n], target, dt):
                 return
-            wider = np.zeros_like(rows)
-            wider[cols[np.repeat(rows, np.diff(ptr))]] = True     # every pair of a row in
-            rows = wider
+            wider = work.rings[ring % 2]
+            LR.grow_into(flags, lim["row_ptr"], lim["cols"], wider)   # every pair of a row in
+            flags = wider
 
     def _step_target(self, dt: float) -> np.ndarray:
         """∫U^n + Δt S: the quadrature totals ∫U(Y_h) a conservative step ends with. S is what
@@ -382,21 +382,24 @@ class IGAFluid(BackgroundSolver):
     def _set_rows(self, rows: np.ndarray, u: np.ndarray, dt: float) -> None:
         """Write the conservative states ``u`` (len(rows), 4) into Y at ``rows``; imposed
         velocity components stay imposed (ρ and E are kept, so mass and energy). Ẏ and the
-        α-levels follow the change (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}))."""
-        y = self.block.q[0]
-        fixed = self.block.fixed[rows]
-        rho = u[:, 0]
-        vel = np.where(self._lim["vel_kept"][rows], y[rows, 1:3], u[:, 1:3] / rho[:, None])
-        e = u[:, 3] / rho - 0.5 * (vel ** 2).sum(axis=1)
-        p, T = self.gas.pT_from_rho_e(rho, e)
-        change = np.column_stack([p, vel, T]) - y[rows]
-        change[fixed] = 0.0
+        α-levels follow the change (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}))
+        (:func:`.limiter_restore.set_rows_into`)."""
+        LR.set_rows_into(rows, u, self._row_state(), self._row_constants(dt))
+
+    def _row_state(self) -> LR.RowState:
+        b = self.block
+        return LR.RowState(b.q[0], b.qa[0], b.q[1], b.qa[1], b.fixed, self._lim["vel_kept"])
+
+    def _row_constants(self, dt: float) -> LR.RowConstants:
         a = self.levels
-        y[rows] += change
-        self.block.qa[0][rows] += a.alpha_f * change
-        rate = change / (a.gamma * dt)
-        self.block.q[1][rows] += rate
-        self.block.qa[1][rows] += a.alpha_m * rate
+        return LR.RowConstants(self.gas.R, self.gas.cv, float(a.alpha_f), float(a.alpha_m),
+                               float(a.gamma), float(dt))
+
+    def _restore_work(self) -> LR.RestoreWork:
+        """The restoration's work arrays, allocated at the first use."""
+        if self._restore is None:
+            self._restore = LR.restore_work(self.n_ctrl, self.nel)
+        return self._restore
 
     def _restore_totals(self, rows: np.ndarray, target: np.ndarray, dt: float) -> bool:
         """Give the limited iterate the quadrature totals ∫U(Y_h) ``target`` (mass, momentum,
@@ -410,59 +413,11 @@ class IGAFluid(BackgroundSolver):
         totals are followed there (:func:`.limiter.element_totals`). ``self.totals_defect``:
         what is left; returns whether it is round-off."""
         lim = self._lim
-        m = lim["mass"][rows]
-        bounds = lim["bounds"][rows]
-        free = np.ones((rows.size, 4), dtype=bool)
-        free[:, 1:3] = ~lim["vel_kept"][rows]
-        y = self.block.q[0]
-        mark = lim["mark"]
-        mark[rows] = True
-        elems = np.nonzero(mark[self.elem_ctrl].any(axis=1))[0]
-        mark[rows] = False
-        gas = self.gas
-
-        def local():
-            return L.element_totals(y, self.elem_ctrl, self.elem_tab, self.tab_N, self.tab_w,
-                                    elems, gas.R, gas.cv)
-
-        base = self._quadrature_totals(y) - local()
-        corr = np.empty((rows.size, 4))
-        outside = np.empty(rows.size, dtype=bool)
-        use = np.ones(rows.size, dtype=bool)
-        # momentum on the scale √(2 M E) ≥ |∫ρu| (Cauchy–Schwarz): a symmetric flow's is 0
-        scale = np.abs(target)
-        scale[1:3] = math.sqrt(2.0 * abs(target[0] * target[3]))
-        for _ in range(_RESTORE_ITERATIONS):
-            defect = base + local() - target
-            if np.all(np.abs(defect) <= _RESTORED * scale):
-                break
-            yr = y[rows]
-            u = np.empty((rows.size, 4))
-            u[:, 0] = gas.density(yr[:, 0], yr[:, 3])
-            u[:, 1:3] = u[:, :1] * yr[:, 1:3]
-            u[:, 3] = u[:, 0] * (gas.internal_energy(yr[:, 0], yr[:, 3])
-                                 + 0.5 * (yr[:, 1] ** 2 + yr[:, 2] ** 2))
-            while use.any():
-                for r in (0, 3):
-                    w = np.where(use, u[:, r], 0.0)
-                    corr[:, r] = -w * (defect[r] / (m @ w))
-                for k in (1, 2):
-                    w = np.where(use & free[:, k], u[:, 0], 0.0)
-                    corr[:, k] = -w * (defect[k] / (m @ w)) if w.any() else 0.0
-                # judged by the corrected state, not by the step from u: a row the limiter
-                # left on its bound reads back from Y an ulp either side of it, and a step
-                # from just outside is 0 even where the correction points inside (that broke
-                # a symmetric flow's mirror image, docs/verification/fluid.md §5)
-                L.outside_into(u + corr, bounds, outside)
-                short = use & outside
-                if not short.any():
-                    break
-                use &= ~short
-            if not use.any():
-                break
-            self._set_rows(rows, u + corr, dt)
-        self.totals_defect = base + local() - target
-        return bool(np.all(np.abs(self.totals_defect) <= _RESTORED * scale))
+        work = self._restore_work()
+        whole = self._quadrature_totals(self.block.q[0], work.whole)
+        return bool(LR.restore_totals_into(
+            rows, target, whole, self._row_state(), self._row_constants(dt), lim["mass"],
+            lim["bounds"], self.tables, work, self.totals_defect))
 
     def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
         """U at the quadrature points of the control-point state ``y``."""
@@ -692,12 +647,14 @@ class IGAFluid(BackgroundSolver):
                 "fluid's update (a coupling's source or constraint, or a restart); no fluid "
                 "setting is known to cure it")
 
-    def _quadrature_totals(self, y: np.ndarray) -> np.ndarray:
+    def _quadrature_totals(self, y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """∫U(Y_h) (mass, momentum x, y, energy) of the control-point state ``y`` by the
-        residual's quadrature (``self._yq`` and ``self._thermo_q`` hold its points after)."""
+        residual's quadrature (``self._yq`` and ``self._thermo_q`` hold its points after), in
+        ``out[:4]`` (``out``: (5,), all of ``TOTALS``) or a new array."""
         K.interpolate_qp_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self._yq)
         self.gas.thermo_into(self._yq[:, 0], self._yq[:, 3], self._thermo_q)
-        out = np.empty(len(TOTALS))
+        if out is None:
+            out = np.empty(len(TOTALS))
         quadrature_totals_into(self.qp_weights, self._yq, self._thermo_q, self._totals_scratch,
                                out)
         return out[:4]
