@@ -60,14 +60,21 @@ def lambda_max(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma):
     """Upper bound on the fastest wave speed of the 1D Riemann problem (left, right) [m/s]:
     the two-rarefaction p* (an upper bound on the exact p* for 1 < γ ≤ 5/3) in the
     shock/rarefaction speeds u_l − c_l ϕ_l, u_r + c_r ϕ_r."""
+    z = (gamma - 1.0) / (2.0 * gamma)
     c_l = math.sqrt(gamma * p_l / rho_l)
     c_r = math.sqrt(gamma * p_r / rho_r)
+    return _lambda_max_of(u_l, p_l, c_l, p_l ** (-z), u_r, p_r, c_r, p_r ** (-z), gamma)
+
+
+@njit(cache=True, nogil=True)
+def _lambda_max_of(u_l, p_l, c_l, pz_l, u_r, p_r, c_r, pz_r, gamma):
+    """:func:`lambda_max` from each side's u, p, sound speed c and p^(−z), z = (γ − 1)/(2γ)."""
     z = (gamma - 1.0) / (2.0 * gamma)
     num = c_l + c_r - 0.5 * (gamma - 1.0) * (u_r - u_l)
     if num <= 0.0:
         p_star = 0.0                                    # the fan opens a vacuum
     else:
-        p_star = (num / (c_l * p_l ** (-z) + c_r * p_r ** (-z))) ** (1.0 / z)
+        p_star = (num / (c_l * pz_l + c_r * pz_r)) ** (1.0 / z)
     f = 0.5 * (gamma + 1.0) / gamma
     lam_l = u_l - c_l * math.sqrt(1.0 + f * max(0.0, (p_star - p_l) / p_l))
     lam_r = u_r + c_r * math.sqrt(1.0 + f * max(0.0, (p_star - p_r) / p_r))
@@ -82,11 +89,19 @@ def _pressure(u, gamma):
 
 @njit(cache=True, nogil=True)
 def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
-    """d_ij (nnz,) of the pairs from the states uc (n, 4), made symmetric; 0 on the diagonal."""
+    """d_ij (nnz,) of the pairs from the states uc (n, 4), made symmetric; 0 on the diagonal.
+    Each point's p, c and p^(−z) of :func:`lambda_max` are computed once, not once per pair
+    (the same expressions: the same bits; it was a quarter of the limiter's time at 20²)."""
     n = uc.shape[0]
+    z = (gamma - 1.0) / (2.0 * gamma)
+    waves = np.empty((n, 3))          # per point: p, c, p^(−z)
+    for i in range(n):
+        p = _pressure(uc[i], gamma)
+        waves[i, 0] = p
+        waves[i, 1] = math.sqrt(gamma * p / uc[i, 0])
+        waves[i, 2] = p ** (-z)
     for i in range(n):
         rho_i = uc[i, 0]
-        p_i = _pressure(uc[i], gamma)
         for k in range(row_ptr[i], row_ptr[i + 1]):
             j = cols[k]
             if j == i:
@@ -99,10 +114,10 @@ def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
             n1 = c[k, 0] / norm
             n2 = c[k, 1] / norm
             rho_j = uc[j, 0]
-            p_j = _pressure(uc[j], gamma)
             un_i = (uc[i, 1] * n1 + uc[i, 2] * n2) / rho_i
             un_j = (uc[j, 1] * n1 + uc[j, 2] * n2) / rho_j
-            out_d[k] = norm * lambda_max(rho_i, un_i, p_i, rho_j, un_j, p_j, gamma)
+            out_d[k] = norm * _lambda_max_of(un_i, waves[i, 0], waves[i, 1], waves[i, 2], un_j,
+                                             waves[j, 0], waves[j, 1], waves[j, 2], gamma)
     # symmetric: d_ij = max(d_ij, d_ji) (the pattern is symmetric)
     for i in range(n):
         for k in range(row_ptr[i], row_ptr[i + 1]):
