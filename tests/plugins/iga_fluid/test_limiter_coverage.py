@@ -142,15 +142,18 @@ def test_a_coupled_plate_in_a_strong_blast_stays_positive(coupling):
     sim = _coupled(coupling, True, 30)
     fluid, system = sim.background, sim.system
     held = [0]
-    set_rows = fluid._set_rows
 
-    def recorded(rows, u, dt):
-        before = fluid.block.q[0][rows].copy()
-        set_rows(rows, u, dt)
-        slaved = fluid._lim["vel_kept"][rows].all(axis=1) & ~fluid.block.fixed[rows, 1]
-        held[0] += int((slaved & np.any(before != fluid.block.q[0][rows], axis=1)).sum())
+    def recorded(write):       # the limiter's two writes into Y: the pair limiting's, the totals'
+        def run(rows, *args):
+            before = fluid.block.q[0][rows].copy()
+            out = write(rows, *args)
+            slaved = fluid._lim["vel_kept"][rows].all(axis=1) & ~fluid.block.fixed[rows, 1]
+            held[0] += int((slaved & np.any(before != fluid.block.q[0][rows], axis=1)).sum())
+            return out
+        return run
 
-    fluid._set_rows = recorded
+    fluid._set_rows = recorded(fluid._set_rows)
+    fluid._restore_totals = recorded(fluid._restore_totals)
     while not sim.done():
         sim.advance()
         if coupling == "strong":
