@@ -236,11 +236,11 @@ class BackgroundSolver(Checkpointable):
         an SUPG term implements it."""
         raise NotImplementedError(f"{type(self).__name__} has no SUPG term to scale")
 
-    def decline_limiter(self, coupling: str, reason: str) -> None:
-        """A coupling (``coupling``, e.g. "penalty coupling") whose sources a bound-preserving
-        correction of the state is known to spoil (``reason``): a background with such a
-        correction leaves it out where it was on by default, and warns where it was asked for.
-        The default has none."""
+    def mark_source_points(self, points: np.ndarray) -> None:
+        """The control points (bool mask) a coupling adds a source to (a penalty's drag and
+        energy exchange), from the next correction on: a background that corrects its state
+        after the update (a bound-preserving limiter) must leave them to the source, whose
+        state there its own bounds do not know. The default has no such correction."""
         return None
 
     def hold_velocities(self, points: np.ndarray) -> None:

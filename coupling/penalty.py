@@ -80,14 +80,11 @@ class PenaltySystem(CoupledSystem):
             raise SceneError("coupling.energy_exchange", f"the background "
                              f"{type(background).__name__} has no energy equation to exchange with",
                              hint='set coupling.energy_exchange = "none"')
-        # measured: the limited corrector turns a moving plate's drag work in still air from
-        # -1.1 to +3974 J/m (docs/verification/fluid.md §5)
-        background.decline_limiter("penalty coupling", "it spoils the penalty's drag and energy "
-                                   "exchange; its bounds know nothing of the stiff sources")
         self.config = config
         self.blocks = [background.block] + [s.block for s in solids]
         n_ctrl, n_fields = background.block.shape
         self._fluid_drag = np.zeros((n_ctrl, n_fields))
+        self._sourced = np.zeros(n_ctrl, dtype=bool)     # the rows the drag acts on
         self._solid_mass = [np.repeat(s.masses[:, None], s.dim, axis=1) for s in solids]
         self._solid_drag = [np.zeros(s.block.shape) for s in solids]
         self._internal = [np.zeros(s.block.shape) for s in solids]
@@ -147,6 +144,9 @@ class PenaltySystem(CoupledSystem):
             distribute_add_into(tr.idx, tr.val, self._cv[i][:, None], vel, sums,
                                 self._fluid_drag)
         fluid.constrain(res_f)
+        # the drag's (and its energy's) rows: a limiter must leave them to it
+        np.not_equal(self._fluid_drag[:, vel[0]], 0.0, out=self._sourced)
+        fluid.mark_source_points(self._sourced)
         drag_f = self._fluid_drag if self.config.implicit_drag else None
         if tan_f.by_order[0] is not None:
             raise NotImplementedError("a background tangent with ∂R/∂Y is not combined yet")

@@ -440,6 +440,7 @@ class PairFluxLimiter:
         n = mass.size
         self.row_ptr, self.cols, self.mass = row_ptr, cols, mass
         self.transpose = transpose_index(row_ptr, cols)
+        self.n_pairs = np.diff(row_ptr)
         rows = np.repeat(np.arange(n), np.diff(row_ptr))
         off = rows != cols
         adj = sps.csr_matrix((np.ones(int(off.sum())), (rows[off], cols[off])), shape=(n, n))
@@ -458,15 +459,25 @@ class PairFluxLimiter:
         self.outside = np.empty(n, dtype=np.bool_)
         self.changed = np.empty(n, dtype=np.bool_)
 
-    def limit_into(self, u_high, u_low, bounds, out) -> int:
+    def limit_into(self, u_high, u_low, bounds, out, exempt) -> int:
         """out: the limited state; returns the number of changed points (``self.changed``).
-        A non-finite U^H_i is replaced by U^L_i first (counted in ``self.replaced``)."""
+        A non-finite U^H_i is replaced by U^L_i first (counted in ``self.replaced``). The points
+        ``exempt`` (n,) bool (a coupling's sources act there, ``IGAFluid.mark_source_points``)
+        are held to no bounds: never in the set S, their pairs limited only by the other end's
+        need; a non-finite one leaves the state unlimited (the check stops the run there)."""
         m = self.mass
         bad = ~np.isfinite(u_high).all(axis=1)
+        if (bad & exempt).any():
+            np.copyto(out, u_high)
+            self.changed[:] = False
+            self.n_limited = 0
+            return 0
         self.replaced = int(bad.sum())
         if self.replaced:
             u_high = np.where(bad[:, None], u_low, u_high)
-        if outside_into(u_high, bounds, self.outside) == 0:
+        outside_into(u_high, bounds, self.outside)
+        self.outside &= ~exempt
+        if not self.outside.any():
             np.copyto(out, u_high)
             self.changed[:] = False
             self.n_limited = 0
@@ -480,6 +491,9 @@ class PairFluxLimiter:
         potential_fluxes_into(self.phi, self.row_ptr, self.cols, self.flux)
         pair_steps_into(u_low, u_high, self.flux, m, self.row_ptr, self.cols, bounds,
                         self.steps, self.back)
+        free_pairs = np.repeat(exempt, self.n_pairs)      # the pairs (i, j) of exempt i
+        self.steps[free_pairs] = 1.0
+        self.back[free_pairs] = 1.0
         np.copyto(self.limited, self.outside)
         self.n_limited = pair_limits_into(self.steps, self.back, self.row_ptr, self.cols,
                                           self.transpose, self.limited, self.limits)

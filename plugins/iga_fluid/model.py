@@ -214,7 +214,6 @@ class IGAFluid(BackgroundSolver):
     def _setup_limiter(self) -> None:
         """The graph (c_ij, lumped mass) and work arrays of the bound-preserving limiter."""
         self._lim = None
-        self._limiter_declined = None
         wanted = self.config.stabilization.limiter
         if wanted is False:
             return
@@ -246,6 +245,9 @@ class IGAFluid(BackgroundSolver):
                      # velocity components the limiter keeps: the imposed ones, and those of
                      # the points a strong coupling slaves a body to (hold_velocities)
                      "vel_kept": fixed[:, 1:3].copy(),
+                     # the points a coupling's sources act on (mark_source_points): held to
+                     # no bounds
+                     "sourced": np.zeros(n, dtype=bool),
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      "mark": np.zeros(n, dtype=bool),
@@ -316,7 +318,7 @@ class IGAFluid(BackgroundSolver):
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(self.block.q[0], lim["u_high"])
-        if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
+        if not self._outside(bounds):
             return
         if not self._low_ready:
             courant, fastest = self._courant(dt)
@@ -329,9 +331,9 @@ class IGAFluid(BackgroundSolver):
             np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
             np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
             self._low_ready = True
-            if L.outside_into(lim["u_high"], bounds, pairs.outside) == 0:
+            if not self._outside(bounds):
                 return
-        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"])
+        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], lim["sourced"])
         self.limited_points = max(self.limited_points, n)
         if n == 0:
             return
@@ -340,6 +342,15 @@ class IGAFluid(BackgroundSolver):
         lim["step_changed"] |= pairs.changed
         self._conserve(dt)
         lim["conserved"] = True
+
+    def _outside(self, bounds: np.ndarray) -> bool:
+        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point that is not a
+        coupling's source point."""
+        lim = self._lim
+        outside = lim["pairs"].outside
+        L.outside_into(lim["u_high"], bounds, outside)
+        outside &= ~lim["sourced"]
+        return bool(outside.any())
 
     def _courant(self, dt: float) -> tuple[float, int]:
         """Δt s_max / h_min of the step's start state, and the control point of s_max."""
@@ -525,19 +536,18 @@ class IGAFluid(BackgroundSolver):
         self.constrain(res)
         return self._tangent
 
-    def decline_limiter(self, coupling: str, reason: str) -> None:
-        """The "auto" limiter is turned off (logged) for a coupling whose sources it spoils; a
-        limiter asked for (``true``: the examples' ``tight`` variant) stays on, with a warning."""
-        if self._lim is None:
-            return
-        if self.config.stabilization.limiter is True:
-            log.warning("iga_fluid: the bound-preserving limiter was asked for with this %s, "
-                        "but %s (docs/verification/fluid.md §5)", coupling, reason)
-            return
-        log.info("iga_fluid: the bound-preserving limiter is off with this %s: %s", coupling,
-                 reason)
-        self._lim = None
-        self._limiter_declined = f"is off with this {coupling}: {reason}"
+    def mark_source_points(self, points: np.ndarray) -> None:
+        """The control points (bool mask (n_ctrl,)) a coupling adds a source to, from the next
+        limiting on: the limiter holds them to no bounds (nor does it read their state as a
+        violation in the passes). A penalty's stiff drag and energy exchange take them, within
+        one step, outside their neighbours' bounds of U^n and of the source-free low-order
+        update, and the corrector's passes overshoot there before they converge: limited, the
+        drag work on a plate moving through still air was +3971 J/m instead of −1.098
+        (docs/verification/fluid.md §5). Their admissibility is the coupling's; ``check()``
+        stops a run where it fails (an explicit drag past its step limit). Replaces the last
+        call's."""
+        if self._lim is not None:
+            np.copyto(self._lim["sourced"], points)
 
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to, from
@@ -677,9 +687,6 @@ class IGAFluid(BackgroundSolver):
         """Advice for a bad state: only what was measured to cure it (docs/verification/
         fluid.md §5). A smaller step, a finer grid and a larger YZβ multiplier were not (issue
         15: the point blast and the 1e5 jumps still stopped with each of them)."""
-        if self._limiter_declined is not None:
-            return ("no fluid setting is known to cure it here (the bound-preserving limiter "
-                    f"{self._limiter_declined})")
         if self._lim is None and self.gas.name == "ideal":
             return ("turn on stabilization.limiter (measured: it carries the cylindrical Sedov "
                     "blast and the planar 1e5 pressure jump that stop here at step 1 to their "
