@@ -441,6 +441,7 @@ class PairFluxLimiter:
         self.row_ptr, self.cols, self.mass = row_ptr, cols, mass
         self.transpose = transpose_index(row_ptr, cols)
         self.n_pairs = np.diff(row_ptr)
+        self.none_exempt = np.zeros(n, dtype=np.bool_)
         rows = np.repeat(np.arange(n), np.diff(row_ptr))
         off = rows != cols
         adj = sps.csr_matrix((np.ones(int(off.sum())), (rows[off], cols[off])), shape=(n, n))
@@ -459,13 +460,15 @@ class PairFluxLimiter:
         self.outside = np.empty(n, dtype=np.bool_)
         self.changed = np.empty(n, dtype=np.bool_)
 
-    def limit_into(self, u_high, u_low, bounds, out, exempt) -> int:
+    def limit_into(self, u_high, u_low, bounds, out, exempt=None) -> int:
         """out: the limited state; returns the number of changed points (``self.changed``).
         A non-finite U^H_i is replaced by U^L_i first (counted in ``self.replaced``). The points
         ``exempt`` (n,) bool (a coupling's sources act there, ``IGAFluid.mark_source_points``)
         are held to no bounds: never in the set S, their pairs limited only by the other end's
         need; a non-finite one leaves the state unlimited (the check stops the run there)."""
         m = self.mass
+        if exempt is None:
+            exempt = self.none_exempt
         bad = ~np.isfinite(u_high).all(axis=1)
         if (bad & exempt).any():
             np.copyto(out, u_high)

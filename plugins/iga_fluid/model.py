@@ -681,12 +681,14 @@ class IGAFluid(BackgroundSolver):
         raise InstabilityError(
             f"fluid {_BAD[code]} ({vals}, rho = {self._thermo_c[i, K.RHO]:.6g})", step=step,
             time=t, where=f"control point {i} near (x, y) = ({x[0]:.6g}, {x[1]:.6g}) m",
-            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt, hint=self._remedy())
+            stable_dt=lim.dt if math.isfinite(lim.dt) else None, dt=dt, hint=self._remedy(i))
 
-    def _remedy(self) -> str:
-        """Advice for a bad state: only what was measured to cure it (docs/verification/
-        fluid.md §5). A smaller step, a finer grid and a larger YZβ multiplier were not (issue
-        15: the point blast and the 1e5 jumps still stopped with each of them)."""
+    def _remedy(self, point: int) -> str:
+        """Advice for a bad state at control point ``point``: only what was measured to cure it
+        (docs/verification/fluid.md §5). A smaller step, a finer grid and a larger YZβ
+        multiplier were not (issue 15: the point blast and the 1e5 jumps still stopped with each
+        of them). The coupling adds its own (``explain_instability``: the explicit drag's
+        step limit)."""
         if self._lim is None and self.gas.name == "ideal":
             return ("turn on stabilization.limiter (measured: it carries the cylindrical Sedov "
                     "blast and the planar 1e5 pressure jump that stop here at step 1 to their "
@@ -694,9 +696,11 @@ class IGAFluid(BackgroundSolver):
         if self._lim is None:
             return (f"no fluid setting is known to cure it for the gas {self.gas.name!r} (the "
                     "bound-preserving limiter needs an ideal gas)")
+        if self._lim["sourced"][point]:
+            return ("the point is one a coupling's source acts on, which the bound-preserving "
+                    "limiter leaves to that source; no fluid setting is known to cure it")
         return ("the bound-preserving limiter was on, so this state most likely came from "
-                "outside the "
-                "fluid's update (a coupling's source or constraint, or a restart); no fluid "
+                "outside the fluid's update (a coupling's constraint, or a restart); no fluid "
                 "setting is known to cure it")
 
     def _quadrature_totals(self, y: np.ndarray) -> np.ndarray:

@@ -19,9 +19,13 @@ def test_explicit_drag_diverges_semi_implicit_does_not(dt):
     # METHOD.md "Stability trap": steel (E = 200 GPa) in air, h = 1 mm, β = 1, 3 passes: the
     # explicit drag diverges at Δt = 50 ns and 10 ns (Δt C_pen/ρ_f = 417 and 17, limit ≈ 1.9).
     moving = dict(velocity=(5.0, 0.0), dt=dt, end=40 * dt)
+    explicit = Simulation(plate_scene({"type": "penalty", "implicit_drag": False}, **moving),
+                          write=False)
+    # the fluid's limiter is on ("auto") and leaves the drag's points to it: it does not hide
+    # the divergence (limiting them, the plate reached 263 m/s on a positive, wrong gas)
+    assert explicit.background._lim is not None
     with pytest.raises(InstabilityError) as info:
-        Simulation(plate_scene({"type": "penalty", "implicit_drag": False}, **moving),
-                   write=False).run()
+        explicit.run()
     # The error names the limit: h √(1.9 ρ_f/(β E)) = 1e-3 √(1.9·1.225/2e11) = 3.41e-9 s
     # (with the density of the last good state, which the growing mode has already moved ~1%).
     assert info.value.stable_dt == pytest.approx(1e-3 * np.sqrt(1.9 * RHO_AIR / 2e11), rel=0.01)

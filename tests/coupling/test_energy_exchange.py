@@ -7,7 +7,8 @@ energy can change only through the coupling: by −W with ``conservative`` up to
 corrector pass leaves (its update changes the stiff drag, and so the plate's momentum, but the
 energy row saw the evaluated drag: 16 % of W with 3 passes, 1.1 % with 6), not at all in the
 paper's momentum-only form (the solid's loss then vanishes from the system's budget).
-Numbers: docs/verification/coupling.md §7.
+Numbers: docs/verification/coupling.md §7. The fluid's bound-preserving limiter is on ("auto")
+and leaves the drag's points to it (docs/verification/fluid.md §5).
 """
 
 import attrs
@@ -19,11 +20,14 @@ from blastfsi.core.simulation import Simulation
 from blastfsi.tools.scenes import plate_scene
 
 
-def _energy_change_and_work(exchange: str, passes: int = 3) -> tuple[float, float, float]:
+def _energy_change_and_work(exchange: str, passes: int = 3,
+                            limiter="auto") -> tuple[float, float, float]:
     scene = plate_scene({"type": "penalty", "energy_exchange": exchange},
-                        velocity=(40.0, 0.0), end=100 * 5e-8)
+                        velocity=(40.0, 0.0), end=100 * 5e-8,
+                        fluid_extra={"stabilization": {"limiter": limiter}})
     scene = attrs.evolve(scene, time=attrs.evolve(scene.time, passes=passes))
     sim = Simulation(scene, write=False)
+    assert (sim.background._lim is not None) == (limiter is not False)
     start = sim.series_row()["fluid_energy"]
     sim.run()
     row = sim.series_row()
@@ -45,6 +49,17 @@ def test_the_conservative_exchange_closes_with_the_corrector():
     J/m (1.1 %; 16 % with 3)."""
     change, work, _ = _energy_change_and_work("conservative", passes=6)
     assert change == pytest.approx(-work, rel=0.03)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("exchange", ["conservative", "kinetic"])
+def test_the_limiter_leaves_the_exchange_alone(exchange):
+    """Limited at the drag's points, the corrector's transient turned the drag work from −1.098
+    into +3971 J/m (conservative) and −518 (kinetic); left to the source, limiter on and off
+    agree (measured: bit for bit, the limiter never acts; the issue asks for 1 %)."""
+    on = _energy_change_and_work(exchange, limiter=True)
+    off = _energy_change_and_work(exchange, limiter=False)
+    assert on == pytest.approx(off, rel=0.01)
 
 
 def test_the_papers_form_leaves_the_gas_energy_unchanged():

@@ -194,6 +194,32 @@ def test_pair_flux_limiting_conserves_and_keeps_the_bounds(p):
     assert np.array_equal(out[~pairs.changed], u_high[~pairs.changed])
 
 
+@pytest.mark.parametrize("p", [2, 4])
+def test_pair_flux_limiting_leaves_exempt_points_to_their_sources(p):
+    """Points a coupling's source acts on (``exempt``) are held to no bounds: every second
+    point outside its bounds is exempt here; they never join the limited set S, every
+    other point still ends inside its bounds, and Σ_i m_i U_i is still the low-order state's."""
+    f, u_low, u_high, bounds = _limiting_case(p)
+    pairs = f._lim["pairs"]
+    m = f._lim["mass"]
+    outside = np.empty(f.n_ctrl, bool)
+    L.outside_into(u_high, bounds, outside)
+    exempt = np.zeros(f.n_ctrl, bool)
+    exempt[np.nonzero(outside)[0][::2]] = True
+    assert 0 < exempt.sum() < outside.sum()
+    out = np.empty_like(u_high)
+    assert pairs.limit_into(u_high, u_low, bounds, out, exempt) > 0
+    assert not (pairs.limited & exempt).any()
+    total = m @ np.abs(u_high)
+    assert np.all(np.abs(m @ out - m @ u_low) <= 1e-13 * total)
+    L.outside_into(out, bounds, outside)
+    assert not (outside & ~exempt).any()
+    # a non-finite exempt point (a diverging source) is not hidden: the state is left as it is
+    u_high[np.nonzero(exempt)[0][0], 3] = np.nan
+    assert pairs.limit_into(u_high, u_low, bounds, out, exempt) == 0
+    np.testing.assert_array_equal(out, u_high)
+
+
 def test_pair_flux_limiting_leaves_an_admissible_state_alone():
     f, u_low, _, bounds = _limiting_case()
     u_high = u_low * 1.01                          # inside the 10 % slack and above κ

@@ -1,8 +1,8 @@
 """The bound-preserving limiter where issue 15 asks it to hold beyond the plain p = 2 runs: every
 degree 1–4, every boundary type (slip, outflow, inflow, farfield), inside the generalized-α
-passes (any pass count, the α relations kept), with a strongly-coupled body in a blast that
-stops the fluid at step 1 without the limiter; left out with a penalty coupling, and a step too
-large for it stops the run."""
+passes (any pass count, the α relations kept), with a strongly- or penalty-coupled body in a
+blast that stops the fluid at step 1 without the limiter (the penalty's source points left to
+the drag), and a step too large for it stops the run."""
 
 import sys
 from pathlib import Path
@@ -126,15 +126,16 @@ def _coupled(coupling, limiter, steps):
     return Simulation(scene, write=False)
 
 
-@pytest.mark.parametrize("coupling", ["strong"])
+@pytest.mark.parametrize("coupling", ["strong", "penalty"])
 def test_a_coupled_plate_in_a_strong_blast_stays_positive(coupling):
-    """A strongly-coupled PD plate in a 1e6:1 blast: without the limiter the fluid stops at
-    step 1; with it, 30 steps (the shock crosses the 4 mm gap in about 10) stay positive at
-    every control point, the limiter acts, and the blast has pushed the plate (+x momentum).
-    (With a penalty coupling the limiter is left out: next test.) The limiter changes
-    control points the plate is slaved to (measured: 24 changes in 30 steps) but keeps their
-    velocity, so after every step the plate's velocity is the interpolated fluid velocity bit
-    for bit (measured 0; without ``hold_velocities`` 7.7e-10 of the largest speed)."""
+    """A strongly- or penalty-coupled PD plate in a 1e6:1 blast: without the limiter the fluid
+    stops at step 1; with it, 30 steps (the shock crosses the 4 mm gap in about 10) stay
+    positive at every control point, the limiter acts (penalty: measured 10 points in a pass,
+    the drag's 30 source points left to it), and the blast has pushed the plate (+x momentum).
+    Strong: the limiter changes control points the plate is slaved to (measured: 24 changes
+    in 30 steps) but keeps their velocity, so after every step the plate's velocity is the
+    interpolated fluid velocity bit for bit (measured 0; without ``hold_velocities`` 7.7e-10
+    of the largest speed)."""
     with pytest.raises(FAILS):
         sim = _coupled(coupling, False, 2)
         while not sim.done():
@@ -159,37 +160,35 @@ def test_a_coupled_plate_in_a_strong_blast_stays_positive(coupling):
                 np.testing.assert_array_equal(v[tr.inside], solid.block.q[1][tr.inside])
     assert sim.step_index == 30
     assert _positive(fluid) and fluid.limited_points > 0
-    assert held[0] > 0
+    assert held[0] > 0 or coupling == "penalty"
     assert system.integrals()["plate_momentum_x"] > 0.0
 
 
 @pytest.mark.parametrize("coupling", ["penalty", "damaged_penalty"])
-def test_the_limiter_is_left_out_with_a_penalty_coupling(coupling, caplog):
-    """Its bounds know nothing of the penalty's stiff sources, and limiting the corrector's
-    transient overshoot spoils the exchange (measured: a plate moving at 40 m/s through still
-    air, 100 steps: drag work +3974 J/m against -1.098 without it; docs/verification/fluid.md
-    §5). "auto" turns it off there; a limiter asked for (the examples' ``tight`` variant) stays
-    on, with a warning that says so."""
+def test_the_limiter_leaves_a_penalty_s_source_points_to_it(coupling, caplog):
+    """"auto" keeps the limiter on with a penalty coupling (no warning), and the points the
+    limiter leaves to the drag's sources are the control points whose basis functions reach
+    the plate's points (its transfer's nonzero weights): limiting the stiff drag's transient
+    there spoiled the exchange (drag work +3971 J/m instead of −1.098; docs/verification/
+    fluid.md §5). A bad state there is the coupling's, and the advice says so."""
     damaged = coupling == "damaged_penalty"
     # SCENES.md §2's ductile damage and J2 steel, which the damaged penalty needs
     damage = {"type": "ductile", "eps_th": 0.18, "eps_cr": 0.2}
     j2 = {"type": "j2", "density": 7850.0, "youngs_modulus": 200e9, "poisson_ratio": 0.3,
           "yield_stress": 400e6, "hardening_modulus": 1e9}
-
-    def scene(limiter):
-        return plate_scene({"type": coupling}, velocity=(40.0, 0.0),
-                           damage=damage if damaged else None, material=j2 if damaged else None,
-                           fluid_extra={"stabilization": {"limiter": limiter}})
-
-    left_out = Simulation(scene("auto"), write=False).background
-    assert left_out._lim is None
-    # the advice of an unstable run says why, and names no limiter to turn on
-    assert left_out._remedy().startswith("no fluid setting is known to cure it here (the "
-                                         "bound-preserving limiter is off with this penalty "
-                                         "coupling: it spoils")
+    scene = plate_scene({"type": coupling}, velocity=(40.0, 0.0), end=2 * 5e-8,
+                        damage=damage if damaged else None, material=j2 if damaged else None)
     with caplog.at_level("WARNING", logger="blastfsi"):
-        assert Simulation(scene(True), write=False).background._lim is not None
-    assert "asked for with this penalty coupling" in caplog.text
+        sim = Simulation(scene, write=False).run()
+    assert "limiter" not in caplog.text
+    fluid, tr = sim.background, sim.system.transfers[0]
+    reached = np.zeros(fluid.n_ctrl, bool)
+    reached[tr.idx[tr.inside][tr.val[tr.inside] != 0.0]] = True
+    assert fluid._lim is not None and reached.any()
+    np.testing.assert_array_equal(fluid._lim["sourced"], reached)
+    i = int(np.nonzero(reached)[0][0])
+    assert "a coupling's source acts on" in fluid._remedy(i)
+    assert "most likely came from outside" in fluid._remedy(int(np.nonzero(~reached)[0][0]))
 
 
 @pytest.mark.parametrize("cfl", [2.0, 8.0])
