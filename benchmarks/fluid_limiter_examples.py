@@ -3,9 +3,12 @@
 for bit (docs/verification/fluid.md §5).
 
     python benchmarks/fluid_limiter_examples.py [--only chamber] [--variant strong] [--end 2e-5]
+        [--on-only]
 
 ``--end`` stops both runs of each example at that time instead of its own ``time.end`` (a QoI
-taken at a later time is then left out). Prints one markdown table row per QoI.
+taken at a later time is then left out). Prints one markdown table row per QoI. ``--on-only``
+runs only the limiter-on run and reports the most points it changed in any step: where that is
+0 the limiter never changed a value, so the run is the limiter-off run bit for bit.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--only", default="")
     ap.add_argument("--end", type=float)
+    ap.add_argument("--on-only", action="store_true")
     ap.add_argument("--variant", action="append", default=[],
                     help="a scene variant (e.g. strong) for every example run")
     args = ap.parse_args()
@@ -54,6 +58,14 @@ def main() -> None:
         if args.only not in scene_file:
             continue
         qois = load_study(EXAMPLES / "studies" / study_file).qois
+        if args.on_only:
+            (on, cpu_on) = run(scene_file, True, args.end, variants)
+            values = ", ".join(f"{name} {q.evaluate(on.series):.6g}" for name, q in qois.items()
+                               if q.time is None or q.time <= on.t * (1 + 1e-9))
+            print(f"| {scene_file.split('.')[0]} | {on.step_index} steps | most points changed "
+                  f"in a pass: {on.background.limited_points} | {values} | CPU {cpu_on:.0f} s |",
+                  flush=True)
+            continue
         (off, cpu_off) = run(scene_file, False, args.end, variants)
         (on, cpu_on) = run(scene_file, True, args.end, variants)
         same = all(np.array_equal(v, on.state_dict()[k]) for k, v in off.state_dict().items())
@@ -70,6 +82,7 @@ def main() -> None:
     opts = "".join(f" --variant {v}" for v in variants)
     opts += f" --only {args.only}" if args.only else ""
     opts += f" --end {args.end}" if args.end else ""
+    opts += " --on-only" if args.on_only else ""
     print(f"\n(`python benchmarks/fluid_limiter_examples.py{opts}`, shared machine)")
 
 
