@@ -247,7 +247,6 @@ class IGAFluid(BackgroundSolver):
                      "sourced": np.zeros(n, dtype=bool),
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
-                     "mark": np.zeros(n, dtype=bool),
                      # (Courant number, control point of the fastest wave) of the first step
                      # too large for the limiter
                      "too_large": None}
