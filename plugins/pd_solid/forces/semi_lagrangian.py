@@ -2,12 +2,6 @@
 and bond vectors of the current configuration; L_i = Σ (v_j − v_i) ⊗ φ̂_ij v_j, bond-associative
 L_ij (notes §c.3), hypoelastic material per bond, force from σ_ij (notes §c.4), undamaged m;
 J_{n+1} = J_n (1 + Δt tr L_i) per point.
-
-Whether a family spans the plane is judged on its intact bonds in the reference configuration,
-not on the current one: a point left with collinear bonds (a one-row ligament at a crack) has
-no 2D gradient however its neighbours move, and the current moment matrix of those bonds,
-lifted off rank 1 by the deformation alone, would give a gradient from that deformation (the
-Kalthoff–Winkler plate on circular families inverted such a point, fracture.md §C.4).
 """
 
 from __future__ import annotations
@@ -32,25 +26,6 @@ class SemiLagrangianForces(CorrespondenceForces):
         self._phi = np.empty((ndir, 2))
         self._rank_cur = np.empty(n, dtype=np.int64)
         self._ones_pair = np.ones(body.fam.n_pairs)
-        # the spanning test on the reference (linear basis): scratch weights, its rank, the
-        # cap it sets on the current rank, and the bonds of points whose family is flat
-        self._phi_lin = np.empty((ndir, 2))
-        self._rank_lin = np.empty(n, dtype=np.int64)
-        self._rank_cap = np.empty(n, dtype=np.int64)
-        self._flat_bonds = np.zeros((ndir, 2), dtype=bool)
-        self._any_flat = False
-        self._reference_span()
-
-    def _reference_span(self) -> None:
-        """Which families span the plane by their intact reference bonds (``_rank_cap``)."""
-        body, fam = self.body, self.body.fam
-        K.rk_gradient_weights_into(body.local_positions, body.volumes, fam.offsets,
-                                   fam.neighbors, body._omega_ref, body.delta, 1, self._tol,
-                                   self._phi_lin, self._rank_lin)
-        flat = self._rank_lin < 2
-        self._any_flat = bool(flat.any())
-        np.copyto(self._rank_cap, np.where(flat, self._rank_lin, self._k))
-        self._flat_bonds[:] = np.repeat(flat, np.diff(fam.offsets))[:, None]
 
     def force_into(self, qa, dt, out):
         body, fam = self.body, self.body.fam
@@ -62,9 +37,6 @@ class SemiLagrangianForces(CorrespondenceForces):
         K.shape_mass_into(self._omega0, vol, fam.offsets, fam.neighbors, self._m)
         K.rk_gradient_weights_into(x, vol, fam.offsets, fam.neighbors, self._omega, body.delta,
                                    body.config.rk_order, self._tol, self._phi, self._rank_cur)
-        if self._any_flat:  # no gradient where the intact reference bonds do not span
-            np.putmask(self._phi, self._flat_bonds, 0.0)
-            np.minimum(self._rank_cur, self._rank_cap, out=self._rank_cur)
         self._stress_update(self._increment(qa), dt)
         K.level_stress_into(self._cauchy_old, self._cauchy, body.alpha_f, self._stress)
         K.bond_force_into(self._stress, x, vol, fam.offsets, fam.neighbors, fam.pair_of,
@@ -86,10 +58,8 @@ class SemiLagrangianForces(CorrespondenceForces):
         return self._vol_cur, self._m, self._omega, self._ones_pair
 
     def damage_changed(self):
-        # the weights are rebuilt at every evaluation; refresh the body's output weights and
-        # the spanning test of the intact bonds
+        # the weights are rebuilt at every evaluation; refresh the body's output weights
         self.body.reference_kernel_weights()
-        self._reference_span()
 
     def jacobian_to_check(self):
         return self.jac, self._rank_cur >= 2
