@@ -92,6 +92,7 @@ class StrongSystem(CoupledSystem):
         self._sub_rows = (list(range(n_fields)) if config.fictitious_state == "extend"
                           else self.mom)
         self._measure = None  # ∫N_A dΩ, for "extend" (_basis_measure)
+        self._scaled_ctrl = None  # control points over their spacing, for "extend"
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
@@ -188,7 +189,9 @@ class StrongSystem(CoupledSystem):
         interpolation of log Y between those (a sharp jump between the copies of the two sides
         inside a body, 1e4 in ρ under a free piston, is a wave speed ~5c for the limiter's
         low-order step; measured: a stop at level 2)."""
-        ctrl = self.background.control_points / self._ctrl_spacing()
+        if self._scaled_ctrl is None:  # the control points do not move: computed once
+            self._scaled_ctrl = self.background.control_points / self._ctrl_spacing()
+        ctrl = self._scaled_ctrl
         rows, outside = np.flatnonzero(inside), np.flatnonzero(~inside)
         tree = cKDTree(ctrl[outside])
         target = gas[outside[tree.query(ctrl[rows])[1]]]
