@@ -38,7 +38,10 @@ control point outside them, as a ghost fluid does, deeper inside the graph-harmo
 interpolation of log p and log T between those. Its continuity and energy rows are replaced by
 that condition at every pass (the momentum rows stay the body's), and the fictitious fluid's
 terms are subtracted from every row, so the rows outside read only the gas. The mass and
-energy the condition adds or removes are not booked: the budget's imbalance shows them.
+energy the condition and the subtraction add or remove are booked as the coupling's source
+(``extension``, taken out of the budget's totals as the fictitious momentum is), and the initial
+state is projected onto the gas alone (the control points straddling a face would otherwise
+start with the painted state of the body's region in their support).
 
 After each pass the slaved kinematics follow the background: v_P ← Π v_A, Δa_P = Δv_P/(γΔt),
 a_P += Δa_P, d_P += βΔt² Δa_P (formulation-notes §e.2); the step starts with the same
@@ -48,17 +51,17 @@ Newmark predictor as an order-2 block. A point outside the domain keeps its velo
 from __future__ import annotations
 
 import numpy as np
-from scipy import sparse
-from scipy.sparse.linalg import spsolve
 from scipy.spatial import cKDTree
 
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.budget import AlphaImpulse
+from blastfsi.core.errors import SceneError
 from blastfsi.core.levels import StepLevels
 from blastfsi.core.state import load_state_into
 
 from .base import CoupledSystem, CouplingBase, axis_spacing
 from .config import StrongConfig
+from .fictitious_fill import FictitiousFill
 
 
 class StrongSystem(CoupledSystem):
@@ -92,7 +95,38 @@ class StrongSystem(CoupledSystem):
         self._sub_rows = (list(range(n_fields)) if config.fictitious_state == "extend"
                           else self.mom)
         self._measure = None  # ∫N_A dΩ, for "extend" (_basis_measure)
-        self._scaled_ctrl = None  # control points over their spacing, for "extend"
+        self._fill = None  # the covered points' target state, for "extend" (FictitiousFill)
+        self._covered = None  # the control points "extend" replaced the gas rows of
+        if config.fictitious_state == "extend":
+            self._start_extension(n_ctrl, n_fields)
+
+    def _start_extension(self, n_ctrl: int, n_fields: int) -> None:
+        """For "extend": the gas rows' booked source (what the condition and the subtracted
+        fictitious terms add to mass and energy, :meth:`_book_gas_rows`), and the initial state
+        projected onto the gas alone, so that no control point straddling a face starts with
+        the painted state of the body's region (measured: behind a free piston's back face at
+        5/6 p0, then 0.71 p0 after the first pass pulled the covered point next to it up, and
+        the slab 17 % short of the closed form's impulse over its first 10 µs)."""
+        self.extension = AlphaImpulse(self.levels, len(self._gas_rows))
+        self._gas_rate = np.zeros(len(self._gas_rows))
+        self._gas_mass = np.zeros((n_ctrl, len(self._gas_rows), n_fields))
+        project = getattr(self.background, "project_gas_only", None)
+        if project is None:
+            raise SceneError("coupling.fictitious_state", "'extend' needs a background that "
+                             "projects its initial state onto the gas alone",
+                             value=type(self.background).__name__,
+                             hint="use fictitious_state = 'evolve' with this background")
+        project(self._gas_weight)
+
+    def _gas_weight(self, points: np.ndarray) -> np.ndarray:
+        """1 at the points (m, d) farther than half a point spacing (max norm) from every
+        body point, 0 at the others (the rule of :meth:`mask_capturing`)."""
+        weight = np.ones(len(points))
+        for solid in self.solids:
+            dist, _ = cKDTree(solid.positions()).query(
+                points, p=np.inf, distance_upper_bound=0.5 * solid.spacing * (1.0 + 1e-9))
+            weight[np.isfinite(dist)] = 0.0
+        return weight
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
@@ -131,6 +165,10 @@ class StrongSystem(CoupledSystem):
         np.copyto(self._y_eval, fluid.block.q[0])
         self._fict_rate[...] = 0.0
         self._fict_mass[...] = 0.0
+        extend = self.config.fictitious_state == "extend"
+        if extend:
+            self._gas_rate[...] = 0.0
+            self._gas_mass[...] = 0.0
         for i, (solid, tr, x) in enumerate(zip(self.solids, self.transfers, points)):
             r = self.fsi_force[i]
             np.multiply(solid.masses[:, None], solid.block.qa[2], out=r)
@@ -152,7 +190,10 @@ class StrongSystem(CoupledSystem):
                 self._add_weak_pressure(i, tr, solid.volumes, res)
                 self._fict_rate += before - res[:, self.mom].sum(axis=0)
                 self._fict_mass += self._sub_mass[:, self.mom, :]
-        if self.config.fictitious_state == "extend":
+                if extend:
+                    self._gas_rate += self._sub_res[:, self._gas_rows].sum(axis=0)
+                    self._gas_mass += self._sub_mass[:, self._gas_rows, :]
+        if extend:
             self._extend_fictitious(res, mass, dt)
         fluid.constrain(res)
         self._dt = dt
@@ -171,44 +212,23 @@ class StrongSystem(CoupledSystem):
             w = np.where(tr.inside, solid.volumes, 0.0)[:, None] * tr.val
             covered += np.bincount(tr.idx.ravel(), weights=w.ravel(), minlength=n_ctrl)
         inside = covered >= 0.5 * self._basis_measure()
+        self._covered = None
         if not inside.any() or inside.all():
             return
         rows = np.flatnonzero(inside)
+        self._covered = rows
         y = fluid.block.q[0]
-        target = self._fictitious_target(inside, y[:, self._gas_rows])
+        if self._fill is None:  # the control points do not move: scaled once
+            self._fill = FictitiousFill(fluid.control_points / self._ctrl_spacing())
+        target = self._fill.target(inside, y[:, self._gas_rows])
         p = self.levels
         for k, c in enumerate(self._gas_rows):
+            # the replaced rows' own balance (after the subtraction) is booked (_book_gas_rows)
+            self._gas_rate[k] += res[rows, c].sum()
+            self._gas_mass[rows, k, :] += mass[rows, c, :]
             mass[rows, c, :] = 0.0
             mass[rows, c, c] = 1.0
             res[rows, c] = (p.alpha_m / (p.gamma * dt)) * (y[rows, c] - target[:, k])
-
-    def _fictitious_target(self, inside: np.ndarray, gas: np.ndarray) -> np.ndarray:
-        """The covered points' gas state (len(inside.nonzero()), k) from ``gas`` (n_ctrl, k),
-        all > 0: a covered point next to an outside one (within one control-point spacing per
-        axis) takes the nearest outside point's state; a point deeper inside, the graph-harmonic
-        interpolation of log Y between those (a sharp jump between the copies of the two sides
-        inside a body, 1e4 in ρ under a free piston, is a wave speed ~5c for the limiter's
-        low-order step; measured: a stop at level 2)."""
-        if self._scaled_ctrl is None:  # the control points do not move: computed once
-            self._scaled_ctrl = self.background.control_points / self._ctrl_spacing()
-        ctrl = self._scaled_ctrl
-        rows, outside = np.flatnonzero(inside), np.flatnonzero(~inside)
-        tree = cKDTree(ctrl[outside])
-        target = gas[outside[tree.query(ctrl[rows])[1]]]
-        deep = tree.query(ctrl[rows], p=np.inf)[0] > 1.0 + 1e-6
-        if not deep.any():
-            return target
-        # graph Laplacian over the covered points (neighbours: max-norm distance ≤ 1 spacing)
-        pairs = cKDTree(ctrl[rows]).query_pairs(1.0 + 1e-6, p=np.inf, output_type="ndarray")
-        n = len(rows)
-        adj = sparse.coo_matrix((np.ones(2 * len(pairs)), (np.r_[pairs[:, 0], pairs[:, 1]],
-                                                           np.r_[pairs[:, 1], pairs[:, 0]])),
-                                shape=(n, n)).tocsr()
-        lap = sparse.diags(np.asarray(adj.sum(axis=1)).ravel()) - adj
-        d, r = np.flatnonzero(deep), np.flatnonzero(~deep)
-        rhs = adj[d][:, r] @ np.log(target[r])
-        target[d] = np.exp(spsolve(lap[d][:, d].tocsc(), rhs).reshape(len(d), -1))
-        return target
 
     def _ctrl_spacing(self) -> np.ndarray:
         """The median gap between distinct control-point coordinates, per axis (d,) [m]."""
@@ -278,6 +298,12 @@ class StrongSystem(CoupledSystem):
 
     def after_pass(self, t: float, dt: float) -> None:
         p = self.levels
+        if self._covered is not None:
+            # the replaced rows' conditions are no conservation law: the background's limiter,
+            # which reads the residual's sum as the step's conservative rate, sees them as 0
+            # (that sum then is the step's own rate, the condition's booked source included)
+            res = self.background.block.residual
+            res[np.ix_(self._covered, self._gas_rows)] = 0.0
         vel_f = self.background.block.q[0][:, self.vel]
         # the rows the bodies are slaved to keep their velocity through the background's
         # limiting (before the next evaluation and at the commit)
@@ -314,7 +340,19 @@ class StrongSystem(CoupledSystem):
         delta = (self.background.block.q[0] - self._y_eval) / (p.gamma * dt)
         rate = self._fict_rate + p.alpha_m * np.einsum("ark,ak->r", self._fict_mass, delta)
         self.fictitious.add(rate, dt)
+        if self.config.fictitious_state == "extend":
+            self._book_gas_rows(delta, dt)
         super().accept_step(t_new, dt)
+
+    def _book_gas_rows(self, delta: np.ndarray, dt: float) -> None:
+        """Book what "extend" adds to the gas rows' totals (mass, energy): the fluid's rows
+        sum to ∫U̇ + the boundaries' flux, so with the fictitious terms R_sub subtracted from
+        every row and the covered rows C replaced by their condition, ∫U̇ = −flux + Σ_A R_sub,A +
+        Σ_{A∈C} (R_A − R_sub,A), the last pass's terms completed with its update α_m M̃ Δ as
+        for the walls' reaction (accept_step)."""
+        rate = self._gas_rate + self.levels.alpha_m * np.einsum("ark,ak->r", self._gas_mass,
+                                                                  delta)
+        self.extension.add(rate, dt)
 
     def budget_totals(self) -> np.ndarray:
         """Fluid and bodies, less the impulse of what the subtraction removes from the momentum
@@ -323,13 +361,19 @@ class StrongSystem(CoupledSystem):
         keep the fictitious fluid, so it stays in those totals."""
         totals = super().budget_totals()
         totals[1:-1] -= self.fictitious.total
+        if self.config.fictitious_state == "extend":  # and what "extend" adds (_book_gas_rows)
+            totals[self._gas_rows] -= self.extension.total
         return totals
 
     def state_dict(self) -> dict:
-        return super().state_dict() | {
+        state = super().state_dict() | {
             "coupling/reference_pressure": self.reference_pressure.copy(),
             "coupling/fictitious_rate": self.fictitious.rate.copy(),
             "coupling/fictitious_total": self.fictitious.total.copy()}
+        if self.config.fictitious_state == "extend":
+            state |= {"coupling/extension_rate": self.extension.rate.copy(),
+                      "coupling/extension_total": self.extension.total.copy()}
+        return state
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
@@ -340,6 +384,9 @@ class StrongSystem(CoupledSystem):
         else:  # a checkpoint from before the budget existed restarts it (Budget.load_state_dict)
             self.fictitious.rate[...] = 0.0
             self.fictitious.total[...] = 0.0
+        if self.config.fictitious_state == "extend" and "coupling/extension_rate" in state:
+            arrays.update({"coupling/extension_rate": self.extension.rate,
+                           "coupling/extension_total": self.extension.total})
         load_state_into(state, arrays, "strong coupling", exact=False)
 
 

@@ -436,6 +436,19 @@ class IGAFluid(BackgroundSolver):
         K.conservative_rate_into(self._yk, self._thermo_k, self._u_n, self._udot_n, 1.0,
                                  self.levels.gamma, 0.0, out_u, self._inertia)
 
+    def project_gas_only(self, fluid_weight) -> None:
+        """Project the initial state again onto the gas alone (``fluid_weight(points)``: 0
+        inside the bodies; :func:`.initial.project_initial_state`), before the first step; the
+        rows a boundary fixes keep their imposed values."""
+        y = project_initial_state(self.space, self.gas, self.config, fluid_weight)
+        free = ~self.block.fixed
+        self.block.q[0][free] = y[free]
+        self.block.q[1][...] = 0.0
+        self.block.reset_levels()
+        np.copyto(self._y_n, self.block.q[0])
+        if self._conservative:
+            self._state_u_into(self.block.q[0], self._u_n)
+
     # -- the BackgroundSolver contract ----------------------------------------------------------
 
     def bounds(self):

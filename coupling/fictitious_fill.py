@@ -1,0 +1,68 @@
+"""The gas state the strong coupling's ``fictitious_state = "extend"`` gives the control points a
+body covers (coupling/strong.py): next to the outside the nearest outside point's, deeper inside
+the graph-harmonic interpolation of log Y between those.
+
+Which points are covered changes only when a body's cover crosses a control point's ½ threshold
+(every few steps of a moving body, never for one at rest), so the nearest-neighbour map and the
+factorised graph Laplacian are built for one cover and reused at every pass while it holds;
+each pass then costs a gather and two triangular solves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse.linalg import splu
+from scipy.spatial import cKDTree
+
+
+class FictitiousFill:
+    """The covered points' target state for a cover (a boolean mask over the control points).
+
+    ``scaled_ctrl`` (n_ctrl, d): the control points over their spacing per axis, so that a
+    neighbour is within max-norm distance 1.
+    """
+
+    def __init__(self, scaled_ctrl: np.ndarray):
+        self.ctrl = scaled_ctrl
+        self._cover = None      # the mask the maps below were built for
+        self._near = None       # (n_covered,) index of each covered point's nearest outside one
+        self._deep = None       # (n_deep,) positions among the covered of the deeper ones
+        self._rim = None        # (n_rim,) positions of those next to the outside
+        self._coupling = None   # adjacency deep ← rim (n_deep, n_rim)
+        self._lu = None         # the factorised Laplacian over the deeper points
+        self.builds = 0         # how many covers were built (a diagnostic for the tests)
+
+    def target(self, inside: np.ndarray, gas: np.ndarray) -> np.ndarray:
+        """(n_covered, k) targets for the covered points ``inside`` from ``gas`` (n_ctrl, k),
+        all > 0 (the order of ``np.flatnonzero(inside)``)."""
+        if self._cover is None or not np.array_equal(inside, self._cover):
+            self._build(inside)
+        target = gas[self._near]
+        if self._lu is None:
+            return target
+        rhs = self._coupling @ np.log(target[self._rim])
+        target[self._deep] = np.exp(self._lu.solve(np.asarray(rhs)))
+        return target
+
+    def _build(self, inside: np.ndarray) -> None:
+        self._cover = inside.copy()
+        self.builds += 1
+        ctrl = self.ctrl
+        rows, outside = np.flatnonzero(inside), np.flatnonzero(~inside)
+        tree = cKDTree(ctrl[outside])
+        self._near = outside[tree.query(ctrl[rows])[1]]
+        deep = tree.query(ctrl[rows], p=np.inf)[0] > 1.0 + 1e-6
+        self._lu = None
+        if not deep.any():
+            return
+        # graph Laplacian over the covered points (neighbours: max-norm distance ≤ 1 spacing)
+        pairs = cKDTree(ctrl[rows]).query_pairs(1.0 + 1e-6, p=np.inf, output_type="ndarray")
+        n = len(rows)
+        adj = sparse.coo_matrix((np.ones(2 * len(pairs)), (np.r_[pairs[:, 0], pairs[:, 1]],
+                                                           np.r_[pairs[:, 1], pairs[:, 0]])),
+                                shape=(n, n)).tocsr()
+        lap = sparse.diags(np.asarray(adj.sum(axis=1)).ravel()) - adj
+        self._deep, self._rim = np.flatnonzero(deep), np.flatnonzero(~deep)
+        self._coupling = adj[self._deep][:, self._rim]
+        self._lu = splu(lap[self._deep][:, self._deep].tocsc())
