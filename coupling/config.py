@@ -63,7 +63,9 @@ class StrongConfig:
                "point outside the bodies, deeper inside a harmonic interpolation of log p, log T "
                "between those; the fictitious fluid's terms leave every row), so the smooth "
                "basis carries each face's own gas across it instead of the fictitious gas's "
-               "pressure (not booked in the budget): docs/verification/free_piston.md §6"})
+               "pressure; the initial state is projected onto the gas alone, and what the "
+               "condition adds to mass and energy is booked in the budget: "
+               "docs/verification/free_piston.md §6, §7"})
     requires_damage = False
 
 

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from blastfsi.core.linalg import solve_lumped_into
 from blastfsi.core.simulation import Simulation
 from blastfsi.core.step_kernels import update_into
+from blastfsi.coupling.fictitious_fill import FictitiousFill
 from blastfsi.tools.scenes import plate_scene
 
 # a 10 × 6 mm plate in the 40 mm box on 16 × 16 elements (2.5 mm): whole elements under it
@@ -80,3 +81,62 @@ def test_one_pass_lands_the_covered_points_on_their_nearest_outside_neighbour(x0
             nbrs = np.flatnonzero((gap <= 1.01 * spacing) & (gap > 0))
             np.testing.assert_allclose(np.log(y[a, [0, 3]]),
                                        np.log(y[nbrs][:, [0, 3]]).mean(axis=0), rtol=1e-10)
+
+
+# the chamber of a piston: 5 bar up to the plate's left face x = 0.015 m (a knot of the 16 × 16
+# elements of 2.5 mm), the box's ambient air (tools/scenes.py: 101325 Pa, 288.15 K) elsewhere
+CHAMBER = {"regions": [{"shape": "rectangle", "lower": [0.0, 0.0], "upper": [0.015, 0.04],
+                        "p": 5e5, "T": 288.15}]}
+P_AMBIENT = 101325.0  # the box's ambient pressure (tools/scenes.py)
+
+
+def chamber_sim(state: str, steps: int = 0) -> Simulation:
+    return Simulation(plate_scene({"type": "strong", "fictitious_state": state},
+                                  elements=ELEMENTS, dt=2e-7, end=max(steps, 1) * 2e-7,
+                                  fluid_extra=CHAMBER), write=False)
+
+
+def test_extend_projects_the_initial_state_onto_the_gas_alone():
+    # the control point whose support [0.01, 0.0175] × [0.015, 0.0225] straddles the plate's
+    # left face (Greville point 0.01375, 0.01875) holds the chamber's gas alone with "extend";
+    # the plain projection (the paper's "evolve") mixes in the painted air under the plate
+    # with the weight of the quadratic B-spline's last piece, 1/6 (its pieces: 1/6, 2/3, 1/6)
+    def straddling_p(state):
+        fluid = chamber_sim(state).background
+        a = np.flatnonzero(np.all(np.isclose(fluid.control_points, [0.01375, 0.01875]), axis=1))
+        return fluid.block.q[0][a[0], 0]
+
+    np.testing.assert_allclose(straddling_p("extend"), 5e5, rtol=1e-12)
+    # same T on both sides, so the conservative mix is a mix of p
+    np.testing.assert_allclose(straddling_p("evolve"), 5e5 * 5 / 6 + P_AMBIENT / 6, rtol=1e-12)
+
+
+def test_extend_books_its_mass_and_energy_so_the_budget_closes():
+    steps = 20  # 4 µs: the chamber's gas pushes on the plate, the cover holds
+    sim = chamber_sim("extend", steps)
+    sim.run()
+    out, booked = sim.system.integrals(), sim.system.extension.total
+    # unbooked, the imbalance would be the booked source itself; the rest is the corrector's
+    # (the mass's step_corrector column, ~4e-11 here) and, for the energy, what the strong
+    # coupling leaves unbooked with "evolve" too (3.2e-3 J/m in this scene, 4e-4 of the
+    # extension's 7.6 J/m)
+    assert abs(booked[0]) > 1e-6  # the condition does move mass (3.6e-5 kg/m here)
+    assert abs(out["budget_mass_imbalance"]) < 1e-5 * abs(booked[0])
+    assert abs(out["budget_energy_imbalance"]) < 1e-2 * abs(booked[1])
+    # a body at rest keeps its cover: the fill's maps were built once for all the passes
+    assert sim.system._fill.builds == 1
+
+
+def test_the_fill_rebuilds_when_the_cover_changes():
+    rng = np.random.default_rng(7)  # any grid and states: the fill is pure geometry
+    grid = np.stack(np.meshgrid(np.arange(8.0), np.arange(6.0), indexing="ij"), -1)
+    ctrl = grid.reshape(-1, 2)
+    gas = np.exp(rng.normal(size=(len(ctrl), 2)))
+    cover = np.all((ctrl >= 1) & (ctrl <= 5), axis=1)
+    fill = FictitiousFill(ctrl)
+    first = fill.target(cover, gas)
+    moved = np.all((ctrl >= [2, 1]) & (ctrl <= [6, 5]), axis=1)
+    again = fill.target(moved, gas)
+    assert fill.builds == 2
+    np.testing.assert_array_equal(again, FictitiousFill(ctrl).target(moved, gas))
+    np.testing.assert_array_equal(first, FictitiousFill(ctrl).target(cover, gas))
