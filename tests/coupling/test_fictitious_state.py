@@ -5,13 +5,16 @@ range of those."""
 
 import hypothesis.strategies as st
 import numpy as np
+import pytest
 from hypothesis import given, settings
 
+from blastfsi.core.errors import SceneError
 from blastfsi.core.linalg import solve_lumped_into
+from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 from blastfsi.core.step_kernels import update_into
 from blastfsi.coupling.fictitious_fill import FictitiousFill
-from blastfsi.tools.scenes import plate_scene
+from blastfsi.tools.scenes import SLIP, STEEL, plate_scene
 
 # a 10 × 6 mm plate in the 40 mm box on 16 × 16 elements (2.5 mm): whole elements under it
 ELEMENTS = (16, 16)
@@ -140,3 +143,16 @@ def test_the_fill_rebuilds_when_the_cover_changes():
     assert fill.builds == 2
     np.testing.assert_array_equal(again, FictitiousFill(ctrl).target(moved, gas))
     np.testing.assert_array_equal(first, FictitiousFill(ctrl).target(cover, gas))
+
+
+def test_extend_refuses_a_background_that_cannot_project_onto_the_gas():
+    data = {"name": "plate",
+            "background": {"type": "fv_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
+                           "cells": list(ELEMENTS), "boundaries": dict(SLIP)},
+            "bodies": [{"name": "plate", "material": dict(STEEL), "solid": {
+                "type": "pd", "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
+                                           "upper": [0.025, 0.025], "spacing": 1e-3}}}],
+            "coupling": {"type": "strong", "fictitious_state": "extend"},
+            "time": {"end": 1e-6, "dt": 5e-8}}
+    with pytest.raises(SceneError, match="fictitious_state"):
+        Simulation(Scene.from_dict(data), write=False)
