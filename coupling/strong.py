@@ -17,10 +17,11 @@ the very pressure load that drives the solid (measured: a free piston reached 40
 closed-form speed, and less under refinement). The weak form over the fluid,
 −∫_Ω_f ∂_iN_A p + ∮_∂Ω N_A p n_i, is restored by adding Σ_P V_P ∂_i(N_A (p − p_ref))(x_P).
 p_ref is the body's initial ambient pressure (the mean over its points at the first evaluation,
-checkpointed): the solid's stress-free state is taken in equilibrium with the air around it, so a
-body at rest in still air stays at rest instead of being squeezed by 1 atm it was never
-pre-stressed for. The penalty coupling needs no such choice: it loads the solid only through
-velocity differences.
+checkpointed; with ``fictitious_state = "extend"`` the lowest, so no face is pulled outward):
+the solid's stress-free state is taken in equilibrium with the air around it, so a body at rest
+in still air stays at rest instead of being squeezed by 1 atm it was never pre-stressed for.
+The penalty coupling needs no such choice: it loads the solid only through velocity
+differences.
 
 Only the momentum rows are subtracted: removing the continuity and energy rows too would leave
 control points covered by the solid with (nearly) no equation for p and T — a singular lumped
@@ -268,7 +269,11 @@ class StrongSystem(CoupledSystem):
         p_ctrl = fluid.block.qa[0][:, fluid.pressure_component]
         p = np.einsum("pa,pa->p", val, p_ctrl[idx])
         if np.isnan(self.reference_pressure[body]):
-            self.reference_pressure[body] = float(np.mean(p[inside])) if inside.any() else 0.0
+            # "extend": the lowest pressure around the body, so that no face is pulled outward
+            # (measured: a free piston's front face, pulled by the mean, 125 kPa, drove the
+            # near-vacuum rows ahead of it to p < 0 at 41 µs); the paper's: the mean
+            pick = np.min if self.config.fictitious_state == "extend" else np.mean
+            self.reference_pressure[body] = float(pick(p[inside])) if inside.any() else 0.0
         p -= self.reference_pressure[body]
         grad_p = np.einsum("pad,pa->pd", grad, p_ctrl[idx])
         w = np.where(inside, volumes, 0.0)
