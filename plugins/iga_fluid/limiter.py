@@ -459,10 +459,12 @@ class PairFluxLimiter:
         import scipy.sparse as sps
         from scipy.sparse.linalg import splu
 
+        from .limiter_pairs import lazy_pair_limits_into  # it imports this module's kernels
+
+        self._pair_limits_into = lazy_pair_limits_into
         n = mass.size
         self.row_ptr, self.cols, self.mass = row_ptr, cols, mass
         self.transpose = transpose_index(row_ptr, cols)
-        self.n_pairs = np.diff(row_ptr)
         self.none_exempt = np.zeros(n, dtype=np.bool_)
         rows = np.repeat(np.arange(n), np.diff(row_ptr))
         off = rows != cols
@@ -476,6 +478,8 @@ class PairFluxLimiter:
         self.limits = np.empty(nnz)
         self.steps = np.empty(nnz)
         self.back = np.empty(nnz)
+        self.have_steps = np.empty(n, dtype=np.bool_)
+        self.have_back = np.empty(nnz, dtype=np.bool_)
         self.limited = np.empty(n, dtype=np.bool_)
         self.n_limited = 0
         self.replaced = 0
@@ -514,14 +518,11 @@ class PairFluxLimiter:
         diff -= remainder
         self.phi[1:] = self._solve(diff[1:])
         potential_fluxes_into(self.phi, self.row_ptr, self.cols, self.flux)
-        pair_steps_into(u_low, u_high, self.flux, m, self.row_ptr, self.cols, bounds,
-                        self.steps, self.back)
-        free_pairs = np.repeat(exempt, self.n_pairs)      # the pairs (i, j) of exempt i
-        self.steps[free_pairs] = 1.0
-        self.back[free_pairs] = 1.0
         np.copyto(self.limited, self.outside)
-        self.n_limited = pair_limits_into(self.steps, self.back, self.row_ptr, self.cols,
-                                          self.transpose, self.limited, self.limits)
+        # the pair steps (the pairs of exempt i at 1) where pair_limits_into reads them
+        self.n_limited = self._pair_limits_into(
+            u_low, u_high, self.flux, m, self.row_ptr, self.cols, bounds, self.transpose, exempt,
+            self.limited, self.steps, self.back, self.have_steps, self.have_back, self.limits)
         apply_limits_into(u_high, self.flux, self.limits, m, self.row_ptr, self.cols, out,
                           self.changed)
         out[self.outside] -= remainder[self.outside] / m[self.outside, None]

@@ -21,7 +21,9 @@ from blastfsi.core.state import copies, load_state_into
 
 from . import kernels as K
 from . import limiter as L
+from . import limiter_graph as LG
 from . import limiter_restore as LR
+from . import limiter_states as LS
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import PROBE_FIELDS, IGAFluidConfig
 from .gas import GasModel
@@ -78,8 +80,10 @@ class IGAFluid(BackgroundSolver):
     """
 
     dim = 2
-    #: the limiter's restoration work arrays (:meth:`_restore_work`)
+    #: the limiter's restoration work arrays (:meth:`_restore_work`) and its low-order update's
+    #: graph set-up (:meth:`_graph_work`)
     _restore: LR.RestoreWork | None = None
+    _graph: LG.GraphWork | None = None
     velocity_components = (1, 2)
     momentum_rows = (1, 2)
     energy_row = 3
@@ -252,15 +256,9 @@ class IGAFluid(BackgroundSolver):
                      "too_large": None}
 
     def _conservative_into(self, y: np.ndarray, out: np.ndarray) -> None:
-        """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4)."""
-        th = self._lim["thermo"]
-        with np.errstate(all="ignore"):
-            self.gas.thermo_into(y[:, 0], y[:, 3], th)
-        rho = th[:, K.RHO]
-        out[:, 0] = rho
-        out[:, 1] = rho * y[:, 1]
-        out[:, 2] = rho * y[:, 2]
-        out[:, 3] = rho * (th[:, K.E_INT] + 0.5 * (y[:, 1] ** 2 + y[:, 2] ** 2))
+        """U = (ρ, ρu1, ρu2, ρE) of the control-point states ``y`` (n, 4) (the ideal gas's: the
+        limiter needs it)."""
+        LS.conservative_into(y, self.gas.R, self.gas.cv, out)
 
     def _low_order_into(self, dt: float) -> None:
         """lim['u_low']: the graph-viscosity update of lim['u_n'] over ``dt`` in forward-Euler
@@ -269,10 +267,13 @@ class IGAFluid(BackgroundSolver):
         u, tmp = lim["u_low"], lim["u_tmp"]
         np.copyto(u, lim["u_n"])
         y_imposed = self.block.q[0]
+        graph = self._graph_work()
+        if lim["fixed_all"].size:
+            self._conservative_into(y_imposed, lim["u_lim"])
         left = dt
         while left > 0.0:
-            L.graph_viscosity_into(u, lim["row_ptr"], lim["cols"], lim["c"], lim["gamma"],
-                                   lim["d"])
+            LG.graph_viscosity_into(u, lim["row_ptr"], lim["cols"], graph, lim["gamma"],
+                                    lim["d"])
             h = min(left, L.idp_dt(lim["row_ptr"], lim["cols"], lim["mass"], lim["d"]))
             if not h > 1e-12 * dt:
                 return        # a non-finite state: check() reports it after the step
@@ -281,14 +282,17 @@ class IGAFluid(BackgroundSolver):
                                   lim["d"], lim["fluxes"], h, tmp)
             # imposed rows: the velocity component as imposed (energy kept: the internal
             # energy can only grow), inflow rows whole
-            for k, rows in zip((1, 2), lim["fixed_u"]):
-                tmp[rows, k] = tmp[rows, 0] * y_imposed[rows, k]
-            if lim["fixed_all"].size:
-                rows = lim["fixed_all"]
-                self._conservative_into(y_imposed, lim["u_lim"])
-                tmp[rows] = lim["u_lim"][rows]
-            np.copyto(u, tmp)
+            LG.impose_rows_into(tmp, y_imposed, lim["fixed_u"][0], lim["fixed_u"][1],
+                                lim["fixed_all"], lim["u_lim"], u)
             left -= h
+
+    def _graph_work(self) -> LG.GraphWork:
+        """The low-order update's graph set-up and wave table, made at the first use."""
+        if self._graph is None:
+            lim = self._lim
+            self._graph = LG.graph_work(lim["row_ptr"], lim["cols"], lim["c"],
+                                        lim["pairs"].transpose)
+        return self._graph
 
     def _limit_iterate(self, dt: float) -> None:
         """Limit the control points where the current iterate Y (a pass's result or the
@@ -343,10 +347,8 @@ class IGAFluid(BackgroundSolver):
         """Whether the iterate lim['u_high'] breaks ``bounds`` at a point that is not a
         coupling's source point."""
         lim = self._lim
-        outside = lim["pairs"].outside
-        L.outside_into(lim["u_high"], bounds, outside)
-        outside &= ~lim["sourced"]
-        return bool(outside.any())
+        return LS.outside_free_into(lim["u_high"], bounds, lim["sourced"],
+                                    lim["pairs"].outside) > 0
 
     def _courant(self, dt: float) -> tuple[float, int]:
         """Δt s_max / h_min of the step's start state, and the control point of s_max."""
