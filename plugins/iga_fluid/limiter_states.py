@@ -1,18 +1,22 @@
 """The limiter's per-pass work on the control points' states, as numba kernels with plain-numpy
-twins (the same name without ``_into``): the conservative variables of Y, and the cheap test of
-an iterate against its bounds.
+twins (the same name without ``_into``): the conservative variables of Y, the cheap test of an
+iterate against its bounds, and the whole field's quadrature totals ∫U(Y_h) the restoration
+starts from.
 
 They were numpy on the whole field (the gas model's table, then four column expressions; the
-bounds kernel, then a mask and a reduction): a tenth of the limiter's time at 20², five and
-four calls a step (docs/benchmarks/fluid_limiter.md). The kernels form every value as the numpy
-expressions did, so the results are their bits. The ideal gas only (ρ = p/(R T), e = c_v T):
-the limiter needs it.
+bounds kernel, then a mask and a reduction), and the totals three kernels over stored
+quadrature-point arrays (Y, the 7-column gas table, five products): together a sixth of the
+limiter's time at 20² (docs/benchmarks/fluid_limiter.md). The kernels form every value as
+those did, in the same order, so the results are their bits. The ideal gas only (ρ = p/(R T),
+e = c_v T): the limiter needs it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from blastfsi.core.summation import pairwise_sum
 
 from .limiter import _inside
 
@@ -58,3 +62,41 @@ def outside_free(u, bounds, exempt):
     inside = ((rho >= bounds[:, 0]) & (rho > 0.0) & (rho <= bounds[:, 2])
               & (e_tot <= bounds[:, 3]) & (rho_e >= bounds[:, 1]))
     return ~inside & ~exempt
+
+
+@njit(cache=True, nogil=True)
+def whole_totals_into(y, elem_ctrl, elem_tab, tab_N, weights, gas_r, cv, scratch, out):
+    """out[:4] = ∫U(Y_h) (mass, momentum x, y, energy) of the control-point states ``y``
+    (n, 4) over every element by the residual's quadrature (``weights`` (nel * nq,), row
+    e * nq + q): the bits of :func:`.kernels.interpolate_qp_into`, the ideal gas's table and
+    :func:`.totals.quadrature_totals_into` (the same products, summed in numpy's order), in one
+    pass without the stored points. ``scratch``: (≥ 4, nel * nq)."""
+    nq = tab_N.shape[1]
+    for e in range(elem_ctrl.shape[0]):
+        t = elem_tab[e]
+        for q in range(nq):
+            p = u1 = u2 = temp = 0.0
+            for a in range(elem_ctrl.shape[1]):
+                nv = tab_N[t, q, a]
+                c = elem_ctrl[e, a]
+                p += nv * y[c, 0]
+                u1 += nv * y[c, 1]
+                u2 += nv * y[c, 2]
+                temp += nv * y[c, 3]
+            row = e * nq + q
+            wr = weights[row] * (p / (gas_r * temp))
+            scratch[0, row] = wr
+            scratch[1, row] = wr * u1
+            scratch[2, row] = wr * u2
+            scratch[3, row] = wr * (cv * temp + 0.5 * (u1 * u1 + u2 * u2))
+    m = weights.shape[0]
+    for k in range(4):
+        out[k] = 0.0 + pairwise_sum(scratch[k], 0, m)   # np.add.reduce starts from 0
+
+
+def whole_totals(y, elem_ctrl, elem_tab, tab_N, weights, gas_r, cv):
+    """Plain-numpy twin of :func:`whole_totals_into`: (4,)."""
+    yq = np.einsum("eqa,eak->eqk", tab_N[elem_tab], y[elem_ctrl]).reshape(-1, 4)
+    wr = weights * (yq[:, 0] / (gas_r * yq[:, 3]))
+    etot = cv * yq[:, 3] + 0.5 * (yq[:, 1] ** 2 + yq[:, 2] ** 2)
+    return np.array([wr.sum(), (wr * yq[:, 1]).sum(), (wr * yq[:, 2]).sum(), (wr * etot).sum()])

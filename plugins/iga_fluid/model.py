@@ -387,7 +387,7 @@ class IGAFluid(BackgroundSolver):
         converge, and an iterate that went wild (p or T ≤ 0 at a control point) by much less."""
         lim = self._lim
         if lim["totals_n"] is None:
-            lim["totals_n"] = self._quadrature_totals(self._y_n)
+            lim["totals_n"] = self._whole_totals(self._y_n, np.empty(4))
         rate = self._inertia_sum - self.block.residual.sum(axis=0) + self._sides.defect
         return lim["totals_n"] + dt * rate
 
@@ -426,10 +426,17 @@ class IGAFluid(BackgroundSolver):
         what is left; returns whether it is round-off."""
         lim = self._lim
         work = self._restore_work()
-        whole = self._quadrature_totals(self.block.q[0], work.whole)
+        whole = self._whole_totals(self.block.q[0], work.whole)
         return bool(LR.restore_totals_into(
             rows, target, whole, self._row_state(), self._row_constants(dt), lim["mass"],
             lim["bounds"], self.tables, work, self.totals_defect))
+
+    def _whole_totals(self, y: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """:meth:`_quadrature_totals` of ``y`` in ``out[:4]`` for the limiter (an ideal gas): the
+        same bits in one kernel (:func:`.limiter_states.whole_totals_into`)."""
+        LS.whole_totals_into(y, self.elem_ctrl, self.elem_tab, self.tab_N, self.qp_weights,
+                             self.gas.R, self.gas.cv, self._totals_scratch, out)
+        return out[:4]
 
     def _state_u_into(self, y: np.ndarray, out_u: np.ndarray) -> None:
         """U at the quadrature points of the control-point state ``y``."""
