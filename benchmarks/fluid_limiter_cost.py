@@ -11,24 +11,63 @@ Then the cylindrical Sedov blast (tests/plugins/iga_fluid/test_limiter.py), wher
 acts every step and the fluid cannot run without it: the CPU share of the limiter's calls (its
 limiting of the passes' iterates and of the accepted step, and the accepted step's restoration
 of the totals where a pass was limited).
+
+``--against TREE`` (a checkout of another commit, e.g. ``git worktree add /tmp/old <commit>``)
+times the Sedov table in that tree too, the two trees alternated ``--rounds`` times, each run a
+process of this script (``--tree`` imports ``blastfsi`` from the given checkout), so the shares
+of the old and the new tree come from the same minutes of a shared machine's load.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.abc
+import importlib.util
+import json
 import os
 import platform
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+#: the checkout's folders of the installed packages (setup.py's mapping)
+PACKAGES = {"blastfsi": "blastfsi", "blastfsi.core": "core", "blastfsi.plugins": "plugins",
+            "blastfsi.coupling": "coupling", "blastfsi.tools": "tools"}
+
+
+class _TreeFinder(importlib.abc.MetaPathFinder):
+    """Imports the packages of ``PACKAGES`` from the checkout ``root`` (their sub-modules follow
+    through the packages' paths)."""
+
+    def __init__(self, root: Path):
+        self.root = root
+
+    def find_spec(self, name, path=None, target=None):
+        if name not in PACKAGES:
+            return None
+        folder = self.root / PACKAGES[name]
+        return importlib.util.spec_from_file_location(
+            name, folder / "__init__.py", submodule_search_locations=[str(folder)])
+
+
+def _tree_argument() -> Path:
+    """The checkout of ``--tree`` (this script's own if none), read before blastfsi is imported."""
+    if "--tree" in sys.argv:
+        root = Path(sys.argv[sys.argv.index("--tree") + 1]).resolve()
+        sys.meta_path.insert(0, _TreeFinder(root))
+        return root
+    return Path(__file__).resolve().parents[1]
+
+
+TREE = _tree_argument()
+sys.path.insert(0, str(TREE / "benchmarks"))
 import fluid_problems as fp  # noqa: E402
 
 from blastfsi.core.integrator import GeneralizedAlpha  # noqa: E402
-from blastfsi.core.simulation import build_background
+from blastfsi.core.simulation import build_background  # noqa: E402
 from blastfsi.core.system import UncoupledSystem  # noqa: E402
 from blastfsi.plugins.iga_fluid.config import Stabilization  # noqa: E402
 
@@ -86,6 +125,33 @@ def sedov_share(n: int, steps: int) -> tuple[float, float, int]:
     return total / steps, spent[0] / total, fluid.limited_points
 
 
+def _commit(tree: Path) -> str:
+    run = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"],
+                         capture_output=True, text=True)
+    return run.stdout.strip() or tree.name
+
+
+def alternate(args) -> None:
+    """The Sedov table of this tree and of ``args.against``, alternated, one process each."""
+    trees = [Path(__file__).resolve().parents[1], Path(args.against).resolve()]
+    print(f"Sedov, limiter acting; {platform.machine()}, load average {os.getloadavg()[0]:.1f} "
+          "at start (shared machine: CPU times, not wall)")
+    print()
+    print("| Sedov | tree | round | CPU per step [ms] | limiter's share | extra = share / (1 − "
+          "share) | most points changed |")
+    print("|---|---|---|---|---|---|---|")
+    for n in args.sedov:
+        for r in range(args.rounds):
+            for tree in trees:
+                cmd = [sys.executable, __file__, "--tree", str(tree), "--json", "--steps",
+                       str(args.steps), "--sedov", str(n)]
+                out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+                per, share, pts = json.loads(out.stdout.splitlines()[-1])
+                print(f"| {n}² | {_commit(tree)} | {r + 1} | {1e3 * per:.1f} | {100 * share:.1f} % "
+                      f"| {100 * share / (1 - share):.1f} % | {pts} |", flush=True)
+    print(f"\n(load average {os.getloadavg()[0]:.1f} at the end)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--elements", type=int, default=40)
@@ -93,7 +159,18 @@ def main() -> None:
     ap.add_argument("--sedov", type=int, nargs="+", default=[20, 40],
                     help="Sedov resolutions of the second table")
     ap.add_argument("--no-explosion", action="store_true", help="the Sedov table only")
+    ap.add_argument("--against", help="another checkout: its Sedov table alternated with this")
+    ap.add_argument("--rounds", type=int, default=2, help="--against: alternations")
+    ap.add_argument("--tree", help="import blastfsi from this checkout (read at start)")
+    ap.add_argument("--json", action="store_true",
+                    help="print the first --sedov's (CPU per step, share, points) only")
     args = ap.parse_args()
+    if args.json:
+        print(json.dumps(sedov_share(args.sedov[0], args.steps)))
+        return
+    if args.against:
+        alternate(args)
+        return
     print(f"explosion, quarter, {args.elements}² elements; {platform.machine()}, load average "
           f"{os.getloadavg()[0]:.1f} at start (shared machine: CPU times, not wall)")
     print()
