@@ -1,7 +1,8 @@
 """Cost of the bound-preserving limiter per step of the IGA fluid (docs/benchmarks/fluid.md).
 
     python benchmarks/fluid_limiter_cost.py [--elements 40] [--steps 10] [--sedov 20 40 80]
-                                            [--no-explosion]
+                                            [--no-explosion] [--against TREE [--rounds 2]]
+                                            [--profile 20] [--tree TREE]
 
 Toro's cylindrical explosion (benchmarks/fluid_problems.py) with the limiter off and on, the
 same steps (fixed Δt from the first CFL estimate), 1 numba thread; prints a markdown table of the
@@ -125,6 +126,55 @@ def sedov_share(n: int, steps: int) -> tuple[float, float, int]:
     return total / steps, spent[0] / total, fluid.limited_points
 
 
+#: the fluid's methods that belong to the limiter (its module functions are listed by file)
+LIMITER_METHODS = {"_limit_iterate", "_low_order_into", "_conserve", "_restore_totals",
+                   "_step_target", "_conservative_into", "_outside", "_courant", "_set_rows",
+                   "_whole_totals", "_quadrature_totals", "limit_into"}
+
+
+def profile(n: int, fluids: int, steps: int) -> None:
+    """cProfile (process-CPU clock) of steps 1..``steps`` of ``fluids`` fresh Sedov runs at n²
+    (after a run that compiles): per step, the calls, own and cumulative time of the limiter's
+    functions, and the step's and the residual kernel's, as a markdown table."""
+    import cProfile
+    import pstats
+
+    def run(first):
+        fluid = build_background("iga_fluid", fp.sedov_config(n, limiter=True), LEVELS)
+        system = UncoupledSystem(LEVELS, background=fluid)
+        integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
+        t = 0.0
+        for k in range(steps + 1):
+            if k == 1 and first is not None:
+                first.enable()
+            dt = fluid.stable_dt().dt
+            integ.step(system, t, dt)
+            t += dt
+        if first is not None:
+            first.disable()
+
+    run(None)
+    prof = cProfile.Profile(time.process_time)
+    for _ in range(fluids):
+        run(prof)
+    stats = pstats.Stats(prof).stats
+    per = fluids * steps
+    rows = []
+    for (path, _, name), (_, calls, own, cum, _) in stats.items():
+        mine = "iga_fluid/limiter" in path or (name in LIMITER_METHODS and "iga_fluid" in path)
+        if mine or name in ("step", "fluid_residual_into") and ("integrator" in path or
+                                                                 "kernels" in path):
+            rows.append((cum, f"| {Path(path).name}:{name} | {calls / per:.1f} | "
+                              f"{1e3 * own / per:.3f} | {1e3 * cum / per:.3f} |"))
+    print(f"Sedov {n}², steps 1–{steps} of {fluids} runs, tree {_commit(TREE)}, load average "
+          f"{os.getloadavg()[0]:.1f} (cProfile, process CPU; its overhead included)")
+    print()
+    print("| function | calls per step | own [ms per step] | with callees [ms per step] |")
+    print("|---|---|---|---|")
+    for _, row in sorted(rows, reverse=True):
+        print(row)
+
+
 def _commit(tree: Path) -> str:
     run = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"],
                          capture_output=True, text=True)
@@ -164,7 +214,12 @@ def main() -> None:
     ap.add_argument("--tree", help="import blastfsi from this checkout (read at start)")
     ap.add_argument("--json", action="store_true",
                     help="print the first --sedov's (CPU per step, share, points) only")
+    ap.add_argument("--profile", type=int, metavar="N",
+                    help="the per-function profile of Sedov N² only (5 runs of 10 steps)")
     args = ap.parse_args()
+    if args.profile:
+        profile(args.profile, 5, args.steps)
+        return
     if args.json:
         print(json.dumps(sedov_share(args.sedov[0], args.steps)))
         return
