@@ -64,7 +64,9 @@ def outside_free(u, bounds, exempt):
     return ~inside & ~exempt
 
 
-@njit(cache=True, nogil=True)
+# numpy's error model: T = 0 at a point gives inf or nan totals (the restoration then fails and
+# check() stops the run), never a ZeroDivisionError
+@njit(cache=True, nogil=True, error_model="numpy")
 def whole_totals_into(y, elem_ctrl, elem_tab, tab_N, weights, gas_r, cv, scratch, out):
     """out[:4] = ∫U(Y_h) (mass, momentum x, y, energy) of the control-point states ``y``
     (n, 4) over every element by the residual's quadrature (``weights`` (nel * nq,), row
