@@ -93,15 +93,9 @@ def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
     Each point's p, c and p^(−z) of :func:`lambda_max` are computed once, not once per pair
     (the same expressions: the same bits; it was a quarter of the limiter's time at 20²)."""
     n = uc.shape[0]
-    z = (gamma - 1.0) / (2.0 * gamma)
     waves = np.empty((n, 3))          # per point: p, c, p^(−z)
+    point_waves_into(uc, gamma, waves)
     for i in range(n):
-        p = _pressure(uc[i], gamma)
-        waves[i, 0] = p
-        waves[i, 1] = math.sqrt(gamma * p / uc[i, 0])
-        waves[i, 2] = p ** (-z)
-    for i in range(n):
-        rho_i = uc[i, 0]
         for k in range(row_ptr[i], row_ptr[i + 1]):
             j = cols[k]
             if j == i:
@@ -111,13 +105,8 @@ def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
             if norm <= 0.0:
                 out_d[k] = 0.0
                 continue
-            n1 = c[k, 0] / norm
-            n2 = c[k, 1] / norm
-            rho_j = uc[j, 0]
-            un_i = (uc[i, 1] * n1 + uc[i, 2] * n2) / rho_i
-            un_j = (uc[j, 1] * n1 + uc[j, 2] * n2) / rho_j
-            out_d[k] = norm * _lambda_max_of(un_i, waves[i, 0], waves[i, 1], waves[i, 2], un_j,
-                                             waves[j, 0], waves[j, 1], waves[j, 2], gamma)
+            out_d[k] = pair_viscosity(uc, i, j, norm, c[k, 0] / norm, c[k, 1] / norm, waves,
+                                      gamma)
     # symmetric: d_ij = max(d_ij, d_ji) (the pattern is symmetric)
     for i in range(n):
         for k in range(row_ptr[i], row_ptr[i + 1]):
@@ -135,6 +124,26 @@ def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
             d = max(out_d[k], out_d[lo])
             out_d[k] = d
             out_d[lo] = d
+
+
+@njit(cache=True, nogil=True)
+def point_waves_into(uc, gamma, waves):
+    """waves (n, 3): each point's p, sound speed c and p^(−z) of :func:`lambda_max`."""
+    z = (gamma - 1.0) / (2.0 * gamma)
+    for i in range(uc.shape[0]):
+        p = _pressure(uc[i], gamma)
+        waves[i, 0] = p
+        waves[i, 1] = math.sqrt(gamma * p / uc[i, 0])
+        waves[i, 2] = p ** (-z)
+
+
+@njit(cache=True, nogil=True)
+def pair_viscosity(uc, i, j, norm, n1, n2, waves, gamma):
+    """|c_ij| λ_max(n_ij; U_i, U_j) with n_ij = (n1, n2), from :func:`point_waves_into`'s table."""
+    un_i = (uc[i, 1] * n1 + uc[i, 2] * n2) / uc[i, 0]
+    un_j = (uc[j, 1] * n1 + uc[j, 2] * n2) / uc[j, 0]
+    return norm * _lambda_max_of(un_i, waves[i, 0], waves[i, 1], waves[i, 2], un_j,
+                                 waves[j, 0], waves[j, 1], waves[j, 2], gamma)
 
 
 @njit(cache=True, nogil=True)
@@ -251,6 +260,21 @@ def element_totals(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv):
 
 
 @njit(cache=True, nogil=True)
+def qp_state(y, elem_ctrl, e, basis):
+    """Y = (p, u1, u2, T) of the control-point states ``y`` at a quadrature point of element
+    e with the basis values ``basis`` (n_local,): Σ_a N_a Y_a from 0, in the local order."""
+    p = u1 = u2 = temp = 0.0
+    for a in range(elem_ctrl.shape[1]):
+        nv = basis[a]
+        c = elem_ctrl[e, a]
+        p += nv * y[c, 0]
+        u1 += nv * y[c, 1]
+        u2 += nv * y[c, 2]
+        temp += nv * y[c, 3]
+    return p, u1, u2, temp
+
+
+@njit(cache=True, nogil=True)
 def element_totals_into(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv, out):
     """:func:`element_totals` into ``out`` (4,)."""
     out[:] = 0.0
@@ -258,14 +282,7 @@ def element_totals_into(y, elem_ctrl, elem_tab, tab_N, tab_w, elems, gas_r, cv, 
     for e in elems:
         t = elem_tab[e]
         for q in range(nq):
-            p = u1 = u2 = temp = 0.0
-            for a in range(elem_ctrl.shape[1]):
-                nv = tab_N[t, q, a]
-                c = elem_ctrl[e, a]
-                p += nv * y[c, 0]
-                u1 += nv * y[c, 1]
-                u2 += nv * y[c, 2]
-                temp += nv * y[c, 3]
+            p, u1, u2, temp = qp_state(y, elem_ctrl, e, tab_N[t, q])
             wr = tab_w[t, q] * p / (gas_r * temp)
             out[0] += wr
             out[1] += wr * u1
@@ -339,6 +356,16 @@ def _largest_step(base, g, b):
 
 
 @njit(cache=True, nogil=True)
+def pair_direction(flux, k, s, g):
+    """g = s f_k; whether f_k = 0 (the pair then needs no limit)."""
+    zero = True
+    for r in range(4):
+        g[r] = s * flux[k, r]
+        zero = zero and flux[k, r] == 0.0
+    return zero
+
+
+@njit(cache=True, nogil=True)
 def pair_steps_into(base, u_high, flux, mass, row_ptr, cols, bounds, out_t, out_back):
     """Per pair k = (i, j), with n_i the number of i's neighbours: out_t[k], the largest
     t ∈ [0, 1] with base_i + t n_i f_ij / m_i inside i's bounds, and out_back[k], the largest
@@ -348,10 +375,7 @@ def pair_steps_into(base, u_high, flux, mass, row_ptr, cols, bounds, out_t, out_
         n_i = row_ptr[i + 1] - row_ptr[i] - 1
         s = n_i / mass[i]
         for k in range(row_ptr[i], row_ptr[i + 1]):
-            zero = True
-            for r in range(4):
-                g[r] = s * flux[k, r]
-                zero = zero and flux[k, r] == 0.0
+            zero = pair_direction(flux, k, s, g)
             if cols[k] == i or zero:
                 out_t[k] = 1.0
                 out_back[k] = 1.0
@@ -360,6 +384,20 @@ def pair_steps_into(base, u_high, flux, mass, row_ptr, cols, bounds, out_t, out_
             for r in range(4):
                 g[r] = -g[r]
             out_back[k] = _largest_step(u_high[i], g, bounds[i])
+
+
+@njit(cache=True, nogil=True)
+def limits_of_into(steps, row_ptr, cols, transpose, limited, out_l):
+    """out_l[k], k = (i, j): the smallest of steps[k] (if i is in S, ``limited``) and of
+    steps of (j, i) (if j is), 1 if neither."""
+    for i in range(row_ptr.size - 1):
+        for k in range(row_ptr[i], row_ptr[i + 1]):
+            lim = 1.0
+            if limited[i]:
+                lim = steps[k]
+            if limited[cols[k]]:
+                lim = min(lim, steps[transpose[k]])
+            out_l[k] = lim
 
 
 @njit(cache=True, nogil=True)
@@ -375,14 +413,7 @@ def pair_limits_into(steps, back, row_ptr, cols, transpose, limited, out_l):
     does. Returns the size of S."""
     n = row_ptr.size - 1
     while True:
-        for i in range(n):
-            for k in range(row_ptr[i], row_ptr[i + 1]):
-                lim = 1.0
-                if limited[i]:
-                    lim = steps[k]
-                if limited[cols[k]]:
-                    lim = min(lim, steps[transpose[k]])
-                out_l[k] = lim
+        limits_of_into(steps, row_ptr, cols, transpose, limited, out_l)
         grown = False
         for i in range(n):
             if limited[i]:

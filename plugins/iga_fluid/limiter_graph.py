@@ -18,7 +18,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from .limiter import _lambda_max_of, _pressure
+from .limiter import pair_viscosity, point_waves_into
 
 #: per pair k = (i, j): |c_ij| (nnz,), n_ij = c_ij/|c_ij| (nnz, 2; 0 where |c_ij| = 0), the index
 #: of (j, i) (nnz,); per point: p, c and p^(−z) (n, 3) of the current call
@@ -50,27 +50,16 @@ def graph_viscosity_into(uc, row_ptr, cols, work, gamma, out_d):
     """d_ij (nnz,) of the pairs from the states uc (n, 4), made symmetric; 0 on the diagonal
     (:func:`.limiter.graph_viscosity_into`, bit for bit, from the set-up of ``work``)."""
     n = uc.shape[0]
-    z = (gamma - 1.0) / (2.0 * gamma)
     waves, norms, normal = work.waves, work.norm, work.normal
+    point_waves_into(uc, gamma, waves)
     for i in range(n):
-        p = _pressure(uc[i], gamma)
-        waves[i, 0] = p
-        waves[i, 1] = math.sqrt(gamma * p / uc[i, 0])
-        waves[i, 2] = p ** (-z)
-    for i in range(n):
-        rho_i = uc[i, 0]
         for k in range(row_ptr[i], row_ptr[i + 1]):
             j = cols[k]
             norm = norms[k]
             if j == i or norm <= 0.0:
                 out_d[k] = 0.0
                 continue
-            n1 = normal[k, 0]
-            n2 = normal[k, 1]
-            un_i = (uc[i, 1] * n1 + uc[i, 2] * n2) / rho_i
-            un_j = (uc[j, 1] * n1 + uc[j, 2] * n2) / uc[j, 0]
-            out_d[k] = norm * _lambda_max_of(un_i, waves[i, 0], waves[i, 1], waves[i, 2], un_j,
-                                             waves[j, 0], waves[j, 1], waves[j, 2], gamma)
+            out_d[k] = pair_viscosity(uc, i, j, norm, normal[k, 0], normal[k, 1], waves, gamma)
     transpose = work.transpose
     for i in range(n):                     # symmetric: d_ij = max(d_ij, d_ji)
         for k in range(row_ptr[i], row_ptr[i + 1]):

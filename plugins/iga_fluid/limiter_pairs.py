@@ -17,17 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .limiter import _largest_step
-
-
-@njit(cache=True, nogil=True)
-def _pair_direction(flux, k, s, g):
-    """g = s f_k; whether f_k = 0 (the pair then needs no limit)."""
-    zero = True
-    for r in range(4):
-        g[r] = s * flux[k, r]
-        zero = zero and flux[k, r] == 0.0
-    return zero
+from .limiter import _largest_step, limits_of_into, pair_direction
 
 
 @njit(cache=True, nogil=True)
@@ -35,7 +25,7 @@ def _row_steps_into(i, base, flux, mass, row_ptr, cols, bounds, exempt, g, out_t
     """out_t over row i as :func:`.limiter.pair_steps_into` forms it (1 where i is exempt)."""
     s = (row_ptr[i + 1] - row_ptr[i] - 1) / mass[i]
     for k in range(row_ptr[i], row_ptr[i + 1]):
-        zero = _pair_direction(flux, k, s, g)
+        zero = pair_direction(flux, k, s, g)
         if exempt[i] or cols[k] == i or zero:
             out_t[k] = 1.0
         else:
@@ -47,7 +37,7 @@ def _step_back(i, k, u_high, flux, mass, row_ptr, cols, bounds, exempt, g):
     """out_back[k] of :func:`.limiter.pair_steps_into` for the pair k of row i (1 where i is
     exempt)."""
     s = (row_ptr[i + 1] - row_ptr[i] - 1) / mass[i]
-    zero = _pair_direction(flux, k, s, g)
+    zero = pair_direction(flux, k, s, g)
     if exempt[i] or cols[k] == i or zero:
         return 1.0
     for r in range(4):
@@ -72,14 +62,7 @@ def lazy_pair_limits_into(base, u_high, flux, mass, row_ptr, cols, bounds, trans
             if limited[i] and not have_steps[i]:
                 _row_steps_into(i, base, flux, mass, row_ptr, cols, bounds, exempt, g, steps)
                 have_steps[i] = True
-        for i in range(n):
-            for k in range(row_ptr[i], row_ptr[i + 1]):
-                lim = 1.0
-                if limited[i]:
-                    lim = steps[k]
-                if limited[cols[k]]:
-                    lim = min(lim, steps[transpose[k]])
-                out_l[k] = lim
+        limits_of_into(steps, row_ptr, cols, transpose, limited, out_l)
         grown = False
         for i in range(n):
             if limited[i]:

@@ -18,7 +18,7 @@ from numba import njit
 
 from blastfsi.core.summation import pairwise_sum
 
-from .limiter import _inside
+from .limiter import _inside, qp_state
 
 
 # numpy's error model: T = 0 gives inf or nan, as the numpy twin (under errstate) does
@@ -77,14 +77,7 @@ def whole_totals_into(y, elem_ctrl, elem_tab, tab_N, weights, gas_r, cv, scratch
     for e in range(elem_ctrl.shape[0]):
         t = elem_tab[e]
         for q in range(nq):
-            p = u1 = u2 = temp = 0.0
-            for a in range(elem_ctrl.shape[1]):
-                nv = tab_N[t, q, a]
-                c = elem_ctrl[e, a]
-                p += nv * y[c, 0]
-                u1 += nv * y[c, 1]
-                u2 += nv * y[c, 2]
-                temp += nv * y[c, 3]
+            p, u1, u2, temp = qp_state(y, elem_ctrl, e, tab_N[t, q])
             row = e * nq + q
             wr = weights[row] * (p / (gas_r * temp))
             scratch[0, row] = wr
