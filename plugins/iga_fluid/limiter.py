@@ -91,7 +91,9 @@ def _pressure(u, gamma):
 def graph_viscosity_into(uc, row_ptr, cols, c, gamma, out_d):
     """d_ij (nnz,) of the pairs from the states uc (n, 4), made symmetric; 0 on the diagonal.
     Each point's p, c and p^(−z) of :func:`lambda_max` are computed once, not once per pair
-    (the same expressions: the same bits; it was a quarter of the limiter's time at 20²)."""
+    (the same expressions: the same bits; it was a quarter of the limiter's time at 20²).
+    Not called by the solver: the per-call form that :func:`.limiter_graph.graph_viscosity_into`
+    (set up once) reproduces bit for bit, kept as its test oracle."""
     n = uc.shape[0]
     waves = np.empty((n, 3))          # per point: p, c, p^(−z)
     point_waves_into(uc, gamma, waves)
@@ -369,7 +371,9 @@ def pair_direction(flux, k, s, g):
 def pair_steps_into(base, u_high, flux, mass, row_ptr, cols, bounds, out_t, out_back):
     """Per pair k = (i, j), with n_i the number of i's neighbours: out_t[k], the largest
     t ∈ [0, 1] with base_i + t n_i f_ij / m_i inside i's bounds, and out_back[k], the largest
-    with U^H_i − t n_i f_ij / m_i inside them (1 on the diagonal and where f_ij = 0)."""
+    with U^H_i − t n_i f_ij / m_i inside them (1 on the diagonal and where f_ij = 0).
+    Not called by the solver (nor :func:`pair_limits_into`): the eager definition that
+    :func:`.limiter_pairs.lazy_pair_limits_into` reproduces bit for bit, kept as its oracle."""
     g = np.empty(4)
     for i in range(base.shape[0]):
         n_i = row_ptr[i + 1] - row_ptr[i] - 1
@@ -410,7 +414,8 @@ def pair_limits_into(steps, back, row_ptr, cols, transpose, limited, out_l):
     = Σ_j (1/n_i)(U^H_i − (1 − l_ij) n_i f_ij / m_i), and needs 1 − l_ij ≤ back. Either way the
     point is a convex combination of states inside its (convex) bounds. l_ij is the smallest
     step of its ends in S (1 if none); a point outside S whose need fails joins S, until none
-    does. Returns the size of S."""
+    does. Returns the size of S. The solver runs the same algorithm as
+    :func:`.limiter_pairs.lazy_pair_limits_into`."""
     n = row_ptr.size - 1
     while True:
         limits_of_into(steps, row_ptr, cols, transpose, limited, out_l)
