@@ -137,9 +137,14 @@ def _profile(problem: str, n: int, top: int = 12, **kw) -> str:
     return "\n".join(lines[start:start + top + 1])
 
 
-def _table(rows: list[dict]) -> str:
-    head = ("| code | problem | resolution | unknown points | steps | L¹(ρ) | wall [s] | CPU [s] | "
-            "throughput [updates/s] | symmetry L¹ |\n|---|---|---|---|---|---|---|---|---|---|")
+def _table(rows: list[dict], repeats: int) -> str:
+    rule = (f"Timing rule (both codes): every run {repeats} times, the rounds interleaved; wall "
+            f"and CPU each the least of the {repeats} (throughput from the least wall time); "
+            "steps and L¹ are the same in every repeat.\n\n")
+    best = f", best of {repeats}" if repeats > 1 else ""
+    head = (rule + "| code | problem | resolution | unknown points | steps | L¹(ρ) | "
+            f"wall [s{best}] | CPU [s{best}] | throughput [updates/s] | symmetry L¹ |\n"
+            "|---|---|---|---|---|---|---|---|---|---|")
     body = []
     for r in rows:
         sym = "" if r.get("symmetry_l1") is None else f"{r['symmetry_l1']:.2e}"
@@ -173,20 +178,37 @@ def _fits(variant: tuple, threads: int | None) -> bool:
     return n <= numba.config.NUMBA_NUM_THREADS and (threads is None or n == threads)
 
 
-def _interleaved(problem: str, ours_n, theirs_n, fv_n=(), threads=None):
-    """Run our variants and PyClaw's resolutions in round-robin order (same load for both)."""
+def _best(runs: list[dict]) -> dict:
+    """One row from the repeats of a run: its least wall time and its least CPU time (each
+    over the repeats; the same rule for both codes), throughput from the least wall time.
+    The repeats must agree in steps and error (both codes are deterministic)."""
+    first = runs[0]
+    assert all(r["steps"] == first["steps"] and r["l1_rho"] == first["l1_rho"] for r in runs), \
+        f"repeats of {first['code']} at {first['n']} differ"
+    best = dict(first)
+    best["wall_s"] = min(r["wall_s"] for r in runs)
+    best["cpu_s"] = min(r["cpu_s"] for r in runs)
+    best["updates_per_s"] = max(r["updates_per_s"] for r in runs)
+    return best
+
+
+def _interleaved(problem: str, ours_n, theirs_n, fv_n=(), threads=None, repeats=1):
+    """Run our variants and PyClaw's resolutions in round-robin order (same load for both),
+    the whole round ``repeats`` times; each row is the best of its repeats (:func:`_best`)."""
     runner = pc.sod if problem == "sod" else pc.explosion
     variants = [v for v in VARIANTS if _fits(v, threads)]
     fv_variants = [v for v in FV_VARIANTS if _fits(v, threads)]
     ours_jobs = [(_ours, n, v) for n in ours_n for v in variants]
     ours_jobs += [(_fv, n, v) for n in fv_n for v in fv_variants]
-    ours, theirs = [], []
-    for job, n_theirs in itertools.zip_longest(ours_jobs, theirs_n):
-        if job is not None:
-            ours.append(job[0](problem, *job[1:]))
-        if n_theirs is not None:
-            theirs.append(runner(n_theirs))
-    return ours, theirs
+    ours = [[] for _ in ours_jobs]
+    theirs = [[] for _ in theirs_n]
+    for _ in range(repeats):
+        for k, (job, n_theirs) in enumerate(itertools.zip_longest(ours_jobs, theirs_n)):
+            if job is not None:
+                ours[k].append(job[0](problem, *job[1:]))
+            if n_theirs is not None:
+                theirs[k].append(runner(n_theirs))
+    return [_best(r) for r in ours], [_best(r) for r in theirs]
 
 
 def main(argv=None) -> str:
@@ -199,6 +221,9 @@ def main(argv=None) -> str:
     ap.add_argument("--threads", type=int, default=None,
                     help="only the variants on this many numba threads (with --fv-only and "
                          "more than 1: docs/benchmarks/fluid_vs_pyclaw_fv_<N>threads.md)")
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="rounds of every run of both codes; a row is its best round (least "
+                         "wall and least CPU time): PyClaw's small runs take a few ms")
     args = ap.parse_args(argv)
     if args.quick:
         res = {"sod": ((25, 50), (50, 100), (50, 100)),
@@ -233,7 +258,8 @@ def main(argv=None) -> str:
     load0 = os.getloadavg()
     for problem in ("sod", "explosion"):
         ours_n, theirs_n, fv_n = res[problem]
-        ours, theirs = _interleaved(problem, ours_n, theirs_n, fv_n, args.threads)
+        ours, theirs = _interleaved(problem, ours_n, theirs_n, fv_n, args.threads,
+                                    args.repeats)
         rows += ours + theirs
         codes = dict.fromkeys(r["code"] for r in ours)
         for key in ("wall_s", "cpu_s"):
@@ -252,7 +278,8 @@ def main(argv=None) -> str:
                          text=True, cwd=DOC.parents[2]).stdout.strip()
     cmd = ("python benchmarks/fluid_vs_pyclaw.py" + (" --quick" if args.quick else "")
            + (" --fv-only" if args.fv_only else "")
-           + (f" --threads {args.threads}" if args.threads else ""))
+           + (f" --threads {args.threads}" if args.threads else "")
+           + (f" --repeats {args.repeats}" if args.repeats != 5 else ""))
     import numba
 
     cmd = f"NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS} {cmd}"
@@ -295,7 +322,7 @@ flux sweeps).
 
 ## Error and cost
 
-{_table(rows)}
+{_table(rows, args.repeats)}
 
 ## Error ratio at equal wall time (ours / PyClaw; < 1 means ours is more accurate for the time)
 

@@ -25,7 +25,7 @@ BC_SLIP, BC_OUTFLOW, BC_FARFIELD, BC_INFLOW = 0, 1, 2, 3
 LIM_MINMOD, LIM_VAN_LEER, LIM_MC, LIM_SUPERBEE = 0, 1, 2, 3
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def primitive_into(u, gamma, w):
     """W = (ρ, u, v, p) (n, 4) from U (n, 4)."""
     for c in range(u.shape[0]):
@@ -38,7 +38,7 @@ def primitive_into(u, gamma, w):
         w[c, 3] = (gamma - 1.0) * (u[c, 3] - 0.5 * rho * (vx * vx + vy * vy))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def conservative_from_y_into(y, gas_r, gamma, out):
     """U (n, 4) from Y = (p, u, v, T) (n, 4) of an ideal gas (ρ = p/(RT), ρe = p/(γ − 1))."""
     for c in range(y.shape[0]):
@@ -49,7 +49,7 @@ def conservative_from_y_into(y, gas_r, gamma, out):
         out[c, 3] = y[c, 0] / (gamma - 1.0) + 0.5 * rho * (y[c, 1] ** 2 + y[c, 2] ** 2)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def y_from_conservative_into(u, gas_r, gamma, out):
     """Y = (p, u, v, T) (n, 4) from U (n, 4) of an ideal gas (T = e/c_v, p = ρRT)."""
     for c in range(u.shape[0]):
@@ -198,7 +198,7 @@ def _hllc_run(rl, unl, utl, pl, rr, unr, utr, pr, gamma, fm, fn, ft, fe):
                                                utr[m], pr[m], gamma)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def face_states_into(wc, sx, sy, walled, xs, ys):
     """The MUSCL face states per cell, one row per variable (structure of arrays, for
     :func:`_hllc_run`): xs[0] (4, n) = W_c − s_x/2 at the cell's low x-face, xs[1] = W_c + s_x/2
@@ -371,7 +371,7 @@ def _admissible(rho, p):
     return (rho > 0.0) & (p > 0.0) & math.isfinite(rho) & math.isfinite(p)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
     """MUSCL–Hancock half step in primitive variables (Toro §14.4), per cell:
     W_c = W − ½ Δt/Δx A_x(W) s_x − ½ Δt/Δy A_y(W) s_y, A the quasi-linear Euler matrices.
@@ -398,7 +398,7 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
     return new
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, walled, out):
     """Forward Euler: out = U − Δt/Δx (F_{i+½} − F_{i−½}) − Δt/Δy (G_{j+½} − G_{j−½}) from the
     face fluxes fx, fy (4, faces). A direction flagged in ``walled`` (2,) has zero fluxes, whose
@@ -420,7 +420,7 @@ def flux_update_into(u, fx, fy, nx, ny, lam_x, lam_y, walled, out):
                                  - lam_y * (fy[k, g + nx] - fy[k, g]))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def flag_bad_cells(u, gamma, first_order):
     """Flag the cells of U whose density or pressure is not positive and finite; return how many
     were newly flagged (cells already flagged are not counted again)."""
