@@ -2,7 +2,10 @@
 
 Data layout. Cells are numbered ``c = i + nx j`` (i along x, j along y), as the IGA fluid numbers
 its control points. Per cell: conservation variables U = (ρ, ρu, ρv, ρE) [kg/m³, kg/(m² s),
-J/m³], primitive variables W = (ρ, u, v, p), and the block's Y = (p, u, v, T). x-faces are
+J/m³] and the block's Y = (p, u, v, T), (n, 4) each as the block holds them; the step's own
+arrays, the primitive variables W = (ρ, u, v, p), the Hancock centre W_c and the slopes, are
+(4, n), one row per variable (structure of arrays: the per-cell loops run along rows of unit
+stride and vectorise, which loops over the 4 columns of an (n, 4) array do not). x-faces are
 numbered ``f = i + (nx + 1) j`` (i = 0..nx), y-faces ``g = i + nx j`` (j = 0..ny); face fluxes
 (4, faces) are (mass, x-momentum, y-momentum, energy) per unit face length, one row per
 variable (so that runs of faces are contiguous: the HLLC sweep vectorises).
@@ -27,15 +30,15 @@ LIM_MINMOD, LIM_VAN_LEER, LIM_MC, LIM_SUPERBEE = 0, 1, 2, 3
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def primitive_into(u, gamma, w):
-    """W = (ρ, u, v, p) (n, 4) from U (n, 4)."""
+    """W = (ρ, u, v, p) (4, n) from U (n, 4)."""
     for c in range(u.shape[0]):
         rho = u[c, 0]
         vx = u[c, 1] / rho
         vy = u[c, 2] / rho
-        w[c, 0] = rho
-        w[c, 1] = vx
-        w[c, 2] = vy
-        w[c, 3] = (gamma - 1.0) * (u[c, 3] - 0.5 * rho * (vx * vx + vy * vy))
+        w[0, c] = rho
+        w[1, c] = vx
+        w[2, c] = vy
+        w[3, c] = (gamma - 1.0) * (u[c, 3] - 0.5 * rho * (vx * vx + vy * vy))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -63,11 +66,11 @@ def y_from_conservative_into(u, gas_r, gamma, out):
         out[c, 3] = (gamma - 1.0) * rho_e / (rho * gas_r)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def limited(a, b, kind):
     """Limited slope from the backward and forward differences a, b (TVD limiters); the
     limiter's value is formed, then zeroed where a b <= 0 (no branch on the data: the cell
-    loops vectorise or at least do not mispredict)."""
+    loops vectorise). Inlined, so that a constant ``kind`` folds its branches away."""
     s = 1.0 if a > 0.0 else -1.0
     if kind == LIM_MINMOD:
         r = a if abs(a) < abs(b) else b
@@ -82,18 +85,18 @@ def limited(a, b, kind):
 
 @njit(cache=True, nogil=True)
 def _edge_slope(w, c, k, has_lo, has_hi, step, slip_lo, slip_hi, normal, kind):
-    """Cell c's limited slope of W[:, k] along an axis (neighbours c ∓ ``step``) next to a side:
+    """Cell c's limited slope of W[k] along an axis (neighbours c ∓ ``step``) next to a side:
     beyond a slip side the mirror image (the normal velocity ``normal`` negated), beyond any
     other the cell itself."""
-    wc = w[c, k]
+    wc = w[k, c]
     if has_lo:
-        wl = w[c - step, k]
+        wl = w[k, c - step]
     elif slip_lo and k == normal:
         wl = -wc
     else:
         wl = wc
     if has_hi:
-        wr = w[c + step, k]
+        wr = w[k, c + step]
     elif slip_hi and k == normal:
         wr = -wc
     else:
@@ -101,43 +104,59 @@ def _edge_slope(w, c, k, has_lo, has_hi, step, slip_lo, slip_hi, normal, kind):
     return limited(wc - wl, wr - wc, kind)
 
 
-@njit(cache=True, nogil=True)
-def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
-    """Limited differences of W per cell along x and y (n, 4) each (a face value is W ± s/2).
-
-    Beyond a slip side the neighbour is the mirror image (normal velocity negated); beyond any
-    other side it is the cell itself (zero slope: first order next to open boundaries). A
-    direction flagged in ``walled`` (2,) (one cell between two slip walls) has zero slopes
-    (both neighbours are mirror images, the differences of opposite signs): set, not computed.
-    Interior cells in one loop without side tests, the cells along the sides after it.
-    """
+@njit(cache=True, nogil=True, inline="always")
+def _slopes_with(w, nx, ny, bc, kind, walled, sx, sy):
+    """:func:`limited_slopes_into`'s body, inlined for each limiter: ``kind`` a constant, the
+    interior loops are one limiter's branch-free arithmetic along unit-stride rows."""
     if walled[0]:
         sx[:] = 0.0
     else:
         slip_l, slip_r = bc[0] == BC_SLIP, bc[1] == BC_SLIP
         for j in range(ny):
             row = nx * j
-            for c in range(row + 1, row + nx - 1):
-                for k in range(4):
-                    sx[c, k] = limited(w[c, k] - w[c - 1, k], w[c + 1, k] - w[c, k], kind)
+            for k in range(4):
+                for c in range(row + 1, row + nx - 1):
+                    sx[k, c] = limited(w[k, c] - w[k, c - 1], w[k, c + 1] - w[k, c], kind)
             for i in (0, nx - 1):
                 c = row + i
                 for k in range(4):
-                    sx[c, k] = _edge_slope(w, c, k, i > 0, i < nx - 1, 1, slip_l, slip_r, 1,
+                    sx[k, c] = _edge_slope(w, c, k, i > 0, i < nx - 1, 1, slip_l, slip_r, 1,
                                            kind)
     if walled[1]:
         sy[:] = 0.0
     else:
         slip_b, slip_t = bc[2] == BC_SLIP, bc[3] == BC_SLIP
-        for c in range(nx, nx * (ny - 1)):
-            for k in range(4):
-                sy[c, k] = limited(w[c, k] - w[c - nx, k], w[c + nx, k] - w[c, k], kind)
+        for k in range(4):
+            for c in range(nx, nx * (ny - 1)):
+                sy[k, c] = limited(w[k, c] - w[k, c - nx], w[k, c + nx] - w[k, c], kind)
         for j in (0, ny - 1):
             for i in range(nx):
                 c = i + nx * j
                 for k in range(4):
-                    sy[c, k] = _edge_slope(w, c, k, j > 0, j < ny - 1, nx, slip_b, slip_t, 2,
+                    sy[k, c] = _edge_slope(w, c, k, j > 0, j < ny - 1, nx, slip_b, slip_t, 2,
                                            kind)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
+    """Limited differences of W (4, n) per cell along x and y, (4, n) each (a face value is
+    W ± s/2).
+
+    Beyond a slip side the neighbour is the mirror image (normal velocity negated); beyond any
+    other side it is the cell itself (zero slope: first order next to open boundaries). A
+    direction flagged in ``walled`` (2,) (one cell between two slip walls) has zero slopes
+    (both neighbours are mirror images, the differences of opposite signs): set, not computed.
+    Interior cells in one loop without side tests, the cells along the sides after it; one
+    compiled copy per limiter (the choice made once, not per value: 3× faster, measured).
+    """
+    if kind == LIM_SUPERBEE:
+        _slopes_with(w, nx, ny, bc, LIM_SUPERBEE, walled, sx, sy)
+    elif kind == LIM_MC:
+        _slopes_with(w, nx, ny, bc, LIM_MC, walled, sx, sy)
+    elif kind == LIM_VAN_LEER:
+        _slopes_with(w, nx, ny, bc, LIM_VAN_LEER, walled, sx, sy)
+    else:
+        _slopes_with(w, nx, ny, bc, LIM_MINMOD, walled, sx, sy)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -201,16 +220,16 @@ def _hllc_run(rl, unl, utl, pl, rr, unr, utr, pr, gamma, fm, fn, ft, fe):
 @njit(cache=True, nogil=True, error_model="numpy")
 def face_states_into(wc, sx, sy, walled, xs, ys):
     """The MUSCL face states per cell, one row per variable (structure of arrays, for
-    :func:`_hllc_run`): xs[0] (4, n) = W_c − s_x/2 at the cell's low x-face, xs[1] = W_c + s_x/2
-    at its high x-face; ys likewise along y. A walled direction carries no flux: not filled."""
-    for c in range(wc.shape[0]):
+    :func:`_hllc_run`) from W_c and the slopes (4, n): xs[0] (4, n) = W_c − s_x/2 at the cell's
+    low x-face, xs[1] = W_c + s_x/2 at its high x-face; ys likewise along y. A walled direction
+    carries no flux: not filled."""
+    for d, s, st in ((0, sx, xs), (1, sy, ys)):
+        if walled[d]:
+            continue
         for k in range(4):
-            if not walled[0]:
-                xs[0, k, c] = wc[c, k] - 0.5 * sx[c, k]
-                xs[1, k, c] = wc[c, k] + 0.5 * sx[c, k]
-            if not walled[1]:
-                ys[0, k, c] = wc[c, k] - 0.5 * sy[c, k]
-                ys[1, k, c] = wc[c, k] + 0.5 * sy[c, k]
+            for c in range(wc.shape[1]):
+                st[0, k, c] = wc[k, c] - 0.5 * s[k, c]
+                st[1, k, c] = wc[k, c] + 0.5 * s[k, c]
 
 
 @njit(cache=True, nogil=True)
@@ -292,10 +311,10 @@ def _first_order_face(w, s, ca, cb, normal, gamma, out, f):
     """Recompute face f (a column of out (4, faces)) between cells ca and cb from their cell
     averages: the per-cell fallback's face."""
     t = 3 - normal
-    fm, fn, ft, fe = hllc_flux(w[ca, 0] + 0.0 * s[ca, 0], w[ca, normal] + 0.0 * s[ca, normal],
-                               w[ca, t] + 0.0 * s[ca, t], w[ca, 3] + 0.0 * s[ca, 3],
-                               w[cb, 0] - 0.0 * s[cb, 0], w[cb, normal] - 0.0 * s[cb, normal],
-                               w[cb, t] - 0.0 * s[cb, t], w[cb, 3] - 0.0 * s[cb, 3], gamma)
+    fm, fn, ft, fe = hllc_flux(w[0, ca] + 0.0 * s[0, ca], w[normal, ca] + 0.0 * s[normal, ca],
+                               w[t, ca] + 0.0 * s[t, ca], w[3, ca] + 0.0 * s[3, ca],
+                               w[0, cb] - 0.0 * s[0, cb], w[normal, cb] - 0.0 * s[normal, cb],
+                               w[t, cb] - 0.0 * s[t, cb], w[3, cb] - 0.0 * s[3, cb], gamma)
     out[0, f] = fm
     out[normal, f] = fn
     out[t, f] = ft
@@ -308,11 +327,11 @@ def _side_state(w, s, states, c, hi, flagged, normal):
     state, or (where flagged) its average, as :func:`_first_order_face` forms it."""
     t = 3 - normal
     if flagged and hi:
-        return (w[c, 0] + 0.0 * s[c, 0], w[c, normal] + 0.0 * s[c, normal],
-                w[c, t] + 0.0 * s[c, t], w[c, 3] + 0.0 * s[c, 3])
+        return (w[0, c] + 0.0 * s[0, c], w[normal, c] + 0.0 * s[normal, c],
+                w[t, c] + 0.0 * s[t, c], w[3, c] + 0.0 * s[3, c])
     if flagged:
-        return (w[c, 0] - 0.0 * s[c, 0], w[c, normal] - 0.0 * s[c, normal],
-                w[c, t] - 0.0 * s[c, t], w[c, 3] - 0.0 * s[c, 3])
+        return (w[0, c] - 0.0 * s[0, c], w[normal, c] - 0.0 * s[normal, c],
+                w[t, c] - 0.0 * s[t, c], w[3, c] - 0.0 * s[3, c])
     st = states[1 if hi else 0]
     return st[0, c], st[normal, c], st[t, c], st[3, c]
 
@@ -348,7 +367,7 @@ def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, wal
             _boundary_flux(2, rho, un, ut, p, True, bc, ext, gamma, fy, i)
             rho, un, ut, p = _side_state(w, sy, ys, hi, True, first_order[hi] != 0, 2)
             _boundary_flux(3, rho, un, ut, p, False, bc, ext, gamma, fy, i + nx * ny)
-    for c in range(w.shape[0]):            # the fallback's interior faces, first order
+    for c in range(first_order.shape[0]):  # the fallback's interior faces, first order
         if first_order[c] == 0:
             continue
         i, j = c % nx, c // nx
@@ -365,7 +384,7 @@ def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, wal
                 _first_order_face(w, sy, c, c + nx, 2, gamma, fy, c + nx)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _admissible(rho, p):
     """ρ and p positive and finite (non-short-circuit: no branch on the data)."""
     return (rho > 0.0) & (p > 0.0) & math.isfinite(rho) & math.isfinite(p)
@@ -374,27 +393,30 @@ def _admissible(rho, p):
 @njit(cache=True, nogil=True, error_model="numpy")
 def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
     """MUSCL–Hancock half step in primitive variables (Toro §14.4), per cell:
-    W_c = W − ½ Δt/Δx A_x(W) s_x − ½ Δt/Δy A_y(W) s_y, A the quasi-linear Euler matrices.
-    Flags in ``first_order`` the cells with a face state W_c ± s/2 of non-positive ρ or p;
-    returns how many were newly flagged."""
+    W_c = W − ½ Δt/Δx A_x(W) s_x − ½ Δt/Δy A_y(W) s_y, A the quasi-linear Euler matrices; W,
+    the slopes and W_c (4, n). Flags in ``first_order`` the cells with a face state W_c ± s/2
+    of non-positive ρ or p; returns how many were newly flagged (the flag stored at every cell,
+    unchanged or raised, without a branch: the loop vectorises)."""
     new = 0
-    for c in range(w.shape[0]):
-        r, u, v, p = w[c, 0], w[c, 1], w[c, 2], w[c, 3]
-        ax, ay = 0.5 * lam_x, 0.5 * lam_y
-        xr, xu, xv, xp = sx[c, 0], sx[c, 1], sx[c, 2], sx[c, 3]
-        yr, yu, yv, yp = sy[c, 0], sy[c, 1], sy[c, 2], sy[c, 3]
-        wc[c, 0] = r - ax * (u * xr + r * xu) - ay * (v * yr + r * yv)
-        wc[c, 1] = u - ax * (u * xu + xp / r) - ay * v * yu
-        wc[c, 2] = v - ax * u * xv - ay * (v * yv + yp / r)
-        wc[c, 3] = p - ax * (u * xp + gamma * p * xu) - ay * (v * yp + gamma * p * yv)
-        r_c, p_c = wc[c, 0], wc[c, 3]
+    ax, ay = 0.5 * lam_x, 0.5 * lam_y
+    for c in range(first_order.shape[0]):
+        r, u, v, p = w[0, c], w[1, c], w[2, c], w[3, c]
+        xr, xu, xv, xp = sx[0, c], sx[1, c], sx[2, c], sx[3, c]
+        yr, yu, yv, yp = sy[0, c], sy[1, c], sy[2, c], sy[3, c]
+        r_c = r - ax * (u * xr + r * xu) - ay * (v * yr + r * yv)
+        p_c = p - ax * (u * xp + gamma * p * xu) - ay * (v * yp + gamma * p * yv)
+        wc[0, c] = r_c
+        wc[1, c] = u - ax * (u * xu + xp / r) - ay * v * yu
+        wc[2, c] = v - ax * u * xv - ay * (v * yv + yp / r)
+        wc[3, c] = p_c
         good = (_admissible(r_c - 0.5 * xr, p_c - 0.5 * xp)
                 & _admissible(r_c + 0.5 * xr, p_c + 0.5 * xp)
                 & _admissible(r_c - 0.5 * yr, p_c - 0.5 * yp)
                 & _admissible(r_c + 0.5 * yr, p_c + 0.5 * yp))
-        if not good and first_order[c] == 0:
-            first_order[c] = 1
-            new += 1
+        old = first_order[c]
+        fresh = (not good) & (old == 0)
+        first_order[c] = old | fresh
+        new += fresh
     return new
 
 
@@ -759,7 +781,7 @@ def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext
 def empty_work(n: int, nx: int, ny: int) -> tuple:
     """Every array one explicit step needs, allocated once: (w, wc, sx, sy, xs, ys, flag, fx,
     fy, rates) of :func:`muscl_stage_into` and SSP-RK2's two stage results (first, second)."""
-    return (np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
+    return (np.empty((4, n)), np.empty((4, n)), np.empty((4, n)), np.empty((4, n)),
             np.empty((2, 4, n)), np.empty((2, 4, n)), np.zeros(n, dtype=np.int8),
             np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1))), np.empty((4, 4)),
             np.empty((n, 4)), np.empty((n, 4)))

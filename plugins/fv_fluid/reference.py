@@ -22,11 +22,12 @@ from .kernels import (
 
 
 def primitive_into(u, gamma, w):
+    # W (4, n), one row per variable, from U (n, 4)
     rho = u[:, 0]
     vel = u[:, 1:3] / rho[:, None]
-    w[:, 0] = rho
-    w[:, 1:3] = vel
-    w[:, 3] = (gamma - 1.0) * (u[:, 3] - 0.5 * rho * np.sum(vel**2, axis=1))
+    w[0] = rho
+    w[1:3] = vel.T
+    w[3] = (gamma - 1.0) * (u[:, 3] - 0.5 * rho * np.sum(vel**2, axis=1))
 
 
 def conservative_from_y_into(y, gas_r, gamma, out):
@@ -37,11 +38,11 @@ def conservative_from_y_into(y, gas_r, gamma, out):
 
 
 def y_from_conservative_into(u, gas_r, gamma, out):
-    w = np.empty_like(u)
+    w = np.empty(u.shape[::-1])
     primitive_into(u, gamma, w)
-    out[:, 0] = w[:, 3]
-    out[:, 1:3] = w[:, 1:3]
-    out[:, 3] = w[:, 3] / (w[:, 0] * gas_r)
+    out[:, 0] = w[3]
+    out[:, 1:3] = w[1:3].T
+    out[:, 3] = w[3] / (w[0] * gas_r)
 
 
 def _limit(a, b, kind):
@@ -73,10 +74,11 @@ def _padded(w, nx, ny, bc):
 def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
     # ``walled`` unused: every slope of a walled direction comes out zero here from its mirror
     # ghosts, which the kernel takes for granted (test_twins checks the two agree)
-    g = _padded(w, nx, ny, bc)
+    # W and the slopes (4, n): worked on as (n, 4) through their transposes
+    g = _padded(w.T, nx, ny, bc)
     c = g[1:-1, 1:-1]
-    sx[...] = _limit(c - g[1:-1, :-2], g[1:-1, 2:] - c, kind).reshape(-1, 4)
-    sy[...] = _limit(c - g[:-2, 1:-1], g[2:, 1:-1] - c, kind).reshape(-1, 4)
+    sx.T[...] = _limit(c - g[1:-1, :-2], g[1:-1, 2:] - c, kind).reshape(-1, 4)
+    sy.T[...] = _limit(c - g[:-2, 1:-1], g[2:, 1:-1] - c, kind).reshape(-1, 4)
 
 
 def hllc_flux(rl, unl, utl, pl, rr, unr, utr, pr, gamma):
@@ -138,6 +140,8 @@ def _side_flux(kind, ext_state, inner, interior_right, gamma, normal):
 
 
 def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
+    # W, the slopes and W_c (4, n): worked on as (n, 4) through their transposes
+    w, sx, sy, wc = w.T, sx.T, sy.T, wc.T
     r, u, v, p = w.T
     ax = np.stack([u * sx[:, 0] + r * sx[:, 1], u * sx[:, 1] + sx[:, 3] / r, u * sx[:, 2],
                    u * sx[:, 3] + gamma * p * sx[:, 1]], axis=1)
@@ -156,12 +160,12 @@ def hancock_predict_into(w, sx, sy, lam_x, lam_y, gamma, wc, first_order):
 def face_states_into(wc, sx, sy, walled, xs, ys):
     for k, (s, out) in enumerate(((sx, xs), (sy, ys))):
         if not walled[k]:
-            out[0] = (wc - 0.5 * s).T
-            out[1] = (wc + 0.5 * s).T
+            out[0] = wc - 0.5 * s
+            out[1] = wc + 0.5 * s
 
 
 def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, walled, fx, fy):
-    grid = w.reshape(ny, nx, 4)
+    grid = w.T.reshape(ny, nx, 4)           # W (4, n)
     flag = first_order.reshape(ny, nx) != 0
     for normal, states, out in ((1, xs, fx), (2, ys, fy)):
         if walled[normal - 1]:

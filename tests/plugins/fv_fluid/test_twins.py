@@ -23,6 +23,11 @@ def _states(rng, n, spread=1.0):
     return w
 
 
+def _rows(w):
+    """W (n, 4) as the step's kernels hold it: (4, n), one row per variable."""
+    return np.ascontiguousarray(w.T)
+
+
 def _conservative(w):
     u = np.empty_like(w)
     u[:, 0] = w[:, 0]
@@ -44,7 +49,7 @@ def _pair(kernel, twin, *args, outs):
 def test_state_conversions(seed):
     rng = np.random.default_rng(seed)
     u = _conservative(_states(rng, 30))
-    (a,), (b,), _, _ = _pair("primitive_into", None, u, GAMMA, outs=[u])
+    (a,), (b,), _, _ = _pair("primitive_into", None, u, GAMMA, outs=[_rows(u)])
     np.testing.assert_allclose(a, b, rtol=RTOL, atol=0)
     (ya,), (yb,), _, _ = _pair("y_from_conservative_into", None, u, GAS_R, GAMMA, outs=[u])
     np.testing.assert_allclose(ya, yb, rtol=RTOL, atol=0)
@@ -58,7 +63,7 @@ def test_state_conversions(seed):
 def test_slopes(kind, bc):
     rng = np.random.default_rng(kind + 7 * sum(bc))
     nx, ny = 5, 4
-    w = _states(rng, nx * ny)
+    w = _rows(_states(rng, nx * ny))
     bc = np.array(bc, dtype=np.int64)
     (a1, a2), (b1, b2), _, _ = _pair("limited_slopes_into", None, w, nx, ny, bc, kind,
                                      np.zeros(2, dtype=np.bool_), outs=[w, w])
@@ -74,7 +79,7 @@ def test_walled_slopes_are_zero_as_the_mirror_ghosts_give(kind):
     rng = np.random.default_rng(kind)
     bc = np.zeros(4, dtype=np.int64)
     for nx, ny, walled in ((8, 1, (False, True)), (1, 7, (True, False))):
-        w = _states(rng, nx * ny)
+        w = _rows(_states(rng, nx * ny))
         (a1, a2), (b1, b2), _, _ = _pair("limited_slopes_into", None, w, nx, ny, bc, kind,
                                          np.array(walled), outs=[w, w])
         np.testing.assert_allclose(a1, b1, rtol=RTOL, atol=1e-12)
@@ -103,10 +108,11 @@ def test_face_fluxes_update_and_side_rates(bc, hancock):
     w = _states(rng, nx * ny)
     bc = np.array(bc, dtype=np.int64)
     ext = _states(rng, 4)
-    sx, sy = np.empty_like(w), np.empty_like(w)
-    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
+    ws = _rows(w)
+    sx, sy = np.empty_like(ws), np.empty_like(ws)
+    K.limited_slopes_into(ws, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
     # the reconstruction's centre: W itself (SSP-RK2) or a perturbed W (a Hancock half step)
-    wc = w * (1.0 + 0.05 * rng.normal(size=w.shape)) if hancock else w
+    wc = _rows(w * (1.0 + 0.05 * rng.normal(size=w.shape))) if hancock else ws
     flag = (rng.random(nx * ny) < 0.3).astype(np.int8)     # some cells on the fallback
     fx = np.empty((4, (nx + 1) * ny))
     fy = np.empty((4, nx * (ny + 1)))
@@ -115,7 +121,7 @@ def test_face_fluxes_update_and_side_rates(bc, hancock):
     (xa, ya), (xb, yb), _, _ = _pair("face_states_into", None, wc, sx, sy, walled, outs=[xs, ys])
     np.testing.assert_array_equal(xa, xb)   # W_c ± s/2: the same two operations in both
     np.testing.assert_array_equal(ya, yb)
-    (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, w, sx, sy, xa, ya, flag, nx, ny,
+    (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, ws, sx, sy, xa, ya, flag, nx, ny,
                                      GAMMA, bc, ext, walled, outs=[fx, fy])
     scale = max(np.abs(bx).max(), np.abs(by).max())
     np.testing.assert_allclose(ax, bx, rtol=0, atol=RTOL * scale * 10)
@@ -133,18 +139,18 @@ def test_face_fluxes_update_and_side_rates(bc, hancock):
 def test_hancock_predictor(bc):
     rng = np.random.default_rng(11 + sum(bc))
     nx, ny = 6, 5
-    w = _states(rng, nx * ny, spread=2.0)
+    w = _rows(_states(rng, nx * ny, spread=2.0))
     bc = np.array(bc, dtype=np.int64)
     sx, sy = np.empty_like(w), np.empty_like(w)
     K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
-    sx[3, 3] = -10.0 * w[3, 3]             # a slope that makes a face pressure negative
+    sx[3, 3] = -10.0 * w[3, 3]             # cell 3's pressure slope: a negative face pressure
     flag = np.zeros(nx * ny, dtype=np.int8)
     # λ = Δt/Δx of a Courant number ~ 1 for |u| + c ~ 700 m/s (the states above)
     wa, wb = np.empty_like(w), np.empty_like(w)
     fa, fb = flag.copy(), flag.copy()
     na = K.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, wa, fa)
     nb = R.hancock_predict_into(w, sx, sy, 1.0 / 700, 0.5 / 700, GAMMA, wb, fb)
-    scale = np.abs(wb).max(axis=0)        # per column: ρ, u, v and p differ in size
+    scale = np.abs(wb).max(axis=1)[:, None]   # per row: ρ, u, v and p differ in size
     np.testing.assert_allclose(wa / scale, wb / scale, rtol=0, atol=10 * RTOL)
     np.testing.assert_array_equal(fa, fb)
     assert na == nb >= 1 and fa[3] == 1
@@ -165,7 +171,7 @@ def test_muscl_stage(hancock):
     lam = 0.45 / 4e4                       # Δt/Δx: Courant ~ 0.5 for |u| + c ~ 4e4 m/s here
     walled = np.zeros(2, dtype=np.bool_)
     args = (u, lam, lam, hancock, nx, ny, 0.01, 0.01, GAMMA, bc, ext, walled, K.LIM_MC, 32)
-    outs = [np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
+    outs = [np.empty((4, n)), np.empty((4, n)), np.empty((4, n)), np.empty((4, n)),
             np.empty((2, 4, n)), np.empty((2, 4, n)),
             np.zeros(n, np.int8), np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1))),
             np.empty((n, 4)), np.empty((4, 4))]
@@ -209,17 +215,18 @@ def test_walled_strip_has_no_flux_across():
     rng = np.random.default_rng(21)
     nx, ny = 8, 1
     w = _states(rng, nx)
+    ws = _rows(w)
     bc = np.zeros(4, dtype=np.int64)
-    sx, sy = np.empty_like(w), np.empty_like(w)
-    K.limited_slopes_into(w, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
+    sx, sy = np.empty_like(ws), np.empty_like(ws)
+    K.limited_slopes_into(ws, nx, ny, bc, K.LIM_MC, np.zeros(2, dtype=np.bool_), sx, sy)
     flag = np.zeros(nx, dtype=np.int8)
     ext = np.zeros((4, 4))
     out = {}
     for walled in ((False, False), (False, True)):
         fx, fy = np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1)))
         xs, ys = np.empty((2, 4, nx)), np.empty((2, 4, nx))
-        K.face_states_into(w, sx, sy, np.array(walled), xs, ys)
-        (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, w, sx, sy, xs, ys, flag, nx,
+        K.face_states_into(ws, sx, sy, np.array(walled), xs, ys)
+        (ax, ay), (bx, by), _, _ = _pair("face_fluxes_into", None, ws, sx, sy, xs, ys, flag, nx,
                                          ny, GAMMA, bc, ext, np.array(walled), outs=[fx, fy])
         np.testing.assert_allclose(ax, bx, rtol=0, atol=RTOL * 10 * np.abs(bx).max())
         np.testing.assert_allclose(ay, by, rtol=0, atol=RTOL * 10 * np.abs(by).max())
@@ -347,6 +354,7 @@ def test_vectorised_sweep_is_the_scalar_flux_bit_for_bit():
     w = _states(rng, nx * ny, spread=2.0)
     w[::5, 1] *= 10.0                       # supersonic faces of both signs among them
     w[::7, 2] *= -10.0
+    w = _rows(w)
     sx, sy = np.empty_like(w), np.empty_like(w)
     bc = np.array((1, 1, 1, 1), dtype=np.int64)
     walled = np.zeros(2, dtype=np.bool_)
