@@ -108,9 +108,7 @@ def _edge_slope(w, c, k, has_lo, has_hi, step, slip_lo, slip_hi, normal, kind):
 def _slopes_with(w, nx, ny, bc, kind, walled, sx, sy):
     """:func:`limited_slopes_into`'s body, inlined for each limiter: ``kind`` a constant, the
     interior loops are one limiter's branch-free arithmetic along unit-stride rows."""
-    if walled[0]:
-        sx[:] = 0.0
-    else:
+    if not walled[0]:
         slip_l, slip_r = bc[0] == BC_SLIP, bc[1] == BC_SLIP
         for j in range(ny):
             row = nx * j
@@ -122,9 +120,7 @@ def _slopes_with(w, nx, ny, bc, kind, walled, sx, sy):
                 for k in range(4):
                     sx[k, c] = _edge_slope(w, c, k, i > 0, i < nx - 1, 1, slip_l, slip_r, 1,
                                            kind)
-    if walled[1]:
-        sy[:] = 0.0
-    else:
+    if not walled[1]:
         slip_b, slip_t = bc[2] == BC_SLIP, bc[3] == BC_SLIP
         for k in range(4):
             for c in range(nx, nx * (ny - 1)):
@@ -145,7 +141,8 @@ def limited_slopes_into(w, nx, ny, bc, kind, walled, sx, sy):
     Beyond a slip side the neighbour is the mirror image (normal velocity negated); beyond any
     other side it is the cell itself (zero slope: first order next to open boundaries). A
     direction flagged in ``walled`` (2,) (one cell between two slip walls) has zero slopes
-    (both neighbours are mirror images, the differences of opposite signs): set, not computed.
+    (both neighbours are mirror images, the differences of opposite signs): its array is not
+    written, it holds the zeros :func:`empty_work` put there (no fill per step).
     Interior cells in one loop without side tests, the cells along the sides after it; one
     compiled copy per limiter (the choice made once, not per value: 3× faster, measured).
     """
@@ -345,11 +342,10 @@ def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, wal
     averages W where either cell is flagged in ``first_order`` (n,) (the per-cell fallback: those
     faces are recomputed after the vectorised sweep). A direction flagged in ``walled`` (2,)
     (one cell between two slip walls: a 1-D strip) carries no flux: its two walls' pressures
-    are taken to balance, as :func:`max_signal_rate` takes it to carry no waves.
+    are taken to balance, as :func:`max_signal_rate` takes it to carry no waves; its array is
+    not written, it holds the zeros :func:`empty_work` put there (no fill per step).
     """
-    if walled[0]:
-        fx[:] = 0.0
-    else:
+    if not walled[0]:
         _interior_fluxes_into(xs, ny, nx, nx - 1, 1, nx + 1, 1, 1, gamma, fx)
         for j in range(ny):
             lo, hi = nx * j, nx * j + nx - 1
@@ -357,9 +353,7 @@ def face_fluxes_into(w, sx, sy, xs, ys, first_order, nx, ny, gamma, bc, ext, wal
             _boundary_flux(0, rho, un, ut, p, True, bc, ext, gamma, fx, (nx + 1) * j)
             rho, un, ut, p = _side_state(w, sx, xs, hi, True, first_order[hi] != 0, 1)
             _boundary_flux(1, rho, un, ut, p, False, bc, ext, gamma, fx, nx + (nx + 1) * j)
-    if walled[1]:
-        fy[:] = 0.0
-    else:
+    if not walled[1]:
         _interior_fluxes_into(ys, ny - 1, nx, nx, nx, nx, nx, 2, gamma, fy)
         for i in range(nx):
             lo, hi = i, i + nx * (ny - 1)
@@ -780,8 +774,9 @@ def explicit_target_into(y_n, dt, hancock, nx, ny, dx, dy, gas_r, gamma, bc, ext
 
 def empty_work(n: int, nx: int, ny: int) -> tuple:
     """Every array one explicit step needs, allocated once: (w, wc, sx, sy, xs, ys, flag, fx,
-    fy, rates) of :func:`muscl_stage_into` and SSP-RK2's two stage results (first, second)."""
-    return (np.empty((4, n)), np.empty((4, n)), np.empty((4, n)), np.empty((4, n)),
+    fy, rates) of :func:`muscl_stage_into` and SSP-RK2's two stage results (first, second).
+    Slopes and fluxes start at zero: a walled direction's stay so (its kernels skip them)."""
+    return (np.empty((4, n)), np.empty((4, n)), np.zeros((4, n)), np.zeros((4, n)),
             np.empty((2, 4, n)), np.empty((2, 4, n)), np.zeros(n, dtype=np.int8),
-            np.empty((4, (nx + 1) * ny)), np.empty((4, nx * (ny + 1))), np.empty((4, 4)),
+            np.zeros((4, (nx + 1) * ny)), np.zeros((4, nx * (ny + 1))), np.empty((4, 4)),
             np.empty((n, 4)), np.empty((n, 4)))

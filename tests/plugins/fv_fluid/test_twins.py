@@ -436,3 +436,42 @@ def test_source_rate_from_u_and_same_values():
     for value in (np.nextafter(u[7, 2], np.inf), np.nan):
         b[7, 2] = value
         assert not K.same_values(u, b) and not R.same_values(u, b)
+
+
+def _fresh_ir(kernel, *args) -> str:
+    """LLVM IR of a fresh compile of ``kernel`` (a cached dispatcher keeps none) for ``args``."""
+    import numba
+
+    fn = numba.njit(kernel.py_func, error_model="numpy")
+    fn(*args)
+    return next(iter(fn.inspect_llvm().values()))
+
+
+def test_the_face_sweep_vectorises():
+    """The step's speed rests on LLVM vectorising its loops (docs/benchmarks/
+    fluid_vs_pyclaw_fv_profile.md); the HLLC sweep, half the step, was scalar while hllc_flux
+    was a call: vector sqrt in its IR (any SIMD width, ``<k x double>``)."""
+    import re
+
+    n = 64
+    w = _rows(_states(np.random.default_rng(2), n))
+    runs = [np.ascontiguousarray(w[k]) for k in (0, 1, 2, 3, 0, 1, 2, 3)]
+    ir = _fresh_ir(K._hllc_run, *runs, GAMMA, *(np.empty(n) for _ in range(4)))
+    assert re.search(r"llvm\.sqrt\.v\d+f64", ir)
+
+
+@pytest.mark.slow
+def test_the_cell_loops_vectorise():
+    """The predictor (vector division) and the superbee slopes (vector selects) over (4, n)
+    rows vectorise (slow: the slopes compile one copy per limiter)."""
+    import re
+
+    n = 64
+    w = _rows(_states(np.random.default_rng(2), n))
+    s = np.zeros_like(w)
+    ir = _fresh_ir(K.hancock_predict_into, w, s, s, 1e-3, 1e-3, GAMMA, np.empty_like(w),
+                   np.zeros(n, np.int8))
+    assert re.search(r"fdiv <\d+ x double>", ir)
+    ir = _fresh_ir(K.limited_slopes_into, w, 8, 8, np.zeros(4, np.int64), K.LIM_SUPERBEE,
+                   np.zeros(2, np.bool_), s, np.empty_like(w))
+    assert re.search(r"select <\d+ x i1> .*<\d+ x double>", ir)
