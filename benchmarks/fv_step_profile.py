@@ -7,8 +7,13 @@ against PyClaw measures it (``benchmarks/fluid_vs_pyclaw.py``: the time loop of 
 the integrator's step, the budget, the stable step and the checks, per step), and PyClaw's
 step at the same cells in the same process. Per cell: nanoseconds per cell and step.
 
-Run: ``NUMBA_NUM_THREADS=1 python benchmarks/fv_step_profile.py`` (about a minute); writes
-``docs/benchmarks/fluid_vs_pyclaw_fv_profile.md`` (``--no-write``: print only).
+With ``--baseline REV`` the step's one call (``explicit_target_into``) is also timed against
+the kernels module of git revision REV (loaded from ``git show``, its own work arrays), on the
+same states, alternated round by round: a same-process ratio, which the load shifts less than
+two separate runs.
+
+Run: ``NUMBA_NUM_THREADS=1 python benchmarks/fv_step_profile.py [--baseline REV]`` (a few
+minutes); writes ``docs/benchmarks/fluid_vs_pyclaw_fv_profile.md`` (``--no-write``: print only).
 """
 
 from __future__ import annotations
@@ -18,10 +23,12 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
+import importlib.util
 import pathlib
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -94,6 +101,56 @@ def kernel_rows(problem: str, n: int, calls: int) -> list[tuple[str, float]]:
     return [(name, _least(fn, calls)) for name, fn in jobs]
 
 
+def _kernels_at(rev: str):
+    """The module ``plugins/fv_fluid/kernels.py`` of git revision ``rev``."""
+    src = subprocess.run(["git", "show", f"{rev}:plugins/fv_fluid/kernels.py"], check=True,
+                         capture_output=True, text=True, cwd=DOC.parents[2]).stdout
+    path = pathlib.Path(tempfile.mkdtemp()) / "kernels_baseline.py"
+    path.write_text(src)
+    spec = importlib.util.spec_from_file_location("kernels_baseline", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _step_args(mod, f, y, dt) -> tuple:
+    """The arguments of ``mod.explicit_target_into`` for fluid f at state y (own arrays)."""
+    u = np.empty_like(y)
+    mod.conservative_from_y_into(y, f.gas_r, f.gamma, u)
+    return (y, dt, f._hancock, f.nx, f.ny, f.dx, f.dy, f.gas_r, f.gamma, f._bc, f._ext,
+            f._walled, f._limiter, 32, mod.empty_work(y.shape[0], f.nx, f.ny), True, u,
+            np.empty_like(y), np.empty_like(y), np.zeros((4, 4)))
+
+
+def baseline_rows(base, cases, rounds: int = 7) -> list[tuple]:
+    """(problem, cells, limiter, baseline [s], this tree [s]) of ``explicit_target_into`` on
+    the state at t = 0.1, each the least mean over ``rounds`` alternated rounds; the two
+    results are checked equal bit for bit first."""
+    out = []
+    for problem, n, limiter in cases:
+        kw = {"solver": "fv", "passes": 1, "fv_options": {**OPTIONS, "limiter": limiter}}
+        cfg = fp.sod_config(n, ny=1) if problem == "sod" else fp.explosion_config(n)
+        f = fp.run(cfg, 0.1, **kw).fluid
+        y = f.block.q[0].copy()
+        dt = f.stable_dt().dt
+
+        runs = [(mod, _step_args(mod, f, y, dt)) for mod in (base, K)]
+        for mod, a in runs:
+            mod.explicit_target_into(*a)
+        (_, a0), (_, a1) = runs
+        assert a0[-2].tobytes() == a1[-2].tobytes() and a0[-1].tobytes() == a1[-1].tobytes()
+        calls = max(5, 200_000 // y.shape[0])
+        best = [np.inf, np.inf]
+        for _ in range(rounds):
+            for k, (mod, a) in enumerate(runs):
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    mod.explicit_target_into(*a)
+                best[k] = min(best[k], (time.perf_counter() - t0) / calls)
+        out.append((problem, n, limiter, *best))
+    return out
+
+
 def step_rows(n: int, repeats: int) -> dict:
     """Per step [s], least over ``repeats`` full Sod runs of each code, alternated."""
     kw = {"solver": "fv", "passes": 1, "fv_options": OPTIONS}
@@ -119,6 +176,7 @@ def main(argv=None) -> str:
     ap.add_argument("--cells", type=int, default=3200, help="Sod cells (the strip)")
     ap.add_argument("--explosion", type=int, default=100, help="explosion cells per side")
     ap.add_argument("--repeats", type=int, default=3, help="full Sod runs of each code")
+    ap.add_argument("--baseline", default=None, help="git revision to time the step against")
     ap.add_argument("--no-write", action="store_true")
     args = ap.parse_args(argv)
     import numba
@@ -130,6 +188,12 @@ def main(argv=None) -> str:
     sod = kernel_rows("sod", args.cells, 200)
     blast = kernel_rows("explosion", args.explosion, 20)
     steps = step_rows(args.cells, args.repeats)
+    base = []
+    if args.baseline:
+        base = baseline_rows(_kernels_at(args.baseline),
+                             (("sod", args.cells, "superbee"), ("sod", 400, "superbee"),
+                              ("explosion", args.explosion, "superbee"),
+                              ("explosion", args.explosion, "mc")))
     load1 = os.getloadavg()
     rev = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
                          text=True, cwd=DOC.parents[2]).stdout.strip()
@@ -137,7 +201,8 @@ def main(argv=None) -> str:
     (ow, oc), (tw, tc) = steps["ours"], steps["pyclaw"]
     text = f"""# The FV fluid's step, kernel by kernel
 
-Command: `NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS} python benchmarks/fv_step_profile.py`
+Command: `NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS} python benchmarks/fv_step_profile.py\
+{f" --baseline {args.baseline}" if args.baseline else ""}`
 (total {time.perf_counter() - t_start:.0f} s). Tree: `{rev}`. Machine: 2-core CI-class x86-64
 (AVX2), Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}.
 Load average (1, 5, 15 min) {load0[0]:.1f}, {load0[1]:.1f}, {load0[2]:.1f} before and
@@ -161,6 +226,18 @@ of {args.repeats} runs of each code, alternated; as in `fluid_vs_pyclaw.py`), {n
 | blastfsi FV (Hancock, superbee, CFL 0.9, 1 thr.) | {ow * 1e6:.0f} | {oc * 1e6:.0f} | \
 {ow / n * 1e9:.0f} |
 | PyClaw classic Roe + MC | {tw * 1e6:.0f} | {tc * 1e6:.0f} | {tw / n * 1e9:.0f} |
+"""
+    if base:
+        rows = "\n".join(
+            f"| {p} | {c if p == 'sod' else f'{c}²'} | {lim} | {b * 1e6:.1f} | {t * 1e6:.1f} | "
+            f"{t / b:.2f} |" for p, c, lim, b, t in base)
+        text += f"""
+**The step's one call against revision `{args.baseline}`** (`--baseline`; the same state, the
+results equal bit for bit, the least mean of 7 alternated rounds):
+
+| problem | cells | limiter | {args.baseline} µs | this tree µs | ratio |
+|---|---|---|---|---|---|
+{rows}
 """
     if not args.no_write:
         if DOC.exists() and MARKER in DOC.read_text():

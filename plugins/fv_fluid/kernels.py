@@ -107,14 +107,17 @@ def _edge_slope(w, c, k, has_lo, has_hi, step, slip_lo, slip_hi, normal, kind):
 @njit(cache=True, nogil=True, inline="always")
 def _slopes_with(w, nx, ny, bc, kind, walled, sx, sy):
     """:func:`limited_slopes_into`'s body, inlined for each limiter: ``kind`` a constant, the
-    interior loops are one limiter's branch-free arithmetic along unit-stride rows."""
+    interior loops are one limiter's branch-free arithmetic along unit-stride rows. They index
+    views from 0 up (an index LLVM cannot prove non-negative keeps numba's wraparound select
+    and the loop scalar: 3.5× slower, measured)."""
     if not walled[0]:
         slip_l, slip_r = bc[0] == BC_SLIP, bc[1] == BC_SLIP
         for j in range(ny):
             row = nx * j
             for k in range(4):
-                for c in range(row + 1, row + nx - 1):
-                    sx[k, c] = limited(w[k, c] - w[k, c - 1], w[k, c + 1] - w[k, c], kind)
+                a, out = w[k, row:row + nx], sx[k, row:row + nx]
+                for i in range(1, nx - 1):
+                    out[i] = limited(a[i] - a[i - 1], a[i + 1] - a[i], kind)
             for i in (0, nx - 1):
                 c = row + i
                 for k in range(4):
@@ -122,9 +125,12 @@ def _slopes_with(w, nx, ny, bc, kind, walled, sx, sy):
                                            kind)
     if not walled[1]:
         slip_b, slip_t = bc[2] == BC_SLIP, bc[3] == BC_SLIP
+        m = nx * (ny - 2)                  # the interior rows' cells, from c = nx on
         for k in range(4):
-            for c in range(nx, nx * (ny - 1)):
-                sy[k, c] = limited(w[k, c] - w[k, c - nx], w[k, c + nx] - w[k, c], kind)
+            below, mid, above = w[k, :m], w[k, nx:nx + m], w[k, 2 * nx:2 * nx + m]
+            out = sy[k, nx:nx + m]
+            for i in range(m):
+                out[i] = limited(mid[i] - below[i], above[i] - mid[i], kind)
         for j in (0, ny - 1):
             for i in range(nx):
                 c = i + nx * j
