@@ -348,13 +348,19 @@ flux sweeps).
     if args.fv_only and args.threads and args.threads > 1:
         doc = FV_DOC.with_name(f"{FV_DOC.stem}_{args.threads}threads.md")
     if not args.no_write:
-        doc.parent.mkdir(parents=True, exist_ok=True)
-        # keep the hand-written reading of the numbers (everything from the marker on)
-        if doc.exists() and MARKER in doc.read_text():
-            old = doc.read_text()
-            text = text + "\n" + old[old.index(MARKER):]
-        doc.write_text(text)
+        text = write_keeping_reading(doc, text)
     print(text)
+    return text
+
+
+def write_keeping_reading(doc: pathlib.Path, text: str) -> str:
+    """Write ``text`` to ``doc``, keeping the hand-written reading of the numbers already there
+    (everything from :data:`MARKER` on); returns what was written."""
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    if doc.exists() and MARKER in doc.read_text():
+        old = doc.read_text()
+        text = text + "\n" + old[old.index(MARKER):]
+    doc.write_text(text)
     return text
 
 

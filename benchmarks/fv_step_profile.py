@@ -36,12 +36,12 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import fluid_problems as fp  # noqa: E402
 import fluid_pyclaw_runs as pc  # noqa: E402
+from fluid_vs_pyclaw import write_keeping_reading  # noqa: E402
 
 from blastfsi.plugins.fv_fluid import kernels as K  # noqa: E402
 
 DOC = pathlib.Path(__file__).resolve().parents[1] / "docs" / "benchmarks" / \
     "fluid_vs_pyclaw_fv_profile.md"
-MARKER = "<!-- reading: kept when the script rewrites the tables above -->"
 OPTIONS = {"cfl": 0.9, "limiter": "superbee"}      # the benchmark's configuration
 
 
@@ -240,10 +240,7 @@ results equal bit for bit, the least mean of 7 alternated rounds):
 {rows}
 """
     if not args.no_write:
-        if DOC.exists() and MARKER in DOC.read_text():
-            old = DOC.read_text()
-            text = text + "\n" + old[old.index(MARKER):]
-        DOC.write_text(text)
+        text = write_keeping_reading(DOC, text)
     print(text)
     return text
 
