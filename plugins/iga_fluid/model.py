@@ -22,6 +22,7 @@ from blastfsi.core.state import copies, load_state_into
 from . import kernels as K
 from . import limiter as L
 from . import limiter_restore as LR
+from . import limiter_sources as LS
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import PROBE_FIELDS, IGAFluidConfig
 from .gas import GasModel
@@ -233,6 +234,7 @@ class IGAFluid(BackgroundSolver):
                      "u_tmp": np.empty((n, 4)), "u_high": np.empty((n, 4)),
                      "u_lim": np.empty((n, 4)), "bounds": np.empty((n, L.N_BOUNDS)),
                      "bounds_low": np.empty((n, L.N_BOUNDS)),
+                     "bounds_floor": np.empty((n, L.N_BOUNDS)),
                      "pairs": L.PairFluxLimiter(row_ptr, cols, mass),
                      "fluxes": np.empty((n, 2, 4)), "thermo": np.empty((n, K.N_THERMO)),
                      # rows whose velocity component is imposed (slip walls, inflow) and
@@ -243,8 +245,8 @@ class IGAFluid(BackgroundSolver):
                      # the points a strong coupling slaves a body to (hold_velocities)
                      "vel_kept": fixed[:, 1:3].copy(),
                      # the points a coupling's sources act on (mark_source_points): held to
-                     # no bounds
-                     "sourced": np.zeros(n, dtype=bool),
+                     # no bounds in the passes, to a floor at the accepted step
+                     "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      # (Courant number, control point of the fastest wave) of the first step
@@ -290,7 +292,7 @@ class IGAFluid(BackgroundSolver):
             np.copyto(u, tmp)
             left -= h
 
-    def _limit_iterate(self, dt: float) -> None:
+    def _limit_iterate(self, dt: float, accepted: bool = False) -> None:
         """Limit the control points where the current iterate Y (a pass's result or the
         accepted step) breaks the bounds, conservatively (module :mod:`.limiter`). Ẏ and the
         α-levels follow (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}); qa = q_n + α (q − q_n)), so
@@ -301,7 +303,8 @@ class IGAFluid(BackgroundSolver):
         inside the full bounds (their union with the low-order state's), so nothing else is
         computed. The low-order update is computed at most once per step, when an iterate fails
         the test. The limited state gets the totals of a conservative step
-        (:meth:`_conserve`)."""
+        (:meth:`_conserve`). A coupling's source points are held to no bounds in the passes and,
+        at the ``accepted`` step, to the lower bounds only (:mod:`.limiter_sources`)."""
         lim = self._lim
         lim["conserved"] = False
         if lim["too_large"] is not None:
@@ -314,7 +317,7 @@ class IGAFluid(BackgroundSolver):
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(self.block.q[0], lim["u_high"])
-        if not self._outside(bounds):
+        if not self._outside(*self._held_to(bounds, accepted)):
             return
         if not self._low_ready:
             courant, fastest = self._courant(dt)
@@ -327,9 +330,10 @@ class IGAFluid(BackgroundSolver):
             np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
             np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
             self._low_ready = True
-            if not self._outside(bounds):
+            if not self._outside(*self._held_to(bounds, accepted)):
                 return
-        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], lim["sourced"])
+        held, exempt = self._held_to(bounds, accepted)
+        n = pairs.limit_into(lim["u_high"], lim["u_low"], held, lim["u_lim"], exempt)
         self.limited_points = max(self.limited_points, n)
         if n == 0:
             return
@@ -339,13 +343,23 @@ class IGAFluid(BackgroundSolver):
         self._conserve(dt)
         lim["conserved"] = True
 
-    def _outside(self, bounds: np.ndarray) -> bool:
-        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point that is not a
-        coupling's source point."""
+    def _held_to(self, bounds: np.ndarray, accepted: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds the iterate is held to and the points exempt from them: in a pass,
+        ``bounds`` with the coupling's source points exempt; at the accepted step, ``bounds``
+        without upper bounds at the source points (a floor), only a non-finite source point
+        exempt (:mod:`.limiter_sources`)."""
+        lim = self._lim
+        if not accepted or not lim["any_sourced"]:
+            return bounds, lim["sourced"]
+        LS.floor_bounds_into(bounds, lim["sourced"], lim["bounds_floor"])
+        return lim["bounds_floor"], LS.lost_points(lim["u_high"], lim["sourced"])
+
+    def _outside(self, bounds: np.ndarray, exempt: np.ndarray) -> bool:
+        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point not ``exempt``."""
         lim = self._lim
         outside = lim["pairs"].outside
         L.outside_into(lim["u_high"], bounds, outside)
-        outside &= ~lim["sourced"]
+        outside &= ~exempt
         return bool(outside.any())
 
     def _courant(self, dt: float) -> tuple[float, int]:
@@ -492,16 +506,17 @@ class IGAFluid(BackgroundSolver):
 
     def mark_source_points(self, points: np.ndarray) -> None:
         """The control points (bool mask (n_ctrl,)) a coupling adds a source to, from the next
-        limiting on: the limiter holds them to no bounds (nor does it read their state as a
-        violation in the passes). A penalty's stiff drag and energy exchange take them, within
-        one step, outside their neighbours' bounds of U^n and of the source-free low-order
-        update, and the corrector's passes overshoot there before they converge: limited, the
-        drag work on a plate moving through still air was +3971 J/m instead of −1.098
-        (docs/verification/fluid.md §5). Their admissibility is the coupling's; ``check()``
-        stops a run where it fails (an explicit drag past its step limit). Replaces the last
-        call's."""
+        limiting on: in the passes the limiter holds them to no bounds (nor reads their state
+        as a violation), at the accepted step to the lower bounds only (:mod:`.limiter_sources`).
+        A penalty's stiff drag and energy exchange take them, within one step, outside their
+        neighbours' bounds of U^n and of the source-free low-order update, and the corrector's
+        passes overshoot there before they converge: limited in the passes, the drag work on a
+        plate moving through still air was +3971 J/m instead of −1.098 (docs/verification/
+        fluid.md §5). A non-finite source point is left to ``check()``, which stops the run
+        (an explicit drag past its step limit). Replaces the last call's."""
         if self._lim is not None:
             np.copyto(self._lim["sourced"], points)
+            self._lim["any_sourced"] = bool(points.any())
 
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to, from
@@ -529,7 +544,7 @@ class IGAFluid(BackgroundSolver):
         """Limit the step (``stabilization.limiter``), then commit U and U̇ at the quadrature
         points for the conservative inertia."""
         if self._lim is not None:
-            self._limit_iterate(float(dt))
+            self._limit_iterate(float(dt), accepted=True)
             lim = self._lim
             if lim["step_changed"].any() and not lim["conserved"]:
                 # the limiter acted in a pass: the accepted state gets the conservative totals
@@ -652,7 +667,8 @@ class IGAFluid(BackgroundSolver):
                     "bound-preserving limiter needs an ideal gas)")
         if self._lim["sourced"][point]:
             return ("the point is one a coupling's source acts on, which the bound-preserving "
-                    "limiter leaves to that source; no fluid setting is known to cure it")
+                    "limiter holds only to a floor at the accepted step and leaves to the "
+                    "source when it is not finite; no fluid setting is known to cure it")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the fluid's update (a coupling's constraint, or a restart); no fluid "
                 "setting is known to cure it")

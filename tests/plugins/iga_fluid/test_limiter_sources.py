@@ -1,0 +1,114 @@
+"""The floor the limiter holds a coupling's source points to (plugins/iga_fluid/
+limiter_sources.py): none in the passes, the lower bounds only at the accepted step, the state
+left to the check where a source point is not finite; conservative where it acts."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blastfsi.core.errors import InstabilityError
+from blastfsi.core.integrator import GeneralizedAlpha
+from blastfsi.core.simulation import build_background
+from blastfsi.core.system import UncoupledSystem
+from blastfsi.plugins.iga_fluid.config import (
+    Boundaries,
+    GasState,
+    IGAFluidConfig,
+    Region,
+    Stabilization,
+)
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benchmarks"))
+import fluid_problems as fp  # noqa: E402
+
+LEVELS = GeneralizedAlpha().levels   # the scene defaults (ρ∞ = 0.5, 3 passes)
+SLIP = Boundaries(left="slip", right="slip", bottom="slip", top="slip")
+
+
+def _blast_box():
+    """A 1e5:1 disc in a 12² slip box (test_limiter.py's closed-box blast: nothing crosses its
+    sides), p = 2, the limiter on."""
+    cfg = IGAFluidConfig(lower=(0.0, 0.0), upper=(1.0, 1.0), elements=(12, 12), degree=2,
+                         gas=fp.GAS, ambient=GasState(p=1e-5, T=1e-5), boundaries=SLIP,
+                         regions=(Region(shape="disc", center=(0.4, 0.45), radius=0.25, p=1.0,
+                                         T=1.0),),
+                         stabilization=Stabilization(limiter=True))
+    return build_background("iga_fluid", cfg, LEVELS)
+
+
+def _rho_e(u):
+    return u[:, 3] - 0.5 * (u[:, 1] ** 2 + u[:, 2] ** 2) / u[:, 0]
+
+
+def test_source_points_are_held_to_a_floor_at_the_accepted_step_only():
+    """Every control point marked a source point: the passes leave every point unlimited, and
+    the accepted steps hold ρ and ρe at least at their lower bounds (κ × the neighbours'
+    smallest of U^n and of the low-order update) with no upper bounds. The blast, which the
+    unlimited passes take outside the lower bounds, runs 8 CFL steps with every accepted state
+    positive (measured: with the marked points left unlimited at the accepted step too, it stops
+    at step 1, p < 0); the floor acts (measured: in step 1, 121 points) and those steps end with
+    the quadrature totals ∫U(Y_h) of mass and energy they began with (the box is closed; 1e-12
+    of them, the restoration's tolerance; measured 2.5e-14)."""
+    f = _blast_box()
+    f.mark_source_points(np.ones(f.n_ctrl, dtype=bool))
+    lim = f._lim
+    system = UncoupledSystem(LEVELS, background=f)
+    integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
+    changed_in_pass, floored, worst = [0], [], []
+    limit = f._limit_iterate
+
+    def recorded(dt, accepted=False):
+        before = f.block.q[0].copy()
+        limit(dt, accepted)
+        if not accepted:
+            changed_in_pass[0] += int(np.any(before != f.block.q[0]))
+        elif np.any(before != f.block.q[0]):
+            floored.append(dt)
+            # the floor: the lower bounds of the merged (U^n and low-order) bounds
+            u = lim["u_high"].copy()
+            f._conservative_into(f.block.q[0], u)
+            lower = lim["bounds"][:, :2]
+            assert np.all(u[:, 0] >= lower[:, 0] * (1 - 1e-12))
+            assert np.all(_rho_e(u) >= lower[:, 1] * (1 - 1e-12))
+
+    f._limit_iterate = recorded
+    t = 0.0
+    for n in range(8):
+        dt = f.stable_dt().dt
+        start = f._quadrature_totals(f.block.q[0])
+        count = len(floored)
+        integ.step(system, t, dt)
+        t += dt
+        f.check(n + 1, t, dt)            # every accepted state admissible
+        if len(floored) > count:
+            end = f._quadrature_totals(f.block.q[0])
+            worst.append(np.abs(end - start)[[0, 3]] / np.abs(start[[0, 3]]))
+    assert changed_in_pass[0] == 0
+    assert floored and np.max(worst) < 1e-12
+
+
+def test_a_non_finite_source_point_is_left_to_the_check():
+    """Two source points below their floor at the accepted step, one of them non-finite (an
+    explicit drag past its step limit): the state is left as it is (not the low-order state in
+    the non-finite point's place) and the check stops the run, naming a source point. With the
+    finite one alone, the floor lifts it."""
+    def accepted(bad):
+        f = _blast_box()
+        marked = np.zeros(f.n_ctrl, dtype=bool)
+        marked[[40, 41]] = True
+        f.mark_source_points(marked)
+        f.block.q[0][41, 0] *= 1e-12       # p, so ρ and ρe, far below κ × the neighbours'
+        if bad:
+            f.block.q[0][40, 0] = np.nan
+        before = f.block.q[0].copy()
+        f.accept_step(1e-3, 1e-3)          # Courant ≈ 0.02
+        return f, before
+
+    f, before = accepted(bad=False)
+    assert f.block.q[0][41, 0] > 1e3 * before[41, 0]
+    f, before = accepted(bad=True)
+    np.testing.assert_array_equal(f.block.q[0], before)
+    with pytest.raises(InstabilityError, match="a coupling's source acts on"):
+        f.check(1, 1e-3, 1e-3)
