@@ -247,6 +247,8 @@ class IGAFluid(BackgroundSolver):
                      # the points a coupling's sources act on (mark_source_points): held to
                      # no bounds in the passes, to a floor at the accepted step
                      "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
+                     # whether the iterate being limited is the accepted step
+                     "accepting": False,
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      # (Courant number, control point of the fastest wave) of the first step
@@ -292,7 +294,7 @@ class IGAFluid(BackgroundSolver):
             np.copyto(u, tmp)
             left -= h
 
-    def _limit_iterate(self, dt: float, accepted: bool = False) -> None:
+    def _limit_iterate(self, dt: float) -> None:
         """Limit the control points where the current iterate Y (a pass's result or the
         accepted step) breaks the bounds, conservatively (module :mod:`.limiter`). Ẏ and the
         α-levels follow (Y_{n+1} − Y_n = Δt((1 − γ)Ẏ_n + γ Ẏ_{n+1}); qa = q_n + α (q − q_n)), so
@@ -304,7 +306,8 @@ class IGAFluid(BackgroundSolver):
         computed. The low-order update is computed at most once per step, when an iterate fails
         the test. The limited state gets the totals of a conservative step
         (:meth:`_conserve`). A coupling's source points are held to no bounds in the passes and,
-        at the ``accepted`` step, to the lower bounds only (:mod:`.limiter_sources`)."""
+        at the accepted step (lim['accepting']), to the lower bounds only
+        (:mod:`.limiter_sources`)."""
         lim = self._lim
         lim["conserved"] = False
         if lim["too_large"] is not None:
@@ -317,7 +320,7 @@ class IGAFluid(BackgroundSolver):
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(self.block.q[0], lim["u_high"])
-        if not self._outside(*self._held_to(bounds, accepted)):
+        if not self._outside(*self._held_to(bounds)):
             return
         if not self._low_ready:
             courant, fastest = self._courant(dt)
@@ -330,9 +333,9 @@ class IGAFluid(BackgroundSolver):
             np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
             np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
             self._low_ready = True
-            if not self._outside(*self._held_to(bounds, accepted)):
+            if not self._outside(*self._held_to(bounds)):
                 return
-        held, exempt = self._held_to(bounds, accepted)
+        held, exempt = self._held_to(bounds)
         n = pairs.limit_into(lim["u_high"], lim["u_low"], held, lim["u_lim"], exempt)
         self.limited_points = max(self.limited_points, n)
         if n == 0:
@@ -343,13 +346,13 @@ class IGAFluid(BackgroundSolver):
         self._conserve(dt)
         lim["conserved"] = True
 
-    def _held_to(self, bounds: np.ndarray, accepted: bool) -> tuple[np.ndarray, np.ndarray]:
+    def _held_to(self, bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The bounds the iterate is held to and the points exempt from them: in a pass,
         ``bounds`` with the coupling's source points exempt; at the accepted step, ``bounds``
         without upper bounds at the source points (a floor), only a non-finite source point
         exempt (:mod:`.limiter_sources`)."""
         lim = self._lim
-        if not accepted or not lim["any_sourced"]:
+        if not lim["accepting"] or not lim["any_sourced"]:
             return bounds, lim["sourced"]
         LS.floor_bounds_into(bounds, lim["sourced"], lim["bounds_floor"])
         return lim["bounds_floor"], LS.lost_points(lim["u_high"], lim["sourced"])
@@ -544,8 +547,12 @@ class IGAFluid(BackgroundSolver):
         """Limit the step (``stabilization.limiter``), then commit U and U̇ at the quadrature
         points for the conservative inertia."""
         if self._lim is not None:
-            self._limit_iterate(float(dt), accepted=True)
             lim = self._lim
+            lim["accepting"] = True
+            try:
+                self._limit_iterate(float(dt))
+            finally:
+                lim["accepting"] = False
             if lim["step_changed"].any() and not lim["conserved"]:
                 # the limiter acted in a pass: the accepted state gets the conservative totals
                 # even where it is inside its bounds (the wild pass's defect is carried)

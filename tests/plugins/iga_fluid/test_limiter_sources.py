@@ -59,10 +59,10 @@ def test_source_points_are_held_to_a_floor_at_the_accepted_step_only():
     changed_in_pass, floored, worst = [0], [], []
     limit = f._limit_iterate
 
-    def recorded(dt, accepted=False):
+    def recorded(dt):
         before = f.block.q[0].copy()
-        limit(dt, accepted)
-        if not accepted:
+        limit(dt)
+        if not lim["accepting"]:
             changed_in_pass[0] += int(np.any(before != f.block.q[0]))
         elif np.any(before != f.block.q[0]):
             floored.append(dt)
