@@ -1,25 +1,34 @@
-"""The bound the limiter holds a coupling's source points to: a positivity floor at the accepted
-step (docs/verification/fluid.md §5, "Penalty sources").
+"""The floor the limiter holds a coupling's source points to at the accepted step
+(docs/verification/fluid.md §5, "Penalty sources").
 
 A penalty's stiff drag acts on the control points whose basis reaches the body's points
 (``IGAFluid.mark_source_points``). In the corrector's passes those points overshoot before the
-passes converge (the kinetic exchange's pass iterates reach ρe = −2.8 × the lower bound, the
+passes converge (the kinetic exchange's pass iterates reach ρe = −2.8 × the lower bound, its
 accepted states stay above 9.7 ×): limited there, the drag's energy exchange was spoilt, so in
-the passes they are held to no bounds. The accepted step is another matter: a state committed
-with ρ ≤ 0 or ρe ≤ 0 stops the run, and the tight wall under penalty did so at step 54, where
-the fluid's own flux update, not the drag, drained a point inside the plate at a constant rate
-(0.0096 kg/m³ of 0.12 per step; the drag's share of the change in ρ and ρE was 1e-4 and 1e-5).
+the passes they are held to no bounds. A state accepted with ρ ≤ 0 or ρe ≤ 0 stops the run,
+though, and the tight wall under penalty did so at step 54, where the fluid's own update, not
+the drag, drained a control point inside the plate at a constant rate (ρ falling by 0.0096 kg/m³
+a step from 0.12; the drag's part of the change of ρ and ρE was 1e-4 and 1e-5 of the fluid's).
 
-So at the accepted step the source points get the lower bounds every other point has (κ × the
-smallest ρ and ρe over their neighbours, of the step's start and of the low-order update) and
-no upper bounds: the drag may take them anywhere above, the fluid's update not below. The pair
-limiting then blends such a point's pairs towards the low-order (invariant-domain) state just
-enough, as the positivity limiter of Zhang & Shu (*On positivity-preserving high order
-discontinuous Galerkin schemes for compressible Euler equations on rectangular meshes*,
-J. Comput. Phys. 229, 2010, 8918–8934) blends a high-order state towards a positive mean, here in
-the conservative pair form of Guermond, Nazarov, Popov & Tomas (SIAM J. Sci. Comput. 40, 2018,
-A3211–A3239). Where a source point's state is above its floor (every accepted step of the
-energy-exchange set-up) nothing changes, bit for bit.
+So at the accepted step a source point whose ρ or ρe fell below κ (``limiter_bound``) × its value
+at the step's start (a cheap test) is held at κ × its low-order (invariant-domain) state's: it is
+moved towards a positive state U*_i just enough, U_i = U*_i + θ (U_i − U*_i) with the largest
+θ ∈ [0, 1] that keeps ρ_i ≥ κ ρ^L_i and ρe_i ≥ κ ρe^L_i, as the positivity limiter of Zhang &
+Shu (*On positivity-preserving high order discontinuous Galerkin schemes for compressible Euler
+equations on rectangular meshes*, J. Comput. Phys. 229, 2010, 8918–8934) scales a high-order
+state towards a positive mean (ε ρ̄ there). U*_i has the ρ and ρe of the low-order state and the
+point's own velocity, the drag's: U^L leaves out the coupling's sources, so inside a body its
+momentum is the pressure gradient's push without the drag's hold (measured on the wall: blended
+towards U^L itself, a floored point reached u = 640 m/s). So the floor keeps the point's velocity
+and moves ρ and ρe (so p and T) towards the low-order state's. The reference is the point's own
+low-order state, not its neighbours' smallest (the bounds of every other point): a point the
+fluid's update drains a step at a time would sink by κ a step under a bound that includes its
+own start (measured on the wall: p 87, then 8.7 Pa), while U^L refills it from its neighbours.
+There are no upper bounds: the drag may take the point anywhere above. The fluid then gives the
+state back the quadrature totals it had before the floor, from the point and its neighbours
+(``IGAFluid._floor_sources``): the floor moves mass, momentum and energy, it does not make them.
+A source point whose state is not finite is left as it is, so the check stops the run (an
+explicit drag past its step limit).
 """
 
 from __future__ import annotations
@@ -27,16 +36,34 @@ from __future__ import annotations
 import numpy as np
 
 
-def floor_bounds_into(bounds: np.ndarray, sourced: np.ndarray, out: np.ndarray) -> None:
-    """``out`` (n, 4): ``bounds`` (the limiter's, :data:`.limiter.N_BOUNDS` columns: lowest ρ,
-    lowest ρe, highest ρ, highest E) with no upper bounds at the ``sourced`` points."""
-    np.copyto(out, bounds)
-    out[sourced, 2:] = np.inf
+def below_floor_into(u: np.ndarray, reference: np.ndarray, kappa: float, sourced: np.ndarray,
+                     out: np.ndarray) -> bool:
+    """``out`` (n,): the ``sourced`` points whose finite conservative state ``u`` (n, 4) has ρ
+    or ρe below ``kappa`` × those of ``reference`` (n, 4); returns whether there is one."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        low = (u[:, 0] < kappa * reference[:, 0]) | (_rho_e(u) < kappa * _rho_e(reference))
+    np.logical_and(low, sourced, out=out)
+    out &= np.isfinite(u).all(axis=1)
+    return bool(out.any())
 
 
-def lost_points(u: np.ndarray, sourced: np.ndarray) -> np.ndarray:
-    """The ``sourced`` points whose conservative state ``u`` (n, 4) is not finite: the limiter
-    leaves the whole state unlimited then (``PairFluxLimiter.limit_into``'s exempt points), so
-    the check stops the run there (an explicit drag past its step limit) instead of the
-    low-order state taking the point's place."""
-    return sourced & ~np.isfinite(u).all(axis=1)
+def floor_into(u: np.ndarray, u_low: np.ndarray, velocity: np.ndarray, kappa: float,
+               points: np.ndarray, out: np.ndarray) -> None:
+    """``out`` at the ``points`` (indices): U* + θ (u − U*), U* the ρ and ρe of ``u_low`` at
+    the points' ``velocity`` (n, 2), θ the largest in [0, 1] with ρ ≥ ``kappa`` ρ^L and
+    ρe ≥ ``kappa`` ρe^L (u, u_low, out: conservative states (n, 4); U^L positive)."""
+    rho, rho_e = u[points, 0], _rho_e(u[points])
+    rho_low, rho_e_low = u_low[points, 0], _rho_e(u_low[points])
+    theta = np.ones(points.size)
+    for x, x_low in ((rho, rho_low), (rho_e, rho_e_low)):
+        low = x < kappa * x_low
+        theta[low] = np.minimum(theta[low], (1.0 - kappa) * x_low[low] / (x_low[low] - x[low]))
+    r = rho_low + theta * (rho - rho_low)
+    v = velocity[points]
+    out[points, 0] = r
+    out[points, 1:3] = r[:, None] * v
+    out[points, 3] = rho_e_low + theta * (rho_e - rho_e_low) + 0.5 * r * (v ** 2).sum(axis=1)
+
+
+def _rho_e(u: np.ndarray) -> np.ndarray:
+    return u[:, 3] - 0.5 * (u[:, 1] ** 2 + u[:, 2] ** 2) / u[:, 0]

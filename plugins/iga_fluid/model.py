@@ -234,7 +234,6 @@ class IGAFluid(BackgroundSolver):
                      "u_tmp": np.empty((n, 4)), "u_high": np.empty((n, 4)),
                      "u_lim": np.empty((n, 4)), "bounds": np.empty((n, L.N_BOUNDS)),
                      "bounds_low": np.empty((n, L.N_BOUNDS)),
-                     "bounds_floor": np.empty((n, L.N_BOUNDS)),
                      "pairs": L.PairFluxLimiter(row_ptr, cols, mass),
                      "fluxes": np.empty((n, 2, 4)), "thermo": np.empty((n, K.N_THERMO)),
                      # rows whose velocity component is imposed (slip walls, inflow) and
@@ -245,10 +244,9 @@ class IGAFluid(BackgroundSolver):
                      # the points a strong coupling slaves a body to (hold_velocities)
                      "vel_kept": fixed[:, 1:3].copy(),
                      # the points a coupling's sources act on (mark_source_points): held to
-                     # no bounds in the passes, to a floor at the accepted step
+                     # no bounds in the passes, to a floor at the accepted step; those below it
                      "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
-                     # whether the iterate being limited is the accepted step
-                     "accepting": False,
+                     "below": np.zeros(n, dtype=bool),
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      # (Courant number, control point of the fastest wave) of the first step
@@ -305,9 +303,7 @@ class IGAFluid(BackgroundSolver):
         inside the full bounds (their union with the low-order state's), so nothing else is
         computed. The low-order update is computed at most once per step, when an iterate fails
         the test. The limited state gets the totals of a conservative step
-        (:meth:`_conserve`). A coupling's source points are held to no bounds in the passes and,
-        at the accepted step (lim['accepting']), to the lower bounds only
-        (:mod:`.limiter_sources`)."""
+        (:meth:`_conserve`)."""
         lim = self._lim
         lim["conserved"] = False
         if lim["too_large"] is not None:
@@ -320,23 +316,12 @@ class IGAFluid(BackgroundSolver):
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(self.block.q[0], lim["u_high"])
-        if not self._outside(*self._held_to(bounds)):
+        if not self._outside(bounds):
             return
         if not self._low_ready:
-            courant, fastest = self._courant(dt)
-            if courant > _COURANT_LIMITED:
-                lim["too_large"] = (courant, fastest)   # check() stops the run with the reason
+            if not self._merge_low_order(dt) or not self._outside(bounds):
                 return
-            self._low_order_into(dt)
-            L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], st.limiter_bound,
-                                    st.limiter_slack, lim["bounds_low"])
-            np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
-            np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
-            self._low_ready = True
-            if not self._outside(*self._held_to(bounds)):
-                return
-        held, exempt = self._held_to(bounds)
-        n = pairs.limit_into(lim["u_high"], lim["u_low"], held, lim["u_lim"], exempt)
+        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], lim["sourced"])
         self.limited_points = max(self.limited_points, n)
         if n == 0:
             return
@@ -346,23 +331,54 @@ class IGAFluid(BackgroundSolver):
         self._conserve(dt)
         lim["conserved"] = True
 
-    def _held_to(self, bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The bounds the iterate is held to and the points exempt from them: in a pass,
-        ``bounds`` with the coupling's source points exempt; at the accepted step, ``bounds``
-        without upper bounds at the source points (a floor), only a non-finite source point
-        exempt (:mod:`.limiter_sources`)."""
-        lim = self._lim
-        if not lim["accepting"] or not lim["any_sourced"]:
-            return bounds, lim["sourced"]
-        LS.floor_bounds_into(bounds, lim["sourced"], lim["bounds_floor"])
-        return lim["bounds_floor"], LS.lost_points(lim["u_high"], lim["sourced"])
+    def _merge_low_order(self, dt: float) -> bool:
+        """Compute the low-order update and widen lim['bounds'] by its neighbourhood bounds;
+        False (and lim['too_large'] set, for check()) if the step is too large for it."""
+        lim, st = self._lim, self.config.stabilization
+        courant, fastest = self._courant(dt)
+        if courant > _COURANT_LIMITED:
+            lim["too_large"] = (courant, fastest)   # check() stops the run with the reason
+            return False
+        bounds = lim["bounds"]
+        self._low_order_into(dt)
+        L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], st.limiter_bound,
+                                st.limiter_slack, lim["bounds_low"])
+        np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
+        np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
+        self._low_ready = True
+        return True
 
-    def _outside(self, bounds: np.ndarray, exempt: np.ndarray) -> bool:
-        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point not ``exempt``."""
+    def _floor_sources(self, dt: float) -> None:
+        """At the accepted step: hold the coupling's source points whose ρ or ρe fell below
+        κ × the step start's at κ × their low-order state's, keeping their velocity
+        (:mod:`.limiter_sources`), then give the state back the quadrature totals it had
+        (:meth:`_restore_around`): the floor moves mass, momentum and energy between points,
+        so the budget's books stay as the step left them. Not the conservative step's totals
+        (:meth:`_step_target`): its rate is the last pass's residual, whose drag is not the
+        implicit drag's realised change."""
+        lim = self._lim
+        if not lim["any_sourced"] or lim["too_large"] is not None:
+            return
+        u, below, kappa = lim["u_high"], lim["below"], self.config.stabilization.limiter_bound
+        self._conservative_into(self.block.q[0], u)     # lim['u_n']: U^n, by _limit_iterate
+        if not LS.below_floor_into(u, lim["u_n"], kappa, lim["sourced"], below):
+            return
+        if not self._low_ready and not self._merge_low_order(dt):
+            return
+        rows = np.nonzero(below)[0]
+        totals = self._quadrature_totals(self.block.q[0])
+        LS.floor_into(u, lim["u_low"], self.block.q[0][:, 1:3], kappa, rows, lim["u_lim"])
+        self._set_rows(rows, lim["u_lim"][rows], dt)
+        self.limited_points = max(self.limited_points, rows.size)
+        self._restore_around(below, totals, dt)
+
+    def _outside(self, bounds: np.ndarray) -> bool:
+        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point that is not a
+        coupling's source point."""
         lim = self._lim
         outside = lim["pairs"].outside
         L.outside_into(lim["u_high"], bounds, outside)
-        outside &= ~exempt
+        outside &= ~lim["sourced"]
         return bool(outside.any())
 
     def _courant(self, dt: float) -> tuple[float, int]:
@@ -379,10 +395,13 @@ class IGAFluid(BackgroundSolver):
         """Give the limited iterate the totals of a conservative step (:meth:`_step_target`):
         the points the limiter changed in this step first; what they cannot take inside their
         bounds, with their graph neighbours, then theirs (up to ``_RESTORE_RINGS`` times)."""
+        self._restore_around(self._lim["step_changed"], self._step_target(dt), dt)
+
+    def _restore_around(self, flags: np.ndarray, target: np.ndarray, dt: float) -> None:
+        """Give the iterate the quadrature totals ``target``: the ``flags`` points first, then
+        with their graph neighbours, and so on (up to ``_RESTORE_RINGS`` times)."""
         lim = self._lim
         work = self._restore_work()
-        flags = lim["step_changed"]
-        target = self._step_target(dt)
         for ring in range(_RESTORE_RINGS):
             n = LR.rows_of_into(flags, work.rows)
             if self._restore_totals(work.rows[:n], target, dt):
@@ -509,14 +528,14 @@ class IGAFluid(BackgroundSolver):
 
     def mark_source_points(self, points: np.ndarray) -> None:
         """The control points (bool mask (n_ctrl,)) a coupling adds a source to, from the next
-        limiting on: in the passes the limiter holds them to no bounds (nor reads their state
-        as a violation), at the accepted step to the lower bounds only (:mod:`.limiter_sources`).
-        A penalty's stiff drag and energy exchange take them, within one step, outside their
-        neighbours' bounds of U^n and of the source-free low-order update, and the corrector's
-        passes overshoot there before they converge: limited in the passes, the drag work on a
-        plate moving through still air was +3971 J/m instead of −1.098 (docs/verification/
-        fluid.md §5). A non-finite source point is left to ``check()``, which stops the run
-        (an explicit drag past its step limit). Replaces the last call's."""
+        limiting on: the limiter holds them to no bounds in the passes (nor reads their state as
+        a violation), and at the accepted step to a floor only (ρ, ρe at least the lower bounds;
+        :mod:`.limiter_sources`). A penalty's stiff drag and energy exchange take them, within
+        one step, outside their neighbours' bounds of U^n and of the source-free low-order
+        update, and the corrector's passes overshoot there before they converge: limited in
+        the passes, the drag work on a plate moving through still air was +3971 J/m instead of
+        −1.098 (docs/verification/fluid.md §5). A non-finite one is left to ``check()``, which
+        stops the run (an explicit drag past its step limit). Replaces the last call's."""
         if self._lim is not None:
             np.copyto(self._lim["sourced"], points)
             self._lim["any_sourced"] = bool(points.any())
@@ -547,12 +566,9 @@ class IGAFluid(BackgroundSolver):
         """Limit the step (``stabilization.limiter``), then commit U and U̇ at the quadrature
         points for the conservative inertia."""
         if self._lim is not None:
+            self._limit_iterate(float(dt))
+            self._floor_sources(float(dt))
             lim = self._lim
-            lim["accepting"] = True
-            try:
-                self._limit_iterate(float(dt))
-            finally:
-                lim["accepting"] = False
             if lim["step_changed"].any() and not lim["conserved"]:
                 # the limiter acted in a pass: the accepted state gets the conservative totals
                 # even where it is inside its bounds (the wild pass's defect is carried)
@@ -674,8 +690,8 @@ class IGAFluid(BackgroundSolver):
                     "bound-preserving limiter needs an ideal gas)")
         if self._lim["sourced"][point]:
             return ("the point is one a coupling's source acts on, which the bound-preserving "
-                    "limiter holds only to a floor at the accepted step and leaves to the "
-                    "source when it is not finite; no fluid setting is known to cure it")
+                    "limiter holds to a floor at the accepted step only and leaves to that "
+                    "source where its state is not finite; no fluid setting is known to cure it")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the fluid's update (a coupling's constraint, or a restart); no fluid "
                 "setting is known to cure it")

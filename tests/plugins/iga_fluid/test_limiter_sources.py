@@ -44,71 +44,70 @@ def _rho_e(u):
 
 def test_source_points_are_held_to_a_floor_at_the_accepted_step_only():
     """Every control point marked a source point: the passes leave every point unlimited, and
-    the accepted steps hold ρ and ρe at least at their lower bounds (κ × the neighbours'
-    smallest of U^n and of the low-order update) with no upper bounds. The blast, which the
-    unlimited passes take outside the lower bounds, runs 8 CFL steps with every accepted state
-    positive (measured: with the marked points left unlimited at the accepted step too, it stops
-    at step 1, p < 0); the floor acts (measured: in step 1, 121 points) and those steps end with
-    the quadrature totals ∫U(Y_h) of mass and energy they began with (the box is closed; 1e-12
-    of them, the restoration's tolerance; measured 2.5e-14)."""
+    at the accepted steps those whose ρ or ρe fell below κ × their start's are moved towards
+    their low-order state's ρ and ρe (at their own velocity) just enough to hold κ × those; the
+    state then keeps the lower bounds of every point (κ × the neighbours' smallest, of U^n and
+    of the low-order update). The blast, which the unlimited passes take below those bounds,
+    runs 8 CFL steps with every accepted state positive (measured: left unlimited at the
+    accepted step too, it stops at step 1, p < 0); the floor acts (measured: in step 1, 162
+    points changed, the restoration's included) and keeps the quadrature totals ∫U(Y_h) of
+    mass, momentum and energy the step gave (1e-12 of the mass and energy, the restoration's
+    tolerance; measured 3.0e-14): it moves them between points only."""
     f = _blast_box()
     f.mark_source_points(np.ones(f.n_ctrl, dtype=bool))
     lim = f._lim
     system = UncoupledSystem(LEVELS, background=f)
     integ = GeneralizedAlpha(rho_inf=0.5, passes=3)
     changed_in_pass, floored, worst = [0], [], []
-    limit = f._limit_iterate
+    limit, floor = f._limit_iterate, f._floor_sources
 
-    def recorded(dt):
+    def in_pass(dt):
         before = f.block.q[0].copy()
         limit(dt)
-        if not lim["accepting"]:
-            changed_in_pass[0] += int(np.any(before != f.block.q[0]))
-        elif np.any(before != f.block.q[0]):
-            floored.append(dt)
-            # the floor: the lower bounds of the merged (U^n and low-order) bounds
-            u = lim["u_high"].copy()
-            f._conservative_into(f.block.q[0], u)
-            lower = lim["bounds"][:, :2]
-            assert np.all(u[:, 0] >= lower[:, 0] * (1 - 1e-12))
-            assert np.all(_rho_e(u) >= lower[:, 1] * (1 - 1e-12))
+        changed_in_pass[0] += int(np.any(before != f.block.q[0]))
 
-    f._limit_iterate = recorded
+    def at_accept(dt):
+        before = f.block.q[0].copy()
+        start = f._quadrature_totals(before).copy()
+        floor(dt)
+        moved = np.any(before != f.block.q[0], axis=1)
+        if not moved.any():
+            return
+        floored.append(int(moved.sum()))
+        end = f._quadrature_totals(f.block.q[0])
+        scale = np.abs(start[[0, 0, 0, 3]])    # the momenta against the mass (× 1 m/s)
+        worst.append(np.max(np.abs(end - start) / scale))
+        u = np.empty_like(lim["u_high"])
+        f._conservative_into(f.block.q[0], u)
+        lower = lim["bounds"][:, :2]                     # U^n's and the low-order update's
+        assert np.all(u[:, 0] >= lower[:, 0] * (1 - 1e-12))
+        assert np.all(_rho_e(u) >= lower[:, 1] * (1 - 1e-12))
+
+    f._limit_iterate, f._floor_sources = in_pass, at_accept
     t = 0.0
     for n in range(8):
         dt = f.stable_dt().dt
-        start = f._quadrature_totals(f.block.q[0])
-        count = len(floored)
         integ.step(system, t, dt)
         t += dt
         f.check(n + 1, t, dt)            # every accepted state admissible
-        if len(floored) > count:
-            end = f._quadrature_totals(f.block.q[0])
-            worst.append(np.abs(end - start)[[0, 3]] / np.abs(start[[0, 3]]))
     assert changed_in_pass[0] == 0
     assert floored and np.max(worst) < 1e-12
 
 
 def test_a_non_finite_source_point_is_left_to_the_check():
     """Two source points below their floor at the accepted step, one of them non-finite (an
-    explicit drag past its step limit): the state is left as it is (not the low-order state in
-    the non-finite point's place) and the check stops the run, naming a source point. With the
-    finite one alone, the floor lifts it."""
-    def accepted(bad):
-        f = _blast_box()
-        marked = np.zeros(f.n_ctrl, dtype=bool)
-        marked[[40, 41]] = True
-        f.mark_source_points(marked)
-        f.block.q[0][41, 0] *= 1e-12       # p, so ρ and ρe, far below κ × the neighbours'
-        if bad:
-            f.block.q[0][40, 0] = np.nan
-        before = f.block.q[0].copy()
-        f.accept_step(1e-3, 1e-3)          # Courant ≈ 0.02
-        return f, before
-
-    f, before = accepted(bad=False)
+    explicit drag past its step limit): the finite one is lifted to its floor, the other is
+    left as it is (not replaced by the low-order state), and the check stops the run there,
+    naming it a source point."""
+    f = _blast_box()
+    marked = np.zeros(f.n_ctrl, dtype=bool)
+    marked[[40, 41]] = True
+    f.mark_source_points(marked)
+    f.block.q[0][41, 0] *= 1e-12           # p, so ρ and ρe, far below κ × the neighbours'
+    f.block.q[0][40, 0] = np.nan
+    before = f.block.q[0].copy()
+    f.accept_step(1e-3, 1e-3)              # Courant ≈ 0.02
     assert f.block.q[0][41, 0] > 1e3 * before[41, 0]
-    f, before = accepted(bad=True)
-    np.testing.assert_array_equal(f.block.q[0], before)
-    with pytest.raises(InstabilityError, match="a coupling's source acts on"):
+    assert np.isnan(f.block.q[0][40, 0])
+    with pytest.raises(InstabilityError, match="control point 40 .*a coupling's source acts on"):
         f.check(1, 1e-3, 1e-3)
