@@ -10,13 +10,14 @@ budget's imbalance, the range of T over the run and the steps in which the limit
 ``--trace-wall LEVEL`` instead runs the tight wall under penalty (benchmarks/free_piston.py
 ``--case wall --region-end face``, SUPG and capturing off in the plate) until it stops or
 ``--steps``, and prints, pass by pass over the last ``--last`` steps, the conservative state
-(ρ, ρu1, ρu2, ρE) and p at the control point it stopped at (else the one of least p) with the
-pass's change split into the fluid's part, ΔẎ = −A⁻¹ R_fluid (its own residual: inertia,
-fluxes, stabilisation), and the coupling's (the drag and its condensation: the rest), A the
-lumped left side with the drag; and the limiter's change at the pass's start and the accepted
-step (docs/verification/free_piston.md, "Tight wall under penalty, session 7")::
+(ρ, ρu1, ρu2, ρE) and p at the control point ``--point`` (else the one it stopped at, else
+the one of least p), with the pass's change split into the fluid's part, ΔẎ = −A⁻¹ R_fluid (its
+own residual: inertia, fluxes, stabilisation), and the coupling's (the drag and its
+condensation: the rest), A the lumped left side with the drag; and the limiter's change at the
+pass's start and at the accepted step (docs/verification/free_piston.md, "Tight wall under
+penalty, session 7")::
 
-    python benchmarks/fluid_limiter_sources.py --trace-wall 1 --steps 120 [--last 4]
+    python benchmarks/fluid_limiter_sources.py --trace-wall 1 --steps 54 [--last 4] [--point 566]
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ def _conservative(fluid, y: np.ndarray) -> np.ndarray:
                      rho * (gas.cv * y[..., 3] + kinetic)], axis=-1)
 
 
-def trace_wall(level: int, steps: int, last: int) -> None:
+def trace_wall(level: int, steps: int, last: int, point: int | None = None) -> None:
     """The tight wall's pass-by-pass record (the module docstring)."""
     import free_piston as fp  # benchmarks/, the script's own folder
 
@@ -102,16 +103,16 @@ def trace_wall(level: int, steps: int, last: int) -> None:
         rows.append((sim.step_index + 1, before, fluid.block.q[0].copy()))
 
     fluid.residual_into, system.solve_increments, fluid.accept_step = residual, solved, accepted
-    point = None
+    stopped_at = None
     try:
         while not sim.done() and sim.step_index < steps:
             sim.advance()
     except InstabilityError as err:
         print(f"stopped: {str(err).splitlines()[0]}")
         found = re.search(r"control point (\d+)", str(err))
-        point = int(found.group(1)) if found else None
+        stopped_at = int(found.group(1)) if found else None
     if point is None:
-        point = int(np.argmin(fluid.block.q[0][:, 0]))
+        point = stopped_at if stopped_at is not None else int(np.argmin(fluid.block.q[0][:, 0]))
     x = fluid.control_points[point]
     print(f"level {level}, {sim.step_index} steps, t = {sim.t:.6g} s; control point {point} "
           f"near ({x[0]:.6g}, {x[1]:.6g}) m, a source point: {bool(fluid._lim['sourced'][point])}"
@@ -139,9 +140,10 @@ def main() -> None:
     ap.add_argument("--passes", type=int, default=3)
     ap.add_argument("--trace-wall", type=int, default=None, metavar="LEVEL")
     ap.add_argument("--last", type=int, default=4, help="--trace-wall: steps shown")
+    ap.add_argument("--point", type=int, default=None, help="--trace-wall: the control point")
     args = ap.parse_args()
     if args.trace_wall is not None:
-        trace_wall(args.trace_wall, args.steps, args.last)
+        trace_wall(args.trace_wall, args.steps, args.last, args.point)
         return
     print("| exchange | limiter | gas ΔE [J/m] | plate_fsi_work [J/m] | imbalance [J/m] | "
           "T min, max [K] | steps limited |")
