@@ -10,7 +10,7 @@ import pytest
 
 from blastfsi.core.errors import InstabilityError
 from blastfsi.core.integrator import GeneralizedAlpha
-from blastfsi.core.simulation import build_background
+from blastfsi.core.simulation import Simulation, build_background
 from blastfsi.core.system import UncoupledSystem
 from blastfsi.plugins.iga_fluid.config import (
     Boundaries,
@@ -111,3 +111,37 @@ def test_a_non_finite_source_point_is_left_to_the_check():
     assert np.isnan(f.block.q[0][40, 0])
     with pytest.raises(InstabilityError, match="control point 40 .*a coupling's source acts on"):
         f.check(1, 1e-3, 1e-3)
+
+
+@pytest.mark.slow
+def test_the_tight_wall_under_penalty_runs_past_the_step_it_stopped_at():
+    """benchmarks/free_piston.py's tight wall under penalty at level 1 (SUPG and capturing off
+    in the plate): the fluid's own update drains control point 566 inside the plate, and the
+    run stopped at step 54 with p < 0 there (session 6). With the floor it runs 60 steps with
+    every accepted state positive; the floor acts at step 54 (measured: p −767.6 → 19739 Pa at
+    that point) and keeps the fluid's quadrature totals of mass and energy as the step left
+    them, to 1e-12 (the restoration's tolerance)."""
+    import free_piston
+
+    scene = free_piston.scene(free_piston.CASES["wall"], "penalty", 1, 0.1, "face",
+                              {"supg_in_bodies": "none", "capturing_in_bodies": "none"})
+    sim = Simulation(scene, write=False)
+    fluid = sim.background
+    floor, acted = fluid._floor_sources, []
+
+    def recorded(dt):
+        before = fluid.block.q[0].copy()
+        start = fluid._quadrature_totals(before).copy()
+        floor(dt)
+        if np.any(before != fluid.block.q[0]):
+            end = fluid._quadrature_totals(fluid.block.q[0])
+            acted.append((sim.step_index + 1, before[566, 0], fluid.block.q[0][566, 0],
+                          np.max(np.abs(end - start)[[0, 3]] / np.abs(start[[0, 3]]))))
+
+    fluid._floor_sources = recorded
+    while sim.step_index < 60:
+        sim.advance()                # check() after every step: positive
+    assert 54 in [a[0] for a in acted]
+    step54 = acted[[a[0] for a in acted].index(54)]
+    assert step54[1] < 0.0 < step54[2]
+    assert max(a[3] for a in acted) < 1e-12
