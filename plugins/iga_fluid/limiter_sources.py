@@ -7,28 +7,29 @@ passes converge (the kinetic exchange's pass iterates reach ρe = −2.8 × the 
 accepted states stay above 9.7 ×): limited there, the drag's energy exchange was spoilt, so in
 the passes they are held to no bounds. A state accepted with ρ ≤ 0 or ρe ≤ 0 stops the run,
 though, and the tight wall under penalty did so at step 54, where the fluid's own update, not
-the drag, drained a control point inside the plate at a constant rate (ρ falling by 0.0096 kg/m³
-a step from 0.12; the drag's part of the change of ρ and ρE was 1e-4 and 1e-5 of the fluid's).
+the drag, drained a control point inside the plate at a nearly constant rate (ρ falling by
+0.0146 kg/m³ in step 45, from 0.120, and by 0.0117 in step 53, to 0.0019, at T ≈ 280 K; the
+drag's part of the change of ρ and of ρE was 2e-4 of the fluid's and of the opposite sign).
 
 So at the accepted step a source point whose ρ or ρe fell below κ (``limiter_bound``) × its value
 at the step's start (a cheap test) is held at κ × its low-order (invariant-domain) state's: it is
-moved towards a positive state U*_i just enough, U_i = U*_i + θ (U_i − U*_i) with the largest
-θ ∈ [0, 1] that keeps ρ_i ≥ κ ρ^L_i and ρe_i ≥ κ ρe^L_i, as the positivity limiter of Zhang &
-Shu (*On positivity-preserving high order discontinuous Galerkin schemes for compressible Euler
-equations on rectangular meshes*, J. Comput. Phys. 229, 2010, 8918–8934) scales a high-order
-state towards a positive mean (ε ρ̄ there). U*_i has the ρ and ρe of the low-order state and the
-point's own velocity, the drag's: U^L leaves out the coupling's sources, so inside a body its
-momentum is the pressure gradient's push without the drag's hold (measured on the wall: blended
-towards U^L itself, a floored point reached u = 640 m/s). So the floor keeps the point's velocity
-and moves ρ and ρe (so p and T) towards the low-order state's. The reference is the point's own
-low-order state, not its neighbours' smallest (the bounds of every other point): a point the
-fluid's update drains a step at a time would sink by κ a step under a bound that includes its
-own start (measured on the wall: p 87, then 8.7 Pa), while U^L refills it from its neighbours.
-There are no upper bounds: the drag may take the point anywhere above. The fluid then gives the
-state back the quadrature totals it had before the floor, from the point and its neighbours
-(``IGAFluid._floor_sources``): the floor moves mass, momentum and energy, it does not make them.
-A source point whose state is not finite is left as it is, so the check stops the run (an
-explicit drag past its step limit).
+moved towards a positive state U*_i just enough, U_i = U*_i + θ (U_i − U*_i) with the largest θ ∈
+[0, 1] that keeps ρ_i ≥ κ ρ^L_i and ρe_i ≥ κ ρe^L_i, as the positivity limiter of Zhang & Shu (*On
+positivity-preserving high order discontinuous Galerkin schemes for compressible Euler equations
+on rectangular meshes*, J. Comput. Phys. 229, 2010, 8918–8934) scales a high-order state towards a
+positive mean (ε ρ̄ there). U*_i has the ρ and ρe of the low-order state and the point's own
+velocity, the drag's: U^L leaves out the coupling's sources, so inside a body its momentum is the
+pressure gradient's push without the drag's hold (measured on the wall: limited towards U^L by
+pair fluxes, a floored point reached u = 640 m/s). So the floor keeps the point's velocity and
+moves ρ and ρe (so p and T) towards the low-order state's. The reference is the point's own low-
+order state, not its neighbours' smallest (the bounds of every other point): a point the fluid's
+update drains a step at a time would sink by κ a step under a bound that includes its own start
+(measured on the wall: p 87, then 8.7 Pa), while U^L refills it from its neighbours. There are no
+upper bounds: the drag may take the point anywhere above. The fluid then gives the state back the
+quadrature totals it had before the floor, from the point and its neighbours
+(``IGAFluid._floor_sources``): the floor moves mass, momentum and energy, it does not make them. A
+source point whose state is not finite is left as it is, so the check stops the run (an explicit
+drag past its step limit).
 """
 
 from __future__ import annotations
