@@ -21,12 +21,12 @@ positive mean (ε ρ̄ there). U*_i has the ρ and ρe of the low-order state an
 velocity, the drag's: U^L leaves out the coupling's sources, so inside a body its momentum is the
 pressure gradient's push without the drag's hold (measured on the wall: limited towards U^L by
 pair fluxes, a floored point reached u = 640 m/s). So the floor keeps the point's velocity and
-moves ρ and ρe (so p and T) towards the low-order state's. The reference is the point's own low-
-order state, not its neighbours' smallest (the bounds of every other point): a point the fluid's
-update drains a step at a time would sink by κ a step under a bound that includes its own start
-(measured on the wall: p 87, then 8.7 Pa), while U^L refills it from its neighbours. There are no
-upper bounds: the drag may take the point anywhere above. The fluid then gives the state back the
-quadrature totals it had before the floor, from the point and its neighbours
+moves ρ and ρe (so p and T) towards the low-order state's. The reference is the point's own
+low-order state, not its neighbours' smallest (the bounds of every other point): a point the
+fluid's update drains a step at a time would sink by κ a step under a bound that includes its own
+start (measured on the wall: p 87, then 8.7 Pa), while U^L refills it from its neighbours. There
+are no upper bounds: the drag may take the point anywhere above. The fluid then gives the state
+back the quadrature totals it had before the floor, from the point and its neighbours
 (``IGAFluid._floor_sources``): the floor moves mass, momentum and energy, it does not make them. A
 source point whose state is not finite is left as it is, so the check stops the run (an explicit
 drag past its step limit).
