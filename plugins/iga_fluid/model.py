@@ -528,14 +528,15 @@ class IGAFluid(BackgroundSolver):
 
     def mark_source_points(self, points: np.ndarray) -> None:
         """The control points (bool mask (n_ctrl,)) a coupling adds a source to, from the next
-        limiting on: the limiter holds them to no bounds in the passes (nor reads their state as
-        a violation), and at the accepted step to a floor only (ρ, ρe at least the lower bounds;
-        :mod:`.limiter_sources`). A penalty's stiff drag and energy exchange take them, within
-        one step, outside their neighbours' bounds of U^n and of the source-free low-order
-        update, and the corrector's passes overshoot there before they converge: limited in
-        the passes, the drag work on a plate moving through still air was +3971 J/m instead of
-        −1.098 (docs/verification/fluid.md §5). A non-finite one is left to ``check()``, which
-        stops the run (an explicit drag past its step limit). Replaces the last call's."""
+        limiting on: the limiter holds them to no bounds in the passes (nor reads their state as a
+        violation), and at the accepted step to a floor only (ρ, ρe at least κ × the point's
+        low-order state's once they fell below κ × the step start's; :mod:`.limiter_sources`). A
+        penalty's stiff drag and energy exchange take them, within one step, outside their
+        neighbours' bounds of U^n and of the source-free low-order update, and the corrector's
+        passes overshoot there before they converge: limited in the passes, the drag work on a plate
+        moving through still air was +3971 J/m instead of −1.098 (docs/verification/fluid.md §5). A
+        non-finite one is left to ``check()``, which stops the run (an explicit drag past its step
+        limit). Replaces the last call's."""
         if self._lim is not None:
             np.copyto(self._lim["sourced"], points)
             self._lim["any_sourced"] = bool(points.any())
