@@ -28,8 +28,9 @@ start (measured on the wall: p 87, then 8.7 Pa), while U^L refills it from its n
 are no upper bounds: the drag may take the point anywhere above. The fluid then gives the state
 back the quadrature totals it had before the floor, from the point and its neighbours
 (``IGAFluid._floor_sources``): the floor moves mass, momentum and energy, it does not make them. A
-source point whose state is not finite is left as it is, so the check stops the run (an explicit
-drag past its step limit).
+source point whose state is not finite, or whose ρ or ρe is below −1 × its low-order state's (it
+diverged rather than drained: an explicit drag past its step limit), is left as it is, so the
+check stops the run.
 """
 
 from __future__ import annotations
@@ -49,12 +50,19 @@ def below_floor_into(u: np.ndarray, reference: np.ndarray, kappa: float, sourced
 
 
 def floor_into(u: np.ndarray, u_low: np.ndarray, velocity: np.ndarray, kappa: float,
-               points: np.ndarray, out: np.ndarray) -> None:
-    """``out`` at the ``points`` (indices): U* + θ (u − U*), U* the ρ and ρe of ``u_low`` at
-    the points' ``velocity`` (n, 2), θ the largest in [0, 1] with ρ ≥ ``kappa`` ρ^L and
-    ρe ≥ ``kappa`` ρe^L (u, u_low, out: conservative states (n, 4); U^L positive)."""
+               points: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out`` at the drained ``points`` (indices): U* + θ (u − U*), U* the ρ and ρe of
+    ``u_low`` at the points' ``velocity`` (n, 2), θ the largest in [0, 1] with ρ ≥ ``kappa`` ρ^L
+    and ρe ≥ ``kappa`` ρe^L (u, u_low, out: conservative states (n, 4); U^L positive). Returns
+    the drained points, those whose ρ and ρe are above −ρ^L and −ρe^L: one further below has
+    diverged rather than drained and is left to the check (measured: an explicit drag past its
+    step limit, tests/coupling/test_coupling_stability.py, ρe = −1.5e8 and −7.6e3 ρe^L at 50 and
+    10 ns; the wall's drained points ρ = −4.2e-3 and −2.3e-3 ρ^L, ρe = −3.9e-3 and −2.1e-3 ρe^L)."""
     rho, rho_e = u[points, 0], _rho_e(u[points])
     rho_low, rho_e_low = u_low[points, 0], _rho_e(u_low[points])
+    drained = (rho > -rho_low) & (rho_e > -rho_e_low)
+    points, rho, rho_e = points[drained], rho[drained], rho_e[drained]
+    rho_low, rho_e_low = rho_low[drained], rho_e_low[drained]
     theta = np.ones(points.size)
     for x, x_low in ((rho, rho_low), (rho_e, rho_e_low)):
         low = x < kappa * x_low
@@ -64,6 +72,7 @@ def floor_into(u: np.ndarray, u_low: np.ndarray, velocity: np.ndarray, kappa: fl
     out[points, 0] = r
     out[points, 1:3] = r[:, None] * v
     out[points, 3] = rho_e_low + theta * (rho_e - rho_e_low) + 0.5 * r * (v ** 2).sum(axis=1)
+    return points
 
 
 def _rho_e(u: np.ndarray) -> np.ndarray:

@@ -365,11 +365,15 @@ class IGAFluid(BackgroundSolver):
             return
         if not self._low_ready and not self._merge_low_order(dt):
             return
-        rows = np.nonzero(below)[0]
         totals = self._quadrature_totals(self.block.q[0])
-        LS.floor_into(u, lim["u_low"], self.block.q[0][:, 1:3], kappa, rows, lim["u_lim"])
+        rows = LS.floor_into(u, lim["u_low"], self.block.q[0][:, 1:3], kappa,
+                             np.nonzero(below)[0], lim["u_lim"])
+        if not rows.size:
+            return
         self._set_rows(rows, lim["u_lim"][rows], dt)
         self.limited_points = max(self.limited_points, rows.size)
+        below[:] = False
+        below[rows] = True
         self._restore_around(below, totals, dt)
 
     def _outside(self, bounds: np.ndarray) -> bool:
