@@ -28,7 +28,7 @@ start (measured on the wall: p 87, then 8.7 Pa), while U^L refills it from its n
 are no upper bounds: the drag may take the point anywhere above. The fluid then gives the state
 back the quadrature totals it had before the floor, from the point and its neighbours
 (``IGAFluid._floor_sources``): the floor moves mass, momentum and energy, it does not make them. A
-source point whose state is not finite, or whose ρ or ρe is below −1 × its low-order state's (it
+source point whose state is not finite, or whose ρ or ρe is below −10 × its low-order state's (it
 diverged rather than drained: an explicit drag past its step limit), is left as it is, so the
 check stops the run.
 """
@@ -37,6 +37,11 @@ from __future__ import annotations
 
 import numpy as np
 
+#: a source point whose ρ or ρe is below −DIVERGED × its low-order state's diverged rather than
+#: drained (measured, as ρe / ρe^L: an explicit drag past its step limit, test_coupling_stability,
+#: −1.5e8 and −7.6e3 at 50 and 10 ns; the drained points of the wall, −3.9e-3 and −2.1e-3, and of
+#: test_limiter_sources' closed 1e5:1 box with every point marked, down to −1.7)
+DIVERGED = 10.0
 
 def below_floor_into(u: np.ndarray, reference: np.ndarray, kappa: float, sourced: np.ndarray,
                      out: np.ndarray) -> bool:
@@ -54,13 +59,11 @@ def floor_into(u: np.ndarray, u_low: np.ndarray, velocity: np.ndarray, kappa: fl
     """``out`` at the drained ``points`` (indices): U* + θ (u − U*), U* the ρ and ρe of
     ``u_low`` at the points' ``velocity`` (n, 2), θ the largest in [0, 1] with ρ ≥ ``kappa`` ρ^L
     and ρe ≥ ``kappa`` ρe^L (u, u_low, out: conservative states (n, 4); U^L positive). Returns
-    the drained points, those whose ρ and ρe are above −ρ^L and −ρe^L: one further below has
-    diverged rather than drained and is left to the check (measured: an explicit drag past its
-    step limit, tests/coupling/test_coupling_stability.py, ρe = −1.5e8 and −7.6e3 ρe^L at 50 and
-    10 ns; the wall's drained points ρ = −4.2e-3 and −2.3e-3 ρ^L, ρe = −3.9e-3 and −2.1e-3 ρe^L)."""
+    the drained points, those whose ρ and ρe are above −``DIVERGED`` × ρ^L and ρe^L: one further
+    below has diverged rather than drained and is left to the check."""
     rho, rho_e = u[points, 0], _rho_e(u[points])
     rho_low, rho_e_low = u_low[points, 0], _rho_e(u_low[points])
-    drained = (rho > -rho_low) & (rho_e > -rho_e_low)
+    drained = (rho > -DIVERGED * rho_low) & (rho_e > -DIVERGED * rho_e_low)
     points, rho, rho_e = points[drained], rho[drained], rho_e[drained]
     rho_low, rho_e_low = rho_low[drained], rho_e_low[drained]
     theta = np.ones(points.size)
