@@ -101,12 +101,14 @@ def test_a_non_finite_source_point_is_left_to_the_check():
     naming it a source point."""
     f = _blast_box()
     marked = np.zeros(f.n_ctrl, dtype=bool)
-    marked[[40, 41]] = True
+    marked[[40, 41]] = True                # two neighbours in the ambient gas, near x = 1
     f.mark_source_points(marked)
     f.block.q[0][41, 0] *= 1e-12           # p, so ρ and ρe, far below κ × the neighbours'
     f.block.q[0][40, 0] = np.nan
     before = f.block.q[0].copy()
     f.accept_step(1e-3, 1e-3)              # Courant ≈ 0.02
+    # lifted to κ × its low-order state's (measured ×1e11, back to 0.1 of the ambient p); without
+    # the floor it would stay at 1e-12 of it
     assert f.block.q[0][41, 0] > 1e3 * before[41, 0]
     assert np.isnan(f.block.q[0][40, 0])
     with pytest.raises(InstabilityError, match="control point 40 .*a coupling's source acts on"):
