@@ -696,7 +696,8 @@ class IGAFluid(BackgroundSolver):
         if self._lim["sourced"][point]:
             return ("the point is one a coupling's source acts on, which the bound-preserving "
                     "limiter holds to a floor at the accepted step only and leaves to that "
-                    "source where its state is not finite; no fluid setting is known to cure it")
+                    "source where its state is not finite or diverged far below zero; no fluid "
+                    "setting is known to cure it")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the fluid's update (a coupling's constraint, or a restart); no fluid "
                 "setting is known to cure it")
