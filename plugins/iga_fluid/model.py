@@ -23,6 +23,7 @@ from . import kernels as K
 from . import limiter as L
 from . import limiter_graph as LG
 from . import limiter_restore as LR
+from . import limiter_sources as LF
 from . import limiter_states as LS
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import PROBE_FIELDS, IGAFluidConfig
@@ -247,8 +248,9 @@ class IGAFluid(BackgroundSolver):
                      # the points a strong coupling slaves a body to (hold_velocities)
                      "vel_kept": fixed[:, 1:3].copy(),
                      # the points a coupling's sources act on (mark_source_points): held to
-                     # no bounds
-                     "sourced": np.zeros(n, dtype=bool),
+                     # no bounds in the passes, to a floor at the accepted step; those below it
+                     "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
+                     "below": np.zeros(n, dtype=bool),
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      # (Courant number, control point of the fastest wave) of the first step
@@ -321,17 +323,7 @@ class IGAFluid(BackgroundSolver):
         if not self._outside(bounds):
             return
         if not self._low_ready:
-            courant, fastest = self._courant(dt)
-            if courant > _COURANT_LIMITED:
-                lim["too_large"] = (courant, fastest)   # check() stops the run with the reason
-                return
-            self._low_order_into(dt)
-            L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], st.limiter_bound,
-                                    st.limiter_slack, lim["bounds_low"])
-            np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
-            np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
-            self._low_ready = True
-            if not self._outside(bounds):
+            if not self._merge_low_order(dt) or not self._outside(bounds):
                 return
         n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], lim["sourced"])
         self.limited_points = max(self.limited_points, n)
@@ -342,6 +334,51 @@ class IGAFluid(BackgroundSolver):
         lim["step_changed"] |= pairs.changed
         self._conserve(dt)
         lim["conserved"] = True
+
+    def _merge_low_order(self, dt: float) -> bool:
+        """Compute the low-order update and widen lim['bounds'] by its neighbourhood bounds;
+        False (and lim['too_large'] set, for check()) if the step is too large for it."""
+        lim, st = self._lim, self.config.stabilization
+        courant, fastest = self._courant(dt)
+        if courant > _COURANT_LIMITED:
+            lim["too_large"] = (courant, fastest)   # check() stops the run with the reason
+            return False
+        bounds = lim["bounds"]
+        self._low_order_into(dt)
+        L.neighbour_bounds_into(lim["u_low"], lim["row_ptr"], lim["cols"], st.limiter_bound,
+                                st.limiter_slack, lim["bounds_low"])
+        np.minimum(bounds[:, :2], lim["bounds_low"][:, :2], out=bounds[:, :2])
+        np.maximum(bounds[:, 2:], lim["bounds_low"][:, 2:], out=bounds[:, 2:])
+        self._low_ready = True
+        return True
+
+    def _floor_sources(self, dt: float) -> None:
+        """At the accepted step: hold the coupling's source points whose ρ or ρe fell below
+        κ × the step start's at κ × their low-order state's, keeping their velocity
+        (:mod:`.limiter_sources`), then give the state back the quadrature totals it had
+        (:meth:`_restore_around`): the floor moves mass, momentum and energy between points,
+        so the budget's books stay as the step left them. Not the conservative step's totals
+        (:meth:`_step_target`): its rate is the last pass's residual, whose drag is not the
+        implicit drag's realised change."""
+        lim = self._lim
+        if not lim["any_sourced"] or lim["too_large"] is not None:
+            return
+        u, below, kappa = lim["u_high"], lim["below"], self.config.stabilization.limiter_bound
+        self._conservative_into(self.block.q[0], u)     # lim['u_n']: U^n, by _limit_iterate
+        if not LF.below_floor_into(u, lim["u_n"], kappa, lim["sourced"], below):
+            return
+        if not self._low_ready and not self._merge_low_order(dt):
+            return
+        totals = self._quadrature_totals(self.block.q[0])
+        rows = LF.floor_into(u, lim["u_low"], self.block.q[0][:, 1:3], kappa,
+                             np.nonzero(below)[0], lim["u_lim"])
+        if not rows.size:
+            return
+        self._set_rows(rows, lim["u_lim"][rows], dt)
+        self.limited_points = max(self.limited_points, rows.size)
+        below[:] = False
+        below[rows] = True
+        self._restore_around(below, totals, dt)
 
     def _outside(self, bounds: np.ndarray) -> bool:
         """Whether the iterate lim['u_high'] breaks ``bounds`` at a point that is not a
@@ -364,10 +401,13 @@ class IGAFluid(BackgroundSolver):
         """Give the limited iterate the totals of a conservative step (:meth:`_step_target`):
         the points the limiter changed in this step first; what they cannot take inside their
         bounds, with their graph neighbours, then theirs (up to ``_RESTORE_RINGS`` times)."""
+        self._restore_around(self._lim["step_changed"], self._step_target(dt), dt)
+
+    def _restore_around(self, flags: np.ndarray, target: np.ndarray, dt: float) -> None:
+        """Give the iterate the quadrature totals ``target``: the ``flags`` points first, then
+        with their graph neighbours, and so on (up to ``_RESTORE_RINGS`` times)."""
         lim = self._lim
         work = self._restore_work()
-        flags = lim["step_changed"]
-        target = self._step_target(dt)
         for ring in range(_RESTORE_RINGS):
             n = LR.rows_of_into(flags, work.rows)
             if self._restore_totals(work.rows[:n], target, dt):
@@ -514,16 +554,18 @@ class IGAFluid(BackgroundSolver):
 
     def mark_source_points(self, points: np.ndarray) -> None:
         """The control points (bool mask (n_ctrl,)) a coupling adds a source to, from the next
-        limiting on: the limiter holds them to no bounds (nor does it read their state as a
-        violation in the passes). A penalty's stiff drag and energy exchange take them, within
-        one step, outside their neighbours' bounds of U^n and of the source-free low-order
-        update, and the corrector's passes overshoot there before they converge: limited, the
-        drag work on a plate moving through still air was +3971 J/m instead of −1.098
-        (docs/verification/fluid.md §5). Their admissibility is the coupling's; ``check()``
-        stops a run where it fails (an explicit drag past its step limit). Replaces the last
-        call's."""
+        limiting on: the limiter holds them to no bounds in the passes (nor reads their state as a
+        violation), and at the accepted step to a floor only (ρ, ρe at least κ × the point's
+        low-order state's once they fell below κ × the step start's; :mod:`.limiter_sources`). A
+        penalty's stiff drag and energy exchange take them, within one step, outside their
+        neighbours' bounds of U^n and of the source-free low-order update, and the corrector's
+        passes overshoot there before they converge: limited in the passes, the drag work on a plate
+        moving through still air was +3971 J/m instead of −1.098 (docs/verification/fluid.md §5). A
+        non-finite one is left to ``check()``, which stops the run (an explicit drag past its step
+        limit). Replaces the last call's."""
         if self._lim is not None:
             np.copyto(self._lim["sourced"], points)
+            self._lim["any_sourced"] = bool(points.any())
 
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to, from
@@ -552,6 +594,7 @@ class IGAFluid(BackgroundSolver):
         points for the conservative inertia."""
         if self._lim is not None:
             self._limit_iterate(float(dt))
+            self._floor_sources(float(dt))
             lim = self._lim
             if lim["step_changed"].any() and not lim["conserved"]:
                 # the limiter acted in a pass: the accepted state gets the conservative totals
@@ -674,7 +717,9 @@ class IGAFluid(BackgroundSolver):
                     "bound-preserving limiter needs an ideal gas)")
         if self._lim["sourced"][point]:
             return ("the point is one a coupling's source acts on, which the bound-preserving "
-                    "limiter leaves to that source; no fluid setting is known to cure it")
+                    "limiter holds to a floor at the accepted step only and leaves to that "
+                    "source where its state is not finite or diverged far below zero; no fluid "
+                    "setting is known to cure it")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the fluid's update (a coupling's constraint, or a restart); no fluid "
                 "setting is known to cure it")
