@@ -80,9 +80,10 @@ class Stabilization:
                "E ≤ (1 + limiter_slack) × their largest, of the step's start and of a "
                "low-order graph-viscosity update), pair fluxes towards that update are limited "
                "(docs/verification/fluid.md §5). \"auto\" (default) turns it on for the ideal "
-               "gas and off for any other gas and with a penalty coupling (whose exchange it "
-               "spoils), true asks for it (refused for another gas, a warning with a penalty "
-               "coupling), false turns it off. A step "
+               "gas and off for any other gas, true asks for it (refused for another gas), false "
+               "turns it off. Under a penalty coupling the control points its drag acts on are "
+               "left unbounded in the passes and held to a positivity floor at the accepted "
+               "step (fluid.md §5, \"Penalty sources\"). A step "
                "it does not act in is bit for bit the step without it; a step it has to act in "
                "at a Courant number above 1 stops the run"})
     limiter_bound: float = attrs.field(default=0.1, validator=in_range(1e-3, 1.0), metadata={
