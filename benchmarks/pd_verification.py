@@ -142,7 +142,7 @@ def exactness(samples=20):
                               fam.delta, True, om0, om)
         phi, rank = np.empty((nd, 2)), np.empty(len(X), np.int64)
         K.rk_gradient_weights_into(X, c.volumes, fam.offsets, fam.neighbors, om, fam.delta, 2,
-                                   1e-6 * fam.delta ** 2, phi, rank)
+                                   np.full((len(X), 2), 1e-6 * fam.delta ** 2), phi, rank)
         a = rng.uniform(-10, 10, 6)
         x, y = X[:, 0] / h, X[:, 1] / h
         p = a[0] + a[1] * x + a[2] * y + a[3] * x * x + a[4] * x * y + a[5] * y * y

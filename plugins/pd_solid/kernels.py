@@ -228,11 +228,11 @@ def _spd_inverse_rows(m, k, lower, minv):
 
 
 @njit(cache=True, nogil=True)
-def _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv):
+def _truncated_rows(m, v, k, l00, l01, l11, tol, tol_lin, m2, v2, pinv):
     """Rows 0–1 of the truncated pseudo-inverse of M (destroyed) into ``pinv``; the rank kept.
 
     Where M has fewer than k eigenvalues above ``tol`` the linear basis's 2×2 block
-    (l00, l01, l11), itself truncated, is used instead (see ``rk_gradient_weights_into``).
+    (l00, l01, l11), truncated at ``tol_lin``, is used instead (see ``rk_gradient_weights_into``).
     """
     sym_eig_into(m, v, k)
     rank = 0
@@ -259,7 +259,7 @@ def _truncated_rows(m, v, k, l00, l01, l11, tol, m2, v2, pinv):
     rank = 0
     for e in range(2):
         lam = m2[e, e]
-        if lam > tol:
+        if lam > tol_lin:
             rank += 1
             for r in range(2):
                 for s in range(2):
@@ -372,13 +372,15 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
     """RK gradient weights φ_b (n_dir, 2) with linear (order 1) or quadratic (order 2) consistency.
 
     M_i = Σ_j ω_ij Q(ξ_ij) Q(ξ_ij)ᵀ V_j;  φ_ij = (ω_ij/δ) [M_i⁺ Q(ξ_ij)]_{1:2}  (notes §c.2),
-    M_i⁺ the pseudo-inverse that drops eigenvalues ≤ ``tol`` (truncated SVD: M is symmetric
-    positive semi-definite, so its singular values are its eigenvalues). ``rank_out[i]`` is k
-    for a sound family; where M_i has fewer than k eigenvalues above ``tol``, the weights fall
-    back to the linear basis (the leading 2×2 block of M_i, itself truncated) and
-    ``rank_out[i]`` is the rank kept there (0, 1 or 2; below 2 no gradient can be
-    formed): dropping an eigenvector of the full M would mix quadratic and linear parts and
-    lose linear consistency (and with it the balance of moments).
+    M_i⁺ the pseudo-inverse that drops eigenvalues ≤ ``tol[i, 0]`` (truncated SVD: M is
+    symmetric positive semi-definite, so its singular values are its eigenvalues); ``tol``
+    (n, 2) holds per point the tolerance of the order's basis and of the linear one.
+    ``rank_out[i]`` is k for a sound family; where M_i has fewer than k eigenvalues above
+    ``tol[i, 0]``, the weights fall back to the linear basis (the leading 2×2 block of M_i,
+    truncated at ``tol[i, 1]``) and ``rank_out[i]`` is the rank kept there (0, 1 or 2; 1: a
+    gradient along the family's span only; below 2 no 2D gradient is formed): dropping an
+    eigenvector of the full M would mix quadratic and linear parts and lose linear consistency
+    (and with it the balance of moments).
     """
     n = x.shape[0]
     if offsets[n] < PARALLEL_MIN:
@@ -410,12 +412,13 @@ def _rk_gradient_rows(lo, hi, x, vol, offsets, nbr, omega, delta, order, tol, ph
         # a sound family (nearly all of them): the inverse by Cholesky, about 5× cheaper
         # than the eigen-decomposition, whose truncation would keep every eigenvalue
         sound, lam_bound = _spd_inverse_rows(m, k, v, pinv)
-        if sound and lam_bound > tol:
+        if sound and lam_bound > tol[i, 0]:
             rank = k
         else:
             if k == 5:  # the eigen path reads the whole M: assemble it (rare: weak families)
                 _moment_into(i, x, vol, offsets, nbr, omega, delta, k, q, m)
-            rank = _truncated_rows(m, v, k, m[0, 0], m[0, 1], m[1, 1], tol, m2, v2, pinv)
+            rank = _truncated_rows(m, v, k, m[0, 0], m[0, 1], m[1, 1], tol[i, 0], tol[i, 1],
+                                   m2, v2, pinv)
         rank_out[i] = rank
         if k == 5:
             _phi5_into(i, x, offsets, nbr, omega, delta, pinv, phi_out)
@@ -429,6 +432,31 @@ def _rk_gradient_rows(lo, hi, x, vol, offsets, nbr, omega, delta, order, tol, ph
                 for s in range(k):
                     acc += pinv[r, s] * q[s]
                 phi_out[b, r] = w * acc
+
+
+@njit(cache=True, nogil=True)
+def moment_eigen_min_into(x, vol, offsets, nbr, omega, delta, order, out):
+    """The smallest eigenvalue of M_i (``rk_gradient_weights_into``) for the order's basis and
+    for the linear one, per point (n, 2). Once per body, on the intact families: serial."""
+    k = 2 if order == 1 else 5
+    m = np.empty((k, k))
+    v = np.empty((k, k))
+    q = np.empty(k)
+    m2 = np.empty((2, 2))
+    v2 = np.empty((2, 2))
+    for i in range(offsets.shape[0] - 1):
+        _moment_into(i, x, vol, offsets, nbr, omega, delta, k, q, m)
+        m2[0, 0] = m[0, 0]
+        m2[0, 1] = m[0, 1]
+        m2[1, 0] = m[0, 1]
+        m2[1, 1] = m[1, 1]
+        sym_eig_into(m, v, k)
+        sym_eig_into(m2, v2, 2)
+        low = m[0, 0]
+        for e in range(1, k):
+            low = min(low, m[e, e])
+        out[i, 0] = low
+        out[i, 1] = min(m2[0, 0], m2[1, 1])
 
 
 @njit(cache=True, nogil=True, parallel=True)

@@ -59,14 +59,24 @@ def rk_gradient_weights_into(x, vol, offsets, nbr, omega, delta, order, tol, phi
         w = omega[sl] * vol[js]
         m = (q * w[:, None]).T @ q
         u, s, vt = np.linalg.svd(m)
-        keep = s > tol
+        keep = s > tol[i, 0]
         if keep.sum() < k:   # linear fallback on the leading 2×2 block
             q, m = q[:, :2], m[:2, :2]
             u, s, vt = np.linalg.svd(m)
-            keep = s > tol
+            keep = s > tol[i, 1]
         rank_out[i] = int(keep.sum())
         pinv = (vt[keep].T / s[keep]) @ u[:, keep].T
         phi_out[sl] = (omega[sl] / delta)[:, None] * (q @ pinv.T)[:, :2]
+
+
+def moment_eigen_min_into(x, vol, offsets, nbr, omega, delta, order, out):
+    k = 2 if order == 1 else 5
+    for i in range(len(offsets) - 1):
+        sl = slice(offsets[i], offsets[i + 1])
+        js = nbr[sl]
+        q = _basis(x[js] - x[i], delta, k)
+        m = (q * (omega[sl] * vol[js])[:, None]).T @ q
+        out[i] = np.linalg.eigvalsh(m)[0], np.linalg.eigvalsh(m[:2, :2])[0]
 
 
 def nodal_gradient_into(values, vol, offsets, nbr, phi, out):

@@ -24,6 +24,12 @@ from .stretch import StretchBreaker, bulk_bond_weights, critical_stretch, microm
 
 log = logging.getLogger(__name__)
 
+#: a family keeps a direction of its moment matrix whose eigenvalue is at least this fraction of
+#: the smallest one of its intact family (``CorrespondenceForces._moment_tolerances``): the
+#: families a crack leaves keep their bases (a straight face 0.085–0.5, a corner of the body
+#: 0.068–0.29 of the bulk family, quadratic–linear), fracture.md §C.5
+CONDITION_RATIO = 0.05
+
 
 class CorrespondenceForces(ForceModel):
     """RK-PD correspondence with bond-associative stabilisation (notes §c.3–c.4)."""
@@ -34,7 +40,7 @@ class CorrespondenceForces(ForceModel):
         cfg = body.config
         # reference RK gradient weights (total Lagrangian; the degenerate-family check)
         self._k = 2 if cfg.rk_order == 1 else 5
-        self._tol = float(cfg.moment_rtol) * body.delta ** 2
+        self._tol = self._moment_tolerances()
         self._phi_ref = np.empty((ndir, 2))
         self._rank = np.empty(n, dtype=np.int64)
         self._reference_gradients()
@@ -82,6 +88,21 @@ class CorrespondenceForces(ForceModel):
         sel = body.fam.owners() == bulk
         return critical_stretch(cfg.fracture_energy, micromodulus(lam_mu, float(share[sel].sum())),
                                 xi[sel], share[sel])
+
+    def _moment_tolerances(self) -> np.ndarray:
+        """Per point (n, 2), the eigenvalue of M below which a direction of the order's basis
+        (column 0) and of the linear one (column 1) is dropped: moment_rtol·δ², and for a
+        family that lost bonds (or was deformed) a fraction ``CONDITION_RATIO`` of the smallest
+        eigenvalue its intact family has (the reference configuration at the start, pre-cracks
+        cut). The weights φ ∝ M⁻¹, so a kept direction's weights grow at most 1/ratio-fold over
+        the intact family's; a damaged family that rests on a few weak bonds falls back to the
+        linear basis, or to a gradient along its span only (fracture.md §C.5)."""
+        body, fam = self.body, self.body.fam
+        low = np.empty((body.n, 2))
+        K.moment_eigen_min_into(body.local_positions, body.volumes, fam.offsets, fam.neighbors,
+                                body._omega_ref, body.delta, body.config.rk_order, low)
+        floor = float(body.config.moment_rtol) * body.delta ** 2
+        return np.maximum(floor, CONDITION_RATIO * low)
 
     def _reference_gradients(self) -> None:
         body, fam = self.body, self.body.fam

@@ -26,7 +26,7 @@ def _weights(cloud, order, support="rectangular"):
                           fam.delta, support == "rectangular", om0, om)
     phi, rank = np.empty((nd, 2)), np.empty(len(X), np.int64)
     K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order,
-                               1e-6 * fam.delta ** 2, phi, rank)
+                               np.full((len(X), 2), 1e-6 * fam.delta ** 2), phi, rank)
     return fam, phi, rank
 
 

@@ -76,7 +76,7 @@ def _jittered_family(rng, n1, vol_spread, damaged_fraction, damage, mod):
     mod.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
     phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
     mod.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
-                                 1e-6 * fam.delta ** 2, phi, rank)
+                                 np.full((n, 2), 1e-6 * fam.delta ** 2), phi, rank)
     return X, vol, fam, dmg, om, m, phi
 
 

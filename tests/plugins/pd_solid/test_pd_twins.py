@@ -7,6 +7,7 @@ import pytest
 from blastfsi.plugins.pd_solid import kernels as K
 from blastfsi.plugins.pd_solid import reference as R
 from blastfsi.plugins.pd_solid.families import build_families
+from blastfsi.plugins.pd_solid.forces.correspondence import CONDITION_RATIO
 
 # twins differ only by rounding: 1e-12 relative is ~1e4 ulp of headroom for sums of ~25 terms
 RTOL = 1e-12
@@ -68,7 +69,11 @@ def test_rk_weights(order, n_side):
     om0, om = np.empty(nd), np.empty(nd)
     K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
                           om0, om)
-    tol = 1e-6 * fam.delta ** 2
+    # the model's tolerances (CorrespondenceForces._moment_tolerances): moment_rtol·δ², and
+    # CONDITION_RATIO of the intact (undamaged) family's smallest eigenvalues, on damaged weights
+    low = np.empty((n, 2))
+    R.moment_eigen_min_into(X, vol, fam.offsets, fam.neighbors, om0, fam.delta, order, low)
+    tol = np.maximum(1e-6 * fam.delta ** 2, CONDITION_RATIO * low)
     p1, p2 = np.empty((nd, 2)), np.empty((nd, 2))
     r1, r2 = np.empty(n, np.int64), np.empty(n, np.int64)
     K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order, tol,
@@ -78,6 +83,20 @@ def test_rk_weights(order, n_side):
     assert np.array_equal(r1, r2)
     # Jacobi vs LAPACK SVD: agree to the conditioning of M (~1e4 here) times rounding
     assert np.abs(p1 - p2).max() <= 1e-9 * np.abs(p2).max()
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_moment_eigen_min(order):
+    rng, X, vol, fam, dmg = _setup(6)
+    nd, n = fam.n_directed, len(X)
+    om0, om = np.empty(nd), np.empty(nd)
+    K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
+                          om0, om)
+    lo1, lo2 = np.empty((n, 2)), np.empty((n, 2))
+    K.moment_eigen_min_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order, lo1)
+    R.moment_eigen_min_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order, lo2)
+    # Jacobi vs LAPACK on M (entries ~1e-4): rounding relative to the largest eigenvalue
+    assert np.abs(lo1 - lo2).max() <= 1e-12 * 1e-4
 
 
 def test_sym_eig_matches_numpy():
@@ -102,7 +121,7 @@ def test_gradients_kinematics_and_force(n_side):
                           om0, om)
     phi, rank = np.empty((nd, 2)), np.empty(n, np.int64)
     K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
-                               1e-6 * fam.delta ** 2, phi, rank)
+                               np.full((n, 2), 1e-6 * fam.delta ** 2), phi, rank)
     vals = rng.normal(size=(n, 2))
     g1, g2 = np.empty((n, 2, 2)), np.empty((n, 2, 2))
     K.nodal_gradient_into(vals, vol, fam.offsets, fam.neighbors, phi, g1)
@@ -225,7 +244,7 @@ def test_kernels_give_the_same_bits_on_one_and_two_threads():
                               om0, om)
         K.shape_mass_into(om0, vol, fam.offsets, fam.neighbors, m)
         K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
-                                   1e-6 * fam.delta ** 2, phi, rank)
+                                   np.full((n, 2), 1e-6 * fam.delta ** 2), phi, rank)
         K.bond_force_into(sig, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om,
                           m, phi, nw, f)
         power = K.stress_power(sig_old, sig, rate, fam.pairs, pdir, om, m, vol, np.ones(npair))
