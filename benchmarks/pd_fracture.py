@@ -5,6 +5,7 @@
     python benchmarks/pd_fracture.py kw_cc medium --fracture-energy 22170 --support circular
     python benchmarks/pd_fracture.py --table --out OUT_DIR # the Markdown table of finished runs
     python benchmarks/pd_fracture.py --fragments           # their fragment statistics
+    python benchmarks/pd_fracture.py --conditioning        # edge/corner families vs the bulk
 
 CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
 ``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
@@ -290,6 +291,35 @@ def fragment_table(out: Path) -> str:
     return "\n".join(rows)
 
 
+def conditioning_table(side: int = 16) -> str:
+    """The smallest moment eigenvalue of an edge and a corner family of a plate, relative to the
+    bulk family's (the quadratic basis of ``rk_order = 2`` and the linear one), per support at
+    the default m = 2.5: the families a body (and a straight crack's face) gives its points,
+    against which ``CONDITION_RATIO`` is set (fracture.md §C.5)."""
+    from blastfsi.plugins.pd_solid import kernels as K
+    from blastfsi.plugins.pd_solid.families import build_families
+    from blastfsi.plugins.pd_solid.forces.correspondence import CONDITION_RATIO
+
+    g = np.arange(side, dtype=float)  # spacing 1 (the ratios do not depend on it)
+    X = np.array([(a, b) for a in g for b in g])
+    where = {"edge": (0.0, side // 2), "corner": (0.0, 0.0)}
+    rows = [f"CONDITION_RATIO = {CONDITION_RATIO:g}", "",
+            "| support | family | quadratic λ_min / bulk | linear λ_min / bulk |",
+            "|---|---|---|---|"]
+    for support in ("rectangular", "circular"):
+        fam = build_families(X, 2.5, support)
+        om0, om = np.empty(fam.n_directed), np.empty(fam.n_directed)
+        K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of,
+                              np.zeros(fam.n_pairs), 2.5, support == "rectangular", om0, om)
+        low = np.empty((len(X), 2))
+        K.moment_eigen_min_into(X, np.ones(len(X)), fam.offsets, fam.neighbors, om, 2.5, 2, low)
+        bulk = low[np.argmin(np.linalg.norm(X - side // 2, axis=1))]
+        for name, at in where.items():
+            r = low[np.argmin(np.linalg.norm(X - at, axis=1))] / bulk
+            rows.append(f"| {support} | {name} | {r[0]:.3f} | {r[1]:.3f} |")
+    return "\n".join(rows)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case", nargs="?", choices=sorted(SCENES))
@@ -311,7 +341,12 @@ def main(argv=None):
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
+    ap.add_argument("--conditioning", action="store_true",
+                    help="print the edge and corner families' conditioning against the bulk's")
     args = ap.parse_args(argv)
+    if args.conditioning:
+        print(conditioning_table())
+        return
     if args.table or args.fragments:
         print(table(args.out) if args.table else fragment_table(args.out))
         return
