@@ -118,7 +118,9 @@ class PDSolidConfig:
     moment_rtol: float = attrs.field(
         default=1e-6, validator=in_range(0.0, 1.0),
         metadata=meta("eigenvalues of the moment matrix below moment_rtol·δ^d are dropped "
-                      "(truncated SVD)"))
+                      "(truncated SVD); correspondence: also those below 0.05 of the smallest "
+                      "one of the point's intact family (a damaged family that rests on weak "
+                      "bonds falls back to the linear basis or a gradient along its span)"))
     free_point_fraction: float = attrs.field(
         default=0.95, validator=in_range(0.0, 1.0),
         metadata=meta("a point with more than this fraction of its bonds broken is free: its "
