@@ -459,6 +459,20 @@ def moment_eigen_min_into(x, vol, offsets, nbr, omega, delta, order, out):
         out[i, 1] = min(m2[0, 0], m2[1, 1])
 
 
+@njit(cache=True, nogil=True)
+def damaged_family_tolerance_into(offsets, pair_of, damage, damage0, judged, floor, out):
+    """Per point (n, 2): the row of ``judged`` where a bond of its family has more damage than
+    ``damage0`` (the start's), else ``floor`` (a scalar). Serial: once per damage change."""
+    for i in range(offsets.shape[0] - 1):
+        hit = False
+        for b in range(offsets[i], offsets[i + 1]):
+            if damage[pair_of[b]] > damage0[pair_of[b]]:
+                hit = True
+                break
+        out[i, 0] = judged[i, 0] if hit else floor
+        out[i, 1] = judged[i, 1] if hit else floor
+
+
 @njit(cache=True, nogil=True, parallel=True)
 def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
     """G_i = Σ_j (u_j − u_i) ⊗ φ_ij V_j (n, 2, 2): F_i from positions, Ḟ_i or L_i from

@@ -79,6 +79,13 @@ def moment_eigen_min_into(x, vol, offsets, nbr, omega, delta, order, out):
         out[i] = np.linalg.eigvalsh(m)[0], np.linalg.eigvalsh(m[:2, :2])[0]
 
 
+def damaged_family_tolerance_into(offsets, pair_of, damage, damage0, judged, floor, out):
+    own = _owners(offsets)
+    hit = np.zeros(len(offsets) - 1, dtype=bool)
+    hit[own[damage[pair_of] > damage0[pair_of]]] = True
+    out[...] = np.where(hit[:, None], judged, floor)
+
+
 def nodal_gradient_into(values, vol, offsets, nbr, phi, out):
     own = _owners(offsets)
     du = (values[nbr] - values[own]) * vol[nbr][:, None]

@@ -40,7 +40,10 @@ class CorrespondenceForces(ForceModel):
         cfg = body.config
         # reference RK gradient weights (total Lagrangian; the degenerate-family check)
         self._k = 2 if cfg.rk_order == 1 else 5
-        self._tol = self._moment_tolerances()
+        self._tol_floor = float(cfg.moment_rtol) * body.delta ** 2
+        self._tol_judged = self._moment_tolerances()
+        self._damage0 = body._damage.copy()  # the start's (pre-cracks): the intact families
+        self._tol = np.full((n, 2), self._tol_floor)
         self._phi_ref = np.empty((ndir, 2))
         self._rank = np.empty(n, dtype=np.int64)
         self._reference_gradients()
@@ -91,18 +94,26 @@ class CorrespondenceForces(ForceModel):
 
     def _moment_tolerances(self) -> np.ndarray:
         """Per point (n, 2), the eigenvalue of M below which a direction of the order's basis
-        (column 0) and of the linear one (column 1) is dropped: moment_rtol·δ², and for a
-        family that lost bonds (or was deformed) a fraction ``CONDITION_RATIO`` of the smallest
-        eigenvalue its intact family has (the reference configuration at the start, pre-cracks
-        cut). The weights φ ∝ M⁻¹, so a kept direction's weights grow at most 1/ratio-fold over
-        the intact family's; a damaged family that rests on a few weak bonds falls back to the
-        linear basis, or to a gradient along its span only (fracture.md §C.5)."""
+        (column 0) and of the linear one (column 1) is dropped once its family has lost bonds:
+        moment_rtol·δ², or a fraction ``CONDITION_RATIO`` of the smallest eigenvalue its intact
+        family has (the reference configuration at the start, pre-cracks cut), the larger. The
+        weights φ ∝ M⁻¹, so a kept direction's weights grow at most 1/ratio-fold over the
+        intact family's; a damaged family that rests on a few weak bonds falls back to the
+        linear basis, or to a gradient along its span only (fracture.md §C.5). Intact families
+        keep moment_rtol·δ² (``_judge_damaged_families``)."""
         body, fam = self.body, self.body.fam
         low = np.empty((body.n, 2))
         K.moment_eigen_min_into(body.local_positions, body.volumes, fam.offsets, fam.neighbors,
                                 body._omega_ref, body.delta, body.config.rk_order, low)
-        floor = float(body.config.moment_rtol) * body.delta ** 2
-        return np.maximum(floor, CONDITION_RATIO * low)
+        return np.maximum(self._tol_floor, CONDITION_RATIO * low)
+
+    def _judge_damaged_families(self) -> None:
+        """The tolerances of the families that lost bonds since the start become the judged
+        ones (``_moment_tolerances``); intact ones keep the floor, so runs without new damage
+        are unchanged."""
+        body, fam = self.body, self.body.fam
+        K.damaged_family_tolerance_into(fam.offsets, fam.pair_of, body._damage, self._damage0,
+                                        self._tol_judged, self._tol_floor, self._tol)
 
     def _reference_gradients(self) -> None:
         body, fam = self.body, self.body.fam

@@ -58,8 +58,10 @@ class SemiLagrangianForces(CorrespondenceForces):
         return self._vol_cur, self._m, self._omega, self._ones_pair
 
     def damage_changed(self):
-        # the weights are rebuilt at every evaluation; refresh the body's output weights
+        # the weights are rebuilt at every evaluation; refresh the body's output weights and
+        # the tolerances of the families that lost bonds
         self.body.reference_kernel_weights()
+        self._judge_damaged_families()
 
     def jacobian_to_check(self):
         return self.jac, self._rank_cur >= 2

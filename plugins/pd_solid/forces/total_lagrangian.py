@@ -56,6 +56,7 @@ class TotalLagrangianForces(CorrespondenceForces):
     def damage_changed(self):
         # the reference weights carry the damage: recompute them and the gradient weights
         self.body.reference_weights()
+        self._judge_damaged_families()
         self._reference_gradients()
 
     def jacobian_to_check(self):

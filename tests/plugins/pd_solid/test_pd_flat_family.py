@@ -121,8 +121,9 @@ def test_family_spanning_on_weak_bonds_falls_back_to_bounded_linear_weights(pdh)
 
 
 def test_intact_families_keep_the_absolute_tolerance_weights(pdh):
-    """On an intact, strained body the relative test changes nothing: the weights equal, bit for
-    bit, those of the absolute tolerance alone (the kernel's fast path for sound families)."""
+    """On an intact, strained body the relative test is not applied: the weights equal, bit for
+    bit, those of the absolute tolerance alone (an intact but strongly deformed family, as in the
+    chamber's bar under strong coupling, is the model's as before)."""
     from blastfsi.plugins.pd_solid import kernels as K
 
     s = pdh.rectangle_solid((0, 0), (8 * H, 6 * H), H)
@@ -134,8 +135,11 @@ def test_intact_families_keep_the_absolute_tolerance_weights(pdh):
     K.rk_gradient_weights_into(f._x, f._vol_cur, fam.offsets, fam.neighbors, f._omega, s.delta,
                                s.config.rk_order, floor, phi, rank)
     assert np.array_equal(phi, f._phi) and np.array_equal(rank, f._rank_cur)
-    # the tolerances: CONDITION_RATIO of numpy's smallest eigenvalues (Jacobi vs LAPACK: rounding)
-    np.testing.assert_allclose(f._tol, np.maximum(floor, CONDITION_RATIO * _low(s)), rtol=1e-10)
+    # intact families keep the floor; the judged tolerances, CONDITION_RATIO of numpy's
+    # smallest eigenvalues (Jacobi vs LAPACK: rounding), wait for damage
+    assert np.array_equal(f._tol, floor)
+    np.testing.assert_allclose(f._tol_judged, np.maximum(floor, CONDITION_RATIO * _low(s)),
+                               rtol=1e-10)
 
 
 def _low(s):

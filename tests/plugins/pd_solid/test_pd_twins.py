@@ -99,6 +99,17 @@ def test_moment_eigen_min(order):
     assert np.abs(lo1 - lo2).max() <= 1e-12 * 1e-4
 
 
+def test_damaged_family_tolerance():
+    rng, X, vol, fam, dmg = _setup(7)
+    n = len(X)
+    judged = rng.uniform(1.0, 2.0, (n, 2))
+    dmg0 = np.where(rng.random(fam.n_pairs) < 0.5, dmg, 0.0)  # half the damage was there first
+    t1, t2 = np.empty((n, 2)), np.empty((n, 2))
+    K.damaged_family_tolerance_into(fam.offsets, fam.pair_of, dmg, dmg0, judged, 0.5, t1)
+    R.damaged_family_tolerance_into(fam.offsets, fam.pair_of, dmg, dmg0, judged, 0.5, t2)
+    assert np.array_equal(t1, t2) and 0 < np.count_nonzero(t1 == 0.5) < t1.size
+
+
 def test_sym_eig_matches_numpy():
     rng = np.random.default_rng(3)
     for k in (2, 5):
