@@ -69,12 +69,14 @@ BRANCH_MIRROR_Y = 0.02
 
 def scene_data(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
-               fracture_energy: float | None = None, support: str | None = None) -> dict:
+               fracture_energy: float | None = None, support: str | None = None,
+               family_ratio: float | None = None) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
     line's y) so that the mirror line is y = 0;
     ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
-    at the critical stretch calibrated from G0; ``support`` replaces the family's shape."""
+    at the critical stretch calibrated from G0; ``support`` replaces the family's shape;
+    ``family_ratio`` sets the solid's ``damaged_family_ratio`` (fracture.md §C.5)."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
@@ -89,6 +91,8 @@ def scene_data(case: str, level: str, impact: float | None = None,
         data["bodies"][0]["solid"]["fracture_energy"] = fracture_energy
     if support is not None:
         data["bodies"][0]["solid"]["support"] = support
+    if family_ratio is not None:
+        data["bodies"][0]["solid"]["damaged_family_ratio"] = family_ratio
     return data
 
 
@@ -113,10 +117,11 @@ def _shift_y(solid: dict, dy: float) -> None:
 
 def load_scene(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
-               fracture_energy: float | None = None, support: str | None = None) -> Scene:
+               fracture_energy: float | None = None, support: str | None = None,
+               family_ratio: float | None = None) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
     return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy,
-                                      support))
+                                      support, family_ratio))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -165,8 +170,10 @@ def crack_speed(times, lengths) -> float:
 
 def run(case: str, level: str, out: Path, every: int, impact: float | None = None,
         horizon: float | None = None, centred: bool = False,
-        fracture_energy: float | None = None, support: str | None = None) -> dict:
-    scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support)
+        fracture_energy: float | None = None, support: str | None = None,
+        family_ratio: float | None = None) -> dict:
+    scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support,
+                       family_ratio)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
@@ -191,7 +198,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     label = case + ("" if impact is None else f"@{impact:g}m/s") + (
         "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
         "" if fracture_energy is None else f" G0={fracture_energy:g}") + (
-        "" if support is None else f" {support}")
+        "" if support is None else f" {support}") + (
+        "" if family_ratio is None else f" ratio={family_ratio:g}")
     result = {"case": label, "level": level,
               "spacing": solid.spacing, "delta": solid.delta, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
@@ -210,7 +218,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     name = case + ("" if impact is None else f"_v{impact:g}") + (
         "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
         "" if fracture_energy is None else f"_g{fracture_energy:g}") + (
-        "" if support is None else f"_{support}")
+        "" if support is None else f"_{support}") + (
+        "" if family_ratio is None else f"_r{family_ratio:g}")
     target = out / f"{name}_{level}"
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
@@ -295,16 +304,14 @@ def conditioning_table(side: int = 16) -> str:
     """The smallest moment eigenvalue of an edge and a corner family of a plate, relative to the
     bulk family's (the quadratic basis of ``rk_order = 2`` and the linear one), per support at
     the default m = 2.5: the families a body (and a straight crack's face) gives its points,
-    against which ``CONDITION_RATIO`` is set (fracture.md §C.5)."""
+    against which the solid's ``damaged_family_ratio`` is set (fracture.md §C.5)."""
     from blastfsi.plugins.pd_solid import kernels as K
     from blastfsi.plugins.pd_solid.families import build_families
-    from blastfsi.plugins.pd_solid.forces.correspondence import CONDITION_RATIO
 
     g = np.arange(side, dtype=float)  # spacing 1 (the ratios do not depend on it)
     X = np.array([(a, b) for a in g for b in g])
     where = {"edge": (0.0, side // 2), "corner": (0.0, 0.0)}
-    rows = [f"CONDITION_RATIO = {CONDITION_RATIO:g}", "",
-            "| support | family | quadratic λ_min / bulk | linear λ_min / bulk |",
+    rows = ["| support | family | quadratic λ_min / bulk | linear λ_min / bulk |",
             "|---|---|---|---|"]
     for support in ("rectangular", "circular"):
         fam = build_families(X, 2.5, support)
@@ -338,6 +345,9 @@ def main(argv=None):
                     "damage table")
     ap.add_argument("--support", choices=["rectangular", "circular"],
                     help="the family's shape instead of the scene's (a sensitivity run)")
+    ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
+                    "damaged_family_ratio (opt-in conditioning test of damaged families, "
+                    "docs/verification/fracture.md §C.5; 0.05 there)")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -353,7 +363,8 @@ def main(argv=None):
     if args.case is None:
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
-                         args.horizon, args.centred, args.fracture_energy, args.support),
+                         args.horizon, args.centred, args.fracture_energy, args.support,
+                         args.family_ratio),
                      indent=1))
 
 

@@ -24,12 +24,6 @@ from .stretch import StretchBreaker, bulk_bond_weights, critical_stretch, microm
 
 log = logging.getLogger(__name__)
 
-#: a family keeps a direction of its moment matrix whose eigenvalue is at least this fraction of
-#: the smallest one of its intact family (``CorrespondenceForces._moment_tolerances``): the
-#: families a crack leaves keep their bases (a straight face 0.085–0.5, a corner of the body
-#: 0.068–0.29 of the bulk family, quadratic–linear), fracture.md §C.5
-CONDITION_RATIO = 0.05
-
 
 class CorrespondenceForces(ForceModel):
     """RK-PD correspondence with bond-associative stabilisation (notes §c.3–c.4)."""
@@ -95,17 +89,21 @@ class CorrespondenceForces(ForceModel):
     def _moment_tolerances(self) -> np.ndarray:
         """Per point (n, 2), the eigenvalue of M below which a direction of the order's basis
         (column 0) and of the linear one (column 1) is dropped once its family has lost bonds:
-        moment_rtol·δ², or a fraction ``CONDITION_RATIO`` of the smallest eigenvalue its intact
-        family has (the reference configuration at the start, pre-cracks cut), the larger. The
+        moment_rtol·δ², or the fraction ``damaged_family_ratio`` (config, opt-in) of the smallest
+        eigenvalue its intact family has (the reference configuration at the start, pre-cracks
+        cut), the larger. The
         weights φ ∝ M⁻¹, so a kept direction's weights grow at most 1/ratio-fold over the
         intact family's; a damaged family that rests on a few weak bonds falls back to the
         linear basis, or to a gradient along its span only (fracture.md §C.5). Intact families
         keep moment_rtol·δ² (``_judge_damaged_families``)."""
         body, fam = self.body, self.body.fam
+        ratio = float(body.config.damaged_family_ratio)
+        if ratio == 0.0:  # off: every family keeps the floor
+            return np.full((body.n, 2), self._tol_floor)
         low = np.empty((body.n, 2))
         K.moment_eigen_min_into(body.local_positions, body.volumes, fam.offsets, fam.neighbors,
                                 body._omega_ref, body.delta, body.config.rk_order, low)
-        return np.maximum(self._tol_floor, CONDITION_RATIO * low)
+        return np.maximum(self._tol_floor, ratio * low)
 
     def _judge_damaged_families(self) -> None:
         """The tolerances of the families that lost bonds since the start become the judged

@@ -1,8 +1,8 @@
 """A damaged correspondence family is judged against its intact one (semi-Lagrangian).
 
-A direction of the moment matrix is kept only where its eigenvalue is at least
-``CONDITION_RATIO`` of the smallest one of the point's intact family: a point left with
-collinear intact bonds gets a gradient along their line only (the current moment of those
+With ``damaged_family_ratio`` (opt-in) a direction of the moment matrix is kept only where its
+eigenvalue is at least that fraction of the smallest one of the point's intact family: a point
+left with collinear intact bonds gets a gradient along their line only (the current moment of those
 bonds, lifted off rank 1 by the deformation alone, would give a 2D gradient made of that
 deformation: the Kalthoff–Winkler plate on circular families inverted such a point), and a
 family that spans the plane on a few weak bonds falls back to the linear basis, whose weights
@@ -16,9 +16,8 @@ linear gradient, linear consistency).
 import numpy as np
 import pytest
 
-from blastfsi.plugins.pd_solid.forces.correspondence import CONDITION_RATIO
-
 H = 1e-3  # m, spacing of the test plate (any)
+RATIO = 0.05  # damaged_family_ratio: the value measured in docs/verification/fracture.md §C.5
 
 
 def _interior_point(s):
@@ -51,7 +50,8 @@ def _projector(s, i, b):
 
 
 def test_point_with_collinear_bonds_gets_a_gradient_along_its_line_only(pdh):
-    s = pdh.rectangle_solid((0, 0), (10 * H, 10 * H), H, support="circular")
+    s = pdh.rectangle_solid((0, 0), (10 * H, 10 * H), H, support="circular",
+                          damaged_family_ratio=RATIO)
     fam, X = s.fam, s.local_positions
     i = _interior_point(s)
     xi = X[fam.neighbors[fam.offsets[i]:fam.offsets[i + 1]]] - X[i]
@@ -87,7 +87,8 @@ def test_family_spanning_on_weak_bonds_falls_back_to_bounded_linear_weights(pdh)
     """The circular medium Kalthoff–Winkler run's failure (§C.4): a point whose intact bonds
     span the plane only through outer bonds of kernel weight ~0.01, so that its quadratic moment
     matrix passes the absolute tolerance ill-conditioned."""
-    s = pdh.rectangle_solid((0, 0), (10 * H, 10 * H), H, support="circular")
+    s = pdh.rectangle_solid((0, 0), (10 * H, 10 * H), H, support="circular",
+                          damaged_family_ratio=RATIO)
     fam, X = s.fam, s.local_positions
     i = _interior_point(s)
     bb = slice(fam.offsets[i], fam.offsets[i + 1])
@@ -126,7 +127,7 @@ def test_intact_families_keep_the_absolute_tolerance_weights(pdh):
     chamber's bar under strong coupling, is the model's as before)."""
     from blastfsi.plugins.pd_solid import kernels as K
 
-    s = pdh.rectangle_solid((0, 0), (8 * H, 6 * H), H)
+    s = pdh.rectangle_solid((0, 0), (8 * H, 6 * H), H, damaged_family_ratio=RATIO)
     _deform(s, 1e-2, 5)
     s.internal_force_into(0.0, 1e-9, np.empty((s.n, 2)))
     f, fam = s.forces, s.fam
@@ -135,10 +136,10 @@ def test_intact_families_keep_the_absolute_tolerance_weights(pdh):
     K.rk_gradient_weights_into(f._x, f._vol_cur, fam.offsets, fam.neighbors, f._omega, s.delta,
                                s.config.rk_order, floor, phi, rank)
     assert np.array_equal(phi, f._phi) and np.array_equal(rank, f._rank_cur)
-    # intact families keep the floor; the judged tolerances, CONDITION_RATIO of numpy's
+    # intact families keep the floor; the judged tolerances, RATIO of numpy's
     # smallest eigenvalues (Jacobi vs LAPACK: rounding), wait for damage
     assert np.array_equal(f._tol, floor)
-    np.testing.assert_allclose(f._tol_judged, np.maximum(floor, CONDITION_RATIO * _low(s)),
+    np.testing.assert_allclose(f._tol_judged, np.maximum(floor, RATIO * _low(s)),
                                rtol=1e-10)
 
 

@@ -7,7 +7,6 @@ import pytest
 from blastfsi.plugins.pd_solid import kernels as K
 from blastfsi.plugins.pd_solid import reference as R
 from blastfsi.plugins.pd_solid.families import build_families
-from blastfsi.plugins.pd_solid.forces.correspondence import CONDITION_RATIO
 
 # twins differ only by rounding: 1e-12 relative is ~1e4 ulp of headroom for sums of ~25 terms
 RTOL = 1e-12
@@ -70,10 +69,11 @@ def test_rk_weights(order, n_side):
     K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, dmg, fam.delta, True,
                           om0, om)
     # the model's tolerances (CorrespondenceForces._moment_tolerances): moment_rtol·δ², and
-    # CONDITION_RATIO of the intact (undamaged) family's smallest eigenvalues, on damaged weights
+    # damaged_family_ratio (0.05, fracture.md §C.5) of the intact family's smallest eigenvalues,
+    # on damaged weights
     low = np.empty((n, 2))
     R.moment_eigen_min_into(X, vol, fam.offsets, fam.neighbors, om0, fam.delta, order, low)
-    tol = np.maximum(1e-6 * fam.delta ** 2, CONDITION_RATIO * low)
+    tol = np.maximum(1e-6 * fam.delta ** 2, 0.05 * low)
     p1, p2 = np.empty((nd, 2)), np.empty((nd, 2))
     r1, r2 = np.empty(n, np.int64), np.empty(n, np.int64)
     K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, order, tol,
