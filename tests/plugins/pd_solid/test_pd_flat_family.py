@@ -118,7 +118,6 @@ def test_family_spanning_on_weak_bonds_falls_back_to_bounded_linear_weights(pdh)
     y = (f._x[fam.neighbors[b]] - f._x[i]) / s.delta
     bound = f._omega[b] * np.linalg.norm(y, axis=1) / (s.delta * f._tol[i, 1])
     assert np.all(np.linalg.norm(f._phi[b], axis=1) <= bound * (1 + 1e-12))
-    assert np.all(np.linalg.norm(f._phi[b], axis=1) <= bound * (1 + 1e-12))
 
 
 def test_intact_families_keep_the_absolute_tolerance_weights(pdh):
