@@ -41,7 +41,6 @@ limiter's largest count of limited control points are printed after each level.
 from __future__ import annotations
 
 import argparse
-import ast
 import dataclasses
 import platform
 import time
@@ -51,7 +50,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from blastfsi.core.errors import InstabilityError
-from blastfsi.core.scene import Scene
+from blastfsi.core.scene import Scene, parse_override
 from blastfsi.core.simulation import Simulation
 
 GAMMA, R, T0 = 1.4, 287.05, 288.15
@@ -271,13 +270,9 @@ def main():
         case = dataclasses.replace(case, thick=t, rho_s=case.rho_s * case.thick / t)
     args.ahead = case.ahead if args.ahead is None else args.ahead
     options, fluid = {}, {}
-    for item in args.set:
-        key, value = item.split("=", 1)
-        try:
-            value = ast.literal_eval(value)
-        except (ValueError, SyntaxError):
-            pass
-        table, *path = key.split(".") if "." in key else ("coupling", key)
+    for item in args.set:  # read as `blastfsi run --set` reads it (TOML values, True/False)
+        parts, value = parse_override(item)
+        table, *path = parts if len(parts) > 1 else ("coupling", *parts)
         target = fluid if table == "background" else options
         for part in path[:-1]:
             target = target.setdefault(part, {})

@@ -247,7 +247,9 @@ def convert(tp, value, path: str, registry=None):
         return from_mapping(tp, value, path, registry)
     if tp is bool:
         if not isinstance(value, bool):
-            raise SceneError(path, "expected true or false", value=value)
+            raise SceneError(path, "expected true or false", value=value,
+                             hint="a scene file writes true or false; --set also takes True "
+                                  "or False")
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):

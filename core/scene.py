@@ -326,8 +326,14 @@ def _body(data, path: str, registry: Registry) -> BodySpec:
     )
 
 
+#: the spellings of a boolean that ``--set`` reads besides TOML's ``true`` / ``false``: Python's
+#: (benchmarks and users write ``False``) and any other case of the two words
+BOOLEAN_WORDS = {"true": True, "false": False}
+
+
 def parse_override(item: str) -> tuple[list[str], object]:
-    """Split ``"a.b[0].c=value"`` into its key path and a TOML-typed value (strings may be bare)."""
+    """Split ``"a.b[0].c=value"`` into its key path and a TOML-typed value (strings may be bare;
+    ``true`` / ``false`` in any case, ``True`` and ``False`` too, are booleans)."""
     if not isinstance(item, str) or "=" not in item:
         raise SceneError("--set", "expected dotted.key=value", value=item)
     key, raw = item.split("=", 1)
@@ -335,10 +341,13 @@ def parse_override(item: str) -> tuple[list[str], object]:
     parts = [p for p in key.split(".") if p]
     if not parts:
         raise SceneError("--set", "empty key", value=item)
+    raw = raw.strip()
+    if raw.lower() in BOOLEAN_WORDS:
+        return parts, BOOLEAN_WORDS[raw.lower()]
     try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+        value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
-        value = raw.strip()
+        value = raw
     return parts, value
 
 

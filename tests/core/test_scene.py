@@ -1,6 +1,7 @@
 """Scene validation: every malformed input ends in SceneError naming the key path."""
 
 import string
+from pathlib import Path
 
 import hypothesis.strategies as st
 import pytest
@@ -91,6 +92,26 @@ def test_override_parsing():
     assert d == {"x": {"y": [1, 2]}}
     with pytest.raises(SceneError, match="dotted.key=value"):
         parse_override("nothing")
+
+
+@pytest.mark.parametrize("word, value", [("true", True), ("false", False), ("True", True),
+                                         ("False", False), ("FALSE", False), (" false ", False)])
+def test_override_reads_the_usual_boolean_spellings(word, value):
+    # TOML's true/false and Python's True/False (session 7's user trial: --set ...=False was
+    # refused while the TOML spelling worked)
+    parts, parsed = parse_override(f"background.stabilization.limiter={word}")
+    assert parts == ["background", "stabilization", "limiter"]
+    assert parsed is value
+
+
+def test_override_boolean_in_a_scene_and_a_clear_error_otherwise():
+    scene_file = Path(__file__).resolve().parents[2] / "examples" / "chamber_detonation.toml"
+    for word in ("False", "false"):
+        scene = Scene.from_toml(scene_file, [f"background.stabilization.limiter={word}"])
+        assert scene.background.config.stabilization.limiter is False
+    with pytest.raises(SceneError, match=r"background\.stabilization\.limiter: expected true "
+                                         r"or false \(got 'yes'\).*True or False"):
+        Scene.from_toml(scene_file, ["background.stabilization.limiter=yes"])
 
 
 # -- fuzz: arbitrary malformed scenes --------------------------------------------------------
