@@ -60,10 +60,12 @@ class SeriesWriter:
         tmp = self.path.with_name(self.path.name + ".tmp")
         self._file = h5py.File(tmp, "w", track_order=True)
         self._written = 0
+        self._datasets: dict[str, list] = {}
         self.flush()
         self._file.close()
         os.replace(tmp, self.path)
         self._file = h5py.File(self.path, "a", locking=False)  # readable while it runs
+        self._datasets = {}  # the handles of the closed file are dead
 
     def sync(self) -> None:
         """Write the new rows if the last flush is ``flush_seconds`` old."""
@@ -74,19 +76,34 @@ class SeriesWriter:
     def flush(self) -> None:
         rows = self.table.rows
         for name in self.table.columns:
-            dataset = self._file.get(name)
-            if dataset is None:  # a column that first appears now: its earlier rows are NaN
-                info = describe(name, self.probe_fields.get(name))
-                dataset = self._file.create_dataset(name, shape=(0,), maxshape=(None,),
-                                                    chunks=(SERIES_CHUNK,), dtype="f8")
-                dataset.attrs["unit"], dataset.attrs["label"] = info.unit, info.label
-            start = dataset.shape[0]
+            # each column's dataset and its rows in the file, kept, and the new rows written
+            # by h5py's low-level calls: a lookup by name, the shape and the selection of
+            # ``dataset[a:b] = ...`` cost ≈ 0.7 ms a column, 40 ms a flush of the demo's series
+            entry = self._datasets.get(name)
+            if entry is None:
+                entry = self._datasets[name] = self._open_column(name)
+            dsid, start = entry
             if start < rows:
-                dataset.resize((rows,))
-                dataset[start:rows] = self.table.column(name, start)
+                dsid.set_extent((rows,))
+                space = dsid.get_space()
+                space.select_hyperslab((start,), (rows - start,))
+                dsid.write(h5py.h5s.create_simple((rows - start,)), space,
+                           np.ascontiguousarray(self.table.column(name, start)))
+                entry[1] = rows
         self._written = rows
         self._file.flush()
         self._flushed_at = time.perf_counter()
+
+    def _open_column(self, name: str) -> list:
+        """[low-level dataset, rows it holds] of column ``name``, created if the file lacks it
+        (a column that first appears now: its earlier rows are NaN)."""
+        dataset = self._file.get(name)
+        if dataset is None:
+            info = describe(name, self.probe_fields.get(name))
+            dataset = self._file.create_dataset(name, shape=(0,), maxshape=(None,),
+                                                chunks=(SERIES_CHUNK,), dtype="f8")
+            dataset.attrs["unit"], dataset.attrs["label"] = info.unit, info.label
+        return [dataset.id, dataset.shape[0]]
 
     def close(self) -> None:
         if self._file is not None:
