@@ -10,7 +10,7 @@ kernels" is an upper bound of the plain run's; the plain CPU per step less the k
 profiled time is the other estimate. Prints one markdown row; ``--label`` names it (run it
 on two trees to compare them).
 
-    python benchmarks/step_overhead.py [--steps 300] [--label this tree] [--whole-run]
+    python benchmarks/step_overhead.py [--steps 300] [--label this tree] [--whole-run] [--top N]
     python benchmarks/step_overhead.py --pieces [--repeat 200]
         # the pieces issue 17 replaced: old array form against the new loops, in one process
 """
@@ -357,6 +357,8 @@ def main() -> None:
     ap.add_argument("--pieces", action="store_true",
                     help="only the replaced pieces, old against new in one process")
     ap.add_argument("--repeat", type=int, default=200, help="rounds of --pieces")
+    ap.add_argument("--top", type=int, default=0,
+                    help="also list the N largest own times outside the kernels [µs a step]")
     args = ap.parse_args()
     if args.pieces:
         with tempfile.TemporaryDirectory() as tmp:
@@ -391,6 +393,13 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     print(f"| {args.label} | {cpu * ms:.2f} | {wall * ms:.2f} | {in_kernels * ms:.2f} | "
           f"{(total - in_kernels) * ms:.2f} | {(cpu - in_kernels) * ms:.2f} |")
+    if args.top:
+        print("\n| own time [µs/step] | calls/step | function |\n|---|---|---|")
+        outside = sorted(((v[2], v[1], k) for k, v in stats.items() if k not in kernels),
+                         reverse=True)
+        for own, calls, (file, line, name) in outside[:args.top]:
+            where = f"{Path(file).parent.name}/{Path(file).name}:{line}" if line else file
+            print(f"| {own * 1e6 / n:.0f} | {calls / n:.1f} | {where}({name}) |")
 
 
 if __name__ == "__main__":

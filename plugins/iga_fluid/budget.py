@@ -146,6 +146,11 @@ class SideBudget:
         _add_reaction_into(residual.reshape(-1), self._flat, self._key, self._sums,
                            self.reaction.reshape(-1))
 
+    def constrain(self, residual: np.ndarray, free: np.ndarray) -> None:
+        """:meth:`add_reaction`, then ``residual *= free`` (0 on the fixed rows, 1 elsewhere):
+        one loop, the same bits as the two calls (9 a step on the README demo)."""
+        _constrain_into(residual, free, self._flat, self._key, self._sums, self.reaction)
+
     def finish(self, residual: np.ndarray, inertia: np.ndarray) -> None:
         """Keep the interior residual's column sums (``residual`` (n_ctrl, 4) before its fixed
         rows are zeroed) and the inertia for :attr:`defect`."""
@@ -197,3 +202,21 @@ def _add_reaction_into(residual, flat, key, sums, reaction):
         sums[key[i]] += residual[flat[i]]
     for k in range(reaction.shape[0]):
         reaction[k] += sums[k]
+
+
+@numba.njit(cache=True, nogil=True)
+def _constrain_into(residual, free, flat, key, sums, reaction):
+    """reaction (n_sides, k) += the sums by ``key`` of the entries ``flat`` (indices into the C
+    order of ``residual`` (n, k)), each from zero in the order of ``flat`` (np.bincount's),
+    then residual *= free entry by entry (numpy's product: its bits, signed zeros and NaN
+    included)."""
+    k = residual.shape[1]
+    sums[:] = 0.0
+    for i in range(flat.shape[0]):
+        sums[key[i]] += residual[flat[i] // k, flat[i] % k]
+    n = reaction.shape[1]
+    for s in range(sums.shape[0]):
+        reaction[s // n, s % n] += sums[s]
+    for i in range(residual.shape[0]):
+        for j in range(k):
+            residual[i, j] *= free[i, j]

@@ -579,8 +579,7 @@ class IGAFluid(BackgroundSolver):
 
     def constrain(self, residual: np.ndarray) -> None:
         """Add the fixed rows of ``residual`` to their sides' reactions, then zero them."""
-        self._sides.add_reaction(residual)
-        residual *= self._free
+        self._sides.constrain(residual, self._free)
 
     def boundary_rates(self, mass: np.ndarray | None = None) -> BoundaryRates:
         """Per side and the quadrature defect of the last pass, its reactions completed with

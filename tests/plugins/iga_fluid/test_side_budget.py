@@ -8,6 +8,7 @@ from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid.budget import (
     SIDES,
     _add_reaction_into,
+    _constrain_into,
     column_sums_into,
     normal_fluxes,
 )
@@ -28,6 +29,28 @@ def test_reaction_sums_equal_bincount_bitwise(n_ctrl, seed):
     _add_reaction_into(residual.reshape(-1), flat, key, np.empty(reaction.size),
                        reaction.reshape(-1))
     assert np.array_equal(reaction.ravel().view(np.int64), want.view(np.int64))
+
+
+@settings(max_examples=40, deadline=None)
+@given(n_ctrl=st.integers(1, 40), seed=st.integers(0, 2**31 - 1))
+def test_constrain_equals_reaction_then_product_bitwise(n_ctrl, seed):
+    # the model's constrain as it was: add_reaction's bincount, then residual *= free; with
+    # negative entries on fixed rows (−0.0 after the product), an inf and a NaN
+    rng = np.random.default_rng(seed)
+    side = rng.integers(-1, len(SIDES), (n_ctrl, 4))
+    flat = np.flatnonzero(side.ravel() >= 0)
+    key = side.ravel()[flat] * 4 + flat % 4
+    free = (side < 0).astype(float)
+    residual = rng.normal(size=(n_ctrl, 4)) * 10.0 ** rng.uniform(-3, 3, (n_ctrl, 4))
+    residual.ravel()[rng.integers(0, residual.size, 2)] = [np.inf, np.nan]
+    reaction = rng.normal(size=(len(SIDES), 4))
+    want_reaction = reaction.ravel() + np.bincount(key, weights=residual.ravel()[flat],
+                                                   minlength=reaction.size)
+    with np.errstate(invalid="ignore"):  # inf × 0 on a fixed row is NaN in both forms
+        want_residual = residual * free
+    _constrain_into(residual, free, flat, key, np.empty(reaction.size), reaction)
+    assert np.array_equal(reaction.ravel().view(np.int64), want_reaction.view(np.int64))
+    assert np.array_equal(residual.view(np.int64), want_residual.view(np.int64))
 
 
 def _one_side_flux(y, thermo, normals, weights):
