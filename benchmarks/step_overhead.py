@@ -11,7 +11,7 @@ profiled time is the other estimate. Prints one markdown row; ``--label`` names 
 on two trees to compare them).
 
     python benchmarks/step_overhead.py [--steps 300] [--label this tree] [--whole-run] [--top N]
-    python benchmarks/step_overhead.py --pieces [--repeat 200]
+    python benchmarks/step_overhead.py --pieces [--repeat 200] [--latest]
         # the pieces issue 17 replaced: old array form against the new loops, in one process
 """
 
@@ -78,7 +78,7 @@ class _Product:
         return self.apply(x)
 
 
-def pieces(tmp: str, repeat: int) -> None:
+def pieces(tmp: str, repeat: int, latest_only: bool = False) -> None:
     """The pieces of the step this issue replaced, old array form against the new loops, on the
     demo's own arrays after 50 steps, in turn in one process (CPU, best of ``repeat``): the
     ratio and the saving per step survive a loaded machine that the totals above do not."""
@@ -130,6 +130,9 @@ def pieces(tmp: str, repeat: int) -> None:
          lambda: sides.add_reaction(fluid.block.residual)),
     ]
     cases += _session5_cases(sim) + _session6_cases(sim)
+    if latest_only:
+        cases = []
+    cases += _session8_cases(sim, tmp)
     print("| piece | before [µs] | after [µs] | before / after | saved per step [µs] |")
     print("|---|---|---|---|---|")
     for label, per_step, old, new in cases:
@@ -342,6 +345,52 @@ def _session6_cases(sim: Simulation) -> list:
     ]
 
 
+def _flush_by_name(writer) -> None:
+    """SeriesWriter.flush as it was before session 8: every column's dataset looked up by name,
+    its shape asked, its new rows written by ``dataset[a:b] = ...``."""
+    rows = writer.table.rows
+    for name in writer.table.columns:
+        dataset = writer._file[name]
+        start = dataset.shape[0]
+        if start < rows:
+            dataset.resize((rows,))
+            dataset[start:rows] = writer.table.column(name, start)
+    writer._written = rows
+    writer._file.flush()
+
+
+def _session8_cases(sim: Simulation, tmp: str) -> list:
+    """Session 8's pieces: (label, calls per step, the former form, the new call)."""
+    from blastfsi.core.series import SeriesTable
+
+    fluid = sim.system.background
+    sides, free = fluid._sides, fluid._free
+    res = fluid.block.residual.copy()
+
+    def old_constrain():
+        sides.add_reaction(res)
+        res[...] *= free
+
+    writers = []
+    for tag in ("old", "new"):
+        table = SeriesTable.from_columns({k: v.copy() for k, v in sim.series.items()})
+        writers.append(outputs.SeriesWriter(Path(tmp) / f"series_{tag}.h5", table, {}))
+    row = {name: writers[0].table.last(name) for name in writers[0].table.columns}
+
+    def flush(writer, by_name):
+        writer.table.append(row)
+        (_flush_by_name if by_name else outputs.SeriesWriter.flush)(writer)
+
+    n_columns = len(row)
+    return [
+        ("fluid constrain (side reactions and fixed rows zeroed), per call (9 a step)", 9,
+         old_constrain, lambda: sides.constrain(res, free)),
+        (f"series.h5 flush, {n_columns} columns, per flush (one a wall second: ≈ 1 in 50 "
+         "steps of a quiet demo)", 1 / 50, lambda: flush(writers[0], True),
+         lambda: flush(writers[1], False)),
+    ]
+
+
 def main() -> None:
     # series.h5 is flushed once a wall second has passed (core/outputs.py): on a loaded machine
     # that is every row, on a quiet one every few dozen steps. Flushed at the end only here, so
@@ -357,12 +406,14 @@ def main() -> None:
     ap.add_argument("--pieces", action="store_true",
                     help="only the replaced pieces, old against new in one process")
     ap.add_argument("--repeat", type=int, default=200, help="rounds of --pieces")
+    ap.add_argument("--latest", action="store_true",
+                    help="with --pieces: only the latest session's pieces")
     ap.add_argument("--top", type=int, default=0,
                     help="also list the N largest own times outside the kernels [µs a step]")
     args = ap.parse_args()
     if args.pieces:
         with tempfile.TemporaryDirectory() as tmp:
-            pieces(tmp, args.repeat)
+            pieces(tmp, args.repeat, args.latest)
         return
     with tempfile.TemporaryDirectory() as tmp:
         simulation(tmp, "warm", args.warm).run()
