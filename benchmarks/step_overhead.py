@@ -11,6 +11,7 @@ profiled time is the other estimate. Prints one markdown row; ``--label`` names 
 on two trees to compare them).
 
     python benchmarks/step_overhead.py [--steps 300] [--label this tree] [--whole-run] [--top N]
+        [--library-flush]
     python benchmarks/step_overhead.py --pieces [--repeat 200] [--latest]
         # the pieces issue 17 replaced: old array form against the new loops, in one process
 """
@@ -392,10 +393,6 @@ def _session8_cases(sim: Simulation, tmp: str) -> list:
 
 
 def main() -> None:
-    # series.h5 is flushed once a wall second has passed (core/outputs.py): on a loaded machine
-    # that is every row, on a quiet one every few dozen steps. Flushed at the end only here, so
-    # that the load does not decide how much output time a step carries.
-    outputs.SERIES_FLUSH_SECONDS = float("inf")
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warm", type=int, default=50)
@@ -410,7 +407,14 @@ def main() -> None:
                     help="with --pieces: only the latest session's pieces")
     ap.add_argument("--top", type=int, default=0,
                     help="also list the N largest own times outside the kernels [µs a step]")
+    ap.add_argument("--library-flush", action="store_true",
+                    help="flush series.h5 as the library does (once a wall second)")
     args = ap.parse_args()
+    if not args.library_flush:
+        # series.h5 is flushed once a wall second has passed (core/outputs.py): on a loaded
+        # machine that is every row, on a quiet one every few dozen steps. Flushed at the end
+        # only by default, so that the load does not decide how much output time a step carries
+        outputs.SERIES_FLUSH_SECONDS = float("inf")
     if args.pieces:
         with tempfile.TemporaryDirectory() as tmp:
             pieces(tmp, args.repeat, args.latest)
