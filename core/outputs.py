@@ -78,7 +78,7 @@ class SeriesWriter:
         for name in self.table.columns:
             # each column's dataset and its rows in the file, kept, and the new rows written
             # by h5py's low-level calls: a lookup by name, the shape and the selection of
-            # ``dataset[a:b] = ...`` cost ≈ 0.7 ms a column, 40 ms a flush of the demo's series
+            # ``dataset[a:b] = ...`` cost 9× the write (docs/benchmarks/step_overhead.md §1e)
             entry = self._datasets.get(name)
             if entry is None:
                 entry = self._datasets[name] = self._open_column(name)
