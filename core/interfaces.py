@@ -243,6 +243,16 @@ class BackgroundSolver(Checkpointable):
         state there its own bounds do not know. The default has no such correction."""
         return None
 
+    def split_source_increment(self, lhs, delta: np.ndarray, scale: float,
+                               bodies_momentum: np.ndarray) -> None:
+        """After a coupled pass's solve: ``delta`` (n, k) is the background's increment of
+        ``LHS Δ = −R``, ``lhs`` (n, k, k) the lumped left side it was solved with, ``scale``
+        what turns Δ into the state's change (γ Δt) and ``bodies_momentum`` (d,) the bodies'
+        momentum change in the pass. A background whose correction bounds its own update at
+        the source points (:meth:`mark_source_points`) separates the coupling's part from it.
+        The default has no such correction."""
+        return None
+
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to: a
         background that corrects its state after the update (a bound-preserving limiter) must

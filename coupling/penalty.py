@@ -202,7 +202,19 @@ class PenaltySystem(CoupledSystem):
                                   self._solid_mass[i], solid.block.residual, solid.block.fixed,
                                   tr.idx, tr.val, deltas[fluid.name], vel,
                                   deltas[solid.block.name], self._force_update[i])
+        self._report_fluid_increment(deltas, levels.gamma * dt)
         return True
+
+    def _report_fluid_increment(self, deltas, scale: float) -> None:
+        """Give the background the coupled solve's increment, its left side and the bodies'
+        momentum change in the pass (Σ m_P γΔt Δa_P), so that its limiter can bound its own part
+        of the update at the drag's rows, leave the drag's, and book the drag's momentum as
+        the bodies' (``BackgroundSolver.split_source_increment``)."""
+        bodies = sum((m * deltas[s.block.name]).sum(axis=0)
+                     for m, s in zip(self._solid_mass, self.stepped))
+        self.background.split_source_increment(self._work.get("lhs"),
+                                               deltas[self.background.block.name], scale,
+                                               scale * bodies)
 
     def complete_forces(self, dt: float) -> None:
         """Add the last update's drag change k (Π Δv^f − Δv^s): then m a_αm = F^int + f."""

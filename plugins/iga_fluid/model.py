@@ -251,6 +251,11 @@ class IGAFluid(BackgroundSolver):
                      # no bounds in the passes, to a floor at the accepted step; those below it
                      "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
                      "below": np.zeros(n, dtype=bool),
+                     # the fluid's own residual of the last pass, and the coupling's part of
+                     # this step's change of Y at the source points (split_source_increment;
+                     # "split": whether the coupling reported it this step) and of U
+                     "r_fluid": np.zeros((n, 4)), "coupling_y": np.zeros((n, 4)),
+                     "split": False, "coupling_totals": np.zeros(4),
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      # (Courant number, control point of the fastest wave) of the first step
@@ -320,20 +325,80 @@ class IGAFluid(BackgroundSolver):
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(self.block.q[0], lim["u_high"])
-        if not self._outside(bounds):
+        exempt = self._own_part_at_sources()
+        if not self._outside(bounds, exempt):
             return
         if not self._low_ready:
-            if not self._merge_low_order(dt) or not self._outside(bounds):
+            if not self._merge_low_order(dt) or not self._outside(bounds, exempt):
                 return
-        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], lim["sourced"])
+        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], exempt)
         self.limited_points = max(self.limited_points, n)
         if n == 0:
             return
         rows = np.nonzero(pairs.changed)[0]
+        if lim["split"]:
+            self._add_coupling_part(rows[lim["sourced"][rows]])
         self._set_rows(rows, lim["u_lim"][rows], dt)
         lim["step_changed"] |= pairs.changed
         self._conserve(dt)
         lim["conserved"] = True
+
+    def _own_part_at_sources(self) -> np.ndarray:
+        """The points the limiting leaves alone (its ``exempt``). Where the coupling reported
+        its part of this step's change (:meth:`split_source_increment`), none: lim['u_high']
+        at the source points becomes the fluid's own part, U(Y − ΔY_coupling), limited as at
+        any point, and lim['u_coupling'] the rest, U(Y) − U(Y − ΔY_coupling), which the
+        limited state gets back. Else the source points (their admissibility is the
+        source's)."""
+        lim = self._lim
+        if not lim["split"]:
+            return lim["sourced"]
+        rows = np.nonzero(lim["sourced"])[0]
+        fluid_part = np.empty((rows.size, 4))
+        self._conservative_into(self.block.q[0][rows] - lim["coupling_y"][rows], fluid_part)
+        lim["u_high"][rows] = fluid_part
+        return lim["pairs"].none_exempt
+
+    def _add_coupling_part(self, rows: np.ndarray) -> None:
+        """Give the limited source points ``rows`` (lim['u_lim']) back the coupling's part of
+        this step's change of velocity and temperature (lim['coupling_y'], at their limited ρ):
+        the drag relaxes the velocity and the energy exchange heats or cools per unit mass, so
+        added as conservative amounts to a ρ the limiter lowered they would give another
+        velocity (the demo at 1 Pa: 7 → 9.7e3 m/s)."""
+        lim = self._lim
+        u, dy = lim["u_lim"][rows], lim["coupling_y"][rows]
+        rho = u[:, 0]
+        vel = u[:, 1:3] / rho[:, None] + dy[:, 1:3]
+        temp = (u[:, 3] / rho - 0.5 * (u[:, 1:3] ** 2).sum(axis=1) / rho ** 2) / self.gas.cv
+        temp += dy[:, 3]
+        u[:, 1:3] = rho[:, None] * vel
+        u[:, 3] = rho * (self.gas.cv * temp + 0.5 * (vel ** 2).sum(axis=1))
+        lim["u_lim"][rows] = u
+
+    def split_source_increment(self, lhs, delta: np.ndarray, scale: float,
+                               bodies_momentum: np.ndarray) -> None:
+        """Add the coupling's part of a pass's change of Y at the source points to
+        lim['coupling_y']: ``scale`` (γ Δt) × (Δ − Δ_fluid), Δ_fluid = −lhs⁻¹ R_fluid the
+        increment of the fluid's own residual (inertia, fluxes, stabilisation) through the same
+        lumped left side ``lhs`` (n, 4, 4), the drag's included; the coupling's part is what
+        its drag, energy exchange and condensation add. The limiter then bounds the fluid's
+        part there and leaves the coupling's (:meth:`_own_part_at_sources`)."""
+        lim = self._lim
+        if lim is None or lhs is None or not lim["any_sourced"]:
+            return
+        rows = np.nonzero(lim["sourced"])[0]
+        own = np.linalg.solve(lhs[rows], -lim["r_fluid"][rows][..., None])[..., 0]
+        own[self.block.fixed[rows]] = 0.0
+        part = delta[rows] - own
+        lim["coupling_y"][rows] += scale * part
+        # what it adds to ∫U: no mass; the momentum the bodies lost (the step's totals then
+        # keep the system's momentum whatever the passes' convergence); the energy its
+        # increment carries through the fluid's own lumped inertia
+        if not lim["split"]:
+            lim["coupling_totals"][:] = 0.0
+        lim["coupling_totals"][1:3] -= bodies_momentum
+        lim["coupling_totals"][3] += scale * np.einsum("al,al->", self._mass[rows, 3], part)
+        lim["split"] = True
 
     def _merge_low_order(self, dt: float) -> bool:
         """Compute the low-order update and widen lim['bounds'] by its neighbourhood bounds;
@@ -380,12 +445,10 @@ class IGAFluid(BackgroundSolver):
         below[rows] = True
         self._restore_around(below, totals, dt)
 
-    def _outside(self, bounds: np.ndarray) -> bool:
-        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point that is not a
-        coupling's source point."""
+    def _outside(self, bounds: np.ndarray, exempt: np.ndarray) -> bool:
+        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point not ``exempt``."""
         lim = self._lim
-        return LS.outside_free_into(lim["u_high"], bounds, lim["sourced"],
-                                    lim["pairs"].outside) > 0
+        return LS.outside_free_into(lim["u_high"], bounds, exempt, lim["pairs"].outside) > 0
 
     def _courant(self, dt: float) -> tuple[float, int]:
         """Δt s_max / h_min of the step's start state, and the control point of s_max."""
@@ -428,6 +491,9 @@ class IGAFluid(BackgroundSolver):
         lim = self._lim
         if lim["totals_n"] is None:
             lim["totals_n"] = self._whole_totals(self._y_n, np.empty(4))
+        if lim["split"]:
+            rate = self._inertia_sum - lim["r_fluid"].sum(axis=0) + self._sides.defect
+            return lim["totals_n"] + dt * rate + lim["coupling_totals"]
         rate = self._inertia_sum - self.block.residual.sum(axis=0) + self._sides.defect
         return lim["totals_n"] + dt * rate
 
@@ -550,6 +616,8 @@ class IGAFluid(BackgroundSolver):
                                      self._free, res)
                 sides.farfield[s] = res.sum(axis=0) - before
         self.constrain(res)
+        if self._lim is not None:
+            np.copyto(self._lim["r_fluid"], res)    # before a coupling adds its terms
         return self._tangent
 
     def mark_source_points(self, points: np.ndarray) -> None:
@@ -602,6 +670,9 @@ class IGAFluid(BackgroundSolver):
                 self._conserve(float(dt))
             lim["step_changed"][:] = False
             lim["totals_n"] = None
+            if lim["split"]:
+                lim["coupling_y"][...] = 0.0
+                lim["split"] = False
             self._bounds_ready = False
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
