@@ -508,9 +508,6 @@ class PairFluxLimiter:
         lap = sps.diags(np.asarray(adj.sum(axis=1)).ravel()) - adj
         # φ_0 = 0 grounds the constant null space; the right side sums to zero
         self._solve = splu(lap[1:, 1:].tocsc()).solve
-        self._adjacency = adj
-        self._pair_rows = rows
-        self._walled = None        # (walled points, WalledGraph) of the last walled limiting
         nnz = cols.size
         self.phi = np.zeros((n, 4))
         self.flux = np.empty((nnz, 4))
@@ -530,16 +527,8 @@ class PairFluxLimiter:
         A non-finite U^H_i is replaced by U^L_i first (counted in ``self.replaced``). The points
         ``exempt`` (n,) bool (a coupling's sources act there, ``IGAFluid.mark_source_points``)
         are held to no bounds: never in the set S, their pairs limited only by the other end's
-        need; a non-finite one leaves the state unlimited (the check stops the run there).
-
-        The limiting must not drain an exempt point, though: the pair fluxes are a global
-        potential field, and the part of a limited pair's flux that goes back to its exempt
-        end can exceed a near-vacuum point's whole content (the demo at an ambient 1000 Pa:
-        ρe 2500 J/m³ at step 1 to p = −6.2e4 Pa, docs/verification/fluid.md §5). An exempt
-        point whose limited ρ or ρe falls below the smaller of its U^H's and its lower bound
-        is walled off (``self.walled``) and the limiting redone on the graph without the walled
-        points: they keep U^H bit for bit, the others are limited as before on that graph
-        (:class:`WalledGraph`). Until none is drained."""
+        need; a non-finite one leaves the state unlimited (the check stops the run there)."""
+        m = self.mass
         if exempt is None:
             exempt = self.none_exempt
         bad = ~np.isfinite(u_high).all(axis=1)
@@ -551,27 +540,6 @@ class PairFluxLimiter:
         self.replaced = int(bad.sum())
         if self.replaced:
             u_high = np.where(bad[:, None], u_low, u_high)
-        self.walled = None
-        n = self._limit(u_high, u_low, bounds, out, exempt, None)
-        if not exempt.any() or not n:
-            return n
-        walled = np.zeros_like(exempt)
-        while drained_into(u_high, out, bounds, exempt & self.changed, walled):
-            n = self._limit(u_high, u_low, bounds, out, exempt, self._walled_graph(walled))
-            self.walled = walled
-        return n
-
-    def _walled_graph(self, walled) -> WalledGraph:
-        """The :class:`WalledGraph` of ``walled``, the last one's if it is the same."""
-        if self._walled is None or not np.array_equal(self._walled[0], walled):
-            self._walled = (walled.copy(), WalledGraph(self._adjacency, self._pair_rows,
-                                                       self.cols, walled))
-        return self._walled[1]
-
-    def _limit(self, u_high, u_low, bounds, out, exempt, walls) -> int:
-        """:meth:`limit_into` on the whole graph (``walls`` None) or on the graph without the
-        walled points (a :class:`WalledGraph`)."""
-        m = self.mass
         outside_into(u_high, bounds, self.outside)
         self.outside &= ~exempt
         if not self.outside.any():
@@ -580,16 +548,12 @@ class PairFluxLimiter:
             self.n_limited = 0
             return 0
         diff = m[:, None] * (u_high - u_low)
-        if walls is None:
-            # the remainder s: the total, taken from the points outside their bounds
-            share = np.where(self.outside, m, 0.0)
-            remainder = share[:, None] * (diff.sum(axis=0) / share.sum())
-            diff -= remainder
-            self.phi[1:] = self._solve(diff[1:])
-            potential_fluxes_into(self.phi, self.row_ptr, self.cols, self.flux)
-        else:
-            remainder = walls.fluxes_into(diff, m, self.outside, self.phi, self.row_ptr,
-                                          self.flux)
+        # the remainder s: the total, taken from the points outside their bounds
+        share = np.where(self.outside, m, 0.0)
+        remainder = share[:, None] * (diff.sum(axis=0) / share.sum())
+        diff -= remainder
+        self.phi[1:] = self._solve(diff[1:])
+        potential_fluxes_into(self.phi, self.row_ptr, self.cols, self.flux)
         np.copyto(self.limited, self.outside)
         # the pair steps (the pairs of exempt i at 1) where pair_limits_into reads them
         self.n_limited = self._pair_limits_into(
@@ -600,60 +564,3 @@ class PairFluxLimiter:
         out[self.outside] -= remainder[self.outside] / m[self.outside, None]
         self.changed |= self.outside
         return int(self.changed.sum())
-
-
-class WalledGraph:
-    """The pair-flux potential on the graph without the ``walled`` points (bool (n,)): no pair
-    with a walled end carries a flux, so a walled point keeps U^H. Removing them can split the
-    graph: each connected part is grounded at one of its points, and its total is taken from
-    its own points outside their bounds (a part with none keeps U^H: nothing in it is in S)."""
-
-    def __init__(self, adjacency, pair_rows, cols, walled):
-        import scipy.sparse as sps
-        from scipy.sparse.csgraph import connected_components
-        from scipy.sparse.linalg import splu
-
-        self.kept = np.nonzero(~walled)[0]
-        sub = adjacency[self.kept][:, self.kept]
-        self.n_parts, self.part = connected_components(sub, directed=False)
-        lap = (sps.diags(np.asarray(sub.sum(axis=1)).ravel()) - sub).tocsr()
-        self.free = np.ones(self.kept.size, dtype=bool)
-        self.free[np.unique(self.part, return_index=True)[1]] = False   # one ground per part
-        self._solve = splu(lap[self.free][:, self.free].tocsc()).solve
-        self.cols = cols
-        self.cut = walled[pair_rows] | walled[cols]                     # pairs with a walled end
-
-    def fluxes_into(self, diff, mass, outside, phi, row_ptr, flux) -> np.ndarray:
-        """The pair fluxes of ``diff`` = m (U^H − U^L) (n, 4) on the walled graph into ``flux``
-        (``phi`` (n, 4): the potential); returns the remainder s (n, 4): each part's total
-        spread over its points ``outside`` in proportion to ``mass`` (0 elsewhere)."""
-        kept, part = self.kept, self.part
-        share = np.where(outside[kept], mass[kept], 0.0)
-        part_share = np.bincount(part, weights=share, minlength=self.n_parts)
-        with_s = part_share > 0.0
-        rhs = diff[kept]
-        remainder = np.zeros_like(diff)
-        for r in range(diff.shape[1]):
-            total = np.bincount(part, weights=rhs[:, r], minlength=self.n_parts)
-            remainder[kept, r] = share * np.where(with_s, total / np.where(with_s, part_share,
-                                                                           1.0), 0.0)[part]
-        rhs = rhs - remainder[kept]
-        rhs[~with_s[part]] = 0.0                          # a part without S keeps U^H
-        phi[:] = 0.0
-        phi[kept[self.free]] = self._solve(rhs[self.free])
-        potential_fluxes_into(phi, row_ptr, self.cols, flux)
-        flux[self.cut] = 0.0
-        return remainder
-
-
-def drained_into(u_high, out, bounds, candidates, walled) -> bool:
-    """Add to ``walled`` the ``candidates`` (exempt points the limiting changed) whose limited
-    ρ or ρe in ``out`` is below the smaller of U^H's and the lower bound; whether one was."""
-    with np.errstate(all="ignore"):
-        rho_e_high = u_high[:, 3] - 0.5 * (u_high[:, 1] ** 2 + u_high[:, 2] ** 2) / u_high[:, 0]
-        rho_e = out[:, 3] - 0.5 * (out[:, 1] ** 2 + out[:, 2] ** 2) / out[:, 0]
-        low = ((out[:, 0] < np.minimum(u_high[:, 0], bounds[:, 0]))
-               | ~(rho_e >= np.minimum(rho_e_high, bounds[:, 1])))
-    new = candidates & low & ~walled
-    walled |= new
-    return bool(new.any())

@@ -80,3 +80,17 @@ def floor_into(u: np.ndarray, u_low: np.ndarray, velocity: np.ndarray, kappa: fl
 
 def _rho_e(u: np.ndarray) -> np.ndarray:
     return u[:, 3] - 0.5 * (u[:, 1] ** 2 + u[:, 2] ** 2) / u[:, 0]
+
+
+def inadmissible(u: np.ndarray) -> np.ndarray:
+    """(n,) bool: the conservative states ``u`` (n, 4) with ρ ≤ 0 or ρe ≤ 0, or not finite."""
+    with np.errstate(all="ignore"):
+        return ~((u[:, 0] > 0.0) & (_rho_e(u) > 0.0))
+
+
+def drained(u_high: np.ndarray, u_lim: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """(n,) bool: the points whose limited ρ or ρe (``u_lim``) fell below the smaller of the
+    unlimited state's (``u_high``) and its lower bound (``bounds`` [:, 0], [:, 1])."""
+    with np.errstate(all="ignore"):
+        return ((u_lim[:, 0] < np.minimum(u_high[:, 0], bounds[:, 0]))
+                | ~(_rho_e(u_lim) >= np.minimum(_rho_e(u_high), bounds[:, 1])))

@@ -255,7 +255,9 @@ class IGAFluid(BackgroundSolver):
                      # this step's change of Y at the source points (split_source_increment;
                      # "split": whether the coupling reported it this step) and of U
                      "r_fluid": np.zeros((n, 4)), "coupling_y": np.zeros((n, 4)),
-                     "split": False, "coupling_totals": np.zeros(4),
+                     "split": False, "bodies_momentum": np.zeros(2),
+                     "u_own": np.zeros((n, 4)), "exempt": np.zeros(n, dtype=bool),
+                     "own_limited": False,
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      # (Courant number, control point of the fastest wave) of the first step
@@ -325,39 +327,70 @@ class IGAFluid(BackgroundSolver):
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(self.block.q[0], lim["u_high"])
-        exempt = self._own_part_at_sources()
+        exempt = self._exempt_sources()
         if not self._outside(bounds, exempt):
             return
         if not self._low_ready:
             if not self._merge_low_order(dt) or not self._outside(bounds, exempt):
                 return
         n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], exempt)
+        while lim["split"] and n and self._own_part_where_drained(exempt, bounds):
+            n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], exempt)
         self.limited_points = max(self.limited_points, n)
         if n == 0:
             return
         rows = np.nonzero(pairs.changed)[0]
         if lim["split"]:
-            self._add_coupling_part(rows[lim["sourced"][rows]])
+            self._add_coupling_part(rows[lim["sourced"][rows] & ~exempt[rows]])
         self._set_rows(rows, lim["u_lim"][rows], dt)
         lim["step_changed"] |= pairs.changed
         self._conserve(dt)
         lim["conserved"] = True
 
-    def _own_part_at_sources(self) -> np.ndarray:
-        """The points the limiting leaves alone (its ``exempt``). Where the coupling reported
-        its part of this step's change (:meth:`split_source_increment`), none: lim['u_high']
-        at the source points becomes the fluid's own part, U(Y − ΔY_coupling), limited as at
-        any point, and lim['u_coupling'] the rest, U(Y) − U(Y − ΔY_coupling), which the
-        limited state gets back. Else the source points (their admissibility is the
-        source's)."""
+    def _exempt_sources(self) -> np.ndarray:
+        """The points the limiting leaves to their sources (its ``exempt``, lim['exempt']): the
+        coupling's source points, but where the coupling reported its part of this step's
+        change (:meth:`split_source_increment`) not those whose own part, U(Y − ΔY_coupling)
+        (lim['u_own']), is not admissible (ρ or ρe ≤ 0, or not finite): their lim['u_high'] is
+        that part, limited as at any point, and the coupling's part is given back after
+        (:meth:`_add_coupling_part`). Measured: the demo at an ambient 1 Pa, the fluid's own
+        update took source point 230 inside the bar from p = 1 to 3688 and −3102 Pa in its
+        passes, the drag's part 1e-4 of it."""
         lim = self._lim
+        exempt = lim["exempt"]
+        np.copyto(exempt, lim["sourced"])
         if not lim["split"]:
-            return lim["sourced"]
+            return exempt
         rows = np.nonzero(lim["sourced"])[0]
-        fluid_part = np.empty((rows.size, 4))
-        self._conservative_into(self.block.q[0][rows] - lim["coupling_y"][rows], fluid_part)
-        lim["u_high"][rows] = fluid_part
-        return lim["pairs"].none_exempt
+        own = lim["u_own"]
+        part = np.empty((rows.size, 4))
+        self._conservative_into(self.block.q[0][rows] - lim["coupling_y"][rows], part)
+        own[rows] = part
+        self._own_part_at(LF.inadmissible(own) & LF.inadmissible(lim["u_high"])
+                          & lim["sourced"])
+        return exempt
+
+    def _own_part_where_drained(self, exempt: np.ndarray, bounds: np.ndarray) -> bool:
+        """After a limiting with ``exempt`` source points: the exempt points it drained (ρ or
+        ρe below the smaller of U^H's and the lower bound: the pair fluxes are a global
+        potential field, and the share of a limited pair's flux that goes back to its exempt
+        end can exceed a near-vacuum point's content; the demo at 1000 Pa: point 187 from
+        p = 1361 to −6.2e4 Pa at step 1) are limited by their own part from now on; whether
+        there was one (the limiting is then redone)."""
+        lim = self._lim
+        drained = LF.drained(lim["u_high"], lim["u_lim"], bounds) & exempt & lim["pairs"].changed
+        self._own_part_at(drained)
+        return bool(drained.any())
+
+    def _own_part_at(self, points: np.ndarray) -> None:
+        """Limit the source ``points`` (bool) by their own part: lim['u_high'] there becomes
+        lim['u_own'] and they are no longer exempt; lim['own_limited'] notes it."""
+        lim = self._lim
+        if not points.any():
+            return
+        lim["u_high"][points] = lim["u_own"][points]
+        lim["exempt"][points] = False
+        lim["own_limited"] = True
 
     def _add_coupling_part(self, rows: np.ndarray) -> None:
         """Give the limited source points ``rows`` (lim['u_lim']) back the coupling's part of
@@ -391,13 +424,11 @@ class IGAFluid(BackgroundSolver):
         own[self.block.fixed[rows]] = 0.0
         part = delta[rows] - own
         lim["coupling_y"][rows] += scale * part
-        # what it adds to ∫U: no mass; the momentum the bodies lost (the step's totals then
-        # keep the system's momentum whatever the passes' convergence); the energy its
-        # increment carries through the fluid's own lumped inertia
+        # the bodies' momentum change in the step: the drag's momentum for the step's totals
+        # (:meth:`_step_target`)
         if not lim["split"]:
-            lim["coupling_totals"][:] = 0.0
-        lim["coupling_totals"][1:3] -= bodies_momentum
-        lim["coupling_totals"][3] += scale * np.einsum("al,al->", self._mass[rows, 3], part)
+            lim["bodies_momentum"][:] = 0.0
+        lim["bodies_momentum"] += bodies_momentum
         lim["split"] = True
 
     def _merge_low_order(self, dt: float) -> bool:
@@ -491,11 +522,13 @@ class IGAFluid(BackgroundSolver):
         lim = self._lim
         if lim["totals_n"] is None:
             lim["totals_n"] = self._whole_totals(self._y_n, np.empty(4))
-        if lim["split"]:
-            rate = self._inertia_sum - lim["r_fluid"].sum(axis=0) + self._sides.defect
-            return lim["totals_n"] + dt * rate + lim["coupling_totals"]
         rate = self._inertia_sum - self.block.residual.sum(axis=0) + self._sides.defect
-        return lim["totals_n"] + dt * rate
+        if not lim["own_limited"]:
+            return lim["totals_n"] + dt * rate
+        # the drag's momentum as the bodies' change, not the last pass's evaluated drag
+        own = self._inertia_sum[1:3] - lim["r_fluid"][:, 1:3].sum(axis=0)
+        rate[1:3] = own + self._sides.defect[1:3]
+        return lim["totals_n"] + dt * rate - np.concatenate(([0.0], lim["bodies_momentum"], [0.0]))
 
     def _set_rows(self, rows: np.ndarray, u: np.ndarray, dt: float) -> None:
         """Write the conservative states ``u`` (len(rows), 4) into Y at ``rows``; imposed
@@ -672,7 +705,7 @@ class IGAFluid(BackgroundSolver):
             lim["totals_n"] = None
             if lim["split"]:
                 lim["coupling_y"][...] = 0.0
-                lim["split"] = False
+                lim["split"] = lim["own_limited"] = False
             self._bounds_ready = False
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
