@@ -18,6 +18,14 @@ pass's start and at the accepted step (docs/verification/free_piston.md, "Tight 
 penalty, session 7")::
 
     python benchmarks/fluid_limiter_sources.py --trace-wall 1 --steps 54 [--last 4] [--point 566]
+
+``--scenes`` instead runs the README demo (examples/chamber_detonation.toml) in the low-ambient
+class of issue #15 (session 8): per case the steps run (to ``--steps``, or ``--long`` for the 1 Pa
+and 1000 Pa demo), the least ρ, p, T at the control points over every accepted step, and the
+budget's imbalances at the end (mass, momentum x, y, energy; with ``energy_exchange = "none"``
+the energy's is the drag's work, made from nothing: the bar's ``bar_fsi_work`` beside it)::
+
+    python benchmarks/fluid_limiter_sources.py --scenes [--steps 200] [--long 800] [--only 1 Pa]
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ import argparse
 import collections
 import platform
 import re
+from pathlib import Path
 
 import attrs
 import numpy as np
@@ -66,6 +75,78 @@ def _conservative(fluid, y: np.ndarray) -> np.ndarray:
     kinetic = 0.5 * (y[..., 1] ** 2 + y[..., 2] ** 2)
     return np.stack([rho, rho * y[..., 1], rho * y[..., 2],
                      rho * (gas.cv * y[..., 3] + kinetic)], axis=-1)
+
+
+#: (case, variants, overrides) of ``--scenes``: the ambient's p [Pa] (T 288.15 K) and the rest
+AMBIENT = "background.ambient={{p={p},T=288.15}}"
+SCENES = [
+    ("101325 Pa (the demo)", (), ()),
+    ("1 Pa", (), (AMBIENT.format(p=1.0),)),
+    ("100 Pa", (), (AMBIENT.format(p=100.0),)),
+    ("1000 Pa", (), (AMBIENT.format(p=1000.0),)),
+    ("1 Pa, β = 1e-4", (), (AMBIENT.format(p=1.0), "coupling.beta=1e-4")),
+    ("1000 Pa, β = 1e-4", (), (AMBIENT.format(p=1000.0), "coupling.beta=1e-4")),
+    ("1 Pa, damaged penalty", (), (AMBIENT.format(p=1.0), "coupling.type='damaged_penalty'")),
+    ("1000 Pa, damaged penalty", (), (AMBIENT.format(p=1000.0),
+                                      "coupling.type='damaged_penalty'")),
+    ("1 Pa, bar at x 0.16-0.19", (), (AMBIENT.format(p=1.0), "bodies.bar.solid.geometry="
+                                      "{shape='rectangle', lower=[0.16, 0.085], upper=[0.19, "
+                                      "0.115], spacing=0.002}")),
+    ("1000 Pa, bar at x 0.16-0.19", (), (AMBIENT.format(p=1000.0), "bodies.bar.solid.geometry="
+                                         "{shape='rectangle', lower=[0.16, 0.085], upper=[0.19,"
+                                         " 0.115], spacing=0.002}")),
+    ("1 Pa, RKPM bar", (), (AMBIENT.format(p=1.0), "bodies.bar.solid.type='rkpm'")),
+    ("1000 Pa, RKPM bar", (), (AMBIENT.format(p=1000.0), "bodies.bar.solid.type='rkpm'")),
+    ("1 Pa, medium", ("medium",), (AMBIENT.format(p=1.0),)),
+    ("1000 Pa, medium", ("medium",), (AMBIENT.format(p=1000.0),)),
+    ("5e9 Pa / 30 000 K charge", (), ("background.regions=[{shape='disc', center=[0.05, 0.10],"
+                                      " radius=0.01, p=5.0e9, T=30000.0}]",)),
+]
+#: the cases ``--long`` runs further (the 1 Pa and 1000 Pa demo)
+LONG = ("1 Pa", "1000 Pa")
+
+
+def scene_row(variants, overrides, steps: int) -> dict:
+    """One ``--scenes`` case: steps run, least ρ, p, T over the accepted steps, the budget's
+    imbalances and the bar's drag work at the end, or the stop's message."""
+    from blastfsi.core.scene import Scene
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "chamber_detonation.toml"
+    scene = Scene.from_toml(path, overrides=(*overrides, f"time.max_steps={steps}"),
+                            variants=variants)
+    sim = Simulation(scene, write=False)
+    fluid, gas = sim.background, sim.background.gas
+    least, stop = np.full(3, np.inf), ""
+    try:
+        while not sim.done():
+            sim.advance()
+            y = fluid.block.q[0]
+            least = np.minimum(least, [np.min(y[:, 0] / (gas.R * y[:, 3])), y[:, 0].min(),
+                                       y[:, 3].min()])
+    except InstabilityError as err:
+        stop = str(err).splitlines()[0]
+    row = sim.series_row()
+    return {"steps": sim.step_index, "t": sim.t, "least": least, "stop": stop,
+            "imbalance": [row[f"budget_{q}_imbalance"]
+                          for q in ("mass", "momentum_x", "momentum_y", "energy")],
+            "work": row["bar_fsi_work"]}
+
+
+def scenes(steps: int, long: int, only: list[str]) -> None:
+    """The ``--scenes`` table (the module docstring)."""
+    print("| case | steps | t [µs] | least ρ [kg/m³], p [Pa], T [K] | budget imbalance: mass "
+          "[kg/m], momentum x, y [N s/m], energy [J/m] | bar_fsi_work [J/m] |\n|"
+          + "---|" * 6, flush=True)
+    for case, variants, overrides in SCENES:
+        if only and case not in only:
+            continue
+        r = scene_row(variants, overrides, long if case in LONG else steps)
+        stopped = f" (stopped: {r['stop']})" if r["stop"] else ""
+        print(f"| {case} | {r['steps']}{stopped} | {r['t'] * 1e6:.4g} | "
+              f"{', '.join(f'{v:.3g}' for v in r['least'])} | "
+              f"{', '.join(f'{v:.3g}' for v in r['imbalance'])} | {r['work']:.4g} |", flush=True)
+    print(f"\n(`python benchmarks/fluid_limiter_sources.py --scenes --steps {steps} --long "
+          f"{long}`, {platform.processor() or platform.machine()}, one numba thread)")
 
 
 def trace_wall(level: int, steps: int, last: int, point: int | None = None) -> None:
@@ -141,7 +222,13 @@ def main() -> None:
     ap.add_argument("--trace-wall", type=int, default=None, metavar="LEVEL")
     ap.add_argument("--last", type=int, default=4, help="--trace-wall: steps shown")
     ap.add_argument("--point", type=int, default=None, help="--trace-wall: the control point")
+    ap.add_argument("--scenes", action="store_true", help="the low-ambient demo class")
+    ap.add_argument("--long", type=int, default=800, help="--scenes: steps of the 1 and 1000 Pa")
+    ap.add_argument("--only", action="append", default=[], help="--scenes: this case only")
     args = ap.parse_args()
+    if args.scenes:
+        scenes(args.steps if args.steps != 100 else 200, args.long, args.only)
+        return
     if args.trace_wall is not None:
         trace_wall(args.trace_wall, args.steps, args.last, args.point)
         return

@@ -401,7 +401,7 @@ class IGAFluid(BackgroundSolver):
         lim = self._lim
         u, dy = lim["u_lim"][rows], lim["coupling_y"][rows]
         rho = u[:, 0]
-        vel = u[:, 1:3] / rho[:, None] + dy[:, 1:3]
+        vel = self.block.q[0][rows, 1:3].copy()
         temp = (u[:, 3] / rho - 0.5 * (u[:, 1:3] ** 2).sum(axis=1) / rho ** 2) / self.gas.cv
         temp += dy[:, 3]
         u[:, 1:3] = rho[:, None] * vel
@@ -428,6 +428,7 @@ class IGAFluid(BackgroundSolver):
         # (:meth:`_step_target`)
         if not lim["split"]:
             lim["bodies_momentum"][:] = 0.0
+            lim["vel_kept"][lim["sourced"]] = True     # the drag's velocity (_own_part_at)
         lim["bodies_momentum"] += bodies_momentum
         lim["split"] = True
 
@@ -706,6 +707,7 @@ class IGAFluid(BackgroundSolver):
             if lim["split"]:
                 lim["coupling_y"][...] = 0.0
                 lim["split"] = lim["own_limited"] = False
+                np.copyto(lim["vel_kept"], self.block.fixed[:, 1:3])
             self._bounds_ready = False
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
