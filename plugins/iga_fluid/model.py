@@ -251,9 +251,11 @@ class IGAFluid(BackgroundSolver):
                      # no bounds in the passes, to a floor at the accepted step; those below it
                      "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
                      "below": np.zeros(n, dtype=bool),
-                     # the fluid's own residual of the last pass, and the coupling's part of
-                     # this step's change of Y at the source points (split_source_increment;
-                     # "split": whether the coupling reported it this step) and of U
+                     # the fluid's own residual of the last pass; the coupling's part of this
+                     # step's change of Y at the source points and the bodies' momentum change
+                     # (split_source_increment; "split": reported this step); the source
+                     # points' own part U(Y − ΔY_coupling), the limiting's exempt points, and
+                     # whether a source point was limited by its own part this step
                      "r_fluid": np.zeros((n, 4)), "coupling_y": np.zeros((n, 4)),
                      "split": False, "bodies_momentum": np.zeros(2),
                      "u_own": np.zeros((n, 4)), "exempt": np.zeros(n, dtype=bool),
@@ -393,11 +395,13 @@ class IGAFluid(BackgroundSolver):
         lim["own_limited"] = True
 
     def _add_coupling_part(self, rows: np.ndarray) -> None:
-        """Give the limited source points ``rows`` (lim['u_lim']) back the coupling's part of
-        this step's change of velocity and temperature (lim['coupling_y'], at their limited ρ):
-        the drag relaxes the velocity and the energy exchange heats or cools per unit mass, so
-        added as conservative amounts to a ρ the limiter lowered they would give another
-        velocity (the demo at 1 Pa: 7 → 9.7e3 m/s)."""
+        """Give the source points ``rows`` limited by their own part (lim['u_lim']) the
+        iterate's velocity, the drag's, and back the coupling's part of this step's change of
+        temperature (lim['coupling_y'], the energy exchange's), at their limited ρ. Measured
+        on the demo at 1 Pa: the coupling's part added as conservative amounts to a ρ the
+        limiter lowered gave u = 9.7e3 m/s at step 2; its velocity change added to the
+        limited velocity pumped the bar to a kinetic energy of 7545 J/m by step 12 (the
+        velocity kept: 0.26 J/m, with lim['vel_kept'] holding it through the restoration)."""
         lim = self._lim
         u, dy = lim["u_lim"][rows], lim["coupling_y"][rows]
         rho = u[:, 0]
@@ -664,7 +668,10 @@ class IGAFluid(BackgroundSolver):
         passes overshoot there before they converge: limited in the passes, the drag work on a plate
         moving through still air was +3971 J/m instead of −1.098 (docs/verification/fluid.md §5). A
         non-finite one is left to ``check()``, which stops the run (an explicit drag past its step
-        limit). Replaces the last call's."""
+        limit). Where the coupling reports its part of the update (:meth:`split_source_increment`,
+        the implicit drag), a source point whose own part and iterate are both inadmissible, or
+        that the pair limiting drained, is limited by its own part and keeps the drag's velocity
+        (:meth:`_exempt_sources`). Replaces the last call's."""
         if self._lim is not None:
             np.copyto(self._lim["sourced"], points)
             self._lim["any_sourced"] = bool(points.any())
@@ -822,10 +829,11 @@ class IGAFluid(BackgroundSolver):
             return (f"no fluid setting is known to cure it for the gas {self.gas.name!r} (the "
                     "bound-preserving limiter needs an ideal gas)")
         if self._lim["sourced"][point]:
-            return ("the point is one a coupling's source acts on, which the bound-preserving "
-                    "limiter holds to a floor at the accepted step only and leaves to that "
-                    "source where its state is not finite or diverged far below zero; no fluid "
-                    "setting is known to cure it")
+            return ("the point is one a coupling's source acts on: the bound-preserving "
+                    "limiter bounds the fluid's own part of its update where the coupling "
+                    "reports its part (the implicit drag), holds it to a floor at the accepted "
+                    "step, and leaves it to that source where its state is not finite or "
+                    "diverged far below zero; no fluid setting is known to cure it")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the fluid's update (a coupling's constraint, or a restart); no fluid "
                 "setting is known to cure it")
