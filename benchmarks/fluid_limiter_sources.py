@@ -79,6 +79,9 @@ def _conservative(fluid, y: np.ndarray) -> np.ndarray:
 
 #: (case, variants, overrides) of ``--scenes``: the ambient's p [Pa] (T 288.15 K) and the rest
 AMBIENT = "background.ambient={{p={p},T=288.15}}"
+#: the damaged penalty needs the bar's damage: ductile_block.toml's model
+DAMAGED = ("coupling.type='damaged_penalty'",
+           "bodies.bar.damage={type='ductile', eps_th=0.18, eps_cr=0.2}")
 SCENES = [
     ("101325 Pa (the demo)", (), ()),
     ("1 Pa", (), (AMBIENT.format(p=1.0),)),
@@ -86,9 +89,8 @@ SCENES = [
     ("1000 Pa", (), (AMBIENT.format(p=1000.0),)),
     ("1 Pa, β = 1e-4", (), (AMBIENT.format(p=1.0), "coupling.beta=1e-4")),
     ("1000 Pa, β = 1e-4", (), (AMBIENT.format(p=1000.0), "coupling.beta=1e-4")),
-    ("1 Pa, damaged penalty", (), (AMBIENT.format(p=1.0), "coupling.type='damaged_penalty'")),
-    ("1000 Pa, damaged penalty", (), (AMBIENT.format(p=1000.0),
-                                      "coupling.type='damaged_penalty'")),
+    ("1 Pa, damaged penalty", (), (AMBIENT.format(p=1.0), *DAMAGED)),
+    ("1000 Pa, damaged penalty", (), (AMBIENT.format(p=1000.0), *DAMAGED)),
     ("1 Pa, bar at x 0.16-0.19", (), (AMBIENT.format(p=1.0), "bodies.bar.solid.geometry="
                                       "{shape='rectangle', lower=[0.16, 0.085], upper=[0.19, "
                                       "0.115], spacing=0.002}")),
@@ -101,6 +103,9 @@ SCENES = [
     ("1000 Pa, medium", ("medium",), (AMBIENT.format(p=1000.0),)),
     ("5e9 Pa / 30 000 K charge", (), ("background.regions=[{shape='disc', center=[0.05, 0.10],"
                                       " radius=0.01, p=5.0e9, T=30000.0}]",)),
+    ("5e9 Pa / 30 000 K charge, Δt = 50 ns", (), ("background.regions=[{shape='disc', "
+                                                   "center=[0.05, 0.10], radius=0.01, p=5.0e9, "
+                                                   "T=30000.0}]", "time.dt=5e-8")),
 ]
 #: the cases ``--long`` runs further (the 1 Pa and 1000 Pa demo)
 LONG = ("1 Pa", "1000 Pa")
@@ -217,7 +222,7 @@ def trace_wall(level: int, steps: int, last: int, point: int | None = None) -> N
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--steps", type=int, default=None, help="100; --scenes: 200")
     ap.add_argument("--passes", type=int, default=3)
     ap.add_argument("--trace-wall", type=int, default=None, metavar="LEVEL")
     ap.add_argument("--last", type=int, default=4, help="--trace-wall: steps shown")
@@ -227,8 +232,9 @@ def main() -> None:
     ap.add_argument("--only", action="append", default=[], help="--scenes: this case only")
     args = ap.parse_args()
     if args.scenes:
-        scenes(args.steps if args.steps != 100 else 200, args.long, args.only)
+        scenes(args.steps or 200, args.long, args.only)
         return
+    args.steps = args.steps or 100
     if args.trace_wall is not None:
         trace_wall(args.trace_wall, args.steps, args.last, args.point)
         return
