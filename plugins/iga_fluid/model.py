@@ -251,6 +251,15 @@ class IGAFluid(BackgroundSolver):
                      # no bounds in the passes, to a floor at the accepted step; those below it
                      "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
                      "below": np.zeros(n, dtype=bool),
+                     # the fluid's own residual of the last pass; the coupling's part of this
+                     # step's change of Y at the source points and the bodies' momentum change
+                     # (split_source_increment; "split": reported this step); the source
+                     # points' own part U(Y − ΔY_coupling), the limiting's exempt points, and
+                     # whether a source point was limited by its own part this step
+                     "r_fluid": np.zeros((n, 4)), "coupling_y": np.zeros((n, 4)),
+                     "split": False, "bodies_momentum": np.zeros(2),
+                     "u_own": np.zeros((n, 4)), "exempt": np.zeros(n, dtype=bool),
+                     "own_limited": False,
                      # the points changed in this step, and ∫U(Y_h) at its start
                      "step_changed": np.zeros(n, dtype=bool), "totals_n": None,
                      # (Courant number, control point of the fastest wave) of the first step
@@ -320,20 +329,112 @@ class IGAFluid(BackgroundSolver):
                                     st.limiter_slack, bounds)
             self._bounds_ready = True
         self._conservative_into(self.block.q[0], lim["u_high"])
-        if not self._outside(bounds):
+        exempt = self._exempt_sources()
+        if not self._outside(bounds, exempt):
             return
         if not self._low_ready:
-            if not self._merge_low_order(dt) or not self._outside(bounds):
+            if not self._merge_low_order(dt) or not self._outside(bounds, exempt):
                 return
-        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], lim["sourced"])
+        n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], exempt)
+        while lim["split"] and n and self._own_part_where_drained(exempt, bounds):
+            n = pairs.limit_into(lim["u_high"], lim["u_low"], bounds, lim["u_lim"], exempt)
         self.limited_points = max(self.limited_points, n)
         if n == 0:
             return
         rows = np.nonzero(pairs.changed)[0]
+        if lim["split"]:
+            self._add_coupling_part(rows[lim["sourced"][rows] & ~exempt[rows]])
         self._set_rows(rows, lim["u_lim"][rows], dt)
         lim["step_changed"] |= pairs.changed
         self._conserve(dt)
         lim["conserved"] = True
+
+    def _exempt_sources(self) -> np.ndarray:
+        """The points the limiting leaves to their sources (its ``exempt``, lim['exempt']): the
+        coupling's source points, but where the coupling reported its part of this step's
+        change (:meth:`split_source_increment`) not those whose own part, U(Y − ΔY_coupling)
+        (lim['u_own']), is not admissible (ρ or ρe ≤ 0, or not finite): their lim['u_high'] is
+        that part, limited as at any point, and the coupling's part is given back after
+        (:meth:`_add_coupling_part`). Measured: the demo at an ambient 1 Pa, the fluid's own
+        update took source point 230 inside the bar from p = 1 to 3688 and −3102 Pa in its
+        passes, the drag's part 1e-4 of it."""
+        lim = self._lim
+        exempt = lim["exempt"]
+        np.copyto(exempt, lim["sourced"])
+        if not lim["split"]:
+            return exempt
+        rows = np.nonzero(lim["sourced"])[0]
+        own = lim["u_own"]
+        part = np.empty((rows.size, 4))
+        self._conservative_into(self.block.q[0][rows] - lim["coupling_y"][rows], part)
+        own[rows] = part
+        self._own_part_at(LF.inadmissible(own) & LF.inadmissible(lim["u_high"])
+                          & lim["sourced"])
+        return exempt
+
+    def _own_part_where_drained(self, exempt: np.ndarray, bounds: np.ndarray) -> bool:
+        """After a limiting with ``exempt`` source points: the exempt points it drained (ρ or
+        ρe below the smaller of U^H's and the lower bound: the pair fluxes are a global
+        potential field, and the share of a limited pair's flux that goes back to its exempt
+        end can exceed a near-vacuum point's content; the demo at 1000 Pa: point 187 from
+        p = 1361 to −6.2e4 Pa at step 1) are limited by their own part from now on; whether
+        there was one (the limiting is then redone)."""
+        lim = self._lim
+        drained = LF.drained(lim["u_high"], lim["u_lim"], bounds) & exempt & lim["pairs"].changed
+        self._own_part_at(drained)
+        return bool(drained.any())
+
+    def _own_part_at(self, points: np.ndarray) -> None:
+        """Limit the source ``points`` (bool) by their own part: lim['u_high'] there becomes
+        lim['u_own'] and they are no longer exempt; lim['own_limited'] notes it."""
+        lim = self._lim
+        if not points.any():
+            return
+        lim["u_high"][points] = lim["u_own"][points]
+        lim["exempt"][points] = False
+        lim["own_limited"] = True
+
+    def _add_coupling_part(self, rows: np.ndarray) -> None:
+        """Give the source points ``rows`` limited by their own part (lim['u_lim']) the
+        iterate's velocity, the drag's, and back the coupling's part of this step's change of
+        temperature (lim['coupling_y'], the energy exchange's), at their limited ρ. Measured
+        on the demo at 1 Pa: the coupling's part added as conservative amounts to a ρ the
+        limiter lowered gave u = 9.7e3 m/s at step 2; its velocity change added to the
+        limited velocity pumped the bar to a kinetic energy of 7545 J/m by step 12 (the
+        velocity kept: 0.26 J/m, with lim['vel_kept'] holding it through the restoration)."""
+        lim = self._lim
+        u, dy = lim["u_lim"][rows], lim["coupling_y"][rows]
+        rho = u[:, 0]
+        vel = self.block.q[0][rows, 1:3].copy()
+        temp = (u[:, 3] / rho - 0.5 * (u[:, 1:3] ** 2).sum(axis=1) / rho ** 2) / self.gas.cv
+        temp += dy[:, 3]
+        u[:, 1:3] = rho[:, None] * vel
+        u[:, 3] = rho * (self.gas.cv * temp + 0.5 * (vel ** 2).sum(axis=1))
+        lim["u_lim"][rows] = u
+
+    def split_source_increment(self, lhs, delta: np.ndarray, scale: float,
+                               bodies_momentum: np.ndarray) -> None:
+        """Add the coupling's part of a pass's change of Y at the source points to
+        lim['coupling_y']: ``scale`` (γ Δt) × (Δ − Δ_fluid), Δ_fluid = −lhs⁻¹ R_fluid the
+        increment of the fluid's own residual (inertia, fluxes, stabilisation) through the same
+        lumped left side ``lhs`` (n, 4, 4), the drag's included; the coupling's part is what
+        its drag, energy exchange and condensation add. The limiter then bounds the fluid's
+        part there and leaves the coupling's (:meth:`_own_part_at_sources`)."""
+        lim = self._lim
+        if lim is None or lhs is None or not lim["any_sourced"]:
+            return
+        rows = np.nonzero(lim["sourced"])[0]
+        own = np.linalg.solve(lhs[rows], -lim["r_fluid"][rows][..., None])[..., 0]
+        own[self.block.fixed[rows]] = 0.0
+        part = delta[rows] - own
+        lim["coupling_y"][rows] += scale * part
+        # the bodies' momentum change in the step: the drag's momentum for the step's totals
+        # (:meth:`_step_target`)
+        if not lim["split"]:
+            lim["bodies_momentum"][:] = 0.0
+            lim["vel_kept"][lim["sourced"]] = True     # the drag's velocity (_own_part_at)
+        lim["bodies_momentum"] += bodies_momentum
+        lim["split"] = True
 
     def _merge_low_order(self, dt: float) -> bool:
         """Compute the low-order update and widen lim['bounds'] by its neighbourhood bounds;
@@ -380,12 +481,10 @@ class IGAFluid(BackgroundSolver):
         below[rows] = True
         self._restore_around(below, totals, dt)
 
-    def _outside(self, bounds: np.ndarray) -> bool:
-        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point that is not a
-        coupling's source point."""
+    def _outside(self, bounds: np.ndarray, exempt: np.ndarray) -> bool:
+        """Whether the iterate lim['u_high'] breaks ``bounds`` at a point not ``exempt``."""
         lim = self._lim
-        return LS.outside_free_into(lim["u_high"], bounds, lim["sourced"],
-                                    lim["pairs"].outside) > 0
+        return LS.outside_free_into(lim["u_high"], bounds, exempt, lim["pairs"].outside) > 0
 
     def _courant(self, dt: float) -> tuple[float, int]:
         """Δt s_max / h_min of the step's start state, and the control point of s_max."""
@@ -429,7 +528,12 @@ class IGAFluid(BackgroundSolver):
         if lim["totals_n"] is None:
             lim["totals_n"] = self._whole_totals(self._y_n, np.empty(4))
         rate = self._inertia_sum - self.block.residual.sum(axis=0) + self._sides.defect
-        return lim["totals_n"] + dt * rate
+        if not lim["own_limited"]:
+            return lim["totals_n"] + dt * rate
+        # the drag's momentum as the bodies' change, not the last pass's evaluated drag
+        own = self._inertia_sum[1:3] - lim["r_fluid"][:, 1:3].sum(axis=0)
+        rate[1:3] = own + self._sides.defect[1:3]
+        return lim["totals_n"] + dt * rate - np.concatenate(([0.0], lim["bodies_momentum"], [0.0]))
 
     def _set_rows(self, rows: np.ndarray, u: np.ndarray, dt: float) -> None:
         """Write the conservative states ``u`` (len(rows), 4) into Y at ``rows``; imposed
@@ -550,6 +654,8 @@ class IGAFluid(BackgroundSolver):
                                      self._free, res)
                 sides.farfield[s] = res.sum(axis=0) - before
         self.constrain(res)
+        if self._lim is not None:
+            np.copyto(self._lim["r_fluid"], res)    # before a coupling adds its terms
         return self._tangent
 
     def mark_source_points(self, points: np.ndarray) -> None:
@@ -562,7 +668,10 @@ class IGAFluid(BackgroundSolver):
         passes overshoot there before they converge: limited in the passes, the drag work on a plate
         moving through still air was +3971 J/m instead of −1.098 (docs/verification/fluid.md §5). A
         non-finite one is left to ``check()``, which stops the run (an explicit drag past its step
-        limit). Replaces the last call's."""
+        limit). Where the coupling reports its part of the update (:meth:`split_source_increment`,
+        the implicit drag), a source point whose own part and iterate are both inadmissible, or
+        that the pair limiting drained, is limited by its own part and keeps the drag's velocity
+        (:meth:`_exempt_sources`). Replaces the last call's."""
         if self._lim is not None:
             np.copyto(self._lim["sourced"], points)
             self._lim["any_sourced"] = bool(points.any())
@@ -601,6 +710,10 @@ class IGAFluid(BackgroundSolver):
                 self._conserve(float(dt))
             lim["step_changed"][:] = False
             lim["totals_n"] = None
+            if lim["split"]:
+                lim["coupling_y"][...] = 0.0
+                lim["split"] = lim["own_limited"] = False
+                np.copyto(lim["vel_kept"], self.block.fixed[:, 1:3])
             self._bounds_ready = False
             self._low_ready = False
         np.copyto(self._y_n, self.block.q[0])
@@ -715,10 +828,11 @@ class IGAFluid(BackgroundSolver):
             return (f"no fluid setting is known to cure it for the gas {self.gas.name!r} (the "
                     "bound-preserving limiter needs an ideal gas)")
         if self._lim["sourced"][point]:
-            return ("the point is one a coupling's source acts on, which the bound-preserving "
-                    "limiter holds to a floor at the accepted step only and leaves to that "
-                    "source where its state is not finite or diverged far below zero; no fluid "
-                    "setting is known to cure it")
+            return ("the point is one a coupling's source acts on: the bound-preserving "
+                    "limiter bounds the fluid's own part of its update where the coupling "
+                    "reports its part (the implicit drag), holds it to a floor at the accepted "
+                    "step, and leaves it to that source where its state is not finite or "
+                    "diverged far below zero; no fluid setting is known to cure it")
         return ("the bound-preserving limiter was on, so this state most likely came from "
                 "outside the fluid's update (a coupling's constraint, or a restart); no fluid "
                 "setting is known to cure it")
