@@ -104,6 +104,16 @@ def flat_arguments(kw: dict) -> dict:
     return flat
 
 
+def arguments_for(mod, kw: dict) -> dict:
+    """``kw`` as ``mod``'s residual kernel takes them: flat for a kernel from before the
+    bundles; without the per-point DC and SUPG weights for one from before those (the weights
+    of the captured state are all 1, which the weighted kernel computes bit for bit as none)."""
+    params = inspect.signature(mod.fluid_residual_into.py_func).parameters
+    if "opt" not in params:
+        kw = flat_arguments(kw)
+    return {k: v for k, v in kw.items() if k in params}
+
+
 def interleaved(old, kw: dict, repeat: int, nqp: int) -> None:
     """Old and new residual on the same arguments, one call of each in turn (CPU time, 1
     thread), for every τ × DC option under the conservative inertia and the default one under
@@ -119,8 +129,7 @@ def interleaved(old, kw: dict, repeat: int, nqp: int) -> None:
         for mod in (old, K):
             c = {**kw, "opt": opt, "out_r": np.empty_like(kw["out_r"]),
                  "out_m": np.empty_like(kw["out_m"]), "out_nu": np.empty_like(kw["out_nu"])}
-            if "opt" not in inspect.signature(mod.fluid_residual_into.py_func).parameters:
-                c = flat_arguments(c)
+            c = arguments_for(mod, c)
             mod.fluid_residual_into(**c)
             calls.append((mod, c))
         same = all(np.array_equal(calls[0][1][k], calls[1][1][k])
@@ -159,9 +168,8 @@ def main() -> None:
                         load_module(args.baseline)))
     for label, mod in modules:
         for tau_name, tau, dc_name, dc in OPTIONS:
-            call_kw = {**kw, "opt": kw["opt"]._replace(tau_kind=tau, dc_kind=dc)}
-            if "opt" not in inspect.signature(mod.fluid_residual_into.py_func).parameters:
-                call_kw = flat_arguments(call_kw)
+            call_kw = arguments_for(mod, {**kw, "opt": kw["opt"]._replace(tau_kind=tau,
+                                                                           dc_kind=dc)})
             t = timings(lambda m=mod, c=call_kw: m.fluid_residual_into(**c), args.repeat)
             print(f"| {label} | {tau_name} | {dc_name} | {1e3 * t[0]:.2f} | {1e3 * t[1]:.2f} | "
                   f"{1e3 * t[2]:.2f} | {1e9 * t[0] / nqp:.0f} |", flush=True)

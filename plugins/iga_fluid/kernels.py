@@ -496,27 +496,29 @@ def residual_options(mu=0.0, kappa=0.0, dt=1.0, tau_kind=TAU_DIRECT, tau_iters=1
 
 #: Per-thread scratch of the residual kernel: the state at a quadrature point (y, yd (4,),
 #: gy (4, 2)), the strong residual ``res``, a0, a1, a2, the SUPG vectors (zr, v, tv, s1, s2 (4,),
-#: s3 (3, 3), t3 (6,)), the viscous τ's 4×4 matrices ``tau_mats`` (11, 4, 4), ``work`` (4, 8),
+#: s3 (3, 3), t3 (6,)), the point's gas row ``th`` (N_THERMO,), the residual SUPG sees ``rs`` (4,),
+#: the viscous τ's 4×4 matrices ``tau_mats`` (11, 4, 4), ``work`` (4, 8),
 #: ``kmat`` (2, 2, 4, 4), the DC's gu (4, 2), nu (4,), the viscous flux fd (2, 4), the element
 #: residual ``re`` (nloc, 4) and mass ``me`` (nloc, 4, 4). The kernel unpacks it once per chunk:
 #: helpers at each quadrature point that took these arrays as arguments made the residual
 #: 1.4–1.7× slower (numba passes each array as a 7–9-word struct; measured in
 #: docs/benchmarks/fluid.md), so the per-point physics stays in the loop, in marked blocks.
 _QpScratch = namedtuple("_QpScratch", ("y", "yd", "gy", "res", "a0", "a1", "a2", "zr", "v", "tv",
-                                       "s1", "s2", "s3", "t3", "tau_mats", "work", "kmat", "gu",
-                                       "nu", "fd", "re", "me"))
+                                       "s1", "s2", "s3", "t3", "th", "rs", "tau_mats", "work",
+                                       "kmat", "gu", "nu", "fd", "re", "me"))
 
 
 @njit(cache=True, nogil=True)
 def _new_scratch(nloc):
     return _QpScratch(np.empty(4), np.empty(4), np.empty((4, 2)), np.empty(4), np.empty((4, 4)),
                       np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4), np.empty(4),
-                      np.empty(4), np.empty(4), np.empty((3, 3)), np.empty(6), np.empty((11, 4, 4)),
+                      np.empty(4), np.empty(4), np.empty((3, 3)), np.empty(6), np.empty(N_THERMO),
+                      np.empty(4), np.empty((11, 4, 4)),
                       np.empty((4, 8)), np.empty((2, 2, 4, 4)), np.empty((4, 2)), np.empty(4),
                       np.empty((2, 4)), np.empty((nloc, 4)), np.empty((nloc, 4, 4)))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _dc_cap(u1, u2, csnd, g0, g1, opt):
     """Upper bound of the DC viscosity [m²/s] (CAP_*; notes §a.5 ii)."""
     if opt.cap_kind == CAP_KCAP:
@@ -572,7 +574,7 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
                                    out_r, out_m, out_nu)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot, tables,
                            thermo_q, yref, opt, inertia_q, dc_weight, supg_weight, out_r, out_m,
                            out_nu):
@@ -586,8 +588,8 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
     nel, nloc = elem_ctrl.shape
     ny = nel // nx
     nq = tab_N.shape[1]
-    (y, yd, gy, res, a0, a1, a2, zr, v, tv, s1, s2, s3, t3, mats, work, kmat, gu, nu, fd, re,
-     me) = _new_scratch(nloc)
+    (y, yd, gy, res, a0, a1, a2, zr, v, tv, s1, s2, s3, t3, th, rs, mats, work, kmat, gu, nu, fd,
+     re, me) = _new_scratch(nloc)
     a0inv, au1, au2, mt, tmp, tau_u, ku, yk, zk, yinv, zinv = (
         mats[0], mats[1], mats[2], mats[3], mats[4], mats[5], mats[6], mats[7], mats[8], mats[9],
         mats[10])
@@ -651,7 +653,11 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                 gy[0, 0], gy[1, 0], gy[2, 0], gy[3, 0] = x0, x1, x2, x3
                 gy[0, 1], gy[1, 1], gy[2, 1], gy[3, 1] = z0, z1, z2, z3
                 row = e * nq + q
-                th = thermo_q[row]
+                # the point's gas row copied into scratch, not taken as a view: a view per
+                # point is an atomic reference-count increment and decrement on thermo_q, one
+                # cache line that every thread writes
+                for j in range(N_THERMO):
+                    th[j] = thermo_q[row, j]
                 euler_matrices_into(y, th, a0, a1, a2)
                 for r in range(4):
                     s = inertia_q[row, r] if use_inertia else 0.0
@@ -672,10 +678,12 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                                   supg_weight[row, 2], supg_weight[row, 3])
                 supg = opt.tau_kind != TAU_NONE and (w0 != 0.0 or w1 != 0.0 or w2 != 0.0
                                                      or w3 != 0.0)
-                rs = res
+                # (rs is its own scratch array, not a name rebound to res or s1: a rebound array
+                # name costs reference counting at every point)
                 if supg and not (w0 == 1.0 and w1 == 1.0 and w2 == 1.0 and w3 == 1.0):
-                    s1[0], s1[1], s1[2], s1[3] = w0 * res[0], w1 * res[1], w2 * res[2], w3 * res[3]
-                    rs = s1
+                    rs[0], rs[1], rs[2], rs[3] = w0 * res[0], w1 * res[1], w2 * res[2], w3 * res[3]
+                else:
+                    rs[0], rs[1], rs[2], rs[3] = res[0], res[1], res[2], res[3]
                 if supg and opt.tau_kind == TAU_DIRECT and viscous:
                     inv4_into(a0, a0inv, work)
                     matmul4_into(a1, a0inv, au1)

@@ -29,7 +29,7 @@ from numba import njit
 _RHO, _E_INT, _RHO_P, _RHO_T, _RHOE_P, _RHOE_T = 0, 1, 2, 3, 4, 5
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _density_energy_solve(th, r0, r3):
     """(x0, x3) with ρ_p x0 + ρ_T x3 = r0 and (ρe)_p x0 + (ρe)_T x3 = r3 (the p, T block of A0
     once the velocity rows are eliminated)."""
@@ -38,7 +38,7 @@ def _density_energy_solve(th, r0, r3):
             (th[_RHO_P] * r3 - th[_RHOE_P] * r0) / det)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def a0_solve_into(y, th, r, out):
     """out = A0⁻¹ r for A0 = ∂U/∂Y at state ``y`` (4,) with gas table row ``th``.
 
@@ -56,7 +56,7 @@ def a0_solve_into(y, th, r, out):
     out[2] = x2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def sym3_inv_sqrt_apply_into(s, t, out):
     """out = S^(−1/2) t for a symmetric positive definite 3×3 ``s`` (upper triangle read).
 
@@ -66,6 +66,13 @@ def sym3_inv_sqrt_apply_into(s, t, out):
     exact for any multiplicities, and an eigenvalue error from a near-double root enters
     multiplied by the (small) split, so the result stays at round-off.
     """
+    _sym3_inv_sqrt_apply_at(s, t, 0, out, 0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _sym3_inv_sqrt_apply_at(s, t, ti, out, oi):
+    """:func:`sym3_inv_sqrt_apply_into` on t[ti:ti + 3] into out[oi:oi + 3], by offsets: slices
+    are views, and a view per quadrature point costs reference counting."""
     s00 = s[0, 0]
     s01 = s[0, 1]
     s02 = s[0, 2]
@@ -81,7 +88,7 @@ def sym3_inv_sqrt_apply_into(s, t, out):
     if p2 <= (1e-30 * q) * q:                   # S = q I to round-off
         f = 1.0 / math.sqrt(q)
         for i in range(3):
-            out[i] = f * t[i]
+            out[oi + i] = f * t[ti + i]
         return
     pp = math.sqrt(p2)
     det = (b00 * (b11 * b22 - s12 * s12) - s01 * (s01 * b22 - s12 * s02)
@@ -99,18 +106,21 @@ def sym3_inv_sqrt_apply_into(s, t, out):
     f12 = -1.0 / (a * b * (a + b))
     f123 = (a + b + c) / (a * b * c * (a + b) * (a + c) * (b + c))
     # v = (S − λ₁) t, w = (S − λ₂) v
-    v0 = (s00 - l1) * t[0] + s01 * t[1] + s02 * t[2]
-    v1 = s01 * t[0] + (s11 - l1) * t[1] + s12 * t[2]
-    v2 = s02 * t[0] + s12 * t[1] + (s22 - l1) * t[2]
+    t0 = t[ti]
+    t1 = t[ti + 1]
+    t2 = t[ti + 2]
+    v0 = (s00 - l1) * t0 + s01 * t1 + s02 * t2
+    v1 = s01 * t0 + (s11 - l1) * t1 + s12 * t2
+    v2 = s02 * t0 + s12 * t1 + (s22 - l1) * t2
     w0 = (s00 - l2) * v0 + s01 * v1 + s02 * v2
     w1 = s01 * v0 + (s11 - l2) * v1 + s12 * v2
     w2 = s02 * v0 + s12 * v1 + (s22 - l2) * v2
-    out[0] = f1 * t[0] + f12 * v0 + f123 * w0
-    out[1] = f1 * t[1] + f12 * v1 + f123 * w1
-    out[2] = f1 * t[2] + f12 * v2 + f123 * w2
+    out[oi] = f1 * t0 + f12 * v0 + f123 * w0
+    out[oi + 1] = f1 * t1 + f12 * v1 + f123 * w1
+    out[oi + 2] = f1 * t2 + f12 * v2 + f123 * w2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def euler_tau_apply_into(y, th, g0, g1, four_over_dt2, z, s3, t3, out):
     """out = M_Y^(−1/2) z, M_Y = g0 B_1² + g1 B_2² + ``four_over_dt2`` I (Euler, any gas).
 
@@ -137,7 +147,7 @@ def euler_tau_apply_into(y, th, g0, g1, four_over_dt2, z, s3, t3, out):
     t3[0] = z[0] / d
     t3[1] = z[1]
     t3[2] = z[2]
-    sym3_inv_sqrt_apply_into(s3, t3[:3], t3[3:])
+    _sym3_inv_sqrt_apply_at(s3, t3, 0, t3, 3)
     out[0] = d * t3[3]
     out[1] = t3[4]
     out[2] = t3[5]
