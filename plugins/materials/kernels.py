@@ -36,6 +36,9 @@ from numba import njit, prange
 _L, _D, _OM, _Q, _DH, _S, _T1, _T2 = range(8)
 #: chunks of the parallel stress updates (the leading axis of ``work``)
 WORK_CHUNKS = 64
+#: below this rotation angle θ = Δt|ω| per step the Rodrigues factors come from their series
+#: (the usual case: θ ~ 1e-4–1e-3 in the shipped examples)
+RODRIGUES_SERIES_MAX = 5e-3
 #: below this many points the stress updates run serially (measured: docs/benchmarks/pd_solid.md)
 PARALLEL_MIN = 2048
 
@@ -69,9 +72,13 @@ def _matmul(a, b, out):
 def _rodrigues_factors(nrm, dt):
     """(sin θ/|ω|, (1 − cos θ)/|ω|²) of Q = exp(ΔtΩ) = I + s₁Ω + s₂Ω², θ = Δt|ω|."""
     theta = dt * nrm
-    if theta < 1e-8:
-        # series: sin θ/|ω| = Δt(1 − θ²/6), (1 − cos θ)/|ω|² = Δt²(½ − θ²/24); θ² < 1e-16
-        return dt, 0.5 * dt * dt
+    if theta < RODRIGUES_SERIES_MAX:
+        # series: sin θ/|ω| = Δt(1 − θ²/6 + θ⁴/120), (1 − cos θ)/|ω|² = Δt²(½ − θ²/24 + θ⁴/720);
+        # the first dropped terms are θ⁶/5040 and θ⁶/40320 relative (≤ 3e-18 at θ = 5e-3, far
+        # below an ulp), and two sines and two divisions are ≈ 1/6 of the J2 update's cost
+        t2 = theta * theta
+        return (dt * (1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0))),
+                dt * dt * (0.5 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0))))
     sh = math.sin(0.5 * theta)
     return math.sin(theta) / nrm, 2.0 * sh * sh / (nrm * nrm)  # 1 − cos θ = 2 sin²(θ/2)
 
@@ -212,7 +219,7 @@ def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old
     det = m00 * (m11 * m22) + m01 * (-(m10 * m22))
     o3 = w3 + (m00 * m11 - m01 * m10) * z3 / det
     # |ω| = √(o3²) = |o3| exactly (IEEE: no overflow here, and an underflowing o3² only
-    # reaches the θ < 1e-8 series, which does not use |ω|)
+    # reaches the small-θ series, which does not divide by |ω|)
     s1, s2 = _rodrigues_factors(abs(o3), dt)
     q00 = s2 * (-o3 * o3) + 1.0
     q01 = s1 * (-o3)

@@ -184,3 +184,20 @@ def test_j2_update_gives_the_same_bits_serially_and_on_two_threads(j2_linear, mh
     for other in runs[1:]:
         for a, b in zip(runs[0], other):
             np.testing.assert_array_equal(a, b)
+
+
+def test_rodrigues_series_matches_the_sine_form_on_both_sides_of_its_switch():
+    """Below RODRIGUES_SERIES_MAX the factors come from their θ⁴ series: against the sine form
+    (evaluated by numpy) they agree to rounding on both sides of the switch and far below it."""
+    dt = 1e-7
+    theta = np.concatenate([np.geomspace(1e-9, 0.02, 400),
+                            kernels.RODRIGUES_SERIES_MAX * np.array([1 - 1e-12, 1 + 1e-12])])
+    nrm = theta / dt
+    want1 = np.sin(theta) / nrm
+    want2 = 2.0 * np.sin(0.5 * theta) ** 2 / nrm ** 2
+    got = np.array([kernels._rodrigues_factors(w, dt) for w in nrm])
+    # 1e-15 (9 ulp of 1.1e-16): the series' truncation (≤ 3e-18, kernel comment) plus the
+    # roundings of either form (the sine form of (1 − cos θ)/|ω|² alone has five); a wrong
+    # series coefficient shows at θ² ≥ 1e-6, i.e. ≥ 1e-7 relative
+    assert _rel(got[:, 0] / want1, np.ones_like(want1)) <= 1e-15
+    assert _rel(got[:, 1] / want2, np.ones_like(want2)) <= 1e-15
