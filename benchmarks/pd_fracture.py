@@ -6,6 +6,7 @@
     python benchmarks/pd_fracture.py --table --out OUT_DIR # the Markdown table of finished runs
     python benchmarks/pd_fracture.py --fragments           # their fragment statistics
     python benchmarks/pd_fracture.py --conditioning        # edge/corner families vs the bulk
+    python benchmarks/pd_fracture.py --angles RUN_DIR ...  # a KW run's angle on other windows
 
 CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
 ``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
@@ -140,6 +141,61 @@ def kw_measures(X, damage, delta) -> dict:
     back = (X[:, 0] > KW_BACK_X - 2.0 * delta) & (np.abs(X[:, 1] - KW_MIRROR_Y) < KW_BACK_HALF)
     out["damaged_back_face"] = int(np.count_nonzero(back & (damage >= 0.05)))
     return out
+
+
+#: --angles: the fit windows [m] (from, to; "2δ" and "δ" are the horizon's) and the thresholds
+#: beside the measure's own (d ≥ 0.5): does the angle depend on where and what it fits?
+ANGLE_WINDOWS = (("δ", 0.020), ("2δ", 0.030), (0.010, 0.030), (0.020, 0.050), (0.0, 0.200))
+ANGLE_THRESHOLDS = (0.5, 0.3)
+
+
+def path_angle(X, damage, tip, side, h, r_max, threshold=cracks.DAMAGED) -> float:
+    """Angle [°] of the crack's path from ``tip``, not a fit to its points: per row of points
+    (y in steps of h) the mean x of the damaged ones beyond the tip (polar angle ≥
+    ``ANGLE_SECTOR``, within r_max), then the least-squares slope of x over y of those rows.
+    A crack a few points wide counts once per row, so its width does not weigh on the
+    direction as it does on the point cloud's principal axis."""
+    rel, _ = cracks._crack_points(X, damage, tip, side, 0.0, r_max, threshold)
+    rel = rel[np.degrees(np.arctan2(side * rel[:, 1], rel[:, 0])) >= ANGLE_SECTOR]
+    rows = np.round(side * rel[:, 1] / h).astype(np.int64)
+    ys = np.unique(rows)
+    if len(ys) < 2:
+        return float("nan")
+    xs = np.array([rel[rows == r, 0].mean() for r in ys])
+    slope = np.polyfit(ys * h, xs, 1)[0]
+    return float(np.degrees(np.arctan2(1.0, slope)))
+
+
+def angle_table(run_dirs) -> str:
+    """The upper crack's angle of finished Kalthoff–Winkler runs (their final.npz) on the
+    windows ``ANGLE_WINDOWS`` and thresholds ``ANGLE_THRESHOLDS``, the path angle
+    (:func:`path_angle`), and the crack's extent: is the measure or the path what changes?"""
+    head = ["run", "h [mm]", "d ≥", "damaged points", "farthest [mm]"]
+    head += [f"fit {_window_label(a)}–{b * 1e3:g} mm" for a, b in ANGLE_WINDOWS]
+    head += ["path [°]"]
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    tip, side = KW_TIPS[0]
+    for run_dir in map(Path, run_dirs):
+        r = json.loads((run_dir / "result.json").read_text())
+        final = np.load(run_dir / "final.npz")
+        X, damage, h = final["positions"], final["damage"], r["spacing"]
+        delta = r.get("delta", 2.5 * h)
+        for thr in ANGLE_THRESHOLDS:
+            rel, dist = cracks._crack_points(X, damage, tip, side, 0.0, 0.2, thr)
+            far = dist[np.degrees(np.arctan2(side * rel[:, 1], rel[:, 0])) >= ANGLE_SECTOR]
+            cells = [f"{r['case']} {r['level']}", f"{h * 1e3:g}", f"{thr:g}", str(len(far)),
+                     f"{far.max() * 1e3:.1f}" if len(far) else "–"]
+            for a, b in ANGLE_WINDOWS:
+                a = {"δ": delta, "2δ": 2 * delta}.get(a, a)
+                ang = cracks.crack_angle(X, damage, tip, side, a, b, thr, ANGLE_SECTOR)
+                cells.append(f"{ang % 180.0:.1f}")  # a line leaning back past 90°: 90.7, not −89.3
+            cells.append(f"{path_angle(X, damage, tip, side, h, 0.2, thr):.1f}")
+            rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def _window_label(a) -> str:
+    return a if isinstance(a, str) else f"{a * 1e3:g}"
 
 
 def _branch_onset(X, delta, damage):
@@ -348,6 +404,9 @@ def main(argv=None):
     ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
                     "damaged_family_ratio (opt-in conditioning test of damaged families, "
                     "docs/verification/fracture.md §C.5; 0.05 there)")
+    ap.add_argument("--angles", nargs="+", type=Path, metavar="RUN_DIR",
+                    help="Kalthoff–Winkler runs: the angle on other fit windows and thresholds, "
+                    "and along the path")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -356,6 +415,9 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.conditioning:
         print(conditioning_table())
+        return
+    if args.angles:
+        print(angle_table(args.angles))
         return
     if args.table or args.fragments:
         print(table(args.out) if args.table else fragment_table(args.out))

@@ -2,6 +2,7 @@
 centred impact on the shipped Kalthoff–Winkler plate."""
 
 import math
+import sys
 import tomllib
 from pathlib import Path
 
@@ -64,6 +65,26 @@ def test_crack_angle_fits_the_straight_part_past_a_kink():
     assert cracks.kink_angle(X, d, tip, +1, 0.001, 0.008) == pytest.approx(45.0, abs=1.0)
     # without the sector the other crack pulls the fit off the straight part
     assert abs(cracks.crack_angle(X, d, tip, +1, 0.010, 0.050) - 62.0) > 5.0
+
+
+def test_path_angle_of_a_wide_crack_is_its_direction():
+    """benchmarks/pd_fracture.py's path measure (--angles): damage bands 3 mm wide running at
+    70° and at 86° (the fine Kalthoff–Winkler crack's direction, fracture.md §C.5) from the
+    tip are read at their constructed angles."""
+    sys.path.insert(0, str(SCENES.parents[1] / "benchmarks"))
+    from pd_fracture import path_angle
+
+    h = 0.5e-3
+    X = rectangle((0, 0), (0.1, 0.1), h).positions
+    tip = np.array([0.02, 0.02])
+    for angle in (70.0, 86.0):
+        a = math.radians(angle)
+        rel = X - tip - (2e-3, 0.0)  # the band's line starts 2 mm right of the tip (as §C.5's)
+        across = np.abs(rel[:, 0] * math.sin(a) - rel[:, 1] * math.cos(a))
+        # rows 5 to 40 mm above the tip: each row cuts the band whole, right of the tip
+        d = ((across < 1.5e-3) & (rel[:, 1] > 0.005) & (rel[:, 1] < 0.04)).astype(float)
+        # 0.5°: the lattice's rendering of a line 70 rows long (one spacing over 35 mm is 0.8°)
+        assert path_angle(X, d, tip, +1, h, 0.05) == pytest.approx(angle, abs=0.5)
 
 
 def test_precrack_through_a_tip_between_four_nodes_is_cut_symmetrically():
