@@ -22,6 +22,8 @@ Each run writes into ``OUT_DIR/CASE_LEVEL/`` (``--out``, default ``runs/fracture
                 length) against the Rayleigh speed, branching onset (branching plate),
                 fragment summary (``fragments.fragment_summary``),
                 wall time and steps
+  final.npz     reference positions, the final damage, and the damage at every history row
+                (float32: the path in time, ``--angles``)
   damage.png    the final damage field (docs/figures/ copies are made by hand)
 
 Runs in memory (no checkpoints): the run directory holds only these files.
@@ -191,7 +193,23 @@ def angle_table(run_dirs) -> str:
                 cells.append(f"{ang % 180.0:.1f}")  # a line leaning back past 90°: 90.7, not −89.3
             cells.append(f"{path_angle(X, damage, tip, side, h, 0.2, thr):.1f}")
             rows.append("| " + " | ".join(cells) + " |")
+        if "history_damage" in final:
+            rows.append(_path_in_time(X, final, h))
     return "\n".join(rows)
+
+
+def _path_in_time(X, final, h, every=5e-6) -> str:
+    """The upper crack's length and path angle (d ≥ 0.5) every ``every`` [s] of a run."""
+    tip, side = KW_TIPS[0]
+    out, last = [], -np.inf
+    for t, d in zip(final["history_times"], final["history_damage"]):
+        if t - last >= every - 1e-12:
+            last = t
+            length = cracks.tip_distance(X, d, tip, side, 0.2)
+            if length > 0:
+                out.append(f"{t * 1e6:.0f} µs {length * 1e3:.1f} mm "
+                           f"{path_angle(X, d, tip, side, h, 0.2):.1f}°")
+    return "|   path in time: " + "; ".join(out) + " |"
 
 
 def _window_label(a) -> str:
@@ -235,13 +253,14 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     # measured in the scene's own frame (the tips and regions are in it)
     X = solid.reference_positions + [0.0, mirror_line(case) if centred else 0.0]
     mirror = cracks.mirror_map(X, 1, mirror_line(case))
-    rows = []
+    rows, fields = [], []
     start = time.perf_counter()
     while not sim.done():
         sim.advance()
         if sim.step_index % every == 0 or sim.done():
             d = solid.damage()
             rows.append([sim.t, *_lengths(case, X, d), cracks.mirror_asymmetry(d, mirror)])
+            fields.append(d.astype(np.float32))
     wall = time.perf_counter() - start
     damage = solid.damage()
     mat = solid.material
@@ -283,7 +302,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         w.writerow(["time", *[f"length_{k}" for k in range(n_tips)], "asymmetry"])
         w.writerows(rows)
     (target / "result.json").write_text(json.dumps(result, indent=1))
-    np.savez_compressed(target / "final.npz", positions=X, damage=damage)
+    np.savez_compressed(target / "final.npz", positions=X, damage=damage,
+                        history_times=times, history_damage=np.array(fields))
     _figure(X, damage, solid.spacing, target / "damage.png",
             f"{case} {level} (h = {solid.spacing * 1e3:g} mm)")
     return result
@@ -360,7 +380,9 @@ def conditioning_table(side: int = 16) -> str:
     """The smallest moment eigenvalue of an edge and a corner family of a plate, relative to the
     bulk family's (the quadratic basis of ``rk_order = 2`` and the linear one), per support at
     the default m = 2.5: the families a body (and a straight crack's face) gives its points,
-    against which the solid's ``damaged_family_ratio`` is set (fracture.md §C.5)."""
+    against which the solid's ``damaged_family_ratio`` is set (fracture.md §C.5); and the same
+    families with the bonds along the edge broken too (a crack face whose point has lost its
+    neighbours on the face, fracture.md §C.6)."""
     from blastfsi.plugins.pd_solid import kernels as K
     from blastfsi.plugins.pd_solid.families import build_families
 
@@ -371,15 +393,20 @@ def conditioning_table(side: int = 16) -> str:
             "|---|---|---|---|"]
     for support in ("rectangular", "circular"):
         fam = build_families(X, 2.5, support)
-        om0, om = np.empty(fam.n_directed), np.empty(fam.n_directed)
-        K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of,
-                              np.zeros(fam.n_pairs), 2.5, support == "rectangular", om0, om)
-        low = np.empty((len(X), 2))
-        K.moment_eigen_min_into(X, np.ones(len(X)), fam.offsets, fam.neighbors, om, 2.5, 2, low)
-        bulk = low[np.argmin(np.linalg.norm(X - side // 2, axis=1))]
-        for name, at in where.items():
-            r = low[np.argmin(np.linalg.norm(X - at, axis=1))] / bulk
-            rows.append(f"| {support} | {name} | {r[0]:.3f} | {r[1]:.3f} |")
+        on_edge = X[fam.owners(), 0] == 0.0
+        along = np.zeros(fam.n_pairs)  # the bonds between two points of the edge x = 0
+        along[fam.pair_of[on_edge & (X[fam.neighbors, 0] == 0.0)]] = 1.0
+        for damage, cut in ((np.zeros(fam.n_pairs), ""), (along, ", bonds along it broken")):
+            om0, om = np.empty(fam.n_directed), np.empty(fam.n_directed)
+            K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, damage, 2.5,
+                                  support == "rectangular", om0, om)
+            low = np.empty((len(X), 2))
+            K.moment_eigen_min_into(X, np.ones(len(X)), fam.offsets, fam.neighbors, om, 2.5, 2,
+                                    low)
+            bulk = low[np.argmin(np.linalg.norm(X - side // 2, axis=1))]
+            for name, at in where.items():
+                r = low[np.argmin(np.linalg.norm(X - at, axis=1))] / bulk
+                rows.append(f"| {support} | {name}{cut} | {r[0]:.4f} | {r[1]:.4f} |")
     return "\n".join(rows)
 
 

@@ -151,3 +151,40 @@ def _low(s):
     R.moment_eigen_min_into(s.local_positions, s.volumes, fam.offsets, fam.neighbors,
                             s._omega_ref, s.delta, s.config.rk_order, out)
     return out
+
+
+@pytest.mark.parametrize("ratio, rank", [(0.01, 5), (0.05, 2)])
+def test_crack_face_that_lost_its_bonds_along_the_face(pdh, ratio, rank):
+    """The family that separates the ratios 0.01 and 0.05 (fracture.md §C.6): a point on the
+    face of a straight crack through the body, whose bonds along the face are broken too, keeps
+    the bonds into the body only (ξx > 0). Its quadratic λ_min is 0.0135 of the bulk family's
+    (plain numpy below), its linear one 0.23: 0.01 keeps its quadratic basis, 0.05 drops it to
+    the linear one; the failures measured (the cylinder's, §C.5) lie below 1e-3 in the linear
+    basis, where both ratios judge them alike."""
+    from blastfsi.plugins.pd_solid.reference import cubic_spline
+
+    # the rectangular family at m = 2.5 on a unit grid: |ξk| ≤ 2, 24 bonds
+    xi = np.array([(a, b) for a in range(-2, 3) for b in range(-2, 3) if (a, b) != (0, 0)],
+                  dtype=float)
+    w = cubic_spline(xi[:, 0] / 2.5) * cubic_spline(xi[:, 1] / 2.5)
+
+    def low(sel, k):
+        a, c = xi[sel, 0] / 2.5, xi[sel, 1] / 2.5
+        q = np.stack([a, c, a * a, a * c, c * c])[:k]
+        return np.linalg.eigvalsh((q * w[sel]) @ q.T)[0]
+
+    face = xi[:, 0] > 0
+    assert 0.01 < low(face, 5) / low(slice(None), 5) < 0.05   # 0.0135
+    assert low(face, 2) / low(slice(None), 2) > 0.05          # 0.234
+
+    # an interior point (its intact family the bulk's, against which it is judged) that a
+    # crack has cut to that family
+    s = pdh.rectangle_solid((0, 0), (12 * H, 12 * H), H, damaged_family_ratio=ratio)
+    fam, X = s.fam, s.local_positions
+    i = _interior_point(s)
+    bb = slice(fam.offsets[i], fam.offsets[i + 1])
+    b = _cut_all_but(s, i, X[fam.neighbors[bb], 0] > X[i, 0] + 1e-3 * H)
+    _deform(s, 1e-3, 5)
+    s.internal_force_into(0.0, 1e-9, np.empty((s.n, 2)))
+    assert s.forces._rank_cur[i] == rank
+    np.testing.assert_allclose(_projector(s, i, b), np.eye(2), atol=1e-10)  # linear consistency
