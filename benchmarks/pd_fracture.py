@@ -176,6 +176,7 @@ def angle_table(run_dirs) -> str:
     head += [f"fit {_window_label(a)}–{b * 1e3:g} mm" for a, b in ANGLE_WINDOWS]
     head += ["path [°]"]
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    in_time = []
     tip, side = KW_TIPS[0]
     for run_dir in map(Path, run_dirs):
         r = json.loads((run_dir / "result.json").read_text())
@@ -194,8 +195,9 @@ def angle_table(run_dirs) -> str:
             cells.append(f"{path_angle(X, damage, tip, side, h, 0.2, thr):.1f}")
             rows.append("| " + " | ".join(cells) + " |")
         if "history_damage" in final:
-            rows.append(_path_in_time(X, final, h))
-    return "\n".join(rows)
+            in_time.append(f"- {r['case']} {r['level']}, the path in time: "
+                           + _path_in_time(X, final, h))
+    return "\n".join(rows + [""] * bool(in_time) + in_time)
 
 
 def _path_in_time(X, final, h, every=5e-6) -> str:
@@ -209,7 +211,7 @@ def _path_in_time(X, final, h, every=5e-6) -> str:
             if length > 0:
                 out.append(f"{t * 1e6:.0f} µs {length * 1e3:.1f} mm "
                            f"{path_angle(X, d, tip, side, h, 0.2):.1f}°")
-    return "|   path in time: " + "; ".join(out) + " |"
+    return "; ".join(out)
 
 
 def _window_label(a) -> str:
