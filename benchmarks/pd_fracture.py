@@ -432,7 +432,7 @@ def main(argv=None):
                     help="the family's shape instead of the scene's (a sensitivity run)")
     ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
                     "damaged_family_ratio (opt-in conditioning test of damaged families, "
-                    "docs/verification/fracture.md §C.5; 0.05 there)")
+                    "docs/verification/fracture.md §C.5–C.6; 0.01 recommended there)")
     ap.add_argument("--angles", nargs="+", type=Path, metavar="RUN_DIR",
                     help="Kalthoff–Winkler runs: the angle on other fit windows and thresholds, "
                     "and along the path")
