@@ -6,6 +6,7 @@
     python benchmarks/pd_fracture.py --table --out OUT_DIR # the Markdown table of finished runs
     python benchmarks/pd_fracture.py --fragments           # their fragment statistics
     python benchmarks/pd_fracture.py --conditioning        # edge/corner families vs the bulk
+    python benchmarks/pd_fracture.py --angles RUN_DIR ...  # a KW run's angle on other windows
 
 CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
 ``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
@@ -21,6 +22,8 @@ Each run writes into ``OUT_DIR/CASE_LEVEL/`` (``--out``, default ``runs/fracture
                 length) against the Rayleigh speed, branching onset (branching plate),
                 fragment summary (``fragments.fragment_summary``),
                 wall time and steps
+  final.npz     reference positions, the final damage, and the damage at every history row
+                (float32: the path in time, ``--angles``)
   damage.png    the final damage field (docs/figures/ copies are made by hand)
 
 Runs in memory (no checkpoints): the run directory holds only these files.
@@ -142,6 +145,79 @@ def kw_measures(X, damage, delta) -> dict:
     return out
 
 
+#: --angles: the fit windows [m] (from, to; "2δ" and "δ" are the horizon's) and the thresholds
+#: beside the measure's own (d ≥ 0.5): does the angle depend on where and what it fits?
+ANGLE_WINDOWS = (("δ", 0.020), ("2δ", 0.030), (0.010, 0.030), (0.020, 0.050), (0.0, 0.200))
+ANGLE_THRESHOLDS = (0.5, 0.3)
+
+
+def path_angle(X, damage, tip, side, h, r_max, threshold=cracks.DAMAGED) -> float:
+    """Angle [°] of the crack's path from ``tip``, not a fit to its points: per row of points
+    (y in steps of h) the mean x of the damaged ones beyond the tip (polar angle ≥
+    ``ANGLE_SECTOR``, within r_max), then the least-squares slope of x over y of those rows.
+    A crack a few points wide counts once per row, so its width does not weigh on the
+    direction as it does on the point cloud's principal axis."""
+    rel, _ = cracks._crack_points(X, damage, tip, side, 0.0, r_max, threshold)
+    rel = rel[np.degrees(np.arctan2(side * rel[:, 1], rel[:, 0])) >= ANGLE_SECTOR]
+    rows = np.round(side * rel[:, 1] / h).astype(np.int64)
+    ys = np.unique(rows)
+    if len(ys) < 2:
+        return float("nan")
+    xs = np.array([rel[rows == r, 0].mean() for r in ys])
+    slope = np.polyfit(ys * h, xs, 1)[0]
+    return float(np.degrees(np.arctan2(1.0, slope)))
+
+
+def angle_table(run_dirs) -> str:
+    """The upper crack's angle of finished Kalthoff–Winkler runs (their final.npz) on the
+    windows ``ANGLE_WINDOWS`` and thresholds ``ANGLE_THRESHOLDS``, the path angle
+    (:func:`path_angle`), and the crack's extent: is the measure or the path what changes?"""
+    head = ["run", "h [mm]", "d ≥", "damaged points", "farthest [mm]"]
+    head += [f"fit {_window_label(a)}–{b * 1e3:g} mm" for a, b in ANGLE_WINDOWS]
+    head += ["path [°]"]
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    in_time = []
+    tip, side = KW_TIPS[0]
+    for run_dir in map(Path, run_dirs):
+        r = json.loads((run_dir / "result.json").read_text())
+        final = np.load(run_dir / "final.npz")
+        X, damage, h = final["positions"], final["damage"], r["spacing"]
+        delta = r.get("delta", 2.5 * h)
+        for thr in ANGLE_THRESHOLDS:
+            rel, dist = cracks._crack_points(X, damage, tip, side, 0.0, 0.2, thr)
+            far = dist[np.degrees(np.arctan2(side * rel[:, 1], rel[:, 0])) >= ANGLE_SECTOR]
+            cells = [f"{r['case']} {r['level']}", f"{h * 1e3:g}", f"{thr:g}", str(len(far)),
+                     f"{far.max() * 1e3:.1f}" if len(far) else "–"]
+            for a, b in ANGLE_WINDOWS:
+                a = {"δ": delta, "2δ": 2 * delta}.get(a, a)
+                ang = cracks.crack_angle(X, damage, tip, side, a, b, thr, ANGLE_SECTOR)
+                cells.append(f"{ang % 180.0:.1f}")  # a line leaning back past 90°: 90.7, not −89.3
+            cells.append(f"{path_angle(X, damage, tip, side, h, 0.2, thr):.1f}")
+            rows.append("| " + " | ".join(cells) + " |")
+        if "history_damage" in final:
+            in_time.append(f"- {r['case']} {r['level']}, the path in time: "
+                           + _path_in_time(X, final, h))
+    return "\n".join(rows + [""] * bool(in_time) + in_time)
+
+
+def _path_in_time(X, final, h, every=5e-6) -> str:
+    """The upper crack's length and path angle (d ≥ 0.5) every ``every`` [s] of a run."""
+    tip, side = KW_TIPS[0]
+    out, last = [], -np.inf
+    for t, d in zip(final["history_times"], final["history_damage"]):
+        if t - last >= every - 1e-12:
+            last = t
+            length = cracks.tip_distance(X, d, tip, side, 0.2)
+            if length > 0:
+                out.append(f"{t * 1e6:.0f} µs {length * 1e3:.1f} mm "
+                           f"{path_angle(X, d, tip, side, h, 0.2):.1f}°")
+    return "; ".join(out)
+
+
+def _window_label(a) -> str:
+    return a if isinstance(a, str) else f"{a * 1e3:g}"
+
+
 def _branch_onset(X, delta, damage):
     """x [m] of the first damaged point (d ≥ 0.5) more than 2δ off the pre-crack's line ahead of
     the tip: where the crack has split (NaN: no branch)."""
@@ -179,13 +255,14 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     # measured in the scene's own frame (the tips and regions are in it)
     X = solid.reference_positions + [0.0, mirror_line(case) if centred else 0.0]
     mirror = cracks.mirror_map(X, 1, mirror_line(case))
-    rows = []
+    rows, fields = [], []
     start = time.perf_counter()
     while not sim.done():
         sim.advance()
         if sim.step_index % every == 0 or sim.done():
             d = solid.damage()
             rows.append([sim.t, *_lengths(case, X, d), cracks.mirror_asymmetry(d, mirror)])
+            fields.append(d.astype(np.float32))
     wall = time.perf_counter() - start
     damage = solid.damage()
     mat = solid.material
@@ -227,7 +304,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         w.writerow(["time", *[f"length_{k}" for k in range(n_tips)], "asymmetry"])
         w.writerows(rows)
     (target / "result.json").write_text(json.dumps(result, indent=1))
-    np.savez_compressed(target / "final.npz", positions=X, damage=damage)
+    np.savez_compressed(target / "final.npz", positions=X, damage=damage,
+                        history_times=times, history_damage=np.array(fields))
     _figure(X, damage, solid.spacing, target / "damage.png",
             f"{case} {level} (h = {solid.spacing * 1e3:g} mm)")
     return result
@@ -304,7 +382,9 @@ def conditioning_table(side: int = 16) -> str:
     """The smallest moment eigenvalue of an edge and a corner family of a plate, relative to the
     bulk family's (the quadratic basis of ``rk_order = 2`` and the linear one), per support at
     the default m = 2.5: the families a body (and a straight crack's face) gives its points,
-    against which the solid's ``damaged_family_ratio`` is set (fracture.md §C.5)."""
+    against which the solid's ``damaged_family_ratio`` is set (fracture.md §C.5); and the same
+    families with the bonds along the edge broken too (a crack face whose point has lost its
+    neighbours on the face, fracture.md §C.6)."""
     from blastfsi.plugins.pd_solid import kernels as K
     from blastfsi.plugins.pd_solid.families import build_families
 
@@ -315,15 +395,20 @@ def conditioning_table(side: int = 16) -> str:
             "|---|---|---|---|"]
     for support in ("rectangular", "circular"):
         fam = build_families(X, 2.5, support)
-        om0, om = np.empty(fam.n_directed), np.empty(fam.n_directed)
-        K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of,
-                              np.zeros(fam.n_pairs), 2.5, support == "rectangular", om0, om)
-        low = np.empty((len(X), 2))
-        K.moment_eigen_min_into(X, np.ones(len(X)), fam.offsets, fam.neighbors, om, 2.5, 2, low)
-        bulk = low[np.argmin(np.linalg.norm(X - side // 2, axis=1))]
-        for name, at in where.items():
-            r = low[np.argmin(np.linalg.norm(X - at, axis=1))] / bulk
-            rows.append(f"| {support} | {name} | {r[0]:.3f} | {r[1]:.3f} |")
+        on_edge = X[fam.owners(), 0] == 0.0
+        along = np.zeros(fam.n_pairs)  # the bonds between two points of the edge x = 0
+        along[fam.pair_of[on_edge & (X[fam.neighbors, 0] == 0.0)]] = 1.0
+        for damage, cut in ((np.zeros(fam.n_pairs), ""), (along, ", bonds along it broken")):
+            om0, om = np.empty(fam.n_directed), np.empty(fam.n_directed)
+            K.kernel_weights_into(X, fam.offsets, fam.neighbors, fam.pair_of, damage, 2.5,
+                                  support == "rectangular", om0, om)
+            low = np.empty((len(X), 2))
+            K.moment_eigen_min_into(X, np.ones(len(X)), fam.offsets, fam.neighbors, om, 2.5, 2,
+                                    low)
+            bulk = low[np.argmin(np.linalg.norm(X - side // 2, axis=1))]
+            for name, at in where.items():
+                r = low[np.argmin(np.linalg.norm(X - at, axis=1))] / bulk
+                rows.append(f"| {support} | {name}{cut} | {r[0]:.4f} | {r[1]:.4f} |")
     return "\n".join(rows)
 
 
@@ -347,7 +432,10 @@ def main(argv=None):
                     help="the family's shape instead of the scene's (a sensitivity run)")
     ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
                     "damaged_family_ratio (opt-in conditioning test of damaged families, "
-                    "docs/verification/fracture.md §C.5; 0.05 there)")
+                    "docs/verification/fracture.md §C.5–C.6; 0.01 recommended there)")
+    ap.add_argument("--angles", nargs="+", type=Path, metavar="RUN_DIR",
+                    help="Kalthoff–Winkler runs: the angle on other fit windows and thresholds, "
+                    "and along the path")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -356,6 +444,9 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.conditioning:
         print(conditioning_table())
+        return
+    if args.angles:
+        print(angle_table(args.angles))
         return
     if args.table or args.fragments:
         print(table(args.out) if args.table else fragment_table(args.out))
