@@ -206,17 +206,10 @@ def _add_reaction_into(residual, flat, key, sums, reaction):
 
 @numba.njit(cache=True, nogil=True)
 def _constrain_into(residual, free, flat, key, sums, reaction):
-    """reaction (n_sides, k) += the sums by ``key`` of the entries ``flat`` (indices into the C
-    order of ``residual`` (n, k)), each from zero in the order of ``flat`` (np.bincount's),
-    then residual *= free entry by entry (numpy's product: its bits, signed zeros and NaN
+    """:func:`_add_reaction_into` on ``residual`` (n, k) and ``reaction`` (n_sides, k), then
+    residual *= free entry by entry (numpy's product: its bits, signed zeros and NaN
     included)."""
-    k = residual.shape[1]
-    sums[:] = 0.0
-    for i in range(flat.shape[0]):
-        sums[key[i]] += residual[flat[i] // k, flat[i] % k]
-    n = reaction.shape[1]
-    for s in range(sums.shape[0]):
-        reaction[s // n, s % n] += sums[s]
+    _add_reaction_into(residual.reshape(-1), flat, key, sums, reaction.reshape(-1))
     for i in range(residual.shape[0]):
-        for j in range(k):
+        for j in range(residual.shape[1]):
             residual[i, j] *= free[i, j]
