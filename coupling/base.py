@@ -165,6 +165,18 @@ class CouplingBase(CouplingOperator):
         return self.system_class(self.config, background, solids, self.levels)
 
 
+def gas_weight(solids, points: np.ndarray) -> np.ndarray:
+    """1 at the points (m, d) farther than half a point spacing (max norm) from every body
+    point, 0 at the others (the rule of :meth:`CoupledSystem.mask_capturing`): the weight of a
+    projection onto the gas alone."""
+    weight = np.ones(len(points))
+    for solid in solids:
+        dist, _ = cKDTree(solid.positions()).query(
+            points, p=np.inf, distance_upper_bound=0.5 * solid.spacing * (1.0 + 1e-9))
+        weight[np.isfinite(dist)] = 0.0
+    return weight
+
+
 def axis_spacing(points: np.ndarray) -> float:
     """Median gap between distinct control-point coordinates, on the finer axis [m]."""
     gaps = []

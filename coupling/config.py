@@ -98,6 +98,15 @@ class PenaltyConfig:
         "then counts cell points)")})
     damage_weighted: bool = attrs.field(default=False, metadata={
         "doc": "multiply C_pen by (1 − min(d, damage_cap)) (the damaged penalty)"})
+    initial_projection: Literal["painted", "gas_only"] = attrs.field(
+        default="painted", metadata={"doc": (
+            "how the background's initial state is projected onto its control points: painted "
+            "(the paper: the lumped projection of the painted state, bodies' regions included, "
+            "so a control point whose support straddles a face mixes the two sides: behind a "
+            "free piston's back face 5/6 of the chamber's pressure, at the face itself half); "
+            "gas_only (each control point with gas in its support averages the gas alone, "
+            "outside half a point spacing of the body points, as fictitious_state = 'extend' "
+            "does under strong coupling): docs/verification/free_piston.md §9")})
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
     supg_in_bodies: Literal["all", "no_momentum", "none"] = _supg_option()
