@@ -28,10 +28,10 @@ high side's mass.
 Run: ``python benchmarks/free_piston.py [--case piston|wall] [--levels 3] [--ahead 1e-4]
 [--region-end mid|face] [--thick MM] [--couplings strong,penalty] [--background
 iga_fluid|fv_fluid] [--set coupling.KEY=VALUE | --set background.KEY.SUBKEY=VALUE ...]
-[--out FILE] [--series PREFIX [--every N]] [--dt-scale S]``; without ``--out`` the table is
-only printed.
-``--dt-scale`` multiplies the fixed step (0.4 h_s over the slab's bar
-speed) by S: the fluid's own Courant limit ahead of a leaking slab can fall below it.
+[--out FILE] [--series PREFIX [--every N]] [--dt-scale S | --auto-dt]``; without ``--out``
+the table is only printed. ``--dt-scale`` multiplies the fixed step (0.4 h_s over the slab's bar
+speed) by S, ``--auto-dt`` takes the automatic step instead: the fluid's own Courant limit
+ahead of a leaking slab can fall below the fixed one.
 ``--series`` writes each run's time series (:class:`SeriesRecorder`, every N steps) to
 ``PREFIX_<coupling>_<level>.csv`` with the closed form's U and X at each row's time
 (docs/verification/free_piston.md §4). The finite-volume background has one
@@ -94,11 +94,12 @@ def reference(case: Case, times, ahead: float):
 
 def scene(case: Case, coupling: str, level: int, ahead: float, region_end: str,
           options: dict, fluid: dict | None = None, background: str = "iga_fluid",
-          dt_scale: float = 1.0) -> Scene:
+          dt_scale: float | None = 1.0) -> Scene:
     h = 0.005 / 2**level
     height = 4 * h * 2  # a strip of a few elements: 1D-like, with slip walls on all sides
     hs = h / 2
-    dt = dt_scale * 0.4 * hs / np.sqrt(case.e_s / case.rho_s)
+    # None: the automatic step (the smallest stable limit, the fluid's Courant limit included)
+    dt = "auto" if dt_scale is None else dt_scale * 0.4 * hs / np.sqrt(case.e_s / case.rho_s)
     x0, thick = case.x0, case.thick
     end = x0 if region_end == "face" else x0 + thick / 2
     return Scene.from_dict({
@@ -212,7 +213,7 @@ class SeriesRecorder:
 
 def run(case: Case, coupling: str, level: int, ahead: float, region_end: str, options: dict,
         background: str = "iga_fluid", fluid: dict | None = None, series: str | None = None,
-        every: int = 10, dt_scale: float = 1.0):
+        every: int = 10, dt_scale: float | None = 1.0):
     sc = scene(case, coupling, level, ahead, region_end, options, fluid, background, dt_scale)
     h = 0.005 / 2**level
     height = 8 * h  # as in scene()
@@ -269,6 +270,8 @@ def main():
     ap.add_argument("--every", type=int, default=10, help="steps between series rows")
     ap.add_argument("--dt-scale", type=float, default=1.0,
                     help="the fixed step times this (default 1: 0.4 h_s over the slab's c)")
+    ap.add_argument("--auto-dt", action="store_true",
+                    help="the automatic step instead of the fixed one (--dt-scale ignored)")
     args = ap.parse_args()
     case = CASES[args.case]
     if args.thick is not None:  # same M = ρ_s t, so the same closed form
@@ -291,7 +294,8 @@ def main():
             try:
                 u, x, leak, wall, steps = run(case, coupling, level, args.ahead,
                                               args.region_end, options, args.background, fluid,
-                                              args.series, args.every, args.dt_scale)
+                                              args.series, args.every,
+                                              None if args.auto_dt else args.dt_scale)
             except InstabilityError as err:  # a row that says where and when it stopped
                 rows.append(f"| {coupling} | {0.005 / 2**level * 1e3:.3g} | — | stopped: "
                             f"{str(err).splitlines()[0]} |" + " |" * 8)
@@ -308,7 +312,8 @@ def main():
     text = (f"Command: `python benchmarks/free_piston.py --case {args.case} "
             f"--levels {args.levels} --ahead {args.ahead:g} --region-end {args.region_end} "
             f"--couplings {args.couplings} --background {args.background} "
-            f"--thick {case.thick * 1e3:g} --dt-scale {args.dt_scale:g} {opts}`; "
+            f"--thick {case.thick * 1e3:g} "
+            f"{'--auto-dt' if args.auto_dt else f'--dt-scale {args.dt_scale:g}'} {opts}`; "
             f"machine: {platform.machine()}, Python "
             f"{platform.python_version()}, shared (wall times noisy). p_a = {args.ahead:g} p0; "
             f"reference at t = {case.end * 1e3:g} ms: U = {u_ref:.3f} m/s, X = "
