@@ -33,7 +33,8 @@ the table is only printed. ``--dt-scale`` multiplies the fixed step (0.4 h_s ove
 speed) by S, ``--auto-dt`` takes the automatic step instead: the fluid's own Courant limit
 ahead of a leaking slab can fall below the fixed one.
 ``--series`` writes each run's time series (:class:`SeriesRecorder`, every N steps) to
-``PREFIX_<coupling>_<level>.csv`` with the closed form's U and X at each row's time
+``PREFIX_<coupling>_<level>.csv`` (up to the stop if it stops) with the closed form's U and X
+at each row's time
 (docs/verification/free_piston.md §4). The finite-volume background has one
 cell per IGA element. ``--thick`` changes the slab's thickness at the same mass per area (so the
 same closed form): the slab's thickness in elements at a given h. A level that stops (an
@@ -227,10 +228,12 @@ def run(case: Case, coupling: str, level: int, ahead: float, region_end: str, op
         recorder = SeriesRecorder(case, h, height, x_com0, every)
         sim.on_step = recorder
     start = time.perf_counter()
-    sim.run()
+    try:
+        sim.run()
+    finally:  # a run that stops keeps its series up to the stop
+        if recorder is not None and recorder.rows:
+            recorder.write(f"{series}_{coupling}_{level}.csv", ahead)
     wall = time.perf_counter() - start  # with a recorder: its probes included
-    if recorder is not None:
-        recorder.write(f"{series}_{coupling}_{level}.csv", ahead)
     u = float(slab.masses @ slab.block.q[1][:, 0] / slab.masses.sum())
     x = float(slab.masses @ slab.positions()[:, 0] / slab.masses.sum()) - x_com0
     leak = mass_beyond(sim.background, front + x, case.length, h, height) - ahead0
