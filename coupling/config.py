@@ -61,11 +61,12 @@ class StrongConfig:
                "lies mostly in the bodies: evolve (the paper: their own mass and energy rows), "
                "extend (at every pass, next to the outside the state of the nearest control "
                "point outside the bodies, deeper inside a harmonic interpolation of log p, log T "
-               "between those; the fictitious fluid's terms leave every row), so the smooth "
+               "between those, leaning to the outside state as a face nears; the fictitious "
+               "fluid's terms leave every row), so the smooth "
                "basis carries each face's own gas across it instead of the fictitious gas's "
                "pressure; the initial state is projected onto the gas alone, and what the "
                "condition adds to mass and energy is booked in the budget: "
-               "docs/verification/free_piston.md §6, §7"})
+               "docs/verification/free_piston.md §6–§8"})
     requires_damage = False
 
 

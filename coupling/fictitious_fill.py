@@ -10,6 +10,8 @@ each pass then costs a gather and two triangular solves.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import splu
@@ -33,16 +35,24 @@ class FictitiousFill:
         self._lu = None         # the factorised Laplacian over the deeper points
         self.builds = 0         # how many covers were built (a diagnostic for the tests)
 
-    def target(self, inside: np.ndarray, gas: np.ndarray) -> np.ndarray:
+    def target(self, inside: np.ndarray, gas: np.ndarray,
+               lean: np.ndarray | None = None) -> np.ndarray:
         """(n_covered, k) targets for the covered points ``inside`` from ``gas`` (n_ctrl, k),
-        all > 0 (the order of ``np.flatnonzero(inside)``)."""
+        all > 0 (the order of ``np.flatnonzero(inside)``). ``lean`` (n_covered,) in [0, 1], read
+        at the points next to the outside: a deeper point beside them leans (in log Y) from its
+        harmonic value to its nearest outside point's state by their largest (None: not at
+        all)."""
         if self._cover is None or not np.array_equal(inside, self._cover):
             self._build(inside)
         target = gas[self._near]
         if self._lu is None:
             return target
         rhs = self._coupling @ np.log(target[self._rim])
-        target[self._deep] = np.exp(self._lu.solve(np.asarray(rhs)))
+        log_deep = self._lu.solve(np.asarray(rhs))
+        if lean is not None:
+            w = self._coupling.multiply(lean[self._rim][None, :]).max(axis=1).toarray()
+            log_deep = (1.0 - w) * log_deep + w * np.log(target[self._deep])
+        target[self._deep] = np.exp(log_deep)
         return target
 
     def _build(self, inside: np.ndarray) -> None:
@@ -66,3 +76,18 @@ class FictitiousFill:
         self._deep, self._rim = np.flatnonzero(deep), np.flatnonzero(~deep)
         self._coupling = adj[self._deep][:, self._rim]
         self._lu = splu(lap[self._deep][:, self._deep].tocsc())
+
+
+def lean(gas_share: np.ndarray, degree: int) -> np.ndarray:
+    """How far the deeper points beside each covered point lean to the outside state
+    (:meth:`FictitiousFill.target`), from its basis function's share in the gas: 0 until the
+    face is close enough for their supports to reach it (the share 1/(p+1)! of a uniform
+    degree-p B-spline's outer knot span), 1 when it leaves the cover (½), linear between. So
+    the deeper point already holds the gas's state when it becomes the one next to the outside
+    (measured: with its harmonic value there, up to 1/8 of that low value entered the field at
+    the face each time the face neared a control point, the free piston's back face then 11 %
+    below the closed form's at level 1; docs/verification/free_piston.md §8)."""
+    start = 1.0 / math.factorial(degree + 1)
+    if start >= 0.5:  # degree 1: a deeper point's support never reaches the face
+        return np.zeros_like(gas_share)
+    return np.clip((gas_share - start) / (0.5 - start), 0.0, 1.0)

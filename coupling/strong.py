@@ -36,7 +36,9 @@ body from the near-vacuum ahead, an O(1) force however fine h is (docs/verificat
 free_piston.md §6). Each control point whose basis function lies mostly in the bodies takes
 a gas state (p and T; the velocity is the body's): next to the outside that of the nearest
 control point outside them, as a ghost fluid does, deeper inside the graph-harmonic
-interpolation of log p and log T between those. Its continuity and energy rows are replaced by
+interpolation of log p and log T between those, leaning to the nearest outside state as the
+face nears (so a point's state is continuous when it becomes the one next to the outside:
+coupling/fictitious_fill.py, ``lean``). Its continuity and energy rows are replaced by
 that condition at every pass (the momentum rows stay the body's), and the fictitious fluid's
 terms are subtracted from every row, so the rows outside read only the gas. The mass and
 energy the condition and the subtraction add or remove are booked as the coupling's source
@@ -62,7 +64,7 @@ from blastfsi.core.state import load_state_into
 
 from .base import CoupledSystem, CouplingBase, axis_spacing
 from .config import StrongConfig
-from .fictitious_fill import FictitiousFill
+from .fictitious_fill import FictitiousFill, lean
 
 
 class StrongSystem(CoupledSystem):
@@ -203,16 +205,18 @@ class StrongSystem(CoupledSystem):
     def _extend_fictitious(self, res, mass, dt: float) -> None:
         """Replace the gas rows (all but the momentum rows) of each control point whose basis
         function lies mostly in the bodies (Σ_P V_P N_A(x_P) ≥ ½ ∫N_A dΩ, at the α level) by
-        Y_A^c → Y_B^c of the nearest such point B outside: with the row's ∂R/∂Ẏ the unit row,
-        the lumped update (LHS = α_m ∂R/∂Ẏ) gives Δ = (Y_B − Y_A)/(γΔt), so Y_A lands on the
-        current Y_B (module docstring)."""
+        Y_A^c → its target (FictitiousFill; next to the outside Y_B^c of the nearest point B
+        outside, the deeper points leaning by their gas share, ``lean``): with the row's
+        ∂R/∂Ẏ the unit row, the lumped update (LHS = α_m ∂R/∂Ẏ) gives Δ = (target − Y_A)/(γΔt),
+        so Y_A lands on the current target (module docstring)."""
         fluid = self.background
         n_ctrl = len(fluid.control_points)
         covered = np.zeros(n_ctrl)
         for solid, tr in zip(self.solids, self.transfers):
             w = np.where(tr.inside, solid.volumes, 0.0)[:, None] * tr.val
             covered += np.bincount(tr.idx.ravel(), weights=w.ravel(), minlength=n_ctrl)
-        inside = covered >= 0.5 * self._basis_measure()
+        measure = self._basis_measure()
+        inside = covered >= 0.5 * measure
         self._covered = None
         if not inside.any() or inside.all():
             return
@@ -221,7 +225,9 @@ class StrongSystem(CoupledSystem):
         y = fluid.block.q[0]
         if self._fill is None:  # the control points do not move: scaled once
             self._fill = FictitiousFill(fluid.control_points / self._ctrl_spacing())
-        target = self._fill.target(inside, y[:, self._gas_rows])
+        target = self._fill.target(inside, y[:, self._gas_rows],
+                                   lean(1.0 - covered[rows] / measure[rows],
+                                        fluid.config.degree))
         p = self.levels
         for k, c in enumerate(self._gas_rows):
             # the replaced rows' own balance (after the subtraction) is booked (_book_gas_rows)
