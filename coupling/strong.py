@@ -206,9 +206,9 @@ class StrongSystem(CoupledSystem):
         """Replace the gas rows (all but the momentum rows) of each control point whose basis
         function lies mostly in the bodies (Σ_P V_P N_A(x_P) ≥ ½ ∫N_A dΩ, at the α level) by
         Y_A^c → its target (FictitiousFill; next to the outside Y_B^c of the nearest point B
-        outside, the deeper points leaning by their gas share, ``lean``): with the row's
-        ∂R/∂Ẏ the unit row, the lumped update (LHS = α_m ∂R/∂Ẏ) gives Δ = (target − Y_A)/(γΔt),
-        so Y_A lands on the current target (module docstring)."""
+        outside, the deeper points beside those leaning by the latter's gas share, ``lean``): with
+        the row's ∂R/∂Ẏ the unit row, the lumped update (LHS = α_m ∂R/∂Ẏ) gives Δ = (target −
+        Y_A)/(γΔt), so Y_A lands on the current target (module docstring)."""
         fluid = self.background
         n_ctrl = len(fluid.control_points)
         covered = np.zeros(n_ctrl)
