@@ -1,19 +1,19 @@
 """The strong coupling's ``fictitious_state = "extend"``: in one lumped pass, the control points
 whose basis function lies mostly in a body and that neighbour the outside take the gas state
 (p, T) of the nearest control point outside the body; those deeper inside, values within the
-range of those."""
+range of those (harmonic, leaning to the outside state as the face nears)."""
 
 import hypothesis.strategies as st
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 
 from blastfsi.core.errors import SceneError
 from blastfsi.core.linalg import solve_lumped_into
 from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 from blastfsi.core.step_kernels import update_into
-from blastfsi.coupling.fictitious_fill import FictitiousFill
+from blastfsi.coupling.fictitious_fill import FictitiousFill, lean
 from blastfsi.tools.scenes import SLIP, STEEL, plate_scene
 
 # a 10 × 6 mm plate in the 40 mm box on 16 × 16 elements (2.5 mm): whole elements under it
@@ -37,6 +37,9 @@ def covered_fraction(fluid, lower, upper, n=400):
 
 @settings(max_examples=5, deadline=None)
 @given(x0=st.floats(0.005, 0.025), y0=st.floats(0.005, 0.029), seed=st.integers(0, 2**32 - 1))
+# a plate at x0 = 9.375 elements of 2.5 mm (hypothesis found it) that covers a
+# deeper point, whose neighbours lean it by ~0.65
+@example(x0=0.0234375, y0=0.01571113856063956, seed=0)
 def test_one_pass_lands_the_covered_points_on_their_nearest_outside_neighbour(x0, y0, seed):
     lower, upper = np.array([x0, y0]), np.array([x0, y0]) + SIZE
     sim = Simulation(plate_scene({"type": "strong", "fictitious_state": "extend"},
@@ -76,14 +79,31 @@ def test_one_pass_lands_the_covered_points_on_their_nearest_outside_neighbour(x0
         assert any(np.allclose(got, before[b, [0, 3]], rtol=1e-12) for b in targets), a
         checked += 1
     assert checked  # the plate covers points next to the outside whatever its position
-    # deeper points (no point outside within one spacing): log p and log T discrete-harmonic,
-    # each the mean of its neighbours' (within one spacing, max norm) after the pass
+    # deeper points (no point outside within one spacing) whose neighbours (within one spacing,
+    # max norm) are all next to the outside: log p and log T between the discrete-harmonic
+    # value, the mean of the neighbours' logs, and the state of a candidate nearest outside
+    # point, with one weight for both (fictitious_fill.lean), and that weight the lean of the
+    # neighbours' largest share in the gas by this grid's fraction (the body-point quadrature's
+    # differs by ~0.01, the lean's slope is 3: 0.1)
     for a in covered:
         gap = np.abs(ctrl - ctrl[a]).max(axis=1)
-        if np.abs(ctrl[maybe_out] - ctrl[a]).max(axis=1).min() > 1.01 * spacing:
-            nbrs = np.flatnonzero((gap <= 1.01 * spacing) & (gap > 0))
-            np.testing.assert_allclose(np.log(y[a, [0, 3]]),
-                                       np.log(y[nbrs][:, [0, 3]]).mean(axis=0), rtol=1e-10)
+        if np.abs(ctrl[maybe_out] - ctrl[a]).max(axis=1).min() <= 1.01 * spacing:
+            continue
+        nbrs = np.flatnonzero((gap <= 1.01 * spacing) & (gap > 0))
+        if any(np.abs(ctrl[maybe_out] - ctrl[b]).max(axis=1).min() > 1.01 * spacing
+               for b in nbrs):
+            continue  # a deeper neighbour: not met on this plate (a 2.4-element height)
+        harmonic = np.log(y[nbrs][:, [0, 3]]).mean(axis=0)
+        got = np.log(y[a, [0, 3]])
+        reach = np.linalg.norm(ctrl[surely_out] - ctrl[a], axis=1).min() * (1 + 1e-9)
+        dist = np.linalg.norm(ctrl[maybe_out] - ctrl[a], axis=1)
+        expected = lean(np.array([1.0 - frac[nbrs].min()]), 2)[0]  # the scene's degree 2
+        weights = []
+        for b in maybe_out[dist <= reach]:
+            w = (got - harmonic) / (np.log(before[b, [0, 3]]) - harmonic)
+            if np.isclose(w[0], w[1], rtol=1e-8, atol=1e-10) and -1e-9 <= w[0] <= 1 + 1e-9:
+                weights.append(w[0])
+        assert any(abs(w - expected) < 0.1 for w in weights), (a, weights, expected)
 
 
 # the chamber of a piston: 5 bar up to the plate's left face x = 0.015 m (a knot of the 16 × 16
