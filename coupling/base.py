@@ -165,16 +165,27 @@ class CouplingBase(CouplingOperator):
         return self.system_class(self.config, background, solids, self.levels)
 
 
-def gas_weight(solids, points: np.ndarray) -> np.ndarray:
-    """1 at the points (m, d) farther than half a point spacing (max norm) from every body
-    point, 0 at the others (the rule of :meth:`CoupledSystem.mask_capturing`): the weight of a
-    projection onto the gas alone."""
-    weight = np.ones(len(points))
-    for solid in solids:
-        dist, _ = cKDTree(solid.positions()).query(
-            points, p=np.inf, distance_upper_bound=0.5 * solid.spacing * (1.0 + 1e-9))
-        weight[np.isfinite(dist)] = 0.0
-    return weight
+def project_onto_gas(background: BackgroundSolver, solids, key: str, chosen: str,
+                     other: str) -> None:
+    """Project ``background``'s initial state onto the gas alone: the weight is 1 at the
+    points farther than half a point spacing (max norm) from every body point, 0 at the others
+    (the rule of :meth:`CoupledSystem.mask_capturing`). The option ``key`` = ``chosen`` asked
+    for it; a background that cannot gets a SceneError that names ``other``, its other value."""
+    project = getattr(background, "project_gas_only", None)
+    if project is None:
+        raise SceneError(key, f"{chosen!r} needs a background that projects its initial state "
+                         "onto the gas alone", value=type(background).__name__,
+                         hint=f"use {key.split('.')[-1]} = {other!r} with this background")
+
+    def gas_weight(points: np.ndarray) -> np.ndarray:
+        weight = np.ones(len(points))
+        for solid in solids:
+            dist, _ = cKDTree(solid.positions()).query(
+                points, p=np.inf, distance_upper_bound=0.5 * solid.spacing * (1.0 + 1e-9))
+            weight[np.isfinite(dist)] = 0.0
+        return weight
+
+    project(gas_weight)
 
 
 def axis_spacing(points: np.ndarray) -> float:

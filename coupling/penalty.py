@@ -55,7 +55,7 @@ from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.levels import StepLevels
 from blastfsi.core.linalg import solve_lumped_into
 
-from .base import CoupledSystem, CouplingBase, gas_weight
+from .base import CoupledSystem, CouplingBase, project_onto_gas
 from .config import PenaltyConfig
 from .penalty_kernels import (
     body_residual_into,
@@ -110,20 +110,10 @@ class PenaltySystem(CoupledSystem):
         self._condense_sums = (np.zeros((n_ctrl, len(self.mom))), np.zeros(n_ctrl))
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
         if config.initial_projection == "gas_only":
-            self._project_gas_only()
-
-    def _project_gas_only(self) -> None:
-        """``initial_projection = "gas_only"``: project the background's initial state onto the
-        gas alone, so that the control points straddling a face start with the gas's state and
-        not a mix with the painted state of the body's region (measured on the free piston:
-        docs/verification/free_piston.md §9)."""
-        project = getattr(self.background, "project_gas_only", None)
-        if project is None:
-            raise SceneError("coupling.initial_projection", "'gas_only' needs a background that "
-                             "projects its initial state onto the gas alone",
-                             value=type(self.background).__name__,
-                             hint="use initial_projection = 'painted' with this background")
-        project(lambda points: gas_weight(self.solids, points))
+            # the straddling points start with the gas's state, not a mix with the body's
+            # painted region (the free piston: docs/verification/free_piston.md §9)
+            project_onto_gas(background, self.solids, "coupling.initial_projection", "gas_only",
+                             "painted")
 
     def _penalty_scale(self, i: int, dt: float) -> float:
         """β E Δt / h² of body i [kg m⁻³ s⁻¹]: C_P of an undamaged point (C_P = that times

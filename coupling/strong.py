@@ -54,15 +54,13 @@ Newmark predictor as an order-2 block. A point outside the domain keeps its velo
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from blastfsi.core.blocks import DtLimit, Tangent
 from blastfsi.core.budget import AlphaImpulse
-from blastfsi.core.errors import SceneError
 from blastfsi.core.levels import StepLevels
 from blastfsi.core.state import load_state_into
 
-from .base import CoupledSystem, CouplingBase, axis_spacing
+from .base import CoupledSystem, CouplingBase, axis_spacing, project_onto_gas
 from .config import StrongConfig
 from .fictitious_fill import FictitiousFill, lean
 
@@ -113,23 +111,8 @@ class StrongSystem(CoupledSystem):
         self.extension = AlphaImpulse(self.levels, len(self._gas_rows))
         self._gas_rate = np.zeros(len(self._gas_rows))
         self._gas_mass = np.zeros((n_ctrl, len(self._gas_rows), n_fields))
-        project = getattr(self.background, "project_gas_only", None)
-        if project is None:
-            raise SceneError("coupling.fictitious_state", "'extend' needs a background that "
-                             "projects its initial state onto the gas alone",
-                             value=type(self.background).__name__,
-                             hint="use fictitious_state = 'evolve' with this background")
-        project(self._gas_weight)
-
-    def _gas_weight(self, points: np.ndarray) -> np.ndarray:
-        """1 at the points (m, d) farther than half a point spacing (max norm) from every
-        body point, 0 at the others (the rule of :meth:`mask_capturing`)."""
-        weight = np.ones(len(points))
-        for solid in self.solids:
-            dist, _ = cKDTree(solid.positions()).query(
-                points, p=np.inf, distance_upper_bound=0.5 * solid.spacing * (1.0 + 1e-9))
-            weight[np.isfinite(dist)] = 0.0
-        return weight
+        project_onto_gas(self.background, self.solids, "coupling.fictitious_state", "extend",
+                         "evolve")
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
