@@ -21,8 +21,10 @@ Run: ``python benchmarks/multirate.py [--cases example:chamber_detonation,budget
 
 ``--stability`` instead measures the stable sub-step: a steel plate (``tools.scenes.plate_scene``,
 h = 1 mm, launched at 5 m/s into still air; the drag's transient and the plate's internal
-modes both excited) for 240 sub-steps of δ = f × the plate's stable estimate, single-rate
-(N = 1: everything at δ) and with N sub-steps per fluid step, for β = 1 … 1e4. A run is stable
+modes both excited) for ``--sub-steps`` (default 1200) sub-steps of δ = f × the plate's stable
+estimate (``--factors``), single-rate
+(N = 1: everything at δ) and with N sub-steps per fluid step (``--stability-substeps``), for
+β = 1 … 1e4 (``--betas``). A run is stable
 when it ends finite with every point's speed below 2 × its initial 5.1 m/s (the drag only
 removes kinetic energy from the plate: a growing mode is the only way above).
 """
@@ -97,7 +99,7 @@ def run(scene: Scene, substeps: int) -> dict:
 
 
 def stability(betas=(1.0, 10.0, 100.0, 1e4), substeps=(1, 4, 16),
-              factors=(1.0, 1.5, 2.0), sub_steps=240) -> str:
+              factors=(1.0, 1.5, 2.0), sub_steps=1200) -> str:
     from blastfsi.core.errors import BlastFSIError
     from blastfsi.tools.scenes import plate_scene
 
@@ -131,16 +133,25 @@ def stability(betas=(1.0, 10.0, 100.0, 1e4), substeps=(1, 4, 16),
     return "\n".join(lines)
 
 
+def _floats(text: str) -> tuple[float, ...]:
+    return tuple(float(v) for v in text.split(","))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--stability", action="store_true")
+    ap.add_argument("--betas", default="1,10,100,1e4", help="--stability: the β swept")
+    ap.add_argument("--stability-substeps", default="1,4,16", help="--stability: the N swept")
+    ap.add_argument("--factors", default="1,1.5,2", help="--stability: δ / the plate's limit")
+    ap.add_argument("--sub-steps", type=int, default=1200, help="--stability: run length")
     ap.add_argument("--cases", default="example:chamber_detonation,budget")
     ap.add_argument("--substeps", type=int, default=8)
     ap.add_argument("--end", type=float, default=None, help="end time of the example cases")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     if args.stability:
-        print(stability())
+        print(stability(_floats(args.betas), tuple(int(n) for n in _floats(
+            args.stability_substeps)), _floats(args.factors), args.sub_steps))
         return
     lines = ["| case | N | steps single / multi | wall single [s] | wall multi [s] | ratio | "
              "CPU single [s] | CPU multi [s] | CPU ratio | "
@@ -167,7 +178,8 @@ def main():
         print("\n".join(lines[-1:] + qoi_lines[-len(single['qoi']):]), flush=True)
     command = "python benchmarks/multirate.py " + " ".join(
         f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items()
-        if v is not None and k not in ("out", "stability"))
+        if v is not None and k not in ("out", "stability", "betas", "stability_substeps",
+                                       "factors", "sub_steps"))
     text = "\n".join([
         "# Multi-rate penalty stepping against single-rate", "",
         f"Command: `{command}` (machine: {platform.machine()}, Python "

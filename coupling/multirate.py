@@ -11,15 +11,37 @@
    solved with the fluid by the same condensation (``PenaltySystem.solve_increments``), with
    C_P for a step of δ. No internal force of a body is evaluated in the fluid's passes.
 2. **The bodies' sub-steps** (after the fluid accepted its step): N steps of δ of the same
-   generalized-α, each body alone with its own internal force, and as coupling force the
-   impulse the fluid gave its stand-in: J̃_P, the drag on point P integrated over the step
-   with the generalized-α weights (completed with the last update, as in single-rate).
-3. **Impulse consistency, exactly.** The body's coupling force per sub-step is s_0 =
-   α_m g + (1 − α_m) r_0, then s_j = g, with r_0 the force's rate at t_n and
-   g = (J̃_P − δ(1 − γ) r_0) / (δ (N − 1 + γ)): its α-weighted impulse over the N sub-steps
-   (the recursion of ``AlphaImpulse``, which every total obeys) is J̃_P, point by point. So
-   the fluid gives what the body receives, the Budget closes as in single-rate, and
-   ``<body>_fsi_impulse_*`` (booked per sub-step) equals the body's momentum change.
+   generalized-α, each body alone with its own internal force and the coupling force
+
+       f_P = k_P (w_P − v_P) + m_P λ,     k_P w_P = Σ_q C V_P w_q Π v^f(x_q),
+
+   the single-rate drag at δ (k_P = Σ_q C V_P w_q, implicit in the body's velocity v_P at the
+   α_f level: k_P in the lumped tangent) against the fluid's velocity at the body's points of
+   the fluid step's last pass, held over the sub-steps, plus one uniform acceleration λ (d,)
+   per body and pass, solved with the pass (:meth:`MultiratePenaltySystem.solve_sub_step`) so
+   that the pass's completed force sums to the sub-step's target G_j exactly.
+3. **Impulse consistency.** G_0 = α_m g + (1 − α_m) r_0, then G_j = g, with r_0 the body's
+   total coupling force's rate at t_n and g = (J̃ − δ(1 − γ) r_0) / (δ (N − 1 + γ)), J̃ = Σ_P J̃_P
+   the impulse the fluid gave the stand-in: the α-weighted impulse of the N sub-steps (the
+   recursion of ``AlphaImpulse``, which every total obeys) is J̃ per body. So the fluid gives
+   what the body receives, the Budget closes as in single-rate, and ``<body>_fsi_impulse_*``
+   (booked per sub-step) equals the body's momentum change. Point by point the body receives
+   J_P, not J̃_P: the remainder J̃_P − J_P sums to zero over the body and is not handed back
+   (a refund to the fictitious fluid under the body would reach the same points one fluid step
+   later, the lagged per-point force that the scheme avoids); its size and its moment are
+   measured in docs/verification/integrator.md.
+
+Why the drag in the sub-steps, and against the fluid's velocity. An earlier version gave each
+point its J̃_P, spread evenly over the sub-steps: exact per point, but the impulse of a
+stand-in without stiffness, fixed over the step, is a force lagged by one fluid step on the
+body's modes; on the coarse chamber (β = 1, N = 8) it pumped a vibration of the bar (kinetic
+energy 11 242 against single-rate's 93 J/m at 1.5 ms). With the drag implicit in the sub-steps
+the body's own velocity is damped as in single-rate. The target is the fluid's velocity, smooth
+on the fluid's mesh, not the stand-in's interpolated velocity: the stand-in's points extrapolate
+the held internal force over the step, and a drag toward that extrapolation feeds energy into a
+mode of ωΔt = θ (one mode, the held force alone, κ = k/m, averaged over the phase) at
+½ κ ω (2 sin θ − θ − θ cos θ) > 0 for θ ∈ (0, π). Measured on the chamber to 0.2 ms: kinetic
+energy 930 J/m with the stand-in's velocity as target, 460 with the fluid's, single-rate 464.
 
 Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C V):
 
@@ -27,20 +49,19 @@ Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C
   k = α_f γ Δt k_c and s = α_m m_s, takes the body's mass into the fictitious fluid's
   left-hand side: stable for any k Δt/m_f, as single-rate (docs/verification/penalty_limits.md;
   the stand-in is a mass and a drag, with no stiffness of its own);
-* a body: the coupling force is explicit on it, the implicit drag's answer for the stand-in;
-  its internal force keeps its single-rate limit at δ. Its feedback on the drag comes one fluid
-  step later (the next stand-in starts from the body), and where the drag slaves the body to
-  the fluid that lag has a limit of its own: measured unstable from β = 10 at N = 4, and on the
-  coarse chamber (β = 1, N = 8) a vibration of the bar that single-rate does not have grows
-  over the run, since the stand-in's per-point impulse, without the body's stiffness, is not
-  the body's (docs/verification/integrator.md, "Multi-rate penalty stepping"). So the
-  option is off by default.
+* a body: its drag is implicit, its internal force keeps its single-rate limit at δ;
+* the lag: the fluid's step sees the body's stiffness only through the held force, explicit at
+  Δt. Where the drag slaves a body to the fluid over a fluid step (k_c Δt/m_s = β N (c_E δ/h)²
+  ≫ 1), body and fluid move as one and that stiffness is integrated explicitly at Δt = N δ,
+  past the body's own limit: measured on a plate at β = 1e4 (docs/verification/integrator.md,
+  "Multi-rate penalty stepping"). So the option is off by default.
 
-Why not the body's drag against the fluid velocity interpolated in time: the fictitious fluid
-under a body follows the body within m_f/k_c ≪ δ, not linearly over Δt. Measured on a plate
-launched at 5 m/s (``tests/coupling/test_multirate.py``'s scene, N = 4): the first step gave the
-body −0.068 kg m/s per m of drag against the fluid's −0.0012, and carrying the difference over to
-the fluid left a momentum in transit three times the plate's momentum change, oscillating.
+Why the fluid's velocity held at its last pass, not interpolated from t_n: the fictitious fluid
+under a body follows the body within m_f/k_c ≪ δ, not linearly over Δt. The first version of
+this module interpolated it, with the mismatch of impulses handed to the fluid the next step:
+on a plate launched at 5 m/s (``tests/coupling/test_multirate.py``'s scene, N = 4) the first
+step gave the body −0.068 kg m/s per m of drag against the fluid's −0.0012, and a momentum three
+times the plate's momentum change was left in transit, oscillating.
 """
 
 from __future__ import annotations
@@ -54,6 +75,7 @@ from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.state import load_state_into
 
 from .penalty import PenaltySystem
+from .penalty_kernels import body_residual_into
 
 
 class StandIn:
@@ -110,11 +132,21 @@ class MultiratePenaltySystem(PenaltySystem):
         self._cycle = _SubSteps(self)
         self._t_n = 0.0
         shapes = [s.block.shape for s in solids]
-        # per point: the drag on the stand-in over the fluid's step, the force on the body over
-        # its sub-steps (their rates are the recursions' memory)
+        # per point: the drag on the stand-in over the fluid's step (its rate is the
+        # recursion's memory)
         self.stand_in_impulse = [AlphaImpulse(levels, shape) for shape in shapes]
-        self.point_impulse = [AlphaImpulse(levels, shape) for shape in shapes]
-        self._target_rate = [np.zeros(shape) for shape in shapes]
+        # per body, over one fluid step: k w (the drag's target), the lumped left-hand side
+        # α_m m + α_f γ δ k, k / LHS on the free rows, m on the free rows, the denominator of λ
+        self._drag_target = [np.zeros(shape) for shape in shapes]
+        self._sub_lhs = [np.zeros(shape) for shape in shapes]
+        self._sub_ratio = [np.zeros(shape) for shape in shapes]
+        self._free_mass = [np.zeros(shape) for shape in shapes]
+        self._lambda_scale = [np.zeros(shape[1]) for shape in shapes]
+        self._sub_total = [np.zeros(shape[1]) for shape in shapes]    # G_j
+        self._sub_update = [np.zeros(shape) for shape in shapes]     # −α_f γ δ k Δ
+        self._scratch = [np.zeros(shape) for shape in shapes]
+        n_sub = len(self._fractions)
+        self._drag_q_target = [np.zeros((n_sub * shape[0], shape[1])) for shape in shapes]
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
@@ -133,41 +165,81 @@ class MultiratePenaltySystem(PenaltySystem):
     def _sub_step_bodies(self, dt: float) -> None:
         n, p = self.substeps, self.levels
         delta = dt / n
-        for i in range(len(self.solids)):
-            # g of the module docstring: the α-weighted impulse of the N forces is J̃
-            g = self._target_rate[i]
-            np.multiply(self.point_impulse[i].rate, -delta * (1.0 - p.gamma), out=g)
-            g += self.stand_in_impulse[i].step
-            g /= delta * (n - 1 + p.gamma)
+        c = p.alpha_f * p.gamma * delta
+        n_sub = len(self._fractions)
+        g = []
+        for i, solid in enumerate(self.solids):
+            k, m, free = self._solid_drag[i], self._solid_mass[i], ~solid.block.fixed
+            # k w = Σ_q C V w_q Π v^f(x_q) per point, from the fluid's last pass
+            np.multiply(self._cv[i][:, None], self._fluid_velocity[i], out=self._drag_q_target[i])
+            np.sum(self._drag_q_target[i].reshape(-1, n_sub, solid.dim), axis=1,
+                   out=self._drag_target[i])
+            np.multiply(m, p.alpha_m, out=self._sub_lhs[i])
+            self._sub_lhs[i] += c * k
+            np.divide(k, self._sub_lhs[i], out=self._sub_ratio[i])
+            self._sub_ratio[i][~free] = 0.0
+            np.multiply(m, free, out=self._free_mass[i])
+            # λ = (G − Σ f − c Σ (k/LHS) R) / (Σ m − c Σ (k/LHS) m)   (solve_sub_step)
+            np.sum(m, axis=0, out=self._lambda_scale[i])
+            self._lambda_scale[i] -= c * (self._sub_ratio[i] * m).sum(axis=0)
+            r_0 = self.impulse[i].rate
+            g.append((self.stand_in_impulse[i].step.sum(axis=0) - delta * (1.0 - p.gamma) * r_0)
+                     / (delta * (n - 1 + p.gamma)))
         for j in range(n):
             for i in range(len(self.solids)):
-                force = self.fsi_force[i]
+                target = self._sub_total[i]
                 if j == 0:
-                    np.multiply(self.point_impulse[i].rate, 1.0 - p.alpha_m, out=force)
-                    force += p.alpha_m * self._target_rate[i]
+                    np.multiply(self.impulse[i].rate, 1.0 - p.alpha_m, out=target)
+                    target += p.alpha_m * g[i]
                 else:
-                    np.copyto(force, self._target_rate[i])
+                    np.copyto(target, g[i])
             self._sub_integrator.step(self._cycle, self._t_n + j * delta, delta)
         for stand_in, internal in zip(self.stepped, self._internal):
             np.copyto(stand_in.force, internal)
 
     def sub_step_residual(self, i: int, t: float, delta: float) -> Tangent:
-        """Body i's residual m a − F^int − s_j of a sub-step, its lumped mass as tangent."""
+        """Body i's residual m a − F^int − k (w − v) of a sub-step's pass (λ is added by
+        :meth:`solve_sub_step`), its lumped mass and drag as tangent."""
         solid = self.solids[i]
         block = solid.block
         solid.internal_force_into(t, delta, self._internal[i])
-        np.multiply(self._solid_mass[i], block.qa[2], out=block.residual)
-        block.residual -= self._internal[i]
-        block.residual -= self.fsi_force[i]
-        block.residual[block.fixed] = 0.0
-        return Tangent.mass_only(2, self._solid_mass[i])
+        force, k = self.fsi_force[i], self._solid_drag[i]
+        np.multiply(k, block.qa[1], out=force)
+        np.subtract(self._drag_target[i], force, out=force)
+        body_residual_into(self._solid_mass[i], block.qa[2], self._internal[i], force,
+                           block.fixed, block.residual)
+        return Tangent(by_order=[None, k, self._solid_mass[i]])
+
+    def solve_sub_step(self, delta: float, levels, deltas) -> None:
+        """The lumped solve (α_m m + α_f γ δ k) Δ = −R of each body's pass, with the uniform
+        acceleration λ that makes the pass's completed coupling force f + m λ − α_f γ δ k Δ sum
+        to the target G_j: with Δ_P = −(R_P − m_P λ)/LHS_P on the free rows (0 on the fixed
+        ones) that sum is Σ f + c Σ (k/LHS) R + λ (Σ m − c Σ (k/LHS) m), linear in λ; its
+        factor is Σ α_m m²/LHS > 0."""
+        c = levels.alpha_f * levels.gamma * delta
+        for i, solid in enumerate(self.solids):
+            block = solid.block
+            res, force, work = block.residual, self.fsi_force[i], self._scratch[i]
+            np.multiply(self._sub_ratio[i], res, out=work)
+            lam = self._sub_total[i] - force.sum(axis=0) - c * work.sum(axis=0)
+            lam /= self._lambda_scale[i]
+            np.multiply(self._solid_mass[i], lam, out=work)
+            force += work
+            np.multiply(self._free_mass[i], lam, out=work)
+            res -= work
+            out = deltas[block.name]
+            np.divide(res, self._sub_lhs[i], out=out)
+            np.negative(out, out=out)          # 0 on the fixed rows: their residual is 0
+            np.multiply(self._solid_drag[i], -c, out=self._sub_update[i])
+            self._sub_update[i] *= out
 
     def accept_sub_step(self, t_new: float, delta: float) -> None:
-        """Book one sub-step of every body (coupling impulse and work), then commit it."""
+        """Book one sub-step of every body (coupling impulse and work), completed with the
+        last pass's drag change, then commit it."""
         for i, solid in enumerate(self.solids):
             force = self.fsi_force[i]
+            force += self._sub_update[i]
             self.impulse[i].add(force.sum(axis=0), delta)
-            self.point_impulse[i].add(force, delta)
             self.work[i] += delta * float(np.sum(force * solid.block.q[1]))
             solid.accept_step(t_new, delta)
 
@@ -190,7 +262,6 @@ class MultiratePenaltySystem(PenaltySystem):
         for i, name in enumerate(self.solid_names):
             key = f"coupling/{name}/multirate"
             arrays |= {f"{key}/stand_in_rate": self.stand_in_impulse[i].rate,
-                       f"{key}/point_rate": self.point_impulse[i].rate,
                        f"{key}/held_force": self.stepped[i].force}
         return arrays
 
@@ -219,7 +290,8 @@ class _SubSteps:
                 for i, block in enumerate(self.blocks)}
 
     def solve_increments(self, tangents, dt, levels, deltas) -> bool:
-        return False
+        self.owner.solve_sub_step(dt, levels, deltas)
+        return True
 
     def after_pass(self, t: float, dt: float) -> None:
         pass

@@ -32,8 +32,29 @@ def plate_runs():
     scene = blast_plate_scene({"type": "penalty"}, dt=SUB_DT, steps=SUB_STEPS,
                               velocity=(5.0, 1.0))
     single = Simulation(scene, write=False).run()
-    multi = Simulation(multirate(scene), write=False).run()
-    return single, multi
+    multi = Simulation(multirate(scene), write=False)
+    multi.exchanged = []   # per fluid step: (Σ_P J̃_P the fluid gave, what the body received)
+    sub_step = multi.system._sub_step_bodies
+
+    def recorded(dt):
+        before = multi.system.impulse[0].total.copy()
+        sub_step(dt)
+        given = multi.system.stand_in_impulse[0].step.sum(axis=0)
+        multi.exchanged.append((given, multi.system.impulse[0].total - before))
+
+    multi.system._sub_step_bodies = recorded
+    return single, multi.run()
+
+
+def test_body_receives_what_the_fluid_gave_its_stand_in_each_step(plate_runs):
+    _, multi = plate_runs
+    given, received = (np.array(column) for column in zip(*multi.exchanged))
+    assert len(given) == SUB_STEPS // N
+    scale = np.abs(given).max()
+    assert scale > 1e-4  # the drag moved momentum (measured 1.2e-3 kg m/s per m in a step)
+    # λ makes each step's total exact: round-off of sums over the plate's 60 points (measured
+    # 7e-16 of the scale)
+    assert np.abs(received - given).max() <= 1e-12 * scale
 
 
 def test_free_body_momentum_change_equals_its_fsi_impulse(plate_runs):
@@ -115,10 +136,32 @@ def test_stable_step_counts_the_substeps():
 
 
 def test_stiff_drag_past_the_multirate_limit_stops_naming_the_substeps():
-    # docs/verification/integrator.md's stability table: beta = 1e4, N = 4 at the plate's
-    # 0.35 h/c_p step (6.0e-8 s) stops at fluid step 53 (single-rate at that step: stable)
-    delta = 6.0e-8
+    # docs/verification/integrator.md's stability table: beta = 1e4, N = 4 at 1.5 x the
+    # plate's 0.35 h/c_p step (6.0e-8 s) stops at fluid step 103 (single-rate at that step:
+    # stable); the run ends at fluid step 130
+    delta = 1.5 * 6.0e-8
     scene = multirate(plate_scene({"type": "penalty", "beta": 1e4}, velocity=(5.0, 1.0),
-                                  dt=delta, end=320 * delta))
+                                  dt=delta, end=4 * 130 * delta))
     with pytest.raises(InstabilityError, match="time.solid_substeps = 1"):
         Simulation(scene, write=False).run(handle_signals=False)
+
+
+@pytest.mark.slow
+def test_chamber_multirate_follows_single_rate():
+    """The README demo (coarse chamber, penalty, β = 1) to 0.2 ms, single-rate at its 0.125 µs
+    against the fluid at 1 µs and the bar in 8 sub-steps: issue #17's 2 % on the bar's COM
+    displacement, momentum and kinetic energy. The first multi-rate scheme (each point's
+    stand-in impulse) failed it: kinetic energy 769 against 464 J/m, a vibration of the bar."""
+    from pathlib import Path
+
+    from blastfsi.core.scene import Scene
+
+    demo = Path(__file__).resolve().parents[2] / "examples" / "chamber_detonation.toml"
+    scene = Scene.from_toml(demo, overrides=["time.end=0.0002", "output.fields_at=[]"])
+    scene = attrs.evolve(scene, output=attrs.evolve(scene.output, fields=False))
+    single = Simulation(scene, write=False).run(handle_signals=False).series
+    multi = Simulation(multirate(scene, 8), write=False).run(handle_signals=False).series
+    for key in ("bar_com_x", "bar_momentum_x", "bar_kinetic_energy"):
+        a, b = single[key][-1] - single[key][0], multi[key][-1] - multi[key][0]
+        # issue #17's bound; measured COM −1.06 %, momentum −1.30 %, kinetic energy −0.57 %
+        assert abs(b - a) <= 0.02 * abs(a), key
