@@ -53,8 +53,9 @@ Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C
 * the lag: the fluid's step sees the body's stiffness only through the held force, explicit at
   Δt. Where the drag slaves a body to the fluid over a fluid step (k_c Δt/m_s = β N (c_E δ/h)²
   ≫ 1), body and fluid move as one and that stiffness is integrated explicitly at Δt = N δ,
-  past the body's own limit: measured on a plate at β = 1e4 (docs/verification/integrator.md,
-  "Multi-rate penalty stepping"). So the option is off by default.
+  past the body's own limit: measured on a plate unstable from β = 10 at N = 16 and at β = 1e4
+  at N = 4 (docs/verification/integrator.md, "Multi-rate penalty stepping"). So the option is
+  off by default.
 
 Why the fluid's velocity held at its last pass, not interpolated from t_n: the fictitious fluid
 under a body follows the body within m_f/k_c ≪ δ, not linearly over Δt. The first version of
@@ -244,15 +245,16 @@ class MultiratePenaltySystem(PenaltySystem):
             solid.accept_step(t_new, delta)
 
     def explain_instability(self, err, dt: float):
-        """Name the sub-steps: the lagged feedback has a limit of its own (module docstring)."""
+        """Name the sub-steps: the held force has a limit of its own (module docstring)."""
         return InstabilityError(
             err.what, step=err.step, time=err.time, where=err.where, dt=dt,
             stable_dt=err.stable_dt,
             hint=f"{err.hint + '; ' if err.hint else ''}the bodies took {self.substeps} "
-                 "sub-steps per fluid step, whose lagged drag feedback is unstable where the "
-                 "drag slaves a body to the fluid (measured: beta >= 10 at 4 sub-steps, "
-                 "docs/verification/integrator.md): set time.solid_substeps = 1, or lower "
-                 "time.dt")
+                 "sub-steps per fluid step, and where the drag slaves a body to the fluid "
+                 "the fluid's step integrates the body's stiffness explicitly (measured on a "
+                 "plate: beta >= 10 at 16 sub-steps, beta = 1e4 at 4, "
+                 "docs/verification/integrator.md): set time.solid_substeps = 1 or fewer, or "
+                 "lower time.dt")
 
     def integrals(self) -> dict[str, float]:
         return super().integrals() | {"solid_substeps": float(self.substeps)}

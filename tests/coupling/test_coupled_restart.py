@@ -33,6 +33,6 @@ def test_coupled_restart_is_bit_identical(tmp_path, coupling, substeps):
     a, b = straight.state_dict(), resumed.state_dict()
     assert a.keys() == b.keys()
     # the multi-rate system's own history is in the checkpoint (coupling/multirate.py)
-    assert any(key.endswith("multirate/point_rate") for key in a) == (substeps > 1)
+    assert any(key.endswith("multirate/stand_in_rate") for key in a) == (substeps > 1)
     for key in a:
         assert np.array_equal(np.asarray(a[key]), np.asarray(b[key])), key
