@@ -157,8 +157,8 @@ def main():
              "CPU single [s] | CPU multi [s] | CPU ratio | "
              "max step imbalance single / multi | impulse vs Σ m Δv single / multi |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
-    qoi_lines = ["| case | QoI | single-rate | multi-rate | relative difference |",
-                 "|---|---|---|---|---|"]
+    qoi_lines = ["| case | N | QoI | single-rate | multi-rate | relative difference |",
+                 "|---|---|---|---|---|---|"]
     for spec in args.cases.split(","):
         case, _, n = spec.partition("@")
         n = int(n) if n else args.substeps
@@ -174,7 +174,7 @@ def main():
         for key, value in single["qoi"].items():
             other = multi["qoi"][key]
             rel = abs(other - value) / abs(value) if value != 0 else float("nan")
-            qoi_lines.append(f"| {case} | {key} | {value:.6g} | {other:.6g} | {rel:.2%} |")
+            qoi_lines.append(f"| {case} | {n} | {key} | {value:.6g} | {other:.6g} | {rel:.2%} |")
         print("\n".join(lines[-1:] + qoi_lines[-len(single['qoi']):]), flush=True)
     command = "python benchmarks/multirate.py " + " ".join(
         f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items()
