@@ -253,8 +253,8 @@ class MultiratePenaltySystem(PenaltySystem):
                  "sub-steps per fluid step, and where the drag slaves a body to the fluid "
                  "the fluid's step integrates the body's stiffness explicitly (measured on a "
                  "plate: beta >= 10 at 16 sub-steps, beta = 1e4 at 4, "
-                 "docs/verification/integrator.md): set time.solid_substeps = 1 or fewer, or "
-                 "lower time.dt")
+                 "docs/verification/integrator.md): set time.solid_substeps = 1 (single-rate) "
+                 "or a smaller N, or lower time.dt")
 
     def integrals(self) -> dict[str, float]:
         return super().integrals() | {"solid_substeps": float(self.substeps)}
