@@ -120,14 +120,13 @@ class PDSolidConfig:
         metadata=meta("eigenvalues of the moment matrix below moment_rtol·δ^d are dropped "
                       "(truncated SVD)"))
     damaged_family_ratio: float = attrs.field(
-        default=0.0, validator=in_range(0.0, 1.0),
-        metadata=meta("correspondence, opt-in: once a family has lost bonds, a direction of "
-                      "its moment matrix is kept only where its eigenvalue is at least this "
+        default=0.01, validator=in_range(0.0, 1.0),
+        metadata=meta("correspondence: once a family has lost bonds, a direction of its "
+                      "moment matrix is kept only where its eigenvalue is at least this "
                       "fraction of the smallest one of the point's intact family, so a damaged "
                       "family that rests on weak bonds falls back to the linear basis or a "
-                      "gradient along its span (0: off, moment_rtol alone; 0.01 is the value "
-                      "docs/verification/fracture.md §C.6 recommends, 0.05 also measured in "
-                      "§C.5)"))
+                      "gradient along its span (0.01: docs/verification/fracture.md §C.6, the "
+                      "default since §C.8; 0: off, moment_rtol alone, the default before)"))
     free_point_fraction: float = attrs.field(
         default=0.95, validator=in_range(0.0, 1.0),
         metadata=meta("a point with more than this fraction of its bonds broken is free: its "

@@ -89,9 +89,9 @@ class CorrespondenceForces(ForceModel):
     def _moment_tolerances(self) -> np.ndarray:
         """Per point (n, 2), the eigenvalue of M below which a direction of the order's basis
         (column 0) and of the linear one (column 1) is dropped once its family has lost bonds:
-        moment_rtol·δ², or the fraction ``damaged_family_ratio`` (config, opt-in) of the smallest
-        eigenvalue its intact family has (the reference configuration at the start, pre-cracks
-        cut), the larger. The
+        moment_rtol·δ², or the fraction ``damaged_family_ratio`` (config, default 0.01) of the
+        smallest eigenvalue its intact family has (the reference configuration at the start,
+        pre-cracks cut), the larger. The
         weights φ ∝ M⁻¹, so a kept direction's weights grow at most 1/ratio-fold over the
         intact family's; a damaged family that rests on a few weak bonds falls back to the
         linear basis, or to a gradient along its span only (fracture.md §C.5). Intact families

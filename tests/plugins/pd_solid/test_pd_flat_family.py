@@ -1,6 +1,6 @@
 """A damaged correspondence family is judged against its intact one (semi-Lagrangian).
 
-With ``damaged_family_ratio`` (opt-in) a direction of the moment matrix is kept only where its
+With ``damaged_family_ratio`` (default 0.01) a direction of the moment matrix is kept only where its
 eigenvalue is at least that fraction of the smallest one of the point's intact family: a point
 left with collinear intact bonds gets a gradient along their line only (the current moment of those
 bonds, lifted off rank 1 by the deformation alone, would give a 2D gradient made of that
