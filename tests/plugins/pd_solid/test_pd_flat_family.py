@@ -188,3 +188,38 @@ def test_crack_face_that_lost_its_bonds_along_the_face(pdh, ratio, rank):
     s.internal_force_into(0.0, 1e-9, np.empty((s.n, 2)))
     assert s.forces._rank_cur[i] == rank
     np.testing.assert_allclose(_projector(s, i, b), np.eye(2), atol=1e-10)  # linear consistency
+
+
+@pytest.mark.parametrize("kw, rank", [({}, 2), ({"damaged_family_ratio": 0.0}, 5)])
+def test_default_ratio_judges_a_cut_corner(pdh, kw, rank):
+    """The default ratio (0.01, fracture.md §C.8) acts without being asked for: an interior point
+    cut to a corner's family (bonds with ξx > 0 and ξy ≥ 0 only: a body's corner that lost its
+    edges' bonds) has a quadratic λ_min of 0.0046
+    of the bulk family's (plain numpy below; §C.6's corner row) and a linear one of 0.075, so
+    the default drops it to the linear basis (rank 2); ratio 0, the old default, keeps the
+    quadratic basis (rank 5, above moment_rtol·δ²)."""
+    from blastfsi.plugins.pd_solid.reference import cubic_spline
+
+    # the rectangular family at m = 2.5 on a unit grid, as in the crack-face test above
+    xi = np.array([(a, b) for a in range(-2, 3) for b in range(-2, 3) if (a, b) != (0, 0)],
+                  dtype=float)
+    w = cubic_spline(xi[:, 0] / 2.5) * cubic_spline(xi[:, 1] / 2.5)
+
+    def low(sel, k):
+        a, c = xi[sel, 0] / 2.5, xi[sel, 1] / 2.5
+        q = np.stack([a, c, a * a, a * c, c * c])[:k]
+        return np.linalg.eigvalsh((q * w[sel]) @ q.T)[0]
+
+    corner = (xi[:, 0] > 0) & (xi[:, 1] >= 0)
+    assert low(corner, 5) / low(slice(None), 5) < 0.01       # 0.0046
+    assert low(corner, 2) / low(slice(None), 2) > 0.01       # 0.075
+
+    s = pdh.rectangle_solid((0, 0), (12 * H, 12 * H), H, **kw)
+    fam, X = s.fam, s.local_positions
+    i = _interior_point(s)
+    xb = X[fam.neighbors[fam.offsets[i]:fam.offsets[i + 1]]] - X[i]
+    b = _cut_all_but(s, i, (xb[:, 0] > 1e-3 * H) & (xb[:, 1] > -1e-3 * H))
+    _deform(s, 1e-3, 5)
+    s.internal_force_into(0.0, 1e-9, np.empty((s.n, 2)))
+    assert s.forces._rank_cur[i] == rank
+    np.testing.assert_allclose(_projector(s, i, b), np.eye(2), atol=1e-10)  # linear consistency
