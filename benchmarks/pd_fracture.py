@@ -7,6 +7,7 @@
     python benchmarks/pd_fracture.py --fragments           # their fragment statistics
     python benchmarks/pd_fracture.py --conditioning        # edge/corner families vs the bulk
     python benchmarks/pd_fracture.py --angles RUN_DIR ...  # a KW run's angle on other windows
+    python benchmarks/pd_fracture.py --tip-stretch RUN_DIR ... --at 3e-5 4e-5  # its tip's bonds
 
 CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
 ``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
@@ -22,8 +23,9 @@ Each run writes into ``OUT_DIR/CASE_LEVEL/`` (``--out``, default ``runs/fracture
                 length) against the Rayleigh speed, branching onset (branching plate),
                 fragment summary (``fragments.fragment_summary``),
                 wall time and steps
-  final.npz     reference positions, the final damage, and the damage at every history row
-                (float32: the path in time, ``--angles``)
+  final.npz     reference positions, the final damage, and the damage and displacement at every
+                history row (float32: the path in time, ``--angles``; the bond stretches ahead
+                of the tip, ``--tip-stretch``)
   damage.png    the final damage field (docs/figures/ copies are made by hand)
 
 Runs in memory (no checkpoints): the run directory holds only these files.
@@ -73,13 +75,14 @@ BRANCH_MIRROR_Y = 0.02
 def scene_data(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
-               family_ratio: float | None = None) -> dict:
+               family_ratio: float | None = None, end: float | None = None) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
     line's y) so that the mirror line is y = 0;
     ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
     at the critical stretch calibrated from G0; ``support`` replaces the family's shape;
-    ``family_ratio`` sets the solid's ``damaged_family_ratio`` (fracture.md §C.5)."""
+    ``family_ratio`` sets the solid's ``damaged_family_ratio`` (fracture.md §C.5); ``end`` [s]
+    stops the run earlier than the scene's end (a diagnostic of the crack's early path)."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
@@ -96,6 +99,9 @@ def scene_data(case: str, level: str, impact: float | None = None,
         data["bodies"][0]["solid"]["support"] = support
     if family_ratio is not None:
         data["bodies"][0]["solid"]["damaged_family_ratio"] = family_ratio
+    if end is not None:  # the field outputs after it go too (the benchmark writes none)
+        data["time"]["end"] = end
+        data["output"]["fields_at"] = [t for t in data["output"]["fields_at"] if t <= end]
     return data
 
 
@@ -121,10 +127,10 @@ def _shift_y(solid: dict, dy: float) -> None:
 def load_scene(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
-               family_ratio: float | None = None) -> Scene:
+               family_ratio: float | None = None, end: float | None = None) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
     return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy,
-                                      support, family_ratio))
+                                      support, family_ratio, end))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -214,6 +220,69 @@ def _path_in_time(X, final, h, every=5e-6) -> str:
     return "; ".join(out)
 
 
+#: --tip-stretch: sectors of the polar angle about the crack's tip [°, from +x, towards the
+#: crack's side] and the ring of bond midpoints read [in δ]: where, around the tip, the bonds
+#: that have not broken are nearest their critical stretch
+STRETCH_SECTORS = (0.0, 30.0, 60.0, 75.0, 90.0, 105.0, 120.0, 180.0)
+STRETCH_RING = (0.5, 2.0)
+
+
+def sector_stretch(X, u, pairs, s0, tip, side, delta) -> list[float]:
+    """Per sector of ``STRETCH_SECTORS`` about ``tip``, the largest bond stretch over s0 of the
+    unbroken bonds (s < s0: a broken bond of the G0 law stays open) whose midpoint lies
+    ``STRETCH_RING``·δ from the tip on ``side``; NaN where no bond is."""
+    xi = X[pairs[:, 1]] - X[pairs[:, 0]]
+    cur = xi + u[pairs[:, 1]] - u[pairs[:, 0]]
+    stretch = (np.hypot(cur[:, 0], cur[:, 1]) - np.hypot(xi[:, 0], xi[:, 1])) / np.hypot(
+        xi[:, 0], xi[:, 1])
+    mid = 0.5 * (X[pairs[:, 0]] + X[pairs[:, 1]]) - tip
+    r = np.hypot(mid[:, 0], mid[:, 1])
+    polar = np.degrees(np.arctan2(side * mid[:, 1], mid[:, 0]))
+    near = (r >= STRETCH_RING[0] * delta) & (r <= STRETCH_RING[1] * delta) & (stretch < s0)
+    out = []
+    for a, b in zip(STRETCH_SECTORS[:-1], STRETCH_SECTORS[1:]):
+        pick = near & (polar >= a) & (polar < b)
+        out.append(float(stretch[pick].max() / s0) if pick.any() else float("nan"))
+    return out
+
+
+def tip_stretch_table(run_dirs, times) -> str:
+    """For Kalthoff–Winkler runs with the G0 law (their final.npz with the displacement
+    history): at each of ``times`` [s] (the nearest history row), the upper crack's length and
+    tip (the farthest damaged point; the notch tip before it grows) and
+    :func:`sector_stretch` about it: which way the tip's unbroken bonds are driven, and how
+    near breaking, at one level against another."""
+    from blastfsi.plugins.pd_solid.families import bonds_crossing, build_families
+
+    head = ["run", "h [mm]", "t [µs]", "length [mm]", "tip (x, y) [mm]"]
+    head += [f"{a:g}–{b:g}°" for a, b in zip(STRETCH_SECTORS[:-1], STRETCH_SECTORS[1:])]
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    notch, side = KW_TIPS[0]
+    for run_dir in map(Path, run_dirs):
+        r = json.loads((run_dir / "result.json").read_text())
+        final = np.load(run_dir / "final.npz")
+        X, h, delta, s0 = final["positions"], r["spacing"], r["delta"], r["critical_stretch"]
+        support = "circular" if " circular" in r["case"] else "rectangular"
+        pairs = build_families(X, delta, support).pairs
+        cut = np.zeros(len(pairs), dtype=bool)
+        for (x, y), _ in KW_TIPS:  # the notches' pre-cut bonds: broken, however little open
+            cut |= bonds_crossing(X, pairs, (0.0, y), (x, y))
+        pairs = pairs[~cut]
+        hist_t = final["history_times"]
+        for t in times:
+            k = int(np.argmin(np.abs(hist_t - t)))
+            d = final["history_damage"][k]
+            rel, dist = cracks._crack_points(X, d, notch, side, 0.0, 0.2, cracks.DAMAGED)
+            tip = np.asarray(notch) + (rel[np.argmax(dist)] if len(dist) else 0.0)
+            u = final["history_displacement"][k].astype(float)
+            cells = [f"{r['case']} {r['level']}", f"{h * 1e3:g}", f"{hist_t[k] * 1e6:.1f}",
+                     f"{dist.max() * 1e3 if len(dist) else 0.0:.1f}",
+                     f"({tip[0] * 1e3:.1f}, {tip[1] * 1e3:.1f})"]
+            cells += [f"{v:.2f}" for v in sector_stretch(X, u, pairs, s0, tip, side, delta)]
+            rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
 def _window_label(a) -> str:
     return a if isinstance(a, str) else f"{a * 1e3:g}"
 
@@ -247,15 +316,15 @@ def crack_speed(times, lengths) -> float:
 def run(case: str, level: str, out: Path, every: int, impact: float | None = None,
         horizon: float | None = None, centred: bool = False,
         fracture_energy: float | None = None, support: str | None = None,
-        family_ratio: float | None = None) -> dict:
+        family_ratio: float | None = None, end: float | None = None) -> dict:
     scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support,
-                       family_ratio)
+                       family_ratio, end)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
     X = solid.reference_positions + [0.0, mirror_line(case) if centred else 0.0]
     mirror = cracks.mirror_map(X, 1, mirror_line(case))
-    rows, fields = [], []
+    rows, fields, moves = [], [], []
     start = time.perf_counter()
     while not sim.done():
         sim.advance()
@@ -263,6 +332,7 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
             d = solid.damage()
             rows.append([sim.t, *_lengths(case, X, d), cracks.mirror_asymmetry(d, mirror)])
             fields.append(d.astype(np.float32))
+            moves.append(solid.block.q[0].astype(np.float32))
     wall = time.perf_counter() - start
     damage = solid.damage()
     mat = solid.material
@@ -276,7 +346,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
         "" if fracture_energy is None else f" G0={fracture_energy:g}") + (
         "" if support is None else f" {support}") + (
-        "" if family_ratio is None else f" ratio={family_ratio:g}")
+        "" if family_ratio is None else f" ratio={family_ratio:g}") + (
+        "" if end is None else f" to {end * 1e6:g} µs")
     result = {"case": label, "level": level,
               "spacing": solid.spacing, "delta": solid.delta, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
@@ -296,7 +367,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
         "" if fracture_energy is None else f"_g{fracture_energy:g}") + (
         "" if support is None else f"_{support}") + (
-        "" if family_ratio is None else f"_r{family_ratio:g}")
+        "" if family_ratio is None else f"_r{family_ratio:g}") + (
+        "" if end is None else f"_to{end * 1e6:g}us")
     target = out / f"{name}_{level}"
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
@@ -305,7 +377,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         w.writerows(rows)
     (target / "result.json").write_text(json.dumps(result, indent=1))
     np.savez_compressed(target / "final.npz", positions=X, damage=damage,
-                        history_times=times, history_damage=np.array(fields))
+                        history_times=times, history_damage=np.array(fields),
+                        history_displacement=np.array(moves))
     _figure(X, damage, solid.spacing, target / "damage.png",
             f"{case} {level} (h = {solid.spacing * 1e3:g} mm)")
     return result
@@ -433,9 +506,16 @@ def main(argv=None):
     ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
                     "damaged_family_ratio (opt-in conditioning test of damaged families, "
                     "docs/verification/fracture.md §C.5–C.6; 0.01 recommended there)")
+    ap.add_argument("--end", type=float, help="stop at this time [s] instead of the scene's "
+                    "end (a diagnostic of the crack's early path; its measures are partial)")
     ap.add_argument("--angles", nargs="+", type=Path, metavar="RUN_DIR",
                     help="Kalthoff–Winkler runs: the angle on other fit windows and thresholds, "
                     "and along the path")
+    ap.add_argument("--tip-stretch", nargs="+", type=Path, metavar="RUN_DIR",
+                    help="Kalthoff–Winkler runs with the G0 law: the unbroken bonds' largest "
+                    "stretch / s0 per sector about the crack's tip, at --at")
+    ap.add_argument("--at", nargs="+", type=float, default=[3.0e-5, 4.0e-5, 5.0e-5],
+                    help="--tip-stretch: the times [s]")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -448,6 +528,9 @@ def main(argv=None):
     if args.angles:
         print(angle_table(args.angles))
         return
+    if args.tip_stretch:
+        print(tip_stretch_table(args.tip_stretch, args.at))
+        return
     if args.table or args.fragments:
         print(table(args.out) if args.table else fragment_table(args.out))
         return
@@ -455,7 +538,7 @@ def main(argv=None):
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
                          args.horizon, args.centred, args.fracture_energy, args.support,
-                         args.family_ratio),
+                         args.family_ratio, args.end),
                      indent=1))
 
 

@@ -264,3 +264,24 @@ def test_rectangle_nodes_are_exact_offsets_about_the_centre():
     assert np.array_equal(L[mx, 0], -L[:, 0]) and np.array_equal(L[mx, 1], L[:, 1])
     # 1 ulp of the largest coordinate (0.2 m): the two frames are the same points
     np.testing.assert_allclose(c.origin + L, c.positions, rtol=0, atol=np.spacing(0.2))
+
+
+def test_sector_stretch_reads_a_uniform_stretch_and_skips_broken_bonds():
+    """benchmarks/pd_fracture.py --tip-stretch: under a uniform expansion e every bond's stretch
+    is e exactly (|(1 + e)ξ|/|ξ| − 1), so every sector about the tip reads e/s0; with s0 below
+    e every bond counts as broken (a G0-law bond past s0 stays open) and none is read."""
+    sys.path.insert(0, str(SCENES.parents[1] / "benchmarks"))
+    from pd_fracture import STRETCH_SECTORS, sector_stretch
+
+    h = 1e-3
+    X = rectangle((0, 0), (0.04, 0.04), h).positions
+    delta = 2.5 * h
+    pairs = build_families(X, delta, "rectangular").pairs
+    tip = np.array([0.02, 0.02])
+    e = 2e-3  # any small expansion
+    u = e * (X - tip)
+    got = sector_stretch(X, u, pairs, 4e-3, tip, +1, delta)
+    assert len(got) == len(STRETCH_SECTORS) - 1
+    # e/s0 = 0.5, to the rounding of the stretch's difference of lengths (1e-16 / 2e-3)
+    assert got == pytest.approx([0.5] * len(got), rel=1e-9)
+    assert all(math.isnan(v) for v in sector_stretch(X, u, pairs, 1e-3, tip, +1, delta))
