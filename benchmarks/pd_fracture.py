@@ -316,7 +316,11 @@ def crack_speed(times, lengths) -> float:
 def run(case: str, level: str, out: Path, every: int, impact: float | None = None,
         horizon: float | None = None, centred: bool = False,
         fracture_energy: float | None = None, support: str | None = None,
-        family_ratio: float | None = None, end: float | None = None) -> dict:
+        family_ratio: float | None = None, end: float | None = None,
+        rise: float | None = None) -> dict:
+    """One run (the module docstring); ``rise`` [s]: the held edge's speed grows linearly
+    from 0 to the scene's over that time instead of starting at it (the contact's rise time
+    of a projectile impact: a sensitivity run)."""
     scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support,
                        family_ratio, end)
     sim = Simulation(scene, write=False)
@@ -325,8 +329,14 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     X = solid.reference_positions + [0.0, mirror_line(case) if centred else 0.0]
     mirror = cracks.mirror_map(X, 1, mirror_line(case))
     rows, fields, moves = [], [], []
+    held = solid.block.fixed[:, 0].copy()
+    edge_speed = solid.block.q[1][held, 0].copy()
     start = time.perf_counter()
     while not sim.done():
+        if rise is not None:
+            # a held point's velocity stays what it is at the step's start (its increment is
+            # held at 0): the edge moves at the ramp's speed at t_n over each step
+            solid.block.q[1][held, 0] = edge_speed * min(1.0, sim.t / rise)
         sim.advance()
         if sim.step_index % every == 0 or sim.done():
             d = solid.damage()
@@ -347,7 +357,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         "" if fracture_energy is None else f" G0={fracture_energy:g}") + (
         "" if support is None else f" {support}") + (
         "" if family_ratio is None else f" ratio={family_ratio:g}") + (
-        "" if end is None else f" to {end * 1e6:g} µs")
+        "" if end is None else f" to {end * 1e6:g} µs") + (
+        "" if rise is None else f" rise={rise * 1e6:g}µs")
     result = {"case": label, "level": level,
               "spacing": solid.spacing, "delta": solid.delta, "points": solid.n,
               "steps": sim.step_index, "wall_s": wall, "threads": 1,
@@ -368,7 +379,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         "" if fracture_energy is None else f"_g{fracture_energy:g}") + (
         "" if support is None else f"_{support}") + (
         "" if family_ratio is None else f"_r{family_ratio:g}") + (
-        "" if end is None else f"_to{end * 1e6:g}us")
+        "" if end is None else f"_to{end * 1e6:g}us") + (
+        "" if rise is None else f"_rise{rise * 1e6:g}us")
     target = out / f"{name}_{level}"
     target.mkdir(parents=True, exist_ok=True)
     with open(target / "history.csv", "w", newline="") as fh:
@@ -506,6 +518,8 @@ def main(argv=None):
     ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
                     "damaged_family_ratio (opt-in conditioning test of damaged families, "
                     "docs/verification/fracture.md §C.5–C.6; 0.01 recommended there)")
+    ap.add_argument("--rise", type=float, help="Kalthoff–Winkler: the edge's speed ramps up "
+                    "linearly over this time [s] (a projectile's contact rise) instead of a step")
     ap.add_argument("--end", type=float, help="stop at this time [s] instead of the scene's "
                     "end (a diagnostic of the crack's early path; its measures are partial)")
     ap.add_argument("--angles", nargs="+", type=Path, metavar="RUN_DIR",
@@ -538,7 +552,7 @@ def main(argv=None):
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
                          args.horizon, args.centred, args.fracture_energy, args.support,
-                         args.family_ratio, args.end),
+                         args.family_ratio, args.end, args.rise),
                      indent=1))
 
 
