@@ -8,6 +8,7 @@
     python benchmarks/pd_fracture.py --conditioning        # edge/corner families vs the bulk
     python benchmarks/pd_fracture.py --angles RUN_DIR ...  # a KW run's angle on other windows
     python benchmarks/pd_fracture.py --tip-stretch RUN_DIR ... --at 3e-5 4e-5  # its tip's bonds
+    python benchmarks/pd_fracture.py --cut-energy         # a cut's energy off the grid's axes
 
 CASE is one of ``kw_cc``, ``kw_pmb`` (examples/fracture/kalthoff_winkler*.toml) or
 ``branch_cc``, ``branch_pmb`` (examples/fracture/branching_plate*.toml); LEVEL is ``coarse``
@@ -283,6 +284,53 @@ def tip_stretch_table(run_dirs, times) -> str:
     return "\n".join(rows)
 
 
+#: --cut-energy: the crack directions' normals [° from +x] and the families' horizon ratios
+CUT_NORMALS = (0.0, 10.0, 20.0, 30.0, 45.0)
+CUT_HORIZONS = (2.5, 3.0, 4.0)
+
+
+def cut_energy(support: str, m: float, normal_deg: float) -> float:
+    """The energy a straight cut with normal at ``normal_deg`` releases at a uniform stretch,
+    over the cut along the grid's y axis (normal +x, the cut s0 is calibrated on, §C.4):
+    Σ_{ξ·n>0} (ξ·n) ω_j over the bulk family of a unit grid (the bonds from a unit length of the
+    cut's one side, each holding the share ω V_j; V_j uniform)."""
+    from blastfsi.plugins.geometry.cloud import rectangle
+    from blastfsi.plugins.pd_solid.families import build_families
+    from blastfsi.plugins.pd_solid.kernels import cubic_spline
+
+    side = 2 * math.ceil(m) + 3
+    X = rectangle((0.0, 0.0), (side, side), 1.0).positions
+    i = int(np.argmin(np.hypot(X[:, 0] - side / 2, X[:, 1] - side / 2)))
+    fam = build_families(X, m, support)
+    xi = X[fam.neighbors[fam.offsets[i]:fam.offsets[i + 1]]] - X[i]
+    if support == "rectangular":
+        w = np.array([cubic_spline(a / m) * cubic_spline(b / m) for a, b in xi])
+    else:
+        w = np.array([cubic_spline(math.hypot(a, b) / m) for a, b in xi])
+
+    def moment(deg):
+        proj = xi @ np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
+        return float(np.sum(np.where(proj > 0, proj * w, 0.0)))
+
+    return moment(normal_deg) / moment(0.0)
+
+
+def cut_energy_table() -> str:
+    """:func:`cut_energy` per family shape and horizon ratio: how much more a crack costs off
+    the grid's axes (a crack at 70° to the notch has its normal at 20°)."""
+    head = ["support", "m", "bonds"] + [f"normal {a:g}°" for a in CUT_NORMALS]
+    from blastfsi.plugins.geometry.config import lattice_neighbours
+
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for m in CUT_HORIZONS:
+        for support in ("rectangular", "circular"):
+            bonds = lattice_neighbours(m, support == "circular") - 1
+            rows.append(f"| {support} | {m:g} | {bonds} | "
+                        + " | ".join(f"{cut_energy(support, m, a):.3f}" for a in CUT_NORMALS)
+                        + " |")
+    return "\n".join(rows)
+
+
 def _window_label(a) -> str:
     return a if isinstance(a, str) else f"{a * 1e3:g}"
 
@@ -530,6 +578,8 @@ def main(argv=None):
                     "stretch / s0 per sector about the crack's tip, at --at")
     ap.add_argument("--at", nargs="+", type=float, default=[3.0e-5, 4.0e-5, 5.0e-5],
                     help="--tip-stretch: the times [s]")
+    ap.add_argument("--cut-energy", action="store_true", help="print the energy of a straight "
+                    "cut off the grid's axes over the cut along them, per family")
     ap.add_argument("--table", action="store_true", help="print the table of finished runs")
     ap.add_argument("--fragments", action="store_true",
                     help="print the fragment statistics of finished runs")
@@ -541,6 +591,9 @@ def main(argv=None):
         return
     if args.angles:
         print(angle_table(args.angles))
+        return
+    if args.cut_energy:
+        print(cut_energy_table())
         return
     if args.tip_stretch:
         print(tip_stretch_table(args.tip_stretch, args.at))

@@ -285,3 +285,20 @@ def test_sector_stretch_reads_a_uniform_stretch_and_skips_broken_bonds():
     # e/s0 = 0.5, to the rounding of the stretch's difference of lengths (1e-16 / 2e-3)
     assert got == pytest.approx([0.5] * len(got), rel=1e-9)
     assert all(math.isnan(v) for v in sector_stretch(X, u, pairs, 1e-3, tip, +1, delta))
+
+
+def test_cut_energy_is_isotropic_in_the_circular_continuum_limit():
+    """benchmarks/pd_fracture.py --cut-energy: Σ_{ξ·n>0} (ξ·n) ω over a family tends to the
+    integral ∫_{ξ·n>0} (ξ·n) φ(|ξ|) dA, which for a radial kernel does not depend on n; the
+    grid's square symmetry makes a normal at θ and at 90° − θ equal for both shapes."""
+    sys.path.insert(0, str(SCENES.parents[1] / "benchmarks"))
+    from pd_fracture import cut_energy
+
+    # m = 16: 0.4 % from isotropic (measured 1.0039 at most), against 13.5 % at m = 2.5
+    assert [cut_energy("circular", 16.0, a) for a in (10.0, 20.0, 30.0, 45.0)] == \
+        pytest.approx([1.0] * 4, abs=0.005)
+    assert cut_energy("circular", 2.5, 20.0) > 1.1
+    for support in ("rectangular", "circular"):
+        assert cut_energy(support, 2.5, 90.0) == pytest.approx(1.0, rel=1e-12)
+        assert cut_energy(support, 2.5, 70.0) == pytest.approx(cut_energy(support, 2.5, 20.0),
+                                                               rel=1e-12)
