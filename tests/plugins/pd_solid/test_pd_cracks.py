@@ -302,3 +302,23 @@ def test_cut_energy_is_isotropic_in_the_circular_continuum_limit():
         assert cut_energy(support, 2.5, 90.0) == pytest.approx(1.0, rel=1e-12)
         assert cut_energy(support, 2.5, 70.0) == pytest.approx(cut_energy(support, 2.5, 20.0),
                                                                rel=1e-12)
+
+
+def test_rise_ramps_the_held_edge(tmp_path):
+    """benchmarks/pd_fracture.py --rise: the held edge moves at v0·min(1, t_n/T) over each
+    step, so its displacement after step k is Σ_{i<k} Δt_i v0 min(1, t_i/T), summed here from
+    the run's own step times (history every step)."""
+    sys.path.insert(0, str(SCENES.parents[1] / "benchmarks"))
+    from pd_fracture import run
+
+    rise, v0 = 1e-6, 16.0  # the scene's edge speed [m/s]
+    run("kw_cc", "coarse", tmp_path, 1, end=2e-6, rise=rise)
+    final = np.load(next(tmp_path.iterdir()) / "final.npz")
+    X, t = final["positions"], np.concatenate([[0.0], final["history_times"]])
+    held = (X[:, 0] < 0.01) & (np.abs(X[:, 1] - 0.1) < 0.0245)  # the scene's velocity box
+    expected = np.cumsum(np.diff(t) * v0 * np.minimum(1.0, t[:-1] / rise))
+    got = final["history_displacement"][:, held, 0].astype(float)
+    assert held.sum() == 20  # 2 columns × the 10 rows between the notches at h = 5 mm
+    assert len(t) > 5   # the ramp spans several steps (Δt ≈ 0.33 µs at h = 5 mm)
+    # float32 storage: 6e-8 relative
+    assert got == pytest.approx(np.repeat(expected[:, None], held.sum(), axis=1), rel=1e-6)
