@@ -264,3 +264,61 @@ def test_rectangle_nodes_are_exact_offsets_about_the_centre():
     assert np.array_equal(L[mx, 0], -L[:, 0]) and np.array_equal(L[mx, 1], L[:, 1])
     # 1 ulp of the largest coordinate (0.2 m): the two frames are the same points
     np.testing.assert_allclose(c.origin + L, c.positions, rtol=0, atol=np.spacing(0.2))
+
+
+def test_sector_stretch_reads_a_uniform_stretch_and_skips_broken_bonds():
+    """benchmarks/pd_fracture.py --tip-stretch: under a uniform expansion e every bond's stretch
+    is e exactly (|(1 + e)ξ|/|ξ| − 1), so every sector about the tip reads e/s0; with s0 below
+    e every bond counts as broken (a G0-law bond past s0 stays open) and none is read."""
+    sys.path.insert(0, str(SCENES.parents[1] / "benchmarks"))
+    from pd_fracture import STRETCH_SECTORS, sector_stretch
+
+    h = 1e-3
+    X = rectangle((0, 0), (0.04, 0.04), h).positions
+    delta = 2.5 * h
+    pairs = build_families(X, delta, "rectangular").pairs
+    tip = np.array([0.02, 0.02])
+    e = 2e-3  # any small expansion
+    u = e * (X - tip)
+    got = sector_stretch(X, u, pairs, 4e-3, tip, +1, delta)
+    assert len(got) == len(STRETCH_SECTORS) - 1
+    # e/s0 = 0.5, to the rounding of the stretch's difference of lengths (1e-16 / 2e-3)
+    assert got == pytest.approx([0.5] * len(got), rel=1e-9)
+    assert all(math.isnan(v) for v in sector_stretch(X, u, pairs, 1e-3, tip, +1, delta))
+
+
+def test_cut_energy_is_isotropic_in_the_circular_continuum_limit():
+    """benchmarks/pd_fracture.py --cut-energy: Σ_{ξ·n>0} (ξ·n) ω over a family tends to the
+    integral ∫_{ξ·n>0} (ξ·n) φ(|ξ|) dA, which for a radial kernel does not depend on n; the
+    grid's square symmetry makes a normal at θ and at 90° − θ equal for both shapes."""
+    sys.path.insert(0, str(SCENES.parents[1] / "benchmarks"))
+    from pd_fracture import cut_energy
+
+    # m = 16: 0.4 % from isotropic (measured 1.0039 at most), against 13.5 % at m = 2.5
+    assert [cut_energy("circular", 16.0, a) for a in (10.0, 20.0, 30.0, 45.0)] == \
+        pytest.approx([1.0] * 4, abs=0.005)
+    assert cut_energy("circular", 2.5, 20.0) > 1.1
+    for support in ("rectangular", "circular"):
+        assert cut_energy(support, 2.5, 90.0) == pytest.approx(1.0, rel=1e-12)
+        assert cut_energy(support, 2.5, 70.0) == pytest.approx(cut_energy(support, 2.5, 20.0),
+                                                               rel=1e-12)
+
+
+def test_rise_ramps_the_held_edge(tmp_path):
+    """benchmarks/pd_fracture.py --rise: the held edge moves at v0·min(1, t_n/T) over each
+    step, so its displacement after step k is Σ_{i<k} Δt_i v0 min(1, t_i/T), summed here from
+    the run's own step times (history every step)."""
+    sys.path.insert(0, str(SCENES.parents[1] / "benchmarks"))
+    from pd_fracture import run
+
+    rise, v0 = 1e-6, 16.0  # the scene's edge speed [m/s]
+    run("kw_cc", "coarse", tmp_path, 1, end=2e-6, rise=rise)
+    final = np.load(next(tmp_path.iterdir()) / "final.npz")
+    X, t = final["positions"], np.concatenate([[0.0], final["history_times"]])
+    held = (X[:, 0] < 0.01) & (np.abs(X[:, 1] - 0.1) < 0.0245)  # the scene's velocity box
+    expected = np.cumsum(np.diff(t) * v0 * np.minimum(1.0, t[:-1] / rise))
+    got = final["history_displacement"][:, held, 0].astype(float)
+    assert held.sum() == 20  # 2 columns × the 10 rows between the notches at h = 5 mm
+    assert len(t) > 5   # the ramp spans several steps (Δt ≈ 0.33 µs at h = 5 mm)
+    # float32 storage: 6e-8 relative
+    assert got == pytest.approx(np.repeat(expected[:, None], held.sum(), axis=1), rel=1e-6)
