@@ -15,7 +15,8 @@ anything squares or counts with them. (Tiny magnitudes are legal: a coordinate o
 0; a spacing or step that small is refused by the size and step checks of the scene.)
 
 Field metadata understood here: ``units`` and ``doc`` (shown by ``blastfsi plugins -v``),
-``kind`` and ``default_type`` (ComponentSpec fields).
+``kind`` and ``default_type`` (ComponentSpec fields), ``absent`` (what a run stored before the
+setting existed ran with, where its default changed that: :func:`holds_default`).
 """
 
 from __future__ import annotations
@@ -39,11 +40,16 @@ MAX_MAGNITUDE = 1e30
 MAX_INT = 2**62
 
 
-def meta(doc: str, units: str | None = None) -> dict:
-    """Field metadata: ``attrs.field(metadata=meta("spacing h", "m"))``."""
+def meta(doc: str, units: str | None = None, absent=None) -> dict:
+    """Field metadata: ``attrs.field(metadata=meta("spacing h", "m"))``. ``absent``: for a
+    setting whose default is not what the code did before the setting existed, that earlier
+    value (a restart of a run stored without the key resumes only where the scene holds it:
+    :func:`holds_default`)."""
     md = {"doc": doc}
     if units:
         md["units"] = units
+    if absent is not None:
+        md["absent"] = absent
     return md
 
 
@@ -311,7 +317,8 @@ def holds_default(obj, key: str) -> bool:
     """Whether the dotted scene key ``key`` (as :func:`blastfsi.core.rundir` flattens a resolved
     scene: component keys beside their ``type``, bodies by name) names a field of ``obj`` that
     holds its declared default. A restart uses it to accept a setting added to the code after
-    the run was stored: a scene that does not set it means its default."""
+    the run was stored: a scene that does not set it means its default, or the value the field's
+    ``absent`` metadata names where the default changed what the code does (:func:`meta`)."""
     *path, name = key.split(".")
     for part in path:
         obj = _scene_child(obj, part)
@@ -329,7 +336,7 @@ def holds_default(obj, key: str) -> bool:
         if default.takes_self:
             return False
         default = default.factory()
-    return getattr(obj, name) == default
+    return getattr(obj, name) == field.metadata.get("absent", default)
 
 
 def _scene_child(obj, part: str):

@@ -126,7 +126,8 @@ class PDSolidConfig:
                       "fraction of the smallest one of the point's intact family, so a damaged "
                       "family that rests on weak bonds falls back to the linear basis or a "
                       "gradient along its span (0.01: docs/verification/fracture.md §C.6, the "
-                      "default since §C.8; 0: off, moment_rtol alone, the default before)"))
+                      "default since §C.8; 0: off, moment_rtol alone, the default before)",
+                      absent=0.0))
     free_point_fraction: float = attrs.field(
         default=0.95, validator=in_range(0.0, 1.0),
         metadata=meta("a point with more than this fraction of its bonds broken is free: its "

@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from blastfsi.core.config import holds_default
 from blastfsi.core.errors import CheckpointError, OutputError, RunDirectoryError
 from blastfsi.core.outputs import SeriesWriter, read_series
 from blastfsi.core.rundir import RESERVE_BYTES, restart_differences
-from blastfsi.core.scene import OutputConfig, TimeConfig
+from blastfsi.core.scene import OutputConfig, Scene, TimeConfig
 from blastfsi.core.simulation import Simulation
 from blastfsi.tools.cli import main
 
@@ -105,6 +106,17 @@ def test_a_run_stored_before_a_setting_existed_resumes_while_it_holds_its_defaul
     changed = scene(data, "time.passes=4")
     with pytest.raises(RunDirectoryError, match=r"in time\.passes; only"):
         Simulation(changed, run_dir=tmp_path).resume()
+
+
+def test_a_setting_whose_default_changed_counts_its_earlier_value_as_the_missing_key():
+    """damaged_family_ratio was added with 0 (off) and its default became 0.01 later: a run
+    stored before the key existed ran at 0, so only a scene at 0 holds what it ran with (with
+    the default alone it resumed at 0.01 without a word, found when the default changed)."""
+    toml = Path(__file__).resolve().parents[2] / "examples" / "fracture" / "kalthoff_winkler.toml"
+    key = "bodies.plate.solid.damaged_family_ratio"
+    assert not holds_default(Scene.from_toml(toml), key)
+    assert holds_default(Scene.from_toml(toml, [f"{key}=0.0"]), key)
+    assert holds_default(Scene.from_toml(toml), "bodies.plate.solid.free_point_fraction")
 
 
 def test_restart_without_a_checkpoint_starts_again(tmp_path):
