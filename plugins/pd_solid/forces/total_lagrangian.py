@@ -29,6 +29,8 @@ class TotalLagrangianForces(CorrespondenceForces):
         np.add(X, qa[0], out=y)
         K.nodal_gradient_into(y, body.volumes, fam.offsets, fam.neighbors, self._phi_ref,
                               self._f_node)
+        if self._blind.size:
+            self._f_node[self._blind] += self._unseen
         K.bond_gradient_into(y, X, fam.pairs, self._f_node, self._f_pair)
         self._stress_update(self._increment(qa), dt)
         K.level_stress_into(self._cauchy_old, self._cauchy, body.alpha_f, self._sig_level)
@@ -36,6 +38,21 @@ class TotalLagrangianForces(CorrespondenceForces):
         K.bond_force_into(self._stress, X, body.volumes, fam.offsets, fam.neighbors,
                           fam.pair_of, fam.reverse, body._omega_ref, body._m0_ref,
                           self._phi_ref, self._n_work, out)
+
+    def _reference_gradients(self):
+        """The weights, and where a family spans one direction or none (rank < 2: its bonds
+        along one line, or all broken), the part of F it cannot see: I − Σ_j ξ_ij ⊗ φ_ij V_j,
+        so F = I there, not 0 (a body neither stretched nor sheared across a crack face's
+        unseen direction; with F singular L = Ḟ F⁻¹ was not finite, found when the damaged
+        families' test became the default: fracture.md §C.8)."""
+        super()._reference_gradients()
+        body, fam = self.body, self.body.fam
+        self._blind = np.flatnonzero(self._rank < 2)
+        if self._blind.size:
+            seen = np.empty((body.n, 2, 2))
+            K.nodal_gradient_into(body.local_positions, body.volumes, fam.offsets,
+                                  fam.neighbors, self._phi_ref, seen)
+            self._unseen = np.eye(2) - seen[self._blind]
 
     def _increment_gradient_into(self, dinc):
         body, fam = self.body, self.body.fam

@@ -81,6 +81,11 @@ def test_damage_enters_the_weights(pdh):
     d = s.bond_damage[s.fam.pair_of]
     assert (d > 0).sum() > (s.fam.n_directed * 0.01)
     np.testing.assert_allclose(s._omega_ref, (1 - d) * s._omega0_ref, rtol=0, atol=1e-15)
+    # families the damaged-family test left with a gradient along one line (rank < 2) keep a
+    # finite stress: F = I across the direction they cannot see (with F singular there,
+    # L = Ḟ F⁻¹ was not finite: the stress check stopped this run at step ~100)
+    assert (s.forces._rank < 2).any()
+    assert np.isfinite(s.point_stress()).all()
 
 
 def _isolate(h, cx, cy, half):
