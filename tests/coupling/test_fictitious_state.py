@@ -165,14 +165,18 @@ def test_the_fill_rebuilds_when_the_cover_changes():
     np.testing.assert_array_equal(first, FictitiousFill(ctrl).target(cover, gas))
 
 
-def test_extend_refuses_a_background_that_cannot_project_onto_the_gas():
+@pytest.mark.parametrize("coupling, key", [
+    ({"type": "strong", "fictitious_state": "extend"}, "fictitious_state"),
+    ({"type": "penalty", "initial_projection": "gas_only"}, "initial_projection")])
+def test_a_projection_onto_the_gas_refuses_a_background_that_cannot(coupling, key):
+    """Strong's extend and the penalty's gas_only both project the initial state onto the gas
+    (coupling/base.py project_onto_gas); the FV background has no such projection."""
     data = {"name": "plate",
             "background": {"type": "fv_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
                            "cells": list(ELEMENTS), "boundaries": dict(SLIP)},
             "bodies": [{"name": "plate", "material": dict(STEEL), "solid": {
                 "type": "pd", "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
                                            "upper": [0.025, 0.025], "spacing": 1e-3}}}],
-            "coupling": {"type": "strong", "fictitious_state": "extend"},
-            "time": {"end": 1e-6, "dt": 5e-8}}
-    with pytest.raises(SceneError, match="fictitious_state"):
+            "coupling": coupling, "time": {"end": 1e-6, "dt": 5e-8}}
+    with pytest.raises(SceneError, match=key):
         Simulation(Scene.from_dict(data), write=False)

@@ -5,10 +5,8 @@ lumped projection, unchanged."""
 import numpy as np
 import pytest
 
-from blastfsi.core.errors import SceneError
-from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
-from blastfsi.tools.scenes import SLIP, STEEL, plate_scene
+from blastfsi.tools.scenes import plate_scene
 
 # the chamber of a piston: 5 bar up to the plate's left face x = 0.015 m (a knot of the 16 × 16
 # elements of 2.5 mm over the 40 mm box), the box's ambient air elsewhere (tools/scenes.py)
@@ -59,16 +57,3 @@ def test_gas_only_leaves_the_points_away_from_the_body_alone():
     # [0.0175, 0.025]² inside the plate
     inner = (0.02125, 0.02125)
     assert pressure_at(gas_only, inner) == pressure_at(painted, inner)
-
-
-def test_gas_only_refuses_a_background_that_cannot_project_onto_the_gas():
-    data = {"name": "plate",
-            "background": {"type": "fv_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
-                           "cells": list(ELEMENTS), "boundaries": dict(SLIP)},
-            "bodies": [{"name": "plate", "material": dict(STEEL), "solid": {
-                "type": "pd", "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
-                                           "upper": [0.025, 0.025], "spacing": 1e-3}}}],
-            "coupling": {"type": "penalty", "initial_projection": "gas_only"},
-            "time": {"end": 1e-6, "dt": 5e-8}}
-    with pytest.raises(SceneError, match="initial_projection"):
-        Simulation(Scene.from_dict(data), write=False)

@@ -153,6 +153,26 @@ def _low(s):
     return out
 
 
+# the rectangular family at m = 2.5 on a unit grid: |ξk| ≤ 2, 24 bonds
+_UNIT_XI = np.array([(a, b) for a in range(-2, 3) for b in range(-2, 3) if (a, b) != (0, 0)],
+                    dtype=float)
+
+
+def _unit_family_ratio(sel, k: int) -> float:
+    """λ_min of the first ``k`` basis terms' moment matrix (x, y, x², xy, y²; plain numpy) over
+    the bonds ``sel`` of the unit family, over the whole family's."""
+    from blastfsi.plugins.pd_solid.reference import cubic_spline
+
+    w = cubic_spline(_UNIT_XI[:, 0] / 2.5) * cubic_spline(_UNIT_XI[:, 1] / 2.5)
+
+    def low(bonds):
+        a, c = _UNIT_XI[bonds, 0] / 2.5, _UNIT_XI[bonds, 1] / 2.5
+        q = np.stack([a, c, a * a, a * c, c * c])[:k]
+        return np.linalg.eigvalsh((q * w[bonds]) @ q.T)[0]
+
+    return low(sel) / low(slice(None))
+
+
 @pytest.mark.parametrize("ratio, rank", [(0.01, 5), (0.05, 2)])
 def test_crack_face_that_lost_its_bonds_along_the_face(pdh, ratio, rank):
     """The family that separates the ratios 0.01 and 0.05 (fracture.md §C.6): a point on the
@@ -161,21 +181,9 @@ def test_crack_face_that_lost_its_bonds_along_the_face(pdh, ratio, rank):
     (plain numpy below), its linear one 0.23: 0.01 keeps its quadratic basis, 0.05 drops it to
     the linear one; the failures measured (the cylinder's, §C.5) lie below 1e-3 in the linear
     basis, where both ratios judge them alike."""
-    from blastfsi.plugins.pd_solid.reference import cubic_spline
-
-    # the rectangular family at m = 2.5 on a unit grid: |ξk| ≤ 2, 24 bonds
-    xi = np.array([(a, b) for a in range(-2, 3) for b in range(-2, 3) if (a, b) != (0, 0)],
-                  dtype=float)
-    w = cubic_spline(xi[:, 0] / 2.5) * cubic_spline(xi[:, 1] / 2.5)
-
-    def low(sel, k):
-        a, c = xi[sel, 0] / 2.5, xi[sel, 1] / 2.5
-        q = np.stack([a, c, a * a, a * c, c * c])[:k]
-        return np.linalg.eigvalsh((q * w[sel]) @ q.T)[0]
-
-    face = xi[:, 0] > 0
-    assert 0.01 < low(face, 5) / low(slice(None), 5) < 0.05   # 0.0135
-    assert low(face, 2) / low(slice(None), 2) > 0.05          # 0.234
+    face = _UNIT_XI[:, 0] > 0
+    assert 0.01 < _unit_family_ratio(face, 5) < 0.05   # 0.0135
+    assert _unit_family_ratio(face, 2) > 0.05          # 0.234
 
     # an interior point (its intact family the bulk's, against which it is judged) that a
     # crack has cut to that family
@@ -198,21 +206,9 @@ def test_default_ratio_judges_a_cut_corner(pdh, kw, rank):
     of the bulk family's (plain numpy below; §C.6's corner row) and a linear one of 0.075, so
     the default drops it to the linear basis (rank 2); ratio 0, the old default, keeps the
     quadratic basis (rank 5, above moment_rtol·δ²)."""
-    from blastfsi.plugins.pd_solid.reference import cubic_spline
-
-    # the rectangular family at m = 2.5 on a unit grid, as in the crack-face test above
-    xi = np.array([(a, b) for a in range(-2, 3) for b in range(-2, 3) if (a, b) != (0, 0)],
-                  dtype=float)
-    w = cubic_spline(xi[:, 0] / 2.5) * cubic_spline(xi[:, 1] / 2.5)
-
-    def low(sel, k):
-        a, c = xi[sel, 0] / 2.5, xi[sel, 1] / 2.5
-        q = np.stack([a, c, a * a, a * c, c * c])[:k]
-        return np.linalg.eigvalsh((q * w[sel]) @ q.T)[0]
-
-    corner = (xi[:, 0] > 0) & (xi[:, 1] >= 0)
-    assert low(corner, 5) / low(slice(None), 5) < 0.01       # 0.0046
-    assert low(corner, 2) / low(slice(None), 2) > 0.01       # 0.075
+    corner = (_UNIT_XI[:, 0] > 0) & (_UNIT_XI[:, 1] >= 0)
+    assert _unit_family_ratio(corner, 5) < 0.01       # 0.0046
+    assert _unit_family_ratio(corner, 2) > 0.01       # 0.075
 
     s = pdh.rectangle_solid((0, 0), (12 * H, 12 * H), H, **kw)
     fam, X = s.fam, s.local_positions
