@@ -95,10 +95,10 @@ def reference(case: Case, times, ahead: float):
 
 def scene(case: Case, coupling: str, level: int, ahead: float, region_end: str,
           options: dict, fluid: dict | None = None, background: str = "iga_fluid",
-          dt_scale: float | None = 1.0) -> Scene:
+          dt_scale: float | None = 1.0, solid_ratio: float = 0.5) -> Scene:
     h = 0.005 / 2**level
     height = 4 * h * 2  # a strip of a few elements: 1D-like, with slip walls on all sides
-    hs = h / 2
+    hs = h * solid_ratio
     # None: the automatic step (the smallest stable limit, the fluid's Courant limit included)
     dt = "auto" if dt_scale is None else dt_scale * 0.4 * hs / np.sqrt(case.e_s / case.rho_s)
     x0, thick = case.x0, case.thick
