@@ -10,10 +10,12 @@ each pass then costs a gather and two triangular solves.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from scipy import sparse
+from scipy.interpolate import BSpline
 from scipy.sparse.linalg import splu
 from scipy.spatial import cKDTree
 
@@ -80,14 +82,28 @@ class FictitiousFill:
 
 def lean(gas_share: np.ndarray, degree: int) -> np.ndarray:
     """How far the deeper points beside each covered point lean to the outside state
-    (:meth:`FictitiousFill.target`), from its basis function's share in the gas: 0 until the
-    face is close enough for their supports to reach it (the share 1/(p+1)! of a uniform
-    degree-p B-spline's outer knot span), 1 when it leaves the cover (½), linear between. So
-    the deeper point already holds the gas's state when it becomes the one next to the outside
-    (measured: with its harmonic value there, up to 1/8 of that low value entered the field at
-    the face each time the face neared a control point, the free piston's back face then 11 %
-    below the closed form's at level 1; docs/verification/free_piston.md §8)."""
-    start = 1.0 / math.factorial(degree + 1)
-    if start >= 0.5:  # degree 1: a deeper point's support never reaches the face
+    (:meth:`FictitiousFill.target`), from its basis function's share in the gas: 0 when it has
+    just become the one next to the outside (the face one knot span short of its Greville
+    abscissa), 1 by the time the face reaches the deeper points' supports (its share then
+    1/(p+1)!, a uniform degree-p B-spline's outer knot span), linear between. So a deeper point
+    holds the gas's state all the while its support holds the face, and when it becomes the one
+    next to the outside. Measured: leaning only from 1/(p+1)! to ½, the deeper point's low value
+    still entered the field at the face (a free piston's back face 3 % below the closed form's
+    as it neared each control point at level 1, the slab's M A 1.8 % below the closed form's
+    load at its own velocity; with no lean 11 %: docs/verification/free_piston.md §8.1, §8.4)."""
+    first, reach = _lean_shares(degree)
+    if reach >= 0.5:  # degree 1: a deeper point's support never reaches the face
         return np.zeros_like(gas_share)
-    return np.clip((gas_share - start) / (0.5 - start), 0.0, 1.0)
+    return np.clip((gas_share - first) / (reach - first), 0.0, 1.0)
+
+
+@functools.cache
+def _lean_shares(degree: int) -> tuple[float, float]:
+    """(the share in the gas of a uniform degree-p B-spline when the face is one knot span
+    short of its Greville abscissa, that when it is one span into its support, 1/(p+1)!). From
+    degree 3 on the face is already in the deeper point's support at the first: the ramp then
+    starts at 0."""
+    basis = BSpline.basis_element(np.arange(degree + 2.0), extrapolate=False)
+    reach = 1.0 / math.factorial(degree + 1)
+    first = float(basis.integrate(0.0, 0.5 * (degree - 1))) if degree > 1 else 0.0
+    return (first if first < reach else 0.0), reach

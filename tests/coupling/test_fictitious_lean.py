@@ -35,11 +35,28 @@ def targets(fill: FictitiousFill, face: float, with_lean: bool) -> dict[int, flo
     return dict(zip(np.flatnonzero(inside), fill.target(inside, gas, w)[:, 0]))
 
 
-def test_the_lean_starts_where_the_support_reaches_the_face_and_ends_when_it_is_uncovered():
-    # the outer knot span of a quadratic B-spline holds 1/6 of it (pieces 1/6, 2/3, 1/6)
-    np.testing.assert_allclose(lean(np.array([0.0, 1 / 6, 1 / 3, 0.5]), 2),
-                               [0.0, 0.0, 0.5, 1.0], atol=1e-15)
+def test_the_lean_runs_from_the_neighbour_s_turn_to_the_face_reaching_the_deeper_support():
+    # point 9 becomes the one next to the outside when 8 leaves the cover (the face at 8.0, 8's
+    # Greville abscissa: its share ½ by symmetry); the deeper point 10's support starts at 8.5.
+    # 9's share in the gas at those faces, from scipy's B-spline: 1/48 and 1/6 (its pieces)
+    first, reach = (1.0 - body_share(face)[9] for face in (8.0, 8.5))
+    np.testing.assert_allclose([first, reach], [1 / 48, 1 / 6], rtol=1e-12)
+    np.testing.assert_allclose(lean(np.array([0.0, first, 0.5 * (first + reach), reach, 0.5]),
+                                    DEGREE), [0.0, 0.0, 0.5, 1.0, 1.0], atol=1e-12)
     assert not lean(np.array([0.3, 0.5]), 1).any()  # linear: a support of one span each side
+
+
+def test_every_covered_point_whose_support_holds_the_back_face_holds_the_gas_behind():
+    # the field at the face reads only the gas's state: while the face crosses the deeper
+    # point 10's support (from 8.5 until 9 leaves the cover at 9.0), 10 is the copy of the gas
+    # behind; leaning from 1/6 to ½ instead (session 9), 10 was still mostly its harmonic value
+    # there, below the gas's state by up to a factor 90 (the back face 3 % low at level 1)
+    fill = FictitiousFill(CTRL)
+    for face in np.linspace(8.5, 9.0, 6)[1:-1]:
+        got = targets(fill, face, True)
+        holding = [a for a in got if abs(CTRL[a, 0] - face) < 0.5 * (DEGREE + 1)]
+        assert 10 in holding
+        np.testing.assert_allclose([got[a] for a in holding], P_BACK, rtol=1e-12)
 
 
 def test_no_lean_is_the_harmonic_fill_bit_for_bit():
