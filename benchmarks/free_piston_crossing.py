@@ -29,17 +29,28 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import free_piston as fp  # noqa: E402
 
 
-def main():
+def step_parser(first: int, last: int) -> argparse.ArgumentParser:
+    """The step-by-step scripts' options: the level, the steps printed, coupling overrides."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--level", type=int, default=1)
-    ap.add_argument("--from", dest="first", type=int, default=80)
-    ap.add_argument("--to", dest="last", type=int, default=130)
+    ap.add_argument("--from", dest="first", type=int, default=first)
+    ap.add_argument("--to", dest="last", type=int, default=last)
     ap.add_argument("--set", action="append", default=[], metavar="coupling.KEY=VALUE")
-    args = ap.parse_args()
+    return ap
+
+
+def extend_options(items: list[str]) -> dict:
+    """§6's strong options (capturing off in the slab, ``extend``) with ``--set`` overrides."""
     options = {"capturing_in_bodies": "none", "fictitious_state": "extend"}
-    for item in args.set:
+    for item in items:
         parts, value = parse_override(item)
         options[parts[-1]] = value
+    return options
+
+
+def main():
+    args = step_parser(80, 130).parse_args()
+    options = extend_options(args.set)
     case = fp.CASES["piston"]
     sim = Simulation(fp.scene(case, "strong", args.level, 1e-4, "face", options,
                               {"stabilization": {"limiter": True}}), write=False)

@@ -32,17 +32,16 @@ Run: ``python benchmarks/free_piston_momentum.py [--level 1] [--from 60] [--to 1
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from blastfsi.core.scene import parse_override
 from blastfsi.core.simulation import Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import free_piston as fp  # noqa: E402
+from free_piston_crossing import extend_options, step_parser  # noqa: E402
 
 
 class RowSums:
@@ -102,18 +101,11 @@ def dense_line(lo: float, hi: float, h: float, y: float, n: int = 64):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--level", type=int, default=1)
-    ap.add_argument("--from", dest="first", type=int, default=60)
-    ap.add_argument("--to", dest="last", type=int, default=140)
+    ap = step_parser(60, 140)
     ap.add_argument("--solid-ratio", type=float, default=0.5,
                     help="the slab's point spacing over the fluid's h (the step kept at 0.5's)")
-    ap.add_argument("--set", action="append", default=[], metavar="coupling.KEY=VALUE")
     args = ap.parse_args()
-    options = {"capturing_in_bodies": "none", "fictitious_state": "extend"}
-    for item in args.set:
-        parts, value = parse_override(item)
-        options[parts[-1]] = value
+    options = extend_options(args.set)
     case = fp.CASES["piston"]
     sim = Simulation(fp.scene(case, "strong", args.level, 1e-4, "face", options,
                               {"stabilization": {"limiter": True}},
