@@ -89,8 +89,9 @@ def lean(gas_share: np.ndarray, degree: int) -> np.ndarray:
     holds the gas's state all the while its support holds the face, and when it becomes the one
     next to the outside. Measured: leaning only from 1/(p+1)! to ½, the deeper point's low value
     still entered the field at the face (a free piston's back face 3 % below the closed form's
-    as it neared each control point at level 1, the slab's M A 1.8 % below the closed form's
-    load at its own velocity; with no lean 11 %: docs/verification/free_piston.md §8.1, §8.4)."""
+    as it neared each control point at level 1, 11 % with no lean; the slab's M A 1.8 % below
+    the closed form's load at its own velocity, 0.8 % with this ramp: docs/verification/
+    free_piston.md §8.1, §8.4)."""
     first, reach = _lean_shares(degree)
     if reach >= 0.5:  # degree 1: a deeper point's support never reaches the face
         return np.zeros_like(gas_share)
