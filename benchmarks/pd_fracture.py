@@ -76,14 +76,16 @@ BRANCH_MIRROR_Y = 0.02
 def scene_data(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
-               family_ratio: float | None = None, end: float | None = None) -> dict:
+               family_ratio: float | None = None, end: float | None = None,
+               cut: str | None = None) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
     line's y) so that the mirror line is y = 0;
     ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
     at the critical stretch calibrated from G0; ``support`` replaces the family's shape;
     ``family_ratio`` sets the solid's ``damaged_family_ratio`` (fracture.md §C.5); ``end`` [s]
-    stops the run earlier than the scene's end (a diagnostic of the crack's early path)."""
+    stops the run earlier than the scene's end (a diagnostic of the crack's early path);
+    ``cut`` sets the solid's ``fracture_energy_cut`` (the crack s0 is calibrated on, §C.9)."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
     apply_variants(data, table, [] if level == "coarse" else [level])
@@ -100,6 +102,8 @@ def scene_data(case: str, level: str, impact: float | None = None,
         data["bodies"][0]["solid"]["support"] = support
     if family_ratio is not None:
         data["bodies"][0]["solid"]["damaged_family_ratio"] = family_ratio
+    if cut is not None:
+        data["bodies"][0]["solid"]["fracture_energy_cut"] = cut
     if end is not None:  # the field outputs after it go too (the benchmark writes none)
         data["time"]["end"] = end
         data["output"]["fields_at"] = [t for t in data["output"]["fields_at"] if t <= end]
@@ -128,10 +132,11 @@ def _shift_y(solid: dict, dy: float) -> None:
 def load_scene(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
-               family_ratio: float | None = None, end: float | None = None) -> Scene:
+               family_ratio: float | None = None, end: float | None = None,
+               cut: str | None = None) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
     return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy,
-                                      support, family_ratio, end))
+                                      support, family_ratio, end, cut))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -365,12 +370,12 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         horizon: float | None = None, centred: bool = False,
         fracture_energy: float | None = None, support: str | None = None,
         family_ratio: float | None = None, end: float | None = None,
-        rise: float | None = None) -> dict:
+        rise: float | None = None, cut: str | None = None) -> dict:
     """One run (the module docstring); ``rise`` [s]: the held edge's speed grows linearly
     from 0 to the scene's over that time instead of starting at it (the contact's rise time
     of a projectile impact: a sensitivity run)."""
     scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support,
-                       family_ratio, end)
+                       family_ratio, end, cut)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
@@ -403,6 +408,7 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     label = case + ("" if impact is None else f"@{impact:g}m/s") + (
         "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
         "" if fracture_energy is None else f" G0={fracture_energy:g}") + (
+        "" if cut is None else f" cut={cut}") + (
         "" if support is None else f" {support}") + (
         "" if family_ratio is None else f" ratio={family_ratio:g}") + (
         "" if end is None else f" to {end * 1e6:g} µs") + (
@@ -425,6 +431,7 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     name = case + ("" if impact is None else f"_v{impact:g}") + (
         "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
         "" if fracture_energy is None else f"_g{fracture_energy:g}") + (
+        "" if cut is None else f"_cut{cut}") + (
         "" if support is None else f"_{support}") + (
         "" if family_ratio is None else f"_r{family_ratio:g}") + (
         "" if end is None else f"_to{end * 1e6:g}us") + (
@@ -561,6 +568,9 @@ def main(argv=None):
     ap.add_argument("--fracture-energy", type=float, help="correspondence: bonds break at the "
                     "critical stretch calibrated from this G0 [J/m^2] instead of the scene's "
                     "damage table")
+    ap.add_argument("--cut", choices=["axis", "mean"], help="the solid's fracture_energy_cut: "
+                    "s0 from G0 on the crack along the grid's axis (default) or on the mean "
+                    "over crack directions (§C.9)")
     ap.add_argument("--support", choices=["rectangular", "circular"],
                     help="the family's shape instead of the scene's (a sensitivity run)")
     ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
@@ -605,7 +615,7 @@ def main(argv=None):
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
                          args.horizon, args.centred, args.fracture_energy, args.support,
-                         args.family_ratio, args.end, args.rise),
+                         args.family_ratio, args.end, args.rise, args.cut),
                      indent=1))
 
 

@@ -107,6 +107,11 @@ class PDSolidConfig:
                       "every bond across a straight crack takes G0 (instead of critical_stretch; "
                       "correspondence: the energy its pairs hold, their kernel-weighted shares "
                       "of the strain energy)", "J/m^2"))
+    fracture_energy_cut: Literal["axis", "mean"] = attrs.field(
+        default="axis",
+        metadata=meta("fracture_energy: the crack s0 is calibrated on: along the grid's axis "
+                      "(the family's cheapest cut) or the mean over crack directions "
+                      "(docs/verification/fracture.md §C.9)"))
     support: Literal["rectangular", "circular"] = attrs.field(
         default=attrs.Factory(_default_support, takes_self=True),
         metadata=meta("family shape: |ξ_k| ≤ δ per direction (the paper's; the correspondence "
@@ -148,6 +153,9 @@ class PDSolidConfig:
         if self.fracture_energy is not None and self.critical_stretch is not None:
             raise ValueError("give critical_stretch or fracture_energy, not both (the critical "
                              "stretch follows from the fracture energy)")
+        if self.fracture_energy_cut != "axis" and self.fracture_energy is None:
+            raise ValueError("fracture_energy_cut calibrates s0 from fracture_energy; give "
+                             "fracture_energy, or leave fracture_energy_cut out")
 
     @property
     def delta(self) -> float:

@@ -84,7 +84,7 @@ class CorrespondenceForces(ForceModel):
         share = body._omega0_ref * body.volumes[body.fam.neighbors]
         sel = body.fam.owners() == bulk
         return critical_stretch(cfg.fracture_energy, micromodulus(lam_mu, float(share[sel].sum())),
-                                xi[sel], share[sel])
+                                xi[sel], share[sel], cfg.fracture_energy_cut)
 
     def _moment_tolerances(self) -> np.ndarray:
         """Per point (n, 2), the eigenvalue of M below which a direction of the order's basis

@@ -109,7 +109,8 @@ class PMBForces(ForceModel):
         fracture_energy = body.config.fracture_energy
         if fracture_energy is not None:
             self.critical_stretch = critical_stretch(fracture_energy, self.micromodulus,
-                                                     xi[sel], weight[sel])
+                                                     xi[sel], weight[sel],
+                                                     body.config.fracture_energy_cut)
         else:
             self.critical_stretch = body.config.critical_stretch
         self._x = np.empty((body.n, 2))

@@ -35,14 +35,29 @@ def micromodulus(lam_mu: float, full_sum: float) -> float:
     return 8.0 * lam_mu / full_sum
 
 
+def cut_moment(xi: np.ndarray, weight: np.ndarray, cut: str = "axis") -> float:
+    """The energy per unit length (over ½ c s0²) that a straight crack releases when it breaks
+    every bond of the bulk family (``xi``, ``weight``) across it: Σ_{ξ·n>0} (ξ·n) w_j, the bonds
+    from a unit length of the crack's one side (V_i per unit length = ξ·n).
+
+    ``cut = "axis"``: the crack x = const (n = +x), the grid's y axis; ``"mean"``: averaged over
+    the crack's direction, the orientation average of max(0, ξ·n) being |ξ|/π, so
+    Σ_j |ξ| w_j / π (fracture.md §C.9: on a lattice the axis is the cheapest cut, and s0 on it
+    makes every other direction tougher than G0)."""
+    if cut == "axis":
+        right = xi[:, 0] > 0
+        return float(np.sum(xi[right, 0] * weight[right]))
+    if cut == "mean":
+        return float(np.sum(np.linalg.norm(xi, axis=1) * weight)) / math.pi
+    raise ValueError(f"unknown cut {cut!r} (axis or mean)")
+
+
 def critical_stretch(fracture_energy: float, micro: float, xi: np.ndarray,
-                     weight: np.ndarray) -> float:
+                     weight: np.ndarray, cut: str = "axis") -> float:
     """s0 such that breaking every bond of the bulk family (``xi``, ``weight``) across a straight
-    crack x = const takes G0: G0 = ½ c s0² Σ_{ξx>0} ξ_x |ξ| V_j (the bonds from a unit length of
-    the crack's one side, V_i per unit length = ξ_x)."""
-    right = xi[:, 0] > 0
-    moment = float(np.sum(xi[right, 0] * weight[right]))
-    return math.sqrt(2.0 * fracture_energy / (micro * moment))
+    crack takes G0: G0 = ½ c s0² · :func:`cut_moment` (the crack along the grid's axis, or the
+    mean over directions)."""
+    return math.sqrt(2.0 * fracture_energy / (micro * cut_moment(xi, weight, cut)))
 
 
 class StretchBreaker:
