@@ -294,11 +294,8 @@ CUT_NORMALS = (0.0, 10.0, 20.0, 30.0, 45.0)
 CUT_HORIZONS = (2.5, 3.0, 4.0)
 
 
-def cut_energy(support: str, m: float, normal_deg: float) -> float:
-    """The energy a straight cut with normal at ``normal_deg`` releases at a uniform stretch,
-    over the cut along the grid's y axis (normal +x, the cut s0 is calibrated on, §C.4):
-    Σ_{ξ·n>0} (ξ·n) ω_j over the bulk family of a unit grid (the bonds from a unit length of the
-    cut's one side, each holding the share ω V_j; V_j uniform)."""
+def _unit_family(support: str, m: float):
+    """The bulk family of a unit grid at horizon ratio m: its bonds ξ and kernel weights ω_j."""
     from blastfsi.plugins.geometry.cloud import rectangle
     from blastfsi.plugins.pd_solid.families import build_families
     from blastfsi.plugins.pd_solid.kernels import cubic_spline
@@ -312,6 +309,15 @@ def cut_energy(support: str, m: float, normal_deg: float) -> float:
         w = np.array([cubic_spline(a / m) * cubic_spline(b / m) for a, b in xi])
     else:
         w = np.array([cubic_spline(math.hypot(a, b) / m) for a, b in xi])
+    return xi, w
+
+
+def cut_energy(support: str, m: float, normal_deg: float) -> float:
+    """The energy a straight cut with normal at ``normal_deg`` releases at a uniform stretch,
+    over the cut along the grid's y axis (normal +x, the cut s0 is calibrated on, §C.4):
+    Σ_{ξ·n>0} (ξ·n) ω_j over the bulk family of a unit grid (the bonds from a unit length of the
+    cut's one side, each holding the share ω V_j; V_j uniform)."""
+    xi, w = _unit_family(support, m)
 
     def moment(deg):
         proj = xi @ np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
@@ -322,17 +328,22 @@ def cut_energy(support: str, m: float, normal_deg: float) -> float:
 
 def cut_energy_table() -> str:
     """:func:`cut_energy` per family shape and horizon ratio: how much more a crack costs off
-    the grid's axes (a crack at 70° to the notch has its normal at 20°)."""
-    head = ["support", "m", "bonds"] + [f"normal {a:g}°" for a in CUT_NORMALS]
+    the grid's axes (a crack at 70° to the notch has its normal at 20°), and the mean over all
+    directions (``fracture_energy_cut = "mean"`` calibrates s0 on it, §C.9)."""
     from blastfsi.plugins.geometry.config import lattice_neighbours
+    from blastfsi.plugins.pd_solid.forces.stretch import cut_moment
 
+    head = (["support", "m", "bonds"] + [f"normal {a:g}°" for a in CUT_NORMALS]
+            + ["mean over directions"])
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for m in CUT_HORIZONS:
         for support in ("rectangular", "circular"):
             bonds = lattice_neighbours(m, support == "circular") - 1
+            xi, w = _unit_family(support, m)
+            mean = cut_moment(xi, w, "mean") / cut_moment(xi, w, "axis")
             rows.append(f"| {support} | {m:g} | {bonds} | "
                         + " | ".join(f"{cut_energy(support, m, a):.3f}" for a in CUT_NORMALS)
-                        + " |")
+                        + f" | {mean:.4f} |")
     return "\n".join(rows)
 
 
