@@ -3,8 +3,9 @@
     python benchmarks/fracture_ablation.py variant VARIANT LEVEL [--impact 32] [--end 5e-5]
     python benchmarks/fracture_ablation.py elastic MODEL LEVEL [--impact 32] [--end 6e-5]
 
-``variant`` runs ``examples/fracture/kalthoff_winkler.toml`` with one of issue #19's suspects
-switched off or changed (VARIANT): ``shipped``; ``no_stabilisation`` (the bond gradient is the
+``variant`` runs ``examples/fracture/kalthoff_winkler.toml --variant brittle`` (the scene
+before session 10) with one of issue #19's suspects switched off or changed (VARIANT):
+``shipped``; ``no_stabilisation`` (the bond gradient is the
 mean of the two points' gradients, without the bond-associative correction);
 ``linear_rk`` (``rk_order = 1``: no quadratic-to-linear gradient fallback); ``bond_normal``
 (damage from the bond's normal stress ξ̂·σ·ξ̂ instead of the maximum principal stress);
@@ -14,7 +15,8 @@ than δ from them), between the notches (the rest of x < 50 mm there) and at the
 centre (x > 100 mm − 2δ, |y − 100 mm| < 40 mm). The switches replace a kernel or the damage
 update of this process only (nothing shipped has them).
 
-``elastic`` runs the plate without damage (MODEL ``cc`` or ``pmb``) and prints the peak tensile
+``elastic`` runs the plate without damage (MODEL ``cc``: the brittle variant's, m = 2.5; or
+``pmb``) and prints the peak tensile
 principal stress and its time in three regions (back-face centre: x > 90 mm, |y − 100| < 10 mm;
 between the notches: 10 < x < 45 mm, |y − 100| < 15 mm; struck edge: x < 10 mm there): for the
 correspondence model its point stress and its bond stress, for the PMB (which has no stress)
@@ -106,7 +108,7 @@ def _simulation(data, end):
 
 
 def run_variant(variant, level, impact, end) -> dict:
-    data = scene_data("kw_cc", level, impact)
+    data = scene_data("kw_cc", level, impact, variants=("brittle",))
     if variant == "linear_rk":
         data["bodies"][0]["solid"]["rk_order"] = 1
     sim, solid = _simulation(data, end)
@@ -148,7 +150,8 @@ def _grid_stress(solid, youngs_modulus):
 
 
 def run_elastic(model, level, impact, end) -> dict:
-    data = scene_data("kw_pmb" if model == "pmb" else "kw_cc", level, impact)
+    data = (scene_data("kw_pmb", level, impact) if model == "pmb"
+            else scene_data("kw_cc", level, impact, variants=("brittle",)))
     body = data["bodies"][0]
     body["solid"].pop("fracture_energy", None)
     body.pop("damage", None)

@@ -77,7 +77,7 @@ def scene_data(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
                family_ratio: float | None = None, end: float | None = None,
-               cut: str | None = None) -> dict:
+               cut: str | None = None, variants: tuple[str, ...] = ()) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
     line's y) so that the mirror line is y = 0;
@@ -85,10 +85,12 @@ def scene_data(case: str, level: str, impact: float | None = None,
     at the critical stretch calibrated from G0; ``support`` replaces the family's shape;
     ``family_ratio`` sets the solid's ``damaged_family_ratio`` (fracture.md §C.5); ``end`` [s]
     stops the run earlier than the scene's end (a diagnostic of the crack's early path);
-    ``cut`` sets the solid's ``fracture_energy_cut`` (the crack s0 is calibrated on, §C.9)."""
+    ``cut`` sets the solid's ``fracture_energy_cut`` (the crack s0 is calibrated on, §C.9);
+    ``variants``: the scene's named variants applied before the level's (``brittle``: the
+    Kalthoff–Winkler scene before session 10)."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
-    apply_variants(data, table, [] if level == "coarse" else [level])
+    apply_variants(data, table, [*variants] + ([] if level == "coarse" else [level]))
     if impact is not None:
         data["bodies"][0]["solid"]["prescribed_velocity"][0]["velocity"] = [impact, 0.0]
     if horizon is not None:
@@ -133,10 +135,10 @@ def load_scene(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
                family_ratio: float | None = None, end: float | None = None,
-               cut: str | None = None) -> Scene:
+               cut: str | None = None, variants: tuple[str, ...] = ()) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
     return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy,
-                                      support, family_ratio, end, cut))
+                                      support, family_ratio, end, cut, variants))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -381,12 +383,13 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         horizon: float | None = None, centred: bool = False,
         fracture_energy: float | None = None, support: str | None = None,
         family_ratio: float | None = None, end: float | None = None,
-        rise: float | None = None, cut: str | None = None) -> dict:
+        rise: float | None = None, cut: str | None = None,
+        variants: tuple[str, ...] = ()) -> dict:
     """One run (the module docstring); ``rise`` [s]: the held edge's speed grows linearly
     from 0 to the scene's over that time instead of starting at it (the contact's rise time
     of a projectile impact: a sensitivity run)."""
     scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support,
-                       family_ratio, end, cut)
+                       family_ratio, end, cut, variants)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
@@ -416,7 +419,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     times = [r[0] for r in rows]
     n_tips = len(rows[0]) - 2
     speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
-    label = case + ("" if impact is None else f"@{impact:g}m/s") + (
+    label = case + "".join(f" {v}" for v in variants) + (
+        "" if impact is None else f"@{impact:g}m/s") + (
         "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
         "" if fracture_energy is None else f" G0={fracture_energy:g}") + (
         "" if cut is None else f" cut={cut}") + (
@@ -439,7 +443,8 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         onset = result["branch_onset_x"] - BRANCH_TIP[0]
         hit = [r[0] for r in rows if r[1] >= onset] if math.isfinite(onset) else []
         result["branch_onset_time"] = hit[0] if hit else float("nan")
-    name = case + ("" if impact is None else f"_v{impact:g}") + (
+    name = case + "".join(f"_{v}" for v in variants) + (
+        "" if impact is None else f"_v{impact:g}") + (
         "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
         "" if fracture_energy is None else f"_g{fracture_energy:g}") + (
         "" if cut is None else f"_cut{cut}") + (
@@ -579,6 +584,9 @@ def main(argv=None):
     ap.add_argument("--fracture-energy", type=float, help="correspondence: bonds break at the "
                     "critical stretch calibrated from this G0 [J/m^2] instead of the scene's "
                     "damage table")
+    ap.add_argument("--variant", action="append", default=[], help="a named variant of the "
+                    "scene, applied before the level's (kw_cc: brittle, the scene before "
+                    "session 10)")
     ap.add_argument("--cut", choices=["axis", "mean"], help="the solid's fracture_energy_cut: "
                     "s0 from G0 on the crack along the grid's axis (default) or on the mean "
                     "over crack directions (§C.9)")
@@ -626,7 +634,8 @@ def main(argv=None):
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
                          args.horizon, args.centred, args.fracture_energy, args.support,
-                         args.family_ratio, args.end, args.rise, args.cut),
+                         args.family_ratio, args.end, args.rise, args.cut,
+                         tuple(args.variant)),
                      indent=1))
 
 

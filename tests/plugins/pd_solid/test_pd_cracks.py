@@ -132,9 +132,10 @@ def test_centred_impact_gives_a_symmetric_damage_field(name, end):
     solid = next(iter(sim.solids.values()))
     d = solid.damage()
     mirror = cracks.mirror_map(solid.reference_positions, 1, 0.1)
-    # cracks grew (at 90 µs: correspondence 38 points with damaged_family_ratio = 0.01, the
-    # default, 50 at 0; the PMB 52)
-    assert np.count_nonzero(d >= cracks.DAMAGED) >= 30
+    # cracks grew (at 90 µs: correspondence 24 points, the G0 law on the mean cut at m = 3
+    # shipped since session 10, fracture.md §C.9; the brittle variant 38 with
+    # damaged_family_ratio = 0.01, 50 at 0; the PMB 52)
+    assert np.count_nonzero(d >= cracks.DAMAGED) >= 20
     assert cracks.mirror_asymmetry(d, mirror) <= 0.01
 
 
