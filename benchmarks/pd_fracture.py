@@ -76,17 +76,21 @@ BRANCH_MIRROR_Y = 0.02
 def scene_data(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
-               family_ratio: float | None = None, end: float | None = None) -> dict:
+               family_ratio: float | None = None, end: float | None = None,
+               cut: str | None = None, variants: tuple[str, ...] = ()) -> dict:
     """The case's scene table at a level; ``impact`` [m/s] replaces Kalthoff–Winkler's edge
     speed, ``horizon`` the horizon ratio m = δ/h; ``centred`` moves the body by −(its mirror
     line's y) so that the mirror line is y = 0;
     ``fracture_energy`` [J/m²] replaces a correspondence solid's damage table by bond breaking
     at the critical stretch calibrated from G0; ``support`` replaces the family's shape;
     ``family_ratio`` sets the solid's ``damaged_family_ratio`` (fracture.md §C.5); ``end`` [s]
-    stops the run earlier than the scene's end (a diagnostic of the crack's early path)."""
+    stops the run earlier than the scene's end (a diagnostic of the crack's early path);
+    ``cut`` sets the solid's ``fracture_energy_cut`` (the crack s0 is calibrated on, §C.9);
+    ``variants``: the scene's named variants applied before the level's (``brittle``: the
+    Kalthoff–Winkler scene before session 10)."""
     path = ROOT / "examples" / "fracture" / SCENES[case]
     data, table = split_variants(tomllib.loads(path.read_text()))
-    apply_variants(data, table, [] if level == "coarse" else [level])
+    apply_variants(data, table, [*variants] + ([] if level == "coarse" else [level]))
     if impact is not None:
         data["bodies"][0]["solid"]["prescribed_velocity"][0]["velocity"] = [impact, 0.0]
     if horizon is not None:
@@ -100,6 +104,8 @@ def scene_data(case: str, level: str, impact: float | None = None,
         data["bodies"][0]["solid"]["support"] = support
     if family_ratio is not None:
         data["bodies"][0]["solid"]["damaged_family_ratio"] = family_ratio
+    if cut is not None:
+        data["bodies"][0]["solid"]["fracture_energy_cut"] = cut
     if end is not None:  # the field outputs after it go too (the benchmark writes none)
         data["time"]["end"] = end
         data["output"]["fields_at"] = [t for t in data["output"]["fields_at"] if t <= end]
@@ -128,10 +134,11 @@ def _shift_y(solid: dict, dy: float) -> None:
 def load_scene(case: str, level: str, impact: float | None = None,
                horizon: float | None = None, centred: bool = False,
                fracture_energy: float | None = None, support: str | None = None,
-               family_ratio: float | None = None, end: float | None = None) -> Scene:
+               family_ratio: float | None = None, end: float | None = None,
+               cut: str | None = None, variants: tuple[str, ...] = ()) -> Scene:
     """The case's scene at a level (:func:`scene_data`)."""
     return Scene.from_dict(scene_data(case, level, impact, horizon, centred, fracture_energy,
-                                      support, family_ratio, end))
+                                      support, family_ratio, end, cut, variants))
 
 
 def kw_measures(X, damage, delta) -> dict:
@@ -289,11 +296,8 @@ CUT_NORMALS = (0.0, 10.0, 20.0, 30.0, 45.0)
 CUT_HORIZONS = (2.5, 3.0, 4.0)
 
 
-def cut_energy(support: str, m: float, normal_deg: float) -> float:
-    """The energy a straight cut with normal at ``normal_deg`` releases at a uniform stretch,
-    over the cut along the grid's y axis (normal +x, the cut s0 is calibrated on, §C.4):
-    Σ_{ξ·n>0} (ξ·n) ω_j over the bulk family of a unit grid (the bonds from a unit length of the
-    cut's one side, each holding the share ω V_j; V_j uniform)."""
+def _unit_family(support: str, m: float):
+    """The bulk family of a unit grid at horizon ratio m: its bonds ξ and kernel weights ω_j."""
     from blastfsi.plugins.geometry.cloud import rectangle
     from blastfsi.plugins.pd_solid.families import build_families
     from blastfsi.plugins.pd_solid.kernels import cubic_spline
@@ -307,6 +311,15 @@ def cut_energy(support: str, m: float, normal_deg: float) -> float:
         w = np.array([cubic_spline(a / m) * cubic_spline(b / m) for a, b in xi])
     else:
         w = np.array([cubic_spline(math.hypot(a, b) / m) for a, b in xi])
+    return xi, w
+
+
+def cut_energy(support: str, m: float, normal_deg: float) -> float:
+    """The energy a straight cut with normal at ``normal_deg`` releases at a uniform stretch,
+    over the cut along the grid's y axis (normal +x, the cut s0 is calibrated on, §C.4):
+    Σ_{ξ·n>0} (ξ·n) ω_j over the bulk family of a unit grid (the bonds from a unit length of the
+    cut's one side, each holding the share ω V_j; V_j uniform)."""
+    xi, w = _unit_family(support, m)
 
     def moment(deg):
         proj = xi @ np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
@@ -317,17 +330,22 @@ def cut_energy(support: str, m: float, normal_deg: float) -> float:
 
 def cut_energy_table() -> str:
     """:func:`cut_energy` per family shape and horizon ratio: how much more a crack costs off
-    the grid's axes (a crack at 70° to the notch has its normal at 20°)."""
-    head = ["support", "m", "bonds"] + [f"normal {a:g}°" for a in CUT_NORMALS]
+    the grid's axes (a crack at 70° to the notch has its normal at 20°), and the mean over all
+    directions (``fracture_energy_cut = "mean"`` calibrates s0 on it, §C.9)."""
     from blastfsi.plugins.geometry.config import lattice_neighbours
+    from blastfsi.plugins.pd_solid.forces.stretch import cut_moment
 
+    head = (["support", "m", "bonds"] + [f"normal {a:g}°" for a in CUT_NORMALS]
+            + ["mean over directions"])
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for m in CUT_HORIZONS:
         for support in ("rectangular", "circular"):
             bonds = lattice_neighbours(m, support == "circular") - 1
+            xi, w = _unit_family(support, m)
+            mean = cut_moment(xi, w, "mean") / cut_moment(xi, w, "axis")
             rows.append(f"| {support} | {m:g} | {bonds} | "
                         + " | ".join(f"{cut_energy(support, m, a):.3f}" for a in CUT_NORMALS)
-                        + " |")
+                        + f" | {mean:.4f} |")
     return "\n".join(rows)
 
 
@@ -365,12 +383,13 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         horizon: float | None = None, centred: bool = False,
         fracture_energy: float | None = None, support: str | None = None,
         family_ratio: float | None = None, end: float | None = None,
-        rise: float | None = None) -> dict:
+        rise: float | None = None, cut: str | None = None,
+        variants: tuple[str, ...] = ()) -> dict:
     """One run (the module docstring); ``rise`` [s]: the held edge's speed grows linearly
     from 0 to the scene's over that time instead of starting at it (the contact's rise time
     of a projectile impact: a sensitivity run)."""
     scene = load_scene(case, level, impact, horizon, centred, fracture_energy, support,
-                       family_ratio, end)
+                       family_ratio, end, cut, variants)
     sim = Simulation(scene, write=False)
     solid = next(iter(sim.solids.values()))
     # measured in the scene's own frame (the tips and regions are in it)
@@ -400,9 +419,11 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
     times = [r[0] for r in rows]
     n_tips = len(rows[0]) - 2
     speeds = [crack_speed(times, [r[1 + k] for r in rows]) for k in range(n_tips)]
-    label = case + ("" if impact is None else f"@{impact:g}m/s") + (
+    label = case + "".join(f" {v}" for v in variants) + (
+        "" if impact is None else f"@{impact:g}m/s") + (
         "" if horizon is None else f" m={horizon:g}") + (" centred" if centred else "") + (
         "" if fracture_energy is None else f" G0={fracture_energy:g}") + (
+        "" if cut is None else f" cut={cut}") + (
         "" if support is None else f" {support}") + (
         "" if family_ratio is None else f" ratio={family_ratio:g}") + (
         "" if end is None else f" to {end * 1e6:g} µs") + (
@@ -422,9 +443,11 @@ def run(case: str, level: str, out: Path, every: int, impact: float | None = Non
         onset = result["branch_onset_x"] - BRANCH_TIP[0]
         hit = [r[0] for r in rows if r[1] >= onset] if math.isfinite(onset) else []
         result["branch_onset_time"] = hit[0] if hit else float("nan")
-    name = case + ("" if impact is None else f"_v{impact:g}") + (
+    name = case + "".join(f"_{v}" for v in variants) + (
+        "" if impact is None else f"_v{impact:g}") + (
         "" if horizon is None else f"_m{horizon:g}") + ("_centred" if centred else "") + (
         "" if fracture_energy is None else f"_g{fracture_energy:g}") + (
+        "" if cut is None else f"_cut{cut}") + (
         "" if support is None else f"_{support}") + (
         "" if family_ratio is None else f"_r{family_ratio:g}") + (
         "" if end is None else f"_to{end * 1e6:g}us") + (
@@ -561,6 +584,12 @@ def main(argv=None):
     ap.add_argument("--fracture-energy", type=float, help="correspondence: bonds break at the "
                     "critical stretch calibrated from this G0 [J/m^2] instead of the scene's "
                     "damage table")
+    ap.add_argument("--variant", action="append", default=[], help="a named variant of the "
+                    "scene, applied before the level's (kw_cc: brittle, the scene before "
+                    "session 10)")
+    ap.add_argument("--cut", choices=["axis", "mean"], help="the solid's fracture_energy_cut: "
+                    "s0 from G0 on the crack along the grid's axis (default) or on the mean "
+                    "over crack directions (§C.9)")
     ap.add_argument("--support", choices=["rectangular", "circular"],
                     help="the family's shape instead of the scene's (a sensitivity run)")
     ap.add_argument("--family-ratio", type=float, help="correspondence: the solid's "
@@ -605,7 +634,8 @@ def main(argv=None):
         ap.error("give CASE LEVEL, or --table")
     print(json.dumps(run(args.case, args.level, args.out, args.every, args.impact,
                          args.horizon, args.centred, args.fracture_energy, args.support,
-                         args.family_ratio, args.end, args.rise),
+                         args.family_ratio, args.end, args.rise, args.cut,
+                         tuple(args.variant)),
                      indent=1))
 
 
