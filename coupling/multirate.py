@@ -5,7 +5,9 @@
 1. **The fluid's step** (the integrator's passes over the fluid and one *stand-in* per body):
    the stand-in is the body without its stiffness: it starts from the body's displacement and
    velocity at t_n, carries its mass and drag, and the body's internal force held at F̄, that
-   of the body's last sub-step (zero at the start, where bodies are stress-free);
+   of the body's last sub-step extrapolated to the middle of the fluid's step,
+   F̄ = F_n + ½ (F_n − F_{n−1}) (F at the ends of the last two fluid steps; zero at the start,
+   where bodies are stress-free; why the middle: below);
    its acceleration starts at (F̄ + r̃)/m, r̃ the drag's rate the fluid's step ended with, so
    that its velocity changes by exactly (F̄ Δt + J̃_P)/m. Its drag is the single-rate one,
    solved with the fluid by the same condensation (``PenaltySystem.solve_increments``), with
@@ -43,6 +45,17 @@ mode of ωΔt = θ (one mode, the held force alone, κ = k/m, averaged over the 
 ½ κ ω (2 sin θ − θ − θ cos θ) > 0 for θ ∈ (0, π). Measured on the chamber to 0.2 ms: kinetic
 energy 930 J/m with the stand-in's velocity as target, 460 with the fluid's, single-rate 464.
 
+Why the held force is extrapolated to the middle of the step. The fictitious fluid under a
+body follows the stand-in, so the sub-steps' drag pulls each mode of the body that the fluid's
+mesh resolves toward the stand-in's velocity at the α_f level, v_n + α_f Δt a(t_n − τ) with
+a(t_n − τ) the acceleration the held force gives. With the drag's rate κ = k/m and one mode of
+frequency ω (θ = ω Δt), the part of that pull in phase with the mode's velocity, averaged over
+the step, is κ θ² (α_f (½ + τ/Δt) − ⅛) v: it feeds the mode for τ = 0 (F̄ = F_n, the scheme
+before this one: κ θ² 5/24 at ρ∞ = 0.5) and damps it at τ = −Δt/2, whatever α_f (−κ θ²/8).
+κ is that of the sub-step δ, so the feed grows as N²: measured on the chamber (β = 1) as a
+vibration of the bar, KE − p²/2M, 68.5 J/m on average over 0.4–0.6 ms at N = 8 with F̄ = F_n,
+0.05 with the extrapolated F̄ (docs/benchmarks/multirate.md, session 10).
+
 Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C V):
 
 * the fluid's step: the condensed solve at Δt, (M̃ + Πᵀ k s/(s + k) Π) Δv^f with
@@ -53,9 +66,9 @@ Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C
 * the lag: the fluid's step sees the body's stiffness only through the held force, explicit at
   Δt. Where the drag slaves a body to the fluid over a fluid step (k_c Δt/m_s = β N (c_E δ/h)²
   ≫ 1), body and fluid move as one and that stiffness is integrated explicitly at Δt = N δ,
-  past the body's own limit: measured on a plate unstable from β = 10 at N = 16 and at β = 1e4
-  at N = 4 (docs/verification/integrator.md, "Multi-rate penalty stepping"). So the option is
-  off by default.
+  past the body's own limit: measured on a plate unstable from β = 10 at N = 16, and at β = 1
+  there at 1.5 × its step; N = 4 stable to β = 1e4 (docs/verification/integrator.md,
+  "Multi-rate penalty stepping").
 
 Why the fluid's velocity held at its last pass, not interpolated from t_n: the fictitious fluid
 under a body follows the body within m_f/k_c ≪ δ, not linearly over Δt. The first version of
@@ -81,7 +94,7 @@ from .penalty_kernels import body_residual_into
 
 class StandIn:
     """A body as the fluid's step sees it: its mass, volumes and drag, its displacement and
-    velocity at t_n, and a held internal force ``force`` (F̄)."""
+    velocity at t_n, and a held internal force ``force`` (F̄, :meth:`hold`)."""
 
     def __init__(self, solid):
         self.solid = solid
@@ -93,6 +106,15 @@ class StandIn:
         self.volumes, self.masses = solid.volumes, solid.masses
         self.spacing = solid.spacing
         self.force = np.zeros(shape)
+        self.previous = np.zeros(shape)   # F_{n−1}: the body's internal force one fluid step ago
+
+    def hold(self, internal: np.ndarray) -> None:
+        """F̄ = F_n + ½ (F_n − F_{n−1}) from the body's internal force F_n at the end of its
+        sub-steps: the force of the middle of the next fluid step (module docstring: why)."""
+        np.subtract(internal, self.previous, out=self.force)
+        self.force *= 0.5
+        self.force += internal
+        np.copyto(self.previous, internal)
 
     def start(self, drag_rate: np.ndarray) -> None:
         """The body's displacement and velocity at t_n; the acceleration (F̄ + r̃)/m that the
@@ -196,7 +218,7 @@ class MultiratePenaltySystem(PenaltySystem):
                     np.copyto(target, g[i])
             self._sub_integrator.step(self._cycle, self._t_n + j * delta, delta)
         for stand_in, internal in zip(self.stepped, self._internal):
-            np.copyto(stand_in.force, internal)
+            stand_in.hold(internal)
 
     def sub_step_residual(self, i: int, t: float, delta: float) -> Tangent:
         """Body i's residual m a − F^int − k (w − v) of a sub-step's pass (λ is added by
@@ -252,7 +274,7 @@ class MultiratePenaltySystem(PenaltySystem):
             hint=f"{err.hint + '; ' if err.hint else ''}the bodies took {self.substeps} "
                  "sub-steps per fluid step, and where the drag slaves a body to the fluid "
                  "the fluid's step integrates the body's stiffness explicitly (measured on a "
-                 "plate: beta >= 10 at 16 sub-steps, beta = 1e4 at 4, "
+                 "plate: beta >= 10 at 16 sub-steps, and beta = 1 there at 1.5 x its step, "
                  "docs/verification/integrator.md): set time.solid_substeps = 1 (single-rate) "
                  "or a smaller N, or lower time.dt")
 
@@ -264,7 +286,8 @@ class MultiratePenaltySystem(PenaltySystem):
         for i, name in enumerate(self.solid_names):
             key = f"coupling/{name}/multirate"
             arrays |= {f"{key}/stand_in_rate": self.stand_in_impulse[i].rate,
-                       f"{key}/held_force": self.stepped[i].force}
+                       f"{key}/held_force": self.stepped[i].force,
+                       f"{key}/previous_force": self.stepped[i].previous}
         return arrays
 
     def state_dict(self) -> dict:

@@ -136,12 +136,12 @@ def test_stable_step_counts_the_substeps():
 
 
 def test_stiff_drag_past_the_multirate_limit_stops_naming_the_substeps():
-    # docs/verification/integrator.md's stability table: beta = 1e4, N = 4 at 1.5 x the
-    # plate's 0.35 h/c_p step (6.0e-8 s) stops at fluid step 103 (single-rate at that step:
-    # stable); the run ends at fluid step 130
+    # docs/verification/integrator.md's stability table (session 10's held force): beta = 1e4,
+    # N = 16 at 1.5 x the plate's 0.35 h/c_p step (6.0e-8 s) stops at fluid step 6
+    # (single-rate at that step: stable); the run ends at fluid step 30
     delta = 1.5 * 6.0e-8
     scene = multirate(plate_scene({"type": "penalty", "beta": 1e4}, velocity=(5.0, 1.0),
-                                  dt=delta, end=4 * 130 * delta))
+                                  dt=delta, end=16 * 30 * delta), 16)
     with pytest.raises(InstabilityError, match="time.solid_substeps = 1"):
         Simulation(scene, write=False).run(handle_signals=False)
 
