@@ -3,11 +3,12 @@
 Each case runs twice: single-rate at the scene's step dt (the bodies' stable step), and
 multi-rate with ``time.dt = N dt`` and ``time.solid_substeps = N`` (the bodies still step at dt,
 the fluid at N dt). Reported per case: wall and CPU time of each and their ratios (with one
-numba thread the CPU time is the load-independent one on a shared machine), the bodies' QoIs at the
-end (centre-of-mass displacement, momentum, kinetic energy, mass loss where there is damage) and
-each probe's peak, with the relative difference, the
-largest per-step momentum imbalance relative to the budget's scale, and the largest
-|Σ m Δv − fsi impulse| relative to the impulse (a free body: round-off in both).
+numba thread the CPU time is the load-independent one on a shared machine), the bodies' QoIs at
+the end (centre-of-mass displacement, momentum, kinetic energy, mass loss where there is damage),
+the vibration energy KE − |p|²/2M averaged over the run's last third, and each probe's peak,
+with the relative difference, the largest per-step momentum imbalance relative to the budget's
+scale, and the largest |Σ m Δv − fsi impulse| relative to the impulse (a free body: round-off in
+both).
 
 Cases: ``example:NAME`` (``examples/NAME.toml`` at its coarse level: penalty in every shipped
 example), ``budget`` (``tests/coupling/test_momentum_budget.py``'s
@@ -85,6 +86,7 @@ def run(scene: Scene, substeps: int) -> dict:
         for key in ("momentum_x", "momentum_y", "kinetic_energy", "mass_loss"):
             if f"{body}_{key}" in series:
                 qoi[f"{body} {key}"] = series[f"{body}_{key}"][-1]
+        qoi[f"{body} vibration KE, last third (mean)"] = _vibration(series, body, sim)
         # relative to the largest impulse of any axis (a symmetric scene's y impulse is
         # round-off, no scale)
         ref = max(max(np.abs(series[f"{body}_fsi_impulse_{a}"]).max() for a in "xy"), 1e-300)
@@ -96,6 +98,16 @@ def run(scene: Scene, substeps: int) -> dict:
         qoi[f"{probe.name} peak"] = float(np.max(series[probe.name]))
     out["qoi"], out["impulse_error"] = qoi, impulse_error
     return out
+
+
+def _vibration(series, body: str, sim) -> float:
+    """The body's kinetic energy less its centre of mass's, KE − |p|²/2M (vibration and
+    rotation), averaged over the last third of the run's rows: the measure of a vibration that
+    the coupling pumps (docs/benchmarks/multirate.md)."""
+    mass = float(sim.solids[body].masses.sum())
+    p2 = series[f"{body}_momentum_x"] ** 2 + series[f"{body}_momentum_y"] ** 2
+    vibration = series[f"{body}_kinetic_energy"] - p2 / (2.0 * mass)
+    return float(np.mean(vibration[2 * len(vibration) // 3:]))
 
 
 def stability(betas=(1.0, 10.0, 100.0, 1e4), substeps=(1, 4, 16),
