@@ -5,9 +5,9 @@
 1. **The fluid's step** (the integrator's passes over the fluid and one *stand-in* per body):
    the stand-in is the body without its stiffness: it starts from the body's displacement and
    velocity at t_n, carries its mass and drag, and the body's internal force held at F̄, that
-   of the body's last sub-step extrapolated to the middle of the fluid's step,
-   F̄ = F_n + ½ (F_n − F_{n−1}) (F at the ends of the last two fluid steps; zero at the start,
-   where bodies are stress-free; why the middle: below);
+   of the body's last sub-step extrapolated a quarter of the fluid's step ahead,
+   F̄ = F_n + ¼ (F_n − F_{n−1}) (F at the ends of the last two fluid steps; zero at the start,
+   where bodies are stress-free; why: below);
    its acceleration starts at (F̄ + r̃)/m, r̃ the drag's rate the fluid's step ended with, so
    that its velocity changes by exactly (F̄ Δt + J̃_P)/m. Its drag is the single-rate one,
    solved with the fluid by the same condensation (``PenaltySystem.solve_increments``), with
@@ -45,16 +45,20 @@ mode of ωΔt = θ (one mode, the held force alone, κ = k/m, averaged over the 
 ½ κ ω (2 sin θ − θ − θ cos θ) > 0 for θ ∈ (0, π). Measured on the chamber to 0.2 ms: kinetic
 energy 930 J/m with the stand-in's velocity as target, 460 with the fluid's, single-rate 464.
 
-Why the held force is extrapolated to the middle of the step. The fictitious fluid under a
-body follows the stand-in, so the sub-steps' drag pulls each mode of the body that the fluid's
-mesh resolves toward the stand-in's velocity at the α_f level, v_n + α_f Δt a(t_n − τ) with
-a(t_n − τ) the acceleration the held force gives. With the drag's rate κ = k/m and one mode of
-frequency ω (θ = ω Δt), the part of that pull in phase with the mode's velocity, averaged over
-the step, is κ θ² (α_f (½ + τ/Δt) − ⅛) v: it feeds the mode for τ = 0 (F̄ = F_n, the scheme
-before this one: κ θ² 5/24 at ρ∞ = 0.5) and damps it at τ = −Δt/2, whatever α_f (−κ θ²/8).
-κ is that of the sub-step δ, so the feed grows as N²: measured on the chamber (β = 1) as a
-vibration of the bar, KE − p²/2M, 68.5 J/m on average over 0.4–0.6 ms at N = 8 with F̄ = F_n,
-0.05 with the extrapolated F̄ (docs/benchmarks/multirate.md, session 10).
+Why the held force is extrapolated. The fictitious fluid under a body follows the stand-in, so
+the sub-steps' drag pulls each mode of the body that the fluid's mesh resolves toward the
+stand-in's velocity at the α_f level, v_n + α_f Δt a(t_n + e Δt), a(t_n + e Δt) the acceleration
+that the held force F_n + e (F_n − F_{n−1}) gives. In a model (one mode of frequency ω,
+θ = ω Δt ≪ 1, the fluid slaved to the stand-in, the drag's rate κ = k/m) the part of that pull
+in phase with the mode's velocity, averaged over the step, is κ θ² (α_f (½ − e) − ⅛) v: it
+feeds the mode at e = 0 (F̄ = F_n, the scheme before this one: κ θ² 5/24 at ρ∞ = 0.5), is
+nearly neutral at e = ¼ (κ θ²/24) and damps at e = ½ (−κ θ²/8, whatever α_f). κ is that of the
+sub-step δ, so the feed grows as N². Measured on the chamber (β = 1, N = 8) as the bar's
+vibration KE − p²/2M, mean over 0.4–0.6 ms: 68.5 J/m at e = 0, 1.18 at e = ¼, 0.05 at e = ½,
+single-rate 0.75. e = ½ is not taken: the extrapolation amplifies the modes with θ ≳ 1, and
+where the fluid's mesh resolves them (a plate under a fluid of 1.25 mm elements, h = 1 mm) it
+made them grow fast at N = 4 and 8; e = ¼ there grows as slowly as e = 0
+(docs/benchmarks/multirate.md, session 10).
 
 Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C V):
 
@@ -109,10 +113,10 @@ class StandIn:
         self.previous = np.zeros(shape)   # F_{n−1}: the body's internal force one fluid step ago
 
     def hold(self, internal: np.ndarray) -> None:
-        """F̄ = F_n + ½ (F_n − F_{n−1}) from the body's internal force F_n at the end of its
-        sub-steps: the force of the middle of the next fluid step (module docstring: why)."""
+        """F̄ = F_n + ¼ (F_n − F_{n−1}) from the body's internal force F_n at the end of its
+        sub-steps: the force a quarter of the next fluid step ahead (module docstring: why)."""
         np.subtract(internal, self.previous, out=self.force)
-        self.force *= 0.5
+        self.force *= 0.25
         self.force += internal
         np.copyto(self.previous, internal)
 
