@@ -71,8 +71,8 @@ Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C
   Δt. Where the drag slaves a body to the fluid over a fluid step (k_c Δt/m_s = β N (c_E δ/h)²
   ≫ 1), body and fluid move as one and that stiffness is integrated explicitly at Δt = N δ,
   past the body's own limit: measured on a plate unstable from β = 10 at N = 16, and at β = 1
-  there at 1.5 × its step; N = 4 stable to β = 1e4 (docs/verification/integrator.md,
-  "Multi-rate penalty stepping").
+  there at 1.5 × its step; N = 4 stable to β = 100, and β = 1e4 at its step
+  (docs/verification/integrator.md, "Multi-rate penalty stepping").
 
 Why the fluid's velocity held at its last pass, not interpolated from t_n: the fictitious fluid
 under a body follows the body within m_f/k_c ≪ δ, not linearly over Δt. The first version of
