@@ -172,8 +172,8 @@ def test_chamber_multirate_follows_single_rate():
     for key in ("bar_com_x", "bar_momentum_x", "bar_kinetic_energy"):
         a = single.series[key][-1] - single.series[key][0]
         b = multi.series[key][-1] - multi.series[key][0]
-        # issue #17's bound; measured (session 10, N = 4): COM −0.65 %, momentum −0.8 %,
-        # kinetic energy −1.5 %
+        # issue #17's bound; measured (session 10, N = 4): COM −0.65 %, momentum −0.82 %,
+        # kinetic energy −1.34 % (N = 8: −1.06 %, −1.27 %, −2.37 %, docs/benchmarks/multirate.md)
         assert abs(b - a) <= 0.02 * abs(a), key
     eight = Simulation(multirate(scene, 8), write=False).run(handle_signals=False)
     # measured 2.39 against single-rate's 1.90 J/m (series every 10 steps: the test's own
