@@ -150,16 +150,16 @@ SAMPLE_OFFSETS = (-2.0, -1.0, 0.0, 1.0, 2.0)
 #: the system's columns the series copies: the fluid's mass and the x-momentum budget
 BUDGET_COLUMNS = ("fluid_mass", "fluid_momentum_x", "slab_momentum_x", "slab_fsi_impulse_x",
                   "budget_momentum_x_imbalance", "budget_mass_imbalance",
-                  "budget_momentum_x_boundary")
+                  "budget_momentum_x_boundary", "fluid_energy", "budget_energy_imbalance")
 
 
 class SeriesRecorder:
     """Every ``every`` steps: the slab's U, the drag on it by layer of points (back layer:
     within one fluid element of the back face, front layer: of the front face, the rest), the
     mid-line pressure at ``SAMPLE_OFFSETS`` elements behind the back face and ahead of the front
-    face, the gas mass ahead of the front face and inside the slab's region, the mean p, u and
-    ρu on the slab's mid-line, the system's ``BUDGET_COLUMNS``, and the most control points the
-    limiter changed in one pass since the last row."""
+    face, the gas mass ahead of the front face and inside the slab's region, the mean p, u, ρu
+    and T on the slab's mid-line, the system's ``BUDGET_COLUMNS``, and the most control points
+    the limiter changed in one pass since the last row."""
 
     def __init__(self, case: Case, h: float, height: float, x_com0: float, every: int):
         self.case, self.h, self.height, self.x_com0, self.every = case, h, height, x_com0, every
@@ -194,6 +194,7 @@ class SeriesRecorder:
         row["inside_momentum"] = float(np.mean(rho * u) * (front - back) * height)
         row["inside_u"] = float(np.mean(u))
         row["inside_p"] = float(np.mean(fluid.probe("p", line)))
+        row["inside_T"] = float(np.mean(fluid.probe("T", line)))
         totals = sim.system.integrals()
         for key in BUDGET_COLUMNS:
             row[key] = totals.get(key, np.nan)

@@ -81,7 +81,7 @@ class PenaltyConfig:
                "the fictitious fluid stable); false is the plain explicit treatment"})
     spacing: float | None = attrs.field(default=None, validator=positive, metadata={
         "units": "m", "doc": "h in C_pen; default: each solid's point spacing"})
-    energy_exchange: Literal["none", "conservative", "kinetic"] = attrs.field(
+    energy_exchange: Literal["none", "conservative", "kinetic", "kinetic_lumped"] = attrs.field(
         default="none", metadata={"doc": (
             "what the drag puts into the fluid's energy equation: none (the paper's Eq. 21, "
             "momentum only: the drag's work on the gas comes out of its internal energy); "
@@ -90,7 +90,12 @@ class PenaltyConfig:
             "the work with 3 passes, 1 % with 6, docs/verification/coupling.md §7; the "
             "dissipation C|v^f − v^s|² heats the gas, the fictitious gas included); kinetic "
             "(−f·v^f, the drag's work on the gas: its internal energy is left alone and the "
-            "dissipation is dropped)")})
+            "dissipation is dropped); kinetic_lumped (at each control point A, v_A times the "
+            "momentum the coupling gives it, the implicit drag's change included in the "
+            "tangent: the drag leaves each control point's temperature to the fluid, so it "
+            "neither heats nor drains the gas held in a body; the dissipation C|v^f − v^s|² "
+            "leaves the system and is booked in the energy budget: "
+            "docs/verification/free_piston.md §10)")})
     quadrature: Literal["nodes", "cells"] = attrs.field(default="nodes", metadata={"doc": (
         "where the drag is integrated: nodes (the paper: one point per solid node, weight V_P); "
         "cells (Simpson's 3 × 3 rule over each node's cell of side h_s: centre, edge midpoints "

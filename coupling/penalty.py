@@ -44,6 +44,17 @@ left alone, the dissipation is dropped)::
 Measured in docs/verification/coupling.md §6: debris at km/s dragging gas (the brittle cylinder's
 plain penalty) drains the gas's internal energy to a negative pressure in the paper's form; the
 conservative form heats the fictitious gas under the ring until a point inverts.
+
+``kinetic_lumped`` books the kinetic energy at the control points instead: each gets v_A times
+the momentum the coupling adds to its rows (the drag and the condensation's share of the
+bodies' residual), and the implicit drag's tangent gets the matching energy-row entries
+v_A,j D_A,j under the velocity columns (dense 4 × 4 blocks), so that the lumped update, its
+linearised drag change included, moves each control point's temperature only by the fluid's own
+terms (``kinetic`` books the evaluated drag at the bodies' points, which the last pass's
+change escapes). The drag's dissipation Σ_q C V |Π v^f − v^s|² of the last evaluation leaves
+the system: it is booked (``dissipated``) and added back to the budget's energy total. Measured
+on the free piston, where the paper's form heats the gas the drag holds in the slab 4–5 × and
+``kinetic`` stops at level 1: docs/verification/free_piston.md §10.
 """
 
 from __future__ import annotations
@@ -51,17 +62,22 @@ from __future__ import annotations
 import numpy as np
 
 from blastfsi.core.blocks import DtLimit, Tangent
+from blastfsi.core.budget import AlphaImpulse
 from blastfsi.core.errors import InstabilityError, SceneError
 from blastfsi.core.levels import StepLevels
 from blastfsi.core.linalg import solve_lumped_into
+from blastfsi.core.state import load_state_into
 
 from .base import CoupledSystem, CouplingBase, project_onto_gas
 from .config import PenaltyConfig
 from .penalty_kernels import (
     body_residual_into,
     condense_into_fluid,
+    dissipation,
     distribute_add_into,
     drag_into,
+    kinetic_rows_into,
+    kinetic_tangent_into,
     solid_increments_into,
 )
 from .transfer import PointTransfer
@@ -81,6 +97,11 @@ class PenaltySystem(CoupledSystem):
             raise SceneError("coupling.energy_exchange", f"the background "
                              f"{type(background).__name__} has no energy equation to exchange with",
                              hint='set coupling.energy_exchange = "none"')
+        if config.energy_exchange == "kinetic_lumped" and levels.substeps > 1:
+            raise SceneError("coupling.energy_exchange", "'kinetic_lumped' books the drag's "
+                             "dissipation at the fluid's step; the multi-rate bodies' sub-steps "
+                             "do not", value=config.energy_exchange,
+                             hint='set time.solid_substeps = 1 or use another energy_exchange')
         self.config = config
         self.blocks = [background.block] + [s.block for s in solids]
         n_ctrl, n_fields = background.block.shape
@@ -109,6 +130,11 @@ class PenaltySystem(CoupledSystem):
         self._mom_vel = (np.array(self.mom, dtype=np.int64), np.array(self.vel, dtype=np.int64))
         self._condense_sums = (np.zeros((n_ctrl, len(self.mom))), np.zeros(n_ctrl))
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
+        # "kinetic_lumped": the drag's dense ∂R/∂Y (its energy row follows the momentum rows)
+        # and the dissipation it books out of the system (the budget's energy)
+        lumped = config.energy_exchange == "kinetic_lumped"
+        self._kinetic_tangent = np.zeros((n_ctrl, n_fields, n_fields)) if lumped else None
+        self.dissipated = AlphaImpulse(levels, 1) if lumped else None
         if config.initial_projection == "gas_only":
             # the straddling points start with the gas's state, not a mix with the body's
             # painted region (the free piston: docs/verification/free_piston.md §9)
@@ -142,9 +168,12 @@ class PenaltySystem(CoupledSystem):
         n_sub = len(self._fractions)
         mom, vel = self._mom_vel
         sums, _ = self._condense_sums
+        y_f = self.background.block.qa[0]
         for i, tr in enumerate(self.transfers):
             distribute_add_into(tr.idx, tr.val, self._drag_q[i], mom, sums, res_f)
-            if exchange != "none":  # the power of −f on the gas, at the solid's or gas's velocity
+            if exchange == "kinetic_lumped":  # sums: the drag's momentum at the points
+                kinetic_rows_into(sums, y_f, vel, self.background.energy_row, res_f)
+            elif exchange != "none":  # the power of −f on the gas, at the solid's or gas's velocity
                 v = (np.repeat(self.stepped[i].block.qa[1], n_sub, axis=0)
                      if exchange == "conservative" else self._fluid_velocity[i])
                 power = np.einsum("pd,pd->p", self._drag_q[i], v)
@@ -157,6 +186,9 @@ class PenaltySystem(CoupledSystem):
         np.not_equal(self._fluid_drag[:, vel[0]], 0.0, out=self._sourced)
         fluid.mark_source_points(self._sourced)
         drag_f = self._fluid_drag if self.config.implicit_drag else None
+        if drag_f is not None and self._kinetic_tangent is not None:
+            drag_f = self._kinetic_tangent
+            kinetic_tangent_into(self._fluid_drag, y_f, vel, self.background.energy_row, drag_f)
         if tan_f.by_order[0] is not None:
             raise NotImplementedError("a background tangent with ∂R/∂Y is not combined yet")
         tangents[fluid.block.name] = Tangent(by_order=[drag_f, tan_f.by_order[1]])
@@ -195,10 +227,17 @@ class PenaltySystem(CoupledSystem):
         drag = self._fluid_drag  # the array the fluid's tangent holds: rebuilt condensed
         drag[...] = 0.0
         mom, vel = self._mom_vel
+        y_f = self.background.block.qa[0]
         for i, (solid, tr) in enumerate(zip(self.stepped, self.transfers)):
             condense_into_fluid(c, levels.alpha_m, self._cv[i], self._solid_drag[i],
                                 self._solid_mass[i], solid.block.residual, solid.block.fixed,
                                 tr.idx, tr.val, mom, vel, res_f, drag, *self._condense_sums)
+            if self._kinetic_tangent is not None:  # the condensed momentum's kinetic energy
+                kinetic_rows_into(self._condense_sums[0], y_f, vel, self.background.energy_row,
+                                  res_f)
+        if self._kinetic_tangent is not None:
+            kinetic_tangent_into(drag, y_f, vel, self.background.energy_row,
+                                 self._kinetic_tangent)
         self.background.constrain(res_f)
         solve_lumped_into(fluid, tangents[fluid.name], dt, levels, deltas[fluid.name],
                           self._work)
@@ -220,6 +259,37 @@ class PenaltySystem(CoupledSystem):
         self.background.split_source_increment(self._work.get("lhs"),
                                                deltas[self.background.block.name], scale,
                                                scale * bodies)
+
+    def accept_step(self, t_new: float, dt: float) -> None:
+        """With ``kinetic_lumped``, book the drag's dissipation of the last evaluation (it
+        leaves the system: neither the gas nor the bodies get it), then commit."""
+        if self.dissipated is not None:
+            rate = sum(dissipation(self._drag_q[i], self._fluid_velocity[i],
+                                   self.stepped[i].block.qa[1])
+                       for i in range(len(self.solids)))
+            self.dissipated.add(np.array([rate]), dt)
+        super().accept_step(t_new, dt)
+
+    def budget_totals(self) -> np.ndarray:
+        """Fluid and bodies, and with ``kinetic_lumped`` the energy its drag dissipated."""
+        totals = super().budget_totals()
+        if self.dissipated is not None:
+            totals[-1] += self.dissipated.total[0]
+        return totals
+
+    def state_dict(self) -> dict:
+        state = super().state_dict()
+        if self.dissipated is not None:
+            state |= {"coupling/dissipated_rate": self.dissipated.rate.copy(),
+                      "coupling/dissipated_total": self.dissipated.total.copy()}
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        if self.dissipated is not None and "coupling/dissipated_rate" in state:
+            load_state_into(state, {"coupling/dissipated_rate": self.dissipated.rate,
+                                    "coupling/dissipated_total": self.dissipated.total},
+                            "penalty coupling", exact=False)
 
     def complete_forces(self, dt: float) -> None:
         """Add the last update's drag change k (Π Δv^f − Δv^s): then m a_αm = F^int + f."""

@@ -152,3 +152,46 @@ def distribute_add_into(idx, val, values, rows, sums, out):
     for row in range(out.shape[0]):
         for j in range(rows.shape[0]):
             out[row, rows[j]] += sums[row, j % k]
+
+
+@numba.njit(cache=True, nogil=True)
+def kinetic_rows_into(sums, state, vel, energy_row, res_f):
+    """``res_f[:, energy_row] += Σ_j sums[:, j] state[:, vel[j]]``: the momentum the coupling
+    adds to each control point's rows (``sums`` (n_ctrl, d)) times the point's velocity, the
+    kinetic energy that momentum carries (``energy_exchange = "kinetic_lumped"``)."""
+    dim = sums.shape[1]
+    for row in range(res_f.shape[0]):
+        power = 0.0
+        for j in range(dim):
+            power += sums[row, j] * state[row, vel[j]]
+        res_f[row, energy_row] += power
+
+
+@numba.njit(cache=True, nogil=True)
+def kinetic_tangent_into(drag, state, vel, energy_row, out):
+    """The drag's ∂R/∂Y as dense blocks ``out`` (n_ctrl, k, k): the lumped ``drag`` (n_ctrl,
+    k) on the diagonal, and in the energy row v_j × drag[:, vel[j]] under each velocity column,
+    the derivative of :func:`kinetic_rows_into`'s term at fixed velocity factor, so the
+    linearised update leaves the temperature to the fluid as the evaluated one does."""
+    n, k = drag.shape
+    for row in range(n):
+        for a in range(k):
+            for b in range(k):
+                out[row, a, b] = 0.0
+            out[row, a, a] = drag[row, a]
+        for j in range(vel.shape[0]):
+            out[row, energy_row, vel[j]] += state[row, vel[j]] * drag[row, vel[j]]
+
+
+@numba.njit(cache=True, nogil=True)
+def dissipation(drag_q, v_fluid, v_solid):
+    """Σ_q f_q·(Π v^f_q − v^s_P) = Σ_q C V |Π v^f − v^s|² [W/m]: the drag's dissipation at its
+    quadrature points q = P n_sub + j (``drag_q``, ``v_fluid`` (m, d), ``v_solid`` (n, d))."""
+    m, dim = drag_q.shape
+    n_sub = m // v_solid.shape[0]
+    total = 0.0
+    for q in range(m):
+        p = q // n_sub
+        for j in range(dim):
+            total += drag_q[q, j] * (v_fluid[q, j] - v_solid[p, j])
+    return total

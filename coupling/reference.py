@@ -74,3 +74,19 @@ def distribute_add_into(idx, val, values, rows, out):
     sums = pi_t @ values
     for j, row in enumerate(rows):
         out[:, row] += sums[:, j % values.shape[1]]
+
+
+def kinetic_rows_into(sums, state, vel, energy_row, res_f):
+    res_f[:, energy_row] += np.einsum("nj,nj->n", sums, state[:, vel])
+
+
+def kinetic_tangent_into(drag, state, vel, energy_row, out):
+    k = drag.shape[1]
+    out[...] = 0.0
+    out[:, np.arange(k), np.arange(k)] = drag
+    out[:, energy_row, vel] += state[:, vel] * drag[:, vel]
+
+
+def dissipation(drag_q, v_fluid, v_solid):
+    n_sub = drag_q.shape[0] // v_solid.shape[0]
+    return float(np.sum(drag_q * (v_fluid - np.repeat(v_solid, n_sub, axis=0))))

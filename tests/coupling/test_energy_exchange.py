@@ -20,8 +20,8 @@ from blastfsi.core.simulation import Simulation
 from blastfsi.tools.scenes import plate_scene
 
 
-def _energy_change_and_work(exchange: str, passes: int = 3,
-                            limiter="auto") -> tuple[float, float, float]:
+def _energy_change_and_work(exchange: str, passes: int = 3, limiter="auto",
+                            dissipated: list | None = None) -> tuple[float, float, float]:
     scene = plate_scene({"type": "penalty", "energy_exchange": exchange},
                         velocity=(40.0, 0.0), end=100 * 5e-8,
                         fluid_extra={"stabilization": {"limiter": limiter}})
@@ -31,6 +31,8 @@ def _energy_change_and_work(exchange: str, passes: int = 3,
     start = sim.series_row()["fluid_energy"]
     sim.run()
     row = sim.series_row()
+    if dissipated is not None:
+        dissipated.append(sim.system.dissipated.total[0])
     return row["fluid_energy"] - start, row["plate_fsi_work"], row["budget_energy_imbalance"]
 
 
@@ -94,3 +96,30 @@ def test_the_kinetic_form_gives_the_gas_its_kinetic_energy_but_not_the_dissipati
     kinetic, _, _ = _energy_change_and_work("kinetic")
     conservative, _, _ = _energy_change_and_work("conservative")
     assert 0.0 < kinetic < conservative
+
+
+def test_the_lumped_kinetic_form_books_the_dissipation_and_closes_the_budget():
+    """``kinetic_lumped`` gives each control point the kinetic energy of the momentum the drag
+    gives it (its implicit change included), so the gas gets the plate's loss less the drag's
+    dissipation D = Σ Δt C|v^f − v^s|² V, which leaves the system and is booked back into the
+    budget's energy total. Measured (3 passes): the gas gains 1.0495 J/m of the plate's 1.0874,
+    D = 0.0432, the budget's imbalance 0.0045 J/m (0.4 % of the work; ``kinetic``, which books
+    the same exchange at the plate's points without the tangent: −0.185, 17 %)."""
+    booked = []
+    change, work, imbalance = _energy_change_and_work("kinetic_lumped", dissipated=booked)
+    assert work < -0.5                                # the drag did slow the plate
+    # D > 0 and the gas's gain is the plate's loss less D: the two books agree to 15 % of D
+    assert booked[0] > 0.0
+    assert change == pytest.approx(-work - booked[0], abs=0.15 * booked[0])
+    assert abs(imbalance) < 0.01 * abs(work)
+    _, _, kinetic_imbalance = _energy_change_and_work("kinetic")
+    assert abs(imbalance) < 0.1 * abs(kinetic_imbalance)
+
+
+def test_the_lumped_kinetic_form_is_refused_with_body_sub_steps():
+    """Its dissipation is booked at the fluid's step; multi-rate bodies would escape it."""
+    scene = plate_scene({"type": "penalty", "energy_exchange": "kinetic_lumped"},
+                        end=4 * 5e-8)
+    scene = attrs.evolve(scene, time=attrs.evolve(scene.time, solid_substeps=2))
+    with pytest.raises(SceneError, match="coupling.energy_exchange.*kinetic_lumped"):
+        Simulation(scene, write=False)

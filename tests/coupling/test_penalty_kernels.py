@@ -2,6 +2,7 @@
 (coupling/reference.py: the array form they replace) bit for bit."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -89,3 +90,30 @@ def test_body_residual_loop_equals_its_twin_bitwise(n, seed):
     R.body_residual_into(mass, acc, internal, force, fixed, want)
     K.body_residual_into(mass, acc, internal, force, fixed, got)
     assert _bits_equal(got, want)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n_ctrl=st.integers(1, 30), n=st.integers(1, 12), n_sub=st.sampled_from([1, 9]),
+       seed=st.integers(0, 2**31 - 1))
+def test_kinetic_lumped_loops_equal_their_twins(n_ctrl, n, n_sub, seed):
+    """``energy_exchange = "kinetic_lumped"``'s loops: its energy rows and dense tangent bit for
+    bit, the dissipation (a sum whose order differs: numpy's is pairwise) to round-off."""
+    rng = np.random.default_rng(seed)
+    energy = 3                                    # the IGA fluid's energy row
+    # momenta Πᵀ f of the demo's magnitude (up to 1e6 N/m per point), velocities up to 1 km/s
+    sums = rng.normal(size=(n_ctrl, 2)) * 10.0 ** rng.uniform(0, 6, (n_ctrl, 1))
+    state = rng.normal(size=(n_ctrl, 4)) * 1e3
+    drag = 10.0 ** rng.uniform(3, 6, (n_ctrl, 4))
+    got = rng.normal(size=(n_ctrl, 4))
+    want = got.copy()
+    R.kinetic_rows_into(sums, state, VEL, energy, want)
+    K.kinetic_rows_into(sums, state, VEL, energy, got)
+    assert _bits_equal(got, want)
+    got, want = np.full((n_ctrl, 4, 4), np.nan), np.full((n_ctrl, 4, 4), np.nan)
+    R.kinetic_tangent_into(drag, state, VEL, energy, want)
+    K.kinetic_tangent_into(drag, state, VEL, energy, got)
+    assert _bits_equal(got, want)
+    drag_q, v_fluid = rng.normal(size=(n * n_sub, 2)), rng.normal(size=(n * n_sub, 2))
+    v_solid = rng.normal(size=(n, 2))
+    assert K.dissipation(drag_q, v_fluid, v_solid) == pytest.approx(
+        R.dissipation(drag_q, v_fluid, v_solid), rel=1e-12, abs=1e-12 * np.abs(drag_q).sum())
