@@ -130,8 +130,12 @@ def restore_totals_into(rows, target, whole, state, const, mass, bounds, tables,
     changing it at ``rows`` only (``IGAFluid._restore_totals`` says why and how): ρ and E
     scaled, the free velocity components shifted, by the defect over the rows' lumped totals;
     a row the correction would take outside its ``bounds`` (n, 4) is left out and the rest take
-    its share. ``whole`` (≥ 4,): ∫U(Y_h) of Y on entry; after it the totals are followed on the
-    elements around ``rows`` (``tables``: the fluid's :data:`.kernels.SplineTables`).
+    its share. A kept velocity component stays (:func:`set_rows_into`), so the corrected state
+    the bounds judge carries the momentum ρ v of its corrected ρ (judged with the old momentum, a
+    penalty's source point at 921 m/s passed with ρe = 1609 and was written with ρe = −10.6:
+    docs/verification/free_piston.md §10). ``whole`` (≥ 4,): ∫U(Y_h) of Y on entry; after it
+    the totals are followed on the elements around ``rows`` (``tables``: the fluid's
+    :data:`.kernels.SplineTables`).
     ``out_defect`` (4,): what is left; returns whether it is round-off."""
     n = rows.shape[0]
     y = state.y
@@ -188,6 +192,8 @@ def restore_totals_into(rows, target, whole, state, const, mass, bounds, tables,
                 q = defect[k] / np.dot(m, w) if nonzero else 0.0
                 for s in range(n):
                     corr[s, k] = -w[s] * q if nonzero else 0.0
+                    if not free[s, k - 1]:   # a kept velocity: the momentum follows ρ's change
+                        corr[s, k] = corr[s, 0] * y[rows[s], k]
             # judged by the corrected state (IGAFluid._restore_totals says why)
             short = False
             for s in range(n):
@@ -257,6 +263,7 @@ def restore_totals(rows, target, whole, state, const, mass, bounds, tables):
             for k in (1, 2):
                 w = np.where(use & free[:, k], u[:, 0], 0.0)
                 corr[:, k] = -w * (defect[k] / (m @ w)) if w.any() else 0.0
+                corr[:, k] = np.where(free[:, k], corr[:, k], corr[:, 0] * yr[:, k])
             outside_into(u + corr, bounds, outside)
             short = use & outside
             if not short.any():

@@ -130,3 +130,38 @@ def test_rings_match_numpy(p):
     rows = np.empty(f.n_ctrl, np.int64)
     n = LR.rows_of_into(out, rows)
     assert np.array_equal(rows[:n], np.nonzero(out)[0])
+
+
+@pytest.mark.parametrize("p", [1, 2])
+def test_restore_keeps_fast_kept_velocity_rows_inside_their_bounds(p):
+    """Rows whose velocity is kept (a penalty's source points, a strong coupling's slaved ones)
+    keep it when written, so the bounds must judge the momentum ρ' v of the corrected ρ'. Every
+    row kept at 10 × the sound speed (kinetic energy 20 × the internal), asked for 3 % more mass
+    and 3 % less energy: each row's ρ up and E down by about that, which the old judgement (the
+    momentum left as it was) passed at ρe ≈ 0.95 ρe and wrote at ρe < 0 (the free piston's
+    stop: docs/verification/free_piston.md §10). Now nothing is written outside the bounds,
+    and kernel and twin agree bit for bit."""
+    f = _fluid(p)
+    _randomised(f, 20 + p)
+    lim = f._lim
+    y = f.block.q[0]
+    free = ~f.block.fixed[:, 1]
+    y[free, 1] = 12.0                                  # |u| = 10 c (c = 1.2)
+    f.hold_velocities(np.arange(f.n_ctrl))
+    u = np.empty((f.n_ctrl, 4))
+    f._conservative_into(y, u)
+    L.neighbour_bounds_into(u, lim["row_ptr"], lim["cols"], 0.1, 0.1, lim["bounds"])
+    rows = np.arange(f.n_ctrl)
+    whole = np.empty(5)
+    f._quadrature_totals(y, whole)
+    target = whole[:4] * np.array([1.03, 1.0, 1.0, 0.97])
+    args = (f._row_constants(1e-3), lim["mass"], lim["bounds"], f.tables)
+    s1, s2 = _copies(f._row_state()), _copies(f._row_state())
+    LR.restore_totals_into(rows, target, whole, s1, *args, LR.restore_work(f.n_ctrl, f.nel),
+                           np.empty(4))
+    LR.restore_totals(rows, target, whole, s2, *args)
+    _assert_states_equal(s1, s2)
+    u_new = np.empty_like(u)
+    f._conservative_into(s1.y, u_new)
+    outside = np.empty(f.n_ctrl, bool)
+    assert L.outside_into(u_new, lim["bounds"], outside) == 0
