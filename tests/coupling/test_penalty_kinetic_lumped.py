@@ -1,12 +1,14 @@
 """``coupling.energy_exchange = "kinetic_lumped"`` on the free piston (benchmarks/free_piston.py),
-where the other exchanges fail: level 1, SUPG and capturing off in the slab, the initial state
-projected onto the gas (docs/verification/free_piston.md §9–§10).
+level 1, SUPG and capturing off in the slab, the initial state projected onto the gas
+(docs/verification/free_piston.md §9–§10).
 
-``kinetic`` stopped at step 87 (43.5 µs: p < 0 at a source point inside the slab), and the
-paper's ``none`` heats the gas the drag holds in the slab 4–5 × by 250 µs and stops at 257 µs.
-With ``kinetic_lumped`` the drag leaves each control point's temperature to the fluid: the
-run goes on, and the gas in the slab, which only expands, cools (measured at 50 µs: 156 K on
-the slab's mid-line, from T0 = 288.15 K).
+The paper's ``none`` heats the gas the drag holds in the slab 4–5 × by 250 µs and stops at
+257 µs; ``kinetic`` (the exchange booked at the slab's points) stopped at step 87 until the
+limiter's restoration judged kept velocities right (limiter_restore.py), and now runs, but
+its energy budget does not close: it drops the dissipation and the last pass's drag change
+(measured at 50 µs: an imbalance of −2.32 J/m). ``kinetic_lumped`` leaves each control
+point's temperature to the fluid and books the dissipation: −3.3e-3 J/m, and the gas in the
+slab, which only expands, cools (152 K on the slab's mid-line, from T0 = 288.15 K).
 """
 
 import sys
@@ -15,7 +17,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from blastfsi.core.errors import InstabilityError
 from blastfsi.core.simulation import Simulation
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
@@ -43,15 +44,19 @@ def _mid_line_temperature(sim: Simulation) -> float:
     return float(np.mean(sim.background.probe("T", line)))
 
 
-@pytest.mark.slow
-def test_the_kinetic_exchange_stops_where_the_lumped_one_runs():
-    sim = _piston("kinetic")
-    with pytest.raises(InstabilityError):
-        while sim.step_index < STEPS:
-            sim.advance()
-    assert sim.step_index < STEPS                          # measured: step 87
-    sim = _piston("kinetic_lumped")
+def _run(exchange: str) -> Simulation:
+    sim = _piston(exchange)
     while sim.step_index < STEPS:
         sim.advance()                                      # check() after every step
+    return sim
+
+
+@pytest.mark.slow
+def test_the_lumped_exchange_closes_the_budget_and_leaves_the_held_gas_unheated():
+    lumped, kinetic = _run("kinetic_lumped"), _run("kinetic")
+    imbalance = {name: sim.series_row()["budget_energy_imbalance"]
+                 for name, sim in (("lumped", lumped), ("kinetic", kinetic))}
+    assert abs(imbalance["kinetic"]) > 1.0                 # measured −2.32 J/m
+    assert abs(imbalance["lumped"]) < 0.01 * abs(imbalance["kinetic"])  # measured −3.3e-3
     # not heated: below T0 (the held gas expands), and far from 0 K
-    assert 100.0 < _mid_line_temperature(sim) < free_piston.T0
+    assert 100.0 < _mid_line_temperature(lumped) < free_piston.T0
