@@ -90,7 +90,13 @@ def inadmissible(u: np.ndarray) -> np.ndarray:
 
 def drained(u_high: np.ndarray, u_lim: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     """(n,) bool: the points whose limited ρ or ρe (``u_lim``) fell below the smaller of the
-    unlimited state's (``u_high``) and its lower bound (``bounds`` [:, 0], [:, 1])."""
+    unlimited state's (``u_high``) and its lower bound (``bounds`` [:, 0], [:, 1]), or whose
+    limited ρ rose above the larger of the unlimited state's and its upper bound (``bounds``
+    [:, 2]): the pair fluxes' share that goes back to an exempt end floods it as well (measured
+    on the free piston at level 2: a source point at the front face from ρ 0.0024 to 9.7 kg/m³
+    at T = 0.37 K in one limiting, p < 0 in the next pass; docs/verification/free_piston.md
+    §10)."""
     with np.errstate(all="ignore"):
         return ((u_lim[:, 0] < np.minimum(u_high[:, 0], bounds[:, 0]))
+                | (u_lim[:, 0] > np.maximum(u_high[:, 0], bounds[:, 2]))
                 | ~(_rho_e(u_lim) >= np.minimum(_rho_e(u_high), bounds[:, 1])))

@@ -147,3 +147,22 @@ def test_the_tight_wall_under_penalty_runs_past_the_step_it_stopped_at():
     step54 = acted[[a[0] for a in acted].index(54)]
     assert step54[1] < 0.0 < step54[2]
     assert max(a[3] for a in acted) < 1e-12
+
+
+def test_an_exempt_point_the_limiting_floods_is_limited_by_its_own_part():
+    """``drained`` flags a limited state whose ρ fell below, or rose above, what the unlimited
+    state and the bounds allow (the free piston at level 2: a front-face source point from ρ
+    0.0024 to 9.7 kg/m³ at T = 0.37 K in one limiting, docs/verification/free_piston.md §10);
+    a state the limiting moved inside both is not flagged."""
+    from blastfsi.plugins.iga_fluid import limiter_sources as LF
+
+    def state(rho, u, rho_e):
+        return [rho, rho * u, 0.0, rho_e + 0.5 * rho * u * u]
+
+    # the point's unlimited state and bounds (ρ_min, ρe_min, ρ_max, E_max): the step's numbers
+    high = np.array([state(0.0024, 170.0, 312.0)] * 3)
+    bounds = np.array([[2e-4, 30.0, 0.07, 3e4]] * 3)
+    limited = np.array([state(9.668, 170.0, 2547.0),     # flooded (measured)
+                        state(1e-5, 170.0, 312.0),       # drained
+                        state(0.03, 170.0, 400.0)])      # moved, inside
+    assert LF.drained(high, limited, bounds).tolist() == [True, True, False]
