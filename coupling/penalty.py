@@ -54,7 +54,8 @@ terms (``kinetic`` books the evaluated drag at the bodies' points, which the las
 change escapes). The drag's dissipation Σ_q C V |Π v^f − v^s|² of the last evaluation leaves
 the system: it is booked (``dissipated``) and added back to the budget's energy total. Measured
 on the free piston, where the paper's form heats the gas the drag holds in the slab 4–5 × and
-``kinetic`` stops at level 1: docs/verification/free_piston.md §10.
+``kinetic`` leaves the energy budget open (−5.84 J/m at level 1) and stops at level 2:
+docs/verification/free_piston.md §10.
 """
 
 from __future__ import annotations
