@@ -16,8 +16,11 @@ def _substeps(scene, n):
 
 @pytest.mark.parametrize("coupling, substeps", [({"type": "strong"}, 1),
                                                 ({"type": "penalty"}, 1),
-                                                ({"type": "penalty"}, 2)],
-                         ids=["strong", "penalty", "penalty-multirate"])
+                                                ({"type": "penalty"}, 2),
+                                                ({"type": "penalty",
+                                                  "energy_exchange": "kinetic_lumped"}, 1)],
+                         ids=["strong", "penalty", "penalty-multirate",
+                              "penalty-kinetic-lumped"])
 def test_coupled_restart_is_bit_identical(tmp_path, coupling, substeps):
     scene = plate_scene(coupling, velocity=(5.0, 1.0), dt=5e-8, end=20 * 5e-8)
     if substeps > 1:
