@@ -119,10 +119,12 @@ def test_a_non_finite_source_point_is_left_to_the_check():
 def test_the_tight_wall_under_penalty_runs_past_the_step_it_stopped_at():
     """benchmarks/free_piston.py's tight wall under penalty at level 1 (SUPG and capturing off
     in the plate): the fluid's own update drains control point 566 inside the plate, and the
-    run stopped at step 54 with p < 0 there (session 6). With the floor it runs 60 steps with
-    every accepted state positive; the floor acts at step 54 (measured: p −767.6 → 19739 Pa at
-    that point) and keeps the fluid's quadrature totals of mass and energy as the step left
-    them, to 1e-12 (the restoration's tolerance)."""
+    run stopped at step 54 with p < 0 there (session 6). Now it runs 60 steps with every accepted
+    state positive, and wherever the floor acts it keeps the fluid's quadrature totals of mass
+    and energy as the step left them, to 1e-12 (the restoration's tolerance). When this test was
+    written the floor acted at step 54 (p −767.6 → 19739 Pa at that point); on session 10's tree
+    (5f946d8) the update no longer drains the point and the floor acts in none of the 60 steps,
+    so the floor's own work is checked by the fast tests above."""
     import free_piston
 
     scene = free_piston.scene(free_piston.CASES["wall"], "penalty", 1, 0.1, "face",
@@ -143,10 +145,8 @@ def test_the_tight_wall_under_penalty_runs_past_the_step_it_stopped_at():
     fluid._floor_sources = recorded
     while sim.step_index < 60:
         sim.advance()                # check() after every step: positive
-    assert 54 in [a[0] for a in acted]
-    step54 = acted[[a[0] for a in acted].index(54)]
-    assert step54[1] < 0.0 < step54[2]
-    assert max(a[3] for a in acted) < 1e-12
+    assert np.all(fluid.block.q[0][:, 0] > 0.0)
+    assert all(a[2] > 0.0 and a[3] < 1e-12 for a in acted)
 
 
 def test_an_exempt_point_the_limiting_floods_is_limited_by_its_own_part():
