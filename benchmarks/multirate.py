@@ -145,6 +145,37 @@ def stability(betas=(1.0, 10.0, 100.0, 1e4), substeps=(1, 4, 16),
     return "\n".join(lines)
 
 
+def resolution(runs, sub_steps=800, delta=6e-8) -> str:
+    """Where the sub-steps' growth starts in the ratio fluid element size / body spacing: the
+    plate of :func:`stability` (h = 1 mm, launched at (5, 1) m/s, β = 1) under a 40 mm fluid of
+    E × E elements, ``sub_steps`` sub-steps of ``delta`` (≈ its stable step), at N sub-steps
+    per fluid step; ``runs`` is a sequence of (E, N). Reported: the vibration KE − |p|²/2M
+    averaged over the run's first and last quarter and their ratio (> 1: a mode grows)."""
+    from blastfsi.tools.scenes import plate_scene
+
+    lines = ["| fluid h / body h | elements | N | vibration, 1st quarter [J/m] | "
+             "4th quarter [J/m] | 4th / 1st | CPU [s] |", "|---|---|---|---|---|---|---|"]
+    for elements, n in runs:
+        scene = plate_scene({"type": "penalty"}, velocity=(5.0, 1.0), dt=n * delta,
+                            end=sub_steps * delta, elements=(elements, elements))
+        if n > 1:
+            scene = attrs.evolve(scene, time=attrs.evolve(scene.time, solid_substeps=n))
+        sim = Simulation(scene, write=False)
+        cpu = time.process_time()
+        sim.run(handle_signals=False)
+        cpu = time.process_time() - cpu
+        series, mass = sim.series, float(sim.solids["plate"].masses.sum())
+        p2 = series["plate_momentum_x"] ** 2 + series["plate_momentum_y"] ** 2
+        vibration = (series["plate_kinetic_energy"] - p2 / (2.0 * mass))[1:]
+        quarter = len(vibration) // 4
+        first, last = np.mean(vibration[:quarter]), np.mean(vibration[-quarter:])
+        ratio = 0.04 / elements / sim.solids["plate"].spacing
+        lines.append(f"| {ratio:.2f} | {elements} | {n} | {first:.2e} | {last:.2e} | "
+                     f"{last / first:.2f} | {cpu:.1f} |")
+        print(lines[-1], flush=True)
+    return "\n".join(lines)
+
+
 def _floats(text: str) -> tuple[float, ...]:
     return tuple(float(v) for v in text.split(","))
 
@@ -156,6 +187,8 @@ def main():
     ap.add_argument("--stability-substeps", default="1,4,16", help="--stability: the N swept")
     ap.add_argument("--factors", default="1,1.5,2", help="--stability: δ / the plate's limit")
     ap.add_argument("--sub-steps", type=int, default=1200, help="--stability: run length")
+    ap.add_argument("--resolution", default=None,
+                    help="E@N,...: the plate under E x E fluid elements at N sub-steps")
     ap.add_argument("--cases", default="example:chamber_detonation,budget")
     ap.add_argument("--substeps", type=int, default=8)
     ap.add_argument("--end", type=float, default=None, help="end time of the example cases")
@@ -164,6 +197,10 @@ def main():
     if args.stability:
         print(stability(_floats(args.betas), tuple(int(n) for n in _floats(
             args.stability_substeps)), _floats(args.factors), args.sub_steps))
+        return
+    if args.resolution:
+        print(resolution([tuple(int(v) for v in spec.split("@"))
+                          for spec in args.resolution.split(",")], args.sub_steps))
         return
     lines = ["| case | N | steps single / multi | wall single [s] | wall multi [s] | ratio | "
              "CPU single [s] | CPU multi [s] | CPU ratio | "
@@ -190,8 +227,8 @@ def main():
         print("\n".join(lines[-1:] + qoi_lines[-len(single['qoi']):]), flush=True)
     command = "python benchmarks/multirate.py " + " ".join(
         f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items()
-        if v is not None and k not in ("out", "stability", "betas", "stability_substeps",
-                                       "factors", "sub_steps"))
+        if v is not None and k not in ("out", "stability", "resolution", "betas",
+                                       "stability_substeps", "factors", "sub_steps"))
     text = "\n".join([
         "# Multi-rate penalty stepping against single-rate", "",
         f"Command: `{command}` (machine: {platform.machine()}, Python "
