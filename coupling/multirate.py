@@ -84,6 +84,8 @@ times the plate's momentum change was left in transit, oscillating.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from blastfsi.core.blocks import Block, Tangent
@@ -94,6 +96,14 @@ from blastfsi.core.state import load_state_into
 
 from .penalty import PenaltySystem
 from .penalty_kernels import body_residual_into
+
+log = logging.getLogger(__name__)
+
+# c_p Δt / h_f, the body's P wave's crossings of a fluid element per fluid step, from which the
+# sub-steps let a body's resolved modes grow: a plate (h = 1 mm, its stable sub-step) under
+# fluids of 1.25–4 mm elements at N = 2, 4, 8 grew from 1.12 on and decayed up to 0.91
+# (docs/benchmarks/multirate.md, session 10, "Where the growth starts")
+RESOLVED_COURANT = 0.9
 
 
 class StandIn:
@@ -152,6 +162,7 @@ class MultiratePenaltySystem(PenaltySystem):
                                                "time.solid_substeps = 1")
         super().__init__(config, background, solids, levels)
         self.substeps = levels.substeps
+        self._resolution_checked = False
         self.stepped = [StandIn(s) for s in solids]
         self.stepped_force = [np.zeros(s.block.shape) for s in solids]
         self.blocks = [background.block] + [s.block for s in self.stepped]
@@ -177,6 +188,9 @@ class MultiratePenaltySystem(PenaltySystem):
 
     def begin_step(self, t: float, dt: float) -> None:
         super().begin_step(t, dt)
+        if not self._resolution_checked:   # the first step: the fluid's step is known now
+            warn_if_resolved(self.background, self.solids, self.substeps, dt)
+            self._resolution_checked = True
         self._t_n = t
         for stand_in, impulse in zip(self.stepped, self.stand_in_impulse):
             stand_in.start(impulse.rate)
@@ -300,6 +314,29 @@ class MultiratePenaltySystem(PenaltySystem):
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         load_state_into(state, self._arrays(), "multi-rate penalty coupling", exact=False)
+
+
+def warn_if_resolved(background, solids, substeps: int, dt: float) -> None:
+    """Log a warning for each body whose P wave crosses :data:`RESOLVED_COURANT` or more of the
+    fluid's smallest element in a fluid step ``dt``: there the fluid resolves modes of the body
+    with ω Δt ≳ π, and the sub-steps let them grow (a measured limit on one body, not a certain
+    failure, hence no SceneError). Bodies without a ``wave_speed`` are not checked."""
+    h_fluid = getattr(background, "h_min", None)
+    if h_fluid is None:
+        return
+    for solid in solids:
+        if not hasattr(solid, "wave_speed"):
+            continue
+        courant = solid.wave_speed() * dt / h_fluid
+        if courant >= RESOLVED_COURANT:
+            log.warning("body %r: its P wave (%.4g m/s) crosses %.2f fluid elements (%.3g m, "
+                        "%.2f x its point spacing) per fluid step of %.3g s; from %.2f on, "
+                        "time.solid_substeps = %d let a body's modes grow where the fluid "
+                        "resolves them (measured on a plate, docs/benchmarks/multirate.md, "
+                        "session 10, \"Where the growth starts\"): check its vibration against "
+                        "a single-rate run, or lower time.dt, time.solid_substeps, or refine "
+                        "the body", solid.block.name, solid.wave_speed(), courant, h_fluid,
+                        h_fluid / solid.spacing, dt, RESOLVED_COURANT, substeps)
 
 
 class _SubSteps:

@@ -146,6 +146,40 @@ def test_stiff_drag_past_the_multirate_limit_stops_naming_the_substeps():
         Simulation(scene, write=False).run(handle_signals=False)
 
 
+def resolution_warnings(scene, caplog):
+    """The multi-rate resolution warnings that building ``scene`` and its first step log."""
+    with caplog.at_level("WARNING", logger="blastfsi"):
+        sim = Simulation(scene, write=False)
+        sim.advance()
+    return sim, [r.getMessage() for r in caplog.records if "solid_substeps" in r.getMessage()]
+
+
+def test_fluid_resolving_the_body_warns(caplog):
+    # the plate (h = 1 mm, c_p 5856 m/s) under 32 x 32 elements of 1.25 mm, N = 4 sub-steps
+    # of 60 ns: c_p Δt / h_f = 1.12, the resolution table's first row, where its vibration
+    # grew 18-fold over the run (docs/benchmarks/multirate.md, session 10)
+    scene = multirate(plate_scene({"type": "penalty"}, dt=6e-8, end=1e-6, elements=(32, 32)))
+    sim, warned = resolution_warnings(scene, caplog)
+    assert sim.system.background.h_min == pytest.approx(0.04 / 32)
+    assert len(warned) == 1, warned
+    assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
+
+
+def test_chamber_demo_with_substeps_does_not_warn(caplog):
+    # the demo's bar (h = 2 mm) under 10 mm elements, the fluid at 4 x its 0.125 µs step:
+    # c_p Δt / h_f ≈ 0.3, a third of the threshold
+    from pathlib import Path
+
+    from blastfsi.core.scene import Scene
+
+    demo = Path(__file__).resolve().parents[2] / "examples" / "chamber_detonation.toml"
+    scene = Scene.from_toml(demo, overrides=["time.solid_substeps=4", "time.dt=5e-7",
+                                             "output.fields_at=[]"])
+    sim, warned = resolution_warnings(scene, caplog)
+    assert sim.system.substeps == 4 and sim.dt == 5e-7
+    assert not warned
+
+
 def vibration(run, body):
     """Mean over the run of the body's kinetic energy less its centre of mass's, KE − |p|²/2M."""
     series, mass = run.series, run.solids[body].masses.sum()
