@@ -58,7 +58,9 @@ vibration KE − p²/2M, mean over 0.4–0.6 ms: 68.5 J/m at e = 0, 1.18 at e = 
 single-rate 0.75. e = ½ is not taken: the extrapolation amplifies the modes with θ ≳ 1, and
 where the fluid's mesh resolves them (a plate under a fluid of 1.25 mm elements, h = 1 mm) it
 made them grow fast at N = 4 and 8; e = ¼ there grows as slowly as e = 0
-(docs/benchmarks/multirate.md, session 10).
+(docs/benchmarks/multirate.md, session 10): with e = ¼ too they grow once the
+body's P wave crosses a fluid element within a fluid step, c_p Δt / h_f ≳ 1, and the first step
+warns from :data:`RESOLVED_COURANT` on (:func:`warn_if_resolved`).
 
 Stability of the drag (one point: fluid mass m_f ≪ body mass m_s, drag k_c = C V):
 
@@ -101,7 +103,7 @@ log = logging.getLogger(__name__)
 
 # c_p Δt / h_f, the body's P wave's crossings of a fluid element per fluid step, from which the
 # sub-steps let a body's resolved modes grow: a plate (h = 1 mm, its stable sub-step) under
-# fluids of 1.25–4 mm elements at N = 2, 4, 8 grew from 1.12 on and decayed up to 0.91
+# fluids of 1.25–4 mm elements at N = 2, 4, 8 grew at 0.98 and above, decayed at 0.95 and below
 # (docs/benchmarks/multirate.md, session 10, "Where the growth starts")
 RESOLVED_COURANT = 0.9
 
