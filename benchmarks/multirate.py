@@ -104,10 +104,15 @@ def _vibration(series, body: str, sim) -> float:
     """The body's kinetic energy less its centre of mass's, KE − |p|²/2M (vibration and
     rotation), averaged over the last third of the run's rows: the measure of a vibration that
     the coupling pumps (docs/benchmarks/multirate.md)."""
+    vibration = vibration_series(series, body, sim)
+    return float(np.mean(vibration[2 * len(vibration) // 3:]))
+
+
+def vibration_series(series, body: str, sim) -> np.ndarray:
+    """The body's KE − |p|²/2M per series row."""
     mass = float(sim.solids[body].masses.sum())
     p2 = series[f"{body}_momentum_x"] ** 2 + series[f"{body}_momentum_y"] ** 2
-    vibration = series[f"{body}_kinetic_energy"] - p2 / (2.0 * mass)
-    return float(np.mean(vibration[2 * len(vibration) // 3:]))
+    return series[f"{body}_kinetic_energy"] - p2 / (2.0 * mass)
 
 
 def stability(betas=(1.0, 10.0, 100.0, 1e4), substeps=(1, 4, 16),
@@ -149,12 +154,13 @@ def resolution(runs, sub_steps=800, delta=6e-8) -> str:
     """Where the sub-steps' growth starts in the ratio fluid element size / body spacing: the
     plate of :func:`stability` (h = 1 mm, launched at (5, 1) m/s, β = 1) under a 40 mm fluid of
     E × E elements, ``sub_steps`` sub-steps of ``delta`` (≈ its stable step), at N sub-steps
-    per fluid step; ``runs`` is a sequence of (E, N). Reported: the vibration KE − |p|²/2M
-    averaged over the run's first and last quarter and their ratio (> 1: a mode grows)."""
+    per fluid step; ``runs`` is a sequence of (E, N). Reported: C = c_p N δ / h_f (the
+    warning's measure, coupling/multirate.py), the vibration KE − |p|²/2M averaged over the
+    run's first and last quarter and their ratio (> 1: a mode grows)."""
     from blastfsi.tools.scenes import plate_scene
 
-    lines = ["| fluid h / body h | elements | N | vibration, 1st quarter [J/m] | "
-             "4th quarter [J/m] | 4th / 1st | CPU [s] |", "|---|---|---|---|---|---|---|"]
+    lines = ["| h_f / h_s | E | N | C = c_p Δt / h_f | vibration, 1st quarter [J/m] | "
+             "4th quarter [J/m] | 4th / 1st | CPU [s] |", "|---|---|---|---|---|---|---|---|"]
     for elements, n in runs:
         scene = plate_scene({"type": "penalty"}, velocity=(5.0, 1.0), dt=n * delta,
                             end=sub_steps * delta, elements=(elements, elements))
@@ -164,13 +170,13 @@ def resolution(runs, sub_steps=800, delta=6e-8) -> str:
         cpu = time.process_time()
         sim.run(handle_signals=False)
         cpu = time.process_time() - cpu
-        series, mass = sim.series, float(sim.solids["plate"].masses.sum())
-        p2 = series["plate_momentum_x"] ** 2 + series["plate_momentum_y"] ** 2
-        vibration = (series["plate_kinetic_energy"] - p2 / (2.0 * mass))[1:]
+        vibration = vibration_series(sim.series, "plate", sim)[1:]
         quarter = len(vibration) // 4
         first, last = np.mean(vibration[:quarter]), np.mean(vibration[-quarter:])
-        ratio = 0.04 / elements / sim.solids["plate"].spacing
-        lines.append(f"| {ratio:.2f} | {elements} | {n} | {first:.2e} | {last:.2e} | "
+        plate, h_fluid = sim.solids["plate"], sim.system.background.h_min
+        courant = plate.wave_speed() * n * delta / h_fluid
+        lines.append(f"| {h_fluid / plate.spacing:.2f} | {elements} | {n} | {courant:.2f} | "
+                     f"{first:.2e} | {last:.2e} | "
                      f"{last / first:.2f} | {cpu:.1f} |")
         print(lines[-1], flush=True)
     return "\n".join(lines)
