@@ -69,9 +69,11 @@ def _velocity_ok(instance, attribute, value):
 
 #: memory per node and per bond [bytes] of a built body that has taken a step: fitted to the
 #: peak-RSS growth of a 60 × 30 mm bar at h = 0.5 mm with horizons 2.5 h and 5 h (24 and 120
-#: bonds), predicting the circular 2.5 h family within 1 % (benchmarks/memory_estimate.py)
-BYTES_PER_NODE = 850
-BYTES_PER_BOND = 420
+#: bonds), predicting the circular 2.5 h family within 1 % (benchmarks/memory_estimate.py;
+#: refitted in session 10, when the bar's measured peak had fallen to 64.6 MiB from 74.8 and
+#: the old 850 + 420 per bond overestimated it by 16 %)
+BYTES_PER_NODE = 867
+BYTES_PER_BOND = 356
 
 
 @attrs.frozen
