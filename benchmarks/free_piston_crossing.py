@@ -24,6 +24,7 @@ import numpy as np
 
 from blastfsi.core.scene import parse_override
 from blastfsi.core.simulation import Simulation
+from blastfsi.coupling.base import basis_measure
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import free_piston as fp  # noqa: E402
@@ -84,7 +85,7 @@ def main():
         for solid, tr in zip(system.solids, system.transfers):
             w = np.where(tr.inside, solid.volumes, 0.0)[:, None] * tr.val
             share += np.bincount(tr.idx.ravel(), weights=w.ravel(), minlength=len(cp))
-        share = 1.0 - share / system._basis_measure()
+        share = 1.0 - share / basis_measure(fluid)
         dpdx = np.einsum("pa,pa->p", grad[:, :, 0], p[idx])
         load = -float(np.where(inside, slab.volumes, 0.0) @ dpdx) / height
         faces = [fluid.probe("p", np.column_stack([np.full(64, x), heights]))

@@ -196,3 +196,23 @@ def axis_spacing(points: np.ndarray) -> float:
         if coords.size > 1:
             gaps.append(np.median(np.diff(coords)))
     return float(min(gaps)) if gaps else np.inf
+
+
+def ctrl_spacing(points: np.ndarray) -> np.ndarray:
+    """The median gap between distinct control-point coordinates, per axis (d,) [m]."""
+    return np.array([np.median(np.diff(np.unique(np.round(points[:, k], 12))))
+                     for k in range(points.shape[1])])
+
+
+def basis_measure(background: BackgroundSolver) -> np.ndarray:
+    """∫N_A dΩ of every control point of ``background`` (n_ctrl,), by the midpoint rule on a
+    grid 8 × finer than the control points' spacing (the ``extend`` fills' ½ threshold)."""
+    lo, hi = background.bounds()
+    n = np.maximum(1, np.ceil((hi - lo) / (axis_spacing(background.control_points) / 8)))
+    axes = [lo[k] + (np.arange(int(n[k])) + 0.5) * (hi[k] - lo[k]) / n[k]
+            for k in range(len(lo))]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
+    idx, val, _, _ = background.basis_at(pts)
+    cell = float(np.prod((hi - lo) / n))
+    return cell * np.bincount(idx.ravel(), weights=val.ravel(),
+                              minlength=len(background.control_points))

@@ -60,7 +60,14 @@ from blastfsi.core.budget import AlphaImpulse
 from blastfsi.core.levels import StepLevels
 from blastfsi.core.state import load_state_into
 
-from .base import CoupledSystem, CouplingBase, axis_spacing, project_onto_gas
+from .base import (
+    CoupledSystem,
+    CouplingBase,
+    axis_spacing,
+    basis_measure,
+    ctrl_spacing,
+    project_onto_gas,
+)
 from .config import StrongConfig
 from .fictitious_fill import FictitiousFill, lean
 
@@ -95,7 +102,7 @@ class StrongSystem(CoupledSystem):
         # rows outside the bodies read only the gas (the rows inside have their condition)
         self._sub_rows = (list(range(n_fields)) if config.fictitious_state == "extend"
                           else self.mom)
-        self._measure = None  # ∫N_A dΩ, for "extend" (_basis_measure)
+        self._measure = None  # ∫N_A dΩ, for "extend" (base.basis_measure)
         self._fill = None  # the covered points' target state, for "extend" (FictitiousFill)
         self._covered = None  # the control points "extend" replaced the gas rows of
         if config.fictitious_state == "extend":
@@ -198,7 +205,9 @@ class StrongSystem(CoupledSystem):
         for solid, tr in zip(self.solids, self.transfers):
             w = np.where(tr.inside, solid.volumes, 0.0)[:, None] * tr.val
             covered += np.bincount(tr.idx.ravel(), weights=w.ravel(), minlength=n_ctrl)
-        measure = self._basis_measure()
+        if self._measure is None:  # the control points do not move: computed once
+            self._measure = basis_measure(fluid)
+        measure = self._measure
         inside = covered >= 0.5 * measure
         self._covered = None
         if not inside.any() or inside.all():
@@ -207,7 +216,7 @@ class StrongSystem(CoupledSystem):
         self._covered = rows
         y = fluid.block.q[0]
         if self._fill is None:  # the control points do not move: scaled once
-            self._fill = FictitiousFill(fluid.control_points / self._ctrl_spacing())
+            self._fill = FictitiousFill(fluid.control_points / ctrl_spacing(fluid.control_points))
         target = self._fill.target(inside, y[:, self._gas_rows],
                                    lean(1.0 - covered[rows] / measure[rows],
                                         fluid.config.degree))
@@ -219,28 +228,6 @@ class StrongSystem(CoupledSystem):
             mass[rows, c, :] = 0.0
             mass[rows, c, c] = 1.0
             res[rows, c] = (p.alpha_m / (p.gamma * dt)) * (y[rows, c] - target[:, k])
-
-    def _ctrl_spacing(self) -> np.ndarray:
-        """The median gap between distinct control-point coordinates, per axis (d,) [m]."""
-        pts = self.background.control_points
-        return np.array([np.median(np.diff(np.unique(np.round(pts[:, k], 12))))
-                         for k in range(pts.shape[1])])
-
-    def _basis_measure(self) -> np.ndarray:
-        """∫N_A dΩ of every control point (n_ctrl,), by the midpoint rule on a grid 8 × finer
-        than the control points' spacing; computed once."""
-        if self._measure is None:
-            fluid = self.background
-            lo, hi = fluid.bounds()
-            n = np.maximum(1, np.ceil((hi - lo) / (axis_spacing(fluid.control_points) / 8)))
-            axes = [lo[k] + (np.arange(int(n[k])) + 0.5) * (hi[k] - lo[k]) / n[k]
-                    for k in range(len(lo))]
-            pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
-            idx, val, _, _ = fluid.basis_at(pts)
-            cell = float(np.prod((hi - lo) / n))
-            self._measure = cell * np.bincount(idx.ravel(), weights=val.ravel(),
-                                               minlength=len(fluid.control_points))
-        return self._measure
 
     def _solid_force(self, i: int, t: float, dt: float) -> np.ndarray:
         """Body i at the α levels: its transfer and internal force; its points (n, d) [m]."""
