@@ -113,6 +113,15 @@ class PenaltyConfig:
             "gas_only (each control point with gas in its support averages the gas alone, "
             "outside half a point spacing of the body points, as fictitious_state = 'extend' "
             "does under strong coupling): docs/verification/free_piston.md §9")})
+    fictitious_state: Literal["evolve", "extend"] = attrs.field(default="evolve", metadata={
+        "doc": "the gas state (p, T) of the background's control points whose basis function "
+               "lies mostly in the bodies: evolve (the paper: their own rows, the drag holding "
+               "a gas of its own there); extend (after each pass's joint solve their p, T land "
+               "on strong's fictitious_state = 'extend' target, the nearest outside point's "
+               "state and a harmonic fill deeper; their velocity keeps the drag's solve; what "
+               "the condition adds to mass and energy is booked in the budget; needs "
+               "implicit_drag and time.solid_substeps = 1): coupling/penalty_fill.py, "
+               "docs/verification/free_piston.md §11"})
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
     supg_in_bodies: Literal["all", "no_momentum", "none"] = _supg_option()

@@ -56,6 +56,11 @@ the system: it is booked (``dissipated``) and added back to the budget's energy 
 on the free piston, where the paper's form heats the gas the drag holds in the slab 4–5 × and
 ``kinetic`` leaves the energy budget open (−5.84 J/m at level 1) and stops at level 2:
 docs/verification/free_piston.md §10.
+
+``fictitious_state = "extend"`` (opt-in) lands the p, T of the control points whose basis lies
+mostly in the bodies on the strong coupling's target after each pass's joint solve, and books
+what that adds to mass and energy: coupling/penalty_fill.py, docs/verification/free_piston.md
+§11.
 """
 
 from __future__ import annotations
@@ -71,6 +76,7 @@ from blastfsi.core.state import load_state_into
 
 from .base import CoupledSystem, CouplingBase, project_onto_gas
 from .config import PenaltyConfig
+from .penalty_fill import PenaltyFill
 from .penalty_kernels import (
     body_residual_into,
     condense_into_fluid,
@@ -136,6 +142,14 @@ class PenaltySystem(CoupledSystem):
         lumped = config.energy_exchange == "kinetic_lumped"
         self._kinetic_tangent = np.zeros((n_ctrl, n_fields, n_fields)) if lumped else None
         self.dissipated = AlphaImpulse(levels, 1) if lumped else None
+        self._fill = None
+        if config.fictitious_state == "extend":
+            if not config.implicit_drag:
+                raise SceneError("coupling.fictitious_state", "'extend' replaces the fluid's "
+                                 "increments in the joint solve, which the explicit drag does "
+                                 "not run", value="extend",
+                                 hint="set coupling.implicit_drag = true")
+            self._fill = PenaltyFill(background, levels, self._fractions)
         if config.initial_projection == "gas_only":
             # the straddling points start with the gas's state, not a mix with the body's
             # painted region (the free piston: docs/verification/free_piston.md §9)
@@ -242,6 +256,10 @@ class PenaltySystem(CoupledSystem):
         self.background.constrain(res_f)
         solve_lumped_into(fluid, tangents[fluid.name], dt, levels, deltas[fluid.name],
                           self._work)
+        if self._fill is not None:
+            # the backgrounds' masses are dense 4 × 4 blocks: the solve kept its left side
+            self._fill.replace_increments(self.transfers, self.stepped, self._work["lhs"],
+                                          levels.gamma * dt, deltas[fluid.name])
         for i, (solid, tr) in enumerate(zip(self.stepped, self.transfers)):
             solid_increments_into(c, levels.alpha_m, self._cv[i], self._solid_drag[i],
                                   self._solid_mass[i], solid.block.residual, solid.block.fixed,
@@ -249,6 +267,11 @@ class PenaltySystem(CoupledSystem):
                                   deltas[solid.block.name], self._force_update[i])
         self._report_fluid_increment(deltas, levels.gamma * dt)
         return True
+
+    def after_pass(self, t: float, dt: float) -> None:
+        if self._fill is not None:
+            self._fill.after_pass()
+        super().after_pass(t, dt)
 
     def _report_fluid_increment(self, deltas, scale: float) -> None:
         """Give the background the coupled solve's increment, its left side and the bodies'
@@ -269,6 +292,8 @@ class PenaltySystem(CoupledSystem):
                                    self.stepped[i].block.qa[1])
                        for i in range(len(self.solids)))
             self.dissipated.add(np.array([rate]), dt)
+        if self._fill is not None:
+            self._fill.book(dt)
         super().accept_step(t_new, dt)
 
     def budget_totals(self) -> np.ndarray:
@@ -276,6 +301,8 @@ class PenaltySystem(CoupledSystem):
         totals = super().budget_totals()
         if self.dissipated is not None:
             totals[-1] += self.dissipated.total[0]
+        if self._fill is not None:
+            self._fill.take_out_of(totals)
         return totals
 
     def state_dict(self) -> dict:
@@ -283,6 +310,8 @@ class PenaltySystem(CoupledSystem):
         if self.dissipated is not None:
             state |= {"coupling/dissipated_rate": self.dissipated.rate.copy(),
                       "coupling/dissipated_total": self.dissipated.total.copy()}
+        if self._fill is not None:
+            state |= self._fill.state_dict()
         return state
 
     def load_state_dict(self, state: dict) -> None:
@@ -291,6 +320,8 @@ class PenaltySystem(CoupledSystem):
             load_state_into(state, {"coupling/dissipated_rate": self.dissipated.rate,
                                     "coupling/dissipated_total": self.dissipated.total},
                             "penalty coupling", exact=False)
+        if self._fill is not None and "coupling/extension_rate" in state:
+            load_state_into(state, self._fill.arrays(), "penalty coupling", exact=False)
 
     def complete_forces(self, dt: float) -> None:
         """Add the last update's drag change k (Π Δv^f − Δv^s): then m a_αm = F^int + f."""

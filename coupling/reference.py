@@ -1,6 +1,6 @@
-"""Plain-numpy twins of :mod:`.penalty_kernels` (the array form the penalty had before its
-loops; Π and Πᵀ as scipy CSR products, which ``PointTransfer`` reproduces bitwise), each under
-its kernel's name and signature, less the kernels' scratch arguments."""
+"""Plain-numpy twins of :mod:`.penalty_kernels` and :mod:`.penalty_fill` (the array form the
+penalty had before its loops; Π and Πᵀ as scipy CSR products, which ``PointTransfer`` reproduces
+bitwise), each under its kernel's name and signature, less the kernels' scratch arguments."""
 
 from __future__ import annotations
 
@@ -90,3 +90,22 @@ def kinetic_tangent_into(drag, state, vel, energy_row, out):
 def dissipation(drag_q, v_fluid, v_solid):
     n_sub = drag_q.shape[0] // v_solid.shape[0]
     return float(np.sum(drag_q * (v_fluid - np.repeat(v_solid, n_sub, axis=0))))
+
+
+# twins of coupling/penalty_fill.py's kernels
+
+
+def cover_add_into(idx, val, inside, volumes, fractions, out):
+    vol = np.where(inside, (volumes[:, None] * fractions[None, :]).ravel(), 0.0)
+    out += np.bincount(idx.ravel(), weights=(vol[:, None] * val).ravel(), minlength=out.size)
+
+
+def replace_gas_into(rows, gas, target, y, fixed, gamma_dt, lhs, res, delta, rate):
+    sub = np.ix_(rows, gas)
+    delta[sub] = np.where(fixed[sub], delta[sub], (target - y[sub]) / gamma_dt)
+    after = res[rows] + np.einsum("akj,aj->ak", lhs[rows], delta[rows])
+    rate[:] = after[:, gas].sum(axis=0)
+
+
+def zero_rows_into(rows, gas, res):
+    res[np.ix_(rows, gas)] = 0.0
