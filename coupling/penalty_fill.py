@@ -14,9 +14,9 @@ The booking. The fluid's rows sum to ∫U̇ + the boundaries' flux; the solve le
 linearised residual R_A + L_A Δ_A at 0 (L_A the pass's lumped left side), except the replaced
 ones. So the step's ∫U̇ = −flux + Σ_{A∈C} (R_A + L_A Δ_A)[gas rows] of the last pass: that sum is
 the condition's source, integrated like the strong coupling's (``extension``, taken out of the
-budget's mass and energy totals). After each pass the replaced rows' residual is zeroed for the
-background's limiter, which reads the residual's sum as the step's conservative rate (as under
-strong's ``extend``).
+budget's mass and energy totals). After each pass the replaced rows' residual, which the
+background's limiter sums as the step's conservative rate, is left at −L_A Δ_A, as the solved
+rows' is (:meth:`PenaltyFill.after_pass`).
 
 Nothing is allocated on this side per pass; the target (FictitiousFill.target and lean, shared
 with strong) returns its (n_covered,) arrays. The kernels' numpy twins are in
@@ -50,9 +50,10 @@ def cover_add_into(idx, val, inside, volumes, fractions, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def replace_gas_into(rows, gas, target, y, fixed, gamma_dt, lhs, res, delta, rate):
+def replace_gas_into(rows, gas, target, y, fixed, gamma_dt, lhs, res, delta, source, rate):
     """At the control points ``rows`` set the increment's columns ``gas`` to (target − Y)/(γΔt)
-    (a fixed entry keeps its 0), then ``rate`` (n_gas,) = Σ over them of R + L Δ in those rows."""
+    (a fixed entry keeps its 0), then ``source[A]`` (n_ctrl, n_gas) = R_A + L_A Δ_A in those
+    rows and ``rate`` (n_gas,) its sum over them."""
     n_gas = gas.shape[0]
     k = delta.shape[1]
     rate[:] = 0.0
@@ -67,15 +68,16 @@ def replace_gas_into(rows, gas, target, y, fixed, gamma_dt, lhs, res, delta, rat
             r = res[a, c]
             for j in range(k):
                 r += lhs[a, c, j] * delta[a, j]
+            source[a, g] = r
             rate[g] += r
 
 
 @numba.njit(cache=True, nogil=True)
-def zero_rows_into(rows, gas, res):
-    """res[rows, gas] = 0."""
+def subtract_source_into(rows, gas, source, res):
+    """res[rows, gas] −= source[rows] (what is left is −L Δ, as at the solved rows)."""
     for i in range(rows.shape[0]):
         for g in range(gas.shape[0]):
-            res[rows[i], gas[g]] = 0.0
+            res[rows[i], gas[g]] -= source[rows[i], g]
 
 
 class PenaltyFill:
@@ -103,6 +105,7 @@ class PenaltyFill:
         self._rows = np.zeros(0, dtype=np.int64)
         self._share = np.zeros(n_ctrl)              # the covered points' basis share outside
         self._gas = np.zeros((n_ctrl, len(self.gas_rows)))
+        self._source = np.zeros((n_ctrl, len(self.gas_rows)))  # R + L Δ at the replaced rows
         self._rate = np.zeros(len(self.gas_rows))  # the last pass's source (mass, energy)
         self.replaced: np.ndarray | None = None     # the rows the last pass replaced
         self.extension = AlphaImpulse(levels, len(self.gas_rows))
@@ -133,13 +136,17 @@ class PenaltyFill:
         target = self._fill.target(inside, self._gas,
                                    lean(self._share[rows], self.background.config.degree))
         replace_gas_into(rows, self.gas_rows, target, block.q[0], block.fixed, gamma_dt, lhs,
-                         block.residual, delta, self._rate)
+                         block.residual, delta, self._source, self._rate)
         self.replaced = rows
 
     def after_pass(self) -> None:
-        """The replaced rows are no conservation law: the limiter sees their residual as 0."""
+        """The limiter reads the residual's sum as the step's conservative rate, the solved
+        rows' R = −L Δ: the replaced rows' R less their source leaves the same, so its target
+        carries the booked source (zeroed, as under strong, the restoration undid the fill's
+        jumps wherever the limiter acted: the free piston's level 0, §11)."""
         if self.replaced is not None:
-            zero_rows_into(self.replaced, self.gas_rows, self.background.block.residual)
+            subtract_source_into(self.replaced, self.gas_rows, self._source,
+                                 self.background.block.residual)
 
     def book(self, dt: float) -> None:
         """Book the last pass's source; at the step's acceptance."""

@@ -100,12 +100,13 @@ def cover_add_into(idx, val, inside, volumes, fractions, out):
     out += np.bincount(idx.ravel(), weights=(vol[:, None] * val).ravel(), minlength=out.size)
 
 
-def replace_gas_into(rows, gas, target, y, fixed, gamma_dt, lhs, res, delta, rate):
+def replace_gas_into(rows, gas, target, y, fixed, gamma_dt, lhs, res, delta, source, rate):
     sub = np.ix_(rows, gas)
     delta[sub] = np.where(fixed[sub], delta[sub], (target - y[sub]) / gamma_dt)
     after = res[rows] + np.einsum("akj,aj->ak", lhs[rows], delta[rows])
+    source[rows] = after[:, gas]
     rate[:] = after[:, gas].sum(axis=0)
 
 
-def zero_rows_into(rows, gas, res):
-    res[np.ix_(rows, gas)] = 0.0
+def subtract_source_into(rows, gas, source, res):
+    res[np.ix_(rows, gas)] -= source[rows]

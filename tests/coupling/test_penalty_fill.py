@@ -49,14 +49,17 @@ def test_the_fill_kernels_equal_their_twins(n, n_sub, nloc, seed):
     got_d, want_d = rng.normal(size=(n_ctrl, 4)), np.zeros((n_ctrl, 4))
     want_d[...] = got_d
     got_r, want_r = np.zeros(2), np.zeros(2)
-    K.replace_gas_into(rows, GAS, target, y, fixed, 1e-7, lhs, res, got_d, got_r)
-    R.replace_gas_into(rows, GAS, target, y, fixed, 1e-7, lhs, res, want_d, want_r)
+    got_s, want_s = np.zeros((n_ctrl, 2)), np.zeros((n_ctrl, 2))
+    K.replace_gas_into(rows, GAS, target, y, fixed, 1e-7, lhs, res, got_d, got_s, got_r)
+    R.replace_gas_into(rows, GAS, target, y, fixed, 1e-7, lhs, res, want_d, want_s, want_r)
     assert _bits_equal(got_d, want_d)
     # the sums' order differs (the twin sums each row's products as einsum does)
-    np.testing.assert_allclose(got_r, want_r, rtol=1e-12, atol=1e-12 * np.abs(want_d).max())
+    scale = 1e-12 * (np.abs(lhs).max() * np.abs(want_d).max() + np.abs(res).max())
+    np.testing.assert_allclose(got_s, want_s, rtol=1e-12, atol=scale)
+    np.testing.assert_allclose(got_r, want_r, rtol=1e-12, atol=len(rows) * scale)
     got_z, want_z = res.copy(), res.copy()
-    K.zero_rows_into(rows, GAS, got_z)
-    R.zero_rows_into(rows, GAS, want_z)
+    K.subtract_source_into(rows, GAS, want_s, got_z)
+    R.subtract_source_into(rows, GAS, want_s, want_z)
     assert _bits_equal(got_z, want_z)
 
 
