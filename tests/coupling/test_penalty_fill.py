@@ -25,10 +25,6 @@ HELD = {"regions": [{"shape": "rectangle", "lower": [0.015, 0.015], "upper": [0.
 GAS = np.array([0, 3])  # the IGA fluid's gas columns, Y = (p, u, v, T)
 
 
-def _bits_equal(got, want):
-    return np.array_equal(np.asarray(got).view(np.int64), np.asarray(want).view(np.int64))
-
-
 @settings(max_examples=40, deadline=None)
 @given(n=st.integers(1, 12), n_sub=st.sampled_from([1, 9]), nloc=st.sampled_from([4, 9]),
        seed=st.integers(0, 2**31 - 1))
@@ -41,7 +37,7 @@ def test_the_fill_kernels_equal_their_twins(n, n_sub, nloc, seed):
     got, want = np.zeros(n_ctrl), np.zeros(n_ctrl)
     K.cover_add_into(idx, val, inside, volumes, fractions, got)
     R.cover_add_into(idx, val, inside, volumes, fractions, want)
-    assert _bits_equal(got, want)  # both add in (q, a) order from 0
+    assert np.array_equal(got, want)  # both add in (q, a) order from 0: the same values
     rows = np.flatnonzero(rng.random(n_ctrl) < 0.5)
     target = rng.random((len(rows), 2)) + 0.5
     y, fixed = rng.random((n_ctrl, 4)) + 0.5, rng.random((n_ctrl, 4)) < 0.1
@@ -52,7 +48,7 @@ def test_the_fill_kernels_equal_their_twins(n, n_sub, nloc, seed):
     got_s, want_s = np.zeros((n_ctrl, 2)), np.zeros((n_ctrl, 2))
     K.replace_gas_into(rows, GAS, target, y, fixed, 1e-7, lhs, res, got_d, got_s, got_r)
     R.replace_gas_into(rows, GAS, target, y, fixed, 1e-7, lhs, res, want_d, want_s, want_r)
-    assert _bits_equal(got_d, want_d)
+    assert np.array_equal(got_d, want_d)
     # the sums' order differs (the twin sums each row's products as einsum does)
     scale = 1e-12 * (np.abs(lhs).max() * np.abs(want_d).max() + np.abs(res).max())
     np.testing.assert_allclose(got_s, want_s, rtol=1e-12, atol=scale)
@@ -60,7 +56,7 @@ def test_the_fill_kernels_equal_their_twins(n, n_sub, nloc, seed):
     got_z, want_z = res.copy(), res.copy()
     K.subtract_source_into(rows, GAS, want_s, got_z)
     R.subtract_source_into(rows, GAS, want_s, want_z)
-    assert _bits_equal(got_z, want_z)
+    assert np.array_equal(got_z, want_z)
 
 
 def _plate(state: str, steps: int, dt: float, **extra) -> Simulation:
@@ -84,7 +80,7 @@ def test_extend_gives_the_covered_points_the_outside_gas():
     y = fluid.block.q[0][_inside(fluid)]
     assert len(y) == 16
     # the gas around the plate is the ambient air, compressed in the step's first pass by the
-    # held gas its support still read (pen10b measured the covered points at 102.4–105.5 kPa,
+    # held gas its support still read (measured: the covered points at 102.4–105.5 kPa,
     # 288.8–290.9 K, the outside neighbours' state); the control below keeps 3 bar, 400 K
     np.testing.assert_allclose(y[:, 0], P_AMBIENT, rtol=0.1)
     np.testing.assert_allclose(y[:, 3], T_AMBIENT, rtol=0.02)
@@ -99,7 +95,7 @@ def test_evolve_keeps_the_held_gas():
     c = fluid.control_points
     deep = np.flatnonzero(np.all((c > 0.0175) & (c < 0.0225), axis=1))
     assert len(deep) == 4
-    # pen10b measured 297.4 kPa, 398.8 K
+    # measured 297.4 kPa, 398.8 K
     np.testing.assert_allclose(fluid.block.q[0][deep, 0], P_HELD, rtol=0.02)
     np.testing.assert_allclose(fluid.block.q[0][deep, 3], T_HELD, rtol=0.02)
 
@@ -131,7 +127,7 @@ def test_the_fill_is_checkpointed():
     total = fill.extension.total.copy()
     fill.extension.total[...] = 0.0
     sim.system.load_state_dict(state)
-    assert _bits_equal(fill.extension.total, total) and np.all(total != 0.0)
+    assert np.array_equal(fill.extension.total, total) and np.all(total != 0.0)
 
 
 def _substepped():
