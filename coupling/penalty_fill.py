@@ -18,8 +18,9 @@ budget's mass and energy totals). After each pass the replaced rows' residual, w
 background's limiter sums as the step's conservative rate, is left at −L_A Δ_A, as the solved
 rows' is (:meth:`PenaltyFill.after_pass`).
 
-Nothing is allocated on this side per pass; the target (FictitiousFill.target and lean, shared
-with strong) returns its (n_covered,) arrays. The kernels' numpy twins are in
+The arrays over the control points are allocated once; per pass only the target's
+(n_covered,)-sized ones are made (the lean's share gathered for ``lean``, and what
+FictitiousFill.target and lean, shared with strong, return). The kernels' numpy twins are in
 coupling/reference.py (tests/coupling/test_penalty_fill.py).
 """
 
@@ -103,7 +104,7 @@ class PenaltyFill:
         self._inside = np.zeros(n_ctrl, dtype=bool)
         self._cover = np.zeros(n_ctrl, dtype=bool)  # the mask ``_rows`` was taken from
         self._rows = np.zeros(0, dtype=np.int64)
-        self._share = np.zeros(n_ctrl)              # the covered points' basis share outside
+        self._share = np.zeros(n_ctrl)              # each point's basis share in the gas
         self._gas = np.zeros((n_ctrl, len(self.gas_rows)))
         self._source = np.zeros((n_ctrl, len(self.gas_rows)))  # R + L Δ at the replaced rows
         self._rate = np.zeros(len(self.gas_rows))  # the last pass's source (mass, energy)
