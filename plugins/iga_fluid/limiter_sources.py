@@ -43,10 +43,11 @@ import numpy as np
 #: test_limiter_sources' closed 1e5:1 box with every point marked, down to −1.7)
 DIVERGED = 10.0
 
-def below_floor_into(u: np.ndarray, reference: np.ndarray, kappa: float, sourced: np.ndarray,
-                     out: np.ndarray) -> bool:
+def below_floor(u: np.ndarray, reference: np.ndarray, kappa: float, sourced: np.ndarray,
+                out: np.ndarray) -> bool:
     """``out`` (n,): the ``sourced`` points whose finite conservative state ``u`` (n, 4) has ρ
-    or ρe below ``kappa`` × those of ``reference`` (n, 4); returns whether there is one."""
+    or ρe below ``kappa`` × those of ``reference`` (n, 4); returns whether there is one. The
+    numpy twin of :func:`.source_split.below_floor_into` (the loop the step runs)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         low = (u[:, 0] < kappa * reference[:, 0]) | (_rho_e(u) < kappa * _rho_e(reference))
     np.logical_and(low, sourced, out=out)

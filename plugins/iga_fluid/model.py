@@ -25,6 +25,7 @@ from . import limiter_graph as LG
 from . import limiter_restore as LR
 from . import limiter_sources as LF
 from . import limiter_states as LS
+from . import source_split as SS
 from .budget import NORMAL_COLUMN, SIDES, SideBudget, side_quadrature
 from .config import PROBE_FIELDS, IGAFluidConfig
 from .gas import GasModel
@@ -250,6 +251,12 @@ class IGAFluid(BackgroundSolver):
                      # the points a coupling's sources act on (mark_source_points): held to
                      # no bounds in the passes, to a floor at the accepted step; those below it
                      "sourced": np.zeros(n, dtype=bool), "any_sourced": False,
+                     "source_rows": np.zeros(0, dtype=np.int64),
+                     # scratch of the source points' loops (.source_split): the stacked
+                     # systems and their right sides, the rows' buffer, two (n, 4) arrays
+                     "split_work": (np.empty((n, 4, 4)), np.empty((n, 4, 1)),
+                                    np.empty(n, dtype=np.int64), np.empty((n, 4)),
+                                    np.empty((n, 4))),
                      "below": np.zeros(n, dtype=bool),
                      # the fluid's own residual of the last pass; the coupling's part of this
                      # step's change of Y at the source points and the bodies' momentum change
@@ -363,13 +370,10 @@ class IGAFluid(BackgroundSolver):
         np.copyto(exempt, lim["sourced"])
         if not lim["split"]:
             return exempt
-        rows = np.nonzero(lim["sourced"])[0]
-        own = lim["u_own"]
-        part = np.empty((rows.size, 4))
-        self._conservative_into(self.block.q[0][rows] - lim["coupling_y"][rows], part)
-        own[rows] = part
-        self._own_part_at(LF.inadmissible(own) & LF.inadmissible(lim["u_high"])
-                          & lim["sourced"])
+        *_, diff, part = lim["split_work"]
+        if SS.own_part_into(self.block.q[0], lim["coupling_y"], lim["source_rows"], self.gas.R,
+                            self.gas.cv, diff, part, lim["u_own"], lim["u_high"], exempt):
+            lim["own_limited"] = True
         return exempt
 
     def _own_part_where_drained(self, exempt: np.ndarray, bounds: np.ndarray) -> bool:
@@ -423,11 +427,12 @@ class IGAFluid(BackgroundSolver):
         lim = self._lim
         if lim is None or lhs is None or not lim["any_sourced"]:
             return
-        rows = np.nonzero(lim["sourced"])[0]
-        own = np.linalg.solve(lhs[rows], -lim["r_fluid"][rows][..., None])[..., 0]
-        own[self.block.fixed[rows]] = 0.0
-        part = delta[rows] - own
-        lim["coupling_y"][rows] += scale * part
+        rows = lim["source_rows"]
+        a, b, *_ = lim["split_work"]
+        m = rows.size
+        SS.gather_system_into(lhs, lim["r_fluid"], rows, a, b)
+        own = np.linalg.solve(a[:m], b[:m])         # LAPACK, as on the fancy-indexed copies
+        SS.add_coupling_part_into(own, delta, self.block.fixed, rows, scale, lim["coupling_y"])
         # the bodies' momentum change in the step: the drag's momentum for the step's totals
         # (:meth:`_step_target`)
         if not lim["split"]:
@@ -466,7 +471,7 @@ class IGAFluid(BackgroundSolver):
             return
         u, below, kappa = lim["u_high"], lim["below"], self.config.stabilization.limiter_bound
         self._conservative_into(self.block.q[0], u)     # lim['u_n']: U^n, by _limit_iterate
-        if not LF.below_floor_into(u, lim["u_n"], kappa, lim["sourced"], below):
+        if not SS.below_floor_into(u, lim["u_n"], kappa, lim["sourced"], below):
             return
         if not self._low_ready and not self._merge_low_order(dt):
             return
@@ -673,8 +678,11 @@ class IGAFluid(BackgroundSolver):
         that the pair limiting drained, is limited by its own part and keeps the drag's velocity
         (:meth:`_exempt_sources`). Replaces the last call's."""
         if self._lim is not None:
-            np.copyto(self._lim["sourced"], points)
-            self._lim["any_sourced"] = bool(points.any())
+            lim = self._lim
+            np.copyto(lim["sourced"], points)
+            buffer = lim["split_work"][2]
+            lim["source_rows"] = buffer[:LR.rows_of_into(points, buffer)]
+            lim["any_sourced"] = lim["source_rows"].size > 0
 
     def hold_velocities(self, points: np.ndarray) -> None:
         """The control points (indices) whose velocity a strong coupling slaves a body to, from
