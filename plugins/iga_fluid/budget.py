@@ -99,6 +99,7 @@ class SideBudget:
         self._flat = flat
         self._key = fixed_side.ravel()[flat] * 4 + flat % 4          # side * 4 + column
         self._sums = np.empty(len(SIDES) * 4)
+        self._completed = np.empty((len(SIDES), 4))
         self.reaction = np.zeros((len(SIDES), 4))
         self.farfield = np.zeros((len(SIDES), 4))
         self._flux = np.zeros((len(SIDES), 4))
@@ -172,11 +173,10 @@ class SideBudget:
         unit time [kg/s, N, N, W per unit thickness], the fixed rows completed with the last
         update α_m M̃ Δ, Δ = (``y_end`` − Y of the pass)/(γΔt); ``mass`` (n_ctrl, 4, 4) is the
         lumped ∂R/∂Ẏ that update was solved with."""
-        delta = (y_end[self._node] - self._y_eval[self._node]) / (params.gamma * self._dt)
-        update = params.alpha_m * np.einsum("ik,ik->i", mass[self._node, self._col], delta)
-        completed = self.reaction.ravel() + np.bincount(self._key, weights=update,
-                                                        minlength=self.reaction.size)
-        completed = completed.reshape(self.reaction.shape)
+        completed = self._completed
+        _completed_reactions_into(y_end, self._y_eval, mass, self._node, self._col, self._key,
+                                  params.gamma * self._dt, params.alpha_m,
+                                  self.reaction.reshape(-1), self._sums, completed.reshape(-1))
         flux = self.flux
         return {side: completed[s] - flux[s] - self.farfield[s]
                 for s, side in enumerate(SIDES)}
@@ -213,3 +213,30 @@ def _constrain_into(residual, free, flat, key, sums, reaction):
     for i in range(residual.shape[0]):
         for j in range(residual.shape[1]):
             residual[i, j] *= free[i, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _completed_reactions_into(y_end, y_eval, mass, node, col, key, gamma_dt, alpha_m, reaction,
+                              sums, out):
+    """``out`` = ``reaction`` + the sums by ``key`` of α_m M̃[node, col, :]·Δ[node], Δ =
+    (y_end − y_eval)/(γΔt) at each fixed entry (``node``, ``col``): the former numpy form's
+    bits (:func:`completed_reactions`): its dot of four products as ``np.einsum("ik,ik->i")``
+    sums them, (p0 + p2) + (p1 + p3) onto 0 (numpy's two-lane SIMD loop, measured by the
+    twin test), and ``np.bincount``'s sums from zero in order."""
+    sums[:] = 0.0
+    for i in range(node.shape[0]):
+        a, c = node[i], col[i]
+        p0 = mass[a, c, 0] * ((y_end[a, 0] - y_eval[a, 0]) / gamma_dt)
+        p1 = mass[a, c, 1] * ((y_end[a, 1] - y_eval[a, 1]) / gamma_dt)
+        p2 = mass[a, c, 2] * ((y_end[a, 2] - y_eval[a, 2]) / gamma_dt)
+        p3 = mass[a, c, 3] * ((y_end[a, 3] - y_eval[a, 3]) / gamma_dt)
+        sums[key[i]] += alpha_m * (0.0 + ((p0 + p2) + (p1 + p3)))
+    for k in range(out.shape[0]):
+        out[k] = reaction[k] + sums[k]
+
+
+def completed_reactions(y_end, y_eval, mass, node, col, key, gamma_dt, alpha_m, reaction):
+    """Plain-numpy twin of :func:`_completed_reactions_into` (the former ``rates``), (16,)."""
+    delta = (y_end[node] - y_eval[node]) / gamma_dt
+    update = alpha_m * np.einsum("ik,ik->i", mass[node, col], delta)
+    return reaction + np.bincount(key, weights=update, minlength=reaction.size)

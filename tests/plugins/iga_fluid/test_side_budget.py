@@ -8,8 +8,10 @@ from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid.budget import (
     SIDES,
     _add_reaction_into,
+    _completed_reactions_into,
     _constrain_into,
     column_sums_into,
+    completed_reactions,
     normal_fluxes,
 )
 
@@ -95,3 +97,38 @@ def test_column_sums_equal_numpys_sum_over_rows_bitwise(n, k, seed):
     out = np.empty(k)
     column_sums_into(a, out)
     assert out.tobytes() == a.sum(axis=0).tobytes()
+
+
+@settings(max_examples=60, deadline=None)
+@given(n_ctrl=st.integers(1, 60), seed=st.integers(0, 2**31 - 1))
+def test_completed_reactions_equal_einsum_and_bincount_bitwise(n_ctrl, seed):
+    # rates' completion of the fixed rows by α_m M̃ Δ: the loop against the numpy form it
+    # replaced (fancy indexing, np.einsum's dot of four, np.bincount), entries of mixed
+    # magnitudes and signs so that the order of the four products' sum shows
+    rng = np.random.default_rng(seed)
+    side = rng.integers(-1, len(SIDES), (n_ctrl, 4))
+    flat = np.flatnonzero(side.ravel() >= 0)
+    key, node, col = side.ravel()[flat] * 4 + flat % 4, flat // 4, flat % 4
+    scale = 10.0 ** rng.uniform(-8, 8, (n_ctrl, 4))
+    y_end, y_eval = rng.normal(size=(n_ctrl, 4)) * scale, rng.normal(size=(n_ctrl, 4)) * scale
+    mass = rng.normal(size=(n_ctrl, 4, 4)) * 10.0 ** rng.uniform(-6, 6, (n_ctrl, 4, 4))
+    reaction = rng.normal(size=len(SIDES) * 4)
+    gamma_dt, alpha_m = float(rng.uniform(1e-9, 1e-6)), float(rng.uniform(0.5, 1.5))
+    want = completed_reactions(y_end, y_eval, mass, node, col, key, gamma_dt, alpha_m, reaction)
+    got = np.empty(reaction.size)
+    _completed_reactions_into(y_end, y_eval, mass, node, col, key, gamma_dt, alpha_m, reaction,
+                              np.empty(reaction.size), got)
+    assert np.array_equal(got.view(np.int64), want.view(np.int64))
+
+
+def test_completed_reactions_order_is_that_of_einsum():
+    # four products whose sum depends on the order: (p0 + p2) + (p1 + p3) = 2 here, the
+    # sequential ((p0 + p1) + p2) + p3 = 1 (1e16 + 1 rounds to 1e16); np.einsum gives 2
+    mass = np.array([[[1.0, 1.0, -1.0, 1.0]]] * 1)
+    delta = np.array([[1e16, 1.0, 1e16, 1.0]])        # products 1e16, 1, −1e16, 1
+    args = (delta, np.zeros_like(delta), mass, np.array([0]), np.array([0]), np.array([0]),
+            1.0, 1.0, np.zeros(16))
+    assert completed_reactions(*args)[0] == 2.0
+    got = np.empty(16)
+    _completed_reactions_into(*args[:-1], np.zeros(16), np.empty(16), got)
+    assert got[0] == 2.0
