@@ -72,6 +72,7 @@ from blastfsi.core.state import load_state_into
 from .base import CoupledSystem, CouplingBase, project_onto_gas
 from .config import PenaltyConfig
 from .penalty_kernels import (
+    add_momentum_change_into,
     body_residual_into,
     condense_into_fluid,
     dissipation,
@@ -98,11 +99,7 @@ class PenaltySystem(CoupledSystem):
             raise SceneError("coupling.energy_exchange", f"the background "
                              f"{type(background).__name__} has no energy equation to exchange with",
                              hint='set coupling.energy_exchange = "none"')
-        if config.energy_exchange == "kinetic_lumped" and levels.substeps > 1:
-            raise SceneError("coupling.energy_exchange", "'kinetic_lumped' books the drag's "
-                             "dissipation at the fluid's step; the multi-rate bodies' sub-steps "
-                             "do not", value=config.energy_exchange,
-                             hint='set time.solid_substeps = 1 or use another energy_exchange')
+        config.check_substeps(levels.substeps)
         self.config = config
         self.blocks = [background.block] + [s.block for s in solids]
         n_ctrl, n_fields = background.block.shape
@@ -130,6 +127,8 @@ class PenaltySystem(CoupledSystem):
         # and (n_ctrl,) for the loops of coupling/penalty_kernels.py
         self._mom_vel = (np.array(self.mom, dtype=np.int64), np.array(self.vel, dtype=np.int64))
         self._condense_sums = (np.zeros((n_ctrl, len(self.mom))), np.zeros(n_ctrl))
+        # Σ m Δv of the bodies in a pass, and a body's share (_report_fluid_increment)
+        self._bodies_momentum = (np.zeros(background.dim), np.zeros(background.dim))
         self._lower, self._upper = (np.asarray(v, float) for v in background.bounds())
         # "kinetic_lumped": the drag's dense ∂R/∂Y (its energy row follows the momentum rows)
         # and the dissipation it books out of the system (the budget's energy)
@@ -255,8 +254,10 @@ class PenaltySystem(CoupledSystem):
         momentum change in the pass (Σ m_P γΔt Δa_P), so that its limiter can bound its own part
         of the update at the drag's rows, leave the drag's, and book the drag's momentum as
         the bodies' (``BackgroundSolver.split_source_increment``)."""
-        bodies = sum((m * deltas[s.block.name]).sum(axis=0)
-                     for m, s in zip(self._solid_mass, self.stepped))
+        bodies, sums = self._bodies_momentum
+        bodies[:] = 0.0
+        for m, s in zip(self._solid_mass, self.stepped):
+            add_momentum_change_into(m, deltas[s.block.name], sums, bodies)
         self.background.split_source_increment(self._work.get("lhs"),
                                                deltas[self.background.block.name], scale,
                                                scale * bodies)

@@ -195,3 +195,18 @@ def dissipation(drag_q, v_fluid, v_solid):
         for j in range(dim):
             total += drag_q[q, j] * (v_fluid[q, j] - v_solid[p, j])
     return total
+
+
+@numba.njit(cache=True, nogil=True)
+def add_momentum_change_into(mass, delta, sums, total):
+    """``total`` (d,) += Σ_P m_P Δ_P of one body (``mass``, ``delta`` (n, d)): the column sums
+    from zero row by row into ``sums`` (d,), numpy's ``(mass * delta).sum(axis=0)``, then
+    added (the bodies' sum as Python's ``sum`` forms it from 0)."""
+    n, dim = delta.shape
+    for j in range(dim):
+        sums[j] = 0.0
+    for p in range(n):
+        for j in range(dim):
+            sums[j] += mass[p, j] * delta[p, j]
+    for j in range(dim):
+        total[j] += sums[j]

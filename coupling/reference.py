@@ -90,3 +90,9 @@ def kinetic_tangent_into(drag, state, vel, energy_row, out):
 def dissipation(drag_q, v_fluid, v_solid):
     n_sub = drag_q.shape[0] // v_solid.shape[0]
     return float(np.sum(drag_q * (v_fluid - np.repeat(v_solid, n_sub, axis=0))))
+
+
+def bodies_momentum_change(masses, deltas):
+    """Σ over bodies of Σ_P m_P Δ_P (d,): the former ``_report_fluid_increment``'s sum (the
+    twin of :func:`.penalty_kernels.add_momentum_change_into` over every body from zero)."""
+    return sum((m * d).sum(axis=0) for m, d in zip(masses, deltas))

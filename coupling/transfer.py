@@ -45,13 +45,12 @@ class PointTransfer:
         idx, val, grad, inside = self.background.basis_at(points, gradients=gradients)
         self.idx, self.val, self.grad = idx, val, grad
         self.inside = inside
-        new = ~inside & ~self._reported
-        if new.any():
-            pts = np.flatnonzero(new)
+        if _newly_outside(inside, self._reported):
+            pts = np.flatnonzero(~inside & ~self._reported)
             log.warning("body %r: %d point(s) left the background domain at t = %.6g s "
                         "(first: point %d at %s); they are decoupled from now on while outside",
                         self.body, pts.size, t, pts[0], points[pts[0]].tolist())
-            self._reported |= new
+            self._reported[pts] = True
 
     @property
     def matrix(self) -> sp.csr_matrix:
@@ -110,3 +109,12 @@ def _scatter_add_into(idx, val, values, out):
             v = val[i, a]
             for j in range(values.shape[1]):
                 out[c, j] += v * values[i, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _newly_outside(inside, reported):
+    """Whether a point is outside and not yet reported (a loop: most passes have none)."""
+    for i in range(inside.shape[0]):
+        if not inside[i] and not reported[i]:
+            return True
+    return False

@@ -117,3 +117,21 @@ def test_kinetic_lumped_loops_equal_their_twins(n_ctrl, n, n_sub, seed):
     v_solid = rng.normal(size=(n, 2))
     assert K.dissipation(drag_q, v_fluid, v_solid) == pytest.approx(
         R.dissipation(drag_q, v_fluid, v_solid), rel=1e-12, abs=1e-12 * np.abs(drag_q).sum())
+
+
+@settings(max_examples=40, deadline=None)
+@given(sizes=st.lists(st.integers(1, 500), min_size=1, max_size=3),
+       seed=st.integers(0, 2**31 - 1))
+def test_bodies_momentum_change_equals_its_twin_bitwise(sizes, seed):
+    # one to three bodies of 1–500 points (the demo: one of 450), fixed rows with Δ = 0
+    rng = np.random.default_rng(seed)
+    masses = [np.repeat(10.0 ** rng.uniform(-3, 0, n)[:, None], 2, axis=1) for n in sizes]
+    deltas = [rng.normal(size=(n, 2)) * 10.0 ** rng.uniform(-3, 3, (n, 2)) for n in sizes]
+    for d in deltas:
+        d[rng.random(d.shape) < 0.1] = 0.0
+    want = R.bodies_momentum_change(masses, deltas)
+    got = np.full(2, np.nan)
+    got[:] = 0.0
+    for m, d in zip(masses, deltas):
+        K.add_momentum_change_into(m, d, np.empty(2), got)
+    assert _bits_equal(got, want)
