@@ -114,13 +114,45 @@ def check_finite(block: Block, body: str, positions: np.ndarray, step: int, t: f
     from .errors import InstabilityError
 
     for name, arr in (("displacement", block.q[0]), ("velocity", block.q[1])):
-        bad = ~np.isfinite(arr).all(axis=1)
-        if bad.any():
-            i = int(np.argmax(bad))
+        i = _first_nonfinite_kernel()(arr)
+        if i >= 0:
             raise InstabilityError(
                 f"non-finite {name} in {body}", step=step, time=t,
                 where=f"point {i} at X = {positions[i]}", stable_dt=stable_dt, dt=dt,
                 hint="reduce the time step to the stable estimate or below")
+
+
+def first_nonfinite_row(arr: np.ndarray) -> int:
+    """The first row of ``arr`` (n, k) with a non-finite entry, −1 if none: the numpy twin of
+    the loop :func:`check_finite` runs (``_first_nonfinite_kernel``)."""
+    bad = ~np.isfinite(arr).all(axis=1)
+    return int(np.argmax(bad)) if bad.any() else -1
+
+
+_FIRST_NONFINITE = None
+
+
+def _first_nonfinite_kernel():
+    """:func:`first_nonfinite_row` as a loop that stops at the first bad row (a body's check
+    at every step: numpy's isfinite, all, any and argmax cost ≈ 40 µs a step on the demo's bar,
+    docs/benchmarks/step_overhead.md §1g), compiled on first use."""
+    global _FIRST_NONFINITE
+    if _FIRST_NONFINITE is None:
+        import math
+
+        import numba
+
+        @numba.njit(cache=True, nogil=True)
+        def first_nonfinite(arr):
+            n, k = arr.shape
+            for i in range(n):
+                for j in range(k):
+                    if not math.isfinite(arr[i, j]):
+                        return i
+            return -1
+
+        _FIRST_NONFINITE = first_nonfinite
+    return _FIRST_NONFINITE
 
 
 @attrs.frozen
