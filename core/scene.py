@@ -269,6 +269,10 @@ class Scene:
                                      f"coupling {self.coupling.type!r} weights by damage, but body "
                                      f"{body.name!r} has no damage model",
                                      hint="add [bodies.damage]")
+        # a coupling's options that depend on [time] (the penalty's: on solid_substeps)
+        check_substeps = getattr(getattr(self.coupling, "config", None), "check_substeps", None)
+        if check_substeps is not None:
+            check_substeps(self.time.solid_substeps)
         consistency.check_inside(self)
         consistency.check_overlaps(self.bodies)
         consistency.check_times(self.time, self.output)

@@ -7,6 +7,7 @@ from typing import Literal
 import attrs
 
 from blastfsi.core.config import in_range, non_negative, positive
+from blastfsi.core.errors import SceneError
 
 
 def _overlap_option():
@@ -123,6 +124,17 @@ class PenaltyConfig:
     @property
     def requires_damage(self) -> bool:
         return self.damage_weighted
+
+    def check_substeps(self, substeps: int) -> None:
+        """Refuse what cannot run with ``substeps`` body sub-steps per step (multi-rate):
+        'kinetic_lumped' books the drag's dissipation at the fluid's step, the sub-steps do
+        not. Called by ``Scene.validate`` (so ``blastfsi check`` refuses it) and when the
+        penalty system is built."""
+        if self.energy_exchange == "kinetic_lumped" and substeps > 1:
+            raise SceneError("coupling.energy_exchange", "'kinetic_lumped' books the drag's "
+                             "dissipation at the fluid's step; the multi-rate bodies' sub-steps "
+                             "do not", value=self.energy_exchange,
+                             hint='set time.solid_substeps = 1 or use another energy_exchange')
 
 
 @attrs.frozen

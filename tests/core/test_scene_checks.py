@@ -248,3 +248,17 @@ def test_the_memory_estimate_matches_the_measured_peak(part, size, extra):
     spec.loader.exec_module(bench)
     r = bench.measure(part, size, extra)
     assert 0.85 < r["estimate"] / r["measured"] < 1.15, r
+
+
+def test_check_refuses_kinetic_lumped_with_body_substeps(capsys):
+    """``blastfsi check`` refuses what ``blastfsi run`` refuses when it builds the penalty
+    system: 'kinetic_lumped' books the drag's dissipation at the fluid's step, multi-rate
+    bodies' sub-steps do not (the CLI, not only the scene, and before anything is built)."""
+    lumped = "coupling.energy_exchange='kinetic_lumped'"
+    assert main(["check", str(CHAMBER), "--set", lumped, "--set", "time.solid_substeps=4"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("blastfsi: coupling.energy_exchange")
+    assert "time.solid_substeps = 1" in err
+    # either alone is a valid scene
+    assert main(["check", str(CHAMBER), "--set", lumped]) == 0
+    assert main(["check", str(CHAMBER), "--set", "time.solid_substeps=4"]) == 0

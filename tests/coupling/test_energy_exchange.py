@@ -120,6 +120,10 @@ def test_the_lumped_kinetic_form_is_refused_with_body_sub_steps():
     """Its dissipation is booked at the fluid's step; multi-rate bodies would escape it."""
     scene = plate_scene({"type": "penalty", "energy_exchange": "kinetic_lumped"},
                         end=4 * 5e-8)
-    scene = attrs.evolve(scene, time=attrs.evolve(scene.time, solid_substeps=2))
+    # the scene refuses it (so ``blastfsi check`` does: tests/core/test_scene_checks.py), and
+    # the penalty system by the same rule when it is built
     with pytest.raises(SceneError, match="coupling.energy_exchange.*kinetic_lumped"):
-        Simulation(scene, write=False)
+        attrs.evolve(scene, time=attrs.evolve(scene.time, solid_substeps=2))
+    with pytest.raises(SceneError, match="coupling.energy_exchange.*kinetic_lumped"):
+        scene.coupling.config.check_substeps(2)
+    scene.coupling.config.check_substeps(1)
