@@ -132,6 +132,9 @@ class BackgroundSolver(Checkpointable):
     block: Block
     #: the step levels of the integrator it was built for (its build's ``levels``)
     levels: StepLevels
+    #: the smallest element size [m]; NaN: the background has none to give (the multi-rate
+    #: resolution warning, coupling/multirate.py, then checks nothing)
+    h_min: float = math.nan
     #: indices of the velocity components inside ``block`` columns (length d)
     velocity_components: tuple[int, ...]
     #: residual rows of the momentum equations (length d), where couplings add forces
@@ -326,6 +329,11 @@ class ForegroundSolid(Checkpointable):
     @abc.abstractmethod
     def point_data(self) -> dict[str, np.ndarray]:
         """Arrays per point for output (displacement, velocity, damage, plastic strain, ...)."""
+
+    def wave_speed(self) -> float:
+        """The body's P-wave speed c_p [m/s]; NaN by default: unknown (the multi-rate
+        resolution warning, coupling/multirate.py, then skips the body)."""
+        return math.nan
 
     def strain_energy(self) -> float:
         """Energy the body holds or has dissipated beyond the kinetic [J/m]: elastic strain

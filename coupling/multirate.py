@@ -322,15 +322,14 @@ def warn_if_resolved(background, solids, substeps: int, dt: float) -> None:
     """Log a warning for each body whose P wave crosses :data:`RESOLVED_COURANT` or more of the
     fluid's smallest element in a fluid step ``dt``: there the fluid resolves modes of the body
     with ω Δt ≳ π, and the sub-steps let them grow (a measured limit on one body, not a certain
-    failure, hence no SceneError). Bodies without a ``wave_speed`` are not checked."""
-    h_fluid = getattr(background, "h_min", None)
-    if h_fluid is None:
+    failure, hence no SceneError). A background without an ``h_min`` or a body without a
+    ``wave_speed`` (NaN, the interfaces' defaults) is not checked."""
+    h_fluid = background.h_min
+    if not h_fluid > 0.0:
         return
     for solid in solids:
-        if not hasattr(solid, "wave_speed"):
-            continue
         courant = solid.wave_speed() * dt / h_fluid
-        if courant >= RESOLVED_COURANT:
+        if courant >= RESOLVED_COURANT:       # False for NaN
             log.warning("body %r: its P wave (%.4g m/s) crosses %.2f fluid elements (%.3g m, "
                         "%.2f x its point spacing) per fluid step of %.3g s; from %.2f on, "
                         "time.solid_substeps = %d let a body's modes grow where the fluid "

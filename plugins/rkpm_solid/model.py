@@ -227,6 +227,10 @@ class RKPMSolid(ForegroundSolid):
                            f"by power iteration; ω·Δt limit of {self.levels.label}; h/c_p = "
                            f"{self.spacing / self.material.wave_speed():.3g} s)")
 
+    def wave_speed(self) -> float:
+        """The material's plane-strain P-wave speed [m/s]."""
+        return self.material.wave_speed()
+
     def _estimate_omega_max(self, iters: int = 60, margin: float = 1.02) -> float:
         """sqrt of the largest eigenvalue of M⁻¹K (undamaged small-strain stiffness in the
         unknowns' space), by power iteration; ``margin`` covers its convergence from below."""

@@ -165,6 +165,48 @@ def test_fluid_resolving_the_body_warns(caplog):
     assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
 
 
+def test_fluid_resolving_an_rkpm_body_warns(caplog):
+    # the same plate and fluid as above with an RKPM body: its wave speed comes through the
+    # solid interface (the material's c_p, 5856 m/s: c_p Δt / h_f = 1.12 again), not getattr
+    from blastfsi.core.scene import Scene
+    from blastfsi.tools.scenes import SLIP, STEEL
+
+    body = {"name": "plate", "material": dict(STEEL),
+            "solid": {"type": "rkpm", "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
+                                                   "upper": [0.025, 0.025], "spacing": 1e-3}}}
+    scene = multirate(Scene.from_dict({
+        "name": "plate", "bodies": [body], "coupling": {"type": "penalty"},
+        "background": {"type": "iga_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
+                       "elements": [32, 32], "boundaries": dict(SLIP)},
+        "time": {"end": 1e-6, "dt": 6e-8}}))
+    sim, warned = resolution_warnings(scene, caplog)
+    body = sim.system.solids[0]
+    assert type(body).__name__ == "RKPMSolid"
+    assert body.wave_speed() == pytest.approx(5856, rel=1e-3)
+    assert len(warned) == 1, warned
+    assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
+
+
+def test_the_check_skips_what_the_interfaces_leave_unknown(caplog):
+    # the interfaces' defaults: a background without h_min, a body without wave_speed (NaN)
+    from blastfsi.core.interfaces import BackgroundSolver, ForegroundSolid
+    from blastfsi.coupling.multirate import warn_if_resolved
+
+    class Body:
+        wave_speed = ForegroundSolid.wave_speed
+        spacing, block = 1e-3, None
+
+    class Fluid:
+        h_min = BackgroundSolver.h_min
+
+    with caplog.at_level("WARNING", logger="blastfsi"):
+        warn_if_resolved(Fluid(), [Body()], 4, 1.0)
+        fluid = Fluid()
+        fluid.h_min = 1e-3
+        warn_if_resolved(fluid, [Body()], 4, 1.0)
+    assert not caplog.records
+
+
 def test_chamber_demo_with_substeps_does_not_warn(caplog):
     # the demo's bar (h = 2 mm) under 10 mm elements, the fluid at 4 x its 0.125 µs step:
     # c_p Δt / h_f ≈ 0.3, a third of the threshold
