@@ -40,6 +40,8 @@ from blastfsi.core.scene import Scene
 from blastfsi.core.simulation import Simulation
 
 SCENE = Path(__file__).resolve().parents[1] / "examples" / "chamber_detonation.toml"
+#: issue 17's acceptance: the demo's step outside the numba kernels [ms of CPU]
+GOAL_MS = 1.0
 
 
 def kernel_codes() -> set[tuple[str, int, str]]:
@@ -134,6 +136,9 @@ def pieces(tmp: str, repeat: int, latest_only: bool = False) -> None:
     if latest_only:
         cases = []
     cases += _session8_cases(sim, tmp)
+    if latest_only:
+        cases = []
+    cases += _session11_cases(sim)
     print("| piece | before [µs] | after [µs] | before / after | saved per step [µs] |")
     print("|---|---|---|---|---|")
     for label, per_step, old, new in cases:
@@ -392,6 +397,95 @@ def _session8_cases(sim: Simulation, tmp: str) -> list:
     ]
 
 
+def _session11_cases(sim: Simulation) -> list:
+    """Session 11's pieces: (label, calls per step, the former numpy form, the new call)."""
+    from blastfsi.coupling import penalty_kernels as PK
+    from blastfsi.coupling import reference as PR
+    from blastfsi.coupling.transfer import _newly_outside
+    from blastfsi.plugins.iga_fluid import limiter_restore as LR
+    from blastfsi.plugins.iga_fluid import limiter_sources as LF
+    from blastfsi.plugins.iga_fluid import limiter_states as LS
+    from blastfsi.plugins.iga_fluid import source_split as SS
+    from blastfsi.plugins.iga_fluid.budget import _completed_reactions_into, completed_reactions
+
+    sy, fluid, levels, dt = sim.system, sim.system.background, sim.system.levels, sim.dt
+    lim, gas, block = fluid._lim, fluid.gas, fluid.block
+    y, fixed, sourced = block.q[0], block.fixed, lim["sourced"].copy()
+    rows = lim["source_rows"].copy()
+    coupling_y, r_fluid = lim["coupling_y"].copy(), lim["r_fluid"].copy()
+    u_own, u_high, exempt = lim["u_own"].copy(), lim["u_high"].copy(), lim["exempt"].copy()
+    a, b, buffer, diff, part = (w.copy() for w in lim["split_work"])
+    lhs, delta = sy._work["lhs"], sim.integrator._delta[block.name]
+    scale = levels.gamma * dt
+
+    def old_own():  # IGAFluid._exempt_sources before: gathers, masks and temporaries
+        np.copyto(exempt, sourced)
+        at = np.nonzero(sourced)[0]
+        own = np.empty((at.size, 4))
+        LS.conservative_into(y[at] - coupling_y[at], gas.R, gas.cv, own)
+        u_own[at] = own
+        points = LF.inadmissible(u_own) & LF.inadmissible(u_high) & sourced
+        return points.any()
+
+    def new_own():
+        np.copyto(exempt, sourced)
+        return SS.own_part_into(y, coupling_y, rows, gas.R, gas.cv, diff, part, u_own, u_high,
+                                exempt)
+
+    def old_split():  # split_source_increment before: the solve on fancy-indexed copies
+        at = np.nonzero(sourced)[0]
+        own = np.linalg.solve(lhs[at], -r_fluid[at][..., None])[..., 0]
+        own[fixed[at]] = 0.0
+        coupling_y[at] += scale * (delta[at] - own)
+
+    def new_split():
+        SS.gather_system_into(lhs, r_fluid, rows, a, b)
+        own = np.linalg.solve(a[:rows.size], b[:rows.size])
+        SS.add_coupling_part_into(own, delta, fixed, rows, scale, coupling_y)
+
+    marked = np.empty_like(sourced)
+
+    def old_mark():
+        np.copyto(marked, sourced)
+        return bool(sourced.any())
+
+    def new_mark():  # now also the rows, which the two pieces above no longer look up
+        np.copyto(marked, sourced)
+        return buffer[:LR.rows_of_into(sourced, buffer)].size > 0
+
+    masses = sy._solid_mass
+    deltas = [sim.integrator._delta[s.block.name] for s in sy.stepped]
+    bodies, sums = np.zeros(2), np.zeros(2)
+
+    def new_bodies():
+        bodies[:] = 0.0
+        for m, d in zip(masses, deltas):
+            PK.add_momentum_change_into(m, d, sums, bodies)
+        return scale * bodies
+
+    sides = fluid._sides
+    completed = np.empty(16)
+    reaction = sides.reaction.reshape(-1)
+    args = (y, sides._y_eval, fluid._mass, sides._node, sides._col, sides._key,
+            levels.gamma * dt, levels.alpha_m)
+    tr = sy.transfers[0]
+    inside, reported = tr.inside, tr._reported
+    return [
+        ("source points' own part (the limiter's exempt points), per limiting (3 a step)", 3,
+         old_own, new_own),
+        ("coupling's part of the update at the source points (its 4 × 4 solves), per pass", 3,
+         old_split, new_split),
+        ("source points marked (now with their rows), per pass", 3, old_mark, new_mark),
+        ("bodies' momentum change Σ m Δv, per pass", 3,
+         lambda: scale * PR.bodies_momentum_change(masses, deltas), new_bodies),
+        ("side reactions completed by α_m M̃ Δ (rates), per step", 1,
+         lambda: completed_reactions(*args, reaction),
+         lambda: _completed_reactions_into(*args, reaction, sides._sums, completed)),
+        ("transfer's test for newly outside points, per pass", 3,
+         lambda: bool((~inside & ~reported).any()), lambda: _newly_outside(inside, reported)),
+    ]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
@@ -448,6 +542,9 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     print(f"| {args.label} | {cpu * ms:.2f} | {wall * ms:.2f} | {in_kernels * ms:.2f} | "
           f"{(total - in_kernels) * ms:.2f} | {(cpu - in_kernels) * ms:.2f} |")
+    outside = (cpu - in_kernels) * ms
+    print(f"\nissue 17's goal, outside the kernels <= {GOAL_MS:g} ms a step (plain CPU - "
+          f"kernels): {'met' if outside <= GOAL_MS else 'not met'} ({outside:.2f} ms)")
     if args.top:
         print("\n| own time [µs/step] | calls/step | function |\n|---|---|---|")
         outside = sorted(((v[2], v[1], k) for k, v in stats.items() if k not in kernels),
