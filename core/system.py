@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .blocks import DtLimit, Tangent
+from .body_sums import mass_sums_into
 from .budget import Budget
 from .damage import normalised_mass_loss
 from .errors import SceneError
@@ -55,6 +56,8 @@ class ParticipantSystem(System):
         self.dim = background.dim if background is not None else self.solids[0].dim
         self.blocks = []
         self._forces = [np.zeros(s.block.shape) for s in self.solids]
+        # each body's products for the loops of .body_sums (n d,)
+        self._body_scratch = [np.empty(s.block.q[1].size) for s in self.solids]
         self.budget = Budget(levels, self.dim) if background is not None else None
 
     def begin_step(self, t: float, dt: float) -> None:
@@ -66,11 +69,12 @@ class ParticipantSystem(System):
         energy is kinetic plus :meth:`~ForegroundSolid.strain_energy`."""
         fluid = self.background.integrals()
         totals = np.array([fluid[q] for q in self.budget.quantities], float)
-        for solid in self.solids:
+        for solid, scratch in zip(self.solids, self._body_scratch):
             m, v = solid.masses, solid.block.q[1]
-            totals[0] += m.sum()
+            mass, kinetic = mass_sums_into(m, v, scratch)
+            totals[0] += mass
             totals[1:-1] += m @ v
-            totals[-1] += 0.5 * np.sum(m[:, None] * v * v) + solid.strain_energy()
+            totals[-1] += kinetic + solid.strain_energy()
         return totals
 
     def lhs_mass(self) -> np.ndarray | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from blastfsi.core.body_sums import force_sums_into
 from blastfsi.core.budget import AlphaImpulse
 from blastfsi.core.errors import SceneError
 from blastfsi.core.interfaces import BackgroundSolver, CouplingOperator, ForegroundSolid
@@ -66,6 +67,7 @@ class CoupledSystem(ParticipantSystem):
         self.transfers = [PointTransfer(background, name, s.block.shape[0])
                           for name, s in zip(self.solid_names, solids)]
         self.fsi_force = [np.zeros(s.block.shape) for s in solids]
+        self._force_total = [np.zeros(s.dim) for s in solids]    # Σ fsi_force, at accept_step
         # what the system's own step advances for each body (multi-rate: a stand-in, the body
         # itself sub-cycles) and the coupling force on it
         self.stepped = list(solids)
@@ -103,8 +105,10 @@ class CoupledSystem(ParticipantSystem):
     def accept_step(self, t_new: float, dt: float) -> None:
         self.complete_forces(dt)
         for i, solid in enumerate(self.solids):
-            self.impulse[i].add(self.fsi_force[i].sum(axis=0), dt)
-            self.work[i] += dt * float(np.sum(self.fsi_force[i] * solid.block.q[1]))
+            power = force_sums_into(self.fsi_force[i], solid.block.q[1], self._body_scratch[i],
+                                    self._force_total[i])
+            self.impulse[i].add(self._force_total[i], dt)
+            self.work[i] += dt * power
         super().accept_step(t_new, dt)
 
     def state_dict(self) -> dict:
