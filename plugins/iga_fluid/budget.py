@@ -124,12 +124,9 @@ class SideBudget:
     def begin(self, y: np.ndarray, y_iterate: np.ndarray, dt: float) -> None:
         """Reset the reactions; ∮F·n of every side will be of the α-level state ``y`` (kept);
         ``y_iterate`` is the pass's Y (the update's starting point)."""
-        np.copyto(self._y_eval, y_iterate)
-        np.copyto(self._y_flux, y)
+        _begin_into(y_iterate, y, self._y_eval, self._y_flux, self.reaction, self.farfield)
         self._flux_due = True
         self._dt = dt
-        self.reaction[...] = 0.0
-        self.farfield[...] = 0.0
 
     @property
     def flux(self) -> np.ndarray:
@@ -155,8 +152,7 @@ class SideBudget:
     def finish(self, residual: np.ndarray, inertia: np.ndarray) -> None:
         """Keep the interior residual's column sums (``residual`` (n_ctrl, 4) before its fixed
         rows are zeroed) and the inertia for :attr:`defect`."""
-        column_sums_into(residual, self._residual_sum)
-        np.copyto(self._inertia, inertia)
+        _finish_into(residual, inertia, self._residual_sum, self._inertia)
         self._defect_due = True
 
     @property
@@ -191,6 +187,22 @@ def column_sums_into(a, out):
     for i in range(a.shape[0]):
         for j in range(out.shape[0]):
             out[j] += a[i, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _begin_into(y_iterate, y, y_eval, y_flux, reaction, farfield):
+    """:meth:`SideBudget.begin`'s copies and resets in one call (3 a step)."""
+    y_eval[:, :] = y_iterate
+    y_flux[:, :] = y
+    reaction[:, :] = 0.0
+    farfield[:, :] = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _finish_into(residual, inertia, residual_sum, inertia_kept):
+    """:meth:`SideBudget.finish`: :func:`column_sums_into` and the inertia's copy, one call."""
+    column_sums_into(residual, residual_sum)
+    inertia_kept[:] = inertia
 
 
 @numba.njit(cache=True, nogil=True)
