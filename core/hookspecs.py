@@ -46,7 +46,10 @@ A config class may also offer, for the scene's whole-scene checks before anythin
 * ``estimate_bytes() -> int``: the memory the built part will hold, from its config alone
   (a scene over ``limits.memory_fraction`` of the available memory is refused);
 * ``requires_damage``: a coupling's config that weights by damage, so that every body must
-  carry a damage model.
+  carry a damage model;
+* ``check_substeps(substeps)``: a coupling's config that cannot run with ``time.solid_substeps``
+  body sub-steps per step raises :class:`~blastfsi.core.errors.SceneError` (the penalty's
+  ``kinetic_lumped``), so that ``blastfsi check`` refuses what the build would.
 
 A config that validates itself may raise :class:`~blastfsi.core.errors.SceneError` with a key
 path relative to its own table (``"regions[0]"``); the scene puts it below the table's path.

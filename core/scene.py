@@ -270,7 +270,8 @@ class Scene:
                                      f"{body.name!r} has no damage model",
                                      hint="add [bodies.damage]")
         # a coupling's options that depend on [time] (the penalty's: on solid_substeps)
-        check_substeps = getattr(getattr(self.coupling, "config", None), "check_substeps", None)
+        check_substeps = (getattr(self.coupling.config, "check_substeps", None)
+                          if self.coupling is not None else None)
         if check_substeps is not None:
             check_substeps(self.time.solid_substeps)
         consistency.check_inside(self)

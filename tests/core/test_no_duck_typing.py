@@ -24,6 +24,7 @@ ALLOWED_REFLECTION = {
     ("consistency.py", "probe_fields"), ("consistency.py", "bounds"),
     ("consistency.py", "contains"), ("consistency.py", "estimate_bytes"),
     ("scene.py", "requires_damage"), ("testing.py", "requires_damage"),
+    ("scene.py", "check_substeps"),
     # an OSError's strerror (not every OSError carries one)
     ("errors.py", "strerror"),
     # plugin loading: a plugin module's hook functions and name, a Component's fields, whether
