@@ -399,6 +399,8 @@ def _session8_cases(sim: Simulation, tmp: str) -> list:
 
 def _session11_cases(sim: Simulation) -> list:
     """Session 11's pieces: (label, calls per step, the former numpy form, the new call)."""
+    from blastfsi.core.blocks import _first_nonfinite_kernel, first_nonfinite_row
+    from blastfsi.core.body_sums import force_sums_into, mass_sums_into
     from blastfsi.coupling import penalty_kernels as PK
     from blastfsi.coupling import reference as PR
     from blastfsi.coupling.transfer import _newly_outside
@@ -406,7 +408,13 @@ def _session11_cases(sim: Simulation) -> list:
     from blastfsi.plugins.iga_fluid import limiter_sources as LF
     from blastfsi.plugins.iga_fluid import limiter_states as LS
     from blastfsi.plugins.iga_fluid import source_split as SS
-    from blastfsi.plugins.iga_fluid.budget import _completed_reactions_into, completed_reactions
+    from blastfsi.plugins.iga_fluid.budget import (
+        _begin_into,
+        _completed_reactions_into,
+        _finish_into,
+        column_sums_into,
+        completed_reactions,
+    )
 
     sy, fluid, levels, dt = sim.system, sim.system.background, sim.system.levels, sim.dt
     lim, gas, block = fluid._lim, fluid.gas, fluid.block
@@ -470,6 +478,35 @@ def _session11_cases(sim: Simulation) -> list:
             levels.gamma * dt, levels.alpha_m)
     tr = sy.transfers[0]
     inside, reported = tr.inside, tr._reported
+    below = lim["below"].copy()
+    solid = sy.solids[0]
+    force, velocity, masses_p = sy.fsi_force[0], solid.block.q[1], solid.masses
+    scratch, total = np.empty(velocity.size), np.empty(2)
+
+    def old_sums():  # accept_step's force total and power, budget_totals' mass and energy
+        return (force.sum(axis=0), float(np.sum(force * velocity)), masses_p.sum(),
+                0.5 * np.sum(masses_p[:, None] * velocity * velocity))
+
+    def new_sums():
+        return (force_sums_into(force, velocity, scratch, total),
+                mass_sums_into(masses_p, velocity, scratch))
+
+    res, inertia = block.residual, fluid._inertia_sum
+
+    def old_begin_finish():
+        np.copyto(sides._y_eval, block.q[0])
+        np.copyto(sides._y_flux, block.qa[0])
+        sides.reaction[...] = 0.0
+        sides.farfield[...] = 0.0
+        column_sums_into(res, sides._residual_sum)
+        np.copyto(sides._inertia, inertia)
+
+    def new_begin_finish():
+        _begin_into(block.q[0], block.qa[0], sides._y_eval, sides._y_flux, sides.reaction,
+                    sides.farfield)
+        _finish_into(res, inertia, sides._residual_sum, sides._inertia)
+
+    kappa = fluid.config.stabilization.limiter_bound
     return [
         ("source points' own part (the limiter's exempt points), per limiting (3 a step)", 3,
          old_own, new_own),
@@ -483,6 +520,15 @@ def _session11_cases(sim: Simulation) -> list:
          lambda: _completed_reactions_into(*args, reaction, sides._sums, completed)),
         ("transfer's test for newly outside points, per pass", 3,
          lambda: bool((~inside & ~reported).any()), lambda: _newly_outside(inside, reported)),
+        ("source points' floor test at the accepted step, per step", 1,
+         lambda: LF.below_floor(u_high, lim["u_n"], kappa, sourced, below),
+         lambda: SS.below_floor_into(u_high, lim["u_n"], kappa, sourced, below)),
+        ("body's finiteness check (displacement, velocity), per step", 1,
+         lambda: [first_nonfinite_row(a) for a in solid.block.q[:2]],
+         lambda: [_first_nonfinite_kernel()(a) for a in solid.block.q[:2]]),
+        ("body's force total and power, mass and kinetic energy, per step", 1, old_sums,
+         new_sums),
+        ("side budget's begin and finish, per pass", 3, old_begin_finish, new_begin_finish),
     ]
 
 
