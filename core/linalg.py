@@ -172,6 +172,10 @@ def solve_lumped_into(block: Block, tangent: Tangent, dt: float, p: StepLevels,
         if work is not None:
             work["lhs"] = lhs
     lumped_lhs_into(parts, lhs)
-    rhs = work.setdefault("rhs", np.empty((n, k))) if work is not None else np.empty((n, k))
+    rhs = work.get("rhs") if work is not None else None
+    if rhs is None or rhs.shape != (n, k):   # allocated once (setdefault built one every pass)
+        rhs = np.empty((n, k))
+        if work is not None:
+            work["rhs"] = rhs
     np.negative(block.residual, out=rhs)
     solve_blocks_into(lhs, rhs, block.fixed, out)
