@@ -192,6 +192,12 @@ def test_the_limiter_leaves_a_penalty_s_source_points_to_it(coupling, caplog):
     i = int(np.nonzero(reached)[0][0])
     assert "a coupling's source acts on" in fluid._remedy(i)
     assert "most likely came from outside" in fluid._remedy(int(np.nonzero(~reached)[0][0]))
+    # the source rows the limiter's loops use follow every marking (found once per marking)
+    np.testing.assert_array_equal(fluid._lim["source_rows"], np.flatnonzero(reached))
+    for mask in (~reached, np.zeros_like(reached)):
+        fluid.mark_source_points(mask)
+        np.testing.assert_array_equal(fluid._lim["source_rows"], np.flatnonzero(mask))
+        assert fluid._lim["any_sourced"] == mask.any()
 
 
 @pytest.mark.parametrize("cfl", [2.0, 8.0])
