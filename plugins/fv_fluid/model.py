@@ -96,6 +96,7 @@ class FVFluid(BackgroundSolver):
         self.gas_r, self.gamma = ideal_gas_constants(self.gas)
         self.nx, self.ny = config.cells
         self.dx, self.dy = config.spacing
+        self.h_min = min(self.dx, self.dy)
         self.volume = self.dx * self.dy
         n = self.nx * self.ny
         self.n_ctrl = n

@@ -187,6 +187,27 @@ def test_fluid_resolving_an_rkpm_body_warns(caplog):
     assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
 
 
+def test_fluid_resolving_the_body_warns_over_finite_volumes(caplog):
+    # the same plate over 32 x 32 finite-volume cells of 1.25 mm: the FV background's h_min is
+    # its cell size, so c_p Δt / h_f = 1.12 again and the warning fires as over the IGA grid
+    from blastfsi.core.scene import Scene
+    from blastfsi.tools.scenes import SLIP, STEEL
+
+    body = {"name": "plate", "material": dict(STEEL),
+            "solid": {"type": "pd", "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
+                                                 "upper": [0.025, 0.025], "spacing": 1e-3}}}
+    scene = multirate(Scene.from_dict({
+        "name": "plate", "bodies": [body], "coupling": {"type": "penalty"},
+        "background": {"type": "fv_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
+                       "cells": [32, 32], "boundaries": dict(SLIP)},
+        "time": {"end": 1e-6, "dt": 6e-8}}))
+    sim, warned = resolution_warnings(scene, caplog)
+    assert type(sim.system.background).__name__ == "FVFluid"
+    assert sim.system.background.h_min == pytest.approx(0.04 / 32)
+    assert len(warned) == 1, warned
+    assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
+
+
 def test_the_check_skips_what_the_interfaces_leave_unknown(caplog):
     # the interfaces' defaults: a background without h_min, a body without wave_speed (NaN)
     from blastfsi.core.interfaces import BackgroundSolver, ForegroundSolid
