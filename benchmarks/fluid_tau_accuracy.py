@@ -36,7 +36,7 @@ def main() -> None:
     gas = IdealGas()
     rng = np.random.default_rng(0)
     worst = {"kernel": 0.0, "Schur twin": 0.0}
-    s3, t3, out, twin = np.empty((3, 3)), np.empty(6), np.empty(4), np.empty(4)
+    out, twin = np.empty(4), np.empty(4)
     for i in range(args.states):
         y = np.array([rng.uniform(1e4, 1e7), rng.uniform(-800, 800), rng.uniform(-800, 800),
                       rng.uniform(200, 3000)])
@@ -55,8 +55,8 @@ def main() -> None:
         m = g0 * b1 @ b1 + g1 * b2 @ b2 + 4.0 / dt ** 2 * np.eye(4)
         x = exact_inv_sqrt(m)
         exact, scale = x @ z, np.abs(x) @ np.abs(z)
-        T.euler_tau_apply_into(y, th, g0, g1, 4.0 / dt ** 2, z, s3, t3, out)
-        R.euler_tau_apply_into(y, th, g0, g1, 4.0 / dt ** 2, z, s3, t3, twin)
+        T.euler_tau_apply_into(y, th, g0, g1, 4.0 / dt ** 2, z, out)
+        R.euler_tau_apply_into(y, th, g0, g1, 4.0 / dt ** 2, z, twin)
         worst["kernel"] = max(worst["kernel"], float(np.max(np.abs(out - exact) / scale)))
         worst["Schur twin"] = max(worst["Schur twin"], float(np.max(np.abs(twin - exact) / scale)))
     for name, err in worst.items():

@@ -48,7 +48,7 @@ from blastfsi.core.interfaces import (  # noqa: F401
     RHOE_T,
 )
 
-from .tau_kernels import a0_solve_into, euler_tau_apply_into
+from .tau_kernels import a0_solve, euler_tau_apply
 
 # option codes passed to the residual kernel
 TAU_NONE, TAU_DIRECT, TAU_SCALAR = 0, 1, 2
@@ -494,31 +494,35 @@ def residual_options(mu=0.0, kappa=0.0, dt=1.0, tau_kind=TAU_DIRECT, tau_iters=1
                            float(cap_factor), bool(use_inertia))
 
 
-#: Per-thread scratch of the residual kernel: the state at a quadrature point (y, yd (4,),
-#: gy (4, 2)), the strong residual ``res``, a0, a1, a2, the SUPG vectors (zr, v, tv, s1, s2 (4,),
-#: s3 (3, 3), t3 (6,)), the point's gas row ``th`` (N_THERMO,), the residual SUPG sees ``rs`` (4,),
-#: the viscous τ's 4×4 matrices ``tau_mats`` (11, 4, 4), ``work`` (4, 8),
-#: ``kmat`` (2, 2, 4, 4), the DC's gu (4, 2), nu (4,), the viscous flux fd (2, 4), the element
-#: residual ``re`` (nloc, 4) and mass ``me`` (nloc, 4, 4). The kernel unpacks it once per chunk:
-#: helpers at each quadrature point that took these arrays as arguments made the residual
-#: 1.4–1.7× slower (numba passes each array as a 7–9-word struct; measured in
-#: docs/benchmarks/fluid.md), so the per-point physics stays in the loop, in marked blocks.
-_QpScratch = namedtuple("_QpScratch", ("y", "yd", "gy", "res", "a0", "a1", "a2", "zr", "v", "tv",
-                                       "s1", "s2", "s3", "t3", "th", "rs", "tau_mats", "work",
-                                       "kmat", "gu", "nu", "fd", "re", "me"))
+#: Per-thread scratch of the residual kernel: the state at a quadrature point y (4,), gy (4, 2),
+#: the strong residual ``res``, a0, a1, a2 (formed on the viscous direct τ's path only), the
+#: viscous τ's vectors (v, tv (4,)), the SUPG vectors s1, s2 (4,), the point's gas row ``th``
+#: (N_THERMO,), the residual SUPG sees ``rs`` (4,), the viscous τ's 4×4 matrices ``tau_mats``
+#: (11, 4, 4), ``work`` (4, 8), ``kmat`` (2, 2, 4, 4), the DC's gu (4, 2), nu (4,), the viscous
+#: flux fd (2, 4); the element's state ``yl`` and rate ``ydl`` (nloc, 4), gathered once per
+#: element; and per quadrature point of the element what the loop over its basis functions sums
+#: after the loop over its points: ``pq`` (nq, 12) the weighted Galerkin residual and the
+#: weighted gradient terms in x and y, ``mq`` (nq, 12) the weighted lumped mass. The kernel
+#: unpacks it once per chunk: helpers at each quadrature point that took these arrays as
+#: arguments made the residual 1.4–1.7× slower (numba passes each array as a 7–9-word struct;
+#: measured in docs/benchmarks/fluid.md), so the per-point physics stays in the loop.
+_QpScratch = namedtuple("_QpScratch", ("y", "gy", "res", "a0", "a1", "a2", "v", "tv",
+                                       "s1", "s2", "th", "rs", "tau_mats", "work",
+                                       "kmat", "gu", "nu", "fd", "yl", "ydl", "pq", "mq"))
 
 
 @njit(cache=True, nogil=True)
-def _new_scratch(nloc):
-    return _QpScratch(np.empty(4), np.empty(4), np.empty((4, 2)), np.empty(4), np.empty((4, 4)),
-                      np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4), np.empty(4),
-                      np.empty(4), np.empty(4), np.empty((3, 3)), np.empty(6), np.empty(N_THERMO),
-                      np.empty(4), np.empty((11, 4, 4)),
-                      np.empty((4, 8)), np.empty((2, 2, 4, 4)), np.empty((4, 2)), np.empty(4),
-                      np.empty((2, 4)), np.empty((nloc, 4)), np.empty((nloc, 4, 4)))
+def _new_scratch(nloc, nq):
+    return _QpScratch(np.empty(4), np.empty((4, 2)), np.empty(4), np.empty((4, 4)),
+                      np.empty((4, 4)), np.empty((4, 4)), np.empty(4), np.empty(4),
+                      np.empty(4), np.empty(4), np.empty(N_THERMO), np.empty(4),
+                      np.empty((11, 4, 4)), np.empty((4, 8)), np.empty((2, 2, 4, 4)),
+                      np.empty((4, 2)), np.empty(4), np.empty((2, 4)), np.empty((nloc, 4)),
+                      np.empty((nloc, 4)),
+                      np.empty((nq, 12)), np.empty((nq, 12)))
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def _dc_cap(u1, u2, csnd, g0, g1, opt):
     """Upper bound of the DC viscosity [m²/s] (CAP_*; notes §a.5 ii)."""
     if opt.cap_kind == CAP_KCAP:
@@ -574,7 +578,7 @@ def fluid_residual_into(ystate, ydot, tables, thermo_q, yref, opt, inertia_q, dc
                                    out_r, out_m, out_nu)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, ydot, tables,
                            thermo_q, yref, opt, inertia_q, dc_weight, supg_weight, out_r, out_m,
                            out_nu):
@@ -588,8 +592,8 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
     nel, nloc = elem_ctrl.shape
     ny = nel // nx
     nq = tab_N.shape[1]
-    (y, yd, gy, res, a0, a1, a2, zr, v, tv, s1, s2, s3, t3, th, rs, mats, work, kmat, gu, nu, fd,
-     re, me) = _new_scratch(nloc)
+    (y, gy, res, a0, a1, a2, v, tv, s1, s2, th, rs, mats, work, kmat, gu, nu, fd, yl, ydl, pq,
+     mq) = _new_scratch(nloc, nq)
     a0inv, au1, au2, mt, tmp, tau_u, ku, yk, zk, yinv, zinv = (
         mats[0], mats[1], mats[2], mats[3], mats[4], mats[5], mats[6], mats[7], mats[8], mats[9],
         mats[10])
@@ -610,8 +614,13 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
             g0 = tab_G[t, 0]
             g1 = tab_G[t, 1]
             he = 2.0 / math.sqrt(max(g0, g1))     # the element size of the DC
-            re[:, :] = 0.0
-            me[:, :, :] = 0.0
+            # the element's state, gathered once (not once per point)
+            for a in range(nloc):
+                c = elem_ctrl[e, a]
+                for j in range(4):
+                    yl[a, j] = ystate[c, j]
+                    if not use_inertia:         # the conservative inertia needs no Ẏ
+                        ydl[a, j] = ydot[c, j]
             for q in range(nq):
                 # the state at the point, accumulated in registers (the small scratch arrays
                 # may alias the inputs as far as LLVM knows, which stops it keeping sums there)
@@ -620,71 +629,92 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                 x0 = x1 = x2 = x3 = 0.0
                 z0 = z1 = z2 = z3 = 0.0
                 for a in range(nloc):
-                    c = elem_ctrl[e, a]
                     nv = tab_N[t, q, a]
                     dx = tab_dN[t, q, a, 0]
                     dy = tab_dN[t, q, a, 1]
-                    yc = ystate[c, 0]
+                    yc = yl[a, 0]
                     y0 += nv * yc
-                    if not use_inertia:         # the conservative inertia needs no Ẏ
-                        d0 += nv * ydot[c, 0]
                     x0 += dx * yc
                     z0 += dy * yc
-                    yc = ystate[c, 1]
+                    yc = yl[a, 1]
                     y1 += nv * yc
-                    if not use_inertia:
-                        d1 += nv * ydot[c, 1]
                     x1 += dx * yc
                     z1 += dy * yc
-                    yc = ystate[c, 2]
+                    yc = yl[a, 2]
                     y2 += nv * yc
-                    if not use_inertia:
-                        d2 += nv * ydot[c, 2]
                     x2 += dx * yc
                     z2 += dy * yc
-                    yc = ystate[c, 3]
+                    yc = yl[a, 3]
                     y3 += nv * yc
-                    if not use_inertia:
-                        d3 += nv * ydot[c, 3]
                     x3 += dx * yc
                     z3 += dy * yc
+                    if not use_inertia:
+                        d0 += nv * ydl[a, 0]
+                        d1 += nv * ydl[a, 1]
+                        d2 += nv * ydl[a, 2]
+                        d3 += nv * ydl[a, 3]
                 y[0], y[1], y[2], y[3] = y0, y1, y2, y3
-                yd[0], yd[1], yd[2], yd[3] = d0, d1, d2, d3
                 gy[0, 0], gy[1, 0], gy[2, 0], gy[3, 0] = x0, x1, x2, x3
                 gy[0, 1], gy[1, 1], gy[2, 1], gy[3, 1] = z0, z1, z2, z3
                 row = e * nq + q
-                # the point's gas row copied into scratch, not taken as a view: a view per
+                # the point's gas row read entry by entry, not taken as a view: a view per
                 # point is an atomic reference-count increment and decrement on thermo_q, one
                 # cache line that every thread writes
-                for j in range(N_THERMO):
-                    th[j] = thermo_q[row, j]
-                euler_matrices_into(y, th, a0, a1, a2)
-                for r in range(4):
-                    s = inertia_q[row, r] if use_inertia else 0.0
-                    for k in range(4):
-                        if not use_inertia:
-                            s += a0[r, k] * yd[k]
-                        s += a1[r, k] * gy[k, 0] + a2[r, k] * gy[k, 1]
-                    res[r] = s
+                rho = thermo_q[row, RHO]
+                rp = thermo_q[row, RHO_P]
+                rt = thermo_q[row, RHO_T]
+                rhoe_p = thermo_q[row, RHOE_P]
+                rhoe_t = thermo_q[row, RHOE_T]
+                e_int = thermo_q[row, E_INT]
+                csnd = thermo_q[row, C_SOUND]
+                # A0 in scalars (its 12 entries that are not zero for every gas); A_i x =
+                # u_i A0 x + x_{1+i} Ũ + x_0 (0, δ_i1, δ_i2, u_i), Ũ = U + p e_3
+                # (euler_matrices_into), never formed
+                u1 = y1
+                u2 = y2
+                kin = 0.5 * (u1 * u1 + u2 * u2)
+                rep = rhoe_p + kin * rp
+                ret = rhoe_t + kin * rt
+                ut3 = rho * (e_int + kin) + y0
+                # A0 (u1 ∇Y_x + u2 ∇Y_y (+ Ẏ)), then the A_i's other parts
+                b0 = u1 * x0 + u2 * z0
+                b1 = u1 * x1 + u2 * z1
+                b2 = u1 * x2 + u2 * z2
+                b3 = u1 * x3 + u2 * z3
+                if not use_inertia:
+                    b0 += d0
+                    b1 += d1
+                    b2 += d2
+                    b3 += d3
+                q0 = rp * b0 + rt * b3
+                div = x1 + z2
+                res[0] = q0 + div * rho
+                res[1] = u1 * q0 + rho * b1 + div * rho * u1 + x0
+                res[2] = u2 * q0 + rho * b2 + div * rho * u2 + z0
+                res[3] = (rep * b0 + ret * b3 + rho * (u1 * b1 + u2 * b2) + div * ut3 + u1 * x0
+                          + u2 * z0)
+                if use_inertia:
+                    for r in range(4):
+                        res[r] += inertia_q[row, r]
                 wq = tab_w[t, q]
-                u1 = y[1]
-                u2 = y[2]
-                csnd = th[C_SOUND]
                 if viscous:
                     viscous_flux_into(gy, u1, u2, opt.mu, opt.kappa, fd)
                 # SUPG: Σ_k N_A,k A_k τ_Y W Res, τ_Y = A0⁻¹ τ_U, W the point's row weights
-                # (identity: Res itself, the bits as they were; s1 is scratch until SUPG's sum)
+                # (identity: Res itself)
                 w0, w1, w2, w3 = (supg_weight[row, 0], supg_weight[row, 1],
                                   supg_weight[row, 2], supg_weight[row, 3])
                 supg = opt.tau_kind != TAU_NONE and (w0 != 0.0 or w1 != 0.0 or w2 != 0.0
                                                      or w3 != 0.0)
-                # (rs is its own scratch array, not a name rebound to res or s1: a rebound array
-                # name costs reference counting at every point)
                 if supg and not (w0 == 1.0 and w1 == 1.0 and w2 == 1.0 and w3 == 1.0):
-                    rs[0], rs[1], rs[2], rs[3] = w0 * res[0], w1 * res[1], w2 * res[2], w3 * res[3]
+                    rs0, rs1, rs2, rs3 = w0 * res[0], w1 * res[1], w2 * res[2], w3 * res[3]
                 else:
-                    rs[0], rs[1], rs[2], rs[3] = res[0], res[1], res[2], res[3]
+                    rs0, rs1, rs2, rs3 = res[0], res[1], res[2], res[3]
+                v0 = v1 = v2 = v3 = 0.0
                 if supg and opt.tau_kind == TAU_DIRECT and viscous:
+                    rs[0], rs[1], rs[2], rs[3] = rs0, rs1, rs2, rs3
+                    for j in range(N_THERMO):
+                        th[j] = thermo_q[row, j]
+                    euler_matrices_into(y, th, a0, a1, a2)
                     inv4_into(a0, a0inv, work)
                     matmul4_into(a1, a0inv, au1)
                     matmul4_into(a2, a0inv, au2)
@@ -719,38 +749,47 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         for k in range(4):
                             s += a0inv[r, k] * tv[k]
                         v[r] = s
+                    v0, v1, v2, v3 = v[0], v[1], v[2], v[3]
                 elif supg:
                     # Euler: τ_Y Res = M_Y^(−1/2) A0⁻¹ Res in closed form (.tau_kernels)
-                    a0_solve_into(y, th, rs, zr)
+                    za0, za1, za2, za3 = a0_solve(u1, u2, rho, rp, rt, rhoe_p, rhoe_t,
+                                                  rs0, rs1, rs2, rs3)
                     if opt.tau_kind == TAU_DIRECT:
-                        euler_tau_apply_into(y, th, g0, g1, four_over_dt2, zr, s3, t3, v)
+                        v0, v1, v2, v3 = euler_tau_apply(y0, u1, u2, rho, e_int, rp, rt,
+                                                         rhoe_p, rhoe_t, g0, g1,
+                                                         four_over_dt2, za0, za1, za2, za3)
                     else:
                         ugu = g0 * u1 * u1 + g1 * u2 * u2
                         gmax = max(g0, g1)
                         sp = math.sqrt(ugu) + csnd * math.sqrt(gmax)
                         tau_s = 1.0 / math.sqrt(four_over_dt2 + sp * sp)
-                        for r in range(4):
-                            v[r] = tau_s * zr[r]
+                        v0, v1, v2, v3 = tau_s * za0, tau_s * za1, tau_s * za2, tau_s * za3
                 if supg:
-                    for r in range(4):
-                        s = 0.0
-                        z = 0.0
-                        for k in range(4):
-                            s += a1[r, k] * v[k]
-                            z += a2[r, k] * v[k]
-                        s1[r] = s
-                        s2[r] = z
+                    q0 = rp * v0 + rt * v3
+                    av1 = u1 * q0 + rho * v1
+                    av2 = u2 * q0 + rho * v2
+                    av3 = rep * v0 + ret * v3 + rho * (u1 * v1 + u2 * v2)
+                    s1[0] = u1 * q0 + v1 * rho
+                    s1[1] = u1 * av1 + v1 * rho * u1 + v0
+                    s1[2] = u1 * av2 + v1 * rho * u2
+                    s1[3] = u1 * av3 + v1 * ut3 + v0 * u1
+                    s2[0] = u2 * q0 + v2 * rho
+                    s2[1] = u2 * av1 + v2 * rho * u1
+                    s2[2] = u2 * av2 + v2 * rho * u2 + v0
+                    s2[3] = u2 * av3 + v2 * ut3 + v0 * u2
                 # discontinuity capturing on ∇U = A0 ∇Y
                 numax = 0.0
                 if opt.dc_kind != DC_NONE:
-                    for r in range(4):
-                        s = 0.0
-                        z = 0.0
-                        for k in range(4):
-                            s += a0[r, k] * gy[k, 0]
-                            z += a0[r, k] * gy[k, 1]
-                        gu[r, 0] = s
-                        gu[r, 1] = z
+                    for col in range(2):
+                        g0_ = x0 if col == 0 else z0
+                        g1_ = x1 if col == 0 else z1
+                        g2_ = x2 if col == 0 else z2
+                        g3_ = x3 if col == 0 else z3
+                        q0 = rp * g0_ + rt * g3_
+                        gu[0, col] = q0
+                        gu[1, col] = u1 * q0 + rho * g1_
+                        gu[2, col] = u2 * q0 + rho * g2_
+                        gu[3, col] = rep * g0_ + ret * g3_ + rho * (u1 * g1_ + u2 * g2_)
                     kcap = _dc_cap(u1, u2, csnd, g0, g1, opt)
                     for r in range(4):
                         nu[r] = 0.0
@@ -758,8 +797,7 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         grad_sq = 0.0
                         z_sq = 0.0
                         u_sq = 0.0
-                        rho = th[RHO]
-                        etot = th[E_INT] + 0.5 * (u1 * u1 + u2 * u2)
+                        etot = e_int + kin
                         ucons0 = rho
                         ucons1 = rho * u1
                         ucons2 = rho * u2
@@ -810,45 +848,69 @@ def _residual_stripes_into(colour, chunk, n_chunks, p1, nx, by_column, ystate, y
                         nu[r] *= dc_weight[row, r]
                         numax = max(numax, nu[r])
                 out_nu[row] = numax
-                # every term into the element vectors in one sweep over the basis functions,
-                # each entry receiving them in the order Galerkin, viscous, SUPG, DC; the lumped
-                # mass skips A0's four entries that are zero for every gas (the identity of the
-                # sums is kept: they stay exact zeros)
+                # what the point adds to the element vectors, summed once its element's points
+                # are done: Galerkin wq Res; the terms of the basis gradient, wq (F_diff + SUPG
+                # + ν∇U) in x and in y; the lumped mass wq A0 (its 12 entries that are not zero
+                # for every gas)
                 capturing = numax > 0.0
-                m00, m03, m10, m11, m13 = a0[0, 0], a0[0, 3], a0[1, 0], a0[1, 1], a0[1, 3]
-                m20, m22, m23 = a0[2, 0], a0[2, 2], a0[2, 3]
-                m30, m31, m32, m33 = a0[3, 0], a0[3, 1], a0[3, 2], a0[3, 3]
-                for a in range(nloc):
-                    wn = wq * tab_N[t, q, a]
-                    wdx = wq * tab_dN[t, q, a, 0]
-                    wdy = wq * tab_dN[t, q, a, 1]
-                    for r in range(4):
-                        acc = re[a, r] + wn * res[r]
-                        if viscous:
-                            acc += wdx * fd[0, r] + wdy * fd[1, r]
-                        if supg:
-                            acc += wdx * s1[r] + wdy * s2[r]
-                        if capturing:
-                            acc += nu[r] * (wdx * gu[r, 0] + wdy * gu[r, 1])
-                        re[a, r] = acc
-                    me[a, 0, 0] += wn * m00
-                    me[a, 0, 3] += wn * m03
-                    me[a, 1, 0] += wn * m10
-                    me[a, 1, 1] += wn * m11
-                    me[a, 1, 3] += wn * m13
-                    me[a, 2, 0] += wn * m20
-                    me[a, 2, 2] += wn * m22
-                    me[a, 2, 3] += wn * m23
-                    me[a, 3, 0] += wn * m30
-                    me[a, 3, 1] += wn * m31
-                    me[a, 3, 2] += wn * m32
-                    me[a, 3, 3] += wn * m33
+                for r in range(4):
+                    gx = fd[0, r] if viscous else 0.0
+                    gz = fd[1, r] if viscous else 0.0
+                    if supg:
+                        gx += s1[r]
+                        gz += s2[r]
+                    if capturing:
+                        gx += nu[r] * gu[r, 0]
+                        gz += nu[r] * gu[r, 1]
+                    pq[q, r] = wq * res[r]
+                    pq[q, 4 + r] = wq * gx
+                    pq[q, 8 + r] = wq * gz
+                mq[q, 0], mq[q, 1], mq[q, 2] = wq * rp, wq * rt, wq * (rp * u1)
+                mq[q, 3], mq[q, 4], mq[q, 5] = wq * rho, wq * (rt * u1), wq * (rp * u2)
+                mq[q, 6], mq[q, 7], mq[q, 8] = wq * rho, wq * (rt * u2), wq * rep
+                mq[q, 9], mq[q, 10], mq[q, 11] = wq * (rho * u1), wq * (rho * u2), wq * ret
+            # the element vectors, per basis function a sum over the points (a small matrix
+            # product of the basis table with the points' terms, in registers)
             for a in range(nloc):
                 c = elem_ctrl[e, a]
-                for r in range(4):
-                    out_r[c, r] += re[a, r]
-                    for k in range(4):
-                        out_m[c, r, k] += me[a, r, k]
+                acc0 = acc1 = acc2 = acc3 = 0.0
+                m0 = m1 = m2 = m3 = m4 = m5 = m6 = m7 = m8 = m9 = m10 = m11 = 0.0
+                for q in range(nq):
+                    n = tab_N[t, q, a]
+                    dx = tab_dN[t, q, a, 0]
+                    dy = tab_dN[t, q, a, 1]
+                    acc0 += n * pq[q, 0] + dx * pq[q, 4] + dy * pq[q, 8]
+                    acc1 += n * pq[q, 1] + dx * pq[q, 5] + dy * pq[q, 9]
+                    acc2 += n * pq[q, 2] + dx * pq[q, 6] + dy * pq[q, 10]
+                    acc3 += n * pq[q, 3] + dx * pq[q, 7] + dy * pq[q, 11]
+                    m0 += n * mq[q, 0]
+                    m1 += n * mq[q, 1]
+                    m2 += n * mq[q, 2]
+                    m3 += n * mq[q, 3]
+                    m4 += n * mq[q, 4]
+                    m5 += n * mq[q, 5]
+                    m6 += n * mq[q, 6]
+                    m7 += n * mq[q, 7]
+                    m8 += n * mq[q, 8]
+                    m9 += n * mq[q, 9]
+                    m10 += n * mq[q, 10]
+                    m11 += n * mq[q, 11]
+                out_r[c, 0] += acc0
+                out_r[c, 1] += acc1
+                out_r[c, 2] += acc2
+                out_r[c, 3] += acc3
+                out_m[c, 0, 0] += m0
+                out_m[c, 0, 3] += m1
+                out_m[c, 1, 0] += m2
+                out_m[c, 1, 1] += m3
+                out_m[c, 1, 3] += m4
+                out_m[c, 2, 0] += m5
+                out_m[c, 2, 2] += m6
+                out_m[c, 2, 3] += m7
+                out_m[c, 3, 0] += m8
+                out_m[c, 3, 1] += m9
+                out_m[c, 3, 2] += m10
+                out_m[c, 3, 3] += m11
 
 
 @njit(cache=True, nogil=True)

@@ -246,7 +246,7 @@ def sym3_inv_sqrt_apply_into(s, t, out):
     out[:] = vec @ ((vec.T @ t) / np.sqrt(lam))
 
 
-def euler_tau_apply_into(y, th, g0, g1, four_over_dt2, z, s3, t3, out):
+def euler_tau_apply_into(y, th, g0, g1, four_over_dt2, z, out):
     """Twin of :func:`.tau_kernels.euler_tau_apply_into`: M_Y from B_i = A0⁻¹A_i, Schur root."""
     a0, a1, a2 = (m[0] for m in euler_matrices(np.asarray(y)[None], np.asarray(th)[None]))
     b1 = np.linalg.solve(a0, a1)

@@ -92,13 +92,13 @@ def test_sym3_inverse_square_root(kind):
 def test_euler_tau_is_the_inverse_square_root_of_the_supg_matrix(general):
     rng = np.random.default_rng(3)
     y, th = _states(300, 4)
-    s3, t3, out, ref, twice = np.empty((3, 3)), np.empty(6), np.empty(4), np.empty(4), np.empty(4)
+    out, ref, twice = np.empty(4), np.empty(4), np.empty(4)
     for yi, ti in zip(y, th):
         ti = _general_table(ti, rng) if general else ti
         g0, g1, f = _metric_and_dt(rng, ti[K.C_SOUND], np.hypot(yi[1], yi[2]))
         z = rng.normal(size=4) * [1e3, 1.0, 1.0, 1e-1]        # A0⁻¹ Res: Pa, m/s, m/s, K per s
-        T.euler_tau_apply_into(yi, ti, g0, g1, f, z, s3, t3, out)
-        R.euler_tau_apply_into(yi, ti, g0, g1, f, z, s3, t3, ref)
+        T.euler_tau_apply_into(yi, ti, g0, g1, f, z, out)
+        R.euler_tau_apply_into(yi, ti, g0, g1, f, z, ref)
         a0, a1, a2 = (m[0] for m in R.euler_matrices(yi[None], ti[None]))
         b1, b2 = np.linalg.solve(a0, a1), np.linalg.solve(a0, a2)
         m = g0 * b1 @ b1 + g1 * b2 @ b2 + f * np.eye(4)
@@ -106,7 +106,7 @@ def test_euler_tau_is_the_inverse_square_root_of_the_supg_matrix(general):
         # 2.4e-13 there (40-digit mpmath: benchmarks/fluid_tau_accuracy.py)
         scale = np.abs(R.inv_sqrt(m)) @ np.abs(z)
         assert np.all(np.abs(out - ref) <= 1e-11 * scale)
-        T.euler_tau_apply_into(yi, ti, g0, g1, f, out, s3, t3, twice)
+        T.euler_tau_apply_into(yi, ti, g0, g1, f, out, twice)
         mz = m @ twice                                        # M (M^(−1/2))² z = z
         assert np.all(np.abs(mz - z) <= 1e-10 * (np.abs(m) @ np.abs(twice)))
 
