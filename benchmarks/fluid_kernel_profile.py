@@ -1,17 +1,21 @@
 """Where a corrector pass of the IGA fluid spends its time: each kernel timed in isolation.
 
-    python benchmarks/fluid_kernel_profile.py [--elements 40] [--baseline OLD_KERNELS.py]
+    python benchmarks/fluid_kernel_profile.py [--elements 40] [--baseline REV]
+    python benchmarks/fluid_kernel_profile.py --accept      # the acceptance row (issue 17)
 
 State: Toro's cylindrical explosion (benchmarks/fluid_problems.py) run to t = 0.1, so that SUPG
 and DC work on a real shock. The arguments of the last residual call are captured and each
 kernel is called again on them: the residual with every τ × DC option, and the other kernels
 of a pass (interpolation to the quadrature points, gas table, conservative rate). Times are the
 best of ``--repeat`` calls, as CPU time on 1 thread (robust to the other jobs on a shared
-machine) and as wall time on 1 and 2 threads. ``--baseline`` times the residual of another
-kernels.py (e.g. ``git show REV:plugins/iga_fluid/kernels.py > old.py``) on the same state,
-and then both kernels again, calls interleaved in one process (CPU time, best of ``--repeat``
-pairs: the ratio survives a loaded machine), with whether their outputs are equal bit for bit.
-Prints markdown tables.
+machine) and as wall time on 1 and 2 threads. ``--baseline REV`` times the residual kernel of
+git revision REV (its kernels.py and tau_kernels.py, under runs/fluid_kernel_profile/) against
+this tree's on the same state, each in its own process, the processes in turn for two rounds
+(two copies of the kernel module in one process time 1.3–2× apart: docs/benchmarks/fluid.md
+§8), CPU time of one thread, with the largest difference of their outputs relative to each
+column's largest entry. ``--accept`` prints only the acceptance row: the default residual
+(direct τ, YZβ, conservative inertia), CPU ns per quadrature point on one thread, against the
+goal of 150. Prints markdown tables.
 """
 
 from __future__ import annotations
@@ -26,9 +30,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse
 import importlib.util
 import inspect
+import json
 import pathlib
+import pickle
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 
 import numba
@@ -82,14 +90,34 @@ def timings(call, repeat: int) -> tuple[float, float, float]:
     return tuple(out)
 
 
-def load_module(path: str):
+def load_module(path: str, name: str = "baseline_kernels"):
     # a module of the fluid's package, so that its relative imports (.tau_kernels) resolve
-    spec = importlib.util.spec_from_file_location("blastfsi.plugins.iga_fluid.baseline_kernels",
-                                                  path)
+    spec = importlib.util.spec_from_file_location(f"blastfsi.plugins.iga_fluid.{name}", path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod                 # numba's cache refers to kernels by module name
     spec.loader.exec_module(mod)
     return mod
+
+
+def baseline_module(rev: str):
+    """The residual kernel of git revision ``rev``: its kernels.py and tau_kernels.py written
+    under runs/fluid_kernel_profile/ (ignored by git; numba's cache stays beside them) as
+    modules of their own names, the kernels importing that revision's τ."""
+    root = pathlib.Path(__file__).resolve().parents[1]
+    sha = subprocess.run(["git", "rev-parse", "--short", rev], cwd=root, check=True,
+                         capture_output=True, text=True).stdout.strip()
+    where = root / "runs" / "fluid_kernel_profile" / sha
+    where.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for name in ("kernels", "tau_kernels"):
+        text = subprocess.run(["git", "show", f"{sha}:plugins/iga_fluid/{name}.py"], cwd=root,
+                              check=True, capture_output=True, text=True).stdout
+        text = text.replace("from .tau_kernels import", f"from .tau_kernels_{sha} import")
+        files[name] = where / f"{name}_{sha}.py"
+        if not files[name].exists() or files[name].read_text() != text:
+            files[name].write_text(text)
+    load_module(str(files["tau_kernels"]), f"tau_kernels_{sha}")
+    return load_module(str(files["kernels"]), f"kernels_{sha}")
 
 
 def flat_arguments(kw: dict) -> dict:
@@ -114,43 +142,90 @@ def arguments_for(mod, kw: dict) -> dict:
     return {k: v for k, v in kw.items() if k in params}
 
 
-def interleaved(old, kw: dict, repeat: int, nqp: int) -> None:
-    """Old and new residual on the same arguments, one call of each in turn (CPU time, 1
-    thread), for every τ × DC option under the conservative inertia and the default one under
-    the quasi-linear inertia; whether out_r, out_m and out_nu are equal bit for bit."""
+CASES = [o + ("conservative",) for o in OPTIONS] + [OPTIONS[0] + ("quasi-linear",)]
+
+
+def child(which: str, state: str, repeat: int) -> None:
+    """One process of ``--baseline``: this tree's (``which`` = "new") or the revision's kernel
+    on the pickled state, every case; the times (JSON line) and the outputs (npz beside)."""
+    mod = K if which == "new" else baseline_module(which)
+    with open(state, "rb") as f:
+        kw = pickle.load(f)
+    kw["tables"] = K.SplineTables(*kw["tables"])
     numba.set_num_threads(1)
+    times, outs = {}, {}
+    for tau_name, tau, dc_name, dc, inertia in CASES:
+        opt = K.ResidualOptions(*kw["opt"])._replace(tau_kind=tau, dc_kind=dc,
+                                                    use_inertia=inertia == "conservative")
+        out = {k: np.empty_like(kw[k]) for k in ("out_r", "out_m", "out_nu")}
+        c = arguments_for(mod, {**kw, "opt": opt, **out})
+        key = f"{tau_name}/{dc_name}/{inertia}"
+        times[key] = best_time(lambda c=c: mod.fluid_residual_into(**c), repeat,
+                               time.process_time)
+        outs.update({f"{key}/{k}": v for k, v in out.items()})
+    np.savez(f"{state}.{which.replace('/', '_')}.npz", **outs)
+    print(json.dumps(times))
+
+
+def alternating(rev: str, kw: dict, repeat: int, nqp: int) -> None:
+    """This tree's and ``rev``'s residual, each in its own process, in turn for two rounds
+    (CPU time of one thread, best of ``repeat`` calls; the best of the rounds is printed)."""
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="fluid_kernel_profile_"))
+    state = tmp / "state.pkl"
+    with open(state, "wb") as f:
+        pickle.dump({**kw, "tables": tuple(kw["tables"]), "opt": tuple(kw["opt"])}, f)
+    best = {}
+    for _ in range(2):
+        for which in ("new", rev):
+            run = subprocess.run([sys.executable, __file__, "--child", which, "--state",
+                                  str(state), "--repeat", str(repeat)], check=True,
+                                 capture_output=True, text=True)
+            for key, t in json.loads(run.stdout.strip().splitlines()[-1]).items():
+                best[which, key] = min(best.get((which, key), np.inf), t)
+    new = np.load(f"{state}.new.npz")
+    old = np.load(f"{state}.{rev.replace('/', '_')}.npz")
     print()
-    print("| τ | DC | inertia | old [ns/qp] | new [ns/qp] | old / new | bitwise equal |")
+    print(f"| τ | DC | inertia | {rev} [ns/qp] | this tree [ns/qp] | {rev} / this | "
+          "largest difference (out_r, out_m, out_nu), relative to the column's largest |")
     print("|---|---|---|---|---|---|---|")
-    cases = [o + ("conservative",) for o in OPTIONS] + [OPTIONS[0] + ("quasi-linear",)]
-    for tau_name, tau, dc_name, dc, inertia in cases:
-        opt = kw["opt"]._replace(tau_kind=tau, dc_kind=dc, use_inertia=inertia == "conservative")
-        calls = []
-        for mod in (old, K):
-            c = {**kw, "opt": opt, "out_r": np.empty_like(kw["out_r"]),
-                 "out_m": np.empty_like(kw["out_m"]), "out_nu": np.empty_like(kw["out_nu"])}
-            c = arguments_for(mod, c)
-            mod.fluid_residual_into(**c)
-            calls.append((mod, c))
-        same = all(np.array_equal(calls[0][1][k], calls[1][1][k])
-                   for k in ("out_r", "out_m", "out_nu"))
-        best = [np.inf, np.inf]
-        for _ in range(repeat):
-            for i, (mod, c) in enumerate(calls):
-                t0 = time.process_time()
-                mod.fluid_residual_into(**c)
-                best[i] = min(best[i], time.process_time() - t0)
-        print(f"| {tau_name} | {dc_name} | {inertia} | {1e9 * best[0] / nqp:.0f} | "
-              f"{1e9 * best[1] / nqp:.0f} | {best[0] / best[1]:.2f} | {same} |", flush=True)
+    for tau_name, _, dc_name, _, inertia in CASES:
+        key = f"{tau_name}/{dc_name}/{inertia}"
+        diffs = []
+        for k in ("out_r", "out_m", "out_nu"):
+            a, b = new[f"{key}/{k}"], old[f"{key}/{k}"]
+            scale = np.abs(b).max(axis=0)
+            diffs.append(float(np.max(np.abs(a - b) / np.where(scale == 0, 1.0, scale))))
+        t_old, t_new = best[rev, key], best["new", key]
+        print(f"| {tau_name} | {dc_name} | {inertia} | {1e9 * t_old / nqp:.0f} | "
+              f"{1e9 * t_new / nqp:.0f} | {t_old / t_new:.2f} | "
+              + ", ".join(f"{d:.1e}" for d in diffs) + " |", flush=True)
+
+
+def accept(kw: dict, repeat: int, nqp: int) -> None:
+    """The acceptance row: the default residual, CPU time of one thread per quadrature point."""
+    opt = kw["opt"]._replace(tau_kind=K.TAU_DIRECT, dc_kind=K.DC_YZB, use_inertia=True)
+    numba.set_num_threads(1)
+    t = best_time(lambda: K.fluid_residual_into(**{**kw, "opt": opt}), repeat,
+                  time.process_time)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    ns = 1e9 * t / nqp
+    print("| residual (direct τ, YZβ, conservative inertia), CPU 1 thread | goal | met |")
+    print("|---|---|---|")
+    print(f"| {ns:.0f} ns per quadrature point | ≤ 150 | {'yes' if ns <= 150 else 'no'} |")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--elements", type=int, default=40)
     ap.add_argument("--repeat", type=int, default=30)
-    ap.add_argument("--baseline", help="another kernels.py whose residual to time too")
+    ap.add_argument("--baseline", help="a git revision whose residual kernel to time too")
+    ap.add_argument("--accept", action="store_true", help="only the acceptance row")
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--state", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.child:
+        child(args.child, args.state, args.repeat)
+        return
     fluid, kw = captured_state(args.elements)
     nqp = fluid.nel * fluid.nq
     print(f"{args.elements}² explosion at t = 0.1: {fluid.n_ctrl} control points, {nqp} "
@@ -159,20 +234,18 @@ def main() -> None:
           f"({numba.threading_layer() if hasattr(numba, 'threading_layer') else '?'} layer); "
           f"load average {os.getloadavg()[0]:.1f} at start")
     print()
+    if args.accept:
+        accept(kw, args.repeat, nqp)
+        print(f"\nload average {os.getloadavg()[0]:.1f} at the end")
+        return
     print("| kernel | τ | DC | CPU 1 thr. [ms] | wall 1 thr. [ms] | wall 2 thr. [ms] | "
           "CPU ns per quadrature point |")
     print("|---|---|---|---|---|---|---|")
-    modules = [("fluid_residual_into", K)]
-    if args.baseline:
-        modules.append((f"fluid_residual_into ({pathlib.Path(args.baseline).name})",
-                        load_module(args.baseline)))
-    for label, mod in modules:
-        for tau_name, tau, dc_name, dc in OPTIONS:
-            call_kw = arguments_for(mod, {**kw, "opt": kw["opt"]._replace(tau_kind=tau,
-                                                                           dc_kind=dc)})
-            t = timings(lambda m=mod, c=call_kw: m.fluid_residual_into(**c), args.repeat)
-            print(f"| {label} | {tau_name} | {dc_name} | {1e3 * t[0]:.2f} | {1e3 * t[1]:.2f} | "
-                  f"{1e3 * t[2]:.2f} | {1e9 * t[0] / nqp:.0f} |", flush=True)
+    for tau_name, tau, dc_name, dc in OPTIONS:
+        call_kw = {**kw, "opt": kw["opt"]._replace(tau_kind=tau, dc_kind=dc)}
+        t = timings(lambda c=call_kw: K.fluid_residual_into(**c), args.repeat)
+        print(f"| fluid_residual_into | {tau_name} | {dc_name} | {1e3 * t[0]:.2f} | "
+              f"{1e3 * t[1]:.2f} | {1e3 * t[2]:.2f} | {1e9 * t[0] / nqp:.0f} |", flush=True)
     yq = np.empty((nqp, 4))
     th = np.empty((nqp, K.N_THERMO))
     u, rate = np.empty((nqp, 4)), np.empty((nqp, 4))
@@ -190,7 +263,7 @@ def main() -> None:
               f"{1e9 * t[0] / nqp:.0f} |", flush=True)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     if args.baseline:
-        interleaved(modules[1][1], kw, args.repeat, nqp)
+        alternating(args.baseline, kw, args.repeat, nqp)
     print(f"\nload average {os.getloadavg()[0]:.1f} at the end")
 
 

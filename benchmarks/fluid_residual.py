@@ -5,6 +5,8 @@
         # the medium chamber's fluid: the 2-thread speed-up of its residual, with CPU / wall
     NUMBA_NUM_THREADS=2 python benchmarks/fluid_residual.py --elements 40 --interleaved
         # the same, 1 and 2 threads in turn in one process (the ratio on a loaded machine)
+    NUMBA_NUM_THREADS=2 python benchmarks/fluid_residual.py --accept
+        # issue 17's row: --elements 40 --interleaved --repeat 30, against the goal of 1.7
 
 Times are the best of ``--repeat`` calls, wall and (residual) process CPU time; the CPU time
 of 2 threads adds both threads. A pass is one residual evaluation (``IGAFluid.residual_into``)
@@ -135,7 +137,11 @@ def main() -> None:
     ap.add_argument("--interleaved", action="store_true",
                     help="the default residual on 1 and 2 threads in turn in one process "
                          "(needs NUMBA_NUM_THREADS >= 2): the ratio under load")
+    ap.add_argument("--accept", action="store_true",
+                    help="issue 17's acceptance row: --elements 40 --interleaved --repeat 30")
     args = ap.parse_args()
+    if args.accept:
+        args.elements, args.interleaved, args.repeat = 40, True, 30
     n = args.elements
     if args.interleaved:
         load0 = os.getloadavg()[0]
@@ -148,6 +154,9 @@ def main() -> None:
               f"{r['bitwise']}; load average {load0:.1f} → {os.getloadavg()[0]:.1f}")
         print(f"the machine's own 2 threads / 1 on an independent arithmetic loop (the "
               f"ceiling, same rounds): {r['ceiling']:.2f}")
+        if args.accept:
+            print(f"goal 2 threads / 1 thread >= 1.7 on the medium chamber's 40×40: "
+                  f"{'met' if w1 / w2 >= 1.7 else 'not met'} ({w1 / w2:.2f})")
         return
     print(f"machine: {platform.processor() or platform.machine()}, Python "
           f"{platform.python_version()}, numba {numba.__version__}, load average "
