@@ -127,11 +127,17 @@ def _rel(a, b):
     return float(np.max(np.abs(a - b) / np.where(scale == 0, 1.0, scale)))
 
 
-@pytest.mark.parametrize("viscous", [False, True])
-def test_kernel_equals_twin_on_real_states_every_option(state, viscous):
+#: every combination the config allows (the slow run)
+EVERY = list(itertools.product(TAU, DC, CAP, (False, True)))
+#: the default run: every τ × DC pair, the caps and the inertias dealt out over them
+COVER = [(tau, dc, CAP[i % 3], i % 2 == 1)
+         for i, (tau, dc) in enumerate(itertools.product(TAU, DC))]
+
+
+def _check(state, viscous, cases):
     base = state["opt"]
     worst = 0.0
-    for tau, dc, cap, inertia in itertools.product(TAU, DC, CAP, (False, True)):
+    for tau, dc, cap, inertia in cases:
         # μ, κ of air (the chamber) scaled like the explosion's dimensionless gas
         opt = base._replace(tau_kind=tau, dc_kind=dc, cap_kind=cap, use_inertia=inertia,
                             cap_factor=0.3, mu=1.8e-5 if viscous else 0.0,
@@ -148,3 +154,14 @@ def test_kernel_equals_twin_on_real_states_every_option(state, viscous):
             (tau, dc, cap, inertia)
         assert (dc == K.DC_NONE) == (nu_ref.max() == 0.0)        # DC acted where it is on
     assert worst > 0.0                 # the twin is another computation, not a copy
+
+
+@pytest.mark.parametrize("viscous", [False, True])
+def test_kernel_equals_twin_on_real_states(state, viscous):
+    _check(state, viscous, COVER)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("viscous", [False, True])
+def test_kernel_equals_twin_on_real_states_every_option(state, viscous):
+    _check(state, viscous, EVERY)
