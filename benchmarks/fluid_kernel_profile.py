@@ -54,20 +54,9 @@ OPTIONS = (("direct", K.TAU_DIRECT, "yzb", K.DC_YZB), ("direct", K.TAU_DIRECT, "
 
 def captured_state(n: int, t_end: float = 0.1):
     """(fluid, keyword arguments of its last residual kernel call) after running to t_end."""
-    names = list(inspect.signature(K.fluid_residual_into.py_func).parameters)
-    seen = {}
-    kernel = K.fluid_residual_into
-
-    def record(*args):
-        seen.update(zip(names, args))
-        return kernel(*args)
-
-    K.fluid_residual_into = record
-    try:
-        run = fp.run(fp.explosion_config(n), t_end)
-    finally:
-        K.fluid_residual_into = kernel
-    return run.fluid, {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in seen.items()}
+    runs = []
+    kw = fp.last_residual_arguments(lambda: runs.append(fp.run(fp.explosion_config(n), t_end)))
+    return runs[0].fluid, kw
 
 
 def best_time(call, repeat: int, clock) -> float:

@@ -12,6 +12,7 @@ re-evaluated every step, shortened to land on the end time.
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 
@@ -22,6 +23,7 @@ from blastfsi.core.errors import SceneError
 from blastfsi.core.integrator import GeneralizedAlpha
 from blastfsi.core.simulation import build_background
 from blastfsi.core.system import UncoupledSystem
+from blastfsi.plugins.iga_fluid import kernels as K
 from blastfsi.plugins.iga_fluid.config import (
     Boundaries,
     GasState,
@@ -138,6 +140,25 @@ def as_fv(config: IGAFluidConfig, **fv_options):
 
 #: run() keywords that every problem passes through
 RUN_KEYS = ("passes", "rho_inf", "safety", "dt", "solver", "fv_options")
+
+
+def last_residual_arguments(call):
+    """Call ``call()`` (a run) and return the arguments of the last residual kernel call it
+    made, by name (arrays copied): a real state to replay the kernel on."""
+    names = list(inspect.signature(K.fluid_residual_into.py_func).parameters)
+    seen = {}
+    kernel = K.fluid_residual_into
+
+    def record(*args):
+        seen.update(zip(names, args))
+        return kernel(*args)
+
+    K.fluid_residual_into = record
+    try:
+        call()
+    finally:
+        K.fluid_residual_into = kernel
+    return {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in seen.items()}
 
 
 def run(config: IGAFluidConfig, t_end: float, *, passes: int = 3, rho_inf: float = 0.5,

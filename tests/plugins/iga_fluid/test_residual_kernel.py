@@ -10,7 +10,6 @@ active) and the chamber blast of the README demo (500 MPa in air at 1 atm) with 
 that switch SUPG and DC off inside a body, as a coupling does.
 """
 
-import inspect
 import itertools
 import pathlib
 import sys
@@ -54,33 +53,9 @@ RTOL = 1e-10
 NU_RTOL = 1e-3
 
 
-def _recorder():
-    names = list(inspect.signature(K.fluid_residual_into.py_func).parameters)
-    seen = {}
-    kernel = K.fluid_residual_into
-
-    def record(*args):
-        seen.update(zip(names, args))
-        return kernel(*args)
-
-    return seen, record
-
-
-def _captured(run):
-    """The arguments of the last residual call of ``run()`` (copies)."""
-    seen, record = _recorder()
-    kernel = K.fluid_residual_into
-    K.fluid_residual_into = record
-    try:
-        run()
-    finally:
-        K.fluid_residual_into = kernel
-    return {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in seen.items()}
-
-
 def _explosion():
     # 12² quarter explosion to t = 0.05: the shock is 1–2 elements past the initial disc
-    return _captured(lambda: fp.run(fp.explosion_config(12), 0.05))
+    return fp.last_residual_arguments(lambda: fp.run(fp.explosion_config(12), 0.05))
 
 
 def _chamber():
@@ -101,7 +76,7 @@ def _chamber():
             integ.step(system, t, dt)
             t += dt
 
-    kw = _captured(run)
+    kw = fp.last_residual_arguments(run)
     # a body over a quarter of the points: SUPG and DC weights 0 there, 0.5 on its rim
     rng = np.random.default_rng(0)
     w = rng.choice([0.0, 0.5, 1.0], size=kw["supg_weight"].shape[0], p=[0.2, 0.05, 0.75])
