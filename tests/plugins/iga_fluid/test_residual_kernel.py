@@ -42,9 +42,9 @@ CAP = (K.CAP_NONE, K.CAP_KCAP, K.CAP_EXPLICIT)
 #: Largest difference kernel − twin allowed in the residual and the lumped mass, relative to each
 #: output column's largest entry. Round-off of sums of ~30 terms of mixed sign and of the two τ
 #: square roots (kernel closed form 1.4e-14, Schur twin 2.7e-13 componentwise:
-#: benchmarks/fluid_tau_accuracy.py); measured kernel against the former kernel on the 40²
-#: explosion 6e-15 (docs/benchmarks/fluid.md §9), so 1e-10 leaves room for round-off only: a
-#: wrong term at a point changes its control points' entries by O(1) of the term.
+#: benchmarks/fluid_tau_accuracy.py); measured kernel against the former kernel on 40²
+#: explosion states at most 9.2e-15 (docs/benchmarks/fluid.md §9), so 1e-10 leaves room for
+#: round-off only: a wrong term at a point changes its control points' entries by O(1) of it.
 RTOL = 1e-10
 #: The DC viscosity ν (a diagnostic output) is proportional to |Res| at the point, and Res of a
 #: converged step is a small difference of large terms: its round-off moved ν by up to 1.7e-4
