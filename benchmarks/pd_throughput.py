@@ -176,7 +176,8 @@ def load_average() -> str:
 
 
 def profile(side: int, threads_list) -> str:
-    """Wall time of each stage of one semi-Lagrangian J2 evaluation [ms] (median of 5)."""
+    """Wall time (median of 5) and CPU time (min of 5) of each stage of one semi-Lagrangian
+    J2 evaluation [ms]."""
     from blastfsi.plugins.pd_solid import kernels as K
 
     s = make_solid(side, "correspondence", "semi_lagrangian")
@@ -204,6 +205,7 @@ def profile(side: int, threads_list) -> str:
                                                     f._stress),
         "bond force": lambda: K.bond_force_into(f._stress, x, vol, s._offsets, s._nbr,
                                                 s._pair_of, s._rev, f._omega, f._m, f._phi,
+                                                s._pairs, s._pair_dir, f._pair_work,
                                                 f._n_work, out),
         "whole internal_force_into": lambda: s.internal_force_into(0.0, 1e-8, out),
     }
@@ -213,16 +215,19 @@ def profile(side: int, threads_list) -> str:
         s.internal_force_into(0.0, 1e-8, out)
         for name, stage in stages.items():
             stage()
-            ts = []
+            ts, cs = [], []
             for _ in range(5):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 stage()
                 ts.append(time.perf_counter() - t0)
-            rows.setdefault(name, []).append(1e3 * float(np.median(ts)))
+                cs.append(time.process_time() - c0)
+            # under load the CPU time (min of 5) is the figure that compares between runs
+            rows.setdefault(name, []).extend([1e3 * float(np.median(ts)), 1e3 * min(cs)])
     lines = [f"Stages at {s.n} nodes ({s.fam.n_directed} directed bonds), load average "
              f"{load_average()} (`python benchmarks/pd_throughput.py --profile {side}`):", "",
-             "| stage | " + " | ".join(f"{nt} thread(s) [ms]" for nt in threads_list) + " |",
-             "|---|" + "---|" * len(threads_list)]
+             "| stage | " + " | ".join(f"{nt} thr: wall [ms] | {nt} thr: CPU [ms]"
+                                      for nt in threads_list) + " |",
+             "|---|" + "---|---|" * len(threads_list)]
     lines += [f"| {k} | " + " | ".join(f"{v:.1f}" for v in vals) + " |"
               for k, vals in rows.items()]
     return "\n".join(lines)

@@ -61,6 +61,13 @@ class Families:
         """The point i of each directed bond i→j (n_dir,)."""
         return np.repeat(np.arange(self.n_points, dtype=np.int32), self.counts())
 
+    def pair_directions(self) -> np.ndarray:
+        """The directed bond i→j (i < j) of each pair (n_pairs,) int64."""
+        first = self.owners() < self.neighbors
+        out = np.empty(self.n_pairs, dtype=np.int64)
+        out[self.pair_of[first]] = np.nonzero(first)[0]
+        return out
+
 
 def build_families(positions: np.ndarray, delta: float, support: str = "rectangular") -> Families:
     """Bond lists of every point within the horizon ``delta`` (see the module docstring)."""

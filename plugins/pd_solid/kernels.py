@@ -268,10 +268,11 @@ def _truncated_rows(m, v, k, l00, l01, l11, tol, tol_lin, m2, v2, pinv):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _moment5_lower_into(i, x, vol, offsets, nbr, omega, delta, m):
+def _moment5_lower_into(i, x, vol, offsets, nbr, omega, delta, m, qbuf):
     """The lower triangle of M_i for the quadratic basis (k = 5), all the Cholesky inverse reads,
     in scalars: ``_moment_into``'s sums term for term in the same order (so the same bits),
-    without a load and a store of M per term."""
+    without a load and a store of M per term. The scaled bond vectors ξ/δ go to ``qbuf``
+    (one row a bond of i) for ``_phi5_into``: two divisions a bond not made twice."""
     m00 = 0.0
     m10 = 0.0
     m11 = 0.0
@@ -287,10 +288,13 @@ def _moment5_lower_into(i, x, vol, offsets, nbr, omega, delta, m):
     m42 = 0.0
     m43 = 0.0
     m44 = 0.0
-    for b in range(offsets[i], offsets[i + 1]):
+    b0 = offsets[i]
+    for b in range(b0, offsets[i + 1]):
         j = nbr[b]
         q0 = (x[j, 0] - x[i, 0]) / delta
         q1 = (x[j, 1] - x[i, 1]) / delta
+        qbuf[b - b0, 0] = q0
+        qbuf[b - b0, 1] = q1
         q2 = q0 * q0
         q3 = q0 * q1
         q4 = q1 * q1
@@ -343,8 +347,9 @@ def _moment_into(i, x, vol, offsets, nbr, omega, delta, k, q, m):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _phi5_into(i, x, offsets, nbr, omega, delta, pinv, phi_out):
-    """φ_b = (ω_b/δ) [M⁺ Q(ξ_b)]_{1:2} for k = 5, M⁺'s two rows held in scalars."""
+def _phi5_into(i, offsets, omega, delta, pinv, qbuf, phi_out):
+    """φ_b = (ω_b/δ) [M⁺ Q(ξ_b)]_{1:2} for k = 5, M⁺'s two rows held in scalars, the scaled bond
+    vectors from ``_moment5_lower_into``'s ``qbuf``."""
     p00 = pinv[0, 0]
     p01 = pinv[0, 1]
     p02 = pinv[0, 2]
@@ -355,10 +360,10 @@ def _phi5_into(i, x, offsets, nbr, omega, delta, pinv, phi_out):
     p12 = pinv[1, 2]
     p13 = pinv[1, 3]
     p14 = pinv[1, 4]
-    for b in range(offsets[i], offsets[i + 1]):
-        j = nbr[b]
-        q0 = (x[j, 0] - x[i, 0]) / delta
-        q1 = (x[j, 1] - x[i, 1]) / delta
+    b0 = offsets[i]
+    for b in range(b0, offsets[i + 1]):
+        q0 = qbuf[b - b0, 0]
+        q1 = qbuf[b - b0, 1]
         q2 = q0 * q0
         q3 = q0 * q1
         q4 = q1 * q1
@@ -404,9 +409,13 @@ def _rk_gradient_rows(lo, hi, x, vol, offsets, nbr, omega, delta, order, tol, ph
     q = np.empty(k)
     m2 = np.empty((2, 2))
     v2 = np.empty((2, 2))
+    most = 0
+    for i in range(lo, hi):
+        most = max(most, offsets[i + 1] - offsets[i])
+    qbuf = np.empty((most, 2))
     for i in range(lo, hi):
         if k == 5:
-            _moment5_lower_into(i, x, vol, offsets, nbr, omega, delta, m)
+            _moment5_lower_into(i, x, vol, offsets, nbr, omega, delta, m, qbuf)
         else:
             _moment_into(i, x, vol, offsets, nbr, omega, delta, k, q, m)
         # a sound family (nearly all of them): the inverse by Cholesky, about 5× cheaper
@@ -421,7 +430,7 @@ def _rk_gradient_rows(lo, hi, x, vol, offsets, nbr, omega, delta, order, tol, ph
                                    m2, v2, pinv)
         rank_out[i] = rank
         if k == 5:
-            _phi5_into(i, x, offsets, nbr, omega, delta, pinv, phi_out)
+            _phi5_into(i, offsets, omega, delta, pinv, qbuf, phi_out)
             continue
         for b in range(offsets[i], offsets[i + 1]):
             j = nbr[b]
@@ -702,7 +711,8 @@ def _piola_at(p, cauchy, f, jac, out):
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work, out):
+def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, pairs, pair_dir,
+                    pair_work, n_work, out):
     """Bond-associative correspondence force per point (n, 2) [N] (notes §c.4).
 
     ``stress`` (n_pairs, 2, 2) is P (total Lagrangian: x, vol, φ, m of the reference) or σ
@@ -712,27 +722,67 @@ def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n
         T_i⟨ξ_ij⟩ = (ω_ij/m_i) S_ij ξ_ij/|ξ_ij|² + N_i φ_ij
         f_i = V_i Σ_j (T_i⟨ξ_ij⟩ − T_j⟨ξ_ji⟩) V_j
 
-    ``n_work`` (n, 2, 2) receives N_i. Points with m_i = 0 (no bonds) get zero force, broken
-    bonds (ω = 0) are skipped (their stress may be anything, NaN included: debris points can
-    meet, see ``bond_gradient_into``), and a zero-length bond has no ξ/|ξ|² term.
+    ``pairs`` and ``pair_dir`` (the bond i→j, i < j, of each pair) as in ``stress_power``;
+    ``pair_work`` (n_pairs, 6) receives per pair S (I − ξ̂⊗ξ̂) and ω (1/m_i + 1/m_j) S ξ/|ξ|²,
+    the same at both ends (to the bit: ξ and −ξ give them alike, ω and the sum of 1/m are
+    symmetric), so each is made once, not once a directed bond in each pass; ``n_work`` (n, 2, 2)
+    receives N_i. Points with m_i = 0 (no bonds) get zero force, broken bonds (ω = 0) are
+    skipped (their stress may be anything, NaN included: debris points can meet, see
+    ``bond_gradient_into``), and a zero-length bond has no ξ/|ξ|² term.
     """
     n = offsets.shape[0] - 1
+    npair = pairs.shape[0]
+    if npair < PARALLEL_MIN:
+        for p in range(npair):
+            _bond_pair_at(p, stress, x, pairs, pair_dir, omega, m, pair_work)
+    else:
+        for p in prange(npair):
+            _bond_pair_at(p, stress, x, pairs, pair_dir, omega, m, pair_work)
     if offsets[n] < PARALLEL_MIN:
         for i in range(n):
-            _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work)
+            _bond_n_at(i, vol, offsets, nbr, pair_of, omega, m, pair_work, n_work)
         for i in range(n):
-            _bond_force_at(i, stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work,
+            _bond_force_at(i, vol, offsets, nbr, pair_of, rev, omega, m, phi, pair_work, n_work,
                            out)
     else:
         for i in prange(n):
-            _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work)
+            _bond_n_at(i, vol, offsets, nbr, pair_of, omega, m, pair_work, n_work)
         for i in prange(n):
-            _bond_force_at(i, stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work,
+            _bond_force_at(i, vol, offsets, nbr, pair_of, rev, omega, m, phi, pair_work, n_work,
                            out)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work):
+def _bond_pair_at(p, stress, x, pairs, pair_dir, omega, m, pair_work):
+    """The pair terms of ``bond_force_into``, seen from i (ξ = x_j − x_i)."""
+    i = pairs[p, 0]
+    j = pairs[p, 1]
+    y0 = x[j, 0] - x[i, 0]
+    y1 = x[j, 1] - x[i, 1]
+    inv = _inverse_square(y0, y1)
+    s00 = stress[p, 0, 0]
+    s01 = stress[p, 0, 1]
+    s10 = stress[p, 1, 0]
+    s11 = stress[p, 1, 1]
+    t0 = s00 * y0 + s01 * y1
+    t1 = s10 * y0 + s11 * y1
+    # S (I - y y^T/|y|^2) = S - (S y) y^T/|y|^2
+    sy0 = t0 * inv
+    sy1 = t1 * inv
+    pair_work[p, 0] = s00 - sy0 * y0
+    pair_work[p, 1] = s01 - sy0 * y1
+    pair_work[p, 2] = s10 - sy1 * y0
+    pair_work[p, 3] = s11 - sy1 * y1
+    mi = m[i]
+    mj = m[j]
+    inv_m = (1.0 / mi if mi > 0.0 else 0.0) + (1.0 / mj if mj > 0.0 else 0.0)
+    c = omega[pair_dir[p]] * inv_m * inv
+    pair_work[p, 4] = c * t0
+    pair_work[p, 5] = c * t1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bond_n_at(i, vol, offsets, nbr, pair_of, omega, m, pair_work, n_work):
     """N_i of ``bond_force_into``."""
     n00 = 0.0
     n01 = 0.0
@@ -745,23 +795,13 @@ def _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work):
                 continue
             j = nbr[b]
             p = pair_of[b]
-            y0 = x[j, 0] - x[i, 0]
-            y1 = x[j, 1] - x[i, 1]
-            inv = _inverse_square(y0, y1)
             mj = m[j]
             inv_mj = 1.0 / mj if mj > 0.0 else 0.0
             c = omega[b] * (0.5 / mi + 0.5 * inv_mj) * vol[j]
-            s00 = stress[p, 0, 0]
-            s01 = stress[p, 0, 1]
-            s10 = stress[p, 1, 0]
-            s11 = stress[p, 1, 1]
-            # S (I - y y^T/|y|^2) = S - (S y) y^T/|y|^2
-            sy0 = (s00 * y0 + s01 * y1) * inv
-            sy1 = (s10 * y0 + s11 * y1) * inv
-            n00 += c * (s00 - sy0 * y0)
-            n01 += c * (s01 - sy0 * y1)
-            n10 += c * (s10 - sy1 * y0)
-            n11 += c * (s11 - sy1 * y1)
+            n00 += c * pair_work[p, 0]
+            n01 += c * pair_work[p, 1]
+            n10 += c * pair_work[p, 2]
+            n11 += c * pair_work[p, 3]
     n_work[i, 0, 0] = n00
     n_work[i, 0, 1] = n01
     n_work[i, 1, 0] = n10
@@ -769,28 +809,29 @@ def _bond_n_at(i, stress, x, vol, offsets, nbr, pair_of, omega, m, n_work):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _bond_force_at(i, stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work, out):
+def _bond_force_at(i, vol, offsets, nbr, pair_of, rev, omega, m, phi, pair_work, n_work, out):
     """f_i of ``bond_force_into`` from N of i and its neighbours."""
     f0 = 0.0
     f1 = 0.0
-    mi = m[i]
-    if mi > 0.0:
+    if m[i] > 0.0:
+        a00 = n_work[i, 0, 0]
+        a01 = n_work[i, 0, 1]
+        a10 = n_work[i, 1, 0]
+        a11 = n_work[i, 1, 1]
         for b in range(offsets[i], offsets[i + 1]):
             if omega[b] == 0.0:  # broken both ways (damage is per pair): φ_b = φ_r = 0
                 continue
             j = nbr[b]
             p = pair_of[b]
             r = rev[b]
-            y0 = x[j, 0] - x[i, 0]
-            y1 = x[j, 1] - x[i, 1]
-            inv = _inverse_square(y0, y1)
-            mj = m[j]
-            inv_mj = 1.0 / mj if mj > 0.0 else 0.0
-            c = omega[b] * (1.0 / mi + inv_mj) * inv
-            t0 = c * (stress[p, 0, 0] * y0 + stress[p, 0, 1] * y1)
-            t1 = c * (stress[p, 1, 0] * y0 + stress[p, 1, 1] * y1)
-            t0 += n_work[i, 0, 0] * phi[b, 0] + n_work[i, 0, 1] * phi[b, 1]
-            t1 += n_work[i, 1, 0] * phi[b, 0] + n_work[i, 1, 1] * phi[b, 1]
+            # the pair's term is made from i's end (i < j); from j's end ξ is −ξ: its negative
+            t0 = pair_work[p, 4]
+            t1 = pair_work[p, 5]
+            if j < i:
+                t0 = -t0
+                t1 = -t1
+            t0 += a00 * phi[b, 0] + a01 * phi[b, 1]
+            t1 += a10 * phi[b, 0] + a11 * phi[b, 1]
             t0 -= n_work[j, 0, 0] * phi[r, 0] + n_work[j, 0, 1] * phi[r, 1]
             t1 -= n_work[j, 1, 0] * phi[r, 0] + n_work[j, 1, 1] * phi[r, 1]
             f0 += t0 * vol[j]

@@ -107,10 +107,7 @@ class PDSolid(ForegroundSolid):
         self._omega_ref = np.empty(ndir)
         self._m0_ref = np.empty(n)
         #: the directed bond i→j (i < j) of each pair
-        self._pair_dir = np.empty(npair, dtype=np.int64)
-        own = fam.owners()
-        first = own < self._nbr
-        self._pair_dir[self._pair_of[first]] = np.nonzero(first)[0]
+        self._pair_dir = fam.pair_directions()
         self._d_n = np.zeros((n, 2))     # committed displacement d_n
         self._have_trial = False
         self._apply_free_points()

@@ -136,7 +136,9 @@ def piola_into(cauchy, f, jac, out):
     out[...] = jac[:, None, None] * cauchy[:, :2, :2] @ np.transpose(np.linalg.inv(f), (0, 2, 1))
 
 
-def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, n_work, out):
+def bond_force_into(stress, x, vol, offsets, nbr, pair_of, rev, omega, m, phi, pairs, pair_dir,
+                    pair_work, n_work, out):
+    # pairs, pair_dir and pair_work: the kernel's per-pair scratch; the twin works per bond
     n = len(offsets) - 1
     own = _owners(offsets)
     y = x[nbr] - x[own]

@@ -51,6 +51,7 @@ class CorrespondenceForces(ForceModel):
         self._grad_pair = np.zeros((npair, 2, 2))    # L (SL) or Ḟ (TL)
         self._lvel = np.zeros((npair, 2, 2))         # L per pair
         self._n_work = np.zeros((n, 2, 2))
+        self._pair_work = np.zeros((npair, 6))      # the bond force's per-pair terms
         self._g_node = np.zeros((n, 2, 2))
         self.jac = np.ones(n)
         self._jac_trial = np.ones(n)

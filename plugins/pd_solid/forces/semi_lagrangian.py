@@ -40,7 +40,8 @@ class SemiLagrangianForces(CorrespondenceForces):
         self._stress_update(self._increment(qa), dt)
         K.level_stress_into(self._cauchy_old, self._cauchy, body.alpha_f, self._stress)
         K.bond_force_into(self._stress, x, vol, fam.offsets, fam.neighbors, fam.pair_of,
-                          fam.reverse, self._omega, self._m, self._phi, self._n_work, out)
+                          fam.reverse, self._omega, self._m, self._phi, fam.pairs,
+                          body._pair_dir, self._pair_work, self._n_work, out)
 
     def _increment_gradient_into(self, dinc):
         fam = self.body.fam

@@ -37,7 +37,8 @@ class TotalLagrangianForces(CorrespondenceForces):
         K.piola_into(self._sig_level, self._f_pair, self._j_pair, self._stress)
         K.bond_force_into(self._stress, X, body.volumes, fam.offsets, fam.neighbors,
                           fam.pair_of, fam.reverse, body._omega_ref, body._m0_ref,
-                          self._phi_ref, self._n_work, out)
+                          self._phi_ref, fam.pairs, body._pair_dir, self._pair_work,
+                          self._n_work, out)
 
     def _reference_gradients(self):
         """The weights, and where a family spans one direction or none (rank < 2: its bonds

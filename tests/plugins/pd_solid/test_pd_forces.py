@@ -112,7 +112,8 @@ def test_total_lagrangian_force_is_minus_energy_gradient():
     _, P = _neo_hooke(bond_F(y), lam, mu)
     f = np.empty((n, 2))
     K.bond_force_into(P, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om, m,
-                      phi, np.empty((n, 2, 2)), f)
+                      phi, fam.pairs, fam.pair_directions(), np.empty((fam.n_pairs, 6)),
+                      np.empty((n, 2, 2)), f)
     eps = 1e-7 * H
     for k in rng.choice(n, 8, replace=False):
         for c in range(2):
@@ -209,7 +210,8 @@ def test_broken_bonds_carry_no_force_whatever_their_stress():
     def force(s, x):
         out, work = np.empty((n, 2)), np.empty((n, 2, 2))
         K.bond_force_into(s, x, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om,
-                          m, phi, work, out)
+                          m, phi, fam.pairs, fam.pair_directions(), np.empty((npair, 6)), work,
+                          out)
         return out
 
     reference = force(stress, X)

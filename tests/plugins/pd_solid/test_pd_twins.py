@@ -173,14 +173,13 @@ def test_gradients_kinematics_and_force(n_side):
     m[0] = 0.0  # a point without bonds gets no force in both
     nw1, nw2, f1, f2 = (np.empty((n, 2, 2)), np.empty((n, 2, 2)), np.empty((n, 2)),
                         np.empty((n, 2)))
-    args = (p1, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om, m, phi)
+    args = (p1, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om, m, phi,
+            fam.pairs, fam.pair_directions(), np.empty((npair, 6)))
     K.bond_force_into(*args, nw1, f1)
     R.bond_force_into(*args, nw2, f2)
     _close(f1, f2)
     _close(nw1, nw2)
-    first = fam.owners() < fam.neighbors
-    pdir = np.empty(npair, np.int64)
-    pdir[fam.pair_of[first]] = np.nonzero(first)[0]
+    pdir = fam.pair_directions()
     lr = rng.normal(size=(npair, 2, 2))
     jac_p = rng.uniform(0.9, 1.1, npair)
     args = (rng.normal(size=(npair, 3, 3)), sig, lr, fam.pairs, pdir, om, np.abs(m) + 1e-9,
@@ -241,9 +240,7 @@ def test_kernels_give_the_same_bits_on_one_and_two_threads():
     thread changes no bit (a race or a thread-dependent reduction would)."""
     rng, X, vol, fam, dmg = _setup(6, n_side=30)
     nd, n, npair = fam.n_directed, len(X), fam.n_pairs
-    first = fam.owners() < fam.neighbors
-    pdir = np.empty(npair, np.int64)
-    pdir[fam.pair_of[first]] = np.nonzero(first)[0]
+    pdir = fam.pair_directions()
     sig, sig_old = rng.normal(size=(2, npair, 2, 2))
     rate = rng.normal(size=(npair, 2, 2))
 
@@ -257,7 +254,7 @@ def test_kernels_give_the_same_bits_on_one_and_two_threads():
         K.rk_gradient_weights_into(X, vol, fam.offsets, fam.neighbors, om, fam.delta, 2,
                                    np.full((n, 2), 1e-6 * fam.delta ** 2), phi, rank)
         K.bond_force_into(sig, X, vol, fam.offsets, fam.neighbors, fam.pair_of, fam.reverse, om,
-                          m, phi, nw, f)
+                          m, phi, fam.pairs, pdir, np.empty((npair, 6)), nw, f)
         power = K.stress_power(sig_old, sig, rate, fam.pairs, pdir, om, m, vol, np.ones(npair))
         return [om, m, phi, rank, f, np.array([power])]
 
