@@ -38,10 +38,6 @@ _L, _D, _OM, _Q, _DH, _S, _T1, _T2 = range(8)
 WORK_CHUNKS = 64
 #: below this many points the stress updates run serially (measured: docs/benchmarks/pd_solid.md)
 PARALLEL_MIN = 2048
-#: points whose history is tested planar at once: such a block runs a loop of the plane path
-#: alone (no 3×3 path in it: ≈ 20 % cheaper, docs/benchmarks/pd_solid.md); 256 points' history
-#: (≈ 55 kB) stays in L2 from the test to the update
-_PLANE_BLOCK = 256
 
 
 def new_work(chunks: int = WORK_CHUNKS) -> np.ndarray:
@@ -250,18 +246,11 @@ def _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old
     h10 = n01 * t00 + n11 * t10
     h11 = n01 * t01 + n11 * t11
     trd = h00 + h11
-    s00 = stress_old[k, 0, 0] + dt * 2.0 * mu * h00 + dt * lam * trd
-    s01 = stress_old[k, 0, 1] + dt * 2.0 * mu * h01
-    s10 = stress_old[k, 1, 0] + dt * 2.0 * mu * h10
-    s11 = stress_old[k, 1, 1] + dt * 2.0 * mu * h11 + dt * lam * trd
-    s22 = stress_old[k, 2, 2] + dt * lam * trd
-    stress_new[k, 0, 0] = s00
-    stress_new[k, 0, 1] = s01
-    stress_new[k, 1, 0] = s10
-    stress_new[k, 1, 1] = s11
-    _set_plane_rest(stress_new, k, s22)
-    # what the caller's next steps read, in registers (not reloaded from the arrays just written)
-    return n00, n01, n10, n11, s00, s01, s10, s11, s22
+    stress_new[k, 0, 0] = stress_old[k, 0, 0] + dt * 2.0 * mu * h00 + dt * lam * trd
+    stress_new[k, 0, 1] = stress_old[k, 0, 1] + dt * 2.0 * mu * h01
+    stress_new[k, 1, 0] = stress_old[k, 1, 0] + dt * 2.0 * mu * h10
+    stress_new[k, 1, 1] = stress_old[k, 1, 1] + dt * 2.0 * mu * h11 + dt * lam * trd
+    _set_plane_rest(stress_new, k, stress_old[k, 2, 2] + dt * lam * trd)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -277,22 +266,19 @@ def _set_plane_rest(m, k, m22):
 @njit(cache=True, nogil=True, inline="always")
 def _plane_rotate_out(r, s_hat, out, k):
     """out[k] = R σ̂ Rᵀ for planar R[k] and σ̂[k] (same operation order as ``_rotate_out``)."""
-    _plane_rotate_values(r[k, 0, 0], r[k, 0, 1], r[k, 1, 0], r[k, 1, 1], s_hat[k, 0, 0],
-                         s_hat[k, 0, 1], s_hat[k, 1, 0], s_hat[k, 1, 1], s_hat[k, 2, 2], out, k)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _plane_rotate_values(r00, r01, r10, r11, s00, s01, s10, s11, s22, out, k):
-    """out[k] = R σ̂ Rᵀ from the planar entries of R and σ̂ (``_rotate_out``'s operation order)."""
-    t00 = r00 * s00 + r01 * s10
-    t01 = r00 * s01 + r01 * s11
-    t10 = r10 * s00 + r11 * s10
-    t11 = r10 * s01 + r11 * s11
+    r00 = r[k, 0, 0]
+    r01 = r[k, 0, 1]
+    r10 = r[k, 1, 0]
+    r11 = r[k, 1, 1]
+    t00 = r00 * s_hat[k, 0, 0] + r01 * s_hat[k, 1, 0]
+    t01 = r00 * s_hat[k, 0, 1] + r01 * s_hat[k, 1, 1]
+    t10 = r10 * s_hat[k, 0, 0] + r11 * s_hat[k, 1, 0]
+    t11 = r10 * s_hat[k, 0, 1] + r11 * s_hat[k, 1, 1]
     out[k, 0, 0] = t00 * r00 + t01 * r01
     out[k, 0, 1] = t00 * r10 + t01 * r11
     out[k, 1, 0] = t10 * r00 + t11 * r01
     out[k, 1, 1] = t10 * r10 + t11 * r11
-    _set_plane_rest(out, k, s22)
+    _set_plane_rest(out, k, s_hat[k, 2, 2])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -301,52 +287,23 @@ def _plane_history(k, stress_old, stretch_old, rotation_old):
             & (stretch_old[k, 2, 2] == 1.0) & (rotation_old[k, 2, 2] == 1.0))
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _plane_block(lo, hi, stress_old, stretch_old, rotation_old):
-    """Every point lo..hi−1 has a planar history (``_plane_history``)."""
-    plane = True
-    for k in range(lo, hi):
-        plane &= _plane_history(k, stress_old, stretch_old, rotation_old)
-    return plane
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _hypoelastic_plane_at(k, vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
-                          stress_new, stretch_new, rotation_new, cauchy_out):
-    r00, r01, r10, r11, s00, s01, s10, s11, s22 = _plane_point(
-        vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old, stress_new,
-        stretch_new, rotation_new)
-    _plane_rotate_values(r00, r01, r10, r11, s00, s01, s10, s11, s22, cauchy_out, k)
-
-
 @njit(cache=True, nogil=True)
 def _hypoelastic_rows(lo, hi, vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
                       stress_new, stretch_new, rotation_new, cauchy_out, work):
-    """Points lo..hi−1 of ``hypoelastic_update_into``; ``work`` (8, 3, 3).
-
-    Blocks of ``_PLANE_BLOCK`` points whose history is all planar run a loop of the plane path
-    alone; the others test each point."""
+    """Points lo..hi−1 of ``hypoelastic_update_into``; ``work`` (8, 3, 3)."""
     d = vel_grad.shape[1]
-    for blo in range(lo, hi, _PLANE_BLOCK):
-        bhi = min(blo + _PLANE_BLOCK, hi)
-        if d == 2 and _plane_block(blo, bhi, stress_old, stretch_old, rotation_old):
-            for k in range(blo, bhi):
-                _hypoelastic_plane_at(k, vel_grad, dt, lam, mu, stress_old, stretch_old,
-                                      rotation_old, stress_new, stretch_new, rotation_new,
-                                      cauchy_out)
+    for k in range(lo, hi):
+        if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
+            _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                         stress_new, stretch_new, rotation_new)
+            _plane_rotate_out(rotation_new, stress_new, cauchy_out, k)
             continue
-        for k in range(blo, bhi):
-            if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
-                _hypoelastic_plane_at(k, vel_grad, dt, lam, mu, stress_old, stretch_old,
-                                      rotation_old, stress_new, stretch_new, rotation_new,
-                                      cauchy_out)
-                continue
-            L = work[_L]
-            _embed(vel_grad, k, d, L)
-            _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k],
-                           rotation_new[k], work)
-            _elastic_trial(stress_old[k], work[_DH], dt, lam, mu, stress_new[k])
-            _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
+        L = work[_L]
+        _embed(vel_grad, k, d, L)
+        _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k], rotation_new[k],
+                       work)
+        _elastic_trial(stress_old[k], work[_DH], dt, lam, mu, stress_new[k])
+        _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -381,19 +338,6 @@ def _yield_slope(eqps, sy0, hard, ssat, rate):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _plane_mises(s00, s01, s10, s11, s22):
-    """q = √(3/2 s:s) of a planar trial stress, ``radial_return``'s sums in its order: the four
-    out-of-plane deviator entries are exact zeros, whose +0.0 terms leave the sum's bits as
-    they are (it is never −0.0), so skipping them keeps q to the bit."""
-    p = (s00 + s11 + s22) / 3.0
-    d00 = s00 - p
-    d11 = s11 - p
-    d22 = s22 - p
-    j2 = d00 * d00 + s01 * s01 + s10 * s10 + d11 * d11 + d22 * d22
-    return math.sqrt(1.5 * j2)
-
-
-@njit(cache=True, nogil=True, inline="always")
 def radial_return(s, k, eqps_old, mu, sy0, hard, ssat, rate, tol, max_iter):
     """Return-map the trial unrotated stress s[k] (3×3, in place); the new ε̄p."""
     p = (s[k, 0, 0] + s[k, 1, 1] + s[k, 2, 2]) / 3.0
@@ -423,53 +367,28 @@ def radial_return(s, k, eqps_old, mu, sy0, hard, ssat, rate, tol, max_iter):
     return eqps_old + dgam
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _j2_plane_at(k, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
-                 stress_old, stretch_old, rotation_old, eqps_old,
-                 stress_new, stretch_new, rotation_new, eqps_new, cauchy_out):
-    """One planar point of ``j2_update_into``: the elastic test from registers, the return
-    map (rare) on the stored trial stress; the same bits as the 3×3 path's steps."""
-    r00, r01, r10, r11, s00, s01, s10, s11, s22 = _plane_point(
-        vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old, stress_new,
-        stretch_new, rotation_new)
-    f = _plane_mises(s00, s01, s10, s11, s22) - yield_stress(eqps_old[k], sy0, hard, ssat, rate)
-    if f <= 0.0:  # radial_return's own test: elastic, nothing to return
-        eqps_new[k] = eqps_old[k]
-        _plane_rotate_values(r00, r01, r10, r11, s00, s01, s10, s11, s22, cauchy_out, k)
-    else:
-        eqps_new[k] = radial_return(stress_new, k, eqps_old[k], mu, sy0, hard, ssat, rate, tol,
-                                    max_iter)
-        _plane_rotate_out(rotation_new, stress_new, cauchy_out, k)
-
-
 @njit(cache=True, nogil=True)
 def _j2_rows(lo, hi, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
              stress_old, stretch_old, rotation_old, eqps_old,
              stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work):
-    """Points lo..hi−1 of ``j2_update_into``; ``work`` (8, 3, 3). Blocks as in
-    ``_hypoelastic_rows``."""
+    """Points lo..hi−1 of ``j2_update_into``; ``work`` (8, 3, 3)."""
     d = vel_grad.shape[1]
-    for blo in range(lo, hi, _PLANE_BLOCK):
-        bhi = min(blo + _PLANE_BLOCK, hi)
-        if d == 2 and _plane_block(blo, bhi, stress_old, stretch_old, rotation_old):
-            for k in range(blo, bhi):
-                _j2_plane_at(k, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
-                             stress_old, stretch_old, rotation_old, eqps_old, stress_new,
-                             stretch_new, rotation_new, eqps_new, cauchy_out)
-            continue
-        for k in range(blo, bhi):
-            if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
-                _j2_plane_at(k, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
-                             stress_old, stretch_old, rotation_old, eqps_old, stress_new,
-                             stretch_new, rotation_new, eqps_new, cauchy_out)
-                continue
+    for k in range(lo, hi):
+        plane = d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old)
+        if plane:
+            _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
+                         stress_new, stretch_new, rotation_new)
+        else:
             L = work[_L]
             _embed(vel_grad, k, d, L)
             _rotation_step(L, dt, stretch_old[k], rotation_old[k], stretch_new[k],
                            rotation_new[k], work)
             _elastic_trial(stress_old[k], work[_DH], dt, lam, mu, stress_new[k])
-            eqps_new[k] = radial_return(stress_new, k, eqps_old[k], mu, sy0, hard, ssat, rate,
-                                        tol, max_iter)
+        eqps_new[k] = radial_return(stress_new, k, eqps_old[k], mu, sy0, hard, ssat, rate, tol,
+                                    max_iter)
+        if plane:
+            _plane_rotate_out(rotation_new, stress_new, cauchy_out, k)
+        else:
             _rotate_out(rotation_new[k], stress_new[k], cauchy_out, k, work[_T1])
 
 

@@ -116,22 +116,16 @@ def test_damage_kernels_match_numpy():
 
 
 @pytest.mark.parametrize("which", ["elastic", "j2_linear"])
-@pytest.mark.parametrize("n, bent", [(64, None), (2 * kernels._PLANE_BLOCK + 7, 300)],
-                         ids=["one-block", "blocks-one-bent"])
-def test_plane_strain_fast_path_equals_the_general_3x3_path(which, n, bent, request, mhelp):
+def test_plane_strain_fast_path_equals_the_general_3x3_path(which, request, mhelp):
     """2D inputs with a planar history take ``_plane_point``; the same state embedded as 3×3
     (d = 3) takes the general algebra. The fast path keeps the general operation order, so the
-    two agree bit for bit, over several steps (the planar form must be preserved). With
-    ``bent``, one point's rotation leaves the plane: its block tests each point and sends that
-    one through the general path, the other blocks run the plane path alone."""
+    two agree bit for bit, over several steps (the planar form must be preserved)."""
     m = request.getfixturevalue(which)
     rng = np.random.default_rng(5)
+    n = 64
     s, v, r, e = mhelp.random_state(rng, n, 2, scale=250e6)
     v[:, 2, 2] = r[:, 2, 2] = 1.0                 # exactly planar, as the solids start (V = R = I)
     r[:, :2, 2] = r[:, 2, :2] = 0.0
-    if bent is not None:                          # a rotation by 0.3 rad about the x axis
-        c, t = np.cos(0.3), np.sin(0.3)
-        r[bent] = r[bent] @ np.array([[1.0, 0.0, 0.0], [0.0, c, -t], [0.0, t, c]])
     L2 = rng.uniform(-1.0, 1.0, size=(n, 2, 2)) * 1e3
     L3 = np.zeros((n, 3, 3))
     L3[:, :2, :2] = L2
@@ -140,8 +134,7 @@ def test_plane_strain_fast_path_equals_the_general_3x3_path(which, n, bent, requ
         outs = {}
         for d, L in ((2, L2), (3, L3)):
             s0, v0, r0, e0 = states[d]
-            assert (sum(not kernels._plane_history(k, s0, v0, r0) for k in range(n))
-                    == (bent is not None))
+            assert all(kernels._plane_history(k, s0, v0, r0) for k in range(n))
             out = [np.empty((n, 3, 3)) for _ in range(3)] + [np.empty(n), np.empty((n, 3, 3))]
             if which == "elastic":
                 kernels.hypoelastic_update_into(L, 1e-6, m.lam, m.mu, s0, v0, r0, out[0],
@@ -156,7 +149,6 @@ def test_plane_strain_fast_path_equals_the_general_3x3_path(which, n, bent, requ
             assert np.array_equal(got, want)
     if which == "j2_linear":
         assert (states[2][3] > e).any()           # the return map was exercised
-        assert (states[2][3] == e).any()          # and the elastic test's early exit
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
