@@ -289,11 +289,11 @@ def _plane_history(k, stress_old, stretch_old, rotation_old):
 
 @njit(cache=True, nogil=True)
 def _hypoelastic_rows(lo, hi, vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
-                      stress_new, stretch_new, rotation_new, cauchy_out, work):
+                      stress_new, stretch_new, rotation_new, cauchy_out, work, planar):
     """Points lo..hi−1 of ``hypoelastic_update_into``; ``work`` (8, 3, 3)."""
     d = vel_grad.shape[1]
     for k in range(lo, hi):
-        if d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old):
+        if d == 2 and (planar or _plane_history(k, stress_old, stretch_old, rotation_old)):
             _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
                          stress_new, stretch_new, rotation_new)
             _plane_rotate_out(rotation_new, stress_new, cauchy_out, k)
@@ -308,18 +308,23 @@ def _hypoelastic_rows(lo, hi, vel_grad, dt, lam, mu, stress_old, stretch_old, ro
 
 @njit(cache=True, nogil=True, parallel=True)
 def hypoelastic_update_into(vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
-                            stress_new, stretch_new, rotation_new, cauchy_out, work):
-    """Hypoelastic linear elasticity (Lamé λ, μ [Pa]) in the unrotated frame, n points."""
+                            stress_new, stretch_new, rotation_new, cauchy_out, work,
+                            planar=False):
+    """Hypoelastic linear elasticity (Lamé λ, μ [Pa]) in the unrotated frame, n points.
+
+    ``planar`` True: the caller vouches that every point's history has the plane-strain form
+    (``_plane_history``), so 2D points skip the per-point test (see ``j2_update_into``).
+    """
     n = vel_grad.shape[0]
     nchunk = work.shape[0]
     if n < PARALLEL_MIN or nchunk == 1:
         _hypoelastic_rows(0, n, vel_grad, dt, lam, mu, stress_old, stretch_old, rotation_old,
-                          stress_new, stretch_new, rotation_new, cauchy_out, work[0])
+                          stress_new, stretch_new, rotation_new, cauchy_out, work[0], planar)
         return
     for c in prange(nchunk):
         _hypoelastic_rows(c * n // nchunk, (c + 1) * n // nchunk, vel_grad, dt, lam, mu,
                           stress_old, stretch_old, rotation_old, stress_new, stretch_new,
-                          rotation_new, cauchy_out, work[c])
+                          rotation_new, cauchy_out, work[c], planar)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -370,11 +375,11 @@ def radial_return(s, k, eqps_old, mu, sy0, hard, ssat, rate, tol, max_iter):
 @njit(cache=True, nogil=True)
 def _j2_rows(lo, hi, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
              stress_old, stretch_old, rotation_old, eqps_old,
-             stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work):
+             stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work, planar):
     """Points lo..hi−1 of ``j2_update_into``; ``work`` (8, 3, 3)."""
     d = vel_grad.shape[1]
     for k in range(lo, hi):
-        plane = d == 2 and _plane_history(k, stress_old, stretch_old, rotation_old)
+        plane = d == 2 and (planar or _plane_history(k, stress_old, stretch_old, rotation_old))
         if plane:
             _plane_point(vel_grad, k, dt, lam, mu, stress_old, stretch_old, rotation_old,
                          stress_new, stretch_new, rotation_new)
@@ -395,19 +400,26 @@ def _j2_rows(lo, hi, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter
 @njit(cache=True, nogil=True, parallel=True)
 def j2_update_into(vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
                    stress_old, stretch_old, rotation_old, eqps_old,
-                   stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work):
-    """Hypoelastic J2 plasticity with radial return (formulation-notes §d.2), n points."""
+                   stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work,
+                   planar=False):
+    """Hypoelastic J2 plasticity with radial return (formulation-notes §d.2), n points.
+
+    ``planar`` True: the caller vouches that every point's history has the plane-strain form
+    (a 2D solid's history starts so and the plane path keeps it so), and 2D points skip the
+    per-point test of 14 entries (docs/benchmarks/pd_solid.md, session 11). The numbers are
+    those of the tested path wherever the vouch holds.
+    """
     n = vel_grad.shape[0]
     nchunk = work.shape[0]
     if n < PARALLEL_MIN or nchunk == 1:
         _j2_rows(0, n, vel_grad, dt, lam, mu, sy0, hard, ssat, rate, tol, max_iter,
                  stress_old, stretch_old, rotation_old, eqps_old, stress_new, stretch_new,
-                 rotation_new, eqps_new, cauchy_out, work[0])
+                 rotation_new, eqps_new, cauchy_out, work[0], planar)
         return
     for c in prange(nchunk):
         _j2_rows(c * n // nchunk, (c + 1) * n // nchunk, vel_grad, dt, lam, mu, sy0, hard,
                  ssat, rate, tol, max_iter, stress_old, stretch_old, rotation_old, eqps_old,
-                 stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work[c])
+                 stress_new, stretch_new, rotation_new, eqps_new, cauchy_out, work[c], planar)
 
 
 @njit(cache=True, nogil=True)

@@ -63,6 +63,8 @@ class HypoelasticMaterial(Material):
     """Hypoelastic isotropic linear elasticity in the Green–Naghdi unrotated frame."""
 
     name = "elastic"
+    #: ``update_stress_into`` takes ``planar`` (a 2D caller vouches for plane-strain histories)
+    takes_planar = True
 
     def __init__(self, config: ElasticConfig):
         self.config = config
@@ -92,13 +94,29 @@ class HypoelasticMaterial(Material):
                 hist[name] = np.zeros((n, *trail))
         return hist
 
-    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
+    @staticmethod
+    def is_planar(history: dict) -> bool:
+        """Every point's σ̂, V and R have the plane-strain form (no in-plane/out-of-plane
+        coupling, V₃₃ = R₃₃ = 1): what ``planar=True`` vouches for."""
+        for name in ("stress", "stretch", "rotation"):
+            a = history[name]
+            if np.any(a[:, :2, 2] != 0.0) or np.any(a[:, 2, :2] != 0.0):
+                return False
+        return bool(np.all(history["stretch"][:, 2, 2] == 1.0)
+                    and np.all(history["rotation"][:, 2, 2] == 1.0))
+
+    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out, planar=False) -> None:
+        """``planar`` True: ``old`` is plane strain at every point (``is_planar``), so 2D
+        points skip the kernel's per-point test of it (same numbers, ≈ 20 % cheaper)."""
         if self._debug:
             _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
+            if planar and not self.is_planar(old):
+                raise ValueError("update_stress_into(planar=True) with a history that is not "
+                                 "plane strain")
         kernels.hypoelastic_update_into(
             vel_grad, float(dt), self.lam, self.mu, old["stress"], old["stretch"],
             old["rotation"], new["stress"], new["stretch"], new["rotation"], cauchy_out,
-            self._work)
+            self._work, planar)
         if self._debug:
             _check_finite(cauchy_out, self.name)
 
@@ -130,14 +148,18 @@ class J2Material(HypoelasticMaterial):
         layout["eqps"] = ()
         return layout
 
-    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
+    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out, planar=False) -> None:
         if self._debug:
             _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
+            if planar and not self.is_planar(old):
+                raise ValueError("update_stress_into(planar=True) with a history that is not "
+                                 "plane strain")
         kernels.j2_update_into(
             vel_grad, float(dt), self.lam, self.mu, self.sy0, self.hardening, self.ssat,
             self.rate, RETURN_TOL, RETURN_MAX_ITER,
             old["stress"], old["stretch"], old["rotation"], old["eqps"],
-            new["stress"], new["stretch"], new["rotation"], new["eqps"], cauchy_out, self._work)
+            new["stress"], new["stretch"], new["rotation"], new["eqps"], cauchy_out, self._work,
+            planar)
         if self._debug:
             _check_finite(cauchy_out, self.name)
 

@@ -15,7 +15,7 @@ import logging
 
 import numpy as np
 
-from blastfsi.core.errors import SceneError
+from blastfsi.core.errors import CheckpointError, SceneError
 from blastfsi.core.state import prefixed
 
 from .. import kernels as K
@@ -43,6 +43,9 @@ class CorrespondenceForces(ForceModel):
         self._reference_gradients()
         self._check_families()
         mat = body.material
+        # the built-in materials skip their per-point plane-strain test when told the history
+        # is planar: it starts so, the 2D update keeps it so, a checkpoint is checked on load
+        self._planar = {"planar": True} if getattr(mat, "takes_planar", False) else {}
         self._hist_old = mat.initial_history(npair)
         self._hist_new = {k: v.copy() for k, v in self._hist_old.items()}
         self._cauchy = np.zeros((npair, 3, 3))
@@ -169,7 +172,7 @@ class CorrespondenceForces(ForceModel):
         self._increment_gradient_into(dinc)
         K.midpoint_rate_into(self._grad_pair, self.body.alpha_f - 0.5, dt, self._lvel)
         self.body.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
-                                              self._cauchy)
+                                              self._cauchy, **self._planar)
         self._trial_jacobian()
 
     def _increment(self, qa) -> np.ndarray:
@@ -214,6 +217,11 @@ class CorrespondenceForces(ForceModel):
                                                 m, vol, jac)
 
     def restored(self) -> None:
+        if self._planar and not self.body.material.is_planar(self._hist_old):
+            raise CheckpointError(
+                f"PD body {self.body.config.name!r}: the checkpoint's bond history (σ̂, V, R) "
+                "is not plane strain (out-of-plane entries, or V₃₃, R₃₃ ≠ 1), which no 2D run "
+                "writes; it does not belong to this scene")
         for key, arr in self._hist_old.items():
             np.copyto(self._hist_new[key], arr)
         self.damage_changed()

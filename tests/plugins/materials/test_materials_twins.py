@@ -119,7 +119,8 @@ def test_damage_kernels_match_numpy():
 def test_plane_strain_fast_path_equals_the_general_3x3_path(which, request, mhelp):
     """2D inputs with a planar history take ``_plane_point``; the same state embedded as 3×3
     (d = 3) takes the general algebra. The fast path keeps the general operation order, so the
-    two agree bit for bit, over several steps (the planar form must be preserved)."""
+    two agree bit for bit, over several steps (the planar form must be preserved); with
+    ``planar=True`` (the caller vouches for the form, no per-point test) the same bits again."""
     m = request.getfixturevalue(which)
     rng = np.random.default_rng(5)
     n = 64
@@ -129,26 +130,44 @@ def test_plane_strain_fast_path_equals_the_general_3x3_path(which, request, mhel
     L2 = rng.uniform(-1.0, 1.0, size=(n, 2, 2)) * 1e3
     L3 = np.zeros((n, 3, 3))
     L3[:, :2, :2] = L2
-    states = {2: (s, v, r, e), 3: (s, v, r, e)}
+    runs = (("2D", L2, False), ("2D vouched", L2, True), ("3D", L3, False))
+    states = {name: (s, v, r, e) for name, *_ in runs}
     for _ in range(3):
         outs = {}
-        for d, L in ((2, L2), (3, L3)):
-            s0, v0, r0, e0 = states[d]
+        for name, L, planar in runs:
+            s0, v0, r0, e0 = states[name]
             assert all(kernels._plane_history(k, s0, v0, r0) for k in range(n))
             out = [np.empty((n, 3, 3)) for _ in range(3)] + [np.empty(n), np.empty((n, 3, 3))]
             if which == "elastic":
                 kernels.hypoelastic_update_into(L, 1e-6, m.lam, m.mu, s0, v0, r0, out[0],
-                                                out[1], out[2], out[4], kernels.new_work(1))
+                                                out[1], out[2], out[4], kernels.new_work(1),
+                                                planar)
                 out[3] = e0
             else:
                 kernels.j2_update_into(L, 1e-6, m.lam, m.mu, m.sy0, m.hardening, m.ssat, m.rate,
-                                       1e-13, 50, s0, v0, r0, e0, *out, kernels.new_work(1))
-            outs[d] = out
-            states[d] = tuple(out[:4])
-        for got, want in zip(outs[2], outs[3]):
-            assert np.array_equal(got, want)
+                                       1e-13, 50, s0, v0, r0, e0, *out, kernels.new_work(1),
+                                       planar)
+            outs[name] = out
+            states[name] = tuple(out[:4])
+        for name in ("2D", "2D vouched"):
+            for got, want in zip(outs[name], outs["3D"]):
+                assert np.array_equal(got, want)
     if which == "j2_linear":
-        assert (states[2][3] > e).any()           # the return map was exercised
+        assert (states["2D"][3] > e).any()        # the return map was exercised
+
+
+def test_is_planar_sees_every_out_of_plane_entry(j2_linear):
+    """``is_planar`` (what ``planar=True`` vouches for) is False as soon as one coupling entry
+    of σ̂, V or R, or V₃₃ or R₃₃, leaves the plane-strain form."""
+    hist = j2_linear.initial_history(5)
+    assert j2_linear.is_planar(hist)
+    for name, idx, value in [("stress", (3, 0, 2), 1.0), ("stress", (3, 2, 1), 1.0),
+                             ("stretch", (1, 1, 2), 1e-12), ("rotation", (4, 2, 0), -1e-300),
+                             ("stretch", (0, 2, 2), 1.0 + 2 ** -52),
+                             ("rotation", (2, 2, 2), -1.0)]:
+        bent = {k: a.copy() for k, a in hist.items()}
+        bent[name][idx] = value
+        assert not j2_linear.is_planar(bent), (name, idx)
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")

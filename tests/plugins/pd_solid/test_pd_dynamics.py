@@ -196,3 +196,35 @@ def test_restart_is_bit_identical(pdh, kw):
         assert np.array_equal(np.asarray(value), np.asarray(b.state_dict()[key])), key
     if "critical_stretch" in kw:
         assert a.bond_damage.max() == 1.0    # bonds broke, and did so identically
+
+
+def test_j2_restart_is_bit_identical_and_a_non_planar_history_is_refused(pdh):
+    """With the built-in J2 the body vouches for a plane-strain history (the kernel then skips
+    its per-point test): a restart still continues bit for bit, and a checkpoint whose history
+    has an out-of-plane entry (no 2D run writes one) is refused by name, not updated wrongly."""
+    from blastfsi.core.errors import CheckpointError
+    from blastfsi.plugins.materials.config import J2Config
+    from blastfsi.plugins.materials.model import J2Material
+
+    def make():
+        mat = J2Material(J2Config(**pdh.STEEL, yield_stress=200e6, hardening_modulus=1e9))
+        return pdh.rectangle_solid((0, 0), (0.01, 0.006), H, material=mat,
+                                   initial_velocity=lambda X: np.column_stack(
+                                       [50 * (X[:, 0] - 0.005), 20 * np.sin(300 * X[:, 1])]))
+
+    dt = 5e-8
+    a = make()
+    assert a.forces._planar == {"planar": True}
+    pdh.run(a, 10, dt)
+    state = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in a.state_dict().items()}
+    pdh.run(a, 10, dt)
+    b = make()
+    b.load_state_dict(state)
+    pdh.run(b, 10, dt)
+    for key, value in a.state_dict().items():
+        assert np.array_equal(np.asarray(value), np.asarray(b.state_dict()[key])), key
+    bent = dict(state)
+    bent["history/rotation"] = state["history/rotation"].copy()
+    bent["history/rotation"][3, 0, 2] = 1e-3
+    with pytest.raises(CheckpointError, match="not plane strain"):
+        make().load_state_dict(bent)
