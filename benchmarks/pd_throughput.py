@@ -200,7 +200,7 @@ def profile(side: int, threads_list) -> str:
             x, vol, s._offsets, s._nbr, f._omega, s.delta, 2, f._tol, f._phi, f._rank_cur),
         "increment gradients + midpoint rate": grads,
         "material (plugins/materials J2)": lambda: s.material.update_stress_into(
-            f._lvel, 1e-8, f._hist_old, f._hist_new, f._cauchy),
+            f._lvel, 1e-8, f._hist_old, f._hist_new, f._cauchy, **f._planar),
         "level stress": lambda: K.level_stress_into(f._cauchy_old, f._cauchy, s.alpha_f,
                                                     f._stress),
         "bond force": lambda: K.bond_force_into(f._stress, x, vol, s._offsets, s._nbr,

@@ -32,7 +32,11 @@ from blastfsi.core.interfaces import ForegroundSolid
 from blastfsi.core.levels import StepLevels
 from blastfsi.core.state import copies, load_state_into, prefixed
 from blastfsi.plugins.geometry.boxes import apply_velocities_into
-from blastfsi.plugins.materials.compat import check_damage_history
+from blastfsi.plugins.materials.compat import (
+    check_damage_history,
+    check_planar_history,
+    planar_keywords,
+)
 
 from . import cells as cellmod
 from . import kernels as K
@@ -132,6 +136,7 @@ class RKPMSolid(ForegroundSolid):
         self.n_cells = nc
         self._hist_old = material.initial_history(nc)
         self._hist_new = material.initial_history(nc)
+        self._planar = planar_keywords(material)  # the history is plane strain (materials.compat)
         self._F = np.zeros((nc, 2, 2))
         self._F[:, 0, 0] = self._F[:, 1, 1] = 1.0
         self._fd = np.zeros((n, 2))
@@ -177,7 +182,7 @@ class RKPMSolid(ForegroundSolid):
         # make the scheme dissipative, docs/verification/rkpm.md §3)
         K.incremental_gradient_into(self._F, self._F_old, dt, self._L_inc)
         self.material.update_stress_into(self._L_inc, dt, self._hist_old, self._hist_new,
-                                         self._cauchy)
+                                         self._cauchy, **self._planar)
         K.piola_into(self._F, self._J, self._cauchy, self._scale, self._piola)
         if self.nodal:
             K.force_into(*self._by_node, self._grad, self.area, self._piola, self._fd)
@@ -197,7 +202,7 @@ class RKPMSolid(ForegroundSolid):
                           self.coefficients(self.block.q[0]), self._F_end, self._J_end)
         K.incremental_gradient_into(self._F_end, self._F_old, dt, self._L_inc)
         self.material.update_stress_into(self._L_inc, dt, self._hist_old, self._hist_new,
-                                         self._cauchy)
+                                         self._cauchy, **self._planar)
         K.piola_into(self._F_end, self._J_end, self._cauchy, self._scale, self._piola_end)
         # stress work over the step, trapezoidal in P : dF
         np.subtract(self._F_end, self._F_old, out=self._dF)
@@ -384,6 +389,7 @@ class RKPMSolid(ForegroundSolid):
         self.block.reset_levels()
         self.stress_work = scalars["stress_work"]
         np.subtract(1.0, self._damage, out=self._scale)
+        check_planar_history(self.material, self._hist_old, f"RKPM body {self.config.name!r}")
         for key, arr in self._hist_old.items():
             np.copyto(self._hist_new[key], arr)
         self._have_trial = False

@@ -15,8 +15,9 @@ import logging
 
 import numpy as np
 
-from blastfsi.core.errors import CheckpointError, SceneError
+from blastfsi.core.errors import SceneError
 from blastfsi.core.state import prefixed
+from blastfsi.plugins.materials.compat import check_planar_history, planar_keywords
 
 from .. import kernels as K
 from .base import ForceModel
@@ -43,9 +44,7 @@ class CorrespondenceForces(ForceModel):
         self._reference_gradients()
         self._check_families()
         mat = body.material
-        # the built-in materials skip their per-point plane-strain test when told the history
-        # is planar: it starts so, the 2D update keeps it so, a checkpoint is checked on load
-        self._planar = {"planar": True} if getattr(mat, "takes_planar", False) else {}
+        self._planar = planar_keywords(mat)  # the history is plane strain (materials.compat)
         self._hist_old = mat.initial_history(npair)
         self._hist_new = {k: v.copy() for k, v in self._hist_old.items()}
         self._cauchy = np.zeros((npair, 3, 3))
@@ -217,11 +216,8 @@ class CorrespondenceForces(ForceModel):
                                                 m, vol, jac)
 
     def restored(self) -> None:
-        if self._planar and not self.body.material.is_planar(self._hist_old):
-            raise CheckpointError(
-                f"PD body {self.body.config.name!r}: the checkpoint's bond history (σ̂, V, R) "
-                "is not plane strain (out-of-plane entries, or V₃₃, R₃₃ ≠ 1), which no 2D run "
-                "writes; it does not belong to this scene")
+        check_planar_history(self.body.material, self._hist_old,
+                             f"PD body {self.body.config.name!r}")
         for key, arr in self._hist_old.items():
             np.copyto(self._hist_new[key], arr)
         self.damage_changed()
