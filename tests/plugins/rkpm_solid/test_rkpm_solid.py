@@ -90,3 +90,11 @@ def test_state_roundtrip_after_steps(make_solid):
     run(b, 15, t)
     assert np.array_equal(a.block.q[0], b.block.q[0])
     assert a.strain_energy() == b.strain_energy()
+    # the body vouches for a plane-strain history (materials.compat): one out-of-plane entry in
+    # a checkpoint, which no 2D run writes, is refused by name, not updated as if planar
+    from blastfsi.core.errors import CheckpointError
+    assert b._planar == {"planar": True}
+    state["history/stretch"][2, 1, 2] = 1e-6
+    c = make_solid(upper=(0.5, 0.3), h=0.05, initial_velocity=(1.0, -2.0), jitter=0.2)
+    with pytest.raises(CheckpointError, match="RKPM body .* not plane strain"):
+        c.load_state_dict(state)
