@@ -118,15 +118,18 @@ def streamed_bytes(s: PDSolid, model: str, update: str | None) -> float:
     d = p = 0
     nodal = ib + 16                                       # neighbour, φ_b
     bond_grad = pairs + 32                                # pair ends, G_p out
-    force = (8 + ib + pb + 32) + (8 + ib + pb + rb + 32 + 16 + 16)  # N pass, force pass
+    force = (8 + ib + pb + 32) + (8 + ib + pb + rb + 16 + 16 + 16)  # N pass, force pass
+    # the force's pair pass: pair ends, S in, pair_dir and ω, the six pair terms out
+    force_pair = pairs + 32 + 16 + 48
     if update == "total_lagrangian":
         d += 2 * nodal + force
-        p += 2 * bond_grad + (32 + 32 + 32 + 8)           # + L = Ḟ F⁻¹ and J
+        p += 2 * bond_grad + (32 + 32 + 32 + 8) + force_pair  # + L = Ḟ F⁻¹ and J
         p += 64 + J2_PAIR_BYTES + (72 + 72 + 32) + (32 + 32 + 8 + 32)  # rate, J2, level, Piola
     else:
         d += (ib + pb + 16) + (8 + ib) + (2 * (ib + 8) + 16)  # kernel weights, m, RK weights
         d += nodal + force
-        p += 8 + bond_grad + 64 + J2_PAIR_BYTES + (72 + 72 + 32)  # damage, G, rate, J2, level
+        p += 8 + bond_grad + 64 + J2_PAIR_BYTES + (72 + 72 + 32) + force_pair  # damage, G,
+        # rate, J2, level, the force's pair pass
     return float(d * nd + p * npair)
 
 

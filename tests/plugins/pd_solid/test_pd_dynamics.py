@@ -176,13 +176,29 @@ def test_body_force_resultant(pdh):
                                atol=1e-9 * np.abs(f).sum())
 
 
+def _j2(pdh):
+    """The built-in J2, whose history the body vouches plane strain (materials.compat)."""
+    from blastfsi.plugins.materials.config import J2Config
+    from blastfsi.plugins.materials.model import J2Material
+    return J2Material(J2Config(**pdh.STEEL, yield_stress=200e6, hardening_modulus=1e9))
+
+
+def _restart_solid(pdh, **kw):
+    return pdh.rectangle_solid((0, 0), (0.01, 0.006), H, **kw,
+                               initial_velocity=lambda X: np.column_stack(
+                                   [50 * (X[:, 0] - 0.005), 20 * np.sin(300 * X[:, 1])]))
+
+
 @pytest.mark.parametrize("kw", [{}, {"update": "total_lagrangian"},
-                                {"model": "bond_based", "critical_stretch": 1e-4}])
+                                {"model": "bond_based", "critical_stretch": 1e-4}, "j2"])
 def test_restart_is_bit_identical(pdh, kw):
+    """"j2": with the built-in J2 the kernel skips its per-point plane-strain test (the body
+    vouches for the history); a restart continues bit for bit all the same."""
+    if kw == "j2":
+        kw = {"material": _j2(pdh)}
+
     def make():
-        return pdh.rectangle_solid((0, 0), (0.01, 0.006), H, **kw,
-                                   initial_velocity=lambda X: np.column_stack(
-                                       [50 * (X[:, 0] - 0.005), 20 * np.sin(300 * X[:, 1])]))
+        return _restart_solid(pdh, **kw)
 
     dt = 5e-8
     a = make()
@@ -198,33 +214,14 @@ def test_restart_is_bit_identical(pdh, kw):
         assert a.bond_damage.max() == 1.0    # bonds broke, and did so identically
 
 
-def test_j2_restart_is_bit_identical_and_a_non_planar_history_is_refused(pdh):
-    """With the built-in J2 the body vouches for a plane-strain history (the kernel then skips
-    its per-point test): a restart still continues bit for bit, and a checkpoint whose history
-    has an out-of-plane entry (no 2D run writes one) is refused by name, not updated wrongly."""
+def test_a_non_planar_history_is_refused_where_the_body_vouches(pdh):
+    """A checkpoint whose bond history has an out-of-plane entry (no 2D run writes one) is
+    refused by name, not updated as if it were plane strain."""
     from blastfsi.core.errors import CheckpointError
-    from blastfsi.plugins.materials.config import J2Config
-    from blastfsi.plugins.materials.model import J2Material
-
-    def make():
-        mat = J2Material(J2Config(**pdh.STEEL, yield_stress=200e6, hardening_modulus=1e9))
-        return pdh.rectangle_solid((0, 0), (0.01, 0.006), H, material=mat,
-                                   initial_velocity=lambda X: np.column_stack(
-                                       [50 * (X[:, 0] - 0.005), 20 * np.sin(300 * X[:, 1])]))
-
-    dt = 5e-8
-    a = make()
+    a = _restart_solid(pdh, material=_j2(pdh))
     assert a.forces._planar == {"planar": True}
-    pdh.run(a, 10, dt)
-    state = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in a.state_dict().items()}
-    pdh.run(a, 10, dt)
-    b = make()
-    b.load_state_dict(state)
-    pdh.run(b, 10, dt)
-    for key, value in a.state_dict().items():
-        assert np.array_equal(np.asarray(value), np.asarray(b.state_dict()[key])), key
-    bent = dict(state)
-    bent["history/rotation"] = state["history/rotation"].copy()
-    bent["history/rotation"][3, 0, 2] = 1e-3
-    with pytest.raises(CheckpointError, match="not plane strain"):
-        make().load_state_dict(bent)
+    pdh.run(a, 2, 5e-8)
+    state = a.state_dict()
+    state["history/rotation"][3, 0, 2] = 1e-3
+    with pytest.raises(CheckpointError, match="PD body .* not plane strain"):
+        _restart_solid(pdh, material=_j2(pdh)).load_state_dict(state)
