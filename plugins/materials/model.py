@@ -36,7 +36,7 @@ RETURN_TOL = 1e-13
 RETURN_MAX_ITER = 50
 
 
-def _check_call(vel_grad, old, new, cauchy_out, layout):
+def _check_call(vel_grad, old, new, cauchy_out, layout, planar):
     n = vel_grad.shape[0]
     if (vel_grad.ndim != 3 or vel_grad.shape[1] != vel_grad.shape[2]
             or vel_grad.shape[1] not in (2, 3)):
@@ -51,6 +51,9 @@ def _check_call(vel_grad, old, new, cauchy_out, layout):
             if buf[name].shape != (n, *trail):
                 raise ValueError(f"history {which}[{name!r}] has shape {buf[name].shape}, "
                                  f"expected {(n, *trail)}")
+    if planar and not HypoelasticMaterial.is_planar(old):
+        raise ValueError("update_stress_into(planar=True) with a history that is not plane "
+                         "strain")
 
 
 def _check_finite(cauchy_out, what):
@@ -107,12 +110,10 @@ class HypoelasticMaterial(Material):
 
     def update_stress_into(self, vel_grad, dt, old, new, cauchy_out, planar=False) -> None:
         """``planar`` True: ``old`` is plane strain at every point (``is_planar``), so 2D
-        points skip the kernel's per-point test of it (same numbers, ≈ 20 % cheaper)."""
+        points skip the kernel's per-point test of it (the same numbers; 0.84 of the time on
+        the PD plate, docs/benchmarks/pd_solid.md)."""
         if self._debug:
-            _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
-            if planar and not self.is_planar(old):
-                raise ValueError("update_stress_into(planar=True) with a history that is not "
-                                 "plane strain")
+            _check_call(vel_grad, old, new, cauchy_out, self.history_layout(), planar)
         kernels.hypoelastic_update_into(
             vel_grad, float(dt), self.lam, self.mu, old["stress"], old["stretch"],
             old["rotation"], new["stress"], new["stretch"], new["rotation"], cauchy_out,
@@ -150,10 +151,7 @@ class J2Material(HypoelasticMaterial):
 
     def update_stress_into(self, vel_grad, dt, old, new, cauchy_out, planar=False) -> None:
         if self._debug:
-            _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
-            if planar and not self.is_planar(old):
-                raise ValueError("update_stress_into(planar=True) with a history that is not "
-                                 "plane strain")
+            _check_call(vel_grad, old, new, cauchy_out, self.history_layout(), planar)
         kernels.j2_update_into(
             vel_grad, float(dt), self.lam, self.mu, self.sy0, self.hardening, self.ssat,
             self.rate, RETURN_TOL, RETURN_MAX_ITER,

@@ -168,6 +168,12 @@ def test_is_planar_sees_every_out_of_plane_entry(j2_linear):
         bent = {k: a.copy() for k, a in hist.items()}
         bent[name][idx] = value
         assert not j2_linear.is_planar(bent), (name, idx)
+    # BLASTFSI_DEBUG=1 checks the vouch on every call
+    j2_linear._debug = True
+    new, out = j2_linear.initial_history(5), np.empty((5, 3, 3))
+    with pytest.raises(ValueError, match="planar=True"):
+        j2_linear.update_stress_into(np.zeros((5, 2, 2)), 1e-6, bent, new, out, planar=True)
+    j2_linear.update_stress_into(np.zeros((5, 2, 2)), 1e-6, bent, new, out)  # tested: fine
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
