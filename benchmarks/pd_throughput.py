@@ -118,15 +118,18 @@ def streamed_bytes(s: PDSolid, model: str, update: str | None) -> float:
     d = p = 0
     nodal = ib + 16                                       # neighbour, φ_b
     bond_grad = pairs + 32                                # pair ends, G_p out
-    force = (8 + ib + pb + 32) + (8 + ib + pb + rb + 32 + 16 + 16)  # N pass, force pass
+    force = (8 + ib + pb + 32) + (8 + ib + pb + rb + 16 + 16 + 16)  # N pass, force pass
+    # the force's pair pass: pair ends, S in, pair_dir and ω, the six pair terms out
+    force_pair = pairs + 32 + 16 + 48
     if update == "total_lagrangian":
         d += 2 * nodal + force
-        p += 2 * bond_grad + (32 + 32 + 32 + 8)           # + L = Ḟ F⁻¹ and J
+        p += 2 * bond_grad + (32 + 32 + 32 + 8) + force_pair  # + L = Ḟ F⁻¹ and J
         p += 64 + J2_PAIR_BYTES + (72 + 72 + 32) + (32 + 32 + 8 + 32)  # rate, J2, level, Piola
     else:
         d += (ib + pb + 16) + (8 + ib) + (2 * (ib + 8) + 16)  # kernel weights, m, RK weights
         d += nodal + force
-        p += 8 + bond_grad + 64 + J2_PAIR_BYTES + (72 + 72 + 32)  # damage, G, rate, J2, level
+        p += 8 + bond_grad + 64 + J2_PAIR_BYTES + (72 + 72 + 32) + force_pair  # damage, G,
+        # rate, J2, level, the force's pair pass
     return float(d * nd + p * npair)
 
 
@@ -176,7 +179,8 @@ def load_average() -> str:
 
 
 def profile(side: int, threads_list) -> str:
-    """Wall time of each stage of one semi-Lagrangian J2 evaluation [ms] (median of 5)."""
+    """Wall time (median of 5) and CPU time (min of 5) of each stage of one semi-Lagrangian
+    J2 evaluation [ms]."""
     from blastfsi.plugins.pd_solid import kernels as K
 
     s = make_solid(side, "correspondence", "semi_lagrangian")
@@ -199,11 +203,12 @@ def profile(side: int, threads_list) -> str:
             x, vol, s._offsets, s._nbr, f._omega, s.delta, 2, f._tol, f._phi, f._rank_cur),
         "increment gradients + midpoint rate": grads,
         "material (plugins/materials J2)": lambda: s.material.update_stress_into(
-            f._lvel, 1e-8, f._hist_old, f._hist_new, f._cauchy),
+            f._lvel, 1e-8, f._hist_old, f._hist_new, f._cauchy, **f._planar),
         "level stress": lambda: K.level_stress_into(f._cauchy_old, f._cauchy, s.alpha_f,
                                                     f._stress),
         "bond force": lambda: K.bond_force_into(f._stress, x, vol, s._offsets, s._nbr,
                                                 s._pair_of, s._rev, f._omega, f._m, f._phi,
+                                                s._pairs, s._pair_dir, f._pair_work,
                                                 f._n_work, out),
         "whole internal_force_into": lambda: s.internal_force_into(0.0, 1e-8, out),
     }
@@ -213,16 +218,19 @@ def profile(side: int, threads_list) -> str:
         s.internal_force_into(0.0, 1e-8, out)
         for name, stage in stages.items():
             stage()
-            ts = []
+            ts, cs = [], []
             for _ in range(5):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 stage()
                 ts.append(time.perf_counter() - t0)
-            rows.setdefault(name, []).append(1e3 * float(np.median(ts)))
+                cs.append(time.process_time() - c0)
+            # under load the CPU time (min of 5) is the figure that compares between runs
+            rows.setdefault(name, []).extend([1e3 * float(np.median(ts)), 1e3 * min(cs)])
     lines = [f"Stages at {s.n} nodes ({s.fam.n_directed} directed bonds), load average "
              f"{load_average()} (`python benchmarks/pd_throughput.py --profile {side}`):", "",
-             "| stage | " + " | ".join(f"{nt} thread(s) [ms]" for nt in threads_list) + " |",
-             "|---|" + "---|" * len(threads_list)]
+             "| stage | " + " | ".join(f"{nt} thr: wall [ms] | {nt} thr: CPU [ms]"
+                                      for nt in threads_list) + " |",
+             "|---|" + "---|---|" * len(threads_list)]
     lines += [f"| {k} | " + " | ".join(f"{v:.1f}" for v in vals) + " |"
               for k, vals in rows.items()]
     return "\n".join(lines)
