@@ -7,6 +7,7 @@ from typing import Literal
 import attrs
 
 from blastfsi.core.config import in_range, non_negative, positive
+from blastfsi.core.errors import SceneError
 
 
 def _overlap_option():
@@ -132,6 +133,23 @@ class PenaltyConfig:
     @property
     def requires_damage(self) -> bool:
         return self.damage_weighted
+
+    def check_substeps(self, substeps: int) -> None:
+        """Refuse what cannot run with ``substeps`` body sub-steps per step (multi-rate):
+        'kinetic_lumped' books the drag's dissipation at the fluid's step, the sub-steps do
+        not; fictitious_state = 'extend' replaces the fluid's increments in the joint solve, which
+        the sub-steps do not run. Called by ``Scene.validate`` (so ``blastfsi check`` refuses
+        them) and when the penalty system is built."""
+        if self.energy_exchange == "kinetic_lumped" and substeps > 1:
+            raise SceneError("coupling.energy_exchange", "'kinetic_lumped' books the drag's "
+                             "dissipation at the fluid's step; the multi-rate bodies' sub-steps "
+                             "do not", value=self.energy_exchange,
+                             hint='set time.solid_substeps = 1 or use another energy_exchange')
+        if self.fictitious_state == "extend" and substeps > 1:
+            raise SceneError("coupling.fictitious_state", "'extend' replaces the fluid's "
+                             "increments in the joint solve, which the multi-rate bodies' "
+                             "sub-steps do not run", value=self.fictitious_state,
+                             hint='set time.solid_substeps = 1 or fictitious_state = "evolve"')
 
 
 @attrs.frozen

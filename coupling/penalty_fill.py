@@ -30,7 +30,6 @@ import numba
 import numpy as np
 
 from blastfsi.core.budget import AlphaImpulse
-from blastfsi.core.errors import SceneError
 from blastfsi.core.levels import StepLevels
 
 from .base import basis_measure, ctrl_spacing
@@ -85,11 +84,6 @@ class PenaltyFill:
     """The condition and its booked source for one penalty system (module docstring)."""
 
     def __init__(self, background, levels: StepLevels, fractions: np.ndarray):
-        if levels.substeps > 1:
-            raise SceneError("coupling.fictitious_state", "'extend' replaces the fluid's "
-                             "increments in the joint solve, which the multi-rate bodies' "
-                             "sub-steps do not run", value="extend",
-                             hint='set time.solid_substeps = 1 or fictitious_state = "evolve"')
         self.background = background
         n_ctrl, n_fields = background.block.shape
         mom = set(background.momentum_rows)

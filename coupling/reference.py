@@ -92,6 +92,12 @@ def dissipation(drag_q, v_fluid, v_solid):
     return float(np.sum(drag_q * (v_fluid - np.repeat(v_solid, n_sub, axis=0))))
 
 
+def bodies_momentum_change(masses, deltas):
+    """Σ over bodies of Σ_P m_P Δ_P (d,): the former ``_report_fluid_increment``'s sum (the
+    twin of :func:`.penalty_kernels.add_momentum_change_into` over every body from zero)."""
+    return sum((m * d).sum(axis=0) for m, d in zip(masses, deltas))
+
+
 # twins of coupling/penalty_fill.py's kernels
 
 

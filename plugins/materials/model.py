@@ -36,7 +36,7 @@ RETURN_TOL = 1e-13
 RETURN_MAX_ITER = 50
 
 
-def _check_call(vel_grad, old, new, cauchy_out, layout):
+def _check_call(vel_grad, old, new, cauchy_out, layout, planar):
     n = vel_grad.shape[0]
     if (vel_grad.ndim != 3 or vel_grad.shape[1] != vel_grad.shape[2]
             or vel_grad.shape[1] not in (2, 3)):
@@ -51,6 +51,9 @@ def _check_call(vel_grad, old, new, cauchy_out, layout):
             if buf[name].shape != (n, *trail):
                 raise ValueError(f"history {which}[{name!r}] has shape {buf[name].shape}, "
                                  f"expected {(n, *trail)}")
+    if planar and not HypoelasticMaterial.is_planar(old):
+        raise ValueError("update_stress_into(planar=True) with a history that is not plane "
+                         "strain")
 
 
 def _check_finite(cauchy_out, what):
@@ -63,6 +66,8 @@ class HypoelasticMaterial(Material):
     """Hypoelastic isotropic linear elasticity in the Green–Naghdi unrotated frame."""
 
     name = "elastic"
+    #: ``update_stress_into`` takes ``planar`` (a 2D caller vouches for plane-strain histories)
+    takes_planar = True
 
     def __init__(self, config: ElasticConfig):
         self.config = config
@@ -92,13 +97,27 @@ class HypoelasticMaterial(Material):
                 hist[name] = np.zeros((n, *trail))
         return hist
 
-    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
+    @staticmethod
+    def is_planar(history: dict) -> bool:
+        """Every point's σ̂, V and R have the plane-strain form (no in-plane/out-of-plane
+        coupling, V₃₃ = R₃₃ = 1): what ``planar=True`` vouches for."""
+        for name in ("stress", "stretch", "rotation"):
+            a = history[name]
+            if np.any(a[:, :2, 2] != 0.0) or np.any(a[:, 2, :2] != 0.0):
+                return False
+        return bool(np.all(history["stretch"][:, 2, 2] == 1.0)
+                    and np.all(history["rotation"][:, 2, 2] == 1.0))
+
+    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out, planar=False) -> None:
+        """``planar`` True: ``old`` is plane strain at every point (``is_planar``), so 2D
+        points skip the kernel's per-point test of it (the same numbers; 0.84 of the time on
+        the PD plate, docs/benchmarks/pd_solid.md)."""
         if self._debug:
-            _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
+            _check_call(vel_grad, old, new, cauchy_out, self.history_layout(), planar)
         kernels.hypoelastic_update_into(
             vel_grad, float(dt), self.lam, self.mu, old["stress"], old["stretch"],
             old["rotation"], new["stress"], new["stretch"], new["rotation"], cauchy_out,
-            self._work)
+            self._work, planar)
         if self._debug:
             _check_finite(cauchy_out, self.name)
 
@@ -130,14 +149,15 @@ class J2Material(HypoelasticMaterial):
         layout["eqps"] = ()
         return layout
 
-    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out) -> None:
+    def update_stress_into(self, vel_grad, dt, old, new, cauchy_out, planar=False) -> None:
         if self._debug:
-            _check_call(vel_grad, old, new, cauchy_out, self.history_layout())
+            _check_call(vel_grad, old, new, cauchy_out, self.history_layout(), planar)
         kernels.j2_update_into(
             vel_grad, float(dt), self.lam, self.mu, self.sy0, self.hardening, self.ssat,
             self.rate, RETURN_TOL, RETURN_MAX_ITER,
             old["stress"], old["stretch"], old["rotation"], old["eqps"],
-            new["stress"], new["stretch"], new["rotation"], new["eqps"], cauchy_out, self._work)
+            new["stress"], new["stretch"], new["rotation"], new["eqps"], cauchy_out, self._work,
+            planar)
         if self._debug:
             _check_finite(cauchy_out, self.name)
 

@@ -4,6 +4,8 @@ control points whose basis function lies mostly in a body get the p, T of the ga
 adds to mass and energy is booked, so the budget closes (docs/verification/free_piston.md §11).
 ``"evolve"`` (the default) is the paper's."""
 
+from pathlib import Path
+
 import attrs
 import numpy as np
 import pytest
@@ -14,6 +16,7 @@ from blastfsi.core.errors import SceneError
 from blastfsi.core.simulation import Simulation
 from blastfsi.coupling import penalty_fill as K
 from blastfsi.coupling import reference as R
+from blastfsi.tools.cli import main
 from blastfsi.tools.scenes import plate_scene
 
 # a 10 × 10 mm plate at rest, [0.015, 0.025]² (knots of the 16 × 16 elements of 2.5 mm over the
@@ -147,3 +150,13 @@ def test_extend_is_refused_where_the_joint_solve_does_not_run(scene, hint):
     with pytest.raises(SceneError, match="fictitious_state") as err:
         Simulation(scene(), write=False)
     assert hint in str(err.value)
+
+
+def test_check_refuses_extend_with_body_substeps(capsys):
+    """``blastfsi check`` refuses it as the penalty system does (PenaltyConfig.check_substeps)."""
+    chamber = Path(__file__).resolve().parents[2] / "examples" / "chamber_detonation.toml"
+    extend = "coupling.fictitious_state='extend'"
+    assert main(["check", str(chamber), "--set", extend, "--set", "time.solid_substeps=4"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("blastfsi: coupling.fictitious_state") and "solid_substeps" in err
+    assert main(["check", str(chamber), "--set", extend]) == 0

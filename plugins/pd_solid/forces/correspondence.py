@@ -17,6 +17,7 @@ import numpy as np
 
 from blastfsi.core.errors import SceneError
 from blastfsi.core.state import prefixed
+from blastfsi.plugins.materials.compat import check_planar_history, planar_keywords
 
 from .. import kernels as K
 from .base import ForceModel
@@ -43,6 +44,7 @@ class CorrespondenceForces(ForceModel):
         self._reference_gradients()
         self._check_families()
         mat = body.material
+        self._planar = planar_keywords(mat)  # the history is plane strain (materials.compat)
         self._hist_old = mat.initial_history(npair)
         self._hist_new = {k: v.copy() for k, v in self._hist_old.items()}
         self._cauchy = np.zeros((npair, 3, 3))
@@ -51,6 +53,7 @@ class CorrespondenceForces(ForceModel):
         self._grad_pair = np.zeros((npair, 2, 2))    # L (SL) or Ḟ (TL)
         self._lvel = np.zeros((npair, 2, 2))         # L per pair
         self._n_work = np.zeros((n, 2, 2))
+        self._pair_work = np.zeros((npair, 6))      # the bond force's per-pair terms
         self._g_node = np.zeros((n, 2, 2))
         self.jac = np.ones(n)
         self._jac_trial = np.ones(n)
@@ -168,7 +171,7 @@ class CorrespondenceForces(ForceModel):
         self._increment_gradient_into(dinc)
         K.midpoint_rate_into(self._grad_pair, self.body.alpha_f - 0.5, dt, self._lvel)
         self.body.material.update_stress_into(self._lvel, dt, self._hist_old, self._hist_new,
-                                              self._cauchy)
+                                              self._cauchy, **self._planar)
         self._trial_jacobian()
 
     def _increment(self, qa) -> np.ndarray:
@@ -213,6 +216,8 @@ class CorrespondenceForces(ForceModel):
                                                 m, vol, jac)
 
     def restored(self) -> None:
+        check_planar_history(self.body.material, self._hist_old,
+                             f"PD body {self.body.config.name!r}")
         for key, arr in self._hist_old.items():
             np.copyto(self._hist_new[key], arr)
         self.damage_changed()
