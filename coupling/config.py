@@ -114,6 +114,15 @@ class PenaltyConfig:
             "gas_only (each control point with gas in its support averages the gas alone, "
             "outside half a point spacing of the body points, as fictitious_state = 'extend' "
             "does under strong coupling): docs/verification/free_piston.md §9")})
+    fictitious_state: Literal["evolve", "extend"] = attrs.field(default="evolve", metadata={
+        "doc": "the gas state (p, T) of the background's control points whose basis function "
+               "lies mostly in the bodies: evolve (the paper: their own rows, the drag holding "
+               "a gas of its own there); extend (after each pass's joint solve their p, T land "
+               "on strong's fictitious_state = 'extend' target, the nearest outside point's "
+               "state and a harmonic fill deeper; their velocity keeps the drag's solve; what "
+               "the condition adds to mass and energy is booked in the budget; needs "
+               "implicit_drag and time.solid_substeps = 1): coupling/penalty_fill.py, "
+               "docs/verification/free_piston.md §11"})
     capturing_in_bodies: Literal["all", "no_mass", "none"] = _capturing_option()
     capturing_margin: float = _margin_option()
     supg_in_bodies: Literal["all", "no_momentum", "none"] = _supg_option()
@@ -128,13 +137,19 @@ class PenaltyConfig:
     def check_substeps(self, substeps: int) -> None:
         """Refuse what cannot run with ``substeps`` body sub-steps per step (multi-rate):
         'kinetic_lumped' books the drag's dissipation at the fluid's step, the sub-steps do
-        not. Called by ``Scene.validate`` (so ``blastfsi check`` refuses it) and when the
-        penalty system is built."""
+        not; fictitious_state = 'extend' replaces the fluid's increments in the joint solve, which
+        the sub-steps do not run. Called by ``Scene.validate`` (so ``blastfsi check`` refuses
+        them) and when the penalty system is built."""
         if self.energy_exchange == "kinetic_lumped" and substeps > 1:
             raise SceneError("coupling.energy_exchange", "'kinetic_lumped' books the drag's "
                              "dissipation at the fluid's step; the multi-rate bodies' sub-steps "
                              "do not", value=self.energy_exchange,
                              hint='set time.solid_substeps = 1 or use another energy_exchange')
+        if self.fictitious_state == "extend" and substeps > 1:
+            raise SceneError("coupling.fictitious_state", "'extend' replaces the fluid's "
+                             "increments in the joint solve, which the multi-rate bodies' "
+                             "sub-steps do not run", value=self.fictitious_state,
+                             hint='set time.solid_substeps = 1 or fictitious_state = "evolve"')
 
 
 @attrs.frozen

@@ -1,6 +1,6 @@
-"""Plain-numpy twins of :mod:`.penalty_kernels` (the array form the penalty had before its
-loops; Π and Πᵀ as scipy CSR products, which ``PointTransfer`` reproduces bitwise), each under
-its kernel's name and signature, less the kernels' scratch arguments."""
+"""Plain-numpy twins of :mod:`.penalty_kernels` and :mod:`.penalty_fill` (the array form the
+penalty had before its loops; Π and Πᵀ as scipy CSR products, which ``PointTransfer`` reproduces
+bitwise), each under its kernel's name and signature, less the kernels' scratch arguments."""
 
 from __future__ import annotations
 
@@ -96,3 +96,23 @@ def bodies_momentum_change(masses, deltas):
     """Σ over bodies of Σ_P m_P Δ_P (d,): the former ``_report_fluid_increment``'s sum (the
     twin of :func:`.penalty_kernels.add_momentum_change_into` over every body from zero)."""
     return sum((m * d).sum(axis=0) for m, d in zip(masses, deltas))
+
+
+# twins of coupling/penalty_fill.py's kernels
+
+
+def cover_add_into(idx, val, inside, volumes, fractions, out):
+    vol = np.where(inside, (volumes[:, None] * fractions[None, :]).ravel(), 0.0)
+    out += np.bincount(idx.ravel(), weights=(vol[:, None] * val).ravel(), minlength=out.size)
+
+
+def replace_gas_into(rows, gas, target, y, fixed, gamma_dt, lhs, res, delta, source, rate):
+    sub = np.ix_(rows, gas)
+    delta[sub] = np.where(fixed[sub], delta[sub], (target - y[sub]) / gamma_dt)
+    after = res[rows] + np.einsum("akj,aj->ak", lhs[rows], delta[rows])
+    source[rows] = after[:, gas]
+    rate[:] = after[:, gas].sum(axis=0)
+
+
+def subtract_source_into(rows, gas, source, res):
+    res[np.ix_(rows, gas)] -= source[rows]
