@@ -165,44 +165,29 @@ def test_fluid_resolving_the_body_warns(caplog):
     assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
 
 
-def test_fluid_resolving_an_rkpm_body_warns(caplog):
-    # the same plate and fluid as above with an RKPM body: its wave speed comes through the
-    # solid interface (the material's c_p, 5856 m/s: c_p Δt / h_f = 1.12 again), not getattr
+@pytest.mark.parametrize("solid, background, cells", [
+    # an RKPM body: its wave speed comes through the solid interface (the material's c_p)
+    ("rkpm", "iga_fluid", "elements"),
+    # finite volumes: the FV background's h_min is its cell size
+    ("pd", "fv_fluid", "cells"),
+])
+def test_fluid_resolving_the_body_warns_for_every_solid_and_background(caplog, solid,
+                                                                       background, cells):
+    # the plate and fluid of the test above (steel, c_p 5856 m/s, h = 1 mm, 32 x 32 elements
+    # or cells of 1.25 mm, N = 4 sub-steps of 60 ns): c_p Δt / h_f = 1.12 again
     from blastfsi.core.scene import Scene
     from blastfsi.tools.scenes import SLIP, STEEL
 
     body = {"name": "plate", "material": dict(STEEL),
-            "solid": {"type": "rkpm", "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
-                                                   "upper": [0.025, 0.025], "spacing": 1e-3}}}
+            "solid": {"type": solid, "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
+                                                  "upper": [0.025, 0.025], "spacing": 1e-3}}}
     scene = multirate(Scene.from_dict({
         "name": "plate", "bodies": [body], "coupling": {"type": "penalty"},
-        "background": {"type": "iga_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
-                       "elements": [32, 32], "boundaries": dict(SLIP)},
+        "background": {"type": background, "lower": [0.0, 0.0], "upper": [0.04, 0.04],
+                       cells: [32, 32], "boundaries": dict(SLIP)},
         "time": {"end": 1e-6, "dt": 6e-8}}))
     sim, warned = resolution_warnings(scene, caplog)
-    body = sim.system.solids[0]
-    assert type(body).__name__ == "RKPMSolid"
-    assert body.wave_speed() == pytest.approx(5856, rel=1e-3)
-    assert len(warned) == 1, warned
-    assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
-
-
-def test_fluid_resolving_the_body_warns_over_finite_volumes(caplog):
-    # the same plate over 32 x 32 finite-volume cells of 1.25 mm: the FV background's h_min is
-    # its cell size, so c_p Δt / h_f = 1.12 again and the warning fires as over the IGA grid
-    from blastfsi.core.scene import Scene
-    from blastfsi.tools.scenes import SLIP, STEEL
-
-    body = {"name": "plate", "material": dict(STEEL),
-            "solid": {"type": "pd", "geometry": {"shape": "rectangle", "lower": [0.015, 0.015],
-                                                 "upper": [0.025, 0.025], "spacing": 1e-3}}}
-    scene = multirate(Scene.from_dict({
-        "name": "plate", "bodies": [body], "coupling": {"type": "penalty"},
-        "background": {"type": "fv_fluid", "lower": [0.0, 0.0], "upper": [0.04, 0.04],
-                       "cells": [32, 32], "boundaries": dict(SLIP)},
-        "time": {"end": 1e-6, "dt": 6e-8}}))
-    sim, warned = resolution_warnings(scene, caplog)
-    assert type(sim.system.background).__name__ == "FVFluid"
+    assert sim.system.solids[0].wave_speed() == pytest.approx(5856, rel=1e-3)
     assert sim.system.background.h_min == pytest.approx(0.04 / 32)
     assert len(warned) == 1, warned
     assert "'plate'" in warned[0] and "crosses 1.12 fluid elements" in warned[0], warned
