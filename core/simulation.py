@@ -84,7 +84,7 @@ def _announce_compilation() -> None:
     _compilation_announced = True
     if cache_is_cold():
         log.warning("compiling the numerical kernels: the first run of this installation "
-                    "takes about 1.5 minutes of CPU longer (the README demo, measured); later "
+                    "takes about 2.5 minutes longer (the README demo on 2 cores, measured); later "
                     "runs load them from the cache (%s)", numba_cache_dir())
 
 
