@@ -134,6 +134,13 @@ class PenaltyConfig:
     def requires_damage(self) -> bool:
         return self.damage_weighted
 
+    def __attrs_post_init__(self):
+        # a rule of the coupling's table alone, so the scene refuses it (blastfsi check too)
+        if self.fictitious_state == "extend" and not self.implicit_drag:
+            raise SceneError("fictitious_state", "'extend' replaces the fluid's increments in "
+                             "the joint solve, which the explicit drag does not run",
+                             value="extend", hint="set coupling.implicit_drag = true")
+
     def check_substeps(self, substeps: int) -> None:
         """Refuse what cannot run with ``substeps`` body sub-steps per step (multi-rate):
         'kinetic_lumped' books the drag's dissipation at the fluid's step, the sub-steps do

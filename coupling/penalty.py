@@ -142,12 +142,7 @@ class PenaltySystem(CoupledSystem):
         self._kinetic_tangent = np.zeros((n_ctrl, n_fields, n_fields)) if lumped else None
         self.dissipated = AlphaImpulse(levels, 1) if lumped else None
         self._fill = None
-        if config.fictitious_state == "extend":
-            if not config.implicit_drag:
-                raise SceneError("coupling.fictitious_state", "'extend' replaces the fluid's "
-                                 "increments in the joint solve, which the explicit drag does "
-                                 "not run", value="extend",
-                                 hint="set coupling.implicit_drag = true")
+        if config.fictitious_state == "extend":  # with the implicit drag (PenaltyConfig)
             self._fill = PenaltyFill(background, levels, self._fractions)
         if config.initial_projection == "gas_only":
             # the straddling points start with the gas's state, not a mix with the body's

@@ -152,11 +152,17 @@ def test_extend_is_refused_where_the_joint_solve_does_not_run(scene, hint):
     assert hint in str(err.value)
 
 
-def test_check_refuses_extend_with_body_substeps(capsys):
-    """``blastfsi check`` refuses it as the penalty system does (PenaltyConfig.check_substeps)."""
+def test_check_refuses_extend_with_body_substeps_or_the_explicit_drag(capsys):
+    """``blastfsi check`` refuses both, as a run does (PenaltyConfig.check_substeps and the
+    config's own rule)."""
     chamber = Path(__file__).resolve().parents[2] / "examples" / "chamber_detonation.toml"
     extend = "coupling.fictitious_state='extend'"
     assert main(["check", str(chamber), "--set", extend, "--set", "time.solid_substeps=4"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("blastfsi: coupling.fictitious_state") and "solid_substeps" in err
     assert main(["check", str(chamber), "--set", extend]) == 0
+    # and with the explicit drag, a rule of the coupling's table alone
+    assert main(["check", str(chamber), "--set", extend, "--set",
+                 "coupling.implicit_drag=false"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("blastfsi: coupling.fictitious_state") and "implicit_drag" in err
