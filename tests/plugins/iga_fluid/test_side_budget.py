@@ -16,13 +16,19 @@ from blastfsi.plugins.iga_fluid.budget import (
 )
 
 
+def _random_sides(rng, n_ctrl):
+    """A fixed side (or −1: a free row) for each entry of (n_ctrl, 4), and the budget's
+    ``flat`` indices of the fixed entries and their ``key`` side * 4 + column."""
+    side = rng.integers(-1, len(SIDES), (n_ctrl, 4))
+    flat = np.flatnonzero(side.ravel() >= 0)
+    return side, flat, side.ravel()[flat] * 4 + flat % 4
+
+
 @settings(max_examples=40, deadline=None)
 @given(n_ctrl=st.integers(1, 40), seed=st.integers(0, 2**31 - 1))
 def test_reaction_sums_equal_bincount_bitwise(n_ctrl, seed):
     rng = np.random.default_rng(seed)
-    side = rng.integers(-1, len(SIDES), (n_ctrl, 4))        # −1: a free row
-    flat = np.flatnonzero(side.ravel() >= 0)
-    key = side.ravel()[flat] * 4 + flat % 4
+    side, flat, key = _random_sides(rng, n_ctrl)
     residual = rng.normal(size=(n_ctrl, 4)) * 10.0 ** rng.uniform(-3, 3, (n_ctrl, 4))
     reaction = rng.normal(size=(len(SIDES), 4))
     # the array form: np.take, then np.bincount added to the reactions
@@ -39,9 +45,7 @@ def test_constrain_equals_reaction_then_product_bitwise(n_ctrl, seed):
     # the model's constrain as it was: add_reaction's bincount, then residual *= free; with
     # negative entries on fixed rows (−0.0 after the product), an inf and a NaN
     rng = np.random.default_rng(seed)
-    side = rng.integers(-1, len(SIDES), (n_ctrl, 4))
-    flat = np.flatnonzero(side.ravel() >= 0)
-    key = side.ravel()[flat] * 4 + flat % 4
+    side, flat, key = _random_sides(rng, n_ctrl)
     free = (side < 0).astype(float)
     residual = rng.normal(size=(n_ctrl, 4)) * 10.0 ** rng.uniform(-3, 3, (n_ctrl, 4))
     residual.ravel()[rng.integers(0, residual.size, 2)] = [np.inf, np.nan]
@@ -106,9 +110,8 @@ def test_completed_reactions_equal_einsum_and_bincount_bitwise(n_ctrl, seed):
     # replaced (fancy indexing, np.einsum's dot of four, np.bincount), entries of mixed
     # magnitudes and signs so that the order of the four products' sum shows
     rng = np.random.default_rng(seed)
-    side = rng.integers(-1, len(SIDES), (n_ctrl, 4))
-    flat = np.flatnonzero(side.ravel() >= 0)
-    key, node, col = side.ravel()[flat] * 4 + flat % 4, flat // 4, flat % 4
+    side, flat, key = _random_sides(rng, n_ctrl)
+    node, col = flat // 4, flat % 4
     scale = 10.0 ** rng.uniform(-8, 8, (n_ctrl, 4))
     y_end, y_eval = rng.normal(size=(n_ctrl, 4)) * scale, rng.normal(size=(n_ctrl, 4)) * scale
     mass = rng.normal(size=(n_ctrl, 4, 4)) * 10.0 ** rng.uniform(-6, 6, (n_ctrl, 4, 4))
